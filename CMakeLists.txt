@@ -1,0 +1,48 @@
+# vl3: portable parallel volume renderer with a performance model.
+# Top-level build: core library, one folder per backend/loader, the app, tests and benchmarks.
+cmake_minimum_required(VERSION 3.25)
+project(vl3 VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(VL3_WERROR "Treat warnings in vl3's own targets as errors" OFF)
+option(VL3_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(VL3_BUILD_BENCH "Build the benchmarks in bench/" ON)
+option(VL3_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(Vl3Components)
+
+find_package(glm REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(PNG REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(Threads REQUIRED)
+
+if(VL3_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+add_subdirectory(core)
+add_subdirectory(backends)
+add_subdirectory(loaders)
+vl3_generate_registration()
+add_subdirectory(core/app)
+
+if(VL3_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(VL3_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+vl3_print_summary()

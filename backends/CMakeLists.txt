@@ -1,0 +1,3 @@
+# One folder per Renderer backend; each declares its option and registration function.
+add_subdirectory(reference)
+add_subdirectory(tbb)

@@ -1,0 +1,95 @@
+// Reference renderer: the simplest correct ray caster, in double precision.
+// Every sample is evaluated exactly; nothing is skipped or approximated.
+#include <cmath>
+
+#include "vl3/registry.hpp"
+#include "vl3/sampling.hpp"
+
+namespace vl3 {
+namespace {
+
+template <class T>
+double trilinear(const Volume& data, const Index3& dataLo, const glm::dvec3& p) {
+  const Index3& n = data.dims();
+  const T* voxels = data.voxels<T>();
+  std::int64_t i[3];
+  double f[3];
+  std::int64_t next[3];
+  for (int a = 0; a < 3; ++a) {
+    const double local = p[a] - static_cast<double>(dataLo[a]);
+    const std::int64_t last = std::max<std::int64_t>(n[a] - 2, 0);
+    i[a] = std::clamp(static_cast<std::int64_t>(std::floor(local)), std::int64_t{0}, last);
+    f[a] = n[a] > 1 ? local - static_cast<double>(i[a]) : 0.0;
+    next[a] = n[a] > 1 ? 1 : 0;
+  }
+  auto at = [&](int dx, int dy, int dz) {
+    return static_cast<double>(voxels[data.linearIndex(i[0] + dx * next[0], i[1] + dy * next[1], i[2] + dz * next[2])]);
+  };
+  auto lerp = [](double a, double b, double t) { return a + t * (b - a); };
+  const double c00 = lerp(at(0, 0, 0), at(1, 0, 0), f[0]);
+  const double c10 = lerp(at(0, 1, 0), at(1, 1, 0), f[0]);
+  const double c01 = lerp(at(0, 0, 1), at(1, 0, 1), f[0]);
+  const double c11 = lerp(at(0, 1, 1), at(1, 1, 1), f[0]);
+  return lerp(lerp(c00, c10, f[1]), lerp(c01, c11, f[1]), f[2]);
+}
+
+class ReferenceRenderer final : public Renderer {
+ public:
+  std::string name() const override { return "reference"; }
+  Capabilities capabilities() const override { return {false, false, "float64"}; }
+
+  void setVolume(const Block& block, StageTimer& timer) override {
+    auto scope = timer.measure(stage::upload);
+    block_ = block;
+  }
+
+  void render(const Camera& camera, const RenderParams& params, Image& image, StageTimer& timer) override {
+    auto scope = timer.measure(stage::render);
+    dispatchVoxelType(block_.data.type(), [&](auto tag) {
+      renderTyped<typename decltype(tag)::type>(camera, params, image, timer);
+    });
+  }
+
+ private:
+  template <class T>
+  void renderTyped(const Camera& camera, const RenderParams& params, Image& image, StageTimer& timer) const {
+    const TransferFunction& tf = *params.transferFunction;
+    const double dt = worldStep(block_.global, params.stepVoxels);
+    const double unit = tf.unitDistanceOr(block_.global.minSpacing());
+    const OwnedBox box = block_.extent.ownedBox();
+    const RayGenerator rays(camera, image.width(), image.height());
+    double samples = 0;
+    for (int y = 0; y < image.height(); ++y)
+      for (int x = 0; x < image.width(); ++x) {
+        const LatticeRay ray = toLattice(rays.ray(x, y), block_.global, dt, camera.nearDistance);
+        const SampleSpan span = ownedSpan(ray, box);
+        glm::dvec4 sum(0.0);
+        for (std::int64_t k = span.first; k <= span.last; ++k) {
+          const double v = trilinear<T>(block_.data, block_.extent.dataLo, samplePosition(ray, k));
+          if (!std::isfinite(v)) continue;  // documented policy: non-finite data is transparent
+          const double alpha = tf.sampleAlpha(v, dt, unit);
+          const glm::dvec3 rgb = tf.color(v) * alpha;
+          sum += (1.0 - sum.a) * glm::dvec4(rgb, alpha);
+        }
+        samples += static_cast<double>(span.count());
+        image.at(x, y) = Rgba(sum);
+      }
+    timer.count("samples", samples);
+    timer.count("rays", static_cast<double>(image.pixelCount()));
+  }
+
+  Block block_;
+};
+
+}  // namespace
+
+void registerReferenceBackend(BackendRegistry& registry) {
+  BackendRegistry::Entry entry;
+  entry.name = "reference";
+  entry.priority = 0;
+  entry.summary = "serial double-precision ray caster, the oracle for every other backend";
+  entry.factory = [] { return std::make_unique<ReferenceRenderer>(); };
+  registry.add(std::move(entry));
+}
+
+}  // namespace vl3

@@ -1,0 +1,60 @@
+// Builds per-cell value ranges in parallel. A cell's range covers every voxel that
+// trilinear interpolation can read for a sample in it, so skipping is exact.
+#include "macro_cells.hpp"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace vl3::tbb_backend {
+
+MacroCells::MacroCells(const Volume& data) {
+  const Index3& n = data.dims();
+  for (int a = 0; a < 3; ++a) grid_[a] = std::max<std::int64_t>(1, (n[a] - 1 + kCellSize - 1) / kCellSize);
+  const auto cells = static_cast<std::size_t>(grid_.x * grid_.y * grid_.z);
+  min_.assign(cells, std::numeric_limits<float>::infinity());
+  max_.assign(cells, -std::numeric_limits<float>::infinity());
+  emptyFlags_.assign(cells, 0);
+  dispatchVoxelType(data.type(), [&](auto tag) {
+    using T = typename decltype(tag)::type;
+    const T* voxels = data.voxels<T>();
+    tbb::parallel_for(std::int64_t{0}, grid_.z, [&](std::int64_t cz) {
+      for (std::int64_t cy = 0; cy < grid_.y; ++cy)
+        for (std::int64_t cx = 0; cx < grid_.x; ++cx) {
+          const Index3 cell{cx, cy, cz};
+          Index3 lo, hi;
+          for (int a = 0; a < 3; ++a) {
+            lo[a] = std::max<std::int64_t>(0, cell[a] * kCellSize - 1);
+            hi[a] = std::min<std::int64_t>(n[a] - 1, (cell[a] + 1) * kCellSize + 1);
+          }
+          float vmin = std::numeric_limits<float>::infinity(), vmax = -vmin;
+          for (std::int64_t z = lo.z; z <= hi.z; ++z)
+            for (std::int64_t y = lo.y; y <= hi.y; ++y)
+              for (std::int64_t x = lo.x; x <= hi.x; ++x) {
+                const auto v = static_cast<float>(voxels[data.linearIndex(x, y, z)]);
+                if constexpr (isFloatVoxel<T>) {
+                  if (!std::isfinite(v)) continue;
+                }
+                vmin = std::min(vmin, v);
+                vmax = std::max(vmax, v);
+              }
+          const auto index = static_cast<std::size_t>(cx + grid_.x * (cy + grid_.y * cz));
+          min_[index] = vmin;
+          max_[index] = vmax;
+        }
+    });
+  });
+}
+
+void MacroCells::classify(const SampleTable& table) {
+  emptyCount_ = 0;
+  for (std::size_t i = 0; i < emptyFlags_.size(); ++i) {
+    const bool noFinite = min_[i] > max_[i];
+    emptyFlags_[i] = noFinite || !table.anyVisible(min_[i], max_[i]);
+    emptyCount_ += emptyFlags_[i];
+  }
+}
+
+}  // namespace vl3::tbb_backend

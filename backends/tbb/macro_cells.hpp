@@ -1,0 +1,35 @@
+// Macro-cells for empty-space skipping: the value range of every 8^3 cell (plus a
+// voxel of padding); which cells are empty is decided per render from the table.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "vl3/transfer_function.hpp"
+#include "vl3/volume.hpp"
+
+namespace vl3::tbb_backend {
+
+inline constexpr int kCellSize = 8;
+
+class MacroCells {
+ public:
+  MacroCells() = default;
+  explicit MacroCells(const Volume& data);
+
+  // Marks the cells whose whole value range maps to zero alpha in `table`.
+  void classify(const SampleTable& table);
+
+  const Index3& grid() const { return grid_; }
+  bool empty(std::int64_t x, std::int64_t y, std::int64_t z) const {
+    return emptyFlags_[static_cast<std::size_t>(x + grid_.x * (y + grid_.y * z))] != 0;
+  }
+  std::int64_t emptyCount() const { return emptyCount_; }
+
+ private:
+  Index3 grid_{0};
+  std::vector<float> min_, max_;  // +inf/-inf for cells with no finite voxel
+  std::vector<std::uint8_t> emptyFlags_;
+  std::int64_t emptyCount_ = 0;
+};
+
+}  // namespace vl3::tbb_backend

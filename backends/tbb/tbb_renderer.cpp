@@ -1,0 +1,188 @@
+// TBB renderer: float ray casting parallel over 16x16 image tiles, early ray
+// termination, and empty-space skipping over macro-cells classified per render.
+#include <tbb/blocked_range2d.h>
+#include <tbb/combinable.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "macro_cells.hpp"
+#include "vl3/registry.hpp"
+#include "vl3/sampling.hpp"
+
+namespace vl3 {
+namespace {
+
+using tbb_backend::kCellSize;
+using tbb_backend::MacroCells;
+
+constexpr int kTile = 16;
+
+struct Counters {
+  double samples = 0, cellsSkipped = 0, terminated = 0;
+};
+
+// Trilinear interpolation in block-local voxel coordinates.
+template <class T>
+class Sampler {
+ public:
+  explicit Sampler(const Volume& data) : voxels_(data.voxels<T>()) {
+    const Index3& n = data.dims();
+    strideY_ = n.x;
+    strideZ_ = n.x * n.y;
+    for (int a = 0; a < 3; ++a) last_[a] = static_cast<int>(std::max<std::int64_t>(n[a] - 2, 0));
+    nextX_ = n.x > 1 ? 1 : 0;
+    nextY_ = n.y > 1 ? strideY_ : 0;
+    nextZ_ = n.z > 1 ? strideZ_ : 0;
+  }
+
+  float operator()(float x, float y, float z) const {
+    const int ix = std::clamp(static_cast<int>(x), 0, last_[0]);
+    const int iy = std::clamp(static_cast<int>(y), 0, last_[1]);
+    const int iz = std::clamp(static_cast<int>(z), 0, last_[2]);
+    const float fx = nextX_ ? x - static_cast<float>(ix) : 0.0f;
+    const float fy = nextY_ ? y - static_cast<float>(iy) : 0.0f;
+    const float fz = nextZ_ ? z - static_cast<float>(iz) : 0.0f;
+    const T* p = voxels_ + (ix + strideY_ * iy + strideZ_ * iz);
+    const auto v = [p](std::int64_t offset) { return static_cast<float>(p[offset]); };
+    const float c00 = v(0) + fx * (v(nextX_) - v(0));
+    const float c10 = v(nextY_) + fx * (v(nextY_ + nextX_) - v(nextY_));
+    const float c01 = v(nextZ_) + fx * (v(nextZ_ + nextX_) - v(nextZ_));
+    const float c11 = v(nextZ_ + nextY_) + fx * (v(nextZ_ + nextY_ + nextX_) - v(nextZ_ + nextY_));
+    const float c0 = c00 + fy * (c10 - c00);
+    const float c1 = c01 + fy * (c11 - c01);
+    return c0 + fz * (c1 - c0);
+  }
+
+ private:
+  const T* voxels_;
+  std::int64_t strideY_ = 0, strideZ_ = 0;
+  std::int64_t nextX_ = 0, nextY_ = 0, nextZ_ = 0;
+  int last_[3] = {0, 0, 0};
+};
+
+class TbbRenderer final : public Renderer {
+ public:
+  std::string name() const override { return "tbb"; }
+  Capabilities capabilities() const override { return {true, true, "float32"}; }
+
+  void setVolume(const Block& block, StageTimer& timer) override {
+    auto scope = timer.measure(stage::upload);
+    block_ = block;
+    cells_ = MacroCells(block_.data);
+  }
+
+  void render(const Camera& camera, const RenderParams& params, Image& image, StageTimer& timer) override {
+    auto scope = timer.measure(stage::render);
+    const TransferFunction& tf = *params.transferFunction;
+    const double dt = worldStep(block_.global, params.stepVoxels);
+    const SampleTable table = buildSampleTable(tf, dt, tf.unitDistanceOr(block_.global.minSpacing()));
+    cells_.classify(table);
+    Counters total = dispatchVoxelType(block_.data.type(), [&](auto tag) {
+      return renderTyped<typename decltype(tag)::type>(camera, params, table, dt, image);
+    });
+    timer.count("samples", total.samples);
+    timer.count("rays", static_cast<double>(image.pixelCount()));
+    timer.count("macrocells_skipped", total.cellsSkipped);
+    timer.count("macrocells_empty", static_cast<double>(cells_.emptyCount()));
+    timer.count("rays_terminated_early", total.terminated);
+  }
+
+ private:
+  template <class T>
+  Counters renderTyped(const Camera& camera, const RenderParams& params, const SampleTable& table, double dt,
+                       Image& image) const {
+    const Sampler<T> sampler(block_.data);
+    const RayGenerator rays(camera, image.width(), image.height());
+    const OwnedBox box = block_.extent.ownedBox();
+    const auto threshold = static_cast<float>(params.earlyTermination);
+    tbb::combinable<Counters> counters;
+    tbb::parallel_for(tbb::blocked_range2d<int>(0, image.height(), kTile, 0, image.width(), kTile),
+                      [&](const tbb::blocked_range2d<int>& tile) {
+                        Counters& local = counters.local();
+                        for (int y = tile.rows().begin(); y < tile.rows().end(); ++y)
+                          for (int x = tile.cols().begin(); x < tile.cols().end(); ++x) {
+                            const LatticeRay ray = toLattice(rays.ray(x, y), block_.global, dt, camera.nearDistance);
+                            image.at(x, y) = castRay(sampler, ray, box, table, threshold, local);
+                          }
+                      });
+    Counters sum;
+    counters.combine_each([&](const Counters& c) {
+      sum.samples += c.samples;
+      sum.cellsSkipped += c.cellsSkipped;
+      sum.terminated += c.terminated;
+    });
+    return sum;
+  }
+
+  // Marches the owned samples cell by cell: empty cells are jumped over, the samples
+  // of the others are composited front to back until the alpha threshold.
+  template <class T>
+  Rgba castRay(const Sampler<T>& sampler, const LatticeRay& ray, const OwnedBox& box, const SampleTable& table,
+               float threshold, Counters& counters) const {
+    const SampleSpan span = ownedSpan(ray, box);
+    if (span.count() == 0) return Rgba(0.0f);
+    // Sample positions in block-local float coordinates: p(k) = start + (k - first) * delta.
+    const glm::dvec3 lo(block_.extent.dataLo);
+    const glm::vec3 start(samplePosition(ray, span.first) - lo);
+    const glm::vec3 delta(ray.direction * ray.dt);
+    const Index3& grid = cells_.grid();
+    const float cellScale = 1.0f / static_cast<float>(kCellSize);
+    glm::vec3 inverse;
+    for (int a = 0; a < 3; ++a) inverse[a] = delta[a] != 0.0f ? 1.0f / delta[a] : 0.0f;
+
+    Rgba sum(0.0f);
+    const std::int64_t count = span.count();
+    std::int64_t j = 0;
+    while (j < count) {
+      const glm::vec3 p = start + static_cast<float>(j) * delta;
+      // Cell of the current sample and the last sample index still inside it.
+      std::int64_t cellEnd = count - 1;
+      std::int64_t cell[3];
+      for (int a = 0; a < 3; ++a) {
+        cell[a] = std::clamp<std::int64_t>(static_cast<std::int64_t>(p[a] * cellScale), 0, grid[a] - 1);
+        if (inverse[a] == 0.0f) continue;
+        const float face = static_cast<float>((delta[a] > 0.0f ? cell[a] + 1 : cell[a]) * kCellSize);
+        const float exit = (face - start[a]) * inverse[a];
+        cellEnd = std::min(cellEnd, static_cast<std::int64_t>(std::floor(exit)));
+      }
+      cellEnd = std::max(cellEnd, j);
+      if (cells_.empty(cell[0], cell[1], cell[2])) {
+        counters.cellsSkipped += 1;
+        j = cellEnd + 1;
+        continue;
+      }
+      for (; j <= cellEnd; ++j) {
+        const glm::vec3 q = start + static_cast<float>(j) * delta;
+        const float v = sampler(q.x, q.y, q.z);
+        if constexpr (isFloatVoxel<T>) {
+          if (!std::isfinite(v)) continue;  // documented policy: non-finite data is transparent
+        }
+        sum += (1.0f - sum.a) * table.lookup(v);
+        counters.samples += 1;
+        if (sum.a >= threshold) {
+          counters.terminated += 1;
+          return sum;
+        }
+      }
+    }
+    return sum;
+  }
+
+  Block block_;
+  MacroCells cells_;
+};
+
+}  // namespace
+
+void registerTbbBackend(BackendRegistry& registry) {
+  BackendRegistry::Entry entry;
+  entry.name = "tbb";
+  entry.priority = 10;
+  entry.summary = "CPU ray caster on oneTBB: float, tiles, early termination, empty-space skipping";
+  entry.factory = [] { return std::make_unique<TbbRenderer>(); };
+  registry.add(std::move(entry));
+}
+
+}  // namespace vl3

@@ -1,0 +1,61 @@
+# Helpers shared by every component folder: warnings, the OFF|AUTO|ON options,
+# and the generated registerAll() that registers exactly the enabled components.
+set_property(GLOBAL PROPERTY VL3_REGISTRATION_CALLS "")
+set_property(GLOBAL PROPERTY VL3_REGISTRATION_DECLS "")
+set_property(GLOBAL PROPERTY VL3_COMPONENT_LIBS "")
+set_property(GLOBAL PROPERTY VL3_SUMMARY "")
+
+function(vl3_target_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+                                           -Wno-sign-conversion)
+  if(VL3_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+endfunction()
+
+# vl3_component_option(<VAR> <doc> <default>) declares an OFF|AUTO|ON option.
+function(vl3_component_option var doc default)
+  set(${var} ${default} CACHE STRING "${doc} (OFF|AUTO|ON)")
+  set_property(CACHE ${var} PROPERTY STRINGS OFF AUTO ON)
+endfunction()
+
+# vl3_add_component(KIND kind NAME name FUNCTION fn LIBRARY lib OPTION opt ENABLED bool [REASON text])
+# Records the component for the generated registerAll() and the configure summary.
+function(vl3_add_component)
+  cmake_parse_arguments(C "" "KIND;NAME;FUNCTION;LIBRARY;OPTION;ENABLED;REASON" "" ${ARGN})
+  string(TOLOWER "${C_KIND}" member)
+  if(C_ENABLED)
+    set_property(GLOBAL APPEND PROPERTY VL3_REGISTRATION_DECLS
+      "void ${C_FUNCTION}(${C_KIND}Registry& registry)\;")
+    set_property(GLOBAL APPEND PROPERTY VL3_REGISTRATION_CALLS
+      "  ${C_FUNCTION}(registries.${member}s)\;")
+    set_property(GLOBAL APPEND PROPERTY VL3_COMPONENT_LIBS ${C_LIBRARY})
+    set_property(GLOBAL APPEND PROPERTY VL3_SUMMARY "${C_KIND} ${C_NAME}: ON")
+  else()
+    set_property(GLOBAL APPEND PROPERTY VL3_REGISTRATION_CALLS
+      "  registries.${member}s.addNotCompiled(\"${C_NAME}\", \"${C_OPTION}\", \"${C_REASON}\")\;")
+    set_property(GLOBAL APPEND PROPERTY VL3_SUMMARY "${C_KIND} ${C_NAME}: OFF (${C_REASON})")
+  endif()
+endfunction()
+
+function(vl3_generate_registration)
+  get_property(decls GLOBAL PROPERTY VL3_REGISTRATION_DECLS)
+  get_property(calls GLOBAL PROPERTY VL3_REGISTRATION_CALLS)
+  get_property(libs GLOBAL PROPERTY VL3_COMPONENT_LIBS)
+  list(JOIN decls "\n" VL3_DECLS)
+  list(JOIN calls "\n" VL3_CALLS)
+  configure_file(${PROJECT_SOURCE_DIR}/cmake/register_all.cpp.in
+                 ${PROJECT_BINARY_DIR}/generated/register_all.cpp @ONLY)
+  add_library(vl3_all STATIC ${PROJECT_BINARY_DIR}/generated/register_all.cpp)
+  target_link_libraries(vl3_all PUBLIC vl3_core ${libs})
+  add_library(vl3::all ALIAS vl3_all)
+endfunction()
+
+function(vl3_print_summary)
+  get_property(summary GLOBAL PROPERTY VL3_SUMMARY)
+  message(STATUS "vl3 configuration (${CMAKE_BUILD_TYPE}):")
+  foreach(line IN LISTS summary)
+    message(STATUS "  ${line}")
+  endforeach()
+  message(STATUS "  tests: ${VL3_BUILD_TESTS}  benchmarks: ${VL3_BUILD_BENCH}  werror: ${VL3_WERROR}  sanitizers: ${VL3_SANITIZE}")
+endfunction()

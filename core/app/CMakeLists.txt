@@ -1,0 +1,4 @@
+# The `vl3` command: render, info and --list-backends.
+add_executable(vl3 main.cpp commands.cpp)
+target_link_libraries(vl3 PRIVATE vl3_all CLI11::CLI11)
+vl3_target_warnings(vl3)

@@ -1,0 +1,65 @@
+// Implementation of vl3 render, info and --list-backends on top of the core pipeline.
+// Output goes to the given streams; errors propagate as vl3::Error.
+#include "commands.hpp"
+
+#include <algorithm>
+#include <iomanip>
+#include <ostream>
+
+#include "vl3/pipeline.hpp"
+#include "vl3/registry.hpp"
+
+namespace vl3::app {
+
+int listBackends(std::ostream& out) {
+  const Registries& registries = builtinRegistries();
+  out << "backends (auto picks the first available):\n";
+  for (const auto* entry : registries.backends.entries()) {
+    std::string whyNot;
+    const bool available = entry->available(whyNot);
+    out << "  " << std::left << std::setw(12) << entry->name << std::setw(15)
+        << (available ? "available" : "unavailable") << (available ? entry->summary : whyNot) << "\n";
+  }
+  out << "loaders:\n";
+  for (const auto* entry : registries.loaders.entries())
+    out << "  " << std::left << std::setw(12) << entry->name << entry->summary << "\n";
+  return 0;
+}
+
+int render(const Scene& scene, bool quiet, std::ostream& out, std::ostream& err) {
+  const auto reports = runScene(builtinRegistries(), scene, [&](const std::string& line) { err << line << "\n"; });
+  if (!quiet) {
+    out << "backend " << reports.front().record["backend"].get<std::string>() << ", " << scene.width << "x"
+        << scene.height << ", " << scene.frames << " frame(s)";
+    if (!scene.out.empty()) out << " -> " << frameOutputPath(scene.out, 0, scene.frames) << (scene.frames > 1 ? " ..." : "");
+    out << "\n" << formatTimingTable(reports);
+    if (!scene.timings.empty()) out << "timings written to " << scene.timings << "\n";
+  }
+  return 0;
+}
+
+int info(const std::string& path, const LoadOptions& options, int bins, std::ostream& out) {
+  const Volume volume = loadVolume(builtinRegistries(), path, options);
+  const Geometry& g = volume.geometry();
+  const ValueRange range = computeRange(volume);
+  out << "file     " << path << "\n";
+  out << "dims     " << g.dims.x << " x " << g.dims.y << " x " << g.dims.z << " (" << volume.voxelCount()
+      << " voxels)\n";
+  out << "type     " << voxelTypeName(volume.type()) << " (" << volume.byteSize() << " bytes)\n";
+  out << "spacing  " << g.spacing.x << " " << g.spacing.y << " " << g.spacing.z << "\n";
+  out << "origin   " << g.origin.x << " " << g.origin.y << " " << g.origin.z << "\n";
+  out << "range    " << range.min << " .. " << range.max << "\n";
+  if (range.nonFiniteCount > 0) out << "nonfinite " << range.nonFiniteCount << " voxels (NaN/Inf, rendered transparent)\n";
+  const Histogram histogram = computeHistogram(volume, range, bins);
+  const auto peak = std::max<std::int64_t>(1, *std::max_element(histogram.counts.begin(), histogram.counts.end()));
+  out << "histogram (" << bins << " bins)\n";
+  const double width = (range.max - range.min) / bins;
+  for (int i = 0; i < bins; ++i) {
+    const auto count = histogram.counts[static_cast<std::size_t>(i)];
+    out << "  " << std::setw(12) << range.min + width * i << " " << std::setw(12) << count << " "
+        << std::string(static_cast<std::size_t>(40 * count / peak), '#') << "\n";
+  }
+  return 0;
+}
+
+}  // namespace vl3::app

@@ -1,0 +1,15 @@
+// The vl3 subcommands, separated from argument parsing so tests can call them.
+// Each returns the process exit code.
+#pragma once
+#include <iosfwd>
+#include <string>
+
+#include "vl3/scene.hpp"
+
+namespace vl3::app {
+
+int listBackends(std::ostream& out);
+int render(const Scene& scene, bool quiet, std::ostream& out, std::ostream& err);
+int info(const std::string& path, const LoadOptions& options, int bins, std::ostream& out);
+
+}  // namespace vl3::app

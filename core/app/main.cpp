@@ -1,0 +1,134 @@
+// vl3 command line: parses flags with CLI11 into a Scene and runs a subcommand.
+// Any vl3::Error becomes one clear line on stderr and exit status 1.
+#include <CLI/CLI.hpp>
+
+#include <iostream>
+#include <new>
+
+#include "commands.hpp"
+#include "vl3/error.hpp"
+
+namespace {
+
+struct LoaderFlags {
+  std::string dims, type, endian, spacing, origin, loader;
+  std::int64_t headerBytes = -1;
+
+  void add(CLI::App& command) {
+    command.add_option("--dims", dims, "raw data dimensions X,Y,Z");
+    command.add_option("--type", type, "raw voxel type: " + vl3::voxelTypeNames());
+    command.add_option("--endian", endian, "raw byte order: little or big");
+    command.add_option("--spacing", spacing, "voxel spacing SX,SY,SZ (overrides the header)");
+    command.add_option("--origin", origin, "world origin OX,OY,OZ (overrides the header)");
+    command.add_option("--header-bytes", headerBytes, "bytes to skip at the start of a raw file");
+    command.add_option("--loader", loader, "force a loader by name");
+  }
+
+  void apply(vl3::LoadOptions& options) const {
+    if (!dims.empty()) options.dims = vl3::parseDims(dims, "--dims");
+    if (!type.empty()) {
+      options.type = vl3::parseVoxelType(type);
+      if (!options.type) vl3::fail("--type", "unknown voxel type '" + type + "' (expected " + vl3::voxelTypeNames() + ")");
+    }
+    if (!endian.empty()) {
+      options.endian = vl3::parseEndian(endian);
+      if (!options.endian) vl3::fail("--endian", "expected little or big, got '" + endian + "'");
+    }
+    if (!spacing.empty()) options.spacing = vl3::parseVec3(spacing, "--spacing");
+    if (!origin.empty()) options.origin = vl3::parseVec3(origin, "--origin");
+    if (headerBytes >= 0) options.headerBytes = headerBytes;
+    if (!loader.empty()) options.loader = loader;
+  }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"vl3: parallel volume renderer with a performance model"};
+  app.require_subcommand(0, 1);
+  bool listBackends = false;
+  app.add_flag("--list-backends", listBackends, "list every backend and loader, and whether it is available");
+  app.set_version_flag("--version", "vl3 0.1.0");
+
+  CLI::App* render = app.add_subcommand("render", "render a scene file and/or flags to PNG");
+  std::string sceneFile, input, backend, size, tf, projection, out, timings, background;
+  double step = 0, azimuth = 0, elevation = 0, fov = 0, earlyTermination = 0;
+  int frames = 0, blocks = 0;
+  bool quiet = false;
+  LoaderFlags renderLoader;
+  render->add_option("scene", sceneFile, "scene file (JSON); flags override it");
+  render->add_option("--input", input, "volume file, or synthetic:NAME:SIZE[:TYPE]");
+  renderLoader.add(*render);
+  render->add_option("--backend", backend, "auto, reference, tbb, ...");
+  render->add_option("--size", size, "image size WxH (default 512x512)");
+  render->add_option("--step", step, "sample spacing in voxels (default 1)");
+  render->add_option("--tf", tf, "transfer function JSON file");
+  render->add_option("--azimuth", azimuth, "camera azimuth in degrees");
+  render->add_option("--elevation", elevation, "camera elevation in degrees");
+  render->add_option("--fov", fov, "vertical field of view in degrees (default 30)");
+  render->add_option("--projection", projection, "perspective or orthographic");
+  render->add_option("--frames", frames, "render an orbit of N frames, 360/N degrees apart");
+  render->add_option("--blocks", blocks, "split the volume into N blocks in this process");
+  render->add_option("--early-termination", earlyTermination, "stop rays at this opacity (1 disables)");
+  render->add_option("--background", background, "background colour R,G,B in [0,1]");
+  render->add_option("--out", out, "output PNG (numbered files for several frames)");
+  render->add_option("--timings", timings, "write per-frame stage timings as JSON lines");
+  render->add_flag("--quiet", quiet, "do not print the timing table");
+
+  CLI::App* info = app.add_subcommand("info", "print dims, type, spacing, range and a histogram");
+  std::string infoPath;
+  int bins = 16;
+  LoaderFlags infoLoader;
+  info->add_option("file", infoPath, "volume file or synthetic:NAME:SIZE")->required();
+  infoLoader.add(*info);
+  info->add_option("--bins", bins, "histogram bins")->check(CLI::Range(1, 4096));
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+
+  try {
+    if (listBackends) return vl3::app::listBackends(std::cout);
+    if (*info) {
+      vl3::LoadOptions options;
+      infoLoader.apply(options);
+      return vl3::app::info(infoPath, options, bins, std::cout);
+    }
+    if (*render) {
+      vl3::Scene scene = sceneFile.empty() ? vl3::Scene{} : vl3::readSceneFile(sceneFile);
+      if (!input.empty()) scene.input = input;
+      renderLoader.apply(scene.load);
+      if (!backend.empty()) scene.backend = backend;
+      if (!size.empty()) vl3::parseImageSize(size, scene.width, scene.height, "--size");
+      if (render->count("--step")) scene.step = step;
+      if (!tf.empty()) scene.transferFunction = vl3::TransferFunction::fromFile(tf);
+      if (render->count("--azimuth")) scene.camera.azimuth = azimuth;
+      if (render->count("--elevation")) scene.camera.elevation = elevation;
+      if (render->count("--fov")) scene.camera.fovY = fov;
+      if (!projection.empty()) {
+        if (projection == "perspective") scene.camera.projection = vl3::Projection::Perspective;
+        else if (projection == "orthographic") scene.camera.projection = vl3::Projection::Orthographic;
+        else vl3::fail("--projection", "expected perspective or orthographic, got '" + projection + "'");
+      }
+      if (render->count("--frames")) scene.frames = frames;
+      if (render->count("--blocks")) scene.blocks = blocks;
+      if (render->count("--early-termination")) scene.earlyTermination = earlyTermination;
+      if (!background.empty()) scene.background = vl3::parseVec3(background, "--background");
+      if (!out.empty()) scene.out = out;
+      if (!timings.empty()) scene.timings = timings;
+      if (scene.out.empty()) scene.out = "vl3.png";
+      return vl3::app::render(scene, quiet, std::cout, std::cerr);
+    }
+    std::cout << app.help();
+    return 0;
+  } catch (const vl3::Error& e) {
+    std::cerr << "vl3: error: " << e.what() << "\n";
+  } catch (const std::bad_alloc&) {
+    std::cerr << "vl3: error: out of memory (the volume or image is too large for this machine)\n";
+  } catch (const std::exception& e) {
+    std::cerr << "vl3: error: " << e.what() << "\n";
+  }
+  return 1;
+}

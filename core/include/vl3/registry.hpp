@@ -1,0 +1,101 @@
+// One Registry pattern for backends, loaders and (later) compositors: name,
+// priority, availability probe, factory, summary. Filled by the generated registerAll().
+#pragma once
+#include <algorithm>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "vl3/error.hpp"
+#include "vl3/loader.hpp"
+#include "vl3/renderer.hpp"
+
+namespace vl3 {
+
+template <class Product>
+class Registry {
+ public:
+  struct Entry {
+    std::string name;
+    int priority = 0;  // "auto" picks the available entry with the highest priority
+    std::string summary;
+    std::function<bool(std::string& whyNot)> available = [](std::string&) { return true; };
+    std::function<std::unique_ptr<Product>()> factory;
+    std::string cmakeOption;  // set for entries that were not compiled in
+    bool compiled = true;
+  };
+
+  void add(Entry entry) { entries_.push_back(std::move(entry)); }
+  void addNotCompiled(const std::string& name, const std::string& option, const std::string& reason) {
+    Entry entry;
+    entry.name = name;
+    entry.summary = reason;
+    entry.cmakeOption = option;
+    entry.compiled = false;
+    entry.available = [name, option, reason](std::string& whyNot) {
+      whyNot = "not compiled in (" + reason + "); reconfigure with -D" + option + "=ON";
+      return false;
+    };
+    entries_.push_back(std::move(entry));
+  }
+
+  const Entry* find(const std::string& name) const {
+    for (const auto& entry : entries_)
+      if (entry.name == name) return &entry;
+    return nullptr;
+  }
+
+  // Highest priority first.
+  std::vector<const Entry*> entries() const {
+    std::vector<const Entry*> sorted;
+    for (const auto& entry : entries_) sorted.push_back(&entry);
+    std::stable_sort(sorted.begin(), sorted.end(),
+                     [](const Entry* a, const Entry* b) { return a->priority > b->priority; });
+    return sorted;
+  }
+
+  std::string names() const {
+    std::string list;
+    for (const auto* entry : entries()) list += (list.empty() ? "" : ", ") + entry->name;
+    return list;
+  }
+
+  // Resolves "auto" to the best available entry; throws vl3::Error saying why a
+  // named entry is unknown or unavailable.
+  const Entry& resolve(const std::string& name, const std::string& kind) const {
+    if (name == "auto") {
+      std::string ignored;
+      for (const auto* entry : entries())
+        if (entry->available(ignored)) return *entry;
+      fail(kind, "no " + kind + " is available in this build");
+    }
+    const Entry* entry = find(name);
+    if (!entry) fail(kind, "unknown " + kind + " '" + name + "' (known: " + names() + ")");
+    std::string whyNot;
+    if (!entry->available(whyNot)) fail(kind, kind + " '" + name + "' is not available: " + whyNot);
+    return *entry;
+  }
+
+  std::unique_ptr<Product> create(const std::string& name, const std::string& kind) const {
+    return resolve(name, kind).factory();
+  }
+
+ private:
+  std::vector<Entry> entries_;
+};
+
+using BackendRegistry = Registry<Renderer>;
+using LoaderRegistry = Registry<Loader>;
+
+struct Registries {
+  BackendRegistry backends;
+  LoaderRegistry loaders;
+};
+
+// Generated from the enabled CMake options (cmake/register_all.cpp.in).
+void registerAll(Registries& registries);
+// The registries of this build, filled once by registerAll().
+const Registries& builtinRegistries();
+
+}  // namespace vl3

@@ -1,0 +1,55 @@
+// A scene: what to load, how to see it and how to render it. Read from a JSON
+// scene file (unknown keys are errors naming the key) and overridden by CLI flags.
+#pragma once
+#include <optional>
+#include <string>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "vl3/camera.hpp"
+#include "vl3/loader.hpp"
+#include "vl3/transfer_function.hpp"
+
+namespace vl3 {
+
+struct CameraSpec {
+  Projection projection = Projection::Perspective;
+  double azimuth = 30.0;
+  double elevation = 20.0;
+  double fovY = 30.0;
+  double nearDistance = 0.0;
+  // An explicit eye/target/up replaces the orbit framing.
+  std::optional<glm::dvec3> eye, target, up;
+  std::optional<double> orthoHeight;
+};
+
+struct Scene {
+  std::string input;
+  LoadOptions load;
+  std::optional<TransferFunction> transferFunction;
+  CameraSpec camera;
+  int width = 512;
+  int height = 512;
+  double step = 1.0;
+  double earlyTermination = 0.999;
+  std::string backend = "auto";
+  int frames = 1;
+  int blocks = 1;
+  glm::dvec3 background{0.0, 0.0, 0.0};
+  std::string out;
+  std::string timings;
+};
+
+// Reads a scene file; relative paths inside it resolve against the file's folder.
+Scene readSceneFile(const std::string& path);
+Scene sceneFromJson(const nlohmann::json& json, const std::string& source, const std::string& baseDir);
+
+// Parsers for the flag syntax, throwing vl3::Error naming `what`.
+glm::dvec3 parseVec3(const std::string& text, const std::string& what);
+Index3 parseDims(const std::string& text, const std::string& what);
+void parseImageSize(const std::string& text, int& width, int& height, const std::string& what);
+
+// The camera of frame `frame` of `frames` (an orbit 360/frames degrees apart).
+Camera frameCamera(const CameraSpec& spec, const Geometry& geometry, double aspect, int frame, int frames);
+
+}  // namespace vl3

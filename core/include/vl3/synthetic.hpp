@@ -1,0 +1,19 @@
+// Procedural volumes that need no files: the Marschner-Lobb test signal and a
+// smooth multi-scale field like the paper's strong-scaling data set, at any size.
+#pragma once
+#include <string>
+
+#include "vl3/volume.hpp"
+
+namespace vl3 {
+
+// Marschner-Lobb signal on [-1, 1]^3 (f_M = 6, alpha = 0.25), values in [0, 1].
+double marschnerLobb(double x, double y, double z);
+// Deterministic smooth field on [0, 1]^3 with values in [0, 1].
+double syntheticField(double x, double y, double z);
+
+// Samples `name` ("marschner-lobb" or "field") on a grid of dims, scaled to the
+// type's range for integer types (values in [0, 1] for floats).
+Volume makeSyntheticVolume(const std::string& name, const Index3& dims, VoxelType type);
+
+}  // namespace vl3

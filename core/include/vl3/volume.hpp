@@ -1,0 +1,90 @@
+// Dense scalar volume: voxel values at grid points (VTK point-data convention),
+// x fastest, with world spacing and origin. Storage is shared so blocks can alias it.
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "vl3/voxel_type.hpp"
+
+namespace vl3 {
+
+using Index3 = glm::i64vec3;
+
+// World placement of a grid: voxel (i,j,k) sits at origin + (i,j,k) * spacing.
+struct Geometry {
+  Index3 dims{0, 0, 0};
+  glm::dvec3 spacing{1.0, 1.0, 1.0};
+  glm::dvec3 origin{0.0, 0.0, 0.0};
+
+  glm::dvec3 worldMin() const { return origin; }
+  glm::dvec3 worldMax() const { return origin + glm::dvec3(dims - Index3(1)) * spacing; }
+  double minSpacing() const;
+};
+
+// Multiplies dims by the voxel size, throwing vl3::Error (naming `where`) on
+// non-positive dims or a product that does not fit in 64 bits.
+std::int64_t checkedVoxelCount(const Index3& dims, std::string_view where);
+std::int64_t checkedByteCount(const Index3& dims, VoxelType type, std::string_view where);
+
+class Volume {
+ public:
+  Volume() = default;
+  // Allocates zero-filled storage.
+  Volume(const Geometry& geometry, VoxelType type);
+  // Takes ownership of bytes, which must hold exactly dims.x*dims.y*dims.z voxels.
+  Volume(const Geometry& geometry, VoxelType type, std::shared_ptr<std::vector<std::byte>> bytes);
+
+  const Geometry& geometry() const { return geometry_; }
+  Geometry& geometry() { return geometry_; }
+  const Index3& dims() const { return geometry_.dims; }
+  VoxelType type() const { return type_; }
+  std::int64_t voxelCount() const { return geometry_.dims.x * geometry_.dims.y * geometry_.dims.z; }
+  std::size_t byteSize() const { return bytes_ ? bytes_->size() : 0; }
+  bool empty() const { return !bytes_ || bytes_->empty(); }
+
+  const std::byte* bytes() const { return bytes_->data(); }
+  std::byte* mutableBytes() { return bytes_->data(); }
+  template <class T>
+  const T* voxels() const {
+    return reinterpret_cast<const T*>(bytes_->data());
+  }
+  template <class T>
+  T* mutableVoxels() {
+    return reinterpret_cast<T*>(bytes_->data());
+  }
+
+  std::int64_t linearIndex(std::int64_t x, std::int64_t y, std::int64_t z) const {
+    return x + geometry_.dims.x * (y + geometry_.dims.y * z);
+  }
+  // Slow, type-dispatched access for tests, tools and the reference path.
+  double value(std::int64_t x, std::int64_t y, std::int64_t z) const;
+  void setValue(std::int64_t x, std::int64_t y, std::int64_t z, double v);
+
+ private:
+  Geometry geometry_;
+  VoxelType type_ = VoxelType::UInt8;
+  std::shared_ptr<std::vector<std::byte>> bytes_;
+};
+
+// Range over finite values; NaN and +-Inf voxels are counted, not ranged.
+struct ValueRange {
+  double min = 0.0;
+  double max = 0.0;
+  std::int64_t finiteCount = 0;
+  std::int64_t nonFiniteCount = 0;
+};
+ValueRange computeRange(const Volume& volume);
+
+struct Histogram {
+  double min = 0.0;
+  double max = 0.0;
+  std::vector<std::int64_t> counts;
+};
+Histogram computeHistogram(const Volume& volume, const ValueRange& range, int bins);
+
+}  // namespace vl3

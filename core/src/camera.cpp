@@ -1,0 +1,64 @@
+// Orbit framing and primary rays. Framing fits the volume's bounding sphere in
+// the narrower of the two fields of view, so every orbit frame shows all of it.
+#include "vl3/camera.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace vl3 {
+namespace {
+double radians(double degrees) { return degrees * std::numbers::pi / 180.0; }
+}  // namespace
+
+Camera orbitCamera(const Geometry& geometry, double azimuthDegrees, double elevationDegrees, double aspect,
+                   Projection projection, double fovYDegrees) {
+  const glm::dvec3 lo = geometry.worldMin();
+  const glm::dvec3 hi = geometry.worldMax();
+  const glm::dvec3 centre = 0.5 * (lo + hi);
+  const double radius = std::max(0.5 * glm::length(hi - lo), 1e-12);
+  const double az = radians(azimuthDegrees);
+  const double el = radians(elevationDegrees);
+  // Azimuth 0, elevation 0: the camera sits at -Y and looks along +Y, Z up.
+  const glm::dvec3 toEye(std::cos(el) * std::sin(az), -std::cos(el) * std::cos(az), std::sin(el));
+
+  Camera camera;
+  camera.projection = projection;
+  camera.fovYDegrees = fovYDegrees;
+  camera.target = centre;
+  camera.up = std::abs(std::sin(el)) > 0.999 ? glm::dvec3(0.0, 1.0, 0.0) : glm::dvec3(0.0, 0.0, 1.0);
+  const double halfY = radians(fovYDegrees) / 2.0;
+  const double halfX = std::atan(std::tan(halfY) * aspect);
+  const double halfFov = std::min(halfY, halfX);
+  const double distance = radius / std::sin(halfFov);
+  camera.eye = centre + distance * toEye;
+  camera.orthoHeight = 2.0 * radius * std::max(1.0, 1.0 / aspect);
+  return camera;
+}
+
+RayGenerator::RayGenerator(const Camera& camera, int width, int height)
+    : camera_(camera), width_(width), height_(height) {
+  forward_ = glm::normalize(camera.target - camera.eye);
+  glm::dvec3 upHint = camera.up;
+  if (glm::length(glm::cross(forward_, upHint)) < 1e-12)
+    upHint = std::abs(forward_.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(0, 1, 0);
+  right_ = glm::normalize(glm::cross(forward_, upHint));
+  up_ = glm::cross(right_, forward_);
+  const double aspect = static_cast<double>(width) / static_cast<double>(height);
+  if (camera.projection == Projection::Perspective) {
+    halfHeight_ = std::tan(radians(camera.fovYDegrees) / 2.0);
+  } else {
+    halfHeight_ = camera.orthoHeight / 2.0;
+  }
+  halfWidth_ = halfHeight_ * aspect;
+}
+
+Ray RayGenerator::ray(int px, int py) const {
+  const double sx = (2.0 * (px + 0.5) / width_ - 1.0) * halfWidth_;
+  const double sy = (1.0 - 2.0 * (py + 0.5) / height_) * halfHeight_;
+  if (camera_.projection == Projection::Perspective)
+    return {camera_.eye, glm::normalize(forward_ + sx * right_ + sy * up_)};
+  return {camera_.eye + sx * right_ + sy * up_, forward_};
+}
+
+}  // namespace vl3

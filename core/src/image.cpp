@@ -1,0 +1,89 @@
+// Image storage, blending and PNG output through libpng. PNGs are written
+// atomically so that a failed frame never leaves a truncated file behind.
+#include "vl3/image.hpp"
+
+#include <png.h>
+
+#include <algorithm>
+#include <cmath>
+#include <csetjmp>
+#include <cstdio>
+
+#include "vl3/error.hpp"
+#include "vl3/io.hpp"
+
+namespace vl3 {
+
+void checkImageSize(int width, int height, const std::string& where) {
+  if (width < 1 || height < 1 || width > kMaxImageSide || height > kMaxImageSide)
+    fail(where, "image size " + std::to_string(width) + "x" + std::to_string(height) +
+                    " is out of range; each side must be between 1 and " + std::to_string(kMaxImageSide));
+}
+
+Image::Image(int width, int height) : width_(width), height_(height) {
+  checkImageSize(width, height, "image");
+  pixels_.assign(static_cast<std::size_t>(width) * static_cast<std::size_t>(height), Rgba(0.0f));
+}
+
+void Image::clear() { std::fill(pixels_.begin(), pixels_.end(), Rgba(0.0f)); }
+
+void blendUnder(Image& accumulated, const Image& back) {
+  auto& acc = accumulated.pixels();
+  const auto& src = back.pixels();
+  for (std::size_t i = 0; i < acc.size(); ++i) acc[i] = over(acc[i], src[i]);
+}
+
+std::vector<std::uint8_t> toRgba8(const Image& image, const glm::vec3& background) {
+  std::vector<std::uint8_t> bytes(image.pixelCount() * 4);
+  auto quantize = [](float v) {
+    return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f));
+  };
+  const auto& pixels = image.pixels();
+  for (std::size_t i = 0; i < pixels.size(); ++i) {
+    const Rgba composed = over(pixels[i], Rgba(background, 1.0f));
+    for (int c = 0; c < 3; ++c) bytes[4 * i + static_cast<std::size_t>(c)] = quantize(composed[c]);
+    bytes[4 * i + 3] = 255;
+  }
+  return bytes;
+}
+
+void writePng(const Image& image, const std::string& path, const glm::vec3& background) {
+  const auto bytes = toRgba8(image, background);
+  writeFileAtomically(path, [&](std::FILE* file) {
+    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+    png_infop info = png ? png_create_info_struct(png) : nullptr;
+    if (!png || !info) {
+      png_destroy_write_struct(&png, &info);
+      fail(path, "cannot initialise libpng");
+    }
+    if (setjmp(png_jmpbuf(png))) {
+      png_destroy_write_struct(&png, &info);
+      fail(path, "libpng failed while writing");
+    }
+    png_init_io(png, file);
+    png_set_IHDR(png, info, static_cast<png_uint_32>(image.width()), static_cast<png_uint_32>(image.height()), 8,
+                 PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    png_write_info(png, info);
+    for (int y = 0; y < image.height(); ++y)
+      png_write_row(png, bytes.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(image.width()) * 4);
+    png_write_end(png, nullptr);
+    png_destroy_write_struct(&png, &info);
+  });
+}
+
+std::vector<std::uint8_t> readPngRgba8(const std::string& path, int& width, int& height) {
+  png_image png{};
+  png.version = PNG_IMAGE_VERSION;
+  if (!png_image_begin_read_from_file(&png, path.c_str())) fail(path, std::string("cannot read PNG: ") + png.message);
+  png.format = PNG_FORMAT_RGBA;
+  std::vector<std::uint8_t> bytes(PNG_IMAGE_SIZE(png));
+  if (!png_image_finish_read(&png, nullptr, bytes.data(), 0, nullptr)) {
+    png_image_free(&png);
+    fail(path, std::string("cannot decode PNG: ") + png.message);
+  }
+  width = static_cast<int>(png.width);
+  height = static_cast<int>(png.height);
+  return bytes;
+}
+
+}  // namespace vl3

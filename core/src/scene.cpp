@@ -1,0 +1,213 @@
+// Scene files (JSON) and the flag syntax they share with the CLI. Every key is
+// checked: an unknown or mistyped key is an error that names it.
+#include "vl3/scene.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <set>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "vl3/error.hpp"
+#include "vl3/image.hpp"
+#include "vl3/io.hpp"
+
+namespace vl3 {
+namespace {
+
+using nlohmann::json;
+
+void checkKeys(const json& object, const std::set<std::string>& allowed, const std::string& source,
+               const std::string& context) {
+  if (!object.is_object()) fail(source, "'" + context + "' must be an object");
+  for (const auto& [key, value] : object.items()) {
+    if (allowed.count(key)) continue;
+    std::string list;
+    for (const auto& name : allowed) list += (list.empty() ? "" : ", ") + name;
+    fail(source, "unknown key '" + (context.empty() ? key : context + "." + key) + "' (expected one of: " + list + ")");
+  }
+}
+
+double number(const json& value, const std::string& source, const std::string& key) {
+  if (!value.is_number() || !std::isfinite(value.get<double>())) fail(source, "'" + key + "' must be a finite number");
+  return value.get<double>();
+}
+
+int integer(const json& value, const std::string& source, const std::string& key) {
+  if (!value.is_number_integer()) fail(source, "'" + key + "' must be an integer");
+  return value.get<int>();
+}
+
+std::string text(const json& value, const std::string& source, const std::string& key) {
+  if (!value.is_string()) fail(source, "'" + key + "' must be a string");
+  return value.get<std::string>();
+}
+
+glm::dvec3 vec3(const json& value, const std::string& source, const std::string& key) {
+  if (!value.is_array() || value.size() != 3) fail(source, "'" + key + "' must be an array of 3 numbers");
+  return {number(value[0], source, key), number(value[1], source, key), number(value[2], source, key)};
+}
+
+void readLoader(const json& node, LoadOptions& load, const std::string& source) {
+  checkKeys(node, {"name", "dims", "type", "endian", "spacing", "origin", "header_bytes"}, source, "loader");
+  if (node.contains("name")) load.loader = text(node["name"], source, "loader.name");
+  if (node.contains("dims")) {
+    const auto d = vec3(node["dims"], source, "loader.dims");
+    load.dims = Index3(static_cast<std::int64_t>(d.x), static_cast<std::int64_t>(d.y), static_cast<std::int64_t>(d.z));
+  }
+  if (node.contains("type")) {
+    const auto name = text(node["type"], source, "loader.type");
+    load.type = parseVoxelType(name);
+    if (!load.type) fail(source, "'loader.type' is '" + name + "'; expected one of " + voxelTypeNames());
+  }
+  if (node.contains("endian")) {
+    const auto name = text(node["endian"], source, "loader.endian");
+    load.endian = parseEndian(name);
+    if (!load.endian) fail(source, "'loader.endian' is '" + name + "'; expected little or big");
+  }
+  if (node.contains("spacing")) load.spacing = vec3(node["spacing"], source, "loader.spacing");
+  if (node.contains("origin")) load.origin = vec3(node["origin"], source, "loader.origin");
+  if (node.contains("header_bytes")) load.headerBytes = integer(node["header_bytes"], source, "loader.header_bytes");
+}
+
+void readCamera(const json& node, CameraSpec& camera, const std::string& source) {
+  checkKeys(node, {"projection", "azimuth", "elevation", "fov", "near", "eye", "target", "up", "ortho_height"}, source,
+            "camera");
+  if (node.contains("projection")) {
+    const auto name = text(node["projection"], source, "camera.projection");
+    if (name == "perspective") camera.projection = Projection::Perspective;
+    else if (name == "orthographic") camera.projection = Projection::Orthographic;
+    else fail(source, "'camera.projection' is '" + name + "'; expected perspective or orthographic");
+  }
+  if (node.contains("azimuth")) camera.azimuth = number(node["azimuth"], source, "camera.azimuth");
+  if (node.contains("elevation")) camera.elevation = number(node["elevation"], source, "camera.elevation");
+  if (node.contains("fov")) camera.fovY = number(node["fov"], source, "camera.fov");
+  if (node.contains("near")) camera.nearDistance = number(node["near"], source, "camera.near");
+  if (node.contains("eye")) camera.eye = vec3(node["eye"], source, "camera.eye");
+  if (node.contains("target")) camera.target = vec3(node["target"], source, "camera.target");
+  if (node.contains("up")) camera.up = vec3(node["up"], source, "camera.up");
+  if (node.contains("ortho_height")) camera.orthoHeight = number(node["ortho_height"], source, "camera.ortho_height");
+  if (!(camera.fovY > 0.0 && camera.fovY < 180.0)) fail(source, "'camera.fov' must be between 0 and 180 degrees");
+}
+
+}  // namespace
+
+Scene sceneFromJson(const json& root, const std::string& source, const std::string& baseDir) {
+  checkKeys(root,
+            {"input", "loader", "transfer_function", "camera", "size", "step", "early_termination", "backend", "frames",
+             "blocks", "background", "out", "timings"},
+            source, "");
+  Scene scene;
+  auto resolve = [&](const std::string& path) {
+    return path.rfind("synthetic:", 0) == 0 ? path : joinPath(baseDir, path);
+  };
+  if (root.contains("input")) scene.input = resolve(text(root["input"], source, "input"));
+  if (root.contains("loader")) readLoader(root["loader"], scene.load, source);
+  if (root.contains("transfer_function")) {
+    const auto& tf = root["transfer_function"];
+    scene.transferFunction = tf.is_string() ? TransferFunction::fromFile(resolve(tf.get<std::string>()))
+                                            : TransferFunction::fromJson(tf, source + ": transfer_function");
+  }
+  if (root.contains("camera")) readCamera(root["camera"], scene.camera, source);
+  if (root.contains("size")) parseImageSize(text(root["size"], source, "size"), scene.width, scene.height, source + ": size");
+  if (root.contains("step")) scene.step = number(root["step"], source, "step");
+  if (root.contains("early_termination"))
+    scene.earlyTermination = number(root["early_termination"], source, "early_termination");
+  if (root.contains("backend")) scene.backend = text(root["backend"], source, "backend");
+  if (root.contains("frames")) scene.frames = integer(root["frames"], source, "frames");
+  if (root.contains("blocks")) scene.blocks = integer(root["blocks"], source, "blocks");
+  if (root.contains("background")) scene.background = vec3(root["background"], source, "background");
+  if (root.contains("out")) scene.out = joinPath(baseDir, text(root["out"], source, "out"));
+  if (root.contains("timings")) scene.timings = joinPath(baseDir, text(root["timings"], source, "timings"));
+  return scene;
+}
+
+Scene readSceneFile(const std::string& path) {
+  json root;
+  try {
+    root = json::parse(readTextFile(path));
+  } catch (const json::parse_error& e) {
+    fail(path, std::string("not valid JSON: ") + e.what());
+  }
+  return sceneFromJson(root, path, directoryOf(path));
+}
+
+glm::dvec3 parseVec3(const std::string& textValue, const std::string& what) {
+  glm::dvec3 v(0.0);
+  std::stringstream in(textValue);
+  std::string part;
+  int n = 0;
+  while (std::getline(in, part, ',')) {
+    if (n == 3) fail(what, "expected three comma-separated numbers, got '" + textValue + "'");
+    try {
+      std::size_t used = 0;
+      v[n] = std::stod(part, &used);
+      if (used != part.size() || !std::isfinite(v[n])) throw std::invalid_argument(part);
+    } catch (const std::exception&) {
+      fail(what, "'" + part + "' is not a number (in '" + textValue + "')");
+    }
+    ++n;
+  }
+  if (n != 3) fail(what, "expected three comma-separated numbers, got '" + textValue + "'");
+  return v;
+}
+
+Index3 parseDims(const std::string& textValue, const std::string& what) {
+  Index3 dims(0);
+  std::stringstream in(textValue);
+  std::string part;
+  int n = 0;
+  while (std::getline(in, part, ',')) {
+    if (n == 3) fail(what, "expected X,Y,Z, got '" + textValue + "'");
+    try {
+      std::size_t used = 0;
+      dims[n] = std::stoll(part, &used);
+      if (used != part.size()) throw std::invalid_argument(part);
+    } catch (const std::exception&) {
+      fail(what, "'" + part + "' is not an integer (in '" + textValue + "')");
+    }
+    ++n;
+  }
+  if (n != 3) fail(what, "expected X,Y,Z, got '" + textValue + "'");
+  checkedVoxelCount(dims, what);
+  return dims;
+}
+
+void parseImageSize(const std::string& textValue, int& width, int& height, const std::string& what) {
+  const auto x = textValue.find('x');
+  long long w = 0, h = 0;
+  try {
+    std::size_t usedW = 0, usedH = 0;
+    if (x == std::string::npos) throw std::invalid_argument(textValue);
+    w = std::stoll(textValue.substr(0, x), &usedW);
+    h = std::stoll(textValue.substr(x + 1), &usedH);
+    if (usedW != x || usedH != textValue.size() - x - 1) throw std::invalid_argument(textValue);
+  } catch (const std::exception&) {
+    fail(what, "expected WIDTHxHEIGHT such as 1024x768, got '" + textValue + "'");
+  }
+  if (w < 1 || h < 1 || w > kMaxImageSide || h > kMaxImageSide) checkImageSize(0, 0, what + " " + textValue);
+  width = static_cast<int>(w);
+  height = static_cast<int>(h);
+}
+
+Camera frameCamera(const CameraSpec& spec, const Geometry& geometry, double aspect, int frame, int frames) {
+  const double turn = frames > 1 ? 360.0 * frame / frames : 0.0;
+  Camera camera = orbitCamera(geometry, spec.azimuth + turn, spec.elevation, aspect, spec.projection, spec.fovY);
+  if (spec.target) camera.target = *spec.target;
+  if (spec.up) camera.up = *spec.up;
+  if (spec.eye) {
+    // An explicit eye orbits its target about the up axis.
+    const glm::dvec3 axis = glm::normalize(camera.up);
+    const glm::dvec3 offset = *spec.eye - camera.target;
+    const double angle = turn * std::numbers::pi / 180.0;
+    const glm::dvec3 rotated = offset * std::cos(angle) + glm::cross(axis, offset) * std::sin(angle) +
+                               axis * glm::dot(axis, offset) * (1.0 - std::cos(angle));
+    camera.eye = camera.target + rotated;
+  }
+  if (spec.orthoHeight) camera.orthoHeight = *spec.orthoHeight;
+  camera.nearDistance = spec.nearDistance;
+  return camera;
+}
+
+}  // namespace vl3

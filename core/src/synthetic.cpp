@@ -1,0 +1,102 @@
+// Procedural volumes. The field is a fixed sum of smooth waves at several scales,
+// so it fills the value range and every voxel matters, like the paper's data set.
+#include "vl3/synthetic.hpp"
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <vector>
+
+#include "vl3/error.hpp"
+
+namespace vl3 {
+
+double marschnerLobb(double x, double y, double z) {
+  constexpr double fM = 6.0;
+  constexpr double alpha = 0.25;
+  const double r = std::sqrt(x * x + y * y);
+  const double rho = std::cos(2.0 * std::numbers::pi * fM * std::cos(std::numbers::pi * r / 2.0));
+  return (1.0 - std::sin(std::numbers::pi * z / 2.0) + alpha * (1.0 + rho)) / (2.0 * (1.0 + alpha));
+}
+
+namespace {
+
+constexpr int kOctaves = 4;
+
+// Octave o of the field is weight_o * wave(o, 0, x) * wave(o, 1, y) * wave(o, 2, z):
+// separable, so a whole volume needs only per-axis tables.
+double fieldWave(int octave, int axis, double u) {
+  constexpr double twoPi = 2.0 * std::numbers::pi;
+  const double frequency = 1.5 * std::pow(2.0, octave);
+  const double phase = (0.7 * octave + 0.3) * (1.0 + 0.3 * axis + 0.1 * axis * axis);
+  return std::sin(twoPi * frequency * u + phase);
+}
+
+double fieldWeight(int octave) { return std::pow(0.5, octave); }
+
+double fieldNorm() {
+  double norm = 0.0;
+  for (int o = 0; o < kOctaves; ++o) norm += fieldWeight(o);
+  return norm;
+}
+
+}  // namespace
+
+double syntheticField(double x, double y, double z) {
+  double sum = 0.0;
+  for (int o = 0; o < kOctaves; ++o) sum += fieldWeight(o) * fieldWave(o, 0, x) * fieldWave(o, 1, y) * fieldWave(o, 2, z);
+  return 0.5 + 0.5 * sum / fieldNorm();
+}
+
+Volume makeSyntheticVolume(const std::string& name, const Index3& dims, VoxelType type) {
+  const bool centred = name == "marschner-lobb";  // it lives on [-1, 1]^3
+  if (!centred && name != "field") {
+    fail("synthetic:" + name, "unknown synthetic volume '" + name + "' (known: marschner-lobb, field)");
+  }
+  Geometry geometry;
+  geometry.dims = dims;
+  Volume volume(geometry, type);
+  const double scale = dispatchVoxelType(type, [](auto tag) {
+    using T = typename decltype(tag)::type;
+    return isFloatVoxel<T> ? 1.0 : static_cast<double>(std::numeric_limits<T>::max());
+  });
+  auto coordinate = [&](std::int64_t i, int axis) {
+    const double u = dims[axis] > 1 ? static_cast<double>(i) / static_cast<double>(dims[axis] - 1) : 0.5;
+    return centred ? 2.0 * u - 1.0 : u;
+  };
+  // Per-axis tables keep generation linear in the voxel count with few transcendentals.
+  std::vector<double> waves[kOctaves][3];
+  for (int a = 0; a < 3; ++a)
+    for (int o = 0; o < kOctaves; ++o)
+      for (std::int64_t i = 0; i < dims[a]; ++i) waves[o][a].push_back(fieldWave(o, a, coordinate(i, a)));
+  std::vector<double> sinZ, rhoXY;
+  for (std::int64_t z = 0; z < dims.z; ++z) sinZ.push_back(std::sin(std::numbers::pi * coordinate(z, 2) / 2.0));
+  if (centred)
+    for (std::int64_t y = 0; y < dims.y; ++y)
+      for (std::int64_t x = 0; x < dims.x; ++x)
+        rhoXY.push_back(marschnerLobb(coordinate(x, 0), coordinate(y, 1), 0.0));
+  auto sample = [&](std::int64_t x, std::int64_t y, std::int64_t z) {
+    if (centred) {
+      // marschnerLobb(x, y, z) = marschnerLobb(x, y, 0) - sin(pi z / 2) / (2 (1 + alpha)).
+      return rhoXY[static_cast<std::size_t>(x + dims.x * y)] - sinZ[static_cast<std::size_t>(z)] / 2.5;
+    }
+    double sum = 0.0;
+    for (int o = 0; o < kOctaves; ++o)
+      sum += fieldWeight(o) * waves[o][0][static_cast<std::size_t>(x)] * waves[o][1][static_cast<std::size_t>(y)] *
+             waves[o][2][static_cast<std::size_t>(z)];
+    return 0.5 + 0.5 * sum / fieldNorm();
+  };
+  dispatchVoxelType(type, [&](auto tag) {
+    using T = typename decltype(tag)::type;
+    T* out = volume.mutableVoxels<T>();
+    for (std::int64_t z = 0; z < dims.z; ++z)
+      for (std::int64_t y = 0; y < dims.y; ++y)
+        for (std::int64_t x = 0; x < dims.x; ++x) {
+          const double v = sample(x, y, z) * scale;
+          out[volume.linearIndex(x, y, z)] = static_cast<T>(isFloatVoxel<T> ? v : std::round(v));
+        }
+  });
+  return volume;
+}
+
+}  // namespace vl3

@@ -1,0 +1,111 @@
+// Dense volume storage, checked sizes (64-bit throughout), value range and histogram.
+// Non-finite voxels are excluded from ranges: they render as transparent.
+#include "vl3/volume.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "vl3/error.hpp"
+
+namespace vl3 {
+
+double Geometry::minSpacing() const { return std::min({spacing.x, spacing.y, spacing.z}); }
+
+std::int64_t checkedVoxelCount(const Index3& dims, std::string_view where) {
+  const std::string place(where);
+  for (int a = 0; a < 3; ++a)
+    if (dims[a] <= 0)
+      fail(place, "dimension " + std::string(1, "xyz"[a]) + " is " + std::to_string(dims[a]) +
+                      "; every dimension must be at least 1");
+  std::int64_t count = 1;
+  for (int a = 0; a < 3; ++a) {
+    if (__builtin_mul_overflow(count, dims[a], &count))
+      fail(place, "dimensions " + std::to_string(dims.x) + " x " + std::to_string(dims.y) + " x " +
+                      std::to_string(dims.z) + " overflow a 64-bit voxel count");
+  }
+  return count;
+}
+
+std::int64_t checkedByteCount(const Index3& dims, VoxelType type, std::string_view where) {
+  std::int64_t bytes = 0;
+  if (__builtin_mul_overflow(checkedVoxelCount(dims, where), static_cast<std::int64_t>(voxelSize(type)), &bytes))
+    fail(std::string(where), "volume size in bytes overflows 64 bits");
+  return bytes;
+}
+
+Volume::Volume(const Geometry& geometry, VoxelType type) : geometry_(geometry), type_(type) {
+  const auto bytes = checkedByteCount(geometry.dims, type, "volume");
+  bytes_ = std::make_shared<std::vector<std::byte>>(static_cast<std::size_t>(bytes));
+}
+
+Volume::Volume(const Geometry& geometry, VoxelType type, std::shared_ptr<std::vector<std::byte>> bytes)
+    : geometry_(geometry), type_(type), bytes_(std::move(bytes)) {
+  const auto expected = checkedByteCount(geometry.dims, type, "volume");
+  if (!bytes_ || static_cast<std::int64_t>(bytes_->size()) != expected)
+    fail("volume", "storage holds " + std::to_string(bytes_ ? bytes_->size() : 0) + " bytes, expected " +
+                       std::to_string(expected));
+}
+
+double Volume::value(std::int64_t x, std::int64_t y, std::int64_t z) const {
+  const auto index = linearIndex(x, y, z);
+  return dispatchVoxelType(type_, [&](auto tag) {
+    using T = typename decltype(tag)::type;
+    return static_cast<double>(voxels<T>()[index]);
+  });
+}
+
+void Volume::setValue(std::int64_t x, std::int64_t y, std::int64_t z, double v) {
+  const auto index = linearIndex(x, y, z);
+  dispatchVoxelType(type_, [&](auto tag) {
+    using T = typename decltype(tag)::type;
+    mutableVoxels<T>()[index] = static_cast<T>(v);
+  });
+}
+
+ValueRange computeRange(const Volume& volume) {
+  return dispatchVoxelType(volume.type(), [&](auto tag) {
+    using T = typename decltype(tag)::type;
+    const T* data = volume.voxels<T>();
+    const std::int64_t n = volume.voxelCount();
+    ValueRange range;
+    double lo = std::numeric_limits<double>::infinity();
+    double hi = -lo;
+    for (std::int64_t i = 0; i < n; ++i) {
+      const auto v = static_cast<double>(data[i]);
+      if constexpr (isFloatVoxel<T>) {
+        if (!std::isfinite(v)) {
+          ++range.nonFiniteCount;
+          continue;
+        }
+      }
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+    range.finiteCount = n - range.nonFiniteCount;
+    if (range.finiteCount > 0) {
+      range.min = lo;
+      range.max = hi;
+    }
+    return range;
+  });
+}
+
+Histogram computeHistogram(const Volume& volume, const ValueRange& range, int bins) {
+  Histogram histogram{range.min, range.max, std::vector<std::int64_t>(static_cast<std::size_t>(bins), 0)};
+  const double width = range.max - range.min;
+  dispatchVoxelType(volume.type(), [&](auto tag) {
+    using T = typename decltype(tag)::type;
+    const T* data = volume.voxels<T>();
+    for (std::int64_t i = 0; i < volume.voxelCount(); ++i) {
+      const auto v = static_cast<double>(data[i]);
+      if (!std::isfinite(v)) continue;
+      int bin = width > 0 ? static_cast<int>((v - range.min) / width * bins) : 0;
+      bin = std::clamp(bin, 0, bins - 1);
+      ++histogram.counts[static_cast<std::size_t>(bin)];
+    }
+  });
+  return histogram;
+}
+
+}  // namespace vl3
