@@ -6,8 +6,11 @@ set_property(GLOBAL PROPERTY VL3_COMPONENT_LIBS "")
 set_property(GLOBAL PROPERTY VL3_SUMMARY "")
 
 function(vl3_target_warnings target)
-  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
-                                           -Wno-sign-conversion)
+  cmake_parse_arguments(W "RELAXED" "" "" ${ARGN})
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow)
+  if(NOT W_RELAXED)  # tests skip -Wconversion: index-to-double arithmetic is their daily bread
+    target_compile_options(${target} PRIVATE -Wconversion -Wno-sign-conversion)
+  endif()
   if(VL3_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()

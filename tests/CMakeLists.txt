@@ -1,1 +1,34 @@
-# placeholder
+# GoogleTest suites: each TEST is its own CTest entry (gtest_discover_tests), labelled
+# unit, analytic, conformance, loader, cli, slow and backend:<name>.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+set(VL3_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "The shared real-data folder")
+set(VL3_TEST_DATA "${CMAKE_CURRENT_SOURCE_DIR}/data")
+
+add_library(vl3_test_support STATIC support/test_support.cpp)
+target_include_directories(vl3_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(vl3_test_support PUBLIC vl3_all GTest::gtest)
+target_compile_definitions(vl3_test_support PUBLIC VL3_SHARED_DATA="${VL3_SHARED_DATA}"
+                           VL3_TEST_DATA="${VL3_TEST_DATA}" VL3_BINARY="$<TARGET_FILE:vl3>")
+vl3_target_warnings(vl3_test_support RELAXED)
+
+# vl3_add_test_suite(name LABELS l1 l2 SOURCES a.cpp b.cpp)
+function(vl3_add_test_suite name)
+  cmake_parse_arguments(T "" "" "LABELS;SOURCES" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE vl3_test_support GTest::gtest_main)
+  vl3_target_warnings(${name} RELAXED)
+  gtest_discover_tests(${name} PROPERTIES LABELS "${T_LABELS}" DISCOVERY_TIMEOUT 60)
+endfunction()
+
+vl3_add_test_suite(vl3_unit_tests LABELS unit SOURCES
+  unit/decomposition_test.cpp unit/sampling_test.cpp unit/transfer_function_test.cpp unit/image_test.cpp
+  unit/registry_test.cpp unit/scene_test.cpp unit/volume_test.cpp)
+vl3_add_test_suite(vl3_analytic_tests LABELS "analytic;backend:reference" SOURCES analytic/analytic_test.cpp)
+vl3_add_test_suite(vl3_conformance_tests LABELS "conformance;backend:tbb;backend:reference" SOURCES
+  conformance/conformance_test.cpp conformance/decomposition_invariance_test.cpp conformance/nonfinite_test.cpp)
+vl3_add_test_suite(vl3_loader_tests LABELS loader SOURCES loaders/real_files_test.cpp loaders/bad_input_test.cpp)
+vl3_add_test_suite(vl3_cli_tests LABELS cli SOURCES cli/cli_test.cpp)
+add_dependencies(vl3_cli_tests vl3)
+vl3_add_test_suite(vl3_slow_tests LABELS "slow;backend:tbb;backend:reference" SOURCES unit/large_volume_test.cpp)

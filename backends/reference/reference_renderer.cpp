@@ -1,13 +1,14 @@
-// Reference renderer: the simplest correct ray caster, in double precision.
-// Every sample is evaluated exactly; nothing is skipped or approximated.
+// Reference renderer: every sample is evaluated exactly in double precision;
+// nothing is skipped or approximated.
+#include "reference_renderer.hpp"
+
+#include <algorithm>
 #include <cmath>
 
-#include "vl3/registry.hpp"
 #include "vl3/sampling.hpp"
 
 namespace vl3 {
 namespace {
-
 template <class T>
 double trilinear(const Volume& data, const Index3& dataLo, const glm::dvec3& p) {
   const Index3& n = data.dims();
@@ -33,55 +34,58 @@ double trilinear(const Volume& data, const Index3& dataLo, const glm::dvec3& p) 
   return lerp(lerp(c00, c10, f[1]), lerp(c01, c11, f[1]), f[2]);
 }
 
-class ReferenceRenderer final : public Renderer {
- public:
-  std::string name() const override { return "reference"; }
-  Capabilities capabilities() const override { return {false, false, "float64"}; }
-
-  void setVolume(const Block& block, StageTimer& timer) override {
-    auto scope = timer.measure(stage::upload);
-    block_ = block;
-  }
-
-  void render(const Camera& camera, const RenderParams& params, Image& image, StageTimer& timer) override {
-    auto scope = timer.measure(stage::render);
-    dispatchVoxelType(block_.data.type(), [&](auto tag) {
-      renderTyped<typename decltype(tag)::type>(camera, params, image, timer);
-    });
-  }
-
- private:
-  template <class T>
-  void renderTyped(const Camera& camera, const RenderParams& params, Image& image, StageTimer& timer) const {
-    const TransferFunction& tf = *params.transferFunction;
-    const double dt = worldStep(block_.global, params.stepVoxels);
-    const double unit = tf.unitDistanceOr(block_.global.minSpacing());
-    const OwnedBox box = block_.extent.ownedBox();
-    const RayGenerator rays(camera, image.width(), image.height());
-    double samples = 0;
-    for (int y = 0; y < image.height(); ++y)
-      for (int x = 0; x < image.width(); ++x) {
-        const LatticeRay ray = toLattice(rays.ray(x, y), block_.global, dt, camera.nearDistance);
-        const SampleSpan span = ownedSpan(ray, box);
-        glm::dvec4 sum(0.0);
-        for (std::int64_t k = span.first; k <= span.last; ++k) {
-          const double v = trilinear<T>(block_.data, block_.extent.dataLo, samplePosition(ray, k));
-          if (!std::isfinite(v)) continue;  // documented policy: non-finite data is transparent
-          const double alpha = tf.sampleAlpha(v, dt, unit);
-          const glm::dvec3 rgb = tf.color(v) * alpha;
-          sum += (1.0 - sum.a) * glm::dvec4(rgb, alpha);
-        }
-        samples += static_cast<double>(span.count());
-        image.at(x, y) = Rgba(sum);
-      }
-    timer.count("samples", samples);
-    timer.count("rays", static_cast<double>(image.pixelCount()));
-  }
-
-  Block block_;
-};
-
 }  // namespace
+
+void ReferenceRenderer::setVolume(const Block& block, StageTimer& timer) {
+  auto scope = timer.measure(stage::upload);
+  block_ = block;
+}
+
+void ReferenceRenderer::render(const Camera& camera, const RenderParams& params, Image& image, StageTimer& timer) {
+  std::vector<glm::dvec4> pixels;
+  {
+    auto scope = timer.measure(stage::render);
+    pixels = renderDouble(camera, params, image.width(), image.height(), timer);
+  }
+  auto scope = timer.measure(stage::readback);
+  std::transform(pixels.begin(), pixels.end(), image.pixels().begin(), [](const glm::dvec4& p) { return Rgba(p); });
+}
+
+std::vector<glm::dvec4> ReferenceRenderer::renderDouble(const Camera& camera, const RenderParams& params, int width,
+                                                        int height, StageTimer& timer) const {
+  return dispatchVoxelType(block_.data.type(), [&](auto tag) {
+    return renderTyped<typename decltype(tag)::type>(camera, params, width, height, timer);
+  });
+}
+
+template <class T>
+std::vector<glm::dvec4> ReferenceRenderer::renderTyped(const Camera& camera, const RenderParams& params, int width,
+                                                       int height, StageTimer& timer) const {
+  const TransferFunction& tf = *params.transferFunction;
+  const double dt = worldStep(block_.global, params.stepVoxels);
+  const double unit = tf.unitDistanceOr(block_.global.minSpacing());
+  const OwnedBox box = block_.extent.ownedBox();
+  const RayGenerator rays(camera, width, height);
+  std::vector<glm::dvec4> pixels(static_cast<std::size_t>(width) * static_cast<std::size_t>(height));
+  double samples = 0;
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      const LatticeRay ray = toLattice(rays.ray(x, y), block_.global, dt, camera.nearDistance);
+      const SampleSpan span = ownedSpan(ray, box);
+      glm::dvec4 sum(0.0);
+      for (std::int64_t k = span.first; k <= span.last; ++k) {
+        const double v = trilinear<T>(block_.data, block_.extent.dataLo, samplePosition(ray, k));
+        if (!std::isfinite(v)) continue;  // documented policy: non-finite data is transparent
+        const double alpha = tf.sampleAlpha(v, dt, unit);
+        sum += (1.0 - sum.a) * glm::dvec4(tf.color(v) * alpha, alpha);
+      }
+      samples += static_cast<double>(span.count());
+      pixels[static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)] = sum;
+    }
+  timer.count("samples", samples);
+  timer.count("rays", static_cast<double>(pixels.size()));
+  return pixels;
+}
 
 void registerReferenceBackend(BackendRegistry& registry) {
   BackendRegistry::Entry entry;

@@ -117,7 +117,9 @@ class TbbRenderer final : public Renderer {
   }
 
   // Marches the owned samples cell by cell: empty cells are jumped over, the samples
-  // of the others are composited front to back until the alpha threshold.
+  // of the others are composited front to back until the alpha threshold. Colour is
+  // accumulated as C += T c, T *= 1 - a (the premultiplied "over"), which keeps the
+  // loop-carried dependency to one multiply per sample.
   template <class T>
   Rgba castRay(const Sampler<T>& sampler, const LatticeRay& ray, const OwnedBox& box, const SampleTable& table,
                float threshold, Counters& counters) const {
@@ -131,8 +133,14 @@ class TbbRenderer final : public Renderer {
     const float cellScale = 1.0f / static_cast<float>(kCellSize);
     glm::vec3 inverse;
     for (int a = 0; a < 3; ++a) inverse[a] = delta[a] != 0.0f ? 1.0f / delta[a] : 0.0f;
+    const glm::vec4* entries = table.entries.data();
+    const float tableLo = table.lo, tableScale = table.scale;
+    const auto tableLast = static_cast<float>(table.entries.size() - 2);  // last entry is padding
+    const float minTransmittance = 1.0f - threshold;
 
-    Rgba sum(0.0f);
+    float transmittance = 1.0f;
+    glm::vec4 colour(0.0f);  // premultiplied; its alpha channel is not used
+    std::int64_t taken = 0;
     const std::int64_t count = span.count();
     std::int64_t j = 0;
     while (j < count) {
@@ -153,21 +161,28 @@ class TbbRenderer final : public Renderer {
         j = cellEnd + 1;
         continue;
       }
-      for (; j <= cellEnd; ++j) {
-        const glm::vec3 q = start + static_cast<float>(j) * delta;
-        const float v = sampler(q.x, q.y, q.z);
+      taken += cellEnd - j + 1;
+      for (float jf = static_cast<float>(j); j <= cellEnd; ++j, jf += 1.0f) {
+        const float v = sampler(start.x + jf * delta.x, start.y + jf * delta.y, start.z + jf * delta.z);
         if constexpr (isFloatVoxel<T>) {
           if (!std::isfinite(v)) continue;  // documented policy: non-finite data is transparent
         }
-        sum += (1.0f - sum.a) * table.lookup(v);
-        counters.samples += 1;
-        if (sum.a >= threshold) {
+        const float x = std::min(std::max((v - tableLo) * tableScale, 0.0f), tableLast);
+        const int i = static_cast<int>(x);
+        const float f = x - static_cast<float>(i);
+        const glm::vec4 a = entries[i], b = entries[i + 1];
+        const glm::vec4 c = a + f * (b - a);
+        colour += transmittance * c;
+        transmittance *= 1.0f - c.a;
+        if (transmittance <= minTransmittance) {
           counters.terminated += 1;
-          return sum;
+          counters.samples += static_cast<double>(taken - (cellEnd - j));
+          return {colour.r, colour.g, colour.b, 1.0f - transmittance};
         }
       }
     }
-    return sum;
+    counters.samples += static_cast<double>(taken);
+    return {colour.r, colour.g, colour.b, 1.0f - transmittance};
   }
 
   Block block_;

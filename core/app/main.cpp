@@ -85,8 +85,15 @@ int main(int argc, char** argv) {
 
   try {
     app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
+  } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::Success& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "vl3: error: " << e.what() << "\n(run 'vl3 --help' or 'vl3 render --help' for the flags)\n";
+    return 2;
   }
 
   try {
@@ -97,7 +104,8 @@ int main(int argc, char** argv) {
       return vl3::app::info(infoPath, options, bins, std::cout);
     }
     if (*render) {
-      vl3::Scene scene = sceneFile.empty() ? vl3::Scene{} : vl3::readSceneFile(sceneFile);
+      vl3::Scene scene;
+      if (!sceneFile.empty()) scene = vl3::readSceneFile(sceneFile);
       if (!input.empty()) scene.input = input;
       renderLoader.apply(scene.load);
       if (!backend.empty()) scene.backend = backend;

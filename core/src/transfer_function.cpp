@@ -146,7 +146,7 @@ nlohmann::json TransferFunction::toJson() const {
 }
 
 bool SampleTable::anyVisible(double vmin, double vmax) const {
-  const double last = static_cast<double>(entries.size() - 1);
+  const double last = static_cast<double>(entries.size() - 2);
   auto position = [&](double v) { return std::clamp((v - lo) * static_cast<double>(scale), 0.0, last); };
   // lookup() reads entries floor(x) and floor(x) + 1; widen by one for float rounding.
   const auto first = static_cast<std::size_t>(std::max(0.0, std::floor(position(vmin)) - 1.0));
@@ -171,6 +171,7 @@ SampleTable buildSampleTable(const TransferFunction& tf, double dt, double unitD
     table.nonZeroPrefix[static_cast<std::size_t>(i) + 1] =
         table.nonZeroPrefix[static_cast<std::size_t>(i)] + (alpha > 0.0 ? 1 : 0);
   }
+  table.entries.push_back(table.entries.back());  // padding: entry i + 1 always exists
   return table;
 }
 

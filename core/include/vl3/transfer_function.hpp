@@ -54,7 +54,8 @@ class TransferFunction {
 };
 
 // Per-sample colour and alpha tabulated for one step size, for float backends.
-// Premultiplied RGBA at `size` evenly spaced values, linearly interpolated.
+// Premultiplied RGBA at `size` evenly spaced values, linearly interpolated; one
+// padding entry (a copy of the last) follows, so entry i + 1 always exists.
 struct SampleTable {
   float lo = 0.0f;
   float scale = 0.0f;  // entries per data unit
@@ -63,12 +64,11 @@ struct SampleTable {
 
   glm::vec4 lookup(float value) const {
     float x = (value - lo) * scale;
-    const float last = static_cast<float>(entries.size() - 1);
+    const float last = static_cast<float>(entries.size() - 2);
     x = x < 0.0f ? 0.0f : (x > last ? last : x);
     const auto i = static_cast<std::size_t>(x);
-    const std::size_t j = i + 1 < entries.size() ? i + 1 : i;
     const float f = x - static_cast<float>(i);
-    return entries[i] + f * (entries[j] - entries[i]);
+    return entries[i] + f * (entries[i + 1] - entries[i]);
   }
   // True when lookup() can return a non-zero alpha for some value in [vmin, vmax].
   bool anyVisible(double vmin, double vmax) const;

@@ -1,0 +1,30 @@
+// Reference renderer: the simplest correct ray caster, in double precision. Its
+// double-precision image is public so analytic tests can check it to 1e-9.
+#pragma once
+#include <vector>
+
+#include "vl3/registry.hpp"
+
+namespace vl3 {
+
+class ReferenceRenderer final : public Renderer {
+ public:
+  std::string name() const override { return "reference"; }
+  Capabilities capabilities() const override { return {false, false, "float64"}; }
+  void setVolume(const Block& block, StageTimer& timer) override;
+  void render(const Camera& camera, const RenderParams& params, Image& image, StageTimer& timer) override;
+  // The same render before rounding to float: premultiplied RGBA per pixel, row-major.
+  std::vector<glm::dvec4> renderDouble(const Camera& camera, const RenderParams& params, int width, int height,
+                                       StageTimer& timer) const;
+
+ private:
+  template <class T>
+  std::vector<glm::dvec4> renderTyped(const Camera& camera, const RenderParams& params, int width, int height,
+                                      StageTimer& timer) const;
+
+  Block block_;
+};
+
+void registerReferenceBackend(BackendRegistry& registry);
+
+}  // namespace vl3

@@ -1,0 +1,142 @@
+// The vl3 command as a user runs it: outputs, timings, progress, and bad input
+// that must give a clear message, a non-zero exit and no output file.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "test_support.hpp"
+
+namespace vl3 {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CommandResult {
+  int exitCode = -1;
+  std::string out, err;
+};
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+CommandResult vl3(const std::string& args) {
+  const std::string outFile = test::temporaryPath("stdout.txt"), errFile = test::temporaryPath("stderr.txt");
+  const std::string command = std::string(VL3_BINARY) + " " + args + " >" + outFile + " 2>" + errFile + " </dev/null";
+  const int status = std::system(command.c_str());
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status), slurp(outFile), slurp(errFile)};
+}
+
+// A fresh output path that does not exist yet.
+std::string output(const std::string& name) {
+  const std::string path = test::temporaryPath(name);
+  fs::remove(path);
+  return path;
+}
+
+void expectCleanFailure(const std::string& args, const std::string& outPath, const std::vector<std::string>& words) {
+  const CommandResult run = vl3(args + " --out " + outPath);
+  EXPECT_NE(run.exitCode, 0) << args;
+  EXPECT_LT(run.exitCode, 128) << "crashed: " << args;
+  EXPECT_NE(run.err.find("vl3: error"), std::string::npos) << run.err;
+  for (const auto& word : words) EXPECT_NE(run.err.find(word), std::string::npos) << "'" << word << "' in: " << run.err;
+  EXPECT_FALSE(fs::exists(outPath)) << "no output may be written on failure: " << args;
+}
+
+TEST(Cli, RendersAPngAndTimings) {
+  const std::string png = output("ml.png"), timings = output("ml.timings.json");
+  const CommandResult run = vl3("render --input synthetic:marschner-lobb:32 --size 80x60 --backend tbb --out " + png +
+                      " --timings " + timings);
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  int w = 0, h = 0;
+  readPngRgba8(png, w, h);
+  EXPECT_EQ(w, 80);
+  EXPECT_EQ(h, 60);
+  const auto record = nlohmann::json::parse(slurp(timings));
+  EXPECT_EQ(record["frame"], 0);
+  EXPECT_EQ(record["backend"], "tbb");
+  for (const auto name : kStageNames) EXPECT_TRUE(record["stages"].contains(std::string(name))) << name;
+  EXPECT_GT(record["stages"]["render"].get<double>(), 0.0);
+  EXPECT_GT(record["counters"]["samples"].get<double>(), 0.0);
+  EXPECT_NE(run.out.find("render"), std::string::npos) << "the stage table is printed";
+}
+
+TEST(Cli, OrbitWritesNumberedFramesWithProgress) {
+  const std::string png = output("orbit.png"), timings = output("orbit.timings.json");
+  const CommandResult run = vl3("render --input synthetic:field:24 --size 32x32 --frames 3 --out " + png + " --timings " + timings);
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  for (int i = 0; i < 3; ++i) EXPECT_TRUE(fs::exists(frameOutputPath(png, i, 3))) << i;
+  EXPECT_NE(run.err.find("frame 3/3"), std::string::npos) << run.err;
+  std::istringstream lines(slurp(timings));
+  int count = 0;
+  for (std::string line; std::getline(lines, line); ++count) EXPECT_EQ(nlohmann::json::parse(line)["frame"], count);
+  EXPECT_EQ(count, 3);
+}
+
+TEST(Cli, SceneFileWithFlagOverride) {
+  const std::string scene = test::temporaryPath("scene.json"), png = output("scene.png");
+  std::ofstream(scene) << R"({"input": "synthetic:marschner-lobb:20", "size": "40x30", "backend": "reference",
+                             "camera": {"azimuth": 10, "elevation": 5}})";
+  const CommandResult run = vl3("render " + scene + " --size 20x10 --out " + png);
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  int w = 0, h = 0;
+  readPngRgba8(png, w, h);
+  EXPECT_EQ(w, 20);
+  EXPECT_EQ(h, 10);
+}
+
+TEST(Cli, ListBackendsAndInfo) {
+  const CommandResult list = vl3("--list-backends");
+  EXPECT_EQ(list.exitCode, 0);
+  EXPECT_NE(list.out.find("reference"), std::string::npos);
+  EXPECT_NE(list.out.find("tbb"), std::string::npos);
+  const CommandResult info = vl3("info " + test::sharedData("raw/headsq/quarter.nhdr"));
+  ASSERT_EQ(info.exitCode, 0) << info.err;
+  EXPECT_NE(info.out.find("64 x 64 x 93"), std::string::npos) << info.out;
+  EXPECT_NE(info.out.find("int16"), std::string::npos);
+  EXPECT_NE(info.out.find("3.2 3.2 1.5"), std::string::npos);
+  EXPECT_NE(info.out.find("0 .. 3926"), std::string::npos);
+  EXPECT_NE(info.out.find("histogram"), std::string::npos);
+  const CommandResult raw = vl3("info " + test::sharedData("raw/nucleon/nucleon.raw") + " --dims 41,41,41 --type uint8");
+  EXPECT_NE(raw.out.find("0 .. 249"), std::string::npos) << raw.err;
+}
+
+TEST(Cli, BadInputFailsCleanly) {
+  const std::string png = output("never.png");
+  const std::string data = VL3_TEST_DATA;
+  expectCleanFailure("render --input " + data + "/missing.raw --dims 4,4,4 --type uint8", png, {"missing.raw", "not found"});
+  expectCleanFailure("render --input " + data + "/bad/truncated.raw --dims 4,4,4 --type uint8", png,
+                     {"truncated.raw", "too short"});
+  expectCleanFailure("render --input " + data + "/bad/too_long.raw --dims 4,4,4 --type uint8", png, {"too long"});
+  expectCleanFailure("render --input " + data + "/bad/truncated.raw --dims 4,4,4 --type uint9", png, {"--type", "uint9"});
+  expectCleanFailure("render --input " + data + "/bad/truncated.raw --dims 4,0,4 --type uint8", png, {"--dims", "dimension y is 0"});
+  expectCleanFailure("render --input " + data + "/bad/truncated.raw --dims 4294967296,4294967296,4 --type uint8", png,
+                     {"--dims", "overflow"});
+  expectCleanFailure("render --input " + data + "/bad/missing_datafile.nhdr", png, {"missing.raw"});
+  expectCleanFailure("render --input synthetic:field:8 --tf " + data + "/bad/unsorted_tf.json", png, {"not sorted"});
+  expectCleanFailure("render --input synthetic:field:8 --tf " + data + "/bad/range_tf.json", png, {"outside [0, 1]"});
+  expectCleanFailure("render --input synthetic:field:8 --size 0x100", png, {"--size", "out of range"});
+  expectCleanFailure("render --input synthetic:field:8 --size 40000x100", png, {"--size", "32768"});
+  expectCleanFailure("render --input synthetic:field:8 --backend cuda", png, {"unknown backend 'cuda'"});
+  expectCleanFailure("render --input synthetic:field:8 --step 0", png, {"--step"});
+}
+
+TEST(Cli, UnknownFlagsAndSceneKeysAreNamed) {
+  const std::string png = output("never2.png");
+  expectCleanFailure("render --input synthetic:field:8 --azimut 3", png, {});
+  const CommandResult run = vl3("render --input synthetic:field:8 --azimut 3");
+  EXPECT_NE(run.err.find("--azimut"), std::string::npos) << run.err;
+  const std::string scene = test::temporaryPath("bad_scene.json");
+  std::ofstream(scene) << R"({"input": "synthetic:field:8", "camera": {"elevaton": 3}})";
+  expectCleanFailure("render " + scene, png, {"camera.elevaton"});
+}
+
+}  // namespace
+}  // namespace vl3

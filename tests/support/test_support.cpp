@@ -1,0 +1,98 @@
+// Implementation of the shared test helpers; rendering goes through the same
+// BlockRenderer that `vl3 render` uses, so tests exercise the real pipeline.
+#include "test_support.hpp"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <limits>
+
+namespace vl3::test {
+
+std::string sharedData(const std::string& relative) {
+  const std::string path = std::string(VL3_SHARED_DATA) + "/" + relative;
+  if (!std::filesystem::exists(path))
+    ADD_FAILURE() << "shared data file missing: " << path << " (tests expect ../shared/data beside the project)";
+  return path;
+}
+
+std::string testData(const std::string& relative) { return std::string(VL3_TEST_DATA) + "/" + relative; }
+
+std::string temporaryPath(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / ("vl3-tests-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  return (dir / name).string();
+}
+
+Image renderVolume(const std::string& backend, const Volume& volume, const Camera& camera, const TransferFunction& tf,
+                   int width, int height, double step, int blocks, double earlyTermination) {
+  StageTimer timer;
+  BlockRenderer renderer(builtinRegistries(), backend, volume, blocks, timer);
+  const RenderParams params{&tf, step, earlyTermination};
+  return renderer.render(camera, params, width, height, timer);
+}
+
+Comparison compareImages(const Image& a, const Image& b) {
+  Comparison result;
+  const auto bytesA = toRgba8(a, glm::vec3(0.0f));
+  const auto bytesB = toRgba8(b, glm::vec3(0.0f));
+  double squared = 0.0;
+  std::size_t channels = 0;
+  for (std::size_t i = 0; i < bytesA.size(); ++i) {
+    if (i % 4 == 3) continue;
+    const double d = std::abs(double(bytesA[i]) - double(bytesB[i]));
+    result.maxAbs8 = std::max(result.maxAbs8, d);
+    squared += d * d;
+    ++channels;
+  }
+  const double mse = squared / static_cast<double>(channels);
+  result.psnr = mse == 0.0 ? std::numeric_limits<double>::infinity() : 10.0 * std::log10(255.0 * 255.0 / mse);
+  for (std::size_t i = 0; i < a.pixelCount(); ++i)
+    for (int c = 0; c < 4; ++c)
+      result.maxAbsFloat = std::max(result.maxAbsFloat, double(std::abs(a.pixels()[i][c] - b.pixels()[i][c])));
+  return result;
+}
+
+std::vector<NamedCamera> standardCameras(const Geometry& geometry) {
+  std::vector<NamedCamera> cameras;
+  cameras.push_back({"orbit", orbitCamera(geometry, 30.0, 20.0, 1.0)});
+  cameras.push_back({"orbit_back", orbitCamera(geometry, 200.0, -35.0, 1.0)});
+  const glm::dvec3 centre = 0.5 * (geometry.worldMin() + geometry.worldMax());
+  const glm::dvec3 extent = geometry.worldMax() - geometry.worldMin();
+  Camera axis = orbitCamera(geometry, 0.0, 0.0, 1.0, Projection::Orthographic);
+  axis.eye = centre - glm::dvec3(2.0 * glm::length(extent), 0.0, 0.0);
+  axis.target = centre;
+  axis.up = {0.0, 0.0, 1.0};
+  cameras.push_back({"ortho_along_x", axis});
+  Camera top = orbitCamera(geometry, 0.0, 0.0, 1.0);
+  top.eye = centre + glm::dvec3(0.0, 0.0, 3.0 * glm::length(extent));
+  top.target = centre;
+  top.up = {0.0, 1.0, 0.0};
+  cameras.push_back({"perspective_along_minus_z", top});
+  Camera inside = orbitCamera(geometry, 0.0, 0.0, 1.0);
+  inside.eye = centre + 0.2 * extent * glm::dvec3(1.0, -1.0, 0.5);
+  inside.target = geometry.worldMax();
+  inside.fovYDegrees = 70.0;
+  cameras.push_back({"inside", inside});
+  Camera grazing = orbitCamera(geometry, 0.0, 0.0, 1.0);
+  grazing.eye = glm::dvec3(centre.x, geometry.worldMin().y - 2.0 * extent.y, geometry.worldMax().z);
+  grazing.target = glm::dvec3(centre.x, centre.y, geometry.worldMax().z);
+  grazing.fovYDegrees = 40.0;
+  cameras.push_back({"grazing_top_face", grazing});
+  return cameras;
+}
+
+std::vector<std::pair<std::string, TransferFunction>> standardTransferFunctions(const ValueRange& range) {
+  const double lo = range.min, hi = range.max > range.min ? range.max : range.min + 1.0;
+  std::vector<std::pair<std::string, TransferFunction>> tfs;
+  tfs.emplace_back("ramp", TransferFunction::ramp(lo, hi));
+  const double cut = lo + 0.4 * (hi - lo);
+  tfs.emplace_back("opaque_step", TransferFunction({{lo, {1.0, 0.9, 0.6}}, {hi, {0.9, 0.3, 0.1}}},
+                                                   {{lo, 0.0}, {cut, 0.0}, {cut + 0.1 * (hi - lo), 0.9}, {hi, 0.95}},
+                                                   std::nullopt));
+  return tfs;
+}
+
+}  // namespace vl3::test

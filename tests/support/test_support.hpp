@@ -1,0 +1,39 @@
+// Shared helpers for vl3's tests: rendering through the registry, image
+// comparison metrics, standard cameras and the paths of the real data.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "vl3/pipeline.hpp"
+#include "vl3/registry.hpp"
+
+namespace vl3::test {
+
+std::string sharedData(const std::string& relative);  // fails the test if ../shared/data is missing
+std::string testData(const std::string& relative);
+std::string temporaryPath(const std::string& name);
+
+// Renders with `backend`, split into `blocks` blocks blended in visibility order.
+Image renderVolume(const std::string& backend, const Volume& volume, const Camera& camera,
+                   const TransferFunction& tf, int width, int height, double step = 1.0,
+                   int blocks = 1, double earlyTermination = 0.999);
+
+struct Comparison {
+  double maxAbs8 = 0.0;   // largest 8-bit channel difference (RGB over black)
+  double psnr = 0.0;      // dB, on the 8-bit RGB image; infinity when identical
+  double maxAbsFloat = 0.0;  // largest float channel difference (RGBA, premultiplied)
+};
+Comparison compareImages(const Image& a, const Image& b);
+
+// Named cameras for a volume: an orbit view, a view exactly along +X (orthographic),
+// one along -Z (perspective), a grazing view and one from inside the volume.
+struct NamedCamera {
+  std::string name;
+  Camera camera;
+};
+std::vector<NamedCamera> standardCameras(const Geometry& geometry);
+
+// The transfer functions conformance runs with: the default ramp and a near-opaque step.
+std::vector<std::pair<std::string, TransferFunction>> standardTransferFunctions(const ValueRange& range);
+
+}  // namespace vl3::test

@@ -1,0 +1,43 @@
+// Registry: every compiled backend and loader is listed, auto picks the best
+// available one, and unknown or uncompiled names give errors that say why.
+#include <gtest/gtest.h>
+
+#include "vl3/error.hpp"
+#include "vl3/registry.hpp"
+
+namespace vl3 {
+namespace {
+
+TEST(Registry, BuiltinBackendsAndLoaders) {
+  const auto& r = builtinRegistries();
+  ASSERT_NE(r.backends.find("reference"), nullptr);
+  ASSERT_NE(r.backends.find("tbb"), nullptr);
+  for (const char* name : {"raw", "nrrd", "metaimage", "synthetic"}) EXPECT_NE(r.loaders.find(name), nullptr) << name;
+  EXPECT_EQ(r.backends.resolve("auto", "backend").name, "tbb");
+  EXPECT_EQ(r.backends.create("reference", "backend")->name(), "reference");
+}
+
+TEST(Registry, UnknownNameListsTheKnownOnes) {
+  try {
+    builtinRegistries().backends.resolve("cuda", "backend");
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown backend 'cuda'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("reference"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Registry, NotCompiledEntryNamesItsCMakeOption) {
+  BackendRegistry registry;
+  registry.addNotCompiled("opencl", "VL3_BACKEND_OPENCL", "OpenCL headers not found");
+  try {
+    registry.resolve("opencl", "backend");
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("-DVL3_BACKEND_OPENCL=ON"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(registry.resolve("auto", "backend"), Error);
+}
+
+}  // namespace
+}  // namespace vl3

@@ -1,0 +1,78 @@
+// Scene files: every key is read, unknown keys are errors naming the key, and the
+// flag syntax (dims, sizes, vectors) is validated.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "vl3/error.hpp"
+#include "vl3/scene.hpp"
+
+namespace vl3 {
+namespace {
+
+using nlohmann::json;
+
+std::string errorOf(const std::string& text) {
+  try {
+    sceneFromJson(json::parse(text), "scene.json", "/data");
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Scene, ReadsEveryKey) {
+  const Scene scene = sceneFromJson(json::parse(R"({
+    "input": "head.raw", "loader": {"dims": [4, 5, 6], "type": "int16", "endian": "big", "spacing": [1, 2, 3]},
+    "camera": {"azimuth": 45, "elevation": 10, "projection": "orthographic", "fov": 40},
+    "size": "320x200", "step": 0.5, "early_termination": 0.95, "backend": "reference", "frames": 3, "blocks": 2,
+    "transfer_function": {"color": [[0, 1, 1, 1]], "opacity": [[0, 0.1]]}, "out": "o.png"})"),
+                                    "scene.json", "/data");
+  EXPECT_EQ(scene.input, "/data/head.raw");
+  EXPECT_EQ(*scene.load.dims, Index3(4, 5, 6));
+  EXPECT_EQ(*scene.load.type, VoxelType::Int16);
+  EXPECT_EQ(*scene.load.endian, Endian::Big);
+  EXPECT_EQ(scene.camera.projection, Projection::Orthographic);
+  EXPECT_EQ(scene.width, 320);
+  EXPECT_EQ(scene.height, 200);
+  EXPECT_EQ(scene.frames, 3);
+  EXPECT_EQ(scene.out, "/data/o.png");
+  EXPECT_TRUE(scene.transferFunction.has_value());
+}
+
+TEST(Scene, UnknownKeysAreNamed) {
+  EXPECT_NE(errorOf(R"({"inptu": "x"})").find("unknown key 'inptu'"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"camera": {"azimuht": 3}})").find("unknown key 'camera.azimuht'"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"loader": {"type": "uint7"}})").find("loader.type"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"step": "fast"})").find("'step'"), std::string::npos);
+}
+
+TEST(Scene, FlagSyntax) {
+  int w = 0, h = 0;
+  parseImageSize("1024x768", w, h, "--size");
+  EXPECT_EQ(w, 1024);
+  EXPECT_EQ(h, 768);
+  EXPECT_THROW(parseImageSize("0x10", w, h, "--size"), Error);
+  EXPECT_THROW(parseImageSize("40000x10", w, h, "--size"), Error);
+  EXPECT_THROW(parseImageSize("10by10", w, h, "--size"), Error);
+  EXPECT_EQ(parseDims("3,4,5", "--dims"), Index3(3, 4, 5));
+  EXPECT_THROW(parseDims("3,0,5", "--dims"), Error);
+  EXPECT_THROW(parseDims("3,-4,5", "--dims"), Error);
+  EXPECT_THROW(parseDims("4294967296,4294967296,4", "--dims"), Error);  // overflows 64 bits
+  EXPECT_THROW(parseVec3("1,2", "--spacing"), Error);
+  EXPECT_THROW(parseVec3("1,x,2", "--spacing"), Error);
+}
+
+TEST(Scene, OrbitFramesTurnAboutTheVolume) {
+  Geometry g;
+  g.dims = {11, 11, 11};
+  CameraSpec spec;
+  spec.elevation = 0.0;
+  const Camera a = frameCamera(spec, g, 1.0, 0, 4), b = frameCamera(spec, g, 1.0, 2, 4);
+  const glm::dvec3 centre(5.0);
+  EXPECT_NEAR(glm::length(a.eye - centre), glm::length(b.eye - centre), 1e-9);
+  EXPECT_NEAR(glm::dot(glm::normalize(a.eye - centre), glm::normalize(b.eye - centre)), -1.0, 1e-9);
+}
+
+}  // namespace
+}  // namespace vl3
