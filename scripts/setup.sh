@@ -1,0 +1,55 @@
+#!/usr/bin/env bash
+# vl3 setup: installs the Debian packages vl3 needs (only those missing), builds a
+# Release with CMake presets, then renders the demo (`demo`) or runs the tests (`test`).
+set -euo pipefail
+
+usage() {
+  echo "usage: scripts/setup.sh demo|test|build" >&2
+  echo "  demo   build, then render scenes/demo.json to out/demo.png (+ out/demo.timings.json)" >&2
+  echo "  test   build, then run the whole test suite with ctest" >&2
+  echo "  build  install what is missing and build only" >&2
+  exit 2
+}
+[ $# -eq 1 ] || usage
+action=$1
+case "$action" in demo|test|build) ;; *) usage ;; esac
+
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+cd "$root"
+
+# Open MPI refuses root and more ranks than cores unless told; later MPI tests rely on these.
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+
+packages=(cmake g++ make pkg-config libtbb-dev libglm-dev libpng-dev zlib1g-dev nlohmann-json3-dev
+          libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev)
+missing=()
+for package in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$package")
+  fi
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "vl3 setup: installing ${missing[*]}"
+  sudo=""
+  [ "$(id -u)" -eq 0 ] || sudo="sudo"
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+werror=OFF
+[ "${CI:-}" = "true" ] && werror=ON
+jobs=$(nproc 2>/dev/null || echo 2)
+cmake --preset release -DVL3_WERROR=$werror >/dev/null
+cmake --build --preset release -j "$jobs"
+
+case "$action" in
+  demo)
+    mkdir -p out
+    build/release/core/app/vl3 render scenes/demo.json --out out/demo.png --timings out/demo.timings.json
+    echo "vl3 setup: wrote out/demo.png and out/demo.timings.json"
+    ;;
+  test)
+    ctest --preset release -j "$jobs"
+    ;;
+  build) ;;
+esac
