@@ -6,8 +6,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <string>
+#include <type_traits>
 
 #include "macro_cells.hpp"
+#include "simd_march.hpp"
 #include "vl3/registry.hpp"
 #include "vl3/sampling.hpp"
 
@@ -18,6 +22,16 @@ using tbb_backend::kCellSize;
 using tbb_backend::MacroCells;
 
 constexpr int kTile = 16;
+
+// Voxel types the AVX2 path gathers (32-bit integers take the scalar path).
+template <class T>
+inline constexpr bool kSimdType = sizeof(T) <= 2 || std::is_same_v<T, float>;
+
+// VL3_TBB_ISA=scalar forces the portable path (tests use it to cover both).
+bool simdAllowed() {
+  const char* isa = std::getenv("VL3_TBB_ISA");
+  return !(isa && std::string(isa) == "scalar");
+}
 
 struct Counters {
   double samples = 0, cellsSkipped = 0, terminated = 0;
@@ -65,12 +79,14 @@ class Sampler {
 class TbbRenderer final : public Renderer {
  public:
   std::string name() const override { return "tbb"; }
-  Capabilities capabilities() const override { return {true, true, "float32"}; }
+  Capabilities capabilities() const override { return {true, true, useSimd_ ? "float32 (avx2)" : "float32"}; }
 
   void setVolume(const Block& block, StageTimer& timer) override {
     auto scope = timer.measure(stage::upload);
     block_ = block;
     cells_ = MacroCells(block_.data);
+    layout_ = tbb_backend::simdLayout(block_.data);
+    useSimd_ = layout_.usable && simdAllowed();
   }
 
   void render(const Camera& camera, const RenderParams& params, Image& image, StageTimer& timer) override {
@@ -125,7 +141,7 @@ class TbbRenderer final : public Renderer {
                float threshold, Counters& counters) const {
     const SampleSpan span = ownedSpan(ray, box);
     if (span.count() == 0) return Rgba(0.0f);
-    // Sample positions in block-local float coordinates: p(k) = start + (k - first) * delta.
+    // Sample positions in block-local float coordinates: p(j) = start + j * delta, j = k - first.
     const glm::dvec3 lo(block_.extent.dataLo);
     const glm::vec3 start(samplePosition(ray, span.first) - lo);
     const glm::vec3 delta(ray.direction * ray.dt);
@@ -137,15 +153,39 @@ class TbbRenderer final : public Renderer {
     const float tableLo = table.lo, tableScale = table.scale;
     const auto tableLast = static_cast<float>(table.entries.size() - 2);  // last entry is padding
     const float minTransmittance = 1.0f - threshold;
+    const tbb_backend::TableView tableView{&entries[0].x, tableLo, tableScale, tableLast};
 
     float transmittance = 1.0f;
     glm::vec4 colour(0.0f);  // premultiplied; its alpha channel is not used
     std::int64_t taken = 0;
+    // Composites the sample at table position x; true once the ray is opaque enough.
+    auto composite = [&](int i, float f) {
+      const glm::vec4 c = entries[i] + f * (entries[i + 1] - entries[i]);
+      colour += transmittance * c;
+      transmittance *= 1.0f - c.a;
+      ++taken;
+      return transmittance <= minTransmittance;
+    };
+    auto scalarSample = [&](std::int64_t j) {
+      const auto jf = static_cast<float>(j);
+      const float v = sampler(start.x + jf * delta.x, start.y + jf * delta.y, start.z + jf * delta.z);
+      if constexpr (isFloatVoxel<T>) {
+        if (!std::isfinite(v)) return false;  // documented policy: non-finite data is transparent
+      }
+      const float x = std::min(std::max((v - tableLo) * tableScale, 0.0f), tableLast);
+      const int i = static_cast<int>(x);
+      return composite(i, x - static_cast<float>(i));
+    };
+    auto finish = [&](bool terminated) {
+      counters.samples += static_cast<double>(taken);
+      counters.terminated += terminated ? 1 : 0;
+      return Rgba(colour.r, colour.g, colour.b, 1.0f - transmittance);
+    };
+
     const std::int64_t count = span.count();
-    std::int64_t j = 0;
-    while (j < count) {
+    // The macro-cell holding sample j, and the last sample index still inside it.
+    auto cellOf = [&](std::int64_t j, bool& empty) {
       const glm::vec3 p = start + static_cast<float>(j) * delta;
-      // Cell of the current sample and the last sample index still inside it.
       std::int64_t cellEnd = count - 1;
       std::int64_t cell[3];
       for (int a = 0; a < 3; ++a) {
@@ -155,38 +195,65 @@ class TbbRenderer final : public Renderer {
         const float exit = (face - start[a]) * inverse[a];
         cellEnd = std::min(cellEnd, static_cast<std::int64_t>(std::floor(exit)));
       }
-      cellEnd = std::max(cellEnd, j);
-      if (cells_.empty(cell[0], cell[1], cell[2])) {
+      empty = cells_.empty(cell[0], cell[1], cell[2]);
+      return std::max(cellEnd, j);
+    };
+    // With no empty cell there is nothing to skip: one run covers the whole span.
+    const bool anyEmpty = cells_.emptyCount() > 0;
+    std::int64_t j = 0;
+    while (j < count) {
+      bool empty = false;
+      std::int64_t cellEnd = anyEmpty ? cellOf(j, empty) : count - 1;
+      if (empty) {
         counters.cellsSkipped += 1;
         j = cellEnd + 1;
         continue;
       }
-      taken += cellEnd - j + 1;
-      for (float jf = static_cast<float>(j); j <= cellEnd; ++j, jf += 1.0f) {
-        const float v = sampler(start.x + jf * delta.x, start.y + jf * delta.y, start.z + jf * delta.z);
-        if constexpr (isFloatVoxel<T>) {
-          if (!std::isfinite(v)) continue;  // documented policy: non-finite data is transparent
-        }
-        const float x = std::min(std::max((v - tableLo) * tableScale, 0.0f), tableLast);
-        const int i = static_cast<int>(x);
-        const float f = x - static_cast<float>(i);
-        const glm::vec4 a = entries[i], b = entries[i + 1];
-        const glm::vec4 c = a + f * (b - a);
-        colour += transmittance * c;
-        transmittance *= 1.0f - c.a;
-        if (transmittance <= minTransmittance) {
-          counters.terminated += 1;
-          counters.samples += static_cast<double>(taken - (cellEnd - j));
-          return {colour.r, colour.g, colour.b, 1.0f - transmittance};
+      // Extend the run over the following non-empty cells, so sampling runs in long stretches.
+      while (cellEnd + 1 < count) {
+        bool nextEmpty = false;
+        const std::int64_t nextEnd = cellOf(cellEnd + 1, nextEmpty);
+        if (nextEmpty) break;
+        cellEnd = nextEnd;
+      }
+      if constexpr (kSimdType<T>) {
+        if (useSimd_) {
+          tbb_backend::RayState state;
+          std::copy(&colour.r, &colour.r + 4, state.colour);
+          state.transmittance = transmittance;
+          state.taken = taken;
+          const float startArray[3] = {start.x, start.y, start.z}, deltaArray[3] = {delta.x, delta.y, delta.z};
+          tbb_backend::RunEnd end = tbb_backend::RunEnd::Done;
+          while ((end = tbb_backend::marchRun(block_.data.voxels<T>(), layout_, startArray, deltaArray, j, cellEnd,
+                                              tableView, minTransmittance, state)) == tbb_backend::RunEnd::NeedsScalar) {
+            // Near the very end of the data a 32-bit gather would overrun: do that group in scalar code.
+            colour = glm::vec4(state.colour[0], state.colour[1], state.colour[2], state.colour[3]);
+            transmittance = state.transmittance;
+            taken = state.taken;
+            for (const std::int64_t groupEnd = std::min(cellEnd, j + 7); j <= groupEnd; ++j)
+              if (scalarSample(j)) return finish(true);
+            std::copy(&colour.r, &colour.r + 4, state.colour);
+            state.transmittance = transmittance;
+            state.taken = taken;
+          }
+          colour = glm::vec4(state.colour[0], state.colour[1], state.colour[2], state.colour[3]);
+          transmittance = state.transmittance;
+          taken = state.taken;
+          if (end == tbb_backend::RunEnd::Opaque) return finish(true);
+          j = cellEnd + 1;
+          continue;
         }
       }
+      for (; j <= cellEnd; ++j)
+        if (scalarSample(j)) return finish(true);
     }
-    counters.samples += static_cast<double>(taken);
-    return {colour.r, colour.g, colour.b, 1.0f - transmittance};
+    return finish(false);
   }
 
   Block block_;
   MacroCells cells_;
+  tbb_backend::SimdLayout layout_;
+  bool useSimd_ = false;
 };
 
 }  // namespace

@@ -75,6 +75,8 @@ Volume makeSyntheticVolume(const std::string& name, const Index3& dims, VoxelTyp
     for (std::int64_t y = 0; y < dims.y; ++y)
       for (std::int64_t x = 0; x < dims.x; ++x)
         rhoXY.push_back(marschnerLobb(coordinate(x, 0), coordinate(y, 1), 0.0));
+  double weights[kOctaves];
+  for (int o = 0; o < kOctaves; ++o) weights[o] = fieldWeight(o) / fieldNorm();
   auto sample = [&](std::int64_t x, std::int64_t y, std::int64_t z) {
     if (centred) {
       // marschnerLobb(x, y, z) = marschnerLobb(x, y, 0) - sin(pi z / 2) / (2 (1 + alpha)).
@@ -82,9 +84,9 @@ Volume makeSyntheticVolume(const std::string& name, const Index3& dims, VoxelTyp
     }
     double sum = 0.0;
     for (int o = 0; o < kOctaves; ++o)
-      sum += fieldWeight(o) * waves[o][0][static_cast<std::size_t>(x)] * waves[o][1][static_cast<std::size_t>(y)] *
+      sum += weights[o] * waves[o][0][static_cast<std::size_t>(x)] * waves[o][1][static_cast<std::size_t>(y)] *
              waves[o][2][static_cast<std::size_t>(z)];
-    return 0.5 + 0.5 * sum / fieldNorm();
+    return 0.5 + 0.5 * sum;
   };
   dispatchVoxelType(type, [&](auto tag) {
     using T = typename decltype(tag)::type;

@@ -1,0 +1,149 @@
+// AVX2+FMA group sampler. This file alone is compiled with -mavx2 -mfma and is
+// only called after a run-time CPU check, so the binary still runs on older CPUs.
+#include "simd_march.hpp"
+
+#include <algorithm>
+#include <type_traits>
+
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
+namespace vl3::tbb_backend {
+
+#if defined(__x86_64__)
+namespace {
+
+struct Corners {
+  __m256 c000, c100, c010, c110, c001, c101, c011, c111;
+};
+
+// Paired loads: for 8- and 16-bit voxels one 32-bit gather at voxel o holds voxels o and o + 1.
+template <class T>
+inline void gatherPair(const T* voxels, __m256i offset, __m256& lo, __m256& hi) {
+  const auto* base = reinterpret_cast<const int*>(voxels);
+  if constexpr (sizeof(T) == 4) {
+    const auto* f = reinterpret_cast<const float*>(voxels);
+    lo = _mm256_i32gather_ps(f, offset, 4);
+    hi = _mm256_i32gather_ps(f + 1, offset, 4);
+  } else {
+    constexpr int shift = sizeof(T) == 1 ? 0 : 1;
+    constexpr int bits = 8 * sizeof(T);
+    const __m256i words = _mm256_i32gather_epi32(base, _mm256_slli_epi32(offset, shift), 1);
+    const __m256i mask = _mm256_set1_epi32((1 << bits) - 1);
+    __m256i a = _mm256_and_si256(words, mask);
+    __m256i b = _mm256_and_si256(_mm256_srli_epi32(words, bits), mask);
+    if constexpr (std::is_signed_v<T>) {  // sign-extend the low `bits` bits
+      a = _mm256_srai_epi32(_mm256_slli_epi32(a, 32 - bits), 32 - bits);
+      b = _mm256_srai_epi32(_mm256_slli_epi32(b, 32 - bits), 32 - bits);
+    }
+    lo = _mm256_cvtepi32_ps(a);
+    hi = _mm256_cvtepi32_ps(b);
+  }
+}
+
+inline __m256 lerp(__m256 a, __m256 b, __m256 t) {
+  return _mm256_fmadd_ps(t, _mm256_sub_ps(b, a), a);
+}
+
+}  // namespace
+
+template <class T>
+void sampleGroup(const T* voxels, const SimdLayout& layout, const float start[3],
+                                                     const float delta[3], float j0, float tableLo, float tableScale,
+                                                     float tableLast, SampleGroup& out) {
+  const __m256 j = _mm256_add_ps(_mm256_set1_ps(j0), _mm256_setr_ps(0, 1, 2, 3, 4, 5, 6, 7));
+  __m256i index[3];
+  __m256 fraction[3];
+  for (int a = 0; a < 3; ++a) {
+    const __m256 p = _mm256_fmadd_ps(j, _mm256_set1_ps(delta[a]), _mm256_set1_ps(start[a]));
+    __m256i i = _mm256_cvttps_epi32(p);
+    i = _mm256_min_epi32(_mm256_max_epi32(i, _mm256_setzero_si256()), _mm256_set1_epi32(layout.last[a]));
+    index[a] = i;
+    fraction[a] = _mm256_sub_ps(p, _mm256_cvtepi32_ps(i));
+  }
+  const __m256i o00 = _mm256_add_epi32(index[0], _mm256_add_epi32(_mm256_mullo_epi32(index[1], _mm256_set1_epi32(layout.strideY)),
+                                                                  _mm256_mullo_epi32(index[2], _mm256_set1_epi32(layout.strideZ))));
+  const __m256i o10 = _mm256_add_epi32(o00, _mm256_set1_epi32(layout.strideY));
+  const __m256i o01 = _mm256_add_epi32(o00, _mm256_set1_epi32(layout.strideZ));
+  const __m256i o11 = _mm256_add_epi32(o01, _mm256_set1_epi32(layout.strideY));
+  if constexpr (sizeof(T) < 4) {
+    const __m256i beyond = _mm256_cmpgt_epi32(o11, _mm256_set1_epi32(static_cast<int>(layout.lastSafeOffset)));
+    if (_mm256_movemask_epi8(beyond) != 0) {
+      out.needsScalar = true;
+      return;
+    }
+  }
+  out.needsScalar = false;
+  Corners c;
+  gatherPair(voxels, o00, c.c000, c.c100);
+  gatherPair(voxels, o10, c.c010, c.c110);
+  gatherPair(voxels, o01, c.c001, c.c101);
+  gatherPair(voxels, o11, c.c011, c.c111);
+  const __m256 c00 = lerp(c.c000, c.c100, fraction[0]), c10 = lerp(c.c010, c.c110, fraction[0]);
+  const __m256 c01 = lerp(c.c001, c.c101, fraction[0]), c11 = lerp(c.c011, c.c111, fraction[0]);
+  const __m256 v = lerp(lerp(c00, c10, fraction[1]), lerp(c01, c11, fraction[1]), fraction[2]);
+  // Finite lanes: v - v is 0 only for finite v. Others get a safe table position.
+  const __m256 finite = _mm256_cmp_ps(_mm256_sub_ps(v, v), _mm256_setzero_ps(), _CMP_EQ_OQ);
+  out.finiteMask = static_cast<unsigned>(_mm256_movemask_ps(finite));
+  __m256 x = _mm256_mul_ps(_mm256_sub_ps(v, _mm256_set1_ps(tableLo)), _mm256_set1_ps(tableScale));
+  x = _mm256_min_ps(_mm256_max_ps(x, _mm256_setzero_ps()), _mm256_set1_ps(tableLast));
+  x = _mm256_and_ps(x, finite);
+  const __m256i i = _mm256_cvttps_epi32(x);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(out.index), i);
+  _mm256_store_ps(out.fraction, _mm256_sub_ps(x, _mm256_cvtepi32_ps(i)));
+}
+
+template <class T>
+RunEnd marchRun(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
+                std::int64_t& first, std::int64_t last, const TableView& table, float minTransmittance,
+                RayState& state) {
+  __m128 colour = _mm_load_ps(state.colour);
+  float transmittance = state.transmittance;
+  std::int64_t taken = state.taken;
+  SampleGroup group;
+  RunEnd end = RunEnd::Done;
+  while (first <= last) {
+    const int valid = static_cast<int>(std::min<std::int64_t>(8, last - first + 1));
+    sampleGroup(voxels, layout, start, delta, static_cast<float>(first), table.lo, table.scale, table.last, group);
+    if (group.needsScalar) {
+      end = RunEnd::NeedsScalar;
+      break;
+    }
+    int l = 0;
+    for (; l < valid; ++l) {
+      if (!(group.finiteMask >> l & 1u)) continue;  // non-finite data is transparent
+      const float* e = table.entries + 4 * group.index[l];
+      const __m128 a = _mm_loadu_ps(e), b = _mm_loadu_ps(e + 4);
+      const __m128 c = _mm_fmadd_ps(_mm_set1_ps(group.fraction[l]), _mm_sub_ps(b, a), a);
+      colour = _mm_fmadd_ps(_mm_set1_ps(transmittance), c, colour);
+      transmittance *= 1.0f - _mm_cvtss_f32(_mm_shuffle_ps(c, c, _MM_SHUFFLE(3, 3, 3, 3)));
+      ++taken;
+      if (transmittance <= minTransmittance) break;
+    }
+    if (l < valid) {
+      end = RunEnd::Opaque;
+      break;
+    }
+    first += valid;
+  }
+  _mm_store_ps(state.colour, colour);
+  state.transmittance = transmittance;
+  state.taken = taken;
+  return end;
+}
+
+#define VL3_INSTANTIATE(T)                                                                                       \
+  template void sampleGroup<T>(const T*, const SimdLayout&, const float[3], const float[3], float, float, float, \
+                               float, SampleGroup&);                                                             \
+  template RunEnd marchRun<T>(const T*, const SimdLayout&, const float[3], const float[3], std::int64_t&,       \
+                              std::int64_t, const TableView&, float, RayState&);
+VL3_INSTANTIATE(std::uint8_t)
+VL3_INSTANTIATE(std::int8_t)
+VL3_INSTANTIATE(std::uint16_t)
+VL3_INSTANTIATE(std::int16_t)
+VL3_INSTANTIATE(float)
+#undef VL3_INSTANTIATE
+#endif
+
+}  // namespace vl3::tbb_backend
