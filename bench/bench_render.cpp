@@ -64,8 +64,9 @@ void registerBenchmarks() {
     std::string whyNot;
     if (entry->name == "reference" || !entry->available(whyNot)) continue;  // reference: minutes per frame
     for (const auto& [label, tf] : {std::pair{"transparent", transparentTf()}, std::pair{"opaque", opaqueTf()}}) {
-      benchmark::RegisterBenchmark(("render_256cube_1024/" + entry->name + "/" + label).c_str(),
-                                   [name = entry->name, tf = tf](benchmark::State& state) { renderOrbit(state, name, tf); })
+      benchmark::RegisterBenchmark(
+          ("render_256cube_1024/" + entry->name + "/" + label).c_str(),
+          [name = entry->name, tf = tf](benchmark::State& state) { renderOrbit(state, name, tf); })
           ->Iterations(kFrames)
           ->Repetitions(3)
           ->UseManualTime()

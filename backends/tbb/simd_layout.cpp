@@ -26,7 +26,8 @@ SimdLayout simdLayout(const Volume& data) {
   layout.strideZ = static_cast<std::int32_t>(n.x * n.y);
   for (int a = 0; a < 3; ++a) layout.last[a] = static_cast<std::int32_t>(n[a] - 2);
   // A 32-bit gather at voxel offset o reads bytes [o * size, o * size + 4).
-  layout.lastSafeOffset = (static_cast<std::int64_t>(data.byteSize()) - 4) / static_cast<std::int64_t>(voxelSize(data.type()));
+  layout.lastSafeOffset =
+      (static_cast<std::int64_t>(data.byteSize()) - 4) / static_cast<std::int64_t>(voxelSize(data.type()));
   return layout;
 }
 

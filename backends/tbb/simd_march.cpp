@@ -42,16 +42,13 @@ inline void gatherPair(const T* voxels, __m256i offset, __m256& lo, __m256& hi) 
   }
 }
 
-inline __m256 lerp(__m256 a, __m256 b, __m256 t) {
-  return _mm256_fmadd_ps(t, _mm256_sub_ps(b, a), a);
-}
+inline __m256 lerp(__m256 a, __m256 b, __m256 t) { return _mm256_fmadd_ps(t, _mm256_sub_ps(b, a), a); }
 
 }  // namespace
 
 template <class T>
-void sampleGroup(const T* voxels, const SimdLayout& layout, const float start[3],
-                                                     const float delta[3], float j0, float tableLo, float tableScale,
-                                                     float tableLast, SampleGroup& out) {
+void sampleGroup(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3], float j0,
+                 float tableLo, float tableScale, float tableLast, SampleGroup& out) {
   const __m256 j = _mm256_add_ps(_mm256_set1_ps(j0), _mm256_setr_ps(0, 1, 2, 3, 4, 5, 6, 7));
   __m256i index[3];
   __m256 fraction[3];
@@ -62,8 +59,9 @@ void sampleGroup(const T* voxels, const SimdLayout& layout, const float start[3]
     index[a] = i;
     fraction[a] = _mm256_sub_ps(p, _mm256_cvtepi32_ps(i));
   }
-  const __m256i o00 = _mm256_add_epi32(index[0], _mm256_add_epi32(_mm256_mullo_epi32(index[1], _mm256_set1_epi32(layout.strideY)),
-                                                                  _mm256_mullo_epi32(index[2], _mm256_set1_epi32(layout.strideZ))));
+  const __m256i o00 =
+      _mm256_add_epi32(index[0], _mm256_add_epi32(_mm256_mullo_epi32(index[1], _mm256_set1_epi32(layout.strideY)),
+                                                  _mm256_mullo_epi32(index[2], _mm256_set1_epi32(layout.strideZ))));
   const __m256i o10 = _mm256_add_epi32(o00, _mm256_set1_epi32(layout.strideY));
   const __m256i o01 = _mm256_add_epi32(o00, _mm256_set1_epi32(layout.strideZ));
   const __m256i o11 = _mm256_add_epi32(o01, _mm256_set1_epi32(layout.strideY));
@@ -136,7 +134,7 @@ RunEnd marchRun(const T* voxels, const SimdLayout& layout, const float start[3],
 #define VL3_INSTANTIATE(T)                                                                                       \
   template void sampleGroup<T>(const T*, const SimdLayout&, const float[3], const float[3], float, float, float, \
                                float, SampleGroup&);                                                             \
-  template RunEnd marchRun<T>(const T*, const SimdLayout&, const float[3], const float[3], std::int64_t&,       \
+  template RunEnd marchRun<T>(const T*, const SimdLayout&, const float[3], const float[3], std::int64_t&,        \
                               std::int64_t, const TableView&, float, RayState&);
 VL3_INSTANTIATE(std::uint8_t)
 VL3_INSTANTIATE(std::int8_t)

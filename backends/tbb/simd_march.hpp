@@ -19,8 +19,8 @@ bool cpuHasAvx2();
 struct SimdLayout {
   bool usable = false;
   std::int32_t strideY = 0, strideZ = 0;
-  std::int32_t last[3] = {0, 0, 0};   // largest base index per axis (n - 2)
-  std::int64_t lastSafeOffset = 0;    // gathers whose voxel offset exceeds this would read past the end
+  std::int32_t last[3] = {0, 0, 0};  // largest base index per axis (n - 2)
+  std::int64_t lastSafeOffset = 0;   // gathers whose voxel offset exceeds this would read past the end
 };
 SimdLayout simdLayout(const Volume& data);
 

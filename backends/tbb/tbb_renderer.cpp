@@ -225,7 +225,8 @@ class TbbRenderer final : public Renderer {
           const float startArray[3] = {start.x, start.y, start.z}, deltaArray[3] = {delta.x, delta.y, delta.z};
           tbb_backend::RunEnd end = tbb_backend::RunEnd::Done;
           while ((end = tbb_backend::marchRun(block_.data.voxels<T>(), layout_, startArray, deltaArray, j, cellEnd,
-                                              tableView, minTransmittance, state)) == tbb_backend::RunEnd::NeedsScalar) {
+                                              tableView, minTransmittance, state)) ==
+                 tbb_backend::RunEnd::NeedsScalar) {
             // Near the very end of the data a 32-bit gather would overrun: do that group in scalar code.
             colour = glm::vec4(state.colour[0], state.colour[1], state.colour[2], state.colour[3]);
             transmittance = state.transmittance;

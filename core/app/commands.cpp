@@ -31,7 +31,8 @@ int render(const Scene& scene, bool quiet, std::ostream& out, std::ostream& err)
   if (!quiet) {
     out << "backend " << reports.front().record["backend"].get<std::string>() << ", " << scene.width << "x"
         << scene.height << ", " << scene.frames << " frame(s)";
-    if (!scene.out.empty()) out << " -> " << frameOutputPath(scene.out, 0, scene.frames) << (scene.frames > 1 ? " ..." : "");
+    if (!scene.out.empty())
+      out << " -> " << frameOutputPath(scene.out, 0, scene.frames) << (scene.frames > 1 ? " ..." : "");
     out << "\n" << formatTimingTable(reports);
     if (!scene.timings.empty()) out << "timings written to " << scene.timings << "\n";
   }
@@ -49,7 +50,8 @@ int info(const std::string& path, const LoadOptions& options, int bins, std::ost
   out << "spacing  " << g.spacing.x << " " << g.spacing.y << " " << g.spacing.z << "\n";
   out << "origin   " << g.origin.x << " " << g.origin.y << " " << g.origin.z << "\n";
   out << "range    " << range.min << " .. " << range.max << "\n";
-  if (range.nonFiniteCount > 0) out << "nonfinite " << range.nonFiniteCount << " voxels (NaN/Inf, rendered transparent)\n";
+  if (range.nonFiniteCount > 0)
+    out << "nonfinite " << range.nonFiniteCount << " voxels (NaN/Inf, rendered transparent)\n";
   const Histogram histogram = computeHistogram(volume, range, bins);
   const auto peak = std::max<std::int64_t>(1, *std::max_element(histogram.counts.begin(), histogram.counts.end()));
   out << "histogram (" << bins << " bins)\n";

@@ -1,7 +1,6 @@
 // vl3 command line: parses flags with CLI11 into a Scene and runs a subcommand.
 // Any vl3::Error becomes one clear line on stderr and exit status 1.
 #include <CLI/CLI.hpp>
-
 #include <iostream>
 #include <new>
 
@@ -28,7 +27,8 @@ struct LoaderFlags {
     if (!dims.empty()) options.dims = vl3::parseDims(dims, "--dims");
     if (!type.empty()) {
       options.type = vl3::parseVoxelType(type);
-      if (!options.type) vl3::fail("--type", "unknown voxel type '" + type + "' (expected " + vl3::voxelTypeNames() + ")");
+      if (!options.type)
+        vl3::fail("--type", "unknown voxel type '" + type + "' (expected " + vl3::voxelTypeNames() + ")");
     }
     if (!endian.empty()) {
       options.endian = vl3::parseEndian(endian);
@@ -116,9 +116,12 @@ int main(int argc, char** argv) {
       if (render->count("--elevation")) scene.camera.elevation = elevation;
       if (render->count("--fov")) scene.camera.fovY = fov;
       if (!projection.empty()) {
-        if (projection == "perspective") scene.camera.projection = vl3::Projection::Perspective;
-        else if (projection == "orthographic") scene.camera.projection = vl3::Projection::Orthographic;
-        else vl3::fail("--projection", "expected perspective or orthographic, got '" + projection + "'");
+        if (projection == "perspective")
+          scene.camera.projection = vl3::Projection::Perspective;
+        else if (projection == "orthographic")
+          scene.camera.projection = vl3::Projection::Orthographic;
+        else
+          vl3::fail("--projection", "expected perspective or orthographic, got '" + projection + "'");
       }
       if (render->count("--frames")) scene.frames = frames;
       if (render->count("--blocks")) scene.blocks = blocks;

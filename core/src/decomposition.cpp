@@ -40,8 +40,7 @@ Index3 chooseGrid(const Index3& dims, int blocks) {
   }
   if (bestCost == std::numeric_limits<double>::infinity())
     fail("decomposition", "cannot split a volume of " + std::to_string(dims.x) + " x " + std::to_string(dims.y) +
-                              " x " + std::to_string(dims.z) + " voxels into " + std::to_string(blocks) +
-                              " blocks");
+                              " x " + std::to_string(dims.z) + " voxels into " + std::to_string(blocks) + " blocks");
   return best;
 }
 
@@ -57,9 +56,7 @@ std::int64_t slabOf(const std::vector<std::int64_t>& planes, double c) {
 
 }  // namespace
 
-OwnedBox BlockExtent::ownedBox() const {
-  return OwnedBox{glm::dvec3(ownedLo), glm::dvec3(ownedHi), lastOnAxis};
-}
+OwnedBox BlockExtent::ownedBox() const { return OwnedBox{glm::dvec3(ownedLo), glm::dvec3(ownedHi), lastOnAxis}; }
 
 Decomposition::Decomposition(const Index3& dims, int blocks, int ghost) {
   checkedVoxelCount(dims, "decomposition");

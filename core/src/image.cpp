@@ -35,9 +35,7 @@ void blendUnder(Image& accumulated, const Image& back) {
 
 std::vector<std::uint8_t> toRgba8(const Image& image, const glm::vec3& background) {
   std::vector<std::uint8_t> bytes(image.pixelCount() * 4);
-  auto quantize = [](float v) {
-    return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f));
-  };
+  auto quantize = [](float v) { return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f)); };
   const auto& pixels = image.pixels();
   for (std::size_t i = 0; i < pixels.size(); ++i) {
     const Rgba composed = over(pixels[i], Rgba(background, 1.0f));

@@ -55,8 +55,22 @@ std::string joinPath(const std::string& directory, const std::string& name) {
 
 std::string lowerExtension(const std::string& path) {
   std::string ext = fs::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return ext;
+}
+
+std::string trim(const std::string& text) {
+  const auto begin = text.find_first_not_of(" \t\r");
+  const auto end = text.find_last_not_of(" \t\r");
+  return begin == std::string::npos ? "" : text.substr(begin, end - begin + 1);
+}
+
+std::vector<std::string> splitWords(const std::string& text) {
+  std::vector<std::string> words;
+  std::istringstream in(text);
+  for (std::string word; in >> word;) words.push_back(word);
+  return words;
 }
 
 std::shared_ptr<std::vector<std::byte>> readVoxelFiles(const std::vector<std::string>& files, std::int64_t offset,
@@ -81,8 +95,8 @@ std::shared_ptr<std::vector<std::byte>> readVoxelFiles(const std::vector<std::st
     if (size - start != perFile)
       fail(file, "holds " + std::to_string(size - start) + " bytes of voxel data" +
                      (start > 0 ? " after skipping " + std::to_string(start) + " bytes" : "") + ", but " + what +
-                     " says " + std::to_string(perFile) + " (" + (size - start < perFile ? "file too short" : "file too long") +
-                     ")");
+                     " says " + std::to_string(perFile) + " (" +
+                     (size - start < perFile ? "file too short" : "file too long") + ")");
     std::ifstream in(file, std::ios::binary);
     in.seekg(start);
     in.read(reinterpret_cast<char*>(data->data() + written), perFile);
@@ -92,8 +106,8 @@ std::shared_ptr<std::vector<std::byte>> readVoxelFiles(const std::vector<std::st
   return data;
 }
 
-std::shared_ptr<std::vector<std::byte>> inflateExactly(const std::vector<std::byte>& compressed,
-                                                       std::int64_t expected, const std::string& what) {
+std::shared_ptr<std::vector<std::byte>> inflateExactly(const std::vector<std::byte>& compressed, std::int64_t expected,
+                                                       const std::string& what) {
   auto out = std::make_shared<std::vector<std::byte>>(static_cast<std::size_t>(expected));
   z_stream stream{};
   if (inflateInit2(&stream, 15 + 32) != Z_OK) fail(what, "cannot initialise zlib");
@@ -116,8 +130,8 @@ std::shared_ptr<std::vector<std::byte>> inflateExactly(const std::vector<std::by
     produced += before - stream.avail_out;
     if (status != Z_OK && status != Z_STREAM_END) {
       inflateEnd(&stream);
-      fail(what, std::string("compressed data is corrupt or truncated (zlib: ") + (stream.msg ? stream.msg : "error") +
-                     ")");
+      fail(what,
+           std::string("compressed data is corrupt or truncated (zlib: ") + (stream.msg ? stream.msg : "error") + ")");
     }
     if (status == Z_OK && stream.avail_in == 0 && consumed == compressed.size() && before == stream.avail_out) break;
   }
@@ -131,7 +145,8 @@ std::shared_ptr<std::vector<std::byte>> inflateExactly(const std::vector<std::by
 void swapEndianInPlace(std::vector<std::byte>& bytes, std::size_t elementSize) {
   if (elementSize <= 1) return;
   for (std::size_t i = 0; i + elementSize <= bytes.size(); i += elementSize)
-    std::reverse(bytes.begin() + static_cast<std::ptrdiff_t>(i), bytes.begin() + static_cast<std::ptrdiff_t>(i + elementSize));
+    std::reverse(bytes.begin() + static_cast<std::ptrdiff_t>(i),
+                 bytes.begin() + static_cast<std::ptrdiff_t>(i + elementSize));
 }
 
 void toNativeEndian(std::vector<std::byte>& bytes, VoxelType type, Endian endian) {

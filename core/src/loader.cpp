@@ -50,8 +50,10 @@ Volume loadVolume(const Registries& registries, const std::string& path, const L
     loader = pickLoader(loaders, path, options);
   }
   if (!loader)
-    fail(path, "unrecognised format: no loader claims this extension or these first bytes; for a raw file give "
-               "--dims X,Y,Z and --type (loaders: " + registries.loaders.names() + ")");
+    fail(path,
+         "unrecognised format: no loader claims this extension or these first bytes; for a raw file give "
+         "--dims X,Y,Z and --type (loaders: " +
+             registries.loaders.names() + ")");
   return loader->load(path, options);
 }
 

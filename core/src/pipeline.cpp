@@ -12,8 +12,8 @@
 
 namespace vl3 {
 
-BlockRenderer::BlockRenderer(const Registries& registries, const std::string& backend, const Volume& volume,
-                             int blocks, StageTimer& timer)
+BlockRenderer::BlockRenderer(const Registries& registries, const std::string& backend, const Volume& volume, int blocks,
+                             StageTimer& timer)
     : geometry_(volume.geometry()), decomposition_([&] {
         auto scope = timer.measure(stage::partition);
         return Decomposition(volume.dims(), blocks);
@@ -98,7 +98,8 @@ std::vector<FrameReport> runScene(const Registries& registries, const Scene& sce
     return loadVolume(registries, scene.input, scene.load);
   }();
   const ValueRange range = computeRange(volume);
-  const TransferFunction tf = scene.transferFunction ? *scene.transferFunction : TransferFunction::ramp(range.min, range.max);
+  const TransferFunction tf =
+      scene.transferFunction ? *scene.transferFunction : TransferFunction::ramp(range.min, range.max);
   BlockRenderer renderer(registries, scene.backend, volume, scene.blocks, setup);
   RenderParams params{&tf, scene.step, scene.earlyTermination};
   const double aspect = static_cast<double>(scene.width) / scene.height;
@@ -119,8 +120,8 @@ std::vector<FrameReport> runScene(const Registries& registries, const Scene& sce
     lines += report.record.dump() + "\n";
     if (progress && scene.frames > 1) {
       std::ostringstream line;
-      line << "vl3: frame " << frame + 1 << "/" << scene.frames << " rendered in " << std::fixed
-           << std::setprecision(3) << report.timer.seconds(stage::render) << " s";
+      line << "vl3: frame " << frame + 1 << "/" << scene.frames << " rendered in " << std::fixed << std::setprecision(3)
+           << report.timer.seconds(stage::render) << " s";
       progress(line.str());
     }
     reports.push_back(std::move(report));
@@ -139,15 +140,16 @@ std::string formatTimingTable(const std::vector<FrameReport>& reports) {
     return std::array<double, 3>{median, values.front(), values.back()};
   };
   std::ostringstream out;
-  out << std::left << std::setw(20) << "stage" << std::right << std::setw(12) << "median s" << std::setw(12)
-      << "min s" << std::setw(12) << "max s" << "   (" << reports.size() << " frame" << (reports.size() == 1 ? "" : "s")
-      << ")\n";
+  out << std::left << std::setw(20) << "stage" << std::right << std::setw(12) << "median s" << std::setw(12) << "min s"
+      << std::setw(12) << "max s"
+      << "   (" << reports.size() << " frame" << (reports.size() == 1 ? "" : "s") << ")\n";
   out << std::fixed << std::setprecision(6);
   for (const auto name : kStageNames) {
     const auto s = statistics([&](const StageTimer& t) { return t.seconds(name); });
     out << std::left << std::setw(20) << name << std::right;
     if (s[2] == 0.0) {
-      out << std::setw(12) << "-" << std::setw(12) << "-" << std::setw(12) << "-" << "\n";
+      out << std::setw(12) << "-" << std::setw(12) << "-" << std::setw(12) << "-"
+          << "\n";
     } else {
       out << std::setw(12) << s[0] << std::setw(12) << s[1] << std::setw(12) << s[2] << "\n";
     }

@@ -3,11 +3,10 @@
 #include "vl3/scene.hpp"
 
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <numbers>
 #include <set>
 #include <sstream>
-
-#include <nlohmann/json.hpp>
 
 #include "vl3/error.hpp"
 #include "vl3/image.hpp"
@@ -76,9 +75,12 @@ void readCamera(const json& node, CameraSpec& camera, const std::string& source)
             "camera");
   if (node.contains("projection")) {
     const auto name = text(node["projection"], source, "camera.projection");
-    if (name == "perspective") camera.projection = Projection::Perspective;
-    else if (name == "orthographic") camera.projection = Projection::Orthographic;
-    else fail(source, "'camera.projection' is '" + name + "'; expected perspective or orthographic");
+    if (name == "perspective")
+      camera.projection = Projection::Perspective;
+    else if (name == "orthographic")
+      camera.projection = Projection::Orthographic;
+    else
+      fail(source, "'camera.projection' is '" + name + "'; expected perspective or orthographic");
   }
   if (node.contains("azimuth")) camera.azimuth = number(node["azimuth"], source, "camera.azimuth");
   if (node.contains("elevation")) camera.elevation = number(node["elevation"], source, "camera.elevation");
@@ -110,7 +112,8 @@ Scene sceneFromJson(const json& root, const std::string& source, const std::stri
                                             : TransferFunction::fromJson(tf, source + ": transfer_function");
   }
   if (root.contains("camera")) readCamera(root["camera"], scene.camera, source);
-  if (root.contains("size")) parseImageSize(text(root["size"], source, "size"), scene.width, scene.height, source + ": size");
+  if (root.contains("size"))
+    parseImageSize(text(root["size"], source, "size"), scene.width, scene.height, source + ": size");
   if (root.contains("step")) scene.step = number(root["step"], source, "step");
   if (root.contains("early_termination"))
     scene.earlyTermination = number(root["early_termination"], source, "early_termination");

@@ -44,7 +44,8 @@ double fieldNorm() {
 
 double syntheticField(double x, double y, double z) {
   double sum = 0.0;
-  for (int o = 0; o < kOctaves; ++o) sum += fieldWeight(o) * fieldWave(o, 0, x) * fieldWave(o, 1, y) * fieldWave(o, 2, z);
+  for (int o = 0; o < kOctaves; ++o)
+    sum += fieldWeight(o) * fieldWave(o, 0, x) * fieldWave(o, 1, y) * fieldWave(o, 2, z);
   return 0.5 + 0.5 * sum / fieldNorm();
 }
 
@@ -73,8 +74,7 @@ Volume makeSyntheticVolume(const std::string& name, const Index3& dims, VoxelTyp
   for (std::int64_t z = 0; z < dims.z; ++z) sinZ.push_back(std::sin(std::numbers::pi * coordinate(z, 2) / 2.0));
   if (centred)
     for (std::int64_t y = 0; y < dims.y; ++y)
-      for (std::int64_t x = 0; x < dims.x; ++x)
-        rhoXY.push_back(marschnerLobb(coordinate(x, 0), coordinate(y, 1), 0.0));
+      for (std::int64_t x = 0; x < dims.x; ++x) rhoXY.push_back(marschnerLobb(coordinate(x, 0), coordinate(y, 1), 0.0));
   double weights[kOctaves];
   for (int o = 0; o < kOctaves; ++o) weights[o] = fieldWeight(o) / fieldNorm();
   auto sample = [&](std::int64_t x, std::int64_t y, std::int64_t z) {

@@ -6,7 +6,6 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
-
 #include <nlohmann/json.hpp>
 
 #include "vl3/error.hpp"
@@ -29,16 +28,16 @@ void checkSorted(const std::vector<Point>& points, const std::string& source, co
 
 void checkUnit(double v, const std::string& source, const std::string& key, std::size_t index) {
   if (!(v >= 0.0 && v <= 1.0))
-    fail(source, "'" + key + "' point " + std::to_string(index) + " has value " + std::to_string(v) +
-                     " outside [0, 1]");
+    fail(source,
+         "'" + key + "' point " + std::to_string(index) + " has value " + std::to_string(v) + " outside [0, 1]");
 }
 
 // Piecewise-linear evaluation, constant beyond the end points; at a zero-width
 // step the right-hand value applies.
 template <class Point, class Get>
 auto evaluate(const std::vector<Point>& points, double v, Get get) {
-  const auto upper = std::upper_bound(points.begin(), points.end(), v,
-                                      [](double x, const Point& p) { return x < p.value; });
+  const auto upper =
+      std::upper_bound(points.begin(), points.end(), v, [](double x, const Point& p) { return x < p.value; });
   if (upper == points.begin()) return get(points.front());
   if (upper == points.end()) return get(points.back());
   const Point& b = *upper;
@@ -50,8 +49,8 @@ auto evaluate(const std::vector<Point>& points, double v, Get get) {
 std::vector<double> numbers(const nlohmann::json& row, std::size_t expected, const std::string& source,
                             const std::string& key, std::size_t index) {
   if (!row.is_array() || row.size() != expected)
-    fail(source, "'" + key + "' point " + std::to_string(index) + " must be an array of " +
-                     std::to_string(expected) + " numbers");
+    fail(source, "'" + key + "' point " + std::to_string(index) + " must be an array of " + std::to_string(expected) +
+                     " numbers");
   std::vector<double> values;
   for (const auto& item : row) {
     if (!item.is_number()) fail(source, "'" + key + "' point " + std::to_string(index) + " holds a non-number");
@@ -79,7 +78,8 @@ TransferFunction TransferFunction::fromJson(const nlohmann::json& json, const st
   for (const auto& [key, value] : json.items())
     if (key != "color" && key != "opacity" && key != "unit_distance")
       fail(source, "unknown key '" + key + "' (expected color, opacity, unit_distance)");
-  if (!json.contains("color") || !json["color"].is_array()) fail(source, "'color' must be an array of [value, r, g, b]");
+  if (!json.contains("color") || !json["color"].is_array())
+    fail(source, "'color' must be an array of [value, r, g, b]");
   if (!json.contains("opacity") || !json["opacity"].is_array())
     fail(source, "'opacity' must be an array of [value, alpha]");
   std::vector<ColorPoint> color;

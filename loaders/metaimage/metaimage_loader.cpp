@@ -13,12 +13,6 @@
 namespace vl3 {
 namespace {
 
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  const auto e = s.find_last_not_of(" \t\r");
-  return b == std::string::npos ? "" : s.substr(b, e - b + 1);
-}
-
 std::vector<double> numbers(const std::string& path, const std::string& key, const std::string& text) {
   std::vector<double> values;
   std::istringstream in(text);
@@ -37,8 +31,8 @@ std::vector<double> numbers(const std::string& path, const std::string& key, con
 
 VoxelType parseType(const std::string& path, const std::string& name) {
   static const std::map<std::string, VoxelType> types = {
-      {"MET_UCHAR", VoxelType::UInt8},  {"MET_CHAR", VoxelType::Int8},   {"MET_USHORT", VoxelType::UInt16},
-      {"MET_SHORT", VoxelType::Int16},  {"MET_UINT", VoxelType::UInt32}, {"MET_INT", VoxelType::Int32},
+      {"MET_UCHAR", VoxelType::UInt8},   {"MET_CHAR", VoxelType::Int8},     {"MET_USHORT", VoxelType::UInt16},
+      {"MET_SHORT", VoxelType::Int16},   {"MET_UINT", VoxelType::UInt32},   {"MET_INT", VoxelType::Int32},
       {"MET_FLOAT", VoxelType::Float32}, {"MET_DOUBLE", VoxelType::Float64}};
   const auto it = types.find(name);
   if (it == types.end()) fail(path, "field 'ElementType': unsupported type '" + name + "'");
@@ -85,9 +79,11 @@ class MetaImageLoader final : public Loader {
     const auto ndims = static_cast<int>(numbers(path, "NDims", field("NDims")).at(0));
     if (ndims < 2 || ndims > 3) fail(path, "field 'NDims' is " + std::to_string(ndims) + "; vl3 reads 2D or 3D images");
     const auto dimSize = numbers(path, "DimSize", field("DimSize"));
-    if (static_cast<int>(dimSize.size()) != ndims) fail(path, "field 'DimSize' must list " + std::to_string(ndims) + " sizes");
+    if (static_cast<int>(dimSize.size()) != ndims)
+      fail(path, "field 'DimSize' must list " + std::to_string(ndims) + " sizes");
     if (fields.count("ElementNumberOfChannels") && field("ElementNumberOfChannels") != "1")
-      fail(path, "field 'ElementNumberOfChannels' is " + field("ElementNumberOfChannels") + "; vl3 reads scalar images");
+      fail(path,
+           "field 'ElementNumberOfChannels' is " + field("ElementNumberOfChannels") + "; vl3 reads scalar images");
     const VoxelType type = parseType(path, field("ElementType"));
     Geometry geometry;
     geometry.dims = Index3(1);
@@ -95,13 +91,15 @@ class MetaImageLoader final : public Loader {
     for (const char* key : {"ElementSpacing", "ElementSize"}) {
       if (!fields.count(key)) continue;
       const auto s = numbers(path, key, fields[key]);
-      for (int a = 0; a < ndims && a < static_cast<int>(s.size()); ++a) geometry.spacing[a] = s[static_cast<std::size_t>(a)];
+      for (int a = 0; a < ndims && a < static_cast<int>(s.size()); ++a)
+        geometry.spacing[a] = s[static_cast<std::size_t>(a)];
       break;
     }
     for (const char* key : {"Offset", "Origin", "Position"}) {
       if (!fields.count(key)) continue;
       const auto o = numbers(path, key, fields[key]);
-      for (int a = 0; a < ndims && a < static_cast<int>(o.size()); ++a) geometry.origin[a] = o[static_cast<std::size_t>(a)];
+      for (int a = 0; a < ndims && a < static_cast<int>(o.size()); ++a)
+        geometry.origin[a] = o[static_cast<std::size_t>(a)];
       break;
     }
     for (int a = 0; a < 3; ++a)
@@ -116,7 +114,8 @@ class MetaImageLoader final : public Loader {
       fail(path, "field 'ElementDataFile': multi-file form '" + dataFile + "' is not supported");
     const std::string file = local ? path : joinPath(directoryOf(path), dataFile);
     std::int64_t offset = local ? localOffset : 0;
-    if (fields.count("HeaderSize")) offset = static_cast<std::int64_t>(numbers(path, "HeaderSize", fields["HeaderSize"]).at(0));
+    if (fields.count("HeaderSize"))
+      offset = static_cast<std::int64_t>(numbers(path, "HeaderSize", fields["HeaderSize"]).at(0));
     std::shared_ptr<std::vector<std::byte>> data;
     if (fields.count("CompressedData") && isTrue(fields["CompressedData"])) {
       data = inflateExactly(readFileBytes(file, std::max<std::int64_t>(offset, 0)), bytes, file);

@@ -19,12 +19,6 @@ struct Header {
   std::int64_t dataOffset = -1;          // attached data starts here
 };
 
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  const auto e = s.find_last_not_of(" \t\r");
-  return b == std::string::npos ? "" : s.substr(b, e - b + 1);
-}
-
 Header parseHeader(const std::string& path, const std::string& text) {
   if (text.rfind("NRRD000", 0) != 0) fail(path, "not a NRRD file (no NRRD000X magic on the first line)");
   Header header;
@@ -54,25 +48,35 @@ Header parseHeader(const std::string& path, const std::string& text) {
   return header;
 }
 
-std::vector<std::string> words(const std::string& text) {
-  std::vector<std::string> out;
-  std::istringstream in(text);
-  for (std::string w; in >> w;) out.push_back(w);
-  return out;
-}
-
 VoxelType parseType(const std::string& path, const std::string& name) {
-  static const std::map<std::string, VoxelType> types = {
-      {"signed char", VoxelType::Int8},      {"int8", VoxelType::Int8},          {"int8_t", VoxelType::Int8},
-      {"uchar", VoxelType::UInt8},           {"unsigned char", VoxelType::UInt8}, {"uint8", VoxelType::UInt8},
-      {"uint8_t", VoxelType::UInt8},         {"short", VoxelType::Int16},        {"short int", VoxelType::Int16},
-      {"signed short", VoxelType::Int16},    {"signed short int", VoxelType::Int16}, {"int16", VoxelType::Int16},
-      {"int16_t", VoxelType::Int16},         {"ushort", VoxelType::UInt16},      {"unsigned short", VoxelType::UInt16},
-      {"unsigned short int", VoxelType::UInt16}, {"uint16", VoxelType::UInt16},  {"uint16_t", VoxelType::UInt16},
-      {"int", VoxelType::Int32},             {"signed int", VoxelType::Int32},   {"int32", VoxelType::Int32},
-      {"int32_t", VoxelType::Int32},         {"uint", VoxelType::UInt32},        {"unsigned int", VoxelType::UInt32},
-      {"uint32", VoxelType::UInt32},         {"uint32_t", VoxelType::UInt32},    {"float", VoxelType::Float32},
-      {"double", VoxelType::Float64}};
+  static const std::map<std::string, VoxelType> types = {{"signed char", VoxelType::Int8},
+                                                         {"int8", VoxelType::Int8},
+                                                         {"int8_t", VoxelType::Int8},
+                                                         {"uchar", VoxelType::UInt8},
+                                                         {"unsigned char", VoxelType::UInt8},
+                                                         {"uint8", VoxelType::UInt8},
+                                                         {"uint8_t", VoxelType::UInt8},
+                                                         {"short", VoxelType::Int16},
+                                                         {"short int", VoxelType::Int16},
+                                                         {"signed short", VoxelType::Int16},
+                                                         {"signed short int", VoxelType::Int16},
+                                                         {"int16", VoxelType::Int16},
+                                                         {"int16_t", VoxelType::Int16},
+                                                         {"ushort", VoxelType::UInt16},
+                                                         {"unsigned short", VoxelType::UInt16},
+                                                         {"unsigned short int", VoxelType::UInt16},
+                                                         {"uint16", VoxelType::UInt16},
+                                                         {"uint16_t", VoxelType::UInt16},
+                                                         {"int", VoxelType::Int32},
+                                                         {"signed int", VoxelType::Int32},
+                                                         {"int32", VoxelType::Int32},
+                                                         {"int32_t", VoxelType::Int32},
+                                                         {"uint", VoxelType::UInt32},
+                                                         {"unsigned int", VoxelType::UInt32},
+                                                         {"uint32", VoxelType::UInt32},
+                                                         {"uint32_t", VoxelType::UInt32},
+                                                         {"float", VoxelType::Float32},
+                                                         {"double", VoxelType::Float64}};
   const auto it = types.find(name);
   if (it == types.end())
     fail(path, "field 'type': unsupported NRRD type '" + name + "' (8-, 16-, 32-bit integers, float and double are)");
@@ -114,7 +118,7 @@ std::vector<std::string> dataFiles(const std::string& path, const Header& header
     skip = header.dataOffset;
     return {path};
   }
-  const auto parts = words(it->second);
+  const auto parts = splitWords(it->second);
   if (parts.empty()) fail(path, "field 'data file' is empty");
   std::vector<std::string> files;
   if (parts[0] == "LIST") {
@@ -144,7 +148,8 @@ class NrrdLoader final : public Loader {
   Volume load(const std::string& path, const LoadOptions& options) const override {
     const std::int64_t size = fileSize(path);
     const auto headBytes = readFileBytes(path, 0, std::min<std::int64_t>(size, 1 << 20));
-    const Header header = parseHeader(path, std::string(reinterpret_cast<const char*>(headBytes.data()), headBytes.size()));
+    const Header header =
+        parseHeader(path, std::string(reinterpret_cast<const char*>(headBytes.data()), headBytes.size()));
     auto field = [&](const std::string& key) -> std::string {
       const auto it = header.fields.find(key);
       if (it == header.fields.end()) fail(path, "missing required field '" + key + "'");
@@ -152,14 +157,14 @@ class NrrdLoader final : public Loader {
     };
     const VoxelType type = parseType(path, field("type"));
     const int dimension = static_cast<int>(parseNumber(path, "dimension", field("dimension")));
-    const auto sizeWords = words(field("sizes"));
+    const auto sizeWords = splitWords(field("sizes"));
     if (static_cast<int>(sizeWords.size()) != dimension)
       fail(path, "field 'sizes' lists " + std::to_string(sizeWords.size()) + " sizes for dimension " +
                      std::to_string(dimension));
     if (dimension < 2 || dimension > 3)
       fail(path, "field 'dimension' is " + std::to_string(dimension) + "; vl3 reads scalar 2D or 3D NRRDs");
     if (header.fields.count("kinds")) {
-      const auto kinds = words(header.fields.at("kinds"));
+      const auto kinds = splitWords(header.fields.at("kinds"));
       for (const auto& kind : kinds)
         if (kind != "domain" && kind != "space" && kind != "time" && kind != "list" && kind != "???" && kind != "none")
           fail(path, "field 'kinds': axis kind '" + kind + "' is not a spatial axis; vl3 reads scalar volumes only");
@@ -168,13 +173,15 @@ class NrrdLoader final : public Loader {
     geometry.dims = Index3(1);
     for (int a = 0; a < dimension; ++a) {
       const double n = parseNumber(path, "sizes", sizeWords[static_cast<std::size_t>(a)]);
-      if (n != std::floor(n)) fail(path, "field 'sizes': '" + sizeWords[static_cast<std::size_t>(a)] + "' is not an integer");
+      if (n != std::floor(n))
+        fail(path, "field 'sizes': '" + sizeWords[static_cast<std::size_t>(a)] + "' is not an integer");
       geometry.dims[a] = static_cast<std::int64_t>(n);
     }
     if (header.fields.count("spacings")) {
-      const auto s = words(header.fields.at("spacings"));
+      const auto s = splitWords(header.fields.at("spacings"));
       for (int a = 0; a < dimension && a < static_cast<int>(s.size()); ++a)
-        if (s[static_cast<std::size_t>(a)] != "nan") geometry.spacing[a] = parseNumber(path, "spacings", s[static_cast<std::size_t>(a)]);
+        if (s[static_cast<std::size_t>(a)] != "nan")
+          geometry.spacing[a] = parseNumber(path, "spacings", s[static_cast<std::size_t>(a)]);
     }
     if (header.fields.count("space directions")) {
       const auto directions = parseVectors(path, "space directions", header.fields.at("space directions"));

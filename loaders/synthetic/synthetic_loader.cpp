@@ -26,8 +26,9 @@ class SyntheticLoader final : public Loader {
   Volume load(const std::string& source, const LoadOptions& options) const override {
     const auto parts = split(source, ':');
     if (parts.size() < 3 || parts.size() > 4)
-      fail(source, "expected synthetic:NAME:SIZE[:TYPE], e.g. synthetic:marschner-lobb:64 or "
-                   "synthetic:field:256x256x128:uint16");
+      fail(source,
+           "expected synthetic:NAME:SIZE[:TYPE], e.g. synthetic:marschner-lobb:64 or "
+           "synthetic:field:256x256x128:uint16");
     const auto sizes = split(parts[2], 'x');
     Index3 dims;
     if (sizes.size() == 1) {

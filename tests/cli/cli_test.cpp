@@ -53,7 +53,7 @@ void expectCleanFailure(const std::string& args, const std::string& outPath, con
 TEST(Cli, RendersAPngAndTimings) {
   const std::string png = output("ml.png"), timings = output("ml.timings.json");
   const CommandResult run = vl3("render --input synthetic:marschner-lobb:32 --size 80x60 --backend tbb --out " + png +
-                      " --timings " + timings);
+                                " --timings " + timings);
   ASSERT_EQ(run.exitCode, 0) << run.err;
   int w = 0, h = 0;
   readPngRgba8(png, w, h);
@@ -70,7 +70,8 @@ TEST(Cli, RendersAPngAndTimings) {
 
 TEST(Cli, OrbitWritesNumberedFramesWithProgress) {
   const std::string png = output("orbit.png"), timings = output("orbit.timings.json");
-  const CommandResult run = vl3("render --input synthetic:field:24 --size 32x32 --frames 3 --out " + png + " --timings " + timings);
+  const CommandResult run =
+      vl3("render --input synthetic:field:24 --size 32x32 --frames 3 --out " + png + " --timings " + timings);
   ASSERT_EQ(run.exitCode, 0) << run.err;
   for (int i = 0; i < 3; ++i) EXPECT_TRUE(fs::exists(frameOutputPath(png, i, 3))) << i;
   EXPECT_NE(run.err.find("frame 3/3"), std::string::npos) << run.err;
@@ -104,19 +105,23 @@ TEST(Cli, ListBackendsAndInfo) {
   EXPECT_NE(info.out.find("3.2 3.2 1.5"), std::string::npos);
   EXPECT_NE(info.out.find("0 .. 3926"), std::string::npos);
   EXPECT_NE(info.out.find("histogram"), std::string::npos);
-  const CommandResult raw = vl3("info " + test::sharedData("raw/nucleon/nucleon.raw") + " --dims 41,41,41 --type uint8");
+  const CommandResult raw =
+      vl3("info " + test::sharedData("raw/nucleon/nucleon.raw") + " --dims 41,41,41 --type uint8");
   EXPECT_NE(raw.out.find("0 .. 249"), std::string::npos) << raw.err;
 }
 
 TEST(Cli, BadInputFailsCleanly) {
   const std::string png = output("never.png");
   const std::string data = VL3_TEST_DATA;
-  expectCleanFailure("render --input " + data + "/missing.raw --dims 4,4,4 --type uint8", png, {"missing.raw", "not found"});
+  expectCleanFailure("render --input " + data + "/missing.raw --dims 4,4,4 --type uint8", png,
+                     {"missing.raw", "not found"});
   expectCleanFailure("render --input " + data + "/bad/truncated.raw --dims 4,4,4 --type uint8", png,
                      {"truncated.raw", "too short"});
   expectCleanFailure("render --input " + data + "/bad/too_long.raw --dims 4,4,4 --type uint8", png, {"too long"});
-  expectCleanFailure("render --input " + data + "/bad/truncated.raw --dims 4,4,4 --type uint9", png, {"--type", "uint9"});
-  expectCleanFailure("render --input " + data + "/bad/truncated.raw --dims 4,0,4 --type uint8", png, {"--dims", "dimension y is 0"});
+  expectCleanFailure("render --input " + data + "/bad/truncated.raw --dims 4,4,4 --type uint9", png,
+                     {"--type", "uint9"});
+  expectCleanFailure("render --input " + data + "/bad/truncated.raw --dims 4,0,4 --type uint8", png,
+                     {"--dims", "dimension y is 0"});
   expectCleanFailure("render --input " + data + "/bad/truncated.raw --dims 4294967296,4294967296,4 --type uint8", png,
                      {"--dims", "overflow"});
   expectCleanFailure("render --input " + data + "/bad/missing_datafile.nhdr", png, {"missing.raw"});

@@ -17,7 +17,10 @@ std::vector<Dataset> datasets() {
   auto file = [](const std::string& relative) {
     return [relative] { return loadVolume(builtinRegistries(), test::sharedData(relative), {}); };
   };
-  return {{"marschner_lobb", [] { return makeSyntheticVolume("marschner-lobb", {41, 41, 41}, VoxelType::UInt8); }},
+  return {{"marschner_lobb",
+           [] {
+             return makeSyntheticVolume("marschner-lobb", {41, 41, 41}, VoxelType::UInt8);
+           }},
           {"nucleon", file("raw/nucleon/nucleon.nrrd")},
           {"HeadMRVolume", file("raw/HeadMRVolume/HeadMRVolume.mhd")},
           {"headsq", file("raw/headsq/quarter.nhdr")}};

@@ -19,9 +19,10 @@ TEST(NonFinite, BadVoxelsAreTransparentAndLocal) {
   std::copy(clean.bytes(), clean.bytes() + clean.byteSize(), dirty.mutableBytes());
   // A column of bad voxels along z at (x, y) = (5, 5): NaN, +Inf and -Inf.
   for (std::int64_t z = 0; z < 24; ++z)
-    dirty.setValue(5, 5, z, z % 3 == 0   ? std::numeric_limits<double>::quiet_NaN()
-                            : z % 3 == 1 ? std::numeric_limits<double>::infinity()
-                                         : -std::numeric_limits<double>::infinity());
+    dirty.setValue(5, 5, z,
+                   z % 3 == 0   ? std::numeric_limits<double>::quiet_NaN()
+                   : z % 3 == 1 ? std::numeric_limits<double>::infinity()
+                                : -std::numeric_limits<double>::infinity());
   const TransferFunction tf({{0.0, {1, 1, 1}}, {1.0, {1, 0, 0}}}, {{0.0, 0.2}, {1.0, 0.4}}, std::nullopt);
   Camera top;
   top.projection = Projection::Orthographic;

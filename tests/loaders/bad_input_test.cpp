@@ -33,12 +33,15 @@ LoadOptions raw4x4x4() {
 TEST(BadInput, MissingFile) { expectMentions(loadError(test::testData("nope.nhdr")), {"nope.nhdr", "not found"}); }
 
 TEST(BadInput, FileShorterOrLongerThanDims) {
-  expectMentions(loadError(test::testData("bad/truncated.raw"), raw4x4x4()), {"truncated.raw", "60", "64", "too short"});
+  expectMentions(loadError(test::testData("bad/truncated.raw"), raw4x4x4()),
+                 {"truncated.raw", "60", "64", "too short"});
   expectMentions(loadError(test::testData("bad/too_long.raw"), raw4x4x4()), {"too_long.raw", "70", "64", "too long"});
   expectMentions(loadError(test::testData("bad/short_header.nhdr")), {"ramp_int16_be.raw", "48", "72", "too short"});
 }
 
-TEST(BadInput, UnknownType) { expectMentions(loadError(test::testData("bad/wrong_type.nhdr")), {"wrong_type.nhdr", "type", "quaternion"}); }
+TEST(BadInput, UnknownType) {
+  expectMentions(loadError(test::testData("bad/wrong_type.nhdr")), {"wrong_type.nhdr", "type", "quaternion"});
+}
 
 TEST(BadInput, ZeroNegativeAndOverflowingDims) {
   expectMentions(loadError(test::testData("bad/zero_dims.nhdr")), {"zero_dims.nhdr", "dimension y is 0"});
@@ -47,7 +50,8 @@ TEST(BadInput, ZeroNegativeAndOverflowingDims) {
 }
 
 TEST(BadInput, HeaderPointsToMissingDataFile) {
-  expectMentions(loadError(test::testData("bad/missing_datafile.nhdr")), {"missing_datafile.nhdr", "missing.raw", "not found"});
+  expectMentions(loadError(test::testData("bad/missing_datafile.nhdr")),
+                 {"missing_datafile.nhdr", "missing.raw", "not found"});
 }
 
 TEST(BadInput, UnrecognisedFormatAndRawWithoutDims) {

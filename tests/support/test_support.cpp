@@ -89,9 +89,9 @@ std::vector<std::pair<std::string, TransferFunction>> standardTransferFunctions(
   std::vector<std::pair<std::string, TransferFunction>> tfs;
   tfs.emplace_back("ramp", TransferFunction::ramp(lo, hi));
   const double cut = lo + 0.4 * (hi - lo);
-  tfs.emplace_back("opaque_step", TransferFunction({{lo, {1.0, 0.9, 0.6}}, {hi, {0.9, 0.3, 0.1}}},
-                                                   {{lo, 0.0}, {cut, 0.0}, {cut + 0.1 * (hi - lo), 0.9}, {hi, 0.95}},
-                                                   std::nullopt));
+  tfs.emplace_back("opaque_step",
+                   TransferFunction({{lo, {1.0, 0.9, 0.6}}, {hi, {0.9, 0.3, 0.1}}},
+                                    {{lo, 0.0}, {cut, 0.0}, {cut + 0.1 * (hi - lo), 0.9}, {hi, 0.95}}, std::nullopt));
   return tfs;
 }
 

@@ -14,13 +14,12 @@ std::string testData(const std::string& relative);
 std::string temporaryPath(const std::string& name);
 
 // Renders with `backend`, split into `blocks` blocks blended in visibility order.
-Image renderVolume(const std::string& backend, const Volume& volume, const Camera& camera,
-                   const TransferFunction& tf, int width, int height, double step = 1.0,
-                   int blocks = 1, double earlyTermination = 0.999);
+Image renderVolume(const std::string& backend, const Volume& volume, const Camera& camera, const TransferFunction& tf,
+                   int width, int height, double step = 1.0, int blocks = 1, double earlyTermination = 0.999);
 
 struct Comparison {
-  double maxAbs8 = 0.0;   // largest 8-bit channel difference (RGB over black)
-  double psnr = 0.0;      // dB, on the 8-bit RGB image; infinity when identical
+  double maxAbs8 = 0.0;      // largest 8-bit channel difference (RGB over black)
+  double psnr = 0.0;         // dB, on the 8-bit RGB image; infinity when identical
   double maxAbsFloat = 0.0;  // largest float channel difference (RGBA, premultiplied)
 };
 Comparison compareImages(const Image& a, const Image& b);

@@ -1,10 +1,11 @@
 // Decomposition: any block count splits the volume into blocks that tile it
 // exactly, and the visibility order is front to back for every camera.
+#include "vl3/decomposition.hpp"
+
 #include <gtest/gtest.h>
 
 #include <set>
 
-#include "vl3/decomposition.hpp"
 #include "vl3/error.hpp"
 #include "vl3/sampling.hpp"
 

@@ -1,12 +1,13 @@
 // Images: the one "over", blending order, 8-bit conversion and PNG round trips,
 // and the limits on image size.
+#include "vl3/image.hpp"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
 
 #include "test_support.hpp"
 #include "vl3/error.hpp"
-#include "vl3/image.hpp"
 
 namespace vl3 {
 namespace {
@@ -43,7 +44,10 @@ TEST(Image, PngRoundTripCompositesOverBackground) {
 TEST(Image, FailedWriteLeavesNoFile) {
   Image image(2, 2);
   const std::string blocker = test::temporaryPath("not-a-folder");
-  { std::FILE* f = std::fopen(blocker.c_str(), "w"); std::fclose(f); }
+  {
+    std::FILE* f = std::fopen(blocker.c_str(), "w");
+    std::fclose(f);
+  }
   EXPECT_THROW(writePng(image, blocker + "/x.png", glm::vec3(0.0f)), Error);
   EXPECT_FALSE(std::filesystem::exists(blocker + "/x.png"));
 }

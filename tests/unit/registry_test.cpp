@@ -1,9 +1,10 @@
 // Registry: every compiled backend and loader is listed, auto picks the best
 // available one, and unknown or uncompiled names give errors that say why.
+#include "vl3/registry.hpp"
+
 #include <gtest/gtest.h>
 
 #include "vl3/error.hpp"
-#include "vl3/registry.hpp"
 
 namespace vl3 {
 namespace {

@@ -1,11 +1,12 @@
 // The global sample lattice: owned spans hold exactly the samples inside a box,
 // and adjacent boxes neither share nor drop a sample.
+#include "vl3/sampling.hpp"
+
 #include <gtest/gtest.h>
 
 #include <random>
 
 #include "vl3/error.hpp"
-#include "vl3/sampling.hpp"
 
 namespace vl3 {
 namespace {

@@ -1,11 +1,12 @@
 // Scene files: every key is read, unknown keys are errors naming the key, and the
 // flag syntax (dims, sizes, vectors) is validated.
+#include "vl3/scene.hpp"
+
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
 
 #include "vl3/error.hpp"
-#include "vl3/scene.hpp"
 
 namespace vl3 {
 namespace {

@@ -1,12 +1,13 @@
 // Transfer functions: ParaView-style JSON, piecewise-linear evaluation, opacity
 // per unit distance, and the validation errors users see.
+#include "vl3/transfer_function.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <nlohmann/json.hpp>
 
 #include "vl3/error.hpp"
-#include "vl3/transfer_function.hpp"
 
 namespace vl3 {
 namespace {
@@ -64,8 +65,7 @@ TEST(TransferFunction, ErrorsNameTheProblem) {
   EXPECT_NE(errorOf(R"({"color": [[5, 1, 1, 1], [1, 0, 0, 0]], "opacity": [[0, 0]]})").find("not sorted"),
             std::string::npos);
   EXPECT_NE(errorOf(R"({"color": [[0, 1, 2, 1]], "opacity": [[0, 0]]})").find("outside [0, 1]"), std::string::npos);
-  EXPECT_NE(errorOf(R"({"color": [[0, 1, 1, 1]], "opacity": [[0, -0.1]]})").find("outside [0, 1]"),
-            std::string::npos);
+  EXPECT_NE(errorOf(R"({"color": [[0, 1, 1, 1]], "opacity": [[0, -0.1]]})").find("outside [0, 1]"), std::string::npos);
   EXPECT_NE(errorOf(R"({"color": [[0, 1, 1, 1]], "opacity": [[0, 0.5]], "colour": []})").find("unknown key 'colour'"),
             std::string::npos);
   EXPECT_NE(errorOf(R"({"color": [], "opacity": [[0, 0.5]]})").find("at least one"), std::string::npos);
@@ -76,7 +76,8 @@ TEST(TransferFunction, ErrorsNameTheProblem) {
 }
 
 TEST(SampleTable, MatchesExactEvaluationAndKnowsEmptyRanges) {
-  const auto tf = parse(R"({"color": [[0, 0, 0, 1], [100, 1, 0, 0]], "opacity": [[0, 0], [40, 0], [60, 0.5], [100, 0.5]]})");
+  const auto tf =
+      parse(R"({"color": [[0, 0, 0, 1], [100, 1, 0, 0]], "opacity": [[0, 0], [40, 0], [60, 0.5], [100, 0.5]]})");
   const auto table = buildSampleTable(tf, 0.5, 1.0);
   for (double v = 0.0; v <= 100.0; v += 3.7) {
     const double alpha = tf.sampleAlpha(v, 0.5, 1.0);

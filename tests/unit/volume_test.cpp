@@ -1,5 +1,7 @@
 // Volumes: 64-bit sizes and indices, value ranges that skip non-finite voxels,
 // and the synthetic sources against their formulas.
+#include "vl3/volume.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -7,7 +9,6 @@
 
 #include "vl3/error.hpp"
 #include "vl3/synthetic.hpp"
-#include "vl3/volume.hpp"
 
 namespace vl3 {
 namespace {

@@ -21,9 +21,8 @@ struct Camera {
 
 // A camera on an orbit around the volume centre that frames the whole volume:
 // azimuth turns about +Z from the front view (looking along +Y), elevation tilts up.
-Camera orbitCamera(const Geometry& geometry, double azimuthDegrees, double elevationDegrees,
-                   double aspect, Projection projection = Projection::Perspective,
-                   double fovYDegrees = 30.0);
+Camera orbitCamera(const Geometry& geometry, double azimuthDegrees, double elevationDegrees, double aspect,
+                   Projection projection = Projection::Perspective, double fovYDegrees = 30.0);
 
 struct Ray {
   glm::dvec3 origin;

@@ -2,10 +2,9 @@
 // renderer and compositor uses. 8-bit values appear only when a file is written.
 #pragma once
 #include <cstdint>
+#include <glm/glm.hpp>
 #include <string>
 #include <vector>
-
-#include <glm/glm.hpp>
 
 namespace vl3 {
 

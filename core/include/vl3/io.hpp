@@ -2,8 +2,8 @@
 // size checks, byte swapping, and atomic writes (temporary name, then rename).
 #pragma once
 #include <cstddef>
-#include <cstdio>
 #include <cstdint>
+#include <cstdio>
 #include <functional>
 #include <memory>
 #include <string>
@@ -14,22 +14,23 @@
 namespace vl3 {
 
 std::int64_t fileSize(const std::string& path);  // throws vl3::Error if missing
-std::vector<std::byte> readFileBytes(const std::string& path, std::int64_t offset = 0,
-                                     std::int64_t count = -1);
+std::vector<std::byte> readFileBytes(const std::string& path, std::int64_t offset = 0, std::int64_t count = -1);
 std::string readTextFile(const std::string& path);
 std::string directoryOf(const std::string& path);
 std::string joinPath(const std::string& directory, const std::string& name);
 std::string lowerExtension(const std::string& path);  // ".nhdr", "" if none
+// Header parsing: strip spaces, tabs and carriage returns; split on whitespace.
+std::string trim(const std::string& text);
+std::vector<std::string> splitWords(const std::string& text);
 
 // Reads exactly `bytes` voxel bytes from the files in order, the first one from
 // `offset` (offset -1: the data ends at the end of the file). Each file's size must match;
 // `what` names the header that promised the size in error messages.
-std::shared_ptr<std::vector<std::byte>> readVoxelFiles(const std::vector<std::string>& files,
-                                                       std::int64_t offset, std::int64_t bytes,
-                                                       const std::string& what);
+std::shared_ptr<std::vector<std::byte>> readVoxelFiles(const std::vector<std::string>& files, std::int64_t offset,
+                                                       std::int64_t bytes, const std::string& what);
 // Inflates zlib or gzip data that must expand to exactly `expected` bytes.
-std::shared_ptr<std::vector<std::byte>> inflateExactly(const std::vector<std::byte>& compressed,
-                                                       std::int64_t expected, const std::string& what);
+std::shared_ptr<std::vector<std::byte>> inflateExactly(const std::vector<std::byte>& compressed, std::int64_t expected,
+                                                       const std::string& what);
 void swapEndianInPlace(std::vector<std::byte>& bytes, std::size_t elementSize);
 void toNativeEndian(std::vector<std::byte>& bytes, VoxelType type, Endian endian);
 

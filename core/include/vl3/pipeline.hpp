@@ -3,10 +3,9 @@
 #pragma once
 #include <functional>
 #include <iosfwd>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "vl3/registry.hpp"
 #include "vl3/scene.hpp"
@@ -17,10 +16,9 @@ namespace vl3 {
 // `backend`, blended front to back into one image. Stages accumulate into timer.
 class BlockRenderer {
  public:
-  BlockRenderer(const Registries& registries, const std::string& backend, const Volume& volume,
-                int blocks, StageTimer& timer);
-  Image render(const Camera& camera, const RenderParams& params, int width, int height,
-               StageTimer& timer);
+  BlockRenderer(const Registries& registries, const std::string& backend, const Volume& volume, int blocks,
+                StageTimer& timer);
+  Image render(const Camera& camera, const RenderParams& params, int width, int height, StageTimer& timer);
   const std::string& backendName() const { return backendName_; }
 
  private:

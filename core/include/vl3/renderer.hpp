@@ -13,8 +13,8 @@ namespace vl3 {
 
 struct RenderParams {
   const TransferFunction* transferFunction = nullptr;
-  double stepVoxels = 1.0;           // sample spacing, in voxels of the smallest spacing
-  double earlyTermination = 0.999;   // stop a ray once its alpha reaches this (>= 1: never)
+  double stepVoxels = 1.0;          // sample spacing, in voxels of the smallest spacing
+  double earlyTermination = 0.999;  // stop a ray once its alpha reaches this (>= 1: never)
 };
 
 struct Capabilities {
@@ -32,8 +32,7 @@ class Renderer {
   virtual void setVolume(const Block& block, StageTimer& timer) = 0;
   // Stages "render" and "readback": fills image (premultiplied RGBA) with this block's
   // contribution along every pixel's ray. Counters: samples, rays, ...
-  virtual void render(const Camera& camera, const RenderParams& params, Image& image,
-                      StageTimer& timer) = 0;
+  virtual void render(const Camera& camera, const RenderParams& params, Image& image, StageTimer& timer) = 0;
 };
 
 }  // namespace vl3

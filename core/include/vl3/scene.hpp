@@ -1,10 +1,9 @@
 // A scene: what to load, how to see it and how to render it. Read from a JSON
 // scene file (unknown keys are errors naming the key) and overridden by CLI flags.
 #pragma once
+#include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
-
-#include <nlohmann/json_fwd.hpp>
 
 #include "vl3/camera.hpp"
 #include "vl3/loader.hpp"

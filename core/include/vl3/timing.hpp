@@ -4,18 +4,17 @@
 #include <array>
 #include <chrono>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
-
-#include <nlohmann/json.hpp>
 
 namespace vl3 {
 
 namespace stage {
 inline constexpr std::string_view load = "load";
 inline constexpr std::string_view partition = "partition";
-inline constexpr std::string_view upload = "upload";  // T_LoadGPU
-inline constexpr std::string_view render = "render";  // T_GPURender
+inline constexpr std::string_view upload = "upload";      // T_LoadGPU
+inline constexpr std::string_view render = "render";      // T_GPURender
 inline constexpr std::string_view readback = "readback";  // T_ReadBackGPU
 inline constexpr std::string_view network = "network";    // T_NetworkTransfer
 inline constexpr std::string_view compositeUpload = "composite-upload";
@@ -24,10 +23,16 @@ inline constexpr std::string_view compositeReadback = "composite-readback";
 inline constexpr std::string_view write = "write";
 }  // namespace stage
 
-inline constexpr std::array<std::string_view, 10> kStageNames = {
-    stage::load,  stage::partition,       stage::upload, stage::render,
-    stage::readback, stage::network, stage::compositeUpload, stage::blend,
-    stage::compositeReadback, stage::write};
+inline constexpr std::array<std::string_view, 10> kStageNames = {stage::load,
+                                                                 stage::partition,
+                                                                 stage::upload,
+                                                                 stage::render,
+                                                                 stage::readback,
+                                                                 stage::network,
+                                                                 stage::compositeUpload,
+                                                                 stage::blend,
+                                                                 stage::compositeReadback,
+                                                                 stage::write};
 
 // Accumulates seconds per stage and counts per counter name for one frame.
 class StageTimer {

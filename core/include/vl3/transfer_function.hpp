@@ -2,12 +2,11 @@
 // over data values, opacity meaning what accumulates over `unit_distance` world units.
 #pragma once
 #include <cstdint>
+#include <glm/glm.hpp>
+#include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <glm/glm.hpp>
-#include <nlohmann/json_fwd.hpp>
 
 namespace vl3 {
 
@@ -24,8 +23,8 @@ class TransferFunction {
  public:
   // Validates: at least one point each, values finite and non-decreasing,
   // colour and alpha in [0, 1], unit distance positive. Throws vl3::Error naming `source`.
-  TransferFunction(std::vector<ColorPoint> color, std::vector<OpacityPoint> opacity,
-                   std::optional<double> unitDistance, const std::string& source = "transfer function");
+  TransferFunction(std::vector<ColorPoint> color, std::vector<OpacityPoint> opacity, std::optional<double> unitDistance,
+                   const std::string& source = "transfer function");
 
   static TransferFunction fromJson(const nlohmann::json& json, const std::string& source);
   static TransferFunction fromFile(const std::string& path);
@@ -74,7 +73,6 @@ struct SampleTable {
   bool anyVisible(double vmin, double vmax) const;
 };
 
-SampleTable buildSampleTable(const TransferFunction& tf, double dt, double unitDistance,
-                             int size = 4096);
+SampleTable buildSampleTable(const TransferFunction& tf, double dt, double unitDistance, int size = 4096);
 
 }  // namespace vl3

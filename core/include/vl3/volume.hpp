@@ -3,11 +3,10 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
+#include <glm/glm.hpp>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <glm/glm.hpp>
 
 #include "vl3/voxel_type.hpp"
 

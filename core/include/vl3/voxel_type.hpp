@@ -28,14 +28,22 @@ inline constexpr bool isFloatVoxel = std::is_floating_point_v<T>;
 template <class F>
 decltype(auto) dispatchVoxelType(VoxelType type, F&& visit) {
   switch (type) {
-    case VoxelType::UInt8: return visit(std::type_identity<std::uint8_t>{});
-    case VoxelType::Int8: return visit(std::type_identity<std::int8_t>{});
-    case VoxelType::UInt16: return visit(std::type_identity<std::uint16_t>{});
-    case VoxelType::Int16: return visit(std::type_identity<std::int16_t>{});
-    case VoxelType::UInt32: return visit(std::type_identity<std::uint32_t>{});
-    case VoxelType::Int32: return visit(std::type_identity<std::int32_t>{});
-    case VoxelType::Float32: return visit(std::type_identity<float>{});
-    case VoxelType::Float64: break;
+    case VoxelType::UInt8:
+      return visit(std::type_identity<std::uint8_t>{});
+    case VoxelType::Int8:
+      return visit(std::type_identity<std::int8_t>{});
+    case VoxelType::UInt16:
+      return visit(std::type_identity<std::uint16_t>{});
+    case VoxelType::Int16:
+      return visit(std::type_identity<std::int16_t>{});
+    case VoxelType::UInt32:
+      return visit(std::type_identity<std::uint32_t>{});
+    case VoxelType::Int32:
+      return visit(std::type_identity<std::int32_t>{});
+    case VoxelType::Float32:
+      return visit(std::type_identity<float>{});
+    case VoxelType::Float64:
+      break;
   }
   return visit(std::type_identity<double>{});
 }
