@@ -27,7 +27,8 @@ vl3_add_test_suite(vl3_unit_tests LABELS unit SOURCES
   unit/registry_test.cpp unit/scene_test.cpp unit/volume_test.cpp)
 vl3_add_test_suite(vl3_analytic_tests LABELS "analytic;backend:reference" SOURCES analytic/analytic_test.cpp)
 vl3_add_test_suite(vl3_conformance_tests LABELS "conformance;backend:tbb;backend:reference" SOURCES
-  conformance/conformance_test.cpp conformance/decomposition_invariance_test.cpp conformance/nonfinite_test.cpp)
+  conformance/conformance_test.cpp conformance/decomposition_invariance_test.cpp conformance/nonfinite_test.cpp
+  conformance/tbb_features_test.cpp)
 # The same suite again on the TBB backend's portable (non-AVX2) path.
 gtest_discover_tests(vl3_conformance_tests TEST_PREFIX "scalar_isa."
                      PROPERTIES LABELS "conformance;backend:tbb" ENVIRONMENT "VL3_TBB_ISA=scalar" DISCOVERY_TIMEOUT 60)
