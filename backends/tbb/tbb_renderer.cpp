@@ -155,16 +155,14 @@ class TbbRenderer final : public Renderer {
     const float minTransmittance = 1.0f - threshold;
     const tbb_backend::TableView tableView{&entries[0].x, tableLo, tableScale, tableLast};
 
-    float transmittance = 1.0f;
-    glm::vec4 colour(0.0f);  // premultiplied; its alpha channel is not used
-    std::int64_t taken = 0;
-    // Composites the sample at table position x; true once the ray is opaque enough.
+    tbb_backend::RayState state;  // shared by the scalar and the AVX2 path
+    // Composites the sample at table position (i, f); true once the ray is opaque enough.
     auto composite = [&](int i, float f) {
       const glm::vec4 c = entries[i] + f * (entries[i + 1] - entries[i]);
-      colour += transmittance * c;
-      transmittance *= 1.0f - c.a;
-      ++taken;
-      return transmittance <= minTransmittance;
+      for (int channel = 0; channel < 4; ++channel) state.colour[channel] += state.transmittance * c[channel];
+      state.transmittance *= 1.0f - c.a;
+      ++state.taken;
+      return state.transmittance <= minTransmittance;
     };
     auto scalarSample = [&](std::int64_t j) {
       const auto jf = static_cast<float>(j);
@@ -177,9 +175,9 @@ class TbbRenderer final : public Renderer {
       return composite(i, x - static_cast<float>(i));
     };
     auto finish = [&](bool terminated) {
-      counters.samples += static_cast<double>(taken);
+      counters.samples += static_cast<double>(state.taken);
       counters.terminated += terminated ? 1 : 0;
-      return Rgba(colour.r, colour.g, colour.b, 1.0f - transmittance);
+      return Rgba(state.colour[0], state.colour[1], state.colour[2], 1.0f - state.transmittance);
     };
 
     const std::int64_t count = span.count();
@@ -218,28 +216,13 @@ class TbbRenderer final : public Renderer {
       }
       if constexpr (kSimdType<T>) {
         if (useSimd_) {
-          tbb_backend::RayState state;
-          std::copy(&colour.r, &colour.r + 4, state.colour);
-          state.transmittance = transmittance;
-          state.taken = taken;
           const float startArray[3] = {start.x, start.y, start.z}, deltaArray[3] = {delta.x, delta.y, delta.z};
-          tbb_backend::RunEnd end = tbb_backend::RunEnd::Done;
+          auto end = tbb_backend::RunEnd::Done;
           while ((end = tbb_backend::marchRun(block_.data.voxels<T>(), layout_, startArray, deltaArray, j, cellEnd,
-                                              tableView, minTransmittance, state)) ==
-                 tbb_backend::RunEnd::NeedsScalar) {
-            // Near the very end of the data a 32-bit gather would overrun: do that group in scalar code.
-            colour = glm::vec4(state.colour[0], state.colour[1], state.colour[2], state.colour[3]);
-            transmittance = state.transmittance;
-            taken = state.taken;
+                                              tableView, minTransmittance, state)) == tbb_backend::RunEnd::NeedsScalar)
+            // Near the very end of the data a 32-bit gather would overrun: that group runs in scalar code.
             for (const std::int64_t groupEnd = std::min(cellEnd, j + 7); j <= groupEnd; ++j)
               if (scalarSample(j)) return finish(true);
-            std::copy(&colour.r, &colour.r + 4, state.colour);
-            state.transmittance = transmittance;
-            state.taken = taken;
-          }
-          colour = glm::vec4(state.colour[0], state.colour[1], state.colour[2], state.colour[3]);
-          transmittance = state.transmittance;
-          taken = state.taken;
           if (end == tbb_backend::RunEnd::Opaque) return finish(true);
           j = cellEnd + 1;
           continue;
