@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <string>
 #include <type_traits>
 
@@ -35,6 +36,58 @@ bool simdAllowed() {
 
 struct Counters {
   double samples = 0, cellsSkipped = 0, terminated = 0;
+};
+
+// Walks the macro-cells a ray crosses, front to back, in units of the sample index
+// j of p(j) = start + j * delta (an incremental 3D DDA). Samples near a face may be
+// credited to the neighbouring cell; the cells' one-voxel padding makes that safe.
+class CellWalk {
+ public:
+  CellWalk(const MacroCells& cells, const glm::vec3& start, const glm::vec3& delta, std::int64_t count)
+      : cells_(cells), count_(count) {
+    const float cellSize = static_cast<float>(kCellSize);
+    for (int a = 0; a < 3; ++a) {
+      const std::int64_t last = cells.grid()[a] - 1;
+      cell_[a] = std::clamp<std::int64_t>(static_cast<std::int64_t>(start[a] / cellSize), 0, last);
+      if (delta[a] == 0.0f) {
+        next_[a] = step_[a] = std::numeric_limits<float>::infinity();
+        direction_[a] = 0;
+        continue;
+      }
+      direction_[a] = delta[a] > 0.0f ? 1 : -1;
+      const auto face = static_cast<float>((delta[a] > 0.0f ? cell_[a] + 1 : cell_[a]) * kCellSize);
+      next_[a] = (face - start[a]) / delta[a];
+      step_[a] = cellSize / std::abs(delta[a]);
+    }
+  }
+
+  bool empty() const { return cells_.empty(cell_[0], cell_[1], cell_[2]); }
+
+  // The last sample index inside the current cell (may precede the current sample).
+  std::int64_t lastSample() const {
+    const float exit = std::min({next_[0], next_[1], next_[2]});
+    return exit >= static_cast<float>(count_) ? count_ - 1 : static_cast<std::int64_t>(std::floor(exit));
+  }
+
+  // Steps into the next cell along the ray; at the grid's edge the axis stops stepping.
+  void advance() {
+    const int a = next_[0] <= next_[1] ? (next_[0] <= next_[2] ? 0 : 2) : (next_[1] <= next_[2] ? 1 : 2);
+    const std::int64_t moved = cell_[a] + direction_[a];
+    if (moved < 0 || moved >= cells_.grid()[a]) {
+      next_[a] = std::numeric_limits<float>::infinity();
+      return;
+    }
+    cell_[a] = moved;
+    next_[a] += step_[a];
+  }
+
+ private:
+  const MacroCells& cells_;
+  std::int64_t count_;
+  std::int64_t cell_[3] = {0, 0, 0};
+  int direction_[3] = {0, 0, 0};
+  float next_[3] = {0, 0, 0};  // sample index at which the ray leaves the cell, per axis
+  float step_[3] = {0, 0, 0};  // sample indices per cell, per axis
 };
 
 // Trilinear interpolation in block-local voxel coordinates.
@@ -145,10 +198,6 @@ class TbbRenderer final : public Renderer {
     const glm::dvec3 lo(block_.extent.dataLo);
     const glm::vec3 start(samplePosition(ray, span.first) - lo);
     const glm::vec3 delta(ray.direction * ray.dt);
-    const Index3& grid = cells_.grid();
-    const float cellScale = 1.0f / static_cast<float>(kCellSize);
-    glm::vec3 inverse;
-    for (int a = 0; a < 3; ++a) inverse[a] = delta[a] != 0.0f ? 1.0f / delta[a] : 0.0f;
     const glm::vec4* entries = table.entries.data();
     const float tableLo = table.lo, tableScale = table.scale;
     const auto tableLast = static_cast<float>(table.entries.size() - 2);  // last entry is padding
@@ -181,39 +230,25 @@ class TbbRenderer final : public Renderer {
     };
 
     const std::int64_t count = span.count();
-    // The macro-cell holding sample j, and the last sample index still inside it.
-    auto cellOf = [&](std::int64_t j, bool& empty) {
-      const glm::vec3 p = start + static_cast<float>(j) * delta;
-      std::int64_t cellEnd = count - 1;
-      std::int64_t cell[3];
-      for (int a = 0; a < 3; ++a) {
-        cell[a] = std::clamp<std::int64_t>(static_cast<std::int64_t>(p[a] * cellScale), 0, grid[a] - 1);
-        if (inverse[a] == 0.0f) continue;
-        const float face = static_cast<float>((delta[a] > 0.0f ? cell[a] + 1 : cell[a]) * kCellSize);
-        const float exit = (face - start[a]) * inverse[a];
-        cellEnd = std::min(cellEnd, static_cast<std::int64_t>(std::floor(exit)));
-      }
-      empty = cells_.empty(cell[0], cell[1], cell[2]);
-      return std::max(cellEnd, j);
-    };
+    CellWalk walk(cells_, start, delta, count);
+    std::int64_t j = 0;
     // With no empty cell there is nothing to skip: one run covers the whole span.
     const bool anyEmpty = cells_.emptyCount() > 0;
-    std::int64_t j = 0;
     while (j < count) {
-      bool empty = false;
-      std::int64_t cellEnd = anyEmpty ? cellOf(j, empty) : count - 1;
-      if (empty) {
+      if (anyEmpty && walk.empty()) {
         counters.cellsSkipped += 1;
-        j = cellEnd + 1;
+        j = std::max(j, walk.lastSample() + 1);  // a cell may hold no sample at all
+        walk.advance();
         continue;
       }
       // Extend the run over the following non-empty cells, so sampling runs in long stretches.
-      while (cellEnd + 1 < count) {
-        bool nextEmpty = false;
-        const std::int64_t nextEnd = cellOf(cellEnd + 1, nextEmpty);
-        if (nextEmpty) break;
-        cellEnd = nextEnd;
+      std::int64_t cellEnd = anyEmpty ? walk.lastSample() : count - 1;
+      walk.advance();
+      while (cellEnd + 1 < count && !walk.empty()) {
+        cellEnd = std::max(cellEnd, walk.lastSample());
+        walk.advance();
       }
+      cellEnd = std::max(cellEnd, j);
       if constexpr (kSimdType<T>) {
         if (useSimd_) {
           const float startArray[3] = {start.x, start.y, start.z}, deltaArray[3] = {delta.x, delta.y, delta.z};
