@@ -34,6 +34,7 @@ endif()
 add_subdirectory(core)
 add_subdirectory(backends)
 add_subdirectory(loaders)
+add_subdirectory(compositors)
 vl3_generate_registration()
 add_subdirectory(core/app)
 

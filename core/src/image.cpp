@@ -27,10 +27,12 @@ Image::Image(int width, int height) : width_(width), height_(height) {
 
 void Image::clear() { std::fill(pixels_.begin(), pixels_.end(), Rgba(0.0f)); }
 
+void blendUnder(Rgba* accumulated, const Rgba* back, std::size_t count) {
+  for (std::size_t i = 0; i < count; ++i) accumulated[i] = over(accumulated[i], back[i]);
+}
+
 void blendUnder(Image& accumulated, const Image& back) {
-  auto& acc = accumulated.pixels();
-  const auto& src = back.pixels();
-  for (std::size_t i = 0; i < acc.size(); ++i) acc[i] = over(acc[i], src[i]);
+  blendUnder(accumulated.pixels().data(), back.pixels().data(), accumulated.pixelCount());
 }
 
 std::vector<std::uint8_t> toRgba8(const Image& image, const glm::vec3& background) {

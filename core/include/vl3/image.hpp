@@ -39,6 +39,7 @@ void checkImageSize(int width, int height, const std::string& where);
 
 // accumulated = accumulated over back, pixel by pixel (images of equal size).
 void blendUnder(Image& accumulated, const Image& back);
+void blendUnder(Rgba* accumulated, const Rgba* back, std::size_t count);
 
 // 8-bit straight-alpha RGBA of the image composited over an opaque background.
 std::vector<std::uint8_t> toRgba8(const Image& image, const glm::vec3& background);

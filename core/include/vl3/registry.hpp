@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "vl3/compositor.hpp"
 #include "vl3/error.hpp"
 #include "vl3/loader.hpp"
 #include "vl3/renderer.hpp"
@@ -87,10 +88,12 @@ class Registry {
 
 using BackendRegistry = Registry<Renderer>;
 using LoaderRegistry = Registry<Loader>;
+using CompositorRegistry = Registry<Compositor>;
 
 struct Registries {
   BackendRegistry backends;
   LoaderRegistry loaders;
+  CompositorRegistry compositors;
 };
 
 // Generated from the enabled CMake options (cmake/register_all.cpp.in).

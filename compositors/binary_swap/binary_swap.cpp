@@ -1,0 +1,37 @@
+// Binary swap: log2(N) rounds of pairwise half-image exchanges; for N not a power of
+// two, neighbouring ranks in visibility order first fold into the largest power of two.
+#include <bit>
+
+#include "radix_exchange.hpp"
+#include "vl3/registry.hpp"
+
+namespace vl3 {
+namespace {
+
+class BinarySwap final : public Compositor {
+ public:
+  std::string name() const override { return "binary-swap"; }
+
+  void composite(Communicator& comm, const Image& partial, const std::vector<int>& order,
+                 const CompositeOptions& options, Image& result, StageTimer& timer) override {
+    Image folded = partial;
+    const auto active = compositing::foldToPowerOfTwo(comm, folded, order, options.compress, timer);
+    const std::vector<int> halves(static_cast<std::size_t>(std::countr_zero(active.size())), 2);
+    const auto mine = compositing::radixExchange(comm, folded, active, halves, options.compress, timer);
+    compositing::gatherToRoot(comm, mine.pixels, mine.rows, partial.width(), mine.holds, options.compress, result,
+                              timer);
+  }
+};
+
+}  // namespace
+
+void registerBinarySwap(CompositorRegistry& registry) {
+  CompositorRegistry::Entry entry;
+  entry.name = "binary-swap";
+  entry.priority = 5;
+  entry.summary = "pairwise half-image swaps, with a fold for non-power-of-two N";
+  entry.factory = [] { return std::make_unique<BinarySwap>(); };
+  registry.add(std::move(entry));
+}
+
+}  // namespace vl3

@@ -1,0 +1,120 @@
+// Radix-k exchange and the power-of-two fold. Groups are taken so that every
+// member's current composite covers a contiguous run of the visibility order.
+#include "radix_exchange.hpp"
+
+#include <algorithm>
+
+#include "vl3/error.hpp"
+
+namespace vl3::compositing {
+namespace {
+constexpr int kRoundTag = 100;
+constexpr int kFoldTag = 90;
+
+int indexOf(const std::vector<int>& ranks, int rank) {
+  const auto it = std::find(ranks.begin(), ranks.end(), rank);
+  return it == ranks.end() ? -1 : static_cast<int>(it - ranks.begin());
+}
+}  // namespace
+
+std::vector<int> defaultRadixFactors(int ranks) {
+  std::vector<int> primes;
+  for (int n = ranks, p = 2; n > 1; ++p)
+    while (n % p == 0) {
+      primes.push_back(p);
+      n /= p;
+    }
+  std::vector<int> factors;
+  for (int p : primes) {
+    if (!factors.empty() && factors.back() * p <= 4)
+      factors.back() *= p;
+    else
+      factors.push_back(p);
+  }
+  std::sort(factors.rbegin(), factors.rend());
+  return factors;
+}
+
+RegionResult radixExchange(Communicator& comm, const Image& own, const std::vector<int>& active,
+                           const std::vector<int>& factors, bool compress, StageTimer& timer) {
+  const int width = own.width();
+  RegionResult result;
+  const int position = indexOf(active, comm.rank());
+  if (position < 0) return result;
+  long product = 1;
+  for (int k : factors) product *= k;
+  if (product != static_cast<long>(active.size()))
+    throw Error("compositing: radix-k factors multiply to " + std::to_string(product) + ", not the " +
+                std::to_string(active.size()) + " compositing ranks");
+  result.holds = true;
+  result.rows = {0, own.height()};
+  result.pixels = own.pixels();
+  int stride = 1;
+  for (std::size_t round = 0; round < factors.size(); ++round) {
+    const int k = factors[round];
+    const int base = position / (stride * k) * (stride * k) + position % stride;
+    const int member = (position - base) / stride;
+    std::vector<int> members;
+    for (int i = 0; i < k; ++i) members.push_back(active[static_cast<std::size_t>(base + i * stride)]);
+    const int tag = kRoundTag + static_cast<int>(round);
+    std::vector<std::vector<Rgba>> pieces(static_cast<std::size_t>(k));
+    const Rows mineRows = splitRows(result.rows, k, member);
+    {
+      auto network = timer.measure(stage::network);
+      for (int i = 0; i < k; ++i) {
+        if (i == member) continue;
+        const Rows piece = splitRows(result.rows, k, i);
+        const Rgba* start = result.pixels.data() + static_cast<long>(piece.begin - result.rows.begin) * width;
+        comm.send(members[static_cast<std::size_t>(i)], tag, encodeRows(start, width, piece, compress));
+      }
+      for (int i = 0; i < k; ++i) {
+        if (i == member) continue;
+        Rows rows;
+        pieces[static_cast<std::size_t>(i)] =
+            decodeRows(comm.receive(members[static_cast<std::size_t>(i)], tag), width, rows);
+        if (rows.begin != mineRows.begin || rows.end != mineRows.end)
+          throw Error("compositing: a rank sent rows for the wrong region");
+      }
+      comm.flush();
+    }
+    auto blend = timer.measure(stage::blend);
+    const auto first = result.pixels.begin() + static_cast<long>(mineRows.begin - result.rows.begin) * width;
+    pieces[static_cast<std::size_t>(member)].assign(first, first + static_cast<long>(mineRows.count()) * width);
+    result.pixels = blendInOrder(pieces);
+    result.rows = mineRows;
+    stride *= k;
+  }
+  return result;
+}
+
+std::vector<int> foldToPowerOfTwo(Communicator& comm, Image& image, const std::vector<int>& order, bool compress,
+                                  StageTimer& timer) {
+  const int n = static_cast<int>(order.size());
+  int power = 1;
+  while (power * 2 <= n) power *= 2;
+  const int extra = n - power;
+  std::vector<int> remaining;
+  for (int i = 0; i < n; ++i) {
+    const bool pairFront = i < 2 * extra && i % 2 == 0, pairBack = i < 2 * extra && i % 2 == 1;
+    if (!pairBack) remaining.push_back(order[static_cast<std::size_t>(i)]);
+    if (order[static_cast<std::size_t>(i)] != comm.rank()) continue;
+    if (pairBack) {
+      auto network = timer.measure(stage::network);
+      comm.send(order[static_cast<std::size_t>(i - 1)], kFoldTag,
+                encodeRows(image.pixels().data(), image.width(), {0, image.height()}, compress));
+      comm.flush();
+    } else if (pairFront) {
+      Rows rows;
+      std::vector<Rgba> back;
+      {
+        auto network = timer.measure(stage::network);
+        back = decodeRows(comm.receive(order[static_cast<std::size_t>(i + 1)], kFoldTag), image.width(), rows);
+      }
+      auto blend = timer.measure(stage::blend);
+      blendUnder(image.pixels().data(), back.data(), image.pixelCount());
+    }
+  }
+  return remaining;
+}
+
+}  // namespace vl3::compositing

@@ -1,0 +1,32 @@
+// Radix-k rounds (Peterka et al.): in round i, groups of k_i ranks adjacent in
+// visibility order split their common region k_i ways and exchange the pieces.
+// Parallel direct-send is the single round k = N; binary swap is all k = 2.
+#pragma once
+#include <vector>
+
+#include "regions.hpp"
+
+namespace vl3::compositing {
+
+struct RegionResult {
+  Rows rows;                 // the rows this rank holds composited over all ranks
+  std::vector<Rgba> pixels;  // those rows' pixels
+  bool holds = false;        // false for ranks folded away before the rounds
+};
+
+// `own`: this rank's full partial image. `active`: the ranks taking part, front to
+// back; the product of `factors` must equal active.size(). Stages network and blend.
+RegionResult radixExchange(Communicator& comm, const Image& own, const std::vector<int>& active,
+                           const std::vector<int>& factors, bool compress, StageTimer& timer);
+
+// The default factors: N's prime factors, merged while a product stays at most 4
+// (8 -> 4, 2; 12 -> 4, 3; 7 -> 7).
+std::vector<int> defaultRadixFactors(int ranks);
+
+// Folds N ranks to the largest power of two P <= N: the first N - P pairs of
+// neighbours in `order` send back to front; returns the remaining ranks, front to
+// back, and on the ranks that stay, blends the received image into `image`.
+std::vector<int> foldToPowerOfTwo(Communicator& comm, Image& image, const std::vector<int>& order, bool compress,
+                                  StageTimer& timer);
+
+}  // namespace vl3::compositing

@@ -1,0 +1,34 @@
+// Parallel direct-send (paper section 4.2.2): the image is split into N strips; rank i
+// blends strip i from every partial image, then rank 0 gathers the strips.
+#include "radix_exchange.hpp"
+#include "vl3/registry.hpp"
+
+namespace vl3 {
+namespace {
+
+class ParallelDirectSend final : public Compositor {
+ public:
+  std::string name() const override { return "parallel-direct-send"; }
+
+  void composite(Communicator& comm, const Image& partial, const std::vector<int>& order,
+                 const CompositeOptions& options, Image& result, StageTimer& timer) override {
+    // One radix-k round with k = N is exactly direct-send.
+    const auto mine =
+        compositing::radixExchange(comm, partial, order, {static_cast<int>(order.size())}, options.compress, timer);
+    compositing::gatherToRoot(comm, mine.pixels, mine.rows, partial.width(), mine.holds, options.compress, result,
+                              timer);
+  }
+};
+
+}  // namespace
+
+void registerParallelDirectSend(CompositorRegistry& registry) {
+  CompositorRegistry::Entry entry;
+  entry.name = "parallel-direct-send";
+  entry.priority = 10;
+  entry.summary = "N strips, each blended by one rank, gathered on rank 0 (paper 4.2.2)";
+  entry.factory = [] { return std::make_unique<ParallelDirectSend>(); };
+  registry.add(std::move(entry));
+}
+
+}  // namespace vl3

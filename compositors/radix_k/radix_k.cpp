@@ -1,0 +1,43 @@
+// Radix-k: rounds of k-way exchanges within groups of ranks adjacent in visibility
+// order, the k-vector settable (--radix-k 4,2) with a default from N's factors.
+#include "radix_exchange.hpp"
+#include "vl3/error.hpp"
+#include "vl3/registry.hpp"
+
+namespace vl3 {
+namespace {
+
+class RadixK final : public Compositor {
+ public:
+  std::string name() const override { return "radix-k"; }
+
+  void composite(Communicator& comm, const Image& partial, const std::vector<int>& order,
+                 const CompositeOptions& options, Image& result, StageTimer& timer) override {
+    const int n = static_cast<int>(order.size());
+    std::vector<int> factors = options.radixK.empty() ? compositing::defaultRadixFactors(n) : options.radixK;
+    long product = 1;
+    for (int k : factors) {
+      if (k < 2) fail("--radix-k", "every factor must be at least 2, got " + std::to_string(k));
+      product *= k;
+    }
+    if (product != n)
+      fail("--radix-k",
+           "the factors multiply to " + std::to_string(product) + " but there are " + std::to_string(n) + " ranks");
+    const auto mine = compositing::radixExchange(comm, partial, order, factors, options.compress, timer);
+    compositing::gatherToRoot(comm, mine.pixels, mine.rows, partial.width(), mine.holds, options.compress, result,
+                              timer);
+  }
+};
+
+}  // namespace
+
+void registerRadixK(CompositorRegistry& registry) {
+  CompositorRegistry::Entry entry;
+  entry.name = "radix-k";
+  entry.priority = 8;
+  entry.summary = "k-way exchange rounds (--radix-k 4,2; default from N's factors)";
+  entry.factory = [] { return std::make_unique<RadixK>(); };
+  registry.add(std::move(entry));
+}
+
+}  // namespace vl3

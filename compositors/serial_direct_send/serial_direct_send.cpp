@@ -1,0 +1,53 @@
+// Serial direct-send (paper section 4.2.1): every rank sends its whole partial image
+// to rank 0, which blends them front to back.
+#include "regions.hpp"
+#include "vl3/registry.hpp"
+
+namespace vl3 {
+namespace {
+
+constexpr int kTag = 10;
+
+class SerialDirectSend final : public Compositor {
+ public:
+  std::string name() const override { return "serial-direct-send"; }
+
+  void composite(Communicator& comm, const Image& partial, const std::vector<int>& order,
+                 const CompositeOptions& options, Image& result, StageTimer& timer) override {
+    const int width = partial.width();
+    const compositing::Rows all{0, partial.height()};
+    if (comm.rank() != 0) {
+      auto network = timer.measure(stage::network);
+      comm.send(0, kTag, compositing::encodeRows(partial.pixels().data(), width, all, options.compress));
+      comm.flush();
+      return;
+    }
+    std::vector<std::vector<Rgba>> layers(order.size());
+    {
+      auto network = timer.measure(stage::network);
+      for (std::size_t i = 0; i < order.size(); ++i) {
+        if (order[i] == 0) {
+          layers[i] = partial.pixels();
+          continue;
+        }
+        compositing::Rows rows;
+        layers[i] = compositing::decodeRows(comm.receive(order[i], kTag), width, rows);
+      }
+    }
+    auto blend = timer.measure(stage::blend);
+    result.pixels() = compositing::blendInOrder(layers);
+  }
+};
+
+}  // namespace
+
+void registerSerialDirectSend(CompositorRegistry& registry) {
+  CompositorRegistry::Entry entry;
+  entry.name = "serial-direct-send";
+  entry.priority = 0;
+  entry.summary = "all partial images to rank 0, blended there (paper 4.2.1)";
+  entry.factory = [] { return std::make_unique<SerialDirectSend>(); };
+  registry.add(std::move(entry));
+}
+
+}  // namespace vl3

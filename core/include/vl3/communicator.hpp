@@ -1,0 +1,50 @@
+// Message passing between ranks (DESIGN section 3): an MPI implementation for real
+// runs and an in-process one (threads) so every compositor is tested without mpiexec.
+#pragma once
+#include <cstddef>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace vl3 {
+
+using Message = std::vector<std::byte>;
+
+class Communicator {
+ public:
+  virtual ~Communicator() = default;
+  virtual int rank() const = 0;
+  virtual int size() const = 0;
+  // Buffered send: returns without waiting for the receiver (call flush() before
+  // reusing nothing; the message is owned by the communicator).
+  virtual void send(int destination, int tag, Message message) = 0;
+  // Blocks until the message from `source` with `tag` arrives; messages between a
+  // pair of ranks with the same tag arrive in the order they were sent.
+  virtual Message receive(int source, int tag) = 0;
+  // Waits until every send of this rank has left.
+  virtual void flush() = 0;
+  virtual void barrier() = 0;
+  // Every rank's `mine`, indexed by rank, on every rank.
+  virtual std::vector<Message> allGather(const Message& mine) = 0;
+
+  double bytesSent() const { return bytesSent_; }
+  double bytesReceived() const { return bytesReceived_; }
+  double messagesSent() const { return messagesSent_; }
+
+ protected:
+  void countSent(std::size_t bytes) {
+    bytesSent_ += static_cast<double>(bytes);
+    messagesSent_ += 1;
+  }
+  void countReceived(std::size_t bytes) { bytesReceived_ += static_cast<double>(bytes); }
+
+ private:
+  double bytesSent_ = 0, bytesReceived_ = 0, messagesSent_ = 0;
+};
+
+// Runs `body` on `ranks` threads, each with its own in-process communicator, and
+// rethrows the first exception any rank raised (after all ranks have finished).
+void runInProcess(int ranks, const std::function<void(Communicator&)>& body);
+
+}  // namespace vl3

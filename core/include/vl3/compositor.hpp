@@ -1,0 +1,30 @@
+// The Compositor interface (DESIGN section 3): blends every rank's partial image in
+// visibility order into the final image on rank 0, timing stages network and blend.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "vl3/communicator.hpp"
+#include "vl3/image.hpp"
+#include "vl3/timing.hpp"
+
+namespace vl3 {
+
+struct CompositeOptions {
+  std::vector<int> radixK;  // radix-k factors (empty: the default for the rank count)
+  bool compress = false;    // send run-length-encoded transparent spans
+};
+
+class Compositor {
+ public:
+  virtual ~Compositor() = default;
+  virtual std::string name() const = 0;
+  virtual bool honoursOrder() const { return true; }
+  // `partial`: this rank's full-frame partial image. `order`: ranks front to back
+  // (order[0] is nearest the camera), the same on every rank. On rank 0, `result`
+  // receives the composited image; other ranks leave it untouched.
+  virtual void composite(Communicator& comm, const Image& partial, const std::vector<int>& order,
+                         const CompositeOptions& options, Image& result, StageTimer& timer) = 0;
+};
+
+}  // namespace vl3
