@@ -33,7 +33,7 @@ vl3_add_test_suite(vl3_conformance_tests LABELS "conformance;backend:tbb;backend
 gtest_discover_tests(vl3_conformance_tests TEST_PREFIX "scalar_isa."
                      PROPERTIES LABELS "conformance;backend:tbb" ENVIRONMENT "VL3_TBB_ISA=scalar" DISCOVERY_TIMEOUT 60)
 vl3_add_test_suite(vl3_loader_tests LABELS loader SOURCES loaders/real_files_test.cpp loaders/bad_input_test.cpp
-  loaders/voxel_types_test.cpp)
+  loaders/voxel_types_test.cpp loaders/region_test.cpp)
 vl3_add_test_suite(vl3_compositing_tests LABELS "compositing;backend:tbb" SOURCES compositing/compositing_test.cpp)
 vl3_add_test_suite(vl3_cli_tests LABELS cli SOURCES cli/cli_test.cpp)
 add_dependencies(vl3_cli_tests vl3)

@@ -73,15 +73,14 @@ std::vector<std::string> splitWords(const std::string& text) {
   return words;
 }
 
-std::shared_ptr<std::vector<std::byte>> readVoxelFiles(const std::vector<std::string>& files, std::int64_t offset,
-                                                       std::int64_t bytes, const std::string& what) {
+std::vector<std::int64_t> checkVoxelFiles(const std::vector<std::string>& files, std::int64_t offset,
+                                          std::int64_t bytes, const std::string& what) {
   if (files.empty()) fail(what, "names no data file");
-  auto data = std::make_shared<std::vector<std::byte>>(static_cast<std::size_t>(bytes));
   const std::int64_t perFile = bytes / static_cast<std::int64_t>(files.size());
   if (perFile * static_cast<std::int64_t>(files.size()) != bytes)
     fail(what, std::to_string(bytes) + " bytes of voxels do not split evenly over " + std::to_string(files.size()) +
                    " data files");
-  std::int64_t written = 0;
+  std::vector<std::int64_t> starts;
   for (std::size_t i = 0; i < files.size(); ++i) {
     const std::string& file = files[i];
     std::int64_t size = 0;
@@ -97,11 +96,21 @@ std::shared_ptr<std::vector<std::byte>> readVoxelFiles(const std::vector<std::st
                      (start > 0 ? " after skipping " + std::to_string(start) + " bytes" : "") + ", but " + what +
                      " says " + std::to_string(perFile) + " (" +
                      (size - start < perFile ? "file too short" : "file too long") + ")");
-    std::ifstream in(file, std::ios::binary);
-    in.seekg(start);
-    in.read(reinterpret_cast<char*>(data->data() + written), perFile);
-    if (in.gcount() != perFile) fail(file, "short read");
-    written += perFile;
+    starts.push_back(start);
+  }
+  return starts;
+}
+
+std::shared_ptr<std::vector<std::byte>> readVoxelFiles(const std::vector<std::string>& files, std::int64_t offset,
+                                                       std::int64_t bytes, const std::string& what) {
+  const auto starts = checkVoxelFiles(files, offset, bytes, what);
+  auto data = std::make_shared<std::vector<std::byte>>(static_cast<std::size_t>(bytes));
+  const std::int64_t perFile = bytes / static_cast<std::int64_t>(files.size());
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    std::ifstream in(files[i], std::ios::binary);
+    in.seekg(starts[i]);
+    in.read(reinterpret_cast<char*>(data->data() + static_cast<std::int64_t>(i) * perFile), perFile);
+    if (in.gcount() != perFile) fail(files[i], "short read");
   }
   return data;
 }

@@ -1,6 +1,7 @@
 // Loader selection: a forced name, then a scheme prefix, then the extension, then
 // the file's magic bytes, and raw data when --dims describes it.
 #include <algorithm>
+#include <fstream>
 
 #include "vl3/error.hpp"
 #include "vl3/io.hpp"
@@ -11,8 +12,8 @@ namespace {
 
 bool startsWith(const std::string& text, const std::string& prefix) { return text.rfind(prefix, 0) == 0; }
 
-const Loader* pickLoader(const std::vector<std::unique_ptr<Loader>>& loaders, const std::string& path,
-                         const LoadOptions& options) {
+Loader* pickLoader(const std::vector<std::unique_ptr<Loader>>& loaders, const std::string& path,
+                   const LoadOptions& options) {
   for (const auto& loader : loaders)
     for (const auto& scheme : loader->schemes())
       if (startsWith(path, scheme)) return loader.get();
@@ -34,14 +35,15 @@ const Loader* pickLoader(const std::vector<std::unique_ptr<Loader>>& loaders, co
 
 }  // namespace
 
-Volume loadVolume(const Registries& registries, const std::string& path, const LoadOptions& options) {
+std::unique_ptr<Loader> selectLoader(const Registries& registries, const std::string& path,
+                                     const LoadOptions& options) {
   if (path.empty()) fail("input", "no input given (use --input FILE or a scene file with \"input\")");
   std::vector<std::unique_ptr<Loader>> loaders;
   for (const auto* entry : registries.loaders.entries()) {
     std::string whyNot;
     if (entry->available(whyNot)) loaders.push_back(entry->factory());
   }
-  const Loader* loader = nullptr;
+  Loader* loader = nullptr;
   if (!options.loader.empty()) {
     for (const auto& candidate : loaders)
       if (candidate->name() == options.loader) loader = candidate.get();
@@ -54,7 +56,62 @@ Volume loadVolume(const Registries& registries, const std::string& path, const L
          "unrecognised format: no loader claims this extension or these first bytes; for a raw file give "
          "--dims X,Y,Z and --type (loaders: " +
              registries.loaders.names() + ")");
-  return loader->load(path, options);
+  for (auto& candidate : loaders)
+    if (candidate.get() == loader) return std::move(candidate);
+  return nullptr;
+}
+
+Volume loadVolume(const Registries& registries, const std::string& path, const LoadOptions& options) {
+  return selectLoader(registries, path, options)->load(path, options);
+}
+
+Volume Loader::loadRegion(const std::string& path, const LoadOptions& options, const Index3& lo,
+                          const Index3& hi) const {
+  (void)options;
+  (void)lo;
+  (void)hi;
+  fail(path, "internal: loader '" + name() + "' cannot read a region");
+}
+
+Volume readRaw(const RawLayout& layout) {
+  const std::int64_t bytes = checkedByteCount(layout.geometry.dims, layout.type, layout.what);
+  auto data = readVoxelFiles(layout.files, layout.offset, bytes, layout.what);
+  toNativeEndian(*data, layout.type, layout.endian);
+  return Volume(layout.geometry, layout.type, std::move(data));
+}
+
+Volume readRawRegion(const RawLayout& layout, const Index3& lo, const Index3& hi) {
+  const Geometry& g = layout.geometry;
+  const std::int64_t bytes = checkedByteCount(g.dims, layout.type, layout.what);
+  const auto starts = checkVoxelFiles(layout.files, layout.offset, bytes, layout.what);
+  const auto size = static_cast<std::int64_t>(voxelSize(layout.type));
+  const std::int64_t perFile = bytes / static_cast<std::int64_t>(layout.files.size());
+  Geometry local = g;
+  local.dims = hi - lo + Index3(1);
+  local.origin = g.origin + glm::dvec3(lo) * g.spacing;
+  auto data = std::make_shared<std::vector<std::byte>>(
+      static_cast<std::size_t>(checkedByteCount(local.dims, layout.type, layout.what)));
+  std::vector<std::ifstream> streams(layout.files.size());
+  const std::int64_t rowBytes = local.dims.x * size;
+  auto* out = reinterpret_cast<char*>(data->data());
+  for (std::int64_t z = 0; z < local.dims.z; ++z)
+    for (std::int64_t y = 0; y < local.dims.y; ++y, out += rowBytes) {
+      const std::int64_t global = (((lo.z + z) * g.dims.y + (lo.y + y)) * g.dims.x + lo.x) * size;
+      // A row may straddle two files when the files are not whole slices.
+      for (std::int64_t done = 0; done < rowBytes;) {
+        const auto file = static_cast<std::size_t>((global + done) / perFile);
+        const std::int64_t within = (global + done) % perFile;
+        const std::int64_t take = std::min(rowBytes - done, perFile - within);
+        auto& in = streams[file];
+        if (!in.is_open()) in.open(layout.files[file], std::ios::binary);
+        in.seekg(starts[file] + within);
+        in.read(out + done, take);
+        if (in.gcount() != take) fail(layout.files[file], "short read");
+        done += take;
+      }
+    }
+  toNativeEndian(*data, layout.type, layout.endian);
+  return Volume(local, layout.type, std::move(data));
 }
 
 }  // namespace vl3

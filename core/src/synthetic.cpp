@@ -50,12 +50,19 @@ double syntheticField(double x, double y, double z) {
 }
 
 Volume makeSyntheticVolume(const std::string& name, const Index3& dims, VoxelType type) {
+  return makeSyntheticRegion(name, dims, type, Index3(0), dims - Index3(1));
+}
+
+Volume makeSyntheticRegion(const std::string& name, const Index3& dims, VoxelType type, const Index3& lo,
+                           const Index3& hi) {
   const bool centred = name == "marschner-lobb";  // it lives on [-1, 1]^3
   if (!centred && name != "field") {
     fail("synthetic:" + name, "unknown synthetic volume '" + name + "' (known: marschner-lobb, field)");
   }
+  checkedVoxelCount(dims, "synthetic:" + name);
   Geometry geometry;
-  geometry.dims = dims;
+  geometry.dims = hi - lo + Index3(1);
+  geometry.origin = glm::dvec3(lo);
   Volume volume(geometry, type);
   const double scale = dispatchVoxelType(type, [](auto tag) {
     using T = typename decltype(tag)::type;
@@ -69,18 +76,20 @@ Volume makeSyntheticVolume(const std::string& name, const Index3& dims, VoxelTyp
   std::vector<double> waves[kOctaves][3];
   for (int a = 0; a < 3; ++a)
     for (int o = 0; o < kOctaves; ++o)
-      for (std::int64_t i = 0; i < dims[a]; ++i) waves[o][a].push_back(fieldWave(o, a, coordinate(i, a)));
+      for (std::int64_t i = lo[a]; i <= hi[a]; ++i) waves[o][a].push_back(fieldWave(o, a, coordinate(i, a)));
   std::vector<double> sinZ, rhoXY;
-  for (std::int64_t z = 0; z < dims.z; ++z) sinZ.push_back(std::sin(std::numbers::pi * coordinate(z, 2) / 2.0));
+  const Index3 n = geometry.dims;
+  for (std::int64_t z = lo.z; z <= hi.z; ++z) sinZ.push_back(std::sin(std::numbers::pi * coordinate(z, 2) / 2.0));
   if (centred)
-    for (std::int64_t y = 0; y < dims.y; ++y)
-      for (std::int64_t x = 0; x < dims.x; ++x) rhoXY.push_back(marschnerLobb(coordinate(x, 0), coordinate(y, 1), 0.0));
+    for (std::int64_t y = lo.y; y <= hi.y; ++y)
+      for (std::int64_t x = lo.x; x <= hi.x; ++x)
+        rhoXY.push_back(marschnerLobb(coordinate(x, 0), coordinate(y, 1), 0.0));
   double weights[kOctaves];
   for (int o = 0; o < kOctaves; ++o) weights[o] = fieldWeight(o) / fieldNorm();
   auto sample = [&](std::int64_t x, std::int64_t y, std::int64_t z) {
     if (centred) {
       // marschnerLobb(x, y, z) = marschnerLobb(x, y, 0) - sin(pi z / 2) / (2 (1 + alpha)).
-      return rhoXY[static_cast<std::size_t>(x + dims.x * y)] - sinZ[static_cast<std::size_t>(z)] / 2.5;
+      return rhoXY[static_cast<std::size_t>(x + n.x * y)] - sinZ[static_cast<std::size_t>(z)] / 2.5;
     }
     double sum = 0.0;
     for (int o = 0; o < kOctaves; ++o)
@@ -91,9 +100,9 @@ Volume makeSyntheticVolume(const std::string& name, const Index3& dims, VoxelTyp
   dispatchVoxelType(type, [&](auto tag) {
     using T = typename decltype(tag)::type;
     T* out = volume.mutableVoxels<T>();
-    for (std::int64_t z = 0; z < dims.z; ++z)
-      for (std::int64_t y = 0; y < dims.y; ++y)
-        for (std::int64_t x = 0; x < dims.x; ++x) {
+    for (std::int64_t z = 0; z < n.z; ++z)
+      for (std::int64_t y = 0; y < n.y; ++y)
+        for (std::int64_t x = 0; x < n.x; ++x) {
           const double v = sample(x, y, z) * scale;
           out[volume.linearIndex(x, y, z)] = static_cast<T>(isFloatVoxel<T> ? v : std::round(v));
         }

@@ -51,6 +51,29 @@ class MetaImageLoader final : public Loader {
   }
 
   Volume load(const std::string& path, const LoadOptions& options) const override {
+    bool compressed = false;
+    const RawLayout raw = parse(path, options, compressed);
+    if (!compressed) return readRaw(raw);
+    auto data = inflateExactly(readFileBytes(raw.files.front(), std::max<std::int64_t>(raw.offset, 0)),
+                               checkedByteCount(raw.geometry.dims, raw.type, path), raw.files.front());
+    toNativeEndian(*data, raw.type, raw.endian);
+    return Volume(raw.geometry, raw.type, std::move(data));
+  }
+  std::optional<VolumeInfo> probe(const std::string& path, const LoadOptions& options) const override {
+    bool compressed = false;
+    const RawLayout raw = parse(path, options, compressed);
+    if (compressed) return std::nullopt;
+    checkVoxelFiles(raw.files, raw.offset, checkedByteCount(raw.geometry.dims, raw.type, raw.what), raw.what);
+    return VolumeInfo{raw.geometry, raw.type};
+  }
+  Volume loadRegion(const std::string& path, const LoadOptions& options, const Index3& lo,
+                    const Index3& hi) const override {
+    bool compressed = false;
+    return readRawRegion(parse(path, options, compressed), lo, hi);
+  }
+
+ private:
+  RawLayout parse(const std::string& path, const LoadOptions& options, bool& compressed) const {
     const std::int64_t size = fileSize(path);
     const auto head = readFileBytes(path, 0, std::min<std::int64_t>(size, 1 << 20));
     const std::string text(reinterpret_cast<const char*>(head.data()), head.size());
@@ -107,7 +130,7 @@ class MetaImageLoader final : public Loader {
     if (options.spacing) geometry.spacing = *options.spacing;
     if (options.origin) geometry.origin = *options.origin;
 
-    const std::int64_t bytes = checkedByteCount(geometry.dims, type, path + ": field 'DimSize'");
+    checkedByteCount(geometry.dims, type, path + ": field 'DimSize'");
     const std::string dataFile = field("ElementDataFile");
     const bool local = dataFile == "LOCAL" || dataFile == "Local" || dataFile == "local";
     if (dataFile.rfind("LIST", 0) == 0 || dataFile.find('%') != std::string::npos)
@@ -116,17 +139,18 @@ class MetaImageLoader final : public Loader {
     std::int64_t offset = local ? localOffset : 0;
     if (fields.count("HeaderSize"))
       offset = static_cast<std::int64_t>(numbers(path, "HeaderSize", fields["HeaderSize"]).at(0));
-    std::shared_ptr<std::vector<std::byte>> data;
-    if (fields.count("CompressedData") && isTrue(fields["CompressedData"])) {
-      data = inflateExactly(readFileBytes(file, std::max<std::int64_t>(offset, 0)), bytes, file);
-    } else {
-      data = readVoxelFiles({file}, offset, bytes, path + " (fields 'DimSize' and 'ElementType')");
-    }
+    compressed = fields.count("CompressedData") && isTrue(fields["CompressedData"]);
     bool bigEndian = false;
     for (const char* key : {"ElementByteOrderMSB", "BinaryDataByteOrderMSB"})
       if (fields.count(key)) bigEndian = isTrue(fields[key]);
-    toNativeEndian(*data, type, bigEndian ? Endian::Big : Endian::Little);
-    return Volume(geometry, type, std::move(data));
+    RawLayout raw;
+    raw.geometry = geometry;
+    raw.type = type;
+    raw.files = {file};
+    raw.offset = offset;
+    raw.endian = bigEndian ? Endian::Big : Endian::Little;
+    raw.what = path + " (fields 'DimSize' and 'ElementType')";
+    return raw;
   }
 };
 

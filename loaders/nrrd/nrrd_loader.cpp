@@ -146,6 +146,34 @@ class NrrdLoader final : public Loader {
   }
 
   Volume load(const std::string& path, const LoadOptions& options) const override {
+    std::string encoding;
+    const RawLayout raw = parse(path, options, encoding);
+    if (encoding == "raw") return readRaw(raw);
+    std::vector<std::byte> compressed;
+    for (std::size_t i = 0; i < raw.files.size(); ++i) {
+      const auto part = readFileBytes(raw.files[i], i == 0 ? raw.offset : 0);
+      compressed.insert(compressed.end(), part.begin(), part.end());
+    }
+    auto data = inflateExactly(compressed, checkedByteCount(raw.geometry.dims, raw.type, path), path);
+    toNativeEndian(*data, raw.type, raw.endian);
+    return Volume(raw.geometry, raw.type, std::move(data));
+  }
+  std::optional<VolumeInfo> probe(const std::string& path, const LoadOptions& options) const override {
+    std::string encoding;
+    const RawLayout raw = parse(path, options, encoding);
+    if (encoding != "raw") return std::nullopt;
+    checkVoxelFiles(raw.files, raw.offset, checkedByteCount(raw.geometry.dims, raw.type, raw.what), raw.what);
+    return VolumeInfo{raw.geometry, raw.type};
+  }
+  Volume loadRegion(const std::string& path, const LoadOptions& options, const Index3& lo,
+                    const Index3& hi) const override {
+    std::string encoding;
+    return readRawRegion(parse(path, options, encoding), lo, hi);
+  }
+
+ private:
+  // The header as a raw layout; `encoding` is "raw" or "gzip".
+  RawLayout parse(const std::string& path, const LoadOptions& options, std::string& encoding) const {
     const std::int64_t size = fileSize(path);
     const auto headBytes = readFileBytes(path, 0, std::min<std::int64_t>(size, 1 << 20));
     const Header header =
@@ -197,33 +225,26 @@ class NrrdLoader final : public Loader {
     if (options.spacing) geometry.spacing = *options.spacing;
     if (options.origin) geometry.origin = *options.origin;
 
-    const std::int64_t bytes = checkedByteCount(geometry.dims, type, path + ": field 'sizes'");
-    std::int64_t skip = 0;
-    const auto files = dataFiles(path, header, skip);
+    checkedByteCount(geometry.dims, type, path + ": field 'sizes'");
+    RawLayout raw;
+    raw.geometry = geometry;
+    raw.type = type;
+    raw.files = dataFiles(path, header, raw.offset);
     if (header.fields.count("byte skip")) {
-      skip = static_cast<std::int64_t>(parseNumber(path, "byte skip", header.fields.at("byte skip")));
-      if (skip < -1) fail(path, "field 'byte skip' must be -1 or more");
+      raw.offset = static_cast<std::int64_t>(parseNumber(path, "byte skip", header.fields.at("byte skip")));
+      if (raw.offset < -1) fail(path, "field 'byte skip' must be -1 or more");
     }
-    const std::string encoding = header.fields.count("encoding") ? header.fields.at("encoding") : "raw";
-    std::shared_ptr<std::vector<std::byte>> data;
-    if (encoding == "raw") {
-      data = readVoxelFiles(files, skip, bytes, path + " (field 'sizes' and 'type')");
-    } else if (encoding == "gzip" || encoding == "gz") {
-      std::vector<std::byte> compressed;
-      if (skip < 0) fail(path, "field 'byte skip': -1 is not allowed with gzip encoding");
-      for (std::size_t i = 0; i < files.size(); ++i) {
-        const auto part = readFileBytes(files[i], i == 0 ? skip : 0);
-        compressed.insert(compressed.end(), part.begin(), part.end());
-      }
-      data = inflateExactly(compressed, bytes, path);
-    } else {
+    encoding = header.fields.count("encoding") ? header.fields.at("encoding") : "raw";
+    if (encoding == "gz") encoding = "gzip";
+    if (encoding != "raw" && encoding != "gzip")
       fail(path, "field 'encoding': '" + encoding + "' is not supported (raw and gzip are)");
-    }
+    if (encoding == "gzip" && raw.offset < 0) fail(path, "field 'byte skip': -1 is not allowed with gzip encoding");
     const std::string endian = header.fields.count("endian") ? header.fields.at("endian") : "little";
     const auto parsedEndian = parseEndian(endian);
     if (!parsedEndian && voxelSize(type) > 1) fail(path, "field 'endian': '" + endian + "' (expected little or big)");
-    toNativeEndian(*data, type, parsedEndian.value_or(Endian::Little));
-    return Volume(geometry, type, std::move(data));
+    raw.endian = parsedEndian.value_or(Endian::Little);
+    raw.what = path + " (field 'sizes' and 'type')";
+    return raw;
   }
 };
 

@@ -24,30 +24,48 @@ class SyntheticLoader final : public Loader {
   std::vector<std::string> schemes() const override { return {"synthetic:"}; }
 
   Volume load(const std::string& source, const LoadOptions& options) const override {
+    const VolumeInfo info = describe(source, options);
+    return loadRegion(source, options, Index3(0), info.geometry.dims - Index3(1));
+  }
+  std::optional<VolumeInfo> probe(const std::string& source, const LoadOptions& options) const override {
+    return describe(source, options);
+  }
+  Volume loadRegion(const std::string& source, const LoadOptions& options, const Index3& lo,
+                    const Index3& hi) const override {
+    const VolumeInfo info = describe(source, options);
+    Volume volume = makeSyntheticRegion(split(source, ':')[1], info.geometry.dims, info.type, lo, hi);
+    volume.geometry().spacing = info.geometry.spacing;
+    volume.geometry().origin = info.geometry.origin + glm::dvec3(lo) * info.geometry.spacing;
+    return volume;
+  }
+
+ private:
+  VolumeInfo describe(const std::string& source, const LoadOptions& options) const {
     const auto parts = split(source, ':');
     if (parts.size() < 3 || parts.size() > 4)
       fail(source,
            "expected synthetic:NAME:SIZE[:TYPE], e.g. synthetic:marschner-lobb:64 or "
            "synthetic:field:256x256x128:uint16");
+    if (parts[1] != "marschner-lobb" && parts[1] != "field")
+      fail("synthetic:" + parts[1], "unknown synthetic volume '" + parts[1] + "' (known: marschner-lobb, field)");
     const auto sizes = split(parts[2], 'x');
-    Index3 dims;
+    VolumeInfo info;
     if (sizes.size() == 1) {
-      dims = parseDims(parts[2] + "," + parts[2] + "," + parts[2], source + ": size");
+      info.geometry.dims = parseDims(parts[2] + "," + parts[2] + "," + parts[2], source + ": size");
     } else if (sizes.size() == 3) {
-      dims = parseDims(sizes[0] + "," + sizes[1] + "," + sizes[2], source + ": size");
+      info.geometry.dims = parseDims(sizes[0] + "," + sizes[1] + "," + sizes[2], source + ": size");
     } else {
       fail(source, "size must be N or XxYxZ, got '" + parts[2] + "'");
     }
-    VoxelType type = options.type.value_or(VoxelType::UInt8);
+    info.type = options.type.value_or(VoxelType::UInt8);
     if (parts.size() == 4) {
       const auto parsed = parseVoxelType(parts[3]);
       if (!parsed) fail(source, "unknown voxel type '" + parts[3] + "' (expected one of " + voxelTypeNames() + ")");
-      type = *parsed;
+      info.type = *parsed;
     }
-    Volume volume = makeSyntheticVolume(parts[1], dims, type);
-    if (options.spacing) volume.geometry().spacing = *options.spacing;
-    if (options.origin) volume.geometry().origin = *options.origin;
-    return volume;
+    if (options.spacing) info.geometry.spacing = *options.spacing;
+    if (options.origin) info.geometry.origin = *options.origin;
+    return info;
   }
 };
 

@@ -31,6 +31,10 @@ std::shared_ptr<std::vector<std::byte>> readVoxelFiles(const std::vector<std::st
 // Inflates zlib or gzip data that must expand to exactly `expected` bytes.
 std::shared_ptr<std::vector<std::byte>> inflateExactly(const std::vector<std::byte>& compressed, std::int64_t expected,
                                                        const std::string& what);
+// Checks that each file holds its share of `bytes` from its start offset, and returns
+// those offsets (the first file from `offset`, -1 meaning "ends at the end of the file").
+std::vector<std::int64_t> checkVoxelFiles(const std::vector<std::string>& files, std::int64_t offset,
+                                          std::int64_t bytes, const std::string& what);
 void swapEndianInPlace(std::vector<std::byte>& bytes, std::size_t elementSize);
 void toNativeEndian(std::vector<std::byte>& bytes, VoxelType type, Endian endian);
 

@@ -2,6 +2,7 @@
 // when no header does; loadVolume() picks the loader by scheme, extension or magic.
 #pragma once
 #include <cstddef>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -21,6 +22,26 @@ struct LoadOptions {
   std::string loader;            // force a loader by name ("" = choose)
 };
 
+// What a header says before any voxel is read.
+struct VolumeInfo {
+  Geometry geometry;
+  VoxelType type = VoxelType::UInt8;
+};
+
+// Uncompressed voxels laid out in files (one after another), readable by region.
+struct RawLayout {
+  std::vector<std::string> files;
+  std::int64_t offset = 0;  // into the first file; -1: the data ends at the end of the file
+  VoxelType type = VoxelType::UInt8;
+  Endian endian = Endian::Little;
+  Geometry geometry;
+  std::string what;  // the header or flags that describe it, for error messages
+};
+
+// Whole volume / voxels [lo, hi] (inclusive) of a raw layout, sizes checked, native byte order.
+Volume readRaw(const RawLayout& layout);
+Volume readRawRegion(const RawLayout& layout, const Index3& lo, const Index3& hi);
+
 class Loader {
  public:
   virtual ~Loader() = default;
@@ -35,11 +56,22 @@ class Loader {
     return false;
   }
   virtual Volume load(const std::string& path, const LoadOptions& options) const = 0;
+  // Loaders that can read a region say what the data is without reading it; others
+  // return nothing, and distributed runs read on one rank and scatter.
+  virtual std::optional<VolumeInfo> probe(const std::string& path, const LoadOptions& options) const {
+    (void)path;
+    (void)options;
+    return std::nullopt;
+  }
+  // Voxels [lo, hi] (inclusive), placed in world space; only when probe() answers.
+  virtual Volume loadRegion(const std::string& path, const LoadOptions& options, const Index3& lo,
+                            const Index3& hi) const;
 };
 
 struct Registries;
-// Chooses a loader (forced name, scheme, extension, magic bytes, then raw when dims
-// are given) and loads; throws vl3::Error naming the file when none fits.
+// Chooses a loader: a forced name, scheme, extension, magic bytes, then raw when dims
+// are given; throws vl3::Error naming the file when none fits.
+std::unique_ptr<Loader> selectLoader(const Registries& registries, const std::string& path, const LoadOptions& options);
 Volume loadVolume(const Registries& registries, const std::string& path, const LoadOptions& options);
 
 }  // namespace vl3

@@ -15,5 +15,8 @@ double syntheticField(double x, double y, double z);
 // Samples `name` ("marschner-lobb" or "field") on a grid of dims, scaled to the
 // type's range for integer types (values in [0, 1] for floats).
 Volume makeSyntheticVolume(const std::string& name, const Index3& dims, VoxelType type);
+// Voxels [lo, hi] (inclusive) of the same volume, each equal to the whole volume's.
+Volume makeSyntheticRegion(const std::string& name, const Index3& dims, VoxelType type, const Index3& lo,
+                           const Index3& hi);
 
 }  // namespace vl3

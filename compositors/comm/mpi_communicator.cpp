@@ -1,0 +1,134 @@
+// MPI communicator. Each message travels as an 8-byte length, then chunks of at most
+// 1 GiB under the same tag; MPI keeps messages between a pair in order per tag.
+#include "mpi_communicator.hpp"
+
+#include <mpi.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <cstdlib>
+
+#include "vl3/error.hpp"
+
+namespace vl3 {
+namespace {
+
+constexpr std::size_t kChunk = std::size_t{1} << 30;
+
+void check(int code, const char* what) {
+  if (code == MPI_SUCCESS) return;
+  char text[MPI_MAX_ERROR_STRING];
+  int length = 0;
+  MPI_Error_string(code, text, &length);
+  throw Error(std::string("MPI: ") + what + " failed: " + std::string(text, static_cast<std::size_t>(length)));
+}
+
+}  // namespace
+
+MpiSession::MpiSession(int& argc, char**& argv) {
+  int initialised = 0;
+  MPI_Initialized(&initialised);
+  if (!initialised) check(MPI_Init(&argc, &argv), "MPI_Init");
+  // Errors come back as codes, so they become vl3::Error instead of killing the job silently.
+  MPI_Comm_set_errhandler(MPI_COMM_WORLD, MPI_ERRORS_RETURN);
+}
+
+MpiSession::~MpiSession() {
+  int finalised = 0;
+  MPI_Finalized(&finalised);
+  if (!finalised) MPI_Finalize();
+}
+
+bool MpiSession::launchedByMpi() {
+  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_SIZE"})
+    if (std::getenv(name)) return true;
+  return false;
+}
+
+void MpiSession::abortAll(int code) {
+  MPI_Abort(MPI_COMM_WORLD, code);
+  std::_Exit(code);
+}
+
+struct MpiCommunicator::Pending {
+  std::uint64_t length = 0;
+  Message message;
+  std::vector<MPI_Request> requests;
+};
+
+MpiCommunicator::MpiCommunicator() {
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
+  MPI_Comm_size(MPI_COMM_WORLD, &size_);
+}
+
+MpiCommunicator::~MpiCommunicator() {
+  try {
+    flush();
+  } catch (...) {
+  }
+}
+
+void MpiCommunicator::send(int destination, int tag, Message message) {
+  countSent(message.size());
+  auto pending = std::make_unique<Pending>();
+  pending->length = message.size();
+  pending->message = std::move(message);
+  auto& p = *pending;
+  p.requests.emplace_back();
+  check(MPI_Isend(&p.length, 1, MPI_UINT64_T, destination, tag, MPI_COMM_WORLD, &p.requests.back()), "MPI_Isend");
+  for (std::size_t offset = 0; offset < p.message.size(); offset += kChunk) {
+    const auto bytes = static_cast<int>(std::min(kChunk, p.message.size() - offset));
+    p.requests.emplace_back();
+    check(MPI_Isend(p.message.data() + offset, bytes, MPI_BYTE, destination, tag, MPI_COMM_WORLD, &p.requests.back()),
+          "MPI_Isend");
+  }
+  pending_.push_back(std::move(pending));
+}
+
+Message MpiCommunicator::receive(int source, int tag) {
+  std::uint64_t length = 0;
+  check(MPI_Recv(&length, 1, MPI_UINT64_T, source, tag, MPI_COMM_WORLD, MPI_STATUS_IGNORE), "MPI_Recv");
+  Message message(length);
+  for (std::size_t offset = 0; offset < message.size(); offset += kChunk) {
+    const auto bytes = static_cast<int>(std::min(kChunk, message.size() - offset));
+    check(MPI_Recv(message.data() + offset, bytes, MPI_BYTE, source, tag, MPI_COMM_WORLD, MPI_STATUS_IGNORE),
+          "MPI_Recv");
+  }
+  countReceived(message.size());
+  return message;
+}
+
+void MpiCommunicator::flush() {
+  for (auto& pending : pending_)
+    check(MPI_Waitall(static_cast<int>(pending->requests.size()), pending->requests.data(), MPI_STATUSES_IGNORE),
+          "MPI_Waitall");
+  pending_.clear();
+}
+
+void MpiCommunicator::barrier() { check(MPI_Barrier(MPI_COMM_WORLD), "MPI_Barrier"); }
+
+std::vector<Message> MpiCommunicator::allGather(const Message& mine) {
+  const auto length = static_cast<std::uint64_t>(mine.size());
+  std::vector<std::uint64_t> lengths(static_cast<std::size_t>(size_));
+  check(MPI_Allgather(&length, 1, MPI_UINT64_T, lengths.data(), 1, MPI_UINT64_T, MPI_COMM_WORLD), "MPI_Allgather");
+  std::vector<int> counts(static_cast<std::size_t>(size_)), offsets(static_cast<std::size_t>(size_));
+  std::uint64_t total = 0;
+  for (int r = 0; r < size_; ++r) {
+    counts[static_cast<std::size_t>(r)] = static_cast<int>(lengths[static_cast<std::size_t>(r)]);
+    offsets[static_cast<std::size_t>(r)] = static_cast<int>(total);
+    total += lengths[static_cast<std::size_t>(r)];
+  }
+  if (total > kChunk) throw Error("internal: allGather of " + std::to_string(total) + " bytes");
+  Message all(total);
+  check(MPI_Allgatherv(mine.data(), static_cast<int>(mine.size()), MPI_BYTE, all.data(), counts.data(), offsets.data(),
+                       MPI_BYTE, MPI_COMM_WORLD),
+        "MPI_Allgatherv");
+  std::vector<Message> parts;
+  for (int r = 0; r < size_; ++r) {
+    const auto begin = all.begin() + offsets[static_cast<std::size_t>(r)];
+    parts.emplace_back(begin, begin + counts[static_cast<std::size_t>(r)]);
+  }
+  return parts;
+}
+
+}  // namespace vl3
