@@ -6,6 +6,7 @@
 #include <iomanip>
 #include <ostream>
 
+#include "vl3/distributed.hpp"
 #include "vl3/pipeline.hpp"
 #include "vl3/registry.hpp"
 
@@ -26,15 +27,35 @@ int listBackends(std::ostream& out) {
   return 0;
 }
 
-int render(const Scene& scene, bool quiet, std::ostream& out, std::ostream& err) {
-  const auto reports = runScene(builtinRegistries(), scene, [&](const std::string& line) { err << line << "\n"; });
-  if (!quiet) {
+namespace {
+
+void printSummary(const Scene& scene, const std::vector<FrameReport>& reports, std::ostream& out) {
+  {
     out << "backend " << reports.front().record["backend"].get<std::string>() << ", " << scene.width << "x"
         << scene.height << ", " << scene.frames << " frame(s)";
     if (!scene.out.empty())
       out << " -> " << frameOutputPath(scene.out, 0, scene.frames) << (scene.frames > 1 ? " ..." : "");
     out << "\n" << formatTimingTable(reports);
     if (!scene.timings.empty()) out << "timings written to " << scene.timings << "\n";
+  }
+}
+
+}  // namespace
+
+int render(const Scene& scene, bool quiet, std::ostream& out, std::ostream& err) {
+  // One process: the compositor matters only across ranks, but a wrong name is still an error.
+  builtinRegistries().compositors.resolve(scene.compositor, "compositor");
+  const auto reports = runScene(builtinRegistries(), scene, [&](const std::string& line) { err << line << "\n"; });
+  if (!quiet) printSummary(scene, reports, out);
+  return 0;
+}
+
+int renderDistributed(const Scene& scene, Communicator& comm, bool quiet, std::ostream& out, std::ostream& err) {
+  const auto reports =
+      runDistributedScene(builtinRegistries(), scene, comm, [&](const std::string& line) { err << line << "\n"; });
+  if (comm.rank() == 0 && !quiet) {
+    out << comm.size() << " ranks, compositor " << reports.front().record["compositor"].get<std::string>() << "\n";
+    printSummary(scene, reports, out);
   }
   return 0;
 }

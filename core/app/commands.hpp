@@ -4,12 +4,15 @@
 #include <iosfwd>
 #include <string>
 
+#include "vl3/communicator.hpp"
 #include "vl3/scene.hpp"
 
 namespace vl3::app {
 
 int listBackends(std::ostream& out);
 int render(const Scene& scene, bool quiet, std::ostream& out, std::ostream& err);
+// The same across the ranks of `comm`; only rank 0 prints.
+int renderDistributed(const Scene& scene, Communicator& comm, bool quiet, std::ostream& out, std::ostream& err);
 int info(const std::string& path, const LoadOptions& options, int bins, std::ostream& out);
 
 }  // namespace vl3::app

@@ -5,7 +5,11 @@
 #include <new>
 
 #include "commands.hpp"
+#include "vl3/distributed.hpp"
 #include "vl3/error.hpp"
+#ifdef VL3_WITH_MPI
+#include "mpi_communicator.hpp"
+#endif
 
 namespace {
 
@@ -44,6 +48,11 @@ struct LoaderFlags {
 }  // namespace
 
 int main(int argc, char** argv) {
+#ifdef VL3_WITH_MPI
+  // Under mpiexec every rank renders one block; started plainly, vl3 is one rank without MPI.
+  std::unique_ptr<vl3::MpiSession> mpi;
+  if (vl3::MpiSession::launchedByMpi()) mpi = std::make_unique<vl3::MpiSession>(argc, argv);
+#endif
   CLI::App app{"vl3: parallel volume renderer with a performance model"};
   app.require_subcommand(0, 1);
   bool listBackends = false;
@@ -51,7 +60,8 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "vl3 0.1.0");
 
   CLI::App* render = app.add_subcommand("render", "render a scene file and/or flags to PNG");
-  std::string sceneFile, input, backend, size, tf, projection, out, timings, background;
+  std::string sceneFile, input, backend, size, tf, projection, out, timings, background, compositor, radixK;
+  bool compress = false;
   double step = 0, azimuth = 0, elevation = 0, fov = 0, earlyTermination = 0;
   int frames = 0, blocks = 0;
   bool quiet = false;
@@ -74,6 +84,10 @@ int main(int argc, char** argv) {
   render->add_option("--out", out, "output PNG (numbered files for several frames)");
   render->add_option("--timings", timings, "write per-frame stage timings as JSON lines");
   render->add_flag("--quiet", quiet, "do not print the timing table");
+  render->add_option("--compositor", compositor,
+                     "under mpiexec: serial-direct-send, parallel-direct-send, binary-swap, radix-k or auto");
+  render->add_option("--radix-k", radixK, "radix-k factors, e.g. 4,2 (their product must be the rank count)");
+  render->add_flag("--compress", compress, "run-length encode transparent pixels sent between ranks");
 
   CLI::App* info = app.add_subcommand("info", "print dims, type, spacing, range and a histogram");
   std::string infoPath;
@@ -129,7 +143,26 @@ int main(int argc, char** argv) {
       if (!background.empty()) scene.background = vl3::parseVec3(background, "--background");
       if (!out.empty()) scene.out = out;
       if (!timings.empty()) scene.timings = timings;
+      if (!compositor.empty()) scene.compositor = compositor;
+      if (!radixK.empty()) scene.radixK = vl3::parseIntList(radixK, "--radix-k");
+      if (compress) scene.compress = true;
       if (scene.out.empty()) scene.out = "vl3.png";
+#ifdef VL3_WITH_MPI
+      if (mpi) {
+        vl3::MpiCommunicator comm;
+        try {
+          return vl3::app::renderDistributed(scene, comm, quiet, std::cout, std::cerr);
+        } catch (const vl3::AgreedError& e) {
+          if (comm.rank() == 0) std::cerr << "vl3: error: " << e.what() << "\n";
+          return 1;
+        } catch (const std::exception& e) {
+          // A failure in the middle of an exchange: the other ranks may be waiting on this
+          // one, so end them all now rather than hang.
+          std::cerr << "vl3: error: rank " << comm.rank() << ": " << e.what() << "\n";
+          vl3::MpiSession::abortAll(1);
+        }
+      }
+#endif
       return vl3::app::render(scene, quiet, std::cout, std::cerr);
     }
     std::cout << app.help();

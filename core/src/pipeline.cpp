@@ -131,39 +131,43 @@ std::vector<FrameReport> runScene(const Registries& registries, const Scene& sce
 }
 
 std::string formatTimingTable(const std::vector<FrameReport>& reports) {
+  // From the frame records, so a distributed run shows its reduced (max over ranks) stages.
   auto statistics = [&](auto get) {
     std::vector<double> values;
-    for (const auto& report : reports) values.push_back(get(report.timer));
+    for (const auto& report : reports) values.push_back(get(report.record));
     std::sort(values.begin(), values.end());
     const std::size_t n = values.size();
     const double median = n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
     return std::array<double, 3>{median, values.front(), values.back()};
   };
+  auto number = [](const nlohmann::json& j, const std::string& key) {
+    return j.contains(key) ? j[key].get<double>() : 0.0;
+  };
   std::ostringstream out;
   out << std::left << std::setw(20) << "stage" << std::right << std::setw(12) << "median s" << std::setw(12) << "min s"
       << std::setw(12) << "max s"
       << "   (" << reports.size() << " frame" << (reports.size() == 1 ? "" : "s") << ")\n";
+  if (reports.empty()) return out.str();
   out << std::fixed << std::setprecision(6);
-  for (const auto name : kStageNames) {
-    const auto s = statistics([&](const StageTimer& t) { return t.seconds(name); });
-    out << std::left << std::setw(20) << name << std::right;
+  auto row = [&](const std::string& label, const std::array<double, 3>& s) {
+    out << std::left << std::setw(20) << label << std::right;
     if (s[2] == 0.0) {
       out << std::setw(12) << "-" << std::setw(12) << "-" << std::setw(12) << "-"
           << "\n";
     } else {
       out << std::setw(12) << s[0] << std::setw(12) << s[1] << std::setw(12) << s[2] << "\n";
     }
+  };
+  for (const auto name : kStageNames) {
+    const std::string key(name);
+    row(key, statistics([&](const nlohmann::json& r) { return number(r["stages"], key); }));
   }
-  const auto total = statistics([](const StageTimer& t) { return t.total(); });
-  out << std::left << std::setw(20) << "total" << std::right << std::setw(12) << total[0] << std::setw(12) << total[1]
-      << std::setw(12) << total[2] << "\n";
-  if (!reports.empty()) {
-    out << std::setprecision(0);
-    for (const auto& [name, value] : reports.front().timer.counters()) {
-      const auto s = statistics([&, key = name](const StageTimer& t) { return t.counter(key); });
-      out << std::left << std::setw(20) << name << std::right << std::setw(12) << s[0] << std::setw(12) << s[1]
-          << std::setw(12) << s[2] << "\n";
-    }
+  row("total", statistics([&](const nlohmann::json& r) { return number(r, "total_seconds"); }));
+  out << std::setprecision(0);
+  for (const auto& [name, value] : reports.front().record["counters"].items()) {
+    const auto s = statistics([&, key = name](const nlohmann::json& r) { return number(r["counters"], key); });
+    out << std::left << std::setw(20) << name << std::right << std::setw(12) << s[0] << std::setw(12) << s[1]
+        << std::setw(12) << s[2] << "\n";
   }
   return out.str();
 }

@@ -98,7 +98,7 @@ void readCamera(const json& node, CameraSpec& camera, const std::string& source)
 Scene sceneFromJson(const json& root, const std::string& source, const std::string& baseDir) {
   checkKeys(root,
             {"input", "loader", "transfer_function", "camera", "size", "step", "early_termination", "backend", "frames",
-             "blocks", "background", "out", "timings"},
+             "blocks", "background", "out", "timings", "compositor", "radix_k", "compress"},
             source, "");
   Scene scene;
   auto resolve = [&](const std::string& path) {
@@ -121,6 +121,13 @@ Scene sceneFromJson(const json& root, const std::string& source, const std::stri
   if (root.contains("frames")) scene.frames = integer(root["frames"], source, "frames");
   if (root.contains("blocks")) scene.blocks = integer(root["blocks"], source, "blocks");
   if (root.contains("background")) scene.background = vec3(root["background"], source, "background");
+  if (root.contains("compositor")) scene.compositor = text(root["compositor"], source, "compositor");
+  if (root.contains("radix_k"))
+    scene.radixK = parseIntList(text(root["radix_k"], source, "radix_k"), source + ": radix_k");
+  if (root.contains("compress")) {
+    if (!root["compress"].is_boolean()) fail(source, "'compress' must be true or false");
+    scene.compress = root["compress"].get<bool>();
+  }
   if (root.contains("out")) scene.out = joinPath(baseDir, text(root["out"], source, "out"));
   if (root.contains("timings")) scene.timings = joinPath(baseDir, text(root["timings"], source, "timings"));
   return scene;
@@ -192,6 +199,62 @@ void parseImageSize(const std::string& textValue, int& width, int& height, const
   if (w < 1 || h < 1 || w > kMaxImageSide || h > kMaxImageSide) checkImageSize(0, 0, what + " " + textValue);
   width = static_cast<int>(w);
   height = static_cast<int>(h);
+}
+
+std::vector<int> parseIntList(const std::string& textValue, const std::string& what) {
+  std::vector<int> values;
+  std::stringstream in(textValue);
+  std::string part;
+  while (std::getline(in, part, ',')) {
+    try {
+      std::size_t used = 0;
+      values.push_back(std::stoi(part, &used));
+      if (used != part.size()) throw std::invalid_argument(part);
+    } catch (const std::exception&) {
+      fail(what, "'" + part + "' is not an integer (in '" + textValue + "')");
+    }
+  }
+  if (values.empty()) fail(what, "expected comma-separated integers such as 4,2");
+  return values;
+}
+
+json sceneToJson(const Scene& scene) {
+  json j;
+  j["input"] = scene.input;
+  j["loader"] = {
+      {"dims", scene.load.dims ? json::array({scene.load.dims->x, scene.load.dims->y, scene.load.dims->z}) : json()},
+      {"type", scene.load.type ? std::string(voxelTypeName(*scene.load.type)) : ""},
+      {"endian", scene.load.endian ? static_cast<int>(*scene.load.endian) : -1},
+      {"spacing", scene.load.spacing
+                      ? json::array({scene.load.spacing->x, scene.load.spacing->y, scene.load.spacing->z})
+                      : json()},
+      {"origin",
+       scene.load.origin ? json::array({scene.load.origin->x, scene.load.origin->y, scene.load.origin->z}) : json()},
+      {"header_bytes", scene.load.headerBytes},
+      {"name", scene.load.loader}};
+  j["transfer_function"] = scene.transferFunction ? scene.transferFunction->toJson() : json();
+  const CameraSpec& c = scene.camera;
+  auto optionalVec = [](const std::optional<glm::dvec3>& v) { return v ? json::array({v->x, v->y, v->z}) : json(); };
+  j["camera"] = {{"projection", static_cast<int>(c.projection)},
+                 {"azimuth", c.azimuth},
+                 {"elevation", c.elevation},
+                 {"fov", c.fovY},
+                 {"near", c.nearDistance},
+                 {"eye", optionalVec(c.eye)},
+                 {"target", optionalVec(c.target)},
+                 {"up", optionalVec(c.up)},
+                 {"ortho_height", c.orthoHeight ? json(*c.orthoHeight) : json()}};
+  j["size"] = {scene.width, scene.height};
+  j["step"] = scene.step;
+  j["early_termination"] = scene.earlyTermination;
+  j["backend"] = scene.backend;
+  j["frames"] = scene.frames;
+  j["background"] = {scene.background.x, scene.background.y, scene.background.z};
+  j["compositor"] = scene.compositor;
+  j["radix_k"] = scene.radixK;
+  j["compress"] = scene.compress;
+  j["out"] = scene.out;
+  return j;
 }
 
 Camera frameCamera(const CameraSpec& spec, const Geometry& geometry, double aspect, int frame, int frames) {

@@ -4,6 +4,7 @@
 #include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "vl3/camera.hpp"
 #include "vl3/loader.hpp"
@@ -35,6 +36,9 @@ struct Scene {
   int frames = 1;
   int blocks = 1;
   glm::dvec3 background{0.0, 0.0, 0.0};
+  std::string compositor = "auto";  // distributed runs only
+  std::vector<int> radixK;          // radix-k factors (empty: default)
+  bool compress = false;            // run-length encode transparent spans between ranks
   std::string out;
   std::string timings;
 };
@@ -47,6 +51,9 @@ Scene sceneFromJson(const nlohmann::json& json, const std::string& source, const
 glm::dvec3 parseVec3(const std::string& text, const std::string& what);
 Index3 parseDims(const std::string& text, const std::string& what);
 void parseImageSize(const std::string& text, int& width, int& height, const std::string& what);
+std::vector<int> parseIntList(const std::string& text, const std::string& what);
+// Every setting of a scene as JSON (ranks compare it to detect differing scenes).
+nlohmann::json sceneToJson(const Scene& scene);
 
 // The camera of frame `frame` of `frames` (an orbit 360/frames degrees apart).
 Camera frameCamera(const CameraSpec& spec, const Geometry& geometry, double aspect, int frame, int frames);
