@@ -38,3 +38,20 @@ vl3_add_test_suite(vl3_compositing_tests LABELS "compositing;backend:tbb" SOURCE
 vl3_add_test_suite(vl3_cli_tests LABELS cli SOURCES cli/cli_test.cpp)
 add_dependencies(vl3_cli_tests vl3)
 vl3_add_test_suite(vl3_slow_tests LABELS "slow;backend:tbb;backend:reference" SOURCES unit/large_volume_test.cpp)
+
+# Under mpiexec (label mpi): compositors over real MPI for several rank counts, and the
+# CLI as users run it. The flags Open MPI needs as root and when oversubscribing are here.
+if(VL3_HAVE_MPI)
+  add_executable(vl3_mpi_compositing_tests mpi/mpi_compositing_test.cpp)
+  target_link_libraries(vl3_mpi_compositing_tests PRIVATE vl3_test_support vl3_comm_mpi GTest::gtest)
+  vl3_target_warnings(vl3_mpi_compositing_tests RELAXED)
+  foreach(ranks 1 2 3 4 8)
+    add_test(NAME mpi.compositing.ranks_${ranks}
+             COMMAND ${MPIEXEC_EXECUTABLE} --oversubscribe -n ${ranks} $<TARGET_FILE:vl3_mpi_compositing_tests>)
+    set_tests_properties(mpi.compositing.ranks_${ranks} PROPERTIES LABELS "mpi;compositing" TIMEOUT 300
+                         ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+  endforeach()
+  vl3_add_test_suite(vl3_mpi_cli_tests LABELS "mpi;cli" SOURCES mpi/mpi_cli_test.cpp)
+  target_compile_definitions(vl3_mpi_cli_tests PRIVATE VL3_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+  add_dependencies(vl3_mpi_cli_tests vl3)
+endif()

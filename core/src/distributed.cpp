@@ -4,6 +4,7 @@
 #include "vl3/distributed.hpp"
 
 #include <algorithm>
+#include <cstdlib>
 #include <cstring>
 #include <iomanip>
 #include <limits>
@@ -16,6 +17,16 @@ namespace vl3 {
 namespace {
 
 constexpr int kScatterTag = 20;
+
+// Testing aid: VL3_FAULT_RANK=r makes rank r fail in phase VL3_FAULT_PHASE (load, render
+// or composite; default load), the way an unreadable file or a lost device would.
+void injectFault(const Communicator& comm, const char* phase) {
+  const char* rank = std::getenv("VL3_FAULT_RANK");
+  if (!rank || std::atoi(rank) != comm.rank()) return;
+  const char* wanted = std::getenv("VL3_FAULT_PHASE");
+  if (std::string(wanted ? wanted : "load") == phase)
+    throw Error(std::string("injected fault in phase ") + phase + " (VL3_FAULT_RANK)");
+}
 
 Message toMessage(const std::string& text) {
   Message message(text.size());
@@ -64,6 +75,7 @@ Block loadMyBlock(const Registries& registries, const Scene& scene, Communicator
   std::unique_ptr<Loader> loader;
   std::optional<VolumeInfo> info;
   agreeOnPhase(comm, [&] {
+    injectFault(comm, "load");
     loader = selectLoader(registries, scene.input, scene.load);
     info = loader->probe(scene.input, scene.load);
   });
@@ -217,7 +229,11 @@ std::vector<FrameReport> runDistributedScene(const Registries& registries, const
                  messagesBefore = comm.messagesSent();
     const Camera camera = frameCamera(scene.camera, block.global, aspect, frame, scene.frames);
     Image partial(scene.width, scene.height), result(scene.width, scene.height);
-    agreeOnPhase(comm, [&] { renderer->render(camera, params, partial, report.timer); });
+    agreeOnPhase(comm, [&] {
+      injectFault(comm, "render");
+      renderer->render(camera, params, partial, report.timer);
+    });
+    injectFault(comm, "composite");  // outside any agreement: the others are already exchanging
     compositor->composite(comm, partial, decomposition->visibilityOrder(camera, block.global), options, result,
                           report.timer);
     report.timer.count("bytes_sent", comm.bytesSent() - sentBefore);

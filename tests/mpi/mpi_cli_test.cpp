@@ -1,0 +1,118 @@
+// `mpiexec -n N vl3 render` as a user runs it: the same image as one rank, reduced
+// timings, and failures (a rank that fails, a scene that differs) that end quickly.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "test_support.hpp"
+
+namespace vl3 {
+namespace {
+
+struct CommandResult {
+  int exitCode = -1;
+  std::string err;
+  double seconds = 0;
+};
+
+CommandResult run(const std::string& command) {
+  const std::string errFile = test::temporaryPath("mpi_stderr.txt");
+  const auto start = std::chrono::steady_clock::now();
+  const int status = std::system((command + " >/dev/null 2>" + errFile + " </dev/null").c_str());
+  CommandResult result;
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  std::ifstream in(errFile);
+  std::stringstream text;
+  text << in.rdbuf();
+  result.err = text.str();
+  return result;
+}
+
+std::string mpiexec(int ranks) {
+  return std::string("OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 timeout 120 ") + VL3_MPIEXEC +
+         " --oversubscribe -n " + std::to_string(ranks) + " ";
+}
+
+std::vector<std::uint8_t> pixels(const std::string& png) {
+  int w = 0, h = 0;
+  return readPngRgba8(png, w, h);
+}
+
+const std::string kScene = std::string(" render --input ") + VL3_SHARED_DATA +
+                           "/raw/headsq/quarter.nhdr --size 96x96 --azimuth 40 --elevation 15 --early-termination 1";
+
+TEST(MpiCli, EveryCompositorAndRankCountGivesTheSingleRankImage) {
+  const std::string single = test::temporaryPath("single.png");
+  ASSERT_EQ(run(std::string(VL3_BINARY) + kScene + " --out " + single).exitCode, 0);
+  const auto expected = pixels(single);
+  for (const char* compositor : {"serial-direct-send", "parallel-direct-send", "binary-swap", "radix-k"})
+    for (int ranks : {1, 2, 3, 4, 8}) {
+      const std::string out = test::temporaryPath("mpi.png");
+      std::filesystem::remove(out);
+      const auto result = run(mpiexec(ranks) + VL3_BINARY + kScene + " --compositor " + compositor + " --out " + out);
+      ASSERT_EQ(result.exitCode, 0) << compositor << " " << ranks << ": " << result.err;
+      const auto actual = pixels(out);
+      int worst = 0;
+      for (std::size_t i = 0; i < actual.size(); ++i) worst = std::max(worst, std::abs(actual[i] - expected[i]));
+      EXPECT_LE(worst, 1) << compositor << ", " << ranks << " ranks";  // float rounding may flip a last bit
+    }
+}
+
+TEST(MpiCli, TimingsAreReducedOverRanks) {
+  const std::string timings = test::temporaryPath("mpi_timings.json");
+  const auto result = run(mpiexec(3) + VL3_BINARY + kScene + " --compositor radix-k --frames 2 --out " +
+                          test::temporaryPath("t.png") + " --timings " + timings);
+  ASSERT_EQ(result.exitCode, 0) << result.err;
+  std::ifstream in(timings);
+  std::string line;
+  int frames = 0;
+  while (std::getline(in, line)) {
+    const auto record = nlohmann::json::parse(line);
+    EXPECT_EQ(record["ranks"], 3);
+    EXPECT_EQ(record["compositor"], "radix-k");
+    for (const char* k : {"min", "mean", "max"}) EXPECT_TRUE(record["stages_across_ranks"][k].contains("network"));
+    EXPECT_GT(record["counters"]["bytes_sent"].get<double>(), 0.0);
+    EXPECT_GE(record["stages"]["render"].get<double>(), record["stages_across_ranks"]["min"]["render"].get<double>());
+    ++frames;
+  }
+  EXPECT_EQ(frames, 2);
+}
+
+TEST(MpiCli, AFailingRankEndsEveryRankQuicklyWithItsMessage) {
+  for (const char* phase : {"load", "render", "composite"}) {
+    const std::string out = test::temporaryPath("fail.png");
+    std::filesystem::remove(out);
+    const auto result = run(std::string("VL3_FAULT_RANK=2 VL3_FAULT_PHASE=") + phase + " " + mpiexec(4) + VL3_BINARY +
+                            kScene + " --out " + out);
+    EXPECT_NE(result.exitCode, 0) << phase;
+    EXPECT_NE(result.exitCode, 124) << phase << ": timed out (hang)";
+    EXPECT_NE(result.err.find("rank 2: injected fault in phase " + std::string(phase)), std::string::npos)
+        << result.err;
+    EXPECT_LT(result.seconds, 30.0) << phase;
+    EXPECT_FALSE(std::filesystem::exists(out)) << phase;
+  }
+}
+
+TEST(MpiCli, AnUnreadableFileIsReportedByRankZero) {
+  const auto result = run(mpiexec(3) + VL3_BINARY + " render --input /nonexistent/volume.nhdr --out " +
+                          test::temporaryPath("none.png"));
+  EXPECT_EQ(result.exitCode, 1);
+  EXPECT_NE(result.err.find("rank 0: /nonexistent/volume.nhdr: file not found"), std::string::npos) << result.err;
+}
+
+TEST(MpiCli, ASceneThatDiffersBetweenRanksIsDetected) {
+  const std::string base =
+      std::string(VL3_BINARY) + " render --input synthetic:field:24 --size 32x32 --out " + test::temporaryPath("d.png");
+  const auto result = run(mpiexec(2) + base + " : -n 1 " + base + " --step 0.5");
+  EXPECT_NE(result.exitCode, 0);
+  EXPECT_NE(result.err.find("rank 2: its scene differs from rank 0's"), std::string::npos) << result.err;
+}
+
+}  // namespace
+}  // namespace vl3

@@ -1,0 +1,66 @@
+// Under mpiexec: every compositor over real MPI, each rank rendering its own block,
+// equals the single-rank render within 1e-5 on the float image (checked on rank 0).
+#include <gtest/gtest.h>
+#include <mpi.h>
+
+#include "mpi_communicator.hpp"
+#include "test_support.hpp"
+#include "vl3/synthetic.hpp"
+
+namespace vl3 {
+namespace {
+
+MpiCommunicator& world() {
+  static MpiCommunicator comm;
+  return comm;
+}
+
+TEST(MpiCompositing, EveryCompositorEqualsTheSingleRankRender) {
+  Volume volume = makeSyntheticVolume("marschner-lobb", {37, 31, 29}, VoxelType::Float32);
+  volume.geometry().spacing = {1.0, 1.1, 0.9};
+  const TransferFunction tf({{0.0, {0.1, 0.2, 0.9}}, {1.0, {0.9, 0.3, 0.1}}}, {{0.0, 0.0}, {1.0, 0.6}}, std::nullopt);
+  MpiCommunicator& comm = world();
+  const Decomposition decomposition(volume.dims(), comm.size());
+  StageTimer timer;
+  auto renderer = builtinRegistries().backends.create("tbb", "backend");
+  renderer->setVolume(extractBlock(volume, decomposition, comm.rank()), timer);
+  int checked = 0;
+  for (const auto& [cameraName, camera] : test::standardCameras(volume.geometry())) {
+    Image partial(48, 48);
+    renderer->render(camera, RenderParams{&tf, 0.7, 1.0}, partial, timer);
+    const auto order = decomposition.visibilityOrder(camera, volume.geometry());
+    for (const auto* entry : builtinRegistries().compositors.entries()) {
+      for (bool compress : {false, true}) {
+        Image result(48, 48);
+        entry->factory()->composite(comm, partial, order, CompositeOptions{{}, compress}, result, timer);
+        if (comm.rank() != 0) {
+          continue;
+        }
+        const Image whole = test::renderVolume("tbb", volume, camera, tf, 48, 48, 0.7, 1, 1.0);
+        EXPECT_LE(test::compareImages(whole, result).maxAbsFloat, 1e-5)
+            << entry->name << (compress ? " (compressed)" : "") << ", " << cameraName << ", " << comm.size()
+            << " ranks";
+        ++checked;
+      }
+    }
+  }
+  if (comm.rank() == 0) {
+    EXPECT_EQ(checked, 6 * 4 * 2);
+  }
+}
+
+}  // namespace
+}  // namespace vl3
+
+int main(int argc, char** argv) {
+  vl3::MpiSession session(argc, argv);
+  ::testing::InitGoogleTest(&argc, argv);
+  if (vl3::world().rank() != 0) {  // one report, from rank 0
+    auto& listeners = ::testing::UnitTest::GetInstance()->listeners();
+    delete listeners.Release(listeners.default_result_printer());
+  }
+  const int failed = RUN_ALL_TESTS();
+  int anyFailed = 0;
+  MPI_Allreduce(&failed, &anyFailed, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+  return anyFailed;
+}
