@@ -2,6 +2,7 @@
 // 1 GiB under the same tag; MPI keeps messages between a pair in order per tag.
 #include "mpi_communicator.hpp"
 
+#include <malloc.h>
 #include <mpi.h>
 
 #include <algorithm>
@@ -26,6 +27,11 @@ void check(int code, const char* what) {
 }  // namespace
 
 MpiSession::MpiSession(int& argc, char**& argv) {
+  // Compositing allocates image-sized messages every frame. By default glibc hands such
+  // blocks back to the kernel on free, so every frame page-faults them in again, which
+  // measured ten times slower than the transfer itself. Keep freed memory for reuse.
+  mallopt(M_MMAP_MAX, 0);              // large blocks come from the heap too...
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);  // ...which keeps up to 1 GiB of freed memory
   int initialised = 0;
   MPI_Initialized(&initialised);
   if (!initialised) check(MPI_Init(&argc, &argv), "MPI_Init");
