@@ -64,6 +64,23 @@ TEST(MpiCli, EveryCompositorAndRankCountGivesTheSingleRankImage) {
     }
 }
 
+TEST(MpiCli, FormatsThatCannotBeReadByRegionAreScatteredFromRankZero) {
+  const std::string scene = std::string(" render --input ") + VL3_TEST_DATA +
+                            "/blob_float_gzip.nrrd --size 64x64 --azimuth 70 --early-termination 1";
+  const std::string single = test::temporaryPath("gzip_single.png"), multi = test::temporaryPath("gzip_multi.png");
+  ASSERT_EQ(run(std::string(VL3_BINARY) + scene + " --out " + single).exitCode, 0);
+  const auto result = run(mpiexec(3) + VL3_BINARY + scene + " --out " + multi);
+  ASSERT_EQ(result.exitCode, 0) << result.err;
+  const auto expected = pixels(single), actual = pixels(multi);
+  int worst = 0, lit = 0;
+  for (std::size_t i = 0; i < actual.size(); ++i) {
+    worst = std::max(worst, std::abs(actual[i] - expected[i]));
+    lit += i % 4 != 3 && expected[i] > 10;
+  }
+  EXPECT_LE(worst, 1);
+  EXPECT_GT(lit, 300) << "the blob must be visible";
+}
+
 TEST(MpiCli, TimingsAreReducedOverRanks) {
   const std::string timings = test::temporaryPath("mpi_timings.json");
   const auto result = run(mpiexec(3) + VL3_BINARY + kScene + " --compositor radix-k --frames 2 --out " +
