@@ -21,6 +21,9 @@ int listBackends(std::ostream& out) {
     out << "  " << std::left << std::setw(12) << entry->name << std::setw(15)
         << (available ? "available" : "unavailable") << (available ? entry->summary : whyNot) << "\n";
   }
+  out << "compositors (under mpiexec; auto picks the first):\n";
+  for (const auto* entry : registries.compositors.entries())
+    out << "  " << std::left << std::setw(22) << entry->name << entry->summary << "\n";
   out << "loaders:\n";
   for (const auto* entry : registries.loaders.entries())
     out << "  " << std::left << std::setw(12) << entry->name << entry->summary << "\n";
