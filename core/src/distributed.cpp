@@ -245,18 +245,9 @@ std::vector<FrameReport> runDistributedScene(const Registries& registries, const
         writePng(result, frameOutputPath(scene.out, frame, scene.frames), glm::vec3(scene.background));
       }
     });
-    nlohmann::json mine;
-    mine["stages"] = report.timer.stagesJson();
-    mine["counters"] = report.timer.counters();
-    mine["frame"] = frame;
-    mine["backend"] = renderer->name();
+    nlohmann::json mine =
+        frameRecord(scene, block.global, block.data.type(), renderer->name(), frame, comm.size(), report.timer);
     mine["compositor"] = compositorName;
-    mine["ranks"] = comm.size();
-    mine["image"] = {scene.width, scene.height};
-    mine["volume"] = {block.global.dims.x, block.global.dims.y, block.global.dims.z};
-    mine["voxel_type"] = voxelTypeName(block.data.type());
-    mine["voxel_bytes"] = voxelSize(block.data.type());
-    mine["step"] = scene.step;
     report.record = reduceRecords(comm, mine);
     if (comm.rank() == 0) {
       lines += report.record.dump() + "\n";

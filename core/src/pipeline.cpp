@@ -69,25 +69,25 @@ void checkScene(const Scene& scene) {
   if (!(scene.earlyTermination > 0.0)) fail("--early-termination", "threshold must be positive");
 }
 
-nlohmann::json frameRecord(const Scene& scene, const Volume& volume, const std::string& backend, int frame,
-                           const StageTimer& timer) {
+}  // namespace
+
+nlohmann::json frameRecord(const Scene& scene, const Geometry& geometry, VoxelType type, const std::string& backend,
+                           int frame, int ranks, const StageTimer& timer) {
   nlohmann::json record;
   record["frame"] = frame;
   record["backend"] = backend;
-  record["ranks"] = 1;
-  record["blocks"] = scene.blocks;
+  record["ranks"] = ranks;
+  record["blocks"] = ranks > 1 ? ranks : scene.blocks;
   record["image"] = {scene.width, scene.height};
-  record["volume"] = {volume.dims().x, volume.dims().y, volume.dims().z};
-  record["voxel_type"] = voxelTypeName(volume.type());
-  record["voxel_bytes"] = voxelSize(volume.type());
+  record["volume"] = {geometry.dims.x, geometry.dims.y, geometry.dims.z};
+  record["voxel_type"] = voxelTypeName(type);
+  record["voxel_bytes"] = voxelSize(type);
   record["step"] = scene.step;
   record["stages"] = timer.stagesJson();
   record["counters"] = timer.counters();
   record["total_seconds"] = timer.total();
   return record;
 }
-
-}  // namespace
 
 std::vector<FrameReport> runScene(const Registries& registries, const Scene& scene,
                                   const std::function<void(const std::string&)>& progress) {
@@ -116,7 +116,8 @@ std::vector<FrameReport> runScene(const Registries& registries, const Scene& sce
       auto scope = report.timer.measure(stage::write);
       writePng(image, frameOutputPath(scene.out, frame, scene.frames), glm::vec3(scene.background));
     }
-    report.record = frameRecord(scene, volume, renderer.backendName(), frame, report.timer);
+    report.record =
+        frameRecord(scene, volume.geometry(), volume.type(), renderer.backendName(), frame, 1, report.timer);
     lines += report.record.dump() + "\n";
     if (progress && scene.frames > 1) {
       std::ostringstream line;

@@ -34,6 +34,10 @@ struct FrameReport {
   nlohmann::json record;  // one JSON line of the timings file
 };
 
+// One frame's JSON record: what was rendered, per-stage seconds and counters.
+nlohmann::json frameRecord(const Scene& scene, const Geometry& geometry, VoxelType type, const std::string& backend,
+                           int frame, int ranks, const StageTimer& timer);
+
 // Runs a whole scene (all frames); `progress` gets one line per frame.
 std::vector<FrameReport> runScene(const Registries& registries, const Scene& scene,
                                   const std::function<void(const std::string&)>& progress);
