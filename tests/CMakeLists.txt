@@ -13,13 +13,29 @@ target_compile_definitions(vl3_test_support PUBLIC VL3_SHARED_DATA="${VL3_SHARED
                            VL3_TEST_DATA="${VL3_TEST_DATA}" VL3_BINARY="$<TARGET_FILE:vl3>")
 vl3_target_warnings(vl3_test_support RELAXED)
 
+# vl3_discover(target LIST var LABELS l1 l2 [PREFIX p] [ENVIRONMENT A=1 B=2]): every TEST of
+# the target becomes a CTest entry. Labels and environment are set from an include file
+# of ours, since gtest_discover_tests(PROPERTIES) splits list values into separate words.
+function(vl3_discover target)
+  cmake_parse_arguments(D "" "LIST;PREFIX" "LABELS;ENVIRONMENT" ${ARGN})
+  gtest_discover_tests(${target} TEST_LIST ${D_LIST} TEST_PREFIX "${D_PREFIX}" DISCOVERY_TIMEOUT 60)
+  set(script "${CMAKE_CURRENT_BINARY_DIR}/${D_LIST}_properties.cmake")
+  set(text "if(${D_LIST})\n  set_tests_properties(\${${D_LIST}} PROPERTIES LABELS \"${D_LABELS}\")\n")
+  if(D_ENVIRONMENT)
+    string(APPEND text "  set_tests_properties(\${${D_LIST}} PROPERTIES ENVIRONMENT \"${D_ENVIRONMENT}\")\n")
+  endif()
+  string(APPEND text "endif()\n")
+  file(WRITE "${script}" "${text}")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${script}")
+endfunction()
+
 # vl3_add_test_suite(name LABELS l1 l2 SOURCES a.cpp b.cpp)
 function(vl3_add_test_suite name)
   cmake_parse_arguments(T "" "" "LABELS;SOURCES" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE vl3_test_support GTest::gtest_main)
   vl3_target_warnings(${name} RELAXED)
-  gtest_discover_tests(${name} PROPERTIES LABELS "${T_LABELS}" DISCOVERY_TIMEOUT 60)
+  vl3_discover(${name} LIST ${name}_TESTS LABELS ${T_LABELS})
 endfunction()
 
 vl3_add_test_suite(vl3_unit_tests LABELS unit SOURCES
@@ -30,8 +46,8 @@ vl3_add_test_suite(vl3_conformance_tests LABELS "conformance;backend:tbb;backend
   conformance/conformance_test.cpp conformance/decomposition_invariance_test.cpp conformance/nonfinite_test.cpp
   conformance/tbb_features_test.cpp)
 # The same suite again on the TBB backend's portable (non-AVX2) path.
-gtest_discover_tests(vl3_conformance_tests TEST_PREFIX "scalar_isa."
-                     PROPERTIES LABELS "conformance;backend:tbb" ENVIRONMENT "VL3_TBB_ISA=scalar" DISCOVERY_TIMEOUT 60)
+vl3_discover(vl3_conformance_tests LIST vl3_conformance_scalar_TESTS PREFIX "scalar_isa."
+             LABELS conformance backend:tbb ENVIRONMENT VL3_TBB_ISA=scalar)
 vl3_add_test_suite(vl3_loader_tests LABELS loader SOURCES loaders/real_files_test.cpp loaders/bad_input_test.cpp
   loaders/voxel_types_test.cpp loaders/region_test.cpp)
 vl3_add_test_suite(vl3_compositing_tests LABELS "compositing;backend:tbb" SOURCES compositing/compositing_test.cpp)
@@ -42,6 +58,11 @@ vl3_add_test_suite(vl3_slow_tests LABELS "slow;backend:tbb;backend:reference" SO
 # Under mpiexec (label mpi): compositors over real MPI for several rank counts, and the
 # CLI as users run it. The flags Open MPI needs as root and when oversubscribing are here.
 if(VL3_HAVE_MPI)
+  set(VL3_MPI_TEST_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+  if(VL3_SANITIZE)
+    # Open MPI's plugins leak at MPI_Finalize; address and UB checks stay on.
+    list(APPEND VL3_MPI_TEST_ENV "ASAN_OPTIONS=detect_leaks=0")
+  endif()
   add_executable(vl3_mpi_compositing_tests mpi/mpi_compositing_test.cpp)
   target_link_libraries(vl3_mpi_compositing_tests PRIVATE vl3_test_support vl3_comm_mpi GTest::gtest)
   vl3_target_warnings(vl3_mpi_compositing_tests RELAXED)
@@ -49,9 +70,12 @@ if(VL3_HAVE_MPI)
     add_test(NAME mpi.compositing.ranks_${ranks}
              COMMAND ${MPIEXEC_EXECUTABLE} --oversubscribe -n ${ranks} $<TARGET_FILE:vl3_mpi_compositing_tests>)
     set_tests_properties(mpi.compositing.ranks_${ranks} PROPERTIES LABELS "mpi;compositing" TIMEOUT 300
-                         ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+                         ENVIRONMENT "${VL3_MPI_TEST_ENV}")
   endforeach()
-  vl3_add_test_suite(vl3_mpi_cli_tests LABELS "mpi;cli" SOURCES mpi/mpi_cli_test.cpp)
+  add_executable(vl3_mpi_cli_tests mpi/mpi_cli_test.cpp)
+  target_link_libraries(vl3_mpi_cli_tests PRIVATE vl3_test_support GTest::gtest_main)
+  vl3_target_warnings(vl3_mpi_cli_tests RELAXED)
+  vl3_discover(vl3_mpi_cli_tests LIST vl3_mpi_cli_TESTS LABELS mpi cli ENVIRONMENT ${VL3_MPI_TEST_ENV})
   target_compile_definitions(vl3_mpi_cli_tests PRIVATE VL3_MPIEXEC="${MPIEXEC_EXECUTABLE}")
   add_dependencies(vl3_mpi_cli_tests vl3)
 endif()

@@ -42,6 +42,7 @@ class Reader {
   }
   void take(void* out, std::size_t bytes) {
     if (offset_ + bytes > message_.size()) throw Error("compositing: truncated image message");
+    if (bytes == 0) return;  // an empty region: `out` may be null
     std::memcpy(out, message_.data() + offset_, bytes);
     offset_ += bytes;
   }

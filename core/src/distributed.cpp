@@ -29,9 +29,8 @@ void injectFault(const Communicator& comm, const char* phase) {
 }
 
 Message toMessage(const std::string& text) {
-  Message message(text.size());
-  std::memcpy(message.data(), text.data(), text.size());
-  return message;
+  const auto* bytes = reinterpret_cast<const std::byte*>(text.data());
+  return Message(bytes, bytes + text.size());
 }
 
 std::string toText(const Message& message) {
