@@ -88,12 +88,8 @@ std::vector<glm::dvec4> ReferenceRenderer::renderTyped(const Camera& camera, con
 }
 
 void registerReferenceBackend(BackendRegistry& registry) {
-  BackendRegistry::Entry entry;
-  entry.name = "reference";
-  entry.priority = 0;
-  entry.summary = "serial double-precision ray caster, the oracle for every other backend";
-  entry.factory = [] { return std::make_unique<ReferenceRenderer>(); };
-  registry.add(std::move(entry));
+  registry.addType<ReferenceRenderer>("reference", 0,
+                                      "serial double-precision ray caster, the oracle for every other backend");
 }
 
 }  // namespace vl3

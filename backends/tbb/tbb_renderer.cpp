@@ -278,12 +278,8 @@ class TbbRenderer final : public Renderer {
 }  // namespace
 
 void registerTbbBackend(BackendRegistry& registry) {
-  BackendRegistry::Entry entry;
-  entry.name = "tbb";
-  entry.priority = 10;
-  entry.summary = "CPU ray caster on oneTBB: float, tiles, early termination, empty-space skipping";
-  entry.factory = [] { return std::make_unique<TbbRenderer>(); };
-  registry.add(std::move(entry));
+  registry.addType<TbbRenderer>("tbb", 10,
+                                "CPU ray caster on oneTBB: float, tiles, early termination, empty-space skipping");
 }
 
 }  // namespace vl3

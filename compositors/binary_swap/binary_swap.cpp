@@ -26,12 +26,7 @@ class BinarySwap final : public Compositor {
 }  // namespace
 
 void registerBinarySwap(CompositorRegistry& registry) {
-  CompositorRegistry::Entry entry;
-  entry.name = "binary-swap";
-  entry.priority = 5;
-  entry.summary = "pairwise half-image swaps, with a fold for non-power-of-two N";
-  entry.factory = [] { return std::make_unique<BinarySwap>(); };
-  registry.add(std::move(entry));
+  registry.addType<BinarySwap>("binary-swap", 5, "pairwise half-image swaps, with a fold for non-power-of-two N");
 }
 
 }  // namespace vl3

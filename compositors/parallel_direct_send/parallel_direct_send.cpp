@@ -23,12 +23,8 @@ class ParallelDirectSend final : public Compositor {
 }  // namespace
 
 void registerParallelDirectSend(CompositorRegistry& registry) {
-  CompositorRegistry::Entry entry;
-  entry.name = "parallel-direct-send";
-  entry.priority = 10;
-  entry.summary = "N strips, each blended by one rank, gathered on rank 0 (paper 4.2.2)";
-  entry.factory = [] { return std::make_unique<ParallelDirectSend>(); };
-  registry.add(std::move(entry));
+  registry.addType<ParallelDirectSend>("parallel-direct-send", 10,
+                                       "N strips, each blended by one rank, gathered on rank 0 (paper 4.2.2)");
 }
 
 }  // namespace vl3

@@ -32,12 +32,7 @@ class RadixK final : public Compositor {
 }  // namespace
 
 void registerRadixK(CompositorRegistry& registry) {
-  CompositorRegistry::Entry entry;
-  entry.name = "radix-k";
-  entry.priority = 8;
-  entry.summary = "k-way exchange rounds (--radix-k 4,2; default from N's factors)";
-  entry.factory = [] { return std::make_unique<RadixK>(); };
-  registry.add(std::move(entry));
+  registry.addType<RadixK>("radix-k", 8, "k-way exchange rounds (--radix-k 4,2; default from N's factors)");
 }
 
 }  // namespace vl3

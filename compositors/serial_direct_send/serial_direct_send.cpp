@@ -42,12 +42,8 @@ class SerialDirectSend final : public Compositor {
 }  // namespace
 
 void registerSerialDirectSend(CompositorRegistry& registry) {
-  CompositorRegistry::Entry entry;
-  entry.name = "serial-direct-send";
-  entry.priority = 0;
-  entry.summary = "all partial images to rank 0, blended there (paper 4.2.1)";
-  entry.factory = [] { return std::make_unique<SerialDirectSend>(); };
-  registry.add(std::move(entry));
+  registry.addType<SerialDirectSend>("serial-direct-send", 0,
+                                     "all partial images to rank 0, blended there (paper 4.2.1)");
 }
 
 }  // namespace vl3

@@ -157,11 +157,7 @@ class MetaImageLoader final : public Loader {
 }  // namespace
 
 void registerMetaImageLoader(LoaderRegistry& registry) {
-  LoaderRegistry::Entry entry;
-  entry.name = "metaimage";
-  entry.summary = "MetaImage headers (.mhd, .mha), raw or zlib data";
-  entry.factory = [] { return std::make_unique<MetaImageLoader>(); };
-  registry.add(std::move(entry));
+  registry.addType<MetaImageLoader>("metaimage", 0, "MetaImage headers (.mhd, .mha), raw or zlib data");
 }
 
 }  // namespace vl3

@@ -251,11 +251,8 @@ class NrrdLoader final : public Loader {
 }  // namespace
 
 void registerNrrdLoader(LoaderRegistry& registry) {
-  LoaderRegistry::Entry entry;
-  entry.name = "nrrd";
-  entry.summary = "NRRD attached/detached headers (.nrrd, .nhdr), raw or gzip, multi-file data";
-  entry.factory = [] { return std::make_unique<NrrdLoader>(); };
-  registry.add(std::move(entry));
+  registry.addType<NrrdLoader>("nrrd", 0,
+                               "NRRD attached/detached headers (.nrrd, .nhdr), raw or gzip, multi-file data");
 }
 
 }  // namespace vl3

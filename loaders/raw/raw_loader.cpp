@@ -49,11 +49,7 @@ class RawLoader final : public Loader {
 }  // namespace
 
 void registerRawLoader(LoaderRegistry& registry) {
-  LoaderRegistry::Entry entry;
-  entry.name = "raw";
-  entry.summary = "headerless voxels described by --dims/--type/--endian/--spacing";
-  entry.factory = [] { return std::make_unique<RawLoader>(); };
-  registry.add(std::move(entry));
+  registry.addType<RawLoader>("raw", 0, "headerless voxels described by --dims/--type/--endian/--spacing");
 }
 
 }  // namespace vl3

@@ -72,11 +72,8 @@ class SyntheticLoader final : public Loader {
 }  // namespace
 
 void registerSyntheticLoader(LoaderRegistry& registry) {
-  LoaderRegistry::Entry entry;
-  entry.name = "synthetic";
-  entry.summary = "procedural volumes: synthetic:marschner-lobb:N, synthetic:field:XxYxZ[:type]";
-  entry.factory = [] { return std::make_unique<SyntheticLoader>(); };
-  registry.add(std::move(entry));
+  registry.addType<SyntheticLoader>("synthetic", 0,
+                                    "procedural volumes: synthetic:marschner-lobb:N, synthetic:field:XxYxZ[:type]");
 }
 
 }  // namespace vl3

@@ -28,6 +28,16 @@ class Registry {
   };
 
   void add(Entry entry) { entries_.push_back(std::move(entry)); }
+  // The common case: always available, made by default construction.
+  template <class Impl>
+  void addType(std::string name, int priority, std::string summary) {
+    Entry entry;
+    entry.name = std::move(name);
+    entry.priority = priority;
+    entry.summary = std::move(summary);
+    entry.factory = [] { return std::make_unique<Impl>(); };
+    add(std::move(entry));
+  }
   void addNotCompiled(const std::string& name, const std::string& option, const std::string& reason) {
     Entry entry;
     entry.name = name;
