@@ -47,7 +47,10 @@ def run(kind, ranks, compositor, frames):
     source, (width, height) = configuration(kind, ranks)
     with tempfile.TemporaryDirectory() as folder:
         timings = os.path.join(folder, "t.json")
+        # Each rank gets its share of the cores, as one rank per device would have.
+        threads = max(1, (os.cpu_count() or 1) // ranks)
         command = ["mpiexec", "--oversubscribe", "-n", str(ranks), VL3, "render", "--input", source,
+                   "--threads", str(threads),
                    "--size", "%dx%d" % (width, height), "--frames", str(frames), "--compositor", compositor,
                    "--out", os.path.join(folder, "f.png"), "--timings", timings, "--quiet"]
         done = subprocess.run(command, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
@@ -57,7 +60,7 @@ def run(kind, ranks, compositor, frames):
     # Frame 0 carries load and upload; later frames show the steady state.
     steady = records[1:] if len(records) > 1 else records
     row = {"kind": kind, "ranks": ranks, "compositor": compositor, "volume": source, "image": "%dx%d" % (width, height),
-           "frames": len(steady)}
+           "threads_per_rank": max(1, (os.cpu_count() or 1) // ranks), "frames": len(steady)}
     for stage in STAGES:
         row[stage] = statistics.median(r["stages"][stage] for r in steady)
     row["load"] = records[0]["stages"]["load"]

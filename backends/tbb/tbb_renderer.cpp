@@ -3,6 +3,7 @@
 #include <tbb/blocked_range2d.h>
 #include <tbb/combinable.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
@@ -167,15 +168,19 @@ class TbbRenderer final : public Renderer {
     const OwnedBox box = block_.extent.ownedBox();
     const auto threshold = static_cast<float>(params.earlyTermination);
     tbb::combinable<Counters> counters;
-    tbb::parallel_for(tbb::blocked_range2d<int>(0, image.height(), kTile, 0, image.width(), kTile),
-                      [&](const tbb::blocked_range2d<int>& tile) {
-                        Counters& local = counters.local();
-                        for (int y = tile.rows().begin(); y < tile.rows().end(); ++y)
-                          for (int x = tile.cols().begin(); x < tile.cols().end(); ++x) {
-                            const LatticeRay ray = toLattice(rays.ray(x, y), block_.global, dt, camera.nearDistance);
-                            image.at(x, y) = castRay(sampler, ray, box, table, threshold, local);
-                          }
-                      });
+    // --threads: an arena of that many threads (a rank's share of the cores); 0: all cores.
+    tbb::task_arena arena(params.threads > 0 ? params.threads : tbb::task_arena::automatic);
+    arena.execute([&] {
+      tbb::parallel_for(tbb::blocked_range2d<int>(0, image.height(), kTile, 0, image.width(), kTile),
+                        [&](const tbb::blocked_range2d<int>& tile) {
+                          Counters& local = counters.local();
+                          for (int y = tile.rows().begin(); y < tile.rows().end(); ++y)
+                            for (int x = tile.cols().begin(); x < tile.cols().end(); ++x) {
+                              const LatticeRay ray = toLattice(rays.ray(x, y), block_.global, dt, camera.nearDistance);
+                              image.at(x, y) = castRay(sampler, ray, box, table, threshold, local);
+                            }
+                        });
+    });
     Counters sum;
     counters.combine_each([&](const Counters& c) {
       sum.samples += c.samples;

@@ -63,7 +63,7 @@ int main(int argc, char** argv) {
   std::string sceneFile, input, backend, size, tf, projection, out, timings, background, compositor, radixK;
   bool compress = false;
   double step = 0, azimuth = 0, elevation = 0, fov = 0, earlyTermination = 0;
-  int frames = 0, blocks = 0;
+  int frames = 0, blocks = 0, threads = 0;
   bool quiet = false;
   LoaderFlags renderLoader;
   render->add_option("scene", sceneFile, "scene file (JSON); flags override it");
@@ -79,6 +79,7 @@ int main(int argc, char** argv) {
   render->add_option("--projection", projection, "perspective or orthographic");
   render->add_option("--frames", frames, "render an orbit of N frames, 360/N degrees apart");
   render->add_option("--blocks", blocks, "split the volume into N blocks in this process");
+  render->add_option("--threads", threads, "CPU threads per rank for parallel backends (default: all cores)");
   render->add_option("--early-termination", earlyTermination, "stop rays at this opacity (1 disables)");
   render->add_option("--background", background, "background colour R,G,B in [0,1]");
   render->add_option("--out", out, "output PNG (numbered files for several frames)");
@@ -139,6 +140,7 @@ int main(int argc, char** argv) {
       }
       if (render->count("--frames")) scene.frames = frames;
       if (render->count("--blocks")) scene.blocks = blocks;
+      if (render->count("--threads")) scene.threads = threads;
       if (render->count("--early-termination")) scene.earlyTermination = earlyTermination;
       if (!background.empty()) scene.background = vl3::parseVec3(background, "--background");
       if (!out.empty()) scene.out = out;

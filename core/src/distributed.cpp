@@ -197,6 +197,7 @@ std::vector<FrameReport> runDistributedScene(const Registries& registries, const
     checkImageSize(scene.width, scene.height, "--size");
     if (!(scene.step > 0.0)) fail("--step", "sample spacing must be a positive number");
     if (scene.frames < 1) fail("--frames", "frame count must be at least 1");
+    if (scene.threads < 0) fail("--threads", "thread count must be 0 (all cores) or more");
   });
   checkSameScene(comm, scene);
   StageTimer setup;
@@ -215,7 +216,7 @@ std::vector<FrameReport> runDistributedScene(const Registries& registries, const
     compositor = entry.factory();
     renderer->setVolume(block, setup);
   });
-  const RenderParams params{&tf, scene.step, scene.earlyTermination};
+  const RenderParams params{&tf, scene.step, scene.earlyTermination, scene.threads};
   const CompositeOptions options{scene.radixK, scene.compress};
   const double aspect = static_cast<double>(scene.width) / scene.height;
   std::vector<FrameReport> reports;

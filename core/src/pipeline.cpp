@@ -67,6 +67,7 @@ void checkScene(const Scene& scene) {
   if (scene.frames < 1) fail("--frames", "frame count must be at least 1");
   if (scene.blocks < 1) fail("--blocks", "block count must be at least 1");
   if (!(scene.earlyTermination > 0.0)) fail("--early-termination", "threshold must be positive");
+  if (scene.threads < 0) fail("--threads", "thread count must be 0 (all cores) or more");
 }
 
 }  // namespace
@@ -101,7 +102,7 @@ std::vector<FrameReport> runScene(const Registries& registries, const Scene& sce
   const TransferFunction tf =
       scene.transferFunction ? *scene.transferFunction : TransferFunction::ramp(range.min, range.max);
   BlockRenderer renderer(registries, scene.backend, volume, scene.blocks, setup);
-  RenderParams params{&tf, scene.step, scene.earlyTermination};
+  RenderParams params{&tf, scene.step, scene.earlyTermination, scene.threads};
   const double aspect = static_cast<double>(scene.width) / scene.height;
 
   std::vector<FrameReport> reports;

@@ -98,7 +98,7 @@ void readCamera(const json& node, CameraSpec& camera, const std::string& source)
 Scene sceneFromJson(const json& root, const std::string& source, const std::string& baseDir) {
   checkKeys(root,
             {"input", "loader", "transfer_function", "camera", "size", "step", "early_termination", "backend", "frames",
-             "blocks", "background", "out", "timings", "compositor", "radix_k", "compress"},
+             "blocks", "background", "out", "timings", "compositor", "radix_k", "compress", "threads"},
             source, "");
   Scene scene;
   auto resolve = [&](const std::string& path) {
@@ -121,6 +121,7 @@ Scene sceneFromJson(const json& root, const std::string& source, const std::stri
   if (root.contains("frames")) scene.frames = integer(root["frames"], source, "frames");
   if (root.contains("blocks")) scene.blocks = integer(root["blocks"], source, "blocks");
   if (root.contains("background")) scene.background = vec3(root["background"], source, "background");
+  if (root.contains("threads")) scene.threads = integer(root["threads"], source, "threads");
   if (root.contains("compositor")) scene.compositor = text(root["compositor"], source, "compositor");
   if (root.contains("radix_k"))
     scene.radixK = parseIntList(text(root["radix_k"], source, "radix_k"), source + ": radix_k");
@@ -253,6 +254,7 @@ json sceneToJson(const Scene& scene) {
   j["compositor"] = scene.compositor;
   j["radix_k"] = scene.radixK;
   j["compress"] = scene.compress;
+  j["threads"] = scene.threads;
   j["out"] = scene.out;
   return j;
 }

@@ -131,6 +131,7 @@ TEST(Cli, BadInputFailsCleanly) {
   expectCleanFailure("render --input synthetic:field:8 --size 40000x100", png, {"--size", "32768"});
   expectCleanFailure("render --input synthetic:field:8 --backend cuda", png, {"unknown backend 'cuda'"});
   expectCleanFailure("render --input synthetic:field:8 --step 0", png, {"--step"});
+  expectCleanFailure("render --input synthetic:field:8 --threads -2", png, {"--threads"});
 }
 
 TEST(Cli, UnknownFlagsAndSceneKeysAreNamed) {

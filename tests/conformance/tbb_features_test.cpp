@@ -50,6 +50,17 @@ TEST(TbbFeatures, EarlyTerminationThresholdIsHonoured) {
   }
 }
 
+TEST(TbbFeatures, ThreadCountChangesNothingButSpeed) {
+  const Volume volume = makeSyntheticVolume("field", {40, 40, 40}, VoxelType::UInt8);
+  const Camera camera = orbitCamera(volume.geometry(), 20, 30, 1.0);
+  const TransferFunction tf = TransferFunction::ramp(0, 255, 0.4);
+  StageTimer timer;
+  BlockRenderer renderer(builtinRegistries(), "tbb", volume, 1, timer);
+  const Image all = renderer.render(camera, RenderParams{&tf, 1.0, 0.999, 0}, 64, 64, timer);
+  const Image one = renderer.render(camera, RenderParams{&tf, 1.0, 0.999, 1}, 64, 64, timer);
+  EXPECT_EQ(test::compareImages(all, one).maxAbsFloat, 0.0);
+}
+
 TEST(Framing, DefaultCameraShowsTheWholeVolume) {
   Geometry geometry;
   geometry.dims = {64, 30, 90};

@@ -15,6 +15,7 @@ struct RenderParams {
   const TransferFunction* transferFunction = nullptr;
   double stepVoxels = 1.0;          // sample spacing, in voxels of the smallest spacing
   double earlyTermination = 0.999;  // stop a ray once its alpha reaches this (>= 1: never)
+  int threads = 0;                  // CPU threads a parallel backend may use (0: all cores)
 };
 
 struct Capabilities {

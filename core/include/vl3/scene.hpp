@@ -35,6 +35,7 @@ struct Scene {
   std::string backend = "auto";
   int frames = 1;
   int blocks = 1;
+  int threads = 0;  // per rank; 0 = all cores
   glm::dvec3 background{0.0, 0.0, 0.0};
   std::string compositor = "auto";  // distributed runs only
   std::vector<int> radixK;          // radix-k factors (empty: default)
