@@ -11,18 +11,22 @@ class RadixK final : public Compositor {
  public:
   std::string name() const override { return "radix-k"; }
 
-  void composite(Communicator& comm, const Image& partial, const std::vector<int>& order,
-                 const CompositeOptions& options, Image& result, StageTimer& timer) override {
-    const int n = static_cast<int>(order.size());
-    std::vector<int> factors = options.radixK.empty() ? compositing::defaultRadixFactors(n) : options.radixK;
+  void check(int ranks, const CompositeOptions& options) const override {
     long product = 1;
-    for (int k : factors) {
+    for (int k : options.radixK) {
       if (k < 2) fail("--radix-k", "every factor must be at least 2, got " + std::to_string(k));
       product *= k;
     }
-    if (product != n)
+    if (!options.radixK.empty() && product != ranks)
       fail("--radix-k",
-           "the factors multiply to " + std::to_string(product) + " but there are " + std::to_string(n) + " ranks");
+           "the factors multiply to " + std::to_string(product) + " but there are " + std::to_string(ranks) + " ranks");
+  }
+
+  void composite(Communicator& comm, const Image& partial, const std::vector<int>& order,
+                 const CompositeOptions& options, Image& result, StageTimer& timer) override {
+    const int n = static_cast<int>(order.size());
+    check(n, options);
+    const std::vector<int> factors = options.radixK.empty() ? compositing::defaultRadixFactors(n) : options.radixK;
     const auto mine = compositing::radixExchange(comm, partial, order, factors, options.compress, timer);
     compositing::gatherToRoot(comm, mine.pixels, mine.rows, partial.width(), mine.holds, options.compress, result,
                               timer);

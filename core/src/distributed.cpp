@@ -40,6 +40,7 @@ std::string toText(const Message& message) {
 // Every rank must have parsed the same scene; the output paths may differ.
 void checkSameScene(Communicator& comm, const Scene& scene) {
   nlohmann::json mine = sceneToJson(scene);
+  mine.erase("out");  // only rank 0 writes
   const auto all = comm.allGather(toMessage(mine.dump()));
   for (int r = 1; r < comm.size(); ++r)
     if (all[static_cast<std::size_t>(r)] != all[0])
@@ -214,6 +215,7 @@ std::vector<FrameReport> runDistributedScene(const Registries& registries, const
     const auto& entry = registries.compositors.resolve(scene.compositor, "compositor");
     compositorName = entry.name;
     compositor = entry.factory();
+    compositor->check(comm.size(), CompositeOptions{scene.radixK, scene.compress});
     renderer->setVolume(block, setup);
   });
   const RenderParams params{&tf, scene.step, scene.earlyTermination, scene.threads};

@@ -144,43 +144,46 @@ Scene readSceneFile(const std::string& path) {
   return sceneFromJson(root, path, directoryOf(path));
 }
 
-glm::dvec3 parseVec3(const std::string& textValue, const std::string& what) {
-  glm::dvec3 v(0.0);
+namespace {
+
+// "a,b,c" -> numbers via `parse` (std::stod-like), each fully consumed; `count` > 0 fixes
+// how many there must be. Errors name `what` and say which part is wrong.
+template <class T, class Parse>
+std::vector<T> parseList(const std::string& textValue, const std::string& what, std::size_t count, const char* kind,
+                         Parse parse) {
+  std::vector<T> values;
   std::stringstream in(textValue);
   std::string part;
-  int n = 0;
   while (std::getline(in, part, ',')) {
-    if (n == 3) fail(what, "expected three comma-separated numbers, got '" + textValue + "'");
     try {
       std::size_t used = 0;
-      v[n] = std::stod(part, &used);
-      if (used != part.size() || !std::isfinite(v[n])) throw std::invalid_argument(part);
+      values.push_back(parse(part, &used));
+      if (used != part.size()) throw std::invalid_argument(part);
     } catch (const std::exception&) {
-      fail(what, "'" + part + "' is not a number (in '" + textValue + "')");
+      fail(what, "'" + part + "' is not " + kind + " (in '" + textValue + "')");
     }
-    ++n;
   }
-  if (n != 3) fail(what, "expected three comma-separated numbers, got '" + textValue + "'");
-  return v;
+  if (count && values.size() != count)
+    fail(what, "expected " + std::to_string(count) + " comma-separated values, got '" + textValue + "'");
+  if (values.empty()) fail(what, "expected comma-separated values, got '" + textValue + "'");
+  return values;
+}
+
+}  // namespace
+
+glm::dvec3 parseVec3(const std::string& textValue, const std::string& what) {
+  const auto v = parseList<double>(textValue, what, 3, "a number", [](const std::string& t, std::size_t* used) {
+    const double d = std::stod(t, used);
+    if (!std::isfinite(d)) throw std::invalid_argument(t);
+    return d;
+  });
+  return {v[0], v[1], v[2]};
 }
 
 Index3 parseDims(const std::string& textValue, const std::string& what) {
-  Index3 dims(0);
-  std::stringstream in(textValue);
-  std::string part;
-  int n = 0;
-  while (std::getline(in, part, ',')) {
-    if (n == 3) fail(what, "expected X,Y,Z, got '" + textValue + "'");
-    try {
-      std::size_t used = 0;
-      dims[n] = std::stoll(part, &used);
-      if (used != part.size()) throw std::invalid_argument(part);
-    } catch (const std::exception&) {
-      fail(what, "'" + part + "' is not an integer (in '" + textValue + "')");
-    }
-    ++n;
-  }
-  if (n != 3) fail(what, "expected X,Y,Z, got '" + textValue + "'");
+  const auto v = parseList<std::int64_t>(textValue, what, 3, "an integer",
+                                         [](const std::string& t, std::size_t* used) { return std::stoll(t, used); });
+  const Index3 dims(v[0], v[1], v[2]);
   checkedVoxelCount(dims, what);
   return dims;
 }
@@ -203,20 +206,8 @@ void parseImageSize(const std::string& textValue, int& width, int& height, const
 }
 
 std::vector<int> parseIntList(const std::string& textValue, const std::string& what) {
-  std::vector<int> values;
-  std::stringstream in(textValue);
-  std::string part;
-  while (std::getline(in, part, ',')) {
-    try {
-      std::size_t used = 0;
-      values.push_back(std::stoi(part, &used));
-      if (used != part.size()) throw std::invalid_argument(part);
-    } catch (const std::exception&) {
-      fail(what, "'" + part + "' is not an integer (in '" + textValue + "')");
-    }
-  }
-  if (values.empty()) fail(what, "expected comma-separated integers such as 4,2");
-  return values;
+  return parseList<int>(textValue, what, 0, "an integer",
+                        [](const std::string& t, std::size_t* used) { return std::stoi(t, used); });
 }
 
 json sceneToJson(const Scene& scene) {

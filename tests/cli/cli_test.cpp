@@ -9,30 +9,16 @@
 #include <sstream>
 
 #include "test_support.hpp"
+#include "vl3/io.hpp"
 
 namespace vl3 {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct CommandResult {
-  int exitCode = -1;
-  std::string out, err;
-};
+using test::CommandResult;
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-CommandResult vl3(const std::string& args) {
-  const std::string outFile = test::temporaryPath("stdout.txt"), errFile = test::temporaryPath("stderr.txt");
-  const std::string command = std::string(VL3_BINARY) + " " + args + " >" + outFile + " 2>" + errFile + " </dev/null";
-  const int status = std::system(command.c_str());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status), slurp(outFile), slurp(errFile)};
-}
+CommandResult vl3(const std::string& args) { return test::runCommand(std::string(VL3_BINARY) + " " + args); }
 
 // A fresh output path that does not exist yet.
 std::string output(const std::string& name) {
@@ -59,7 +45,7 @@ TEST(Cli, RendersAPngAndTimings) {
   readPngRgba8(png, w, h);
   EXPECT_EQ(w, 80);
   EXPECT_EQ(h, 60);
-  const auto record = nlohmann::json::parse(slurp(timings));
+  const auto record = nlohmann::json::parse(readTextFile(timings));
   EXPECT_EQ(record["frame"], 0);
   EXPECT_EQ(record["backend"], "tbb");
   for (const auto name : kStageNames) EXPECT_TRUE(record["stages"].contains(std::string(name))) << name;
@@ -75,7 +61,7 @@ TEST(Cli, OrbitWritesNumberedFramesWithProgress) {
   ASSERT_EQ(run.exitCode, 0) << run.err;
   for (int i = 0; i < 3; ++i) EXPECT_TRUE(fs::exists(frameOutputPath(png, i, 3))) << i;
   EXPECT_NE(run.err.find("frame 3/3"), std::string::npos) << run.err;
-  std::istringstream lines(slurp(timings));
+  std::istringstream lines(readTextFile(timings));
   int count = 0;
   for (std::string line; std::getline(lines, line); ++count) EXPECT_EQ(nlohmann::json::parse(line)["frame"], count);
   EXPECT_EQ(count, 3);

@@ -14,25 +14,9 @@
 namespace vl3 {
 namespace {
 
-struct CommandResult {
-  int exitCode = -1;
-  std::string err;
-  double seconds = 0;
-};
+using test::CommandResult;
 
-CommandResult run(const std::string& command) {
-  const std::string errFile = test::temporaryPath("mpi_stderr.txt");
-  const auto start = std::chrono::steady_clock::now();
-  const int status = std::system((command + " >/dev/null 2>" + errFile + " </dev/null").c_str());
-  CommandResult result;
-  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  result.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  std::ifstream in(errFile);
-  std::stringstream text;
-  text << in.rdbuf();
-  result.err = text.str();
-  return result;
-}
+CommandResult run(const std::string& command) { return test::runCommand(command); }
 
 std::string mpiexec(int ranks) {
   return std::string("OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 timeout 120 ") + VL3_MPIEXEC +
@@ -121,6 +105,16 @@ TEST(MpiCli, AnUnreadableFileIsReportedByRankZero) {
                           test::temporaryPath("none.png"));
   EXPECT_EQ(result.exitCode, 1);
   EXPECT_NE(result.err.find("rank 0: /nonexistent/volume.nhdr: file not found"), std::string::npos) << result.err;
+}
+
+TEST(MpiCli, BadRadixFactorsAreRefusedAtSetupByRankZero) {
+  const auto result = run(mpiexec(4) + VL3_BINARY +
+                          " render --input synthetic:field:24 --size 32x32 --compositor radix-k "
+                          "--radix-k 3,2 --out " +
+                          test::temporaryPath("k.png"));
+  EXPECT_EQ(result.exitCode, 1) << "an agreed failure, not an abort";
+  EXPECT_NE(result.err.find("rank 0: --radix-k: the factors multiply to 6 but there are 4 ranks"), std::string::npos)
+      << result.err;
 }
 
 TEST(MpiCli, ASceneThatDiffersBetweenRanksIsDetected) {

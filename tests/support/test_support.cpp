@@ -3,11 +3,15 @@
 #include "test_support.hpp"
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <limits>
+
+#include "vl3/io.hpp"
 
 namespace vl3::test {
 
@@ -24,6 +28,18 @@ std::string temporaryPath(const std::string& name) {
   const auto dir = std::filesystem::temp_directory_path() / ("vl3-tests-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   return (dir / name).string();
+}
+
+CommandResult runCommand(const std::string& command) {
+  const std::string outFile = temporaryPath("command_stdout.txt"), errFile = temporaryPath("command_stderr.txt");
+  const auto start = std::chrono::steady_clock::now();
+  const int status = std::system((command + " >" + outFile + " 2>" + errFile + " </dev/null").c_str());
+  CommandResult result;
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  result.out = readTextFile(outFile);
+  result.err = readTextFile(errFile);
+  return result;
 }
 
 Image renderVolume(const std::string& backend, const Volume& volume, const Camera& camera, const TransferFunction& tf,

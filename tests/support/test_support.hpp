@@ -13,6 +13,14 @@ std::string sharedData(const std::string& relative);  // fails the test if ../sh
 std::string testData(const std::string& relative);
 std::string temporaryPath(const std::string& name);
 
+// Runs a shell command with stdin closed; stdout and stderr are captured.
+struct CommandResult {
+  int exitCode = -1;  // 128 + signal when killed by one
+  std::string out, err;
+  double seconds = 0;
+};
+CommandResult runCommand(const std::string& command);
+
 // Renders with `backend`, split into `blocks` blocks blended in visibility order.
 Image renderVolume(const std::string& backend, const Volume& volume, const Camera& camera, const TransferFunction& tf,
                    int width, int height, double step = 1.0, int blocks = 1, double earlyTermination = 0.999);

@@ -17,10 +17,10 @@ TEST(Volume, SixtyFourBitIndexing) {
   Geometry g;
   g.dims = {2048, 2048, 1024};  // 2^32 voxels: not allocated, only indexed
   EXPECT_EQ(checkedVoxelCount(g.dims, "test"), std::int64_t{1} << 32);
-  Volume tiny(Geometry{{1, 1, 1}, {1, 1, 1}, {0, 0, 0}}, VoxelType::UInt8);
-  (void)tiny;
-  const std::int64_t x = 2047, y = 2047, z = 1023;
-  EXPECT_EQ(x + g.dims.x * (y + g.dims.y * z), (std::int64_t{1} << 32) - 1);
+  // Indices past 2^31 and 2^32 - 1 at the last voxel: no 32-bit wrap anywhere.
+  EXPECT_EQ(g.linearIndex(0, 0, 512), std::int64_t{1} << 31);
+  EXPECT_EQ(g.linearIndex(2047, 2047, 1023), (std::int64_t{1} << 32) - 1);
+  EXPECT_EQ(g.linearIndex(5, 3, 700), 5 + 2048 * (3 + 2048 * std::int64_t{700}));
   EXPECT_THROW(checkedVoxelCount({std::int64_t{1} << 40, std::int64_t{1} << 40, 1}, "test"), Error);
   EXPECT_THROW(checkedByteCount({std::int64_t{1} << 31, std::int64_t{1} << 31, 2}, VoxelType::Float64, "t"), Error);
 }

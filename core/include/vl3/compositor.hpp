@@ -20,6 +20,12 @@ class Compositor {
   virtual ~Compositor() = default;
   virtual std::string name() const = 0;
   virtual bool honoursOrder() const { return true; }
+  // Rejects options that cannot work for `ranks` ranks (vl3::Error naming the flag);
+  // called at setup, where every rank can agree on the failure.
+  virtual void check(int ranks, const CompositeOptions& options) const {
+    (void)ranks;
+    (void)options;
+  }
   // `partial`: this rank's full-frame partial image. `order`: ranks front to back
   // (order[0] is nearest the camera), the same on every rank. On rank 0, `result`
   // receives the composited image; other ranks leave it untouched.

@@ -23,6 +23,9 @@ struct Geometry {
   glm::dvec3 worldMin() const { return origin; }
   glm::dvec3 worldMax() const { return origin + glm::dvec3(dims - Index3(1)) * spacing; }
   double minSpacing() const;
+  std::int64_t linearIndex(std::int64_t x, std::int64_t y, std::int64_t z) const {
+    return x + dims.x * (y + dims.y * z);
+  }
 };
 
 // Multiplies dims by the voxel size, throwing vl3::Error (naming `where`) on
@@ -58,7 +61,7 @@ class Volume {
   }
 
   std::int64_t linearIndex(std::int64_t x, std::int64_t y, std::int64_t z) const {
-    return x + geometry_.dims.x * (y + geometry_.dims.y * z);
+    return geometry_.linearIndex(x, y, z);
   }
   // Slow, type-dispatched access for tests, tools and the reference path.
   double value(std::int64_t x, std::int64_t y, std::int64_t z) const;
