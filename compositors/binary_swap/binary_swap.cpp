@@ -17,9 +17,7 @@ class BinarySwap final : public Compositor {
     Image folded = partial;
     const auto active = compositing::foldToPowerOfTwo(comm, folded, order, options.compress, timer);
     const std::vector<int> halves(static_cast<std::size_t>(std::countr_zero(active.size())), 2);
-    const auto mine = compositing::radixExchange(comm, folded, active, halves, options.compress, timer);
-    compositing::gatherToRoot(comm, mine.pixels, mine.rows, partial.width(), mine.holds, options.compress, result,
-                              timer);
+    compositing::exchangeAndGather(comm, folded, active, halves, options.compress, result, timer);
   }
 };
 

@@ -87,6 +87,12 @@ RegionResult radixExchange(Communicator& comm, const Image& own, const std::vect
   return result;
 }
 
+void exchangeAndGather(Communicator& comm, const Image& own, const std::vector<int>& active,
+                       const std::vector<int>& factors, bool compress, Image& result, StageTimer& timer) {
+  const auto mine = radixExchange(comm, own, active, factors, compress, timer);
+  gatherToRoot(comm, mine.pixels, mine.rows, own.width(), mine.holds, compress, result, timer);
+}
+
 std::vector<int> foldToPowerOfTwo(Communicator& comm, Image& image, const std::vector<int>& order, bool compress,
                                   StageTimer& timer) {
   const int n = static_cast<int>(order.size());

@@ -19,6 +19,10 @@ struct RegionResult {
 RegionResult radixExchange(Communicator& comm, const Image& own, const std::vector<int>& active,
                            const std::vector<int>& factors, bool compress, StageTimer& timer);
 
+// radixExchange, then every rank's final region to rank 0's `result`.
+void exchangeAndGather(Communicator& comm, const Image& own, const std::vector<int>& active,
+                       const std::vector<int>& factors, bool compress, Image& result, StageTimer& timer);
+
 // The default factors: N's prime factors, merged while a product stays at most 4
 // (8 -> 4, 2; 12 -> 4, 3; 7 -> 7).
 std::vector<int> defaultRadixFactors(int ranks);

@@ -13,10 +13,8 @@ class ParallelDirectSend final : public Compositor {
   void composite(Communicator& comm, const Image& partial, const std::vector<int>& order,
                  const CompositeOptions& options, Image& result, StageTimer& timer) override {
     // One radix-k round with k = N is exactly direct-send.
-    const auto mine =
-        compositing::radixExchange(comm, partial, order, {static_cast<int>(order.size())}, options.compress, timer);
-    compositing::gatherToRoot(comm, mine.pixels, mine.rows, partial.width(), mine.holds, options.compress, result,
-                              timer);
+    compositing::exchangeAndGather(comm, partial, order, {static_cast<int>(order.size())}, options.compress, result,
+                                   timer);
   }
 };
 

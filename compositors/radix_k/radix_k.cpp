@@ -27,9 +27,7 @@ class RadixK final : public Compositor {
     const int n = static_cast<int>(order.size());
     check(n, options);
     const std::vector<int> factors = options.radixK.empty() ? compositing::defaultRadixFactors(n) : options.radixK;
-    const auto mine = compositing::radixExchange(comm, partial, order, factors, options.compress, timer);
-    compositing::gatherToRoot(comm, mine.pixels, mine.rows, partial.width(), mine.holds, options.compress, result,
-                              timer);
+    compositing::exchangeAndGather(comm, partial, order, factors, options.compress, result, timer);
   }
 };
 
