@@ -18,6 +18,7 @@ option(VL3_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer"
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(Vl3Components)
+include(EmbedText)
 
 find_package(glm REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)

@@ -56,7 +56,7 @@ int main(int argc, char** argv) {
   for (int side : {1024, 2048}) {
     const Image partial = partialFor(comm.rank(), comm.size(), side);
     for (const auto* entry : builtinRegistries().compositors.entries()) {
-      auto compositor = entry->factory();
+      auto compositor = entry->factory({});
       std::vector<double> totals, networks, blends;
       double bytes = 0;
       for (int i = 0; i < repetitions; ++i) {

@@ -20,8 +20,11 @@ cd "$root"
 # Open MPI refuses root and more ranks than cores unless told; later MPI tests rely on these.
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 
+# OpenCL: the ICD loader and headers to build against, PoCL as the CPU device (so the
+# opencl backend runs for real without a GPU), clinfo to inspect platforms.
 packages=(cmake g++ make pkg-config libtbb-dev libglm-dev libpng-dev zlib1g-dev nlohmann-json3-dev
-          libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev libopenmpi-dev openmpi-bin python3)
+          libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev libopenmpi-dev openmpi-bin python3
+          ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers pocl-opencl-icd clinfo)
 missing=()
 for package in "${packages[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed"; then
@@ -49,6 +52,8 @@ case "$action" in
     echo "vl3 setup: wrote out/demo.png and out/demo.timings.json"
     ;;
   test)
+    # The backends this setup installs must run: their tests fail rather than skip.
+    export VL3_REQUIRE_BACKENDS=tbb,opencl
     ctest --preset release -j "$jobs"
     ;;
   build) ;;

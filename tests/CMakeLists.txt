@@ -13,12 +13,16 @@ target_compile_definitions(vl3_test_support PUBLIC VL3_SHARED_DATA="${VL3_SHARED
                            VL3_TEST_DATA="${VL3_TEST_DATA}" VL3_BINARY="$<TARGET_FILE:vl3>")
 vl3_target_warnings(vl3_test_support RELAXED)
 
-# vl3_discover(target LIST var LABELS l1 l2 [PREFIX p] [ENVIRONMENT A=1 B=2]): every TEST of
+# vl3_discover(target LIST var LABELS l1 l2 [PREFIX p] [FILTER gtest-filter] [ENVIRONMENT A=1 B=2]): every TEST of
 # the target becomes a CTest entry. Labels and environment are set from an include file
 # of ours, since gtest_discover_tests(PROPERTIES) splits list values into separate words.
 function(vl3_discover target)
-  cmake_parse_arguments(D "" "LIST;PREFIX" "LABELS;ENVIRONMENT" ${ARGN})
-  gtest_discover_tests(${target} TEST_LIST ${D_LIST} TEST_PREFIX "${D_PREFIX}" DISCOVERY_TIMEOUT 60)
+  cmake_parse_arguments(D "" "LIST;PREFIX;FILTER" "LABELS;ENVIRONMENT" ${ARGN})
+  if(NOT D_FILTER)
+    set(D_FILTER "*")
+  endif()
+  gtest_discover_tests(${target} TEST_LIST ${D_LIST} TEST_PREFIX "${D_PREFIX}" TEST_FILTER "${D_FILTER}"
+                       DISCOVERY_TIMEOUT 60)
   set(script "${CMAKE_CURRENT_BINARY_DIR}/${D_LIST}_properties.cmake")
   set(text "if(${D_LIST})\n  set_tests_properties(\${${D_LIST}} PROPERTIES LABELS \"${D_LABELS}\")\n")
   if(D_ENVIRONMENT)
@@ -42,11 +46,12 @@ vl3_add_test_suite(vl3_unit_tests LABELS unit SOURCES
   unit/decomposition_test.cpp unit/sampling_test.cpp unit/transfer_function_test.cpp unit/image_test.cpp
   unit/registry_test.cpp unit/scene_test.cpp unit/volume_test.cpp)
 vl3_add_test_suite(vl3_analytic_tests LABELS "analytic;backend:reference" SOURCES analytic/analytic_test.cpp)
-vl3_add_test_suite(vl3_conformance_tests LABELS "conformance;backend:tbb;backend:reference" SOURCES
+vl3_add_test_suite(vl3_conformance_tests LABELS "conformance;backend:tbb;backend:opencl;backend:reference" SOURCES
   conformance/conformance_test.cpp conformance/decomposition_invariance_test.cpp conformance/nonfinite_test.cpp
   conformance/tbb_features_test.cpp)
-# The same suite again on the TBB backend's portable (non-AVX2) path.
+# The TBB backend's tests again on its portable (non-AVX2) path.
 vl3_discover(vl3_conformance_tests LIST vl3_conformance_scalar_TESTS PREFIX "scalar_isa."
+             FILTER "*tbb*:*Tbb*:NonFinite.*"
              LABELS conformance backend:tbb ENVIRONMENT VL3_TBB_ISA=scalar)
 vl3_add_test_suite(vl3_loader_tests LABELS loader SOURCES loaders/real_files_test.cpp loaders/bad_input_test.cpp
   loaders/voxel_types_test.cpp loaders/region_test.cpp)

@@ -1,17 +1,9 @@
 # TBB backend: float ray caster parallel over image tiles, with early ray
 # termination and empty-space skipping over macro-cells. Option VL3_BACKEND_TBB.
 vl3_component_option(VL3_BACKEND_TBB "CPU ray caster on oneTBB" AUTO)
-if(VL3_BACKEND_TBB STREQUAL "OFF")
-  vl3_add_component(KIND Backend NAME tbb OPTION VL3_BACKEND_TBB ENABLED OFF REASON "VL3_BACKEND_TBB=OFF")
-  return()
-endif()
-if(VL3_BACKEND_TBB STREQUAL "ON")
-  find_package(TBB REQUIRED)
-else()
-  find_package(TBB QUIET)
-endif()
-if(NOT TBB_FOUND)
-  vl3_add_component(KIND Backend NAME tbb OPTION VL3_BACKEND_TBB ENABLED OFF REASON "oneTBB not found (libtbb-dev)")
+vl3_component_packages(KIND Backend NAME tbb OPTION VL3_BACKEND_TBB RESULT tbb_usable
+                       REASON "oneTBB not found (libtbb-dev)" PACKAGES TBB)
+if(NOT tbb_usable)
   return()
 endif()
 add_library(vl3_backend_tbb STATIC tbb_renderer.cpp macro_cells.cpp simd_layout.cpp simd_march.cpp)

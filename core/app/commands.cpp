@@ -20,6 +20,8 @@ int listBackends(std::ostream& out) {
     const bool available = entry->available(whyNot);
     out << "  " << std::left << std::setw(12) << entry->name << std::setw(15)
         << (available ? "available" : "unavailable") << (available ? entry->summary : whyNot) << "\n";
+    if (entry->details)
+      for (const auto& line : entry->details()) out << "      " << line << "\n";
   }
   out << "compositors (under mpiexec; auto picks the first):\n";
   for (const auto* entry : registries.compositors.entries())

@@ -61,6 +61,7 @@ int main(int argc, char** argv) {
 
   CLI::App* render = app.add_subcommand("render", "render a scene file and/or flags to PNG");
   std::string sceneFile, input, backend, size, tf, projection, out, timings, background, compositor, radixK;
+  std::string interpolation, clPlatform, clDevice;
   bool compress = false;
   double step = 0, azimuth = 0, elevation = 0, fov = 0, earlyTermination = 0;
   int frames = 0, blocks = 0, threads = 0;
@@ -69,7 +70,11 @@ int main(int argc, char** argv) {
   render->add_option("scene", sceneFile, "scene file (JSON); flags override it");
   render->add_option("--input", input, "volume file, or synthetic:NAME:SIZE[:TYPE]");
   renderLoader.add(*render);
-  render->add_option("--backend", backend, "auto, reference, tbb, ...");
+  render->add_option("--backend", backend, "auto, reference, tbb, opencl, ... (see --list-backends)");
+  render->add_option("--interpolation", interpolation,
+                     "exact (trilinear arithmetic, default) or filtered (the device's texture sampling)");
+  render->add_option("--cl-platform", clPlatform, "OpenCL platform: index or name substring (default: automatic)");
+  render->add_option("--cl-device", clDevice, "OpenCL device: index or name substring (default: automatic)");
   render->add_option("--size", size, "image size WxH (default 512x512)");
   render->add_option("--step", step, "sample spacing in voxels (default 1)");
   render->add_option("--tf", tf, "transfer function JSON file");
@@ -124,6 +129,9 @@ int main(int argc, char** argv) {
       if (!input.empty()) scene.input = input;
       renderLoader.apply(scene.load);
       if (!backend.empty()) scene.backend = backend;
+      if (!interpolation.empty()) scene.interpolation = vl3::parseInterpolation(interpolation, "--interpolation");
+      if (!clPlatform.empty()) scene.device.clPlatform = clPlatform;
+      if (!clDevice.empty()) scene.device.clDevice = clDevice;
       if (!size.empty()) vl3::parseImageSize(size, scene.width, scene.height, "--size");
       if (render->count("--step")) scene.step = step;
       if (!tf.empty()) scene.transferFunction = vl3::TransferFunction::fromFile(tf);

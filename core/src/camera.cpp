@@ -38,27 +38,29 @@ Camera orbitCamera(const Geometry& geometry, double azimuthDegrees, double eleva
 
 RayGenerator::RayGenerator(const Camera& camera, int width, int height)
     : camera_(camera), width_(width), height_(height) {
-  forward_ = glm::normalize(camera.target - camera.eye);
+  RayBasis& b = basis_;
+  b.forward = glm::normalize(camera.target - camera.eye);
   glm::dvec3 upHint = camera.up;
-  if (glm::length(glm::cross(forward_, upHint)) < 1e-12)
-    upHint = std::abs(forward_.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(0, 1, 0);
-  right_ = glm::normalize(glm::cross(forward_, upHint));
-  up_ = glm::cross(right_, forward_);
+  if (glm::length(glm::cross(b.forward, upHint)) < 1e-12)
+    upHint = std::abs(b.forward.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(0, 1, 0);
+  b.right = glm::normalize(glm::cross(b.forward, upHint));
+  b.up = glm::cross(b.right, b.forward);
   const double aspect = static_cast<double>(width) / static_cast<double>(height);
   if (camera.projection == Projection::Perspective) {
-    halfHeight_ = std::tan(radians(camera.fovYDegrees) / 2.0);
+    b.halfHeight = std::tan(radians(camera.fovYDegrees) / 2.0);
   } else {
-    halfHeight_ = camera.orthoHeight / 2.0;
+    b.halfHeight = camera.orthoHeight / 2.0;
   }
-  halfWidth_ = halfHeight_ * aspect;
+  b.halfWidth = b.halfHeight * aspect;
 }
 
 Ray RayGenerator::ray(int px, int py) const {
-  const double sx = (2.0 * (px + 0.5) / width_ - 1.0) * halfWidth_;
-  const double sy = (1.0 - 2.0 * (py + 0.5) / height_) * halfHeight_;
+  const RayBasis& b = basis_;
+  const double sx = (2.0 * (px + 0.5) / width_ - 1.0) * b.halfWidth;
+  const double sy = (1.0 - 2.0 * (py + 0.5) / height_) * b.halfHeight;
   if (camera_.projection == Projection::Perspective)
-    return {camera_.eye, glm::normalize(forward_ + sx * right_ + sy * up_)};
-  return {camera_.eye + sx * right_ + sy * up_, forward_};
+    return {camera_.eye, glm::normalize(b.forward + sx * b.right + sy * b.up)};
+  return {camera_.eye + sx * b.right + sy * b.up, b.forward};
 }
 
 }  // namespace vl3

@@ -211,14 +211,16 @@ std::vector<FrameReport> runDistributedScene(const Registries& registries, const
   std::unique_ptr<Compositor> compositor;
   std::string compositorName;
   agreeOnPhase(comm, [&] {
-    renderer = registries.backends.create(scene.backend, "backend");
+    renderer = registries.backends.create(scene.backend, "backend", scene.device);
     const auto& entry = registries.compositors.resolve(scene.compositor, "compositor");
     compositorName = entry.name;
-    compositor = entry.factory();
+    compositor = entry.factory({});
     compositor->check(comm.size(), CompositeOptions{scene.radixK, scene.compress});
     renderer->setVolume(block, setup);
+    requireSupported(*renderer,
+                     RenderParams{&tf, scene.step, scene.earlyTermination, scene.threads, scene.interpolation});
   });
-  const RenderParams params{&tf, scene.step, scene.earlyTermination, scene.threads};
+  const RenderParams params{&tf, scene.step, scene.earlyTermination, scene.threads, scene.interpolation};
   const CompositeOptions options{scene.radixK, scene.compress};
   const double aspect = static_cast<double>(scene.width) / scene.height;
   std::vector<FrameReport> reports;
@@ -249,6 +251,7 @@ std::vector<FrameReport> runDistributedScene(const Registries& registries, const
     });
     nlohmann::json mine =
         frameRecord(scene, block.global, block.data.type(), renderer->name(), frame, comm.size(), report.timer);
+    if (!renderer->deviceName().empty()) report.record["device"] = renderer->deviceName();  // rank 0's
     mine["compositor"] = compositorName;
     report.record = reduceRecords(comm, mine);
     if (comm.rank() == 0) {

@@ -41,7 +41,7 @@ std::unique_ptr<Loader> selectLoader(const Registries& registries, const std::st
   std::vector<std::unique_ptr<Loader>> loaders;
   for (const auto* entry : registries.loaders.entries()) {
     std::string whyNot;
-    if (entry->available(whyNot)) loaders.push_back(entry->factory());
+    if (entry->available(whyNot)) loaders.push_back(entry->factory({}));
   }
   Loader* loader = nullptr;
   if (!options.loader.empty()) {

@@ -13,7 +13,7 @@
 namespace vl3 {
 
 BlockRenderer::BlockRenderer(const Registries& registries, const std::string& backend, const Volume& volume, int blocks,
-                             StageTimer& timer)
+                             StageTimer& timer, const BackendOptions& options)
     : geometry_(volume.geometry()), decomposition_([&] {
         auto scope = timer.measure(stage::partition);
         return Decomposition(volume.dims(), blocks);
@@ -25,7 +25,7 @@ BlockRenderer::BlockRenderer(const Registries& registries, const std::string& ba
       auto scope = timer.measure(stage::partition);
       return extractBlock(volume, decomposition_, extent.id);
     }();
-    auto renderer = entry.factory();
+    auto renderer = entry.factory(options);
     renderer->setVolume(block, timer);
     renderers_.push_back(std::move(renderer));
   }
@@ -33,6 +33,7 @@ BlockRenderer::BlockRenderer(const Registries& registries, const std::string& ba
 
 Image BlockRenderer::render(const Camera& camera, const RenderParams& params, int width, int height,
                             StageTimer& timer) {
+  requireSupported(*renderers_.front(), params);
   const auto order = decomposition_.visibilityOrder(camera, geometry_);
   Image result(width, height);
   Image partial = renderers_.size() > 1 ? Image(width, height) : Image();
@@ -84,6 +85,7 @@ nlohmann::json frameRecord(const Scene& scene, const Geometry& geometry, VoxelTy
   record["voxel_type"] = voxelTypeName(type);
   record["voxel_bytes"] = voxelSize(type);
   record["step"] = scene.step;
+  record["interpolation"] = interpolationName(scene.interpolation);
   record["stages"] = timer.stagesJson();
   record["counters"] = timer.counters();
   record["total_seconds"] = timer.total();
@@ -101,8 +103,8 @@ std::vector<FrameReport> runScene(const Registries& registries, const Scene& sce
   const ValueRange range = computeRange(volume);
   const TransferFunction tf =
       scene.transferFunction ? *scene.transferFunction : TransferFunction::ramp(range.min, range.max);
-  BlockRenderer renderer(registries, scene.backend, volume, scene.blocks, setup);
-  RenderParams params{&tf, scene.step, scene.earlyTermination, scene.threads};
+  BlockRenderer renderer(registries, scene.backend, volume, scene.blocks, setup, scene.device);
+  const RenderParams params{&tf, scene.step, scene.earlyTermination, scene.threads, scene.interpolation};
   const double aspect = static_cast<double>(scene.width) / scene.height;
 
   std::vector<FrameReport> reports;
@@ -119,6 +121,7 @@ std::vector<FrameReport> runScene(const Registries& registries, const Scene& sce
     }
     report.record =
         frameRecord(scene, volume.geometry(), volume.type(), renderer.backendName(), frame, 1, report.timer);
+    if (!renderer.deviceName().empty()) report.record["device"] = renderer.deviceName();
     lines += report.record.dump() + "\n";
     if (progress && scene.frames > 1) {
       std::ostringstream line;

@@ -56,16 +56,11 @@ SampleSpan ownedSpan(const LatticeRay& ray, const OwnedBox& box) {
   const auto kLo = static_cast<std::int64_t>(std::floor(t0 / ray.dt)) - 2;
   const auto kHi = static_cast<std::int64_t>(std::ceil(t1 / ray.dt)) + 2;
   // Owned samples are contiguous in k (positions are monotone in k), so find one owned
-  // sample, then binary-search both ends. The middle of the exact interval is owned
-  // unless the span holds few samples; otherwise scan.
-  std::int64_t inside = -1;
-  const std::int64_t mid = kLo + (kHi - kLo) / 2;
-  if (owned(ray, box, mid)) {
-    inside = mid;
-  } else if (kHi - kLo <= 64) {
-    for (std::int64_t k = kLo; k <= kHi && inside < 0; ++k)
-      if (owned(ray, box, k)) inside = k;
-  } else {
+  // sample, then binary-search both ends. The middle of the candidate interval is owned
+  // unless the span holds few samples; then a scan finds one.
+  std::int64_t inside = kLo + (kHi - kLo) / 2;
+  if (!owned(ray, box, inside)) {
+    inside = -1;
     for (std::int64_t k = kLo; k <= kHi && inside < 0; ++k)
       if (owned(ray, box, k)) inside = k;
   }

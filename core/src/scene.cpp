@@ -96,9 +96,11 @@ void readCamera(const json& node, CameraSpec& camera, const std::string& source)
 }  // namespace
 
 Scene sceneFromJson(const json& root, const std::string& source, const std::string& baseDir) {
-  checkKeys(root,
-            {"input", "loader", "transfer_function", "camera", "size", "step", "early_termination", "backend", "frames",
-             "blocks", "background", "out", "timings", "compositor", "radix_k", "compress", "threads"},
+  checkKeys(root, {"input",   "loader",        "transfer_function", "camera",
+                   "size",    "step",          "early_termination", "backend",
+                   "frames",  "blocks",        "background",        "out",
+                   "timings", "compositor",    "radix_k",           "compress",
+                   "threads", "interpolation", "cl_platform",       "cl_device"},
             source, "");
   Scene scene;
   auto resolve = [&](const std::string& path) {
@@ -118,6 +120,11 @@ Scene sceneFromJson(const json& root, const std::string& source, const std::stri
   if (root.contains("early_termination"))
     scene.earlyTermination = number(root["early_termination"], source, "early_termination");
   if (root.contains("backend")) scene.backend = text(root["backend"], source, "backend");
+  if (root.contains("interpolation"))
+    scene.interpolation =
+        parseInterpolation(text(root["interpolation"], source, "interpolation"), source + ": interpolation");
+  if (root.contains("cl_platform")) scene.device.clPlatform = text(root["cl_platform"], source, "cl_platform");
+  if (root.contains("cl_device")) scene.device.clDevice = text(root["cl_device"], source, "cl_device");
   if (root.contains("frames")) scene.frames = integer(root["frames"], source, "frames");
   if (root.contains("blocks")) scene.blocks = integer(root["blocks"], source, "blocks");
   if (root.contains("background")) scene.background = vec3(root["background"], source, "background");
@@ -239,6 +246,7 @@ json sceneToJson(const Scene& scene) {
   j["size"] = {scene.width, scene.height};
   j["step"] = scene.step;
   j["early_termination"] = scene.earlyTermination;
+  j["interpolation"] = interpolationName(scene.interpolation);
   j["backend"] = scene.backend;
   j["frames"] = scene.frames;
   j["background"] = {scene.background.x, scene.background.y, scene.background.z};

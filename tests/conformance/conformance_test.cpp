@@ -1,5 +1,5 @@
-// Conformance: every available backend against the reference on real and built-in
-// volumes, from every standard camera and transfer function: max 2/255, PSNR >= 50 dB.
+// Conformance: every registered backend against the reference on real and built-in
+// volumes, six cameras, three transfer functions and three step sizes, within budgets.
 #include <gtest/gtest.h>
 
 #include "test_support.hpp"
@@ -26,36 +26,71 @@ std::vector<Dataset> datasets() {
           {"headsq", file("raw/headsq/quarter.nhdr")}};
 }
 
+// Every backend but the oracle, compiled in or not: one that cannot run here is
+// skipped with its reason, or fails when VL3_REQUIRE_BACKENDS names it.
 std::vector<std::string> backendsUnderTest() {
+  std::vector<std::string> names;
+  for (const auto* entry : builtinRegistries().backends.entries())
+    if (entry->name != "reference") names.push_back(entry->name);
+  return names;
+}
+
+// Skips (or fails, if required) unless the backend is available; true when it can run.
+// The backends that offer filtered interpolation here (known only once they run).
+std::vector<std::string> filteredBackends() {
   std::vector<std::string> names;
   for (const auto* entry : builtinRegistries().backends.entries()) {
     std::string whyNot;
-    if (entry->name != "reference" && entry->available(whyNot)) names.push_back(entry->name);
+    if (entry->name == "reference" || !entry->available(whyNot)) continue;
+    if (entry->factory({})->capabilities().filteredInterpolation) names.push_back(entry->name);
   }
   return names;
+}
+
+bool runnable(const std::string& backend) {
+  std::string whyNot;
+  const auto* entry = builtinRegistries().backends.find(backend);
+  if (entry->available(whyNot)) return true;
+  if (test::backendRequired(backend)) {
+    ADD_FAILURE() << "backend " << backend << " is required (VL3_REQUIRE_BACKENDS) but unavailable: " << whyNot;
+    return false;
+  }
+  std::cout << "[  SKIPPED ] backend " << backend << " unavailable: " << whyNot << "\n";
+  return false;
+}
+
+// The budgets each backend's README states (exact interpolation, and filtered where offered).
+test::Budget exactBudget() { return {2.0, 0.999, 50.0}; }
+test::Budget filteredBudget() { return {6.0, 0.99, 40.0}; }
+
+void compareWithReference(const std::string& backend, const std::string& datasetName, Interpolation interpolation,
+                          const test::Budget& budget) {
+  for (const auto& dataset : datasets()) {
+    if (dataset.name != datasetName) continue;
+    const Volume volume = dataset.load();
+    const ValueRange range = computeRange(volume);
+    for (const double step : {1.0, 0.5, 2.0})
+      for (const auto& [tfName, tf] : test::standardTransferFunctions(range))
+        for (const auto& [cameraName, camera] : test::standardCameras(volume.geometry())) {
+          const std::string what = tfName + " / " + cameraName + " / step " + std::to_string(step);
+          const Image expected = test::renderVolume("reference", volume, camera, tf, 96, 96, step);
+          const Image actual = test::renderVolume(backend, volume, camera, tf, 96, 96, step, 1, 0.999, interpolation);
+          const std::string broken = test::budgetViolation(test::compareImages(expected, actual), budget);
+          EXPECT_TRUE(broken.empty()) << what << ":" << broken;
+          // The scene must show something, or the comparison proves nothing.
+          double coverage = 0;
+          for (const auto& p : expected.pixels()) coverage += p.a > 0.01f;
+          EXPECT_GT(coverage, 50) << what << ": almost nothing visible";
+        }
+  }
 }
 
 class Conformance : public ::testing::TestWithParam<std::tuple<std::string, std::string>> {};
 
 TEST_P(Conformance, MatchesReference) {
-  const auto& [backend, datasetName] = GetParam();
-  for (const auto& dataset : datasets()) {
-    if (dataset.name != datasetName) continue;
-    const Volume volume = dataset.load();
-    const ValueRange range = computeRange(volume);
-    for (const auto& [tfName, tf] : test::standardTransferFunctions(range))
-      for (const auto& [cameraName, camera] : test::standardCameras(volume.geometry())) {
-        const Image expected = test::renderVolume("reference", volume, camera, tf, 96, 96);
-        const Image actual = test::renderVolume(backend, volume, camera, tf, 96, 96);
-        const auto diff = test::compareImages(expected, actual);
-        EXPECT_LE(diff.maxAbs8, 2.0) << tfName << " / " << cameraName;
-        EXPECT_GE(diff.psnr, 50.0) << tfName << " / " << cameraName;
-        // The scene must show something, or the comparison proves nothing.
-        double coverage = 0;
-        for (const auto& p : expected.pixels()) coverage += p.a > 0.01f;
-        EXPECT_GT(coverage, 50) << tfName << " / " << cameraName << ": almost nothing visible";
-      }
-  }
+  const auto& [backend, dataset] = GetParam();
+  if (!runnable(backend)) GTEST_SKIP() << backend << " unavailable";
+  compareWithReference(backend, dataset, Interpolation::Exact, exactBudget());
 }
 
 INSTANTIATE_TEST_SUITE_P(AllBackends, Conformance,
@@ -63,16 +98,35 @@ INSTANTIATE_TEST_SUITE_P(AllBackends, Conformance,
                                             ::testing::Values("marschner_lobb", "nucleon", "HeadMRVolume", "headsq")),
                          [](const auto& test) { return std::get<0>(test.param) + "_" + std::get<1>(test.param); });
 
-TEST(Conformance, RepeatedRendersAreBitIdentical) {
+// Filtered (texture) sampling, on the backends that offer it, within its own budget.
+class FilteredConformance : public Conformance {};
+
+TEST_P(FilteredConformance, MatchesReferenceWithinItsBudget) {
+  const auto& [backend, dataset] = GetParam();
+  compareWithReference(backend, dataset, Interpolation::Filtered, filteredBudget());
+}
+
+INSTANTIATE_TEST_SUITE_P(FilteringBackends, FilteredConformance,
+                         ::testing::Combine(::testing::ValuesIn(filteredBackends()),
+                                            ::testing::Values("marschner_lobb", "nucleon", "HeadMRVolume", "headsq")),
+                         [](const auto& test) { return std::get<0>(test.param) + "_" + std::get<1>(test.param); });
+GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(FilteredConformance);
+
+class Repeatability : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(Repeatability, RepeatedRendersAreBitIdentical) {
+  const std::string backend = GetParam();
+  if (!runnable(backend)) GTEST_SKIP() << backend << " unavailable";
   const Volume volume = makeSyntheticVolume("marschner-lobb", {33, 33, 33}, VoxelType::UInt8);
   const TransferFunction tf = TransferFunction::ramp(0, 255);
   const Camera camera = orbitCamera(volume.geometry(), 40, 25, 1.0);
-  for (const auto& backend : backendsUnderTest()) {
-    const Image a = test::renderVolume(backend, volume, camera, tf, 64, 64);
-    const Image b = test::renderVolume(backend, volume, camera, tf, 64, 64);
-    EXPECT_EQ(test::compareImages(a, b).maxAbsFloat, 0.0) << backend;
-  }
+  const Image a = test::renderVolume(backend, volume, camera, tf, 64, 64);
+  const Image b = test::renderVolume(backend, volume, camera, tf, 64, 64);
+  EXPECT_EQ(test::compareImages(a, b).maxAbsFloat, 0.0);
 }
+
+INSTANTIATE_TEST_SUITE_P(AllBackends, Repeatability, ::testing::ValuesIn(backendsUnderTest()),
+                         [](const auto& test) { return test.param; });
 
 }  // namespace
 }  // namespace vl3

@@ -28,16 +28,7 @@ TEST_P(DecompositionInvariance, SplitRendersEqualTheWhole) {
   }
 }
 
-std::vector<std::string> allBackends() {
-  std::vector<std::string> names;
-  for (const auto* entry : builtinRegistries().backends.entries()) {
-    std::string whyNot;
-    if (entry->available(whyNot)) names.push_back(entry->name);
-  }
-  return names;
-}
-
-INSTANTIATE_TEST_SUITE_P(AllBackends, DecompositionInvariance, ::testing::ValuesIn(allBackends()),
+INSTANTIATE_TEST_SUITE_P(AllBackends, DecompositionInvariance, ::testing::ValuesIn(test::availableBackends()),
                          [](const auto& test) { return test.param; });
 
 }  // namespace

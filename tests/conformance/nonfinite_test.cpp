@@ -1,5 +1,5 @@
 // Documented policy: a NaN or infinite voxel makes every sample that interpolates
-// from it transparent; the rest of the image is unaffected, on every backend.
+// from it transparent; the rest of the image is unaffected, on every backend and path.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -30,9 +30,16 @@ TEST(NonFinite, BadVoxelsAreTransparentAndLocal) {
   top.target = {11.5, 11.5, 0.0};
   top.up = {0, 1, 0};
   top.orthoHeight = 24.0;
-  for (const char* backend : {"reference", "tbb"}) {
-    const Image good = test::renderVolume(backend, clean, top, tf, 24, 24);
-    const Image bad = test::renderVolume(backend, dirty, top, tf, 24, 24);
+  std::vector<std::pair<std::string, Interpolation>> runs;
+  for (const auto& backend : test::availableBackends()) {
+    runs.emplace_back(backend, Interpolation::Exact);
+    if (builtinRegistries().backends.create(backend, "backend")->capabilities().filteredInterpolation)
+      runs.emplace_back(backend, Interpolation::Filtered);
+  }
+  for (const auto& [name, interpolation] : runs) {
+    const std::string backend = name + (interpolation == Interpolation::Filtered ? " (filtered)" : "");
+    const Image good = test::renderVolume(name, clean, top, tf, 24, 24, 1.0, 1, 0.999, interpolation);
+    const Image bad = test::renderVolume(name, dirty, top, tf, 24, 24, 1.0, 1, 0.999, interpolation);
     int finite = 0, far = 0;
     for (int y = 0; y < 24; ++y)
       for (int x = 0; x < 24; ++x) {

@@ -32,7 +32,7 @@ TEST(MpiCompositing, EveryCompositorEqualsTheSingleRankRender) {
     for (const auto* entry : builtinRegistries().compositors.entries()) {
       for (bool compress : {false, true}) {
         Image result(48, 48);
-        entry->factory()->composite(comm, partial, order, CompositeOptions{{}, compress}, result, timer);
+        entry->factory({})->composite(comm, partial, order, CompositeOptions{{}, compress}, result, timer);
         if (comm.rank() != 0) {
           continue;
         }

@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -43,10 +44,11 @@ CommandResult runCommand(const std::string& command) {
 }
 
 Image renderVolume(const std::string& backend, const Volume& volume, const Camera& camera, const TransferFunction& tf,
-                   int width, int height, double step, int blocks, double earlyTermination) {
+                   int width, int height, double step, int blocks, double earlyTermination,
+                   Interpolation interpolation) {
   StageTimer timer;
   BlockRenderer renderer(builtinRegistries(), backend, volume, blocks, timer);
-  const RenderParams params{&tf, step, earlyTermination};
+  const RenderParams params{&tf, step, earlyTermination, 0, interpolation};
   return renderer.render(camera, params, width, height, timer);
 }
 
@@ -63,12 +65,51 @@ Comparison compareImages(const Image& a, const Image& b) {
     squared += d * d;
     ++channels;
   }
+  std::size_t close = 0;
+  for (std::size_t p = 0; p < a.pixelCount(); ++p) {
+    bool within = true;
+    for (std::size_t c = 0; c < 3; ++c)
+      within = within && std::abs(double(bytesA[4 * p + c]) - double(bytesB[4 * p + c])) <= 1.0;
+    close += within;
+  }
+  result.within1 = static_cast<double>(close) / static_cast<double>(a.pixelCount());
   const double mse = squared / static_cast<double>(channels);
   result.psnr = mse == 0.0 ? std::numeric_limits<double>::infinity() : 10.0 * std::log10(255.0 * 255.0 / mse);
   for (std::size_t i = 0; i < a.pixelCount(); ++i)
     for (int c = 0; c < 4; ++c)
       result.maxAbsFloat = std::max(result.maxAbsFloat, double(std::abs(a.pixels()[i][c] - b.pixels()[i][c])));
   return result;
+}
+
+std::string budgetViolation(const Comparison& diff, const Budget& budget) {
+  std::string broken;
+  if (diff.maxAbs8 > budget.maxAbs8)
+    broken += " max abs " + std::to_string(diff.maxAbs8) + "/255 > " + std::to_string(budget.maxAbs8) + ";";
+  if (diff.within1 < budget.within1)
+    broken +=
+        " within 1/255 " + std::to_string(100 * diff.within1) + "% < " + std::to_string(100 * budget.within1) + "%;";
+  if (diff.psnr < budget.psnr)
+    broken += " PSNR " + std::to_string(diff.psnr) + " dB < " + std::to_string(budget.psnr) + " dB;";
+  return broken;
+}
+
+std::vector<std::string> availableBackends() {
+  std::vector<std::string> names;
+  for (const auto* entry : builtinRegistries().backends.entries()) {
+    std::string whyNot;
+    if (entry->available(whyNot)) names.push_back(entry->name);
+  }
+  return names;
+}
+
+bool backendRequired(const std::string& name) {
+  const char* list = std::getenv("VL3_REQUIRE_BACKENDS");
+  if (!list) return false;
+  std::string words(list);
+  std::replace(words.begin(), words.end(), ',', ' ');
+  for (const auto& required : splitWords(words))
+    if (required == name) return true;
+  return false;
 }
 
 std::vector<NamedCamera> standardCameras(const Geometry& geometry) {
@@ -108,6 +149,8 @@ std::vector<std::pair<std::string, TransferFunction>> standardTransferFunctions(
   tfs.emplace_back("opaque_step",
                    TransferFunction({{lo, {1.0, 0.9, 0.6}}, {hi, {0.9, 0.3, 0.1}}},
                                     {{lo, 0.0}, {cut, 0.0}, {cut + 0.1 * (hi - lo), 0.9}, {hi, 0.95}}, std::nullopt));
+  tfs.emplace_back("nearly_transparent", TransferFunction({{lo, {0.2, 0.5, 1.0}}, {hi, {1.0, 0.8, 0.3}}},
+                                                          {{lo, 0.0}, {hi, 0.02}}, std::nullopt));
   return tfs;
 }
 

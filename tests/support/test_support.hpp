@@ -23,13 +23,24 @@ CommandResult runCommand(const std::string& command);
 
 // Renders with `backend`, split into `blocks` blocks blended in visibility order.
 Image renderVolume(const std::string& backend, const Volume& volume, const Camera& camera, const TransferFunction& tf,
-                   int width, int height, double step = 1.0, int blocks = 1, double earlyTermination = 0.999);
+                   int width, int height, double step = 1.0, int blocks = 1, double earlyTermination = 0.999,
+                   Interpolation interpolation = Interpolation::Exact);
 
 struct Comparison {
   double maxAbs8 = 0.0;      // largest 8-bit channel difference (RGB over black)
   double psnr = 0.0;         // dB, on the 8-bit RGB image; infinity when identical
   double maxAbsFloat = 0.0;  // largest float channel difference (RGBA, premultiplied)
+  double within1 = 0.0;      // fraction of pixels whose 8-bit RGB channels all differ by <= 1
 };
+
+// A float backend's error budget against the reference (conformance suite).
+struct Budget {
+  double maxAbs8 = 2.0;
+  double within1 = 0.999;
+  double psnr = 50.0;
+};
+// Failure text naming what broke the budget, or "" when within it.
+std::string budgetViolation(const Comparison& diff, const Budget& budget);
 Comparison compareImages(const Image& a, const Image& b);
 
 // Named cameras for a volume: an orbit view, a view exactly along +X (orthographic),
@@ -40,7 +51,14 @@ struct NamedCamera {
 };
 std::vector<NamedCamera> standardCameras(const Geometry& geometry);
 
-// The transfer functions conformance runs with: the default ramp and a near-opaque step.
+// The transfer functions conformance runs with: the default ramp, a near-opaque step
+// and a nearly transparent one.
 std::vector<std::pair<std::string, TransferFunction>> standardTransferFunctions(const ValueRange& range);
+
+// The registered backends that can run here (the reference among them).
+std::vector<std::string> availableBackends();
+
+// The backends a test must not skip (VL3_REQUIRE_BACKENDS=tbb,opencl, set by the setup script).
+bool backendRequired(const std::string& name);
 
 }  // namespace vl3::test

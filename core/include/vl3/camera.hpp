@@ -29,20 +29,27 @@ struct Ray {
   glm::dvec3 direction;  // unit length; t is measured in world units along it
 };
 
+// The camera basis rays are built from; device backends that generate rays
+// themselves start from these same doubles.
+struct RayBasis {
+  glm::dvec3 forward{}, right{}, up{};
+  double halfHeight = 0.0;  // tan(fov/2) for perspective, world half height for ortho
+  double halfWidth = 0.0;
+};
+
 // Precomputes the camera basis; ray(px, py) gives the ray through pixel centre (px, py),
 // row 0 at the top of the image.
 class RayGenerator {
  public:
   RayGenerator(const Camera& camera, int width, int height);
   Ray ray(int px, int py) const;
+  const RayBasis& basis() const { return basis_; }
 
  private:
   Camera camera_;
   int width_;
   int height_;
-  glm::dvec3 forward_{}, right_{}, up_{};
-  double halfHeight_ = 0.0;  // tan(fov/2) for perspective, world half height for ortho
-  double halfWidth_ = 0.0;
+  RayBasis basis_;
 };
 
 }  // namespace vl3

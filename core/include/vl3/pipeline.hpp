@@ -17,9 +17,10 @@ namespace vl3 {
 class BlockRenderer {
  public:
   BlockRenderer(const Registries& registries, const std::string& backend, const Volume& volume, int blocks,
-                StageTimer& timer);
+                StageTimer& timer, const BackendOptions& options = {});
   Image render(const Camera& camera, const RenderParams& params, int width, int height, StageTimer& timer);
   const std::string& backendName() const { return backendName_; }
+  std::string deviceName() const { return renderers_.front()->deviceName(); }
 
  private:
   Geometry geometry_;

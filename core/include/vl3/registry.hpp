@@ -5,6 +5,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "vl3/compositor.hpp"
@@ -14,7 +15,10 @@
 
 namespace vl3 {
 
-template <class Product>
+struct NoOptions {};
+
+// Options is what a factory is given (backends: the device choice).
+template <class Product, class Options = NoOptions>
 class Registry {
  public:
   struct Entry {
@@ -22,20 +26,27 @@ class Registry {
     int priority = 0;  // "auto" picks the available entry with the highest priority
     std::string summary;
     std::function<bool(std::string& whyNot)> available = [](std::string&) { return true; };
-    std::function<std::unique_ptr<Product>()> factory;
+    std::function<std::unique_ptr<Product>(const Options&)> factory;
+    // Extra lines for --list-backends (the devices a device backend found).
+    std::function<std::vector<std::string>()> details;
     std::string cmakeOption;  // set for entries that were not compiled in
     bool compiled = true;
   };
 
   void add(Entry entry) { entries_.push_back(std::move(entry)); }
-  // The common case: always available, made by default construction.
+  // The common case: always available, made from the options or by default construction.
   template <class Impl>
   void addType(std::string name, int priority, std::string summary) {
     Entry entry;
     entry.name = std::move(name);
     entry.priority = priority;
     entry.summary = std::move(summary);
-    entry.factory = [] { return std::make_unique<Impl>(); };
+    entry.factory = [](const Options& options) -> std::unique_ptr<Product> {
+      if constexpr (std::is_constructible_v<Impl, const Options&>)
+        return std::make_unique<Impl>(options);
+      else
+        return std::make_unique<Impl>();
+    };
     add(std::move(entry));
   }
   void addNotCompiled(const std::string& name, const std::string& option, const std::string& reason) {
@@ -88,15 +99,15 @@ class Registry {
     return *entry;
   }
 
-  std::unique_ptr<Product> create(const std::string& name, const std::string& kind) const {
-    return resolve(name, kind).factory();
+  std::unique_ptr<Product> create(const std::string& name, const std::string& kind, const Options& options = {}) const {
+    return resolve(name, kind).factory(options);
   }
 
  private:
   std::vector<Entry> entries_;
 };
 
-using BackendRegistry = Registry<Renderer>;
+using BackendRegistry = Registry<Renderer, BackendOptions>;
 using LoaderRegistry = Registry<Loader>;
 using CompositorRegistry = Registry<Compositor>;
 

@@ -11,17 +11,32 @@
 
 namespace vl3 {
 
+// How samples are interpolated: exact trilinear arithmetic on the voxels, or the
+// device's own filtered texture sampling (faster on GPUs, lower precision).
+enum class Interpolation { Exact, Filtered };
+const char* interpolationName(Interpolation interpolation);
+// Parses "exact" or "filtered"; throws vl3::Error naming `where`.
+Interpolation parseInterpolation(const std::string& text, const std::string& where);
+
 struct RenderParams {
   const TransferFunction* transferFunction = nullptr;
   double stepVoxels = 1.0;          // sample spacing, in voxels of the smallest spacing
   double earlyTermination = 0.999;  // stop a ray once its alpha reaches this (>= 1: never)
   int threads = 0;                  // CPU threads a parallel backend may use (0: all cores)
+  Interpolation interpolation = Interpolation::Exact;
 };
 
 struct Capabilities {
   bool earlyTermination = false;
   bool emptySpaceSkipping = false;
   std::string precision;  // "float64", "float32"
+  bool filteredInterpolation = false;
+};
+
+// Which device a device backend runs on: an index or a name substring, empty for automatic.
+struct BackendOptions {
+  std::string clPlatform;
+  std::string clDevice;
 };
 
 class Renderer {
@@ -29,11 +44,16 @@ class Renderer {
   virtual ~Renderer() = default;
   virtual std::string name() const = 0;
   virtual Capabilities capabilities() const = 0;
+  // The device the backend runs on, in words ("" for the host CPU).
+  virtual std::string deviceName() const { return ""; }
   // Stage "upload": takes the block (and builds any acceleration structure).
   virtual void setVolume(const Block& block, StageTimer& timer) = 0;
   // Stages "render" and "readback": fills image (premultiplied RGBA) with this block's
   // contribution along every pixel's ray. Counters: samples, rays, ...
   virtual void render(const Camera& camera, const RenderParams& params, Image& image, StageTimer& timer) = 0;
 };
+
+// Throws vl3::Error when the renderer cannot honour params (say, filtered interpolation).
+void requireSupported(const Renderer& renderer, const RenderParams& params);
 
 }  // namespace vl3

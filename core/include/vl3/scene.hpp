@@ -8,6 +8,7 @@
 
 #include "vl3/camera.hpp"
 #include "vl3/loader.hpp"
+#include "vl3/renderer.hpp"
 #include "vl3/transfer_function.hpp"
 
 namespace vl3 {
@@ -32,7 +33,9 @@ struct Scene {
   int height = 512;
   double step = 1.0;
   double earlyTermination = 0.999;
+  Interpolation interpolation = Interpolation::Exact;
   std::string backend = "auto";
+  BackendOptions device;  // --cl-platform / --cl-device; ranks may choose differently
   int frames = 1;
   int blocks = 1;
   int threads = 0;  // per rank; 0 = all cores

@@ -1,0 +1,40 @@
+// Bricks: a block too large for one device allocation (or 3D image) is split into
+// sub-blocks that each fit, all resident; rays cross them in visibility order.
+#pragma once
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cl_runtime.hpp"
+#include "vl3/decomposition.hpp"
+
+namespace vl3::opencl {
+
+struct Brick {
+  Index3 dataLo{0};  // global index of the first stored voxel
+  Index3 dims{1};    // stored voxels
+  OwnedBox box;      // the samples this brick integrates, global index space
+  std::uint64_t bytes = 0;
+};
+
+class BrickPlan {
+ public:
+  // Splits the block so every brick holds at most limits.maxAllocation bytes of
+  // voxelBytes-sized voxels (and, for images, fits the 3D image limits). Throws
+  // vl3::Error giving the sizes and limits when the whole cannot be resident.
+  BrickPlan(const Block& block, std::size_t voxelBytes, const DeviceLimits& limits, bool image,
+            const std::string& device);
+  const std::vector<Brick>& bricks() const { return bricks_; }
+  // Brick indices front to back for this camera.
+  std::vector<int> order(const Camera& camera) const;
+  // The voxels of brick i, copied out of the block (brick 0 of a one-brick plan shares them).
+  Volume voxels(const Block& block, int i) const;
+
+ private:
+  std::optional<Decomposition> split_;  // absent: one brick, the whole block
+  Geometry splitGeometry_;
+  std::vector<Brick> bricks_;
+};
+
+}  // namespace vl3::opencl

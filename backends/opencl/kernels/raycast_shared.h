@@ -1,0 +1,42 @@
+/* Structs the OpenCL host code and the ray-casting kernel share, defined once:
+   the host includes this header, and prepends its text to the kernel source. */
+#ifndef VL3_RAYCAST_SHARED_H
+#define VL3_RAYCAST_SHARED_H
+
+#ifdef __OPENCL_VERSION__
+typedef int vl3_int;
+typedef float vl3_float;
+#else
+#include <CL/cl_platform.h>
+typedef cl_int vl3_int;
+typedef cl_float vl3_float;
+#endif
+
+/* The camera, the global sample lattice and one brick's owned box, in the precision
+   the rays are set up in (double where the device has cl_khr_fp64, else float).
+   A macro, so the host can instantiate it for both and the kernel for its own. */
+#define VL3_DEFINE_RAY_SETUP(Name, Real)                                                   \
+  typedef struct {                                                                       \
+    Real eye[3], forward[3], right[3], up[3];                                            \
+    Real halfWidth, halfHeight; /* tan(fov/2) * aspect terms, or ortho half extents */   \
+    Real gridOrigin[3], spacing[3]; /* world placement of the whole volume */            \
+    Real dt, tNear;                 /* world distance between samples; near clip */      \
+    Real boxLo[3], boxHi[3];        /* the brick's owned box, global index space */      \
+    Real dataLo[3];                 /* global index of the brick's first stored voxel */ \
+  } Name;
+
+/* Everything else a frame needs, all 4-byte fields so host and device agree on layout. */
+typedef struct {
+  vl3_int width, height;
+  vl3_int perspective;  /* 1: perspective, 0: orthographic */
+  vl3_int closedHi[3];  /* owned box includes its upper face on this axis */
+  vl3_int dims[3];      /* stored voxels of the brick */
+  vl3_float tableLo, tableScale, tableLast; /* sample table: (v - lo) * scale in [0, last] */
+  vl3_float minTransmittance;               /* early termination below this */
+  vl3_float valueScale, valueOffset;        /* filtered path: texel value -> data value */
+} Vl3Frame;
+
+/* The counters buffer holds this many slots of samples, then as many of early-terminated rays. */
+#define VL3_COUNTER_SLOTS 64
+
+#endif

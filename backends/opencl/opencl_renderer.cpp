@@ -1,0 +1,396 @@
+// OpenCL renderer: one work-item per pixel on any OpenCL device (PoCL on CPUs),
+// exact trilinear from buffers or the device's filtered 3D images, bricked when needed.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "bricks.hpp"
+#include "cl_runtime.hpp"
+#include "kernels/raycast_shared.h"
+#include "vl3/registry.hpp"
+#include "vl3/sampling.hpp"
+
+namespace vl3::opencl {
+namespace {
+
+VL3_DEFINE_RAY_SETUP(RaySetup64, cl_double)
+VL3_DEFINE_RAY_SETUP(RaySetup32, cl_float)
+
+constexpr std::size_t kLocalSide = 8;  // work-groups of 8 x 8 pixels
+
+// OpenCL C names of the voxel types, in VoxelType order.
+constexpr const char* kClTypeNames[] = {"uchar", "char", "ushort", "short", "uint", "int", "float", "double"};
+
+std::string clTypeName(VoxelType type) { return kClTypeNames[static_cast<std::size_t>(type)]; }
+
+// How the volume lives on the device for one interpolation mode.
+struct DeviceFormat {
+  VoxelType type;               // the type uploaded (after any conversion)
+  cl::ImageFormat imageFormat;  // filtered path only
+  float valueScale = 1.0f;      // texel value -> data value (normalised formats)
+};
+
+DeviceFormat deviceFormat(VoxelType type, Interpolation interpolation, bool fp64) {
+  if (interpolation == Interpolation::Exact)
+    return {type == VoxelType::Float64 && !fp64 ? VoxelType::Float32 : type, {}, 1.0f};
+  // Normalised formats keep 8- and 16-bit data exact in the texture; the rest as float.
+  if (type == VoxelType::UInt8) return {type, cl::ImageFormat(CL_R, CL_UNORM_INT8), 255.0f};
+  if (type == VoxelType::UInt16) return {type, cl::ImageFormat(CL_R, CL_UNORM_INT16), 65535.0f};
+  return {VoxelType::Float32, cl::ImageFormat(CL_R, CL_FLOAT), 1.0f};
+}
+
+// The voxels converted to `type` (shared, without copying, when no conversion is needed).
+Volume convertVoxels(const Volume& voxels, VoxelType type) {
+  if (voxels.type() == type) return voxels;
+  Volume out(voxels.geometry(), type);
+  dispatchVoxelType(voxels.type(), [&](auto from) {
+    using From = typename decltype(from)::type;
+    dispatchVoxelType(type, [&](auto to) {
+      using To = typename decltype(to)::type;
+      const From* in = voxels.voxels<From>();
+      To* result = out.mutableVoxels<To>();
+      for (std::int64_t i = 0; i < voxels.voxelCount(); ++i) result[i] = static_cast<To>(in[i]);
+    });
+  });
+  return out;
+}
+
+// The feature set a kernel variant is compiled for (DESIGN section 4).
+struct KernelFeatures {
+  bool fp64 = false;
+  VoxelType voxel = VoxelType::UInt8;
+  bool filtered = false;
+  bool accumulate = false;  // several bricks: continue each pixel's earlier bricks
+  bool earlyTermination = true;
+  bool wideIndex = false;  // bricks of 2^31 voxels or more need 64-bit offsets
+};
+
+std::string kernelOptions(const KernelFeatures& f) {
+  auto flag = [](const char* name, bool on) { return std::string(" -D") + name + (on ? "=1" : "=0"); };
+  std::string options = "-DVL3_VOXEL=" + clTypeName(f.voxel);
+  options += flag("VL3_FP64", f.fp64);
+  options += flag("VL3_VOXEL_IS_FLOAT", f.voxel == VoxelType::Float32 || f.voxel == VoxelType::Float64);
+  options += flag("VL3_FILTERED", f.filtered);
+  options += flag("VL3_ACCUMULATE", f.accumulate);
+  options += flag("VL3_EARLY_TERMINATION", f.earlyTermination);
+  options += std::string(" -DVL3_INDEX=") + (f.wideIndex ? "long" : "int");
+  // Extra options for experiments (say, -cl-mad-enable); they join the cache key.
+  if (const char* extra = std::getenv("VL3_CL_BUILD_OPTIONS")) options += std::string(" ") + extra;
+  return options;
+}
+
+template <class Setup>
+Setup raySetup(const Camera& camera, const RayBasis& basis, const Geometry& global, double dt, const Brick& brick) {
+  using Real = std::remove_reference_t<decltype(Setup{}.dt)>;
+  Setup s{};
+  for (int a = 0; a < 3; ++a) {
+    s.eye[a] = static_cast<Real>(camera.eye[a]);
+    s.forward[a] = static_cast<Real>(basis.forward[a]);
+    s.right[a] = static_cast<Real>(basis.right[a]);
+    s.up[a] = static_cast<Real>(basis.up[a]);
+    s.gridOrigin[a] = static_cast<Real>(global.origin[a]);
+    s.spacing[a] = static_cast<Real>(global.spacing[a]);
+    s.boxLo[a] = static_cast<Real>(brick.box.lo[a]);
+    s.boxHi[a] = static_cast<Real>(brick.box.hi[a]);
+    s.dataLo[a] = static_cast<Real>(brick.dataLo[a]);
+  }
+  s.halfWidth = static_cast<Real>(basis.halfWidth);
+  s.halfHeight = static_cast<Real>(basis.halfHeight);
+  s.dt = static_cast<Real>(dt);
+  s.tNear = static_cast<Real>(camera.nearDistance);
+  return s;
+}
+
+class OpenclRenderer final : public Renderer {
+ public:
+  explicit OpenclRenderer(const BackendOptions& options)
+      : device_(selectDevice(options)), context_(contextFor(device_)), queue_(context_.makeQueue()) {}
+
+  std::string name() const override { return "opencl"; }
+  std::string deviceName() const override { return device_.label(); }
+  Capabilities capabilities() const override {
+    return {true, false, device_.fp64 ? "float32 (rays set up in float64)" : "float32", device_.limits.images};
+  }
+
+  void setVolume(const Block& block, StageTimer& timer) override {
+    block_ = block;
+    resident_.reset();
+    makeResident(Interpolation::Exact, timer);
+  }
+
+  void render(const Camera& camera, const RenderParams& params, Image& image, StageTimer& timer) override {
+    try {
+      makeResident(params.interpolation, timer);
+      const double dt = worldStep(block_.global, params.stepVoxels);
+      const TransferFunction& tf = *params.transferFunction;
+      const SampleTable table = buildSampleTable(tf, dt, tf.unitDistanceOr(block_.global.minSpacing()));
+      uploadFrameData(table, image, timer);
+      bool firstLaunch = false;
+      cl::Kernel& kernel = kernelFor(params, firstLaunch, timer);
+      Vl3Frame frame = frameFor(camera, params, table, image);
+      if (firstLaunch) warmUp(kernel, frame, camera, dt, timer);
+      castRays(kernel, frame, camera, dt, image, timer);
+      readBack(image, timer);
+    } catch (const cl::Error& e) {
+      rethrowAsError(e, "rendering on " + device_.label());
+    }
+  }
+
+ private:
+  struct ResidentBrick {
+    cl::Buffer buffer;  // exact path
+    cl::Image3D image;  // filtered path
+  };
+
+  // Uploads the bricks in the representation `interpolation` needs (stage upload,
+  // T_LoadGPU), unless they are already there.
+  void makeResident(Interpolation interpolation, StageTimer& timer) {
+    if (resident_ && *resident_ == interpolation) return;
+    auto scope = timer.measure(stage::upload);
+    try {
+      bricks_.clear();
+      resident_.reset();
+      format_ = deviceFormat(block_.data.type(), interpolation, device_.fp64);
+      const bool image = interpolation == Interpolation::Filtered;
+      plan_.emplace(block_, voxelSize(format_.type), effectiveLimits(device_), image, device_.label());
+      double deviceSeconds = 0.0;
+      for (std::size_t i = 0; i < plan_->bricks().size(); ++i) {
+        const Volume voxels = convertVoxels(plan_->voxels(block_, static_cast<int>(i)), format_.type);
+        ResidentBrick resident;
+        cl::Event event;
+        const auto bytes = static_cast<std::size_t>(voxels.byteSize());
+        if (image) {
+          const Index3& n = voxels.dims();
+          resident.image =
+              cl::Image3D(context_.context(), CL_MEM_READ_ONLY, format_.imageFormat, static_cast<std::size_t>(n.x),
+                          static_cast<std::size_t>(n.y), static_cast<std::size_t>(n.z));
+          const std::array<cl::size_type, 3> origin{0, 0, 0};
+          const std::array<cl::size_type, 3> region{static_cast<cl::size_type>(n.x), static_cast<cl::size_type>(n.y),
+                                                    static_cast<cl::size_type>(n.z)};
+          queue_.enqueueWriteImage(resident.image, CL_TRUE, origin, region, 0, 0, voxels.bytes(), nullptr, &event);
+        } else {
+          resident.buffer = cl::Buffer(context_.context(), CL_MEM_READ_ONLY, bytes);
+          queue_.enqueueWriteBuffer(resident.buffer, CL_TRUE, 0, bytes, voxels.bytes(), nullptr, &event);
+        }
+        deviceSeconds += eventSeconds(event);
+        bricks_.push_back(std::move(resident));
+      }
+      queue_.finish();
+      timer.count("device_upload_s", deviceSeconds);
+      resident_ = interpolation;
+    } catch (const cl::Error& e) {
+      rethrowAsError(e,
+                     "uploading a block of " + std::to_string(block_.data.byteSize()) + " bytes to " + device_.label());
+    }
+  }
+
+  // The transfer function table (part of T_LoadGPU), the output image and the counters.
+  void uploadFrameData(const SampleTable& table, const Image& image, StageTimer& timer) {
+    auto scope = timer.measure(stage::upload);
+    const std::size_t tableBytes = table.entries.size() * sizeof(glm::vec4);
+    if (tableBytes_ != tableBytes) {
+      table_ = cl::Buffer(context_.context(), CL_MEM_READ_ONLY, tableBytes);
+      tableBytes_ = tableBytes;
+    }
+    const std::size_t imageBytes = image.pixelCount() * sizeof(Rgba);
+    const std::uint64_t maxAllocation = effectiveLimits(device_).maxAllocation;
+    if (imageBytes > maxAllocation)
+      fail("opencl", "a " + std::to_string(image.width()) + " x " + std::to_string(image.height()) +
+                         " float RGBA image needs " + std::to_string(imageBytes) + " bytes, more than the " +
+                         std::to_string(maxAllocation) + "-byte largest allocation of " + device_.label());
+    if (imageBytes_ != imageBytes) {
+      output_ = cl::Buffer(context_.context(), CL_MEM_READ_WRITE, imageBytes);
+      imageBytes_ = imageBytes;
+    }
+    if (counterBuffer_.get() == nullptr)
+      counterBuffer_ = cl::Buffer(context_.context(), CL_MEM_READ_WRITE, 2 * VL3_COUNTER_SLOTS * sizeof(cl_uint));
+    cl::Event event;
+    queue_.enqueueWriteBuffer(table_, CL_FALSE, 0, tableBytes, table.entries.data(), nullptr, &event);
+    queue_.enqueueFillBuffer(counterBuffer_, cl_uint{0}, 0, 2 * VL3_COUNTER_SLOTS * sizeof(cl_uint));
+    queue_.finish();
+    timer.count("device_upload_s", eventSeconds(event));
+  }
+
+  // The kernel variant this render needs.
+  KernelFeatures features(const RenderParams& params) const {
+    std::int64_t largest = 0;
+    for (const auto& brick : plan_->bricks()) largest = std::max(largest, brick.dims.x * brick.dims.y * brick.dims.z);
+    KernelFeatures f;
+    f.fp64 = device_.fp64;
+    f.voxel = format_.type;
+    f.filtered = params.interpolation == Interpolation::Filtered;
+    f.accumulate = plan_->bricks().size() > 1;
+    f.earlyTermination = params.earlyTermination < 1.0;
+    f.wideIndex = largest >= (std::int64_t{1} << 31);
+    return f;
+  }
+
+  cl::Kernel& kernelFor(const RenderParams& params, bool& firstLaunch, StageTimer& timer) {
+    const std::string options = kernelOptions(features(params));
+    bool built = false;
+    double seconds = 0.0;
+    const cl::Program program = context_.program(options, built, seconds);
+    firstLaunch = context_.claimFirstLaunch(options);
+    // The build is a one-off per feature set and device: a counter, not a model stage.
+    timer.count("kernel_builds", built ? 1.0 : 0.0);
+    timer.count("kernel_build_s", seconds);
+    auto found = kernels_.find(options);
+    if (found == kernels_.end()) found = kernels_.emplace(options, cl::Kernel(program, "vl3_raycast")).first;
+    return found->second;
+  }
+
+  Vl3Frame frameFor(const Camera& camera, const RenderParams& params, const SampleTable& table,
+                    const Image& image) const {
+    Vl3Frame frame{};
+    frame.width = image.width();
+    frame.height = image.height();
+    frame.perspective = camera.projection == Projection::Perspective ? 1 : 0;
+    frame.tableLo = table.lo;
+    frame.tableScale = table.scale;
+    frame.tableLast = static_cast<float>(table.entries.size() - 2);  // last entry is padding
+    frame.minTransmittance = static_cast<float>(1.0 - std::min(params.earlyTermination, 1.0));
+    frame.valueScale = format_.valueScale;
+    frame.valueOffset = 0.0f;
+    return frame;
+  }
+
+  void setArguments(cl::Kernel& kernel, int brickIndex, Vl3Frame& frame, const Camera& camera, double dt) {
+    const Brick& brick = plan_->bricks()[static_cast<std::size_t>(brickIndex)];
+    for (int a = 0; a < 3; ++a) {
+      frame.closedHi[a] = brick.box.closedHi[a] ? 1 : 0;
+      frame.dims[a] = static_cast<cl_int>(brick.dims[a]);
+    }
+    const ResidentBrick& resident = bricks_[static_cast<std::size_t>(brickIndex)];
+    if (*resident_ == Interpolation::Filtered)
+      kernel.setArg(0, resident.image);
+    else
+      kernel.setArg(0, resident.buffer);
+    kernel.setArg(1, table_);
+    kernel.setArg(2, output_);
+    kernel.setArg(3, counterBuffer_);
+    kernel.setArg(4, frame);
+    const RayBasis basis = RayGenerator(camera, std::max(frame.width, 1), std::max(frame.height, 1)).basis();
+    if (device_.fp64)
+      kernel.setArg(5, raySetup<RaySetup64>(camera, basis, block_.global, dt, brick));
+    else
+      kernel.setArg(5, raySetup<RaySetup32>(camera, basis, block_.global, dt, brick));
+  }
+
+  // Some drivers (PoCL) finish compiling a kernel at its first launch: one launch over
+  // no pixels right after the build keeps that out of the render stage.
+  void warmUp(cl::Kernel& kernel, Vl3Frame frame, const Camera& camera, double dt, StageTimer& timer) {
+    const auto start = std::chrono::steady_clock::now();
+    frame.width = frame.height = 0;
+    setArguments(kernel, 0, frame, camera, dt);
+    queue_.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(kLocalSide, kLocalSide),
+                                cl::NDRange(kLocalSide, kLocalSide));
+    queue_.finish();
+    timer.count("kernel_build_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  }
+
+  // Stage render (T_GPURender): one launch per brick, front to back, then clFinish.
+  void castRays(cl::Kernel& kernel, Vl3Frame frame, const Camera& camera, double dt, const Image& image,
+                StageTimer& timer) {
+    auto scope = timer.measure(stage::render);
+    if (plan_->bricks().size() > 1)
+      queue_.enqueueFillBuffer(output_, cl_float{0.0f}, 0, image.pixelCount() * sizeof(Rgba));
+    const auto round = [](int n) { return (static_cast<std::size_t>(n) + kLocalSide - 1) / kLocalSide * kLocalSide; };
+    const cl::NDRange global(round(image.width()), round(image.height())), local(kLocalSide, kLocalSide);
+    std::vector<cl::Event> events;
+    for (const int i : plan_->order(camera)) {
+      setArguments(kernel, i, frame, camera, dt);
+      events.emplace_back();
+      queue_.enqueueNDRangeKernel(kernel, cl::NullRange, global, local, nullptr, &events.back());
+    }
+    queue_.finish();
+    double deviceSeconds = 0.0;
+    for (const auto& event : events) deviceSeconds += eventSeconds(event);
+    timer.count("device_render_s", deviceSeconds);
+    timer.count("bricks", static_cast<double>(events.size()));
+    timer.count("rays", static_cast<double>(image.pixelCount()));
+  }
+
+  // Stage readback (T_ReadBackGPU): the image and the counters to the host.
+  void readBack(Image& image, StageTimer& timer) {
+    auto scope = timer.measure(stage::readback);
+    cl::Event event;
+    queue_.enqueueReadBuffer(output_, CL_TRUE, 0, image.pixelCount() * sizeof(Rgba), image.pixels().data(), nullptr,
+                             &event);
+    std::vector<cl_uint> counts(2 * VL3_COUNTER_SLOTS);
+    queue_.enqueueReadBuffer(counterBuffer_, CL_TRUE, 0, counts.size() * sizeof(cl_uint), counts.data());
+    queue_.finish();
+    timer.count("device_readback_s", eventSeconds(event));
+    double samples = 0.0, terminated = 0.0;
+    for (std::size_t slot = 0; slot < VL3_COUNTER_SLOTS; ++slot) {
+      samples += counts[slot];
+      terminated += counts[VL3_COUNTER_SLOTS + slot];
+    }
+    timer.count("samples", samples);
+    timer.count("rays_terminated_early", terminated);
+  }
+
+  const DeviceInfo& device_;
+  DeviceContext& context_;
+  cl::CommandQueue queue_;
+  Block block_;
+  std::optional<BrickPlan> plan_;
+  std::optional<Interpolation> resident_;
+  DeviceFormat format_{VoxelType::UInt8, {}, 1.0f};
+  std::vector<ResidentBrick> bricks_;
+  cl::Buffer table_, output_, counterBuffer_;
+  std::size_t tableBytes_ = 0, imageBytes_ = 0;
+  std::map<std::string, cl::Kernel> kernels_;
+};
+
+// Availability: a device exists and the default kernel builds on the automatic choice.
+bool openclAvailable(std::string& whyNot) {
+  static const std::string reason = [] {
+    std::string why;
+    if (discoverDevices(why).empty()) return why;
+    try {
+      const DeviceInfo& device = selectDevice({});
+      bool built = false;
+      double seconds = 0.0;
+      KernelFeatures defaults;
+      defaults.fp64 = device.fp64;
+      contextFor(device).program(kernelOptions(defaults), built, seconds);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  }();
+  whyNot = reason;
+  return reason.empty();
+}
+
+std::vector<std::string> openclDevices() {
+  std::string whyNot;
+  std::vector<std::string> lines;
+  for (const auto& device : discoverDevices(whyNot)) lines.push_back(device.label());
+  return lines;  // none found: the unavailability reason already says why
+}
+
+}  // namespace
+
+void registerOpenclBackend(BackendRegistry& registry) {
+  BackendRegistry::Entry entry;
+  entry.name = "opencl";
+  entry.priority = 5;  // below tbb: on CPUs tbb is the better default; GPUs are asked for by name
+  entry.summary = "OpenCL ray caster (PoCL on CPUs, any OpenCL GPU): exact or filtered sampling, bricking";
+  entry.available = openclAvailable;
+  entry.factory = [](const BackendOptions& options) -> std::unique_ptr<Renderer> {
+    return std::make_unique<OpenclRenderer>(options);
+  };
+  entry.details = openclDevices;
+  registry.add(std::move(entry));
+}
+
+}  // namespace vl3::opencl
+
+namespace vl3 {
+void registerOpenclBackend(BackendRegistry& registry) { opencl::registerOpenclBackend(registry); }
+}  // namespace vl3

@@ -1,0 +1,26 @@
+// Names of the interpolation modes, and the check that a backend can honour the
+// render parameters it is given (so an unsupported mode is an error, never ignored).
+#include "vl3/renderer.hpp"
+
+#include "vl3/error.hpp"
+
+namespace vl3 {
+
+const char* interpolationName(Interpolation interpolation) {
+  return interpolation == Interpolation::Filtered ? "filtered" : "exact";
+}
+
+Interpolation parseInterpolation(const std::string& text, const std::string& where) {
+  if (text == "exact") return Interpolation::Exact;
+  if (text == "filtered") return Interpolation::Filtered;
+  fail(where, "expected 'exact' or 'filtered', got '" + text + "'");
+}
+
+void requireSupported(const Renderer& renderer, const RenderParams& params) {
+  if (params.interpolation == Interpolation::Filtered && !renderer.capabilities().filteredInterpolation)
+    fail("--interpolation", "backend '" + renderer.name() +
+                                "' has no filtered (texture) sampling; use --interpolation exact or a device "
+                                "backend (opencl)");
+}
+
+}  // namespace vl3
