@@ -96,6 +96,54 @@ TEST(Cli, ListBackendsAndInfo) {
   EXPECT_NE(raw.out.find("0 .. 249"), std::string::npos) << raw.err;
 }
 
+// The opencl backend as users meet it: its devices listed, a missing driver explained,
+// a wrong device named, and a scene that asks for filtered sampling.
+TEST(Cli, OpenclDevicesAndMissingDriver) {
+  const auto* entry = builtinRegistries().backends.find("opencl");
+  ASSERT_NE(entry, nullptr) << "opencl is always known by name";
+  std::string whyNot;
+  if (!entry->available(whyNot)) {
+    if (test::backendRequired("opencl")) FAIL() << "opencl required but unavailable: " << whyNot;
+    GTEST_SKIP() << "opencl unavailable: " << whyNot;
+  }
+  const CommandResult list = vl3("--list-backends");
+  EXPECT_NE(list.out.find("platform 0 device 0: "), std::string::npos) << list.out;
+  // No vendor driver for the ICD loader to find: unavailable, with the reason, exit 1 on use.
+  const CommandResult none =
+      test::runCommand("OCL_ICD_VENDORS=/nonexistent " + std::string(VL3_BINARY) + " --list-backends");
+  EXPECT_EQ(none.exitCode, 0);
+  EXPECT_NE(none.out.find("no OpenCL platform"), std::string::npos) << none.out;
+  const std::string png = output("cl_never.png");
+  const CommandResult run =
+      test::runCommand("OCL_ICD_VENDORS=/nonexistent " + std::string(VL3_BINARY) +
+                       " render --input synthetic:marschner-lobb:16 --backend opencl --out " + png);
+  EXPECT_EQ(run.exitCode, 1);
+  EXPECT_NE(run.err.find("backend 'opencl' is not available: no OpenCL platform"), std::string::npos) << run.err;
+  EXPECT_FALSE(fs::exists(png));
+  expectCleanFailure("render --input synthetic:marschner-lobb:16 --backend opencl --cl-device no-such-gpu", png,
+                     {"--cl-device", "no OpenCL device matches", "platform 0 device 0"});
+  // Filtered sampling from a scene file; the timings say which path and device ran.
+  const std::string scene = test::temporaryPath("filtered.json"), out = output("filtered.png"),
+                    timings = output("filtered.timings.json");
+  writeTextAtomically(scene, R"({"input": "synthetic:marschner-lobb:24", "backend": "opencl",
+                                  "interpolation": "filtered", "size": "48x40"})");
+  const CommandResult filtered = vl3("render " + scene + " --out " + out + " --timings " + timings);
+  ASSERT_EQ(filtered.exitCode, 0) << filtered.err;
+  const auto record = nlohmann::json::parse(readTextFile(timings));
+  EXPECT_EQ(record["interpolation"], "filtered");
+  EXPECT_EQ(record["backend"], "opencl");
+  EXPECT_NE(record["device"].get<std::string>().find("platform 0 device 0"), std::string::npos);
+  EXPECT_GT(record["counters"]["device_render_s"].get<double>(), 0.0);
+}
+
+TEST(Cli, InterpolationIsCheckedAgainstTheBackend) {
+  const std::string png = output("interp_never.png");
+  expectCleanFailure("render --input synthetic:marschner-lobb:16 --backend tbb --interpolation filtered", png,
+                     {"--interpolation", "tbb", "exact"});
+  expectCleanFailure("render --input synthetic:marschner-lobb:16 --interpolation cubic", png,
+                     {"--interpolation", "'cubic'"});
+}
+
 TEST(Cli, BadInputFailsCleanly) {
   const std::string png = output("never.png");
   const std::string data = VL3_TEST_DATA;

@@ -48,6 +48,24 @@ TEST(MpiCli, EveryCompositorAndRankCountGivesTheSingleRankImage) {
     }
 }
 
+// One OpenCL device per rank (here the ranks share PoCL's CPU device).
+TEST(MpiCli, OpenclRanksGiveTheSingleRankImage) {
+  std::string whyNot;
+  const auto* entry = builtinRegistries().backends.find("opencl");
+  if (!entry || !entry->available(whyNot)) {
+    if (test::backendRequired("opencl")) FAIL() << "opencl required but unavailable: " << whyNot;
+    GTEST_SKIP() << "opencl unavailable: " << whyNot;
+  }
+  const std::string single = test::temporaryPath("cl_single.png"), multi = test::temporaryPath("cl_multi.png");
+  ASSERT_EQ(run(std::string(VL3_BINARY) + kScene + " --backend opencl --out " + single).exitCode, 0);
+  const auto result = run(mpiexec(3) + VL3_BINARY + kScene + " --backend opencl --out " + multi);
+  ASSERT_EQ(result.exitCode, 0) << result.err;
+  const auto expected = pixels(single), actual = pixels(multi);
+  int worst = 0;
+  for (std::size_t i = 0; i < actual.size(); ++i) worst = std::max(worst, std::abs(actual[i] - expected[i]));
+  EXPECT_LE(worst, 1);
+}
+
 TEST(MpiCli, FormatsThatCannotBeReadByRegionAreScatteredFromRankZero) {
   const std::string scene = std::string(" render --input ") + VL3_TEST_DATA +
                             "/blob_float_gzip.nrrd --size 64x64 --azimuth 70 --early-termination 1";

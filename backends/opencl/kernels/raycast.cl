@@ -3,6 +3,7 @@
    VL3_FP64 (rays set up in double), VL3_VOXEL (stored type), VL3_VOXEL_IS_FLOAT,
    VL3_FILTERED (image sampling instead of exact trilinear), VL3_ACCUMULATE (continue
    the pixel's earlier bricks), VL3_EARLY_TERMINATION, VL3_INDEX (int or long offsets). */
+#line 7 "raycast.cl" /* compiler messages name this file's own lines */
 
 /* Ray setup follows core's double arithmetic operation by operation (RayGenerator,
    toLattice, ownedSpan); contraction into fma would change which samples a block owns. */

@@ -1,0 +1,221 @@
+// The opencl backend beyond conformance: bricking equals the unbricked image, refusals
+// name sizes and limits, kernel variants are cached, device choice, timings, counters.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <optional>
+
+#include "test_support.hpp"
+#include "vl3/synthetic.hpp"
+
+namespace vl3 {
+namespace {
+
+// Sets an environment variable for the scope of a test (the backend reads its testing
+// aids at each use), restoring the previous state.
+class ScopedEnvironment {
+ public:
+  ScopedEnvironment(const char* name, const std::string& value) : name_(name) {
+    if (const char* old = std::getenv(name)) previous_ = old;
+    ::setenv(name, value.c_str(), 1);
+  }
+  ~ScopedEnvironment() {
+    if (previous_)
+      ::setenv(name_, previous_->c_str(), 1);
+    else
+      ::unsetenv(name_);
+  }
+
+ private:
+  const char* name_;
+  std::optional<std::string> previous_;
+};
+
+class Opencl : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* entry = builtinRegistries().backends.find("opencl");
+    std::string whyNot = "not registered";
+    if (entry && entry->available(whyNot)) return;
+    if (test::backendRequired("opencl")) FAIL() << "opencl is required (VL3_REQUIRE_BACKENDS) but: " << whyNot;
+    GTEST_SKIP() << "opencl unavailable: " << whyNot;
+  }
+
+  struct Frame {
+    Image image;
+    StageTimer timer;
+  };
+  static Frame render(const Volume& volume, const Camera& camera, const TransferFunction& tf, double early = 0.999,
+                      Interpolation interpolation = Interpolation::Exact, const BackendOptions& options = {}) {
+    Frame frame;
+    BlockRenderer renderer(builtinRegistries(), "opencl", volume, 1, frame.timer, options);
+    frame.image = renderer.render(camera, RenderParams{&tf, 0.8, early, 0, interpolation}, 72, 64, frame.timer);
+    return frame;
+  }
+
+  static Volume volume() {
+    Volume v = makeSyntheticVolume("marschner-lobb", {64, 60, 50}, VoxelType::UInt16);
+    v.geometry().spacing = {1.0, 0.9, 1.3};
+    return v;
+  }
+  static TransferFunction tf() { return TransferFunction::ramp(0, 65535, 0.4); }
+};
+
+TEST_F(Opencl, BrickedRendersEqualTheUnbrickedOnes) {
+  const Volume v = volume();
+  for (const auto interpolation : {Interpolation::Exact, Interpolation::Filtered})
+    for (const double early : {1.0, 0.99})
+      for (const auto& [name, camera] : test::standardCameras(v.geometry())) {
+        const std::string what = name + ", " + interpolationName(interpolation) + ", early " + std::to_string(early);
+        const Frame whole = render(v, camera, tf(), early, interpolation);
+        ASSERT_EQ(whole.timer.counter("bricks"), 1.0) << what;
+        // A fifth of the block per allocation (more than the 72 x 64 image needs), and 3D
+        // images of at most 16 voxels a side.
+        ScopedEnvironment alloc("VL3_CL_MAX_ALLOC_BYTES", std::to_string(v.byteSize() / 5));
+        ScopedEnvironment side("VL3_CL_MAX_IMAGE_SIDE", "16");
+        const Frame bricked = render(v, camera, tf(), early, interpolation);
+        EXPECT_GE(bricked.timer.counter("bricks"), 5.0) << what;
+        EXPECT_LE(test::compareImages(whole.image, bricked.image).maxAbsFloat, 1e-5) << what;
+      }
+}
+
+TEST_F(Opencl, RefusesABlockLargerThanTheDeviceWithSizesAndLimits) {
+  ScopedEnvironment memory("VL3_CL_GLOBAL_MEM_BYTES", "20000");
+  const Volume v = volume();
+  try {
+    render(v, orbitCamera(v.geometry(), 30, 20, 1.0), tf());
+    FAIL() << "a block over the device memory must be refused";
+  } catch (const Error& e) {
+    const std::string message = e.what();
+    for (const char* word : {"64 x 60 x 50", "does not fit", "MiB", "platform 0 device"})
+      EXPECT_NE(message.find(word), std::string::npos) << word << " in: " << message;
+  }
+}
+
+TEST_F(Opencl, RefusesAnImageLargerThanTheLargestAllocation) {
+  ScopedEnvironment alloc("VL3_CL_MAX_ALLOC_BYTES", "60000");  // 72 x 64 float RGBA is 73728 bytes
+  const Volume v = makeSyntheticVolume("marschner-lobb", {16, 16, 16}, VoxelType::UInt8);
+  try {
+    render(v, orbitCamera(v.geometry(), 30, 20, 1.0), TransferFunction::ramp(0, 255));
+    FAIL() << "an image over the largest allocation must be refused";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("largest allocation"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(Opencl, KernelVariantsAreBuiltOncePerFeatureSet) {
+  // A define no other test uses makes this test's variants new to the process.
+  ScopedEnvironment unique("VL3_CL_BUILD_OPTIONS", "-DVL3_TEST_RUN=" + std::to_string(::getpid()));
+  const Volume v = volume();
+  const Camera camera = orbitCamera(v.geometry(), 30, 20, 1.0);
+  const TransferFunction ramp = tf();
+  StageTimer setup;
+  BlockRenderer renderer(builtinRegistries(), "opencl", v, 1, setup);
+  const RenderParams params{&ramp, 1.0, 0.999};
+  StageTimer first, second, third;
+  renderer.render(camera, params, 32, 32, first);
+  renderer.render(camera, params, 32, 32, second);
+  EXPECT_EQ(first.counter("kernel_builds"), 1.0);
+  EXPECT_EQ(second.counter("kernel_builds"), 0.0) << "a second frame must not rebuild";
+  // Another renderer on the same device shares the cache; a new feature set builds once.
+  BlockRenderer other(builtinRegistries(), "opencl", v, 1, setup);
+  other.render(camera, params, 32, 32, third);
+  EXPECT_EQ(third.counter("kernel_builds"), 0.0);
+  StageTimer noEarly, noEarlyAgain;
+  other.render(camera, RenderParams{&ramp, 1.0, 1.0}, 32, 32, noEarly);
+  other.render(camera, RenderParams{&ramp, 1.0, 1.0}, 32, 32, noEarlyAgain);
+  EXPECT_EQ(noEarly.counter("kernel_builds"), 1.0);
+  EXPECT_EQ(noEarlyAgain.counter("kernel_builds"), 0.0);
+}
+
+TEST_F(Opencl, BuildFailuresCarryTheCompilerLog) {
+  // A later -D wins: the kernel then names a type that does not exist.
+  ScopedEnvironment broken("VL3_CL_BUILD_OPTIONS", "-DVL3_VOXEL=vl3_no_such_type");
+  const Volume v = volume();
+  try {
+    render(v, orbitCamera(v.geometry(), 30, 20, 1.0), tf());
+    FAIL() << "a kernel that does not compile must be an error";
+  } catch (const Error& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("kernel build failed"), std::string::npos) << message;
+    EXPECT_NE(message.find("compiler log"), std::string::npos) << message;
+    // The driver's own message, naming the kernel file's line.
+    EXPECT_NE(message.find("unknown type name 'vl3_no_such_type'"), std::string::npos) << message;
+    EXPECT_NE(message.find("raycast.cl:"), std::string::npos) << message;
+  }
+}
+
+TEST_F(Opencl, StagesAndDeviceDurationsAreRecorded) {
+  const Volume v = volume();
+  const Frame frame = render(v, orbitCamera(v.geometry(), 30, 20, 1.0), tf());
+  for (const auto stage : {stage::upload, stage::render, stage::readback})
+    EXPECT_GT(frame.timer.seconds(stage), 0.0) << stage;
+  for (const char* counter : {"device_upload_s", "device_render_s", "device_readback_s"}) {
+    EXPECT_TRUE(frame.timer.counters().count(counter)) << counter;
+    EXPECT_GT(frame.timer.counter(counter), 0.0) << counter;
+  }
+  EXPECT_EQ(frame.timer.counter("rays"), 72.0 * 64.0);
+}
+
+TEST_F(Opencl, TakesExactlyTheSamplesTbbTakes) {
+  std::string whyNot;
+  const auto* tbb = builtinRegistries().backends.find("tbb");
+  if (!tbb || !tbb->available(whyNot)) GTEST_SKIP() << "tbb unavailable: " << whyNot;
+  const Volume v = volume();
+  const TransferFunction ramp = tf();
+  for (const auto& [name, camera] : test::standardCameras(v.geometry())) {
+    StageTimer clTimer, tbbTimer;
+    BlockRenderer cl(builtinRegistries(), "opencl", v, 1, clTimer);
+    BlockRenderer cpu(builtinRegistries(), "tbb", v, 1, tbbTimer);
+    const RenderParams params{&ramp, 0.7, 1.0};
+    cl.render(camera, params, 48, 40, clTimer);
+    cpu.render(camera, params, 48, 40, tbbTimer);
+    EXPECT_GT(clTimer.counter("samples"), 0.0) << name;
+    EXPECT_EQ(clTimer.counter("samples"), tbbTimer.counter("samples")) << name;
+  }
+}
+
+TEST_F(Opencl, EveryVoxelTypeMatchesTheReference) {
+  for (const auto type : {VoxelType::UInt8, VoxelType::Int8, VoxelType::UInt16, VoxelType::Int16, VoxelType::UInt32,
+                          VoxelType::Int32, VoxelType::Float32, VoxelType::Float64}) {
+    const Volume v = makeSyntheticVolume("marschner-lobb", {24, 24, 24}, type);
+    const ValueRange range = computeRange(v);
+    const TransferFunction ramp = TransferFunction::ramp(range.min, range.max, 0.5);
+    const Camera camera = orbitCamera(v.geometry(), 35, 25, 1.0);
+    const Image expected = test::renderVolume("reference", v, camera, ramp, 64, 64);
+    for (const auto interpolation : {Interpolation::Exact, Interpolation::Filtered}) {
+      const Image actual = test::renderVolume("opencl", v, camera, ramp, 64, 64, 1.0, 1, 0.999, interpolation);
+      const auto diff = test::compareImages(expected, actual);
+      EXPECT_LE(diff.maxAbs8, interpolation == Interpolation::Exact ? 2.0 : 6.0)
+          << voxelTypeName(type) << " " << interpolationName(interpolation);
+    }
+  }
+}
+
+TEST_F(Opencl, DeviceChoiceByIndexAndNameAndClearErrors) {
+  const Volume v = makeSyntheticVolume("marschner-lobb", {8, 8, 8}, VoxelType::UInt8);
+  StageTimer timer;
+  BlockRenderer byIndex(builtinRegistries(), "opencl", v, 1, timer, BackendOptions{"0", "0"});
+  EXPECT_EQ(byIndex.deviceName().rfind("platform 0 device 0: ", 0), 0u) << byIndex.deviceName();
+  // A piece of the device's own name, in another case, picks it too.
+  const std::string label = byIndex.deviceName();
+  const std::string name = label.substr(label.find(": ") + 2, 4);
+  std::string upper = name;
+  for (auto& c : upper) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  BlockRenderer byName(builtinRegistries(), "opencl", v, 1, timer, BackendOptions{"", upper});
+  EXPECT_EQ(byName.deviceName(), label);
+  for (const BackendOptions& wrong : {BackendOptions{"", "no-such-device-xyz"}, BackendOptions{"99", ""}}) {
+    try {
+      BlockRenderer missing(builtinRegistries(), "opencl", v, 1, timer, wrong);
+      FAIL() << "a device that does not exist must be an error";
+    } catch (const Error& e) {
+      const std::string message = e.what();
+      EXPECT_NE(message.find("no OpenCL device matches"), std::string::npos) << message;
+      EXPECT_NE(message.find(label), std::string::npos) << "the error lists the devices found: " << message;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace vl3
