@@ -55,6 +55,9 @@ void renderOrbit(benchmark::State& state, const std::string& backend, const Tran
   for (const auto name : kStageNames)
     if (all.seconds(name) > 0) state.counters["stage_" + std::string(name) + "_s"] = all.seconds(name) / frames;
   state.counters["upload_s_once"] = setup.seconds(stage::upload);
+  // Device backends also record their devices' own durations (OpenCL profiling events).
+  for (const auto& [name, value] : all.counters())
+    if (name.rfind("device_", 0) == 0) state.counters[name + "_per_frame"] = value / frames;
   state.counters["macrocells_skipped_per_frame"] = all.counter("macrocells_skipped") / frames;
   state.counters["rays_terminated_early_per_frame"] = all.counter("rays_terminated_early") / frames;
 }

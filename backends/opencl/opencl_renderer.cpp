@@ -11,6 +11,7 @@
 #include "bricks.hpp"
 #include "cl_runtime.hpp"
 #include "kernels/raycast_shared.h"
+#include "vl3/macro_cells.hpp"
 #include "vl3/registry.hpp"
 #include "vl3/sampling.hpp"
 
@@ -21,6 +22,8 @@ VL3_DEFINE_RAY_SETUP(RaySetup64, cl_double)
 VL3_DEFINE_RAY_SETUP(RaySetup32, cl_float)
 
 constexpr std::size_t kLocalSide = 8;  // work-groups of 8 x 8 pixels
+constexpr std::size_t kCounterValues = 3 * VL3_COUNTER_SLOTS;
+static_assert(VL3_CELL_SIZE == kMacroCellSize, "the kernel walks core's macro-cells");
 
 // OpenCL C names of the voxel types, in VoxelType order.
 constexpr const char* kClTypeNames[] = {"uchar", "char", "ushort", "short", "uint", "int", "float", "double"};
@@ -65,8 +68,9 @@ struct KernelFeatures {
   VoxelType voxel = VoxelType::UInt8;
   bool filtered = false;
   bool accumulate = false;  // several bricks: continue each pixel's earlier bricks
-  bool earlyTermination = true;
-  bool wideIndex = false;  // bricks of 2^31 voxels or more need 64-bit offsets
+  bool wideIndex = false;   // bricks of 2^31 voxels or more need 64-bit offsets
+  int lanes = 1;            // samples per vector step: 8 on CPU devices (narrow offsets only)
+  bool skipEmpty = false;   // some macro-cell is invisible under this transfer function
 };
 
 std::string kernelOptions(const KernelFeatures& f) {
@@ -76,12 +80,16 @@ std::string kernelOptions(const KernelFeatures& f) {
   options += flag("VL3_VOXEL_IS_FLOAT", f.voxel == VoxelType::Float32 || f.voxel == VoxelType::Float64);
   options += flag("VL3_FILTERED", f.filtered);
   options += flag("VL3_ACCUMULATE", f.accumulate);
-  options += flag("VL3_EARLY_TERMINATION", f.earlyTermination);
   options += std::string(" -DVL3_INDEX=") + (f.wideIndex ? "long" : "int");
+  options += " -DVL3_LANES=" + std::to_string(f.wideIndex ? 1 : f.lanes);
+  options += flag("VL3_SKIP_EMPTY", f.skipEmpty);
   // Extra options for experiments (say, -cl-mad-enable); they join the cache key.
   if (const char* extra = std::getenv("VL3_CL_BUILD_OPTIONS")) options += std::string(" ") + extra;
   return options;
 }
+
+// CPUs gain from explicit vectors of samples; GPUs already run one ray per lane.
+int laneCount(const DeviceInfo& device) { return device.type == "CPU" ? 8 : 1; }
 
 template <class Setup>
 Setup raySetup(const Camera& camera, const RayBasis& basis, const Geometry& global, double dt, const Brick& brick) {
@@ -113,7 +121,7 @@ class OpenclRenderer final : public Renderer {
   std::string name() const override { return "opencl"; }
   std::string deviceName() const override { return device_.label(); }
   Capabilities capabilities() const override {
-    return {true, false, device_.fp64 ? "float32 (rays set up in float64)" : "float32", device_.limits.images};
+    return {true, true, device_.fp64 ? "float32 (rays set up in float64)" : "float32", device_.limits.images};
   }
 
   void setVolume(const Block& block, StageTimer& timer) override {
@@ -142,8 +150,10 @@ class OpenclRenderer final : public Renderer {
 
  private:
   struct ResidentBrick {
-    cl::Buffer buffer;  // exact path
-    cl::Image3D image;  // filtered path
+    cl::Buffer buffer;      // exact path
+    cl::Image3D image;      // filtered path
+    MacroCells cells;       // value ranges of the brick's 8^3 cells, classified per render
+    cl::Buffer emptyCells;  // their empty flags on the device
   };
 
   // Uploads the bricks in the representation `interpolation` needs (stage upload,
@@ -161,6 +171,9 @@ class OpenclRenderer final : public Renderer {
       for (std::size_t i = 0; i < plan_->bricks().size(); ++i) {
         const Volume voxels = convertVoxels(plan_->voxels(block_, static_cast<int>(i)), format_.type);
         ResidentBrick resident;
+        resident.cells = MacroCells(voxels);
+        resident.emptyCells =
+            cl::Buffer(context_.context(), CL_MEM_READ_ONLY, resident.cells.emptyFlags().size() * sizeof(cl_uchar));
         cl::Event event;
         const auto bytes = static_cast<std::size_t>(voxels.byteSize());
         if (image) {
@@ -207,12 +220,27 @@ class OpenclRenderer final : public Renderer {
       imageBytes_ = imageBytes;
     }
     if (counterBuffer_.get() == nullptr)
-      counterBuffer_ = cl::Buffer(context_.context(), CL_MEM_READ_WRITE, 2 * VL3_COUNTER_SLOTS * sizeof(cl_uint));
-    cl::Event event;
-    queue_.enqueueWriteBuffer(table_, CL_FALSE, 0, tableBytes, table.entries.data(), nullptr, &event);
-    queue_.enqueueFillBuffer(counterBuffer_, cl_uint{0}, 0, 2 * VL3_COUNTER_SLOTS * sizeof(cl_uint));
+      counterBuffer_ = cl::Buffer(context_.context(), CL_MEM_READ_WRITE, kCounterValues * sizeof(cl_uint));
+    std::vector<cl::Event> events(1);
+    queue_.enqueueWriteBuffer(table_, CL_FALSE, 0, tableBytes, table.entries.data(), nullptr, &events[0]);
+    queue_.enqueueFillBuffer(counterBuffer_, cl_uint{0}, 0, kCounterValues * sizeof(cl_uint));
+    // Which cells this table hides: classified on the host, a byte per cell to the device.
+    emptyCells_ = 0;
+    for (auto& brick : bricks_) {
+      brick.cells.classify(table);
+      emptyCells_ += brick.cells.emptyCount();
+    }
+    if (emptyCells_ > 0)
+      for (auto& brick : bricks_) {
+        const auto& flags = brick.cells.emptyFlags();
+        events.emplace_back();
+        queue_.enqueueWriteBuffer(brick.emptyCells, CL_FALSE, 0, flags.size(), flags.data(), nullptr, &events.back());
+      }
     queue_.finish();
-    timer.count("device_upload_s", eventSeconds(event));
+    double deviceSeconds = 0.0;
+    for (const auto& event : events) deviceSeconds += eventSeconds(event);
+    timer.count("device_upload_s", deviceSeconds);
+    timer.count("macrocells_empty", static_cast<double>(emptyCells_));
   }
 
   // The kernel variant this render needs.
@@ -224,8 +252,9 @@ class OpenclRenderer final : public Renderer {
     f.voxel = format_.type;
     f.filtered = params.interpolation == Interpolation::Filtered;
     f.accumulate = plan_->bricks().size() > 1;
-    f.earlyTermination = params.earlyTermination < 1.0;
     f.wideIndex = largest >= (std::int64_t{1} << 31);
+    f.lanes = laneCount(device_);
+    f.skipEmpty = emptyCells_ > 0;
     return f;
   }
 
@@ -260,24 +289,26 @@ class OpenclRenderer final : public Renderer {
 
   void setArguments(cl::Kernel& kernel, int brickIndex, Vl3Frame& frame, const Camera& camera, double dt) {
     const Brick& brick = plan_->bricks()[static_cast<std::size_t>(brickIndex)];
+    const ResidentBrick& resident = bricks_[static_cast<std::size_t>(brickIndex)];
     for (int a = 0; a < 3; ++a) {
       frame.closedHi[a] = brick.box.closedHi[a] ? 1 : 0;
       frame.dims[a] = static_cast<cl_int>(brick.dims[a]);
+      frame.cellGrid[a] = static_cast<cl_int>(resident.cells.grid()[a]);
     }
-    const ResidentBrick& resident = bricks_[static_cast<std::size_t>(brickIndex)];
     if (*resident_ == Interpolation::Filtered)
       kernel.setArg(0, resident.image);
     else
       kernel.setArg(0, resident.buffer);
     kernel.setArg(1, table_);
-    kernel.setArg(2, output_);
-    kernel.setArg(3, counterBuffer_);
-    kernel.setArg(4, frame);
+    kernel.setArg(2, resident.emptyCells);
+    kernel.setArg(3, output_);
+    kernel.setArg(4, counterBuffer_);
+    kernel.setArg(5, frame);
     const RayBasis basis = RayGenerator(camera, std::max(frame.width, 1), std::max(frame.height, 1)).basis();
     if (device_.fp64)
-      kernel.setArg(5, raySetup<RaySetup64>(camera, basis, block_.global, dt, brick));
+      kernel.setArg(6, raySetup<RaySetup64>(camera, basis, block_.global, dt, brick));
     else
-      kernel.setArg(5, raySetup<RaySetup32>(camera, basis, block_.global, dt, brick));
+      kernel.setArg(6, raySetup<RaySetup32>(camera, basis, block_.global, dt, brick));
   }
 
   // Some drivers (PoCL) finish compiling a kernel at its first launch: one launch over
@@ -320,17 +351,19 @@ class OpenclRenderer final : public Renderer {
     cl::Event event;
     queue_.enqueueReadBuffer(output_, CL_TRUE, 0, image.pixelCount() * sizeof(Rgba), image.pixels().data(), nullptr,
                              &event);
-    std::vector<cl_uint> counts(2 * VL3_COUNTER_SLOTS);
+    std::vector<cl_uint> counts(kCounterValues);
     queue_.enqueueReadBuffer(counterBuffer_, CL_TRUE, 0, counts.size() * sizeof(cl_uint), counts.data());
     queue_.finish();
     timer.count("device_readback_s", eventSeconds(event));
-    double samples = 0.0, terminated = 0.0;
+    double samples = 0.0, terminated = 0.0, skipped = 0.0;
     for (std::size_t slot = 0; slot < VL3_COUNTER_SLOTS; ++slot) {
       samples += counts[slot];
       terminated += counts[VL3_COUNTER_SLOTS + slot];
+      skipped += counts[2 * VL3_COUNTER_SLOTS + slot];
     }
     timer.count("samples", samples);
     timer.count("rays_terminated_early", terminated);
+    timer.count("macrocells_skipped", skipped);
   }
 
   const DeviceInfo& device_;
@@ -343,6 +376,7 @@ class OpenclRenderer final : public Renderer {
   std::vector<ResidentBrick> bricks_;
   cl::Buffer table_, output_, counterBuffer_;
   std::size_t tableBytes_ = 0, imageBytes_ = 0;
+  std::int64_t emptyCells_ = 0;  // over all bricks, for the current table
   std::map<std::string, cl::Kernel> kernels_;
 };
 
@@ -357,6 +391,7 @@ bool openclAvailable(std::string& whyNot) {
       double seconds = 0.0;
       KernelFeatures defaults;
       defaults.fp64 = device.fp64;
+      defaults.lanes = laneCount(device);
       contextFor(device).program(kernelOptions(defaults), built, seconds);
     } catch (const Error& e) {
       return std::string(e.what());

@@ -6,7 +6,7 @@ vl3_component_packages(KIND Backend NAME tbb OPTION VL3_BACKEND_TBB RESULT tbb_u
 if(NOT tbb_usable)
   return()
 endif()
-add_library(vl3_backend_tbb STATIC tbb_renderer.cpp macro_cells.cpp simd_layout.cpp simd_march.cpp)
+add_library(vl3_backend_tbb STATIC tbb_renderer.cpp simd_layout.cpp simd_march.cpp)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   # Only this file is built for AVX2; it runs after a run-time CPU check (simd_layout.cpp).
   set_source_files_properties(simd_march.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")

@@ -12,16 +12,13 @@
 #include <string>
 #include <type_traits>
 
-#include "macro_cells.hpp"
 #include "simd_march.hpp"
+#include "vl3/macro_cells.hpp"
 #include "vl3/registry.hpp"
 #include "vl3/sampling.hpp"
 
 namespace vl3 {
 namespace {
-
-using tbb_backend::kCellSize;
-using tbb_backend::MacroCells;
 
 constexpr int kTile = 16;
 
@@ -46,7 +43,7 @@ class CellWalk {
  public:
   CellWalk(const MacroCells& cells, const glm::vec3& start, const glm::vec3& delta, std::int64_t count)
       : cells_(cells), count_(count) {
-    const float cellSize = static_cast<float>(kCellSize);
+    const float cellSize = static_cast<float>(kMacroCellSize);
     for (int a = 0; a < 3; ++a) {
       const std::int64_t last = cells.grid()[a] - 1;
       cell_[a] = std::clamp<std::int64_t>(static_cast<std::int64_t>(start[a] / cellSize), 0, last);
@@ -56,7 +53,7 @@ class CellWalk {
         continue;
       }
       direction_[a] = delta[a] > 0.0f ? 1 : -1;
-      const auto face = static_cast<float>((delta[a] > 0.0f ? cell_[a] + 1 : cell_[a]) * kCellSize);
+      const auto face = static_cast<float>((delta[a] > 0.0f ? cell_[a] + 1 : cell_[a]) * kMacroCellSize);
       next_[a] = (face - start[a]) / delta[a];
       step_[a] = cellSize / std::abs(delta[a]);
     }

@@ -122,11 +122,12 @@ TEST_F(Opencl, KernelVariantsAreBuiltOncePerFeatureSet) {
   BlockRenderer other(builtinRegistries(), "opencl", v, 1, setup);
   other.render(camera, params, 32, 32, third);
   EXPECT_EQ(third.counter("kernel_builds"), 0.0);
-  StageTimer noEarly, noEarlyAgain;
-  other.render(camera, RenderParams{&ramp, 1.0, 1.0}, 32, 32, noEarly);
-  other.render(camera, RenderParams{&ramp, 1.0, 1.0}, 32, 32, noEarlyAgain);
-  EXPECT_EQ(noEarly.counter("kernel_builds"), 1.0);
-  EXPECT_EQ(noEarlyAgain.counter("kernel_builds"), 0.0);
+  StageTimer filtered, filteredAgain;
+  const RenderParams filtering{&ramp, 1.0, 0.999, 0, Interpolation::Filtered};
+  other.render(camera, filtering, 32, 32, filtered);
+  other.render(camera, filtering, 32, 32, filteredAgain);
+  EXPECT_EQ(filtered.counter("kernel_builds"), 1.0);
+  EXPECT_EQ(filteredAgain.counter("kernel_builds"), 0.0);
 }
 
 TEST_F(Opencl, BuildFailuresCarryTheCompilerLog) {
@@ -158,21 +159,42 @@ TEST_F(Opencl, StagesAndDeviceDurationsAreRecorded) {
   EXPECT_EQ(frame.timer.counter("rays"), 72.0 * 64.0);
 }
 
+// Empty below 40% of the range, nearly opaque above: most macro-cells can be skipped.
+TransferFunction opaqueStep() {
+  return TransferFunction({{0, {0.2, 0.4, 1.0}}, {65535, {1.0, 0.5, 0.2}}},
+                          {{0, 0.0}, {26000, 0.0}, {30000, 0.8}, {65535, 0.95}}, std::nullopt);
+}
+
 TEST_F(Opencl, TakesExactlyTheSamplesTbbTakes) {
   std::string whyNot;
   const auto* tbb = builtinRegistries().backends.find("tbb");
   if (!tbb || !tbb->available(whyNot)) GTEST_SKIP() << "tbb unavailable: " << whyNot;
   const Volume v = volume();
-  const TransferFunction ramp = tf();
+  for (const auto& transfer : {tf(), opaqueStep()})
+    for (const auto& [name, camera] : test::standardCameras(v.geometry())) {
+      StageTimer clTimer, tbbTimer;
+      BlockRenderer cl(builtinRegistries(), "opencl", v, 1, clTimer);
+      BlockRenderer cpu(builtinRegistries(), "tbb", v, 1, tbbTimer);
+      const RenderParams params{&transfer, 0.7, 1.0};
+      cl.render(camera, params, 48, 40, clTimer);
+      cpu.render(camera, params, 48, 40, tbbTimer);
+      EXPECT_GT(clTimer.counter("samples"), 0.0) << name;
+      EXPECT_EQ(clTimer.counter("samples"), tbbTimer.counter("samples")) << name;
+      EXPECT_EQ(clTimer.counter("macrocells_skipped"), tbbTimer.counter("macrocells_skipped")) << name;
+    }
+}
+
+TEST_F(Opencl, SkippingEmptySpaceChangesNothingButTheWork) {
+  const Volume v = volume();
   for (const auto& [name, camera] : test::standardCameras(v.geometry())) {
-    StageTimer clTimer, tbbTimer;
-    BlockRenderer cl(builtinRegistries(), "opencl", v, 1, clTimer);
-    BlockRenderer cpu(builtinRegistries(), "tbb", v, 1, tbbTimer);
-    const RenderParams params{&ramp, 0.7, 1.0};
-    cl.render(camera, params, 48, 40, clTimer);
-    cpu.render(camera, params, 48, 40, tbbTimer);
-    EXPECT_GT(clTimer.counter("samples"), 0.0) << name;
-    EXPECT_EQ(clTimer.counter("samples"), tbbTimer.counter("samples")) << name;
+    const Frame skipping = render(v, camera, opaqueStep());
+    EXPECT_GT(skipping.timer.counter("macrocells_skipped"), 0.0) << name;
+    // A later -D wins: the same scene with the walk compiled out.
+    ScopedEnvironment off("VL3_CL_BUILD_OPTIONS", "-DVL3_SKIP_EMPTY=0");
+    const Frame plain = render(v, camera, opaqueStep());
+    EXPECT_EQ(plain.timer.counter("macrocells_skipped"), 0.0) << name;
+    EXPECT_GT(plain.timer.counter("samples"), skipping.timer.counter("samples")) << name;
+    EXPECT_EQ(test::compareImages(plain.image, skipping.image).maxAbsFloat, 0.0) << name;
   }
 }
 

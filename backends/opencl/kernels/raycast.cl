@@ -2,7 +2,9 @@
    and builds one variant per feature set with -D options (cached per device):
    VL3_FP64 (rays set up in double), VL3_VOXEL (stored type), VL3_VOXEL_IS_FLOAT,
    VL3_FILTERED (image sampling instead of exact trilinear), VL3_ACCUMULATE (continue
-   the pixel's earlier bricks), VL3_EARLY_TERMINATION, VL3_INDEX (int or long offsets). */
+   the pixel's earlier bricks), VL3_INDEX (int or long offsets),
+   VL3_LANES (8: samples in vectors of eight, for CPUs; 1: one at a time, for GPUs),
+   VL3_SKIP_EMPTY (walk macro-cells and jump over those the transfer function hides). */
 #line 7 "raycast.cl" /* compiler messages name this file's own lines */
 
 /* Ray setup follows core's double arithmetic operation by operation (RayGenerator,
@@ -119,112 +121,294 @@ static long2 ownedSpan(const LatticeRay* ray, const Vl3RaySetup* s, const Vl3Fra
   return (long2)(ownedEdge(ray, s, frame, inside, kLo), ownedEdge(ray, s, frame, inside, kHi));
 }
 
+/* Per-ray sampling constants for one brick: the clamp limits, strides and corner
+   offsets of trilinear interpolation (a flat axis interpolates nothing). */
+typedef struct {
+  int last[3];
+  int strideY, strideZ;
+  int dx, dy, dz;
+  float valueScale, valueOffset;
+} Sampler;
+
+static Sampler makeSampler(const Vl3Frame* frame) {
+  Sampler s;
+  for (int a = 0; a < 3; ++a) s.last[a] = max(frame->dims[a] - 2, 0);
+  s.strideY = frame->dims[0];
+  s.strideZ = frame->dims[0] * frame->dims[1]; /* only read when VL3_INDEX is int */
+  s.dx = frame->dims[0] > 1 ? 1 : 0;
+  s.dy = frame->dims[1] > 1 ? s.strideY : 0;
+  s.dz = frame->dims[2] > 1 ? s.strideZ : 0;
+  s.valueScale = frame->valueScale;
+  s.valueOffset = frame->valueOffset;
+  return s;
+}
+
 #if VL3_FILTERED
 #define VolumeData __read_only image3d_t
 
 __constant sampler_t linearSampler = CLK_NORMALIZED_COORDS_FALSE | CLK_ADDRESS_CLAMP_TO_EDGE | CLK_FILTER_LINEAR;
 
 /* The device's filtered sampling; texel centres sit at i + 0.5. */
-static float sampleVolume(VolumeData volume, const Vl3Frame* frame, float3 p) {
+static float sampleVolume(const Sampler* s, VolumeData volume, const Vl3Frame* frame, float3 p) {
   const float texel = read_imagef(volume, linearSampler, (float4)(p.x + 0.5f, p.y + 0.5f, p.z + 0.5f, 0.0f)).x;
-  return texel * frame->valueScale + frame->valueOffset;
+  return texel * s->valueScale + s->valueOffset;
 }
 #else
 #define VolumeData __global const VL3_VOXEL*
 
 /* Exact trilinear interpolation in brick-local voxel coordinates, as the CPU backends. */
-static float sampleVolume(VolumeData volume, const Vl3Frame* frame, float3 p) {
-  const int nx = frame->dims[0], ny = frame->dims[1], nz = frame->dims[2];
-  const int ix = clamp((int)p.x, 0, max(nx - 2, 0));
-  const int iy = clamp((int)p.y, 0, max(ny - 2, 0));
-  const int iz = clamp((int)p.z, 0, max(nz - 2, 0));
-  const float fx = nx > 1 ? p.x - (float)ix : 0.0f;
-  const float fy = ny > 1 ? p.y - (float)iy : 0.0f;
-  const float fz = nz > 1 ? p.z - (float)iz : 0.0f;
-  const VL3_INDEX strideY = (VL3_INDEX)nx, strideZ = (VL3_INDEX)nx * (VL3_INDEX)ny;
-  const VL3_INDEX dx = nx > 1 ? 1 : 0, dy = ny > 1 ? strideY : 0, dz = nz > 1 ? strideZ : 0;
+static float sampleVolume(const Sampler* s, VolumeData volume, const Vl3Frame* frame, float3 p) {
+  const int ix = clamp((int)p.x, 0, s->last[0]);
+  const int iy = clamp((int)p.y, 0, s->last[1]);
+  const int iz = clamp((int)p.z, 0, s->last[2]);
+  const float fx = s->dx ? p.x - (float)ix : 0.0f;
+  const float fy = s->dy ? p.y - (float)iy : 0.0f;
+  const float fz = s->dz ? p.z - (float)iz : 0.0f;
+  const VL3_INDEX strideY = (VL3_INDEX)frame->dims[0], strideZ = strideY * (VL3_INDEX)frame->dims[1];
+  const VL3_INDEX dx = s->dx, dy = s->dy ? strideY : 0, dz = s->dz ? strideZ : 0;
   VolumeData v = volume + ((VL3_INDEX)ix + strideY * (VL3_INDEX)iy + strideZ * (VL3_INDEX)iz);
   const float v000 = (float)v[0], v100 = (float)v[dx], v010 = (float)v[dy], v110 = (float)v[dy + dx];
   const float v001 = (float)v[dz], v101 = (float)v[dz + dx], v011 = (float)v[dz + dy], v111 = (float)v[dz + dy + dx];
-  const float c00 = v000 + fx * (v100 - v000);
-  const float c10 = v010 + fx * (v110 - v010);
-  const float c01 = v001 + fx * (v101 - v001);
-  const float c11 = v011 + fx * (v111 - v011);
-  const float c0 = c00 + fy * (c10 - c00);
-  const float c1 = c01 + fy * (c11 - c01);
-  return c0 + fz * (c1 - c0);
+  /* mix(a, b, f) = a + (b - a) f, along x, then y, then z (the CPU backends' order). */
+  return mix(mix(mix(v000, v100, fx), mix(v010, v110, fx), fy), mix(mix(v001, v101, fx), mix(v011, v111, fx), fy), fz);
+}
+#endif
+
+#if VL3_LANES == 8
+/* CPU devices: eight consecutive samples of a ray at once in vector registers (the
+   drivers do not vectorise across work-items around a data-dependent loop). */
+#if VL3_FILTERED
+static float8 sampleVolume8(const Sampler* s, VolumeData volume, const Vl3Frame* frame, float8 x, float8 y,
+                            float8 z) {
+  float xs[8], ys[8], zs[8], values[8];
+  vstore8(x, 0, xs);
+  vstore8(y, 0, ys);
+  vstore8(z, 0, zs);
+  for (int k = 0; k < 8; ++k) values[k] = sampleVolume(s, volume, frame, (float3)(xs[k], ys[k], zs[k]));
+  return vload8(0, values);
+}
+#else
+static float8 gather8(VolumeData v, int8 i) {
+  return (float8)((float)v[i.s0], (float)v[i.s1], (float)v[i.s2], (float)v[i.s3], (float)v[i.s4], (float)v[i.s5],
+                  (float)v[i.s6], (float)v[i.s7]);
+}
+
+static float8 sampleVolume8(const Sampler* s, VolumeData volume, const Vl3Frame* frame, float8 x, float8 y,
+                            float8 z) {
+  const int8 ix = clamp(convert_int8(x), 0, s->last[0]);
+  const int8 iy = clamp(convert_int8(y), 0, s->last[1]);
+  const int8 iz = clamp(convert_int8(z), 0, s->last[2]);
+  const float8 fx = s->dx ? x - convert_float8(ix) : (float8)(0.0f);
+  const float8 fy = s->dy ? y - convert_float8(iy) : (float8)(0.0f);
+  const float8 fz = s->dz ? z - convert_float8(iz) : (float8)(0.0f);
+  const int8 base = ix + iy * s->strideY + iz * s->strideZ;
+  const float8 v000 = gather8(volume, base), v100 = gather8(volume, base + s->dx);
+  const float8 v010 = gather8(volume, base + s->dy), v110 = gather8(volume, base + s->dy + s->dx);
+  const float8 v001 = gather8(volume, base + s->dz), v101 = gather8(volume, base + s->dz + s->dx);
+  const float8 v011 = gather8(volume, base + s->dz + s->dy), v111 = gather8(volume, base + s->dz + s->dy + s->dx);
+  return mix(mix(mix(v000, v100, fx), mix(v010, v110, fx), fy), mix(mix(v001, v101, fx), mix(v011, v111, fx), fy), fz);
+}
+#endif
+#endif
+
+typedef struct {
+  float3 colour;
+  float transmittance;
+  uint taken;
+} RayState;
+
+/* Composites one sample at table position x (already clamped); true once opaque enough
+   (transmittance at most 1 - threshold, or exactly 0 with early termination off: then
+   nothing behind can show, as in the tbb backend). Colour accumulates as C += T c,
+   T *= 1 - a: the premultiplied front-to-back "over". */
+static bool composite(RayState* ray, __global const float4* table, const Vl3Frame* frame, float x) {
+  const int i = (int)x;
+  const float f = x - (float)i;
+  const float4 low = table[i], high = table[i + 1];
+  const float4 c = low + f * (high - low);
+  ray->colour += ray->transmittance * c.xyz;
+  ray->transmittance *= 1.0f - c.w;
+  ++ray->taken;
+  return ray->transmittance <= frame->minTransmittance;
+}
+
+/* Samples j = first .. last at start + j * delta; true when the ray terminated early.
+   Non-finite data values are transparent (documented policy). */
+static bool march(RayState* ray, const Sampler* s, VolumeData volume, __global const float4* table,
+                  const Vl3Frame* frame, float3 start, float3 delta, int first, int last) {
+  int j = first;
+#if VL3_LANES == 8
+  const float8 lane = (float8)(0.0f, 1.0f, 2.0f, 3.0f, 4.0f, 5.0f, 6.0f, 7.0f);
+  for (; j + 7 <= last; j += 8) {
+    const float8 jf = (float8)((float)j) + lane;
+    const float8 value = sampleVolume8(s, volume, frame, start.x + jf * delta.x, start.y + jf * delta.y,
+                                       start.z + jf * delta.z);
+    const float8 x = fmin(fmax((value - frame->tableLo) * frame->tableScale, 0.0f), frame->tableLast);
+    float xs[8];
+    vstore8(x, 0, xs);
+#if VL3_VOXEL_IS_FLOAT
+    int finite[8];
+    vstore8(isfinite(value), 0, finite);
+#endif
+    for (int k = 0; k < 8; ++k) {
+#if VL3_VOXEL_IS_FLOAT
+      if (!finite[k]) continue;
+#endif
+      if (composite(ray, table, frame, xs[k])) return true;
+    }
+  }
+#endif
+  for (; j <= last; ++j) {
+    const float jf = (float)j;
+    const float value =
+        sampleVolume(s, volume, frame, (float3)(start.x + jf * delta.x, start.y + jf * delta.y, start.z + jf * delta.z));
+#if VL3_VOXEL_IS_FLOAT
+    if (!isfinite(value)) continue;
+#endif
+    if (composite(ray, table, frame, fmin(fmax((value - frame->tableLo) * frame->tableScale, 0.0f), frame->tableLast)))
+      return true;
+  }
+  return false;
+}
+
+#if VL3_SKIP_EMPTY
+/* Walks the macro-cells a ray crosses, front to back, in units of the sample index j
+   (an incremental 3D DDA, as the tbb backend's). Samples near a face may be credited to
+   the neighbouring cell; the cells' one-voxel padding makes that exact. */
+typedef struct {
+  int cell[3], direction[3];
+  float next[3]; /* sample index at which the ray leaves the cell, per axis */
+  float step[3]; /* sample indices per cell, per axis */
+  int count;
+} CellWalk;
+
+static CellWalk startWalk(const Vl3Frame* frame, float3 start, float3 delta, int count) {
+  CellWalk w;
+  w.count = count;
+  const float p[3] = {start.x, start.y, start.z}, d[3] = {delta.x, delta.y, delta.z};
+  for (int a = 0; a < 3; ++a) {
+    w.cell[a] = clamp((int)(p[a] / (float)VL3_CELL_SIZE), 0, frame->cellGrid[a] - 1);
+    if (d[a] == 0.0f) {
+      w.next[a] = w.step[a] = INFINITY;
+      w.direction[a] = 0;
+      continue;
+    }
+    w.direction[a] = d[a] > 0.0f ? 1 : -1;
+    const float face = (float)((d[a] > 0.0f ? w.cell[a] + 1 : w.cell[a]) * VL3_CELL_SIZE);
+    w.next[a] = (face - p[a]) / d[a];
+    w.step[a] = (float)VL3_CELL_SIZE / fabs(d[a]);
+  }
+  return w;
+}
+
+static bool cellEmpty(const CellWalk* w, const Vl3Frame* frame, __global const uchar* empty) {
+  return empty[w->cell[0] + frame->cellGrid[0] * (w->cell[1] + frame->cellGrid[1] * w->cell[2])] != 0;
+}
+
+/* The last sample index inside the current cell (may precede the current sample). */
+static int cellLastSample(const CellWalk* w) {
+  const float exit = fmin(w->next[0], fmin(w->next[1], w->next[2]));
+  return exit >= (float)w->count ? w->count - 1 : (int)floor(exit);
+}
+
+/* Steps into the next cell along the ray; at the grid's edge the axis stops stepping. */
+static void advanceWalk(CellWalk* w, const Vl3Frame* frame) {
+  const int a = w->next[0] <= w->next[1] ? (w->next[0] <= w->next[2] ? 0 : 2) : (w->next[1] <= w->next[2] ? 1 : 2);
+  const int moved = w->cell[a] + w->direction[a];
+  if (moved < 0 || moved >= frame->cellGrid[a]) {
+    w->next[a] = INFINITY;
+    return;
+  }
+  w->cell[a] = moved;
+  w->next[a] += w->step[a];
+}
+
+/* Marches the owned samples cell by cell: empty cells are jumped over, runs of
+   consecutive non-empty cells are sampled in one stretch. */
+static bool marchSkipping(RayState* ray, const Sampler* s, VolumeData volume, __global const float4* table,
+                          __global const uchar* empty, const Vl3Frame* frame, float3 start, float3 delta, int count,
+                          uint* skipped) {
+  CellWalk walk = startWalk(frame, start, delta, count);
+  int j = 0;
+  while (j < count) {
+    if (cellEmpty(&walk, frame, empty)) {
+      ++*skipped;
+      j = max(j, cellLastSample(&walk) + 1); /* a cell may hold no sample at all */
+      advanceWalk(&walk, frame);
+      continue;
+    }
+    int runEnd = cellLastSample(&walk);
+    advanceWalk(&walk, frame);
+    while (runEnd + 1 < count && !cellEmpty(&walk, frame, empty)) {
+      runEnd = max(runEnd, cellLastSample(&walk));
+      advanceWalk(&walk, frame);
+    }
+    runEnd = max(runEnd, j);
+    if (march(ray, s, volume, table, frame, start, delta, j, runEnd)) return true;
+    j = runEnd + 1;
+  }
+  return false;
 }
 #endif
 
 /* Samples taken and rays terminated early are summed per work-group in local memory,
    then added to one of VL3_COUNTER_SLOTS global slots (the host sums them in 64 bits). */
-__kernel void vl3_raycast(VolumeData volume, __global const float4* table, __global float4* image,
-                          __global uint* counters, const Vl3Frame frame, const Vl3RaySetup setup) {
-  __local uint groupSamples, groupTerminated;
+__kernel void vl3_raycast(VolumeData volume, __global const float4* table, __global const uchar* emptyCells,
+                          __global float4* image, __global uint* counters, const Vl3Frame frame,
+                          const Vl3RaySetup setup) {
+  __local uint groupSamples, groupTerminated, groupSkipped;
   const bool leader = get_local_id(0) == 0 && get_local_id(1) == 0;
   if (leader) {
     groupSamples = 0;
     groupTerminated = 0;
+    groupSkipped = 0;
   }
   barrier(CLK_LOCAL_MEM_FENCE);
   const int px = (int)get_global_id(0), py = (int)get_global_id(1);
   if (px < frame.width && py < frame.height) {
     const size_t pixel = (size_t)py * (size_t)frame.width + (size_t)px;
-    uint taken = 0;
+    RayState ray;
+    ray.taken = 0;
+    uint skipped = 0;
     bool terminated = false;
 #if VL3_ACCUMULATE
     const float4 before = image[pixel];
-    float3 colour = before.xyz;
-    float transmittance = 1.0f - before.w;
-#if VL3_EARLY_TERMINATION
-    terminated = transmittance <= frame.minTransmittance;
-#endif
+    ray.colour = before.xyz;
+    ray.transmittance = 1.0f - before.w;
+    terminated = ray.transmittance <= frame.minTransmittance;
 #else
-    float3 colour = (float3)(0.0f);
-    float transmittance = 1.0f;
+    ray.colour = (float3)(0.0f);
+    ray.transmittance = 1.0f;
 #endif
-    const LatticeRay ray = latticeRay(&setup, px, py, &frame);
-    const long2 span = terminated ? (long2)(0, -1) : ownedSpan(&ray, &setup, &frame);
+    const LatticeRay lattice = latticeRay(&setup, px, py, &frame);
+    const long2 span = terminated ? (long2)(0, -1) : ownedSpan(&lattice, &setup, &frame);
     if (span.y >= span.x) {
       /* Positions within the ray are stepped in float from the first owned sample. */
       const real t = (real)span.x * setup.dt;
-      const float3 start = (float3)((float)(ray.origin[0] + t * ray.direction[0] - setup.dataLo[0]),
-                                    (float)(ray.origin[1] + t * ray.direction[1] - setup.dataLo[1]),
-                                    (float)(ray.origin[2] + t * ray.direction[2] - setup.dataLo[2]));
-      const float3 delta = (float3)((float)(ray.direction[0] * setup.dt), (float)(ray.direction[1] * setup.dt),
-                                    (float)(ray.direction[2] * setup.dt));
-      const long count = span.y - span.x + 1;
-      for (long j = 0; j < count; ++j) {
-        const float jf = (float)j;
-        const float3 p = (float3)(start.x + jf * delta.x, start.y + jf * delta.y, start.z + jf * delta.z);
-        const float value = sampleVolume(volume, &frame, p);
-#if VL3_VOXEL_IS_FLOAT
-        if (!isfinite(value)) continue; /* documented policy: non-finite data is transparent */
+      const float3 start = (float3)((float)(lattice.origin[0] + t * lattice.direction[0] - setup.dataLo[0]),
+                                    (float)(lattice.origin[1] + t * lattice.direction[1] - setup.dataLo[1]),
+                                    (float)(lattice.origin[2] + t * lattice.direction[2] - setup.dataLo[2]));
+      const float3 delta =
+          (float3)((float)(lattice.direction[0] * setup.dt), (float)(lattice.direction[1] * setup.dt),
+                   (float)(lattice.direction[2] * setup.dt));
+      const Sampler sampler = makeSampler(&frame);
+      const int count = (int)(span.y - span.x + 1);
+#if VL3_SKIP_EMPTY
+      terminated = marchSkipping(&ray, &sampler, volume, table, emptyCells, &frame, start, delta, count, &skipped);
+#else
+      terminated = march(&ray, &sampler, volume, table, &frame, start, delta, 0, count - 1);
 #endif
-        const float x = fmin(fmax((value - frame.tableLo) * frame.tableScale, 0.0f), frame.tableLast);
-        const int i = (int)x;
-        const float f = x - (float)i;
-        const float4 low = table[i], high = table[i + 1];
-        const float4 c = low + f * (high - low);
-        colour += transmittance * c.xyz;
-        transmittance *= 1.0f - c.w;
-        ++taken;
-#if VL3_EARLY_TERMINATION
-        if (transmittance <= frame.minTransmittance) {
-          terminated = true;
-          break;
-        }
-#endif
-      }
     }
-    image[pixel] = (float4)(colour, 1.0f - transmittance);
-    if (taken) atomic_add(&groupSamples, taken);
-    if (terminated && taken) atomic_inc(&groupTerminated);
+    image[pixel] = (float4)(ray.colour, 1.0f - ray.transmittance);
+    if (ray.taken) atomic_add(&groupSamples, ray.taken);
+    if (terminated && ray.taken) atomic_inc(&groupTerminated);
+    if (skipped) atomic_add(&groupSkipped, skipped);
   }
   barrier(CLK_LOCAL_MEM_FENCE);
   if (leader) {
     const uint slot = (uint)(get_group_id(0) + get_group_id(1) * get_num_groups(0)) % VL3_COUNTER_SLOTS;
     atomic_add(&counters[slot], groupSamples);
     atomic_add(&counters[VL3_COUNTER_SLOTS + slot], groupTerminated);
+    atomic_add(&counters[2 * VL3_COUNTER_SLOTS + slot], groupSkipped);
   }
 }

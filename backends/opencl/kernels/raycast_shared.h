@@ -34,9 +34,14 @@ typedef struct {
   vl3_float tableLo, tableScale, tableLast; /* sample table: (v - lo) * scale in [0, last] */
   vl3_float minTransmittance;               /* early termination below this */
   vl3_float valueScale, valueOffset;        /* filtered path: texel value -> data value */
+  vl3_int cellGrid[3];                      /* macro-cells of the brick (empty-space skipping) */
 } Vl3Frame;
 
-/* The counters buffer holds this many slots of samples, then as many of early-terminated rays. */
+/* Edge of a macro-cell in voxels (core's kMacroCellSize). */
+#define VL3_CELL_SIZE 8
+
+/* The counters buffer holds this many slots each of samples, early-terminated rays and
+   skipped macro-cells, in that order. */
 #define VL3_COUNTER_SLOTS 64
 
 #endif

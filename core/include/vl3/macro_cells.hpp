@@ -1,5 +1,5 @@
-// Macro-cells for empty-space skipping: the value range of every 8^3 cell (plus a
-// voxel of padding); which cells are empty is decided per render from the table.
+// Macro-cells for empty-space skipping, shared by the backends: the value range of every
+// 8^3 cell (plus a voxel of padding); which cells are empty is decided per render.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -7,9 +7,9 @@
 #include "vl3/transfer_function.hpp"
 #include "vl3/volume.hpp"
 
-namespace vl3::tbb_backend {
+namespace vl3 {
 
-inline constexpr int kCellSize = 8;
+inline constexpr int kMacroCellSize = 8;
 
 class MacroCells {
  public:
@@ -24,6 +24,8 @@ class MacroCells {
     return emptyFlags_[static_cast<std::size_t>(x + grid_.x * (y + grid_.y * z))] != 0;
   }
   std::int64_t emptyCount() const { return emptyCount_; }
+  // One byte per cell, x fastest: 1 where the cell is empty (for upload to a device).
+  const std::vector<std::uint8_t>& emptyFlags() const { return emptyFlags_; }
 
  private:
   Index3 grid_{0};
@@ -32,4 +34,4 @@ class MacroCells {
   std::int64_t emptyCount_ = 0;
 };
 
-}  // namespace vl3::tbb_backend
+}  // namespace vl3

@@ -1,18 +1,35 @@
-// Builds per-cell value ranges in parallel. A cell's range covers every voxel that
-// trilinear interpolation can read for a sample in it, so skipping is exact.
-#include "macro_cells.hpp"
-
-#include <tbb/parallel_for.h>
+// Builds per-cell value ranges, slabs of cells on all cores. A cell's range covers every
+// voxel that trilinear interpolation can read for a sample in it, so skipping is exact.
+#include "vl3/macro_cells.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
+#include <thread>
 
-namespace vl3::tbb_backend {
+namespace vl3 {
+namespace {
+
+// Runs body(z) for z in [0, count) on up to all cores (core has no TBB).
+template <class Body>
+void parallelFor(std::int64_t count, const Body& body) {
+  const auto threads = std::max<std::int64_t>(1, std::min<std::int64_t>(count, std::thread::hardware_concurrency()));
+  std::atomic<std::int64_t> next{0};
+  auto work = [&] {
+    for (std::int64_t z; (z = next++) < count;) body(z);
+  };
+  std::vector<std::thread> pool;
+  for (std::int64_t t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (auto& thread : pool) thread.join();
+}
+
+}  // namespace
 
 MacroCells::MacroCells(const Volume& data) {
   const Index3& n = data.dims();
-  for (int a = 0; a < 3; ++a) grid_[a] = std::max<std::int64_t>(1, (n[a] - 1 + kCellSize - 1) / kCellSize);
+  for (int a = 0; a < 3; ++a) grid_[a] = std::max<std::int64_t>(1, (n[a] - 1 + kMacroCellSize - 1) / kMacroCellSize);
   const auto cells = static_cast<std::size_t>(grid_.x * grid_.y * grid_.z);
   min_.assign(cells, std::numeric_limits<float>::infinity());
   max_.assign(cells, -std::numeric_limits<float>::infinity());
@@ -20,14 +37,14 @@ MacroCells::MacroCells(const Volume& data) {
   dispatchVoxelType(data.type(), [&](auto tag) {
     using T = typename decltype(tag)::type;
     const T* voxels = data.voxels<T>();
-    tbb::parallel_for(std::int64_t{0}, grid_.z, [&](std::int64_t cz) {
+    parallelFor(grid_.z, [&](std::int64_t cz) {
       for (std::int64_t cy = 0; cy < grid_.y; ++cy)
         for (std::int64_t cx = 0; cx < grid_.x; ++cx) {
           const Index3 cell{cx, cy, cz};
           Index3 lo, hi;
           for (int a = 0; a < 3; ++a) {
-            lo[a] = std::max<std::int64_t>(0, cell[a] * kCellSize - 1);
-            hi[a] = std::min<std::int64_t>(n[a] - 1, (cell[a] + 1) * kCellSize + 1);
+            lo[a] = std::max<std::int64_t>(0, cell[a] * kMacroCellSize - 1);
+            hi[a] = std::min<std::int64_t>(n[a] - 1, (cell[a] + 1) * kMacroCellSize + 1);
           }
           float vmin = std::numeric_limits<float>::infinity(), vmax = -vmin;
           for (std::int64_t z = lo.z; z <= hi.z; ++z)
@@ -57,4 +74,4 @@ void MacroCells::classify(const SampleTable& table) {
   }
 }
 
-}  // namespace vl3::tbb_backend
+}  // namespace vl3
