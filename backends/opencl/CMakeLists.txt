@@ -17,7 +17,7 @@ if(NOT VL3_OPENCL_HPP)
 endif()
 set(kernels ${CMAKE_CURRENT_SOURCE_DIR}/kernels/raycast_shared.h ${CMAKE_CURRENT_SOURCE_DIR}/kernels/raycast.cl)
 vl3_embed_text(${CMAKE_CURRENT_BINARY_DIR}/embedded_kernels.cpp NAMESPACE vl3::opencl::embedded FILES ${kernels})
-add_library(vl3_backend_opencl STATIC opencl_renderer.cpp cl_runtime.cpp bricks.cpp
+add_library(vl3_backend_opencl STATIC opencl_renderer.cpp cl_runtime.cpp
             ${CMAKE_CURRENT_BINARY_DIR}/embedded_kernels.cpp)
 set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/embedded_kernels.cpp PROPERTIES
                             COMPILE_OPTIONS "-Wno-overlength-strings")

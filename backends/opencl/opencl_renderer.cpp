@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "bricks.hpp"
 #include "cl_runtime.hpp"
 #include "kernels/raycast_shared.h"
+#include "vl3/bricks.hpp"
 #include "vl3/macro_cells.hpp"
 #include "vl3/registry.hpp"
 #include "vl3/sampling.hpp"
@@ -166,7 +166,10 @@ class OpenclRenderer final : public Renderer {
       resident_.reset();
       format_ = deviceFormat(block_.data.type(), interpolation, device_.fp64);
       const bool image = interpolation == Interpolation::Filtered;
-      plan_.emplace(block_, voxelSize(format_.type), effectiveLimits(device_), image, device_.label());
+      const DeviceLimits limits = effectiveLimits(device_);
+      BrickLimits brickLimits{limits.maxAllocation, limits.globalMemory, {0, 0, 0}};
+      if (image) std::copy(std::begin(limits.image3dMax), std::end(limits.image3dMax), brickLimits.maxSide);
+      plan_.emplace(block_, voxelSize(format_.type), brickLimits, "opencl on " + device_.label());
       double deviceSeconds = 0.0;
       for (std::size_t i = 0; i < plan_->bricks().size(); ++i) {
         const Volume voxels = convertVoxels(plan_->voxels(block_, static_cast<int>(i)), format_.type);

@@ -1,13 +1,13 @@
-// Brick planning: the smallest split of a block's owned region (core's Decomposition,
+// Brick planning: the smallest split of a block's owned region (a Decomposition with
 // no ghosts: trilinear samples in [lo, hi] read voxels lo..hi only) that fits the device.
-#include "bricks.hpp"
+#include "vl3/bricks.hpp"
 
 #include <cstring>
 #include <sstream>
 
 #include "vl3/error.hpp"
 
-namespace vl3::opencl {
+namespace vl3 {
 namespace {
 
 std::uint64_t bytesOf(const Index3& dims, std::size_t voxelBytes) {
@@ -15,11 +15,10 @@ std::uint64_t bytesOf(const Index3& dims, std::size_t voxelBytes) {
          voxelBytes;
 }
 
-bool fits(const Index3& dims, std::size_t voxelBytes, const DeviceLimits& limits, bool image) {
+bool fits(const Index3& dims, std::size_t voxelBytes, const BrickLimits& limits) {
   if (bytesOf(dims, voxelBytes) > limits.maxAllocation) return false;
-  if (image)
-    for (int a = 0; a < 3; ++a)
-      if (dims[a] > limits.image3dMax[a]) return false;
+  for (int a = 0; a < 3; ++a)
+    if (limits.maxSide[a] > 0 && dims[a] > limits.maxSide[a]) return false;
   return true;
 }
 
@@ -36,17 +35,16 @@ std::string dimsText(const Index3& dims) {
 
 }  // namespace
 
-BrickPlan::BrickPlan(const Block& block, std::size_t voxelBytes, const DeviceLimits& limits, bool image,
-                     const std::string& device) {
+BrickPlan::BrickPlan(const Block& block, std::size_t voxelBytes, const BrickLimits& limits, const std::string& device) {
   const Index3 dims = block.data.dims();
   const std::uint64_t total = bytesOf(dims, voxelBytes);
   // Resident bricks may use most of the device; the image and table need the rest.
-  const std::uint64_t budget = limits.globalMemory / 10 * 9;
+  const std::uint64_t budget = limits.deviceMemory / 10 * 9;
   if (total > budget)
-    fail("opencl", "block of " + dimsText(dims) + " voxels (" + mib(total) + ") does not fit " + device + ": " +
-                       mib(limits.globalMemory) + " of device memory, " + mib(budget) +
-                       " usable for volume data; use more ranks, --blocks, or a device with more memory");
-  if (fits(dims, voxelBytes, limits, image)) {
+    fail(device, "block of " + dimsText(dims) + " voxels (" + mib(total) +
+                     ") does not fit the device: " + mib(limits.deviceMemory) + " of device memory, " + mib(budget) +
+                     " usable for volume data; use more ranks, --blocks, or a device with more memory");
+  if (fits(dims, voxelBytes, limits)) {
     bricks_.push_back({block.extent.dataLo, dims, block.extent.ownedBox(), total});
     return;
   }
@@ -61,15 +59,16 @@ BrickPlan::BrickPlan(const Block& block, std::size_t voxelBytes, const DeviceLim
     }
     bool all = true;
     for (const auto& sub : candidate->blocks())
-      all = all && fits(sub.ownedHi - sub.ownedLo + Index3(1), voxelBytes, limits, image);
+      all = all && fits(sub.ownedHi - sub.ownedLo + Index3(1), voxelBytes, limits);
     if (all) split_ = std::move(candidate);
   }
   if (!split_) {
-    const std::string imageLimit =
-        image ? ", 3D images up to " + dimsText({limits.image3dMax[0], limits.image3dMax[1], limits.image3dMax[2]})
-              : "";
-    fail("opencl", "cannot split a block of " + dimsText(dims) + " voxels into bricks that fit " + device +
-                       " (largest allocation " + mib(limits.maxAllocation) + imageLimit + ")");
+    const std::string sideLimit =
+        limits.maxSide[0] > 0
+            ? ", 3D textures up to " + dimsText({limits.maxSide[0], limits.maxSide[1], limits.maxSide[2]})
+            : "";
+    fail(device, "cannot split a block of " + dimsText(dims) + " voxels into bricks that fit the device" +
+                     " (largest allocation " + mib(limits.maxAllocation) + sideLimit + ")");
   }
   splitGeometry_ = block.global;
   splitGeometry_.dims = owned;
@@ -111,4 +110,4 @@ Volume BrickPlan::voxels(const Block& block, int i) const {
   return out;
 }
 
-}  // namespace vl3::opencl
+}  // namespace vl3

@@ -1,15 +1,22 @@
-// Bricks: a block too large for one device allocation (or 3D image) is split into
-// sub-blocks that each fit, all resident; rays cross them in visibility order.
+// Bricks, for device backends: a block too large for one device allocation (or 3D
+// texture) is split into sub-blocks that each fit, all resident, crossed in visibility order.
 #pragma once
 #include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include "cl_runtime.hpp"
 #include "vl3/decomposition.hpp"
 
-namespace vl3::opencl {
+namespace vl3 {
+
+// What one device accepts: bytes per allocation, bytes in all, and (for textures or
+// images) voxels per side; a side limit of 0 means none.
+struct BrickLimits {
+  std::uint64_t maxAllocation = 0;
+  std::uint64_t deviceMemory = 0;
+  std::int64_t maxSide[3] = {0, 0, 0};
+};
 
 struct Brick {
   Index3 dataLo{0};  // global index of the first stored voxel
@@ -21,10 +28,9 @@ struct Brick {
 class BrickPlan {
  public:
   // Splits the block so every brick holds at most limits.maxAllocation bytes of
-  // voxelBytes-sized voxels (and, for images, fits the 3D image limits). Throws
-  // vl3::Error giving the sizes and limits when the whole cannot be resident.
-  BrickPlan(const Block& block, std::size_t voxelBytes, const DeviceLimits& limits, bool image,
-            const std::string& device);
+  // voxelBytes-sized voxels and fits the side limits. Throws vl3::Error giving the
+  // sizes and limits when the whole cannot be resident on `device` (named in it).
+  BrickPlan(const Block& block, std::size_t voxelBytes, const BrickLimits& limits, const std::string& device);
   const std::vector<Brick>& bricks() const { return bricks_; }
   // Brick indices front to back for this camera.
   std::vector<int> order(const Camera& camera) const;
@@ -37,4 +43,4 @@ class BrickPlan {
   std::vector<Brick> bricks_;
 };
 
-}  // namespace vl3::opencl
+}  // namespace vl3
