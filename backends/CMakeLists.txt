@@ -2,3 +2,4 @@
 add_subdirectory(reference)
 add_subdirectory(tbb)
 add_subdirectory(opencl)
+add_subdirectory(glsl)

@@ -22,9 +22,12 @@ export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 
 # OpenCL: the ICD loader and headers to build against, PoCL as the CPU device (so the
 # opencl backend runs for real without a GPU), clinfo to inspect platforms.
+# OpenGL: OSMesa (llvmpipe, headless) and EGL with Mesa's vendor library and drivers,
+# so the glsl backend and its blend engine run for real here too.
 packages=(cmake g++ make pkg-config libtbb-dev libglm-dev libpng-dev zlib1g-dev nlohmann-json3-dev
           libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev libopenmpi-dev openmpi-bin python3
-          ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers pocl-opencl-icd clinfo)
+          ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers pocl-opencl-icd clinfo
+          libosmesa6-dev libgl-dev libegl-dev libegl-mesa0 libgl1-mesa-dri)
 missing=()
 for package in "${packages[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed"; then
@@ -53,7 +56,7 @@ case "$action" in
     ;;
   test)
     # The backends this setup installs must run: their tests fail rather than skip.
-    export VL3_REQUIRE_BACKENDS=tbb,opencl
+    export VL3_REQUIRE_BACKENDS=tbb,opencl,glsl
     ctest --preset release -j "$jobs"
     ;;
   build) ;;

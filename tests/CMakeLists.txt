@@ -46,13 +46,19 @@ vl3_add_test_suite(vl3_unit_tests LABELS unit SOURCES
   unit/decomposition_test.cpp unit/sampling_test.cpp unit/transfer_function_test.cpp unit/image_test.cpp
   unit/registry_test.cpp unit/scene_test.cpp unit/volume_test.cpp)
 vl3_add_test_suite(vl3_analytic_tests LABELS "analytic;backend:reference" SOURCES analytic/analytic_test.cpp)
-vl3_add_test_suite(vl3_conformance_tests LABELS "conformance;backend:tbb;backend:opencl;backend:reference" SOURCES
+vl3_add_test_suite(vl3_conformance_tests LABELS "conformance;backend:tbb;backend:opencl;backend:glsl;backend:reference" SOURCES
   conformance/conformance_test.cpp conformance/decomposition_invariance_test.cpp conformance/nonfinite_test.cpp
   conformance/tbb_features_test.cpp conformance/opencl_test.cpp)
 # The TBB backend's tests again on its portable (non-AVX2) path.
 vl3_discover(vl3_conformance_tests LIST vl3_conformance_scalar_TESTS PREFIX "scalar_isa."
              FILTER "*tbb*:*Tbb*:NonFinite.*"
              LABELS conformance backend:tbb ENVIRONMENT VL3_TBB_ISA=scalar)
+# The glsl backend's own tests reach into its folder (context providers, blend engine).
+if(TARGET vl3_backend_glsl)
+  vl3_add_test_suite(vl3_glsl_tests LABELS "conformance;backend:glsl" SOURCES conformance/glsl_test.cpp)
+  target_link_libraries(vl3_glsl_tests PRIVATE vl3_backend_glsl)
+  add_dependencies(vl3_glsl_tests vl3)
+endif()
 vl3_add_test_suite(vl3_loader_tests LABELS loader SOURCES loaders/real_files_test.cpp loaders/bad_input_test.cpp
   loaders/voxel_types_test.cpp loaders/region_test.cpp)
 vl3_add_test_suite(vl3_compositing_tests LABELS "compositing;backend:tbb" SOURCES compositing/compositing_test.cpp)

@@ -36,7 +36,8 @@ std::vector<int> defaultRadixFactors(int ranks) {
 }
 
 RegionResult radixExchange(Communicator& comm, const Image& own, const std::vector<int>& active,
-                           const std::vector<int>& factors, bool compress, StageTimer& timer) {
+                           const std::vector<int>& factors, const CompositeOptions& options, StageTimer& timer) {
+  const bool compress = options.compress;
   const int width = own.width();
   RegionResult result;
   const int position = indexOf(active, comm.rank());
@@ -77,10 +78,9 @@ RegionResult radixExchange(Communicator& comm, const Image& own, const std::vect
       }
       comm.flush();
     }
-    auto blend = timer.measure(stage::blend);
     const auto first = result.pixels.begin() + static_cast<long>(mineRows.begin - result.rows.begin) * width;
     pieces[static_cast<std::size_t>(member)].assign(first, first + static_cast<long>(mineRows.count()) * width);
-    result.pixels = blendInOrder(pieces);
+    result.pixels = blendInOrder(pieces, width, options, timer);
     result.rows = mineRows;
     stride *= k;
   }
@@ -88,13 +88,15 @@ RegionResult radixExchange(Communicator& comm, const Image& own, const std::vect
 }
 
 void exchangeAndGather(Communicator& comm, const Image& own, const std::vector<int>& active,
-                       const std::vector<int>& factors, bool compress, Image& result, StageTimer& timer) {
-  const auto mine = radixExchange(comm, own, active, factors, compress, timer);
-  gatherToRoot(comm, mine.pixels, mine.rows, own.width(), mine.holds, compress, result, timer);
+                       const std::vector<int>& factors, const CompositeOptions& options, Image& result,
+                       StageTimer& timer) {
+  const auto mine = radixExchange(comm, own, active, factors, options, timer);
+  gatherToRoot(comm, mine.pixels, mine.rows, own.width(), mine.holds, options.compress, result, timer);
 }
 
-std::vector<int> foldToPowerOfTwo(Communicator& comm, Image& image, const std::vector<int>& order, bool compress,
-                                  StageTimer& timer) {
+std::vector<int> foldToPowerOfTwo(Communicator& comm, Image& image, const std::vector<int>& order,
+                                  const CompositeOptions& options, StageTimer& timer) {
+  const bool compress = options.compress;
   const int n = static_cast<int>(order.size());
   int power = 1;
   while (power * 2 <= n) power *= 2;
@@ -116,8 +118,7 @@ std::vector<int> foldToPowerOfTwo(Communicator& comm, Image& image, const std::v
         auto network = timer.measure(stage::network);
         back = decodeRows(comm.receive(order[static_cast<std::size_t>(i + 1)], kFoldTag), image.width(), rows);
       }
-      auto blend = timer.measure(stage::blend);
-      blendUnder(image.pixels().data(), back.data(), image.pixelCount());
+      image.pixels() = blendInOrder({image.pixels(), back}, image.width(), options, timer);
     }
   }
   return remaining;

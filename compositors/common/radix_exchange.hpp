@@ -17,11 +17,12 @@ struct RegionResult {
 // `own`: this rank's full partial image. `active`: the ranks taking part, front to
 // back; the product of `factors` must equal active.size(). Stages network and blend.
 RegionResult radixExchange(Communicator& comm, const Image& own, const std::vector<int>& active,
-                           const std::vector<int>& factors, bool compress, StageTimer& timer);
+                           const std::vector<int>& factors, const CompositeOptions& options, StageTimer& timer);
 
 // radixExchange, then every rank's final region to rank 0's `result`.
 void exchangeAndGather(Communicator& comm, const Image& own, const std::vector<int>& active,
-                       const std::vector<int>& factors, bool compress, Image& result, StageTimer& timer);
+                       const std::vector<int>& factors, const CompositeOptions& options, Image& result,
+                       StageTimer& timer);
 
 // The default factors: N's prime factors, merged while a product stays at most 4
 // (8 -> 4, 2; 12 -> 4, 3; 7 -> 7).
@@ -30,7 +31,7 @@ std::vector<int> defaultRadixFactors(int ranks);
 // Folds N ranks to the largest power of two P <= N: the first N - P pairs of
 // neighbours in `order` send back to front; returns the remaining ranks, front to
 // back, and on the ranks that stay, blends the received image into `image`.
-std::vector<int> foldToPowerOfTwo(Communicator& comm, Image& image, const std::vector<int>& order, bool compress,
-                                  StageTimer& timer);
+std::vector<int> foldToPowerOfTwo(Communicator& comm, Image& image, const std::vector<int>& order,
+                                  const CompositeOptions& options, StageTimer& timer);
 
 }  // namespace vl3::compositing

@@ -105,10 +105,14 @@ std::vector<Rgba> decodeRows(const Message& message, int width, Rows& rows) {
   return pixels;
 }
 
-std::vector<Rgba> blendInOrder(std::vector<std::vector<Rgba>>& pieces) {
-  std::vector<Rgba> result = std::move(pieces.front());
-  for (std::size_t i = 1; i < pieces.size(); ++i) blendUnder(result.data(), pieces[i].data(), result.size());
-  return result;
+BlendEngine& blendEngineOf(const CompositeOptions& options) {
+  static thread_local CpuBlendEngine cpu;
+  return options.blendEngine ? *options.blendEngine : cpu;
+}
+
+std::vector<Rgba> blendInOrder(const std::vector<std::vector<Rgba>>& pieces, int width, const CompositeOptions& options,
+                               StageTimer& timer) {
+  return blendEngineOf(options).blendInOrder(pieces, width, timer);
 }
 
 void gatherToRoot(Communicator& comm, const std::vector<Rgba>& mine, const Rows& rows, int width, bool holdsRegion,

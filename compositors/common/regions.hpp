@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "vl3/communicator.hpp"
+#include "vl3/compositor.hpp"
 #include "vl3/image.hpp"
 #include "vl3/timing.hpp"
 
@@ -24,7 +25,11 @@ Message encodeRows(const Rgba* pixels, int width, const Rows& rows, bool compres
 std::vector<Rgba> decodeRows(const Message& message, int width, Rows& rows);
 
 // Blends pieces front to back: pieces[0] is nearest the camera. All have equal size.
-std::vector<Rgba> blendInOrder(std::vector<std::vector<Rgba>>& pieces);
+// The options' blend engine, or core's over on the CPU.
+BlendEngine& blendEngineOf(const CompositeOptions& options);
+// pieces[0] in front; the engine records the blend stages.
+std::vector<Rgba> blendInOrder(const std::vector<std::vector<Rgba>>& pieces, int width, const CompositeOptions& options,
+                               StageTimer& timer);
 
 // Sends each rank's final region to rank 0, which writes it into `result`.
 // `mine` are this rank's pixels of `rows` in an image `width` wide.

@@ -13,8 +13,7 @@ class ParallelDirectSend final : public Compositor {
   void composite(Communicator& comm, const Image& partial, const std::vector<int>& order,
                  const CompositeOptions& options, Image& result, StageTimer& timer) override {
     // One radix-k round with k = N is exactly direct-send.
-    compositing::exchangeAndGather(comm, partial, order, {static_cast<int>(order.size())}, options.compress, result,
-                                   timer);
+    compositing::exchangeAndGather(comm, partial, order, {static_cast<int>(order.size())}, options, result, timer);
   }
 };
 

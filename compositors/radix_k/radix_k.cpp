@@ -27,7 +27,7 @@ class RadixK final : public Compositor {
     const int n = static_cast<int>(order.size());
     check(n, options);
     const std::vector<int> factors = options.radixK.empty() ? compositing::defaultRadixFactors(n) : options.radixK;
-    compositing::exchangeAndGather(comm, partial, order, factors, options.compress, result, timer);
+    compositing::exchangeAndGather(comm, partial, order, factors, options, result, timer);
   }
 };
 

@@ -34,8 +34,7 @@ class SerialDirectSend final : public Compositor {
         layers[i] = compositing::decodeRows(comm.receive(order[i], kTag), width, rows);
       }
     }
-    auto blend = timer.measure(stage::blend);
-    result.pixels() = compositing::blendInOrder(layers);
+    result.pixels() = compositing::blendInOrder(layers, width, options, timer);
   }
 };
 

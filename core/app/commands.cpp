@@ -26,6 +26,12 @@ int listBackends(std::ostream& out) {
   out << "compositors (under mpiexec; auto picks the first):\n";
   for (const auto* entry : registries.compositors.entries())
     out << "  " << std::left << std::setw(22) << entry->name << entry->summary << "\n";
+  out << "blend engines (--blend-engine, under mpiexec):\n";
+  for (const auto* entry : registries.blenders.entries()) {
+    std::string whyNot;
+    const bool available = entry->available(whyNot);
+    out << "  " << std::left << std::setw(12) << entry->name << (available ? entry->summary : whyNot) << "\n";
+  }
   out << "loaders:\n";
   for (const auto* entry : registries.loaders.entries())
     out << "  " << std::left << std::setw(12) << entry->name << entry->summary << "\n";

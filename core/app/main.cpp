@@ -61,7 +61,7 @@ int main(int argc, char** argv) {
 
   CLI::App* render = app.add_subcommand("render", "render a scene file and/or flags to PNG");
   std::string sceneFile, input, backend, size, tf, projection, out, timings, background, compositor, radixK;
-  std::string interpolation, clPlatform, clDevice;
+  std::string interpolation, clPlatform, clDevice, glContext, blendEngine;
   bool compress = false;
   double step = 0, azimuth = 0, elevation = 0, fov = 0, earlyTermination = 0;
   int frames = 0, blocks = 0, threads = 0;
@@ -75,6 +75,7 @@ int main(int argc, char** argv) {
                      "exact (trilinear arithmetic, default) or filtered (the device's texture sampling)");
   render->add_option("--cl-platform", clPlatform, "OpenCL platform: index or name substring (default: automatic)");
   render->add_option("--cl-device", clDevice, "OpenCL device: index or name substring (default: automatic)");
+  render->add_option("--gl-context", glContext, "GL context provider for the glsl backend: osmesa, egl or auto");
   render->add_option("--size", size, "image size WxH (default 512x512)");
   render->add_option("--step", step, "sample spacing in voxels (default 1)");
   render->add_option("--tf", tf, "transfer function JSON file");
@@ -94,6 +95,7 @@ int main(int argc, char** argv) {
                      "under mpiexec: serial-direct-send, parallel-direct-send, binary-swap, radix-k or auto");
   render->add_option("--radix-k", radixK, "radix-k factors, e.g. 4,2 (their product must be the rank count)");
   render->add_flag("--compress", compress, "run-length encode transparent pixels sent between ranks");
+  render->add_option("--blend-engine", blendEngine, "under mpiexec: where compositors blend, cpu (default) or gl");
 
   CLI::App* info = app.add_subcommand("info", "print dims, type, spacing, range and a histogram");
   std::string infoPath;
@@ -132,6 +134,7 @@ int main(int argc, char** argv) {
       if (!interpolation.empty()) scene.interpolation = vl3::parseInterpolation(interpolation, "--interpolation");
       if (!clPlatform.empty()) scene.device.clPlatform = clPlatform;
       if (!clDevice.empty()) scene.device.clDevice = clDevice;
+      if (!glContext.empty()) scene.device.glContext = glContext;
       if (!size.empty()) vl3::parseImageSize(size, scene.width, scene.height, "--size");
       if (render->count("--step")) scene.step = step;
       if (!tf.empty()) scene.transferFunction = vl3::TransferFunction::fromFile(tf);
@@ -156,6 +159,7 @@ int main(int argc, char** argv) {
       if (!compositor.empty()) scene.compositor = compositor;
       if (!radixK.empty()) scene.radixK = vl3::parseIntList(radixK, "--radix-k");
       if (compress) scene.compress = true;
+      if (!blendEngine.empty()) scene.blendEngine = blendEngine;
       if (scene.out.empty()) scene.out = "vl3.png";
 #ifdef VL3_WITH_MPI
       if (mpi) {

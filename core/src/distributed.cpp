@@ -209,6 +209,7 @@ std::vector<FrameReport> runDistributedScene(const Registries& registries, const
       scene.transferFunction ? *scene.transferFunction : TransferFunction::ramp(range.min, range.max);
   std::unique_ptr<Renderer> renderer;
   std::unique_ptr<Compositor> compositor;
+  std::unique_ptr<BlendEngine> blendEngine;
   std::string compositorName;
   agreeOnPhase(comm, [&] {
     renderer = registries.backends.create(scene.backend, "backend", scene.device);
@@ -216,12 +217,13 @@ std::vector<FrameReport> runDistributedScene(const Registries& registries, const
     compositorName = entry.name;
     compositor = entry.factory({});
     compositor->check(comm.size(), CompositeOptions{scene.radixK, scene.compress});
+    blendEngine = registries.blenders.create(scene.blendEngine, "blend engine", scene.device);
     renderer->setVolume(block, setup);
     requireSupported(*renderer,
                      RenderParams{&tf, scene.step, scene.earlyTermination, scene.threads, scene.interpolation});
   });
   const RenderParams params{&tf, scene.step, scene.earlyTermination, scene.threads, scene.interpolation};
-  const CompositeOptions options{scene.radixK, scene.compress};
+  const CompositeOptions options{scene.radixK, scene.compress, blendEngine.get()};
   const double aspect = static_cast<double>(scene.width) / scene.height;
   std::vector<FrameReport> reports;
   std::string lines;
@@ -251,8 +253,9 @@ std::vector<FrameReport> runDistributedScene(const Registries& registries, const
     });
     nlohmann::json mine =
         frameRecord(scene, block.global, block.data.type(), renderer->name(), frame, comm.size(), report.timer);
-    if (!renderer->deviceName().empty()) report.record["device"] = renderer->deviceName();  // rank 0's
+    if (!renderer->deviceName().empty()) mine["device"] = renderer->deviceName();
     mine["compositor"] = compositorName;
+    mine["blend_engine"] = blendEngine->name();
     report.record = reduceRecords(comm, mine);
     if (comm.rank() == 0) {
       lines += report.record.dump() + "\n";

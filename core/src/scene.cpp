@@ -96,11 +96,12 @@ void readCamera(const json& node, CameraSpec& camera, const std::string& source)
 }  // namespace
 
 Scene sceneFromJson(const json& root, const std::string& source, const std::string& baseDir) {
-  checkKeys(root, {"input",   "loader",        "transfer_function", "camera",
-                   "size",    "step",          "early_termination", "backend",
-                   "frames",  "blocks",        "background",        "out",
-                   "timings", "compositor",    "radix_k",           "compress",
-                   "threads", "interpolation", "cl_platform",       "cl_device"},
+  checkKeys(root, {"input",      "loader",        "transfer_function", "camera",
+                   "size",       "step",          "early_termination", "backend",
+                   "frames",     "blocks",        "background",        "out",
+                   "timings",    "compositor",    "radix_k",           "compress",
+                   "threads",    "interpolation", "cl_platform",       "cl_device",
+                   "gl_context", "blend_engine"},
             source, "");
   Scene scene;
   auto resolve = [&](const std::string& path) {
@@ -125,6 +126,8 @@ Scene sceneFromJson(const json& root, const std::string& source, const std::stri
         parseInterpolation(text(root["interpolation"], source, "interpolation"), source + ": interpolation");
   if (root.contains("cl_platform")) scene.device.clPlatform = text(root["cl_platform"], source, "cl_platform");
   if (root.contains("cl_device")) scene.device.clDevice = text(root["cl_device"], source, "cl_device");
+  if (root.contains("gl_context")) scene.device.glContext = text(root["gl_context"], source, "gl_context");
+  if (root.contains("blend_engine")) scene.blendEngine = text(root["blend_engine"], source, "blend_engine");
   if (root.contains("frames")) scene.frames = integer(root["frames"], source, "frames");
   if (root.contains("blocks")) scene.blocks = integer(root["blocks"], source, "blocks");
   if (root.contains("background")) scene.background = vec3(root["background"], source, "background");
@@ -253,6 +256,7 @@ json sceneToJson(const Scene& scene) {
   j["compositor"] = scene.compositor;
   j["radix_k"] = scene.radixK;
   j["compress"] = scene.compress;
+  j["blend_engine"] = scene.blendEngine;
   j["threads"] = scene.threads;
   j["out"] = scene.out;
   return j;

@@ -35,33 +35,23 @@ std::vector<std::string> backendsUnderTest() {
   return names;
 }
 
-// Skips (or fails, if required) unless the backend is available; true when it can run.
 // The backends that offer filtered interpolation here (known only once they run).
 std::vector<std::string> filteredBackends() {
   std::vector<std::string> names;
-  for (const auto* entry : builtinRegistries().backends.entries()) {
-    std::string whyNot;
-    if (entry->name == "reference" || !entry->available(whyNot)) continue;
-    if (entry->factory({})->capabilities().filteredInterpolation) names.push_back(entry->name);
-  }
+  for (const auto& name : test::availableBackends())
+    if (builtinRegistries().backends.create(name, "backend")->capabilities().filteredInterpolation)
+      names.push_back(name);
   return names;
-}
-
-bool runnable(const std::string& backend) {
-  std::string whyNot;
-  const auto* entry = builtinRegistries().backends.find(backend);
-  if (entry->available(whyNot)) return true;
-  if (test::backendRequired(backend)) {
-    ADD_FAILURE() << "backend " << backend << " is required (VL3_REQUIRE_BACKENDS) but unavailable: " << whyNot;
-    return false;
-  }
-  std::cout << "[  SKIPPED ] backend " << backend << " unavailable: " << whyNot << "\n";
-  return false;
 }
 
 // The budgets each backend's README states (exact interpolation, and filtered where offered).
 test::Budget exactBudget() { return {2.0, 0.999, 50.0}; }
-test::Budget filteredBudget() { return {6.0, 0.99, 40.0}; }
+// Filtered sampling's budget is the device's: texture units (and llvmpipe, for 8-bit
+// textures) interpolate in 8-bit fixed point; see the backends' READMEs for the reasons.
+test::Budget filteredBudget(const std::string& backend) {
+  if (backend == "glsl") return {32.0, 0.5, 38.0};
+  return {6.0, 0.99, 40.0};
+}
 
 void compareWithReference(const std::string& backend, const std::string& datasetName, Interpolation interpolation,
                           const test::Budget& budget) {
@@ -89,7 +79,7 @@ class Conformance : public ::testing::TestWithParam<std::tuple<std::string, std:
 
 TEST_P(Conformance, MatchesReference) {
   const auto& [backend, dataset] = GetParam();
-  if (!runnable(backend)) GTEST_SKIP() << backend << " unavailable";
+  if (!test::requireBackend(backend)) GTEST_SKIP() << backend << " unavailable";
   compareWithReference(backend, dataset, Interpolation::Exact, exactBudget());
 }
 
@@ -103,7 +93,7 @@ class FilteredConformance : public Conformance {};
 
 TEST_P(FilteredConformance, MatchesReferenceWithinItsBudget) {
   const auto& [backend, dataset] = GetParam();
-  compareWithReference(backend, dataset, Interpolation::Filtered, filteredBudget());
+  compareWithReference(backend, dataset, Interpolation::Filtered, filteredBudget(backend));
 }
 
 INSTANTIATE_TEST_SUITE_P(FilteringBackends, FilteredConformance,
@@ -116,7 +106,7 @@ class Repeatability : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(Repeatability, RepeatedRendersAreBitIdentical) {
   const std::string backend = GetParam();
-  if (!runnable(backend)) GTEST_SKIP() << backend << " unavailable";
+  if (!test::requireBackend(backend)) GTEST_SKIP() << backend << " unavailable";
   const Volume volume = makeSyntheticVolume("marschner-lobb", {33, 33, 33}, VoxelType::UInt8);
   const TransferFunction tf = TransferFunction::ramp(0, 255);
   const Camera camera = orbitCamera(volume.geometry(), 40, 25, 1.0);

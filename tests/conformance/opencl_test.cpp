@@ -3,63 +3,25 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <cstdlib>
-#include <optional>
-
 #include "test_support.hpp"
 #include "vl3/synthetic.hpp"
 
 namespace vl3 {
 namespace {
 
-// Sets an environment variable for the scope of a test (the backend reads its testing
-// aids at each use), restoring the previous state.
-class ScopedEnvironment {
- public:
-  ScopedEnvironment(const char* name, const std::string& value) : name_(name) {
-    if (const char* old = std::getenv(name)) previous_ = old;
-    ::setenv(name, value.c_str(), 1);
-  }
-  ~ScopedEnvironment() {
-    if (previous_)
-      ::setenv(name_, previous_->c_str(), 1);
-    else
-      ::unsetenv(name_);
-  }
-
- private:
-  const char* name_;
-  std::optional<std::string> previous_;
-};
-
 class Opencl : public ::testing::Test {
  protected:
   void SetUp() override {
-    const auto* entry = builtinRegistries().backends.find("opencl");
-    std::string whyNot = "not registered";
-    if (entry && entry->available(whyNot)) return;
-    if (test::backendRequired("opencl")) FAIL() << "opencl is required (VL3_REQUIRE_BACKENDS) but: " << whyNot;
-    GTEST_SKIP() << "opencl unavailable: " << whyNot;
+    if (!test::requireBackend("opencl")) GTEST_SKIP() << "opencl unavailable";
   }
 
-  struct Frame {
-    Image image;
-    StageTimer timer;
-  };
+  using Frame = test::TimedFrame;
   static Frame render(const Volume& volume, const Camera& camera, const TransferFunction& tf, double early = 0.999,
                       Interpolation interpolation = Interpolation::Exact, const BackendOptions& options = {}) {
-    Frame frame;
-    BlockRenderer renderer(builtinRegistries(), "opencl", volume, 1, frame.timer, options);
-    frame.image = renderer.render(camera, RenderParams{&tf, 0.8, early, 0, interpolation}, 72, 64, frame.timer);
-    return frame;
+    return test::renderTimed("opencl", volume, camera, tf, early, interpolation, options);
   }
-
-  static Volume volume() {
-    Volume v = makeSyntheticVolume("marschner-lobb", {64, 60, 50}, VoxelType::UInt16);
-    v.geometry().spacing = {1.0, 0.9, 1.3};
-    return v;
-  }
-  static TransferFunction tf() { return TransferFunction::ramp(0, 65535, 0.4); }
+  static Volume volume() { return test::deviceTestVolume({64, 60, 50}); }
+  static TransferFunction tf() { return test::deviceTestRamp(); }
 };
 
 TEST_F(Opencl, BrickedRendersEqualTheUnbrickedOnes) {
@@ -72,8 +34,8 @@ TEST_F(Opencl, BrickedRendersEqualTheUnbrickedOnes) {
         ASSERT_EQ(whole.timer.counter("bricks"), 1.0) << what;
         // A fifth of the block per allocation (more than the 72 x 64 image needs), and 3D
         // images of at most 16 voxels a side.
-        ScopedEnvironment alloc("VL3_CL_MAX_ALLOC_BYTES", std::to_string(v.byteSize() / 5));
-        ScopedEnvironment side("VL3_CL_MAX_IMAGE_SIDE", "16");
+        test::ScopedEnvironment alloc("VL3_CL_MAX_ALLOC_BYTES", std::to_string(v.byteSize() / 5));
+        test::ScopedEnvironment side("VL3_CL_MAX_IMAGE_SIDE", "16");
         const Frame bricked = render(v, camera, tf(), early, interpolation);
         EXPECT_GE(bricked.timer.counter("bricks"), 5.0) << what;
         EXPECT_LE(test::compareImages(whole.image, bricked.image).maxAbsFloat, 1e-5) << what;
@@ -81,32 +43,23 @@ TEST_F(Opencl, BrickedRendersEqualTheUnbrickedOnes) {
 }
 
 TEST_F(Opencl, RefusesABlockLargerThanTheDeviceWithSizesAndLimits) {
-  ScopedEnvironment memory("VL3_CL_GLOBAL_MEM_BYTES", "20000");
+  test::ScopedEnvironment memory("VL3_CL_GLOBAL_MEM_BYTES", "20000");
   const Volume v = volume();
-  try {
-    render(v, orbitCamera(v.geometry(), 30, 20, 1.0), tf());
-    FAIL() << "a block over the device memory must be refused";
-  } catch (const Error& e) {
-    const std::string message = e.what();
-    for (const char* word : {"64 x 60 x 50", "does not fit", "MiB", "platform 0 device"})
-      EXPECT_NE(message.find(word), std::string::npos) << word << " in: " << message;
-  }
+  test::expectErrorMentioning([&] { render(v, orbitCamera(v.geometry(), 30, 20, 1.0), tf()); },
+                              {"64 x 60 x 50", "does not fit", "MiB", "platform 0 device"});
 }
 
 TEST_F(Opencl, RefusesAnImageLargerThanTheLargestAllocation) {
-  ScopedEnvironment alloc("VL3_CL_MAX_ALLOC_BYTES", "60000");  // 72 x 64 float RGBA is 73728 bytes
+  test::ScopedEnvironment alloc("VL3_CL_MAX_ALLOC_BYTES", "60000");  // 72 x 64 float RGBA is 73728 bytes
   const Volume v = makeSyntheticVolume("marschner-lobb", {16, 16, 16}, VoxelType::UInt8);
-  try {
-    render(v, orbitCamera(v.geometry(), 30, 20, 1.0), TransferFunction::ramp(0, 255));
-    FAIL() << "an image over the largest allocation must be refused";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("largest allocation"), std::string::npos) << e.what();
-  }
+  test::expectErrorMentioning(
+      [&] { render(v, orbitCamera(v.geometry(), 30, 20, 1.0), TransferFunction::ramp(0, 255)); },
+      {"largest allocation"});
 }
 
 TEST_F(Opencl, KernelVariantsAreBuiltOncePerFeatureSet) {
   // A define no other test uses makes this test's variants new to the process.
-  ScopedEnvironment unique("VL3_CL_BUILD_OPTIONS", "-DVL3_TEST_RUN=" + std::to_string(::getpid()));
+  test::ScopedEnvironment unique("VL3_CL_BUILD_OPTIONS", "-DVL3_TEST_RUN=" + std::to_string(::getpid()));
   const Volume v = volume();
   const Camera camera = orbitCamera(v.geometry(), 30, 20, 1.0);
   const TransferFunction ramp = tf();
@@ -132,19 +85,12 @@ TEST_F(Opencl, KernelVariantsAreBuiltOncePerFeatureSet) {
 
 TEST_F(Opencl, BuildFailuresCarryTheCompilerLog) {
   // A later -D wins: the kernel then names a type that does not exist.
-  ScopedEnvironment broken("VL3_CL_BUILD_OPTIONS", "-DVL3_VOXEL=vl3_no_such_type");
+  test::ScopedEnvironment broken("VL3_CL_BUILD_OPTIONS", "-DVL3_VOXEL=vl3_no_such_type");
   const Volume v = volume();
-  try {
-    render(v, orbitCamera(v.geometry(), 30, 20, 1.0), tf());
-    FAIL() << "a kernel that does not compile must be an error";
-  } catch (const Error& e) {
-    const std::string message = e.what();
-    EXPECT_NE(message.find("kernel build failed"), std::string::npos) << message;
-    EXPECT_NE(message.find("compiler log"), std::string::npos) << message;
-    // The driver's own message, naming the kernel file's line.
-    EXPECT_NE(message.find("unknown type name 'vl3_no_such_type'"), std::string::npos) << message;
-    EXPECT_NE(message.find("raycast.cl:"), std::string::npos) << message;
-  }
+  // The driver's own message, naming the kernel file's line.
+  test::expectErrorMentioning(
+      [&] { render(v, orbitCamera(v.geometry(), 30, 20, 1.0), tf()); },
+      {"kernel build failed", "compiler log", "unknown type name 'vl3_no_such_type'", "raycast.cl:"});
 }
 
 TEST_F(Opencl, StagesAndDeviceDurationsAreRecorded) {
@@ -190,7 +136,7 @@ TEST_F(Opencl, SkippingEmptySpaceChangesNothingButTheWork) {
     const Frame skipping = render(v, camera, opaqueStep());
     EXPECT_GT(skipping.timer.counter("macrocells_skipped"), 0.0) << name;
     // A later -D wins: the same scene with the walk compiled out.
-    ScopedEnvironment off("VL3_CL_BUILD_OPTIONS", "-DVL3_SKIP_EMPTY=0");
+    test::ScopedEnvironment off("VL3_CL_BUILD_OPTIONS", "-DVL3_SKIP_EMPTY=0");
     const Frame plain = render(v, camera, opaqueStep());
     EXPECT_EQ(plain.timer.counter("macrocells_skipped"), 0.0) << name;
     EXPECT_GT(plain.timer.counter("samples"), skipping.timer.counter("samples")) << name;
@@ -228,14 +174,9 @@ TEST_F(Opencl, DeviceChoiceByIndexAndNameAndClearErrors) {
   BlockRenderer byName(builtinRegistries(), "opencl", v, 1, timer, BackendOptions{"", upper});
   EXPECT_EQ(byName.deviceName(), label);
   for (const BackendOptions& wrong : {BackendOptions{"", "no-such-device-xyz"}, BackendOptions{"99", ""}}) {
-    try {
-      BlockRenderer missing(builtinRegistries(), "opencl", v, 1, timer, wrong);
-      FAIL() << "a device that does not exist must be an error";
-    } catch (const Error& e) {
-      const std::string message = e.what();
-      EXPECT_NE(message.find("no OpenCL device matches"), std::string::npos) << message;
-      EXPECT_NE(message.find(label), std::string::npos) << "the error lists the devices found: " << message;
-    }
+    // The error lists the devices found.
+    test::expectErrorMentioning([&] { BlockRenderer missing(builtinRegistries(), "opencl", v, 1, timer, wrong); },
+                                {"no OpenCL device matches", label});
   }
 }
 

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "test_support.hpp"
+#include "vl3/io.hpp"
 
 namespace vl3 {
 namespace {
@@ -64,6 +65,27 @@ TEST(MpiCli, OpenclRanksGiveTheSingleRankImage) {
   int worst = 0;
   for (std::size_t i = 0; i < actual.size(); ++i) worst = std::max(worst, std::abs(actual[i] - expected[i]));
   EXPECT_LE(worst, 1);
+}
+
+// Compositors blending on the GL blend engine give the CPU's image (within 1/255).
+TEST(MpiCli, GlBlendEngineGivesTheCpuImage) {
+  if (!test::requireBackend("glsl")) GTEST_SKIP() << "glsl (and its blend engine) unavailable";
+  for (const char* compositor : {"serial-direct-send", "parallel-direct-send", "binary-swap"}) {
+    const std::string cpu = test::temporaryPath("blend_cpu.png"), gl = test::temporaryPath("blend_gl.png");
+    const std::string timings = test::temporaryPath("blend_gl.timings.json");
+    const std::string common = mpiexec(3) + VL3_BINARY + kScene + " --compositor " + compositor;
+    ASSERT_EQ(run(common + " --out " + cpu).exitCode, 0);
+    const auto result = run(common + " --blend-engine gl --out " + gl + " --timings " + timings);
+    ASSERT_EQ(result.exitCode, 0) << result.err;
+    const auto expected = pixels(cpu), actual = pixels(gl);
+    int worst = 0;
+    for (std::size_t i = 0; i < actual.size(); ++i) worst = std::max(worst, std::abs(actual[i] - expected[i]));
+    EXPECT_LE(worst, 1) << compositor;
+    const auto record = nlohmann::json::parse(readTextFile(timings));
+    EXPECT_EQ(record["blend_engine"], "gl");
+    EXPECT_GT(record["stages"]["composite-upload"].get<double>(), 0.0) << compositor;
+    EXPECT_GT(record["stages"]["composite-readback"].get<double>(), 0.0) << compositor;
+  }
 }
 
 TEST(MpiCli, FormatsThatCannotBeReadByRegionAreScatteredFromRankZero) {

@@ -9,10 +9,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
+#include <iostream>
 #include <limits>
 
 #include "vl3/io.hpp"
+#include "vl3/synthetic.hpp"
 
 namespace vl3::test {
 
@@ -51,6 +54,34 @@ Image renderVolume(const std::string& backend, const Volume& volume, const Camer
   const RenderParams params{&tf, step, earlyTermination, 0, interpolation};
   return renderer.render(camera, params, width, height, timer);
 }
+
+TimedFrame renderTimed(const std::string& backend, const Volume& volume, const Camera& camera,
+                       const TransferFunction& tf, double earlyTermination, Interpolation interpolation,
+                       const BackendOptions& options) {
+  TimedFrame frame;
+  BlockRenderer renderer(builtinRegistries(), backend, volume, 1, frame.timer, options);
+  const RenderParams params{&tf, 0.8, earlyTermination, 0, interpolation};
+  frame.image = renderer.render(camera, params, 72, 64, frame.timer);
+  return frame;
+}
+
+void expectErrorMentioning(const std::function<void()>& action, const std::vector<std::string>& words) {
+  try {
+    action();
+    ADD_FAILURE() << "expected an error mentioning " << words.front();
+  } catch (const Error& e) {
+    const std::string message = e.what();
+    for (const auto& word : words) EXPECT_NE(message.find(word), std::string::npos) << word << " in: " << message;
+  }
+}
+
+Volume deviceTestVolume(const Index3& dims) {
+  Volume volume = makeSyntheticVolume("marschner-lobb", dims, VoxelType::UInt16);
+  volume.geometry().spacing = {1.0, 0.9, 1.3};
+  return volume;
+}
+
+TransferFunction deviceTestRamp() { return TransferFunction::ramp(0, 65535, 0.4); }
 
 Comparison compareImages(const Image& a, const Image& b) {
   Comparison result;
@@ -91,6 +122,29 @@ std::string budgetViolation(const Comparison& diff, const Budget& budget) {
   if (diff.psnr < budget.psnr)
     broken += " PSNR " + std::to_string(diff.psnr) + " dB < " + std::to_string(budget.psnr) + " dB;";
   return broken;
+}
+
+ScopedEnvironment::ScopedEnvironment(const char* name, const std::string& value) : name_(name) {
+  if (const char* old = std::getenv(name)) previous_ = old;
+  ::setenv(name, value.c_str(), 1);
+}
+
+ScopedEnvironment::~ScopedEnvironment() {
+  if (previous_)
+    ::setenv(name_, previous_->c_str(), 1);
+  else
+    ::unsetenv(name_);
+}
+
+bool requireBackend(const std::string& name) {
+  const auto* entry = builtinRegistries().backends.find(name);
+  std::string whyNot = "not registered";
+  if (entry && entry->available(whyNot)) return true;
+  if (backendRequired(name))
+    ADD_FAILURE() << name << " is required (VL3_REQUIRE_BACKENDS) but unavailable: " << whyNot;
+  else
+    std::cout << "[  SKIPPED ] backend " << name << " unavailable: " << whyNot << "\n";
+  return false;
 }
 
 std::vector<std::string> availableBackends() {

@@ -1,6 +1,8 @@
 // Shared helpers for vl3's tests: rendering through the registry, image
 // comparison metrics, standard cameras and the paths of the real data.
 #pragma once
+#include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,6 +27,22 @@ CommandResult runCommand(const std::string& command);
 Image renderVolume(const std::string& backend, const Volume& volume, const Camera& camera, const TransferFunction& tf,
                    int width, int height, double step = 1.0, int blocks = 1, double earlyTermination = 0.999,
                    Interpolation interpolation = Interpolation::Exact);
+
+// One render of a volume on one block (72x64 pixels, step 0.8) with its stage timer:
+// what the device backends' own tests look at.
+struct TimedFrame {
+  Image image;
+  StageTimer timer;
+};
+TimedFrame renderTimed(const std::string& backend, const Volume& volume, const Camera& camera,
+                       const TransferFunction& tf, double earlyTermination = 0.999,
+                       Interpolation interpolation = Interpolation::Exact, const BackendOptions& options = {});
+// Runs `action`, which must throw vl3::Error with every one of `words` in its message.
+void expectErrorMentioning(const std::function<void()>& action, const std::vector<std::string>& words);
+
+// The anisotropic uint16 Marschner-Lobb volume those tests use, and its ramp.
+Volume deviceTestVolume(const Index3& dims);
+TransferFunction deviceTestRamp();
 
 struct Comparison {
   double maxAbs8 = 0.0;      // largest 8-bit channel difference (RGB over black)
@@ -54,6 +72,24 @@ std::vector<NamedCamera> standardCameras(const Geometry& geometry);
 // The transfer functions conformance runs with: the default ramp, a near-opaque step
 // and a nearly transparent one.
 std::vector<std::pair<std::string, TransferFunction>> standardTransferFunctions(const ValueRange& range);
+
+// Sets an environment variable for the scope of a test (device backends read their
+// testing aids at each use), restoring the previous state.
+class ScopedEnvironment {
+ public:
+  ScopedEnvironment(const char* name, const std::string& value);
+  ~ScopedEnvironment();
+  ScopedEnvironment(const ScopedEnvironment&) = delete;
+  ScopedEnvironment& operator=(const ScopedEnvironment&) = delete;
+
+ private:
+  const char* name_;
+  std::optional<std::string> previous_;
+};
+
+// Skips the test (or fails it, when VL3_REQUIRE_BACKENDS names the backend) unless the
+// backend can run here; true when it can.
+bool requireBackend(const std::string& name);
 
 // The registered backends that can run here (the reference among them).
 std::vector<std::string> availableBackends();

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "vl3/blend_engine.hpp"
 #include "vl3/communicator.hpp"
 #include "vl3/image.hpp"
 #include "vl3/timing.hpp"
@@ -11,8 +12,9 @@
 namespace vl3 {
 
 struct CompositeOptions {
-  std::vector<int> radixK;  // radix-k factors (empty: the default for the rank count)
-  bool compress = false;    // send run-length-encoded transparent spans
+  std::vector<int> radixK;             // radix-k factors (empty: the default for the rank count)
+  bool compress = false;               // send run-length-encoded transparent spans
+  BlendEngine* blendEngine = nullptr;  // where pieces are blended (null: core's over on the CPU)
 };
 
 class Compositor {

@@ -110,11 +110,13 @@ class Registry {
 using BackendRegistry = Registry<Renderer, BackendOptions>;
 using LoaderRegistry = Registry<Loader>;
 using CompositorRegistry = Registry<Compositor>;
+using BlenderRegistry = Registry<BlendEngine, BackendOptions>;
 
 struct Registries {
   BackendRegistry backends;
   LoaderRegistry loaders;
   CompositorRegistry compositors;
+  BlenderRegistry blenders;  // blend engines for the compositors ("cpu", "gl")
 };
 
 // Generated from the enabled CMake options (cmake/register_all.cpp.in).

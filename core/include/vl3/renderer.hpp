@@ -33,10 +33,12 @@ struct Capabilities {
   bool filteredInterpolation = false;
 };
 
-// Which device a device backend runs on: an index or a name substring, empty for automatic.
+// Which device a device backend runs on: an index or a name substring, empty for
+// automatic; and which GL context provider the glsl backend uses.
 struct BackendOptions {
   std::string clPlatform;
   std::string clDevice;
+  std::string glContext = "auto";  // osmesa, egl or auto
 };
 
 class Renderer {

@@ -43,6 +43,7 @@ struct Scene {
   std::string compositor = "auto";  // distributed runs only
   std::vector<int> radixK;          // radix-k factors (empty: default)
   bool compress = false;            // run-length encode transparent spans between ranks
+  std::string blendEngine = "cpu";  // where compositors blend: cpu or gl
   std::string out;
   std::string timings;
 };

@@ -1,0 +1,40 @@
+// A float RGBA render target (texture + framebuffer object) of one image size, and the
+// embedded shader sources; shared by the ray caster and the blend engine.
+#pragma once
+#include "gl_context.hpp"
+#include "gl_program.hpp"
+#include "vl3/image.hpp"
+
+namespace vl3::glsl {
+
+namespace embedded {
+extern const char* const raycast_uniforms_h;
+extern const char* const raycast_frag;
+extern const char* const fullscreen_vert;
+extern const char* const blend_frag;
+}  // namespace embedded
+
+class FloatTarget {
+ public:
+  explicit FloatTarget(const GlApi& gl) : gl_(gl) {}
+  ~FloatTarget() { release(); }
+  FloatTarget(const FloatTarget&) = delete;
+  FloatTarget& operator=(const FloatTarget&) = delete;
+
+  // Binds a width x height RGBA32F target (re-created when the size changes), cleared
+  // to transparent, with premultiplied "under" blending on: each draw goes behind.
+  void bindCleared(int width, int height);
+  // glReadPixels into the image (rows in image order: the shaders write row py at y = py).
+  void readInto(Image& image) const;
+
+ private:
+  void release();
+  const GlApi& gl_;
+  GLuint texture_ = 0, framebuffer_ = 0;
+  int width_ = 0, height_ = 0;
+};
+
+// Largest image side the context can render to (texture size and viewport limits).
+int maxTargetSide(const GlApi& gl);
+
+}  // namespace vl3::glsl

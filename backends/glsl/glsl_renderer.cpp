@@ -1,0 +1,313 @@
+// GLSL renderer: the volume in 3D textures, one fragment-shader ray per pixel into a
+// float framebuffer, read back with glReadPixels; OSMesa or EGL underneath.
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <optional>
+
+#include "gl_context.hpp"
+#include "gl_program.hpp"
+#include "gl_target.hpp"
+#include "shaders/raycast_uniforms.h"
+#include "vl3/bricks.hpp"
+#include "vl3/registry.hpp"
+#include "vl3/sampling.hpp"
+
+namespace vl3::glsl {
+namespace {
+
+constexpr std::size_t kCounterValues = 2 * VL3_COUNTER_SLOTS;
+
+// How voxels live in a texture: 8- and 16-bit unsigned data normalised (exact), the
+// rest as 32-bit float; texel * valueScale is the data value.
+struct TextureFormat {
+  VoxelType type;
+  GLenum internalFormat, format, component;
+  float valueScale;
+};
+
+TextureFormat textureFormat(VoxelType type) {
+  if (type == VoxelType::UInt8) return {type, GL_R8, GL_RED, GL_UNSIGNED_BYTE, 255.0f};
+  if (type == VoxelType::UInt16) return {type, GL_R16, GL_RED, GL_UNSIGNED_SHORT, 65535.0f};
+  return {VoxelType::Float32, GL_R32F, GL_RED, GL_FLOAT, 1.0f};
+}
+
+Volume asFloat(const Volume& voxels) {
+  if (voxels.type() == VoxelType::Float32) return voxels;
+  Volume out(voxels.geometry(), VoxelType::Float32);
+  dispatchVoxelType(voxels.type(), [&](auto tag) {
+    using T = typename decltype(tag)::type;
+    const T* in = voxels.voxels<T>();
+    float* result = out.mutableVoxels<float>();
+    for (std::int64_t i = 0; i < voxels.voxelCount(); ++i) result[i] = static_cast<float>(in[i]);
+  });
+  return out;
+}
+
+// A positive integer from the environment (a testing aid), or `fallback`.
+std::uint64_t environmentOr(const char* name, std::uint64_t fallback) {
+  const char* text = std::getenv(name);
+  if (!text || !*text) return fallback;
+  char* end = nullptr;
+  const unsigned long long value = std::strtoull(text, &end, 10);
+  if (*end != '\0' || value == 0) fail(name, std::string("expected a positive integer, got '") + text + "'");
+  return value;
+}
+
+class GlslRenderer final : public Renderer {
+ public:
+  explicit GlslRenderer(const BackendOptions& options)
+      : context_(makeContext(options.glContext)), gl_(context_->gl()), programs_(gl_), target_(gl_) {
+    gl_.GenVertexArrays(1, &vertexArray_);
+    gl_.GenBuffers(1, &uniforms_);
+    gl_.GenBuffers(1, &counters_);
+    gl_.GenTextures(1, &table_);
+    gl_.GenQueries(1, &timer_);
+  }
+  ~GlslRenderer() override {
+    try {
+      context_->makeCurrent();
+    } catch (const Error&) {
+      return;  // the context is gone; its objects went with it
+    }
+    releaseBricks();
+    gl_.DeleteQueries(1, &timer_);
+    gl_.DeleteTextures(1, &table_);
+    gl_.DeleteBuffers(1, &counters_);
+    gl_.DeleteBuffers(1, &uniforms_);
+    gl_.DeleteVertexArrays(1, &vertexArray_);
+  }
+
+  std::string name() const override { return "glsl"; }
+  std::string deviceName() const override { return context_->description(); }
+  Capabilities capabilities() const override { return {true, false, "float32 (rays set up in float64)", true}; }
+
+  void setVolume(const Block& block, StageTimer& timer) override {
+    context_->makeCurrent();
+    auto scope = timer.measure(stage::upload);
+    block_ = block;
+    releaseBricks();
+    format_ = textureFormat(block.data.type());
+    plan_.emplace(block_, voxelSize(format_.type), limits(), "glsl on " + context_->description());
+    gl_.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    for (std::size_t i = 0; i < plan_->bricks().size(); ++i) {
+      const Volume voxels = format_.type == block.data.type() ? plan_->voxels(block_, static_cast<int>(i))
+                                                              : asFloat(plan_->voxels(block_, static_cast<int>(i)));
+      GLuint texture = 0;
+      gl_.GenTextures(1, &texture);
+      textures_.push_back(texture);
+      gl_.BindTexture(GL_TEXTURE_3D, texture);
+      const Index3& n = voxels.dims();
+      gl_.TexImage3D(GL_TEXTURE_3D, 0, static_cast<GLint>(format_.internalFormat), static_cast<GLsizei>(n.x),
+                     static_cast<GLsizei>(n.y), static_cast<GLsizei>(n.z), 0, format_.format, format_.component,
+                     voxels.bytes());
+      gl_.check("uploading a " + std::to_string(n.x) + " x " + std::to_string(n.y) + " x " + std::to_string(n.z) +
+                " 3D texture");
+      for (const GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
+        gl_.TexParameteri(GL_TEXTURE_3D, wrap, GL_CLAMP_TO_EDGE);
+      gl_.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+      gl_.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    }
+    gl_.Finish();
+  }
+
+  void render(const Camera& camera, const RenderParams& params, Image& image, StageTimer& timer) override {
+    context_->makeCurrent();
+    const int side = maxTargetSide(gl_);
+    if (image.width() > side || image.height() > side)
+      fail("glsl", "a " + std::to_string(image.width()) + " x " + std::to_string(image.height()) +
+                       " image exceeds this context's largest render target, " + std::to_string(side) +
+                       " pixels a side (" + context_->description() + ")");
+    const double dt = worldStep(block_.global, params.stepVoxels);
+    const TransferFunction& tf = *params.transferFunction;
+    const SampleTable table = buildSampleTable(tf, dt, tf.unitDistanceOr(block_.global.minSpacing()));
+    uploadTable(table, timer);
+    const GLuint program = programFor(params, timer);
+    draw(program, camera, params, table, dt, image, timer);
+    readBack(image, timer);
+  }
+
+ private:
+  BrickLimits limits() const {
+    GLint side = 0;
+    gl_.GetIntegerv(GL_MAX_3D_TEXTURE_SIZE, &side);
+    const auto maxSide = static_cast<std::int64_t>(
+        std::min<std::uint64_t>(environmentOr("VL3_GL_MAX_TEXTURE_SIDE", side), static_cast<std::uint64_t>(side)));
+    // GL reports no memory size; llvmpipe's textures live in host memory.
+    const auto pages = static_cast<std::uint64_t>(::sysconf(_SC_PHYS_PAGES));
+    const auto pageSize = static_cast<std::uint64_t>(::sysconf(_SC_PAGE_SIZE));
+    const std::uint64_t memory = environmentOr("VL3_GL_MEMORY_BYTES", pages * pageSize);
+    return BrickLimits{std::numeric_limits<std::uint64_t>::max(), memory, {maxSide, maxSide, maxSide}};
+  }
+
+  void releaseBricks() {
+    if (!textures_.empty()) gl_.DeleteTextures(static_cast<GLsizei>(textures_.size()), textures_.data());
+    textures_.clear();
+  }
+
+  // The transfer function table and zeroed counters: part of T_LoadGPU.
+  void uploadTable(const SampleTable& table, StageTimer& timer) {
+    auto scope = timer.measure(stage::upload);
+    gl_.BindTexture(GL_TEXTURE_1D, table_);
+    gl_.TexImage1D(GL_TEXTURE_1D, 0, GL_RGBA32F, static_cast<GLsizei>(table.entries.size()), 0, GL_RGBA, GL_FLOAT,
+                   table.entries.data());
+    gl_.TexParameteri(GL_TEXTURE_1D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    gl_.TexParameteri(GL_TEXTURE_1D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    const std::vector<GLuint> zeros(kCounterValues, 0u);
+    gl_.BindBuffer(GL_SHADER_STORAGE_BUFFER, counters_);
+    gl_.BufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(zeros.size() * sizeof(GLuint)), zeros.data(),
+                   GL_DYNAMIC_READ);
+    gl_.check("uploading the transfer function");
+    gl_.Finish();
+  }
+
+  // The shader variant for this scene's features, from the #define prelude (cached).
+  GLuint programFor(const RenderParams& params, StageTimer& timer) {
+    std::string defines =
+        "#define VL3_FILTERED " + std::string(params.interpolation == Interpolation::Filtered ? "1" : "0") + "\n";
+    defines += "#define VL3_VOXEL_IS_FLOAT " + std::string(isFloatType(block_.data.type()) ? "1" : "0") + "\n";
+    if (const char* extra = std::getenv("VL3_GL_DEFINES")) defines += std::string(extra) + "\n";
+    const auto start = std::chrono::steady_clock::now();
+    bool built = false;
+    const GLuint program = programs_.program(
+        {{"fullscreen.vert", embedded::fullscreen_vert}},
+        {{"raycast_uniforms.h", embedded::raycast_uniforms_h}, {"raycast.frag", embedded::raycast_frag}}, defines,
+        built);
+    timer.count("shader_builds", built ? 1.0 : 0.0);
+    timer.count("shader_build_s",
+                built ? std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() : 0.0);
+    return program;
+  }
+
+  static bool isFloatType(VoxelType type) { return type == VoxelType::Float32 || type == VoxelType::Float64; }
+
+  Vl3Frame frameFor(const Camera& camera, const RayBasis& b, const RenderParams& params, const SampleTable& table,
+                    double dt, const Image& image, const Brick& brick) const {
+    Vl3Frame f{};
+    f.eyeX = camera.eye.x, f.eyeY = camera.eye.y, f.eyeZ = camera.eye.z;
+    f.forwardX = b.forward.x, f.forwardY = b.forward.y, f.forwardZ = b.forward.z;
+    f.rightX = b.right.x, f.rightY = b.right.y, f.rightZ = b.right.z;
+    f.upX = b.up.x, f.upY = b.up.y, f.upZ = b.up.z;
+    f.halfWidth = b.halfWidth, f.halfHeight = b.halfHeight;
+    const Geometry& g = block_.global;
+    f.originX = g.origin.x, f.originY = g.origin.y, f.originZ = g.origin.z;
+    f.spacingX = g.spacing.x, f.spacingY = g.spacing.y, f.spacingZ = g.spacing.z;
+    f.dt = dt, f.tNear = camera.nearDistance;
+    f.boxLoX = brick.box.lo.x, f.boxLoY = brick.box.lo.y, f.boxLoZ = brick.box.lo.z;
+    f.boxHiX = brick.box.hi.x, f.boxHiY = brick.box.hi.y, f.boxHiZ = brick.box.hi.z;
+    f.dataLoX = static_cast<double>(brick.dataLo.x), f.dataLoY = static_cast<double>(brick.dataLo.y),
+    f.dataLoZ = static_cast<double>(brick.dataLo.z);
+    f.width = image.width(), f.height = image.height();
+    f.perspective = camera.projection == Projection::Perspective ? 1 : 0;
+    f.closedHiX = brick.box.closedHi.x, f.closedHiY = brick.box.closedHi.y, f.closedHiZ = brick.box.closedHi.z;
+    f.dimX = static_cast<int>(brick.dims.x), f.dimY = static_cast<int>(brick.dims.y),
+    f.dimZ = static_cast<int>(brick.dims.z);
+    f.tableLo = table.lo, f.tableScale = table.scale;
+    f.tableLast = static_cast<float>(table.entries.size() - 2);  // last entry is padding
+    f.minTransmittance = static_cast<float>(1.0 - std::min(params.earlyTermination, 1.0));
+    f.valueScale = format_.valueScale, f.valueOffset = 0.0f;
+    return f;
+  }
+
+  // Stage render (T_GPURender): one draw per brick, front to back, blended under, then
+  // glFinish; GL_TIME_ELAPSED gives the device's own duration.
+  void draw(GLuint program, const Camera& camera, const RenderParams& params, const SampleTable& table, double dt,
+            const Image& image, StageTimer& timer) {
+    auto scope = timer.measure(stage::render);
+    target_.bindCleared(image.width(), image.height());
+    gl_.UseProgram(program);
+    gl_.BindVertexArray(vertexArray_);
+    gl_.ActiveTexture(GL_TEXTURE1);
+    gl_.BindTexture(GL_TEXTURE_1D, table_);
+    gl_.BindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, counters_);
+    const RayBasis basis = RayGenerator(camera, image.width(), image.height()).basis();
+    gl_.BeginQuery(GL_TIME_ELAPSED, timer_);
+    for (const int i : plan_->order(camera)) {
+      const Vl3Frame frame = frameFor(camera, basis, params, table, dt, image, plan_->bricks()[std::size_t(i)]);
+      gl_.BindBuffer(GL_UNIFORM_BUFFER, uniforms_);
+      // std140 rounds a block up to 16 bytes.
+      const auto size = static_cast<GLsizeiptr>((sizeof(Vl3Frame) + 15) / 16 * 16);
+      std::vector<unsigned char> bytes(static_cast<std::size_t>(size), 0);
+      std::memcpy(bytes.data(), &frame, sizeof frame);
+      gl_.BufferData(GL_UNIFORM_BUFFER, size, bytes.data(), GL_STREAM_DRAW);
+      gl_.BindBufferBase(GL_UNIFORM_BUFFER, 0, uniforms_);
+      gl_.ActiveTexture(GL_TEXTURE0);
+      gl_.BindTexture(GL_TEXTURE_3D, textures_[static_cast<std::size_t>(i)]);
+      gl_.DrawArrays(GL_TRIANGLES, 0, 3);
+    }
+    gl_.EndQuery(GL_TIME_ELAPSED);
+    gl_.Finish();
+    gl_.check("ray casting");
+    GLuint64 nanoseconds = 0;
+    gl_.GetQueryObjectui64v(timer_, GL_QUERY_RESULT, &nanoseconds);
+    timer.count("device_render_s", static_cast<double>(nanoseconds) * 1e-9);
+    timer.count("bricks", static_cast<double>(plan_->bricks().size()));
+    timer.count("rays", static_cast<double>(image.pixelCount()));
+  }
+
+  // Stage readback (T_ReadBackGPU): the float image and the counters.
+  void readBack(Image& image, StageTimer& timer) {
+    auto scope = timer.measure(stage::readback);
+    target_.readInto(image);
+    std::vector<GLuint> counts(kCounterValues, 0u);
+    gl_.BindBuffer(GL_SHADER_STORAGE_BUFFER, counters_);
+    gl_.GetBufferSubData(GL_SHADER_STORAGE_BUFFER, 0, static_cast<GLsizeiptr>(counts.size() * sizeof(GLuint)),
+                         counts.data());
+    gl_.Finish();
+    double samples = 0.0, terminated = 0.0;
+    for (std::size_t slot = 0; slot < VL3_COUNTER_SLOTS; ++slot) {
+      samples += counts[slot];
+      terminated += counts[VL3_COUNTER_SLOTS + slot];
+    }
+    timer.count("samples", samples);
+    timer.count("rays_terminated_early", terminated);
+  }
+
+  std::unique_ptr<GlContext> context_;
+  const GlApi& gl_;
+  ProgramCache programs_;
+  FloatTarget target_;
+  GLuint vertexArray_ = 0, uniforms_ = 0, counters_ = 0, table_ = 0, timer_ = 0;
+  Block block_;
+  TextureFormat format_{VoxelType::UInt8, GL_R8, GL_RED, GL_UNSIGNED_BYTE, 255.0f};
+  std::optional<BrickPlan> plan_;
+  std::vector<GLuint> textures_;
+};
+
+// Available when a context comes up; the reason names every provider tried.
+bool glslAvailable(std::string& whyNot) {
+  static const std::string reason = [] {
+    try {
+      makeContext("auto");
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  }();
+  whyNot = reason;
+  return reason.empty();
+}
+
+}  // namespace
+}  // namespace vl3::glsl
+
+namespace vl3 {
+
+void registerGlslBackend(BackendRegistry& registry) {
+  BackendRegistry::Entry entry;
+  entry.name = "glsl";
+  entry.priority = 4;  // below tbb and opencl: on CPUs it runs on llvmpipe
+  entry.summary = std::string("GLSL fragment-shader ray caster on OpenGL 4.5 (") + glsl::compiledProviders() +
+                  "): exact or filtered sampling, bricking";
+  entry.available = glsl::glslAvailable;
+  entry.factory = [](const BackendOptions& options) -> std::unique_ptr<Renderer> {
+    return std::make_unique<glsl::GlslRenderer>(options);
+  };
+  registry.add(std::move(entry));
+}
+
+}  // namespace vl3

@@ -1,0 +1,162 @@
+/* Ray casting of one brick, one fragment per pixel. The host prepends a #define prelude
+   (VL3_FILTERED, VL3_VOXEL_IS_FLOAT) and raycast_uniforms.h; each variant is compiled
+   once per context. Rays and owned samples follow core's double arithmetic. */
+layout(binding = 0) uniform sampler3D volume;
+layout(binding = 1) uniform sampler1D table;
+layout(std430, binding = 1) buffer Counters { uint counters[]; };
+layout(location = 0) out vec4 colour;
+
+struct LatticeRay {
+  dvec3 origin;     /* index-space position at t = 0 */
+  dvec3 direction;  /* index-space displacement per world unit */
+};
+
+dvec3 boxLo() { return dvec3(boxLoX, boxLoY, boxLoZ); }
+dvec3 boxHi() { return dvec3(boxHiX, boxHiY, boxHiZ); }
+
+/* As RayGenerator::ray and toLattice, operation by operation ("precise": no fma). */
+LatticeRay latticeRay(int px, int py) {
+  precise double sx = (2.0LF * (double(px) + 0.5LF) / double(width) - 1.0LF) * halfWidth;
+  precise double sy = (1.0LF - 2.0LF * (double(py) + 0.5LF) / double(height)) * halfHeight;
+  const dvec3 eye = dvec3(eyeX, eyeY, eyeZ), forward = dvec3(forwardX, forwardY, forwardZ);
+  const dvec3 right = dvec3(rightX, rightY, rightZ), up = dvec3(upX, upY, upZ);
+  precise dvec3 origin, direction;
+  if (perspective != 0) {
+    precise dvec3 across = forward + sx * right;
+    direction = across + sy * up;
+    precise double squared = direction.x * direction.x + direction.y * direction.y + direction.z * direction.z;
+    direction = direction * (1.0LF / sqrt(squared));
+    origin = eye;
+  } else {
+    precise dvec3 across = eye + sx * right;
+    origin = across + sy * up;
+    direction = forward;
+  }
+  LatticeRay ray;
+  const dvec3 gridOrigin = dvec3(originX, originY, originZ), spacing = dvec3(spacingX, spacingY, spacingZ);
+  ray.origin = (origin - gridOrigin) / spacing;
+  ray.direction = direction / spacing;
+  return ray;
+}
+
+bool owned(LatticeRay ray, int k) {
+  precise double t = double(k) * dt;
+  if (!(t >= tNear)) return false;
+  precise dvec3 p = ray.origin + t * ray.direction;
+  const dvec3 lo = boxLo(), hi = boxHi();
+  const bvec3 closed = bvec3(closedHiX != 0, closedHiY != 0, closedHiZ != 0);
+  for (int a = 0; a < 3; ++a) {
+    if (!(p[a] >= lo[a])) return false;
+    if (closed[a] ? !(p[a] <= hi[a]) : !(p[a] < hi[a])) return false;
+  }
+  return true;
+}
+
+/* The ray's interval in the box widened far beyond rounding; false when it misses. */
+bool candidateInterval(LatticeRay ray, out double t0, out double t1) {
+  const double margin = 1e-6LF;
+  t0 = -1e300LF;
+  t1 = 1e300LF;
+  const dvec3 lo = boxLo(), hi = boxHi();
+  for (int a = 0; a < 3; ++a) {
+    if (ray.direction[a] == 0.0LF) {
+      if (ray.origin[a] < lo[a] - margin || ray.origin[a] > hi[a] + margin) return false;
+      continue;
+    }
+    double ta = (lo[a] - margin - ray.origin[a]) / ray.direction[a];
+    double tb = (hi[a] + margin - ray.origin[a]) / ray.direction[a];
+    t0 = max(t0, min(ta, tb));
+    t1 = min(t1, max(ta, tb));
+  }
+  t0 = max(t0, tNear);
+  return t0 <= t1;
+}
+
+/* Binary search from an owned sample towards one known not owned. */
+int ownedEdge(LatticeRay ray, int inside, int outside) {
+  while (abs(inside - outside) > 1) {
+    const int m = inside + (outside - inside) / 2;
+    if (owned(ray, m))
+      inside = m;
+    else
+      outside = m;
+  }
+  return inside;
+}
+
+/* First and last owned sample (last < first: none), as core's ownedSpan. */
+ivec2 ownedSpan(LatticeRay ray) {
+  double t0, t1;
+  if (!candidateInterval(ray, t0, t1)) return ivec2(0, -1);
+  const int kLo = int(floor(t0 / dt)) - 2, kHi = int(ceil(t1 / dt)) + 2;
+  int inside = kLo + (kHi - kLo) / 2;
+  if (!owned(ray, inside)) {
+    inside = -1;
+    for (int k = kLo; k <= kHi && inside < 0; ++k)
+      if (owned(ray, k)) inside = k;
+  }
+  if (inside < 0) return ivec2(0, -1);
+  return ivec2(ownedEdge(ray, inside, kLo), ownedEdge(ray, inside, kHi));
+}
+
+#if VL3_FILTERED
+/* The texture unit's filtering (GL_LINEAR); texel centres sit at i + 0.5. */
+float sampleVolume(vec3 p) {
+  return texture(volume, (p + 0.5) / vec3(dimX, dimY, dimZ)).r * valueScale + valueOffset;
+}
+#else
+/* Exact trilinear interpolation from texel fetches, as the CPU backends. */
+float sampleVolume(vec3 p) {
+  const ivec3 last = max(ivec3(dimX, dimY, dimZ) - 2, ivec3(0));
+  const ivec3 i = clamp(ivec3(p), ivec3(0), last);
+  const bvec3 thick = greaterThan(ivec3(dimX, dimY, dimZ), ivec3(1));
+  const vec3 f = mix(vec3(0.0), p - vec3(i), thick);
+  const ivec3 d = ivec3(thick);
+  float v000 = texelFetch(volume, i, 0).r, v100 = texelFetch(volume, i + ivec3(d.x, 0, 0), 0).r;
+  float v010 = texelFetch(volume, i + ivec3(0, d.y, 0), 0).r, v110 = texelFetch(volume, i + ivec3(d.x, d.y, 0), 0).r;
+  float v001 = texelFetch(volume, i + ivec3(0, 0, d.z), 0).r, v101 = texelFetch(volume, i + ivec3(d.x, 0, d.z), 0).r;
+  float v011 = texelFetch(volume, i + ivec3(0, d.y, d.z), 0).r, v111 = texelFetch(volume, i + d, 0).r;
+  const float c00 = v000 + f.x * (v100 - v000), c10 = v010 + f.x * (v110 - v010);
+  const float c01 = v001 + f.x * (v101 - v001), c11 = v011 + f.x * (v111 - v011);
+  const float c0 = c00 + f.y * (c10 - c00), c1 = c01 + f.y * (c11 - c01);
+  return (c0 + f.z * (c1 - c0)) * valueScale + valueOffset;
+}
+#endif
+
+void main() {
+  const int px = int(gl_FragCoord.x), py = int(gl_FragCoord.y);  /* image row py: read back unflipped */
+  const LatticeRay ray = latticeRay(px, py);
+  const ivec2 span = ownedSpan(ray);
+  vec3 sum = vec3(0.0);
+  float transmittance = 1.0;
+  uint taken = 0u;
+  bool terminated = false;
+  if (span.y >= span.x) {
+    /* Positions within the ray are stepped in float from the first owned sample. */
+    const double t = double(span.x) * dt;
+    const vec3 start = vec3(ray.origin + t * ray.direction - dvec3(dataLoX, dataLoY, dataLoZ));
+    const vec3 delta = vec3(ray.direction * dt);
+    const int count = span.y - span.x + 1;
+    const int tableSize = textureSize(table, 0);
+    for (int j = 0; j < count; ++j) {
+      const float value = sampleVolume(start + float(j) * delta);
+#if VL3_VOXEL_IS_FLOAT
+      if (isnan(value) || isinf(value)) continue; /* documented policy: non-finite data is transparent */
+#endif
+      const float x = min(max((value - tableLo) * tableScale, 0.0), tableLast);
+      const int e = int(x);
+      const vec4 c = mix(texelFetch(table, e, 0), texelFetch(table, min(e + 1, tableSize - 1), 0), x - float(e));
+      sum += transmittance * c.rgb;
+      transmittance *= 1.0 - c.a;
+      ++taken;
+      if (transmittance <= minTransmittance) {
+        terminated = true;
+        break;
+      }
+    }
+  }
+  colour = vec4(sum, 1.0 - transmittance);
+  const uint slot = uint(px / 8 + (py / 8) * 4096) % uint(VL3_COUNTER_SLOTS);
+  if (taken > 0u) atomicAdd(counters[slot], taken);
+  if (terminated) atomicAdd(counters[VL3_COUNTER_SLOTS + int(slot)], 1u);
+}
