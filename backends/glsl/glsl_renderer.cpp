@@ -292,6 +292,19 @@ bool glslAvailable(std::string& whyNot) {
   return reason.empty();
 }
 
+// For --list-backends: what each compiled provider gives here.
+std::vector<std::string> glslContexts() {
+  std::vector<std::string> lines;
+  for (const char* provider : {"egl", "osmesa"}) {
+    try {
+      lines.push_back(makeContext(provider)->description());
+    } catch (const Error& e) {
+      lines.push_back(std::string(provider) + ": unavailable (" + e.what() + ")");
+    }
+  }
+  return lines;
+}
+
 }  // namespace
 }  // namespace vl3::glsl
 
@@ -304,6 +317,7 @@ void registerGlslBackend(BackendRegistry& registry) {
   entry.summary = std::string("GLSL fragment-shader ray caster on OpenGL 4.5 (") + glsl::compiledProviders() +
                   "): exact or filtered sampling, bricking";
   entry.available = glsl::glslAvailable;
+  entry.details = glsl::glslContexts;
   entry.factory = [](const BackendOptions& options) -> std::unique_ptr<Renderer> {
     return std::make_unique<glsl::GlslRenderer>(options);
   };
