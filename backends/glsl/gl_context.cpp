@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "vl3/error.hpp"
+#include "vl3/renderer.hpp"
 
 #ifdef VL3_HAVE_OSMESA
 #include <GL/osmesa.h>
@@ -130,9 +131,11 @@ class EglContext final : public GlContext {
     if (getPlatformDisplay && queryDevices) {
       EGLDeviceEXT devices[16];
       EGLint found = 0;
+      // Ranks on one node start at different devices (one rank per GPU).
       if (queryDevices(16, devices, &found) == EGL_TRUE)
         for (EGLint i = 0; i < found; ++i)
-          candidates.push_back(getPlatformDisplay(EGL_PLATFORM_DEVICE_EXT, devices[i], nullptr));
+          candidates.push_back(
+              getPlatformDisplay(EGL_PLATFORM_DEVICE_EXT, devices[(i + localRankOnNode()) % found], nullptr));
     }
     if (getPlatformDisplay)
       candidates.push_back(getPlatformDisplay(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr));

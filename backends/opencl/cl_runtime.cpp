@@ -168,10 +168,14 @@ const DeviceInfo& selectDevice(const BackendOptions& options) {
   if (candidates.empty())
     fail("--cl-platform/--cl-device", "no OpenCL device matches platform '" + options.clPlatform + "' device '" +
                                           options.clDevice + "'; found:" + deviceList(devices));
-  // Automatic: the most capable kind first, then discovery order.
+  // Automatic: the most capable kind first, then discovery order; ranks on one node
+  // take that kind's devices in turn (one rank per device).
   std::stable_sort(candidates.begin(), candidates.end(),
                    [](const DeviceInfo* a, const DeviceInfo* b) { return typeRank(*a) < typeRank(*b); });
-  return *candidates.front();
+  if (!options.clDevice.empty()) return *candidates.front();
+  std::size_t sameKind = 0;
+  while (sameKind < candidates.size() && typeRank(*candidates[sameKind]) == typeRank(*candidates.front())) ++sameKind;
+  return *candidates[static_cast<std::size_t>(localRankOnNode()) % sameKind];
 }
 
 DeviceContext::DeviceContext(const DeviceInfo& info) : info_(info) {

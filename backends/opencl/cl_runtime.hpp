@@ -44,8 +44,9 @@ struct DeviceInfo {
 // when there is none (no ICD loader entry, no platform, no device).
 const std::vector<DeviceInfo>& discoverDevices(std::string& whyNot);
 
-// The device the options name, or the automatic choice (the first GPU, else the first
-// accelerator, else the first device). Throws vl3::Error listing the devices found.
+// The device the options name, or the automatic choice (the GPUs, else accelerators, else
+// the first device; ranks on one node take the GPUs in turn by local rank). Throws
+// vl3::Error listing the devices found.
 const DeviceInfo& selectDevice(const BackendOptions& options);
 
 // The device's limits, lowered by VL3_CL_MAX_ALLOC_BYTES, VL3_CL_GLOBAL_MEM_BYTES and

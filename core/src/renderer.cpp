@@ -2,6 +2,8 @@
 // render parameters it is given (so an unsupported mode is an error, never ignored).
 #include "vl3/renderer.hpp"
 
+#include <cstdlib>
+
 #include "vl3/error.hpp"
 
 namespace vl3 {
@@ -14,6 +16,18 @@ Interpolation parseInterpolation(const std::string& text, const std::string& whe
   if (text == "exact") return Interpolation::Exact;
   if (text == "filtered") return Interpolation::Filtered;
   fail(where, "expected 'exact' or 'filtered', got '" + text + "'");
+}
+
+int localRankOnNode() {
+  for (const char* name :
+       {"OMPI_COMM_WORLD_LOCAL_RANK", "MPI_LOCALRANKID", "MV2_COMM_WORLD_LOCAL_RANK", "SLURM_LOCALID"}) {
+    const char* text = std::getenv(name);
+    if (!text || !*text) continue;
+    char* end = nullptr;
+    const long value = std::strtol(text, &end, 10);
+    if (*end == '\0' && value >= 0 && value < (1 << 20)) return static_cast<int>(value);
+  }
+  return 0;
 }
 
 void requireSupported(const Renderer& renderer, const RenderParams& params) {

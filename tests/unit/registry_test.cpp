@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "test_support.hpp"
 #include "vl3/error.hpp"
 
 namespace vl3 {
@@ -38,6 +39,23 @@ TEST(Registry, NotCompiledEntryNamesItsCMakeOption) {
     EXPECT_NE(std::string(e.what()).find("-DVL3_BACKEND_OPENCL=ON"), std::string::npos) << e.what();
   }
   EXPECT_THROW(registry.resolve("auto", "backend"), Error);
+}
+
+// Device backends spread the ranks of one node over its devices by local rank.
+TEST(Registry, LocalRankComesFromTheLauncher) {
+  for (const char* name :
+       {"OMPI_COMM_WORLD_LOCAL_RANK", "MPI_LOCALRANKID", "MV2_COMM_WORLD_LOCAL_RANK", "SLURM_LOCALID"})
+    ::unsetenv(name);
+  EXPECT_EQ(localRankOnNode(), 0);
+  {
+    test::ScopedEnvironment slurm("SLURM_LOCALID", "3");
+    EXPECT_EQ(localRankOnNode(), 3);
+    test::ScopedEnvironment openMpi("OMPI_COMM_WORLD_LOCAL_RANK", "1");
+    EXPECT_EQ(localRankOnNode(), 1) << "Open MPI's variable comes first";
+    test::ScopedEnvironment garbage("OMPI_COMM_WORLD_LOCAL_RANK", "x7");
+    EXPECT_EQ(localRankOnNode(), 3) << "an unreadable value is ignored";
+  }
+  EXPECT_EQ(localRankOnNode(), 0);
 }
 
 }  // namespace

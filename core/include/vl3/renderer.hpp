@@ -55,6 +55,11 @@ class Renderer {
   virtual void render(const Camera& camera, const RenderParams& params, Image& image, StageTimer& timer) = 0;
 };
 
+// This process's rank among the ranks on its node, from the launcher's environment
+// (Open MPI, MPICH, MVAPICH2, Slurm), or 0: device backends spread ranks over a node's
+// devices with it (one rank per device, as the paper runs).
+int localRankOnNode();
+
 // Throws vl3::Error when the renderer cannot honour params (say, filtered interpolation).
 void requireSupported(const Renderer& renderer, const RenderParams& params);
 
