@@ -14,13 +14,14 @@
 #include "gl_target.hpp"
 #include "shaders/raycast_uniforms.h"
 #include "vl3/bricks.hpp"
+#include "vl3/macro_cells.hpp"
 #include "vl3/registry.hpp"
 #include "vl3/sampling.hpp"
 
 namespace vl3::glsl {
 namespace {
 
-constexpr std::size_t kCounterValues = 2 * VL3_COUNTER_SLOTS;
+constexpr std::size_t kCounterValues = 3 * VL3_COUNTER_SLOTS;
 
 // How voxels live in a texture: 8- and 16-bit unsigned data normalised (exact), the
 // rest as 32-bit float; texel * valueScale is the data value.
@@ -84,7 +85,7 @@ class GlslRenderer final : public Renderer {
 
   std::string name() const override { return "glsl"; }
   std::string deviceName() const override { return context_->description(); }
-  Capabilities capabilities() const override { return {true, false, "float32 (rays set up in float64)", true}; }
+  Capabilities capabilities() const override { return {true, true, "float32 (rays set up in float64)", true}; }
 
   void setVolume(const Block& block, StageTimer& timer) override {
     context_->makeCurrent();
@@ -97,6 +98,7 @@ class GlslRenderer final : public Renderer {
     for (std::size_t i = 0; i < plan_->bricks().size(); ++i) {
       const Volume voxels = format_.type == block.data.type() ? plan_->voxels(block_, static_cast<int>(i))
                                                               : asFloat(plan_->voxels(block_, static_cast<int>(i)));
+      cells_.emplace_back(voxels);
       GLuint texture = 0;
       gl_.GenTextures(1, &texture);
       textures_.push_back(texture);
@@ -126,6 +128,7 @@ class GlslRenderer final : public Renderer {
     const TransferFunction& tf = *params.transferFunction;
     const SampleTable table = buildSampleTable(tf, dt, tf.unitDistanceOr(block_.global.minSpacing()));
     uploadTable(table, timer);
+    uploadEmptyCells(table, timer);
     const GLuint program = programFor(params, timer);
     draw(program, camera, params, table, dt, image, timer);
     readBack(image, timer);
@@ -146,7 +149,39 @@ class GlslRenderer final : public Renderer {
 
   void releaseBricks() {
     if (!textures_.empty()) gl_.DeleteTextures(static_cast<GLsizei>(textures_.size()), textures_.data());
+    if (!cellTextures_.empty()) gl_.DeleteTextures(static_cast<GLsizei>(cellTextures_.size()), cellTextures_.data());
     textures_.clear();
+    cellTextures_.clear();
+    cells_.clear();
+  }
+
+  // Which macro-cells this table hides, classified on the host, a byte per cell as an
+  // R8UI 3D texture per brick (part of T_LoadGPU); nothing when none is hidden.
+  void uploadEmptyCells(const SampleTable& table, StageTimer& timer) {
+    auto scope = timer.measure(stage::upload);
+    emptyCells_ = 0;
+    for (auto& cells : cells_) {
+      cells.classify(table);
+      emptyCells_ += cells.emptyCount();
+    }
+    timer.count("macrocells_empty", static_cast<double>(emptyCells_));
+    if (emptyCells_ == 0) return;
+    while (cellTextures_.size() < cells_.size()) {
+      GLuint texture = 0;
+      gl_.GenTextures(1, &texture);
+      cellTextures_.push_back(texture);
+    }
+    gl_.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    for (std::size_t i = 0; i < cells_.size(); ++i) {
+      const Index3& grid = cells_[i].grid();
+      gl_.BindTexture(GL_TEXTURE_3D, cellTextures_[i]);
+      gl_.TexImage3D(GL_TEXTURE_3D, 0, GL_R8UI, static_cast<GLsizei>(grid.x), static_cast<GLsizei>(grid.y),
+                     static_cast<GLsizei>(grid.z), 0, GL_RED_INTEGER, GL_UNSIGNED_BYTE, cells_[i].emptyFlags().data());
+      gl_.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+      gl_.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    }
+    gl_.check("uploading the empty macro-cells");
+    gl_.Finish();
   }
 
   // The transfer function table and zeroed counters: part of T_LoadGPU.
@@ -170,6 +205,7 @@ class GlslRenderer final : public Renderer {
     std::string defines =
         "#define VL3_FILTERED " + std::string(params.interpolation == Interpolation::Filtered ? "1" : "0") + "\n";
     defines += "#define VL3_VOXEL_IS_FLOAT " + std::string(isFloatType(block_.data.type()) ? "1" : "0") + "\n";
+    defines += "#define VL3_SKIP_EMPTY " + std::string(emptyCells_ > 0 ? "1" : "0") + "\n";
     if (const char* extra = std::getenv("VL3_GL_DEFINES")) defines += std::string(extra) + "\n";
     const auto start = std::chrono::steady_clock::now();
     bool built = false;
@@ -186,7 +222,7 @@ class GlslRenderer final : public Renderer {
   static bool isFloatType(VoxelType type) { return type == VoxelType::Float32 || type == VoxelType::Float64; }
 
   Vl3Frame frameFor(const Camera& camera, const RayBasis& b, const RenderParams& params, const SampleTable& table,
-                    double dt, const Image& image, const Brick& brick) const {
+                    double dt, const Image& image, const Brick& brick, const MacroCells& cells) const {
     Vl3Frame f{};
     f.eyeX = camera.eye.x, f.eyeY = camera.eye.y, f.eyeZ = camera.eye.z;
     f.forwardX = b.forward.x, f.forwardY = b.forward.y, f.forwardZ = b.forward.z;
@@ -210,6 +246,8 @@ class GlslRenderer final : public Renderer {
     f.tableLast = static_cast<float>(table.entries.size() - 2);  // last entry is padding
     f.minTransmittance = static_cast<float>(1.0 - std::min(params.earlyTermination, 1.0));
     f.valueScale = format_.valueScale, f.valueOffset = 0.0f;
+    f.cellGridX = static_cast<int>(cells.grid().x), f.cellGridY = static_cast<int>(cells.grid().y),
+    f.cellGridZ = static_cast<int>(cells.grid().z);
     return f;
   }
 
@@ -227,7 +265,8 @@ class GlslRenderer final : public Renderer {
     const RayBasis basis = RayGenerator(camera, image.width(), image.height()).basis();
     gl_.BeginQuery(GL_TIME_ELAPSED, timer_);
     for (const int i : plan_->order(camera)) {
-      const Vl3Frame frame = frameFor(camera, basis, params, table, dt, image, plan_->bricks()[std::size_t(i)]);
+      const auto brick = static_cast<std::size_t>(i);
+      const Vl3Frame frame = frameFor(camera, basis, params, table, dt, image, plan_->bricks()[brick], cells_[brick]);
       gl_.BindBuffer(GL_UNIFORM_BUFFER, uniforms_);
       // std140 rounds a block up to 16 bytes.
       const auto size = static_cast<GLsizeiptr>((sizeof(Vl3Frame) + 15) / 16 * 16);
@@ -235,8 +274,12 @@ class GlslRenderer final : public Renderer {
       std::memcpy(bytes.data(), &frame, sizeof frame);
       gl_.BufferData(GL_UNIFORM_BUFFER, size, bytes.data(), GL_STREAM_DRAW);
       gl_.BindBufferBase(GL_UNIFORM_BUFFER, 0, uniforms_);
+      if (emptyCells_ > 0) {
+        gl_.ActiveTexture(GL_TEXTURE2);
+        gl_.BindTexture(GL_TEXTURE_3D, cellTextures_[brick]);
+      }
       gl_.ActiveTexture(GL_TEXTURE0);
-      gl_.BindTexture(GL_TEXTURE_3D, textures_[static_cast<std::size_t>(i)]);
+      gl_.BindTexture(GL_TEXTURE_3D, textures_[brick]);
       gl_.DrawArrays(GL_TRIANGLES, 0, 3);
     }
     gl_.EndQuery(GL_TIME_ELAPSED);
@@ -258,13 +301,15 @@ class GlslRenderer final : public Renderer {
     gl_.GetBufferSubData(GL_SHADER_STORAGE_BUFFER, 0, static_cast<GLsizeiptr>(counts.size() * sizeof(GLuint)),
                          counts.data());
     gl_.Finish();
-    double samples = 0.0, terminated = 0.0;
+    double samples = 0.0, terminated = 0.0, skipped = 0.0;
     for (std::size_t slot = 0; slot < VL3_COUNTER_SLOTS; ++slot) {
       samples += counts[slot];
       terminated += counts[VL3_COUNTER_SLOTS + slot];
+      skipped += counts[2 * VL3_COUNTER_SLOTS + slot];
     }
     timer.count("samples", samples);
     timer.count("rays_terminated_early", terminated);
+    timer.count("macrocells_skipped", skipped);
   }
 
   std::unique_ptr<GlContext> context_;
@@ -276,6 +321,9 @@ class GlslRenderer final : public Renderer {
   TextureFormat format_{VoxelType::UInt8, GL_R8, GL_RED, GL_UNSIGNED_BYTE, 255.0f};
   std::optional<BrickPlan> plan_;
   std::vector<GLuint> textures_;
+  std::vector<MacroCells> cells_;     // per brick
+  std::vector<GLuint> cellTextures_;  // their empty flags, per brick
+  std::int64_t emptyCells_ = 0;       // over all bricks, for the current table
 };
 
 // Available when a context comes up; the reason names every provider tried.

@@ -105,14 +105,32 @@ TEST_F(Glsl, CompileErrorsCarryTheDriverLogAndLine) {
 TEST_F(Glsl, TakesExactlyTheSamplesTbbTakes) {
   if (!test::requireBackend("tbb")) GTEST_SKIP() << "tbb unavailable";
   const Volume v = volume();
-  const TransferFunction ramp = tf();
+  // The opaque scene stops rays at 99% opacity: without a threshold they run until the
+  // transmittance is exactly 0, and llvmpipe (like GPUs) flushes denormals to zero
+  // sooner than the CPU does, which changes the count but not the image.
+  for (const auto& [transfer, early] : {std::pair{tf(), 1.0}, std::pair{test::deviceTestOpaqueStep(), 0.99}})
+    for (const auto& [name, camera] : test::standardCameras(v.geometry())) {
+      StageTimer glTimer, tbbTimer;
+      BlockRenderer gl(builtinRegistries(), "glsl", v, 1, glTimer);
+      BlockRenderer cpu(builtinRegistries(), "tbb", v, 1, tbbTimer);
+      gl.render(camera, RenderParams{&transfer, 0.7, early}, 48, 40, glTimer);
+      cpu.render(camera, RenderParams{&transfer, 0.7, early}, 48, 40, tbbTimer);
+      EXPECT_EQ(glTimer.counter("samples"), tbbTimer.counter("samples")) << name;
+      EXPECT_EQ(glTimer.counter("macrocells_skipped"), tbbTimer.counter("macrocells_skipped")) << name;
+    }
+}
+
+TEST_F(Glsl, SkippingEmptySpaceChangesNothingButTheWork) {
+  const Volume v = volume();
   for (const auto& [name, camera] : test::standardCameras(v.geometry())) {
-    StageTimer glTimer, tbbTimer;
-    BlockRenderer gl(builtinRegistries(), "glsl", v, 1, glTimer);
-    BlockRenderer cpu(builtinRegistries(), "tbb", v, 1, tbbTimer);
-    gl.render(camera, RenderParams{&ramp, 0.7, 1.0}, 48, 40, glTimer);
-    cpu.render(camera, RenderParams{&ramp, 0.7, 1.0}, 48, 40, tbbTimer);
-    EXPECT_EQ(glTimer.counter("samples"), tbbTimer.counter("samples")) << name;
+    const Frame skipping = render(v, camera, test::deviceTestOpaqueStep());
+    EXPECT_GT(skipping.timer.counter("macrocells_skipped"), 0.0) << name;
+    // The same scene with the walk compiled out (the prelude's extra lines come last).
+    test::ScopedEnvironment off("VL3_GL_DEFINES", "#undef VL3_SKIP_EMPTY\n#define VL3_SKIP_EMPTY 0");
+    const Frame plain = render(v, camera, test::deviceTestOpaqueStep());
+    EXPECT_EQ(plain.timer.counter("macrocells_skipped"), 0.0) << name;
+    EXPECT_GT(plain.timer.counter("samples"), skipping.timer.counter("samples")) << name;
+    EXPECT_EQ(test::compareImages(plain.image, skipping.image).maxAbsFloat, 0.0) << name;
   }
 }
 

@@ -105,18 +105,12 @@ TEST_F(Opencl, StagesAndDeviceDurationsAreRecorded) {
   EXPECT_EQ(frame.timer.counter("rays"), 72.0 * 64.0);
 }
 
-// Empty below 40% of the range, nearly opaque above: most macro-cells can be skipped.
-TransferFunction opaqueStep() {
-  return TransferFunction({{0, {0.2, 0.4, 1.0}}, {65535, {1.0, 0.5, 0.2}}},
-                          {{0, 0.0}, {26000, 0.0}, {30000, 0.8}, {65535, 0.95}}, std::nullopt);
-}
-
 TEST_F(Opencl, TakesExactlyTheSamplesTbbTakes) {
   std::string whyNot;
   const auto* tbb = builtinRegistries().backends.find("tbb");
   if (!tbb || !tbb->available(whyNot)) GTEST_SKIP() << "tbb unavailable: " << whyNot;
   const Volume v = volume();
-  for (const auto& transfer : {tf(), opaqueStep()})
+  for (const auto& transfer : {tf(), test::deviceTestOpaqueStep()})
     for (const auto& [name, camera] : test::standardCameras(v.geometry())) {
       StageTimer clTimer, tbbTimer;
       BlockRenderer cl(builtinRegistries(), "opencl", v, 1, clTimer);
@@ -133,11 +127,11 @@ TEST_F(Opencl, TakesExactlyTheSamplesTbbTakes) {
 TEST_F(Opencl, SkippingEmptySpaceChangesNothingButTheWork) {
   const Volume v = volume();
   for (const auto& [name, camera] : test::standardCameras(v.geometry())) {
-    const Frame skipping = render(v, camera, opaqueStep());
+    const Frame skipping = render(v, camera, test::deviceTestOpaqueStep());
     EXPECT_GT(skipping.timer.counter("macrocells_skipped"), 0.0) << name;
     // A later -D wins: the same scene with the walk compiled out.
     test::ScopedEnvironment off("VL3_CL_BUILD_OPTIONS", "-DVL3_SKIP_EMPTY=0");
-    const Frame plain = render(v, camera, opaqueStep());
+    const Frame plain = render(v, camera, test::deviceTestOpaqueStep());
     EXPECT_EQ(plain.timer.counter("macrocells_skipped"), 0.0) << name;
     EXPECT_GT(plain.timer.counter("samples"), skipping.timer.counter("samples")) << name;
     EXPECT_EQ(test::compareImages(plain.image, skipping.image).maxAbsFloat, 0.0) << name;

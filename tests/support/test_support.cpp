@@ -83,6 +83,11 @@ Volume deviceTestVolume(const Index3& dims) {
 
 TransferFunction deviceTestRamp() { return TransferFunction::ramp(0, 65535, 0.4); }
 
+TransferFunction deviceTestOpaqueStep() {
+  return TransferFunction({{0, {0.2, 0.4, 1.0}}, {65535, {1.0, 0.5, 0.2}}},
+                          {{0, 0.0}, {26000, 0.0}, {30000, 0.8}, {65535, 0.95}}, std::nullopt);
+}
+
 Comparison compareImages(const Image& a, const Image& b) {
   Comparison result;
   const auto bytesA = toRgba8(a, glm::vec3(0.0f));

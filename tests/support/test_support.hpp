@@ -43,6 +43,8 @@ void expectErrorMentioning(const std::function<void()>& action, const std::vecto
 // The anisotropic uint16 Marschner-Lobb volume those tests use, and its ramp.
 Volume deviceTestVolume(const Index3& dims);
 TransferFunction deviceTestRamp();
+// Empty below 40% of the uint16 range, nearly opaque above: most macro-cells skip.
+TransferFunction deviceTestOpaqueStep();
 
 struct Comparison {
   double maxAbs8 = 0.0;      // largest 8-bit channel difference (RGB over black)

@@ -1,5 +1,5 @@
 /* Ray casting of one brick, one fragment per pixel. The host prepends a #define prelude
-   (VL3_FILTERED, VL3_VOXEL_IS_FLOAT) and raycast_uniforms.h; each variant is compiled
+   (VL3_FILTERED, VL3_VOXEL_IS_FLOAT, VL3_SKIP_EMPTY) and raycast_uniforms.h; each variant is compiled
    once per context. Rays and owned samples follow core's double arithmetic. */
 layout(binding = 0) uniform sampler3D volume;
 layout(binding = 1) uniform sampler1D table;
@@ -123,40 +123,122 @@ float sampleVolume(vec3 p) {
 }
 #endif
 
+/* The ray's running colour, transmittance and sample count. */
+vec3 sum = vec3(0.0);
+float transmittance = 1.0;
+uint taken = 0u;
+
+/* Samples j = first .. last at start + j delta; true once the ray is opaque enough.
+   Non-finite data values are transparent (documented policy). */
+bool march(vec3 start, vec3 delta, int first, int last) {
+  const int tableSize = textureSize(table, 0);
+  for (int j = first; j <= last; ++j) {
+    const float value = sampleVolume(start + float(j) * delta);
+#if VL3_VOXEL_IS_FLOAT
+    if (isnan(value) || isinf(value)) continue;
+#endif
+    const float x = min(max((value - tableLo) * tableScale, 0.0), tableLast);
+    const int e = int(x);
+    /* low + f (high - low), as the other backends (GLSL's mix is low (1 - f) + high f). */
+    const vec4 low = texelFetch(table, e, 0), high = texelFetch(table, min(e + 1, tableSize - 1), 0);
+    const vec4 c = low + (x - float(e)) * (high - low);
+    sum += transmittance * c.rgb;
+    transmittance *= 1.0 - c.a;
+    ++taken;
+    if (transmittance <= minTransmittance) return true;
+  }
+  return false;
+}
+
+#if VL3_SKIP_EMPTY
+/* Empty-space skipping over core's macro-cells, with the tbb and opencl backends' DDA:
+   the cells a ray crosses, front to back, in units of the sample index j. */
+layout(binding = 2) uniform usampler3D emptyCells;
+const int kCellSize = 8;
+
+ivec3 cell, direction;
+vec3 nextExit, cellStep; /* sample index at which the ray leaves the cell; per cell */
+
+void startWalk(vec3 start, vec3 delta) {
+  const ivec3 grid = ivec3(cellGridX, cellGridY, cellGridZ);
+  for (int a = 0; a < 3; ++a) {
+    cell[a] = clamp(int(start[a] / float(kCellSize)), 0, grid[a] - 1);
+    if (delta[a] == 0.0) {
+      nextExit[a] = cellStep[a] = 1.0 / 0.0;
+      direction[a] = 0;
+      continue;
+    }
+    direction[a] = delta[a] > 0.0 ? 1 : -1;
+    const float face = float((delta[a] > 0.0 ? cell[a] + 1 : cell[a]) * kCellSize);
+    nextExit[a] = (face - start[a]) / delta[a];
+    cellStep[a] = float(kCellSize) / abs(delta[a]);
+  }
+}
+
+bool cellEmpty() { return texelFetch(emptyCells, cell, 0).r != 0u; }
+
+int cellLastSample(int count) {
+  const float exit = min(nextExit.x, min(nextExit.y, nextExit.z));
+  return exit >= float(count) ? count - 1 : int(floor(exit));
+}
+
+void advanceWalk() {
+  const int a = nextExit.x <= nextExit.y ? (nextExit.x <= nextExit.z ? 0 : 2) : (nextExit.y <= nextExit.z ? 1 : 2);
+  const int moved = cell[a] + direction[a];
+  if (moved < 0 || moved >= ivec3(cellGridX, cellGridY, cellGridZ)[a]) {
+    nextExit[a] = 1.0 / 0.0;
+    return;
+  }
+  cell[a] = moved;
+  nextExit[a] += cellStep[a];
+}
+
+/* Jumps over empty cells; samples runs of consecutive non-empty ones in one stretch. */
+bool marchSkipping(vec3 start, vec3 delta, int count, inout uint skipped) {
+  startWalk(start, delta);
+  int j = 0;
+  while (j < count) {
+    if (cellEmpty()) {
+      ++skipped;
+      j = max(j, cellLastSample(count) + 1); /* a cell may hold no sample at all */
+      advanceWalk();
+      continue;
+    }
+    int runEnd = cellLastSample(count);
+    advanceWalk();
+    while (runEnd + 1 < count && !cellEmpty()) {
+      runEnd = max(runEnd, cellLastSample(count));
+      advanceWalk();
+    }
+    runEnd = max(runEnd, j);
+    if (march(start, delta, j, runEnd)) return true;
+    j = runEnd + 1;
+  }
+  return false;
+}
+#endif
+
 void main() {
-  const int px = int(gl_FragCoord.x), py = int(gl_FragCoord.y);  /* image row py: read back unflipped */
+  const int px = int(gl_FragCoord.x), py = int(gl_FragCoord.y); /* image row py: read back unflipped */
   const LatticeRay ray = latticeRay(px, py);
   const ivec2 span = ownedSpan(ray);
-  vec3 sum = vec3(0.0);
-  float transmittance = 1.0;
-  uint taken = 0u;
   bool terminated = false;
+  uint skipped = 0u;
   if (span.y >= span.x) {
     /* Positions within the ray are stepped in float from the first owned sample. */
     const double t = double(span.x) * dt;
     const vec3 start = vec3(ray.origin + t * ray.direction - dvec3(dataLoX, dataLoY, dataLoZ));
     const vec3 delta = vec3(ray.direction * dt);
     const int count = span.y - span.x + 1;
-    const int tableSize = textureSize(table, 0);
-    for (int j = 0; j < count; ++j) {
-      const float value = sampleVolume(start + float(j) * delta);
-#if VL3_VOXEL_IS_FLOAT
-      if (isnan(value) || isinf(value)) continue; /* documented policy: non-finite data is transparent */
+#if VL3_SKIP_EMPTY
+    terminated = marchSkipping(start, delta, count, skipped);
+#else
+    terminated = march(start, delta, 0, count - 1);
 #endif
-      const float x = min(max((value - tableLo) * tableScale, 0.0), tableLast);
-      const int e = int(x);
-      const vec4 c = mix(texelFetch(table, e, 0), texelFetch(table, min(e + 1, tableSize - 1), 0), x - float(e));
-      sum += transmittance * c.rgb;
-      transmittance *= 1.0 - c.a;
-      ++taken;
-      if (transmittance <= minTransmittance) {
-        terminated = true;
-        break;
-      }
-    }
   }
   colour = vec4(sum, 1.0 - transmittance);
   const uint slot = uint(px / 8 + (py / 8) * 4096) % uint(VL3_COUNTER_SLOTS);
   if (taken > 0u) atomicAdd(counters[slot], taken);
   if (terminated) atomicAdd(counters[VL3_COUNTER_SLOTS + int(slot)], 1u);
+  if (skipped > 0u) atomicAdd(counters[2 * VL3_COUNTER_SLOTS + int(slot)], skipped);
 }

@@ -28,9 +28,11 @@ VL3_BLOCK(Vl3Frame) {
   float tableLo, tableScale, tableLast; /* sample table: (v - lo) * scale in [0, last] */
   float minTransmittance;               /* a ray stops at or below this */
   float valueScale, valueOffset;        /* texel value -> data value */
+  int cellGridX, cellGridY, cellGridZ;  /* macro-cells of the brick (empty-space skipping) */
 };
 
-/* The counters buffer holds this many slots of samples, then as many of terminated rays. */
+/* The counters buffer holds this many slots each of samples, terminated rays and skipped
+   macro-cells, in that order. */
 #define VL3_COUNTER_SLOTS 64
 
 #endif
