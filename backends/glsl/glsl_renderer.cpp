@@ -14,6 +14,7 @@
 #include "gl_target.hpp"
 #include "shaders/raycast_uniforms.h"
 #include "vl3/bricks.hpp"
+#include "vl3/io.hpp"
 #include "vl3/macro_cells.hpp"
 #include "vl3/registry.hpp"
 #include "vl3/sampling.hpp"
@@ -35,28 +36,6 @@ TextureFormat textureFormat(VoxelType type) {
   if (type == VoxelType::UInt8) return {type, GL_R8, GL_RED, GL_UNSIGNED_BYTE, 255.0f};
   if (type == VoxelType::UInt16) return {type, GL_R16, GL_RED, GL_UNSIGNED_SHORT, 65535.0f};
   return {VoxelType::Float32, GL_R32F, GL_RED, GL_FLOAT, 1.0f};
-}
-
-Volume asFloat(const Volume& voxels) {
-  if (voxels.type() == VoxelType::Float32) return voxels;
-  Volume out(voxels.geometry(), VoxelType::Float32);
-  dispatchVoxelType(voxels.type(), [&](auto tag) {
-    using T = typename decltype(tag)::type;
-    const T* in = voxels.voxels<T>();
-    float* result = out.mutableVoxels<float>();
-    for (std::int64_t i = 0; i < voxels.voxelCount(); ++i) result[i] = static_cast<float>(in[i]);
-  });
-  return out;
-}
-
-// A positive integer from the environment (a testing aid), or `fallback`.
-std::uint64_t environmentOr(const char* name, std::uint64_t fallback) {
-  const char* text = std::getenv(name);
-  if (!text || !*text) return fallback;
-  char* end = nullptr;
-  const unsigned long long value = std::strtoull(text, &end, 10);
-  if (*end != '\0' || value == 0) fail(name, std::string("expected a positive integer, got '") + text + "'");
-  return value;
 }
 
 class GlslRenderer final : public Renderer {
@@ -96,8 +75,7 @@ class GlslRenderer final : public Renderer {
     plan_.emplace(block_, voxelSize(format_.type), limits(), "glsl on " + context_->description());
     gl_.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
     for (std::size_t i = 0; i < plan_->bricks().size(); ++i) {
-      const Volume voxels = format_.type == block.data.type() ? plan_->voxels(block_, static_cast<int>(i))
-                                                              : asFloat(plan_->voxels(block_, static_cast<int>(i)));
+      const Volume voxels = convertVoxels(plan_->voxels(block_, static_cast<int>(i)), format_.type);
       cells_.emplace_back(voxels);
       GLuint texture = 0;
       gl_.GenTextures(1, &texture);
@@ -138,12 +116,12 @@ class GlslRenderer final : public Renderer {
   BrickLimits limits() const {
     GLint side = 0;
     gl_.GetIntegerv(GL_MAX_3D_TEXTURE_SIZE, &side);
-    const auto maxSide = static_cast<std::int64_t>(
-        std::min<std::uint64_t>(environmentOr("VL3_GL_MAX_TEXTURE_SIDE", side), static_cast<std::uint64_t>(side)));
+    const auto maxSide = static_cast<std::int64_t>(std::min<std::uint64_t>(
+        positiveEnvironmentValue("VL3_GL_MAX_TEXTURE_SIDE", side), static_cast<std::uint64_t>(side)));
     // GL reports no memory size; llvmpipe's textures live in host memory.
     const auto pages = static_cast<std::uint64_t>(::sysconf(_SC_PHYS_PAGES));
     const auto pageSize = static_cast<std::uint64_t>(::sysconf(_SC_PAGE_SIZE));
-    const std::uint64_t memory = environmentOr("VL3_GL_MEMORY_BYTES", pages * pageSize);
+    const std::uint64_t memory = positiveEnvironmentValue("VL3_GL_MEMORY_BYTES", pages * pageSize);
     return BrickLimits{std::numeric_limits<std::uint64_t>::max(), memory, {maxSide, maxSide, maxSide}};
   }
 
@@ -326,20 +304,6 @@ class GlslRenderer final : public Renderer {
   std::int64_t emptyCells_ = 0;       // over all bricks, for the current table
 };
 
-// Available when a context comes up; the reason names every provider tried.
-bool glslAvailable(std::string& whyNot) {
-  static const std::string reason = [] {
-    try {
-      makeContext("auto");
-    } catch (const Error& e) {
-      return std::string(e.what());
-    }
-    return std::string();
-  }();
-  whyNot = reason;
-  return reason.empty();
-}
-
 // For --list-backends: what each compiled provider gives here.
 std::vector<std::string> glslContexts() {
   std::vector<std::string> lines;
@@ -364,7 +328,8 @@ void registerGlslBackend(BackendRegistry& registry) {
   entry.priority = 4;  // below tbb and opencl: on CPUs it runs on llvmpipe
   entry.summary = std::string("GLSL fragment-shader ray caster on OpenGL 4.5 (") + glsl::compiledProviders() +
                   "): exact or filtered sampling, bricking";
-  entry.available = glsl::glslAvailable;
+  // Available when a context comes up; the reason names every provider tried.
+  entry.available = probeOnce([] { glsl::makeContext("auto"); });
   entry.details = glsl::glslContexts;
   entry.factory = [](const BackendOptions& options) -> std::unique_ptr<Renderer> {
     return std::make_unique<glsl::GlslRenderer>(options);

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "vl3/error.hpp"
+#include "vl3/io.hpp"
 
 namespace vl3::opencl {
 namespace embedded {
@@ -25,16 +26,6 @@ std::string lower(std::string text) {
 
 bool isIndex(const std::string& text) {
   return !text.empty() && std::all_of(text.begin(), text.end(), [](unsigned char c) { return std::isdigit(c); });
-}
-
-// A positive integer from the environment, or 0 when the variable is unset.
-std::uint64_t environmentLimit(const char* name) {
-  const char* text = std::getenv(name);
-  if (!text || !*text) return 0;
-  char* end = nullptr;
-  const unsigned long long value = std::strtoull(text, &end, 10);
-  if (*end != '\0' || value == 0) fail(name, std::string("expected a positive integer, got '") + text + "'");
-  return value;
 }
 
 DeviceLimits readLimits(const cl::Device& device) {
@@ -136,11 +127,11 @@ std::string DeviceInfo::label() const {
 
 DeviceLimits effectiveLimits(const DeviceInfo& info) {
   DeviceLimits limits = info.limits;
-  if (const auto alloc = environmentLimit("VL3_CL_MAX_ALLOC_BYTES"))
+  if (const auto alloc = positiveEnvironmentValue("VL3_CL_MAX_ALLOC_BYTES"))
     limits.maxAllocation = std::min(limits.maxAllocation, alloc);
-  if (const auto global = environmentLimit("VL3_CL_GLOBAL_MEM_BYTES"))
+  if (const auto global = positiveEnvironmentValue("VL3_CL_GLOBAL_MEM_BYTES"))
     limits.globalMemory = std::min(limits.globalMemory, global);
-  if (const auto side = environmentLimit("VL3_CL_MAX_IMAGE_SIDE"))
+  if (const auto side = positiveEnvironmentValue("VL3_CL_MAX_IMAGE_SIDE"))
     for (auto& axis : limits.image3dMax) axis = std::min<std::int64_t>(axis, static_cast<std::int64_t>(side));
   return limits;
 }

@@ -46,22 +46,6 @@ DeviceFormat deviceFormat(VoxelType type, Interpolation interpolation, bool fp64
   return {VoxelType::Float32, cl::ImageFormat(CL_R, CL_FLOAT), 1.0f};
 }
 
-// The voxels converted to `type` (shared, without copying, when no conversion is needed).
-Volume convertVoxels(const Volume& voxels, VoxelType type) {
-  if (voxels.type() == type) return voxels;
-  Volume out(voxels.geometry(), type);
-  dispatchVoxelType(voxels.type(), [&](auto from) {
-    using From = typename decltype(from)::type;
-    dispatchVoxelType(type, [&](auto to) {
-      using To = typename decltype(to)::type;
-      const From* in = voxels.voxels<From>();
-      To* result = out.mutableVoxels<To>();
-      for (std::int64_t i = 0; i < voxels.voxelCount(); ++i) result[i] = static_cast<To>(in[i]);
-    });
-  });
-  return out;
-}
-
 // The feature set a kernel variant is compiled for (DESIGN section 4).
 struct KernelFeatures {
   bool fp64 = false;
@@ -384,25 +368,16 @@ class OpenclRenderer final : public Renderer {
 };
 
 // Availability: a device exists and the default kernel builds on the automatic choice.
-bool openclAvailable(std::string& whyNot) {
-  static const std::string reason = [] {
-    std::string why;
-    if (discoverDevices(why).empty()) return why;
-    try {
-      const DeviceInfo& device = selectDevice({});
-      bool built = false;
-      double seconds = 0.0;
-      KernelFeatures defaults;
-      defaults.fp64 = device.fp64;
-      defaults.lanes = laneCount(device);
-      contextFor(device).program(kernelOptions(defaults), built, seconds);
-    } catch (const Error& e) {
-      return std::string(e.what());
-    }
-    return std::string();
-  }();
-  whyNot = reason;
-  return reason.empty();
+void checkOpencl() {
+  std::string whyNot;
+  if (discoverDevices(whyNot).empty()) throw Error(whyNot);  // already says what is missing
+  const DeviceInfo& device = selectDevice({});
+  bool built = false;
+  double seconds = 0.0;
+  KernelFeatures defaults;
+  defaults.fp64 = device.fp64;
+  defaults.lanes = laneCount(device);
+  contextFor(device).program(kernelOptions(defaults), built, seconds);
 }
 
 std::vector<std::string> openclDevices() {
@@ -419,7 +394,7 @@ void registerOpenclBackend(BackendRegistry& registry) {
   entry.name = "opencl";
   entry.priority = 5;  // below tbb: on CPUs tbb is the better default; GPUs are asked for by name
   entry.summary = "OpenCL ray caster (PoCL on CPUs, any OpenCL GPU): exact or filtered sampling, bricking";
-  entry.available = openclAvailable;
+  entry.available = probeOnce(checkOpencl);
   entry.factory = [](const BackendOptions& options) -> std::unique_ptr<Renderer> {
     return std::make_unique<OpenclRenderer>(options);
   };

@@ -207,6 +207,7 @@ std::vector<FrameReport> runDistributedScene(const Registries& registries, const
   const ValueRange range = globalRange(comm, block.data);
   const TransferFunction tf =
       scene.transferFunction ? *scene.transferFunction : TransferFunction::ramp(range.min, range.max);
+  const RenderParams params = renderParams(scene, tf);
   std::unique_ptr<Renderer> renderer;
   std::unique_ptr<Compositor> compositor;
   std::unique_ptr<BlendEngine> blendEngine;
@@ -219,10 +220,8 @@ std::vector<FrameReport> runDistributedScene(const Registries& registries, const
     compositor->check(comm.size(), CompositeOptions{scene.radixK, scene.compress});
     blendEngine = registries.blenders.create(scene.blendEngine, "blend engine", scene.device);
     renderer->setVolume(block, setup);
-    requireSupported(*renderer,
-                     RenderParams{&tf, scene.step, scene.earlyTermination, scene.threads, scene.interpolation});
+    requireSupported(*renderer, params);
   });
-  const RenderParams params{&tf, scene.step, scene.earlyTermination, scene.threads, scene.interpolation};
   const CompositeOptions options{scene.radixK, scene.compress, blendEngine.get()};
   const double aspect = static_cast<double>(scene.width) / scene.height;
   std::vector<FrameReport> reports;

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -197,6 +198,15 @@ void writeTextAtomically(const std::string& path, const std::string& text) {
   writeFileAtomically(path, [&](std::FILE* file) {
     if (std::fwrite(text.data(), 1, text.size(), file) != text.size()) fail(path, "write failed");
   });
+}
+
+std::uint64_t positiveEnvironmentValue(const char* name, std::uint64_t fallback) {
+  const char* text = std::getenv(name);
+  if (!text || !*text) return fallback;
+  char* end = nullptr;
+  const unsigned long long value = std::strtoull(text, &end, 10);
+  if (*end != '\0' || value == 0) fail(name, std::string("expected a positive integer, got '") + text + "'");
+  return value;
 }
 
 }  // namespace vl3

@@ -104,7 +104,7 @@ std::vector<FrameReport> runScene(const Registries& registries, const Scene& sce
   const TransferFunction tf =
       scene.transferFunction ? *scene.transferFunction : TransferFunction::ramp(range.min, range.max);
   BlockRenderer renderer(registries, scene.backend, volume, scene.blocks, setup, scene.device);
-  const RenderParams params{&tf, scene.step, scene.earlyTermination, scene.threads, scene.interpolation};
+  const RenderParams params = renderParams(scene, tf);
   const double aspect = static_cast<double>(scene.width) / scene.height;
 
   std::vector<FrameReport> reports;

@@ -262,6 +262,10 @@ json sceneToJson(const Scene& scene) {
   return j;
 }
 
+RenderParams renderParams(const Scene& scene, const TransferFunction& tf) {
+  return RenderParams{&tf, scene.step, scene.earlyTermination, scene.threads, scene.interpolation};
+}
+
 Camera frameCamera(const CameraSpec& spec, const Geometry& geometry, double aspect, int frame, int frames) {
   const double turn = frames > 1 ? 360.0 * frame / frames : 0.0;
   Camera camera = orbitCamera(geometry, spec.azimuth + turn, spec.elevation, aspect, spec.projection, spec.fovY);

@@ -108,4 +108,19 @@ Histogram computeHistogram(const Volume& volume, const ValueRange& range, int bi
   return histogram;
 }
 
+Volume convertVoxels(const Volume& voxels, VoxelType type) {
+  if (voxels.type() == type) return voxels;
+  Volume out(voxels.geometry(), type);
+  dispatchVoxelType(voxels.type(), [&](auto from) {
+    using From = typename decltype(from)::type;
+    dispatchVoxelType(type, [&](auto to) {
+      using To = typename decltype(to)::type;
+      const From* in = voxels.voxels<From>();
+      To* result = out.mutableVoxels<To>();
+      for (std::int64_t i = 0; i < voxels.voxelCount(); ++i) result[i] = static_cast<To>(in[i]);
+    });
+  });
+  return out;
+}
+
 }  // namespace vl3

@@ -22,6 +22,9 @@ std::string lowerExtension(const std::string& path);  // ".nhdr", "" if none
 // Header parsing: strip spaces, tabs and carriage returns; split on whitespace.
 std::string trim(const std::string& text);
 std::vector<std::string> splitWords(const std::string& text);
+// A positive integer from the environment variable `name`, or `fallback` when it is
+// unset or empty; anything else throws vl3::Error naming the variable.
+std::uint64_t positiveEnvironmentValue(const char* name, std::uint64_t fallback = 0);
 
 // Reads exactly `bytes` voxel bytes from the files in order, the first one from
 // `offset` (offset -1: the data ends at the end of the file). Each file's size must match;

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -16,6 +17,24 @@
 namespace vl3 {
 
 struct NoOptions {};
+
+// An availability probe for Registry entries: runs `check` once per process (it throws
+// vl3::Error saying why the entry cannot run) and answers from that ever after.
+inline std::function<bool(std::string&)> probeOnce(std::function<void()> check) {
+  auto reason = std::make_shared<std::optional<std::string>>();
+  return [reason, check = std::move(check)](std::string& whyNot) {
+    if (!*reason) {
+      try {
+        check();
+        *reason = std::string();
+      } catch (const Error& e) {
+        *reason = std::string(e.what());
+      }
+    }
+    whyNot = **reason;
+    return whyNot.empty();
+  };
+}
 
 // Options is what a factory is given (backends: the device choice).
 template <class Product, class Options = NoOptions>

@@ -60,6 +60,9 @@ std::vector<int> parseIntList(const std::string& text, const std::string& what);
 // Every setting of a scene as JSON (ranks compare it to detect differing scenes).
 nlohmann::json sceneToJson(const Scene& scene);
 
+// The render parameters a scene asks for, with `tf` as its transfer function.
+RenderParams renderParams(const Scene& scene, const TransferFunction& tf);
+
 // The camera of frame `frame` of `frames` (an orbit 360/frames degrees apart).
 Camera frameCamera(const CameraSpec& spec, const Geometry& geometry, double aspect, int frame, int frames);
 

@@ -89,4 +89,8 @@ struct Histogram {
 };
 Histogram computeHistogram(const Volume& volume, const ValueRange& range, int bins);
 
+// The voxels converted to `type` (static_cast per voxel); shares the storage when the
+// type already matches. Device backends use it for the formats their devices take.
+Volume convertVoxels(const Volume& voxels, VoxelType type);
+
 }  // namespace vl3
