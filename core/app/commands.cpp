@@ -3,10 +3,12 @@
 #include "commands.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <iomanip>
 #include <ostream>
 
 #include "vl3/distributed.hpp"
+#include "vl3/io.hpp"
 #include "vl3/pipeline.hpp"
 #include "vl3/registry.hpp"
 
@@ -72,10 +74,27 @@ int renderDistributed(const Scene& scene, Communicator& comm, bool quiet, std::o
 }
 
 int info(const std::string& path, const LoadOptions& options, int bins, std::ostream& out) {
-  const Volume volume = loadVolume(builtinRegistries(), path, options);
+  const auto loader = selectLoader(builtinRegistries(), path, options);
+  const FileDescription description = loader->describe(path, options);
+  const std::int64_t readBefore = bytesReadFromFiles();
+  const auto start = std::chrono::steady_clock::now();
+  const Volume volume = loader->load(path, options);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const auto readBytes = bytesReadFromFiles() - readBefore;
   const Geometry& g = volume.geometry();
   const ValueRange range = computeRange(volume);
   out << "file     " << path << "\n";
+  out << "loader   " << loader->name() << " (read " << readBytes << " bytes in " << seconds << " s";
+  if (seconds > 0 && readBytes > 0) out << ", " << static_cast<double>(readBytes) / seconds / 1e6 << " MB/s";
+  out << ")\n";
+  if (!description.arrays.empty()) {
+    out << "arrays   " << description.arrays.size() << "\n";
+    for (const auto& array : description.arrays)
+      out << "  " << (array.name == description.chosen ? "* " : "  ") << array.name << "  "
+          << (array.association.empty() ? "" : array.association + " data, ") << array.type << ", " << array.components
+          << " component(s)\n";
+  }
+  for (const auto& note : description.notes) out << "note     " << note << "\n";
   out << "dims     " << g.dims.x << " x " << g.dims.y << " x " << g.dims.z << " (" << volume.voxelCount()
       << " voxels)\n";
   out << "type     " << voxelTypeName(volume.type()) << " (" << volume.byteSize() << " bytes)\n";

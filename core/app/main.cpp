@@ -14,7 +14,7 @@
 namespace {
 
 struct LoaderFlags {
-  std::string dims, type, endian, spacing, origin, loader;
+  std::string dims, type, endian, spacing, origin, loader, array, component;
   std::int64_t headerBytes = -1;
 
   void add(CLI::App& command) {
@@ -24,7 +24,10 @@ struct LoaderFlags {
     command.add_option("--spacing", spacing, "voxel spacing SX,SY,SZ (overrides the header)");
     command.add_option("--origin", origin, "world origin OX,OY,OZ (overrides the header)");
     command.add_option("--header-bytes", headerBytes, "bytes to skip at the start of a raw file");
-    command.add_option("--loader", loader, "force a loader by name");
+    command.add_option("--loader", loader, "force a loader by name (see --list-backends)");
+    command.add_option("--array", array, "which array (VTK), grid or DICOM series to read (default: the first scalar)");
+    command.add_option("--component", component,
+                       "for multi-component arrays: an index, x/y/z/w, or magnitude (the default)");
   }
 
   void apply(vl3::LoadOptions& options) const {
@@ -42,6 +45,8 @@ struct LoaderFlags {
     if (!origin.empty()) options.origin = vl3::parseVec3(origin, "--origin");
     if (headerBytes >= 0) options.headerBytes = headerBytes;
     if (!loader.empty()) options.loader = loader;
+    if (!array.empty()) options.array = array;
+    if (!component.empty()) options.component = component;
   }
 };
 
@@ -97,7 +102,8 @@ int main(int argc, char** argv) {
   render->add_flag("--compress", compress, "run-length encode transparent pixels sent between ranks");
   render->add_option("--blend-engine", blendEngine, "under mpiexec: where compositors blend, cpu (default) or gl");
 
-  CLI::App* info = app.add_subcommand("info", "print dims, type, spacing, range and a histogram");
+  CLI::App* info =
+      app.add_subcommand("info", "print the loader, arrays, dims, type, spacing, origin, range and a histogram");
   std::string infoPath;
   int bins = 16;
   LoaderFlags infoLoader;

@@ -4,6 +4,7 @@
 #include "vl3/distributed.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <cstring>
 #include <iomanip>
@@ -203,7 +204,11 @@ std::vector<FrameReport> runDistributedScene(const Registries& registries, const
   checkSameScene(comm, scene);
   StageTimer setup;
   std::unique_ptr<Decomposition> decomposition;
+  const std::int64_t readBefore = bytesReadFromFiles();
+  const auto loadStart = std::chrono::steady_clock::now();
   const Block block = loadMyBlock(registries, scene, comm, setup, decomposition);
+  countLoadThroughput(setup, bytesReadFromFiles() - readBefore,
+                      std::chrono::duration<double>(std::chrono::steady_clock::now() - loadStart).count());
   const ValueRange range = globalRange(comm, block.data);
   const TransferFunction tf =
       scene.transferFunction ? *scene.transferFunction : TransferFunction::ramp(range.min, range.max);

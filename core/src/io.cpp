@@ -6,6 +6,7 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
@@ -18,10 +19,18 @@
 namespace vl3 {
 namespace fs = std::filesystem;
 
+namespace {
+std::atomic<std::int64_t> bytesRead{0};
+}  // namespace
+
+std::int64_t bytesReadFromFiles() { return bytesRead.load(); }
+void countBytesRead(std::int64_t bytes) { bytesRead += bytes; }
+
 std::int64_t fileSize(const std::string& path) {
   std::error_code ec;
   if (!fs::exists(path, ec)) fail(path, "file not found");
   if (fs::is_directory(path, ec)) fail(path, "is a directory, expected a file");
+  if (!fs::is_regular_file(path, ec)) fail(path, "is not a regular file (a device or a pipe?)");
   const auto size = fs::file_size(path, ec);
   if (ec) fail(path, "cannot read file size: " + ec.message());
   return static_cast<std::int64_t>(size);
@@ -39,6 +48,7 @@ std::vector<std::byte> readFileBytes(const std::string& path, std::int64_t offse
   in.seekg(offset);
   in.read(reinterpret_cast<char*>(bytes.data()), count);
   if (in.gcount() != count) fail(path, "short read");
+  countBytesRead(count);
   return bytes;
 }
 
@@ -112,44 +122,191 @@ std::shared_ptr<std::vector<std::byte>> readVoxelFiles(const std::vector<std::st
     in.seekg(starts[i]);
     in.read(reinterpret_cast<char*>(data->data() + static_cast<std::int64_t>(i) * perFile), perFile);
     if (in.gcount() != perFile) fail(files[i], "short read");
+    countBytesRead(perFile);
   }
   return data;
 }
 
-std::shared_ptr<std::vector<std::byte>> inflateExactly(const std::vector<std::byte>& compressed, std::int64_t expected,
-                                                       const std::string& what) {
-  auto out = std::make_shared<std::vector<std::byte>>(static_cast<std::size_t>(expected));
+struct Inflater::State {
   z_stream stream{};
-  if (inflateInit2(&stream, 15 + 32) != Z_OK) fail(what, "cannot initialise zlib");
-  stream.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(compressed.data()));
-  std::size_t consumed = 0, produced = 0;
-  int status = Z_OK;
-  // zlib counts in 32 bits; feed and drain in chunks so volumes over 4 GiB work.
-  constexpr std::size_t kChunk = std::size_t{1} << 30;
-  while (status != Z_STREAM_END) {
-    if (stream.avail_in == 0 && consumed < compressed.size()) {
-      stream.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(compressed.data() + consumed));
-      stream.avail_in = static_cast<uInt>(std::min(kChunk, compressed.size() - consumed));
-      consumed += stream.avail_in;
+  std::vector<std::byte> out = std::vector<std::byte>(std::size_t{1} << 18);
+};
+
+Inflater::Inflater(std::string what) : what_(std::move(what)), state_(std::make_unique<State>()) {
+  // 15 + 32: accept both zlib and gzip headers.
+  if (inflateInit2(&state_->stream, 15 + 32) != Z_OK) fail(what_, "cannot initialise zlib");
+}
+
+Inflater::~Inflater() { inflateEnd(&state_->stream); }
+
+bool Inflater::feed(std::span<const std::byte> compressed, const Sink& sink) {
+  z_stream& stream = state_->stream;
+  // zlib counts in 32 bits; feed in pieces so inputs over 4 GiB work.
+  constexpr std::size_t kPiece = std::size_t{1} << 30;
+  std::size_t consumed = 0;
+  while (consumed < compressed.size()) {
+    if (ended_) fail(what_, "unexpected bytes after the end of the compressed data");
+    const std::size_t piece = std::min(kPiece, compressed.size() - consumed);
+    stream.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(compressed.data() + consumed));
+    stream.avail_in = static_cast<uInt>(piece);
+    while (stream.avail_in > 0 && !ended_) {
+      stream.next_out = reinterpret_cast<Bytef*>(state_->out.data());
+      stream.avail_out = static_cast<uInt>(state_->out.size());
+      const int status = inflate(&stream, Z_NO_FLUSH);
+      if (status != Z_OK && status != Z_STREAM_END && status != Z_BUF_ERROR)
+        fail(what_, std::string("compressed data is corrupt (zlib: ") + (stream.msg ? stream.msg : "error") + ")");
+      const std::size_t made = state_->out.size() - stream.avail_out;
+      produced_ += static_cast<std::int64_t>(made);
+      if (made > 0) sink(std::span<const std::byte>(state_->out.data(), made));
+      ended_ = status == Z_STREAM_END;
+      if (status == Z_BUF_ERROR && made == 0) break;
     }
-    if (produced == out->size()) break;
-    stream.next_out = reinterpret_cast<Bytef*>(out->data() + produced);
-    stream.avail_out = static_cast<uInt>(std::min(kChunk, out->size() - produced));
-    const uInt before = stream.avail_out;
-    status = inflate(&stream, Z_NO_FLUSH);
-    produced += before - stream.avail_out;
-    if (status != Z_OK && status != Z_STREAM_END) {
-      inflateEnd(&stream);
-      fail(what,
-           std::string("compressed data is corrupt or truncated (zlib: ") + (stream.msg ? stream.msg : "error") + ")");
-    }
-    if (status == Z_OK && stream.avail_in == 0 && consumed == compressed.size() && before == stream.avail_out) break;
+    if (ended_ && stream.avail_in > 0) fail(what_, "unexpected bytes after the end of the compressed data");
+    consumed += piece - stream.avail_in;
+    if (stream.avail_in > 0 && !ended_) fail(what_, "compressed data is corrupt (zlib made no progress)");
   }
-  inflateEnd(&stream);
-  if (produced != out->size() || status != Z_STREAM_END)
-    fail(what, "compressed data expands to " + std::string(status == Z_STREAM_END ? "" : "at least ") +
-                   std::to_string(produced) + " bytes, the header says " + std::to_string(expected));
+  return ended_;
+}
+
+void inflateBlock(std::span<const std::byte> compressed, std::span<std::byte> out, const std::string& what) {
+  Inflater inflater(what);
+  std::size_t filled = 0;
+  bool tooLong = false;
+  const bool ended = inflater.feed(compressed, [&](std::span<const std::byte> piece) {
+    const std::size_t take = std::min(piece.size(), out.size() - filled);
+    std::memcpy(out.data() + filled, piece.data(), take);
+    filled += take;
+    tooLong = tooLong || take < piece.size();
+  });
+  if (!ended || tooLong || filled != out.size())
+    fail(what, "compressed data expands to " + std::string(ended ? "" : "at least ") +
+                   std::to_string(inflater.produced()) + " bytes, the header says " + std::to_string(out.size()) +
+                   (ended ? "" : " (truncated or corrupt)"));
+}
+
+void inflateFiles(const std::vector<std::string>& files, std::int64_t offset, std::int64_t expected,
+                  const Inflater::Sink& sink, const std::string& what) {
+  Inflater inflater(what);
+  std::vector<std::byte> chunk(std::size_t{1} << 20);
+  bool ended = false;
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    FileReader reader(files[i]);
+    reader.seek(i == 0 ? offset : 0);
+    while (std::size_t got = reader.readSome(chunk)) {
+      ended = inflater.feed(std::span<const std::byte>(chunk.data(), got), [&](std::span<const std::byte> piece) {
+        if (inflater.produced() > expected)
+          fail(what, "compressed data expands to more than the " + std::to_string(expected) + " bytes the header says");
+        sink(piece);
+      });
+    }
+  }
+  if (!ended || inflater.produced() != expected)
+    fail(what, "compressed data expands to " + std::string(ended ? "" : "at least ") +
+                   std::to_string(inflater.produced()) + " bytes, the header says " + std::to_string(expected) +
+                   (ended ? "" : " (truncated or corrupt)"));
+}
+
+std::shared_ptr<std::vector<std::byte>> inflateFilesExactly(const std::vector<std::string>& files, std::int64_t offset,
+                                                            std::int64_t expected, const std::string& what) {
+  auto out = std::make_shared<std::vector<std::byte>>(static_cast<std::size_t>(expected));
+  std::size_t filled = 0;
+  inflateFiles(
+      files, offset, expected,
+      [&](std::span<const std::byte> piece) {
+        std::memcpy(out->data() + filled, piece.data(), piece.size());
+        filled += piece.size();
+      },
+      what);
   return out;
+}
+
+FileReader::FileReader(const std::string& path)
+    : path_(path), size_(fileSize(path)), in_(path, std::ios::binary), buffer_(std::size_t{1} << 20) {
+  if (!in_) fail(path, std::string("cannot open: ") + std::strerror(errno));
+}
+
+bool FileReader::fill() {
+  bufferStart_ += static_cast<std::int64_t>(end_);
+  next_ = end_ = 0;
+  if (bufferStart_ >= size_) return false;
+  in_.clear();
+  in_.seekg(bufferStart_);
+  in_.read(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
+  end_ = static_cast<std::size_t>(in_.gcount());
+  countBytesRead(static_cast<std::int64_t>(end_));
+  return end_ > 0;
+}
+
+void FileReader::seek(std::int64_t offset) {
+  if (offset < 0 || offset > size_)
+    fail(path_, "offset " + std::to_string(offset) + " is outside the file (" + std::to_string(size_) + " bytes)");
+  if (offset >= bufferStart_ && offset <= bufferStart_ + static_cast<std::int64_t>(end_)) {
+    next_ = static_cast<std::size_t>(offset - bufferStart_);
+    return;
+  }
+  bufferStart_ = offset;
+  next_ = end_ = 0;
+}
+
+bool FileReader::readLine(std::string& line) {
+  line.clear();
+  bool any = false;
+  while (next_ < end_ || fill()) {
+    any = true;
+    const char* begin = buffer_.data() + next_;
+    const auto* newline = static_cast<const char*>(std::memchr(begin, '\n', end_ - next_));
+    if (newline) {
+      line.append(begin, static_cast<std::size_t>(newline - begin));
+      next_ += static_cast<std::size_t>(newline - begin) + 1;
+      if (!line.empty() && line.back() == '\r') line.pop_back();
+      return true;
+    }
+    line.append(begin, static_cast<std::size_t>(buffer_.data() + end_ - begin));
+    next_ = end_;
+  }
+  return any;
+}
+
+bool FileReader::readToken(std::string& token) {
+  token.clear();
+  auto isSpace = [](char c) { return c == ' ' || c == '\n' || c == '\r' || c == '\t' || c == '\f' || c == '\v'; };
+  while (next_ < end_ || fill()) {
+    const char c = buffer_[next_];
+    if (isSpace(c)) {
+      if (!token.empty()) return true;
+    } else {
+      if (token.size() > 4096) fail(path_, "a token of over 4096 characters (binary data where text was expected?)");
+      token.push_back(c);
+    }
+    ++next_;
+  }
+  return !token.empty();
+}
+
+std::size_t FileReader::readSome(std::span<std::byte> out) {
+  std::size_t done = 0;
+  while (done < out.size() && (next_ < end_ || fill())) {
+    const std::size_t take = std::min(out.size() - done, end_ - next_);
+    std::memcpy(out.data() + done, buffer_.data() + next_, take);
+    next_ += take;
+    done += take;
+  }
+  return done;
+}
+
+void FileReader::read(std::span<std::byte> out, const std::string& what) {
+  const std::int64_t at = position();
+  if (readSome(out) != out.size())
+    fail(path_, "file ends at byte " + std::to_string(size_) + " in the middle of " + what + " (" +
+                    std::to_string(out.size()) + " bytes from offset " + std::to_string(at) + ")");
+}
+
+void FileReader::skip(std::int64_t bytes, const std::string& what) {
+  const std::int64_t target = position() + bytes;
+  if (bytes < 0 || target > size_)
+    fail(path_, "file ends at byte " + std::to_string(size_) + " in the middle of " + what + " (" +
+                    std::to_string(bytes) + " bytes from offset " + std::to_string(position()) + ")");
+  seek(target);
 }
 
 void swapEndianInPlace(std::vector<std::byte>& bytes, std::size_t elementSize) {

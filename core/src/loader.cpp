@@ -1,6 +1,7 @@
 // Loader selection: a forced name, then a scheme prefix, then the extension, then
 // the file's magic bytes, and raw data when --dims describes it.
 #include <algorithm>
+#include <filesystem>
 #include <fstream>
 
 #include "vl3/error.hpp"
@@ -17,6 +18,12 @@ Loader* pickLoader(const std::vector<std::unique_ptr<Loader>>& loaders, const st
   for (const auto& loader : loaders)
     for (const auto& scheme : loader->schemes())
       if (startsWith(path, scheme)) return loader.get();
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    for (const auto& loader : loaders)
+      if (loader->readsDirectories()) return loader.get();
+    fail(path, "is a directory; no loader reads folders (a DICOM series needs the dicom loader)");
+  }
   const std::string ext = lowerExtension(path);
   for (const auto& loader : loaders) {
     const auto exts = loader->extensions();
@@ -107,6 +114,7 @@ Volume readRawRegion(const RawLayout& layout, const Index3& lo, const Index3& hi
         in.seekg(starts[file] + within);
         in.read(out + done, take);
         if (in.gcount() != take) fail(layout.files[file], "short read");
+        countBytesRead(take);
         done += take;
       }
     }

@@ -3,6 +3,7 @@
 #include "vl3/pipeline.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <iomanip>
 #include <sstream>
@@ -97,8 +98,15 @@ std::vector<FrameReport> runScene(const Registries& registries, const Scene& sce
   checkScene(scene);
   StageTimer setup;
   Volume volume = [&] {
-    auto scope = setup.measure(stage::load);
-    return loadVolume(registries, scene.input, scene.load);
+    const std::int64_t readBefore = bytesReadFromFiles();
+    const auto start = std::chrono::steady_clock::now();
+    Volume loaded = [&] {
+      auto scope = setup.measure(stage::load);
+      return loadVolume(registries, scene.input, scene.load);
+    }();
+    countLoadThroughput(setup, bytesReadFromFiles() - readBefore,
+                        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    return loaded;
   }();
   const ValueRange range = computeRange(volume);
   const TransferFunction tf =

@@ -49,7 +49,10 @@ glm::dvec3 vec3(const json& value, const std::string& source, const std::string&
 }
 
 void readLoader(const json& node, LoadOptions& load, const std::string& source) {
-  checkKeys(node, {"name", "dims", "type", "endian", "spacing", "origin", "header_bytes"}, source, "loader");
+  checkKeys(node, {"name", "dims", "type", "endian", "spacing", "origin", "header_bytes", "array", "component"}, source,
+            "loader");
+  if (node.contains("array")) load.array = text(node["array"], source, "loader.array");
+  if (node.contains("component")) load.component = text(node["component"], source, "loader.component");
   if (node.contains("name")) load.loader = text(node["name"], source, "loader.name");
   if (node.contains("dims")) {
     const auto d = vec3(node["dims"], source, "loader.dims");
@@ -233,7 +236,9 @@ json sceneToJson(const Scene& scene) {
       {"origin",
        scene.load.origin ? json::array({scene.load.origin->x, scene.load.origin->y, scene.load.origin->z}) : json()},
       {"header_bytes", scene.load.headerBytes},
-      {"name", scene.load.loader}};
+      {"name", scene.load.loader},
+      {"array", scene.load.array},
+      {"component", scene.load.component}};
   j["transfer_function"] = scene.transferFunction ? scene.transferFunction->toJson() : json();
   const CameraSpec& c = scene.camera;
   auto optionalVec = [](const std::optional<glm::dvec3>& v) { return v ? json::array({v->x, v->y, v->z}) : json(); };

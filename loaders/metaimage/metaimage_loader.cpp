@@ -54,8 +54,8 @@ class MetaImageLoader final : public Loader {
     bool compressed = false;
     const RawLayout raw = parse(path, options, compressed);
     if (!compressed) return readRaw(raw);
-    auto data = inflateExactly(readFileBytes(raw.files.front(), std::max<std::int64_t>(raw.offset, 0)),
-                               checkedByteCount(raw.geometry.dims, raw.type, path), raw.files.front());
+    auto data = inflateFilesExactly({raw.files.front()}, std::max<std::int64_t>(raw.offset, 0),
+                                    checkedByteCount(raw.geometry.dims, raw.type, path), raw.files.front());
     toNativeEndian(*data, raw.type, raw.endian);
     return Volume(raw.geometry, raw.type, std::move(data));
   }

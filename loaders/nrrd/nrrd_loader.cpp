@@ -1,11 +1,13 @@
 // NRRD loader: attached (.nrrd) and detached (.nhdr) headers, raw or gzip data,
 // single data files, "LIST" and the multi-file "name.%d min max step" form.
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <map>
 #include <sstream>
 
+#include "vl3/array_decoding.hpp"
 #include "vl3/error.hpp"
 #include "vl3/io.hpp"
 #include "vl3/registry.hpp"
@@ -48,38 +50,51 @@ Header parseHeader(const std::string& path, const std::string& text) {
   return header;
 }
 
-VoxelType parseType(const std::string& path, const std::string& name) {
-  static const std::map<std::string, VoxelType> types = {{"signed char", VoxelType::Int8},
-                                                         {"int8", VoxelType::Int8},
-                                                         {"int8_t", VoxelType::Int8},
-                                                         {"uchar", VoxelType::UInt8},
-                                                         {"unsigned char", VoxelType::UInt8},
-                                                         {"uint8", VoxelType::UInt8},
-                                                         {"uint8_t", VoxelType::UInt8},
-                                                         {"short", VoxelType::Int16},
-                                                         {"short int", VoxelType::Int16},
-                                                         {"signed short", VoxelType::Int16},
-                                                         {"signed short int", VoxelType::Int16},
-                                                         {"int16", VoxelType::Int16},
-                                                         {"int16_t", VoxelType::Int16},
-                                                         {"ushort", VoxelType::UInt16},
-                                                         {"unsigned short", VoxelType::UInt16},
-                                                         {"unsigned short int", VoxelType::UInt16},
-                                                         {"uint16", VoxelType::UInt16},
-                                                         {"uint16_t", VoxelType::UInt16},
-                                                         {"int", VoxelType::Int32},
-                                                         {"signed int", VoxelType::Int32},
-                                                         {"int32", VoxelType::Int32},
-                                                         {"int32_t", VoxelType::Int32},
-                                                         {"uint", VoxelType::UInt32},
-                                                         {"unsigned int", VoxelType::UInt32},
-                                                         {"uint32", VoxelType::UInt32},
-                                                         {"uint32_t", VoxelType::UInt32},
-                                                         {"float", VoxelType::Float32},
-                                                         {"double", VoxelType::Float64}};
+ElementType parseType(const std::string& path, const std::string& name) {
+  static const std::map<std::string, ElementType> types = {{"signed char", ElementType::Int8},
+                                                           {"int8", ElementType::Int8},
+                                                           {"int8_t", ElementType::Int8},
+                                                           {"uchar", ElementType::UInt8},
+                                                           {"unsigned char", ElementType::UInt8},
+                                                           {"uint8", ElementType::UInt8},
+                                                           {"uint8_t", ElementType::UInt8},
+                                                           {"short", ElementType::Int16},
+                                                           {"short int", ElementType::Int16},
+                                                           {"signed short", ElementType::Int16},
+                                                           {"signed short int", ElementType::Int16},
+                                                           {"int16", ElementType::Int16},
+                                                           {"int16_t", ElementType::Int16},
+                                                           {"ushort", ElementType::UInt16},
+                                                           {"unsigned short", ElementType::UInt16},
+                                                           {"unsigned short int", ElementType::UInt16},
+                                                           {"uint16", ElementType::UInt16},
+                                                           {"uint16_t", ElementType::UInt16},
+                                                           {"int", ElementType::Int32},
+                                                           {"signed int", ElementType::Int32},
+                                                           {"int32", ElementType::Int32},
+                                                           {"int32_t", ElementType::Int32},
+                                                           {"uint", ElementType::UInt32},
+                                                           {"unsigned int", ElementType::UInt32},
+                                                           {"uint32", ElementType::UInt32},
+                                                           {"uint32_t", ElementType::UInt32},
+                                                           {"longlong", ElementType::Int64},
+                                                           {"long long", ElementType::Int64},
+                                                           {"long long int", ElementType::Int64},
+                                                           {"signed long long", ElementType::Int64},
+                                                           {"signed long long int", ElementType::Int64},
+                                                           {"int64", ElementType::Int64},
+                                                           {"int64_t", ElementType::Int64},
+                                                           {"ulonglong", ElementType::UInt64},
+                                                           {"unsigned long long", ElementType::UInt64},
+                                                           {"unsigned long long int", ElementType::UInt64},
+                                                           {"uint64", ElementType::UInt64},
+                                                           {"uint64_t", ElementType::UInt64},
+                                                           {"float", ElementType::Float32},
+                                                           {"double", ElementType::Float64}};
   const auto it = types.find(name);
   if (it == types.end())
-    fail(path, "field 'type': unsupported NRRD type '" + name + "' (8-, 16-, 32-bit integers, float and double are)");
+    fail(path, "field 'type': unsupported NRRD type '" + name +
+                   "' (8- to 64-bit integers, float and double are; block is not)");
   return it->second;
 }
 
@@ -110,6 +125,29 @@ std::vector<glm::dvec3> parseVectors(const std::string& path, const std::string&
   return vectors;
 }
 
+constexpr long kMaxDataFiles = 1000000;
+
+// The "data file" format must hold exactly one integer conversion (%d, %03d, %i, %u): it
+// is handed to snprintf, and anything else there would read arguments that do not exist.
+std::string checkedNumberFormat(const std::string& path, const std::string& format) {
+  int conversions = 0;
+  for (std::size_t i = 0; i < format.size(); ++i) {
+    if (format[i] != '%') continue;
+    if (i + 1 < format.size() && format[i + 1] == '%') {
+      ++i;
+      continue;
+    }
+    std::size_t j = i + 1;
+    while (j < format.size() && (std::isdigit(static_cast<unsigned char>(format[j])) || format[j] == '0')) ++j;
+    if (j >= format.size() || (format[j] != 'd' && format[j] != 'i' && format[j] != 'u') || j - i > 4)
+      fail(path, "field 'data file': '" + format + "' must hold one %d-style number (%d, %03d, %i or %u)");
+    ++conversions;
+    i = j;
+  }
+  if (conversions != 1) fail(path, "field 'data file': '" + format + "' must hold exactly one %d-style number");
+  return format;
+}
+
 std::vector<std::string> dataFiles(const std::string& path, const Header& header, std::int64_t& skip) {
   const std::string dir = directoryOf(path);
   const auto it = header.fields.find("data file");
@@ -124,11 +162,19 @@ std::vector<std::string> dataFiles(const std::string& path, const Header& header
   if (parts[0] == "LIST") {
     for (const auto& name : header.listedFiles) files.push_back(joinPath(dir, name));
   } else if (parts.size() >= 4 && parts[0].find('%') != std::string::npos) {
-    const long min = std::stol(parts[1]), max = std::stol(parts[2]), step = std::stol(parts[3]);
-    if (step == 0 || (max - min) / step < 0) fail(path, "field 'data file': bad range in '" + it->second + "'");
+    const std::string format = checkedNumberFormat(path, parts[0]);
+    auto integer = [&](const std::string& word) {
+      const double v = parseNumber(path, "data file", word);
+      if (v != std::floor(v) || std::abs(v) > 1e9) fail(path, "field 'data file': '" + word + "' is not an integer");
+      return static_cast<long>(v);
+    };
+    const long min = integer(parts[1]), max = integer(parts[2]), step = integer(parts[3]);
+    if (step == 0 || (max - min) / step < 0 || (max - min) / step >= kMaxDataFiles)
+      fail(path, "field 'data file': bad range in '" + it->second + "' (at most " + std::to_string(kMaxDataFiles) +
+                     " files)");
     for (long i = min; step > 0 ? i <= max : i >= max; i += step) {
       char name[4096];
-      std::snprintf(name, sizeof name, parts[0].c_str(), static_cast<int>(i));
+      std::snprintf(name, sizeof name, format.c_str(), static_cast<int>(i));
       files.push_back(joinPath(dir, name));
     }
   } else {
@@ -136,6 +182,20 @@ std::vector<std::string> dataFiles(const std::string& path, const Header& header
   }
   return files;
 }
+
+// Axis kinds that sample space; any other kind on the first axis makes it a component axis.
+bool isSpatialKind(const std::string& kind) {
+  return kind == "domain" || kind == "space" || kind == "time" || kind == "???" || kind == "none";
+}
+
+// The header read: the data's layout plus what the raw-layout form cannot say.
+struct NrrdData {
+  RawLayout raw;  // raw.type is meaningful only when `stored` is set
+  std::string encoding;
+  ElementType element = ElementType::UInt8;
+  int components = 1;
+  bool stored = false;  // one component of a type vl3 stores: read as a raw layout, by region
+};
 
 class NrrdLoader final : public Loader {
  public:
@@ -146,34 +206,83 @@ class NrrdLoader final : public Loader {
   }
 
   Volume load(const std::string& path, const LoadOptions& options) const override {
-    std::string encoding;
-    const RawLayout raw = parse(path, options, encoding);
-    if (encoding == "raw") return readRaw(raw);
-    std::vector<std::byte> compressed;
-    for (std::size_t i = 0; i < raw.files.size(); ++i) {
-      const auto part = readFileBytes(raw.files[i], i == 0 ? raw.offset : 0);
-      compressed.insert(compressed.end(), part.begin(), part.end());
+    const NrrdData data = parse(path, options);
+    const RawLayout& raw = data.raw;
+    if (data.stored && data.encoding == "raw") return readRaw(raw);
+    const ComponentChoice choice = parseComponentChoice(options.component, data.components, path);
+    ArrayDecoder decoder(raw.geometry, data.element, raw.endian, data.components, choice, raw.what);
+    const auto sink = [&](std::span<const std::byte> piece) { decoder.bytes(piece); };
+    if (data.encoding == "gzip") {
+      inflateFiles(raw.files, raw.offset, decoder.bytesExpected(), sink, path);
+    } else {
+      const auto starts = checkVoxelFiles(raw.files, raw.offset, decoder.bytesExpected(), raw.what);
+      std::vector<std::byte> chunk(std::size_t{1} << 20);
+      const std::int64_t perFile = decoder.bytesExpected() / static_cast<std::int64_t>(raw.files.size());
+      for (std::size_t i = 0; i < raw.files.size(); ++i) {
+        FileReader reader(raw.files[i]);
+        reader.seek(starts[i]);
+        for (std::int64_t left = perFile; left > 0;) {
+          const auto take =
+              static_cast<std::size_t>(std::min<std::int64_t>(left, static_cast<std::int64_t>(chunk.size())));
+          reader.read(std::span<std::byte>(chunk.data(), take), "voxel data");
+          sink(std::span<const std::byte>(chunk.data(), take));
+          left -= static_cast<std::int64_t>(take);
+        }
+      }
     }
-    auto data = inflateExactly(compressed, checkedByteCount(raw.geometry.dims, raw.type, path), path);
-    toNativeEndian(*data, raw.type, raw.endian);
-    return Volume(raw.geometry, raw.type, std::move(data));
+    return decoder.finish();
+  }
+  FileDescription describe(const std::string& path, const LoadOptions& options) const override {
+    const NrrdData data = parse(path, options);
+    FileDescription description;
+    description.notes.push_back("encoding " + data.encoding + ", " + std::to_string(data.raw.files.size()) +
+                                " data file(s), " + (data.raw.endian == Endian::Big ? "big" : "little") + " endian");
+    if (data.components > 1) {
+      const auto choice = parseComponentChoice(options.component, data.components, path);
+      description.notes.push_back("leading axis of " + std::to_string(data.components) + " components read as " +
+                                  describeChoice(choice, data.components));
+    }
+    return description;
   }
   std::optional<VolumeInfo> probe(const std::string& path, const LoadOptions& options) const override {
-    std::string encoding;
-    const RawLayout raw = parse(path, options, encoding);
-    if (encoding != "raw") return std::nullopt;
+    const NrrdData data = parse(path, options);
+    const RawLayout& raw = data.raw;
+    if (data.encoding != "raw" || !data.stored) return std::nullopt;
     checkVoxelFiles(raw.files, raw.offset, checkedByteCount(raw.geometry.dims, raw.type, raw.what), raw.what);
     return VolumeInfo{raw.geometry, raw.type};
   }
   Volume loadRegion(const std::string& path, const LoadOptions& options, const Index3& lo,
                     const Index3& hi) const override {
-    std::string encoding;
-    return readRawRegion(parse(path, options, encoding), lo, hi);
+    return readRawRegion(parse(path, options).raw, lo, hi);
   }
 
  private:
-  // The header as a raw layout; `encoding` is "raw" or "gzip".
-  RawLayout parse(const std::string& path, const LoadOptions& options, std::string& encoding) const {
+  // Which axis, if any, holds components: a non-spatial first kind, else a 4-axis file, else
+  // a first "space directions" entry of none, else (old files without kinds, such as colour
+  // images) a first axis of at most 4 samples beside axes of 16 or more. Other axes must be spatial.
+  static bool hasComponentAxis(const std::string& path, const Header& header, int dimension,
+                               const std::vector<std::string>& sizes) {
+    if (header.fields.count("kinds")) {
+      const auto kinds = splitWords(header.fields.at("kinds"));
+      if (static_cast<int>(kinds.size()) != dimension)
+        fail(path, "field 'kinds' lists " + std::to_string(kinds.size()) + " kinds for dimension " +
+                       std::to_string(dimension));
+      for (std::size_t a = 1; a < kinds.size(); ++a)
+        if (!isSpatialKind(kinds[a]))
+          fail(path, "field 'kinds': axis " + std::to_string(a) + " has kind '" + kinds[a] +
+                         "'; only the first axis may hold components");
+      return !isSpatialKind(kinds[0]);
+    }
+    if (dimension == 4) return true;
+    if (header.fields.count("space directions"))
+      return splitWords(header.fields.at("space directions")).front() == "none";
+    auto size = [&](std::size_t a) { return std::atof(sizes[a].c_str()); };
+    bool smallFirst = size(0) >= 2 && size(0) <= 4;
+    for (std::size_t a = 1; a < sizes.size(); ++a) smallFirst = smallFirst && size(a) >= 16;
+    return smallFirst && !header.fields.count("spacings");
+  }
+
+  NrrdData parse(const std::string& path, const LoadOptions& options) const {
     const std::int64_t size = fileSize(path);
     const auto headBytes = readFileBytes(path, 0, std::min<std::int64_t>(size, 1 << 20));
     const Header header =
@@ -183,37 +292,46 @@ class NrrdLoader final : public Loader {
       if (it == header.fields.end()) fail(path, "missing required field '" + key + "'");
       return it->second;
     };
-    const VoxelType type = parseType(path, field("type"));
+    NrrdData data;
+    data.element = parseType(path, field("type"));
     const int dimension = static_cast<int>(parseNumber(path, "dimension", field("dimension")));
     const auto sizeWords = splitWords(field("sizes"));
     if (static_cast<int>(sizeWords.size()) != dimension)
       fail(path, "field 'sizes' lists " + std::to_string(sizeWords.size()) + " sizes for dimension " +
                      std::to_string(dimension));
-    if (dimension < 2 || dimension > 3)
-      fail(path, "field 'dimension' is " + std::to_string(dimension) + "; vl3 reads scalar 2D or 3D NRRDs");
-    if (header.fields.count("kinds")) {
-      const auto kinds = splitWords(header.fields.at("kinds"));
-      for (const auto& kind : kinds)
-        if (kind != "domain" && kind != "space" && kind != "time" && kind != "list" && kind != "???" && kind != "none")
-          fail(path, "field 'kinds': axis kind '" + kind + "' is not a spatial axis; vl3 reads scalar volumes only");
+    if (dimension < 2 || dimension > 4)
+      fail(path, "field 'dimension' is " + std::to_string(dimension) +
+                     "; vl3 reads 2D or 3D NRRDs, with an optional leading component axis");
+    const bool componentAxis = hasComponentAxis(path, header, dimension, sizeWords);
+    const int first = componentAxis ? 1 : 0;
+    if (dimension - first > 3 || dimension - first < 2)
+      fail(path, "field 'dimension' is " + std::to_string(dimension) + " with" + (componentAxis ? "" : "out") +
+                     " a component axis: " + std::to_string(dimension - first) + " spatial axes, vl3 reads 2 or 3");
+    auto axisSize = [&](int a) {
+      const auto& word = sizeWords[static_cast<std::size_t>(a)];
+      const double n = parseNumber(path, "sizes", word);
+      if (n != std::floor(n) || std::abs(n) > 1e15) fail(path, "field 'sizes': '" + word + "' is not an integer");
+      return static_cast<std::int64_t>(n);
+    };
+    if (componentAxis) {
+      const std::int64_t components = axisSize(0);
+      if (components < 1 || components > 64)
+        fail(path, "field 'sizes': the component axis has " + sizeWords[0] + " entries (1 to 64 are allowed)");
+      data.components = static_cast<int>(components);
     }
     Geometry geometry;
     geometry.dims = Index3(1);
-    for (int a = 0; a < dimension; ++a) {
-      const double n = parseNumber(path, "sizes", sizeWords[static_cast<std::size_t>(a)]);
-      if (n != std::floor(n))
-        fail(path, "field 'sizes': '" + sizeWords[static_cast<std::size_t>(a)] + "' is not an integer");
-      geometry.dims[a] = static_cast<std::int64_t>(n);
-    }
+    for (int a = first; a < dimension; ++a) geometry.dims[a - first] = axisSize(a);
     if (header.fields.count("spacings")) {
-      const auto s = splitWords(header.fields.at("spacings"));
-      for (int a = 0; a < dimension && a < static_cast<int>(s.size()); ++a)
-        if (s[static_cast<std::size_t>(a)] != "nan")
-          geometry.spacing[a] = parseNumber(path, "spacings", s[static_cast<std::size_t>(a)]);
+      const auto words = splitWords(header.fields.at("spacings"));
+      for (int a = first; a < dimension && a < static_cast<int>(words.size()); ++a)
+        if (words[static_cast<std::size_t>(a)] != "nan")
+          geometry.spacing[a - first] = parseNumber(path, "spacings", words[static_cast<std::size_t>(a)]);
     }
     if (header.fields.count("space directions")) {
+      // "none" entries (the component axis) are skipped by parseVectors.
       const auto directions = parseVectors(path, "space directions", header.fields.at("space directions"));
-      for (int a = 0; a < dimension && a < static_cast<int>(directions.size()); ++a)
+      for (int a = 0; a < dimension - first && a < static_cast<int>(directions.size()); ++a)
         geometry.spacing[a] = glm::length(directions[static_cast<std::size_t>(a)]);
     }
     if (header.fields.count("space origin")) {
@@ -221,30 +339,37 @@ class NrrdLoader final : public Loader {
       if (!origin.empty()) geometry.origin = origin.front();
     }
     for (int a = 0; a < 3; ++a)
-      if (!(geometry.spacing[a] > 0.0)) fail(path, "field 'spacings': spacing must be positive on every axis");
+      if (!(geometry.spacing[a] > 0.0) || !std::isfinite(geometry.spacing[a]))
+        fail(path, "field 'spacings': spacing must be positive and finite on every axis");
     if (options.spacing) geometry.spacing = *options.spacing;
     if (options.origin) geometry.origin = *options.origin;
 
-    checkedByteCount(geometry.dims, type, path + ": field 'sizes'");
-    RawLayout raw;
+    const auto storedType = data.components == 1 ? decodedVoxelType(data.element, {}, 1) : VoxelType::Float64;
+    data.stored = data.components == 1 && elementTypeOf(storedType) == data.element;
+    // The byte count of the whole payload, checked for overflow before anything is read.
+    checkedByteCount(geometry.dims * Index3(data.components, 1, 1), data.stored ? storedType : VoxelType::Float64,
+                     path + ": field 'sizes'");
+    RawLayout& raw = data.raw;
     raw.geometry = geometry;
-    raw.type = type;
+    raw.type = storedType;
     raw.files = dataFiles(path, header, raw.offset);
     if (header.fields.count("byte skip")) {
       raw.offset = static_cast<std::int64_t>(parseNumber(path, "byte skip", header.fields.at("byte skip")));
       if (raw.offset < -1) fail(path, "field 'byte skip' must be -1 or more");
     }
-    encoding = header.fields.count("encoding") ? header.fields.at("encoding") : "raw";
-    if (encoding == "gz") encoding = "gzip";
-    if (encoding != "raw" && encoding != "gzip")
-      fail(path, "field 'encoding': '" + encoding + "' is not supported (raw and gzip are)");
-    if (encoding == "gzip" && raw.offset < 0) fail(path, "field 'byte skip': -1 is not allowed with gzip encoding");
+    data.encoding = header.fields.count("encoding") ? header.fields.at("encoding") : "raw";
+    if (data.encoding == "gz") data.encoding = "gzip";
+    if (data.encoding != "raw" && data.encoding != "gzip")
+      fail(path, "field 'encoding': '" + data.encoding + "' is not supported (raw and gzip are)");
+    if (data.encoding == "gzip" && raw.offset < 0)
+      fail(path, "field 'byte skip': -1 is not allowed with gzip encoding");
     const std::string endian = header.fields.count("endian") ? header.fields.at("endian") : "little";
     const auto parsedEndian = parseEndian(endian);
-    if (!parsedEndian && voxelSize(type) > 1) fail(path, "field 'endian': '" + endian + "' (expected little or big)");
+    if (!parsedEndian && elementSize(data.element) > 1)
+      fail(path, "field 'endian': '" + endian + "' (expected little or big)");
     raw.endian = parsedEndian.value_or(Endian::Little);
     raw.what = path + " (field 'sizes' and 'type')";
-    return raw;
+    return data;
   }
 };
 

@@ -24,15 +24,15 @@ class SyntheticLoader final : public Loader {
   std::vector<std::string> schemes() const override { return {"synthetic:"}; }
 
   Volume load(const std::string& source, const LoadOptions& options) const override {
-    const VolumeInfo info = describe(source, options);
+    const VolumeInfo info = sourceInfo(source, options);
     return loadRegion(source, options, Index3(0), info.geometry.dims - Index3(1));
   }
   std::optional<VolumeInfo> probe(const std::string& source, const LoadOptions& options) const override {
-    return describe(source, options);
+    return sourceInfo(source, options);
   }
   Volume loadRegion(const std::string& source, const LoadOptions& options, const Index3& lo,
                     const Index3& hi) const override {
-    const VolumeInfo info = describe(source, options);
+    const VolumeInfo info = sourceInfo(source, options);
     Volume volume = makeSyntheticRegion(split(source, ':')[1], info.geometry.dims, info.type, lo, hi);
     volume.geometry().spacing = info.geometry.spacing;
     volume.geometry().origin = info.geometry.origin + glm::dvec3(lo) * info.geometry.spacing;
@@ -40,7 +40,7 @@ class SyntheticLoader final : public Loader {
   }
 
  private:
-  VolumeInfo describe(const std::string& source, const LoadOptions& options) const {
+  VolumeInfo sourceInfo(const std::string& source, const LoadOptions& options) const {
     const auto parts = split(source, ':');
     if (parts.size() < 3 || parts.size() > 4)
       fail(source,

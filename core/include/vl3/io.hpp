@@ -4,8 +4,10 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
+#include <fstream>
 #include <functional>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -13,7 +15,8 @@
 
 namespace vl3 {
 
-std::int64_t fileSize(const std::string& path);  // throws vl3::Error if missing
+// Throws vl3::Error if missing, a directory or not a regular file (a device, a pipe).
+std::int64_t fileSize(const std::string& path);
 std::vector<std::byte> readFileBytes(const std::string& path, std::int64_t offset = 0, std::int64_t count = -1);
 std::string readTextFile(const std::string& path);
 std::string directoryOf(const std::string& path);
@@ -31,13 +34,71 @@ std::uint64_t positiveEnvironmentValue(const char* name, std::uint64_t fallback 
 // `what` names the header that promised the size in error messages.
 std::shared_ptr<std::vector<std::byte>> readVoxelFiles(const std::vector<std::string>& files, std::int64_t offset,
                                                        std::int64_t bytes, const std::string& what);
-// Inflates zlib or gzip data that must expand to exactly `expected` bytes.
-std::shared_ptr<std::vector<std::byte>> inflateExactly(const std::vector<std::byte>& compressed, std::int64_t expected,
-                                                       const std::string& what);
 // Checks that each file holds its share of `bytes` from its start offset, and returns
 // those offsets (the first file from `offset`, -1 meaning "ends at the end of the file").
 std::vector<std::int64_t> checkVoxelFiles(const std::vector<std::string>& files, std::int64_t offset,
                                           std::int64_t bytes, const std::string& what);
+// Inflates zlib or gzip data fed in pieces, handing the output to `sink` in pieces, so
+// neither the whole compressed nor a second uncompressed copy is ever held.
+class Inflater {
+ public:
+  using Sink = std::function<void(std::span<const std::byte>)>;
+  explicit Inflater(std::string what);
+  ~Inflater();
+  Inflater(const Inflater&) = delete;
+  Inflater& operator=(const Inflater&) = delete;
+  // Returns true once the compressed stream has ended; input after that end is an error.
+  bool feed(std::span<const std::byte> compressed, const Sink& sink);
+  std::int64_t produced() const { return produced_; }
+
+ private:
+  std::string what_;
+  struct State;
+  std::unique_ptr<State> state_;
+  bool ended_ = false;
+  std::int64_t produced_ = 0;
+};
+// Inflates the files one after another (the first from `offset`), read a chunk at a time,
+// into `sink`; the output must come to exactly `expected` bytes.
+void inflateFiles(const std::vector<std::string>& files, std::int64_t offset, std::int64_t expected,
+                  const Inflater::Sink& sink, const std::string& what);
+std::shared_ptr<std::vector<std::byte>> inflateFilesExactly(const std::vector<std::string>& files, std::int64_t offset,
+                                                            std::int64_t expected, const std::string& what);
+// One complete zlib stream that must expand to exactly out.size() bytes.
+void inflateBlock(std::span<const std::byte> compressed, std::span<std::byte> out, const std::string& what);
+
+// Buffered sequential reading of one file: lines and tokens for text headers, exact byte
+// counts for payloads; every short read names the file and what was being read.
+class FileReader {
+ public:
+  explicit FileReader(const std::string& path);
+  const std::string& path() const { return path_; }
+  std::int64_t size() const { return size_; }
+  std::int64_t position() const { return bufferStart_ + static_cast<std::int64_t>(next_); }
+  void seek(std::int64_t offset);
+  // The next line without its end ('\n', '\r\n'); false at the end of the file.
+  bool readLine(std::string& line);
+  // The next run of non-space characters; false at the end of the file.
+  bool readToken(std::string& token);
+  void read(std::span<std::byte> out, const std::string& what);
+  std::size_t readSome(std::span<std::byte> out);
+  void skip(std::int64_t bytes, const std::string& what);
+
+ private:
+  bool fill();
+  std::string path_;
+  std::int64_t size_ = 0;
+  std::ifstream in_;
+  std::vector<char> buffer_;
+  std::int64_t bufferStart_ = 0;
+  std::size_t next_ = 0, end_ = 0;
+};
+
+// Bytes this process has read from volume files so far; the load stage reports its
+// throughput from the difference. Readers outside io.cpp (libraries) add theirs.
+std::int64_t bytesReadFromFiles();
+void countBytesRead(std::int64_t bytes);
+
 void swapEndianInPlace(std::vector<std::byte>& bytes, std::size_t elementSize);
 void toNativeEndian(std::vector<std::byte>& bytes, VoxelType type, Endian endian);
 

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "vl3/array_decoding.hpp"
 #include "vl3/volume.hpp"
 
 namespace vl3 {
@@ -20,6 +21,16 @@ struct LoadOptions {
   std::optional<glm::dvec3> origin;
   std::int64_t headerBytes = 0;  // bytes to skip at the start of a raw file
   std::string loader;            // force a loader by name ("" = choose)
+  std::string array;             // which array (or grid, or series) in the file; "" = the first scalar one
+  std::string component;         // see parseComponentChoice
+};
+
+// What `vl3 info` shows beyond the voxels: the arrays a file holds, which one was read, and
+// how the loader interpreted the file (cell data at cell centres, rescaling, ...).
+struct FileDescription {
+  std::vector<ArrayInfo> arrays;
+  std::string chosen;
+  std::vector<std::string> notes;
 };
 
 // What a header says before any voxel is read.
@@ -55,7 +66,14 @@ class Loader {
     (void)head;
     return false;
   }
+  // True when a folder is an input this loader reads (a DICOM series).
+  virtual bool readsDirectories() const { return false; }
   virtual Volume load(const std::string& path, const LoadOptions& options) const = 0;
+  virtual FileDescription describe(const std::string& path, const LoadOptions& options) const {
+    (void)path;
+    (void)options;
+    return {};
+  }
   // Loaders that can read a region say what the data is without reading it; others
   // return nothing, and distributed runs read on one rank and scatter.
   virtual std::optional<VolumeInfo> probe(const std::string& path, const LoadOptions& options) const {
