@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
@@ -82,6 +83,20 @@ std::vector<std::string> splitWords(const std::string& text) {
   std::istringstream in(text);
   for (std::string word; in >> word;) words.push_back(word);
   return words;
+}
+
+std::optional<double> parseDouble(const std::string& text) {
+  if (text.empty() || std::isspace(static_cast<unsigned char>(text[0]))) return std::nullopt;
+  char* end = nullptr;
+  const double value = std::strtod(text.c_str(), &end);
+  if (end != text.c_str() + text.size()) return std::nullopt;
+  return value;
+}
+
+double parseNumberField(const std::string& where, const std::string& field, const std::string& text) {
+  const auto value = parseDouble(text);
+  if (!value) fail(where, field + ": '" + text + "' is not a number");
+  return *value;
 }
 
 std::vector<std::int64_t> checkVoxelFiles(const std::vector<std::string>& files, std::int64_t offset,
@@ -299,6 +314,17 @@ void FileReader::read(std::span<std::byte> out, const std::string& what) {
   if (readSome(out) != out.size())
     fail(path_, "file ends at byte " + std::to_string(size_) + " in the middle of " + what + " (" +
                     std::to_string(out.size()) + " bytes from offset " + std::to_string(at) + ")");
+}
+
+void FileReader::stream(std::int64_t bytes, const std::function<void(std::span<const std::byte>)>& sink,
+                        const std::string& what) {
+  std::vector<std::byte> chunk(std::size_t{1} << 20);
+  for (std::int64_t left = bytes; left > 0;) {
+    const auto take = static_cast<std::size_t>(std::min<std::int64_t>(left, static_cast<std::int64_t>(chunk.size())));
+    read(std::span<std::byte>(chunk.data(), take), what);
+    sink(std::span<const std::byte>(chunk.data(), take));
+    left -= static_cast<std::int64_t>(take);
+  }
 }
 
 void FileReader::skip(std::int64_t bytes, const std::string& what) {

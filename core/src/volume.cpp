@@ -12,6 +12,16 @@ namespace vl3 {
 
 double Geometry::minSpacing() const { return std::min({spacing.x, spacing.y, spacing.z}); }
 
+Geometry cellCentredGeometry(const Geometry& points) {
+  Geometry cells = points;
+  for (int a = 0; a < 3; ++a)
+    if (cells.dims[a] > 1) {
+      cells.dims[a] -= 1;
+      cells.origin[a] += 0.5 * cells.spacing[a];
+    }
+  return cells;
+}
+
 std::int64_t checkedVoxelCount(const Index3& dims, std::string_view where) {
   const std::string place(where);
   for (int a = 0; a < 3; ++a)

@@ -17,15 +17,7 @@ std::vector<double> numbers(const std::string& path, const std::string& key, con
   std::vector<double> values;
   std::istringstream in(text);
   std::string word;
-  while (in >> word) {
-    try {
-      std::size_t used = 0;
-      values.push_back(std::stod(word, &used));
-      if (used != word.size()) throw std::invalid_argument(word);
-    } catch (const std::exception&) {
-      fail(path, "field '" + key + "': '" + word + "' is not a number");
-    }
-  }
+  while (in >> word) values.push_back(parseNumberField(path, "field '" + key + "'", word));
   return values;
 }
 

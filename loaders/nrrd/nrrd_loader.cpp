@@ -99,13 +99,7 @@ ElementType parseType(const std::string& path, const std::string& name) {
 }
 
 double parseNumber(const std::string& path, const std::string& field, const std::string& text) {
-  try {
-    std::size_t used = 0;
-    const double v = std::stod(text, &used);
-    if (used == text.size()) return v;
-  } catch (const std::exception&) {
-  }
-  fail(path, "field '" + field + "': '" + text + "' is not a number");
+  return parseNumberField(path, "field '" + field + "'", text);
 }
 
 // "(1,0,0) (0,2,0) (0,0,3)" -> vectors; "none" entries are skipped.
@@ -216,18 +210,11 @@ class NrrdLoader final : public Loader {
       inflateFiles(raw.files, raw.offset, decoder.bytesExpected(), sink, path);
     } else {
       const auto starts = checkVoxelFiles(raw.files, raw.offset, decoder.bytesExpected(), raw.what);
-      std::vector<std::byte> chunk(std::size_t{1} << 20);
       const std::int64_t perFile = decoder.bytesExpected() / static_cast<std::int64_t>(raw.files.size());
       for (std::size_t i = 0; i < raw.files.size(); ++i) {
         FileReader reader(raw.files[i]);
         reader.seek(starts[i]);
-        for (std::int64_t left = perFile; left > 0;) {
-          const auto take =
-              static_cast<std::size_t>(std::min<std::int64_t>(left, static_cast<std::int64_t>(chunk.size())));
-          reader.read(std::span<std::byte>(chunk.data(), take), "voxel data");
-          sink(std::span<const std::byte>(chunk.data(), take));
-          left -= static_cast<std::int64_t>(take);
-        }
+        reader.stream(perFile, sink, "voxel data");
       }
     }
     return decoder.finish();

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -25,6 +26,10 @@ std::string lowerExtension(const std::string& path);  // ".nhdr", "" if none
 // Header parsing: strip spaces, tabs and carriage returns; split on whitespace.
 std::string trim(const std::string& text);
 std::vector<std::string> splitWords(const std::string& text);
+// The whole of `text` as a number ("nan" and "inf" included), or nothing.
+std::optional<double> parseDouble(const std::string& text);
+// The whole of `text` as a number, else vl3::Error "<where>: <field>: 'text' is not a number".
+double parseNumberField(const std::string& where, const std::string& field, const std::string& text);
 // A positive integer from the environment variable `name`, or `fallback` when it is
 // unset or empty; anything else throws vl3::Error naming the variable.
 std::uint64_t positiveEnvironmentValue(const char* name, std::uint64_t fallback = 0);
@@ -82,7 +87,15 @@ class FileReader {
   bool readToken(std::string& token);
   void read(std::span<std::byte> out, const std::string& what);
   std::size_t readSome(std::span<std::byte> out);
+  // The next byte; false at the end of the file.
+  bool readChar(char& c) {
+    if (next_ >= end_ && !fill()) return false;
+    c = buffer_[next_++];
+    return true;
+  }
   void skip(std::int64_t bytes, const std::string& what);
+  // The next `bytes` bytes handed to `sink` a chunk at a time.
+  void stream(std::int64_t bytes, const std::function<void(std::span<const std::byte>)>& sink, const std::string& what);
 
  private:
   bool fill();

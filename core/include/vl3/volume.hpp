@@ -28,6 +28,10 @@ struct Geometry {
   }
 };
 
+// Where cell data sits on a grid of points: one sample per cell, at its centre; an axis of one
+// point (a flat image) keeps its single layer.
+Geometry cellCentredGeometry(const Geometry& points);
+
 // Multiplies dims by the voxel size, throwing vl3::Error (naming `where`) on
 // non-positive dims or a product that does not fit in 64 bits.
 std::int64_t checkedVoxelCount(const Index3& dims, std::string_view where);
