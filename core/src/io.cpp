@@ -199,6 +199,20 @@ void inflateBlock(std::span<const std::byte> compressed, std::span<std::byte> ou
                    (ended ? "" : " (truncated or corrupt)"));
 }
 
+void checkCompressedCanHold(std::int64_t compressedBytes, std::int64_t expected, const std::string& what) {
+  constexpr std::int64_t kMaxRatio = 1032;
+  if (expected / kMaxRatio > compressedBytes + 64)
+    fail(what, "the header promises " + std::to_string(expected) + " bytes from " + std::to_string(compressedBytes) +
+                   " compressed bytes, more than zlib can expand to (sizes or dimensions are wrong)");
+}
+
+std::int64_t bytesInFiles(const std::vector<std::string>& files, std::int64_t offset) {
+  std::int64_t total = 0;
+  for (std::size_t i = 0; i < files.size(); ++i)
+    total += fileSize(files[i]) - (i == 0 ? std::max<std::int64_t>(offset, 0) : 0);
+  return total;
+}
+
 void inflateFiles(const std::vector<std::string>& files, std::int64_t offset, std::int64_t expected,
                   const Inflater::Sink& sink, const std::string& what) {
   Inflater inflater(what);
@@ -223,6 +237,7 @@ void inflateFiles(const std::vector<std::string>& files, std::int64_t offset, st
 
 std::shared_ptr<std::vector<std::byte>> inflateFilesExactly(const std::vector<std::string>& files, std::int64_t offset,
                                                             std::int64_t expected, const std::string& what) {
+  checkCompressedCanHold(bytesInFiles(files, offset), expected, what);
   auto out = std::make_shared<std::vector<std::byte>>(static_cast<std::size_t>(expected));
   std::size_t filled = 0;
   inflateFiles(

@@ -25,14 +25,19 @@ Loader* pickLoader(const std::vector<std::unique_ptr<Loader>>& loaders, const st
     fail(path, "is a directory; no loader reads folders (a DICOM series needs the dicom loader)");
   }
   const std::string ext = lowerExtension(path);
-  for (const auto& loader : loaders) {
-    const auto exts = loader->extensions();
-    if (!ext.empty() && std::find(exts.begin(), exts.end(), ext) != exts.end()) return loader.get();
-  }
   const std::int64_t size = fileSize(path);
   const auto head = readFileBytes(path, 0, std::min<std::int64_t>(size, 512));
+  Loader* byMagic = nullptr;
   for (const auto& loader : loaders)
-    if (loader->sniff(head)) return loader.get();
+    if (!byMagic && loader->sniff(head)) byMagic = loader.get();
+  for (const auto& loader : loaders) {
+    const auto exts = loader->extensions();
+    if (ext.empty() || std::find(exts.begin(), exts.end(), ext) == exts.end()) continue;
+    // A misleading extension: the first bytes say another format, and this one's do not match.
+    if (byMagic && byMagic != loader.get() && !loader->sniff(head)) return byMagic;
+    return loader.get();
+  }
+  if (byMagic) return byMagic;
   if (options.dims) {
     for (const auto& loader : loaders)
       if (loader->name() == "raw") return loader.get();

@@ -3,6 +3,7 @@
 #include <gdcmAttribute.h>
 #include <gdcmImageReader.h>
 #include <gdcmReader.h>
+#include <gdcmTrace.h>
 
 #include <algorithm>
 #include <cmath>
@@ -198,11 +199,12 @@ std::vector<Slice> sortedSeries(const std::string& path, std::vector<Slice> slic
   if (slices.size() < 2) return slices;
   const double extent = slices.back().along - slices.front().along;
   const double mean = extent / static_cast<double>(slices.size() - 1);
-  for (std::size_t i = 1; i < slices.size(); ++i) {
-    const double gap = slices[i].along - slices[i - 1].along;
-    if (gap <= 1e-4 * std::max(1.0, std::abs(mean)))
+  for (std::size_t i = 1; i < slices.size(); ++i)
+    if (slices[i].along - slices[i - 1].along <= 1e-4 * std::max(1.0, std::abs(mean)))
       fail(path, "inconsistent series: " + slices[i - 1].file + " and " + slices[i].file +
                      " lie at the same position along the slice normal (duplicated slice?)");
+  for (std::size_t i = 1; i < slices.size(); ++i) {
+    const double gap = slices[i].along - slices[i - 1].along;
     if (std::abs(gap - mean) > 0.01 * mean) {
       std::ostringstream text;
       text << "inconsistent series: slice spacing varies (" << gap << " mm between " << slices[i - 1].file << " and "
@@ -308,6 +310,8 @@ Volume rescaled(Volume stored, const std::vector<Slice>& slices) {
 
 class DicomLoader final : public Loader {
  public:
+  // GDCM writes its warnings to stderr; vl3 reports problems as its own errors.
+  DicomLoader() { gdcm::Trace::WarningOff(); }
   std::string name() const override { return "dicom"; }
   std::vector<std::string> extensions() const override { return {".dcm", ".dicom"}; }
   std::vector<std::string> schemes() const override { return {std::string(kScheme)}; }
@@ -321,6 +325,10 @@ class DicomLoader final : public Loader {
     Geometry geometry = seriesGeometry(slices);
     if (options.spacing) geometry.spacing = *options.spacing;
     if (options.origin) geometry.origin = *options.origin;
+    const std::int64_t bytes = checkedByteCount(geometry.dims, storedType(slices.front()), path);
+    std::int64_t fileBytes = 0;
+    for (const auto& slice : slices) fileBytes += fileSize(slice.file);
+    checkCompressedCanHold(fileBytes, bytes, path + " (Rows x Columns x slices)");
     Volume stored(geometry, storedType(slices.front()));
     const auto sliceBytes = static_cast<std::size_t>(geometry.dims.x * geometry.dims.y) * voxelSize(stored.type());
     for (std::size_t k = 0; k < slices.size(); ++k) {

@@ -204,6 +204,14 @@ class NrrdLoader final : public Loader {
     const RawLayout& raw = data.raw;
     if (data.stored && data.encoding == "raw") return readRaw(raw);
     const ComponentChoice choice = parseComponentChoice(options.component, data.components, path);
+    // The payload's size (overflow-checked in parse) is checked against the files before the
+    // volume is allocated.
+    const std::int64_t payload = raw.geometry.dims.x * raw.geometry.dims.y * raw.geometry.dims.z * data.components *
+                                 static_cast<std::int64_t>(elementSize(data.element));
+    if (data.encoding == "gzip")
+      checkCompressedCanHold(bytesInFiles(raw.files, raw.offset), payload, path);
+    else
+      checkVoxelFiles(raw.files, raw.offset, payload, raw.what);
     ArrayDecoder decoder(raw.geometry, data.element, raw.endian, data.components, choice, raw.what);
     const auto sink = [&](std::span<const std::byte> piece) { decoder.bytes(piece); };
     if (data.encoding == "gzip") {

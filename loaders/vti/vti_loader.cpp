@@ -312,8 +312,10 @@ Geometry pointGeometry(const VtiFile& file) {
     g.dims[a] =
         file.wholeExtent[static_cast<std::size_t>(2 * a + 1)] - file.wholeExtent[static_cast<std::size_t>(2 * a)] + 1;
     g.spacing[a] = file.spacing[a];
-    g.origin[a] =
-        file.origin[a] + static_cast<double>(file.wholeExtent[static_cast<std::size_t>(2 * a)]) * file.spacing[a];
+    // Point ijk sits at Origin + Direction (ijk * Spacing), ijk counted from extent 0.
+    const double sign = file.direction[static_cast<std::size_t>(4 * a)] < 0 ? -1.0 : 1.0;
+    g.origin[a] = file.origin[a] +
+                  sign * static_cast<double>(file.wholeExtent[static_cast<std::size_t>(2 * a)]) * file.spacing[a];
   }
   return g;
 }
@@ -359,6 +361,16 @@ class VtiLoader final : public Loader {
     if (array.info.association == "cell") geometry = cellCentredGeometry(geometry);
     const auto choice = parseComponentChoice(options.component, array.info.components, what);
     const Endian endian = file.byteOrder == "BigEndian" ? Endian::Big : Endian::Little;
+    // Enough bytes must be there for what the extent promises, before the volume is allocated.
+    const std::int64_t values = checkedVoxelCount(geometry.dims, what) * array.info.components;
+    const std::int64_t available = (array.appended ? fileSize(path) : array.end) - array.offset;
+    if (file.compressed && array.format != Format::Ascii)
+      checkCompressedCanHold(available, values * static_cast<std::int64_t>(elementSize(array.element)), what);
+    else if (array.format == Format::Ascii ? values > available / 2 + 1
+                                           : values * static_cast<std::int64_t>(elementSize(array.element)) >
+                                                 (array.format == Format::Raw ? available : available / 4 * 3 + 3))
+      fail(what, "the extent needs " + std::to_string(values) + " values, more than the " + std::to_string(available) +
+                     " bytes of data there can hold (truncated file or wrong WholeExtent)");
     ArrayDecoder decoder(geometry, array.element, endian, array.info.components, choice, what);
     ArrayLocation where;
     where.format = array.format;

@@ -69,6 +69,11 @@ void inflateFiles(const std::vector<std::string>& files, std::int64_t offset, st
                   const Inflater::Sink& sink, const std::string& what);
 std::shared_ptr<std::vector<std::byte>> inflateFilesExactly(const std::vector<std::string>& files, std::int64_t offset,
                                                             std::int64_t expected, const std::string& what);
+// zlib cannot expand data more than about 1032 times: a header that promises more than
+// that from `compressedBytes` is wrong, and is refused before anything is allocated.
+void checkCompressedCanHold(std::int64_t compressedBytes, std::int64_t expected, const std::string& what);
+// The bytes of the files from `offset` on (the first file) and whole (the rest).
+std::int64_t bytesInFiles(const std::vector<std::string>& files, std::int64_t offset);
 // One complete zlib stream that must expand to exactly out.size() bytes.
 void inflateBlock(std::span<const std::byte> compressed, std::span<std::byte> out, const std::string& what);
 

@@ -1,0 +1,87 @@
+// NRRD beyond plain scalars: the leading component axis (the real beach.nrrd and written
+// 4-axis files), 64-bit types, and space directions with a "none" component entry.
+#include <gtest/gtest.h>
+
+#include <sstream>
+
+#include "loader_fixtures.hpp"
+#include "vl3/io.hpp"
+
+namespace vl3 {
+namespace {
+
+using test::load;
+
+TEST(Nrrd, BeachRgbLeadingComponentAxis) {
+  const std::string path = test::sharedData("nrrd/beach.nrrd");
+  // Second path: the 30,000-byte payload at the end of the file, read as raw bytes.
+  LoadOptions raw;
+  raw.loader = "raw";
+  raw.dims = Index3(3, 100, 100);
+  raw.type = VoxelType::UInt8;
+  raw.headerBytes = fileSize(path) - 30000;
+  const Volume interleaved = load(path, raw);
+  for (int c = 0; c < 3; ++c) {
+    LoadOptions options;
+    options.component = std::to_string(c);
+    const Volume channel = load(path, options);
+    ASSERT_EQ(channel.dims(), Index3(100, 100, 1));
+    EXPECT_EQ(channel.type(), VoxelType::UInt8);
+    for (std::int64_t y = 0; y < 100; ++y)
+      for (std::int64_t x = 0; x < 100; ++x) ASSERT_EQ(channel.value(x, y, 0), interleaved.value(c, x, y));
+  }
+  const Volume magnitude = load(path);
+  EXPECT_EQ(magnitude.type(), VoxelType::Float32);
+  EXPECT_NEAR(magnitude.value(10, 20, 0),
+              std::sqrt(std::pow(interleaved.value(0, 10, 20), 2) + std::pow(interleaved.value(1, 10, 20), 2) +
+                        std::pow(interleaved.value(2, 10, 20), 2)),
+              1e-3);
+}
+
+TEST(Nrrd, FourAxisGzipWithKindsAndSpaceDirections) {
+  const Index3 dims(4, 3, 2);
+  const auto values = test::fixtureValues(dims);
+  std::vector<double> tuples;
+  for (double v : values) tuples.insert(tuples.end(), {v, -v, 2 * v});
+  std::ostringstream header;
+  header << "NRRD0005\ntype: short\ndimension: 4\nsizes: 3 4 3 2\nkinds: 3-vector domain domain domain\n"
+         << "space: right-anterior-superior\nspace directions: none (0.5,0,0) (0,2,0) (0,0,3)\n"
+         << "space origin: (1,2,3)\nendian: big\nencoding: gzip\n\n";
+  const std::string path = test::temporaryPath("vectors.nrrd");
+  test::writeFile(path, header.str() + test::zlibCompress(test::packed<std::int16_t>(tuples, true)));
+  LoadOptions second;
+  second.component = "1";
+  const Volume v = load(path, second);
+  EXPECT_EQ(v.dims(), dims);
+  EXPECT_EQ(v.type(), VoxelType::Int16);
+  EXPECT_EQ(v.geometry().spacing, glm::dvec3(0.5, 2, 3));
+  EXPECT_EQ(v.geometry().origin, glm::dvec3(1, 2, 3));
+  const auto got = test::allValues(v);
+  for (std::size_t i = 0; i < values.size(); ++i) ASSERT_EQ(got[i], -values[i]);
+}
+
+TEST(Nrrd, SixtyFourBitIntegersBecomeDoubles) {
+  const Index3 dims(3, 3, 3);
+  auto values = test::fixtureValues(dims);
+  for (auto& v : values) v = v * 1e9;
+  const std::string data = test::temporaryPath("int64.raw");
+  test::writeFile(data, test::packed<std::int64_t>(values, false));
+  const std::string path = test::temporaryPath("int64.nhdr");
+  test::writeFile(path,
+                  "NRRD0004\ntype: int64\ndimension: 3\nsizes: 3 3 3\nendian: little\nencoding: raw\n"
+                  "data file: int64.raw\n");
+  const Volume v = load(path);
+  EXPECT_EQ(v.type(), VoxelType::Float64);
+  EXPECT_EQ(test::allValues(v), values);
+}
+
+TEST(Nrrd, DataFileFormatsMustHoldOneNumber) {
+  const std::string path = test::temporaryPath("format.nhdr");
+  test::writeFile(path,
+                  "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n"
+                  "data file: slice%s.raw 1 2 1\n");
+  test::expectErrorMentioning([&] { load(path); }, {"format.nhdr", "data file", "%d"});
+}
+
+}  // namespace
+}  // namespace vl3
