@@ -25,7 +25,7 @@ export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 # OpenGL: OSMesa (llvmpipe, headless) and EGL with Mesa's vendor library and drivers,
 # so the glsl backend and its blend engine run for real here too.
 packages=(cmake g++ make pkg-config libtbb-dev libglm-dev libpng-dev zlib1g-dev nlohmann-json3-dev
-          libcli11-dev libexpat1-dev libgdcm-dev libgtest-dev libgmock-dev libbenchmark-dev libopenmpi-dev openmpi-bin python3
+          libcli11-dev libexpat1-dev libdcmtk-dev libgtest-dev libgmock-dev libbenchmark-dev libopenmpi-dev openmpi-bin python3
           ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers pocl-opencl-icd clinfo
           libosmesa6-dev libgl-dev libegl-dev libegl-mesa0 libgl1-mesa-dri)
 missing=()

@@ -63,12 +63,11 @@ vl3_add_test_suite(vl3_loader_tests LABELS loader SOURCES loaders/real_files_tes
   loaders/voxel_types_test.cpp loaders/region_test.cpp loaders/loader_fixtures.cpp loaders/vtk_legacy_test.cpp
   loaders/vti_test.cpp loaders/nrrd_test.cpp loaders/malformed_test.cpp)
 target_link_libraries(vl3_loader_tests PRIVATE ZLIB::ZLIB)
-# DICOM series are written with GDCM in the test, so that sorting, byte orders and refusals are checked.
+# DICOM series are written with DCMTK in the test, so that sorting, byte orders and refusals are checked.
 if(TARGET vl3_loader_dicom)
   target_sources(vl3_loader_tests PRIVATE loaders/dicom_test.cpp)
-  find_package(GDCM REQUIRED)
-  target_include_directories(vl3_loader_tests SYSTEM PRIVATE ${GDCM_INCLUDE_DIRS})
-  target_link_libraries(vl3_loader_tests PRIVATE gdcmMSFF)
+  find_package(DCMTK REQUIRED)
+  target_link_libraries(vl3_loader_tests PRIVATE DCMTK::dcmdata DCMTK::oflog)
 endif()
 vl3_add_test_suite(vl3_compositing_tests LABELS "compositing;backend:tbb" SOURCES compositing/compositing_test.cpp)
 vl3_add_test_suite(vl3_cli_tests LABELS cli SOURCES cli/cli_test.cpp)

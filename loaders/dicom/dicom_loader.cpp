@@ -1,9 +1,13 @@
-// DICOM series loader: slices from a folder or a list, read with GDCM, sorted by position
+// DICOM series loader: slices from a folder or a list, read with DCMTK, sorted by position
 // along the slice normal, checked for consistency, rescaled to modality values.
-#include <gdcmAttribute.h>
-#include <gdcmImageReader.h>
-#include <gdcmReader.h>
-#include <gdcmTrace.h>
+#include <dcmtk/config/osconfig.h>
+// osconfig.h must come first.
+#include <dcmtk/dcmdata/dcdeftag.h>
+#include <dcmtk/dcmdata/dcfilefo.h>
+#include <dcmtk/dcmdata/dcpixel.h>
+#include <dcmtk/dcmdata/dcrledrg.h>
+#include <dcmtk/dcmjpeg/djdecode.h>
+#include <dcmtk/oflog/oflog.h>
 
 #include <algorithm>
 #include <cmath>
@@ -44,51 +48,59 @@ bool hasDicomPreamble(const std::string& file) {
   return std::memcmp(magic.data(), "DICM", 4) == 0;
 }
 
-template <std::uint16_t Group, std::uint16_t Element>
-bool present(const gdcm::DataSet& ds) {
-  return ds.FindDataElement(gdcm::Tag(Group, Element)) && !ds.GetDataElement(gdcm::Tag(Group, Element)).IsEmpty();
+// Value `index` of a numeric attribute (IS, DS, US, ...), or `fallback` when it is absent.
+double numberOr(DcmItem& ds, const DcmTagKey& tag, double fallback, unsigned long index = 0) {
+  DcmElement* element = nullptr;
+  if (ds.findAndGetElement(tag, element).bad() || !element || element->getLength() == 0) return fallback;
+  Float64 real = 0;
+  if (element->getFloat64(real, index).good()) return real;
+  Uint16 u16 = 0;
+  if (element->getUint16(u16, index).good()) return u16;
+  Sint32 s32 = 0;
+  if (element->getSint32(s32, index).good()) return s32;
+  OFString text;
+  if (element->getOFString(text, index).good())
+    if (const auto value = parseDouble(trim(text.c_str()))) return *value;
+  return fallback;
 }
 
-// Value `index` of a numeric attribute, or `fallback` when the file does not have it.
-template <std::uint16_t Group, std::uint16_t Element>
-double numberOr(const gdcm::DataSet& ds, double fallback, unsigned index = 0) {
-  if (!present<Group, Element>(ds)) return fallback;
-  gdcm::Attribute<Group, Element> attribute;
-  attribute.SetFromDataSet(ds);
-  if (index >= attribute.GetNumberOfValues()) return fallback;
-  return static_cast<double>(attribute.GetValues()[index]);
+struct LoadedFile {
+  DcmFileFormat format;
+  DcmDataset* dataset = nullptr;
+};
+
+// Reads a Part 10 file's dataset; values over 4 KiB (the pixels) stay in the file until used.
+void loadDicom(const std::string& file, LoadedFile& loaded) {
+  if (!hasDicomPreamble(file)) fail(file, "not a DICOM Part 10 file (no 'DICM' after the 128-byte preamble)");
+  const OFCondition status = loaded.format.loadFile(file.c_str(), EXS_Unknown, EGL_noChange, 4096, ERM_fileOnly);
+  if (status.bad()) fail(file, std::string("not a readable DICOM file (DCMTK: ") + status.text() + ")");
+  loaded.dataset = loaded.format.getDataset();
 }
 
 Slice readSliceHeader(const std::string& file) {
-  gdcm::Reader reader;
-  reader.SetFileName(file.c_str());
-  std::set<gdcm::Tag> stop{gdcm::Tag(0x7fe0, 0x0010)};
-  if (!reader.ReadUpToTag(gdcm::Tag(0x7fe0, 0x0010), stop))
-    fail(file, "not a readable DICOM file (GDCM could not parse its header)");
-  countBytesRead(fileSize(file));
-  const gdcm::DataSet& ds = reader.GetFile().GetDataSet();
+  LoadedFile loaded;
+  loadDicom(file, loaded);
+  DcmDataset& ds = *loaded.dataset;
   Slice s;
   s.file = file;
-  if (!present<0x0028, 0x0010>(ds) || !present<0x0028, 0x0011>(ds) || !present<0x0028, 0x0100>(ds))
-    fail(file, "has no image (Rows, Columns or BitsAllocated missing)");
-  s.rows = static_cast<int>(numberOr<0x0028, 0x0010>(ds, 0));
-  s.columns = static_cast<int>(numberOr<0x0028, 0x0011>(ds, 0));
-  s.bitsAllocated = static_cast<int>(numberOr<0x0028, 0x0100>(ds, 0));
-  s.bitsStored = static_cast<int>(numberOr<0x0028, 0x0101>(ds, s.bitsAllocated));
-  s.isSigned = numberOr<0x0028, 0x0103>(ds, 0) == 1;
-  s.samples = static_cast<int>(numberOr<0x0028, 0x0002>(ds, 1));
-  s.frames = present<0x0028, 0x0008>(ds) ? static_cast<int>(numberOr<0x0028, 0x0008>(ds, 1)) : 1;
-  if (present<0x0020, 0x000e>(ds)) {
-    gdcm::Attribute<0x0020, 0x000e> series;
-    series.SetFromDataSet(ds);
-    s.series = trim(std::string(series.GetValue().c_str()));
-  }
-  s.hasPosition = present<0x0020, 0x0032>(ds);
-  for (unsigned a = 0; a < 3; ++a) s.position[static_cast<int>(a)] = numberOr<0x0020, 0x0032>(ds, 0.0, a);
-  if (present<0x0020, 0x0037>(ds)) {
+  if (numberOr(ds, DCM_Rows, -1) < 0 || numberOr(ds, DCM_Columns, -1) < 0 || numberOr(ds, DCM_BitsAllocated, -1) < 0 ||
+      !ds.tagExists(DCM_PixelData))
+    fail(file, "has no image (Rows, Columns, BitsAllocated or PixelData missing)");
+  s.rows = static_cast<int>(numberOr(ds, DCM_Rows, 0));
+  s.columns = static_cast<int>(numberOr(ds, DCM_Columns, 0));
+  s.bitsAllocated = static_cast<int>(numberOr(ds, DCM_BitsAllocated, 0));
+  s.bitsStored = static_cast<int>(numberOr(ds, DCM_BitsStored, s.bitsAllocated));
+  s.isSigned = numberOr(ds, DCM_PixelRepresentation, 0) == 1;
+  s.samples = static_cast<int>(numberOr(ds, DCM_SamplesPerPixel, 1));
+  s.frames = static_cast<int>(numberOr(ds, DCM_NumberOfFrames, 1));
+  OFString series;
+  if (ds.findAndGetOFString(DCM_SeriesInstanceUID, series).good()) s.series = trim(series.c_str());
+  s.hasPosition = ds.tagExistsWithValue(DCM_ImagePositionPatient);
+  for (unsigned a = 0; a < 3; ++a) s.position[static_cast<int>(a)] = numberOr(ds, DCM_ImagePositionPatient, 0.0, a);
+  if (ds.tagExistsWithValue(DCM_ImageOrientationPatient)) {
     for (unsigned a = 0; a < 3; ++a) {
-      s.row[static_cast<int>(a)] = numberOr<0x0020, 0x0037>(ds, 0.0, a);
-      s.column[static_cast<int>(a)] = numberOr<0x0020, 0x0037>(ds, 0.0, a + 3);
+      s.row[static_cast<int>(a)] = numberOr(ds, DCM_ImageOrientationPatient, 0.0, a);
+      s.column[static_cast<int>(a)] = numberOr(ds, DCM_ImageOrientationPatient, 0.0, a + 3);
     }
     if (!(glm::length(s.row) > 0.5) || !(glm::length(s.column) > 0.5) ||
         std::abs(glm::dot(glm::normalize(s.row), glm::normalize(s.column))) > 1e-3)
@@ -96,10 +108,11 @@ Slice readSliceHeader(const std::string& file) {
     s.row = glm::normalize(s.row);
     s.column = glm::normalize(s.column);
   }
-  s.pixelSpacing = {numberOr<0x0028, 0x0030>(ds, 1.0, 0), numberOr<0x0028, 0x0030>(ds, 1.0, 1)};
-  s.thickness = numberOr<0x0018, 0x0050>(ds, 0.0);
-  s.slope = numberOr<0x0028, 0x1053>(ds, 1.0);
-  s.intercept = numberOr<0x0028, 0x1052>(ds, 0.0);
+  s.pixelSpacing = {numberOr(ds, DCM_PixelSpacing, 1.0, 0), numberOr(ds, DCM_PixelSpacing, 1.0, 1)};
+  s.thickness = numberOr(ds, DCM_SliceThickness, 0.0);
+  s.slope = numberOr(ds, DCM_RescaleSlope, 1.0);
+  s.intercept = numberOr(ds, DCM_RescaleIntercept, 0.0);
+  countBytesRead(fileSize(file));
   if (s.rows <= 0 || s.columns <= 0)
     fail(file, "image of " + std::to_string(s.columns) + " x " + std::to_string(s.rows) + " pixels");
   if (s.samples != 1)
@@ -231,26 +244,37 @@ Geometry seriesGeometry(const std::vector<Slice>& slices) {
   return g;
 }
 
-// Pixels of one slice into its place, with bits above BitsStored masked or sign-extended.
+// Pixels of one slice into its place (decompressed, host byte order), with bits above
+// BitsStored masked or sign-extended.
 void readSlicePixels(const Slice& slice, std::byte* out, std::size_t bytes) {
-  gdcm::ImageReader reader;
-  reader.SetFileName(slice.file.c_str());
-  if (!reader.Read()) fail(slice.file, "GDCM could not read the pixel data");
-  const gdcm::Image& image = reader.GetImage();
-  if (image.GetBufferLength() != bytes)
-    fail(slice.file, "pixel data decodes to " + std::to_string(image.GetBufferLength()) + " bytes, the header says " +
+  LoadedFile loaded;
+  loadDicom(slice.file, loaded);
+  DcmElement* element = nullptr;
+  if (loaded.dataset->findAndGetElement(DCM_PixelData, element).bad() || !element)
+    fail(slice.file, "has no PixelData element");
+  auto* pixels = OFstatic_cast(DcmPixelData*, element);
+  Uint32 frameBytes = 0;
+  if (pixels->getUncompressedFrameSize(loaded.dataset, frameBytes).bad() || frameBytes < bytes)
+    fail(slice.file, "pixel data holds " + std::to_string(frameBytes) + " bytes per frame, the header needs " +
                          std::to_string(bytes));
-  if (!image.GetBuffer(reinterpret_cast<char*>(out)))
-    fail(slice.file, "GDCM could not decode the pixel data (unsupported or corrupt compression)");
+  std::vector<Uint8> frame(frameBytes);
+  Uint32 startFragment = 0;
+  OFString colourModel;
+  const OFCondition status =
+      pixels->getUncompressedFrame(loaded.dataset, 0, startFragment, frame.data(), frameBytes, colourModel, nullptr);
+  if (status.bad())
+    fail(slice.file, std::string("cannot decode the pixel data (DCMTK: ") + status.text() +
+                         "; truncated file or unsupported compression)");
+  std::memcpy(out, frame.data(), bytes);
   if (slice.bitsStored == slice.bitsAllocated) return;
   const int shift = 64 - slice.bitsStored;
   dispatchVoxelType(storedType(slice), [&](auto tag) {
     using T = typename decltype(tag)::type;
     if constexpr (std::is_integral_v<T>) {
-      T* pixels = reinterpret_cast<T*>(out);
+      T* values = reinterpret_cast<T*>(out);
       for (std::size_t i = 0; i < bytes / sizeof(T); ++i) {
-        const auto raw = static_cast<std::uint64_t>(static_cast<std::make_unsigned_t<T>>(pixels[i])) << shift;
-        pixels[i] = static_cast<T>(slice.isSigned ? static_cast<std::int64_t>(raw) >> shift : raw >> shift);
+        const auto raw = static_cast<std::uint64_t>(static_cast<std::make_unsigned_t<T>>(values[i])) << shift;
+        values[i] = static_cast<T>(slice.isSigned ? static_cast<std::int64_t>(raw) >> shift : raw >> shift);
       }
     }
   });
@@ -310,8 +334,17 @@ Volume rescaled(Volume stored, const std::vector<Slice>& slices) {
 
 class DicomLoader final : public Loader {
  public:
-  // GDCM writes its warnings to stderr; vl3 reports problems as its own errors.
-  DicomLoader() { gdcm::Trace::WarningOff(); }
+  // DCMTK logs warnings to stderr; vl3 reports problems as its own errors. The JPEG and
+  // RLE decoders let compressed series load.
+  DicomLoader() {
+    static const bool once = [] {
+      OFLog::configure(OFLogger::FATAL_LOG_LEVEL);
+      DJDecoderRegistration::registerCodecs();
+      DcmRLEDecoderRegistration::registerCodecs();
+      return true;
+    }();
+    (void)once;
+  }
   std::string name() const override { return "dicom"; }
   std::vector<std::string> extensions() const override { return {".dcm", ".dicom"}; }
   std::vector<std::string> schemes() const override { return {std::string(kScheme)}; }
@@ -371,7 +404,7 @@ class DicomLoader final : public Loader {
 
 void registerDicomLoader(LoaderRegistry& registry) {
   registry.addType<DicomLoader>(
-      "dicom", 0, "DICOM series (a folder, a .dcm file, or dicom:A,B,...) through GDCM, sorted by position");
+      "dicom", 0, "DICOM series (a folder, a .dcm file, or dicom:A,B,...) through DCMTK, sorted by position");
 }
 
 }  // namespace vl3

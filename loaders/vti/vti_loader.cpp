@@ -254,6 +254,15 @@ class XmlScanner {
         if (array.offset >= in.size())
           fail(path_, "DataArray \"" + array.info.name + "\": appended offset lies past the end of the file");
       }
+    // The XML after the appended bytes is never parsed; a file cut short still shows here.
+    std::vector<std::byte> tail(static_cast<std::size_t>(std::min<std::int64_t>(in.size(), 64)));
+    in.seek(in.size() - static_cast<std::int64_t>(tail.size()));
+    in.read(tail, "the end of the file");
+    std::string end(reinterpret_cast<const char*>(tail.data()), tail.size());
+    end.erase(end.find_last_not_of(" \t\r\n") + 1);
+    const std::string closing = "</VTKFile>";
+    if (end.size() < closing.size() || end.compare(end.size() - closing.size(), closing.size(), closing) != 0)
+      fail(path_, "the file is truncated: it does not end with </VTKFile> after the appended data");
   }
 
   std::string path_;

@@ -1,13 +1,15 @@
 // DICOM: the real pydicom slices against their tags and their raw pixel bytes, and series
-// written here with GDCM: sorted by position (not file name), rescaled, both byte orders,
+// written here with DCMTK: sorted by position (not file name), rescaled, both byte orders,
 // and every inconsistency refused by name.
-#include <gdcmAttribute.h>
-#include <gdcmImageChangeTransferSyntax.h>
-#include <gdcmImageWriter.h>
-#include <gdcmTrace.h>
+#include <dcmtk/config/osconfig.h>
+// osconfig.h must come first.
+#include <dcmtk/dcmdata/dcdeftag.h>
+#include <dcmtk/dcmdata/dcfilefo.h>
+#include <dcmtk/dcmdata/dcuid.h>
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <sstream>
 
 #include "loader_fixtures.hpp"
 #include "vl3/io.hpp"
@@ -17,11 +19,6 @@ namespace {
 
 using test::load;
 namespace fs = std::filesystem;
-
-class QuietGdcm : public ::testing::Environment {
-  void SetUp() override { gdcm::Trace::WarningOff(); }
-};
-const auto* const quiet = ::testing::AddGlobalTestEnvironment(new QuietGdcm);
 
 TEST(Dicom, CtSmallSignedRescaledSlice) {
   const std::string path = test::sharedData("dicom/pydicom/CT_small.dcm");
@@ -78,47 +75,37 @@ struct SliceSpec {
 std::int16_t storedPixel(int x, int y, int k) { return static_cast<std::int16_t>(40 * x - 25 * y + 100 * k - 90); }
 
 void writeSlice(const std::string& file, const SliceSpec& spec, int k, bool bigEndian) {
-  gdcm::ImageWriter writer;
-  gdcm::Image& image = writer.GetImage();
-  image.SetNumberOfDimensions(2);
-  image.SetDimension(0, static_cast<unsigned>(spec.columns));
-  image.SetDimension(1, static_cast<unsigned>(spec.rows));
-  image.SetPixelFormat(gdcm::PixelFormat::INT16);
-  image.SetPhotometricInterpretation(gdcm::PhotometricInterpretation::MONOCHROME2);
-  image.SetTransferSyntax(gdcm::TransferSyntax::ExplicitVRLittleEndian);
+  DcmFileFormat format;
+  DcmDataset* ds = format.getDataset();
+  char uid[100];
+  ds->putAndInsertString(DCM_SOPClassUID, UID_CTImageStorage);
+  ds->putAndInsertString(DCM_SOPInstanceUID, dcmGenerateUniqueIdentifier(uid, SITE_INSTANCE_UID_ROOT));
+  ds->putAndInsertString(DCM_SeriesInstanceUID, spec.series.c_str());
+  ds->putAndInsertString(DCM_Modality, "CT");
+  ds->putAndInsertUint16(DCM_Rows, static_cast<Uint16>(spec.rows));
+  ds->putAndInsertUint16(DCM_Columns, static_cast<Uint16>(spec.columns));
+  ds->putAndInsertUint16(DCM_SamplesPerPixel, 1);
+  ds->putAndInsertString(DCM_PhotometricInterpretation, "MONOCHROME2");
+  ds->putAndInsertUint16(DCM_BitsAllocated, 16);
+  ds->putAndInsertUint16(DCM_BitsStored, 16);
+  ds->putAndInsertUint16(DCM_HighBit, 15);
+  ds->putAndInsertUint16(DCM_PixelRepresentation, 1);
   // A tilted series: rows along (0,1,0), columns along (0,0,1), so the normal is +x.
-  const double cosines[6] = {0, 1, 0, 0, 0, 1};
-  image.SetDirectionCosines(cosines);
-  image.SetOrigin(0, spec.z);
-  image.SetOrigin(1, 3.0);
-  image.SetOrigin(2, -4.0);
-  image.SetSpacing(0, 0.75);
-  image.SetSpacing(1, 0.5);
-  image.SetSpacing(2, 1.0);
-  image.SetSlope(spec.slope);
-  image.SetIntercept(spec.intercept);
-  std::vector<std::int16_t> pixels;
+  ds->putAndInsertString(DCM_ImageOrientationPatient, "0\\1\\0\\0\\0\\1");
+  ds->putAndInsertString(DCM_ImagePositionPatient, (std::to_string(spec.z) + "\\3\\-4").c_str());
+  ds->putAndInsertString(DCM_PixelSpacing, "0.5\\0.75");  // between rows, between columns
+  std::ostringstream slope, intercept;
+  slope << spec.slope;
+  intercept << spec.intercept;
+  ds->putAndInsertString(DCM_RescaleSlope, slope.str().c_str());
+  ds->putAndInsertString(DCM_RescaleIntercept, intercept.str().c_str());
+  std::vector<Uint16> pixels;
   for (int y = 0; y < spec.rows; ++y)
-    for (int x = 0; x < spec.columns; ++x) pixels.push_back(storedPixel(x, y, k));
-  gdcm::DataElement data(gdcm::Tag(0x7fe0, 0x0010));
-  data.SetByteValue(reinterpret_cast<const char*>(pixels.data()), static_cast<std::uint32_t>(pixels.size() * 2));
-  image.SetDataElement(data);
-  gdcm::DataSet& ds = writer.GetFile().GetDataSet();
-  gdcm::Attribute<0x0020, 0x000e> series;
-  series.SetValue(spec.series.c_str());
-  ds.Replace(series.GetAsDataElement());
-  gdcm::Attribute<0x0008, 0x0016> sopClass;
-  sopClass.SetValue("1.2.840.10008.5.1.4.1.1.2");  // CT Image Storage
-  ds.Replace(sopClass.GetAsDataElement());
-  if (bigEndian) {
-    gdcm::ImageChangeTransferSyntax change;
-    change.SetTransferSyntax(gdcm::TransferSyntax::ExplicitVRBigEndian);
-    change.SetInput(image);
-    ASSERT_TRUE(change.Change());
-    writer.SetImage(change.GetOutput());
-  }
-  writer.SetFileName(file.c_str());
-  ASSERT_TRUE(writer.Write()) << file;
+    for (int x = 0; x < spec.columns; ++x) pixels.push_back(static_cast<Uint16>(storedPixel(x, y, k)));
+  ds->putAndInsertUint16Array(DCM_PixelData, pixels.data(), static_cast<unsigned long>(pixels.size()));
+  const OFCondition status =
+      format.saveFile(file.c_str(), bigEndian ? EXS_BigEndianExplicit : EXS_LittleEndianExplicit);
+  ASSERT_TRUE(status.good()) << file << ": " << status.text();
 }
 
 // Slices written in a fresh folder, named so that file-name order is not position order.

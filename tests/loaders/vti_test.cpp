@@ -182,18 +182,17 @@ TEST(Vti, DirectionFlipsAreReorderedAndRotationsRefused) {
       writeVti({"plain", "binary", false, false, false}, values, test::temporaryPath("dir_plain.vti"));
   std::string text = test::readWhole(plain);
   const std::string spacing = "Spacing=\"0.5 0.25 2\"";
-  std::string flipped = text;
-  flipped.replace(flipped.find(spacing), spacing.size(), spacing + " Direction=\"-1 0 0 0 1 0 0 0 1\"");
-  test::writeFile(test::temporaryPath("dir_flipped.vti"), flipped);
+  const std::size_t cut = text.find(spacing) + spacing.size();
+  test::writeFile(test::temporaryPath("dir_flipped.vti"),
+                  text.substr(0, cut) + " Direction=\"-1 0 0 0 1 0 0 0 1\"" + text.substr(cut));
   const Volume a = load(plain), b = load(test::temporaryPath("dir_flipped.vti"));
   for (std::int64_t z = 0; z < 3; ++z)
     for (std::int64_t y = 0; y < 4; ++y)
       for (std::int64_t x = 0; x < 5; ++x) ASSERT_EQ(b.value(x, y, z), a.value(4 - x, y, z));
   // Point i of the flipped file is at 10 - (2 + i) * 0.5; the reordered grid starts at i = 6.
   EXPECT_DOUBLE_EQ(b.geometry().origin.x, 10 - 6 * 0.5);
-  std::string rotated = text;
-  rotated.replace(rotated.find(spacing), spacing.size(), spacing + " Direction=\"0 1 0 1 0 0 0 0 1\"");
-  test::writeFile(test::temporaryPath("dir_rotated.vti"), rotated);
+  test::writeFile(test::temporaryPath("dir_rotated.vti"),
+                  text.substr(0, cut) + " Direction=\"0 1 0 1 0 0 0 0 1\"" + text.substr(cut));
   test::expectErrorMentioning([&] { load(test::temporaryPath("dir_rotated.vti")); },
                               {"dir_rotated.vti", "Direction", "not axis-aligned", "does not resample"});
 }
