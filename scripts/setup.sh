@@ -6,7 +6,7 @@ set -euo pipefail
 usage() {
   echo "usage: scripts/setup.sh demo|test|build" >&2
   echo "  demo   build, then render scenes/demo.json to out/demo.png (+ out/demo.timings.json)" >&2
-  echo "  test   build, then run the whole test suite with ctest" >&2
+  echo "  test   build, then run the whole test suite with ctest, then fuzz the loaders (scripts/fuzz.sh)" >&2
   echo "  build  install what is missing and build only" >&2
   exit 2
 }
@@ -28,6 +28,8 @@ packages=(cmake g++ make pkg-config libtbb-dev libglm-dev libpng-dev zlib1g-dev 
           libcli11-dev libexpat1-dev libdcmtk-dev libgtest-dev libgmock-dev libbenchmark-dev libopenmpi-dev openmpi-bin python3
           ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers pocl-opencl-icd clinfo
           libosmesa6-dev libgl-dev libegl-dev libegl-mesa0 libgl1-mesa-dri)
+# The test action also fuzzes the loaders: clang with its libFuzzer and sanitizer runtimes.
+if [ "$action" = test ]; then packages+=(clang libclang-rt-14-dev); fi
 missing=()
 for package in "${packages[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed"; then
@@ -58,6 +60,8 @@ case "$action" in
     # The backends this setup installs must run: their tests fail rather than skip.
     export VL3_REQUIRE_BACKENDS=tbb,opencl,glsl
     ctest --preset release -j "$jobs"
+    # The parsers again under ASan/UBSan, then a minute of fuzzing (12 s per loader).
+    scripts/fuzz.sh 12
     ;;
   build) ;;
 esac

@@ -9,10 +9,12 @@
 #include <atomic>
 #include <cctype>
 #include <cerrno>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "vl3/error.hpp"
@@ -97,6 +99,16 @@ double parseNumberField(const std::string& where, const std::string& field, cons
   const auto value = parseDouble(text);
   if (!value) fail(where, field + ": '" + text + "' is not a number");
   return *value;
+}
+
+std::int64_t parseIntegerField(const std::string& where, const std::string& field, const std::string& text,
+                               std::int64_t minimum, std::int64_t maximum) {
+  const double value = parseNumberField(where, field, text);
+  // Compared as doubles before any conversion: a NaN or a huge value never reaches a cast.
+  if (!(value >= static_cast<double>(minimum) && value <= static_cast<double>(maximum)) || value != std::floor(value))
+    fail(where, field + ": '" + text + "' must be an integer from " + std::to_string(minimum) + " to " +
+                    std::to_string(maximum));
+  return static_cast<std::int64_t>(value);
 }
 
 std::vector<std::int64_t> checkVoxelFiles(const std::vector<std::string>& files, std::int64_t offset,
@@ -184,19 +196,27 @@ bool Inflater::feed(std::span<const std::byte> compressed, const Sink& sink) {
 }
 
 void inflateBlock(std::span<const std::byte> compressed, std::span<std::byte> out, const std::string& what) {
-  Inflater inflater(what);
-  std::size_t filled = 0;
-  bool tooLong = false;
-  const bool ended = inflater.feed(compressed, [&](std::span<const std::byte> piece) {
-    const std::size_t take = std::min(piece.size(), out.size() - filled);
-    std::memcpy(out.data() + filled, piece.data(), take);
-    filled += take;
-    tooLong = tooLong || take < piece.size();
-  });
-  if (!ended || tooLong || filled != out.size())
-    fail(what, "compressed data expands to " + std::string(ended ? "" : "at least ") +
-                   std::to_string(inflater.produced()) + " bytes, the header says " + std::to_string(out.size()) +
-                   (ended ? "" : " (truncated or corrupt)"));
+  // Straight into `out`: a block is small and its size known, so no staging buffer.
+  z_stream stream{};
+  if (inflateInit2(&stream, 15 + 32) != Z_OK) fail(what, "cannot initialise zlib");
+  if (compressed.size() > std::numeric_limits<uInt>::max() || out.size() > std::numeric_limits<uInt>::max()) {
+    inflateEnd(&stream);
+    fail(what, "a compressed block over 4 GiB");
+  }
+  stream.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(compressed.data()));
+  stream.avail_in = static_cast<uInt>(compressed.size());
+  stream.next_out = reinterpret_cast<Bytef*>(out.data());
+  stream.avail_out = static_cast<uInt>(out.size());
+  const int status = inflate(&stream, Z_FINISH);
+  const std::size_t produced = out.size() - stream.avail_out;
+  const std::string message = stream.msg ? stream.msg : "";
+  inflateEnd(&stream);
+  if (status == Z_DATA_ERROR || status == Z_MEM_ERROR || status == Z_NEED_DICT)
+    fail(what, "compressed data is corrupt (zlib: " + (message.empty() ? "error" : message) + ")");
+  if (status != Z_STREAM_END || produced != out.size())
+    fail(what, "compressed data expands to " + std::string(status == Z_STREAM_END ? "" : "at least ") +
+                   std::to_string(produced) + " bytes, the header says " + std::to_string(out.size()) +
+                   (status == Z_STREAM_END ? "" : " (truncated or corrupt)"));
 }
 
 void checkCompressedCanHold(std::int64_t compressedBytes, std::int64_t expected, const std::string& what) {
@@ -216,7 +236,8 @@ std::int64_t bytesInFiles(const std::vector<std::string>& files, std::int64_t of
 void inflateFiles(const std::vector<std::string>& files, std::int64_t offset, std::int64_t expected,
                   const Inflater::Sink& sink, const std::string& what) {
   Inflater inflater(what);
-  std::vector<std::byte> chunk(std::size_t{1} << 20);
+  std::vector<std::byte> chunk(
+      static_cast<std::size_t>(std::clamp<std::int64_t>(bytesInFiles(files, offset), 1, std::int64_t{1} << 20)));
   bool ended = false;
   for (std::size_t i = 0; i < files.size(); ++i) {
     FileReader reader(files[i]);
@@ -251,7 +272,11 @@ std::shared_ptr<std::vector<std::byte>> inflateFilesExactly(const std::vector<st
 }
 
 FileReader::FileReader(const std::string& path)
-    : path_(path), size_(fileSize(path)), in_(path, std::ios::binary), buffer_(std::size_t{1} << 20) {
+    : path_(path),
+      size_(fileSize(path)),
+      in_(path, std::ios::binary),
+      // Small files get small buffers: headers are read many times (parse, then load).
+      buffer_(static_cast<std::size_t>(std::clamp<std::int64_t>(size_, 1, std::int64_t{1} << 20))) {
   if (!in_) fail(path, std::string("cannot open: ") + std::strerror(errno));
 }
 
@@ -333,7 +358,7 @@ void FileReader::read(std::span<std::byte> out, const std::string& what) {
 
 void FileReader::stream(std::int64_t bytes, const std::function<void(std::span<const std::byte>)>& sink,
                         const std::string& what) {
-  std::vector<std::byte> chunk(std::size_t{1} << 20);
+  std::vector<std::byte> chunk(static_cast<std::size_t>(std::clamp<std::int64_t>(bytes, 1, std::int64_t{1} << 20)));
   for (std::int64_t left = bytes; left > 0;) {
     const auto take = static_cast<std::size_t>(std::min<std::int64_t>(left, static_cast<std::int64_t>(chunk.size())));
     read(std::span<std::byte>(chunk.data(), take), what);

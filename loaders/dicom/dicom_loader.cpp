@@ -64,6 +64,15 @@ double numberOr(DcmItem& ds, const DcmTagKey& tag, double fallback, unsigned lon
   return fallback;
 }
 
+// An integer attribute within [minimum, maximum] (the cast of a wild DS value is refused).
+int integerOr(DcmItem& ds, const DcmTagKey& tag, const char* name, int fallback, int minimum, int maximum) {
+  const double value = numberOr(ds, tag, fallback);
+  if (!(value >= minimum && value <= maximum) || value != std::floor(value))
+    fail(name, "value " + std::to_string(value) + " is outside " + std::to_string(minimum) + " to " +
+                   std::to_string(maximum));
+  return static_cast<int>(value);
+}
+
 struct LoadedFile {
   DcmFileFormat format;
   DcmDataset* dataset = nullptr;
@@ -86,13 +95,17 @@ Slice readSliceHeader(const std::string& file) {
   if (numberOr(ds, DCM_Rows, -1) < 0 || numberOr(ds, DCM_Columns, -1) < 0 || numberOr(ds, DCM_BitsAllocated, -1) < 0 ||
       !ds.tagExists(DCM_PixelData))
     fail(file, "has no image (Rows, Columns, BitsAllocated or PixelData missing)");
-  s.rows = static_cast<int>(numberOr(ds, DCM_Rows, 0));
-  s.columns = static_cast<int>(numberOr(ds, DCM_Columns, 0));
-  s.bitsAllocated = static_cast<int>(numberOr(ds, DCM_BitsAllocated, 0));
-  s.bitsStored = static_cast<int>(numberOr(ds, DCM_BitsStored, s.bitsAllocated));
-  s.isSigned = numberOr(ds, DCM_PixelRepresentation, 0) == 1;
-  s.samples = static_cast<int>(numberOr(ds, DCM_SamplesPerPixel, 1));
-  s.frames = static_cast<int>(numberOr(ds, DCM_NumberOfFrames, 1));
+  try {
+    s.rows = integerOr(ds, DCM_Rows, "Rows (0028,0010)", 0, 1, 65535);
+    s.columns = integerOr(ds, DCM_Columns, "Columns (0028,0011)", 0, 1, 65535);
+    s.bitsAllocated = integerOr(ds, DCM_BitsAllocated, "BitsAllocated (0028,0100)", 0, 1, 64);
+    s.bitsStored = integerOr(ds, DCM_BitsStored, "BitsStored (0028,0101)", s.bitsAllocated, 1, 64);
+    s.isSigned = integerOr(ds, DCM_PixelRepresentation, "PixelRepresentation (0028,0103)", 0, 0, 1) == 1;
+    s.samples = integerOr(ds, DCM_SamplesPerPixel, "SamplesPerPixel (0028,0002)", 1, 1, 4);
+    s.frames = integerOr(ds, DCM_NumberOfFrames, "NumberOfFrames (0028,0008)", 1, 1, 1 << 30);
+  } catch (const Error& e) {
+    fail(file, e.what());
+  }
   OFString series;
   if (ds.findAndGetOFString(DCM_SeriesInstanceUID, series).good()) s.series = trim(series.c_str());
   s.hasPosition = ds.tagExistsWithValue(DCM_ImagePositionPatient);
@@ -252,6 +265,8 @@ void readSlicePixels(const Slice& slice, std::byte* out, std::size_t bytes) {
   DcmElement* element = nullptr;
   if (loaded.dataset->findAndGetElement(DCM_PixelData, element).bad() || !element)
     fail(slice.file, "has no PixelData element");
+  if (element->ident() != EVR_PixelData)
+    fail(slice.file, "PixelData (7FE0,0010) is not stored as pixel data (wrong value representation)");
   auto* pixels = OFstatic_cast(DcmPixelData*, element);
   Uint32 frameBytes = 0;
   if (pixels->getUncompressedFrameSize(loaded.dataset, frameBytes).bad() || frameBytes < bytes)

@@ -91,7 +91,7 @@ class MetaImageLoader final : public Loader {
       if (it == fields.end()) fail(path, "missing required field '" + key + "'");
       return it->second;
     };
-    const auto ndims = static_cast<int>(numbers(path, "NDims", field("NDims")).at(0));
+    const auto ndims = static_cast<int>(parseIntegerField(path, "field 'NDims'", field("NDims"), 2, 3));
     if (ndims < 2 || ndims > 3) fail(path, "field 'NDims' is " + std::to_string(ndims) + "; vl3 reads 2D or 3D images");
     const auto dimSize = numbers(path, "DimSize", field("DimSize"));
     if (static_cast<int>(dimSize.size()) != ndims)
@@ -102,7 +102,10 @@ class MetaImageLoader final : public Loader {
     const VoxelType type = parseType(path, field("ElementType"));
     Geometry geometry;
     geometry.dims = Index3(1);
-    for (int a = 0; a < ndims; ++a) geometry.dims[a] = static_cast<std::int64_t>(dimSize[static_cast<std::size_t>(a)]);
+    const auto sizeWords = splitWords(field("DimSize"));
+    for (int a = 0; a < ndims; ++a)
+      geometry.dims[a] =
+          parseIntegerField(path, "field 'DimSize'", sizeWords[static_cast<std::size_t>(a)], -(1LL << 50), 1LL << 50);
     for (const char* key : {"ElementSpacing", "ElementSize"}) {
       if (!fields.count(key)) continue;
       const auto s = numbers(path, key, fields[key]);
@@ -130,7 +133,7 @@ class MetaImageLoader final : public Loader {
     const std::string file = local ? path : joinPath(directoryOf(path), dataFile);
     std::int64_t offset = local ? localOffset : 0;
     if (fields.count("HeaderSize"))
-      offset = static_cast<std::int64_t>(numbers(path, "HeaderSize", fields["HeaderSize"]).at(0));
+      offset = parseIntegerField(path, "field 'HeaderSize'", fields["HeaderSize"], -1, 1LL << 50);
     compressed = fields.count("CompressedData") && isTrue(fields["CompressedData"]);
     bool bigEndian = false;
     for (const char* key : {"ElementByteOrderMSB", "BinaryDataByteOrderMSB"})

@@ -158,9 +158,7 @@ std::vector<std::string> dataFiles(const std::string& path, const Header& header
   } else if (parts.size() >= 4 && parts[0].find('%') != std::string::npos) {
     const std::string format = checkedNumberFormat(path, parts[0]);
     auto integer = [&](const std::string& word) {
-      const double v = parseNumber(path, "data file", word);
-      if (v != std::floor(v) || std::abs(v) > 1e9) fail(path, "field 'data file': '" + word + "' is not an integer");
-      return static_cast<long>(v);
+      return static_cast<long>(parseIntegerField(path, "field 'data file'", word, -1000000000, 1000000000));
     };
     const long min = integer(parts[1]), max = integer(parts[2]), step = integer(parts[3]);
     if (step == 0 || (max - min) / step < 0 || (max - min) / step >= kMaxDataFiles)
@@ -289,7 +287,7 @@ class NrrdLoader final : public Loader {
     };
     NrrdData data;
     data.element = parseType(path, field("type"));
-    const int dimension = static_cast<int>(parseNumber(path, "dimension", field("dimension")));
+    const int dimension = static_cast<int>(parseIntegerField(path, "field 'dimension'", field("dimension"), 1, 16));
     const auto sizeWords = splitWords(field("sizes"));
     if (static_cast<int>(sizeWords.size()) != dimension)
       fail(path, "field 'sizes' lists " + std::to_string(sizeWords.size()) + " sizes for dimension " +
@@ -304,9 +302,7 @@ class NrrdLoader final : public Loader {
                      " a component axis: " + std::to_string(dimension - first) + " spatial axes, vl3 reads 2 or 3");
     auto axisSize = [&](int a) {
       const auto& word = sizeWords[static_cast<std::size_t>(a)];
-      const double n = parseNumber(path, "sizes", word);
-      if (n != std::floor(n) || std::abs(n) > 1e15) fail(path, "field 'sizes': '" + word + "' is not an integer");
-      return static_cast<std::int64_t>(n);
+      return parseIntegerField(path, "field 'sizes'", word, -(1LL << 50), 1LL << 50);
     };
     if (componentAxis) {
       const std::int64_t components = axisSize(0);
@@ -349,8 +345,7 @@ class NrrdLoader final : public Loader {
     raw.type = storedType;
     raw.files = dataFiles(path, header, raw.offset);
     if (header.fields.count("byte skip")) {
-      raw.offset = static_cast<std::int64_t>(parseNumber(path, "byte skip", header.fields.at("byte skip")));
-      if (raw.offset < -1) fail(path, "field 'byte skip' must be -1 or more");
+      raw.offset = parseIntegerField(path, "field 'byte skip'", header.fields.at("byte skip"), -1, 1LL << 50);
     }
     data.encoding = header.fields.count("encoding") ? header.fields.at("encoding") : "raw";
     if (data.encoding == "gz") data.encoding = "gzip";

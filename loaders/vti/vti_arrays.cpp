@@ -106,13 +106,25 @@ std::uint64_t readWord(PayloadReader& payload, const ArrayLocation& where) {
   return word;
 }
 
+// Values separated by whitespace up to the element's end (the closing tag may follow a value
+// directly, so tokens are cut at the text's end, not at the next space).
 void readAscii(FileReader& in, const ArrayLocation& where, ArrayDecoder& decoder, const std::string& what) {
   in.seek(where.start);
   std::string token;
-  while (!decoder.full() && (where.end < 0 || in.position() < where.end) && in.readToken(token)) {
-    if (token[0] == '<') break;
-    decoder.number(parseNumberField(what, "ascii value", token));
+  char c = 0;
+  auto flush = [&] {
+    if (!token.empty()) decoder.number(parseNumberField(what, "ascii value", token));
+    token.clear();
+  };
+  while (in.position() < where.end && in.readChar(c)) {
+    if (c == ' ' || c == '\n' || c == '\r' || c == '\t')
+      flush();
+    else if (token.size() < 64)
+      token.push_back(c);
+    else
+      fail(what, "ascii value '" + token.substr(0, 20) + "...' is not a number");
   }
+  flush();
 }
 
 void readPlain(PayloadReader& payload, const ArrayLocation& where, ArrayDecoder& decoder, const std::string& what) {
@@ -120,7 +132,8 @@ void readPlain(PayloadReader& payload, const ArrayLocation& where, ArrayDecoder&
   if (bytes != static_cast<std::uint64_t>(decoder.bytesExpected()))
     fail(what, "its header says " + std::to_string(bytes) + " bytes, the extent and type need " +
                    std::to_string(decoder.bytesExpected()));
-  std::vector<std::byte> chunk(std::size_t{1} << 20);
+  std::vector<std::byte> chunk(
+      static_cast<std::size_t>(std::clamp<std::int64_t>(decoder.bytesExpected(), 1, std::int64_t{1} << 20)));
   for (std::int64_t left = decoder.bytesExpected(); left > 0;) {
     const auto take = static_cast<std::size_t>(std::min<std::int64_t>(left, static_cast<std::int64_t>(chunk.size())));
     payload.read(chunk.data(), take);

@@ -65,10 +65,7 @@ ElementType parseVtkType(const std::string& path, const std::string& name) {
 
 std::int64_t parseCount(const std::string& path, const std::string& keyword, const std::string& word,
                         std::int64_t minimum) {
-  const double value = parseNumberField(path, keyword, word);
-  if (value != std::floor(value) || value < static_cast<double>(minimum) || value > 1e15)
-    fail(path, keyword + ": '" + word + "' must be an integer of at least " + std::to_string(minimum));
-  return static_cast<std::int64_t>(value);
+  return parseIntegerField(path, keyword, word, minimum, 1LL << 50);
 }
 
 // VTK 5.1 writes spaces in names as %20 and so on.
@@ -113,7 +110,7 @@ class LegacyParser {
       const std::string text = trim(line);
       if (text.empty() || text[0] == '#') continue;
       words = splitWords(text);
-      return true;
+      if (!words.empty()) return true;  // a line of other white space (\v, \f) is blank too
     }
     return false;
   }
@@ -173,7 +170,8 @@ class LegacyParser {
                         association_ + "s)");
     } else if (keyword == "SCALARS") {
       need(words, 3, "SCALARS NAME TYPE [COMPONENTS]");
-      const int components = words.size() > 3 ? static_cast<int>(parseCount(path_, "SCALARS", words[3], 1)) : 1;
+      const int components =
+          words.size() > 3 ? static_cast<int>(parseIntegerField(path_, "SCALARS", words[3], 1, 64)) : 1;
       if (components > 4) fail(path_, "SCALARS " + words[1] + ": " + words[3] + " components (1 to 4 are allowed)");
       // A LOOKUP_TABLE line usually follows; when it does not, the values start here.
       const std::int64_t before = in_.position();
@@ -182,7 +180,7 @@ class LegacyParser {
       addArray("SCALARS", words[1], parseVtkType(path_, words[2]), components);
     } else if (keyword == "COLOR_SCALARS") {
       need(words, 3, "COLOR_SCALARS NAME N");
-      const int components = static_cast<int>(parseCount(path_, "COLOR_SCALARS", words[2], 1));
+      const int components = static_cast<int>(parseIntegerField(path_, "COLOR_SCALARS", words[2], 1, 64));
       if (components > 4) fail(path_, "COLOR_SCALARS: " + words[2] + " components (1 to 4 are allowed)");
       addArray("COLOR_SCALARS", words[1], file_.binary ? ElementType::UInt8 : ElementType::Float32, components);
       file_.arrays.back().unitBytes = file_.binary;
@@ -194,7 +192,7 @@ class LegacyParser {
       addArray(keyword, words[1], parseVtkType(path_, words[2]), keyword == "TENSORS" ? 9 : 6);
     } else if (keyword == "TEXTURE_COORDINATES") {
       need(words, 4, "TEXTURE_COORDINATES NAME DIM TYPE");
-      const int components = static_cast<int>(parseCount(path_, keyword, words[2], 1));
+      const int components = static_cast<int>(parseIntegerField(path_, keyword, words[2], 1, 64));
       if (components > 3) fail(path_, "TEXTURE_COORDINATES: dimension " + words[2] + " (1 to 3 are allowed)");
       addArray(keyword, words[1], parseVtkType(path_, words[3]), components);
     } else if (keyword == "LOOKUP_TABLE") {
@@ -209,7 +207,7 @@ class LegacyParser {
         std::vector<std::string> array;
         if (!nextWords(array)) fail(path_, "FIELD " + words[1] + ": file ends before array " + std::to_string(i + 1));
         if (array.size() < 4) fail(path_, "FIELD " + words[1] + ": array line needs 'NAME COMPONENTS TUPLES TYPE'");
-        const int components = static_cast<int>(parseCount(path_, "FIELD array " + array[0], array[1], 1));
+        const int components = static_cast<int>(parseIntegerField(path_, "FIELD array " + array[0], array[1], 1, 64));
         if (components > 64) fail(path_, "FIELD array " + array[0] + ": " + array[1] + " components (at most 64)");
         const std::int64_t tuples = parseCount(path_, "FIELD array " + array[0], array[2], 1);
         addArray("FIELD", array[0], parseVtkType(path_, array[3]), components, tuples);

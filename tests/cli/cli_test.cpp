@@ -178,5 +178,45 @@ TEST(Cli, UnknownFlagsAndSceneKeysAreNamed) {
   expectCleanFailure("render " + scene, png, {"camera.elevaton"});
 }
 
+TEST(Cli, InfoNamesTheLoaderArraysAndChoice) {
+  const std::string piece =
+      test::sharedData("amr/vtk_overlapping_amr/HierarchicalBoxDataset.v1.1/HierarchicalBoxDataset.v1.1_0.vti");
+  const CommandResult run = vl3("info " + piece + " --array TestX --bins 4");
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  EXPECT_NE(run.out.find("loader   vti (read "), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("arrays   5"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("* TestX  cell data, float64, 1 component(s)"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("    VectorXYZ  cell data, float64, 3 component(s)"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("cell data: one sample at each cell centre"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("dims     4 x 3 x 3"), std::string::npos) << run.out;
+  const CommandResult component = vl3("info " + test::sharedData("vtk/vase_4comp.vti") + " --component 9");
+  EXPECT_EQ(component.exitCode, 1);
+  EXPECT_NE(component.err.find("4 component(s), 0 to 3"), std::string::npos) << component.err;
+}
+
+TEST(Cli, LoadStageReportsReadThroughput) {
+  const std::string png = output("iron.png"), timings = output("iron.timings.json");
+  const CommandResult run = vl3("render --input " + test::sharedData("vtk/ironProt.vtk") +
+                                " --size 32x32 --backend reference --out " + png + " --timings " + timings);
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  const auto record = nlohmann::json::parse(readTextFile(timings));
+  // At least the whole file's payload was read from disk, and a rate is reported beside it.
+  EXPECT_GE(record["counters"]["load_bytes"].get<double>(), 314432.0);
+  EXPECT_GT(record["counters"]["load_mb_per_s"].get<double>(), 0.0);
+  EXPECT_GT(record["stages"]["load"].get<double>(), 0.0);
+}
+
+TEST(Cli, DicomFolderRendersThroughTheChosenSeries) {
+  const std::string png = output("ct.png");
+  const CommandResult ambiguous = vl3("render --input " + test::sharedData("dicom/pydicom") + " --out " + png);
+  EXPECT_EQ(ambiguous.exitCode, 1);
+  EXPECT_NE(ambiguous.err.find("choose one with --array SERIES_UID"), std::string::npos) << ambiguous.err;
+  EXPECT_FALSE(fs::exists(png));
+  const CommandResult run = vl3("render --input " + test::sharedData("dicom/pydicom") +
+                                " --array 1.3.6.1.4.1.5962.1.3.1.1.20040119072730.12322 --size 32x32 --out " + png);
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  EXPECT_TRUE(fs::exists(png));
+}
+
 }  // namespace
 }  // namespace vl3

@@ -82,7 +82,7 @@ TEST(VtkLegacy, AsciiHeaderFormsArraysAndComponents) {
 
   LoadOptions flow;
   flow.array = "flow";
-  flow.component = "y";
+  flow.component = std::string(1, 'y');  // not = "y": GCC 12 warns falsely (-Wrestrict) on that
   const auto y = test::allValues(load(path, flow));
   for (std::size_t i = 0; i < values.size(); ++i) ASSERT_EQ(y[i], 2 * values[i]);
   flow.component = "magnitude";
@@ -96,7 +96,7 @@ TEST(VtkLegacy, AsciiHeaderFormsArraysAndComponents) {
 }
 
 TEST(VtkLegacy, CellDataSitsAtCellCentres) {
-  const Index3 points(4, 3, 3), cells(3, 2, 2);
+  const Index3 cells(3, 2, 2);  // of a 4 x 3 x 3 point grid
   const auto values = test::fixtureValues(cells);
   std::ostringstream text;
   text << "# vtk DataFile Version 3.0\ncells\nBINARY\nDATASET STRUCTURED_POINTS\nDIMENSIONS 4 3 3\n"

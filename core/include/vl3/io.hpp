@@ -30,6 +30,9 @@ std::vector<std::string> splitWords(const std::string& text);
 std::optional<double> parseDouble(const std::string& text);
 // The whole of `text` as a number, else vl3::Error "<where>: <field>: 'text' is not a number".
 double parseNumberField(const std::string& where, const std::string& field, const std::string& text);
+// The whole of `text` as an integer in [minimum, maximum], else vl3::Error naming the field.
+std::int64_t parseIntegerField(const std::string& where, const std::string& field, const std::string& text,
+                               std::int64_t minimum, std::int64_t maximum);
 // A positive integer from the environment variable `name`, or `fallback` when it is
 // unset or empty; anything else throws vl3::Error naming the variable.
 std::uint64_t positiveEnvironmentValue(const char* name, std::uint64_t fallback = 0);
