@@ -73,6 +73,11 @@ vl3_add_test_suite(vl3_compositing_tests LABELS "compositing;backend:tbb" SOURCE
 vl3_add_test_suite(vl3_cli_tests LABELS cli SOURCES cli/cli_test.cpp)
 add_dependencies(vl3_cli_tests vl3)
 vl3_add_test_suite(vl3_slow_tests LABELS "slow;backend:tbb;backend:reference" SOURCES unit/large_volume_test.cpp)
+# Peak memory of the vl3 binary on 125 MiB files (label loader and slow).
+vl3_add_test_suite(vl3_loader_memory_tests LABELS "loader;slow" SOURCES loaders/bounded_memory_test.cpp
+  loaders/loader_fixtures.cpp)
+target_link_libraries(vl3_loader_memory_tests PRIVATE ZLIB::ZLIB)
+add_dependencies(vl3_loader_memory_tests vl3)
 
 # Under mpiexec (label mpi): compositors over real MPI for several rank counts, and the
 # CLI as users run it. The flags Open MPI needs as root and when oversubscribing are here.
