@@ -44,6 +44,10 @@ TEST(Dicom, CtSmallSignedRescaledSlice) {
     for (std::int64_t x = 0; x < 128; ++x) ASSERT_EQ(v.value(x, y, 0), stored.value(x, y, 0) - 1024);
   EXPECT_EQ(computeRange(stored).min, 128);
   EXPECT_EQ(computeRange(stored).max, 2191);
+  Volume rescaled(v.geometry(), VoxelType::Int16);
+  for (std::int64_t y = 0; y < 128; ++y)
+    for (std::int64_t x = 0; x < 128; ++x) rescaled.setValue(x, y, 0, stored.value(x, y, 0) - 1024);
+  test::expectSameRender(v, rescaled);
 }
 
 TEST(Dicom, MrSmallSlice) {

@@ -105,13 +105,37 @@ void expectSameVolume(const Volume& a, const Volume& b, double tolerance) {
   EXPECT_EQ(differ, 0) << "voxels that differ";
 }
 
-void expectSameRender(const Volume& a, const Volume& b) {
+namespace {
+
+// A flat image (one sample thick on some axis) has no depth to ray cast through; the same
+// values repeated on a second layer give it one, so two reads can still be compared as renders.
+Volume thickened(const Volume& v) {
+  Geometry g = v.geometry();
+  for (int a = 0; a < 3; ++a) g.dims[a] = std::max<std::int64_t>(2, g.dims[a]);
+  if (g.dims == v.dims()) return v;
+  Volume out(g, v.type());
+  for (std::int64_t z = 0; z < g.dims.z; ++z)
+    for (std::int64_t y = 0; y < g.dims.y; ++y)
+      for (std::int64_t x = 0; x < g.dims.x; ++x)
+        out.setValue(x, y, z,
+                     v.value(std::min(x, v.dims().x - 1), std::min(y, v.dims().y - 1), std::min(z, v.dims().z - 1)));
+  return out;
+}
+
+}  // namespace
+
+void expectSameRender(const Volume& flatA, const Volume& flatB) {
+  const Volume a = thickened(flatA), b = thickened(flatB);
   const ValueRange range = computeRange(a);
   const auto tf = TransferFunction::ramp(range.min, range.max);
   Camera camera = standardCameras(a.geometry()).front().camera;
   const Image ia = renderVolume("reference", a, camera, tf, 48, 40);
   const Image ib = renderVolume("reference", b, camera, tf, 48, 40);
   EXPECT_EQ(compareImages(ia, ib).maxAbsFloat, 0.0);
+  // Two empty images would agree whatever was loaded.
+  double opacity = 0.0;
+  for (const auto& pixel : ia.pixels()) opacity += pixel.a;
+  EXPECT_GT(opacity, 1.0) << "the render shows the volume";
 }
 
 std::vector<double> fixtureValues(const Index3& dims) {

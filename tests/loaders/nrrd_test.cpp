@@ -27,8 +27,13 @@ TEST(Nrrd, BeachRgbLeadingComponentAxis) {
     const Volume channel = load(path, options);
     ASSERT_EQ(channel.dims(), Index3(100, 100, 1));
     EXPECT_EQ(channel.type(), VoxelType::UInt8);
+    Volume fromRaw(channel.geometry(), VoxelType::UInt8);
     for (std::int64_t y = 0; y < 100; ++y)
-      for (std::int64_t x = 0; x < 100; ++x) ASSERT_EQ(channel.value(x, y, 0), interleaved.value(c, x, y));
+      for (std::int64_t x = 0; x < 100; ++x) {
+        ASSERT_EQ(channel.value(x, y, 0), interleaved.value(c, x, y));
+        fromRaw.setValue(x, y, 0, interleaved.value(c, x, y));
+      }
+    test::expectSameRender(channel, fromRaw);
   }
   const Volume magnitude = load(path);
   EXPECT_EQ(magnitude.type(), VoxelType::Float32);

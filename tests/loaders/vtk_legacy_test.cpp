@@ -50,6 +50,7 @@ TEST(VtkLegacy, MatrixAsciiFlatImage) {
   const std::string copy = test::temporaryPath("matrix_binary.vtk");
   test::writeFile(copy, binary.str());
   test::expectSameVolume(v, load(copy));
+  test::expectSameRender(v, load(copy));
 }
 
 // A header with everything a writer may put around the scalars.
