@@ -69,6 +69,8 @@ if(TARGET vl3_loader_dicom)
   find_package(DCMTK REQUIRED)
   target_link_libraries(vl3_loader_tests PRIVATE DCMTK::dcmdata DCMTK::oflog)
 endif()
+vl3_add_test_suite(vl3_stability_tests LABELS "stability;backend:tbb;backend:opencl;backend:glsl;backend:reference;compositing"
+  SOURCES stability/stability_test.cpp)
 vl3_add_test_suite(vl3_compositing_tests LABELS "compositing;backend:tbb" SOURCES compositing/compositing_test.cpp)
 vl3_add_test_suite(vl3_cli_tests LABELS cli SOURCES cli/cli_test.cpp)
 add_dependencies(vl3_cli_tests vl3)

@@ -103,6 +103,7 @@ class GlslRenderer final : public Renderer {
                        " image exceeds this context's largest render target, " + std::to_string(side) +
                        " pixels a side (" + context_->description() + ")");
     const double dt = worldStep(block_.global, params.stepVoxels);
+    refuseRaysLlvmpipeWouldCut(dt);
     const TransferFunction& tf = *params.transferFunction;
     const SampleTable table = buildSampleTable(tf, dt, tf.unitDistanceOr(block_.global.minSpacing()));
     uploadTable(table, timer);
@@ -113,6 +114,20 @@ class GlslRenderer final : public Renderer {
   }
 
  private:
+  // llvmpipe stops any shader after 65,535 loop iterations, so a ray with more samples
+  // would end early and silently lose opacity (found by the stability suite at 1e-4 voxel
+  // steps). Refused instead, from the longest ray through this block.
+  void refuseRaysLlvmpipeWouldCut(double dt) const {
+    if (context_->description().find("llvmpipe") == std::string::npos) return;
+    const glm::dvec3 extent = glm::dvec3(block_.data.dims() - Index3(1)) * block_.data.geometry().spacing;
+    const double samples = glm::length(extent) / dt + 2.0;
+    constexpr double kLlvmpipeLoopLimit = 65535.0;
+    if (samples > kLlvmpipeLoopLimit)
+      fail("glsl", "a ray through this block can take " + std::to_string(static_cast<long long>(samples)) +
+                       " samples at this step, more than the 65,535 loop iterations llvmpipe runs in one shader (" +
+                       context_->description() + "); use a larger --step, more blocks, or another backend");
+  }
+
   BrickLimits limits() const {
     GLint side = 0;
     gl_.GetIntegerv(GL_MAX_3D_TEXTURE_SIZE, &side);

@@ -115,7 +115,9 @@ RunEnd marchRun(const T* voxels, const SimdLayout& layout, const float start[3],
       const __m128 a = _mm_loadu_ps(e), b = _mm_loadu_ps(e + 4);
       const __m128 c = _mm_fmadd_ps(_mm_set1_ps(group.fraction[l]), _mm_sub_ps(b, a), a);
       colour = _mm_fmadd_ps(_mm_set1_ps(transmittance), c, colour);
-      transmittance *= 1.0f - _mm_cvtss_f32(_mm_shuffle_ps(c, c, _MM_SHUFFLE(3, 3, 3, 3)));
+      // T - T a, not T (1 - a): 1 - a rounds the same way at every sample of a thin medium,
+      // a bias that grows with the sample count; T a rounds relative to itself.
+      transmittance -= transmittance * _mm_cvtss_f32(_mm_shuffle_ps(c, c, _MM_SHUFFLE(3, 3, 3, 3)));
       ++taken;
       if (transmittance <= minTransmittance) break;
     }

@@ -211,7 +211,7 @@ class TbbRenderer final : public Renderer {
     auto composite = [&](int i, float f) {
       const glm::vec4 c = entries[i] + f * (entries[i + 1] - entries[i]);
       for (int channel = 0; channel < 4; ++channel) state.colour[channel] += state.transmittance * c[channel];
-      state.transmittance *= 1.0f - c.a;
+      state.transmittance -= state.transmittance * c.a;  // see simd_march.cpp: T - T a
       ++state.taken;
       return state.transmittance <= minTransmittance;
     };

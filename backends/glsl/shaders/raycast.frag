@@ -143,7 +143,7 @@ bool march(vec3 start, vec3 delta, int first, int last) {
     const vec4 low = texelFetch(table, e, 0), high = texelFetch(table, min(e + 1, tableSize - 1), 0);
     const vec4 c = low + (x - float(e)) * (high - low);
     sum += transmittance * c.rgb;
-    transmittance *= 1.0 - c.a;
+    transmittance -= transmittance * c.a; /* T - T a: no bias from rounding 1 - a */
     ++taken;
     if (transmittance <= minTransmittance) return true;
   }

@@ -227,7 +227,7 @@ static bool composite(RayState* ray, __global const float4* table, const Vl3Fram
   const float4 low = table[i], high = table[i + 1];
   const float4 c = low + f * (high - low);
   ray->colour += ray->transmittance * c.xyz;
-  ray->transmittance *= 1.0f - c.w;
+  ray->transmittance -= ray->transmittance * c.w; /* T - T a: no bias from rounding 1 - a */
   ++ray->taken;
   return ray->transmittance <= frame->minTransmittance;
 }
