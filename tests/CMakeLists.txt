@@ -74,7 +74,8 @@ vl3_add_test_suite(vl3_stability_tests LABELS "stability;backend:tbb;backend:ope
 vl3_add_test_suite(vl3_compositing_tests LABELS "compositing;backend:tbb" SOURCES compositing/compositing_test.cpp)
 vl3_add_test_suite(vl3_cli_tests LABELS cli SOURCES cli/cli_test.cpp)
 add_dependencies(vl3_cli_tests vl3)
-vl3_add_test_suite(vl3_slow_tests LABELS "slow;backend:tbb;backend:reference" SOURCES unit/large_volume_test.cpp)
+vl3_add_test_suite(vl3_slow_tests LABELS "slow;stability;backend:tbb;backend:opencl;backend:glsl;backend:reference" SOURCES
+  stability/large_volume_test.cpp)
 # Peak memory of the vl3 binary on 125 MiB files (label loader and slow).
 vl3_add_test_suite(vl3_loader_memory_tests LABELS "loader;slow" SOURCES loaders/bounded_memory_test.cpp
   loaders/loader_fixtures.cpp)

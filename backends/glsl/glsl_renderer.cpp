@@ -137,7 +137,11 @@ class GlslRenderer final : public Renderer {
     const auto pages = static_cast<std::uint64_t>(::sysconf(_SC_PHYS_PAGES));
     const auto pageSize = static_cast<std::uint64_t>(::sysconf(_SC_PAGE_SIZE));
     const std::uint64_t memory = positiveEnvironmentValue("VL3_GL_MEMORY_BYTES", pages * pageSize);
-    return BrickLimits{std::numeric_limits<std::uint64_t>::max(), memory, {maxSide, maxSide, maxSide}};
+    // GL has no query for the largest texture in bytes; llvmpipe refuses any over 1 GiB
+    // (GL_OUT_OF_MEMORY), so there bricks stay under that.
+    const bool llvmpipe = context_->description().find("llvmpipe") != std::string::npos;
+    const std::uint64_t largest = llvmpipe ? std::uint64_t{1} << 30 : std::numeric_limits<std::uint64_t>::max();
+    return BrickLimits{largest, memory, {maxSide, maxSide, maxSide}};
   }
 
   void releaseBricks() {

@@ -173,5 +173,164 @@ TEST(Stability, DeepCompositingOf256LowAlphaLayers) {
   }
 }
 
+// Each backend against the reference on one scene, within the conformance budget, finite.
+void expectLikeReference(const Volume& volume, const Camera& camera, const TransferFunction& tf,
+                         const std::string& what, int blocks = 1, double step = 0.7) {
+  const Image reference = test::renderVolume("reference", volume, camera, tf, 40, 36, step, 1, 1.0);
+  ASSERT_TRUE(allFinite(reference)) << what;
+  for (const auto& backend : availableBackends()) {
+    const Image image = test::renderVolume(backend, volume, camera, tf, 40, 36, step, blocks, 1.0);
+    EXPECT_TRUE(allFinite(image)) << backend << ", " << what;
+    const std::string violation = test::budgetViolation(test::compareImages(reference, image), test::Budget{});
+    EXPECT_EQ(violation, "") << backend << ", " << what << ", " << blocks << " block(s)";
+  }
+}
+
+Volume unitField(VoxelType type = VoxelType::Float32) {
+  return makeSyntheticVolume("marschner-lobb", {25, 23, 21}, type);
+}
+
+// 5. Bad voxel values: denormals and the extremes of the type, among NaN and +-Inf. Naive: a
+// lerp written a + f (b - a) overflows between the largest finite values of opposite sign;
+// denormals flushed to zero on one backend and not another. Policy: they are finite data,
+// classified by the transfer function (clamped to its domain) like any other value.
+TEST(Stability, DenormalsAndTypeExtremesAreOrdinaryData) {
+  Volume field = unitField();
+  for (std::int64_t x = 3; x < 22; x += 6)
+    for (std::int64_t y = 4; y < 20; y += 5) {
+      field.setValue(x, y, 10, FLT_MAX);
+      field.setValue(x, y + 1, 11, 1e-40);  // a float32 denormal
+      field.setValue(x + 1, y, 9, -FLT_MAX);
+      // And the non-finite values, whose documented policy (transparent samples) must hold
+      // here too without disturbing the extremes next to them.
+      field.setValue(x, y + 2, 13, std::nanf(""));
+      field.setValue(x + 2, y, 7, INFINITY);
+      field.setValue(x + 2, y + 1, 7, -INFINITY);
+    }
+  const TransferFunction tf({{0.0, {0.1, 0.3, 0.9}}, {1.0, {0.9, 0.4, 0.1}}}, {{0.0, 0.0}, {1.0, 0.5}}, std::nullopt);
+  expectLikeReference(field, orbitCamera(field.geometry(), 25, 15, 1.0), tf, "float extremes");
+  for (VoxelType type : {VoxelType::Int32, VoxelType::UInt16, VoxelType::Int8}) {
+    Volume ints(Geometry{{17, 15, 13}, {1, 1, 1}, {0, 0, 0}}, type);
+    const double lo = type == VoxelType::Int32 ? -2147483648.0 : (type == VoxelType::Int8 ? -128.0 : 0.0);
+    const double hi = type == VoxelType::Int32 ? 2147483647.0 : (type == VoxelType::Int8 ? 127.0 : 65535.0);
+    for (std::int64_t z = 0; z < 13; ++z)
+      for (std::int64_t y = 0; y < 15; ++y)
+        for (std::int64_t x = 0; x < 17; ++x)
+          ints.setValue(x, y, z, (x + y + z) % 3 == 0 ? hi : ((x * y) % 5 == 0 ? lo : 0.0));
+    const TransferFunction range({{lo, {0, 0, 1}}, {hi, {1, 0, 0}}}, {{lo, 0.0}, {hi, 0.4}}, std::nullopt);
+    expectLikeReference(ints, orbitCamera(ints.geometry(), 40, 25, 1.0), range,
+                        std::string(voxelTypeName(type)) + " extremes");
+  }
+}
+
+// 6. Degenerate transfer functions. Naive: division by a zero-width segment, NaN from a
+// zero data range, alpha 1 turned into an infinite extinction times a zero distance.
+TEST(Stability, DegenerateTransferFunctions) {
+  const Volume field = unitField();
+  const Camera camera = orbitCamera(field.geometry(), 20, 30, 1.0);
+  const glm::dvec3 white(1.0);
+  // A zero-width step at 0.5. The float backends classify through core's 4096-entry table
+  // over the domain [0, 1], where the jump becomes a ramp between the two entries around
+  // 0.5 (2047/4095 and 2048/4095): they are held to the budget against the reference on
+  // that ramp, and the reference on the exact jump must stay finite.
+  const TransferFunction jump({{0.0, white}, {1.0, white}}, {{0.0, 0.0}, {0.5, 0.0}, {0.5, 0.8}, {1.0, 0.8}},
+                              std::nullopt);
+  const TransferFunction tabulated({{0.0, white}, {1.0, white}},
+                                   {{0.0, 0.0}, {2047.0 / 4095.0, 0.0}, {2048.0 / 4095.0, 0.8}, {1.0, 0.8}},
+                                   std::nullopt);
+  EXPECT_TRUE(allFinite(test::renderVolume("reference", field, camera, jump, 40, 36, 0.7, 1, 1.0)));
+  const Image reference = test::renderVolume("reference", field, camera, tabulated, 40, 36, 0.7, 1, 1.0);
+  for (const auto& backend : availableBackends()) {
+    if (backend == "reference") continue;
+    const Image image = test::renderVolume(backend, field, camera, jump, 40, 36, 0.7, 1, 1.0);
+    EXPECT_EQ(test::budgetViolation(test::compareImages(reference, image), test::Budget{}), "")
+        << backend << ", zero-width step";
+  }
+  expectLikeReference(field, camera, TransferFunction({{0.3, {0.2, 0.5, 0.7}}}, {{0.3, 0.02}}, std::nullopt),
+                      "single control point");
+  expectLikeReference(field, camera, TransferFunction({{0.0, white}}, {{0.0, 1.0}}, std::nullopt), "all opaque");
+  const TransferFunction transparent({{0.0, white}}, {{0.0, 0.0}, {1.0, 0.0}}, std::nullopt);
+  for (const auto& backend : availableBackends()) {
+    const Image image = test::renderVolume(backend, field, camera, transparent, 40, 36, 0.7, 1, 1.0);
+    for (const auto& p : image.pixels()) ASSERT_EQ(p, Rgba(0.0f)) << backend << ": all-transparent must be empty";
+  }
+  // A constant volume: the data range has zero width; the default ramp must still be defined.
+  Volume constant(Geometry{{12, 12, 12}, {1, 1, 1}, {0, 0, 0}}, VoxelType::Float32);
+  for (std::int64_t z = 0; z < 12; ++z)
+    for (std::int64_t y = 0; y < 12; ++y)
+      for (std::int64_t x = 0; x < 12; ++x) constant.setValue(x, y, z, 42.0);
+  const ValueRange range = computeRange(constant);
+  expectLikeReference(constant, orbitCamera(constant.geometry(), 10, 10, 1.0),
+                      TransferFunction::ramp(range.min, range.max, 0.3), "constant volume, default ramp");
+}
+
+// 7. Geometry. Naive: a camera exactly on a face or a block plane double-counts or drops the
+// samples on it; a near plane inside the volume starts rays at the wrong sample; extreme
+// fields of view overflow the ray basis. Each scene: backends against the reference, and
+// 1 against 8 blocks for the same backend within 1e-5.
+TEST(Stability, CamerasOnFacesCornersAndBlockPlanes) {
+  const Volume field = unitField();
+  const Geometry& g = field.geometry();
+  const glm::dvec3 centre = 0.5 * (g.worldMin() + g.worldMax());
+  const TransferFunction tf({{0.0, {0.1, 0.3, 0.9}}, {1.0, {0.9, 0.4, 0.1}}}, {{0.0, 0.0}, {1.0, 0.4}}, std::nullopt);
+  const Decomposition two(field.dims(), 2);
+  const double plane = g.origin.x + static_cast<double>(two.blocks()[0].ownedHi.x) * g.spacing.x;
+  std::vector<std::pair<std::string, Camera>> cameras;
+  Camera onFace = orbitCamera(g, 0, 0, 1.0);
+  onFace.eye = {g.worldMin().x, centre.y + 0.3, centre.z - 0.2};
+  onFace.target = onFace.eye + glm::dvec3(1, 0.05, 0.02);
+  onFace.fovYDegrees = 80;
+  cameras.emplace_back("eye on the x face", onFace);
+  Camera corner = onFace;
+  corner.eye = g.worldMin();
+  corner.target = centre;
+  cameras.emplace_back("eye on a corner", corner);
+  Camera onPlane = onFace;
+  onPlane.eye = {plane, centre.y, centre.z};
+  onPlane.target = {plane, g.worldMax().y, centre.z + 0.5};
+  cameras.emplace_back("eye on a block plane", onPlane);
+  Camera alongPlane;  // rays parallel to z, the middle column exactly on the block plane
+  alongPlane.projection = Projection::Orthographic;
+  alongPlane.eye = {plane, centre.y, g.worldMax().z + 30.0};
+  alongPlane.target = {plane, centre.y, centre.z};
+  alongPlane.up = {0, 1, 0};
+  alongPlane.orthoHeight = 1.2 * (g.worldMax().y - g.worldMin().y);
+  cameras.emplace_back("rays along a block face", alongPlane);
+  Camera nearInside = orbitCamera(g, 35, 20, 1.0);
+  nearInside.nearDistance = glm::length(nearInside.eye - centre);
+  cameras.emplace_back("perspective, near plane through the centre", nearInside);
+  Camera orthoNear = alongPlane;
+  orthoNear.eye.x = centre.x + 0.37;
+  orthoNear.target.x = orthoNear.eye.x;
+  orthoNear.nearDistance = 30.0 + 0.5 * (g.worldMax().z - g.worldMin().z);
+  cameras.emplace_back("orthographic, near plane inside", orthoNear);
+  Camera narrow = orbitCamera(g, 30, 10, 1.0);
+  narrow.fovYDegrees = 0.01;
+  cameras.emplace_back("field of view 0.01 degree", narrow);
+  Camera wide = orbitCamera(g, 30, 10, 1.0);
+  wide.eye = centre + glm::dvec3(0.5, -0.7, 0.3);
+  wide.fovYDegrees = 179.0;
+  cameras.emplace_back("field of view 179 degrees", wide);
+  for (const auto& [what, camera] : cameras) {
+    expectLikeReference(field, camera, tf, what);
+    for (const auto& backend : availableBackends()) {
+      const Image one = test::renderVolume(backend, field, camera, tf, 41, 35, 0.7, 1, 1.0);
+      const Image eight = test::renderVolume(backend, field, camera, tf, 41, 35, 0.7, 8, 1.0);
+      EXPECT_LE(test::compareImages(one, eight).maxAbsFloat, 1e-5) << backend << ", " << what << ": 1 vs 8 blocks";
+    }
+  }
+}
+
+// 8 (part). Spacing ratios of 1000:1. Naive: a step in voxels of one axis becomes a
+// thousand voxels on another; epsilons relative to one axis miss the others.
+TEST(Stability, SpacingRatioOfAThousand) {
+  Volume field = unitField();
+  field.geometry().spacing = {1.0, 1.0, 1000.0};
+  const TransferFunction tf({{0.0, {0.1, 0.3, 0.9}}, {1.0, {0.9, 0.4, 0.1}}}, {{0.0, 0.0}, {1.0, 0.4}}, 1.0);
+  for (double azimuth : {0.0, 33.0, 90.0})
+    expectLikeReference(field, orbitCamera(field.geometry(), azimuth, 5, 1.0), tf,
+                        "spacing 1:1:1000, azimuth " + std::to_string(azimuth), 1, 0.9);
+}
+
 }  // namespace
 }  // namespace vl3

@@ -1,5 +1,5 @@
-// A volume of more than 2^31 voxels: a small bright cube stored beyond index 2^31
-// renders exactly like the same cube in a small volume placed at the same spot.
+// Stability case 8 (scale): a volume of more than 2^31 voxels, on every backend: a small
+// bright cube stored beyond index 2^31 renders like the same cube in a small volume.
 #include <gtest/gtest.h>
 
 #include "test_support.hpp"
@@ -28,14 +28,14 @@ TEST(LargeVolume, IndexesBeyondTwoToTheThirtyOne) {
   camera.eye = camera.target - glm::dvec3(2000.0, 0.0, 0.0);
   camera.orthoHeight = 24.0;
   const TransferFunction tf({{0, {1, 1, 1}}, {200, {1, 0.5, 0.2}}}, {{0, 0.0}, {200, 0.5}}, std::nullopt);
-  for (const char* backend : {"tbb", "reference"}) {
+  for (const std::string& backend : test::availableBackends()) {
     const Image fromBig = test::renderVolume(backend, big, camera, tf, 24, 24, 0.5);
     const Image fromSmall = test::renderVolume(backend, small, camera, tf, 24, 24, 0.5);
     EXPECT_GT(fromBig.at(12, 12).a, 0.5f) << backend << ": the cube must be visible";
     EXPECT_LT(fromBig.at(0, 0).a, 1e-6f) << backend;
     // float backends hold positions near 1285 to about 1e-4 voxel, so allow that;
     // a wrong index would misplace or lose the cube altogether.
-    const double tolerance = std::string(backend) == "reference" ? 1e-6 : 1e-3;
+    const double tolerance = backend == "reference" ? 1e-6 : 1e-3;
     EXPECT_LE(test::compareImages(fromBig, fromSmall).maxAbsFloat, tolerance) << backend;
   }
 }
