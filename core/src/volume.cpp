@@ -12,6 +12,24 @@ namespace vl3 {
 
 double Geometry::minSpacing() const { return std::min({spacing.x, spacing.y, spacing.z}); }
 
+void reverseAxis(Volume& volume, int axis) {
+  const Index3 d = volume.dims();
+  const std::size_t size = voxelSize(volume.type());
+  std::byte* data = volume.mutableBytes();
+  for (std::int64_t z = 0; z < (axis == 2 ? d.z / 2 : d.z); ++z)
+    for (std::int64_t y = 0; y < (axis == 1 ? d.y / 2 : d.y); ++y)
+      for (std::int64_t x = 0; x < (axis == 0 ? d.x / 2 : d.x); ++x) {
+        const Index3 p(x, y, z);
+        Index3 q = p;
+        q[axis] = d[axis] - 1 - p[axis];
+        std::swap_ranges(data + volume.linearIndex(p.x, p.y, p.z) * static_cast<std::int64_t>(size),
+                         data + (volume.linearIndex(p.x, p.y, p.z) + 1) * static_cast<std::int64_t>(size),
+                         data + volume.linearIndex(q.x, q.y, q.z) * static_cast<std::int64_t>(size));
+      }
+  Geometry& g = volume.geometry();
+  g.origin[axis] -= static_cast<double>(d[axis] - 1) * g.spacing[axis];
+}
+
 Geometry cellCentredGeometry(const Geometry& points) {
   Geometry cells = points;
   for (int a = 0; a < 3; ++a)

@@ -1,6 +1,7 @@
 // NRRD loader: attached (.nrrd) and detached (.nhdr) headers, raw or gzip data,
 // single data files, "LIST" and the multi-file "name.%d min max step" form.
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cmath>
 #include <cstring>
@@ -186,7 +187,10 @@ struct NrrdData {
   std::string encoding;
   ElementType element = ElementType::UInt8;
   int components = 1;
-  bool stored = false;  // one component of a type vl3 stores: read as a raw layout, by region
+  bool stored = false;             // one component of a type vl3 stores: read as a raw layout, by region
+  std::array<bool, 3> reversed{};  // axes whose space direction points backwards
+  bool oblique = false;            // rendered in the image's own axes
+  bool anyReversed() const { return reversed[0] || reversed[1] || reversed[2]; }
 };
 
 class NrrdLoader final : public Loader {
@@ -199,6 +203,14 @@ class NrrdLoader final : public Loader {
 
   Volume load(const std::string& path, const LoadOptions& options) const override {
     const NrrdData data = parse(path, options);
+    Volume volume = read(path, options, data);
+    for (int a = 0; a < 3; ++a)
+      if (data.reversed[static_cast<std::size_t>(a)]) reverseAxis(volume, a);
+    if (options.origin) volume.geometry().origin = *options.origin;
+    return volume;
+  }
+
+  Volume read(const std::string& path, const LoadOptions& options, const NrrdData& data) const {
     const RawLayout& raw = data.raw;
     if (data.stored && data.encoding == "raw") return readRaw(raw);
     const ComponentChoice choice = parseComponentChoice(options.component, data.components, path);
@@ -230,6 +242,11 @@ class NrrdLoader final : public Loader {
     FileDescription description;
     description.notes.push_back("encoding " + data.encoding + ", " + std::to_string(data.raw.files.size()) +
                                 " data file(s), " + (data.raw.endian == Endian::Big ? "big" : "little") + " endian");
+    if (data.oblique) description.notes.push_back("oblique space directions: rendered in the image's own axes");
+    for (int a = 0; a < 3; ++a)
+      if (data.reversed[static_cast<std::size_t>(a)])
+        description.notes.push_back("space direction of axis " + std::to_string(a) +
+                                    " points backwards: voxels reordered");
     if (data.components > 1) {
       const auto choice = parseComponentChoice(options.component, data.components, path);
       description.notes.push_back("leading axis of " + std::to_string(data.components) + " components read as " +
@@ -240,7 +257,7 @@ class NrrdLoader final : public Loader {
   std::optional<VolumeInfo> probe(const std::string& path, const LoadOptions& options) const override {
     const NrrdData data = parse(path, options);
     const RawLayout& raw = data.raw;
-    if (data.encoding != "raw" || !data.stored) return std::nullopt;
+    if (data.encoding != "raw" || !data.stored || data.anyReversed()) return std::nullopt;
     checkVoxelFiles(raw.files, raw.offset, checkedByteCount(raw.geometry.dims, raw.type, raw.what), raw.what);
     return VolumeInfo{raw.geometry, raw.type};
   }
@@ -273,6 +290,33 @@ class NrrdLoader final : public Loader {
     bool smallFirst = size(0) >= 2 && size(0) <= 4;
     for (std::size_t a = 1; a < sizes.size(); ++a) smallFirst = smallFirst && size(a) >= 16;
     return smallFirst && !header.fields.count("spacings");
+  }
+
+  // Space directions: lengths are the spacings. Axis-aligned ones that point backwards are
+  // reversed after reading (no mirror image); oblique or permuted ones are rendered in the
+  // image's own axes, with the last one reversed when they form a left-handed frame.
+  static void orient(NrrdData& data, Geometry& geometry, const std::vector<glm::dvec3>& directions, int axes) {
+    std::array<glm::dvec3, 3> unit{glm::dvec3(1, 0, 0), glm::dvec3(0, 1, 0), glm::dvec3(0, 0, 1)};
+    bool aligned = true;
+    for (int a = 0; a < axes && a < static_cast<int>(directions.size()); ++a) {
+      const glm::dvec3 d = directions[static_cast<std::size_t>(a)];
+      geometry.spacing[a] = glm::length(d);
+      if (!(geometry.spacing[a] > 0.0)) return;  // refused by the spacing check
+      unit[static_cast<std::size_t>(a)] = d / geometry.spacing[a];
+      for (int b = 0; b < 3; ++b)
+        if (b != a && std::abs(unit[static_cast<std::size_t>(a)][b]) > 1e-6) aligned = false;
+    }
+    if (aligned) {
+      for (int a = 0; a < 3; ++a) data.reversed[static_cast<std::size_t>(a)] = unit[static_cast<std::size_t>(a)][a] < 0;
+      return;
+    }
+    data.oblique = true;
+    const glm::dvec3 o = geometry.origin;
+    geometry.origin = {glm::dot(o, unit[0]), glm::dot(o, unit[1]), glm::dot(o, unit[2])};
+    if (glm::dot(glm::cross(unit[0], unit[1]), unit[2]) < 0) {
+      geometry.origin.z = -geometry.origin.z;
+      data.reversed[2] = true;
+    }
   }
 
   NrrdData parse(const std::string& path, const LoadOptions& options) const {
@@ -319,15 +363,14 @@ class NrrdLoader final : public Loader {
         if (words[static_cast<std::size_t>(a)] != "nan")
           geometry.spacing[a - first] = parseNumber(path, "spacings", words[static_cast<std::size_t>(a)]);
     }
-    if (header.fields.count("space directions")) {
-      // "none" entries (the component axis) are skipped by parseVectors.
-      const auto directions = parseVectors(path, "space directions", header.fields.at("space directions"));
-      for (int a = 0; a < dimension - first && a < static_cast<int>(directions.size()); ++a)
-        geometry.spacing[a] = glm::length(directions[static_cast<std::size_t>(a)]);
-    }
     if (header.fields.count("space origin")) {
       const auto origin = parseVectors(path, "space origin", header.fields.at("space origin"));
       if (!origin.empty()) geometry.origin = origin.front();
+    }
+    if (header.fields.count("space directions")) {
+      // "none" entries (the component axis) are skipped by parseVectors.
+      const auto directions = parseVectors(path, "space directions", header.fields.at("space directions"));
+      orient(data, geometry, directions, dimension - first);
     }
     for (int a = 0; a < 3; ++a)
       if (!(geometry.spacing[a] > 0.0) || !std::isfinite(geometry.spacing[a]))

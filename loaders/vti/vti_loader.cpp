@@ -329,26 +329,6 @@ Geometry pointGeometry(const VtiFile& file) {
   return g;
 }
 
-// Reverses the voxel order along `axis` so that a flipped Direction becomes a positive spacing.
-void flipAxis(Volume& volume, int axis) {
-  const Index3 d = volume.dims();
-  const std::size_t size = voxelSize(volume.type());
-  std::byte* data = volume.mutableBytes();
-  std::vector<std::byte> a(size), b(size);
-  for (std::int64_t z = 0; z < (axis == 2 ? d.z / 2 : d.z); ++z)
-    for (std::int64_t y = 0; y < (axis == 1 ? d.y / 2 : d.y); ++y)
-      for (std::int64_t x = 0; x < (axis == 0 ? d.x / 2 : d.x); ++x) {
-        const Index3 p(x, y, z);
-        Index3 q = p;
-        q[axis] = d[axis] - 1 - p[axis];
-        std::swap_ranges(data + volume.linearIndex(p.x, p.y, p.z) * static_cast<std::int64_t>(size),
-                         data + (volume.linearIndex(p.x, p.y, p.z) + 1) * static_cast<std::int64_t>(size),
-                         data + volume.linearIndex(q.x, q.y, q.z) * static_cast<std::int64_t>(size));
-      }
-  Geometry& g = volume.geometry();
-  g.origin[axis] -= static_cast<double>(d[axis] - 1) * g.spacing[axis];
-}
-
 class VtiLoader final : public Loader {
  public:
   std::string name() const override { return "vti"; }
@@ -392,7 +372,7 @@ class VtiLoader final : public Loader {
     vti::readArray(in, where, decoder, what);
     Volume volume = decoder.finish();
     for (int a = 0; a < 3; ++a)
-      if (flips[static_cast<std::size_t>(a)]) flipAxis(volume, a);
+      if (flips[static_cast<std::size_t>(a)]) reverseAxis(volume, a);
     if (options.spacing) volume.geometry().spacing = *options.spacing;
     if (options.origin) volume.geometry().origin = *options.origin;
     return volume;

@@ -88,5 +88,35 @@ TEST(Nrrd, DataFileFormatsMustHoldOneNumber) {
   test::expectErrorMentioning([&] { load(path); }, {"format.nhdr", "data file", "%d"});
 }
 
+// A backwards space direction (as in LPS files) must not mirror the volume: the voxels are
+// reordered so every one keeps its world position.
+TEST(Nrrd, BackwardSpaceDirectionsAreReordered) {
+  const Index3 dims(4, 3, 2);
+  const auto values = test::fixtureValues(dims);
+  const std::string data = test::temporaryPath("lps.raw");
+  test::writeFile(data, test::packed<std::uint8_t>(values, false));
+  const std::string forwards = test::temporaryPath("forwards.nhdr"), backwards = test::temporaryPath("backwards.nhdr");
+  const std::string common =
+      "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 3 2\nspace: left-posterior-superior\n"
+      "encoding: raw\ndata file: lps.raw\nspace origin: (10,20,30)\n";
+  test::writeFile(forwards, common + "space directions: (0.5,0,0) (0,2,0) (0,0,3)\n");
+  test::writeFile(backwards, common + "space directions: (-0.5,0,0) (0,2,0) (0,0,-3)\n");
+  const Volume f = test::load(forwards), b = test::load(backwards);
+  EXPECT_EQ(f.geometry().origin, glm::dvec3(10, 20, 30));
+  // Voxel (i, j, k) of the file sits at (10 - 0.5 i, 20 + 2 j, 30 - 3 k).
+  EXPECT_EQ(b.geometry().origin, glm::dvec3(10 - 0.5 * 3, 20, 30 - 3 * 1));
+  EXPECT_EQ(b.geometry().spacing, glm::dvec3(0.5, 2, 3));
+  for (std::int64_t z = 0; z < 2; ++z)
+    for (std::int64_t y = 0; y < 3; ++y)
+      for (std::int64_t x = 0; x < 4; ++x) ASSERT_EQ(b.value(x, y, z), f.value(3 - x, y, 1 - z));
+  // Oblique directions: the image's own axes, spacing from their lengths.
+  const std::string oblique = test::temporaryPath("oblique.nhdr");
+  test::writeFile(oblique, common + "space directions: (0.6,0.8,0) (-0.8,0.6,0) (0,0,2)\n");
+  const Volume o = test::load(oblique);
+  EXPECT_NEAR(o.geometry().spacing.x, 1.0, 1e-12);
+  EXPECT_NEAR(o.geometry().origin.x, 10 * 0.6 + 20 * 0.8, 1e-12);
+  EXPECT_EQ(test::allValues(o), values);
+}
+
 }  // namespace
 }  // namespace vl3

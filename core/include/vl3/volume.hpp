@@ -93,6 +93,11 @@ struct Histogram {
 };
 Histogram computeHistogram(const Volume& volume, const ValueRange& range, int bins);
 
+// For a grid whose `axis` runs from its origin towards negative world coordinates (a flipped
+// VTK Direction, a negative NRRD space direction): reorders the voxels so the axis runs
+// forwards and moves the origin to the far end; every voxel keeps its world position.
+void reverseAxis(Volume& volume, int axis);
+
 // The voxels converted to `type` (static_cast per voxel); shares the storage when the
 // type already matches. Device backends use it for the formats their devices take.
 Volume convertVoxels(const Volume& voxels, VoxelType type);
