@@ -34,11 +34,7 @@ std::vector<Rgba> GlBlendEngine::blendInOrder(const std::vector<std::vector<Rgba
                                 " region exceeds the largest render target of " + context_->description());
   {
     auto scope = timer.measure(stage::compositeUpload);
-    while (layers_.size() < pieces.size()) {
-      GLuint texture = 0;
-      gl_.GenTextures(1, &texture);
-      layers_.push_back(texture);
-    }
+    growTexturePool(gl_, layers_, pieces.size());
     gl_.PixelStorei(GL_UNPACK_ALIGNMENT, 4);
     for (std::size_t i = 0; i < pieces.size(); ++i) {
       if (pieces[i].size() != count) fail("gl blend engine", "pieces of different sizes");

@@ -46,6 +46,14 @@ void FloatTarget::readInto(Image& image) const {
   gl_.check("reading the image back");
 }
 
+void growTexturePool(const GlApi& gl, std::vector<GLuint>& pool, std::size_t count) {
+  while (pool.size() < count) {
+    GLuint texture = 0;
+    gl.GenTextures(1, &texture);
+    pool.push_back(texture);
+  }
+}
+
 int maxTargetSide(const GlApi& gl) {
   GLint texture = 0, viewport[2] = {0, 0};
   gl.GetIntegerv(GL_MAX_TEXTURE_SIZE, &texture);

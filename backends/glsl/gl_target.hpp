@@ -1,6 +1,8 @@
 // A float RGBA render target (texture + framebuffer object) of one image size, and the
 // embedded shader sources; shared by the ray caster and the blend engine.
 #pragma once
+#include <vector>
+
 #include "gl_context.hpp"
 #include "gl_program.hpp"
 #include "vl3/image.hpp"
@@ -33,6 +35,9 @@ class FloatTarget {
   GLuint texture_ = 0, framebuffer_ = 0;
   int width_ = 0, height_ = 0;
 };
+
+// Adds texture names to `pool` until it holds `count`; kept for reuse across frames.
+void growTexturePool(const GlApi& gl, std::vector<GLuint>& pool, std::size_t count);
 
 // Largest image side the context can render to (texture size and viewport limits).
 int maxTargetSide(const GlApi& gl);

@@ -41,7 +41,11 @@ TextureFormat textureFormat(VoxelType type) {
 class GlslRenderer final : public Renderer {
  public:
   explicit GlslRenderer(const BackendOptions& options)
-      : context_(makeContext(options.glContext)), gl_(context_->gl()), programs_(gl_), target_(gl_) {
+      : context_(makeContext(options.glContext)),
+        gl_(context_->gl()),
+        onLlvmpipe_(context_->description().find("llvmpipe") != std::string::npos),
+        programs_(gl_),
+        target_(gl_) {
     gl_.GenVertexArrays(1, &vertexArray_);
     gl_.GenBuffers(1, &uniforms_);
     gl_.GenBuffers(1, &counters_);
@@ -118,7 +122,7 @@ class GlslRenderer final : public Renderer {
   // would end early and silently lose opacity (found by the stability suite at 1e-4 voxel
   // steps). Refused instead, from the longest ray through this block.
   void refuseRaysLlvmpipeWouldCut(double dt) const {
-    if (context_->description().find("llvmpipe") == std::string::npos) return;
+    if (!onLlvmpipe_) return;
     const glm::dvec3 extent = glm::dvec3(block_.data.dims() - Index3(1)) * block_.data.geometry().spacing;
     const double samples = glm::length(extent) / dt + 2.0;
     constexpr double kLlvmpipeLoopLimit = 65535.0;
@@ -139,8 +143,7 @@ class GlslRenderer final : public Renderer {
     const std::uint64_t memory = positiveEnvironmentValue("VL3_GL_MEMORY_BYTES", pages * pageSize);
     // GL has no query for the largest texture in bytes; llvmpipe refuses any over 1 GiB
     // (GL_OUT_OF_MEMORY), so there bricks stay under that.
-    const bool llvmpipe = context_->description().find("llvmpipe") != std::string::npos;
-    const std::uint64_t largest = llvmpipe ? std::uint64_t{1} << 30 : std::numeric_limits<std::uint64_t>::max();
+    const std::uint64_t largest = onLlvmpipe_ ? std::uint64_t{1} << 30 : std::numeric_limits<std::uint64_t>::max();
     return BrickLimits{largest, memory, {maxSide, maxSide, maxSide}};
   }
 
@@ -163,11 +166,7 @@ class GlslRenderer final : public Renderer {
     }
     timer.count("macrocells_empty", static_cast<double>(emptyCells_));
     if (emptyCells_ == 0) return;
-    while (cellTextures_.size() < cells_.size()) {
-      GLuint texture = 0;
-      gl_.GenTextures(1, &texture);
-      cellTextures_.push_back(texture);
-    }
+    growTexturePool(gl_, cellTextures_, cells_.size());
     gl_.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
     for (std::size_t i = 0; i < cells_.size(); ++i) {
       const Index3& grid = cells_[i].grid();
@@ -298,19 +297,12 @@ class GlslRenderer final : public Renderer {
     gl_.GetBufferSubData(GL_SHADER_STORAGE_BUFFER, 0, static_cast<GLsizeiptr>(counts.size() * sizeof(GLuint)),
                          counts.data());
     gl_.Finish();
-    double samples = 0.0, terminated = 0.0, skipped = 0.0;
-    for (std::size_t slot = 0; slot < VL3_COUNTER_SLOTS; ++slot) {
-      samples += counts[slot];
-      terminated += counts[VL3_COUNTER_SLOTS + slot];
-      skipped += counts[2 * VL3_COUNTER_SLOTS + slot];
-    }
-    timer.count("samples", samples);
-    timer.count("rays_terminated_early", terminated);
-    timer.count("macrocells_skipped", skipped);
+    countDeviceCounters(timer, counts, VL3_COUNTER_SLOTS);
   }
 
   std::unique_ptr<GlContext> context_;
   const GlApi& gl_;
+  const bool onLlvmpipe_;  // its loop and texture-size limits apply
   ProgramCache programs_;
   FloatTarget target_;
   GLuint vertexArray_ = 0, uniforms_ = 0, counters_ = 0, table_ = 0, timer_ = 0;

@@ -342,15 +342,7 @@ class OpenclRenderer final : public Renderer {
     queue_.enqueueReadBuffer(counterBuffer_, CL_TRUE, 0, counts.size() * sizeof(cl_uint), counts.data());
     queue_.finish();
     timer.count("device_readback_s", eventSeconds(event));
-    double samples = 0.0, terminated = 0.0, skipped = 0.0;
-    for (std::size_t slot = 0; slot < VL3_COUNTER_SLOTS; ++slot) {
-      samples += counts[slot];
-      terminated += counts[VL3_COUNTER_SLOTS + slot];
-      skipped += counts[2 * VL3_COUNTER_SLOTS + slot];
-    }
-    timer.count("samples", samples);
-    timer.count("rays_terminated_early", terminated);
-    timer.count("macrocells_skipped", skipped);
+    countDeviceCounters(timer, counts, VL3_COUNTER_SLOTS);
   }
 
   const DeviceInfo& device_;

@@ -3,12 +3,10 @@
 #include "commands.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <iomanip>
 #include <ostream>
 
 #include "vl3/distributed.hpp"
-#include "vl3/io.hpp"
 #include "vl3/pipeline.hpp"
 #include "vl3/registry.hpp"
 
@@ -76,17 +74,14 @@ int renderDistributed(const Scene& scene, Communicator& comm, bool quiet, std::o
 int info(const std::string& path, const LoadOptions& options, int bins, std::ostream& out) {
   const auto loader = selectLoader(builtinRegistries(), path, options);
   const FileDescription description = loader->describe(path, options);
-  const std::int64_t readBefore = bytesReadFromFiles();
-  const auto start = std::chrono::steady_clock::now();
-  const Volume volume = loader->load(path, options);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const auto readBytes = bytesReadFromFiles() - readBefore;
+  StageTimer timer;
+  Volume volume;
+  measureLoad(timer, [&] { volume = loader->load(path, options); });
   const Geometry& g = volume.geometry();
   const ValueRange range = computeRange(volume);
   out << "file     " << path << "\n";
-  out << "loader   " << loader->name() << " (read " << readBytes << " bytes in " << seconds << " s";
-  if (seconds > 0 && readBytes > 0) out << ", " << static_cast<double>(readBytes) / seconds / 1e6 << " MB/s";
-  out << ")\n";
+  out << "loader   " << loader->name() << " (read " << timer.counter("load_bytes") << " bytes in "
+      << timer.seconds(stage::load) << " s, " << timer.counter("load_mb_per_s") << " MB/s)\n";
   if (!description.arrays.empty()) {
     out << "arrays   " << description.arrays.size() << "\n";
     for (const auto& array : description.arrays)

@@ -4,7 +4,6 @@
 #include "vl3/distributed.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cstdlib>
 #include <cstring>
 #include <iomanip>
@@ -70,9 +69,8 @@ VolumeInfo infoFromJson(const nlohmann::json& j) {
 }
 
 // This rank's block: read by region where the loader can, else read on rank 0 and scattered.
-Block loadMyBlock(const Registries& registries, const Scene& scene, Communicator& comm, StageTimer& timer,
+Block loadMyBlock(const Registries& registries, const Scene& scene, Communicator& comm,
                   std::unique_ptr<Decomposition>& decomposition) {
-  auto scope = timer.measure(stage::load);
   std::unique_ptr<Loader> loader;
   std::optional<VolumeInfo> info;
   agreeOnPhase(comm, [&] {
@@ -204,11 +202,8 @@ std::vector<FrameReport> runDistributedScene(const Registries& registries, const
   checkSameScene(comm, scene);
   StageTimer setup;
   std::unique_ptr<Decomposition> decomposition;
-  const std::int64_t readBefore = bytesReadFromFiles();
-  const auto loadStart = std::chrono::steady_clock::now();
-  const Block block = loadMyBlock(registries, scene, comm, setup, decomposition);
-  countLoadThroughput(setup, bytesReadFromFiles() - readBefore,
-                      std::chrono::duration<double>(std::chrono::steady_clock::now() - loadStart).count());
+  Block block;
+  measureLoad(setup, [&] { block = loadMyBlock(registries, scene, comm, decomposition); });
   const ValueRange range = globalRange(comm, block.data);
   const TransferFunction tf =
       scene.transferFunction ? *scene.transferFunction : TransferFunction::ramp(range.min, range.max);

@@ -154,46 +154,59 @@ std::shared_ptr<std::vector<std::byte>> readVoxelFiles(const std::vector<std::st
   return data;
 }
 
-struct Inflater::State {
-  z_stream stream{};
-  std::vector<std::byte> out = std::vector<std::byte>(std::size_t{1} << 18);
+namespace {
+
+// Inflates zlib or gzip data fed in pieces, handing the output to a sink in pieces, so
+// neither the whole compressed nor a second uncompressed copy is ever held.
+class Inflater {
+ public:
+  explicit Inflater(std::string what) : what_(std::move(what)) {
+    // 15 + 32: accept both zlib and gzip headers.
+    if (inflateInit2(&stream_, 15 + 32) != Z_OK) fail(what_, "cannot initialise zlib");
+  }
+  ~Inflater() { inflateEnd(&stream_); }
+  Inflater(const Inflater&) = delete;
+  Inflater& operator=(const Inflater&) = delete;
+
+  // Returns true once the compressed stream has ended; input after that end is an error.
+  bool feed(std::span<const std::byte> compressed, const ByteSink& sink) {
+    // zlib counts in 32 bits; feed in pieces so inputs over 4 GiB work.
+    constexpr std::size_t kPiece = std::size_t{1} << 30;
+    std::size_t consumed = 0;
+    while (consumed < compressed.size()) {
+      if (ended_) fail(what_, "unexpected bytes after the end of the compressed data");
+      const std::size_t piece = std::min(kPiece, compressed.size() - consumed);
+      stream_.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(compressed.data() + consumed));
+      stream_.avail_in = static_cast<uInt>(piece);
+      while (stream_.avail_in > 0 && !ended_) {
+        stream_.next_out = reinterpret_cast<Bytef*>(out_.data());
+        stream_.avail_out = static_cast<uInt>(out_.size());
+        const int status = inflate(&stream_, Z_NO_FLUSH);
+        if (status != Z_OK && status != Z_STREAM_END && status != Z_BUF_ERROR)
+          fail(what_, std::string("compressed data is corrupt (zlib: ") + (stream_.msg ? stream_.msg : "error") + ")");
+        const std::size_t made = out_.size() - stream_.avail_out;
+        produced_ += static_cast<std::int64_t>(made);
+        if (made > 0) sink(std::span<const std::byte>(out_.data(), made));
+        ended_ = status == Z_STREAM_END;
+        if (status == Z_BUF_ERROR && made == 0) break;
+      }
+      if (ended_ && stream_.avail_in > 0) fail(what_, "unexpected bytes after the end of the compressed data");
+      consumed += piece - stream_.avail_in;
+      if (stream_.avail_in > 0 && !ended_) fail(what_, "compressed data is corrupt (zlib made no progress)");
+    }
+    return ended_;
+  }
+  std::int64_t produced() const { return produced_; }
+
+ private:
+  std::string what_;
+  z_stream stream_{};
+  std::vector<std::byte> out_ = std::vector<std::byte>(std::size_t{1} << 18);
+  bool ended_ = false;
+  std::int64_t produced_ = 0;
 };
 
-Inflater::Inflater(std::string what) : what_(std::move(what)), state_(std::make_unique<State>()) {
-  // 15 + 32: accept both zlib and gzip headers.
-  if (inflateInit2(&state_->stream, 15 + 32) != Z_OK) fail(what_, "cannot initialise zlib");
-}
-
-Inflater::~Inflater() { inflateEnd(&state_->stream); }
-
-bool Inflater::feed(std::span<const std::byte> compressed, const Sink& sink) {
-  z_stream& stream = state_->stream;
-  // zlib counts in 32 bits; feed in pieces so inputs over 4 GiB work.
-  constexpr std::size_t kPiece = std::size_t{1} << 30;
-  std::size_t consumed = 0;
-  while (consumed < compressed.size()) {
-    if (ended_) fail(what_, "unexpected bytes after the end of the compressed data");
-    const std::size_t piece = std::min(kPiece, compressed.size() - consumed);
-    stream.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(compressed.data() + consumed));
-    stream.avail_in = static_cast<uInt>(piece);
-    while (stream.avail_in > 0 && !ended_) {
-      stream.next_out = reinterpret_cast<Bytef*>(state_->out.data());
-      stream.avail_out = static_cast<uInt>(state_->out.size());
-      const int status = inflate(&stream, Z_NO_FLUSH);
-      if (status != Z_OK && status != Z_STREAM_END && status != Z_BUF_ERROR)
-        fail(what_, std::string("compressed data is corrupt (zlib: ") + (stream.msg ? stream.msg : "error") + ")");
-      const std::size_t made = state_->out.size() - stream.avail_out;
-      produced_ += static_cast<std::int64_t>(made);
-      if (made > 0) sink(std::span<const std::byte>(state_->out.data(), made));
-      ended_ = status == Z_STREAM_END;
-      if (status == Z_BUF_ERROR && made == 0) break;
-    }
-    if (ended_ && stream.avail_in > 0) fail(what_, "unexpected bytes after the end of the compressed data");
-    consumed += piece - stream.avail_in;
-    if (stream.avail_in > 0 && !ended_) fail(what_, "compressed data is corrupt (zlib made no progress)");
-  }
-  return ended_;
-}
+}  // namespace
 
 void inflateBlock(std::span<const std::byte> compressed, std::span<std::byte> out, const std::string& what) {
   // Straight into `out`: a block is small and its size known, so no staging buffer.
@@ -234,7 +247,7 @@ std::int64_t bytesInFiles(const std::vector<std::string>& files, std::int64_t of
 }
 
 void inflateFiles(const std::vector<std::string>& files, std::int64_t offset, std::int64_t expected,
-                  const Inflater::Sink& sink, const std::string& what) {
+                  const ByteSink& sink, const std::string& what) {
   Inflater inflater(what);
   std::vector<std::byte> chunk(
       static_cast<std::size_t>(std::clamp<std::int64_t>(bytesInFiles(files, offset), 1, std::int64_t{1} << 20)));
@@ -356,8 +369,7 @@ void FileReader::read(std::span<std::byte> out, const std::string& what) {
                     std::to_string(out.size()) + " bytes from offset " + std::to_string(at) + ")");
 }
 
-void FileReader::stream(std::int64_t bytes, const std::function<void(std::span<const std::byte>)>& sink,
-                        const std::string& what) {
+void FileReader::stream(std::int64_t bytes, const ByteSink& sink, const std::string& what) {
   std::vector<std::byte> chunk(static_cast<std::size_t>(std::clamp<std::int64_t>(bytes, 1, std::int64_t{1} << 20)));
   for (std::int64_t left = bytes; left > 0;) {
     const auto take = static_cast<std::size_t>(std::min<std::int64_t>(left, static_cast<std::int64_t>(chunk.size())));

@@ -77,6 +77,27 @@ Volume loadVolume(const Registries& registries, const std::string& path, const L
   return selectLoader(registries, path, options)->load(path, options);
 }
 
+void FileDescription::chose(const ArrayInfo& array, const std::string& component, const std::string& where) {
+  chosen = array.name;
+  if (array.association == "cell") notes.push_back("cell data: one sample at each cell centre");
+  if (array.components > 1)
+    notes.push_back("read as " +
+                    describeChoice(parseComponentChoice(component, array.components, where), array.components));
+}
+
+void measureLoad(StageTimer& timer, const std::function<void()>& read) {
+  const std::int64_t bytesBefore = bytesReadFromFiles();
+  const double secondsBefore = timer.seconds(stage::load);
+  {
+    auto scope = timer.measure(stage::load);
+    read();
+  }
+  const auto bytes = static_cast<double>(bytesReadFromFiles() - bytesBefore);
+  const double seconds = timer.seconds(stage::load) - secondsBefore;
+  timer.count("load_bytes", bytes);
+  if (bytes > 0 && seconds > 0) timer.count("load_mb_per_s", bytes / seconds / 1e6);
+}
+
 Volume Loader::loadRegion(const std::string& path, const LoadOptions& options, const Index3& lo,
                           const Index3& hi) const {
   (void)options;

@@ -3,7 +3,6 @@
 #include "vl3/pipeline.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <iomanip>
 #include <sstream>
@@ -97,17 +96,8 @@ std::vector<FrameReport> runScene(const Registries& registries, const Scene& sce
                                   const std::function<void(const std::string&)>& progress) {
   checkScene(scene);
   StageTimer setup;
-  Volume volume = [&] {
-    const std::int64_t readBefore = bytesReadFromFiles();
-    const auto start = std::chrono::steady_clock::now();
-    Volume loaded = [&] {
-      auto scope = setup.measure(stage::load);
-      return loadVolume(registries, scene.input, scene.load);
-    }();
-    countLoadThroughput(setup, bytesReadFromFiles() - readBefore,
-                        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-    return loaded;
-  }();
+  Volume volume;
+  measureLoad(setup, [&] { volume = loadVolume(registries, scene.input, scene.load); });
   const ValueRange range = computeRange(volume);
   const TransferFunction tf =
       scene.transferFunction ? *scene.transferFunction : TransferFunction::ramp(range.min, range.max);

@@ -37,4 +37,16 @@ void requireSupported(const Renderer& renderer, const RenderParams& params) {
                                 "backend (opencl)");
 }
 
+void countDeviceCounters(StageTimer& timer, std::span<const std::uint32_t> counts, std::size_t slots) {
+  double samples = 0.0, terminated = 0.0, skipped = 0.0;
+  for (std::size_t slot = 0; slot < slots; ++slot) {
+    samples += counts[slot];
+    terminated += counts[slots + slot];
+    skipped += counts[2 * slots + slot];
+  }
+  timer.count("samples", samples);
+  timer.count("rays_terminated_early", terminated);
+  timer.count("macrocells_skipped", skipped);
+}
+
 }  // namespace vl3

@@ -57,9 +57,4 @@ nlohmann::json StageTimer::stagesJson() const {
   return json;
 }
 
-void countLoadThroughput(StageTimer& timer, std::int64_t bytes, double seconds) {
-  timer.count("load_bytes", static_cast<double>(bytes));
-  if (bytes > 0 && seconds > 0) timer.count("load_mb_per_s", static_cast<double>(bytes) / seconds / 1e6);
-}
-
 }  // namespace vl3

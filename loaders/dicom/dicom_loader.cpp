@@ -125,7 +125,10 @@ Slice readSliceHeader(const std::string& file) {
   s.thickness = numberOr(ds, DCM_SliceThickness, 0.0);
   s.slope = numberOr(ds, DCM_RescaleSlope, 1.0);
   s.intercept = numberOr(ds, DCM_RescaleIntercept, 0.0);
-  countBytesRead(fileSize(file));
+  DcmElement* pixels = nullptr;
+  const std::int64_t pixelBytes =
+      ds.findAndGetElement(DCM_PixelData, pixels).good() && pixels ? static_cast<std::int64_t>(pixels->getLength()) : 0;
+  countBytesRead(std::max<std::int64_t>(0, fileSize(file) - pixelBytes));  // all but the pixels
   if (s.rows <= 0 || s.columns <= 0)
     fail(file, "image of " + std::to_string(s.columns) + " x " + std::to_string(s.rows) + " pixels");
   if (s.samples != 1)
@@ -301,49 +304,38 @@ Volume rescaled(Volume stored, const std::vector<Slice>& slices) {
   const bool identity =
       std::all_of(slices.begin(), slices.end(), [](const Slice& s) { return s.slope == 1.0 && s.intercept == 0.0; });
   if (identity) return stored;
-  const auto perSlice = stored.dims().x * stored.dims().y;
-  bool integral = true;
-  double low = 0, high = 0;
-  dispatchVoxelType(stored.type(), [&](auto tag) {
-    using T = typename decltype(tag)::type;
-    const T* v = stored.voxels<T>();
-    low = std::numeric_limits<double>::max();
-    high = std::numeric_limits<double>::lowest();
-    for (std::size_t k = 0; k < slices.size(); ++k) {
-      const Slice& s = slices[k];
-      integral = integral && s.slope == std::floor(s.slope) && s.intercept == std::floor(s.intercept);
-      for (std::int64_t i = 0; i < perSlice; ++i) {
-        const double value =
-            static_cast<double>(v[static_cast<std::int64_t>(k) * perSlice + i]) * s.slope + s.intercept;
-        low = std::min(low, value);
-        high = std::max(high, value);
-      }
-    }
+  const Index3 d = stored.dims();
+  auto forEachVoxel = [&](const auto& visit) {
+    for (std::int64_t k = 0; k < d.z; ++k)
+      for (std::int64_t y = 0; y < d.y; ++y)
+        for (std::int64_t x = 0; x < d.x; ++x)
+          visit(x, y, k,
+                stored.value(x, y, k) * slices[static_cast<std::size_t>(k)].slope +
+                    slices[static_cast<std::size_t>(k)].intercept);
+  };
+  double low = std::numeric_limits<double>::max(), high = std::numeric_limits<double>::lowest();
+  forEachVoxel([&](std::int64_t, std::int64_t, std::int64_t, double value) {
+    low = std::min(low, value);
+    high = std::max(high, value);
+  });
+  const bool integral = std::all_of(slices.begin(), slices.end(), [](const Slice& s) {
+    return s.slope == std::floor(s.slope) && s.intercept == std::floor(s.intercept);
   });
   VoxelType type = VoxelType::Float32;
-  if (integral) {
-    for (VoxelType candidate : {stored.type(), VoxelType::Int16, VoxelType::Int32}) {
-      const bool fits = dispatchVoxelType(candidate, [&](auto tag) {
-        using T = typename decltype(tag)::type;
-        return std::is_integral_v<T> && low >= static_cast<double>(std::numeric_limits<T>::lowest()) &&
-               high <= static_cast<double>(std::numeric_limits<T>::max());
-      });
-      if (fits) {
-        type = candidate;
-        break;
-      }
+  for (VoxelType candidate : {stored.type(), VoxelType::Int16, VoxelType::Int32}) {
+    const bool fits = integral && dispatchVoxelType(candidate, [&](auto tag) {
+                        using T = typename decltype(tag)::type;
+                        return std::is_integral_v<T> && low >= static_cast<double>(std::numeric_limits<T>::lowest()) &&
+                               high <= static_cast<double>(std::numeric_limits<T>::max());
+                      });
+    if (fits) {
+      type = candidate;
+      break;
     }
   }
+  // In place when the type stays (each voxel is read before it is written), else a new volume.
   Volume out = type == stored.type() ? stored : Volume(stored.geometry(), type);
-  for (std::size_t k = 0; k < slices.size(); ++k)
-    for (std::int64_t i = 0; i < perSlice; ++i) {
-      const std::int64_t at = static_cast<std::int64_t>(k) * perSlice + i;
-      const double value =
-          stored.value(at % stored.dims().x, (at / stored.dims().x) % stored.dims().y, static_cast<std::int64_t>(k)) *
-              slices[k].slope +
-          slices[k].intercept;
-      out.setValue(at % stored.dims().x, (at / stored.dims().x) % stored.dims().y, static_cast<std::int64_t>(k), value);
-    }
+  forEachVoxel([&](std::int64_t x, std::int64_t y, std::int64_t k, double value) { out.setValue(x, y, k, value); });
   return out;
 }
 
@@ -381,7 +373,7 @@ class DicomLoader final : public Loader {
     const auto sliceBytes = static_cast<std::size_t>(geometry.dims.x * geometry.dims.y) * voxelSize(stored.type());
     for (std::size_t k = 0; k < slices.size(); ++k) {
       readSlicePixels(slices[k], stored.mutableBytes() + k * sliceBytes, sliceBytes);
-      countBytesRead(static_cast<std::int64_t>(sliceBytes));
+      countBytesRead(fileSize(slices[k].file));  // the header again, and the pixels
     }
     return rescaled(std::move(stored), slices);
   }

@@ -93,8 +93,8 @@ class MetaImageLoader final : public Loader {
     };
     const auto ndims = static_cast<int>(parseIntegerField(path, "field 'NDims'", field("NDims"), 2, 3));
     if (ndims < 2 || ndims > 3) fail(path, "field 'NDims' is " + std::to_string(ndims) + "; vl3 reads 2D or 3D images");
-    const auto dimSize = numbers(path, "DimSize", field("DimSize"));
-    if (static_cast<int>(dimSize.size()) != ndims)
+    const auto sizeWords = splitWords(field("DimSize"));
+    if (static_cast<int>(sizeWords.size()) != ndims)
       fail(path, "field 'DimSize' must list " + std::to_string(ndims) + " sizes");
     if (fields.count("ElementNumberOfChannels") && field("ElementNumberOfChannels") != "1")
       fail(path,
@@ -102,7 +102,6 @@ class MetaImageLoader final : public Loader {
     const VoxelType type = parseType(path, field("ElementType"));
     Geometry geometry;
     geometry.dims = Index3(1);
-    const auto sizeWords = splitWords(field("DimSize"));
     for (int a = 0; a < ndims; ++a)
       geometry.dims[a] =
           parseIntegerField(path, "field 'DimSize'", sizeWords[static_cast<std::size_t>(a)], -(1LL << 50), 1LL << 50);

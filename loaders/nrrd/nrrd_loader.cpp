@@ -133,7 +133,7 @@ std::string checkedNumberFormat(const std::string& path, const std::string& form
       continue;
     }
     std::size_t j = i + 1;
-    while (j < format.size() && (std::isdigit(static_cast<unsigned char>(format[j])) || format[j] == '0')) ++j;
+    while (j < format.size() && std::isdigit(static_cast<unsigned char>(format[j]))) ++j;
     if (j >= format.size() || (format[j] != 'd' && format[j] != 'i' && format[j] != 'u') || j - i > 4)
       fail(path, "field 'data file': '" + format + "' must hold one %d-style number (%d, %03d, %i or %u)");
     ++conversions;

@@ -383,17 +383,12 @@ class VtiLoader final : public Loader {
     FileDescription description;
     for (const auto& array : file.arrays) description.arrays.push_back(array.info);
     const XmlArray& array = chooseArray(path, file, options.array);
-    description.chosen = array.info.name;
+    description.chose(array.info, options.component, path);
     std::string layout = array.appended ? "appended " + file.appendedEncoding
                                         : (array.format == Format::Ascii ? "inline ascii" : "inline base64");
     if (file.compressed && array.format != Format::Ascii)
       layout += ", zlib blocks with " + std::string(file.header64 ? "UInt64" : "UInt32") + " headers";
     description.notes.push_back(layout + ", " + file.byteOrder);
-    if (array.info.association == "cell") description.notes.push_back("cell data: one sample at each cell centre");
-    if (array.info.components > 1)
-      description.notes.push_back(
-          "read as " +
-          describeChoice(parseComponentChoice(options.component, array.info.components, path), array.info.components));
     const auto flips = flippedAxes(path, file);
     for (int a = 0; a < 3; ++a)
       if (flips[static_cast<std::size_t>(a)])

@@ -346,13 +346,8 @@ class VtkLegacyLoader final : public Loader {
     for (const auto& array : file.arrays) description.arrays.push_back(array.info);
     if (!file.dims) return description;
     const LegacyArray& array = chooseArray(path, file, options.array);
-    description.chosen = array.info.name;
+    description.chose(array.info, options.component, path);
     description.notes.push_back(std::string(file.binary ? "BINARY (big-endian)" : "ASCII") + " STRUCTURED_POINTS");
-    if (array.info.association == "cell") description.notes.push_back("cell data: one sample at each cell centre");
-    if (array.info.components > 1)
-      description.notes.push_back(
-          "read as " +
-          describeChoice(parseComponentChoice(options.component, array.info.components, path), array.info.components));
     return description;
   }
 };

@@ -46,30 +46,12 @@ std::shared_ptr<std::vector<std::byte>> readVoxelFiles(const std::vector<std::st
 // those offsets (the first file from `offset`, -1 meaning "ends at the end of the file").
 std::vector<std::int64_t> checkVoxelFiles(const std::vector<std::string>& files, std::int64_t offset,
                                           std::int64_t bytes, const std::string& what);
-// Inflates zlib or gzip data fed in pieces, handing the output to `sink` in pieces, so
-// neither the whole compressed nor a second uncompressed copy is ever held.
-class Inflater {
- public:
-  using Sink = std::function<void(std::span<const std::byte>)>;
-  explicit Inflater(std::string what);
-  ~Inflater();
-  Inflater(const Inflater&) = delete;
-  Inflater& operator=(const Inflater&) = delete;
-  // Returns true once the compressed stream has ended; input after that end is an error.
-  bool feed(std::span<const std::byte> compressed, const Sink& sink);
-  std::int64_t produced() const { return produced_; }
-
- private:
-  std::string what_;
-  struct State;
-  std::unique_ptr<State> state_;
-  bool ended_ = false;
-  std::int64_t produced_ = 0;
-};
+// Receives data a piece at a time (decompressed output, chunks of a file).
+using ByteSink = std::function<void(std::span<const std::byte>)>;
 // Inflates the files one after another (the first from `offset`), read a chunk at a time,
 // into `sink`; the output must come to exactly `expected` bytes.
 void inflateFiles(const std::vector<std::string>& files, std::int64_t offset, std::int64_t expected,
-                  const Inflater::Sink& sink, const std::string& what);
+                  const ByteSink& sink, const std::string& what);
 std::shared_ptr<std::vector<std::byte>> inflateFilesExactly(const std::vector<std::string>& files, std::int64_t offset,
                                                             std::int64_t expected, const std::string& what);
 // zlib cannot expand data more than about 1032 times: a header that promises more than

@@ -2,6 +2,7 @@
 // when no header does; loadVolume() picks the loader by scheme, extension or magic.
 #pragma once
 #include <cstddef>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <span>
@@ -9,6 +10,7 @@
 #include <vector>
 
 #include "vl3/array_decoding.hpp"
+#include "vl3/timing.hpp"
 #include "vl3/volume.hpp"
 
 namespace vl3 {
@@ -31,6 +33,10 @@ struct FileDescription {
   std::vector<ArrayInfo> arrays;
   std::string chosen;
   std::vector<std::string> notes;
+
+  // Records `array` as the one read, with how it is read: at cell centres for cell data,
+  // and which component (from --component) for several.
+  void chose(const ArrayInfo& array, const std::string& component, const std::string& where);
 };
 
 // What a header says before any voxel is read.
@@ -91,5 +97,8 @@ struct Registries;
 // are given; throws vl3::Error naming the file when none fits.
 std::unique_ptr<Loader> selectLoader(const Registries& registries, const std::string& path, const LoadOptions& options);
 Volume loadVolume(const Registries& registries, const std::string& path, const LoadOptions& options);
+// Runs `read` as the load stage and records its read throughput: counters load_bytes and
+// load_mb_per_s (bytes read from files, not the volume's size, so compression shows).
+void measureLoad(StageTimer& timer, const std::function<void()>& read);
 
 }  // namespace vl3

@@ -1,6 +1,8 @@
 // The Renderer interface every backend implements (DESIGN section 3): it takes
 // one block, then renders partial images of it for any camera.
 #pragma once
+#include <cstdint>
+#include <span>
 #include <string>
 
 #include "vl3/camera.hpp"
@@ -59,6 +61,11 @@ class Renderer {
 // (Open MPI, MPICH, MVAPICH2, Slurm), or 0: device backends spread ranks over a node's
 // devices with it (one rank per device, as the paper runs).
 int localRankOnNode();
+
+// Device backends count per ray into `slots` slots for each of samples, early-terminated
+// rays and skipped macro-cells, in that order (fewer atomic collisions); sums them into
+// the timer's counters.
+void countDeviceCounters(StageTimer& timer, std::span<const std::uint32_t> counts, std::size_t slots);
 
 // Throws vl3::Error when the renderer cannot honour params (say, filtered interpolation).
 void requireSupported(const Renderer& renderer, const RenderParams& params);

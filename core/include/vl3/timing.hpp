@@ -68,8 +68,4 @@ class StageTimer {
   std::map<std::string, double, std::less<>> counters_;
 };
 
-// The load stage's read throughput: counters load_bytes and load_mb_per_s (bytes read from
-// files, not the size of the volume, so compression and skipped headers show).
-void countLoadThroughput(StageTimer& timer, std::int64_t bytes, double seconds);
-
 }  // namespace vl3
