@@ -13,11 +13,12 @@ target_compile_definitions(vl3_test_support PUBLIC VL3_SHARED_DATA="${VL3_SHARED
                            VL3_TEST_DATA="${VL3_TEST_DATA}" VL3_BINARY="$<TARGET_FILE:vl3>")
 vl3_target_warnings(vl3_test_support RELAXED)
 
-# vl3_discover(target LIST var LABELS l1 l2 [PREFIX p] [FILTER gtest-filter] [ENVIRONMENT A=1 B=2]): every TEST of
-# the target becomes a CTest entry. Labels and environment are set from an include file
-# of ours, since gtest_discover_tests(PROPERTIES) splits list values into separate words.
+# vl3_discover(target LIST var LABELS l1 l2 [PREFIX p] [FILTER gtest-filter] [ENVIRONMENT A=1 B=2] [SERIAL]): every
+# TEST of the target becomes a CTest entry (SERIAL: run alone, for tests that need most of the memory). Labels,
+# environment and SERIAL are set from an include file of ours, since gtest_discover_tests(PROPERTIES) splits
+# list values into separate words.
 function(vl3_discover target)
-  cmake_parse_arguments(D "" "LIST;PREFIX;FILTER" "LABELS;ENVIRONMENT" ${ARGN})
+  cmake_parse_arguments(D "SERIAL" "LIST;PREFIX;FILTER" "LABELS;ENVIRONMENT" ${ARGN})
   if(NOT D_FILTER)
     set(D_FILTER "*")
   endif()
@@ -28,18 +29,25 @@ function(vl3_discover target)
   if(D_ENVIRONMENT)
     string(APPEND text "  set_tests_properties(\${${D_LIST}} PROPERTIES ENVIRONMENT \"${D_ENVIRONMENT}\")\n")
   endif()
+  if(D_SERIAL)
+    string(APPEND text "  set_tests_properties(\${${D_LIST}} PROPERTIES RUN_SERIAL TRUE)\n")
+  endif()
   string(APPEND text "endif()\n")
   file(WRITE "${script}" "${text}")
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${script}")
 endfunction()
 
-# vl3_add_test_suite(name LABELS l1 l2 SOURCES a.cpp b.cpp)
+# vl3_add_test_suite(name LABELS l1 l2 SOURCES a.cpp b.cpp [SERIAL] [ENVIRONMENT A=1])
 function(vl3_add_test_suite name)
-  cmake_parse_arguments(T "" "" "LABELS;SOURCES" ${ARGN})
+  cmake_parse_arguments(T "SERIAL" "" "LABELS;SOURCES;ENVIRONMENT" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE vl3_test_support GTest::gtest_main)
   vl3_target_warnings(${name} RELAXED)
-  vl3_discover(${name} LIST ${name}_TESTS LABELS ${T_LABELS})
+  set(serial "")
+  if(T_SERIAL)
+    set(serial SERIAL)
+  endif()
+  vl3_discover(${name} LIST ${name}_TESTS LABELS ${T_LABELS} ENVIRONMENT ${T_ENVIRONMENT} ${serial})
 endfunction()
 
 vl3_add_test_suite(vl3_unit_tests LABELS unit SOURCES
@@ -74,8 +82,14 @@ vl3_add_test_suite(vl3_stability_tests LABELS "stability;backend:tbb;backend:ope
 vl3_add_test_suite(vl3_compositing_tests LABELS "compositing;backend:tbb" SOURCES compositing/compositing_test.cpp)
 vl3_add_test_suite(vl3_cli_tests LABELS cli SOURCES cli/cli_test.cpp)
 add_dependencies(vl3_cli_tests vl3)
+# The 2^31-voxel volume (5 GB) and the 16384^2 image (up to 12 GiB) run alone. Their
+# gigabyte buffers take transparent huge pages: with 4 KiB pages, first touch runs at
+# 0.3 GB/s on these machines and would be most of the test's time.
+set(VL3_HUGE_PAGES "GLIBC_TUNABLES=glibc.malloc.hugetlb=1")
 vl3_add_test_suite(vl3_slow_tests LABELS "slow;stability;backend:tbb;backend:opencl;backend:glsl;backend:reference" SOURCES
-  stability/large_volume_test.cpp)
+  stability/large_volume_test.cpp SERIAL ENVIRONMENT ${VL3_HUGE_PAGES})
+vl3_add_test_suite(vl3_large_image_tests LABELS "slow;stability;compositing" SOURCES stability/large_image_test.cpp SERIAL
+  ENVIRONMENT ${VL3_HUGE_PAGES})
 # Peak memory of the vl3 binary on 125 MiB files (label loader and slow).
 vl3_add_test_suite(vl3_loader_memory_tests LABELS "loader;slow" SOURCES loaders/bounded_memory_test.cpp
   loaders/loader_fixtures.cpp)

@@ -22,13 +22,12 @@ GlBlendEngine::~GlBlendEngine() {
   gl_.DeleteVertexArrays(1, &vertexArray_);
 }
 
-std::vector<Rgba> GlBlendEngine::blendInOrder(const std::vector<std::vector<Rgba>>& pieces, int width,
-                                              StageTimer& timer) {
-  if (pieces.empty()) return {};
+void GlBlendEngine::blendInOrder(const std::vector<PixelSpan>& pieces, int width, Rgba* out, StageTimer& timer) {
+  if (pieces.empty()) return;
   context_->makeCurrent();
-  const auto count = pieces.front().size();
+  const auto count = pieces.front().count;
   const int height = width > 0 ? static_cast<int>(count / static_cast<std::size_t>(width)) : 0;
-  if (height == 0) return pieces.front();
+  if (height == 0) return;
   if (width > maxTargetSide(gl_) || height > maxTargetSide(gl_))
     fail("gl blend engine", "a " + std::to_string(width) + " x " + std::to_string(height) +
                                 " region exceeds the largest render target of " + context_->description());
@@ -37,9 +36,9 @@ std::vector<Rgba> GlBlendEngine::blendInOrder(const std::vector<std::vector<Rgba
     growTexturePool(gl_, layers_, pieces.size());
     gl_.PixelStorei(GL_UNPACK_ALIGNMENT, 4);
     for (std::size_t i = 0; i < pieces.size(); ++i) {
-      if (pieces[i].size() != count) fail("gl blend engine", "pieces of different sizes");
+      if (pieces[i].count != count) fail("gl blend engine", "pieces of different sizes");
       gl_.BindTexture(GL_TEXTURE_2D, layers_[i]);
-      gl_.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, width, height, 0, GL_RGBA, GL_FLOAT, pieces[i].data());
+      gl_.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, width, height, 0, GL_RGBA, GL_FLOAT, pieces[i].data);
       gl_.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
       gl_.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
     }
@@ -63,9 +62,7 @@ std::vector<Rgba> GlBlendEngine::blendInOrder(const std::vector<std::vector<Rgba
     gl_.check("blending partial images");
   }
   auto scope = timer.measure(stage::compositeReadback);
-  Image result(width, height);
-  target_.readInto(result);
-  return std::move(result.pixels());
+  target_.readInto(out, width, height);
 }
 
 }  // namespace vl3::glsl

@@ -19,7 +19,7 @@ class GlBlendEngine final : public BlendEngine {
   std::string deviceName() const { return context_->description(); }
   // Stages composite-upload (textures, glFinish), blend (one draw per piece, glFinish)
   // and composite-readback (glReadPixels): the terms of paper equations 9-11.
-  std::vector<Rgba> blendInOrder(const std::vector<std::vector<Rgba>>& pieces, int width, StageTimer& timer) override;
+  void blendInOrder(const std::vector<PixelSpan>& pieces, int width, Rgba* out, StageTimer& timer) override;
 
  private:
   std::unique_ptr<GlContext> context_;

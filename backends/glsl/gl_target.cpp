@@ -39,10 +39,12 @@ void FloatTarget::bindCleared(int width, int height) {
   gl_.BlendFuncSeparate(GL_ONE_MINUS_DST_ALPHA, GL_ONE, GL_ONE_MINUS_DST_ALPHA, GL_ONE);
 }
 
-void FloatTarget::readInto(Image& image) const {
+void FloatTarget::readInto(Image& image) const { readInto(image.pixels().data(), image.width(), image.height()); }
+
+void FloatTarget::readInto(Rgba* pixels, int width, int height) const {
   gl_.BindFramebuffer(GL_FRAMEBUFFER, framebuffer_);
   gl_.PixelStorei(GL_PACK_ALIGNMENT, 4);
-  gl_.ReadPixels(0, 0, image.width(), image.height(), GL_RGBA, GL_FLOAT, image.pixels().data());
+  gl_.ReadPixels(0, 0, width, height, GL_RGBA, GL_FLOAT, pixels);
   gl_.check("reading the image back");
 }
 

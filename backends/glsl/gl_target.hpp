@@ -28,6 +28,7 @@ class FloatTarget {
   void bindCleared(int width, int height);
   // glReadPixels into the image (rows in image order: the shaders write row py at y = py).
   void readInto(Image& image) const;
+  void readInto(Rgba* pixels, int width, int height) const;
 
  private:
   void release();

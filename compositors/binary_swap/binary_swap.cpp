@@ -14,10 +14,11 @@ class BinarySwap final : public Compositor {
 
   void composite(Communicator& comm, const Image& partial, const std::vector<int>& order,
                  const CompositeOptions& options, Image& result, StageTimer& timer) override {
-    Image folded = partial;
-    const auto active = compositing::foldToPowerOfTwo(comm, folded, order, options, timer);
+    Image folded;
+    const auto active = compositing::foldToPowerOfTwo(comm, partial, folded, order, options, timer);
     const std::vector<int> halves(static_cast<std::size_t>(std::countr_zero(active.size())), 2);
-    compositing::exchangeAndGather(comm, folded, active, halves, options, result, timer);
+    compositing::exchangeAndGather(comm, folded.pixelCount() ? folded : partial, active, halves, options, result,
+                                   timer);
   }
 };
 

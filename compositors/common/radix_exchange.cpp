@@ -49,7 +49,8 @@ RegionResult radixExchange(Communicator& comm, const Image& own, const std::vect
                 std::to_string(active.size()) + " compositing ranks");
   result.holds = true;
   result.rows = {0, own.height()};
-  result.pixels = own.pixels();
+  // The rows held so far: the partial image itself until the first round has blended.
+  const Rgba* held = own.pixels().data();
   int stride = 1;
   for (std::size_t round = 0; round < factors.size(); ++round) {
     const int k = factors[round];
@@ -58,32 +59,38 @@ RegionResult radixExchange(Communicator& comm, const Image& own, const std::vect
     std::vector<int> members;
     for (int i = 0; i < k; ++i) members.push_back(active[static_cast<std::size_t>(base + i * stride)]);
     const int tag = kRoundTag + static_cast<int>(round);
-    std::vector<std::vector<Rgba>> pieces(static_cast<std::size_t>(k));
     const Rows mineRows = splitRows(result.rows, k, member);
+    auto rowsIn = [&](const Rows& piece) { return held + static_cast<long>(piece.begin - result.rows.begin) * width; };
+    const std::size_t count = static_cast<std::size_t>(mineRows.count()) * static_cast<std::size_t>(width);
+    std::vector<std::vector<Rgba>> received(static_cast<std::size_t>(k));
+    std::vector<PixelSpan> pieces(static_cast<std::size_t>(k));
     {
       auto network = timer.measure(stage::network);
       for (int i = 0; i < k; ++i) {
         if (i == member) continue;
         const Rows piece = splitRows(result.rows, k, i);
-        const Rgba* start = result.pixels.data() + static_cast<long>(piece.begin - result.rows.begin) * width;
-        comm.send(members[static_cast<std::size_t>(i)], tag, encodeRows(start, width, piece, compress));
+        comm.send(members[static_cast<std::size_t>(i)], tag, encodeRows(rowsIn(piece), width, piece, compress));
       }
       for (int i = 0; i < k; ++i) {
         if (i == member) continue;
         Rows rows;
-        pieces[static_cast<std::size_t>(i)] =
-            decodeRows(comm.receive(members[static_cast<std::size_t>(i)], tag), width, rows);
+        auto& pixels = received[static_cast<std::size_t>(i)];
+        pixels = decodeRows(comm.receive(members[static_cast<std::size_t>(i)], tag), width, rows);
         if (rows.begin != mineRows.begin || rows.end != mineRows.end)
           throw Error("compositing: a rank sent rows for the wrong region");
+        pieces[static_cast<std::size_t>(i)] = spanOf(pixels);
       }
       comm.flush();
     }
-    const auto first = result.pixels.begin() + static_cast<long>(mineRows.begin - result.rows.begin) * width;
-    pieces[static_cast<std::size_t>(member)].assign(first, first + static_cast<long>(mineRows.count()) * width);
-    result.pixels = blendInOrder(pieces, width, options, timer);
+    pieces[static_cast<std::size_t>(member)] = {rowsIn(mineRows), count};
+    std::vector<Rgba> blended(count);
+    blendInOrder(pieces, width, blended.data(), options, timer);
+    result.pixels = std::move(blended);
+    held = result.pixels.data();
     result.rows = mineRows;
     stride *= k;
   }
+  if (factors.empty()) result.pixels = own.pixels();
   return result;
 }
 
@@ -91,11 +98,11 @@ void exchangeAndGather(Communicator& comm, const Image& own, const std::vector<i
                        const std::vector<int>& factors, const CompositeOptions& options, Image& result,
                        StageTimer& timer) {
   const auto mine = radixExchange(comm, own, active, factors, options, timer);
-  gatherToRoot(comm, mine.pixels, mine.rows, own.width(), mine.holds, options.compress, result, timer);
+  gatherToRoot(comm, mine.pixels, mine.rows, own.width(), own.height(), mine.holds, options.compress, result, timer);
 }
 
-std::vector<int> foldToPowerOfTwo(Communicator& comm, Image& image, const std::vector<int>& order,
-                                  const CompositeOptions& options, StageTimer& timer) {
+std::vector<int> foldToPowerOfTwo(Communicator& comm, const Image& partial, Image& folded,
+                                  const std::vector<int>& order, const CompositeOptions& options, StageTimer& timer) {
   const bool compress = options.compress;
   const int n = static_cast<int>(order.size());
   int power = 1;
@@ -109,16 +116,18 @@ std::vector<int> foldToPowerOfTwo(Communicator& comm, Image& image, const std::v
     if (pairBack) {
       auto network = timer.measure(stage::network);
       comm.send(order[static_cast<std::size_t>(i - 1)], kFoldTag,
-                encodeRows(image.pixels().data(), image.width(), {0, image.height()}, compress));
+                encodeRows(partial.pixels().data(), partial.width(), {0, partial.height()}, compress));
       comm.flush();
     } else if (pairFront) {
       Rows rows;
       std::vector<Rgba> back;
       {
         auto network = timer.measure(stage::network);
-        back = decodeRows(comm.receive(order[static_cast<std::size_t>(i + 1)], kFoldTag), image.width(), rows);
+        back = decodeRows(comm.receive(order[static_cast<std::size_t>(i + 1)], kFoldTag), partial.width(), rows);
       }
-      image.pixels() = blendInOrder({image.pixels(), back}, image.width(), options, timer);
+      if (back.size() != partial.pixelCount()) throw Error("compositing: a folded image of the wrong size");
+      folded = Image(partial.width(), partial.height());
+      blendInOrder({spanOf(partial.pixels()), spanOf(back)}, partial.width(), folded.pixels().data(), options, timer);
     }
   }
   return remaining;

@@ -30,8 +30,9 @@ std::vector<int> defaultRadixFactors(int ranks);
 
 // Folds N ranks to the largest power of two P <= N: the first N - P pairs of
 // neighbours in `order` send back to front; returns the remaining ranks, front to
-// back, and on the ranks that stay, blends the received image into `image`.
-std::vector<int> foldToPowerOfTwo(Communicator& comm, Image& image, const std::vector<int>& order,
-                                  const CompositeOptions& options, StageTimer& timer);
+// back. A rank that receives writes `partial` over the received image to `folded`;
+// the others leave it empty and go on with `partial`.
+std::vector<int> foldToPowerOfTwo(Communicator& comm, const Image& partial, Image& folded,
+                                  const std::vector<int>& order, const CompositeOptions& options, StageTimer& timer);
 
 }  // namespace vl3::compositing

@@ -2,6 +2,8 @@
 // alternating runs: a count of fully transparent pixels, a count of others, their values.
 #include "regions.hpp"
 
+#include <algorithm>
+#include <cstddef>
 #include <cstdint>
 #include <cstring>
 
@@ -81,28 +83,50 @@ Message encodeRows(const Rgba* pixels, int width, const Rows& rows, bool compres
   return message;
 }
 
-std::vector<Rgba> decodeRows(const Message& message, int width, Rows& rows) {
-  Reader reader(message);
+namespace {
+
+Header readHeader(Reader& reader, int width) {
   const auto header = reader.read<Header>();
   if (header.width != width || header.end < header.begin)
     throw Error("compositing: image message for a different image size");
-  rows = {header.begin, header.end};
-  const auto count = static_cast<std::size_t>(rows.count()) * static_cast<std::size_t>(width);
-  std::vector<Rgba> pixels(count, Rgba(0.0f));
+  return header;
+}
+
+// The header's rows into `out`, which holds them all; transparent runs are left as they are.
+void decodeBody(Reader& reader, const Header& header, Rgba* out) {
+  const auto count = static_cast<std::size_t>(header.end - header.begin) * static_cast<std::size_t>(header.width);
   if (!header.compressed) {
-    reader.take(pixels.data(), count * sizeof(Rgba));
-    return pixels;
+    reader.take(out, count * sizeof(Rgba));
+    return;
   }
   std::size_t i = 0;
   while (i < count) {
     const auto clear = reader.read<std::uint32_t>();
     const auto visible = reader.read<std::uint32_t>();
     if (i + clear + visible > count) throw Error("compositing: run lengths overflow the region");
+    std::fill(out + i, out + i + clear, Rgba(0.0f));
     i += clear;
-    reader.take(pixels.data() + i, visible * sizeof(Rgba));
+    reader.take(out + i, visible * sizeof(Rgba));
     i += visible;
   }
+}
+
+}  // namespace
+
+std::vector<Rgba> decodeRows(const Message& message, int width, Rows& rows) {
+  Reader reader(message);
+  const auto header = readHeader(reader, width);
+  rows = {header.begin, header.end};
+  std::vector<Rgba> pixels(static_cast<std::size_t>(rows.count()) * static_cast<std::size_t>(width));
+  decodeBody(reader, header, pixels.data());
   return pixels;
+}
+
+void decodeRowsIntoFrame(const Message& message, int width, int height, Rgba* frame) {
+  Reader reader(message);
+  const auto header = readHeader(reader, width);
+  if (header.begin < 0 || header.end > height) throw Error("compositing: a rank sent rows outside the image");
+  decodeBody(reader, header, frame + static_cast<std::size_t>(header.begin) * static_cast<std::size_t>(width));
 }
 
 BlendEngine& blendEngineOf(const CompositeOptions& options) {
@@ -110,13 +134,19 @@ BlendEngine& blendEngineOf(const CompositeOptions& options) {
   return options.blendEngine ? *options.blendEngine : cpu;
 }
 
-std::vector<Rgba> blendInOrder(const std::vector<std::vector<Rgba>>& pieces, int width, const CompositeOptions& options,
-                               StageTimer& timer) {
-  return blendEngineOf(options).blendInOrder(pieces, width, timer);
+void blendInOrder(const std::vector<PixelSpan>& pieces, int width, Rgba* out, const CompositeOptions& options,
+                  StageTimer& timer) {
+  blendEngineOf(options).blendInOrder(pieces, width, out, timer);
 }
 
-void gatherToRoot(Communicator& comm, const std::vector<Rgba>& mine, const Rows& rows, int width, bool holdsRegion,
-                  bool compress, Image& result, StageTimer& timer) {
+PixelSpan spanOf(const std::vector<Rgba>& pixels) { return {pixels.data(), pixels.size()}; }
+
+void sizeFrame(Image& result, int width, int height) {
+  if (result.width() != width || result.height() != height) result = Image(width, height);
+}
+
+void gatherToRoot(Communicator& comm, const std::vector<Rgba>& mine, const Rows& rows, int width, int height,
+                  bool holdsRegion, bool compress, Image& result, StageTimer& timer) {
   auto network = timer.measure(stage::network);
   // Every rank tells rank 0 whether it holds a region, so rank 0 knows whom to wait for.
   const Message flag{holdsRegion ? std::byte{1} : std::byte{0}};
@@ -128,12 +158,12 @@ void gatherToRoot(Communicator& comm, const std::vector<Rgba>& mine, const Rows&
     }
     return;
   }
-  if (holdsRegion) std::copy(mine.begin(), mine.end(), result.pixels().begin() + static_cast<long>(rows.begin) * width);
+  sizeFrame(result, width, height);
+  if (holdsRegion)
+    std::copy(mine.begin(), mine.end(), result.pixels().begin() + static_cast<std::ptrdiff_t>(rows.begin) * width);
   for (int r = 1; r < comm.size(); ++r) {
     if (holders[static_cast<std::size_t>(r)].front() == std::byte{0}) continue;
-    Rows theirs;
-    const auto pixels = decodeRows(comm.receive(r, kGatherTag), width, theirs);
-    std::copy(pixels.begin(), pixels.end(), result.pixels().begin() + static_cast<long>(theirs.begin) * width);
+    decodeRowsIntoFrame(comm.receive(r, kGatherTag), width, height, result.pixels().data());
   }
 }
 

@@ -1,6 +1,7 @@
 // Serial direct-send (paper section 4.2.1): every rank sends its whole partial image
 // to rank 0, which blends them front to back.
 #include "regions.hpp"
+#include "vl3/error.hpp"
 #include "vl3/registry.hpp"
 
 namespace vl3 {
@@ -22,19 +23,24 @@ class SerialDirectSend final : public Compositor {
       comm.flush();
       return;
     }
-    std::vector<std::vector<Rgba>> layers(order.size());
+    std::vector<std::vector<Rgba>> received(order.size());
+    std::vector<PixelSpan> layers(order.size());
     {
       auto network = timer.measure(stage::network);
       for (std::size_t i = 0; i < order.size(); ++i) {
         if (order[i] == 0) {
-          layers[i] = partial.pixels();
+          layers[i] = compositing::spanOf(partial.pixels());
           continue;
         }
         compositing::Rows rows;
-        layers[i] = compositing::decodeRows(comm.receive(order[i], kTag), width, rows);
+        received[i] = compositing::decodeRows(comm.receive(order[i], kTag), width, rows);
+        if (rows.begin != all.begin || rows.end != all.end)
+          throw Error("compositing: rank " + std::to_string(order[i]) + " sent a partial image of the wrong size");
+        layers[i] = compositing::spanOf(received[i]);
       }
     }
-    result.pixels() = compositing::blendInOrder(layers, width, options, timer);
+    compositing::sizeFrame(result, width, partial.height());
+    compositing::blendInOrder(layers, width, result.pixels().data(), options, timer);
   }
 };
 

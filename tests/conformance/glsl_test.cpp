@@ -155,8 +155,11 @@ TEST_F(Glsl, BlendEngineMatchesCoreOver) {
   for (const int count : {2, 3, 5, 8, 16, 33, 64}) {
     const auto layers = randomLayers(count, static_cast<std::size_t>(width * height), random);
     StageTimer glTimer, cpuTimer;
-    const auto expected = cpu.blendInOrder(layers, width, cpuTimer);
-    const auto actual = engine.blendInOrder(layers, width, glTimer);
+    std::vector<PixelSpan> spans;
+    for (const auto& layer : layers) spans.push_back({layer.data(), layer.size()});
+    std::vector<Rgba> expected(layers.front().size()), actual(layers.front().size());
+    cpu.blendInOrder(spans, width, expected.data(), cpuTimer);
+    engine.blendInOrder(spans, width, actual.data(), glTimer);
     ASSERT_EQ(actual.size(), expected.size());
     double worst = 0.0;
     for (std::size_t i = 0; i < actual.size(); ++i)
