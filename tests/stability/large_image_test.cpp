@@ -1,5 +1,7 @@
 // Stability case 8 (scale): a 16384^2 image (2^28 pixels, 4 GiB of float RGBA) through
 // every compositor in-process, and the wire format's 2^32-byte message.
+// Naive: byte counts as int (pixels x 16 overflow past 2^27 pixels), 32-bit message
+// lengths (wrap at 4 GiB), row offsets as int products; each lands pixels elsewhere.
 #include <gtest/gtest.h>
 
 #include <mutex>
