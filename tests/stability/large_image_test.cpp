@@ -1,7 +1,5 @@
 // Stability case 8 (scale): a 16384^2 image (2^28 pixels, 4 GiB of float RGBA) through
 // every compositor in-process, and the wire format's 2^32-byte message.
-// Naive: byte counts as int (pixels x 16 overflow past 2^27 pixels), 32-bit message
-// lengths (wrap at 4 GiB), row offsets as int products; each lands pixels elsewhere.
 #include <gtest/gtest.h>
 
 #include <mutex>
@@ -45,6 +43,8 @@ double worstAgainstSelfOver(const Image& frame, const Image& result) {
   return worst;
 }
 
+// Naive: byte counts as int (pixels x 16 overflow past 2^27 pixels), 32-bit message
+// lengths (wrap at 4 GiB), row offsets as int products; each lands pixels elsewhere.
 // Two ranks share one const partial image (memory: one frame, not two), so the
 // composite must equal the frame over itself everywhere.
 TEST(LargeImage, EveryCompositorAt16384Squared) {
