@@ -49,7 +49,9 @@ def run(kind, ranks, compositor, frames):
         timings = os.path.join(folder, "t.json")
         # Each rank gets its share of the cores, as one rank per device would have.
         threads = max(1, (os.cpu_count() or 1) // ranks)
-        command = ["mpiexec", "--oversubscribe", "-n", str(ranks), VL3, "render", "--input", source,
+        # --bind-to none: Open MPI binds each rank to one core by default, which would
+        # leave a rank's threads sharing that core (half speed for 1 rank of 2 threads).
+        command = ["mpiexec", "--oversubscribe", "--bind-to", "none", "-n", str(ranks), VL3, "render", "--input", source,
                    "--threads", str(threads),
                    "--size", "%dx%d" % (width, height), "--frames", str(frames), "--compositor", compositor,
                    "--out", os.path.join(folder, "f.png"), "--timings", timings, "--quiet"]

@@ -17,24 +17,6 @@ int indexOf(const std::vector<int>& ranks, int rank) {
 }
 }  // namespace
 
-std::vector<int> defaultRadixFactors(int ranks) {
-  std::vector<int> primes;
-  for (int n = ranks, p = 2; n > 1; ++p)
-    while (n % p == 0) {
-      primes.push_back(p);
-      n /= p;
-    }
-  std::vector<int> factors;
-  for (int p : primes) {
-    if (!factors.empty() && factors.back() * p <= 4)
-      factors.back() *= p;
-    else
-      factors.push_back(p);
-  }
-  std::sort(factors.rbegin(), factors.rend());
-  return factors;
-}
-
 RegionResult radixExchange(Communicator& comm, const Image& own, const std::vector<int>& active,
                            const std::vector<int>& factors, const CompositeOptions& options, StageTimer& timer) {
   const bool compress = options.compress;

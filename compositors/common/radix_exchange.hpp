@@ -24,9 +24,6 @@ void exchangeAndGather(Communicator& comm, const Image& own, const std::vector<i
                        const std::vector<int>& factors, const CompositeOptions& options, Image& result,
                        StageTimer& timer);
 
-// The default factors: N's prime factors, merged while a product stays at most 4
-// (8 -> 4, 2; 12 -> 4, 3; 7 -> 7).
-std::vector<int> defaultRadixFactors(int ranks);
 
 // Folds N ranks to the largest power of two P <= N: the first N - P pairs of
 // neighbours in `order` send back to front; returns the remaining ranks, front to

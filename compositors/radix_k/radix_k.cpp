@@ -26,7 +26,7 @@ class RadixK final : public Compositor {
                  const CompositeOptions& options, Image& result, StageTimer& timer) override {
     const int n = static_cast<int>(order.size());
     check(n, options);
-    const std::vector<int> factors = options.radixK.empty() ? compositing::defaultRadixFactors(n) : options.radixK;
+    const std::vector<int> factors = options.radixK.empty() ? defaultRadixFactors(n) : options.radixK;
     compositing::exchangeAndGather(comm, partial, order, factors, options, result, timer);
   }
 };

@@ -5,6 +5,7 @@
 #include <new>
 
 #include "commands.hpp"
+#include "model_cli.hpp"
 #include "vl3/distributed.hpp"
 #include "vl3/error.hpp"
 #ifdef VL3_WITH_MPI
@@ -111,6 +112,9 @@ int main(int argc, char** argv) {
   infoLoader.add(*info);
   info->add_option("--bins", bins, "histogram bins")->check(CLI::Range(1, 4096));
 
+  vl3::app::ModelCli modelCli;
+  modelCli.add(app);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -126,6 +130,12 @@ int main(int argc, char** argv) {
 
   try {
     if (listBackends) return vl3::app::listBackends(std::cout);
+    vl3::Communicator* modelComm = nullptr;
+#ifdef VL3_WITH_MPI
+    std::unique_ptr<vl3::MpiCommunicator> mpiComm;
+    if (mpi) modelComm = (mpiComm = std::make_unique<vl3::MpiCommunicator>()).get();
+#endif
+    if (const auto code = modelCli.run(modelComm, std::cout, std::cerr)) return *code;
     if (*info) {
       vl3::LoadOptions options;
       infoLoader.apply(options);

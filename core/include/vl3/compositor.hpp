@@ -17,6 +17,10 @@ struct CompositeOptions {
   BlendEngine* blendEngine = nullptr;  // where pieces are blended (null: core's over on the CPU)
 };
 
+// Radix-k's default factors (the compositor and the model's term): N's prime factors,
+// merged while a product stays at most 4 (8 -> 4, 2; 12 -> 4, 3; 7 -> 7).
+std::vector<int> defaultRadixFactors(int ranks);
+
 class Compositor {
  public:
   virtual ~Compositor() = default;

@@ -1,0 +1,244 @@
+// vl3 model calibrate (renders at several sizes per backend, blends, an MPI ping-pong)
+// and vl3 model ping-pong; the fits themselves are core's (model_calibration.hpp).
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <ostream>
+#include <thread>
+
+#include "model_commands.hpp"
+#include "vl3/blend_engine.hpp"
+#include "vl3/error.hpp"
+#include "vl3/model_calibration.hpp"
+#include "vl3/pipeline.hpp"
+#include "vl3/registry.hpp"
+
+namespace vl3::app {
+namespace {
+
+std::string machineName() {
+  char host[256] = {0};
+  gethostname(host, sizeof host - 1);
+  std::ifstream cpuinfo("/proc/cpuinfo");
+  std::string line, cpu;
+  while (std::getline(cpuinfo, line))
+    if (line.rfind("model name", 0) == 0) {
+      cpu = line.substr(line.find(':') + 2);
+      break;
+    }
+  return std::string(host) + " (" + std::to_string(std::thread::hardware_concurrency()) + " cores" +
+         (cpu.empty() ? "" : ", " + cpu) + ")";
+}
+
+std::vector<nlohmann::json> renderRecords(const std::string& backend, bool quick) {
+  const std::vector<int> sides = quick ? std::vector<int>{64, 128} : std::vector<int>{64, 128, 192};
+  const std::vector<int> images = quick ? std::vector<int>{128, 256} : std::vector<int>{128, 256, 384};
+  std::vector<nlohmann::json> records;
+  for (int side : sides)
+    for (int image : images) {
+      Scene scene;
+      scene.input = "synthetic:field:" + std::to_string(side);
+      scene.backend = backend;
+      scene.width = scene.height = image;
+      scene.frames = quick ? 3 : 4;
+      scene.earlyTermination = 1.0;  // every sample counted: the model's Samples_Ray
+      for (const auto& report : runScene(builtinRegistries(), scene, [](const std::string&) {}))
+        records.push_back(report.record);
+    }
+  return records;
+}
+
+// T_BlendImages from the CPU engine: seconds per blended pixel, times Frag_GPU (the
+// model divides pixels by Frag_GPU).
+model::LinearFit fitBlend(double lanes, bool quick) {
+  CpuBlendEngine engine;
+  std::vector<std::vector<double>> x;
+  std::vector<double> y;
+  for (const int pixels : {1 << 16, 1 << 18, 1 << 20}) {
+    for (const int layers : {2, 4, 8}) {
+      std::vector<std::vector<Rgba>> pieces(static_cast<std::size_t>(layers),
+                                            std::vector<Rgba>(static_cast<std::size_t>(pixels), Rgba(0.1f)));
+      std::vector<PixelSpan> spans;
+      for (const auto& piece : pieces) spans.push_back({piece.data(), piece.size()});
+      std::vector<Rgba> out(static_cast<std::size_t>(pixels));
+      std::vector<double> seconds;
+      for (int rep = 0; rep < (quick ? 3 : 7); ++rep) {
+        StageTimer timer;
+        engine.blendInOrder(spans, 1024, out.data(), timer);
+        seconds.push_back(timer.seconds(stage::blend));
+      }
+      x.push_back({static_cast<double>(layers - 1) * pixels / lanes});
+      y.push_back(medianOf(seconds));
+    }
+  }
+  return model::fitLeastSquares(x, y);
+}
+
+// Launches `mpiexec -n 2 vl3 model ping-pong`; false (with a note) when it cannot run.
+bool measureNetwork(model::Calibration& c, bool quick, nlohmann::json& notes) {
+  const std::string curveFile =
+      (std::filesystem::temp_directory_path() / ("vl3-pingpong-" + std::to_string(getpid()) + ".json")).string();
+  const std::string command =
+      "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpiexec --oversubscribe --bind-to none -n 2 '" +
+      selfExecutable() + "' model ping-pong --json '" + curveFile + "'" + (quick ? " --quick" : "") +
+      " >/dev/null 2>&1";
+  if (std::system(command.c_str()) != 0) {
+    notes.push_back("network not measured: '" + command + "' failed (is Open MPI installed?)");
+    return false;
+  }
+  std::ifstream in(curveFile);
+  const auto curve = nlohmann::json::parse(in);
+  std::filesystem::remove(curveFile);
+  c.parameters.network.bytes = curve.at("bytes").get<std::vector<double>>();
+  c.parameters.network.seconds = curve.at("seconds").get<std::vector<double>>();
+  std::vector<std::vector<double>> x;
+  for (double b : c.parameters.network.bytes) x.push_back({1.0, b});
+  const auto fit = model::fitLeastSquares(x, c.parameters.network.seconds);
+  c.parameters.s = std::max(0.0, fit.coefficients[0]);
+  c.parameters.BW_Node = fit.coefficients[1] > 0 ? 1.0 / fit.coefficients[1] : 0.0;
+  c.fits["s,BW_Node"] = {{"points", fit.points},
+                         {"rms_s", fit.rmsResidual},
+                         {"median_relative", fit.medianRelativeResidual},
+                         {"from", "ping-pong between 2 ranks on this machine"}};
+  return true;
+}
+
+void printCalibration(const model::Calibration& c, const std::string& path, std::ostream& out) {
+  const auto& m = c.parameters;
+  out << c.backend << " -> " << path << "\n"
+      << std::scientific << std::setprecision(3) << "  BW_SystemBus    " << m.BW_SystemBus << " B/s (upload)\n"
+      << "  BW_Readback     " << m.BW_Readback << " B/s\n"
+      << "  Frag_GPU        " << m.Frag_GPU << " lanes\n"
+      << "  T_ProcessSample " << m.T_ProcessSample << " s per sample per lane\n"
+      << "  T_BlendImages   " << m.T_BlendImages << " s per pixel per lane\n"
+      << "  s               " << m.s << " s\n"
+      << "  BW_Node         " << m.BW_Node << " B/s\n"
+      << std::defaultfloat << std::setprecision(6);
+  for (const auto& [term, fit] : c.fits.items())
+    out << "  fit " << term << ": " << fit["points"] << " points, rms " << fit["rms_s"].get<double>()
+        << " s, median relative residual " << fit["median_relative"].get<double>() << "\n";
+  for (const auto& note : c.notes) out << "  note: " << note.get<std::string>() << "\n";
+}
+
+model::Calibration freshCalibration(const std::string& backend) {
+  model::Calibration c;
+  c.machine = machineName();
+  c.backend = backend;
+  c.parameters.name = c.machine + ", " + backend;
+  c.parameters.d_pixel = sizeof(Rgba);  // partial images travel as float RGBA
+  c.parameters.d_voxel = 1;
+  c.parameters.cores = static_cast<int>(std::thread::hardware_concurrency());
+  c.parameters.compositeOnHost = true;  // compositors blend with the cpu engine by default
+  return c;
+}
+
+std::vector<nlohmann::json> readRecords(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) fail(path, "cannot open the timing records");
+  std::vector<nlohmann::json> records;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    if (line.empty()) continue;
+    try {
+      records.push_back(nlohmann::json::parse(line));
+    } catch (const nlohmann::json::exception&) {
+      fail(path, "line " + std::to_string(number) + " is not a JSON record");
+    }
+  }
+  return records;
+}
+
+}  // namespace
+
+int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostream& err) {
+  std::filesystem::create_directories(options.out);
+  const double cores = std::thread::hardware_concurrency();
+  if (!options.records.empty()) {
+    if (options.fitBackend.empty()) fail("--records-backend", "name the backend the records were measured with");
+    std::vector<nlohmann::json> records;
+    for (const auto& file : options.records)
+      for (auto& r : readRecords(file)) records.push_back(std::move(r));
+    auto c =
+        model::fitFromRecords(records, options.lanes > 0 ? options.lanes : cores, freshCalibration(options.fitBackend));
+    c.notes.push_back("fitted from " + std::to_string(records.size()) + " records");
+    const std::string path = options.out + "/" + options.fitBackend + ".json";
+    model::writeCalibration(c, path);
+    printCalibration(c, path, out);
+    return 0;
+  }
+  std::vector<std::string> backends = options.backends;
+  if (backends.empty())
+    for (const auto* entry : builtinRegistries().backends.entries()) {
+      std::string whyNot;
+      if (entry->available(whyNot)) backends.push_back(entry->name);
+    }
+  model::Calibration network = freshCalibration("");
+  nlohmann::json networkNotes = nlohmann::json::array();
+  const bool haveNetwork = options.network && measureNetwork(network, options.quick, networkNotes);
+  const auto blend = fitBlend(cores, options.quick);
+  for (const auto& backend : backends) {
+    err << "vl3: calibrating " << backend << "\n";
+    // The reference backend is serial by design: one lane.
+    const double lanes = backend == "reference" ? 1.0 : cores;
+    auto c = model::fitFromRecords(renderRecords(backend, options.quick), lanes, freshCalibration(backend));
+    c.parameters.T_BlendImages = blend.coefficients[0] / cores * lanes;
+    c.fits["T_BlendImages"] = {{"points", blend.points},
+                               {"rms_s", blend.rmsResidual},
+                               {"median_relative", blend.medianRelativeResidual},
+                               {"from", "the cpu blend engine, 2-8 layers of 2^16-2^20 pixels"}};
+    if (c.parameters.BW_SystemBus <= 0) c.notes.push_back("upload not measured: the backend reported no upload time");
+    if (haveNetwork) {
+      c.parameters.s = network.parameters.s;
+      c.parameters.BW_Node = network.parameters.BW_Node;
+      c.parameters.network = network.parameters.network;
+      c.fits["s,BW_Node"] = network.fits["s,BW_Node"];
+    }
+    for (const auto& note : networkNotes) c.notes.push_back(note);
+    const std::string path = options.out + "/" + backend + ".json";
+    model::writeCalibration(c, path);
+    printCalibration(c, path, out);
+  }
+  return 0;
+}
+
+int modelPingPong(Communicator& comm, const std::string& jsonOut, bool quick, std::ostream& out) {
+  constexpr int kTag = 7;
+  std::vector<double> sizes, oneWay;
+  for (double bytes = 8; bytes <= (quick ? 4 << 20 : 32 << 20); bytes *= 4) sizes.push_back(bytes);
+  for (double bytes : sizes) {
+    const int reps = bytes < 65536 ? (quick ? 50 : 200) : (quick ? 5 : 20);
+    std::vector<double> seconds;
+    for (int rep = 0; rep < reps; ++rep) {
+      comm.barrier();
+      if (comm.rank() > 1) continue;
+      const auto start = std::chrono::steady_clock::now();
+      if (comm.rank() == 0) {
+        comm.send(1, kTag, Message(static_cast<std::size_t>(bytes)));
+        comm.flush();
+        (void)comm.receive(1, kTag);
+      } else {
+        auto message = comm.receive(0, kTag);
+        comm.send(0, kTag, std::move(message));
+        comm.flush();
+      }
+      seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / 2);
+    }
+    if (comm.rank() == 0) oneWay.push_back(medianOf(seconds));
+  }
+  comm.barrier();
+  if (comm.rank() != 0) return 0;
+  const nlohmann::json curve = {{"bytes", sizes}, {"seconds", oneWay}};
+  std::ofstream file(jsonOut);
+  file << curve.dump() << "\n";
+  if (!file) fail(jsonOut, "cannot write the ping-pong curve");
+  for (std::size_t i = 0; i < sizes.size(); ++i)
+    out << std::setw(12) << sizes[i] << " bytes  " << oneWay[i] * 1e6 << " us one way\n";
+  return 0;
+}
+
+}  // namespace vl3::app

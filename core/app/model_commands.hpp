@@ -1,0 +1,83 @@
+// vl3 model predict / calibrate / validate / ping-pong and vl3 bench backends: the
+// performance model as users run it. Each returns the process exit code.
+#pragma once
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include "vl3/communicator.hpp"
+#include "vl3/model.hpp"
+#include "vl3/scene.hpp"
+
+namespace vl3::app {
+
+// A scaling study as the paper's section 5 sets it up.
+struct ScalingSetup {
+  std::string scaling = "strong";  // strong: fixed volume and image; weak: fixed per rank
+  Index3 volume{0};                // strong: the volume; weak: voxels per rank (0: the paper's)
+  int width = 0, height = 0;       // strong: the image; weak: pixels per rank (0: the paper's)
+  double voxelBytes = 0;           // 0: the machine's d_voxel
+  double step = 1;                 // samples per voxel spacing
+};
+
+// One point of a study: the model's Problem and what the geometric refinements need.
+struct ScalingPoint {
+  model::Problem problem;
+  Geometry geometry;
+  int width = 0, height = 0;
+};
+ScalingPoint scalingPoint(const ScalingSetup& setup, int ranks);
+
+struct PredictOptions {
+  ScalingSetup setup;
+  std::string machine = "tukey";  // built-in description, unless `calibration` is given
+  std::string calibration;
+  std::vector<int> ranks;                // default 1, 2, 4, ..., 128
+  std::vector<std::string> compositors;  // default the paper's two
+  std::string refine = "none";
+  std::string plotDir;  // PNG plots (and their data) here when set
+  bool json = false;
+  bool both = false;  // strong and weak
+};
+int modelPredict(const PredictOptions& options, std::ostream& out);
+
+// A plot of the four per-stage curves in the paper's colours (Figures 2 and 3).
+struct Plot;
+Plot stagePlot(const std::string& title, const std::vector<int>& ranks, const std::vector<double>& volume,
+               const std::vector<double>& network, const std::vector<double>& render, const std::vector<double>& total);
+
+// Shared by the model commands: this executable's path (they start it under mpiexec),
+// and a median.
+std::string selfExecutable();
+double medianOf(std::vector<double> values);
+
+// The machine's parameters: a calibration file, or a built-in description by name.
+model::Parameters machineParameters(const std::string& machine, const std::string& calibration);
+
+struct CalibrateOptions {
+  std::vector<std::string> backends;  // default: every available backend
+  std::string out = "calibration";    // folder: one JSON per backend
+  std::vector<std::string> records;   // fit from these timing files instead of measuring
+  std::string fitBackend;             // the backend the records are of (fit mode)
+  double lanes = 0;                   // Frag_GPU of the records (fit mode; 0: all cores)
+  bool quick = false;
+  bool network = true;  // ping-pong between 2 MPI ranks (launches mpiexec)
+};
+int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostream& err);
+
+// Under mpiexec -n 2 or more: rank 0 and 1 measure one-way times over message sizes.
+int modelPingPong(Communicator& comm, const std::string& jsonOut, bool quick, std::ostream& out);
+
+struct ValidateOptions {
+  std::string calibration;  // default: calibration/<backend>.json, measured first if missing
+  std::string backend = "tbb";
+  std::vector<int> ranks{1, 2, 4, 8};
+  std::vector<std::string> compositors{"serial-direct-send", "parallel-direct-send", "binary-swap", "radix-k"};
+  std::string refine = "all";
+  std::string out = "out/validate";
+  int frames = 8;
+  bool quick = false;
+};
+int modelValidate(const ValidateOptions& options, std::ostream& out, std::ostream& err);
+
+}  // namespace vl3::app

@@ -1,0 +1,264 @@
+// vl3 model validate: the strong and weak scaling runs under mpiexec, predicted from the
+// calibration, and the paper's Table 1 (RMS error per stage group) for this machine.
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <ostream>
+#include <sstream>
+#include <thread>
+
+#include "model_commands.hpp"
+#include "plot.hpp"
+#include "vl3/error.hpp"
+#include "vl3/model_calibration.hpp"
+
+namespace vl3::app {
+namespace {
+
+// The four curves of the paper's figures.
+struct Groups {
+  double volume = 0, network = 0, render = 0, total = 0;
+};
+constexpr const char* kGroupNames[] = {"Vol.Rend.", "Comp.Net.", "Comp.Rend.", "Total"};
+double groupValue(const Groups& g, int i) {
+  return i == 0 ? g.volume : i == 1 ? g.network : i == 2 ? g.render : g.total;
+}
+
+Groups groupsOf(const model::Prediction& p) {
+  return {p.volumeRendering(), p.compositingNetwork(), p.compositingRender(), p.total()};
+}
+
+// Frame 0 carries the upload (the volume stays resident). The first frames also fault in
+// fresh buffers and MPI's connections (a 1 MB exchange takes 12 ms in frame 0 and 0.6 ms
+// from frame 3 here), so the steady stages are medians from frame kWarmUp on.
+constexpr std::size_t kWarmUp = 2;
+Groups measuredGroups(const std::vector<nlohmann::json>& records) {
+  auto stage = [](const nlohmann::json& r, const char* name) { return r["stages"].value(name, 0.0); };
+  auto steady = [&](const char* name) {
+    std::vector<double> v;
+    for (std::size_t i = kWarmUp; i < records.size(); ++i) v.push_back(stage(records[i], name));
+    return medianOf(v);
+  };
+  Groups g;
+  g.volume = stage(records.front(), "upload") + steady("render") + steady("readback");
+  g.network = steady("network");
+  g.render = steady("composite-upload") + steady("blend") + steady("composite-readback");
+  g.total = g.volume + g.network + g.render;
+  return g;
+}
+
+struct Run {
+  std::string scaling, compositor;
+  int ranks = 0, side = 0, width = 0, height = 0, threads = 0;
+  Groups measured, paper, refined;
+};
+
+std::vector<nlohmann::json> runMpi(const Run& run, int frames, const std::string& backend, const std::string& folder,
+                                   std::ostream& err) {
+  const std::string timings = folder + "/timings.json";
+  std::filesystem::remove(timings);
+  std::ostringstream command;
+  command << "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpiexec --oversubscribe --bind-to none -n "
+          << run.ranks << " '" << selfExecutable() << "' render --input synthetic:field:" << run.side << " --backend "
+          << backend << " --size " << run.width << "x" << run.height << " --frames " << frames << " --compositor "
+          << run.compositor << " --threads " << run.threads << " --early-termination 1 --quiet --out '" << folder
+          << "/frame.png' --timings '" << timings << "' > '" << folder << "/log.txt' 2>&1";
+  if (std::system(command.str().c_str()) != 0) {
+    std::ifstream log(folder + "/log.txt");
+    std::stringstream text;
+    text << log.rdbuf();
+    fail("vl3 model validate", "the run failed: " + command.str() + "\n" + text.str());
+  }
+  std::ifstream in(timings);
+  std::vector<nlohmann::json> records;
+  std::string line;
+  while (std::getline(in, line))
+    if (!line.empty()) records.push_back(nlohmann::json::parse(line));
+  if (records.size() <= kWarmUp) fail(timings, "expected a record per frame");
+  err << "vl3: " << run.scaling << " N=" << run.ranks << " " << run.compositor << ": measured total "
+      << measuredGroups(records).total << " s\n";
+  return records;
+}
+
+// The prediction for a run, averaged over the cameras of its steady frames.
+Groups predictRun(const Run& run, int frames, const model::Parameters& m, const model::Refinements& refine) {
+  Groups sum;
+  Geometry geometry;
+  geometry.dims = Index3(run.side);
+  for (int frame = static_cast<int>(kWarmUp); frame < frames; ++frame) {
+    model::Problem p;
+    p.N = run.ranks;
+    p.V_Total = std::pow(static_cast<double>(run.side), 3.0);
+    p.I_Output = static_cast<double>(run.width) * run.height;
+    p.Samples_Ray = std::cbrt(p.V_Total / p.N);
+    p.ranksPerNode = run.ranks;
+    p.threadsPerRank = run.threads;
+    if (refine.footprint || refine.rayIntersection) {
+      const Camera camera =
+          frameCamera(CameraSpec{}, geometry, static_cast<double>(run.width) / run.height, frame, frames);
+      model::measureBlockFootprints(p, geometry, camera, run.width, run.height, 1.0);
+    }
+    const Groups g = groupsOf(model::predict(m, p, run.compositor, refine));
+    sum.volume += g.volume;
+    sum.network += g.network;
+    sum.render += g.render;
+    sum.total += g.total;
+  }
+  const double n = frames - static_cast<double>(kWarmUp);
+  return {sum.volume / n, sum.network / n, sum.render / n, sum.total / n};
+}
+
+struct Sizes {
+  int strongSide, strongImage, weakSide, weakImage;
+};
+
+std::vector<Run> plannedRuns(const ValidateOptions& o, const Sizes& sizes, int cores) {
+  std::vector<Run> runs;
+  for (const std::string scaling : {"strong", "weak"})
+    for (const auto& compositor : o.compositors)
+      for (int n : o.ranks) {
+        Run run;
+        run.scaling = scaling;
+        run.compositor = compositor;
+        run.ranks = n;
+        run.threads = std::max(1, cores / n);  // each rank its share of the cores
+        if (scaling == "strong") {
+          run.side = sizes.strongSide;
+          run.width = run.height = sizes.strongImage;
+        } else {
+          ScalingSetup setup;
+          setup.scaling = "weak";
+          setup.volume = Index3(sizes.weakSide);
+          setup.width = setup.height = sizes.weakImage;
+          const auto point = scalingPoint(setup, n);
+          run.side = static_cast<int>(point.geometry.dims.x);
+          run.width = point.width;
+          run.height = point.height;
+        }
+        runs.push_back(run);
+      }
+  return runs;
+}
+
+double rms(const std::vector<double>& errors) {
+  double sum = 0;
+  for (double e : errors) sum += e * e;
+  return errors.empty() ? 0.0 : std::sqrt(sum / static_cast<double>(errors.size()));
+}
+
+void writeTable(const std::vector<Run>& runs, const ValidateOptions& o, const std::string& refinedName,
+                std::ostream& out) {
+  for (const std::string scaling : {"strong", "weak"}) {
+    out << "\n"
+        << scaling << " scaling: RMS error in seconds (paper model | refined: " << refinedName
+        << ") and median relative error of the refined model\n";
+    out << std::left << std::setw(12) << "stage";
+    for (const auto& c : o.compositors) out << std::setw(34) << c;
+    out << "\n";
+    for (int group = 0; group < 4; ++group) {
+      out << std::setw(12) << kGroupNames[group];
+      for (const auto& c : o.compositors) {
+        std::vector<double> paper, refined, relative;
+        for (const auto& run : runs) {
+          if (run.scaling != scaling || run.compositor != c) continue;
+          const double measured = groupValue(run.measured, group);
+          paper.push_back(groupValue(run.paper, group) - measured);
+          refined.push_back(groupValue(run.refined, group) - measured);
+          if (measured > 1e-6) relative.push_back(std::abs(groupValue(run.refined, group) - measured) / measured);
+        }
+        std::ostringstream cell;
+        cell << std::scientific << std::setprecision(2) << rms(paper) << " | " << rms(refined) << " "
+             << std::defaultfloat << std::setprecision(3) << "(" << std::fixed << std::setprecision(1)
+             << 100.0 * medianOf(relative) << "%)";
+        out << std::setw(34) << cell.str();
+      }
+      out << "\n";
+    }
+  }
+  out << std::right;
+}
+
+void writePlots(const std::vector<Run>& runs, const ValidateOptions& o) {
+  const char* colours[] = {"blue", "red", "forest-green", "purple"};
+  for (const std::string scaling : {"strong", "weak"})
+    for (const auto& c : o.compositors) {
+      Plot plot;
+      plot.title = "validate: " + scaling + " scaling, " + c + " (lines: refined model, points: measured)";
+      for (int group = 0; group < 4; ++group) {
+        PlotSeries predicted{std::string(kGroupNames[group]) + " predicted", colours[group], {}, {}};
+        PlotSeries measured{std::string(kGroupNames[group]) + " measured", colours[group], {}, {}, false, true};
+        measured.dashed = true;
+        for (const auto& run : runs) {
+          if (run.scaling != scaling || run.compositor != c) continue;
+          predicted.x.push_back(run.ranks);
+          predicted.y.push_back(groupValue(run.refined, group));
+          measured.x.push_back(run.ranks);
+          measured.y.push_back(groupValue(run.measured, group));
+        }
+        plot.series.push_back(predicted);
+        plot.series.push_back(measured);
+      }
+      writePlot(plot, o.out + "/validate_" + scaling + "_" + c + ".png");
+    }
+}
+
+}  // namespace
+
+int modelValidate(const ValidateOptions& options, std::ostream& out, std::ostream& err) {
+  std::filesystem::create_directories(options.out);
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  std::string calibration = options.calibration;
+  if (calibration.empty()) {
+    calibration = options.out + "/calibration/" + options.backend + ".json";
+    if (!std::filesystem::exists(calibration)) {
+      err << "vl3: no calibration given; measuring one first (" << calibration << ")\n";
+      CalibrateOptions c;
+      c.backends = {options.backend};
+      c.out = options.out + "/calibration";
+      c.quick = options.quick;
+      std::ostringstream ignored;
+      modelCalibrate(c, ignored, err);
+    }
+  }
+  const model::Parameters m = model::readCalibration(calibration).parameters;
+  const model::Refinements refine = model::Refinements::parse(options.refine);
+  const Sizes sizes = options.quick ? Sizes{96, 256, 48, 96} : Sizes{160, 512, 80, 160};
+  const int frames = options.quick ? std::min(options.frames, 5) : options.frames;
+  auto runs = plannedRuns(options, sizes, cores);
+  const std::string folder = options.out + "/run";
+  std::filesystem::create_directories(folder);
+  nlohmann::json log = nlohmann::json::array();
+  for (auto& run : runs) {
+    const auto records = runMpi(run, frames, options.backend, folder, err);
+    run.measured = measuredGroups(records);
+    run.paper = predictRun(run, frames, m, model::Refinements::none());
+    run.refined = predictRun(run, frames, m, refine);
+    log.push_back({{"scaling", run.scaling},
+                   {"compositor", run.compositor},
+                   {"ranks", run.ranks},
+                   {"volume", run.side},
+                   {"image", {run.width, run.height}},
+                   {"threads", run.threads},
+                   {"measured", {run.measured.volume, run.measured.network, run.measured.render, run.measured.total}},
+                   {"paper", {run.paper.volume, run.paper.network, run.paper.render, run.paper.total}},
+                   {"refined", {run.refined.volume, run.refined.network, run.refined.render, run.refined.total}}});
+  }
+  std::ofstream(options.out + "/runs.json") << log.dump(1) << "\n";
+  std::ostringstream table;
+  table << "vl3 model validate: backend " << options.backend << ", calibration " << calibration << ", " << cores
+        << " cores, frames " << frames << (options.quick ? " (quick)" : "") << "\n"
+        << "strong: synthetic:field:" << sizes.strongSide << " at " << sizes.strongImage << "x" << sizes.strongImage
+        << "; weak: " << sizes.weakSide << "^3 voxels and " << sizes.weakImage << "^2 pixels per rank\n";
+  writeTable(runs, options, refine.describe(), table);
+  std::ofstream(options.out + "/table.txt") << table.str();
+  out << table.str() << "\nruns, table and plots in " << options.out << "\n";
+  writePlots(runs, options);
+  return 0;
+}
+
+}  // namespace vl3::app

@@ -1,0 +1,122 @@
+// The paper's performance model (section 4, equations 1-16) with its parameters named
+// as in the paper, and named refinements beyond it, each switchable on its own.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "vl3/camera.hpp"
+#include "vl3/volume.hpp"
+
+namespace vl3::model {
+
+// One-way message time as measured over sizes (a ping-pong halved): seconds for
+// `bytes`, interpolated linearly between points and extended by the last bandwidth.
+struct NetworkCurve {
+  std::vector<double> bytes;
+  std::vector<double> seconds;
+  bool empty() const { return bytes.empty(); }
+  double oneWaySeconds(double messageBytes) const;
+};
+
+// Machine parameters, named as in the paper. Units: bytes, seconds, bytes per second.
+struct Parameters {
+  double BW_SystemBus = 0;     // host <-> device bandwidth (eqs 3, 5, 9, 10, 14, 15)
+  double Frag_GPU = 1;         // pixels processed at once (fragment shaders; CPU threads)
+  double T_ProcessSample = 0;  // seconds per sample on one fragment lane (eq 4)
+  double BW_Node = 0;          // network throughput of one node (eqs 8, 13)
+  double s = 0;                // one-way network latency (eqs 8, 13)
+  double T_BlendImages = 0;    // seconds to blend two pixels on one lane (eqs 11, 12, 16)
+  double d_voxel = 1;          // bytes per voxel
+  double d_pixel = 4;          // bytes per pixel of a partial image
+  // Beyond the paper (used only by the refinements that name them):
+  double BW_Readback = 0;  // split-bus: device -> host bandwidth, when it differs
+  NetworkCurve network;    // network-curve: measured one-way times over sizes
+  int cores = 0;           // shared-cores: cores of one node (0: not modelled)
+  // Compositors blend on the host (vl3's cpu blend engine): no image crosses a bus, so
+  // the terms of eqs 9, 10, 14 and 15 are zero in predict(). False: blending on the device.
+  bool compositeOnHost = false;
+  std::string name;  // where the numbers come from (machine, backend)
+};
+
+// What is rendered: sizes as in the paper's evaluation.
+struct Problem {
+  double V_Total = 0;      // voxels
+  double I_Output = 0;     // pixels of the final image
+  int N = 1;               // ranks, one device each
+  double Samples_Ray = 0;  // samples along one ray through one rank's block
+  // Beyond the paper:
+  std::vector<double> footprints;      // footprint: pixels each rank's block covers
+  std::vector<double> samplesPerRank;  // ray-intersection: samples each rank takes
+  double activeFraction = 1;           // active-pixels: share of non-transparent pixels sent
+  int ranksPerNode = 1;                // shared-cores: ranks that share one node's cores
+  double threadsPerRank = 0;           // shared-cores: lanes each rank asks for (0: Frag_GPU)
+  std::vector<int> radixFactors;       // radix-k: the k-vector (empty: N's default factors)
+};
+
+// The refinements beyond the paper; all off is the paper's model exactly.
+struct Refinements {
+  bool footprint = false;            // I_rank from each block's projected footprint, not I_Output/N
+  bool rayIntersection = false;      // samples from the ray-block intersection, not Samples_Ray
+  bool networkCurve = false;         // message-size-dependent network time from measured curves
+  bool activePixels = false;         // compressed exchange: only active pixels travel
+  bool sharedCores = false;          // ranks sharing a node's cores slow each other
+  bool splitBus = false;             // readback at BW_Readback instead of BW_SystemBus
+  bool serialBlendPerImage = false;  // serial blend term inside N x [...] as in eq 11, not eq 12
+  bool gatherToRoot = false;         // parallel direct-send's final gather of strips to rank 0
+
+  static Refinements none() { return {}; }
+  static Refinements all();
+  // "none", "all", or a comma-separated list of the names below; throws vl3::Error.
+  static Refinements parse(const std::string& list);
+  std::string describe() const;
+};
+inline constexpr const char* kRefinementNames =
+    "footprint, ray-intersection, network-curve, active-pixels, shared-cores, split-bus, serial-blend-per-image, "
+    "gather";
+
+// --- The paper's equations, each as printed (docs/model.md gives the readings). ---
+double V_rank(const Problem& p);                                          // V_Total / N
+double I_rank(const Problem& p);                                          // I_Output / N, in pixels
+double T_LoadGPU(const Parameters& m, const Problem& p);                  // eq 3
+double Render_Itr(const Parameters& m, const Problem& p);                 // I_rank / Frag_GPU
+double T_GPURender(const Parameters& m, const Problem& p);                // eq 4
+double T_ReadBackGPU(const Parameters& m, const Problem& p);              // eq 5
+double T_Render(const Parameters& m, const Problem& p);                   // eqs 2 and 6
+double T_NetworkTransfer(const Parameters& m, const Problem& p);          // eq 8 (serial)
+double T_LoadToGPU(const Parameters& m, const Problem& p);                // eq 9
+double SerialC_Itr(const Parameters& m, const Problem& p);                // I_rank / Frag_GPU
+double T_ReadBackfromGPU(const Parameters& m, const Problem& p);          // eq 10
+double T_SerialGPUCompositing(const Parameters& m, const Problem& p);     // eq 11
+double T_SerialCompositing(const Parameters& m, const Problem& p);        // eq 12 (with eq 7)
+double T_NetworkParallel(const Parameters& m, const Problem& p);          // eq 13
+double T_LoadToGPUParallel(const Parameters& m, const Problem& p);        // eq 14
+double T_ReadBackfromGPUParallel(const Parameters& m, const Problem& p);  // eq 15
+double ParallelC_Itr(const Parameters& m, const Problem& p);              // (I_rank / N) / Frag_GPU
+double T_ParallelCompositing(const Parameters& m, const Problem& p);      // eq 16
+double T_Total(double render, double compositing);                        // eq 1
+
+// Per-stage prediction with vl3's stage names (docs/timing.md maps them to the terms).
+struct Prediction {
+  double upload = 0, render = 0, readback = 0;                   // T_Render's three terms
+  double network = 0;                                            // T_NetworkTransfer
+  double compositeUpload = 0, blend = 0, compositeReadback = 0;  // T_GPUCompositing's terms
+  double volumeRendering() const { return upload + render + readback; }
+  double compositingNetwork() const { return network; }
+  double compositingRender() const { return compositeUpload + blend + compositeReadback; }
+  double total() const { return T_Total(volumeRendering(), compositingNetwork() + compositingRender()); }
+};
+
+// The compositors the model knows: serial-direct-send and parallel-direct-send (the
+// paper's), binary-swap and radix-k (beyond it). Throws vl3::Error for others.
+Prediction predict(const Parameters& m, const Problem& p, const std::string& compositor, const Refinements& r);
+bool modelsCompositor(const std::string& compositor);
+inline constexpr const char* kModelledCompositors = "serial-direct-send, parallel-direct-send, binary-swap, radix-k";
+
+// Fills p.footprints and p.samplesPerRank for `p.N` equal blocks of `geometry` seen by
+// `camera` at width x height and a step in voxels, by casting a grid of at most
+// 256 x 256 rays against each block's box (the refinements footprint and
+// ray-intersection); also sets p.Samples_Ray to the mean samples per hit ray.
+void measureBlockFootprints(Problem& p, const Geometry& geometry, const Camera& camera, int width, int height,
+                            double stepVoxels);
+
+}  // namespace vl3::model

@@ -1,0 +1,294 @@
+// Least squares by normal equations (at most three unknowns here), calibration files,
+// the Tukey description, and the fit of each model term from frame records.
+#include "vl3/model_calibration.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+
+#include "vl3/error.hpp"
+#include "vl3/io.hpp"
+
+namespace vl3::model {
+
+LinearFit fitLeastSquares(const std::vector<std::vector<double>>& x, const std::vector<double>& y) {
+  const std::size_t n = y.size();
+  if (n == 0 || x.size() != n) fail("model fit", "no points to fit");
+  const std::size_t k = x.front().size();
+  // Timing noise is relative (a few percent of each time, over times that span orders of
+  // magnitude), so each row is weighted by 1/y: the fit minimises relative residuals.
+  // Normal equations A c = b with A = X^T W X, solved by Gaussian elimination with pivoting.
+  std::vector<std::vector<double>> a(k, std::vector<double>(k + 1, 0.0));
+  for (std::size_t i = 0; i < n; ++i) {
+    const double w = y[i] > 0 ? 1.0 / (y[i] * y[i]) : 1.0;
+    for (std::size_t r = 0; r < k; ++r) {
+      for (std::size_t c = 0; c < k; ++c) a[r][c] += w * x[i][r] * x[i][c];
+      a[r][k] += w * x[i][r] * y[i];
+    }
+  }
+  for (std::size_t col = 0; col < k; ++col) {
+    std::size_t pivot = col;
+    for (std::size_t r = col + 1; r < k; ++r)
+      if (std::abs(a[r][col]) > std::abs(a[pivot][col])) pivot = r;
+    std::swap(a[col], a[pivot]);
+    if (std::abs(a[col][col]) < 1e-300)
+      fail("model fit", "the measurements do not separate the terms (vary the sizes between runs)");
+    for (std::size_t r = 0; r < k; ++r) {
+      if (r == col) continue;
+      const double f = a[r][col] / a[col][col];
+      for (std::size_t c = col; c <= k; ++c) a[r][c] -= f * a[col][c];
+    }
+  }
+  LinearFit fit;
+  fit.points = n;
+  for (std::size_t r = 0; r < k; ++r) fit.coefficients.push_back(a[r][k] / a[r][r]);
+  double squares = 0;
+  std::vector<double> relative;
+  for (std::size_t i = 0; i < n; ++i) {
+    double predicted = 0;
+    for (std::size_t c = 0; c < k; ++c) predicted += fit.coefficients[c] * x[i][c];
+    squares += (predicted - y[i]) * (predicted - y[i]);
+    if (y[i] > 0) relative.push_back(std::abs(predicted - y[i]) / y[i]);
+  }
+  fit.rmsResidual = std::sqrt(squares / static_cast<double>(n));
+  if (!relative.empty()) {
+    std::nth_element(relative.begin(), relative.begin() + static_cast<long>(relative.size() / 2), relative.end());
+    fit.medianRelativeResidual = relative[relative.size() / 2];
+  }
+  return fit;
+}
+
+MachineDescription tukey() {
+  MachineDescription d;
+  Parameters& m = d.parameters;
+  m.name = "tukey (paper section 5: 2 Tesla M2070 per node, PCIe 2.0 x16, QDR InfiniBand, MVAPICH2)";
+  m.BW_SystemBus = 5.5e9;
+  m.Frag_GPU = 448;
+  m.T_ProcessSample = 448.0 / 4.0e9;
+  m.BW_Node = 3.2e9;
+  m.s = 1.7e-6;
+  m.T_BlendImages = 448.0 / 20.0e9;
+  m.d_voxel = 1;
+  m.d_pixel = 4;
+  m.BW_Readback = 5.0e9;
+  // A QDR InfiniBand curve shaped like OSU osu_latency/osu_bw on MVAPICH2: latency-bound
+  // below 4 KiB, half of peak near 16 KiB, peak from 1 MiB.
+  m.network.bytes = {8, 1024, 4096, 16384, 65536, 262144, 1048576, 4194304};
+  m.network.seconds = {1.7e-6, 2.6e-6, 4.0e-6, 10.0e-6, 28.0e-6, 92.0e-6, 340.0e-6, 1330.0e-6};
+  m.cores = 16;
+  d.sources = {
+      "BW_SystemBus = 5.5 GB/s: PCIe 2.0 x16 is 8 GB/s raw; NVIDIA SDK bandwidthTest (the paper's tool) typically "
+      "reads 5-6 GB/s pinned host-to-device on such nodes (assumed, not in the paper)",
+      "BW_Readback = 5.0 GB/s: device-to-host on the same bus, typically a little slower (assumed; split-bus only)",
+      "Frag_GPU = 448: CUDA cores of a Tesla M2070 (NVIDIA specification)",
+      "T_ProcessSample = 448 / 4e9 s: about 4 G trilinear 8-bit samples per second per M2070 (texture rate 32 "
+      "texels/clock x 14 SMs x 1.15 GHz, halved for trilinear and again for the shader; assumed)",
+      "BW_Node = 3.2 GB/s: QDR InfiniBand 4x is 40 Gb/s signalling, 32 Gb/s data; OSU osu_bw on MVAPICH2 reaches "
+      "about 3.2 GB/s (assumed from typical OSU results, not in the paper)",
+      "s = 1.7 us: OSU osu_latency on QDR InfiniBand with MVAPICH2, small messages (assumed, typical)",
+      "T_BlendImages = 448 / 20e9 s: an M2070 blends about 20 G RGBA8 pixels per second (ROP rate; assumed)",
+      "d_voxel = 1 byte (the paper's 8-bit data), d_pixel = 4 bytes (RGBA, the paper's example)",
+      "network curve (network-curve only): one-way times shaped like OSU results on QDR/MVAPICH2 (assumed)",
+      "cores = 16 per node (AMD Dual Opteron 6128, paper section 5); 2 GPUs per node"};
+  return d;
+}
+
+namespace {
+
+nlohmann::json parametersToJson(const Parameters& m) {
+  return {{"BW_SystemBus", m.BW_SystemBus},
+          {"Frag_GPU", m.Frag_GPU},
+          {"T_ProcessSample", m.T_ProcessSample},
+          {"BW_Node", m.BW_Node},
+          {"s", m.s},
+          {"T_BlendImages", m.T_BlendImages},
+          {"d_voxel", m.d_voxel},
+          {"d_pixel", m.d_pixel},
+          {"BW_Readback", m.BW_Readback},
+          {"cores", m.cores},
+          {"composite_on_host", m.compositeOnHost},
+          {"network_curve", {{"bytes", m.network.bytes}, {"seconds", m.network.seconds}}},
+          {"name", m.name}};
+}
+
+double number(const nlohmann::json& json, const char* field, const std::string& where) {
+  if (!json.contains(field) || !json[field].is_number())
+    fail(where, std::string("calibration field '") + field + "' is missing or not a number");
+  const double value = json[field].get<double>();
+  if (!std::isfinite(value) || value < 0)
+    fail(where, std::string("calibration field '") + field + "' must be finite and not negative");
+  return value;
+}
+
+}  // namespace
+
+nlohmann::json toJson(const Calibration& c) {
+  return {{"vl3_calibration", 1}, {"machine", c.machine},
+          {"backend", c.backend}, {"parameters", parametersToJson(c.parameters)},
+          {"fits", c.fits},       {"notes", c.notes}};
+}
+
+Calibration calibrationFromJson(const nlohmann::json& json, const std::string& where) {
+  if (!json.is_object() || !json.contains("vl3_calibration"))
+    fail(where, "not a vl3 calibration file (no \"vl3_calibration\" field)");
+  if (!json.contains("parameters") || !json["parameters"].is_object())
+    fail(where, "calibration has no \"parameters\" object");
+  const auto& p = json["parameters"];
+  Calibration c;
+  c.machine = json.value("machine", "");
+  c.backend = json.value("backend", "");
+  Parameters& m = c.parameters;
+  m.BW_SystemBus = number(p, "BW_SystemBus", where);
+  m.Frag_GPU = number(p, "Frag_GPU", where);
+  m.T_ProcessSample = number(p, "T_ProcessSample", where);
+  m.BW_Node = number(p, "BW_Node", where);
+  m.s = number(p, "s", where);
+  m.T_BlendImages = number(p, "T_BlendImages", where);
+  m.d_voxel = number(p, "d_voxel", where);
+  m.d_pixel = number(p, "d_pixel", where);
+  m.BW_Readback = p.contains("BW_Readback") ? number(p, "BW_Readback", where) : 0.0;
+  m.cores = p.contains("cores") ? static_cast<int>(number(p, "cores", where)) : 0;
+  m.name = p.value("name", c.machine);
+  if (p.contains("composite_on_host")) {
+    if (!p["composite_on_host"].is_boolean())
+      fail(where, "calibration field 'composite_on_host' must be true or false");
+    m.compositeOnHost = p["composite_on_host"].get<bool>();
+  }
+  if (m.Frag_GPU < 1) fail(where, "calibration field 'Frag_GPU' must be at least 1");
+  if (p.contains("network_curve")) {
+    const auto& curve = p["network_curve"];
+    try {
+      m.network.bytes = curve.at("bytes").get<std::vector<double>>();
+      m.network.seconds = curve.at("seconds").get<std::vector<double>>();
+    } catch (const nlohmann::json::exception&) {
+      fail(where, "calibration field 'network_curve' needs arrays 'bytes' and 'seconds'");
+    }
+    if (m.network.bytes.size() != m.network.seconds.size())
+      fail(where, "calibration field 'network_curve' has arrays of different lengths");
+    for (std::size_t i = 1; i < m.network.bytes.size(); ++i)
+      if (!(m.network.bytes[i] > m.network.bytes[i - 1]))
+        fail(where, "calibration field 'network_curve' sizes must increase");
+  }
+  c.fits = json.value("fits", nlohmann::json::object());
+  c.notes = json.value("notes", nlohmann::json::array());
+  return c;
+}
+
+Calibration readCalibration(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) fail(path, "cannot open the calibration file");
+  nlohmann::json json;
+  try {
+    in >> json;
+  } catch (const nlohmann::json::exception& e) {
+    fail(path, std::string("not valid JSON: ") + e.what());
+  }
+  return calibrationFromJson(json, path);
+}
+
+void writeCalibration(const Calibration& calibration, const std::string& path) {
+  const std::string text = toJson(calibration).dump(2) + "\n";
+  writeFileAtomically(path, [&](std::FILE* file) {
+    if (std::fwrite(text.data(), 1, text.size(), file) != text.size()) fail(path, "cannot write the calibration");
+  });
+}
+
+double blendedPixelsPerRank(const std::string& compositor, int ranks, double imagePixels) {
+  const double n = ranks;
+  if (ranks <= 1) return 0.0;
+  if (compositor == "serial-direct-send") return (n - 1) * imagePixels;
+  if (compositor == "parallel-direct-send") return (n - 1) * imagePixels / n;
+  int power = 1;
+  while (power * 2 <= ranks) power *= 2;
+  // Binary swap and radix-k: each round blends (k - 1) pieces of region / k, and the
+  // region shrinks by k; both end at (1 - 1/P) of the image; a fold adds one image.
+  return (1.0 - 1.0 / power) * imagePixels + (compositor == "binary-swap" && power != ranks ? imagePixels : 0.0);
+}
+
+namespace {
+
+double stage(const nlohmann::json& record, const char* name) {
+  return record.contains("stages") ? record["stages"].value(name, 0.0) : 0.0;
+}
+double counter(const nlohmann::json& record, const char* name) {
+  return record.contains("counters") ? record["counters"].value(name, 0.0) : 0.0;
+}
+double product(const nlohmann::json& array) {
+  double p = 1;
+  for (const auto& v : array) p *= v.get<double>();
+  return p;
+}
+
+void record(Calibration& c, const std::string& term, const LinearFit& fit) {
+  c.fits[term] = {{"points", fit.points}, {"rms_s", fit.rmsResidual}, {"median_relative", fit.medianRelativeResidual}};
+}
+
+// Fits seconds = coefficient * x over the records where the stage ran; false if none.
+bool fitOne(const std::vector<std::pair<double, double>>& points, double& coefficient, LinearFit& fit) {
+  if (points.empty()) return false;
+  std::vector<std::vector<double>> x;
+  std::vector<double> y;
+  for (const auto& [regressor, seconds] : points) {
+    x.push_back({regressor});
+    y.push_back(seconds);
+  }
+  fit = fitLeastSquares(x, y);
+  coefficient = fit.coefficients[0];
+  return coefficient > 0;
+}
+
+}  // namespace
+
+Calibration fitFromRecords(const std::vector<nlohmann::json>& records, double lanes, const Calibration& start) {
+  Calibration c = start;
+  Parameters& m = c.parameters;
+  m.Frag_GPU = lanes;
+  std::vector<std::pair<double, double>> upload, render, readback, blend;
+  std::vector<std::vector<double>> networkX;
+  std::vector<double> networkY;
+  for (const auto& r : records) {
+    const double ranks = r.value("ranks", 1);
+    const double pixels = r.contains("image") ? product(r["image"]) : 0.0;
+    const double voxels = r.contains("volume") ? product(r["volume"]) : 0.0;
+    const double voxelBytes = r.value("voxel_bytes", 1.0);
+    if (stage(r, "upload") > 0) upload.push_back({voxels / ranks * voxelBytes, stage(r, "upload")});
+    if (stage(r, "render") > 0 && counter(r, "samples") > 0)
+      render.push_back({counter(r, "samples") / ranks / lanes, stage(r, "render")});
+    if (stage(r, "readback") > 0) readback.push_back({pixels * m.d_pixel, stage(r, "readback")});
+    const std::string compositor = r.value("compositor", "");
+    const double blended = blendedPixelsPerRank(compositor, static_cast<int>(ranks), pixels);
+    if (stage(r, "blend") > 0 && blended > 0) blend.push_back({blended / lanes, stage(r, "blend")});
+    if (stage(r, "network") > 0 && counter(r, "messages_sent") > 0) {
+      networkX.push_back({counter(r, "messages_sent") / ranks, counter(r, "bytes_sent") / ranks});
+      networkY.push_back(stage(r, "network"));
+    }
+  }
+  // Each term: its points, the parameter it sets, and whether that is 1 / slope.
+  const struct {
+    const std::vector<std::pair<double, double>>& points;
+    const char* name;
+    double& parameter;
+    bool inverse;
+  } terms[] = {{upload, "BW_SystemBus", m.BW_SystemBus, true},
+               {render, "T_ProcessSample", m.T_ProcessSample, false},
+               {readback, "BW_Readback", m.BW_Readback, true},
+               {blend, "T_BlendImages", m.T_BlendImages, false}};
+  LinearFit fit;
+  for (const auto& term : terms) {
+    double coefficient = 0;
+    if (!fitOne(term.points, coefficient, fit)) continue;
+    term.parameter = term.inverse ? 1.0 / coefficient : coefficient;
+    record(c, term.name, fit);
+  }
+  if (networkY.size() >= 2) {
+    fit = fitLeastSquares(networkX, networkY);
+    if (fit.coefficients[0] > 0 && fit.coefficients[1] > 0) {
+      m.s = fit.coefficients[0];
+      m.BW_Node = 1.0 / fit.coefficients[1];
+      record(c, "s,BW_Node", fit);
+    }
+  }
+  return c;
+}
+
+}  // namespace vl3::model

@@ -1,0 +1,264 @@
+// The performance model: each equation against hand-computed values, predict() against
+// the equations, the Tukey trends of the paper's section 5, and calibration recovery.
+#include "vl3/model.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "vl3/error.hpp"
+#include "vl3/model_calibration.hpp"
+
+namespace vl3::model {
+namespace {
+
+// Round numbers so that every value below can be checked by hand.
+Parameters handParameters() {
+  Parameters m;
+  m.BW_SystemBus = 1e9;
+  m.Frag_GPU = 100;
+  m.T_ProcessSample = 1e-8;
+  m.BW_Node = 5e8;
+  m.s = 1e-6;
+  m.T_BlendImages = 2e-9;
+  m.d_voxel = 1;
+  m.d_pixel = 4;
+  return m;
+}
+
+Problem handProblem() {
+  Problem p;
+  p.V_Total = 8e6;
+  p.I_Output = 1e6;
+  p.N = 4;
+  p.Samples_Ray = 200;
+  return p;
+}
+
+TEST(Model, PaperExampleOfIRank) {
+  Problem p;
+  p.I_Output = 4096.0 * 4096.0;
+  p.N = 2;
+  EXPECT_EQ(I_rank(p), 8388608.0);  // section 4.1: 4096 x 4096 / 2
+}
+
+TEST(Model, VolumeRenderingEquations) {
+  const auto m = handParameters();
+  const auto p = handProblem();
+  EXPECT_DOUBLE_EQ(V_rank(p), 2e6);
+  EXPECT_DOUBLE_EQ(T_LoadGPU(m, p), 2e-3);      // eq 3: 2e6 x 1 / 1e9
+  EXPECT_DOUBLE_EQ(Render_Itr(m, p), 2500.0);   // 2.5e5 / 100
+  EXPECT_DOUBLE_EQ(T_GPURender(m, p), 5e-3);    // eq 4: 2500 x 200 x 1e-8
+  EXPECT_DOUBLE_EQ(T_ReadBackGPU(m, p), 1e-3);  // eq 5: 2.5e5 x 4 / 1e9
+  EXPECT_DOUBLE_EQ(T_Render(m, p), 8e-3);       // eqs 2 and 6
+}
+
+TEST(Model, SerialDirectSendEquations) {
+  const auto m = handParameters();
+  const auto p = handProblem();
+  EXPECT_DOUBLE_EQ(T_NetworkTransfer(m, p), 1e-6 + 6e-3);  // eq 8: s + 3 x 1e6 B / 5e8
+  EXPECT_DOUBLE_EQ(T_LoadToGPU(m, p), 1e-3);               // eq 9
+  EXPECT_DOUBLE_EQ(SerialC_Itr(m, p), 2500.0);
+  EXPECT_DOUBLE_EQ(T_ReadBackfromGPU(m, p), 4e-3);                           // eq 10: 1e6 x 4 / 1e9
+  EXPECT_DOUBLE_EQ(T_SerialGPUCompositing(m, p), 4 * (1e-3 + 4e-3 + 5e-6));  // eq 11
+  // eq 12 as printed: the blend term outside N x [...].
+  EXPECT_DOUBLE_EQ(T_SerialCompositing(m, p), 6.001e-3 + 4 * 5e-3 + 5e-6);
+}
+
+TEST(Model, ParallelDirectSendEquations) {
+  const auto m = handParameters();
+  const auto p = handProblem();
+  EXPECT_DOUBLE_EQ(T_NetworkParallel(m, p), 3e-6 + 1.5e-3);  // eq 13
+  EXPECT_DOUBLE_EQ(T_LoadToGPUParallel(m, p), 2.5e-4);       // eq 14
+  EXPECT_DOUBLE_EQ(T_ReadBackfromGPUParallel(m, p), 1e-3);   // eq 15
+  EXPECT_DOUBLE_EQ(ParallelC_Itr(m, p), 625.0);
+  EXPECT_DOUBLE_EQ(T_ParallelCompositing(m, p), 1.503e-3 + 4 * (1.25e-3 + 1.25e-6));  // eq 16
+  EXPECT_DOUBLE_EQ(T_Total(1.0, 2.0), 3.0);                                           // eq 1
+}
+
+TEST(Model, PredictWithoutRefinementsIsThePapersModel) {
+  const auto m = handParameters();
+  const auto p = handProblem();
+  const auto serial = predict(m, p, "serial-direct-send", Refinements::none());
+  EXPECT_DOUBLE_EQ(serial.volumeRendering(), T_Render(m, p));
+  EXPECT_DOUBLE_EQ(serial.compositingNetwork() + serial.compositingRender(), T_SerialCompositing(m, p));
+  EXPECT_DOUBLE_EQ(serial.total(), T_Render(m, p) + T_SerialCompositing(m, p));
+  const auto parallel = predict(m, p, "parallel-direct-send", Refinements::none());
+  EXPECT_NEAR(parallel.compositingNetwork() + parallel.compositingRender(), T_ParallelCompositing(m, p), 1e-15);
+  // Eq 11's placement of the blend term, as a refinement.
+  Refinements perImage;
+  perImage.serialBlendPerImage = true;
+  EXPECT_DOUBLE_EQ(predict(m, p, "serial-direct-send", perImage).blend, 4 * 2500 * 2e-9);
+}
+
+TEST(Model, RefinementsChangeOnlyTheirTerms) {
+  auto m = handParameters();
+  auto p = handProblem();
+  // Binary swap at N = 4: two rounds of one half-region message each, then the gather.
+  const auto swap = predict(m, p, "binary-swap", Refinements::none());
+  const double half = I_rank(p) / 2 * m.d_pixel, quarter = half / 2, strip = p.I_Output / 4 * m.d_pixel;
+  EXPECT_NEAR(swap.network, (m.s + half / m.BW_Node) + (m.s + quarter / m.BW_Node) + 3 * (m.s + strip / m.BW_Node),
+              1e-15);
+  EXPECT_DOUBLE_EQ(predict(m, p, "radix-k", Refinements::none()).render, swap.render);
+  // Shared cores: 4 ranks of 100 lanes on 100 cores run 4 times slower.
+  m.cores = 100;
+  p.ranksPerNode = 4;
+  Refinements shared;
+  shared.sharedCores = true;
+  EXPECT_DOUBLE_EQ(predict(m, p, "parallel-direct-send", shared).render, 4 * T_GPURender(m, p));
+  // Active pixels: a quarter of the pixels travel, so a quarter of the bytes.
+  p.activeFraction = 0.25;
+  Refinements active;
+  active.activePixels = true;
+  const auto compressed = predict(m, p, "serial-direct-send", active);
+  EXPECT_NEAR(compressed.network - m.s, 0.25 * (T_NetworkTransfer(m, p) - m.s), 1e-15);
+  EXPECT_THROW(predict(m, p, "tree", Refinements::none()), Error);
+  EXPECT_THROW(Refinements::parse("footprint,bogus"), Error);
+  EXPECT_TRUE(Refinements::parse("footprint,gather").gatherToRoot);
+}
+
+TEST(Model, NetworkCurveInterpolatesAndExtends) {
+  NetworkCurve curve;
+  curve.bytes = {100, 1000};
+  curve.seconds = {1e-6, 10e-6};
+  EXPECT_DOUBLE_EQ(curve.oneWaySeconds(550), 5.5e-6);
+  EXPECT_DOUBLE_EQ(curve.oneWaySeconds(1900), 19e-6);  // the last bandwidth continues
+  EXPECT_DOUBLE_EQ(curve.oneWaySeconds(10), 1e-6);     // latency-bound below the first size
+}
+
+TEST(Model, BlockFootprintsCoverTheVolumeOnce) {
+  Geometry g;
+  g.dims = Index3(64);
+  const Camera camera = orbitCamera(g, 30, 20, 1.0, Projection::Orthographic);
+  Problem one, eight;
+  one.N = 1;
+  eight.N = 8;
+  measureBlockFootprints(one, g, camera, 256, 256, 1.0);
+  measureBlockFootprints(eight, g, camera, 256, 256, 1.0);
+  double samples = 0, pixels = 0;
+  for (int r = 0; r < 8; ++r) {
+    samples += eight.samplesPerRank[static_cast<std::size_t>(r)];
+    pixels += eight.footprints[static_cast<std::size_t>(r)];
+  }
+  // Blocks split the rays' chords, so samples add up; footprints overlap, so they exceed one.
+  EXPECT_NEAR(samples, one.samplesPerRank[0], 1e-6 * samples);
+  EXPECT_GT(pixels, one.footprints[0]);
+  EXPECT_LT(one.footprints[0], 256.0 * 256.0);
+}
+
+// Paper section 5.1: serial direct-send's total flattens or rises at large N; parallel
+// direct-send is far faster at 128 GPUs (the paper: almost an order of magnitude).
+TEST(Model, TukeyStrongScalingTrends) {
+  const auto m = tukey().parameters;
+  auto problem = [](int n) {
+    Problem p;
+    p.V_Total = 2048.0 * 2048.0 * 2048.0;
+    p.I_Output = 2048.0 * 2048.0;
+    p.N = n;
+    p.Samples_Ray = std::cbrt(p.V_Total / n);
+    return p;
+  };
+  const auto serial = [&](int n) { return predict(m, problem(n), "serial-direct-send", Refinements::none()); };
+  const auto parallel = [&](int n) { return predict(m, problem(n), "parallel-direct-send", Refinements::none()); };
+  EXPECT_GT(serial(128).total(), 0.9 * serial(64).total());
+  EXPECT_LT(serial(16).total(), serial(1).total());
+  EXPECT_GT(serial(128).total() / parallel(128).total(), 5.0);
+  for (int n = 2; n <= 128; n *= 2) EXPECT_LT(parallel(n).total(), parallel(n / 2).total());
+  // Volume rendering falls with N in both; the same for both compositors.
+  EXPECT_DOUBLE_EQ(serial(128).volumeRendering(), parallel(128).volumeRendering());
+}
+
+// Paper section 5.2: 512^3 and 512^2 per GPU. Volume rendering stays flat, compositing
+// network time grows with N, and compositing (network and its render) takes over the
+// frame at large N, the total rising. (docs/model.md: why the printed equations make
+// the composite readback, not the network, the largest term.)
+TEST(Model, TukeyWeakScalingTrends) {
+  const auto m = tukey().parameters;
+  auto problem = [](int n) {
+    Problem p;
+    p.V_Total = n * 512.0 * 512.0 * 512.0;
+    p.I_Output = n * 512.0 * 512.0;
+    p.N = n;
+    p.Samples_Ray = 512;
+    return p;
+  };
+  for (const char* compositor : {"serial-direct-send", "parallel-direct-send"}) {
+    const auto at = [&](int n) { return predict(m, problem(n), compositor, Refinements::none()); };
+    EXPECT_NEAR(at(128).volumeRendering(), at(1).volumeRendering(), 1e-9) << compositor;
+    for (int n = 4; n <= 128; n *= 2) EXPECT_GT(at(n).network, at(n / 2).network) << compositor;
+    EXPECT_GT(at(128).total(), at(1).total()) << compositor;
+  }
+  const auto serial128 = predict(m, problem(128), "serial-direct-send", Refinements::none());
+  EXPECT_GT(serial128.compositingNetwork() + serial128.compositingRender(), serial128.volumeRendering());
+}
+
+// Timings generated by the model with 3% noise; the fit must find the parameters.
+TEST(Model, CalibrationRecoversKnownParameters) {
+  Parameters truth;
+  truth.BW_SystemBus = 2e9;
+  truth.T_ProcessSample = 3e-8;
+  truth.BW_Readback = 4e9;
+  truth.T_BlendImages = 5e-9;
+  truth.s = 2e-5;
+  truth.BW_Node = 1e9;
+  truth.d_pixel = 16;
+  const double lanes = 4;
+  std::mt19937 random(7);
+  std::uniform_real_distribution<double> noise(0.97, 1.03);
+  std::vector<nlohmann::json> records;
+  for (int ranks : {1, 2, 4, 8})
+    for (int side : {64, 128, 256})
+      for (int image : {128, 256, 512}) {
+        const double pixels = double(image) * image, voxels = std::pow(double(side), 3);
+        const double samples = pixels * side;
+        const double messages = ranks - 1, bytes = messages * pixels / ranks * truth.d_pixel;
+        const double blended = blendedPixelsPerRank("parallel-direct-send", ranks, pixels);
+        nlohmann::json r = {{"ranks", ranks},
+                            {"image", {image, image}},
+                            {"volume", {side, side, side}},
+                            {"voxel_bytes", 1},
+                            {"compositor", "parallel-direct-send"}};
+        r["counters"] = {{"samples", samples}, {"messages_sent", messages * ranks}, {"bytes_sent", bytes * ranks}};
+        r["stages"] = {{"upload", voxels / ranks / truth.BW_SystemBus * noise(random)},
+                       {"render", samples / ranks / lanes * truth.T_ProcessSample * noise(random)},
+                       {"readback", pixels * truth.d_pixel / truth.BW_Readback * noise(random)},
+                       {"blend", blended / lanes * truth.T_BlendImages * noise(random)},
+                       {"network", (messages * truth.s + bytes / truth.BW_Node) * noise(random)}};
+        records.push_back(r);
+      }
+  Calibration start;
+  start.parameters.d_pixel = 16;
+  const auto fitted = fitFromRecords(records, lanes, start).parameters;
+  EXPECT_NEAR(fitted.BW_SystemBus / truth.BW_SystemBus, 1.0, 0.02);
+  EXPECT_NEAR(fitted.T_ProcessSample / truth.T_ProcessSample, 1.0, 0.02);
+  EXPECT_NEAR(fitted.BW_Readback / truth.BW_Readback, 1.0, 0.02);
+  EXPECT_NEAR(fitted.T_BlendImages / truth.T_BlendImages, 1.0, 0.02);
+  EXPECT_NEAR(fitted.BW_Node / truth.BW_Node, 1.0, 0.05);
+  EXPECT_NEAR(fitted.s / truth.s, 1.0, 0.10);
+  EXPECT_EQ(fitted.Frag_GPU, lanes);
+}
+
+TEST(Model, CalibrationFilesRoundTripAndRefuseBadFields) {
+  Calibration c;
+  c.machine = "test";
+  c.backend = "tbb";
+  c.parameters = tukey().parameters;
+  const auto back = calibrationFromJson(toJson(c), "test.json");
+  EXPECT_EQ(back.parameters.BW_Node, c.parameters.BW_Node);
+  EXPECT_EQ(back.parameters.network.seconds, c.parameters.network.seconds);
+  auto json = toJson(c);
+  json["parameters"]["BW_Node"] = "fast";
+  EXPECT_THROW(calibrationFromJson(json, "test.json"), Error);
+  json = toJson(c);
+  json["parameters"].erase("s");
+  try {
+    calibrationFromJson(json, "bad.json");
+    FAIL() << "a missing field must be refused";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'s'"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(calibrationFromJson(nlohmann::json{{"x", 1}}, "x.json"), Error);
+}
+
+}  // namespace
+}  // namespace vl3::model
