@@ -82,6 +82,8 @@ vl3_add_test_suite(vl3_stability_tests LABELS "stability;backend:tbb;backend:ope
 vl3_add_test_suite(vl3_compositing_tests LABELS "compositing;backend:tbb" SOURCES compositing/compositing_test.cpp)
 vl3_add_test_suite(vl3_cli_tests LABELS cli SOURCES cli/cli_test.cpp)
 add_dependencies(vl3_cli_tests vl3)
+vl3_add_test_suite(vl3_model_cli_tests LABELS "cli;model" SOURCES cli/model_cli_test.cpp)
+add_dependencies(vl3_model_cli_tests vl3)
 # The 2^31-voxel volume (5 GB) and the 16384^2 image (up to 12 GiB) run alone. Their
 # gigabyte buffers take transparent huge pages: with 4 KiB pages, first touch runs at
 # 0.3 GB/s on these machines and would be most of the test's time.

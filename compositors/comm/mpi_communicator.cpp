@@ -6,8 +6,10 @@
 #include <mpi.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdint>
 #include <cstdlib>
+#include <thread>
 
 #include "vl3/error.hpp"
 
@@ -65,6 +67,30 @@ struct MpiCommunicator::Pending {
 MpiCommunicator::MpiCommunicator() {
   MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
   MPI_Comm_size(MPI_COMM_WORLD, &size_);
+  MPI_Comm node;
+  int onNode = 1;
+  if (MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node) == MPI_SUCCESS) {
+    MPI_Comm_size(node, &onNode);
+    MPI_Comm_free(&node);
+  }
+  oversubscribed_ = onNode > static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
+
+// MPI's own waits spin. With more ranks than cores, a rank that spins while waiting for
+// another takes the core that rank needs (4 ranks on 2 cores rendered 2-4x slower than
+// the cores' fair share). Then poll, and sleep briefly between polls.
+void MpiCommunicator::wait(int count, void* requests) const {
+  auto* list = static_cast<MPI_Request*>(requests);
+  if (!oversubscribed_) {
+    check(MPI_Waitall(count, list, MPI_STATUSES_IGNORE), "MPI_Waitall");
+    return;
+  }
+  for (int polls = 0;; ++polls) {
+    int done = 0;
+    check(MPI_Testall(count, list, &done, MPI_STATUSES_IGNORE), "MPI_Testall");
+    if (done) return;
+    if (polls > 16) std::this_thread::sleep_for(std::chrono::microseconds(50));
+  }
 }
 
 MpiCommunicator::~MpiCommunicator() {
@@ -93,30 +119,40 @@ void MpiCommunicator::send(int destination, int tag, Message message) {
 
 Message MpiCommunicator::receive(int source, int tag) {
   std::uint64_t length = 0;
-  check(MPI_Recv(&length, 1, MPI_UINT64_T, source, tag, MPI_COMM_WORLD, MPI_STATUS_IGNORE), "MPI_Recv");
+  MPI_Request request;
+  check(MPI_Irecv(&length, 1, MPI_UINT64_T, source, tag, MPI_COMM_WORLD, &request), "MPI_Irecv");
+  wait(1, &request);
   Message message(length);
+  std::vector<MPI_Request> chunks;
   for (std::size_t offset = 0; offset < message.size(); offset += kChunk) {
     const auto bytes = static_cast<int>(std::min(kChunk, message.size() - offset));
-    check(MPI_Recv(message.data() + offset, bytes, MPI_BYTE, source, tag, MPI_COMM_WORLD, MPI_STATUS_IGNORE),
-          "MPI_Recv");
+    chunks.emplace_back();
+    check(MPI_Irecv(message.data() + offset, bytes, MPI_BYTE, source, tag, MPI_COMM_WORLD, &chunks.back()),
+          "MPI_Irecv");
   }
+  wait(static_cast<int>(chunks.size()), chunks.data());
   countReceived(message.size());
   return message;
 }
 
 void MpiCommunicator::flush() {
-  for (auto& pending : pending_)
-    check(MPI_Waitall(static_cast<int>(pending->requests.size()), pending->requests.data(), MPI_STATUSES_IGNORE),
-          "MPI_Waitall");
+  for (auto& pending : pending_) wait(static_cast<int>(pending->requests.size()), pending->requests.data());
   pending_.clear();
 }
 
-void MpiCommunicator::barrier() { check(MPI_Barrier(MPI_COMM_WORLD), "MPI_Barrier"); }
+void MpiCommunicator::barrier() {
+  MPI_Request request;
+  check(MPI_Ibarrier(MPI_COMM_WORLD, &request), "MPI_Ibarrier");
+  wait(1, &request);
+}
 
 std::vector<Message> MpiCommunicator::allGather(const Message& mine) {
   const auto length = static_cast<std::uint64_t>(mine.size());
   std::vector<std::uint64_t> lengths(static_cast<std::size_t>(size_));
-  check(MPI_Allgather(&length, 1, MPI_UINT64_T, lengths.data(), 1, MPI_UINT64_T, MPI_COMM_WORLD), "MPI_Allgather");
+  MPI_Request request;
+  check(MPI_Iallgather(&length, 1, MPI_UINT64_T, lengths.data(), 1, MPI_UINT64_T, MPI_COMM_WORLD, &request),
+        "MPI_Iallgather");
+  wait(1, &request);
   std::vector<int> counts(static_cast<std::size_t>(size_)), offsets(static_cast<std::size_t>(size_));
   std::uint64_t total = 0;
   for (int r = 0; r < size_; ++r) {
@@ -126,9 +162,10 @@ std::vector<Message> MpiCommunicator::allGather(const Message& mine) {
   }
   if (total > kChunk) throw Error("internal: allGather of " + std::to_string(total) + " bytes");
   Message all(total);
-  check(MPI_Allgatherv(mine.data(), static_cast<int>(mine.size()), MPI_BYTE, all.data(), counts.data(), offsets.data(),
-                       MPI_BYTE, MPI_COMM_WORLD),
-        "MPI_Allgatherv");
+  check(MPI_Iallgatherv(mine.data(), static_cast<int>(mine.size()), MPI_BYTE, all.data(), counts.data(), offsets.data(),
+                        MPI_BYTE, MPI_COMM_WORLD, &request),
+        "MPI_Iallgatherv");
+  wait(1, &request);
   std::vector<Message> parts;
   for (int r = 0; r < size_; ++r) {
     const auto begin = all.begin() + offsets[static_cast<std::size_t>(r)];

@@ -32,10 +32,15 @@ class MpiCommunicator final : public Communicator {
   void flush() override;
   void barrier() override;
   std::vector<Message> allGather(const Message& mine) override;
+  // True when this node runs more ranks than it has cores: waits then sleep between
+  // polls instead of spinning, so that waiting ranks leave the cores to working ones.
+  bool oversubscribed() const { return oversubscribed_; }
 
  private:
   struct Pending;
+  void wait(int count, void* requests) const;
   int rank_ = 0, size_ = 1;
+  bool oversubscribed_ = false;
   std::vector<std::unique_ptr<Pending>> pending_;
 };
 

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -79,6 +80,29 @@ model::LinearFit fitBlend(double lanes, bool quick) {
   return model::fitLeastSquares(x, y);
 }
 
+// BW_Pack: what a compositor does to each message besides sending it: copy the rows into
+// the message, then on receipt fill a zeroed region and copy them out. Buffers are reused,
+// as MPI runs reuse freed memory (MpiSession keeps it), so no page faults are counted.
+model::LinearFit fitPacking(bool quick) {
+  std::vector<std::vector<double>> x;
+  std::vector<double> y;
+  for (const std::size_t bytes : {std::size_t{1} << 18, std::size_t{1} << 21, std::size_t{1} << 24}) {
+    const std::vector<std::byte> source(bytes, std::byte{1});
+    std::vector<std::byte> message(bytes), region(bytes);
+    std::vector<double> seconds;
+    for (int rep = 0; rep < (quick ? 3 : 7); ++rep) {
+      const auto start = std::chrono::steady_clock::now();
+      std::memcpy(message.data(), source.data(), bytes);
+      std::fill(region.begin(), region.end(), std::byte{0});
+      std::memcpy(region.data(), message.data(), bytes);
+      seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    }
+    x.push_back({static_cast<double>(bytes)});
+    y.push_back(medianOf(seconds));
+  }
+  return model::fitLeastSquares(x, y);
+}
+
 // Launches `mpiexec -n 2 vl3 model ping-pong`; false (with a note) when it cannot run.
 bool measureNetwork(model::Calibration& c, bool quick, nlohmann::json& notes) {
   const std::string curveFile =
@@ -118,6 +142,7 @@ void printCalibration(const model::Calibration& c, const std::string& path, std:
       << "  T_BlendImages   " << m.T_BlendImages << " s per pixel per lane\n"
       << "  s               " << m.s << " s\n"
       << "  BW_Node         " << m.BW_Node << " B/s\n"
+      << "  BW_Pack         " << m.BW_Pack << " B/s\n"
       << std::defaultfloat << std::setprecision(6);
   for (const auto& [term, fit] : c.fits.items())
     out << "  fit " << term << ": " << fit["points"] << " points, rms " << fit["rms_s"].get<double>()
@@ -181,6 +206,7 @@ int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostr
   nlohmann::json networkNotes = nlohmann::json::array();
   const bool haveNetwork = options.network && measureNetwork(network, options.quick, networkNotes);
   const auto blend = fitBlend(cores, options.quick);
+  const auto packing = fitPacking(options.quick);
   for (const auto& backend : backends) {
     err << "vl3: calibrating " << backend << "\n";
     // The reference backend is serial by design: one lane.
@@ -191,6 +217,11 @@ int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostr
                                {"rms_s", blend.rmsResidual},
                                {"median_relative", blend.medianRelativeResidual},
                                {"from", "the cpu blend engine, 2-8 layers of 2^16-2^20 pixels"}};
+    c.parameters.BW_Pack = 1.0 / packing.coefficients[0];
+    c.fits["BW_Pack"] = {{"points", packing.points},
+                         {"rms_s", packing.rmsResidual},
+                         {"median_relative", packing.medianRelativeResidual},
+                         {"from", "copy in, zero-fill and copy out of 256 KiB-16 MiB messages"}};
     if (c.parameters.BW_SystemBus <= 0) c.notes.push_back("upload not measured: the backend reported no upload time");
     if (haveNetwork) {
       c.parameters.s = network.parameters.s;

@@ -30,7 +30,7 @@ double NetworkCurve::oneWaySeconds(double messageBytes) const {
 Refinements Refinements::all() {
   Refinements r;
   r.footprint = r.rayIntersection = r.networkCurve = r.activePixels = r.sharedCores = r.splitBus = true;
-  r.serialBlendPerImage = r.gatherToRoot = true;
+  r.serialBlendPerImage = r.gatherToRoot = r.packing = true;
   return r;
 }
 
@@ -46,7 +46,8 @@ constexpr Named kFlags[] = {{"footprint", &Refinements::footprint},
                             {"shared-cores", &Refinements::sharedCores},
                             {"split-bus", &Refinements::splitBus},
                             {"serial-blend-per-image", &Refinements::serialBlendPerImage},
-                            {"gather", &Refinements::gatherToRoot}};
+                            {"gather", &Refinements::gatherToRoot},
+                            {"packing", &Refinements::packing}};
 }  // namespace
 
 Refinements Refinements::parse(const std::string& list) {
@@ -144,10 +145,15 @@ class Assembler {
     for (int r = 0; r < p_.N; ++r) share = std::max(share, sentShare(r));
     return share;
   }
-  // One-way time of a message: s + bytes / BW_Node, or the measured curve.
-  double message(double bytes) const {
-    if (r_.networkCurve && !m_.network.empty()) return m_.network.oneWaySeconds(bytes);
-    return m_.s + (m_.BW_Node > 0 ? bytes / m_.BW_Node : 0.0);
+  // One-way time of a message: s + bytes / BW_Node, or the measured curve; with packing,
+  // the compositor's encoding and decoding of it. `concurrent`: every rank exchanges at
+  // once, so with shared cores each gets its share of a core (serial direct-send's
+  // root works while the others wait, asleep).
+  double message(double bytes, bool concurrent = true) const {
+    double alone = r_.networkCurve && !m_.network.empty() ? m_.network.oneWaySeconds(bytes)
+                                                          : m_.s + (m_.BW_Node > 0 ? bytes / m_.BW_Node : 0.0);
+    if (r_.packing && m_.BW_Pack > 0) alone += bytes / m_.BW_Pack;
+    return alone * (concurrent ? contention(1.0) : 1.0);
   }
   double bus(double bytes) const { return m_.BW_SystemBus > 0 ? bytes / m_.BW_SystemBus : 0.0; }
   double readbackBus(double bytes) const {
@@ -162,7 +168,9 @@ class Assembler {
     return std::max(1.0, p_.ranksPerNode * lanes / m_.cores);
   }
   double renderLanes() const { return r_.sharedCores && p_.threadsPerRank > 0 ? p_.threadsPerRank : m_.Frag_GPU; }
-  double blend(double pixels) const { return pixels / m_.Frag_GPU * m_.T_BlendImages * contention(1.0); }
+  double blend(double pixels, bool concurrent = true) const {
+    return pixels / m_.Frag_GPU * m_.T_BlendImages * (concurrent ? contention(1.0) : 1.0);
+  }
 
   void rendering(Prediction& out) const {
     double slowest = -1;
@@ -183,10 +191,10 @@ class Assembler {
   void serial(Prediction& out) const {
     const double image = framePixels() * m_.d_pixel;
     out.network = m_.s;
-    for (int r = 1; r < p_.N; ++r) out.network += message(image * sentShare(r)) - m_.s;
+    for (int r = 1; r < p_.N; ++r) out.network += message(image * sentShare(r), false) - m_.s;
     out.compositeUpload = p_.N * compositeBus(image);
     out.compositeReadback = p_.N * compositeReadbackBus(p_.I_Output * m_.d_pixel);
-    out.blend = (r_.serialBlendPerImage ? p_.N : 1) * blend(framePixels());
+    out.blend = (r_.serialBlendPerImage ? p_.N : 1) * blend(framePixels(), false);
   }
 
   void parallel(Prediction& out) const {

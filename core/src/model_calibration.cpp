@@ -105,6 +105,7 @@ nlohmann::json parametersToJson(const Parameters& m) {
           {"d_voxel", m.d_voxel},
           {"d_pixel", m.d_pixel},
           {"BW_Readback", m.BW_Readback},
+          {"BW_Pack", m.BW_Pack},
           {"cores", m.cores},
           {"composite_on_host", m.compositeOnHost},
           {"network_curve", {{"bytes", m.network.bytes}, {"seconds", m.network.seconds}}},
@@ -148,6 +149,7 @@ Calibration calibrationFromJson(const nlohmann::json& json, const std::string& w
   m.d_pixel = number(p, "d_pixel", where);
   m.BW_Readback = p.contains("BW_Readback") ? number(p, "BW_Readback", where) : 0.0;
   m.cores = p.contains("cores") ? static_cast<int>(number(p, "cores", where)) : 0;
+  m.BW_Pack = p.contains("BW_Pack") ? number(p, "BW_Pack", where) : 0.0;
   m.name = p.value("name", c.machine);
   if (p.contains("composite_on_host")) {
     if (!p["composite_on_host"].is_boolean())

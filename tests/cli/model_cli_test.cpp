@@ -1,0 +1,98 @@
+// vl3 model as a user runs it: predictions equal the library's equations, plots are
+// PNGs, calibration from records round-trips, and bad input is named.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "test_support.hpp"
+#include "vl3/io.hpp"
+#include "vl3/model_calibration.hpp"
+
+namespace vl3 {
+namespace {
+
+namespace fs = std::filesystem;
+
+test::CommandResult vl3(const std::string& args) { return test::runCommand(std::string(VL3_BINARY) + " " + args); }
+
+TEST(ModelCli, PredictPrintsThePapersEquations) {
+  const auto run = vl3("model predict --ranks 1,8,128 --compositors serial-direct-send,parallel-direct-send --json");
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  const auto json = nlohmann::json::parse(run.out);
+  const auto m = model::tukey().parameters;
+  ASSERT_EQ(json["studies"].size(), 2u);
+  for (const auto& study : json["studies"]) {
+    for (const auto& row : study["rows"]) {
+      model::Problem p;
+      p.N = row["ranks"].get<int>();
+      p.V_Total = 2048.0 * 2048.0 * 2048.0;
+      p.I_Output = 2048.0 * 2048.0;
+      p.Samples_Ray = std::cbrt(p.V_Total / p.N);
+      const double compositing = study["compositor"] == "serial-direct-send" ? model::T_SerialCompositing(m, p)
+                                                                             : model::T_ParallelCompositing(m, p);
+      EXPECT_NEAR(row["total"].get<double>(), model::T_Render(m, p) + compositing, 1e-12) << p.N;
+    }
+  }
+}
+
+TEST(ModelCli, PredictWritesPlotsOfBothScalings) {
+  const std::string folder = test::temporaryPath("model-plots");
+  fs::remove_all(folder);
+  const auto run = vl3("model predict --both --ranks 1,2,4,8 --plot " + folder);
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  for (const char* name : {"predict_strong_serial-direct-send.png", "predict_weak_parallel-direct-send.png"}) {
+    const std::string png = folder + "/" + name;
+    int width = 0, height = 0;
+    readPngRgba8(png, width, height);
+    EXPECT_EQ(width, 900) << png;
+    EXPECT_TRUE(fs::exists(fs::path(png).replace_extension(".gp"))) << "the gnuplot script stays beside it";
+  }
+  EXPECT_NE(run.out.find("weak scaling, parallel-direct-send"), std::string::npos);
+}
+
+TEST(ModelCli, CalibratesFromRenderRecords) {
+  const std::string timings = test::temporaryPath("records.json"), folder = test::temporaryPath("calibration");
+  fs::remove(timings);
+  fs::remove_all(folder);
+  for (const char* size : {"64x64", "128x128"}) {
+    const auto render = vl3(std::string("render --input synthetic:field:32 --backend tbb --frames 2 --quiet --size ") +
+                            size + " --out " + test::temporaryPath("c.png") + " --timings " + timings + ".part");
+    ASSERT_EQ(render.exitCode, 0) << render.err;
+    std::ofstream(timings, std::ios::app) << readTextFile(timings + ".part");
+  }
+  const auto run =
+      vl3("model calibrate --from-records " + timings + " --records-backend tbb --lanes 2 --out " + folder);
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  const auto calibration = model::readCalibration(folder + "/tbb.json");
+  EXPECT_GT(calibration.parameters.T_ProcessSample, 0.0);
+  EXPECT_EQ(calibration.parameters.Frag_GPU, 2.0);
+  EXPECT_TRUE(calibration.fits.contains("T_ProcessSample"));
+  // The calibration drives a prediction.
+  const auto predicted = vl3("model predict --calibration " + folder + "/tbb.json --volume 64 --image 256x256");
+  EXPECT_EQ(predicted.exitCode, 0) << predicted.err;
+}
+
+TEST(ModelCli, BadInputIsNamed) {
+  const std::string broken = test::temporaryPath("broken-calibration.json");
+  std::ofstream(broken) << R"({"vl3_calibration": 1, "parameters": {"BW_SystemBus": 1e9}})";
+  struct Case {
+    std::string args, words;
+  } cases[] = {{"model predict --calibration " + broken, "Frag_GPU"},
+               {"model predict --calibration /nonexistent.json", "cannot open"},
+               {"model predict --refine footprint,warp", "unknown refinement 'warp'"},
+               {"model predict --compositors tree", "no model for 'tree'"},
+               {"model predict --ranks 0", "--ranks"},
+               {"model predict --machine summit", "unknown machine 'summit'"},
+               {"model ping-pong --json x.json", "mpiexec"},
+               {"model calibrate --from-records /nonexistent.json --records-backend tbb", "cannot open"}};
+  for (const auto& c : cases) {
+    const auto run = vl3(c.args);
+    EXPECT_EQ(run.exitCode, 1) << c.args << "\n" << run.err;
+    EXPECT_NE(run.err.find(c.words), std::string::npos) << c.args << ": " << run.err;
+  }
+}
+
+}  // namespace
+}  // namespace vl3
