@@ -3,10 +3,14 @@
 #include "commands.hpp"
 
 #include <algorithm>
+#include <filesystem>
 #include <iomanip>
 #include <ostream>
+#include <thread>
 
+#include "vl3/decomposition.hpp"
 #include "vl3/distributed.hpp"
+#include "vl3/model_calibration.hpp"
 #include "vl3/pipeline.hpp"
 #include "vl3/registry.hpp"
 
@@ -107,6 +111,93 @@ int info(const std::string& path, const LoadOptions& options, int bins, std::ost
     out << "  " << std::setw(12) << range.min + width * i << " " << std::setw(12) << count << " "
         << std::string(static_cast<std::size_t>(40 * count / peak), '#') << "\n";
   }
+  return 0;
+}
+
+namespace {
+
+// Bytes each rank holds: its block with ghosts, its partial image, and what its
+// compositor keeps at once (serial direct-send's root holds every received frame).
+struct RankMemory {
+  double block = 0, images = 0, compositing = 0;
+};
+RankMemory memoryPerRank(const Geometry& geometry, VoxelType type, int ranks, int width, int height,
+                         const std::string& compositor) {
+  RankMemory m;
+  const Decomposition decomposition(geometry.dims, ranks);
+  for (const auto& b : decomposition.blocks()) {
+    const Index3 extent = b.dataHi - b.dataLo + Index3(1);
+    m.block = std::max(m.block, static_cast<double>(extent.x) * static_cast<double>(extent.y) *
+                                    static_cast<double>(extent.z) * static_cast<double>(voxelSize(type)));
+  }
+  const double frame = static_cast<double>(width) * height * sizeof(Rgba);
+  m.images = 2 * frame;  // the partial image and rank 0's result
+  if (ranks > 1) m.compositing = compositor == "serial-direct-send" ? (ranks - 1) * frame : frame;
+  return m;
+}
+
+std::string mebibytes(double bytes) {
+  std::ostringstream text;
+  text << std::fixed << std::setprecision(1) << bytes / (1024.0 * 1024.0) << " MiB";
+  return text.str();
+}
+
+}  // namespace
+
+int dryRun(const Scene& scene, int ranks, std::ostream& out) {
+  const auto& registries = builtinRegistries();
+  const std::string backend = registries.backends.resolve(scene.backend, "backend").name;
+  const std::string calibration = scene.calibration.empty() ? "calibration/" + backend + ".json" : scene.calibration;
+  if (!std::filesystem::exists(calibration))
+    fail("--dry-run", "needs a calibration of this machine: none at " + calibration +
+                          " (run 'vl3 model calibrate', or pass --calibration FILE)");
+  const auto loader = selectLoader(registries, scene.input, scene.load);
+  auto info = loader->probe(scene.input, scene.load);
+  if (!info) {
+    const Volume volume = loader->load(scene.input, scene.load);
+    info = VolumeInfo{volume.geometry(), volume.type()};
+  }
+  const auto parameters = model::readCalibration(calibration).parameters;
+  const double aspect = static_cast<double>(scene.width) / scene.height;
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const double threads = scene.threads > 0 ? scene.threads : std::max(1, cores / ranks);
+  std::vector<std::string> names;
+  for (const auto* entry : registries.compositors.entries()) names.push_back(entry->name);
+  const auto predictions =
+      model::predictFrame(parameters, info->geometry, scene.width, scene.height, scene.step, ranks, threads,
+                          frameCamera(scene.camera, info->geometry, aspect, 0, scene.frames), names);
+  const auto& g = info->geometry;
+  out << "dry run (nothing rendered): " << scene.input << ", " << g.dims.x << "x" << g.dims.y << "x" << g.dims.z << " "
+      << voxelTypeName(info->type) << ", " << scene.width << "x" << scene.height << ", " << ranks << " rank(s) of "
+      << threads << " thread(s), backend " << backend << "\n"
+      << "calibration " << calibration << " (" << parameters.name << "), every refinement on\n\n"
+      << std::left << std::setw(22) << "predicted seconds";
+  for (const auto& p : predictions) out << std::setw(22) << p.compositor;
+  out << "\n";
+  const std::pair<const char*, double model::Prediction::*> stages[] = {
+      {"upload", &model::Prediction::upload},
+      {"render", &model::Prediction::render},
+      {"readback", &model::Prediction::readback},
+      {"network", &model::Prediction::network},
+      {"composite-upload", &model::Prediction::compositeUpload},
+      {"blend", &model::Prediction::blend},
+      {"composite-readback", &model::Prediction::compositeReadback}};
+  for (const auto& [name, member] : stages) {
+    out << std::setw(22) << name;
+    for (const auto& p : predictions) out << std::setw(22) << p.stages.*member;
+    out << "\n";
+  }
+  out << std::setw(22) << "frame (steady)";
+  for (const auto& p : predictions) out << std::setw(22) << p.stages.total() - p.stages.upload;
+  out << "\n" << std::setw(22) << "memory per rank";
+  for (const auto& p : predictions) {
+    const auto m = memoryPerRank(g, info->type, ranks, scene.width, scene.height, p.compositor);
+    out << std::setw(22) << mebibytes(m.block + m.images + m.compositing);
+  }
+  const auto m = memoryPerRank(g, info->type, ranks, scene.width, scene.height, "parallel-direct-send");
+  out << std::right << "\n\nmemory: block with ghosts " << mebibytes(m.block) << " (device backends hold it again on "
+      << "the device), partial image and result " << mebibytes(m.images) << ", compositing as listed\n"
+      << "--compositor auto with this calibration would pick " << model::fastest(predictions).compositor << "\n";
   return 0;
 }
 

@@ -14,5 +14,8 @@ int render(const Scene& scene, bool quiet, std::ostream& out, std::ostream& err)
 // The same across the ranks of `comm`; only rank 0 prints.
 int renderDistributed(const Scene& scene, Communicator& comm, bool quiet, std::ostream& out, std::ostream& err);
 int info(const std::string& path, const LoadOptions& options, int bins, std::ostream& out);
+// vl3 render --dry-run: the model's per-stage prediction for the scene on `ranks` ranks
+// and each rank's memory, without rendering (needs a calibration).
+int dryRun(const Scene& scene, int ranks, std::ostream& out);
 
 }  // namespace vl3::app

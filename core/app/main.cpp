@@ -68,7 +68,8 @@ int main(int argc, char** argv) {
   CLI::App* render = app.add_subcommand("render", "render a scene file and/or flags to PNG");
   std::string sceneFile, input, backend, size, tf, projection, out, timings, background, compositor, radixK;
   std::string interpolation, clPlatform, clDevice, glContext, blendEngine;
-  bool compress = false;
+  bool compress = false, dryRun = false;
+  std::string calibration;
   double step = 0, azimuth = 0, elevation = 0, fov = 0, earlyTermination = 0;
   int frames = 0, blocks = 0, threads = 0;
   bool quiet = false;
@@ -102,6 +103,11 @@ int main(int argc, char** argv) {
   render->add_option("--radix-k", radixK, "radix-k factors, e.g. 4,2 (their product must be the rank count)");
   render->add_flag("--compress", compress, "run-length encode transparent pixels sent between ranks");
   render->add_option("--blend-engine", blendEngine, "under mpiexec: where compositors blend, cpu (default) or gl");
+  render->add_option("--calibration", calibration,
+                     "a 'vl3 model calibrate' file: --compositor auto picks the model's fastest, --dry-run predicts");
+  render->add_flag("--dry-run", dryRun,
+                   "print the model's per-stage prediction and per-rank memory for this scene and rank count; "
+                   "render nothing");
 
   CLI::App* info =
       app.add_subcommand("info", "print the loader, arrays, dims, type, spacing, origin, range and a histogram");
@@ -176,6 +182,12 @@ int main(int argc, char** argv) {
       if (!radixK.empty()) scene.radixK = vl3::parseIntList(radixK, "--radix-k");
       if (compress) scene.compress = true;
       if (!blendEngine.empty()) scene.blendEngine = blendEngine;
+      if (!calibration.empty()) scene.calibration = calibration;
+      if (dryRun) {
+        const int ranks = modelComm ? modelComm->size() : 1;
+        if (modelComm && modelComm->rank() != 0) return 0;
+        return vl3::app::dryRun(scene, ranks, std::cout);
+      }
       if (scene.out.empty()) scene.out = "vl3.png";
 #ifdef VL3_WITH_MPI
       if (mpi) {

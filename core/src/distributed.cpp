@@ -10,8 +10,10 @@
 #include <limits>
 #include <new>
 #include <sstream>
+#include <thread>
 
 #include "vl3/io.hpp"
+#include "vl3/model_calibration.hpp"
 
 namespace vl3 {
 namespace {
@@ -191,6 +193,28 @@ void agreeOnPhase(Communicator& comm, const std::function<void()>& phase) {
   }
 }
 
+// --compositor auto with a calibration: the compositor the model predicts fastest for
+// this volume, image, rank count and first camera. Without one: the first registered.
+std::string chooseCompositor(const Registries& registries, const Scene& scene, const Geometry& geometry, int ranks,
+                             nlohmann::json& why) {
+  if (scene.compositor != "auto" || scene.calibration.empty())
+    return registries.compositors.resolve(scene.compositor, "compositor").name;
+  const auto calibration = model::readCalibration(scene.calibration);
+  std::vector<std::string> names;
+  for (const auto* entry : registries.compositors.entries()) names.push_back(entry->name);
+  const double aspect = static_cast<double>(scene.width) / scene.height;
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const double threads = scene.threads > 0 ? scene.threads : std::max(1, cores / ranks);
+  const auto predictions =
+      model::predictFrame(calibration.parameters, geometry, scene.width, scene.height, scene.step, ranks, threads,
+                          frameCamera(scene.camera, geometry, aspect, 0, scene.frames), names);
+  const auto& best = model::fastest(predictions);
+  why = {
+      {"calibration", scene.calibration}, {"chosen", best.compositor}, {"predicted_total", nlohmann::json::object()}};
+  for (const auto& p : predictions) why["predicted_total"][p.compositor] = p.stages.total();
+  return best.compositor;
+}
+
 std::vector<FrameReport> runDistributedScene(const Registries& registries, const Scene& scene, Communicator& comm,
                                              const std::function<void(const std::string&)>& progress) {
   agreeOnPhase(comm, [&] {
@@ -212,9 +236,11 @@ std::vector<FrameReport> runDistributedScene(const Registries& registries, const
   std::unique_ptr<Compositor> compositor;
   std::unique_ptr<BlendEngine> blendEngine;
   std::string compositorName;
+  nlohmann::json autoChoice;  // why --compositor auto chose what it did
   agreeOnPhase(comm, [&] {
     renderer = registries.backends.create(scene.backend, "backend", scene.device);
-    const auto& entry = registries.compositors.resolve(scene.compositor, "compositor");
+    const auto& entry = registries.compositors.resolve(
+        chooseCompositor(registries, scene, block.global, comm.size(), autoChoice), "compositor");
     compositorName = entry.name;
     compositor = entry.factory({});
     compositor->check(comm.size(), CompositeOptions{scene.radixK, scene.compress});
@@ -254,6 +280,7 @@ std::vector<FrameReport> runDistributedScene(const Registries& registries, const
         frameRecord(scene, block.global, block.data.type(), renderer->name(), frame, comm.size(), report.timer);
     if (!renderer->deviceName().empty()) mine["device"] = renderer->deviceName();
     mine["compositor"] = compositorName;
+    if (!autoChoice.is_null()) mine["compositor_auto"] = autoChoice;
     mine["blend_engine"] = blendEngine->name();
     report.record = reduceRecords(comm, mine);
     if (comm.rank() == 0) {

@@ -185,7 +185,7 @@ class Assembler {
       }
     }
     out.upload = bus(V_rank(p_) * m_.d_voxel);
-    out.readback = readbackBus(framePixels() * m_.d_pixel);
+    out.readback = m_.renderOnHost ? 0.0 : readbackBus(framePixels() * m_.d_pixel);
   }
 
   void serial(Prediction& out) const {

@@ -108,6 +108,7 @@ nlohmann::json parametersToJson(const Parameters& m) {
           {"BW_Pack", m.BW_Pack},
           {"cores", m.cores},
           {"composite_on_host", m.compositeOnHost},
+          {"render_on_host", m.renderOnHost},
           {"network_curve", {{"bytes", m.network.bytes}, {"seconds", m.network.seconds}}},
           {"name", m.name}};
 }
@@ -151,10 +152,10 @@ Calibration calibrationFromJson(const nlohmann::json& json, const std::string& w
   m.cores = p.contains("cores") ? static_cast<int>(number(p, "cores", where)) : 0;
   m.BW_Pack = p.contains("BW_Pack") ? number(p, "BW_Pack", where) : 0.0;
   m.name = p.value("name", c.machine);
-  if (p.contains("composite_on_host")) {
-    if (!p["composite_on_host"].is_boolean())
-      fail(where, "calibration field 'composite_on_host' must be true or false");
-    m.compositeOnHost = p["composite_on_host"].get<bool>();
+  for (auto [field, flag] : {std::pair{"composite_on_host", &m.compositeOnHost}, {"render_on_host", &m.renderOnHost}}) {
+    if (!p.contains(field)) continue;
+    if (!p[field].is_boolean()) fail(where, std::string("calibration field '") + field + "' must be true or false");
+    *flag = p[field].get<bool>();
   }
   if (m.Frag_GPU < 1) fail(where, "calibration field 'Frag_GPU' must be at least 1");
   if (p.contains("network_curve")) {
@@ -275,6 +276,8 @@ Calibration fitFromRecords(const std::vector<nlohmann::json>& records, double la
                {render, "T_ProcessSample", m.T_ProcessSample, false},
                {readback, "BW_Readback", m.BW_Readback, true},
                {blend, "T_BlendImages", m.T_BlendImages, false}};
+  // Rendered frames that never read back: the image is made in host memory.
+  m.renderOnHost = readback.empty() && !render.empty();
   LinearFit fit;
   for (const auto& term : terms) {
     double coefficient = 0;
@@ -291,6 +294,29 @@ Calibration fitFromRecords(const std::vector<nlohmann::json>& records, double la
     }
   }
   return c;
+}
+
+std::vector<CompositorPrediction> predictFrame(const Parameters& m, const Geometry& geometry, int width, int height,
+                                               double step, int ranks, double threadsPerRank, const Camera& camera,
+                                               const std::vector<std::string>& available) {
+  Problem p;
+  p.N = ranks;
+  p.V_Total = static_cast<double>(geometry.dims.x) * static_cast<double>(geometry.dims.y) *
+              static_cast<double>(geometry.dims.z);
+  p.I_Output = static_cast<double>(width) * height;
+  p.ranksPerNode = ranks;
+  p.threadsPerRank = threadsPerRank;
+  measureBlockFootprints(p, geometry, camera, width, height, step);
+  std::vector<CompositorPrediction> out;
+  for (const auto& name : available)
+    if (modelsCompositor(name)) out.push_back({name, predict(m, p, name, Refinements::all())});
+  return out;
+}
+
+const CompositorPrediction& fastest(const std::vector<CompositorPrediction>& predictions) {
+  if (predictions.empty()) fail("--compositor auto", "the model knows none of the available compositors");
+  return *std::min_element(predictions.begin(), predictions.end(),
+                           [](const auto& a, const auto& b) { return a.stages.total() < b.stages.total(); });
 }
 
 }  // namespace vl3::model

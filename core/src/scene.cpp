@@ -104,7 +104,7 @@ Scene sceneFromJson(const json& root, const std::string& source, const std::stri
                    "frames",     "blocks",        "background",        "out",
                    "timings",    "compositor",    "radix_k",           "compress",
                    "threads",    "interpolation", "cl_platform",       "cl_device",
-                   "gl_context", "blend_engine"},
+                   "gl_context", "blend_engine",  "calibration"},
             source, "");
   Scene scene;
   auto resolve = [&](const std::string& path) {
@@ -136,6 +136,8 @@ Scene sceneFromJson(const json& root, const std::string& source, const std::stri
   if (root.contains("background")) scene.background = vec3(root["background"], source, "background");
   if (root.contains("threads")) scene.threads = integer(root["threads"], source, "threads");
   if (root.contains("compositor")) scene.compositor = text(root["compositor"], source, "compositor");
+  if (root.contains("calibration"))
+    scene.calibration = joinPath(baseDir, text(root["calibration"], source, "calibration"));
   if (root.contains("radix_k"))
     scene.radixK = parseIntList(text(root["radix_k"], source, "radix_k"), source + ": radix_k");
   if (root.contains("compress")) {
@@ -259,6 +261,7 @@ json sceneToJson(const Scene& scene) {
   j["frames"] = scene.frames;
   j["background"] = {scene.background.x, scene.background.y, scene.background.z};
   j["compositor"] = scene.compositor;
+  j["calibration"] = scene.calibration;
   j["radix_k"] = scene.radixK;
   j["compress"] = scene.compress;
   j["blend_engine"] = scene.blendEngine;

@@ -69,9 +69,18 @@ TEST(ModelCli, CalibratesFromRenderRecords) {
   EXPECT_GT(calibration.parameters.T_ProcessSample, 0.0);
   EXPECT_EQ(calibration.parameters.Frag_GPU, 2.0);
   EXPECT_TRUE(calibration.fits.contains("T_ProcessSample"));
-  // The calibration drives a prediction.
+  EXPECT_TRUE(calibration.parameters.renderOnHost) << "tbb reads nothing back";
+  // The calibration drives a prediction, and a dry run of a scene.
   const auto predicted = vl3("model predict --calibration " + folder + "/tbb.json --volume 64 --image 256x256");
   EXPECT_EQ(predicted.exitCode, 0) << predicted.err;
+  const std::string png = test::temporaryPath("dry.png");
+  fs::remove(png);
+  const auto dry = vl3("render --input synthetic:field:48 --backend tbb --size 64x64 --dry-run --calibration " +
+                       folder + "/tbb.json --out " + png);
+  ASSERT_EQ(dry.exitCode, 0) << dry.err;
+  EXPECT_NE(dry.out.find("1 rank(s)"), std::string::npos) << dry.out;
+  EXPECT_NE(dry.out.find("render"), std::string::npos);
+  EXPECT_FALSE(fs::exists(png));
 }
 
 TEST(ModelCli, BadInputIsNamed) {
@@ -86,7 +95,9 @@ TEST(ModelCli, BadInputIsNamed) {
                {"model predict --ranks 0", "--ranks"},
                {"model predict --machine summit", "unknown machine 'summit'"},
                {"model ping-pong --json x.json", "mpiexec"},
-               {"model calibrate --from-records /nonexistent.json --records-backend tbb", "cannot open"}};
+               {"model calibrate --from-records /nonexistent.json --records-backend tbb", "cannot open"},
+               {"render --input synthetic:field:16 --backend tbb --dry-run --calibration /nonexistent.json",
+                "needs a calibration"}};
   for (const auto& c : cases) {
     const auto run = vl3(c.args);
     EXPECT_EQ(run.exitCode, 1) << c.args << "\n" << run.err;

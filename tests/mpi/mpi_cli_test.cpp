@@ -165,5 +165,37 @@ TEST(MpiCli, ASceneThatDiffersBetweenRanksIsDetected) {
   EXPECT_NE(result.err.find("rank 2: its scene differs from rank 0's"), std::string::npos) << result.err;
 }
 
+// --compositor auto with a calibration runs the compositor the model predicts fastest,
+// and the frame record says what was predicted beside what was measured.
+TEST(MpiCli, AutoCompositorFollowsTheCalibratedModel) {
+  const std::string folder = test::temporaryPath("auto-calibration");
+  std::filesystem::remove_all(folder);
+  ASSERT_EQ(
+      run(std::string(VL3_BINARY) + " model calibrate --backends tbb --quick --no-network --out " + folder).exitCode,
+      0);
+  const std::string timings = test::temporaryPath("auto.json"), out = test::temporaryPath("auto.png");
+  const auto result = run(mpiexec(4) + VL3_BINARY + kScene + " --backend tbb --compositor auto --calibration " +
+                          folder + "/tbb.json --out " + out + " --timings " + timings);
+  ASSERT_EQ(result.exitCode, 0) << result.err;
+  const auto record = nlohmann::json::parse(readTextFile(timings));
+  ASSERT_TRUE(record.contains("compositor_auto")) << record.dump();
+  const auto& why = record["compositor_auto"];
+  EXPECT_EQ(why["chosen"], record["compositor"]);
+  double best = 1e300;
+  std::string fastest;
+  for (const auto& [name, total] : why["predicted_total"].items())
+    if (total.get<double>() < best) best = total.get<double>(), fastest = name;
+  EXPECT_EQ(fastest, record["compositor"].get<std::string>());
+  EXPECT_EQ(why["predicted_total"].size(), 4u);
+  // The dry run under the same mpiexec predicts for 4 ranks and renders nothing.
+  std::filesystem::remove(out);
+  const auto dry = run(mpiexec(4) + VL3_BINARY + kScene + " --backend tbb --dry-run --calibration " + folder +
+                       "/tbb.json --out " + out);
+  ASSERT_EQ(dry.exitCode, 0) << dry.err;
+  EXPECT_NE(dry.out.find("4 rank(s)"), std::string::npos) << dry.out;
+  EXPECT_NE(dry.out.find("memory per rank"), std::string::npos) << dry.out;
+  EXPECT_FALSE(std::filesystem::exists(out)) << "a dry run renders nothing";
+}
+
 }  // namespace
 }  // namespace vl3

@@ -36,6 +36,8 @@ struct Parameters {
   // Compositors blend on the host (vl3's cpu blend engine): no image crosses a bus, so
   // the terms of eqs 9, 10, 14 and 15 are zero in predict(). False: blending on the device.
   bool compositeOnHost = false;
+  // The renderer writes its image in host memory (tbb, reference): eq 5's readback is zero.
+  bool renderOnHost = false;
   std::string name;  // where the numbers come from (machine, backend)
 };
 

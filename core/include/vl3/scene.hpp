@@ -40,7 +40,8 @@ struct Scene {
   int blocks = 1;
   int threads = 0;  // per rank; 0 = all cores
   glm::dvec3 background{0.0, 0.0, 0.0};
-  std::string compositor = "auto";  // distributed runs only
+  std::string compositor = "auto";  // distributed runs only; auto: the model's fastest when calibrated
+  std::string calibration;          // a `vl3 model calibrate` file: auto compositor, --dry-run
   std::vector<int> radixK;          // radix-k factors (empty: default)
   bool compress = false;            // run-length encode transparent spans between ranks
   std::string blendEngine = "cpu";  // where compositors blend: cpu or gl
