@@ -83,12 +83,41 @@ void ModelCli::add(CLI::App& app) {
   validate_->add_option("--frames", validate.frames, "frames per run (default 8; the first 2 warm up)");
   validate_->add_flag("--quick", validate.quick, "smaller runs (under 3 minutes here)");
 
+  bench.scene.frames = 5;
+  bench_ = app.add_subcommand("bench", "benchmarks users run: the same scene across backends");
+  bench_->require_subcommand(1);
+  benchBackends_ = bench_->add_subcommand(
+      "backends",
+      "a scene on every available backend (under mpiexec: every compositor): stage medians, samples/s, "
+      "calibrated parameters");
+  benchBackends_->add_option("scene", benchScene, "scene file (JSON); flags override it");
+  benchBackends_->add_option("--input", benchInput, "volume file or synthetic:NAME:SIZE (default synthetic:field:128)");
+  benchBackends_->add_option("--size", benchSize, "image WxH (default 512x512)");
+  benchBackends_->add_option("--frames", bench.scene.frames, "frames per backend (default 5; frame 0 warms up)");
+  benchBackends_->add_option("--threads", bench.scene.threads, "CPU threads per rank (default: all cores)");
+  benchBackends_->add_option("--backends", benchBackendList, "backends to compare (default: every available one)");
+  benchBackends_->add_option("--calibrations", bench.calibrations,
+                             "folder of calibration files for the parameter rows (default calibration/)");
+  benchBackends_->add_flag("--json", bench.json, "print JSON instead of the table");
+
   pingPong_ = model_->add_subcommand("ping-pong", "under mpiexec -n 2: one-way MPI times over message sizes");
   pingPong_->add_option("--json", pingPongOut, "write the curve here")->required();
   pingPong_->add_flag("--quick", pingPongQuick, "fewer sizes and repetitions");
 }
 
 std::optional<int> ModelCli::run(Communicator* comm, std::ostream& out, std::ostream& err) {
+  if (bench_ && *benchBackends_) {
+    const int frames = bench.scene.frames, threads = bench.scene.threads;
+    if (!benchScene.empty()) bench.scene = readSceneFile(benchScene);
+    if (benchScene.empty() || benchBackends_->count("--frames")) bench.scene.frames = frames;
+    if (benchBackends_->count("--threads")) bench.scene.threads = threads;
+    if (!benchInput.empty()) bench.scene.input = benchInput;
+    if (bench.scene.input.empty()) bench.scene.input = "synthetic:field:128";
+    if (!benchSize.empty()) parseImageSize(benchSize, bench.scene.width, bench.scene.height, "--size");
+    if (bench.scene.frames < 1) fail("--frames", "at least 1");
+    if (!benchBackendList.empty()) bench.backends = splitList(benchBackendList);
+    return benchBackends(bench, comm && comm->size() > 1 ? comm : nullptr, out, err);
+  }
   if (!model_ || !*model_) return std::nullopt;
   if (*predict_) {
     if (!volume.empty()) {

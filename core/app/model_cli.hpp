@@ -26,6 +26,9 @@ class ModelCli {
   std::string validateRanks, validateCompositors;
   std::string pingPongOut;
   bool pingPongQuick = false;
+  CLI::App *bench_ = nullptr, *benchBackends_ = nullptr;
+  BenchBackendsOptions bench;
+  std::string benchScene, benchInput, benchSize, benchBackendList;
 };
 
 }  // namespace vl3::app

@@ -80,4 +80,13 @@ struct ValidateOptions {
 };
 int modelValidate(const ValidateOptions& options, std::ostream& out, std::ostream& err);
 
+struct BenchBackendsOptions {
+  Scene scene;                               // rendered on each backend (out and timings are ignored)
+  std::vector<std::string> backends;         // default: every available backend
+  std::string calibrations = "calibration";  // folder of <backend>.json for the parameter rows
+  bool json = false;
+};
+// Under mpiexec (`comm` set, more than one rank) every compositor too; rank 0 prints.
+int benchBackends(const BenchBackendsOptions& options, Communicator* comm, std::ostream& out, std::ostream& err);
+
 }  // namespace vl3::app

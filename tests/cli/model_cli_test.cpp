@@ -83,6 +83,34 @@ TEST(ModelCli, CalibratesFromRenderRecords) {
   EXPECT_FALSE(fs::exists(png));
 }
 
+TEST(ModelCli, BenchBackendsComparesBackendsOnOneScene) {
+  const std::string folder = test::temporaryPath("bench-calibration");
+  fs::remove_all(folder);
+  fs::create_directories(folder);
+  model::Calibration c;
+  c.backend = "tbb";
+  c.parameters = model::tukey().parameters;
+  model::writeCalibration(c, folder + "/tbb.json");
+  const auto run =
+      vl3("bench backends --input synthetic:field:32 --size 64x64 --frames 3 --backends tbb,reference "
+          "--calibrations " +
+          folder + " --json");
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  const auto columns = nlohmann::json::parse(run.out);
+  ASSERT_EQ(columns.size(), 2u);
+  EXPECT_EQ(columns[0]["backend"], "tbb");
+  EXPECT_EQ(columns[1]["backend"], "reference");
+  for (const auto& column : columns) {
+    EXPECT_GT(column["samples_per_second"].get<double>(), 0.0) << column.dump();
+    EXPECT_GT(column["median_seconds"]["render"].get<double>(), 0.0) << column.dump();
+  }
+  EXPECT_EQ(columns[0]["calibration"]["Frag_GPU"], 448.0) << "the calibrated parameters sit beside the timings";
+  EXPECT_FALSE(columns[1].contains("calibration"));
+  const auto table = vl3("bench backends --input synthetic:field:32 --size 64x64 --frames 2 --backends tbb");
+  EXPECT_NE(table.out.find("samples/s"), std::string::npos) << table.out;
+  EXPECT_NE(vl3("bench backends --backends nosuch --frames 1").exitCode, 0);
+}
+
 TEST(ModelCli, BadInputIsNamed) {
   const std::string broken = test::temporaryPath("broken-calibration.json");
   std::ofstream(broken) << R"({"vl3_calibration": 1, "parameters": {"BW_SystemBus": 1e9}})";
