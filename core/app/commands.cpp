@@ -165,7 +165,7 @@ int dryRun(const Scene& scene, int ranks, std::ostream& out) {
   for (const auto* entry : registries.compositors.entries()) names.push_back(entry->name);
   const auto predictions =
       model::predictFrame(parameters, info->geometry, scene.width, scene.height, scene.step, ranks, threads,
-                          frameCamera(scene.camera, info->geometry, aspect, 0, scene.frames), names);
+                          frameCamera(scene.camera, info->geometry, aspect, 0, scene.frames), scene.compress, names);
   const auto& g = info->geometry;
   out << "dry run (nothing rendered): " << scene.input << ", " << g.dims.x << "x" << g.dims.y << "x" << g.dims.z << " "
       << voxelTypeName(info->type) << ", " << scene.width << "x" << scene.height << ", " << ranks << " rank(s) of "

@@ -1,5 +1,6 @@
 // vl3 model calibrate (renders at several sizes per backend, blends, an MPI ping-pong)
 // and vl3 model ping-pong; the fits themselves are core's (model_calibration.hpp).
+#include <malloc.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -80,20 +81,21 @@ model::LinearFit fitBlend(double lanes, bool quick) {
   return model::fitLeastSquares(x, y);
 }
 
-// BW_Pack: what a compositor does to each message besides sending it: copy the rows into
-// the message, then on receipt fill a zeroed region and copy them out. Buffers are reused,
-// as MPI runs reuse freed memory (MpiSession keeps it), so no page faults are counted.
+// BW_Pack: what a compositor does to each message besides sending it: a new message
+// filled from the rows, then on receipt a new zeroed region filled from the message;
+// then the freed memory is reused, as MpiSession arranges for MPI runs.
 model::LinearFit fitPacking(bool quick) {
+  mallopt(M_MMAP_MAX, 0);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
   std::vector<std::vector<double>> x;
   std::vector<double> y;
-  for (const std::size_t bytes : {std::size_t{1} << 18, std::size_t{1} << 21, std::size_t{1} << 24}) {
+  for (const std::size_t bytes : {std::size_t{1} << 20, std::size_t{1} << 22, std::size_t{1} << 24}) {
     const std::vector<std::byte> source(bytes, std::byte{1});
-    std::vector<std::byte> message(bytes), region(bytes);
     std::vector<double> seconds;
-    for (int rep = 0; rep < (quick ? 3 : 7); ++rep) {
+    for (int rep = 0; rep < (quick ? 4 : 8); ++rep) {
       const auto start = std::chrono::steady_clock::now();
-      std::memcpy(message.data(), source.data(), bytes);
-      std::fill(region.begin(), region.end(), std::byte{0});
+      std::vector<std::byte> message(source.begin(), source.end());
+      std::vector<std::byte> region(bytes);
       std::memcpy(region.data(), message.data(), bytes);
       seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     }
@@ -221,7 +223,7 @@ int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostr
     c.fits["BW_Pack"] = {{"points", packing.points},
                          {"rms_s", packing.rmsResidual},
                          {"median_relative", packing.medianRelativeResidual},
-                         {"from", "copy in, zero-fill and copy out of 256 KiB-16 MiB messages"}};
+                         {"from", "a new message from the rows, a new zeroed region from it: 1-16 MiB"}};
     if (c.parameters.BW_SystemBus <= 0) c.notes.push_back("upload not measured: the backend reported no upload time");
     if (haveNetwork) {
       c.parameters.s = network.parameters.s;

@@ -226,7 +226,9 @@ int modelValidate(const ValidateOptions& options, std::ostream& out, std::ostrea
     }
   }
   const model::Parameters m = model::readCalibration(calibration).parameters;
-  const model::Refinements refine = model::Refinements::parse(options.refine);
+  // The runs send uncompressed images, so active-pixels does not describe them.
+  model::Refinements refine = model::Refinements::parse(options.refine);
+  refine.activePixels = false;
   const Sizes sizes = options.quick ? Sizes{96, 256, 48, 96} : Sizes{160, 512, 80, 160};
   const int frames = options.quick ? std::min(options.frames, 5) : options.frames;
   auto runs = plannedRuns(options, sizes, cores);

@@ -207,7 +207,7 @@ std::string chooseCompositor(const Registries& registries, const Scene& scene, c
   const double threads = scene.threads > 0 ? scene.threads : std::max(1, cores / ranks);
   const auto predictions =
       model::predictFrame(calibration.parameters, geometry, scene.width, scene.height, scene.step, ranks, threads,
-                          frameCamera(scene.camera, geometry, aspect, 0, scene.frames), names);
+                          frameCamera(scene.camera, geometry, aspect, 0, scene.frames), scene.compress, names);
   const auto& best = model::fastest(predictions);
   why = {
       {"calibration", scene.calibration}, {"chosen", best.compositor}, {"predicted_total", nlohmann::json::object()}};

@@ -298,7 +298,7 @@ Calibration fitFromRecords(const std::vector<nlohmann::json>& records, double la
 
 std::vector<CompositorPrediction> predictFrame(const Parameters& m, const Geometry& geometry, int width, int height,
                                                double step, int ranks, double threadsPerRank, const Camera& camera,
-                                               const std::vector<std::string>& available) {
+                                               bool compressed, const std::vector<std::string>& available) {
   Problem p;
   p.N = ranks;
   p.V_Total = static_cast<double>(geometry.dims.x) * static_cast<double>(geometry.dims.y) *
@@ -307,9 +307,11 @@ std::vector<CompositorPrediction> predictFrame(const Parameters& m, const Geomet
   p.ranksPerNode = ranks;
   p.threadsPerRank = threadsPerRank;
   measureBlockFootprints(p, geometry, camera, width, height, step);
+  Refinements refine = Refinements::all();
+  refine.activePixels = compressed;
   std::vector<CompositorPrediction> out;
   for (const auto& name : available)
-    if (modelsCompositor(name)) out.push_back({name, predict(m, p, name, Refinements::all())});
+    if (modelsCompositor(name)) out.push_back({name, predict(m, p, name, refine)});
   return out;
 }
 

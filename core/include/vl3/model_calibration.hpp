@@ -50,15 +50,16 @@ Calibration fitFromRecords(const std::vector<nlohmann::json>& records, double la
 double blendedPixelsPerRank(const std::string& compositor, int ranks, double imagePixels);
 
 // A prediction of one scene's frame for each compositor the model knows and `available`
-// names, with every refinement on: the footprints and samples of `ranks` equal blocks
-// seen by `camera`, ranks sharing this node's cores with `threadsPerRank` each.
+// names, with every refinement on (active-pixels only when `compressed`): the footprints
+// and samples of `ranks` equal blocks seen by `camera`, ranks sharing this node's cores
+// with `threadsPerRank` each.
 struct CompositorPrediction {
   std::string compositor;
   Prediction stages;
 };
 std::vector<CompositorPrediction> predictFrame(const Parameters& m, const Geometry& geometry, int width, int height,
                                                double step, int ranks, double threadsPerRank, const Camera& camera,
-                                               const std::vector<std::string>& available);
+                                               bool compressed, const std::vector<std::string>& available);
 // The fastest of them; throws vl3::Error when none is modelled.
 const CompositorPrediction& fastest(const std::vector<CompositorPrediction>& predictions);
 
