@@ -30,7 +30,7 @@ double NetworkCurve::oneWaySeconds(double messageBytes) const {
 Refinements Refinements::all() {
   Refinements r;
   r.footprint = r.rayIntersection = r.networkCurve = r.activePixels = r.sharedCores = r.splitBus = true;
-  r.serialBlendPerImage = r.gatherToRoot = r.packing = true;
+  r.serialBlendPerImage = r.gatherToRoot = r.packing = r.frameOverhead = true;
   return r;
 }
 
@@ -47,7 +47,8 @@ constexpr Named kFlags[] = {{"footprint", &Refinements::footprint},
                             {"split-bus", &Refinements::splitBus},
                             {"serial-blend-per-image", &Refinements::serialBlendPerImage},
                             {"gather", &Refinements::gatherToRoot},
-                            {"packing", &Refinements::packing}};
+                            {"packing", &Refinements::packing},
+                            {"frame-overhead", &Refinements::frameOverhead}};
 }  // namespace
 
 Refinements Refinements::parse(const std::string& list) {
@@ -178,7 +179,11 @@ class Assembler {
       const double samples =
           r_.rayIntersection ? p_.samplesPerRank[static_cast<std::size_t>(r)] : renderPixels(r) * p_.Samples_Ray;
       const double lanes = renderLanes();
-      const double render = samples / lanes * m_.T_ProcessSample * contention(lanes);
+      const bool fixed = r_.frameOverhead && m_.T_ProcessSampleMarginal > 0;
+      const double work = fixed ? m_.T_RenderFixed + samples / lanes * m_.T_ProcessSampleMarginal +
+                                      framePixels() / lanes * m_.T_PixelMarginal
+                                : samples / lanes * m_.T_ProcessSample;
+      const double render = work * contention(lanes);
       if (render > slowest) {
         slowest = render;
         out.render = render;

@@ -3,6 +3,7 @@
 #include "vl3/model_calibration.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <fstream>
 
@@ -106,6 +107,9 @@ nlohmann::json parametersToJson(const Parameters& m) {
           {"d_pixel", m.d_pixel},
           {"BW_Readback", m.BW_Readback},
           {"BW_Pack", m.BW_Pack},
+          {"T_RenderFixed", m.T_RenderFixed},
+          {"T_ProcessSampleMarginal", m.T_ProcessSampleMarginal},
+          {"T_PixelMarginal", m.T_PixelMarginal},
           {"cores", m.cores},
           {"composite_on_host", m.compositeOnHost},
           {"render_on_host", m.renderOnHost},
@@ -151,6 +155,8 @@ Calibration calibrationFromJson(const nlohmann::json& json, const std::string& w
   m.BW_Readback = p.contains("BW_Readback") ? number(p, "BW_Readback", where) : 0.0;
   m.cores = p.contains("cores") ? static_cast<int>(number(p, "cores", where)) : 0;
   m.BW_Pack = p.contains("BW_Pack") ? number(p, "BW_Pack", where) : 0.0;
+  m.T_RenderFixed = p.contains("T_RenderFixed") ? number(p, "T_RenderFixed", where) : 0.0;
+  m.T_ProcessSampleMarginal = p.contains("T_ProcessSampleMarginal") ? number(p, "T_ProcessSampleMarginal", where) : 0.0;
   m.name = p.value("name", c.machine);
   for (auto [field, flag] : {std::pair{"composite_on_host", &m.compositeOnHost}, {"render_on_host", &m.renderOnHost}}) {
     if (!p.contains(field)) continue;
@@ -247,6 +253,7 @@ Calibration fitFromRecords(const std::vector<nlohmann::json>& records, double la
   Parameters& m = c.parameters;
   m.Frag_GPU = lanes;
   std::vector<std::pair<double, double>> upload, render, readback, blend;
+  std::vector<std::array<double, 3>> renderFits;  // samples per lane, pixels per lane, seconds
   std::vector<std::vector<double>> networkX;
   std::vector<double> networkY;
   for (const auto& r : records) {
@@ -255,8 +262,10 @@ Calibration fitFromRecords(const std::vector<nlohmann::json>& records, double la
     const double voxels = r.contains("volume") ? product(r["volume"]) : 0.0;
     const double voxelBytes = r.value("voxel_bytes", 1.0);
     if (stage(r, "upload") > 0) upload.push_back({voxels / ranks * voxelBytes, stage(r, "upload")});
-    if (stage(r, "render") > 0 && counter(r, "samples") > 0)
+    if (stage(r, "render") > 0 && counter(r, "samples") > 0) {
       render.push_back({counter(r, "samples") / ranks / lanes, stage(r, "render")});
+      renderFits.push_back({counter(r, "samples") / ranks / lanes, pixels / lanes, stage(r, "render")});
+    }
     if (stage(r, "readback") > 0) readback.push_back({pixels * m.d_pixel, stage(r, "readback")});
     const std::string compositor = r.value("compositor", "");
     const double blended = blendedPixelsPerRank(compositor, static_cast<int>(ranks), pixels);
@@ -284,6 +293,29 @@ Calibration fitFromRecords(const std::vector<nlohmann::json>& records, double la
     if (!fitOne(term.points, coefficient, fit)) continue;
     term.parameter = term.inverse ? 1.0 / coefficient : coefficient;
     record(c, term.name, fit);
+  }
+  // frame-overhead: render = T_RenderFixed + samples per lane x T_ProcessSampleMarginal
+  // + frame pixels per lane x T_PixelMarginal (every rank casts, clips and clears every
+  // pixel of its full-frame partial image, hit or not).
+  // Both regressors where the fit keeps every term positive, else the fixed cost alone.
+  for (const bool withPixels : {true, false}) {
+    if (renderFits.size() < 4 || m.T_ProcessSampleMarginal > 0) break;
+    std::vector<std::vector<double>> x;
+    std::vector<double> y;
+    for (const auto& point : renderFits) {
+      x.push_back(withPixels ? std::vector<double>{1.0, point[0], point[1]} : std::vector<double>{1.0, point[0]});
+      y.push_back(point[2]);
+    }
+    const auto fitted = fitLeastSquares(x, y);
+    const auto& k = fitted.coefficients;
+    if (k[0] < 0 || k[1] <= 0 || (withPixels && k[2] < 0)) continue;
+    m.T_RenderFixed = k[0];
+    m.T_ProcessSampleMarginal = k[1];
+    m.T_PixelMarginal = withPixels ? k[2] : 0.0;
+    record(
+        c,
+        withPixels ? "T_RenderFixed,T_ProcessSampleMarginal,T_PixelMarginal" : "T_RenderFixed,T_ProcessSampleMarginal",
+        fitted);
   }
   if (networkY.size() >= 2) {
     fit = fitLeastSquares(networkX, networkY);

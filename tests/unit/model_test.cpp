@@ -238,6 +238,30 @@ TEST(Model, CalibrationRecoversKnownParameters) {
   EXPECT_EQ(fitted.Frag_GPU, lanes);
 }
 
+// frame-overhead: render times with a fixed cost give both the cost and the slope, and
+// the refinement adds the fixed cost to each rank's render.
+TEST(Model, FrameOverheadSeparatesTheFixedCost) {
+  std::vector<nlohmann::json> records;
+  for (double samples : {1e5, 1e6, 4e6, 1e7})
+    for (int side : {64, 256})
+      records.push_back({{"ranks", 1},
+                         {"image", {side, side}},
+                         {"volume", {8, 8, 8}},
+                         {"counters", {{"samples", samples}}},
+                         {"stages", {{"render", 2e-3 + samples / 2 * 1e-8 + side * side / 2 * 3e-9}}}});
+  const auto m = fitFromRecords(records, 2, Calibration{}).parameters;
+  EXPECT_NEAR(m.T_RenderFixed, 2e-3, 1e-9);
+  EXPECT_NEAR(m.T_ProcessSampleMarginal, 1e-8, 1e-14);
+  EXPECT_NEAR(m.T_PixelMarginal, 3e-9, 1e-14);
+  EXPECT_GT(m.T_ProcessSample, 1e-8) << "without the intercept the slope absorbs the fixed cost";
+  Problem p;
+  p.I_Output = 1e4;
+  p.Samples_Ray = 100;
+  Refinements overhead;
+  overhead.frameOverhead = true;
+  EXPECT_NEAR(predict(m, p, "serial-direct-send", overhead).render, 2e-3 + 1e6 / 2 * 1e-8 + 1e4 / 2 * 3e-9, 1e-12);
+}
+
 TEST(Model, CalibrationFilesRoundTripAndRefuseBadFields) {
   Calibration c;
   c.machine = "test";

@@ -29,10 +29,13 @@ struct Parameters {
   double d_voxel = 1;          // bytes per voxel
   double d_pixel = 4;          // bytes per pixel of a partial image
   // Beyond the paper (used only by the refinements that name them):
-  double BW_Readback = 0;  // split-bus: device -> host bandwidth, when it differs
-  NetworkCurve network;    // network-curve: measured one-way times over sizes
-  double BW_Pack = 0;      // packing: bytes per second a compositor encodes and decodes
-  int cores = 0;           // shared-cores: cores of one node (0: not modelled)
+  double BW_Readback = 0;              // split-bus: device -> host bandwidth, when it differs
+  NetworkCurve network;                // network-curve: measured one-way times over sizes
+  double BW_Pack = 0;                  // packing: bytes per second a compositor encodes and decodes
+  double T_RenderFixed = 0;            // frame-overhead: fixed seconds of a frame's render per rank
+  double T_ProcessSampleMarginal = 0;  // frame-overhead: the per-sample slope fitted beside it
+  double T_PixelMarginal = 0;          // frame-overhead: seconds per frame pixel per lane
+  int cores = 0;                       // shared-cores: cores of one node (0: not modelled)
   // Compositors blend on the host (vl3's cpu blend engine): no image crosses a bus, so
   // the terms of eqs 9, 10, 14 and 15 are zero in predict(). False: blending on the device.
   bool compositeOnHost = false;
@@ -67,6 +70,7 @@ struct Refinements {
   bool serialBlendPerImage = false;  // serial blend term inside N x [...] as in eq 11, not eq 12
   bool gatherToRoot = false;         // parallel direct-send's final gather of strips to rank 0
   bool packing = false;              // each message also costs its encoding and decoding (BW_Pack)
+  bool frameOverhead = false;        // render: + T_RenderFixed, + frame pixels x T_PixelMarginal
 
   static Refinements none() { return {}; }
   static Refinements all();
@@ -76,7 +80,7 @@ struct Refinements {
 };
 inline constexpr const char* kRefinementNames =
     "footprint, ray-intersection, network-curve, active-pixels, shared-cores, split-bus, serial-blend-per-image, "
-    "gather, packing";
+    "gather, packing, frame-overhead";
 
 // --- The paper's equations, each as printed (docs/model.md gives the readings). ---
 double V_rank(const Problem& p);                                          // V_Total / N
