@@ -134,6 +134,42 @@ bool measureNetwork(model::Calibration& c, bool quick, nlohmann::json& notes) {
   return true;
 }
 
+// exchange: compositing as it runs, at 2, 4 and 8 ranks (at most 4 per core): parallel
+// direct-send renders of growing images under mpiexec; per rank count, the network stage
+// of the steady frames against messages and bytes per rank gives s and BW_Node there.
+std::vector<model::RankNetwork> measureExchanges(bool quick, nlohmann::json& notes) {
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const std::string folder =
+      (std::filesystem::temp_directory_path() / ("vl3-exchange-" + std::to_string(getpid()))).string();
+  std::filesystem::create_directories(folder);
+  std::vector<model::RankNetwork> fitted;
+  for (int ranks = 2; ranks <= std::min(8, 4 * cores); ranks *= 2) {
+    std::vector<nlohmann::json> records;
+    for (const int side : quick ? std::vector<int>{128, 320} : std::vector<int>{128, 256, 384}) {
+      const std::string timings = folder + "/t.json";
+      const std::string command =
+          "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpiexec --oversubscribe --bind-to none -n " +
+          std::to_string(ranks) + " '" + selfExecutable() +
+          "' render --input synthetic:field:64 --backend tbb --compositor parallel-direct-send --frames 6 --quiet "
+          "--early-termination 1 --threads " +
+          std::to_string(std::max(1, cores / ranks)) + " --size " + std::to_string(side) + "x" + std::to_string(side) +
+          " --out '" + folder + "/f.png' --timings '" + timings + "' >/dev/null 2>&1";
+      if (std::system(command.c_str()) != 0) {
+        notes.push_back("exchange not measured at " + std::to_string(ranks) + " ranks: '" + command + "' failed");
+        break;
+      }
+      std::ifstream in(timings);
+      std::string line;
+      for (int frame = 0; std::getline(in, line); ++frame)
+        if (frame >= 2 && !line.empty()) records.push_back(nlohmann::json::parse(line));
+    }
+    const auto c = model::fitFromRecords(records, 1, model::Calibration{});
+    if (c.fits.contains("s,BW_Node")) fitted.push_back({ranks, c.parameters.s, c.parameters.BW_Node});
+  }
+  std::filesystem::remove_all(folder);
+  return fitted;
+}
+
 void printCalibration(const model::Calibration& c, const std::string& path, std::ostream& out) {
   const auto& m = c.parameters;
   out << c.backend << " -> " << path << "\n"
@@ -146,6 +182,8 @@ void printCalibration(const model::Calibration& c, const std::string& path, std:
       << "  BW_Node         " << m.BW_Node << " B/s\n"
       << "  BW_Pack         " << m.BW_Pack << " B/s\n"
       << std::defaultfloat << std::setprecision(6);
+  for (const auto& e : m.exchanges)
+    out << "  exchange at " << e.ranks << " ranks: s " << e.s << " s, BW_Node " << e.BW_Node << " B/s\n";
   for (const auto& [term, fit] : c.fits.items())
     out << "  fit " << term << ": " << fit["points"] << " points, rms " << fit["rms_s"].get<double>()
         << " s, median relative residual " << fit["median_relative"].get<double>() << "\n";
@@ -209,6 +247,9 @@ int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostr
   const bool haveNetwork = options.network && measureNetwork(network, options.quick, networkNotes);
   const auto blend = fitBlend(cores, options.quick);
   const auto packing = fitPacking(options.quick);
+  nlohmann::json exchangeNotes = nlohmann::json::array();
+  const auto exchanges =
+      options.network ? measureExchanges(options.quick, exchangeNotes) : std::vector<model::RankNetwork>{};
   for (const auto& backend : backends) {
     err << "vl3: calibrating " << backend << "\n";
     // The reference backend is serial by design: one lane.
@@ -232,6 +273,8 @@ int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostr
       c.fits["s,BW_Node"] = network.fits["s,BW_Node"];
     }
     for (const auto& note : networkNotes) c.notes.push_back(note);
+    for (const auto& note : exchangeNotes) c.notes.push_back(note);
+    c.parameters.exchanges = exchanges;
     const std::string path = options.out + "/" + backend + ".json";
     model::writeCalibration(c, path);
     printCalibration(c, path, out);

@@ -30,7 +30,7 @@ double NetworkCurve::oneWaySeconds(double messageBytes) const {
 Refinements Refinements::all() {
   Refinements r;
   r.footprint = r.rayIntersection = r.networkCurve = r.activePixels = r.sharedCores = r.splitBus = true;
-  r.serialBlendPerImage = r.gatherToRoot = r.packing = r.frameOverhead = true;
+  r.serialBlendPerImage = r.gatherToRoot = r.packing = r.frameOverhead = r.exchange = true;
   return r;
 }
 
@@ -48,7 +48,8 @@ constexpr Named kFlags[] = {{"footprint", &Refinements::footprint},
                             {"serial-blend-per-image", &Refinements::serialBlendPerImage},
                             {"gather", &Refinements::gatherToRoot},
                             {"packing", &Refinements::packing},
-                            {"frame-overhead", &Refinements::frameOverhead}};
+                            {"frame-overhead", &Refinements::frameOverhead},
+                            {"exchange", &Refinements::exchange}};
 }  // namespace
 
 Refinements Refinements::parse(const std::string& list) {
@@ -151,10 +152,23 @@ class Assembler {
   // once, so with shared cores each gets its share of a core (serial direct-send's
   // root works while the others wait, asleep).
   double message(double bytes, bool concurrent = true) const {
+    // The exchange fits come from concurrent exchanges (parallel direct-send); serial
+    // direct-send's root receives while the others wait, so it keeps the other terms.
+    if (const RankNetwork* measured = concurrent ? exchangeAt(p_.ranksPerNode) : nullptr)
+      return measured->s + bytes / measured->BW_Node;
     double alone = r_.networkCurve && !m_.network.empty() ? m_.network.oneWaySeconds(bytes)
                                                           : m_.s + (m_.BW_Node > 0 ? bytes / m_.BW_Node : 0.0);
     if (r_.packing && m_.BW_Pack > 0) alone += bytes / m_.BW_Pack;
     return alone * (concurrent ? contention(1.0) : 1.0);
+  }
+  // The exchange fit measured at the rank count nearest `ranks` (in log2), if any.
+  const RankNetwork* exchangeAt(int ranks) const {
+    if (!r_.exchange || m_.exchanges.empty() || ranks < 2) return nullptr;
+    const RankNetwork* best = nullptr;
+    for (const auto& e : m_.exchanges)
+      if (!best || std::abs(std::log2(double(e.ranks) / ranks)) < std::abs(std::log2(double(best->ranks) / ranks)))
+        best = &e;
+    return best;
   }
   double bus(double bytes) const { return m_.BW_SystemBus > 0 ? bytes / m_.BW_SystemBus : 0.0; }
   double readbackBus(double bytes) const {

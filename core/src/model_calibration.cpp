@@ -96,6 +96,12 @@ MachineDescription tukey() {
 
 namespace {
 
+nlohmann::json exchangesJson(const std::vector<RankNetwork>& exchanges) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const auto& e : exchanges) list.push_back({{"ranks", e.ranks}, {"s", e.s}, {"BW_Node", e.BW_Node}});
+  return list;
+}
+
 nlohmann::json parametersToJson(const Parameters& m) {
   return {{"BW_SystemBus", m.BW_SystemBus},
           {"Frag_GPU", m.Frag_GPU},
@@ -110,6 +116,7 @@ nlohmann::json parametersToJson(const Parameters& m) {
           {"T_RenderFixed", m.T_RenderFixed},
           {"T_ProcessSampleMarginal", m.T_ProcessSampleMarginal},
           {"T_PixelMarginal", m.T_PixelMarginal},
+          {"exchanges", exchangesJson(m.exchanges)},
           {"cores", m.cores},
           {"composite_on_host", m.compositeOnHost},
           {"render_on_host", m.renderOnHost},
@@ -157,6 +164,13 @@ Calibration calibrationFromJson(const nlohmann::json& json, const std::string& w
   m.BW_Pack = p.contains("BW_Pack") ? number(p, "BW_Pack", where) : 0.0;
   m.T_RenderFixed = p.contains("T_RenderFixed") ? number(p, "T_RenderFixed", where) : 0.0;
   m.T_ProcessSampleMarginal = p.contains("T_ProcessSampleMarginal") ? number(p, "T_ProcessSampleMarginal", where) : 0.0;
+  m.T_PixelMarginal = p.contains("T_PixelMarginal") ? number(p, "T_PixelMarginal", where) : 0.0;
+  if (p.contains("exchanges")) {
+    if (!p["exchanges"].is_array()) fail(where, "calibration field 'exchanges' must be an array");
+    for (const auto& e : p["exchanges"])
+      m.exchanges.push_back(
+          {static_cast<int>(number(e, "ranks", where)), number(e, "s", where), number(e, "BW_Node", where)});
+  }
   m.name = p.value("name", c.machine);
   for (auto [field, flag] : {std::pair{"composite_on_host", &m.compositeOnHost}, {"render_on_host", &m.renderOnHost}}) {
     if (!p.contains(field)) continue;

@@ -262,13 +262,40 @@ TEST(Model, FrameOverheadSeparatesTheFixedCost) {
   EXPECT_NEAR(predict(m, p, "serial-direct-send", overhead).render, 2e-3 + 1e6 / 2 * 1e-8 + 1e4 / 2 * 3e-9, 1e-12);
 }
 
+// exchange: messages cost what the compositing exchange measured at the nearest rank count.
+TEST(Model, ExchangeUsesTheFitAtTheNearestRankCount) {
+  auto m = handParameters();
+  m.exchanges = {{2, 1e-5, 2e9}, {8, 3e-4, 4e8}};
+  auto p = handProblem();
+  p.ranksPerNode = 7;  // nearest measured: 8
+  Refinements exchange;
+  exchange.exchange = true;
+  const double strip = I_rank(p) * m.d_pixel / p.N;
+  EXPECT_DOUBLE_EQ(predict(m, p, "parallel-direct-send", exchange).network, (p.N - 1) * (3e-4 + strip / 4e8));
+  p.ranksPerNode = 1;  // one rank per node: the paper's terms
+  EXPECT_DOUBLE_EQ(predict(m, p, "parallel-direct-send", exchange).network, T_NetworkParallel(m, p));
+  Calibration c;
+  c.parameters = m;
+  EXPECT_EQ(calibrationFromJson(toJson(c), "x.json").parameters.exchanges.size(), 2u);
+}
+
 TEST(Model, CalibrationFilesRoundTripAndRefuseBadFields) {
   Calibration c;
   c.machine = "test";
   c.backend = "tbb";
   c.parameters = tukey().parameters;
+  c.parameters.BW_Pack = 1e10;
+  c.parameters.T_RenderFixed = 1e-3;
+  c.parameters.T_ProcessSampleMarginal = 2e-8;
+  c.parameters.T_PixelMarginal = 3e-9;
+  c.parameters.renderOnHost = c.parameters.compositeOnHost = true;
   const auto back = calibrationFromJson(toJson(c), "test.json");
   EXPECT_EQ(back.parameters.BW_Node, c.parameters.BW_Node);
+  EXPECT_EQ(back.parameters.BW_Pack, 1e10);
+  EXPECT_EQ(back.parameters.T_RenderFixed, 1e-3);
+  EXPECT_EQ(back.parameters.T_ProcessSampleMarginal, 2e-8);
+  EXPECT_EQ(back.parameters.T_PixelMarginal, 3e-9);
+  EXPECT_TRUE(back.parameters.renderOnHost && back.parameters.compositeOnHost);
   EXPECT_EQ(back.parameters.network.seconds, c.parameters.network.seconds);
   auto json = toJson(c);
   json["parameters"]["BW_Node"] = "fast";

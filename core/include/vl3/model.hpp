@@ -18,6 +18,13 @@ struct NetworkCurve {
   double oneWaySeconds(double messageBytes) const;
 };
 
+// Network terms fitted from compositing exchanges run with `ranks` ranks on one node
+// (exchange refinement): what a message costs there, packing and waits included.
+struct RankNetwork {
+  int ranks = 0;
+  double s = 0, BW_Node = 0;
+};
+
 // Machine parameters, named as in the paper. Units: bytes, seconds, bytes per second.
 struct Parameters {
   double BW_SystemBus = 0;     // host <-> device bandwidth (eqs 3, 5, 9, 10, 14, 15)
@@ -35,6 +42,7 @@ struct Parameters {
   double T_RenderFixed = 0;            // frame-overhead: fixed seconds of a frame's render per rank
   double T_ProcessSampleMarginal = 0;  // frame-overhead: the per-sample slope fitted beside it
   double T_PixelMarginal = 0;          // frame-overhead: seconds per frame pixel per lane
+  std::vector<RankNetwork> exchanges;  // exchange: per rank count, from measured compositing
   int cores = 0;                       // shared-cores: cores of one node (0: not modelled)
   // Compositors blend on the host (vl3's cpu blend engine): no image crosses a bus, so
   // the terms of eqs 9, 10, 14 and 15 are zero in predict(). False: blending on the device.
@@ -70,6 +78,7 @@ struct Refinements {
   bool serialBlendPerImage = false;  // serial blend term inside N x [...] as in eq 11, not eq 12
   bool gatherToRoot = false;         // parallel direct-send's final gather of strips to rank 0
   bool packing = false;              // each message also costs its encoding and decoding (BW_Pack)
+  bool exchange = false;             // messages cost what compositing exchanges cost at this rank count
   bool frameOverhead = false;        // render: + T_RenderFixed, + frame pixels x T_PixelMarginal
 
   static Refinements none() { return {}; }
@@ -80,7 +89,7 @@ struct Refinements {
 };
 inline constexpr const char* kRefinementNames =
     "footprint, ray-intersection, network-curve, active-pixels, shared-cores, split-bus, serial-blend-per-image, "
-    "gather, packing, frame-overhead";
+    "gather, packing, frame-overhead, exchange";
 
 // --- The paper's equations, each as printed (docs/model.md gives the readings). ---
 double V_rank(const Problem& p);                                          // V_Total / N
