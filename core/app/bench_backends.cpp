@@ -1,5 +1,6 @@
 // vl3 bench backends: one scene on every available backend (and under mpiexec every
 // compositor), per-stage medians, samples per second and calibrated parameters side by side.
+#include <algorithm>
 #include <filesystem>
 #include <iomanip>
 #include <ostream>
@@ -23,43 +24,44 @@ struct Column {
 
 double stageOf(const nlohmann::json& record, const std::string& name) { return record["stages"].value(name, 0.0); }
 
-// Frame 0 carries the upload; the steady stages are medians over the later frames.
+// Frame 0 carries the upload; the other stages are medians of the steady frames (from
+// kWarmUpFrames on, or the last frame of a shorter run).
+std::size_t firstSteady(const Column& c) { return std::min(kWarmUpFrames, c.records.size() - 1); }
+
 double steadyMedian(const Column& c, const std::string& stage) {
   if (stage == "upload") return stageOf(c.records.front(), stage);
   std::vector<double> values;
-  for (std::size_t i = c.records.size() > 1 ? 1 : 0; i < c.records.size(); ++i)
-    values.push_back(stageOf(c.records[i], stage));
+  for (std::size_t i = firstSteady(c); i < c.records.size(); ++i) values.push_back(stageOf(c.records[i], stage));
   return medianOf(values);
 }
 
 double samplesPerSecond(const Column& c) {
   std::vector<double> rates;
-  for (std::size_t i = c.records.size() > 1 ? 1 : 0; i < c.records.size(); ++i) {
+  for (std::size_t i = firstSteady(c); i < c.records.size(); ++i) {
     const double render = stageOf(c.records[i], "render");
     if (render > 0) rates.push_back(c.records[i]["counters"].value("samples", 0.0) / render);
   }
   return medianOf(rates);
 }
 
-const char* kSteadyStages[] = {"upload",           "render", "readback",          "network",
-                               "composite-upload", "blend",  "composite-readback"};
+// The calibrated parameters shown beside the timings, in the JSON and the table.
+constexpr std::pair<const char*, double model::Parameters::*> kShownParameters[] = {
+    {"T_ProcessSample", &model::Parameters::T_ProcessSample},
+    {"Frag_GPU", &model::Parameters::Frag_GPU},
+    {"BW_SystemBus", &model::Parameters::BW_SystemBus},
+    {"BW_Readback", &model::Parameters::BW_Readback},
+    {"T_BlendImages", &model::Parameters::T_BlendImages},
+    {"BW_Node", &model::Parameters::BW_Node},
+    {"s", &model::Parameters::s}};
 
 nlohmann::json columnJson(const Column& c) {
   nlohmann::json j = {
       {"backend", c.backend}, {"samples_per_second", samplesPerSecond(c)}, {"frames", c.records.size()}};
   if (!c.compositor.empty()) j["compositor"] = c.compositor;
   if (!c.device.empty()) j["device"] = c.device;
-  for (const char* stage : kSteadyStages) j["median_seconds"][stage] = steadyMedian(c, stage);
-  if (c.calibrated) {
-    const auto& m = *c.calibrated;
-    j["calibration"] = {{"T_ProcessSample", m.T_ProcessSample},
-                        {"Frag_GPU", m.Frag_GPU},
-                        {"BW_SystemBus", m.BW_SystemBus},
-                        {"BW_Readback", m.BW_Readback},
-                        {"T_BlendImages", m.T_BlendImages},
-                        {"BW_Node", m.BW_Node},
-                        {"s", m.s}};
-  }
+  for (const auto& stage : model::kPredictedStages) j["median_seconds"][stage.name] = steadyMedian(c, stage.name);
+  if (c.calibrated)
+    for (const auto& [name, member] : kShownParameters) j["calibration"][name] = (*c.calibrated).*member;
   return j;
 }
 
@@ -77,23 +79,15 @@ void printTable(const std::vector<Column>& columns, const Scene& scene, int rank
     out << "\n";
   }
   out << std::scientific << std::setprecision(3);
-  for (const char* stage : kSteadyStages) {
-    header(std::string(stage) + " s");
-    for (const auto& c : columns) out << std::setw(kWidth) << steadyMedian(c, stage);
+  for (const auto& stage : model::kPredictedStages) {
+    header(std::string(stage.name) + " s");
+    for (const auto& c : columns) out << std::setw(kWidth) << steadyMedian(c, stage.name);
     out << "\n";
   }
   header("samples/s");
   for (const auto& c : columns) out << std::setw(kWidth) << samplesPerSecond(c);
   out << "\n";
-  const std::pair<const char*, double model::Parameters::*> parameters[] = {
-      {"T_ProcessSample", &model::Parameters::T_ProcessSample},
-      {"Frag_GPU", &model::Parameters::Frag_GPU},
-      {"BW_SystemBus", &model::Parameters::BW_SystemBus},
-      {"BW_Readback", &model::Parameters::BW_Readback},
-      {"T_BlendImages", &model::Parameters::T_BlendImages},
-      {"BW_Node", &model::Parameters::BW_Node},
-      {"s", &model::Parameters::s}};
-  for (const auto& [name, member] : parameters) {
+  for (const auto& [name, member] : kShownParameters) {
     header(name);
     for (const auto& c : columns) {
       if (c.calibrated)
@@ -116,20 +110,15 @@ void printTable(const std::vector<Column>& columns, const Scene& scene, int rank
 
 int benchBackends(const BenchBackendsOptions& options, Communicator* comm, std::ostream& out, std::ostream& err) {
   const auto& registries = builtinRegistries();
-  std::vector<std::string> backends = options.backends;
-  if (backends.empty())
-    for (const auto* entry : registries.backends.entries()) {
-      std::string whyNot;
-      if (entry->available(whyNot)) backends.push_back(entry->name);
-    }
+  const auto backends = options.backends.empty() ? registries.backends.availableNames() : options.backends;
   const int ranks = comm ? comm->size() : 1;
-  std::vector<std::string> compositors{""};
-  if (ranks > 1) {
-    compositors.clear();
-    for (const auto* entry : registries.compositors.entries()) compositors.push_back(entry->name);
-  }
+  const auto compositors = ranks > 1 ? registries.compositors.availableNames() : std::vector<std::string>{""};
   std::vector<Column> columns;
-  for (const auto& backend : backends)
+  for (const auto& backend : backends) {
+    const std::string calibrationFile = options.calibrations + "/" + backend + ".json";
+    std::optional<model::Parameters> calibrated;
+    if ((!comm || comm->rank() == 0) && std::filesystem::exists(calibrationFile))
+      calibrated = model::readCalibration(calibrationFile).parameters;
     for (const auto& compositor : compositors) {
       Scene scene = options.scene;
       scene.backend = backend;
@@ -140,12 +129,11 @@ int benchBackends(const BenchBackendsOptions& options, Communicator* comm, std::
         err << "vl3: bench " << backend << (compositor.empty() ? "" : " " + compositor) << "\n";
       const auto reports = comm ? runDistributedScene(registries, scene, *comm, {}) : runScene(registries, scene, {});
       if (comm && comm->rank() != 0) continue;
-      Column column{backend, compositor, reports.front().record.value("device", ""), {}, std::nullopt};
+      Column column{backend, compositor, reports.front().record.value("device", ""), {}, calibrated};
       for (const auto& report : reports) column.records.push_back(report.record);
-      const std::string calibration = options.calibrations + "/" + backend + ".json";
-      if (std::filesystem::exists(calibration)) column.calibrated = model::readCalibration(calibration).parameters;
       columns.push_back(std::move(column));
     }
+  }
   if (comm && comm->rank() != 0) return 0;
   if (options.json) {
     nlohmann::json all = nlohmann::json::array();

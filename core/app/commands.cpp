@@ -6,7 +6,6 @@
 #include <filesystem>
 #include <iomanip>
 #include <ostream>
-#include <thread>
 
 #include "vl3/decomposition.hpp"
 #include "vl3/distributed.hpp"
@@ -159,10 +158,8 @@ int dryRun(const Scene& scene, int ranks, std::ostream& out) {
   }
   const auto parameters = model::readCalibration(calibration).parameters;
   const double aspect = static_cast<double>(scene.width) / scene.height;
-  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const double threads = scene.threads > 0 ? scene.threads : std::max(1, cores / ranks);
-  std::vector<std::string> names;
-  for (const auto* entry : registries.compositors.entries()) names.push_back(entry->name);
+  const double threads = model::lanesPerRank(scene.threads);
+  const auto names = registries.compositors.availableNames();
   const auto predictions =
       model::predictFrame(parameters, info->geometry, scene.width, scene.height, scene.step, ranks, threads,
                           frameCamera(scene.camera, info->geometry, aspect, 0, scene.frames), scene.compress, names);
@@ -174,17 +171,9 @@ int dryRun(const Scene& scene, int ranks, std::ostream& out) {
       << std::left << std::setw(22) << "predicted seconds";
   for (const auto& p : predictions) out << std::setw(22) << p.compositor;
   out << "\n";
-  const std::pair<const char*, double model::Prediction::*> stages[] = {
-      {"upload", &model::Prediction::upload},
-      {"render", &model::Prediction::render},
-      {"readback", &model::Prediction::readback},
-      {"network", &model::Prediction::network},
-      {"composite-upload", &model::Prediction::compositeUpload},
-      {"blend", &model::Prediction::blend},
-      {"composite-readback", &model::Prediction::compositeReadback}};
-  for (const auto& [name, member] : stages) {
-    out << std::setw(22) << name;
-    for (const auto& p : predictions) out << std::setw(22) << p.stages.*member;
+  for (const auto& stage : model::kPredictedStages) {
+    out << std::setw(22) << stage.name;
+    for (const auto& p : predictions) out << std::setw(22) << p.stages.*(stage.seconds);
     out << "\n";
   }
   out << std::setw(22) << "frame (steady)";

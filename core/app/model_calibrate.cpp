@@ -11,7 +11,6 @@
 #include <fstream>
 #include <iomanip>
 #include <ostream>
-#include <thread>
 
 #include "model_commands.hpp"
 #include "vl3/blend_engine.hpp"
@@ -33,8 +32,8 @@ std::string machineName() {
       cpu = line.substr(line.find(':') + 2);
       break;
     }
-  return std::string(host) + " (" + std::to_string(std::thread::hardware_concurrency()) + " cores" +
-         (cpu.empty() ? "" : ", " + cpu) + ")";
+  return std::string(host) + " (" + std::to_string(model::nodeCores()) + " cores" + (cpu.empty() ? "" : ", " + cpu) +
+         ")";
 }
 
 std::vector<nlohmann::json> renderRecords(const std::string& backend, bool quick) {
@@ -110,9 +109,7 @@ bool measureNetwork(model::Calibration& c, bool quick, nlohmann::json& notes) {
   const std::string curveFile =
       (std::filesystem::temp_directory_path() / ("vl3-pingpong-" + std::to_string(getpid()) + ".json")).string();
   const std::string command =
-      "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpiexec --oversubscribe --bind-to none -n 2 '" +
-      selfExecutable() + "' model ping-pong --json '" + curveFile + "'" + (quick ? " --quick" : "") +
-      " >/dev/null 2>&1";
+      mpiexecSelf(2) + " model ping-pong --json '" + curveFile + "'" + (quick ? " --quick" : "") + " >/dev/null 2>&1";
   if (std::system(command.c_str()) != 0) {
     notes.push_back("network not measured: '" + command + "' failed (is Open MPI installed?)");
     return false;
@@ -127,10 +124,7 @@ bool measureNetwork(model::Calibration& c, bool quick, nlohmann::json& notes) {
   const auto fit = model::fitLeastSquares(x, c.parameters.network.seconds);
   c.parameters.s = std::max(0.0, fit.coefficients[0]);
   c.parameters.BW_Node = fit.coefficients[1] > 0 ? 1.0 / fit.coefficients[1] : 0.0;
-  c.fits["s,BW_Node"] = {{"points", fit.points},
-                         {"rms_s", fit.rmsResidual},
-                         {"median_relative", fit.medianRelativeResidual},
-                         {"from", "ping-pong between 2 ranks on this machine"}};
+  c.fits["s,BW_Node"] = model::fitJson(fit, "ping-pong between 2 ranks on this machine");
   return true;
 }
 
@@ -138,7 +132,7 @@ bool measureNetwork(model::Calibration& c, bool quick, nlohmann::json& notes) {
 // direct-send renders of growing images under mpiexec; per rank count, the network stage
 // of the steady frames against messages and bytes per rank gives s and BW_Node there.
 std::vector<model::RankNetwork> measureExchanges(bool quick, nlohmann::json& notes) {
-  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int cores = model::nodeCores();
   const std::string folder =
       (std::filesystem::temp_directory_path() / ("vl3-exchange-" + std::to_string(getpid()))).string();
   std::filesystem::create_directories(folder);
@@ -148,9 +142,8 @@ std::vector<model::RankNetwork> measureExchanges(bool quick, nlohmann::json& not
     for (const int side : quick ? std::vector<int>{128, 320} : std::vector<int>{128, 256, 384}) {
       const std::string timings = folder + "/t.json";
       const std::string command =
-          "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpiexec --oversubscribe --bind-to none -n " +
-          std::to_string(ranks) + " '" + selfExecutable() +
-          "' render --input synthetic:field:64 --backend tbb --compositor parallel-direct-send --frames 6 --quiet "
+          mpiexecSelf(ranks) +
+          " render --input synthetic:field:64 --backend tbb --compositor parallel-direct-send --frames 6 --quiet "
           "--early-termination 1 --threads " +
           std::to_string(std::max(1, cores / ranks)) + " --size " + std::to_string(side) + "x" + std::to_string(side) +
           " --out '" + folder + "/f.png' --timings '" + timings + "' >/dev/null 2>&1";
@@ -158,10 +151,7 @@ std::vector<model::RankNetwork> measureExchanges(bool quick, nlohmann::json& not
         notes.push_back("exchange not measured at " + std::to_string(ranks) + " ranks: '" + command + "' failed");
         break;
       }
-      std::ifstream in(timings);
-      std::string line;
-      for (int frame = 0; std::getline(in, line); ++frame)
-        if (frame >= 2 && !line.empty()) records.push_back(nlohmann::json::parse(line));
+      for (auto& record : readRecords(timings, kWarmUpFrames)) records.push_back(std::move(record));
     }
     const auto c = model::fitFromRecords(records, 1, model::Calibration{});
     if (c.fits.contains("s,BW_Node")) fitted.push_back({ranks, c.parameters.s, c.parameters.BW_Node});
@@ -197,32 +187,16 @@ model::Calibration freshCalibration(const std::string& backend) {
   c.parameters.name = c.machine + ", " + backend;
   c.parameters.d_pixel = sizeof(Rgba);  // partial images travel as float RGBA
   c.parameters.d_voxel = 1;
-  c.parameters.cores = static_cast<int>(std::thread::hardware_concurrency());
+  c.parameters.cores = model::nodeCores();
   c.parameters.compositeOnHost = true;  // compositors blend with the cpu engine by default
   return c;
-}
-
-std::vector<nlohmann::json> readRecords(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) fail(path, "cannot open the timing records");
-  std::vector<nlohmann::json> records;
-  std::string line;
-  for (int number = 1; std::getline(in, line); ++number) {
-    if (line.empty()) continue;
-    try {
-      records.push_back(nlohmann::json::parse(line));
-    } catch (const nlohmann::json::exception&) {
-      fail(path, "line " + std::to_string(number) + " is not a JSON record");
-    }
-  }
-  return records;
 }
 
 }  // namespace
 
 int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostream& err) {
   std::filesystem::create_directories(options.out);
-  const double cores = std::thread::hardware_concurrency();
+  const double cores = model::nodeCores();
   if (!options.records.empty()) {
     if (options.fitBackend.empty()) fail("--records-backend", "name the backend the records were measured with");
     std::vector<nlohmann::json> records;
@@ -236,12 +210,7 @@ int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostr
     printCalibration(c, path, out);
     return 0;
   }
-  std::vector<std::string> backends = options.backends;
-  if (backends.empty())
-    for (const auto* entry : builtinRegistries().backends.entries()) {
-      std::string whyNot;
-      if (entry->available(whyNot)) backends.push_back(entry->name);
-    }
+  const auto backends = options.backends.empty() ? builtinRegistries().backends.availableNames() : options.backends;
   model::Calibration network = freshCalibration("");
   nlohmann::json networkNotes = nlohmann::json::array();
   const bool haveNetwork = options.network && measureNetwork(network, options.quick, networkNotes);
@@ -256,15 +225,9 @@ int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostr
     const double lanes = backend == "reference" ? 1.0 : cores;
     auto c = model::fitFromRecords(renderRecords(backend, options.quick), lanes, freshCalibration(backend));
     c.parameters.T_BlendImages = blend.coefficients[0] / cores * lanes;
-    c.fits["T_BlendImages"] = {{"points", blend.points},
-                               {"rms_s", blend.rmsResidual},
-                               {"median_relative", blend.medianRelativeResidual},
-                               {"from", "the cpu blend engine, 2-8 layers of 2^16-2^20 pixels"}};
+    c.fits["T_BlendImages"] = model::fitJson(blend, "the cpu blend engine, 2-8 layers of 2^16-2^20 pixels");
     c.parameters.BW_Pack = 1.0 / packing.coefficients[0];
-    c.fits["BW_Pack"] = {{"points", packing.points},
-                         {"rms_s", packing.rmsResidual},
-                         {"median_relative", packing.medianRelativeResidual},
-                         {"from", "a new message from the rows, a new zeroed region from it: 1-16 MiB"}};
+    c.fits["BW_Pack"] = model::fitJson(packing, "a new message from the rows, a new zeroed region from it: 1-16 MiB");
     if (c.parameters.BW_SystemBus <= 0) c.notes.push_back("upload not measured: the backend reported no upload time");
     if (haveNetwork) {
       c.parameters.s = network.parameters.s;

@@ -93,7 +93,7 @@ void ModelCli::add(CLI::App& app) {
   benchBackends_->add_option("scene", benchScene, "scene file (JSON); flags override it");
   benchBackends_->add_option("--input", benchInput, "volume file or synthetic:NAME:SIZE (default synthetic:field:128)");
   benchBackends_->add_option("--size", benchSize, "image WxH (default 512x512)");
-  benchBackends_->add_option("--frames", bench.scene.frames, "frames per backend (default 5; frame 0 warms up)");
+  benchBackends_->add_option("--frames", bench.scene.frames, "frames per backend (default 5; frames 0 and 1 warm up)");
   benchBackends_->add_option("--threads", bench.scene.threads, "CPU threads per rank (default: all cores)");
   benchBackends_->add_option("--backends", benchBackendList, "backends to compare (default: every available one)");
   benchBackends_->add_option("--calibrations", bench.calibrations,

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <iomanip>
 #include <ostream>
 
@@ -65,10 +66,27 @@ ScalingPoint scalingPoint(const ScalingSetup& setup, int ranks) {
   return point;
 }
 
-std::string selfExecutable() {
+std::string mpiexecSelf(int ranks) {
   std::error_code error;
-  const auto path = std::filesystem::read_symlink("/proc/self/exe", error);
-  return error ? std::string("vl3") : path.string();
+  const auto self = std::filesystem::read_symlink("/proc/self/exe", error);
+  return "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpiexec --oversubscribe --bind-to none -n " +
+         std::to_string(ranks) + " '" + (error ? std::string("vl3") : self.string()) + "'";
+}
+
+std::vector<nlohmann::json> readRecords(const std::string& path, std::size_t skip) {
+  std::ifstream in(path);
+  if (!in) fail(path, "cannot open the timing records");
+  std::vector<nlohmann::json> records;
+  std::string line;
+  for (std::size_t number = 1; std::getline(in, line); ++number) {
+    if (line.empty() || number <= skip) continue;
+    try {
+      records.push_back(nlohmann::json::parse(line));
+    } catch (const nlohmann::json::exception&) {
+      fail(path, "line " + std::to_string(number) + " is not a JSON record");
+    }
+  }
+  return records;
 }
 
 double medianOf(std::vector<double> values) {
@@ -104,7 +122,7 @@ std::vector<Row> predictStudy(const model::Parameters& m, const ScalingSetup& se
     Row row{n, scalingPoint(setup, n), {}};
     if (refine.footprint || refine.rayIntersection) {
       const Camera camera =
-          orbitCamera(row.point.geometry, 30.0, 20.0, static_cast<double>(row.point.width) / row.point.height);
+          frameCamera(CameraSpec{}, row.point.geometry, static_cast<double>(row.point.width) / row.point.height, 0, 1);
       model::measureBlockFootprints(row.point.problem, row.point.geometry, camera, row.point.width, row.point.height,
                                     setup.step);
     }
@@ -137,6 +155,12 @@ void printStudy(const std::vector<Row>& rows, const std::string& title, std::ost
          "composite-readback)\n\n";
 }
 
+nlohmann::json stagesJson(const model::Prediction& p) {
+  nlohmann::json stages;
+  for (const auto& stage : model::kPredictedStages) stages[stage.name] = p.*(stage.seconds);
+  return stages;
+}
+
 nlohmann::json studyJson(const std::vector<Row>& rows) {
   nlohmann::json list = nlohmann::json::array();
   for (const auto& row : rows) {
@@ -144,14 +168,7 @@ nlohmann::json studyJson(const std::vector<Row>& rows) {
     list.push_back({{"ranks", row.ranks},
                     {"volume", {row.point.geometry.dims.x, row.point.geometry.dims.y, row.point.geometry.dims.z}},
                     {"image", {row.point.width, row.point.height}},
-                    {"stages",
-                     {{"upload", p.upload},
-                      {"render", p.render},
-                      {"readback", p.readback},
-                      {"network", p.network},
-                      {"composite-upload", p.compositeUpload},
-                      {"blend", p.blend},
-                      {"composite-readback", p.compositeReadback}}},
+                    {"stages", stagesJson(p)},
                     {"volume_rendering", p.volumeRendering()},
                     {"compositing_network", p.compositingNetwork()},
                     {"compositing_render", p.compositingRender()},

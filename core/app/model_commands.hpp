@@ -2,6 +2,7 @@
 // performance model as users run it. Each returns the process exit code.
 #pragma once
 #include <iosfwd>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -46,10 +47,15 @@ struct Plot;
 Plot stagePlot(const std::string& title, const std::vector<int>& ranks, const std::vector<double>& volume,
                const std::vector<double>& network, const std::vector<double>& render, const std::vector<double>& total);
 
-// Shared by the model commands: this executable's path (they start it under mpiexec),
-// and a median.
-std::string selfExecutable();
+// Shared by the model commands: this executable under mpiexec with `ranks` ranks (the
+// flags Open MPI needs as root, oversubscribed, threads not bound to one core), a median,
+// and the frame records of a --timings file from frame `skip` on.
+std::string mpiexecSelf(int ranks);
 double medianOf(std::vector<double> values);
+std::vector<nlohmann::json> readRecords(const std::string& path, std::size_t skip = 0);
+// The first frames fault in fresh buffers and MPI's connections (a 1 MB exchange takes
+// 12 ms in frame 0 and 0.6 ms from frame 3 here): steady stages are taken from here on.
+inline constexpr std::size_t kWarmUpFrames = 2;
 
 // The machine's parameters: a calibration file, or a built-in description by name.
 model::Parameters machineParameters(const std::string& machine, const std::string& calibration);

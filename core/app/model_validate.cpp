@@ -1,8 +1,7 @@
 // vl3 model validate: the strong and weak scaling runs under mpiexec, predicted from the
 // calibration, and the paper's Table 1 (RMS error per stage group) for this machine.
-#include <unistd.h>
-
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -10,7 +9,6 @@
 #include <iomanip>
 #include <ostream>
 #include <sstream>
-#include <thread>
 
 #include "model_commands.hpp"
 #include "plot.hpp"
@@ -20,36 +18,27 @@
 namespace vl3::app {
 namespace {
 
-// The four curves of the paper's figures.
-struct Groups {
-  double volume = 0, network = 0, render = 0, total = 0;
-};
+// The four curves of the paper's figures, in this order.
+using Groups = std::array<double, 4>;
 constexpr const char* kGroupNames[] = {"Vol.Rend.", "Comp.Net.", "Comp.Rend.", "Total"};
-double groupValue(const Groups& g, int i) {
-  return i == 0 ? g.volume : i == 1 ? g.network : i == 2 ? g.render : g.total;
-}
 
 Groups groupsOf(const model::Prediction& p) {
   return {p.volumeRendering(), p.compositingNetwork(), p.compositingRender(), p.total()};
 }
 
-// Frame 0 carries the upload (the volume stays resident). The first frames also fault in
-// fresh buffers and MPI's connections (a 1 MB exchange takes 12 ms in frame 0 and 0.6 ms
-// from frame 3 here), so the steady stages are medians from frame kWarmUp on.
-constexpr std::size_t kWarmUp = 2;
+// Frame 0 carries the upload (the volume stays resident); the others are medians of the
+// steady frames, from kWarmUpFrames on.
 Groups measuredGroups(const std::vector<nlohmann::json>& records) {
   auto stage = [](const nlohmann::json& r, const char* name) { return r["stages"].value(name, 0.0); };
   auto steady = [&](const char* name) {
     std::vector<double> v;
-    for (std::size_t i = kWarmUp; i < records.size(); ++i) v.push_back(stage(records[i], name));
+    for (std::size_t i = kWarmUpFrames; i < records.size(); ++i) v.push_back(stage(records[i], name));
     return medianOf(v);
   };
-  Groups g;
-  g.volume = stage(records.front(), "upload") + steady("render") + steady("readback");
-  g.network = steady("network");
-  g.render = steady("composite-upload") + steady("blend") + steady("composite-readback");
-  g.total = g.volume + g.network + g.render;
-  return g;
+  const double volume = stage(records.front(), "upload") + steady("render") + steady("readback");
+  const double network = steady("network");
+  const double render = steady("composite-upload") + steady("blend") + steady("composite-readback");
+  return {volume, network, render, volume + network + render};
 }
 
 struct Run {
@@ -58,14 +47,12 @@ struct Run {
   Groups measured, paper, refined;
 };
 
-std::vector<nlohmann::json> runMpi(const Run& run, int frames, const std::string& backend, const std::string& folder,
-                                   std::ostream& err) {
+std::vector<nlohmann::json> runMpi(const Run& run, int frames, const std::string& backend, const std::string& folder) {
   const std::string timings = folder + "/timings.json";
   std::filesystem::remove(timings);
   std::ostringstream command;
-  command << "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpiexec --oversubscribe --bind-to none -n "
-          << run.ranks << " '" << selfExecutable() << "' render --input synthetic:field:" << run.side << " --backend "
-          << backend << " --size " << run.width << "x" << run.height << " --frames " << frames << " --compositor "
+  command << mpiexecSelf(run.ranks) << " render --input synthetic:field:" << run.side << " --backend " << backend
+          << " --size " << run.width << "x" << run.height << " --frames " << frames << " --compositor "
           << run.compositor << " --threads " << run.threads << " --early-termination 1 --quiet --out '" << folder
           << "/frame.png' --timings '" << timings << "' > '" << folder << "/log.txt' 2>&1";
   if (std::system(command.str().c_str()) != 0) {
@@ -74,23 +61,17 @@ std::vector<nlohmann::json> runMpi(const Run& run, int frames, const std::string
     text << log.rdbuf();
     fail("vl3 model validate", "the run failed: " + command.str() + "\n" + text.str());
   }
-  std::ifstream in(timings);
-  std::vector<nlohmann::json> records;
-  std::string line;
-  while (std::getline(in, line))
-    if (!line.empty()) records.push_back(nlohmann::json::parse(line));
-  if (records.size() <= kWarmUp) fail(timings, "expected a record per frame");
-  err << "vl3: " << run.scaling << " N=" << run.ranks << " " << run.compositor << ": measured total "
-      << measuredGroups(records).total << " s\n";
+  auto records = readRecords(timings);
+  if (records.size() <= kWarmUpFrames) fail(timings, "expected a record per frame");
   return records;
 }
 
 // The prediction for a run, averaged over the cameras of its steady frames.
 Groups predictRun(const Run& run, int frames, const model::Parameters& m, const model::Refinements& refine) {
-  Groups sum;
+  Groups sum{};
   Geometry geometry;
   geometry.dims = Index3(run.side);
-  for (int frame = static_cast<int>(kWarmUp); frame < frames; ++frame) {
+  for (int frame = static_cast<int>(kWarmUpFrames); frame < frames; ++frame) {
     model::Problem p;
     p.N = run.ranks;
     p.V_Total = std::pow(static_cast<double>(run.side), 3.0);
@@ -104,13 +85,9 @@ Groups predictRun(const Run& run, int frames, const model::Parameters& m, const 
       model::measureBlockFootprints(p, geometry, camera, run.width, run.height, 1.0);
     }
     const Groups g = groupsOf(model::predict(m, p, run.compositor, refine));
-    sum.volume += g.volume;
-    sum.network += g.network;
-    sum.render += g.render;
-    sum.total += g.total;
+    for (std::size_t i = 0; i < sum.size(); ++i) sum[i] += g[i] / (frames - static_cast<double>(kWarmUpFrames));
   }
-  const double n = frames - static_cast<double>(kWarmUp);
-  return {sum.volume / n, sum.network / n, sum.render / n, sum.total / n};
+  return sum;
 }
 
 struct Sizes {
@@ -160,16 +137,16 @@ void writeTable(const std::vector<Run>& runs, const ValidateOptions& o, const st
     out << std::left << std::setw(12) << "stage";
     for (const auto& c : o.compositors) out << std::setw(34) << c;
     out << "\n";
-    for (int group = 0; group < 4; ++group) {
+    for (std::size_t group = 0; group < std::size(kGroupNames); ++group) {
       out << std::setw(12) << kGroupNames[group];
       for (const auto& c : o.compositors) {
         std::vector<double> paper, refined, relative;
         for (const auto& run : runs) {
           if (run.scaling != scaling || run.compositor != c) continue;
-          const double measured = groupValue(run.measured, group);
-          paper.push_back(groupValue(run.paper, group) - measured);
-          refined.push_back(groupValue(run.refined, group) - measured);
-          if (measured > 1e-6) relative.push_back(std::abs(groupValue(run.refined, group) - measured) / measured);
+          const double measured = run.measured[group];
+          paper.push_back(run.paper[group] - measured);
+          refined.push_back(run.refined[group] - measured);
+          if (measured > 1e-6) relative.push_back(std::abs(run.refined[group] - measured) / measured);
         }
         std::ostringstream cell;
         cell << std::scientific << std::setprecision(2) << rms(paper) << " | " << rms(refined) << " "
@@ -189,16 +166,15 @@ void writePlots(const std::vector<Run>& runs, const ValidateOptions& o) {
     for (const auto& c : o.compositors) {
       Plot plot;
       plot.title = "validate: " + scaling + " scaling, " + c + " (lines: refined model, points: measured)";
-      for (int group = 0; group < 4; ++group) {
+      for (std::size_t group = 0; group < std::size(kGroupNames); ++group) {
         PlotSeries predicted{std::string(kGroupNames[group]) + " predicted", colours[group], {}, {}};
-        PlotSeries measured{std::string(kGroupNames[group]) + " measured", colours[group], {}, {}, false, true};
-        measured.dashed = true;
+        PlotSeries measured{std::string(kGroupNames[group]) + " measured", colours[group], {}, {}, true, true};
         for (const auto& run : runs) {
           if (run.scaling != scaling || run.compositor != c) continue;
           predicted.x.push_back(run.ranks);
-          predicted.y.push_back(groupValue(run.refined, group));
+          predicted.y.push_back(run.refined[group]);
           measured.x.push_back(run.ranks);
-          measured.y.push_back(groupValue(run.measured, group));
+          measured.y.push_back(run.measured[group]);
         }
         plot.series.push_back(predicted);
         plot.series.push_back(measured);
@@ -211,7 +187,7 @@ void writePlots(const std::vector<Run>& runs, const ValidateOptions& o) {
 
 int modelValidate(const ValidateOptions& options, std::ostream& out, std::ostream& err) {
   std::filesystem::create_directories(options.out);
-  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int cores = model::nodeCores();
   std::string calibration = options.calibration;
   if (calibration.empty()) {
     calibration = options.out + "/calibration/" + options.backend + ".json";
@@ -236,8 +212,9 @@ int modelValidate(const ValidateOptions& options, std::ostream& out, std::ostrea
   std::filesystem::create_directories(folder);
   nlohmann::json log = nlohmann::json::array();
   for (auto& run : runs) {
-    const auto records = runMpi(run, frames, options.backend, folder, err);
-    run.measured = measuredGroups(records);
+    run.measured = measuredGroups(runMpi(run, frames, options.backend, folder));
+    err << "vl3: " << run.scaling << " N=" << run.ranks << " " << run.compositor << ": measured total "
+        << run.measured.back() << " s\n";
     run.paper = predictRun(run, frames, m, model::Refinements::none());
     run.refined = predictRun(run, frames, m, refine);
     log.push_back({{"scaling", run.scaling},
@@ -246,9 +223,9 @@ int modelValidate(const ValidateOptions& options, std::ostream& out, std::ostrea
                    {"volume", run.side},
                    {"image", {run.width, run.height}},
                    {"threads", run.threads},
-                   {"measured", {run.measured.volume, run.measured.network, run.measured.render, run.measured.total}},
-                   {"paper", {run.paper.volume, run.paper.network, run.paper.render, run.paper.total}},
-                   {"refined", {run.refined.volume, run.refined.network, run.refined.render, run.refined.total}}});
+                   {"measured", run.measured},
+                   {"paper", run.paper},
+                   {"refined", run.refined}});
   }
   std::ofstream(options.out + "/runs.json") << log.dump(1) << "\n";
   std::ostringstream table;

@@ -10,7 +10,6 @@
 #include <limits>
 #include <new>
 #include <sstream>
-#include <thread>
 
 #include "vl3/io.hpp"
 #include "vl3/model_calibration.hpp"
@@ -200,14 +199,12 @@ std::string chooseCompositor(const Registries& registries, const Scene& scene, c
   if (scene.compositor != "auto" || scene.calibration.empty())
     return registries.compositors.resolve(scene.compositor, "compositor").name;
   const auto calibration = model::readCalibration(scene.calibration);
-  std::vector<std::string> names;
-  for (const auto* entry : registries.compositors.entries()) names.push_back(entry->name);
   const double aspect = static_cast<double>(scene.width) / scene.height;
-  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const double threads = scene.threads > 0 ? scene.threads : std::max(1, cores / ranks);
-  const auto predictions =
-      model::predictFrame(calibration.parameters, geometry, scene.width, scene.height, scene.step, ranks, threads,
-                          frameCamera(scene.camera, geometry, aspect, 0, scene.frames), scene.compress, names);
+  // A rank renders with --threads lanes, or all cores when it is 0, as the backends do.
+  const auto predictions = model::predictFrame(calibration.parameters, geometry, scene.width, scene.height, scene.step,
+                                               ranks, model::lanesPerRank(scene.threads),
+                                               frameCamera(scene.camera, geometry, aspect, 0, scene.frames),
+                                               scene.compress, registries.compositors.availableNames());
   const auto& best = model::fastest(predictions);
   why = {
       {"calibration", scene.calibration}, {"chosen", best.compositor}, {"predicted_total", nlohmann::json::object()}};

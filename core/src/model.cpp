@@ -6,6 +6,7 @@
 #include <bit>
 #include <cmath>
 #include <sstream>
+#include <thread>
 
 #include "vl3/compositor.hpp"
 #include "vl3/error.hpp"
@@ -27,13 +28,6 @@ double NetworkCurve::oneWaySeconds(double messageBytes) const {
   return seconds[n - 1] + (messageBytes - bytes[n - 1]) * perByte;
 }
 
-Refinements Refinements::all() {
-  Refinements r;
-  r.footprint = r.rayIntersection = r.networkCurve = r.activePixels = r.sharedCores = r.splitBus = true;
-  r.serialBlendPerImage = r.gatherToRoot = r.packing = r.frameOverhead = r.exchange = true;
-  return r;
-}
-
 namespace {
 struct Named {
   const char* name;
@@ -51,6 +45,12 @@ constexpr Named kFlags[] = {{"footprint", &Refinements::footprint},
                             {"frame-overhead", &Refinements::frameOverhead},
                             {"exchange", &Refinements::exchange}};
 }  // namespace
+
+Refinements Refinements::all() {
+  Refinements r;
+  for (const auto& n : kFlags) r.*(n.flag) = true;
+  return r;
+}
 
 Refinements Refinements::parse(const std::string& list) {
   if (list.empty() || list == "none") return none();
@@ -130,6 +130,7 @@ class Assembler {
       fail("model", "the footprint refinement needs one footprint per rank");
     if (r.rayIntersection && p.samplesPerRank.size() != static_cast<std::size_t>(p.N))
       fail("model", "the ray-intersection refinement needs the samples of every rank");
+    for (int rank = 0; rank < p.N; ++rank) largestSentShare_ = std::max(largestSentShare_, sentShare(rank));
   }
 
   // Pixels rank r renders: I_rank, or its block's footprint.
@@ -142,11 +143,7 @@ class Assembler {
     if (!r_.activePixels) return 1.0;
     return std::min(1.0, renderPixels(r) * p_.activeFraction / std::max(1.0, framePixels()));
   }
-  double largestSentShare() const {
-    double share = 0;
-    for (int r = 0; r < p_.N; ++r) share = std::max(share, sentShare(r));
-    return share;
-  }
+  double largestSentShare() const { return largestSentShare_; }
   // One-way time of a message: s + bytes / BW_Node, or the measured curve; with packing,
   // the compositor's encoding and decoding of it. `concurrent`: every rank exchanges at
   // once, so with shared cores each gets its share of a core (serial direct-send's
@@ -188,20 +185,15 @@ class Assembler {
   }
 
   void rendering(Prediction& out) const {
-    double slowest = -1;
-    for (int r = 0; r < p_.N; ++r) {
+    const double lanes = renderLanes();
+    const bool fixed = r_.frameOverhead && m_.T_ProcessSampleMarginal > 0;
+    for (int r = 0; r < p_.N; ++r) {  // the slowest rank sets the stage
       const double samples =
           r_.rayIntersection ? p_.samplesPerRank[static_cast<std::size_t>(r)] : renderPixels(r) * p_.Samples_Ray;
-      const double lanes = renderLanes();
-      const bool fixed = r_.frameOverhead && m_.T_ProcessSampleMarginal > 0;
       const double work = fixed ? m_.T_RenderFixed + samples / lanes * m_.T_ProcessSampleMarginal +
                                       framePixels() / lanes * m_.T_PixelMarginal
                                 : samples / lanes * m_.T_ProcessSample;
-      const double render = work * contention(lanes);
-      if (render > slowest) {
-        slowest = render;
-        out.render = render;
-      }
+      out.render = std::max(out.render, work * contention(lanes));
     }
     out.upload = bus(V_rank(p_) * m_.d_voxel);
     out.readback = m_.renderOnHost ? 0.0 : readbackBus(framePixels() * m_.d_pixel);
@@ -254,9 +246,14 @@ class Assembler {
   const Parameters& m_;
   const Problem& p_;
   const Refinements& r_;
+  double largestSentShare_ = 0;
 };
 
 }  // namespace
+
+int nodeCores() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
+
+double lanesPerRank(int threadsFlag) { return threadsFlag > 0 ? threadsFlag : nodeCores(); }
 
 bool modelsCompositor(const std::string& compositor) {
   return compositor == "serial-direct-send" || compositor == "parallel-direct-send" || compositor == "binary-swap" ||

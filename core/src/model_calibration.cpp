@@ -59,6 +59,13 @@ LinearFit fitLeastSquares(const std::vector<std::vector<double>>& x, const std::
   return fit;
 }
 
+nlohmann::json fitJson(const LinearFit& fit, const std::string& from) {
+  nlohmann::json json = {
+      {"points", fit.points}, {"rms_s", fit.rmsResidual}, {"median_relative", fit.medianRelativeResidual}};
+  if (!from.empty()) json["from"] = from;
+  return json;
+}
+
 MachineDescription tukey() {
   MachineDescription d;
   Parameters& m = d.parameters;
@@ -102,26 +109,36 @@ nlohmann::json exchangesJson(const std::vector<RankNetwork>& exchanges) {
   return list;
 }
 
+// Every number of Parameters under its JSON name: written and read from this one list.
+struct NumberField {
+  const char* name;
+  double Parameters::*member;
+  bool required;  // files from before a refinement existed lack its numbers
+};
+constexpr NumberField kNumbers[] = {{"BW_SystemBus", &Parameters::BW_SystemBus, true},
+                                    {"Frag_GPU", &Parameters::Frag_GPU, true},
+                                    {"T_ProcessSample", &Parameters::T_ProcessSample, true},
+                                    {"BW_Node", &Parameters::BW_Node, true},
+                                    {"s", &Parameters::s, true},
+                                    {"T_BlendImages", &Parameters::T_BlendImages, true},
+                                    {"d_voxel", &Parameters::d_voxel, true},
+                                    {"d_pixel", &Parameters::d_pixel, true},
+                                    {"BW_Readback", &Parameters::BW_Readback, false},
+                                    {"BW_Pack", &Parameters::BW_Pack, false},
+                                    {"T_RenderFixed", &Parameters::T_RenderFixed, false},
+                                    {"T_ProcessSampleMarginal", &Parameters::T_ProcessSampleMarginal, false},
+                                    {"T_PixelMarginal", &Parameters::T_PixelMarginal, false}};
+constexpr std::pair<const char*, bool Parameters::*> kFlags[] = {{"composite_on_host", &Parameters::compositeOnHost},
+                                                                 {"render_on_host", &Parameters::renderOnHost}};
+
 nlohmann::json parametersToJson(const Parameters& m) {
-  return {{"BW_SystemBus", m.BW_SystemBus},
-          {"Frag_GPU", m.Frag_GPU},
-          {"T_ProcessSample", m.T_ProcessSample},
-          {"BW_Node", m.BW_Node},
-          {"s", m.s},
-          {"T_BlendImages", m.T_BlendImages},
-          {"d_voxel", m.d_voxel},
-          {"d_pixel", m.d_pixel},
-          {"BW_Readback", m.BW_Readback},
-          {"BW_Pack", m.BW_Pack},
-          {"T_RenderFixed", m.T_RenderFixed},
-          {"T_ProcessSampleMarginal", m.T_ProcessSampleMarginal},
-          {"T_PixelMarginal", m.T_PixelMarginal},
-          {"exchanges", exchangesJson(m.exchanges)},
-          {"cores", m.cores},
-          {"composite_on_host", m.compositeOnHost},
-          {"render_on_host", m.renderOnHost},
-          {"network_curve", {{"bytes", m.network.bytes}, {"seconds", m.network.seconds}}},
-          {"name", m.name}};
+  nlohmann::json json = {{"cores", m.cores},
+                         {"exchanges", exchangesJson(m.exchanges)},
+                         {"network_curve", {{"bytes", m.network.bytes}, {"seconds", m.network.seconds}}},
+                         {"name", m.name}};
+  for (const auto& field : kNumbers) json[field.name] = m.*(field.member);
+  for (const auto& [name, flag] : kFlags) json[name] = m.*flag;
+  return json;
 }
 
 double number(const nlohmann::json& json, const char* field, const std::string& where) {
@@ -151,20 +168,9 @@ Calibration calibrationFromJson(const nlohmann::json& json, const std::string& w
   c.machine = json.value("machine", "");
   c.backend = json.value("backend", "");
   Parameters& m = c.parameters;
-  m.BW_SystemBus = number(p, "BW_SystemBus", where);
-  m.Frag_GPU = number(p, "Frag_GPU", where);
-  m.T_ProcessSample = number(p, "T_ProcessSample", where);
-  m.BW_Node = number(p, "BW_Node", where);
-  m.s = number(p, "s", where);
-  m.T_BlendImages = number(p, "T_BlendImages", where);
-  m.d_voxel = number(p, "d_voxel", where);
-  m.d_pixel = number(p, "d_pixel", where);
-  m.BW_Readback = p.contains("BW_Readback") ? number(p, "BW_Readback", where) : 0.0;
+  for (const auto& field : kNumbers)
+    if (field.required || p.contains(field.name)) m.*(field.member) = number(p, field.name, where);
   m.cores = p.contains("cores") ? static_cast<int>(number(p, "cores", where)) : 0;
-  m.BW_Pack = p.contains("BW_Pack") ? number(p, "BW_Pack", where) : 0.0;
-  m.T_RenderFixed = p.contains("T_RenderFixed") ? number(p, "T_RenderFixed", where) : 0.0;
-  m.T_ProcessSampleMarginal = p.contains("T_ProcessSampleMarginal") ? number(p, "T_ProcessSampleMarginal", where) : 0.0;
-  m.T_PixelMarginal = p.contains("T_PixelMarginal") ? number(p, "T_PixelMarginal", where) : 0.0;
   if (p.contains("exchanges")) {
     if (!p["exchanges"].is_array()) fail(where, "calibration field 'exchanges' must be an array");
     for (const auto& e : p["exchanges"])
@@ -172,10 +178,10 @@ Calibration calibrationFromJson(const nlohmann::json& json, const std::string& w
           {static_cast<int>(number(e, "ranks", where)), number(e, "s", where), number(e, "BW_Node", where)});
   }
   m.name = p.value("name", c.machine);
-  for (auto [field, flag] : {std::pair{"composite_on_host", &m.compositeOnHost}, {"render_on_host", &m.renderOnHost}}) {
+  for (const auto& [field, flag] : kFlags) {
     if (!p.contains(field)) continue;
     if (!p[field].is_boolean()) fail(where, std::string("calibration field '") + field + "' must be true or false");
-    *flag = p[field].get<bool>();
+    m.*flag = p[field].get<bool>();
   }
   if (m.Frag_GPU < 1) fail(where, "calibration field 'Frag_GPU' must be at least 1");
   if (p.contains("network_curve")) {
@@ -242,9 +248,7 @@ double product(const nlohmann::json& array) {
   return p;
 }
 
-void record(Calibration& c, const std::string& term, const LinearFit& fit) {
-  c.fits[term] = {{"points", fit.points}, {"rms_s", fit.rmsResidual}, {"median_relative", fit.medianRelativeResidual}};
-}
+void record(Calibration& c, const std::string& term, const LinearFit& fit) { c.fits[term] = fitJson(fit); }
 
 // Fits seconds = coefficient * x over the records where the stage ran; false if none.
 bool fitOne(const std::vector<std::pair<double, double>>& points, double& coefficient, LinearFit& fit) {
@@ -276,10 +280,8 @@ Calibration fitFromRecords(const std::vector<nlohmann::json>& records, double la
     const double voxels = r.contains("volume") ? product(r["volume"]) : 0.0;
     const double voxelBytes = r.value("voxel_bytes", 1.0);
     if (stage(r, "upload") > 0) upload.push_back({voxels / ranks * voxelBytes, stage(r, "upload")});
-    if (stage(r, "render") > 0 && counter(r, "samples") > 0) {
-      render.push_back({counter(r, "samples") / ranks / lanes, stage(r, "render")});
+    if (stage(r, "render") > 0 && counter(r, "samples") > 0)
       renderFits.push_back({counter(r, "samples") / ranks / lanes, pixels / lanes, stage(r, "render")});
-    }
     if (stage(r, "readback") > 0) readback.push_back({pixels * m.d_pixel, stage(r, "readback")});
     const std::string compositor = r.value("compositor", "");
     const double blended = blendedPixelsPerRank(compositor, static_cast<int>(ranks), pixels);
@@ -289,6 +291,7 @@ Calibration fitFromRecords(const std::vector<nlohmann::json>& records, double la
       networkY.push_back(stage(r, "network"));
     }
   }
+  for (const auto& [samples, pixels, seconds] : renderFits) render.push_back({samples, seconds});
   // Each term: its points, the parameter it sets, and whether that is 1 / slope.
   const struct {
     const std::vector<std::pair<double, double>>& points;
@@ -313,7 +316,7 @@ Calibration fitFromRecords(const std::vector<nlohmann::json>& records, double la
   // pixel of its full-frame partial image, hit or not).
   // Both regressors where the fit keeps every term positive, else the fixed cost alone.
   for (const bool withPixels : {true, false}) {
-    if (renderFits.size() < 4 || m.T_ProcessSampleMarginal > 0) break;
+    if (renderFits.size() < 4) break;
     std::vector<std::vector<double>> x;
     std::vector<double> y;
     for (const auto& point : renderFits) {
@@ -330,6 +333,7 @@ Calibration fitFromRecords(const std::vector<nlohmann::json>& records, double la
         c,
         withPixels ? "T_RenderFixed,T_ProcessSampleMarginal,T_PixelMarginal" : "T_RenderFixed,T_ProcessSampleMarginal",
         fitted);
+    break;
   }
   if (networkY.size() >= 2) {
     fit = fitLeastSquares(networkX, networkY);

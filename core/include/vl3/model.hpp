@@ -123,6 +123,20 @@ struct Prediction {
   double total() const { return T_Total(volumeRendering(), compositingNetwork() + compositingRender()); }
 };
 
+// Each predicted stage under its vl3 stage name, in pipeline order: tables, JSON and
+// benchmarks list the stages from here.
+struct PredictedStage {
+  const char* name;
+  double Prediction::*seconds;
+};
+inline constexpr PredictedStage kPredictedStages[] = {{"upload", &Prediction::upload},
+                                                      {"render", &Prediction::render},
+                                                      {"readback", &Prediction::readback},
+                                                      {"network", &Prediction::network},
+                                                      {"composite-upload", &Prediction::compositeUpload},
+                                                      {"blend", &Prediction::blend},
+                                                      {"composite-readback", &Prediction::compositeReadback}};
+
 // The compositors the model knows: serial-direct-send and parallel-direct-send (the
 // paper's), binary-swap and radix-k (beyond it). Throws vl3::Error for others.
 Prediction predict(const Parameters& m, const Problem& p, const std::string& compositor, const Refinements& r);
@@ -135,5 +149,10 @@ inline constexpr const char* kModelledCompositors = "serial-direct-send, paralle
 // ray-intersection); also sets p.Samples_Ray to the mean samples per hit ray.
 void measureBlockFootprints(Problem& p, const Geometry& geometry, const Camera& camera, int width, int height,
                             double stepVoxels);
+
+// This node's cores (at least 1), and the lanes a rank renders with for a --threads
+// value (0: all cores, as the CPU backends do).
+int nodeCores();
+double lanesPerRank(int threadsFlag);
 
 }  // namespace vl3::model

@@ -19,6 +19,9 @@ struct LinearFit {
   std::size_t points = 0;
 };
 LinearFit fitLeastSquares(const std::vector<std::vector<double>>& x, const std::vector<double>& y);
+// How a fit is kept in a calibration's "fits": points, rms_s, median_relative, and
+// `from` (what was measured) when given.
+nlohmann::json fitJson(const LinearFit& fit, const std::string& from = "");
 
 // The paper's cluster (section 5): 2 Tesla M2070 per node, PCIe 2.0 x16, QDR
 // InfiniBand, MVAPICH2. Every number is an assumption with its source in `sources`.

@@ -96,6 +96,15 @@ class Registry {
     return sorted;
   }
 
+  // The names of the entries available in this build, highest priority first.
+  std::vector<std::string> availableNames() const {
+    std::vector<std::string> names;
+    std::string ignored;
+    for (const auto* entry : entries())
+      if (entry->available(ignored)) names.push_back(entry->name);
+    return names;
+  }
+
   std::string names() const {
     std::string list;
     for (const auto* entry : entries()) list += (list.empty() ? "" : ", ") + entry->name;
