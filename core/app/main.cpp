@@ -136,7 +136,7 @@ int main(int argc, char** argv) {
 
   try {
     if (listBackends) return vl3::app::listBackends(std::cout);
-    vl3::Communicator* modelComm = nullptr;
+    vl3::Communicator* modelComm = nullptr;  // the ranks' communicator under mpiexec, for every subcommand
 #ifdef VL3_WITH_MPI
     std::unique_ptr<vl3::MpiCommunicator> mpiComm;
     if (mpi) modelComm = (mpiComm = std::make_unique<vl3::MpiCommunicator>()).get();
@@ -191,7 +191,7 @@ int main(int argc, char** argv) {
       if (scene.out.empty()) scene.out = "vl3.png";
 #ifdef VL3_WITH_MPI
       if (mpi) {
-        vl3::MpiCommunicator comm;
+        vl3::MpiCommunicator& comm = *mpiComm;
         try {
           return vl3::app::renderDistributed(scene, comm, quiet, std::cout, std::cerr);
         } catch (const vl3::AgreedError& e) {

@@ -121,15 +121,10 @@ std::optional<int> ModelCli::run(Communicator* comm, std::ostream& out, std::ost
   if (!model_ || !*model_) return std::nullopt;
   if (*predict_) {
     if (!volume.empty()) {
-      const auto sides = parseIntList(volume, "--volume");
-      if (sides.size() == 1)
-        predict.setup.volume = Index3(sides[0]);
-      else if (sides.size() == 3)
-        predict.setup.volume = Index3(sides[0], sides[1], sides[2]);
-      else
-        fail("--volume", "expected SIDE or X,Y,Z");
-      if (predict.setup.volume.x < 1 || predict.setup.volume.y < 1 || predict.setup.volume.z < 1)
-        fail("--volume", "every side must be at least 1");
+      // One side for a cube, or X,Y,Z as --dims takes them.
+      const bool cube = volume.find(',') == std::string::npos;
+      predict.setup.volume = cube ? Index3(parseIntList(volume, "--volume").front()) : parseDims(volume, "--volume");
+      if (predict.setup.volume.x < 1) fail("--volume", "every side must be at least 1");
     }
     if (!image.empty()) parseImageSize(image, predict.setup.width, predict.setup.height, "--image");
     if (!(predict.setup.step > 0)) fail("--step", "must be positive");
@@ -144,7 +139,9 @@ std::optional<int> ModelCli::run(Communicator* comm, std::ostream& out, std::ost
   if (*validate_) {
     if (!validateRanks.empty()) validate.ranks = rankList(validateRanks, "--ranks");
     if (!validateCompositors.empty()) validate.compositors = compositorList(validateCompositors);
-    if (validate.frames < 3) fail("--frames", "at least 3 (frames 0 and 1 warm up, frame 0 carries the upload)");
+    if (validate.frames <= static_cast<int>(kWarmUpFrames))
+      fail("--frames", "at least " + std::to_string(kWarmUpFrames + 1) + " (the first " +
+                           std::to_string(kWarmUpFrames) + " warm up, frame 0 carries the upload)");
     return modelValidate(validate, out, err);
   }
   if (*pingPong_) {
