@@ -232,14 +232,18 @@ TEST(Stability, DegenerateTransferFunctions) {
   // A zero-width step at 0.5. The float backends classify through core's 4096-entry table
   // over the domain [0, 1], where the jump becomes a ramp between the two entries around
   // 0.5 (2047/4095 and 2048/4095): they are held to the budget against the reference on
-  // that ramp, and the reference on the exact jump must stay finite.
+  // that ramp, and so is the reference's own exact jump (finite, and within the budget
+  // of the one-entry ramp: they differ only for samples between the two entries).
   const TransferFunction jump({{0.0, white}, {1.0, white}}, {{0.0, 0.0}, {0.5, 0.0}, {0.5, 0.8}, {1.0, 0.8}},
                               std::nullopt);
   const TransferFunction tabulated({{0.0, white}, {1.0, white}},
                                    {{0.0, 0.0}, {2047.0 / 4095.0, 0.0}, {2048.0 / 4095.0, 0.8}, {1.0, 0.8}},
                                    std::nullopt);
-  EXPECT_TRUE(allFinite(test::renderVolume("reference", field, camera, jump, 40, 36, 0.7, 1, 1.0)));
   const Image reference = test::renderVolume("reference", field, camera, tabulated, 40, 36, 0.7, 1, 1.0);
+  const Image exactJump = test::renderVolume("reference", field, camera, jump, 40, 36, 0.7, 1, 1.0);
+  EXPECT_TRUE(allFinite(exactJump));
+  EXPECT_EQ(test::budgetViolation(test::compareImages(reference, exactJump), test::Budget{}), "")
+      << "reference, exact zero-width step against its one-entry ramp";
   for (const auto& backend : availableBackends()) {
     if (backend == "reference") continue;
     const Image image = test::renderVolume(backend, field, camera, jump, 40, 36, 0.7, 1, 1.0);
