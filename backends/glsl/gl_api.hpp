@@ -54,6 +54,7 @@ namespace vl3::glsl {
   X(PFNGLREADPIXELSPROC, ReadPixels)                         \
   X(PFNGLGENBUFFERSPROC, GenBuffers)                         \
   X(PFNGLDELETEBUFFERSPROC, DeleteBuffers)                   \
+  X(PFNGLGETINTEGER64VPROC, GetInteger64v)                   \
   X(PFNGLBINDBUFFERPROC, BindBuffer)                         \
   X(PFNGLBUFFERDATAPROC, BufferData)                         \
   X(PFNGLBINDBUFFERBASEPROC, BindBufferBase)                 \

@@ -18,6 +18,7 @@
 #include "vl3/macro_cells.hpp"
 #include "vl3/registry.hpp"
 #include "vl3/sampling.hpp"
+#include "vl3/sparse_field.hpp"
 
 namespace vl3::glsl {
 namespace {
@@ -76,6 +77,10 @@ class GlslRenderer final : public Renderer {
     block_ = block;
     releaseBricks();
     format_ = textureFormat(block.data.type());
+    if (block_.data.sparse()) {
+      uploadSparse();
+      return;
+    }
     plan_.emplace(block_, voxelSize(format_.type), limits(), "glsl on " + context_->description());
     gl_.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
     for (std::size_t i = 0; i < plan_->bricks().size(); ++i) {
@@ -106,6 +111,10 @@ class GlslRenderer final : public Renderer {
       fail("glsl", "a " + std::to_string(image.width()) + " x " + std::to_string(image.height()) +
                        " image exceeds this context's largest render target, " + std::to_string(side) +
                        " pixels a side (" + context_->description() + ")");
+    if (block_.data.sparse() && params.interpolation == Interpolation::Filtered)
+      fail("--interpolation",
+           "sparse and AMR volumes are sampled exactly (trilinear through page tables) on glsl; "
+           "use --interpolation exact");
     const double dt = worldStep(block_.global, params.stepVoxels);
     refuseRaysLlvmpipeWouldCut(dt);
     const TransferFunction& tf = *params.transferFunction;
@@ -132,6 +141,53 @@ class GlslRenderer final : public Renderer {
                        context_->description() + "); use a larger --step, more blocks, or another backend");
   }
 
+  // A sparse field: bricks, page tables and levels in storage buffers, one draw over the
+  // block's owned box in global index space.
+  void uploadSparse() {
+    const SparseField& field = *block_.data.sparse();
+    GLint64 largest = 0;
+    gl_.GetInteger64v(GL_MAX_SHADER_STORAGE_BLOCK_SIZE, &largest);
+    const std::size_t brickBytes = field.bricks().size() * sizeof(float);
+    if (brickBytes > static_cast<std::size_t>(largest))
+      fail("glsl", "the sparse field's " + std::to_string(field.brickCount()) + " bricks need " +
+                       std::to_string(brickBytes) + " bytes, more than the " + std::to_string(largest) +
+                       "-byte largest storage buffer of " + context_->description() + "; use more blocks or ranks");
+    std::vector<GLint> levels{static_cast<GLint>(field.levels().size())};
+    for (const SparseLevel& level : field.levels()) {
+      for (int a = 0; a < 3; ++a) levels.push_back(static_cast<GLint>(level.dims[a]));
+      for (int a = 0; a < 3; ++a) levels.push_back(static_cast<GLint>(level.pages[a]));
+      levels.push_back(static_cast<GLint>(level.firstPage));
+      for (const glm::dvec3& v : {level.scale, level.offset})
+        for (int a = 0; a < 3; ++a) {
+          const auto f = static_cast<float>(v[a]);
+          GLint bits = 0;
+          std::memcpy(&bits, &f, sizeof bits);
+          levels.push_back(bits);
+        }
+    }
+    sparseBuffers_.resize(4);
+    gl_.GenBuffers(4, sparseBuffers_.data());
+    auto upload = [&](int i, const void* data, std::size_t bytes) {
+      gl_.BindBuffer(GL_SHADER_STORAGE_BUFFER, sparseBuffers_[static_cast<std::size_t>(i)]);
+      const std::vector<unsigned char> placeholder(4, 0);  // GL takes no empty buffer
+      gl_.BufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(std::max<std::size_t>(bytes, 4)),
+                     bytes ? data : placeholder.data(), GL_STATIC_DRAW);
+    };
+    upload(0, field.bricks().data(), brickBytes);
+    upload(1, field.pageBrick().data(), field.pageBrick().size() * sizeof(GLint));
+    upload(2, field.pageValue().data(), field.pageValue().size() * sizeof(float));
+    upload(3, levels.data(), levels.size() * sizeof(GLint));
+    gl_.check("uploading a sparse field of " + std::to_string(field.byteSize()) + " bytes");
+    cells_.emplace_back(block_.data);
+    Brick whole;
+    whole.dims = field.geometry().dims;
+    whole.box = block_.extent.ownedBox();
+    sparseBricks_ = {whole};
+    gl_.Finish();
+  }
+
+  const std::vector<Brick>& brickList() const { return plan_ ? plan_->bricks() : sparseBricks_; }
+
   BrickLimits limits() const {
     GLint side = 0;
     gl_.GetIntegerv(GL_MAX_3D_TEXTURE_SIZE, &side);
@@ -150,9 +206,12 @@ class GlslRenderer final : public Renderer {
   void releaseBricks() {
     if (!textures_.empty()) gl_.DeleteTextures(static_cast<GLsizei>(textures_.size()), textures_.data());
     if (!cellTextures_.empty()) gl_.DeleteTextures(static_cast<GLsizei>(cellTextures_.size()), cellTextures_.data());
+    if (!sparseBuffers_.empty()) gl_.DeleteBuffers(static_cast<GLsizei>(sparseBuffers_.size()), sparseBuffers_.data());
     textures_.clear();
     cellTextures_.clear();
+    sparseBuffers_.clear();
     cells_.clear();
+    plan_.reset();
   }
 
   // Which macro-cells this table hides, classified on the host, a byte per cell as an
@@ -202,6 +261,7 @@ class GlslRenderer final : public Renderer {
         "#define VL3_FILTERED " + std::string(params.interpolation == Interpolation::Filtered ? "1" : "0") + "\n";
     defines += "#define VL3_VOXEL_IS_FLOAT " + std::string(isFloatType(block_.data.type()) ? "1" : "0") + "\n";
     defines += "#define VL3_SKIP_EMPTY " + std::string(emptyCells_ > 0 ? "1" : "0") + "\n";
+    defines += "#define VL3_SPARSE " + std::string(block_.data.sparse() ? "1" : "0") + "\n";
     if (const char* extra = std::getenv("VL3_GL_DEFINES")) defines += std::string(extra) + "\n";
     const auto start = std::chrono::steady_clock::now();
     bool built = false;
@@ -260,9 +320,11 @@ class GlslRenderer final : public Renderer {
     gl_.BindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, counters_);
     const RayBasis basis = RayGenerator(camera, image.width(), image.height()).basis();
     gl_.BeginQuery(GL_TIME_ELAPSED, timer_);
-    for (const int i : plan_->order(camera)) {
+    for (std::size_t i = 0; i < sparseBuffers_.size(); ++i)
+      gl_.BindBufferBase(GL_SHADER_STORAGE_BUFFER, static_cast<GLuint>(2 + i), sparseBuffers_[i]);
+    for (const int i : plan_ ? plan_->order(camera) : std::vector<int>{0}) {
       const auto brick = static_cast<std::size_t>(i);
-      const Vl3Frame frame = frameFor(camera, basis, params, table, dt, image, plan_->bricks()[brick], cells_[brick]);
+      const Vl3Frame frame = frameFor(camera, basis, params, table, dt, image, brickList()[brick], cells_[brick]);
       gl_.BindBuffer(GL_UNIFORM_BUFFER, uniforms_);
       // std140 rounds a block up to 16 bytes.
       const auto size = static_cast<GLsizeiptr>((sizeof(Vl3Frame) + 15) / 16 * 16);
@@ -275,7 +337,7 @@ class GlslRenderer final : public Renderer {
         gl_.BindTexture(GL_TEXTURE_3D, cellTextures_[brick]);
       }
       gl_.ActiveTexture(GL_TEXTURE0);
-      gl_.BindTexture(GL_TEXTURE_3D, textures_[brick]);
+      if (!textures_.empty()) gl_.BindTexture(GL_TEXTURE_3D, textures_[brick]);
       gl_.DrawArrays(GL_TRIANGLES, 0, 3);
     }
     gl_.EndQuery(GL_TIME_ELAPSED);
@@ -284,7 +346,7 @@ class GlslRenderer final : public Renderer {
     GLuint64 nanoseconds = 0;
     gl_.GetQueryObjectui64v(timer_, GL_QUERY_RESULT, &nanoseconds);
     timer.count("device_render_s", static_cast<double>(nanoseconds) * 1e-9);
-    timer.count("bricks", static_cast<double>(plan_->bricks().size()));
+    timer.count("bricks", static_cast<double>(brickList().size()));
     timer.count("rays", static_cast<double>(image.pixelCount()));
   }
 
@@ -310,9 +372,11 @@ class GlslRenderer final : public Renderer {
   TextureFormat format_{VoxelType::UInt8, GL_R8, GL_RED, GL_UNSIGNED_BYTE, 255.0f};
   std::optional<BrickPlan> plan_;
   std::vector<GLuint> textures_;
-  std::vector<MacroCells> cells_;     // per brick
-  std::vector<GLuint> cellTextures_;  // their empty flags, per brick
-  std::int64_t emptyCells_ = 0;       // over all bricks, for the current table
+  std::vector<MacroCells> cells_;      // per brick
+  std::vector<GLuint> cellTextures_;   // their empty flags, per brick
+  std::vector<Brick> sparseBricks_;    // sparse fields: one brick over the block, global index space
+  std::vector<GLuint> sparseBuffers_;  // bricks, page tables, levels (storage bindings 2-5)
+  std::int64_t emptyCells_ = 0;        // over all bricks, for the current table
 };
 
 // For --list-backends: what each compiled provider gives here.

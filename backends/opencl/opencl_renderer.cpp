@@ -14,6 +14,7 @@
 #include "vl3/macro_cells.hpp"
 #include "vl3/registry.hpp"
 #include "vl3/sampling.hpp"
+#include "vl3/sparse_field.hpp"
 
 namespace vl3::opencl {
 namespace {
@@ -55,6 +56,7 @@ struct KernelFeatures {
   bool wideIndex = false;   // bricks of 2^31 voxels or more need 64-bit offsets
   int lanes = 1;            // samples per vector step: 8 on CPU devices (narrow offsets only)
   bool skipEmpty = false;   // some macro-cell is invisible under this transfer function
+  bool sparse = false;      // a sparse or AMR field: bricks through page tables
 };
 
 std::string kernelOptions(const KernelFeatures& f) {
@@ -67,6 +69,7 @@ std::string kernelOptions(const KernelFeatures& f) {
   options += std::string(" -DVL3_INDEX=") + (f.wideIndex ? "long" : "int");
   options += " -DVL3_LANES=" + std::to_string(f.wideIndex ? 1 : f.lanes);
   options += flag("VL3_SKIP_EMPTY", f.skipEmpty);
+  options += flag("VL3_SPARSE", f.sparse);
   // Extra options for experiments (say, -cl-mad-enable); they join the cache key.
   if (const char* extra = std::getenv("VL3_CL_BUILD_OPTIONS")) options += std::string(" ") + extra;
   return options;
@@ -114,6 +117,10 @@ class OpenclRenderer final : public Renderer {
     makeResident(Interpolation::Exact, timer);
   }
 
+  // The bricks the kernel runs over: the plan's, or for a sparse field one covering the
+  // block in global index space (the field's own bricks sit behind its page tables).
+  const std::vector<Brick>& brickList() const { return plan_ ? plan_->bricks() : sparseBricks_; }
+
   void render(const Camera& camera, const RenderParams& params, Image& image, StageTimer& timer) override {
     try {
       makeResident(params.interpolation, timer);
@@ -148,6 +155,15 @@ class OpenclRenderer final : public Renderer {
     try {
       bricks_.clear();
       resident_.reset();
+      plan_.reset();
+      if (block_.data.sparse()) {
+        uploadSparse(interpolation, timer);
+        return;
+      }
+      if (pageBrick_.get() == nullptr) {  // dense kernels take the sparse arguments unused
+        pageBrick_ = cl::Buffer(context_.context(), CL_MEM_READ_ONLY, sizeof(cl_int));
+        pageValue_ = cl::Buffer(context_.context(), CL_MEM_READ_ONLY, sizeof(cl_float));
+      }
       format_ = deviceFormat(block_.data.type(), interpolation, device_.fp64);
       const bool image = interpolation == Interpolation::Filtered;
       const DeviceLimits limits = effectiveLimits(device_);
@@ -183,9 +199,62 @@ class OpenclRenderer final : public Renderer {
       timer.count("device_upload_s", deviceSeconds);
       resident_ = interpolation;
     } catch (const cl::Error& e) {
-      rethrowAsError(e,
-                     "uploading a block of " + std::to_string(block_.data.byteSize()) + " bytes to " + device_.label());
+      rethrowAsError(
+          e, "uploading a block of " + std::to_string(block_.data.storageBytes()) + " bytes to " + device_.label());
     }
+  }
+
+  // A sparse field: its bricks, page tables and levels as they are, and one kernel brick over
+  // the block's owned box in global index space.
+  void uploadSparse(Interpolation interpolation, StageTimer& timer) {
+    if (interpolation == Interpolation::Filtered)
+      fail("--interpolation",
+           "sparse and AMR volumes are sampled exactly (trilinear through page tables) on opencl; "
+           "use --interpolation exact");
+    const SparseField& field = *block_.data.sparse();
+    if (field.levels().size() > VL3_MAX_LEVELS)
+      fail("opencl", "the field has " + std::to_string(field.levels().size()) + " levels; the kernel takes at most " +
+                         std::to_string(VL3_MAX_LEVELS));
+    const std::uint64_t largest = effectiveLimits(device_).maxAllocation;
+    if (field.bricks().size() * sizeof(float) > largest)
+      fail("opencl", "the sparse field's " + std::to_string(field.brickCount()) + " bricks need " +
+                         std::to_string(field.bricks().size() * sizeof(float)) + " bytes, more than the " +
+                         std::to_string(largest) + "-byte largest allocation of " + device_.label());
+    format_ = {VoxelType::Float32, {}, 1.0f};
+    levels_ = Vl3Levels{};
+    levels_.count = static_cast<cl_int>(field.levels().size());
+    for (std::size_t l = 0; l < field.levels().size(); ++l) {
+      const SparseLevel& level = field.levels()[l];
+      for (int a = 0; a < 3; ++a) {
+        levels_.dims[l][a] = static_cast<cl_int>(level.dims[a]);
+        levels_.pages[l][a] = static_cast<cl_int>(level.pages[a]);
+        levels_.scale[l][a] = static_cast<cl_float>(level.scale[a]);
+        levels_.offset[l][a] = static_cast<cl_float>(level.offset[a]);
+      }
+      levels_.firstPage[l] = static_cast<cl_int>(level.firstPage);
+    }
+    auto upload = [&](const void* data, std::size_t bytes) {
+      cl::Buffer buffer(context_.context(), CL_MEM_READ_ONLY, std::max<std::size_t>(bytes, 4));
+      if (bytes > 0) queue_.enqueueWriteBuffer(buffer, CL_TRUE, 0, bytes, data);
+      return buffer;
+    };
+    ResidentBrick resident;
+    resident.buffer = upload(field.bricks().data(), field.bricks().size() * sizeof(float));
+    pageBrick_ = upload(field.pageBrick().data(), field.pageBrick().size() * sizeof(cl_int));
+    pageValue_ = upload(field.pageValue().data(), field.pageValue().size() * sizeof(cl_float));
+    resident.cells = MacroCells(block_.data);
+    resident.emptyCells =
+        cl::Buffer(context_.context(), CL_MEM_READ_ONLY, resident.cells.emptyFlags().size() * sizeof(cl_uchar));
+    bricks_.push_back(std::move(resident));
+    Brick whole;
+    whole.dataLo = Index3(0);
+    whole.dims = field.geometry().dims;
+    whole.box = block_.extent.ownedBox();
+    whole.bytes = field.byteSize();
+    sparseBricks_ = {whole};
+    queue_.finish();
+    timer.count("sparse_bricks", static_cast<double>(field.brickCount()));
+    resident_ = interpolation;
   }
 
   // The transfer function table (part of T_LoadGPU), the output image and the counters.
@@ -233,15 +302,17 @@ class OpenclRenderer final : public Renderer {
   // The kernel variant this render needs.
   KernelFeatures features(const RenderParams& params) const {
     std::int64_t largest = 0;
-    for (const auto& brick : plan_->bricks()) largest = std::max(largest, brick.dims.x * brick.dims.y * brick.dims.z);
+    for (const auto& brick : brickList()) largest = std::max(largest, brick.dims.x * brick.dims.y * brick.dims.z);
     KernelFeatures f;
     f.fp64 = device_.fp64;
     f.voxel = format_.type;
     f.filtered = params.interpolation == Interpolation::Filtered;
-    f.accumulate = plan_->bricks().size() > 1;
+    f.accumulate = brickList().size() > 1;
     f.wideIndex = largest >= (std::int64_t{1} << 31);
     f.lanes = laneCount(device_);
     f.skipEmpty = emptyCells_ > 0;
+    f.sparse = block_.data.sparse() != nullptr;
+    if (f.sparse) f.wideIndex = false;  // pages index bricks; offsets within a brick are small
     return f;
   }
 
@@ -275,7 +346,7 @@ class OpenclRenderer final : public Renderer {
   }
 
   void setArguments(cl::Kernel& kernel, int brickIndex, Vl3Frame& frame, const Camera& camera, double dt) {
-    const Brick& brick = plan_->bricks()[static_cast<std::size_t>(brickIndex)];
+    const Brick& brick = brickList()[static_cast<std::size_t>(brickIndex)];
     const ResidentBrick& resident = bricks_[static_cast<std::size_t>(brickIndex)];
     for (int a = 0; a < 3; ++a) {
       frame.closedHi[a] = brick.box.closedHi[a] ? 1 : 0;
@@ -296,6 +367,9 @@ class OpenclRenderer final : public Renderer {
       kernel.setArg(6, raySetup<RaySetup64>(camera, basis, block_.global, dt, brick));
     else
       kernel.setArg(6, raySetup<RaySetup32>(camera, basis, block_.global, dt, brick));
+    kernel.setArg(7, pageBrick_);
+    kernel.setArg(8, pageValue_);
+    kernel.setArg(9, levels_);
   }
 
   // Some drivers (PoCL) finish compiling a kernel at its first launch: one launch over
@@ -314,12 +388,11 @@ class OpenclRenderer final : public Renderer {
   void castRays(cl::Kernel& kernel, Vl3Frame frame, const Camera& camera, double dt, const Image& image,
                 StageTimer& timer) {
     auto scope = timer.measure(stage::render);
-    if (plan_->bricks().size() > 1)
-      queue_.enqueueFillBuffer(output_, cl_float{0.0f}, 0, image.pixelCount() * sizeof(Rgba));
+    if (brickList().size() > 1) queue_.enqueueFillBuffer(output_, cl_float{0.0f}, 0, image.pixelCount() * sizeof(Rgba));
     const auto round = [](int n) { return (static_cast<std::size_t>(n) + kLocalSide - 1) / kLocalSide * kLocalSide; };
     const cl::NDRange global(round(image.width()), round(image.height())), local(kLocalSide, kLocalSide);
     std::vector<cl::Event> events;
-    for (const int i : plan_->order(camera)) {
+    for (const int i : plan_ ? plan_->order(camera) : std::vector<int>{0}) {
       setArguments(kernel, i, frame, camera, dt);
       events.emplace_back();
       queue_.enqueueNDRangeKernel(kernel, cl::NullRange, global, local, nullptr, &events.back());
@@ -353,6 +426,9 @@ class OpenclRenderer final : public Renderer {
   std::optional<Interpolation> resident_;
   DeviceFormat format_{VoxelType::UInt8, {}, 1.0f};
   std::vector<ResidentBrick> bricks_;
+  std::vector<Brick> sparseBricks_;
+  cl::Buffer pageBrick_, pageValue_;  // sparse page tables (one-entry placeholders for dense data)
+  Vl3Levels levels_{};
   cl::Buffer table_, output_, counterBuffer_;
   std::size_t tableBytes_ = 0, imageBytes_ = 0;
   std::int64_t emptyCells_ = 0;  // over all bricks, for the current table

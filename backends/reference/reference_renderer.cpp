@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "vl3/sampling.hpp"
+#include "vl3/sparse_field.hpp"
 
 namespace vl3 {
 namespace {
@@ -39,6 +40,7 @@ double trilinear(const Volume& data, const Index3& dataLo, const glm::dvec3& p) 
 void ReferenceRenderer::setVolume(const Block& block, StageTimer& timer) {
   auto scope = timer.measure(stage::upload);
   block_ = block;
+  if (const SparseField* field = block_.data.sparse()) field->pageRanges(pageMin_, pageMax_, pageGrid_);
 }
 
 void ReferenceRenderer::render(const Camera& camera, const RenderParams& params, Image& image, StageTimer& timer) {
@@ -53,14 +55,56 @@ void ReferenceRenderer::render(const Camera& camera, const RenderParams& params,
 
 std::vector<glm::dvec4> ReferenceRenderer::renderDouble(const Camera& camera, const RenderParams& params, int width,
                                                         int height, StageTimer& timer) const {
+  if (block_.data.sparse()) return renderSparse(camera, params, width, height, timer);
   return dispatchVoxelType(block_.data.type(), [&](auto tag) {
-    return renderTyped<typename decltype(tag)::type>(camera, params, width, height, timer);
+    using T = typename decltype(tag)::type;
+    return march(
+        camera, params, width, height, timer,
+        [&](const glm::dvec3& p) { return trilinear<T>(block_.data, block_.extent.dataLo, p); },
+        [](const glm::dvec3&) { return false; });
   });
 }
 
-template <class T>
-std::vector<glm::dvec4> ReferenceRenderer::renderTyped(const Camera& camera, const RenderParams& params, int width,
-                                                       int height, StageTimer& timer) const {
+// Sparse volumes: the field sampled where it has data; a sample in a page whose whole range
+// the transfer function maps to exactly zero opacity adds exactly nothing and is not taken.
+std::vector<glm::dvec4> ReferenceRenderer::renderSparse(const Camera& camera, const RenderParams& params, int width,
+                                                        int height, StageTimer& timer) const {
+  const SparseField& field = *block_.data.sparse();
+  const TransferFunction& tf = *params.transferFunction;
+  std::vector<std::uint8_t> transparent(pageMin_.size());
+  for (std::size_t i = 0; i < transparent.size(); ++i)
+    transparent[i] = pageMin_[i] > pageMax_[i] || tf.transparentOver(pageMin_[i], pageMax_[i]);
+  const SparseLevel& finest = field.levels().back();
+  double leavesSkipped = 0, tilesSkipped = 0;
+  std::int64_t lastSkipped = -1;  // count each page once per stretch of a ray
+  auto pages = march(
+      camera, params, width, height, timer, [&](const glm::dvec3& p) { return field.sample(p); },
+      [&](const glm::dvec3& p) {
+        Index3 page;
+        for (int a = 0; a < 3; ++a)
+          page[a] = std::clamp<std::int64_t>(static_cast<std::int64_t>(p[a]) / kPageCells, 0, pageGrid_[a] - 1);
+        const std::int64_t index = page.x + pageGrid_.x * (page.y + pageGrid_.y * page.z);
+        if (!transparent[static_cast<std::size_t>(index)]) {
+          lastSkipped = -1;
+          return false;
+        }
+        if (index != lastSkipped) {
+          const bool tile = finest.pages == pageGrid_ && field.pageBrick()[std::size_t(finest.pageIndex(page))] < 0;
+          (tile ? tilesSkipped : leavesSkipped) += 1;
+          lastSkipped = index;
+        }
+        return true;
+      });
+  timer.count("macrocells_skipped", tilesSkipped + leavesSkipped);
+  timer.count("tiles_skipped", tilesSkipped);
+  timer.count("leaves_skipped", leavesSkipped);
+  return pages;
+}
+
+template <class ValueAt, class SkipPage>
+std::vector<glm::dvec4> ReferenceRenderer::march(const Camera& camera, const RenderParams& params, int width,
+                                                 int height, StageTimer& timer, const ValueAt& valueAt,
+                                                 const SkipPage& skipPage) const {
   const TransferFunction& tf = *params.transferFunction;
   const double dt = worldStep(block_.global, params.stepVoxels);
   const double unit = tf.unitDistanceOr(block_.global.minSpacing());
@@ -73,13 +117,17 @@ std::vector<glm::dvec4> ReferenceRenderer::renderTyped(const Camera& camera, con
       const LatticeRay ray = toLattice(rays.ray(x, y), block_.global, dt, camera.nearDistance);
       const SampleSpan span = ownedSpan(ray, box);
       glm::dvec4 sum(0.0);
+      std::int64_t taken = 0;
       for (std::int64_t k = span.first; k <= span.last; ++k) {
-        const double v = trilinear<T>(block_.data, block_.extent.dataLo, samplePosition(ray, k));
+        const glm::dvec3 p = samplePosition(ray, k);
+        if (skipPage(p)) continue;
+        ++taken;
+        const double v = valueAt(p);
         if (!std::isfinite(v)) continue;  // documented policy: non-finite data is transparent
         const double alpha = tf.sampleAlpha(v, dt, unit);
         sum += (1.0 - sum.a) * glm::dvec4(tf.color(v) * alpha, alpha);
       }
-      samples += static_cast<double>(span.count());
+      samples += static_cast<double>(taken);
       pixels[static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)] = sum;
     }
   timer.count("samples", samples);

@@ -18,11 +18,17 @@ class ReferenceRenderer final : public Renderer {
                                        StageTimer& timer) const;
 
  private:
-  template <class T>
-  std::vector<glm::dvec4> renderTyped(const Camera& camera, const RenderParams& params, int width, int height,
-                                      StageTimer& timer) const;
+  // Integrates every owned sample with valueAt(global index position), except those
+  // skipPage(position) says lie where the transfer function is exactly transparent.
+  template <class ValueAt, class SkipPage>
+  std::vector<glm::dvec4> march(const Camera& camera, const RenderParams& params, int width, int height,
+                                StageTimer& timer, const ValueAt& valueAt, const SkipPage& skipPage) const;
+  std::vector<glm::dvec4> renderSparse(const Camera& camera, const RenderParams& params, int width, int height,
+                                       StageTimer& timer) const;
 
   Block block_;
+  std::vector<float> pageMin_, pageMax_;  // sparse volumes: the field's page ranges
+  Index3 pageGrid_{0};
 };
 
 void registerReferenceBackend(BackendRegistry& registry);

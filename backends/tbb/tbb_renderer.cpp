@@ -16,6 +16,7 @@
 #include "vl3/macro_cells.hpp"
 #include "vl3/registry.hpp"
 #include "vl3/sampling.hpp"
+#include "vl3/sparse_field.hpp"
 
 namespace vl3 {
 namespace {
@@ -33,7 +34,7 @@ bool simdAllowed() {
 }
 
 struct Counters {
-  double samples = 0, cellsSkipped = 0, terminated = 0;
+  double samples = 0, cellsSkipped = 0, tilesSkipped = 0, terminated = 0;
 };
 
 // Walks the macro-cells a ray crosses, front to back, in units of the sample index
@@ -60,6 +61,7 @@ class CellWalk {
   }
 
   bool empty() const { return cells_.empty(cell_[0], cell_[1], cell_[2]); }
+  std::int64_t cellIndex() const { return cell_[0] + cells_.grid().x * (cell_[1] + cells_.grid().y * cell_[2]); }
 
   // The last sample index inside the current cell (may precede the current sample).
   std::int64_t lastSample() const {
@@ -127,6 +129,16 @@ class Sampler {
   int last_[3] = {0, 0, 0};
 };
 
+// A sparse field sampled at global index positions (the scalar path; one brick per sample).
+class SparseSampler {
+ public:
+  explicit SparseSampler(const SparseField& field) : field_(field) {}
+  float operator()(float x, float y, float z) const { return field_.sample(glm::vec3(x, y, z)); }
+
+ private:
+  const SparseField& field_;
+};
+
 class TbbRenderer final : public Renderer {
  public:
   std::string name() const override { return "tbb"; }
@@ -136,6 +148,16 @@ class TbbRenderer final : public Renderer {
     auto scope = timer.measure(stage::upload);
     block_ = block;
     cells_ = MacroCells(block_.data);
+    tilePages_.clear();
+    if (const SparseField* field = block_.data.sparse()) {
+      useSimd_ = false;
+      const SparseLevel& finest = field->levels().back();
+      if (finest.pages != cells_.grid()) return;  // AMR: skipped pages are not split by kind
+      tilePages_.resize(static_cast<std::size_t>(finest.pages.x * finest.pages.y * finest.pages.z));
+      for (std::size_t i = 0; i < tilePages_.size(); ++i)
+        tilePages_[i] = field->pageBrick()[static_cast<std::size_t>(finest.firstPage) + i] < 0;
+      return;
+    }
     layout_ = tbb_backend::simdLayout(block_.data);
     useSimd_ = layout_.usable && simdAllowed();
   }
@@ -146,21 +168,30 @@ class TbbRenderer final : public Renderer {
     const double dt = worldStep(block_.global, params.stepVoxels);
     const SampleTable table = buildSampleTable(tf, dt, tf.unitDistanceOr(block_.global.minSpacing()));
     cells_.classify(table);
-    Counters total = dispatchVoxelType(block_.data.type(), [&](auto tag) {
-      return renderTyped<typename decltype(tag)::type>(camera, params, table, dt, image);
-    });
+    Counters total =
+        block_.data.sparse()
+            ? renderWith<float>(SparseSampler(*block_.data.sparse()), glm::dvec3(0.0), camera, params, table, dt, image)
+            : dispatchVoxelType(block_.data.type(), [&](auto tag) {
+                using T = typename decltype(tag)::type;
+                return renderWith<T>(Sampler<T>(block_.data), glm::dvec3(block_.extent.dataLo), camera, params, table,
+                                     dt, image);
+              });
     timer.count("samples", total.samples);
     timer.count("rays", static_cast<double>(image.pixelCount()));
     timer.count("macrocells_skipped", total.cellsSkipped);
     timer.count("macrocells_empty", static_cast<double>(cells_.emptyCount()));
+    if (!tilePages_.empty()) {
+      timer.count("tiles_skipped", total.tilesSkipped);
+      timer.count("leaves_skipped", total.cellsSkipped - total.tilesSkipped);
+    }
     timer.count("rays_terminated_early", total.terminated);
   }
 
  private:
-  template <class T>
-  Counters renderTyped(const Camera& camera, const RenderParams& params, const SampleTable& table, double dt,
-                       Image& image) const {
-    const Sampler<T> sampler(block_.data);
+  // Positions are sampled relative to `lo`: the block's first voxel, or 0 for sparse fields.
+  template <class T, class SamplerType>
+  Counters renderWith(const SamplerType& sampler, const glm::dvec3& lo, const Camera& camera,
+                      const RenderParams& params, const SampleTable& table, double dt, Image& image) const {
     const RayGenerator rays(camera, image.width(), image.height());
     const OwnedBox box = block_.extent.ownedBox();
     const auto threshold = static_cast<float>(params.earlyTermination);
@@ -174,7 +205,7 @@ class TbbRenderer final : public Renderer {
                           for (int y = tile.rows().begin(); y < tile.rows().end(); ++y)
                             for (int x = tile.cols().begin(); x < tile.cols().end(); ++x) {
                               const LatticeRay ray = toLattice(rays.ray(x, y), block_.global, dt, camera.nearDistance);
-                              image.at(x, y) = castRay(sampler, ray, box, table, threshold, local);
+                              image.at(x, y) = castRay<T>(sampler, lo, ray, box, table, threshold, local);
                             }
                         });
     });
@@ -182,6 +213,7 @@ class TbbRenderer final : public Renderer {
     counters.combine_each([&](const Counters& c) {
       sum.samples += c.samples;
       sum.cellsSkipped += c.cellsSkipped;
+      sum.tilesSkipped += c.tilesSkipped;
       sum.terminated += c.terminated;
     });
     return sum;
@@ -191,13 +223,12 @@ class TbbRenderer final : public Renderer {
   // of the others are composited front to back until the alpha threshold. Colour is
   // accumulated as C += T c, T *= 1 - a (the premultiplied "over"), which keeps the
   // loop-carried dependency to one multiply per sample.
-  template <class T>
-  Rgba castRay(const Sampler<T>& sampler, const LatticeRay& ray, const OwnedBox& box, const SampleTable& table,
-               float threshold, Counters& counters) const {
+  template <class T, class SamplerType>
+  Rgba castRay(const SamplerType& sampler, const glm::dvec3& lo, const LatticeRay& ray, const OwnedBox& box,
+               const SampleTable& table, float threshold, Counters& counters) const {
     const SampleSpan span = ownedSpan(ray, box);
     if (span.count() == 0) return Rgba(0.0f);
-    // Sample positions in block-local float coordinates: p(j) = start + j * delta, j = k - first.
-    const glm::dvec3 lo(block_.extent.dataLo);
+    // Sample positions relative to lo in float: p(j) = start + j * delta, j = k - first.
     const glm::vec3 start(samplePosition(ray, span.first) - lo);
     const glm::vec3 delta(ray.direction * ray.dt);
     const glm::vec4* entries = table.entries.data();
@@ -239,6 +270,7 @@ class TbbRenderer final : public Renderer {
     while (j < count) {
       if (anyEmpty && walk.empty()) {
         counters.cellsSkipped += 1;
+        if (!tilePages_.empty()) counters.tilesSkipped += tilePages_[static_cast<std::size_t>(walk.cellIndex())];
         j = std::max(j, walk.lastSample() + 1);  // a cell may hold no sample at all
         walk.advance();
         continue;
@@ -273,6 +305,7 @@ class TbbRenderer final : public Renderer {
 
   Block block_;
   MacroCells cells_;
+  std::vector<std::uint8_t> tilePages_;  // sparse: 1 where the page is a constant tile
   tbb_backend::SimdLayout layout_;
   bool useSimd_ = false;
 };

@@ -122,6 +122,10 @@ Block extractBlock(const Volume& volume, const Decomposition& decomposition, int
   Geometry local = volume.geometry();
   local.dims = dims;
   local.origin = volume.geometry().origin + glm::dvec3(extent.dataLo) * volume.geometry().spacing;
+  if (volume.sparse()) {  // blocks of a sparse volume share its pages
+    block.data = Volume(local, volume.sparseShared(), volume.sparseOffset() + extent.dataLo);
+    return block;
+  }
   block.data = Volume(local, volume.type());
   const std::size_t size = voxelSize(volume.type());
   const auto rowBytes = static_cast<std::size_t>(dims.x) * size;

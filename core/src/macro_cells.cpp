@@ -8,6 +8,8 @@
 #include <limits>
 #include <thread>
 
+#include "vl3/sparse_field.hpp"
+
 namespace vl3 {
 namespace {
 
@@ -28,6 +30,11 @@ void parallelFor(std::int64_t count, const Body& body) {
 }  // namespace
 
 MacroCells::MacroCells(const Volume& data) {
+  if (const SparseField* field = data.sparse()) {  // cells are the field's pages, global index space
+    field->pageRanges(min_, max_, grid_);
+    emptyFlags_.assign(min_.size(), 0);
+    return;
+  }
   const Index3& n = data.dims();
   for (int a = 0; a < 3; ++a) grid_[a] = std::max<std::int64_t>(1, (n[a] - 1 + kMacroCellSize - 1) / kMacroCellSize);
   const auto cells = static_cast<std::size_t>(grid_.x * grid_.y * grid_.z);

@@ -126,6 +126,13 @@ double TransferFunction::opacity(double value) const {
   return evaluate(opacity_, value, [](const OpacityPoint& p) { return p.alpha; });
 }
 
+bool TransferFunction::transparentOver(double lo, double hi) const {
+  // Opacity is piecewise linear between its points and constant beyond them.
+  if (opacity(lo) != 0.0 || opacity(hi) != 0.0) return false;
+  return std::none_of(opacity_.begin(), opacity_.end(),
+                      [&](const OpacityPoint& p) { return p.value > lo && p.value < hi && p.alpha != 0.0; });
+}
+
 double TransferFunction::extinction(double value, double unitDistance) const {
   return -std::log1p(-opacity(value)) / unitDistance;
 }

@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "vl3/error.hpp"
+#include "vl3/sparse_field.hpp"
 
 namespace vl3 {
 
@@ -75,7 +76,25 @@ Volume::Volume(const Geometry& geometry, VoxelType type, std::shared_ptr<std::ve
                        std::to_string(expected));
 }
 
+Volume::Volume(const Geometry& geometry, std::shared_ptr<const SparseField> field, const Index3& offset)
+    : geometry_(geometry), type_(VoxelType::Float32), sparse_(std::move(field)), sparseOffset_(offset) {
+  checkedVoxelCount(geometry.dims, "sparse volume");
+  const Index3 end = offset + geometry.dims;
+  for (int a = 0; a < 3; ++a)
+    if (offset[a] < 0 || end[a] > sparse_->geometry().dims[a])
+      fail("sparse volume", "a block reaches outside its field on axis " + std::string(1, "xyz"[a]));
+}
+
+std::vector<std::byte>& Volume::denseBytes() const {
+  if (sparse_) fail("volume", "a sparse volume has no dense voxels (this path needs densify() first)");
+  if (!bytes_) fail("volume", "no voxels loaded");
+  return *bytes_;
+}
+
+std::size_t Volume::storageBytes() const { return sparse_ ? sparse_->byteSize() : byteSize(); }
+
 double Volume::value(std::int64_t x, std::int64_t y, std::int64_t z) const {
+  if (sparse_) return sparse_->pointValue(sparseOffset_ + Index3(x, y, z));
   const auto index = linearIndex(x, y, z);
   return dispatchVoxelType(type_, [&](auto tag) {
     using T = typename decltype(tag)::type;
@@ -84,6 +103,7 @@ double Volume::value(std::int64_t x, std::int64_t y, std::int64_t z) const {
 }
 
 void Volume::setValue(std::int64_t x, std::int64_t y, std::int64_t z, double v) {
+  if (sparse_) fail("volume", "a sparse volume is read-only");
   const auto index = linearIndex(x, y, z);
   dispatchVoxelType(type_, [&](auto tag) {
     using T = typename decltype(tag)::type;
@@ -91,7 +111,47 @@ void Volume::setValue(std::int64_t x, std::int64_t y, std::int64_t z, double v) 
   });
 }
 
+namespace {
+
+// Calls visit(value, voxels it stands for) over a sparse volume's pages: constant pages once
+// for their 512 points, bricks for each of their own points (not the shared high faces).
+template <class Visit>
+void visitSparseValues(const SparseField& field, const Visit& visit) {
+  const auto& bricks = field.bricks();
+  for (std::size_t page = 0; page < field.pageBrick().size(); ++page) {
+    const std::int32_t brick = field.pageBrick()[page];
+    if (brick < 0) {
+      visit(static_cast<double>(field.pageValue()[page]), std::int64_t{kPageCells * kPageCells * kPageCells});
+      continue;
+    }
+    const float* values = bricks.data() + static_cast<std::size_t>(brick) * kBrickVoxels;
+    for (int z = 0; z < kPageCells; ++z)
+      for (int y = 0; y < kPageCells; ++y)
+        for (int x = 0; x < kPageCells; ++x)
+          visit(static_cast<double>(values[x + kBrickSide * (y + kBrickSide * z)]), std::int64_t{1});
+  }
+}
+
+ValueRange sparseRange(const Volume& volume) {
+  ValueRange range;
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  visitSparseValues(*volume.sparse(), [&](double v, std::int64_t) {
+    if (!std::isfinite(v)) return;
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  });
+  range.finiteCount = volume.voxelCount();
+  if (lo <= hi) {
+    range.min = lo;
+    range.max = hi;
+  }
+  return range;
+}
+
+}  // namespace
+
 ValueRange computeRange(const Volume& volume) {
+  if (volume.sparse()) return sparseRange(volume);
   return dispatchVoxelType(volume.type(), [&](auto tag) {
     using T = typename decltype(tag)::type;
     const T* data = volume.voxels<T>();
@@ -122,15 +182,22 @@ ValueRange computeRange(const Volume& volume) {
 Histogram computeHistogram(const Volume& volume, const ValueRange& range, int bins) {
   Histogram histogram{range.min, range.max, std::vector<std::int64_t>(static_cast<std::size_t>(bins), 0)};
   const double width = range.max - range.min;
+  auto binOf = [&](double v) {
+    return std::clamp(width > 0 ? static_cast<int>((v - range.min) / width * bins) : 0, 0, bins - 1);
+  };
+  if (volume.sparse()) {
+    visitSparseValues(*volume.sparse(), [&](double v, std::int64_t count) {
+      if (std::isfinite(v)) histogram.counts[static_cast<std::size_t>(binOf(v))] += count;
+    });
+    return histogram;
+  }
   dispatchVoxelType(volume.type(), [&](auto tag) {
     using T = typename decltype(tag)::type;
     const T* data = volume.voxels<T>();
     for (std::int64_t i = 0; i < volume.voxelCount(); ++i) {
       const auto v = static_cast<double>(data[i]);
       if (!std::isfinite(v)) continue;
-      int bin = width > 0 ? static_cast<int>((v - range.min) / width * bins) : 0;
-      bin = std::clamp(bin, 0, bins - 1);
-      ++histogram.counts[static_cast<std::size_t>(bin)];
+      ++histogram.counts[static_cast<std::size_t>(binOf(v))];
     }
   });
   return histogram;

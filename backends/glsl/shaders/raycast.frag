@@ -1,5 +1,5 @@
 /* Ray casting of one brick, one fragment per pixel. The host prepends a #define prelude
-   (VL3_FILTERED, VL3_VOXEL_IS_FLOAT, VL3_SKIP_EMPTY) and raycast_uniforms.h; each variant is compiled
+   (VL3_FILTERED, VL3_VOXEL_IS_FLOAT, VL3_SKIP_EMPTY, VL3_SPARSE) and raycast_uniforms.h; each variant is compiled
    once per context. Rays and owned samples follow core's double arithmetic. */
 layout(binding = 0) uniform sampler3D volume;
 layout(binding = 1) uniform sampler1D table;
@@ -99,7 +99,49 @@ ivec2 ownedSpan(LatticeRay ray) {
   return ivec2(ownedEdge(ray, inside, kLo), ownedEdge(ray, inside, kHi));
 }
 
-#if VL3_FILTERED
+#if VL3_SPARSE
+/* A sparse or AMR field in storage buffers (core's SparseField): bricks of 9^3 floats, the
+   page tables, and per level 13 ints: dims, pages, first page, then scale and offset as
+   float bits. Positions are global (dataLo is 0). */
+layout(std430, binding = 2) readonly buffer Bricks { float brickVoxels[]; };
+layout(std430, binding = 3) readonly buffer PageBrick { int pageBrick[]; };
+layout(std430, binding = 4) readonly buffer PageValue { float pageValue[]; };
+layout(std430, binding = 5) readonly buffer Levels { int levelCount; int levelData[]; };
+const int kBrickSide = 9, kLevelInts = 13;
+
+float sampleLevel(int l, vec3 p) {
+  const int base = l * kLevelInts;
+  const ivec3 dims = ivec3(levelData[base], levelData[base + 1], levelData[base + 2]);
+  const ivec3 pages = ivec3(levelData[base + 3], levelData[base + 4], levelData[base + 5]);
+  const vec3 scale = intBitsToFloat(ivec3(levelData[base + 7], levelData[base + 8], levelData[base + 9]));
+  const vec3 offset = intBitsToFloat(ivec3(levelData[base + 10], levelData[base + 11], levelData[base + 12]));
+  precise vec3 q = p * scale;
+  q = clamp(q + offset, vec3(0.0), vec3(dims - 1));
+  const ivec3 i = min(ivec3(q), dims - 2);
+  const vec3 f = q - vec3(i);
+  const ivec3 page = i / 8, within = i - page * 8;
+  const int index = levelData[base + 6] + page.x + pages.x * (page.y + pages.y * page.z);
+  const int brick = pageBrick[index];
+  if (brick < 0) return pageValue[index];
+  const int dy = kBrickSide, dz = kBrickSide * kBrickSide;
+  const int o = brick * dz * kBrickSide + within.x + dy * within.y + dz * within.z;
+  const float c00 = brickVoxels[o] + f.x * (brickVoxels[o + 1] - brickVoxels[o]);
+  const float c10 = brickVoxels[o + dy] + f.x * (brickVoxels[o + dy + 1] - brickVoxels[o + dy]);
+  const float c01 = brickVoxels[o + dz] + f.x * (brickVoxels[o + dz + 1] - brickVoxels[o + dz]);
+  const float c11 = brickVoxels[o + dz + dy] + f.x * (brickVoxels[o + dz + dy + 1] - brickVoxels[o + dz + dy]);
+  const float c0 = c00 + f.y * (c10 - c00), c1 = c01 + f.y * (c11 - c01);
+  return c0 + f.z * (c1 - c0);
+}
+
+/* The finest level with data at p (a NaN corner falls back to the next coarser one). */
+float sampleVolume(vec3 p) {
+  for (int l = levelCount - 1; l >= 0; --l) {
+    const float v = sampleLevel(l, p);
+    if (!isnan(v)) return v;
+  }
+  return intBitsToFloat(0x7fc00000);
+}
+#elif VL3_FILTERED
 /* The texture unit's filtering (GL_LINEAR); texel centres sit at i + 0.5. */
 float sampleVolume(vec3 p) {
   return texture(volume, (p + 0.5) / vec3(dimX, dimY, dimZ)).r * valueScale + valueOffset;

@@ -4,7 +4,8 @@
    VL3_FILTERED (image sampling instead of exact trilinear), VL3_ACCUMULATE (continue
    the pixel's earlier bricks), VL3_INDEX (int or long offsets),
    VL3_LANES (8: samples in vectors of eight, for CPUs; 1: one at a time, for GPUs),
-   VL3_SKIP_EMPTY (walk macro-cells and jump over those the transfer function hides). */
+   VL3_SKIP_EMPTY (walk macro-cells and jump over those the transfer function hides),
+   VL3_SPARSE (a sparse or AMR field: bricks through page tables, global index space). */
 #line 7 "raycast.cl" /* compiler messages name this file's own lines */
 
 /* Ray setup follows core's double arithmetic operation by operation (RayGenerator,
@@ -128,6 +129,11 @@ typedef struct {
   int strideY, strideZ;
   int dx, dy, dz;
   float valueScale, valueOffset;
+#if VL3_SPARSE
+  __global const int* pageBrick;
+  __global const float* pageValue;
+  const Vl3Levels* levels;
+#endif
 } Sampler;
 
 static Sampler makeSampler(const Vl3Frame* frame) {
@@ -143,7 +149,41 @@ static Sampler makeSampler(const Vl3Frame* frame) {
   return s;
 }
 
-#if VL3_FILTERED
+#if VL3_SPARSE
+#define VolumeData __global const float*
+
+/* One level's trilinear value at global position p (core's SparseField::sampleLevel). */
+static float sampleLevel(const Sampler* s, VolumeData bricks, int l, float3 p) {
+  const Vl3Levels* L = s->levels;
+  const float position[3] = {p.x, p.y, p.z};
+  int within[3], page[3];
+  float f[3];
+  for (int a = 0; a < 3; ++a) {
+    const float q = clamp(position[a] * L->scale[l][a] + L->offset[l][a], 0.0f, (float)(L->dims[l][a] - 1));
+    const int i = min((int)q, L->dims[l][a] - 2);
+    f[a] = q - (float)i;
+    page[a] = i / VL3_CELL_SIZE;
+    within[a] = i - page[a] * VL3_CELL_SIZE;
+  }
+  const int index = L->firstPage[l] + page[0] + L->pages[l][0] * (page[1] + L->pages[l][1] * page[2]);
+  const int brick = s->pageBrick[index];
+  if (brick < 0) return s->pageValue[index];
+  const int dy = VL3_BRICK_SIDE, dz = VL3_BRICK_SIDE * VL3_BRICK_SIDE;
+  VolumeData v = bricks + (size_t)brick * (size_t)(dz * VL3_BRICK_SIDE) + (within[0] + dy * within[1] + dz * within[2]);
+  const float c00 = mix(v[0], v[1], f[0]), c10 = mix(v[dy], v[dy + 1], f[0]);
+  const float c01 = mix(v[dz], v[dz + 1], f[0]), c11 = mix(v[dz + dy], v[dz + dy + 1], f[0]);
+  return mix(mix(c00, c10, f[1]), mix(c01, c11, f[1]), f[2]);
+}
+
+/* The finest level with data at p (a NaN corner falls back to the next coarser one). */
+static float sampleVolume(const Sampler* s, VolumeData bricks, const Vl3Frame* frame, float3 p) {
+  for (int l = s->levels->count - 1; l >= 0; --l) {
+    const float v = sampleLevel(s, bricks, l, p);
+    if (!isnan(v)) return v;
+  }
+  return NAN;
+}
+#elif VL3_FILTERED
 #define VolumeData __read_only image3d_t
 
 __constant sampler_t linearSampler = CLK_NORMALIZED_COORDS_FALSE | CLK_ADDRESS_CLAMP_TO_EDGE | CLK_FILTER_LINEAR;
@@ -177,7 +217,7 @@ static float sampleVolume(const Sampler* s, VolumeData volume, const Vl3Frame* f
 #if VL3_LANES == 8
 /* CPU devices: eight consecutive samples of a ray at once in vector registers (the
    drivers do not vectorise across work-items around a data-dependent loop). */
-#if VL3_FILTERED
+#if VL3_FILTERED || VL3_SPARSE
 static float8 sampleVolume8(const Sampler* s, VolumeData volume, const Vl3Frame* frame, float8 x, float8 y,
                             float8 z) {
   float xs[8], ys[8], zs[8], values[8];
@@ -355,7 +395,8 @@ static bool marchSkipping(RayState* ray, const Sampler* s, VolumeData volume, __
    then added to one of VL3_COUNTER_SLOTS global slots (the host sums them in 64 bits). */
 __kernel void vl3_raycast(VolumeData volume, __global const float4* table, __global const uchar* emptyCells,
                           __global float4* image, __global uint* counters, const Vl3Frame frame,
-                          const Vl3RaySetup setup) {
+                          const Vl3RaySetup setup, __global const int* pageBrick, __global const float* pageValue,
+                          const Vl3Levels levels) {
   __local uint groupSamples, groupTerminated, groupSkipped;
   const bool leader = get_local_id(0) == 0 && get_local_id(1) == 0;
   if (leader) {
@@ -391,7 +432,12 @@ __kernel void vl3_raycast(VolumeData volume, __global const float4* table, __glo
       const float3 delta =
           (float3)((float)(lattice.direction[0] * setup.dt), (float)(lattice.direction[1] * setup.dt),
                    (float)(lattice.direction[2] * setup.dt));
-      const Sampler sampler = makeSampler(&frame);
+      Sampler sampler = makeSampler(&frame);
+#if VL3_SPARSE
+      sampler.pageBrick = pageBrick;
+      sampler.pageValue = pageValue;
+      sampler.levels = &levels;
+#endif
       const int count = (int)(span.y - span.x + 1);
 #if VL3_SKIP_EMPTY
       terminated = marchSkipping(&ray, &sampler, volume, table, emptyCells, &frame, start, delta, count, &skipped);

@@ -16,28 +16,42 @@ typedef cl_float vl3_float;
    the rays are set up in (double where the device has cl_khr_fp64, else float).
    A macro, so the host can instantiate it for both and the kernel for its own. */
 #define VL3_DEFINE_RAY_SETUP(Name, Real)                                                   \
-  typedef struct {                                                                       \
-    Real eye[3], forward[3], right[3], up[3];                                            \
-    Real halfWidth, halfHeight; /* tan(fov/2) * aspect terms, or ortho half extents */   \
-    Real gridOrigin[3], spacing[3]; /* world placement of the whole volume */            \
-    Real dt, tNear;                 /* world distance between samples; near clip */      \
-    Real boxLo[3], boxHi[3];        /* the brick's owned box, global index space */      \
-    Real dataLo[3];                 /* global index of the brick's first stored voxel */ \
+  typedef struct {                                                                         \
+    Real eye[3], forward[3], right[3], up[3];                                              \
+    Real halfWidth, halfHeight;     /* tan(fov/2) * aspect terms, or ortho half extents */ \
+    Real gridOrigin[3], spacing[3]; /* world placement of the whole volume */              \
+    Real dt, tNear;                 /* world distance between samples; near clip */        \
+    Real boxLo[3], boxHi[3];        /* the brick's owned box, global index space */        \
+    Real dataLo[3];                 /* global index of the brick's first stored voxel */   \
   } Name;
 
 /* Everything else a frame needs, all 4-byte fields so host and device agree on layout. */
 typedef struct {
   vl3_int width, height;
-  vl3_int perspective;  /* 1: perspective, 0: orthographic */
-  vl3_int closedHi[3];  /* owned box includes its upper face on this axis */
-  vl3_int dims[3];      /* stored voxels of the brick */
+  vl3_int perspective;                      /* 1: perspective, 0: orthographic */
+  vl3_int closedHi[3];                      /* owned box includes its upper face on this axis */
+  vl3_int dims[3];                          /* stored voxels of the brick */
   vl3_float tableLo, tableScale, tableLast; /* sample table: (v - lo) * scale in [0, last] */
   vl3_float minTransmittance;               /* early termination below this */
   vl3_float valueScale, valueOffset;        /* filtered path: texel value -> data value */
   vl3_int cellGrid[3];                      /* macro-cells of the brick (empty-space skipping) */
 } Vl3Frame;
 
-/* Edge of a macro-cell in voxels (core's kMacroCellSize). */
+/* Sparse and AMR fields (VL3_SPARSE): up to this many levels, each placed against the global
+   lattice (q = p * scale + offset) with its page grid and first entry in the page tables. */
+#define VL3_MAX_LEVELS 8
+typedef struct {
+  vl3_int count;
+  vl3_int dims[VL3_MAX_LEVELS][3];
+  vl3_int pages[VL3_MAX_LEVELS][3];
+  vl3_int firstPage[VL3_MAX_LEVELS];
+  vl3_float scale[VL3_MAX_LEVELS][3];
+  vl3_float offset[VL3_MAX_LEVELS][3];
+} Vl3Levels;
+
+/* Edge of a macro-cell in voxels (core's kMacroCellSize); a sparse page has as many cells,
+   and its brick (VL3_BRICK_SIDE)^3 points. */
+#define VL3_BRICK_SIDE 9
 #define VL3_CELL_SIZE 8
 
 /* The counters buffer holds this many slots each of samples, early-terminated rays and

@@ -33,6 +33,8 @@ class TransferFunction {
 
   glm::dvec3 color(double value) const;
   double opacity(double value) const;  // alpha over one unit distance
+  // True when opacity is exactly 0 for every value in [lo, hi] (what may be skipped exactly).
+  bool transparentOver(double lo, double hi) const;
   // Extinction per world unit, sigma = -ln(1 - alpha) / unit distance (infinite at alpha 1).
   double extinction(double value, double unitDistance) const;
   // Per-sample alpha 1 - exp(-sigma dt), via expm1 so tiny steps keep their opacity.

@@ -13,6 +13,7 @@
 namespace vl3 {
 
 using Index3 = glm::i64vec3;
+class SparseField;
 
 // World placement of a grid: voxel (i,j,k) sits at origin + (i,j,k) * spacing.
 struct Geometry {
@@ -44,6 +45,9 @@ class Volume {
   Volume(const Geometry& geometry, VoxelType type);
   // Takes ownership of bytes, which must hold exactly dims.x*dims.y*dims.z voxels.
   Volume(const Geometry& geometry, VoxelType type, std::shared_ptr<std::vector<std::byte>> bytes);
+  // A sparse volume (float32, no dense voxels): its voxel (0,0,0) is the field's global point
+  // `offset` (a block's first stored voxel); blocks of one field share it.
+  Volume(const Geometry& geometry, std::shared_ptr<const SparseField> field, const Index3& offset);
 
   const Geometry& geometry() const { return geometry_; }
   Geometry& geometry() { return geometry_; }
@@ -51,17 +55,24 @@ class Volume {
   VoxelType type() const { return type_; }
   std::int64_t voxelCount() const { return geometry_.dims.x * geometry_.dims.y * geometry_.dims.z; }
   std::size_t byteSize() const { return bytes_ ? bytes_->size() : 0; }
-  bool empty() const { return !bytes_ || bytes_->empty(); }
+  bool empty() const { return !sparse_ && (!bytes_ || bytes_->empty()); }
 
-  const std::byte* bytes() const { return bytes_->data(); }
-  std::byte* mutableBytes() { return bytes_->data(); }
+  // Sparse volumes have no dense voxels: the accessors below refuse them with an error.
+  const SparseField* sparse() const { return sparse_.get(); }
+  const std::shared_ptr<const SparseField>& sparseShared() const { return sparse_; }
+  const Index3& sparseOffset() const { return sparseOffset_; }
+  // Bytes the voxels take in memory, dense or sparse.
+  std::size_t storageBytes() const;
+
+  const std::byte* bytes() const { return denseBytes().data(); }
+  std::byte* mutableBytes() { return denseBytes().data(); }
   template <class T>
   const T* voxels() const {
-    return reinterpret_cast<const T*>(bytes_->data());
+    return reinterpret_cast<const T*>(denseBytes().data());
   }
   template <class T>
   T* mutableVoxels() {
-    return reinterpret_cast<T*>(bytes_->data());
+    return reinterpret_cast<T*>(denseBytes().data());
   }
 
   std::int64_t linearIndex(std::int64_t x, std::int64_t y, std::int64_t z) const {
@@ -74,7 +85,11 @@ class Volume {
  private:
   Geometry geometry_;
   VoxelType type_ = VoxelType::UInt8;
+  std::vector<std::byte>& denseBytes() const;
+
   std::shared_ptr<std::vector<std::byte>> bytes_;
+  std::shared_ptr<const SparseField> sparse_;
+  Index3 sparseOffset_{0};
 };
 
 // Range over finite values; NaN and +-Inf voxels are counted, not ranged.

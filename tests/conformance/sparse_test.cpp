@@ -1,0 +1,122 @@
+// Sparse volumes on every backend: the sparse form and the same volume densified render
+// identically (1e-5), blocks of a sparse volume blend to the whole, and the tree skips.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "test_support.hpp"
+#include "vl3/sparse_field.hpp"
+#include "vl3/synthetic.hpp"
+
+namespace vl3 {
+namespace {
+
+// Mostly background 0: two smooth blobs, a constant slab at 0.3 (whole pages of one non-zero
+// value) and a NaN voxel inside a blob, on an odd-sized anisotropic grid.
+Volume sparseScene() {
+  Geometry geometry;
+  geometry.dims = {53, 46, 41};
+  geometry.spacing = {1.0, 1.1, 0.9};
+  Volume volume(geometry, VoxelType::Float32);
+  for (std::int64_t z = 0; z < geometry.dims.z; ++z)
+    for (std::int64_t y = 0; y < geometry.dims.y; ++y)
+      for (std::int64_t x = 0; x < geometry.dims.x; ++x) {
+        const glm::dvec3 p(x, y, z);
+        double v = 0.0;
+        for (const glm::dvec3 centre : {glm::dvec3(14, 15, 12), glm::dvec3(38, 30, 27)}) {
+          const double r = glm::length(p - centre) / 9.0;
+          if (r < 1.0)
+            v = std::max(v, (1.0 - r) * (0.6 + 0.4 * marschnerLobb(x / 26.0 - 1, y / 23.0 - 1, z / 20.0 - 1)));
+        }
+        if (x >= 40 && y < 16 && z >= 8 && z < 32) v = 0.3;
+        volume.setValue(x, y, z, v);
+      }
+  volume.setValue(14, 15, 12, std::nan(""));
+  return volume;
+}
+
+TransferFunction sparseTf() {
+  return TransferFunction({{0.0, {0.2, 0.4, 1.0}}, {1.0, {1.0, 0.5, 0.1}}}, {{0.0, 0.0}, {0.05, 0.0}, {1.0, 0.7}},
+                          std::nullopt);
+}
+
+Volume asSparse(const Volume& dense) {
+  auto field = std::make_shared<SparseField>(sparsify(dense, 0.0));
+  return Volume(dense.geometry(), field, Index3(0));
+}
+
+TEST(SparseField, DensifiesBackToTheSameVoxels) {
+  const Volume dense = sparseScene();
+  const SparseField field = sparsify(dense, 0.0);
+  const Volume back = densify(field);
+  std::int64_t differing = 0;
+  for (std::int64_t i = 0; i < dense.voxelCount(); ++i) {
+    const float a = dense.voxels<float>()[i], b = back.voxels<float>()[i];
+    differing += !(a == b || (std::isnan(a) && std::isnan(b)));
+  }
+  EXPECT_EQ(differing, 0);
+  // Bricks only where pages hold structure (or touch it): the slab's inside stays constant.
+  EXPECT_GT(field.brickCount(), 0);
+  EXPECT_LT(field.brickCount(), field.pageCount() / 2);
+  // Interpolated values agree with dense trilinear interpolation anywhere inside.
+  const glm::dvec3 p(13.25, 17.5, 10.75);
+  const auto i = glm::i64vec3(glm::floor(p));
+  const glm::dvec3 f = p - glm::dvec3(i);
+  double expected = 0;
+  for (int c = 0; c < 8; ++c) {
+    const Index3 o(c & 1, (c >> 1) & 1, (c >> 2) & 1);
+    const double w = (o.x ? f.x : 1 - f.x) * (o.y ? f.y : 1 - f.y) * (o.z ? f.z : 1 - f.z);
+    expected += w * dense.value(i.x + o.x, i.y + o.y, i.z + o.z);
+  }
+  EXPECT_NEAR(field.sample(p), expected, 1e-12);
+}
+
+TEST(SparseField, RestrictionKeepsOnlyTheBricksARegionReads) {
+  const SparseField field = sparsify(sparseScene(), 0.0);
+  const SparseField part = field.restrictedTo({0, 0, 0}, {20, 45, 40});
+  EXPECT_LT(part.brickCount(), field.brickCount());
+  for (const glm::dvec3 p : {glm::dvec3(13.25, 17.5, 10.75), glm::dvec3(19.9, 3.2, 40.0), glm::dvec3(0, 0, 0)})
+    EXPECT_EQ(part.sample(p), field.sample(p));
+}
+
+class SparseBackends : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(SparseBackends, SparseRendersAsItsDensifiedVolume) {
+  const std::string backend = GetParam();
+  const Volume dense = sparseScene();
+  const Volume sparse = asSparse(dense);
+  const TransferFunction tf = sparseTf();
+  for (const auto& [cameraName, camera] : test::standardCameras(dense.geometry())) {
+    const Image a = test::renderVolume(backend, dense, camera, tf, 64, 56, 0.8, 1, 1.0);
+    double coverage = 0;
+    for (const auto& p : a.pixels()) coverage += p.a > 0.01f;
+    ASSERT_GT(coverage, 20) << cameraName;
+    const Image b = test::renderVolume(backend, sparse, camera, tf, 64, 56, 0.8, 1, 1.0);
+    EXPECT_LE(test::compareImages(a, b).maxAbsFloat, 1e-5) << cameraName;
+    // Blocks of a sparse volume share its pages and blend to the whole.
+    const Image split = test::renderVolume(backend, sparse, camera, tf, 64, 56, 0.8, 3, 1.0);
+    EXPECT_LE(test::compareImages(a, split).maxAbsFloat, 1e-5) << cameraName << ", 3 blocks";
+  }
+}
+
+TEST_P(SparseBackends, SkipsInactivePagesAndCountsThem) {
+  const std::string backend = GetParam();
+  const Volume dense = sparseScene();
+  const Camera camera = test::standardCameras(dense.geometry()).front().camera;
+  const TransferFunction tf = sparseTf();
+  const auto sparseFrame = test::renderTimed(backend, asSparse(dense), camera, tf);
+  const auto& counters = sparseFrame.timer.counters();
+  EXPECT_GT(counters.at("samples"), 0.0);
+  EXPECT_GT(counters.at("macrocells_skipped"), 0.0);
+  if (backend == "reference") {  // the reference skips nothing on dense data: the tree saves samples
+    const auto denseFrame = test::renderTimed(backend, dense, camera, tf);
+    EXPECT_LT(counters.at("samples"), 0.9 * denseFrame.timer.counters().at("samples"));
+  }
+  if (counters.count("tiles_skipped")) EXPECT_GT(counters.at("tiles_skipped"), 0.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(AllBackends, SparseBackends, ::testing::ValuesIn(test::availableBackends()),
+                         [](const auto& test) { return test.param; });
+
+}  // namespace
+}  // namespace vl3
