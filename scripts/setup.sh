@@ -20,13 +20,14 @@ cd "$root"
 # Open MPI refuses root and more ranks than cores unless told; later MPI tests rely on these.
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 
+# OpenVDB (with the Boost headers its own headers and CMake module need) reads .vdb grids.
 # OpenCL: the ICD loader and headers to build against, PoCL as the CPU device (so the
 # opencl backend runs for real without a GPU), clinfo to inspect platforms.
 # OpenGL: OSMesa (llvmpipe, headless) and EGL with Mesa's vendor library and drivers,
 # so the glsl backend and its blend engine run for real here too. gnuplot draws the
 # model's plots (vl3 model predict/validate --plot).
 packages=(cmake g++ make pkg-config libtbb-dev libglm-dev libpng-dev zlib1g-dev nlohmann-json3-dev
-          libcli11-dev libexpat1-dev libdcmtk-dev libgtest-dev libgmock-dev libbenchmark-dev libopenmpi-dev openmpi-bin python3
+          libcli11-dev libexpat1-dev libdcmtk-dev libopenvdb-dev libboost-iostreams-dev libgtest-dev libgmock-dev libbenchmark-dev libopenmpi-dev openmpi-bin python3
           ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers pocl-opencl-icd clinfo
           libosmesa6-dev libgl-dev libegl-dev libegl-mesa0 libgl1-mesa-dri gnuplot-nox)
 # The test action also fuzzes the loaders: clang with its libFuzzer and sanitizer runtimes.

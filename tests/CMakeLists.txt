@@ -71,6 +71,9 @@ vl3_add_test_suite(vl3_loader_tests LABELS loader SOURCES loaders/real_files_tes
   loaders/voxel_types_test.cpp loaders/region_test.cpp loaders/loader_fixtures.cpp loaders/vtk_legacy_test.cpp
   loaders/vti_test.cpp loaders/nrrd_test.cpp loaders/malformed_test.cpp)
 target_link_libraries(vl3_loader_tests PRIVATE ZLIB::ZLIB)
+if(TARGET vl3_loader_openvdb)
+  target_sources(vl3_loader_tests PRIVATE loaders/openvdb_test.cpp)
+endif()
 # DICOM series are written with DCMTK in the test, so that sorting, byte orders and refusals are checked.
 if(TARGET vl3_loader_dicom)
   target_sources(vl3_loader_tests PRIVATE loaders/dicom_test.cpp)

@@ -220,7 +220,7 @@ class OpenclRenderer final : public Renderer {
       fail("opencl", "the sparse field's " + std::to_string(field.brickCount()) + " bricks need " +
                          std::to_string(field.bricks().size() * sizeof(float)) + " bytes, more than the " +
                          std::to_string(largest) + "-byte largest allocation of " + device_.label());
-    format_ = {VoxelType::Float32, {}, 1.0f};
+    format_ = {VoxelType::Float32, cl::ImageFormat(CL_R, CL_FLOAT), 1.0f};
     levels_ = Vl3Levels{};
     levels_.count = static_cast<cl_int>(field.levels().size());
     for (std::size_t l = 0; l < field.levels().size(); ++l) {

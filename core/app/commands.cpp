@@ -12,6 +12,7 @@
 #include "vl3/model_calibration.hpp"
 #include "vl3/pipeline.hpp"
 #include "vl3/registry.hpp"
+#include "vl3/sparse_field.hpp"
 
 namespace vl3::app {
 
@@ -95,7 +96,12 @@ int info(const std::string& path, const LoadOptions& options, int bins, std::ost
   for (const auto& note : description.notes) out << "note     " << note << "\n";
   out << "dims     " << g.dims.x << " x " << g.dims.y << " x " << g.dims.z << " (" << volume.voxelCount()
       << " voxels)\n";
-  out << "type     " << voxelTypeName(volume.type()) << " (" << volume.byteSize() << " bytes)\n";
+  out << "type     " << voxelTypeName(volume.type()) << " (" << volume.storageBytes() << " bytes)\n";
+  if (const SparseField* field = volume.sparse())
+    out << "sparse   " << field->levels().size() << " level(s), " << field->pageCount() << " pages, "
+        << field->brickCount() << " bricks: " << field->byteSize() << " bytes, "
+        << 100.0 * static_cast<double>(field->byteSize()) / static_cast<double>(4 * volume.voxelCount())
+        << "% of dense float32\n";
   out << "spacing  " << g.spacing.x << " " << g.spacing.y << " " << g.spacing.z << "\n";
   out << "origin   " << g.origin.x << " " << g.origin.y << " " << g.origin.z << "\n";
   out << "range    " << range.min << " .. " << range.max << "\n";

@@ -76,7 +76,11 @@ void MacroCells::classify(const SampleTable& table) {
   emptyCount_ = 0;
   for (std::size_t i = 0; i < emptyFlags_.size(); ++i) {
     const bool noFinite = min_[i] > max_[i];
-    emptyFlags_[i] = noFinite || !table.anyVisible(min_[i], max_[i]);
+    // A cell of one value samples exactly that value: its own table entry decides, with no
+    // widening for rounding (background pages of sparse data are the common case).
+    const bool hidden =
+        min_[i] == max_[i] ? table.lookup(min_[i]) == glm::vec4(0.0f) : !table.anyVisible(min_[i], max_[i]);
+    emptyFlags_[i] = noFinite || hidden;
     emptyCount_ += emptyFlags_[i];
   }
 }

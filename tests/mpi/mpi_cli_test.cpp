@@ -49,6 +49,28 @@ TEST(MpiCli, EveryCompositorAndRankCountGivesTheSingleRankImage) {
     }
 }
 
+// A sparse OpenVDB grid: each rank keeps the leaves near its block, the image is the same.
+TEST(MpiCli, SparseGridRanksGiveTheSingleRankImage) {
+  if (!builtinRegistries().loaders.find("openvdb")) GTEST_SKIP() << "built without the openvdb loader";
+  const std::string scene =
+      std::string(" render --input ") + VL3_SHARED_DATA + "/vdb/smoke.vdb --size 80x80 --early-termination 1";
+  const std::string single = test::temporaryPath("vdb_single.png");
+  ASSERT_EQ(run(std::string(VL3_BINARY) + scene + " --out " + single).exitCode, 0);
+  const auto expected = pixels(single);
+  for (const char* compositor : {"parallel-direct-send", "radix-k"})
+    for (int ranks : {2, 4}) {
+      const std::string out = test::temporaryPath("vdb_mpi.png");
+      std::filesystem::remove(out);
+      const auto result = run(mpiexec(ranks) + VL3_BINARY + scene + " --compositor " + compositor + " --out " + out);
+      ASSERT_EQ(result.exitCode, 0) << compositor << " " << ranks << ": " << result.err;
+      const auto actual = pixels(out);
+      ASSERT_EQ(actual.size(), expected.size());
+      int worst = 0;
+      for (std::size_t i = 0; i < actual.size(); ++i) worst = std::max(worst, std::abs(actual[i] - expected[i]));
+      EXPECT_LE(worst, 1) << compositor << ", " << ranks << " ranks";
+    }
+}
+
 // One OpenCL device per rank (here the ranks share PoCL's CPU device).
 TEST(MpiCli, OpenclRanksGiveTheSingleRankImage) {
   std::string whyNot;

@@ -1,0 +1,109 @@
+// The OpenVDB loader against the real .vdb files of ../shared/data (grids, classes, voxel
+// sizes and boxes as its README lists them), the refusals, and sparse-vs-dense rendering.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "test_support.hpp"
+#include "vl3/io.hpp"
+#include "vl3/sparse_field.hpp"
+
+namespace vl3 {
+namespace {
+
+Volume load(const std::string& path, const LoadOptions& options = {}) {
+  return loadVolume(builtinRegistries(), path, options);
+}
+
+FileDescription describe(const std::string& path) {
+  return selectLoader(builtinRegistries(), path, {})->describe(path, {});
+}
+
+bool notesMention(const FileDescription& d, const std::string& word) {
+  for (const auto& note : d.notes)
+    if (note.find(word) != std::string::npos) return true;
+  return false;
+}
+
+TEST(OpenVdb, SmokeIsAHalfFloatFogVolumeKeptSparse) {
+  const std::string path = test::sharedData("vdb/smoke.vdb");
+  const Volume v = load(path);
+  ASSERT_NE(v.sparse(), nullptr);
+  // Active box (1,2,1) -> (111,223,112), placed from the leaf corner (0,0,0) below it.
+  EXPECT_EQ(v.dims(), Index3(112, 224, 113));
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(v.geometry().spacing[a], 0.476, 5e-4);
+  const ValueRange range = computeRange(v);
+  EXPECT_EQ(range.min, 0.0);
+  EXPECT_GT(range.max, 1.0);
+  // 1.05 M active voxels in 8^3 leaves: at least 1.05M / 512 bricks, and fewer bytes than dense.
+  EXPECT_GE(v.sparse()->brickCount(), 1049275 / 512);
+  EXPECT_LT(v.storageBytes(), static_cast<std::size_t>(4 * v.voxelCount()));
+  const FileDescription d = describe(path);
+  ASSERT_EQ(d.arrays.size(), 1u);
+  EXPECT_EQ(d.chosen, "density");
+  EXPECT_NE(d.arrays[0].type.find("fog volume"), std::string::npos);
+  EXPECT_TRUE(notesMention(d, "half"));
+}
+
+TEST(OpenVdb, BloscSphereReadsWithItsBox) {
+  const Volume v = load(test::sharedData("vdb/sphere_fog_blosc.vdb"));
+  // Active box (-5,-4,-5) -> (5,4,5) from the leaf corner (-8,-8,-8); voxel size 0.2.
+  EXPECT_EQ(v.dims(), Index3(14, 13, 14));
+  EXPECT_NEAR(v.geometry().spacing.x, 0.2, 1e-7);  // stored as float in the file
+  EXPECT_NEAR(v.geometry().origin.x, -8 * 0.2, 1e-6);
+  EXPECT_EQ(computeRange(v).max, 1.0);
+  EXPECT_GT(v.value(8, 8, 8), 0.5);  // VDB index (0,0,0): the sphere's centre
+}
+
+TEST(OpenVdb, LevelSetBecomesFogWithItsInsideAtOne) {
+  const std::string path = test::sharedData("vdb/sphere_levelset.vdb");
+  const Volume v = load(path);
+  EXPECT_EQ(v.dims(), Index3(127, 127, 127));  // (-62..62) from the leaf corner -64
+  EXPECT_NEAR(v.geometry().spacing.x, 0.05, 1e-7);
+  EXPECT_EQ(v.value(64, 64, 64), 1.0);  // the centre, deep inside
+  EXPECT_EQ(v.value(2, 2, 2), 0.0);     // a corner of the box, outside
+  const ValueRange range = computeRange(v);
+  EXPECT_EQ(range.min, 0.0);
+  EXPECT_EQ(range.max, 1.0);
+  EXPECT_TRUE(notesMention(describe(path), "sdfToFogVolume"));
+}
+
+TEST(OpenVdb, PointGridsAreRefusedNamingWhatTheFileHolds) {
+  for (const char* file : {"vdb/points.vdb", "vdb/sphere_points.vdb"})
+    test::expectErrorMentioning([&] { load(test::sharedData(file)); }, {"no scalar grid", "points", "ptdataidx32"});
+}
+
+TEST(OpenVdb, AnUnknownGridNameListsTheGrids) {
+  LoadOptions options;
+  options.array = "temperature";
+  test::expectErrorMentioning([&] { load(test::sharedData("vdb/smoke.vdb"), options); }, {"temperature", "density"});
+}
+
+TEST(OpenVdb, TruncatedAndCorruptFilesGiveErrors) {
+  const std::string source = test::sharedData("vdb/smoke.vdb");
+  std::ifstream in(source, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (const std::size_t keep : {std::size_t{3}, std::size_t{200}, bytes.size() / 2}) {
+    const std::string path = test::temporaryPath("truncated_" + std::to_string(keep) + ".vdb");
+    std::ofstream(path, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(keep));
+    test::expectErrorMentioning([&] { load(path); }, {path});
+    std::filesystem::remove(path);
+  }
+}
+
+TEST(OpenVdb, SmokeRendersAsItsDensifiedVolume) {
+  const Volume sparse = load(test::sharedData("vdb/smoke.vdb"));
+  const Volume dense = densify(*sparse.sparse());
+  const ValueRange range = computeRange(sparse);
+  const TransferFunction tf = TransferFunction::ramp(range.min, range.max, 0.6);
+  const Camera camera = test::standardCameras(dense.geometry()).front().camera;
+  for (const std::string backend : {"tbb", "reference"}) {
+    const Image a = test::renderVolume(backend, dense, camera, tf, 48, 64, 1.0, 1, 1.0);
+    const Image b = test::renderVolume(backend, sparse, camera, tf, 48, 64, 1.0, 1, 1.0);
+    EXPECT_LE(test::compareImages(a, b).maxAbsFloat, 1e-5) << backend;
+  }
+}
+
+}  // namespace
+}  // namespace vl3
