@@ -68,7 +68,7 @@ int main(int argc, char** argv) {
   CLI::App* render = app.add_subcommand("render", "render a scene file and/or flags to PNG");
   std::string sceneFile, input, backend, size, tf, projection, out, timings, background, compositor, radixK;
   std::string interpolation, clPlatform, clDevice, glContext, blendEngine;
-  bool compress = false, dryRun = false;
+  bool compress = false, dryRun = false, densify = false;
   std::string calibration;
   double step = 0, azimuth = 0, elevation = 0, fov = 0, earlyTermination = 0;
   int frames = 0, blocks = 0, threads = 0;
@@ -102,6 +102,7 @@ int main(int argc, char** argv) {
                      "under mpiexec: serial-direct-send, parallel-direct-send, binary-swap, radix-k or auto");
   render->add_option("--radix-k", radixK, "radix-k factors, e.g. 4,2 (their product must be the rank count)");
   render->add_flag("--compress", compress, "run-length encode transparent pixels sent between ranks");
+  render->add_flag("--densify", densify, "render sparse or AMR data as a dense float32 volume (to compare)");
   render->add_option("--blend-engine", blendEngine, "under mpiexec: where compositors blend, cpu (default) or gl");
   render->add_option("--calibration", calibration,
                      "a 'vl3 model calibrate' file: --compositor auto picks the model's fastest, --dry-run predicts");
@@ -181,6 +182,7 @@ int main(int argc, char** argv) {
       if (!compositor.empty()) scene.compositor = compositor;
       if (!radixK.empty()) scene.radixK = vl3::parseIntList(radixK, "--radix-k");
       if (compress) scene.compress = true;
+      if (densify) scene.densify = true;
       if (!blendEngine.empty()) scene.blendEngine = blendEngine;
       if (!calibration.empty()) scene.calibration = calibration;
       if (dryRun) {

@@ -13,6 +13,7 @@
 
 #include "vl3/io.hpp"
 #include "vl3/model_calibration.hpp"
+#include "vl3/sparse_field.hpp"
 
 namespace vl3 {
 namespace {
@@ -224,7 +225,10 @@ std::vector<FrameReport> runDistributedScene(const Registries& registries, const
   StageTimer setup;
   std::unique_ptr<Decomposition> decomposition;
   Block block;
-  measureLoad(setup, [&] { block = loadMyBlock(registries, scene, comm, decomposition); });
+  measureLoad(setup, [&] {
+    block = loadMyBlock(registries, scene, comm, decomposition);
+    if (scene.densify) block.data = densify(block.data);
+  });
   const ValueRange range = globalRange(comm, block.data);
   const TransferFunction tf =
       scene.transferFunction ? *scene.transferFunction : TransferFunction::ramp(range.min, range.max);

@@ -9,6 +9,7 @@
 
 #include "vl3/error.hpp"
 #include "vl3/io.hpp"
+#include "vl3/sparse_field.hpp"
 
 namespace vl3 {
 
@@ -97,7 +98,10 @@ std::vector<FrameReport> runScene(const Registries& registries, const Scene& sce
   checkScene(scene);
   StageTimer setup;
   Volume volume;
-  measureLoad(setup, [&] { volume = loadVolume(registries, scene.input, scene.load); });
+  measureLoad(setup, [&] {
+    volume = loadVolume(registries, scene.input, scene.load);
+    if (scene.densify) volume = densify(volume);
+  });
   const ValueRange range = computeRange(volume);
   const TransferFunction tf =
       scene.transferFunction ? *scene.transferFunction : TransferFunction::ramp(range.min, range.max);

@@ -99,12 +99,12 @@ void readCamera(const json& node, CameraSpec& camera, const std::string& source)
 }  // namespace
 
 Scene sceneFromJson(const json& root, const std::string& source, const std::string& baseDir) {
-  checkKeys(root, {"input",      "loader",        "transfer_function", "camera",
-                   "size",       "step",          "early_termination", "backend",
-                   "frames",     "blocks",        "background",        "out",
-                   "timings",    "compositor",    "radix_k",           "compress",
-                   "threads",    "interpolation", "cl_platform",       "cl_device",
-                   "gl_context", "blend_engine",  "calibration"},
+  checkKeys(root, {"input",     "loader",     "transfer_function", "camera",
+                   "size",      "step",       "early_termination", "backend",
+                   "frames",    "blocks",     "background",        "out",
+                   "timings",   "compositor", "radix_k",           "compress",
+                   "densify",   "threads",    "interpolation",     "cl_platform",
+                   "cl_device", "gl_context", "blend_engine",      "calibration"},
             source, "");
   Scene scene;
   auto resolve = [&](const std::string& path) {
@@ -140,6 +140,10 @@ Scene sceneFromJson(const json& root, const std::string& source, const std::stri
     scene.calibration = joinPath(baseDir, text(root["calibration"], source, "calibration"));
   if (root.contains("radix_k"))
     scene.radixK = parseIntList(text(root["radix_k"], source, "radix_k"), source + ": radix_k");
+  if (root.contains("densify")) {
+    if (!root["densify"].is_boolean()) fail(source, "'densify' must be true or false");
+    scene.densify = root["densify"].get<bool>();
+  }
   if (root.contains("compress")) {
     if (!root["compress"].is_boolean()) fail(source, "'compress' must be true or false");
     scene.compress = root["compress"].get<bool>();
@@ -264,6 +268,7 @@ json sceneToJson(const Scene& scene) {
   j["calibration"] = scene.calibration;
   j["radix_k"] = scene.radixK;
   j["compress"] = scene.compress;
+  j["densify"] = scene.densify;
   j["blend_engine"] = scene.blendEngine;
   j["threads"] = scene.threads;
   j["out"] = scene.out;

@@ -71,16 +71,24 @@ void SparseField::addLevel(const LevelSource& source) {
   });
   pageBrick_.resize(pageBrick_.size() + count, -1);
   pageValue_.resize(pageValue_.size() + count, 0.0f);
+  std::vector<std::uint8_t> needsBrick(count);
+  std::size_t bricksNeeded = 0;
   forEachIndex(level.pages, [&](const Index3& page) {
     const std::size_t own = local(page);
-    bool needsBrick = isExplicit[own] != 0;
-    for (int n = 1; n < 8 && !needsBrick; ++n) {
+    bool needs = isExplicit[own] != 0;
+    for (int n = 1; n < 8 && !needs; ++n) {
       const Index3 next = page + Index3(n & 1, (n >> 1) & 1, (n >> 2) & 1);
       if (next.x >= level.pages.x || next.y >= level.pages.y || next.z >= level.pages.z) continue;
-      needsBrick = isExplicit[local(next)] || !sameValue(constant[local(next)], constant[own]);
+      needs = isExplicit[local(next)] || !sameValue(constant[local(next)], constant[own]);
     }
+    needsBrick[own] = needs ? 1 : 0;
+    bricksNeeded += needs ? 1 : 0;
+  });
+  bricks_.reserve(bricks_.size() + bricksNeeded * kBrickVoxels);  // no growth by doubling
+  forEachIndex(level.pages, [&](const Index3& page) {
+    const std::size_t own = local(page);
     const auto index = static_cast<std::size_t>(level.firstPage) + own;
-    if (!needsBrick) {
+    if (!needsBrick[own]) {
       pageValue_[index] = constant[own];
       return;
     }
@@ -122,11 +130,55 @@ std::size_t SparseField::byteSize() const {
   return pageBrick_.size() * sizeof(std::int32_t) + pageValue_.size() * sizeof(float) + bricks_.size() * sizeof(float);
 }
 
+// One level on the global lattice: each page's range over the points [8c - 1, 8c + 9] (its
+// brick and a point either side, as dense macro-cells pad), read from the neighbours' bricks.
+void SparseField::exactPageRanges(std::vector<float>& min, std::vector<float>& max) const {
+  const SparseLevel& level = levels_.front();
+  auto pageAt = [&](const Index3& page) { return static_cast<std::size_t>(level.pageIndex(page)); };
+  forEachIndex(level.pages, [&](const Index3& page) {
+    const std::size_t index = pageAt(page);
+    float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+    auto include = [&](float v) {
+      if (!std::isfinite(v)) return;
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    };
+    for (int n = 0; n < 27; ++n) {
+      const Index3 offset(n % 3 - 1, (n / 3) % 3 - 1, n / 9 - 1);
+      const Index3 next = page + offset;
+      if (glm::any(glm::lessThan(next, Index3(0))) || glm::any(glm::greaterThanEqual(next, level.pages))) continue;
+      const std::size_t other = pageAt(next);
+      const std::int32_t brick = pageBrick_[other];
+      if (brick < 0) {
+        include(pageValue_[other]);
+        continue;
+      }
+      // The neighbour's points within [8c - 1, 8c + 9]: its last layer, all, or its first two.
+      Index3 first, last;
+      for (int a = 0; a < 3; ++a) {
+        first[a] = offset[a] < 0 ? kPageCells - 1 : 0;
+        last[a] = offset[a] < 0 ? kPageCells - 1 : (offset[a] == 0 ? kPageCells : 1);
+      }
+      const float* values = bricks_.data() + static_cast<std::size_t>(brick) * kBrickVoxels;
+      for (std::int64_t z = first.z; z <= last.z; ++z)
+        for (std::int64_t y = first.y; y <= last.y; ++y)
+          for (std::int64_t x = first.x; x <= last.x; ++x) include(values[x + kBrickSide * (y + kBrickSide * z)]);
+    }
+    min[index] = lo;
+    max[index] = hi;
+  });
+}
+
 void SparseField::pageRanges(std::vector<float>& min, std::vector<float>& max, Index3& grid) const {
   grid = pageGridOf(geometry_.dims);
   const auto count = static_cast<std::size_t>(grid.x * grid.y * grid.z);
   min.assign(count, std::numeric_limits<float>::infinity());
   max.assign(count, -std::numeric_limits<float>::infinity());
+  const SparseLevel& first = levels_.front();
+  if (levels_.size() == 1 && first.scale == glm::dvec3(1.0) && first.offset == glm::dvec3(0.0) && first.pages == grid)
+    return exactPageRanges(min, max);
+  // Levels on other lattices (AMR): each page's whole range, spread to the global pages its
+  // support overlaps, padded by a point.
   for (const SparseLevel& level : levels_)
     forEachIndex(level.pages, [&](const Index3& page) {
       const auto index = static_cast<std::size_t>(level.pageIndex(page));
@@ -213,6 +265,16 @@ Volume densify(const SparseField& field) {
   float* out = dense.mutableVoxels<float>();
   forEachIndex(field.geometry().dims, [&](const Index3& p) {
     out[dense.linearIndex(p.x, p.y, p.z)] = static_cast<float>(field.pointValue(p));
+  });
+  return dense;
+}
+
+Volume densify(const Volume& volume) {
+  if (!volume.sparse()) return volume;
+  Volume dense(volume.geometry(), VoxelType::Float32);
+  float* out = dense.mutableVoxels<float>();
+  forEachIndex(volume.dims(), [&](const Index3& p) {
+    out[dense.linearIndex(p.x, p.y, p.z)] = static_cast<float>(volume.value(p.x, p.y, p.z));
   });
   return dense;
 }

@@ -49,6 +49,46 @@ double syntheticField(double x, double y, double z) {
   return 0.5 + 0.5 * sum / fieldNorm();
 }
 
+SparseField makeSparseBlobs(const Index3& dims) {
+  checkedVoxelCount(dims, "synthetic:sparse");
+  const double radius = 0.1 * static_cast<double>(dims.x);
+  std::vector<glm::dvec3> centres;
+  std::uint64_t state = 0x9e3779b97f4a7c15ull;  // a fixed LCG: the same blobs on every rank
+  auto uniform = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(state >> 11) / 9007199254740992.0;
+  };
+  for (int b = 0; b < 12; ++b) {
+    glm::dvec3 c;
+    for (int a = 0; a < 3; ++a)
+      c[a] = radius + uniform() * std::max(0.0, static_cast<double>(dims[a] - 1) - 2 * radius);
+    centres.push_back(c);
+  }
+  auto value = [&](const glm::dvec3& p) {
+    double v = 0.0;
+    for (const auto& c : centres) {
+      const double r = glm::length(p - c) / radius;
+      if (r < 1.0) v = std::max(v, (1.0 - r * r) * syntheticField(p.x / dims.x, p.y / dims.y, p.z / dims.z));
+    }
+    return static_cast<float>(v);
+  };
+  Geometry geometry;
+  geometry.dims = dims;
+  SparseField field(geometry, 0.0);
+  LevelSource source;
+  source.dims = dims;
+  source.explicitPage = [&](const Index3& page) {
+    const glm::dvec3 lo(page * Index3(kPageCells)), hi = lo + glm::dvec3(kPageCells - 1);
+    for (const auto& c : centres)
+      if (glm::length(glm::clamp(c, lo, hi) - c) < radius) return true;
+    return false;
+  };
+  source.constant = [](const Index3&) { return 0.0f; };
+  source.value = [&](const Index3& p) { return value(glm::dvec3(p)); };
+  field.addLevel(source);
+  return field;
+}
+
 Volume makeSyntheticVolume(const std::string& name, const Index3& dims, VoxelType type) {
   return makeSyntheticRegion(name, dims, type, Index3(0), dims - Index3(1));
 }

@@ -1,5 +1,6 @@
 // Synthetic source: "synthetic:NAME:SIZE[:TYPE]" with SIZE either N (a cube) or XxYxZ,
-// e.g. synthetic:marschner-lobb:256 or synthetic:field:512x512x256:uint16.
+// e.g. synthetic:marschner-lobb:256 or synthetic:field:512x512x256:uint16; synthetic:sparse:N
+// is a sparse volume (5% of voxels active) that is never dense.
 #include <sstream>
 
 #include "vl3/error.hpp"
@@ -33,6 +34,15 @@ class SyntheticLoader final : public Loader {
   Volume loadRegion(const std::string& source, const LoadOptions& options, const Index3& lo,
                     const Index3& hi) const override {
     const VolumeInfo info = sourceInfo(source, options);
+    if (split(source, ':')[1] == "sparse") {
+      SparseField whole = makeSparseBlobs(info.geometry.dims);
+      const bool all = lo == Index3(0) && hi == info.geometry.dims - Index3(1);
+      auto field = std::make_shared<SparseField>(all ? std::move(whole) : whole.restrictedTo(lo, hi));
+      Geometry local = info.geometry;
+      local.dims = hi - lo + Index3(1);
+      local.origin = info.geometry.origin + glm::dvec3(lo) * info.geometry.spacing;
+      return Volume(local, field, lo);
+    }
     Volume volume = makeSyntheticRegion(split(source, ':')[1], info.geometry.dims, info.type, lo, hi);
     volume.geometry().spacing = info.geometry.spacing;
     volume.geometry().origin = info.geometry.origin + glm::dvec3(lo) * info.geometry.spacing;
@@ -46,8 +56,9 @@ class SyntheticLoader final : public Loader {
       fail(source,
            "expected synthetic:NAME:SIZE[:TYPE], e.g. synthetic:marschner-lobb:64 or "
            "synthetic:field:256x256x128:uint16");
-    if (parts[1] != "marschner-lobb" && parts[1] != "field")
-      fail("synthetic:" + parts[1], "unknown synthetic volume '" + parts[1] + "' (known: marschner-lobb, field)");
+    if (parts[1] != "marschner-lobb" && parts[1] != "field" && parts[1] != "sparse")
+      fail("synthetic:" + parts[1],
+           "unknown synthetic volume '" + parts[1] + "' (known: marschner-lobb, field, sparse)");
     const auto sizes = split(parts[2], 'x');
     VolumeInfo info;
     if (sizes.size() == 1) {
@@ -57,7 +68,7 @@ class SyntheticLoader final : public Loader {
     } else {
       fail(source, "size must be N or XxYxZ, got '" + parts[2] + "'");
     }
-    info.type = options.type.value_or(VoxelType::UInt8);
+    info.type = parts[1] == "sparse" ? VoxelType::Float32 : options.type.value_or(VoxelType::UInt8);
     if (parts.size() == 4) {
       const auto parsed = parseVoxelType(parts[3]);
       if (!parsed) fail(source, "unknown voxel type '" + parts[3] + "' (expected one of " + voxelTypeNames() + ")");
@@ -73,7 +84,8 @@ class SyntheticLoader final : public Loader {
 
 void registerSyntheticLoader(LoaderRegistry& registry) {
   registry.addType<SyntheticLoader>("synthetic", 0,
-                                    "procedural volumes: synthetic:marschner-lobb:N, synthetic:field:XxYxZ[:type]");
+                                    "procedural volumes: synthetic:marschner-lobb:N, synthetic:field:XxYxZ[:type], "
+                                    "synthetic:sparse:N (5% active, kept sparse)");
 }
 
 }  // namespace vl3

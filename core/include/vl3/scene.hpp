@@ -44,6 +44,7 @@ struct Scene {
   std::string calibration;          // a `vl3 model calibrate` file: auto compositor, --dry-run
   std::vector<int> radixK;          // radix-k factors (empty: default)
   bool compress = false;            // run-length encode transparent spans between ranks
+  bool densify = false;             // render sparse data as a dense float32 volume (for comparison)
   std::string blendEngine = "cpu";  // where compositors blend: cpu or gl
   std::string out;
   std::string timings;

@@ -68,8 +68,8 @@ class SparseField {
   // The stored value at a global lattice point (interpolated on coarser AMR levels).
   double pointValue(const Index3& point) const;
 
-  // Pages whose value range, every level included, the transfer function may show: per page
-  // of the global lattice, the range of everything its samples can read, padded by a page.
+  // Per page of the global lattice, the range of every value its samples can read, padded by
+  // a point as dense macro-cells are (backends skip pages the transfer function hides).
   void pageRanges(std::vector<float>& min, std::vector<float>& max, Index3& grid) const;
 
   // A copy holding only the bricks that samples in global points [lo, hi] can read; other
@@ -79,6 +79,7 @@ class SparseField {
  private:
   template <class Real>
   Real sampleLevel(const SparseLevel& level, const glm::tvec3<Real>& p) const;
+  void exactPageRanges(std::vector<float>& min, std::vector<float>& max) const;
 
   Geometry geometry_;
   double background_ = 0.0;
@@ -132,5 +133,7 @@ Real SparseField::sample(const glm::tvec3<Real>& p) const {
 SparseField sparsify(const Volume& volume, double background);
 // Every point of the field's global lattice (the finest level, for AMR), as float32.
 Volume densify(const SparseField& field);
+// A sparse volume (or block of one) as dense float32 voxels; a dense volume as it is.
+Volume densify(const Volume& volume);
 
 }  // namespace vl3

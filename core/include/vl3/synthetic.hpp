@@ -3,6 +3,7 @@
 #pragma once
 #include <string>
 
+#include "vl3/sparse_field.hpp"
 #include "vl3/volume.hpp"
 
 namespace vl3 {
@@ -18,5 +19,9 @@ Volume makeSyntheticVolume(const std::string& name, const Index3& dims, VoxelTyp
 // Voxels [lo, hi] (inclusive) of the same volume, each equal to the whole volume's.
 Volume makeSyntheticRegion(const std::string& name, const Index3& dims, VoxelType type, const Index3& lo,
                            const Index3& hi);
+
+// A sparse volume with 5% of its voxels active: twelve blobs of the smooth field (radius a
+// tenth of the x size) in background 0, built page by page, never dense.
+SparseField makeSparseBlobs(const Index3& dims);
 
 }  // namespace vl3
