@@ -174,8 +174,8 @@ void SparseField::pageRanges(std::vector<float>& min, std::vector<float>& max, I
   const auto count = static_cast<std::size_t>(grid.x * grid.y * grid.z);
   min.assign(count, std::numeric_limits<float>::infinity());
   max.assign(count, -std::numeric_limits<float>::infinity());
-  const SparseLevel& first = levels_.front();
-  if (levels_.size() == 1 && first.scale == glm::dvec3(1.0) && first.offset == glm::dvec3(0.0) && first.pages == grid)
+  const SparseLevel& only = levels_.front();
+  if (levels_.size() == 1 && only.scale == glm::dvec3(1.0) && only.offset == glm::dvec3(0.0) && only.pages == grid)
     return exactPageRanges(min, max);
   // Levels on other lattices (AMR): each page's whole range, spread to the global pages its
   // support overlaps, padded by a point.

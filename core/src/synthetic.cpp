@@ -64,11 +64,12 @@ SparseField makeSparseBlobs(const Index3& dims) {
       c[a] = radius + uniform() * std::max(0.0, static_cast<double>(dims[a] - 1) - 2 * radius);
     centres.push_back(c);
   }
+  const glm::dvec3 size(dims);
   auto value = [&](const glm::dvec3& p) {
     double v = 0.0;
     for (const auto& c : centres) {
       const double r = glm::length(p - c) / radius;
-      if (r < 1.0) v = std::max(v, (1.0 - r * r) * syntheticField(p.x / dims.x, p.y / dims.y, p.z / dims.z));
+      if (r < 1.0) v = std::max(v, (1.0 - r * r) * syntheticField(p.x / size.x, p.y / size.y, p.z / size.z));
     }
     return static_cast<float>(v);
   };

@@ -112,7 +112,9 @@ TEST_P(SparseBackends, SkipsInactivePagesAndCountsThem) {
     const auto denseFrame = test::renderTimed(backend, dense, camera, tf);
     EXPECT_LT(counters.at("samples"), 0.9 * denseFrame.timer.counters().at("samples"));
   }
-  if (counters.count("tiles_skipped")) EXPECT_GT(counters.at("tiles_skipped"), 0.0);
+  if (counters.count("tiles_skipped")) {
+    EXPECT_GT(counters.at("tiles_skipped"), 0.0);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(AllBackends, SparseBackends, ::testing::ValuesIn(test::availableBackends()),
