@@ -98,7 +98,8 @@ TEST(OpenVdb, SmokeRendersAsItsDensifiedVolume) {
   const ValueRange range = computeRange(sparse);
   const TransferFunction tf = TransferFunction::ramp(range.min, range.max, 0.6);
   const Camera camera = test::standardCameras(dense.geometry()).front().camera;
-  for (const std::string backend : {"tbb", "reference"}) {
+  for (const std::string& backend : test::availableBackends()) {  // the sanitizer build has only some
+    if (backend != "tbb" && backend != "reference") continue;
     const Image a = test::renderVolume(backend, dense, camera, tf, 48, 64, 1.0, 1, 1.0);
     const Image b = test::renderVolume(backend, sparse, camera, tf, 48, 64, 1.0, 1, 1.0);
     EXPECT_LE(test::compareImages(a, b).maxAbsFloat, 1e-5) << backend;
