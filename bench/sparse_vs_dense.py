@@ -26,7 +26,7 @@ def run(input_path, backend, frames, size, densify):
     with tempfile.TemporaryDirectory() as folder:
         timings = os.path.join(folder, "t.json")
         command = [VL3, "render", "--input", input_path, "--backend", backend, "--frames", str(frames), "--size", size,
-                   "--timings", timings]
+                   "--timings", timings, "--out", os.path.join(folder, "frame.png")]
         if densify:
             command.append("--densify")
         with open(os.path.join(folder, "err"), "w+") as err:

@@ -233,9 +233,14 @@ class OpenclRenderer final : public Renderer {
       }
       levels_.firstPage[l] = static_cast<cl_int>(level.firstPage);
     }
+    double deviceSeconds = 0.0;
     auto upload = [&](const void* data, std::size_t bytes) {
       cl::Buffer buffer(context_.context(), CL_MEM_READ_ONLY, std::max<std::size_t>(bytes, 4));
-      if (bytes > 0) queue_.enqueueWriteBuffer(buffer, CL_TRUE, 0, bytes, data);
+      if (bytes > 0) {
+        cl::Event event;
+        queue_.enqueueWriteBuffer(buffer, CL_TRUE, 0, bytes, data, nullptr, &event);
+        deviceSeconds += eventSeconds(event);
+      }
       return buffer;
     };
     ResidentBrick resident;
@@ -253,7 +258,7 @@ class OpenclRenderer final : public Renderer {
     whole.bytes = field.byteSize();
     sparseBricks_ = {whole};
     queue_.finish();
-    timer.count("sparse_bricks", static_cast<double>(field.brickCount()));
+    timer.count("device_upload_s", deviceSeconds);
     resident_ = interpolation;
   }
 

@@ -40,7 +40,10 @@ double trilinear(const Volume& data, const Index3& dataLo, const glm::dvec3& p) 
 void ReferenceRenderer::setVolume(const Block& block, StageTimer& timer) {
   auto scope = timer.measure(stage::upload);
   block_ = block;
-  if (const SparseField* field = block_.data.sparse()) field->pageRanges(pageMin_, pageMax_, pageGrid_);
+  if (const SparseField* field = block_.data.sparse()) {
+    field->pageRanges(pageMin_, pageMax_, pageGrid_);
+    tilePages_ = field->tilePages();
+  }
 }
 
 void ReferenceRenderer::render(const Camera& camera, const RenderParams& params, Image& image, StageTimer& timer) {
@@ -61,7 +64,7 @@ std::vector<glm::dvec4> ReferenceRenderer::renderDouble(const Camera& camera, co
     return march(
         camera, params, width, height, timer,
         [&](const glm::dvec3& p) { return trilinear<T>(block_.data, block_.extent.dataLo, p); },
-        [](const glm::dvec3&) { return false; });
+        [](const glm::dvec3&, bool) { return false; });
   });
 }
 
@@ -74,12 +77,12 @@ std::vector<glm::dvec4> ReferenceRenderer::renderSparse(const Camera& camera, co
   std::vector<std::uint8_t> transparent(pageMin_.size());
   for (std::size_t i = 0; i < transparent.size(); ++i)
     transparent[i] = pageMin_[i] > pageMax_[i] || tf.transparentOver(pageMin_[i], pageMax_[i]);
-  const SparseLevel& finest = field.levels().back();
-  double leavesSkipped = 0, tilesSkipped = 0;
+  double skipped = 0, tilesSkipped = 0;
   std::int64_t lastSkipped = -1;  // count each page once per stretch of a ray
   auto pages = march(
       camera, params, width, height, timer, [&](const glm::dvec3& p) { return field.sample(p); },
-      [&](const glm::dvec3& p) {
+      [&](const glm::dvec3& p, bool firstOfRay) {
+        if (firstOfRay) lastSkipped = -1;
         Index3 page;
         for (int a = 0; a < 3; ++a)
           page[a] = std::clamp<std::int64_t>(static_cast<std::int64_t>(p[a]) / kPageCells, 0, pageGrid_[a] - 1);
@@ -89,15 +92,17 @@ std::vector<glm::dvec4> ReferenceRenderer::renderSparse(const Camera& camera, co
           return false;
         }
         if (index != lastSkipped) {
-          const bool tile = finest.pages == pageGrid_ && field.pageBrick()[std::size_t(finest.pageIndex(page))] < 0;
-          (tile ? tilesSkipped : leavesSkipped) += 1;
+          skipped += 1;
+          if (!tilePages_.empty()) tilesSkipped += tilePages_[static_cast<std::size_t>(index)];
           lastSkipped = index;
         }
         return true;
       });
-  timer.count("macrocells_skipped", tilesSkipped + leavesSkipped);
-  timer.count("tiles_skipped", tilesSkipped);
-  timer.count("leaves_skipped", leavesSkipped);
+  timer.count("macrocells_skipped", skipped);
+  if (!tilePages_.empty()) {
+    timer.count("tiles_skipped", tilesSkipped);
+    timer.count("leaves_skipped", skipped - tilesSkipped);
+  }
   return pages;
 }
 
@@ -120,7 +125,7 @@ std::vector<glm::dvec4> ReferenceRenderer::march(const Camera& camera, const Ren
       std::int64_t taken = 0;
       for (std::int64_t k = span.first; k <= span.last; ++k) {
         const glm::dvec3 p = samplePosition(ray, k);
-        if (skipPage(p)) continue;
+        if (skipPage(p, k == span.first)) continue;
         ++taken;
         const double v = valueAt(p);
         if (!std::isfinite(v)) continue;  // documented policy: non-finite data is transparent

@@ -19,7 +19,8 @@ class ReferenceRenderer final : public Renderer {
 
  private:
   // Integrates every owned sample with valueAt(global index position), except those
-  // skipPage(position) says lie where the transfer function is exactly transparent.
+  // skipPage(position, first sample of its ray) says lie where the transfer function is
+  // exactly transparent.
   template <class ValueAt, class SkipPage>
   std::vector<glm::dvec4> march(const Camera& camera, const RenderParams& params, int width, int height,
                                 StageTimer& timer, const ValueAt& valueAt, const SkipPage& skipPage) const;
@@ -29,6 +30,7 @@ class ReferenceRenderer final : public Renderer {
   Block block_;
   std::vector<float> pageMin_, pageMax_;  // sparse volumes: the field's page ranges
   Index3 pageGrid_{0};
+  std::vector<std::uint8_t> tilePages_;  // SparseField::tilePages
 };
 
 void registerReferenceBackend(BackendRegistry& registry);

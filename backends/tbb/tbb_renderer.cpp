@@ -150,12 +150,8 @@ class TbbRenderer final : public Renderer {
     cells_ = MacroCells(block_.data);
     tilePages_.clear();
     if (const SparseField* field = block_.data.sparse()) {
-      useSimd_ = false;
-      const SparseLevel& finest = field->levels().back();
-      if (finest.pages != cells_.grid()) return;  // AMR: skipped pages are not split by kind
-      tilePages_.resize(static_cast<std::size_t>(finest.pages.x * finest.pages.y * finest.pages.z));
-      for (std::size_t i = 0; i < tilePages_.size(); ++i)
-        tilePages_[i] = field->pageBrick()[static_cast<std::size_t>(finest.firstPage) + i] < 0;
+      useSimd_ = false;  // bricks are sampled in scalar code
+      tilePages_ = field->tilePages();
       return;
     }
     layout_ = tbb_backend::simdLayout(block_.data);

@@ -119,9 +119,7 @@ Block extractBlock(const Volume& volume, const Decomposition& decomposition, int
     block.data = volume;  // shares storage
     return block;
   }
-  Geometry local = volume.geometry();
-  local.dims = dims;
-  local.origin = volume.geometry().origin + glm::dvec3(extent.dataLo) * volume.geometry().spacing;
+  const Geometry local = regionGeometry(volume.geometry(), extent.dataLo, extent.dataHi);
   if (volume.sparse()) {  // blocks of a sparse volume share its pages
     block.data = Volume(local, volume.sparseShared(), volume.sparseOffset() + extent.dataLo);
     return block;

@@ -101,9 +101,7 @@ Block loadMyBlock(const Registries& registries, const Scene& scene, Communicator
       return extractBlock(whole, *decomposition, 0);
     }
     const BlockExtent& extent = decomposition->blocks()[static_cast<std::size_t>(comm.rank())];
-    Geometry local = info->geometry;
-    local.dims = extent.dataHi - extent.dataLo + Index3(1);
-    local.origin = info->geometry.origin + glm::dvec3(extent.dataLo) * info->geometry.spacing;
+    const Geometry local = regionGeometry(info->geometry, extent.dataLo, extent.dataHi);
     Message bytes = comm.receive(0, kScatterTag);
     return Block{extent, Volume(local, info->type, std::make_shared<std::vector<std::byte>>(std::move(bytes))),
                  info->geometry};

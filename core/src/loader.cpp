@@ -119,9 +119,7 @@ Volume readRawRegion(const RawLayout& layout, const Index3& lo, const Index3& hi
   const auto starts = checkVoxelFiles(layout.files, layout.offset, bytes, layout.what);
   const auto size = static_cast<std::int64_t>(voxelSize(layout.type));
   const std::int64_t perFile = bytes / static_cast<std::int64_t>(layout.files.size());
-  Geometry local = g;
-  local.dims = hi - lo + Index3(1);
-  local.origin = g.origin + glm::dvec3(lo) * g.spacing;
+  const Geometry local = regionGeometry(g, lo, hi);
   auto data = std::make_shared<std::vector<std::byte>>(
       static_cast<std::size_t>(checkedByteCount(local.dims, layout.type, layout.what)));
   std::vector<std::ifstream> streams(layout.files.size());

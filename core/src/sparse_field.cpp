@@ -42,7 +42,7 @@ void globalSupport(const SparseLevel& level, const Index3& page, glm::dvec3& lo,
 
 }  // namespace
 
-SparseField::SparseField(const Geometry& geometry, double background) : geometry_(geometry), background_(background) {
+SparseField::SparseField(const Geometry& geometry) : geometry_(geometry) {
   checkedVoxelCount(geometry.dims, "sparse volume");
   for (int a = 0; a < 3; ++a)
     if (geometry.dims[a] < 2)
@@ -209,8 +209,17 @@ void SparseField::pageRanges(std::vector<float>& min, std::vector<float>& max, I
     });
 }
 
+std::vector<std::uint8_t> SparseField::tilePages() const {
+  const SparseLevel& finest = levels_.back();
+  if (finest.pages != pageGridOf(geometry_.dims)) return {};
+  const auto count = static_cast<std::size_t>(finest.pages.x * finest.pages.y * finest.pages.z);
+  std::vector<std::uint8_t> tiles(count);
+  for (std::size_t i = 0; i < count; ++i) tiles[i] = pageBrick_[static_cast<std::size_t>(finest.firstPage) + i] < 0;
+  return tiles;
+}
+
 SparseField SparseField::restrictedTo(const Index3& lo, const Index3& hi) const {
-  SparseField part(geometry_, background_);
+  SparseField part(geometry_);
   part.levels_ = levels_;
   part.pageBrick_.assign(pageBrick_.size(), -1);
   part.pageValue_ = pageValue_;
@@ -235,8 +244,15 @@ SparseField SparseField::restrictedTo(const Index3& lo, const Index3& hi) const 
   return part;
 }
 
-SparseField sparsify(const Volume& volume, double background) {
-  SparseField field(volume.geometry(), background);
+Volume sparseRegion(SparseField field, const Index3& lo, const Index3& hi) {
+  const Geometry whole = field.geometry();
+  const bool all = lo == Index3(0) && hi == whole.dims - Index3(1);
+  auto kept = std::make_shared<SparseField>(all ? std::move(field) : field.restrictedTo(lo, hi));
+  return Volume(regionGeometry(whole, lo, hi), std::move(kept), lo);
+}
+
+SparseField sparsify(const Volume& volume) {
+  SparseField field(volume.geometry());
   LevelSource source;
   source.dims = volume.dims();
   auto pageLast = [&](const Index3& page) {

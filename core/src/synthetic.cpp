@@ -49,7 +49,8 @@ double syntheticField(double x, double y, double z) {
   return 0.5 + 0.5 * sum / fieldNorm();
 }
 
-SparseField makeSparseBlobs(const Index3& dims) {
+SparseField makeSparseBlobs(const Geometry& geometry) {
+  const Index3& dims = geometry.dims;
   checkedVoxelCount(dims, "synthetic:sparse");
   const double radius = 0.1 * static_cast<double>(dims.x);
   std::vector<glm::dvec3> centres;
@@ -65,17 +66,14 @@ SparseField makeSparseBlobs(const Index3& dims) {
     centres.push_back(c);
   }
   const glm::dvec3 size(dims);
+  // The strongest blob's falloff times the field (non-negative, so one evaluation suffices).
   auto value = [&](const glm::dvec3& p) {
-    double v = 0.0;
-    for (const auto& c : centres) {
-      const double r = glm::length(p - c) / radius;
-      if (r < 1.0) v = std::max(v, (1.0 - r * r) * syntheticField(p.x / size.x, p.y / size.y, p.z / size.z));
-    }
-    return static_cast<float>(v);
+    double falloff = 0.0;
+    for (const auto& c : centres) falloff = std::max(falloff, 1.0 - glm::dot(p - c, p - c) / (radius * radius));
+    return falloff > 0.0 ? static_cast<float>(falloff * syntheticField(p.x / size.x, p.y / size.y, p.z / size.z))
+                         : 0.0f;
   };
-  Geometry geometry;
-  geometry.dims = dims;
-  SparseField field(geometry, 0.0);
+  SparseField field(geometry);
   LevelSource source;
   source.dims = dims;
   source.explicitPage = [&](const Index3& page) {

@@ -31,6 +31,13 @@ void reverseAxis(Volume& volume, int axis) {
   g.origin[axis] -= static_cast<double>(d[axis] - 1) * g.spacing[axis];
 }
 
+Geometry regionGeometry(const Geometry& whole, const Index3& lo, const Index3& hi) {
+  Geometry region = whole;
+  region.dims = hi - lo + Index3(1);
+  region.origin = whole.origin + glm::dvec3(lo) * whole.spacing;
+  return region;
+}
+
 Geometry cellCentredGeometry(const Geometry& points) {
   Geometry cells = points;
   for (int a = 0; a < 3; ++a)
@@ -113,23 +120,30 @@ void Volume::setValue(std::int64_t x, std::int64_t y, std::int64_t z, double v) 
 
 namespace {
 
-// Calls visit(value, voxels it stands for) over a sparse volume's pages: constant pages once
-// for their 512 points, bricks for each of their own points (not the shared high faces).
+// Calls visit(value, points it stands for) over every level's own points: a constant page
+// once for all of them, a brick per point (its shared high faces belong to the next page).
 template <class Visit>
 void visitSparseValues(const SparseField& field, const Visit& visit) {
-  const auto& bricks = field.bricks();
-  for (std::size_t page = 0; page < field.pageBrick().size(); ++page) {
-    const std::int32_t brick = field.pageBrick()[page];
-    if (brick < 0) {
-      visit(static_cast<double>(field.pageValue()[page]), std::int64_t{kPageCells * kPageCells * kPageCells});
-      continue;
-    }
-    const float* values = bricks.data() + static_cast<std::size_t>(brick) * kBrickVoxels;
-    for (int z = 0; z < kPageCells; ++z)
-      for (int y = 0; y < kPageCells; ++y)
-        for (int x = 0; x < kPageCells; ++x)
-          visit(static_cast<double>(values[x + kBrickSide * (y + kBrickSide * z)]), std::int64_t{1});
-  }
+  for (const SparseLevel& level : field.levels())
+    for (std::int64_t pz = 0; pz < level.pages.z; ++pz)
+      for (std::int64_t py = 0; py < level.pages.y; ++py)
+        for (std::int64_t px = 0; px < level.pages.x; ++px) {
+          const Index3 page(px, py, pz);
+          Index3 own;  // the last page also owns the level's last point
+          for (int a = 0; a < 3; ++a)
+            own[a] = page[a] + 1 < level.pages[a] ? kPageCells : level.dims[a] - page[a] * kPageCells;
+          const auto index = static_cast<std::size_t>(level.pageIndex(page));
+          const std::int32_t brick = field.pageBrick()[index];
+          if (brick < 0) {
+            visit(static_cast<double>(field.pageValue()[index]), own.x * own.y * own.z);
+            continue;
+          }
+          const float* values = field.bricks().data() + static_cast<std::size_t>(brick) * kBrickVoxels;
+          for (std::int64_t z = 0; z < own.z; ++z)
+            for (std::int64_t y = 0; y < own.y; ++y)
+              for (std::int64_t x = 0; x < own.x; ++x)
+                visit(static_cast<double>(values[x + kBrickSide * (y + kBrickSide * z)]), std::int64_t{1});
+        }
 }
 
 ValueRange sparseRange(const Volume& volume) {

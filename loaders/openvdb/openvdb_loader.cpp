@@ -135,7 +135,7 @@ Geometry gridGeometry(const std::string& path, const openvdb::GridBase& grid, co
 // The sparse field of a loaded grid: a page is explicit where the tree has a leaf there.
 template <class GridType>
 SparseField buildField(const GridType& grid, const Geometry& geometry, const IndexPlacement& place) {
-  SparseField field(geometry, static_cast<double>(grid.background()));
+  SparseField field(geometry);  // the background is the constant of the pages without leaves
   const auto& tree = grid.tree();
   typename GridType::ConstAccessor accessor = grid.getConstAccessor();
   auto coord = [&](const Index3& point) {
@@ -163,9 +163,9 @@ class OpenvdbLoader final : public Loader {
   }
 
   Volume load(const std::string& path, const LoadOptions& options) const override {
-    Geometry geometry;
-    auto field = std::make_shared<SparseField>(readField(path, options, nullptr, geometry));
-    return Volume(geometry, field, Index3(0));
+    SparseField field = readField(path, options, nullptr);
+    const Index3 last = field.geometry().dims - Index3(1);
+    return sparseRegion(std::move(field), Index3(0), last);
   }
 
   std::optional<VolumeInfo> probe(const std::string& path, const LoadOptions& options) const override {
@@ -179,13 +179,7 @@ class OpenvdbLoader final : public Loader {
   Volume loadRegion(const std::string& path, const LoadOptions& options, const Index3& lo,
                     const Index3& hi) const override {
     const Index3 bounds[2] = {lo, hi};
-    Geometry global;
-    const SparseField whole = readField(path, options, bounds, global);
-    auto part = std::make_shared<SparseField>(whole.restrictedTo(lo, hi));
-    Geometry local = global;
-    local.dims = hi - lo + Index3(1);
-    local.origin = global.origin + glm::dvec3(lo) * global.spacing;
-    return Volume(local, part, lo);
+    return sparseRegion(readField(path, options, bounds), lo, hi);
   }
 
   FileDescription describe(const std::string& path, const LoadOptions& options) const override {
@@ -216,12 +210,11 @@ class OpenvdbLoader final : public Loader {
  private:
   // The chosen grid as a sparse field; `bounds` (global points lo, hi), when given, clips
   // the grid to the leaves near them.
-  SparseField readField(const std::string& path, const LoadOptions& options, const Index3* bounds,
-                        Geometry& geometry) const {
+  SparseField readField(const std::string& path, const LoadOptions& options, const Index3* bounds) const {
     const auto headers = gridHeaders(path);
     const auto header = chooseGrid(path, *headers, options.array);
     const IndexPlacement place = placement(path, *header);
-    geometry = gridGeometry(path, *header, place);
+    const Geometry geometry = gridGeometry(path, *header, place);
     openvdb::GridBase::Ptr grid;
     std::error_code ignored;
     countBytesRead(static_cast<std::int64_t>(std::filesystem::file_size(path, ignored)));  // OpenVDB reads it

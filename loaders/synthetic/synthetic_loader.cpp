@@ -35,17 +35,10 @@ class SyntheticLoader final : public Loader {
                     const Index3& hi) const override {
     const VolumeInfo info = sourceInfo(source, options);
     if (split(source, ':')[1] == "sparse") {
-      SparseField whole = makeSparseBlobs(info.geometry.dims);
-      const bool all = lo == Index3(0) && hi == info.geometry.dims - Index3(1);
-      auto field = std::make_shared<SparseField>(all ? std::move(whole) : whole.restrictedTo(lo, hi));
-      Geometry local = info.geometry;
-      local.dims = hi - lo + Index3(1);
-      local.origin = info.geometry.origin + glm::dvec3(lo) * info.geometry.spacing;
-      return Volume(local, field, lo);
+      return sparseRegion(makeSparseBlobs(info.geometry), lo, hi);
     }
     Volume volume = makeSyntheticRegion(split(source, ':')[1], info.geometry.dims, info.type, lo, hi);
-    volume.geometry().spacing = info.geometry.spacing;
-    volume.geometry().origin = info.geometry.origin + glm::dvec3(lo) * info.geometry.spacing;
+    volume.geometry() = regionGeometry(info.geometry, lo, hi);
     return volume;
   }
 

@@ -41,13 +41,13 @@ TransferFunction sparseTf() {
 }
 
 Volume asSparse(const Volume& dense) {
-  auto field = std::make_shared<SparseField>(sparsify(dense, 0.0));
+  auto field = std::make_shared<SparseField>(sparsify(dense));
   return Volume(dense.geometry(), field, Index3(0));
 }
 
 TEST(SparseField, DensifiesBackToTheSameVoxels) {
   const Volume dense = sparseScene();
-  const SparseField field = sparsify(dense, 0.0);
+  const SparseField field = sparsify(dense);
   const Volume back = densify(field);
   std::int64_t differing = 0;
   for (std::int64_t i = 0; i < dense.voxelCount(); ++i) {
@@ -72,7 +72,7 @@ TEST(SparseField, DensifiesBackToTheSameVoxels) {
 }
 
 TEST(SparseField, RestrictionKeepsOnlyTheBricksARegionReads) {
-  const SparseField field = sparsify(sparseScene(), 0.0);
+  const SparseField field = sparsify(sparseScene());
   const SparseField part = field.restrictedTo({0, 0, 0}, {20, 45, 40});
   EXPECT_LT(part.brickCount(), field.brickCount());
   for (const glm::dvec3 p : {glm::dvec3(13.25, 17.5, 10.75), glm::dvec3(19.9, 3.2, 40.0), glm::dvec3(0, 0, 0)})
@@ -112,8 +112,10 @@ TEST_P(SparseBackends, SkipsInactivePagesAndCountsThem) {
     const auto denseFrame = test::renderTimed(backend, dense, camera, tf);
     EXPECT_LT(counters.at("samples"), 0.9 * denseFrame.timer.counters().at("samples"));
   }
-  if (counters.count("tiles_skipped")) {
+  if (backend == "reference" || backend == "tbb") {  // the CPU backends split skips by page kind
+    ASSERT_EQ(counters.count("tiles_skipped"), 1u);
     EXPECT_GT(counters.at("tiles_skipped"), 0.0);
+    EXPECT_EQ(counters.at("tiles_skipped") + counters.at("leaves_skipped"), counters.at("macrocells_skipped"));
   }
 }
 

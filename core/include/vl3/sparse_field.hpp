@@ -44,15 +44,14 @@ struct LevelSource {
 
 class SparseField {
  public:
-  // geometry: the global lattice; background: the value outside every explicit page.
-  SparseField(const Geometry& geometry, double background);
+  // geometry: the global lattice (levels give the values, the background in their constant pages).
+  explicit SparseField(const Geometry& geometry);
 
   // Appends a level (coarsest first). A page becomes a brick when it or a high neighbour is
   // explicit or the two differ; all others stay constant, so memory follows the active pages.
   void addLevel(const LevelSource& source);
 
   const Geometry& geometry() const { return geometry_; }
-  double background() const { return background_; }
   const std::vector<SparseLevel>& levels() const { return levels_; }
   const std::vector<std::int32_t>& pageBrick() const { return pageBrick_; }  // -1: constant
   const std::vector<float>& pageValue() const { return pageValue_; }         // constant pages
@@ -72,6 +71,11 @@ class SparseField {
   // a point as dense macro-cells are (backends skip pages the transfer function hides).
   void pageRanges(std::vector<float>& min, std::vector<float>& max, Index3& grid) const;
 
+  // Per page of the global lattice, 1 where the finest level has a constant there (a VDB tile
+  // or background), 0 where a brick: how skipped pages are counted. Empty when the finest
+  // level is not on the global lattice.
+  std::vector<std::uint8_t> tilePages() const;
+
   // A copy holding only the bricks that samples in global points [lo, hi] can read; other
   // pages become constant NaN (they are never sampled). MPI ranks keep their block's share.
   SparseField restrictedTo(const Index3& lo, const Index3& hi) const;
@@ -82,7 +86,6 @@ class SparseField {
   void exactPageRanges(std::vector<float>& min, std::vector<float>& max) const;
 
   Geometry geometry_;
-  double background_ = 0.0;
   std::vector<SparseLevel> levels_;
   std::vector<std::int32_t> pageBrick_;
   std::vector<float> pageValue_;
@@ -129,8 +132,12 @@ Real SparseField::sample(const glm::tvec3<Real>& p) const {
   return std::numeric_limits<Real>::quiet_NaN();
 }
 
+// Global points [lo, hi] of a field as a volume holding only the bricks they read (the whole
+// field as it is when [lo, hi] is all of it): what a sparse loader's load and loadRegion return.
+Volume sparseRegion(SparseField field, const Index3& lo, const Index3& hi);
+
 // The sparse form of a dense volume: pages whose points are all equal become constant.
-SparseField sparsify(const Volume& volume, double background);
+SparseField sparsify(const Volume& volume);
 // Every point of the field's global lattice (the finest level, for AMR), as float32.
 Volume densify(const SparseField& field);
 // A sparse volume (or block of one) as dense float32 voxels; a dense volume as it is.

@@ -20,8 +20,8 @@ Volume makeSyntheticVolume(const std::string& name, const Index3& dims, VoxelTyp
 Volume makeSyntheticRegion(const std::string& name, const Index3& dims, VoxelType type, const Index3& lo,
                            const Index3& hi);
 
-// A sparse volume with 5% of its voxels active: twelve blobs of the smooth field (radius a
-// tenth of the x size) in background 0, built page by page, never dense.
-SparseField makeSparseBlobs(const Index3& dims);
+// A sparse volume with 5% of its voxels active on `geometry`: twelve blobs of the smooth field
+// (radius a tenth of the x size) in background 0, built page by page, never dense.
+SparseField makeSparseBlobs(const Geometry& geometry);
 
 }  // namespace vl3

@@ -29,6 +29,9 @@ struct Geometry {
   }
 };
 
+// Points [lo, hi] (inclusive) of a grid, placed where they sit in it.
+Geometry regionGeometry(const Geometry& whole, const Index3& lo, const Index3& hi);
+
 // Where cell data sits on a grid of points: one sample per cell, at its centre; an axis of one
 // point (a flat image) keeps its single layer.
 Geometry cellCentredGeometry(const Geometry& points);
