@@ -111,10 +111,6 @@ class GlslRenderer final : public Renderer {
       fail("glsl", "a " + std::to_string(image.width()) + " x " + std::to_string(image.height()) +
                        " image exceeds this context's largest render target, " + std::to_string(side) +
                        " pixels a side (" + context_->description() + ")");
-    if (block_.data.sparse() && params.interpolation == Interpolation::Filtered)
-      fail("--interpolation",
-           "sparse and AMR volumes are sampled exactly (trilinear through page tables) on glsl; "
-           "use --interpolation exact");
     const double dt = worldStep(block_.global, params.stepVoxels);
     refuseRaysLlvmpipeWouldCut(dt);
     const TransferFunction& tf = *params.transferFunction;

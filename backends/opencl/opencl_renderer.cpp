@@ -207,10 +207,6 @@ class OpenclRenderer final : public Renderer {
   // A sparse field: its bricks, page tables and levels as they are, and one kernel brick over
   // the block's owned box in global index space.
   void uploadSparse(Interpolation interpolation, StageTimer& timer) {
-    if (interpolation == Interpolation::Filtered)
-      fail("--interpolation",
-           "sparse and AMR volumes are sampled exactly (trilinear through page tables) on opencl; "
-           "use --interpolation exact");
     const SparseField& field = *block_.data.sparse();
     if (field.levels().size() > VL3_MAX_LEVELS)
       fail("opencl", "the field has " + std::to_string(field.levels().size()) + " levels; the kernel takes at most " +

@@ -245,7 +245,7 @@ std::vector<FrameReport> runDistributedScene(const Registries& registries, const
     compositor->check(comm.size(), CompositeOptions{scene.radixK, scene.compress});
     blendEngine = registries.blenders.create(scene.blendEngine, "blend engine", scene.device);
     renderer->setVolume(block, setup);
-    requireSupported(*renderer, params);
+    requireSupported(*renderer, params, block.data.sparse() != nullptr);
   });
   const CompositeOptions options{scene.radixK, scene.compress, blendEngine.get()};
   const double aspect = static_cast<double>(scene.width) / scene.height;

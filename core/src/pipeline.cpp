@@ -15,7 +15,7 @@ namespace vl3 {
 
 BlockRenderer::BlockRenderer(const Registries& registries, const std::string& backend, const Volume& volume, int blocks,
                              StageTimer& timer, const BackendOptions& options)
-    : geometry_(volume.geometry()), decomposition_([&] {
+    : geometry_(volume.geometry()), sparse_(volume.sparse() != nullptr), decomposition_([&] {
         auto scope = timer.measure(stage::partition);
         return Decomposition(volume.dims(), blocks);
       }()) {
@@ -34,7 +34,7 @@ BlockRenderer::BlockRenderer(const Registries& registries, const std::string& ba
 
 Image BlockRenderer::render(const Camera& camera, const RenderParams& params, int width, int height,
                             StageTimer& timer) {
-  requireSupported(*renderers_.front(), params);
+  requireSupported(*renderers_.front(), params, sparse_);
   const auto order = decomposition_.visibilityOrder(camera, geometry_);
   Image result(width, height);
   Image partial = renderers_.size() > 1 ? Image(width, height) : Image();

@@ -30,7 +30,10 @@ int localRankOnNode() {
   return 0;
 }
 
-void requireSupported(const Renderer& renderer, const RenderParams& params) {
+void requireSupported(const Renderer& renderer, const RenderParams& params, bool sparseData) {
+  if (params.interpolation == Interpolation::Filtered && sparseData)
+    fail("--interpolation",
+         "sparse and AMR volumes are sampled exactly (trilinear through page tables); use --interpolation exact");
   if (params.interpolation == Interpolation::Filtered && !renderer.capabilities().filteredInterpolation)
     fail("--interpolation", "backend '" + renderer.name() +
                                 "' has no filtered (texture) sampling; use --interpolation exact or a device "

@@ -119,6 +119,16 @@ TEST_P(SparseBackends, SkipsInactivePagesAndCountsThem) {
   }
 }
 
+TEST_P(SparseBackends, FilteredInterpolationIsRefused) {
+  const Volume sparse = asSparse(sparseScene());
+  const Camera camera = test::standardCameras(sparse.geometry()).front().camera;
+  test::expectErrorMentioning(
+      [&] {
+        test::renderVolume(GetParam(), sparse, camera, sparseTf(), 16, 16, 1.0, 1, 0.999, Interpolation::Filtered);
+      },
+      {"sparse", "--interpolation exact"});
+}
+
 INSTANTIATE_TEST_SUITE_P(AllBackends, SparseBackends, ::testing::ValuesIn(test::availableBackends()),
                          [](const auto& test) { return test.param; });
 

@@ -24,6 +24,7 @@ class BlockRenderer {
 
  private:
   Geometry geometry_;
+  bool sparse_ = false;
   Decomposition decomposition_;
   std::vector<std::unique_ptr<Renderer>> renderers_;
   std::string backendName_;

@@ -67,7 +67,8 @@ int localRankOnNode();
 // the timer's counters.
 void countDeviceCounters(StageTimer& timer, std::span<const std::uint32_t> counts, std::size_t slots);
 
-// Throws vl3::Error when the renderer cannot honour params (say, filtered interpolation).
-void requireSupported(const Renderer& renderer, const RenderParams& params);
+// Throws vl3::Error when the renderer cannot honour params for its data (say, filtered
+// interpolation, which no backend has for sparse data).
+void requireSupported(const Renderer& renderer, const RenderParams& params, bool sparseData);
 
 }  // namespace vl3
