@@ -56,7 +56,7 @@ vl3_add_test_suite(vl3_unit_tests LABELS unit SOURCES
 vl3_add_test_suite(vl3_analytic_tests LABELS "analytic;backend:reference" SOURCES analytic/analytic_test.cpp)
 vl3_add_test_suite(vl3_conformance_tests LABELS "conformance;backend:tbb;backend:opencl;backend:glsl;backend:reference" SOURCES
   conformance/conformance_test.cpp conformance/decomposition_invariance_test.cpp conformance/nonfinite_test.cpp
-  conformance/tbb_features_test.cpp conformance/opencl_test.cpp conformance/sparse_test.cpp)
+  conformance/tbb_features_test.cpp conformance/opencl_test.cpp conformance/sparse_test.cpp conformance/amr_test.cpp)
 # The TBB backend's tests again on its portable (non-AVX2) path.
 vl3_discover(vl3_conformance_tests LIST vl3_conformance_scalar_TESTS PREFIX "scalar_isa."
              FILTER "*tbb*:*Tbb*:NonFinite.*"
@@ -69,7 +69,7 @@ if(TARGET vl3_backend_glsl)
 endif()
 vl3_add_test_suite(vl3_loader_tests LABELS loader SOURCES loaders/real_files_test.cpp loaders/bad_input_test.cpp
   loaders/voxel_types_test.cpp loaders/region_test.cpp loaders/loader_fixtures.cpp loaders/vtk_legacy_test.cpp
-  loaders/vti_test.cpp loaders/nrrd_test.cpp loaders/malformed_test.cpp)
+  loaders/vti_test.cpp loaders/nrrd_test.cpp loaders/malformed_test.cpp loaders/amr_files_test.cpp)
 target_link_libraries(vl3_loader_tests PRIVATE ZLIB::ZLIB)
 if(TARGET vl3_loader_openvdb)
   target_sources(vl3_loader_tests PRIVATE loaders/openvdb_test.cpp)

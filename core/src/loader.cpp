@@ -21,8 +21,12 @@ Loader* pickLoader(const std::vector<std::unique_ptr<Loader>>& loaders, const st
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) {
     for (const auto& loader : loaders)
+      if (loader->sniffDirectory(path)) return loader.get();
+    for (const auto& loader : loaders)
       if (loader->readsDirectories()) return loader.get();
-    fail(path, "is a directory; no loader reads folders (a DICOM series needs the dicom loader)");
+    fail(path,
+         "is a directory; no loader reads folders (a DICOM series needs the dicom loader, an AMReX plotfile "
+         "the amrex loader)");
   }
   const std::string ext = lowerExtension(path);
   const std::int64_t size = fileSize(path);

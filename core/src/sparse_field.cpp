@@ -251,6 +251,18 @@ Volume sparseRegion(SparseField field, const Index3& lo, const Index3& hi) {
   return Volume(regionGeometry(whole, lo, hi), std::move(kept), lo);
 }
 
+Volume SparseLoader::load(const std::string& path, const LoadOptions& options) const {
+  SparseField field = readField(path, options, nullptr);
+  const Index3 last = field.geometry().dims - Index3(1);
+  return sparseRegion(std::move(field), Index3(0), last);
+}
+
+Volume SparseLoader::loadRegion(const std::string& path, const LoadOptions& options, const Index3& lo,
+                                const Index3& hi) const {
+  const Index3 bounds[2] = {lo, hi};
+  return sparseRegion(readField(path, options, bounds), lo, hi);
+}
+
 SparseField sparsify(const Volume& volume) {
   SparseField field(volume.geometry());
   LevelSource source;

@@ -153,19 +153,13 @@ SparseField buildField(const GridType& grid, const Geometry& geometry, const Ind
   return field;
 }
 
-class OpenvdbLoader final : public Loader {
+class OpenvdbLoader final : public SparseLoader {
  public:
   std::string name() const override { return "openvdb"; }
   std::vector<std::string> extensions() const override { return {".vdb"}; }
   bool sniff(std::span<const std::byte> head) const override {
     static constexpr unsigned char magic[4] = {0x20, 0x42, 0x44, 0x56};  // 0x56444220, little-endian
     return head.size() >= 4 && std::memcmp(head.data(), magic, 4) == 0;
-  }
-
-  Volume load(const std::string& path, const LoadOptions& options) const override {
-    SparseField field = readField(path, options, nullptr);
-    const Index3 last = field.geometry().dims - Index3(1);
-    return sparseRegion(std::move(field), Index3(0), last);
   }
 
   std::optional<VolumeInfo> probe(const std::string& path, const LoadOptions& options) const override {
@@ -175,13 +169,6 @@ class OpenvdbLoader final : public Loader {
   }
 
   // The grid is clipped to the leaves near [lo, hi] before it becomes a field, which keeps
-  // only the bricks samples there can reach.
-  Volume loadRegion(const std::string& path, const LoadOptions& options, const Index3& lo,
-                    const Index3& hi) const override {
-    const Index3 bounds[2] = {lo, hi};
-    return sparseRegion(readField(path, options, bounds), lo, hi);
-  }
-
   FileDescription describe(const std::string& path, const LoadOptions& options) const override {
     const auto grids = gridHeaders(path);
     FileDescription description;
@@ -207,10 +194,10 @@ class OpenvdbLoader final : public Loader {
     return description;
   }
 
- private:
+ protected:
   // The chosen grid as a sparse field; `bounds` (global points lo, hi), when given, clips
   // the grid to the leaves near them.
-  SparseField readField(const std::string& path, const LoadOptions& options, const Index3* bounds) const {
+  SparseField readField(const std::string& path, const LoadOptions& options, const Index3* bounds) const override {
     const auto headers = gridHeaders(path);
     const auto header = chooseGrid(path, *headers, options.array);
     const IndexPlacement place = placement(path, *header);

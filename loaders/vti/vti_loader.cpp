@@ -11,6 +11,7 @@
 #include "vl3/error.hpp"
 #include "vl3/registry.hpp"
 #include "vti_arrays.hpp"
+#include "vti_file.hpp"
 
 namespace vl3 {
 namespace {
@@ -329,6 +330,71 @@ Geometry pointGeometry(const VtiFile& file) {
   return g;
 }
 
+}  // namespace
+
+namespace vti {
+
+Volume loadFile(const std::string& path, const LoadOptions& options) {
+  const VtiFile file = XmlScanner(path).scan();
+  const auto flips = flippedAxes(path, file);
+  if (file.pieceExtent != file.wholeExtent)
+    fail(path, "the Piece's Extent differs from the WholeExtent; vl3 reads single-piece ImageData whole");
+  const XmlArray& array = chooseArray(path, file, options.array);
+  const std::string what = path + ": DataArray \"" + array.info.name + "\"";
+  Geometry geometry = pointGeometry(file);
+  if (array.info.association == "cell") geometry = cellCentredGeometry(geometry);
+  const auto choice = parseComponentChoice(options.component, array.info.components, what);
+  const Endian endian = file.byteOrder == "BigEndian" ? Endian::Big : Endian::Little;
+  // Enough bytes must be there for what the extent promises, before the volume is allocated.
+  const std::int64_t values = checkedVoxelCount(geometry.dims, what) * array.info.components;
+  const std::int64_t available = (array.appended ? fileSize(path) : array.end) - array.offset;
+  if (file.compressed && array.format != Format::Ascii)
+    checkCompressedCanHold(available, values * static_cast<std::int64_t>(elementSize(array.element)), what);
+  else if (array.format == Format::Ascii ? values > available / 2 + 1
+                                         : values * static_cast<std::int64_t>(elementSize(array.element)) >
+                                               (array.format == Format::Raw ? available : available / 4 * 3 + 3))
+    fail(what, "the extent needs " + std::to_string(values) + " values, more than the " + std::to_string(available) +
+                   " bytes of data there can hold (truncated file or wrong WholeExtent)");
+  ArrayDecoder decoder(geometry, array.element, endian, array.info.components, choice, what);
+  ArrayLocation where;
+  where.format = array.format;
+  where.start = array.offset;
+  where.end = array.appended ? -1 : array.end;
+  where.compressed = file.compressed && array.format != Format::Ascii;
+  where.header64 = file.header64;
+  where.endian = endian;
+  FileReader in(path);
+  vti::readArray(in, where, decoder, what);
+  Volume volume = decoder.finish();
+  for (int a = 0; a < 3; ++a)
+    if (flips[static_cast<std::size_t>(a)]) reverseAxis(volume, a);
+  if (options.spacing) volume.geometry().spacing = *options.spacing;
+  if (options.origin) volume.geometry().origin = *options.origin;
+  return volume;
+}
+
+FileDescription describeFile(const std::string& path, const LoadOptions& options) {
+  const VtiFile file = XmlScanner(path).scan();
+  FileDescription description;
+  for (const auto& array : file.arrays) description.arrays.push_back(array.info);
+  const XmlArray& array = chooseArray(path, file, options.array);
+  description.chose(array.info, options.component, path);
+  std::string layout = array.appended ? "appended " + file.appendedEncoding
+                                      : (array.format == Format::Ascii ? "inline ascii" : "inline base64");
+  if (file.compressed && array.format != Format::Ascii)
+    layout += ", zlib blocks with " + std::string(file.header64 ? "UInt64" : "UInt32") + " headers";
+  description.notes.push_back(layout + ", " + file.byteOrder);
+  const auto flips = flippedAxes(path, file);
+  for (int a = 0; a < 3; ++a)
+    if (flips[static_cast<std::size_t>(a)])
+      description.notes.push_back("Direction flips axis " + std::to_string(a) + ": voxels reordered");
+  return description;
+}
+
+}  // namespace vti
+
+namespace {
+
 class VtiLoader final : public Loader {
  public:
   std::string name() const override { return "vti"; }
@@ -340,60 +406,10 @@ class VtiLoader final : public Loader {
   }
 
   Volume load(const std::string& path, const LoadOptions& options) const override {
-    const VtiFile file = XmlScanner(path).scan();
-    const auto flips = flippedAxes(path, file);
-    if (file.pieceExtent != file.wholeExtent)
-      fail(path, "the Piece's Extent differs from the WholeExtent; vl3 reads single-piece ImageData whole");
-    const XmlArray& array = chooseArray(path, file, options.array);
-    const std::string what = path + ": DataArray \"" + array.info.name + "\"";
-    Geometry geometry = pointGeometry(file);
-    if (array.info.association == "cell") geometry = cellCentredGeometry(geometry);
-    const auto choice = parseComponentChoice(options.component, array.info.components, what);
-    const Endian endian = file.byteOrder == "BigEndian" ? Endian::Big : Endian::Little;
-    // Enough bytes must be there for what the extent promises, before the volume is allocated.
-    const std::int64_t values = checkedVoxelCount(geometry.dims, what) * array.info.components;
-    const std::int64_t available = (array.appended ? fileSize(path) : array.end) - array.offset;
-    if (file.compressed && array.format != Format::Ascii)
-      checkCompressedCanHold(available, values * static_cast<std::int64_t>(elementSize(array.element)), what);
-    else if (array.format == Format::Ascii ? values > available / 2 + 1
-                                           : values * static_cast<std::int64_t>(elementSize(array.element)) >
-                                                 (array.format == Format::Raw ? available : available / 4 * 3 + 3))
-      fail(what, "the extent needs " + std::to_string(values) + " values, more than the " + std::to_string(available) +
-                     " bytes of data there can hold (truncated file or wrong WholeExtent)");
-    ArrayDecoder decoder(geometry, array.element, endian, array.info.components, choice, what);
-    ArrayLocation where;
-    where.format = array.format;
-    where.start = array.offset;
-    where.end = array.appended ? -1 : array.end;
-    where.compressed = file.compressed && array.format != Format::Ascii;
-    where.header64 = file.header64;
-    where.endian = endian;
-    FileReader in(path);
-    vti::readArray(in, where, decoder, what);
-    Volume volume = decoder.finish();
-    for (int a = 0; a < 3; ++a)
-      if (flips[static_cast<std::size_t>(a)]) reverseAxis(volume, a);
-    if (options.spacing) volume.geometry().spacing = *options.spacing;
-    if (options.origin) volume.geometry().origin = *options.origin;
-    return volume;
+    return vti::loadFile(path, options);
   }
-
   FileDescription describe(const std::string& path, const LoadOptions& options) const override {
-    const VtiFile file = XmlScanner(path).scan();
-    FileDescription description;
-    for (const auto& array : file.arrays) description.arrays.push_back(array.info);
-    const XmlArray& array = chooseArray(path, file, options.array);
-    description.chose(array.info, options.component, path);
-    std::string layout = array.appended ? "appended " + file.appendedEncoding
-                                        : (array.format == Format::Ascii ? "inline ascii" : "inline base64");
-    if (file.compressed && array.format != Format::Ascii)
-      layout += ", zlib blocks with " + std::string(file.header64 ? "UInt64" : "UInt32") + " headers";
-    description.notes.push_back(layout + ", " + file.byteOrder);
-    const auto flips = flippedAxes(path, file);
-    for (int a = 0; a < 3; ++a)
-      if (flips[static_cast<std::size_t>(a)])
-        description.notes.push_back("Direction flips axis " + std::to_string(a) + ": voxels reordered");
-    return description;
+    return vti::describeFile(path, options);
   }
 };
 

@@ -49,17 +49,17 @@ TEST(MpiCli, EveryCompositorAndRankCountGivesTheSingleRankImage) {
     }
 }
 
-// A sparse OpenVDB grid: each rank keeps the leaves near its block, the image is the same.
-TEST(MpiCli, SparseGridRanksGiveTheSingleRankImage) {
-  if (!builtinRegistries().loaders.find("openvdb")) GTEST_SKIP() << "built without the openvdb loader";
-  const std::string scene =
-      std::string(" render --input ") + VL3_SHARED_DATA + "/vdb/smoke.vdb --size 80x80 --early-termination 1";
-  const std::string single = test::temporaryPath("vdb_single.png");
+// Sparse and AMR inputs: each rank reads the leaves or boxes near its block (probe and
+// loadRegion), and the image is the one a single rank renders.
+void expectRanksGiveTheSingleRankImage(const std::string& loader, const std::string& input, const std::string& tag) {
+  if (!builtinRegistries().loaders.find(loader)) GTEST_SKIP() << "built without the " << loader << " loader";
+  const std::string scene = " render --input " + input + " --size 80x80 --early-termination 1";
+  const std::string single = test::temporaryPath(tag + "_single.png");
   ASSERT_EQ(run(std::string(VL3_BINARY) + scene + " --out " + single).exitCode, 0);
   const auto expected = pixels(single);
   for (const char* compositor : {"parallel-direct-send", "radix-k"})
     for (int ranks : {2, 4}) {
-      const std::string out = test::temporaryPath("vdb_mpi.png");
+      const std::string out = test::temporaryPath(tag + "_mpi.png");
       std::filesystem::remove(out);
       const auto result = run(mpiexec(ranks) + VL3_BINARY + scene + " --compositor " + compositor + " --out " + out);
       ASSERT_EQ(result.exitCode, 0) << compositor << " " << ranks << ": " << result.err;
@@ -69,6 +69,21 @@ TEST(MpiCli, SparseGridRanksGiveTheSingleRankImage) {
       for (std::size_t i = 0; i < actual.size(); ++i) worst = std::max(worst, std::abs(actual[i] - expected[i]));
       EXPECT_LE(worst, 1) << compositor << ", " << ranks << " ranks";
     }
+}
+
+TEST(MpiCli, SparseGridRanksGiveTheSingleRankImage) {
+  expectRanksGiveTheSingleRankImage("openvdb", std::string(VL3_SHARED_DATA) + "/vdb/smoke.vdb", "vdb");
+}
+
+TEST(MpiCli, AmrexPlotfileRanksGiveTheSingleRankImage) {
+  expectRanksGiveTheSingleRankImage("amrex", std::string(VL3_SHARED_DATA) + "/amr/amrex_plt1_Y --array 'Y(H2)'",
+                                    "amrex");
+}
+
+TEST(MpiCli, OverlappingAmrRanksGiveTheSingleRankImage) {
+  expectRanksGiveTheSingleRankImage(
+      "vthb", std::string(VL3_SHARED_DATA) + "/amr/vtk_overlapping_amr/HierarchicalBoxDataset.v1.1.vthb --array TestX",
+      "vthb");
 }
 
 // One OpenCL device per rank (here the ranks share PoCL's CPU device).

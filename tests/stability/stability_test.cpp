@@ -8,6 +8,7 @@
 #include <mutex>
 
 #include "test_support.hpp"
+#include "vl3/amr.hpp"
 #include "vl3/communicator.hpp"
 #include "vl3/synthetic.hpp"
 
@@ -334,6 +335,82 @@ TEST(Stability, SpacingRatioOfAThousand) {
   for (double azimuth : {0.0, 33.0, 90.0})
     expectLikeReference(field, orbitCamera(field.geometry(), azimuth, 5, 1.0), tf,
                         "spacing 1:1:1000, azimuth " + std::to_string(azimuth), 1, 0.9);
+}
+
+// 9. Sparse and AMR seams. Naive: a sample on a page face reads the wrong brick, a fine box's
+// face is counted by both levels (double opacity) or by neither (a crack), a level placed by
+// cell corners instead of centres shifts by half a cell. A field of one value stored as
+// checkerboard bricks and tiles, and as three AMR levels with ratios 4x2x2 and 2 whose box
+// faces lie on the rays, must render as the dense volume of that value (1e-5), and 1 block
+// as 4 blocks, with orthographic rays on the page, box and block planes.
+Volume seamAmr(float value) {
+  AmrHierarchy h;
+  h.coarseCells = {6, 4, 4};
+  h.where = "seam hierarchy";
+  h.levels.resize(3);
+  h.levels[0].boxes = {{{0, 0, 0}, {5, 3, 3}, {}}};
+  h.levels[1].ratio = {4, 2, 2};
+  h.levels[1].boxes = {{{4, 2, 0}, {15, 5, 7}, {}}};
+  h.levels[2].ratio = {2, 2, 2};
+  h.levels[2].boxes = {{{10, 6, 4}, {25, 9, 11}, {}}, {{26, 6, 4}, {33, 9, 11}, {}}};
+  for (auto& level : h.levels)
+    for (auto& box : level.boxes)
+      box.values.assign(static_cast<std::size_t>(box.cells().x * box.cells().y * box.cells().z), value);
+  auto field = std::make_shared<SparseField>(amrField(h));
+  return Volume(field->geometry(), field, Index3(0));
+}
+
+Volume seamPages(const Geometry& geometry, float value) {
+  auto field = std::make_shared<SparseField>(geometry);
+  LevelSource source;
+  source.dims = geometry.dims;
+  source.explicitPage = [](const Index3& page) { return (page.x + page.y + page.z) % 2 == 0; };
+  source.constant = [value](const Index3&) { return value; };
+  source.value = [value](const Index3&) { return value; };
+  field->addLevel(source);
+  return Volume(geometry, field, Index3(0));
+}
+
+// Orthographic along `axis` with pixel centres on lattice points, so rows lie on page, box
+// and block planes.
+Camera latticeCamera(const Geometry& g, int axis, int pixels) {
+  const int up = axis == 2 ? 1 : 2;
+  const glm::dvec3 centre = 0.5 * (g.worldMin() + g.worldMax());
+  Camera camera;
+  camera.projection = Projection::Orthographic;
+  camera.target = centre;
+  camera.target[up] = g.origin[up] + g.spacing[up] * (0.5 * pixels - 0.5);  // pixel row j on point j
+  camera.eye = camera.target;
+  camera.eye[axis] -= 40.0;
+  camera.up = glm::dvec3(0.0);
+  camera.up[up] = 1.0;
+  camera.orthoHeight = g.spacing[up] * static_cast<double>(pixels);
+  return camera;
+}
+
+TEST(Stability, SparseAndAmrSeamsAreInvisible) {
+  const float value = 0.6f;
+  const TransferFunction tf({{0.0, {0.9, 0.5, 0.2}}}, {{0.0, 0.08}}, 1.0);
+  const Volume amr = seamAmr(value);
+  const Geometry g = amr.geometry();
+  ASSERT_EQ(g.dims, Index3(48, 16, 16));
+  Volume dense(g, VoxelType::Float32);
+  for (std::int64_t i = 0; i < dense.voxelCount(); ++i) dense.mutableVoxels<float>()[i] = value;
+  const Volume pages = seamPages(g, value);
+  for (const auto& backend : availableBackends())
+    for (const auto& [what, camera] : {std::pair{std::string("along x"), latticeCamera(g, 0, 16)},
+                                       std::pair{std::string("along z"), latticeCamera(g, 2, 16)},
+                                       std::pair{std::string("orbit"), orbitCamera(g, 30, 20, 1.0)}}) {
+      const Image expected = test::renderVolume(backend, dense, camera, tf, 24, 16, 0.5, 1, 1.0);
+      ASSERT_GT(expected.at(12, 8).a, 0.1f) << backend << ", " << what;
+      for (const auto& [kind, volume] : {std::pair{"AMR", &amr}, std::pair{"pages", &pages}}) {
+        const Image one = test::renderVolume(backend, *volume, camera, tf, 24, 16, 0.5, 1, 1.0);
+        EXPECT_LE(test::compareImages(expected, one).maxAbsFloat, 1e-5) << backend << ", " << kind << ", " << what;
+        const Image four = test::renderVolume(backend, *volume, camera, tf, 24, 16, 0.5, 4, 1.0);
+        EXPECT_LE(test::compareImages(one, four).maxAbsFloat, 1e-5)
+            << backend << ", " << kind << ", " << what << ", 4 blocks";
+      }
+    }
 }
 
 }  // namespace

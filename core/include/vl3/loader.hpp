@@ -72,8 +72,14 @@ class Loader {
     (void)head;
     return false;
   }
-  // True when a folder is an input this loader reads (a DICOM series).
+  // True when this loader reads any folder given to it (a DICOM series of slices).
   virtual bool readsDirectories() const { return false; }
+  // True when a folder's contents identify this format (an AMReX plotfile's Header); asked
+  // before falling back to a loader that reads any folder.
+  virtual bool sniffDirectory(const std::string& path) const {
+    (void)path;
+    return false;
+  }
   virtual Volume load(const std::string& path, const LoadOptions& options) const = 0;
   virtual FileDescription describe(const std::string& path, const LoadOptions& options) const {
     (void)path;

@@ -8,6 +8,7 @@
 #include <limits>
 #include <vector>
 
+#include "vl3/loader.hpp"
 #include "vl3/volume.hpp"
 
 namespace vl3 {
@@ -135,6 +136,19 @@ Real SparseField::sample(const glm::tvec3<Real>& p) const {
 // Global points [lo, hi] of a field as a volume holding only the bricks they read (the whole
 // field as it is when [lo, hi] is all of it): what a sparse loader's load and loadRegion return.
 Volume sparseRegion(SparseField field, const Index3& lo, const Index3& hi);
+
+// A loader whose data becomes a SparseField: load() reads it whole, loadRegion() only what
+// samples in the region can read (a rank's share), both from readField.
+class SparseLoader : public Loader {
+ public:
+  Volume load(const std::string& path, const LoadOptions& options) const final;
+  Volume loadRegion(const std::string& path, const LoadOptions& options, const Index3& lo,
+                    const Index3& hi) const final;
+
+ protected:
+  // The field, or with `bounds` (global points lo, hi) at least what samples there can read.
+  virtual SparseField readField(const std::string& path, const LoadOptions& options, const Index3* bounds) const = 0;
+};
 
 // The sparse form of a dense volume: pages whose points are all equal become constant.
 SparseField sparsify(const Volume& volume);
