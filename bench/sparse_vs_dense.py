@@ -1,13 +1,14 @@
 #!/usr/bin/env python3
 # Sparse against densified rendering (issue 7): frame time and peak memory of the same
 # scene through vl3's sparse path and through --densify, in one run, per backend.
-"""Usage: bench/sparse_vs_dense.py [--backend tbb] [--frames 5] [--size 512x512] [INPUT ...]
+"""Usage: bench/sparse_vs_dense.py [--backend tbb] [--frames 5] [--size 512x512] [--repeats 3] [INPUT ...]
 
 Default inputs: ../shared/data/vdb/smoke.vdb and synthetic:sparse:512 (5% of 512^3 active).
-Each input renders twice, sparse and with --densify, as separate processes so that the
-peak resident memory is each path's own. Render time is the median
-over frames of the render stage; frame 0 is dropped (first touch and warm-up). Peak memory
-is the child's own (wait4), so the two paths are measured alike.
+Each input renders sparse and with --densify, as separate processes so that the peak
+resident memory is each path's own, alternating the two paths --repeats times so that
+drift in the machine's speed falls on both alike. Render time is the median over frames of
+the render stage (frame 0 dropped: first touch and warm-up), then the median over repeats;
+the ratio is the median of the per-repeat ratios. Peak memory is the child's own (wait4).
 """
 import argparse
 import json
@@ -49,18 +50,24 @@ def main():
     parser.add_argument("--backend", default="tbb")
     parser.add_argument("--frames", type=int, default=5)
     parser.add_argument("--size", default="512x512")
+    parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
     print(f"| input | backend | path | render s (median) | peak MiB | samples |")
     print(f"|---|---|---|---|---|---|")
     for input_path in args.inputs:
-        sparse = run(input_path, args.backend, args.frames, args.size, False)
-        dense = run(input_path, args.backend, args.frames, args.size, True)
+        runs = {"sparse": [], "dense": []}
+        for _ in range(args.repeats):
+            runs["sparse"].append(run(input_path, args.backend, args.frames, args.size, False))
+            runs["dense"].append(run(input_path, args.backend, args.frames, args.size, True))
         name = os.path.basename(input_path)
-        for label, r in (("sparse", sparse), ("dense", dense)):
+        summary = {}
+        for label, results in runs.items():
+            summary[label] = {key: statistics.median(r[key] for r in results) for key in results[0]}
+            r = summary[label]
             print(f"| {name} | {args.backend} | {label} | {r['render_s']:.4f} | {r['peak_mib']:.0f} | {r['samples']:.0f} |")
-        print(f"| {name} | | sparse/dense | {sparse['render_s'] / dense['render_s']:.2f} | "
-              f"{sparse['peak_mib'] / dense['peak_mib']:.2f} | |")
-
+        ratio = statistics.median(s["render_s"] / d["render_s"] for s, d in zip(runs["sparse"], runs["dense"]))
+        print(f"| {name} | | sparse/dense | {ratio:.2f} | "
+              f"{summary['sparse']['peak_mib'] / summary['dense']['peak_mib']:.2f} | |")
 
 if __name__ == "__main__":
     main()

@@ -3,6 +3,7 @@
 #include <limits>
 
 #include "simd_march.hpp"
+#include "vl3/sparse_field.hpp"
 #include "vl3/volume.hpp"
 
 namespace vl3::tbb_backend {
@@ -28,6 +29,24 @@ SimdLayout simdLayout(const Volume& data) {
   // A 32-bit gather at voxel offset o reads bytes [o * size, o * size + 4).
   layout.lastSafeOffset =
       (static_cast<std::int64_t>(data.byteSize()) - 4) / static_cast<std::int64_t>(voxelSize(data.type()));
+  return layout;
+}
+
+SparseSimdLayout sparseSimdLayout(const SparseField& field) {
+  SparseSimdLayout layout;
+  if (field.levels().size() != 1) return layout;  // AMR: the scalar path falls back level by level
+  const SparseLevel& level = field.levels().front();
+  const std::int64_t limit = std::numeric_limits<std::int32_t>::max();
+  if (level.scale != glm::dvec3(1.0) || level.offset != glm::dvec3(0.0) || field.brickCount() * kBrickVoxels >= limit ||
+      field.pageCount() >= limit)
+    return layout;
+  layout.usable = cpuHasAvx2();
+  layout.pageBrick = field.pageBrick().data();
+  layout.pageValue = field.pageValue().data();
+  layout.bricks = field.bricks().data();
+  layout.pagesX = static_cast<std::int32_t>(level.pages.x);
+  layout.pagesXY = static_cast<std::int32_t>(level.pages.x * level.pages.y);
+  for (int a = 0; a < 3; ++a) layout.last[a] = static_cast<std::int32_t>(level.dims[a] - 2);
   return layout;
 }
 

@@ -44,21 +44,82 @@ inline void gatherPair(const T* voxels, __m256i offset, __m256& lo, __m256& hi) 
 
 inline __m256 lerp(__m256 a, __m256 b, __m256 t) { return _mm256_fmadd_ps(t, _mm256_sub_ps(b, a), a); }
 
+// Positions start + j * delta of samples j0 .. j0 + 7: base index clamped to [0, n - 2] per
+// axis and the fraction from it (the scalar samplers' rule).
+inline void latticePositions(const float start[3], const float delta[3], float j0, const std::int32_t last[3],
+                             __m256i index[3], __m256 fraction[3]) {
+  const __m256 j = _mm256_add_ps(_mm256_set1_ps(j0), _mm256_setr_ps(0, 1, 2, 3, 4, 5, 6, 7));
+  for (int a = 0; a < 3; ++a) {
+    const __m256 p = _mm256_fmadd_ps(j, _mm256_set1_ps(delta[a]), _mm256_set1_ps(start[a]));
+    index[a] =
+        _mm256_min_epi32(_mm256_max_epi32(_mm256_cvttps_epi32(p), _mm256_setzero_si256()), _mm256_set1_epi32(last[a]));
+    fraction[a] = _mm256_sub_ps(p, _mm256_cvtepi32_ps(index[a]));
+  }
+}
+
+// Eight interpolated values as table positions; non-finite lanes are flagged and get a safe one.
+inline void toTable(__m256 v, float tableLo, float tableScale, float tableLast, SampleGroup& out) {
+  // Finite lanes: v - v is 0 only for finite v.
+  const __m256 finite = _mm256_cmp_ps(_mm256_sub_ps(v, v), _mm256_setzero_ps(), _CMP_EQ_OQ);
+  out.finiteMask = static_cast<unsigned>(_mm256_movemask_ps(finite));
+  __m256 x = _mm256_mul_ps(_mm256_sub_ps(v, _mm256_set1_ps(tableLo)), _mm256_set1_ps(tableScale));
+  x = _mm256_min_ps(_mm256_max_ps(x, _mm256_setzero_ps()), _mm256_set1_ps(tableLast));
+  x = _mm256_and_ps(x, finite);
+  const __m256i i = _mm256_cvttps_epi32(x);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(out.index), i);
+  _mm256_store_ps(out.fraction, _mm256_sub_ps(x, _mm256_cvtepi32_ps(i)));
+}
+
+// Samples j0 .. j0 + 7 of a sparse field: each lane finds its page, reads its brick's eight
+// corners (masked gathers) or takes the page's constant.
+void sampleSparseGroup(const SparseSimdLayout& layout, const float start[3], const float delta[3], float j0,
+                       float tableLo, float tableScale, float tableLast, SampleGroup& out) {
+  __m256i index[3];
+  __m256 fraction[3];
+  latticePositions(start, delta, j0, layout.last, index, fraction);
+  const __m256i seven = _mm256_set1_epi32(7);
+  constexpr int side = 9, dy = side, dz = side * side, brickVoxels = side * side * side;
+  // Brick-local offset x + 9 y + 81 z, by shifts: 9 y = 8 y + y, 81 z = 64 z + 16 z + z.
+  const __m256i lx = _mm256_and_si256(index[0], seven), ly = _mm256_and_si256(index[1], seven),
+                lz = _mm256_and_si256(index[2], seven);
+  const __m256i local =
+      _mm256_add_epi32(_mm256_add_epi32(lx, _mm256_add_epi32(_mm256_slli_epi32(ly, 3), ly)),
+                       _mm256_add_epi32(_mm256_add_epi32(_mm256_slli_epi32(lz, 6), _mm256_slli_epi32(lz, 4)), lz));
+  auto interpolate = [&](auto corner) {
+    const __m256 c00 = lerp(corner(0), corner(1), fraction[0]), c10 = lerp(corner(dy), corner(dy + 1), fraction[0]);
+    const __m256 c01 = lerp(corner(dz), corner(dz + 1), fraction[0]);
+    const __m256 c11 = lerp(corner(dz + dy), corner(dz + dy + 1), fraction[0]);
+    return lerp(lerp(c00, c10, fraction[1]), lerp(c01, c11, fraction[1]), fraction[2]);
+  };
+  const __m256i page = _mm256_add_epi32(
+      _mm256_srli_epi32(index[0], 3),
+      _mm256_add_epi32(_mm256_mullo_epi32(_mm256_srli_epi32(index[1], 3), _mm256_set1_epi32(layout.pagesX)),
+                       _mm256_mullo_epi32(_mm256_srli_epi32(index[2], 3), _mm256_set1_epi32(layout.pagesXY))));
+  const __m256i brick = _mm256_i32gather_epi32(layout.pageBrick, page, 4);
+  const __m256i inBrick = _mm256_cmpgt_epi32(brick, _mm256_set1_epi32(-1));
+  const __m256i o = _mm256_add_epi32(_mm256_mullo_epi32(brick, _mm256_set1_epi32(brickVoxels)), local);
+  const int bricked = _mm256_movemask_epi8(inBrick);
+  if (bricked == -1)  // every lane in a brick (82% of groups on smoke.vdb): no constants to read
+    return toTable(interpolate([&](int offset) { return _mm256_i32gather_ps(layout.bricks + offset, o, 4); }), tableLo,
+                   tableScale, tableLast, out);
+  const __m256 constant = _mm256_i32gather_ps(layout.pageValue, page, 4);
+  if (bricked == 0) return toTable(constant, tableLo, tableScale, tableLast, out);
+  const __m256 mask = _mm256_castsi256_ps(inBrick);
+  // Constant lanes keep their page's value and read nothing.
+  __m256 v =
+      interpolate([&](int offset) { return _mm256_mask_i32gather_ps(constant, layout.bricks + offset, o, mask, 4); });
+  v = _mm256_blendv_ps(constant, v, mask);  // a constant page samples its value exactly
+  toTable(v, tableLo, tableScale, tableLast, out);
+}
+
 }  // namespace
 
 template <class T>
 void sampleGroup(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3], float j0,
                  float tableLo, float tableScale, float tableLast, SampleGroup& out) {
-  const __m256 j = _mm256_add_ps(_mm256_set1_ps(j0), _mm256_setr_ps(0, 1, 2, 3, 4, 5, 6, 7));
   __m256i index[3];
   __m256 fraction[3];
-  for (int a = 0; a < 3; ++a) {
-    const __m256 p = _mm256_fmadd_ps(j, _mm256_set1_ps(delta[a]), _mm256_set1_ps(start[a]));
-    __m256i i = _mm256_cvttps_epi32(p);
-    i = _mm256_min_epi32(_mm256_max_epi32(i, _mm256_setzero_si256()), _mm256_set1_epi32(layout.last[a]));
-    index[a] = i;
-    fraction[a] = _mm256_sub_ps(p, _mm256_cvtepi32_ps(i));
-  }
+  latticePositions(start, delta, j0, layout.last, index, fraction);
   const __m256i o00 =
       _mm256_add_epi32(index[0], _mm256_add_epi32(_mm256_mullo_epi32(index[1], _mm256_set1_epi32(layout.strideY)),
                                                   _mm256_mullo_epi32(index[2], _mm256_set1_epi32(layout.strideZ))));
@@ -81,21 +142,15 @@ void sampleGroup(const T* voxels, const SimdLayout& layout, const float start[3]
   const __m256 c00 = lerp(c.c000, c.c100, fraction[0]), c10 = lerp(c.c010, c.c110, fraction[0]);
   const __m256 c01 = lerp(c.c001, c.c101, fraction[0]), c11 = lerp(c.c011, c.c111, fraction[0]);
   const __m256 v = lerp(lerp(c00, c10, fraction[1]), lerp(c01, c11, fraction[1]), fraction[2]);
-  // Finite lanes: v - v is 0 only for finite v. Others get a safe table position.
-  const __m256 finite = _mm256_cmp_ps(_mm256_sub_ps(v, v), _mm256_setzero_ps(), _CMP_EQ_OQ);
-  out.finiteMask = static_cast<unsigned>(_mm256_movemask_ps(finite));
-  __m256 x = _mm256_mul_ps(_mm256_sub_ps(v, _mm256_set1_ps(tableLo)), _mm256_set1_ps(tableScale));
-  x = _mm256_min_ps(_mm256_max_ps(x, _mm256_setzero_ps()), _mm256_set1_ps(tableLast));
-  x = _mm256_and_ps(x, finite);
-  const __m256i i = _mm256_cvttps_epi32(x);
-  _mm256_store_si256(reinterpret_cast<__m256i*>(out.index), i);
-  _mm256_store_ps(out.fraction, _mm256_sub_ps(x, _mm256_cvtepi32_ps(i)));
+  toTable(v, tableLo, tableScale, tableLast, out);
 }
 
-template <class T>
-RunEnd marchRun(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
-                std::int64_t& first, std::int64_t last, const TableView& table, float minTransmittance,
-                RayState& state) {
+namespace {
+
+// Composites groups of eight samples from `sampleGroupAt(j0, group)` front to back.
+template <class GroupSampler>
+RunEnd marchGroups(const GroupSampler& sampleGroupAt, std::int64_t& first, std::int64_t last, const TableView& table,
+                   float minTransmittance, RayState& state) {
   __m128 colour = _mm_load_ps(state.colour);
   float transmittance = state.transmittance;
   std::int64_t taken = state.taken;
@@ -103,7 +158,7 @@ RunEnd marchRun(const T* voxels, const SimdLayout& layout, const float start[3],
   RunEnd end = RunEnd::Done;
   while (first <= last) {
     const int valid = static_cast<int>(std::min<std::int64_t>(8, last - first + 1));
-    sampleGroup(voxels, layout, start, delta, static_cast<float>(first), table.lo, table.scale, table.last, group);
+    sampleGroupAt(static_cast<float>(first), group);
     if (group.needsScalar) {
       end = RunEnd::NeedsScalar;
       break;
@@ -131,6 +186,27 @@ RunEnd marchRun(const T* voxels, const SimdLayout& layout, const float start[3],
   state.transmittance = transmittance;
   state.taken = taken;
   return end;
+}
+
+}  // namespace
+
+template <class T>
+RunEnd marchRun(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
+                std::int64_t& first, std::int64_t last, const TableView& table, float minTransmittance,
+                RayState& state) {
+  auto sample = [&](float j0, SampleGroup& group) {
+    sampleGroup(voxels, layout, start, delta, j0, table.lo, table.scale, table.last, group);
+  };
+  return marchGroups(sample, first, last, table, minTransmittance, state);
+}
+
+RunEnd marchSparseRun(const SparseSimdLayout& layout, const float start[3], const float delta[3], std::int64_t& first,
+                      std::int64_t last, const TableView& table, float minTransmittance, RayState& state) {
+  auto sample = [&](float j0, SampleGroup& group) {
+    group.needsScalar = false;
+    sampleSparseGroup(layout, start, delta, j0, table.lo, table.scale, table.last, group);
+  };
+  return marchGroups(sample, first, last, table, minTransmittance, state);
 }
 
 #define VL3_INSTANTIATE(T)                                                                                       \

@@ -7,7 +7,8 @@
 
 namespace vl3 {
 class Volume;
-}
+class SparseField;
+}  // namespace vl3
 
 namespace vl3::tbb_backend {
 
@@ -23,6 +24,19 @@ struct SimdLayout {
   std::int64_t lastSafeOffset = 0;   // gathers whose voxel offset exceeds this would read past the end
 };
 SimdLayout simdLayout(const Volume& data);
+
+// A sparse field of one level on the global lattice (an OpenVDB grid, synthetic:sparse) as
+// the AVX2 brick sampler reads it; `usable` is false for AMR levels and for offsets beyond
+// 32 bits (then the scalar path runs).
+struct SparseSimdLayout {
+  bool usable = false;
+  const std::int32_t* pageBrick = nullptr;  // -1: a constant page
+  const float* pageValue = nullptr;
+  const float* bricks = nullptr;
+  std::int32_t pagesX = 0, pagesXY = 0;
+  std::int32_t last[3] = {0, 0, 0};  // largest base index per axis (n - 2)
+};
+SparseSimdLayout sparseSimdLayout(const SparseField& field);
 
 // Eight samples: the table position (index and fraction) of each, and which are finite.
 struct SampleGroup {
@@ -53,6 +67,10 @@ template <class T>
 RunEnd marchRun(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
                 std::int64_t& first, std::int64_t last, const TableView& table, float minTransmittance,
                 RayState& state);
+
+// marchRun over a sparse field's bricks (global index coordinates); never NeedsScalar.
+RunEnd marchSparseRun(const SparseSimdLayout& layout, const float start[3], const float delta[3], std::int64_t& first,
+                      std::int64_t last, const TableView& table, float minTransmittance, RayState& state);
 
 // Samples j0 .. j0 + 7 of the ray p(j) = start + j * delta (block-local coordinates).
 template <class T>

@@ -43,25 +43,29 @@ struct Counters {
 class CellWalk {
  public:
   CellWalk(const MacroCells& cells, const glm::vec3& start, const glm::vec3& delta, std::int64_t count)
-      : cells_(cells), count_(count) {
+      : cells_(cells), flags_(cells.emptyFlags().data()), count_(count) {
     const float cellSize = static_cast<float>(kMacroCellSize);
+    const std::int64_t strides[3] = {1, cells.grid().x, cells.grid().x * cells.grid().y};
     for (int a = 0; a < 3; ++a) {
       const std::int64_t last = cells.grid()[a] - 1;
       cell_[a] = std::clamp<std::int64_t>(static_cast<std::int64_t>(start[a] / cellSize), 0, last);
+      index_ += cell_[a] * strides[a];
       if (delta[a] == 0.0f) {
         next_[a] = step_[a] = std::numeric_limits<float>::infinity();
         direction_[a] = 0;
         continue;
       }
       direction_[a] = delta[a] > 0.0f ? 1 : -1;
+      stride_[a] = direction_[a] * strides[a];
       const auto face = static_cast<float>((delta[a] > 0.0f ? cell_[a] + 1 : cell_[a]) * kMacroCellSize);
       next_[a] = (face - start[a]) / delta[a];
       step_[a] = cellSize / std::abs(delta[a]);
     }
   }
 
-  bool empty() const { return cells_.empty(cell_[0], cell_[1], cell_[2]); }
-  std::int64_t cellIndex() const { return cell_[0] + cells_.grid().x * (cell_[1] + cells_.grid().y * cell_[2]); }
+  // The cell's linear index is kept as the walk steps, so a test costs one load.
+  bool empty() const { return flags_[index_] != 0; }
+  std::int64_t cellIndex() const { return index_; }
 
   // The last sample index inside the current cell (may precede the current sample).
   std::int64_t lastSample() const {
@@ -78,12 +82,16 @@ class CellWalk {
       return;
     }
     cell_[a] = moved;
+    index_ += stride_[a];
     next_[a] += step_[a];
   }
 
  private:
   const MacroCells& cells_;
+  const std::uint8_t* flags_;
   std::int64_t count_;
+  std::int64_t index_ = 0;
+  std::int64_t stride_[3] = {0, 0, 0};
   std::int64_t cell_[3] = {0, 0, 0};
   int direction_[3] = {0, 0, 0};
   float next_[3] = {0, 0, 0};  // sample index at which the ray leaves the cell, per axis
@@ -150,7 +158,8 @@ class TbbRenderer final : public Renderer {
     cells_ = MacroCells(block_.data);
     tilePages_.clear();
     if (const SparseField* field = block_.data.sparse()) {
-      useSimd_ = false;  // bricks are sampled in scalar code
+      sparseLayout_ = tbb_backend::sparseSimdLayout(*field);
+      useSimd_ = sparseLayout_.usable && simdAllowed();
       tilePages_ = field->tilePages();
       return;
     }
@@ -279,7 +288,16 @@ class TbbRenderer final : public Renderer {
         walk.advance();
       }
       cellEnd = std::max(cellEnd, j);
-      if constexpr (kSimdType<T>) {
+      if constexpr (std::is_same_v<SamplerType, SparseSampler>) {
+        if (useSimd_) {
+          const float startArray[3] = {start.x, start.y, start.z}, deltaArray[3] = {delta.x, delta.y, delta.z};
+          if (tbb_backend::marchSparseRun(sparseLayout_, startArray, deltaArray, j, cellEnd, tableView,
+                                          minTransmittance, state) == tbb_backend::RunEnd::Opaque)
+            return finish(true);
+          j = cellEnd + 1;
+          continue;
+        }
+      } else if constexpr (kSimdType<T>) {
         if (useSimd_) {
           const float startArray[3] = {start.x, start.y, start.z}, deltaArray[3] = {delta.x, delta.y, delta.z};
           auto end = tbb_backend::RunEnd::Done;
@@ -303,6 +321,7 @@ class TbbRenderer final : public Renderer {
   MacroCells cells_;
   std::vector<std::uint8_t> tilePages_;  // sparse: 1 where the page is a constant tile
   tbb_backend::SimdLayout layout_;
+  tbb_backend::SparseSimdLayout sparseLayout_;
   bool useSimd_ = false;
 };
 
