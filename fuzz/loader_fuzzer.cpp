@@ -1,5 +1,5 @@
 // libFuzzer target for one loader, named by VL3_FUZZ_LOADER at build time: each input is
-// written to a file with that loader's extension and loaded. vl3::Error is what bad input
+// written to the file VL3_FUZZ_FILE_NAME (with that loader's extension) and loaded. vl3::Error is what bad input
 // must produce; a crash, a sanitizer report, a hang or any other exception is a finding.
 #include <unistd.h>
 
@@ -20,7 +20,7 @@ const std::string& inputPath() {
   static const std::string path = [] {
     const auto folder = std::filesystem::temp_directory_path() / ("vl3-fuzz-" + std::to_string(::getpid()));
     std::filesystem::create_directories(folder);
-    return (folder / ("input" VL3_FUZZ_EXTENSION)).string();
+    return (folder / VL3_FUZZ_FILE_NAME).string();
   }();
   return path;
 }

@@ -9,7 +9,7 @@ case "$seconds" in ''|*[!0-9]*) echo "usage: scripts/fuzz.sh [SECONDS_PER_FUZZER
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
 jobs=$(nproc 2>/dev/null || echo 2)
-loaders=(nrrd metaimage vtk vti dicom)
+loaders=(nrrd metaimage vtk vti vthb amrex dicom)
 
 cmake --preset fuzz >/dev/null
 cmake --build --preset fuzz -j "$jobs" --target vl3_loader_tests $(printf 'vl3_fuzz_%s ' "${loaders[@]}")
@@ -22,6 +22,8 @@ declare -A real=(
   [metaimage]="$shared/raw/HeadMRVolume/HeadMRVolume.mhd"
   [vtk]="$shared/vtk/matrix.vtk"
   [vti]="$shared/amr/vtk_overlapping_amr/HierarchicalBoxDataset.v1.1/HierarchicalBoxDataset.v1.1_0.vti"
+  [vthb]="$shared/amr/vtk_overlapping_amr/HierarchicalBoxDataset.v1.1.vthb"
+  [amrex]="$shared/amr/amrex_plt1_Y/Header"
   [dicom]="$shared/dicom/pydicom/MR_small.dcm")
 for loader in "${loaders[@]}"; do
   work="build/fuzz/corpus-$loader"

@@ -34,6 +34,10 @@ class HeaderText {
     at_ = end;
     return result;
   }
+  bool atEnd() {
+    skipSpace();
+    return at_ >= text_.size();
+  }
   std::string word(const std::string& what) {
     skipSpace();
     if (at_ >= text_.size()) fail(path_, "ends before " + what);
@@ -173,6 +177,25 @@ Plotfile readHeader(const std::string& path) {
   return plot;
 }
 
+// The per-FAB minima and maxima that follow (written by AMReX, optional in older files):
+// "boxes,fields" then a comma-ended line per FAB, twice. Read to the end, so a Cell_H cut
+// short there is refused too.
+void readMinMax(HeaderText& cells, std::int64_t boxes, std::int64_t fields) {
+  for (const char* which : {"minima", "maxima"}) {
+    if (std::string(which) == "minima" && cells.atEnd()) return;
+    const std::string shape = cells.word(std::string("the FAB ") + which);
+    if (shape != std::to_string(boxes) + "," + std::to_string(fields))
+      fail(cells.path(), std::string("the FAB ") + which + " are headed '" + shape + "', not '" +
+                             std::to_string(boxes) + "," + std::to_string(fields) + "'");
+    for (std::int64_t b = 0; b < boxes; ++b) {
+      const std::string row = cells.word(std::string("the FAB ") + which + " (truncated?)");
+      if (std::count(row.begin(), row.end(), ',') != fields)
+        fail(cells.path(), std::string("a row of FAB ") + which + " holds other than " + std::to_string(fields) +
+                               " values (truncated?)");
+    }
+  }
+}
+
 // Level l's Cell_H: its boxes and the FAB file and offset of each.
 void readCellHeader(Plotfile& plot, std::size_t l, std::size_t fieldCount) {
   PlotLevel& level = plot.levels[l];
@@ -205,6 +228,7 @@ void readCellHeader(Plotfile& plot, std::size_t l, std::size_t fieldCount) {
     fab.file = joinPath(folder, name);
     fab.offset = cells.integer("a FAB offset", 0, std::numeric_limits<std::int64_t>::max());
   }
+  readMinMax(cells, boxCount, static_cast<std::int64_t>(fieldCount));
 }
 
 // The real type a FAB header describes: IEEE float or double, either byte order.

@@ -128,6 +128,23 @@ TEST(AmrexPlotfile, BrokenCopiesAreRefusedByName) {
 
 bool vthbBuilt() { return builtinRegistries().loaders.find("vthb") != nullptr; }
 
+// A header or index file cut anywhere: an error naming the copy, never a crash or a volume.
+void expectTruncationsRefused(const std::string& file, const std::string& input, const std::string& array) {
+  const std::string whole = readTextFile(file);
+  for (double fraction : {0.0, 0.01, 0.25, 0.5, 0.75, 0.97}) {
+    std::ofstream(file, std::ios::binary) << whole.substr(0, static_cast<std::size_t>(fraction * whole.size()));
+    test::expectErrorMentioning([&] { load(input, array); }, {fs::path(input).parent_path().filename().string()});
+  }
+  std::ofstream(file, std::ios::binary) << whole;
+  EXPECT_NO_THROW(load(input, array));
+}
+
+TEST(AmrexPlotfile, CutHeadersAreRefused) {
+  const std::string copy = copyOf(kPlotfile, "plt_cut");
+  expectTruncationsRefused(copy + "/Header", copy + "/Header", "");
+  expectTruncationsRefused(copy + "/Level_2/Cell_H", copy + "/Header", "");
+}
+
 TEST(OverlappingAmr, LevelsAndBlocksAsTheReadmeLists) {
   if (!vthbBuilt()) GTEST_SKIP() << "built without the vti loader (expat), which vthb reads pieces with";
   const std::string path = test::sharedData(kVthb);
@@ -174,6 +191,7 @@ TEST(OverlappingAmr, BrokenCopiesAreRefusedByName) {
   if (!vthbBuilt()) GTEST_SKIP() << "built without the vti loader (expat), which vthb reads pieces with";
   const std::string folder = copyOf("amr/vtk_overlapping_amr", "vthb_broken");
   const std::string index = folder + "/HierarchicalBoxDataset.v1.1.vthb";
+  expectTruncationsRefused(index, index, "TestX");
   replaceInFile(index, "amr_box=\"3 5 18 20 6 8\"", "amr_box=\"3 6 18 20 6 8\"");
   test::expectErrorMentioning([&] { load(index, "TestX"); }, {"_50.vti", "amr_box has 4x3x3"});
   replaceInFile(index, "amr_box=\"3 6 18 20 6 8\"", "amr_box=\"4 6 18 20 6 8\"");
