@@ -26,7 +26,9 @@ struct LoaderFlags {
     command.add_option("--origin", origin, "world origin OX,OY,OZ (overrides the header)");
     command.add_option("--header-bytes", headerBytes, "bytes to skip at the start of a raw file");
     command.add_option("--loader", loader, "force a loader by name (see --list-backends)");
-    command.add_option("--array", array, "which array (VTK), grid or DICOM series to read (default: the first scalar)");
+    command.add_option("--array,--grid", array,
+                       "which array (VTK), grid (OpenVDB), field (AMReX) or DICOM series to read (default: the first "
+                       "scalar)");
     command.add_option("--component", component,
                        "for multi-component arrays: an index, x/y/z/w, or magnitude (the default)");
   }

@@ -194,6 +194,24 @@ TEST(Cli, InfoNamesTheLoaderArraysAndChoice) {
   EXPECT_NE(component.err.find("4 component(s), 0 to 3"), std::string::npos) << component.err;
 }
 
+// --grid names an OpenVDB grid (the same choice as --array); AMR folders say their levels.
+TEST(Cli, GridAndAmrFieldChoices) {
+  if (builtinRegistries().loaders.find("openvdb")) {
+    const CommandResult grid = vl3("info " + test::sharedData("vdb/smoke.vdb") + " --grid density --bins 2");
+    ASSERT_EQ(grid.exitCode, 0) << grid.err;
+    EXPECT_NE(grid.out.find("* density"), std::string::npos) << grid.out;
+    const CommandResult missing = vl3("info " + test::sharedData("vdb/smoke.vdb") + " --grid temperature");
+    EXPECT_EQ(missing.exitCode, 1);
+    EXPECT_NE(missing.err.find("no grid named 'temperature' (grids: density"), std::string::npos) << missing.err;
+  }
+  const CommandResult plot = vl3("info " + test::sharedData("amr/amrex_plt1_Y") + " --array 'Y(O2)' --bins 2");
+  ASSERT_EQ(plot.exitCode, 0) << plot.err;
+  EXPECT_NE(plot.out.find("loader   amrex"), std::string::npos) << plot.out;
+  EXPECT_NE(plot.out.find("* Y(O2)"), std::string::npos) << plot.out;
+  EXPECT_NE(plot.out.find("AMR level 2: 64 boxes"), std::string::npos) << plot.out;
+  EXPECT_NE(plot.out.find("dims     32 x 32 x 32"), std::string::npos) << plot.out;
+}
+
 TEST(Cli, LoadStageReportsReadThroughput) {
   const std::string png = output("iron.png"), timings = output("iron.timings.json");
   const CommandResult run = vl3("render --input " + test::sharedData("vtk/ironProt.vtk") +
