@@ -1,6 +1,7 @@
 // Loader selection: a forced name, then a scheme prefix, then the extension, then
 // the file's magic bytes, and raw data when --dims describes it.
 #include <algorithm>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
@@ -13,6 +14,25 @@ namespace {
 
 bool startsWith(const std::string& text, const std::string& prefix) { return text.rfind(prefix, 0) == 0; }
 
+constexpr const char* kAmrFormatsRead = "vl3 reads AMR from AMReX plotfiles and VTK overlapping AMR (.vthb)";
+
+// Formats users bring that vl3 does not read, named so the message says what the file is.
+void refuseKnownUnsupportedFolder(const std::string& path) {
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(path, ec))
+    if (entry.path().extension() == ".hierarchy")
+      fail(path, "is an Enzo output folder (" + entry.path().filename().string() +
+                     "); Enzo's HDF5 grids are not read: " + kAmrFormatsRead);
+}
+
+void refuseKnownUnsupportedFile(const std::string& path, std::span<const std::byte> head) {
+  static constexpr unsigned char hdf5[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
+  if (head.size() >= 8 && std::memcmp(head.data(), hdf5, 8) == 0)
+    fail(path, std::string("is an HDF5 file (Enzo, Chombo, FLASH or other); vl3 does not read HDF5: ") +
+                   kAmrFormatsRead + ", and dense grids from raw, NRRD, MetaImage, VTK and DICOM");
+  if (lowerExtension(path) == ".hierarchy") refuseKnownUnsupportedFolder(directoryOf(path));
+}
+
 Loader* pickLoader(const std::vector<std::unique_ptr<Loader>>& loaders, const std::string& path,
                    const LoadOptions& options) {
   for (const auto& loader : loaders)
@@ -22,6 +42,7 @@ Loader* pickLoader(const std::vector<std::unique_ptr<Loader>>& loaders, const st
   if (std::filesystem::is_directory(path, ec)) {
     for (const auto& loader : loaders)
       if (loader->sniffDirectory(path)) return loader.get();
+    refuseKnownUnsupportedFolder(path);
     for (const auto& loader : loaders)
       if (loader->readsDirectories()) return loader.get();
     fail(path,
@@ -46,6 +67,7 @@ Loader* pickLoader(const std::vector<std::unique_ptr<Loader>>& loaders, const st
     for (const auto& loader : loaders)
       if (loader->name() == "raw") return loader.get();
   }
+  refuseKnownUnsupportedFile(path, head);
   return nullptr;
 }
 

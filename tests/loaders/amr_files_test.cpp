@@ -126,6 +126,14 @@ TEST(AmrexPlotfile, BrokenCopiesAreRefusedByName) {
   test::expectErrorMentioning([&] { load(copy); }, {"Cell_H", "7 boxes", "8"});
 }
 
+// The Enzo sample of ../shared/data/amr is HDF5, which vl3 does not read: each way in is named.
+TEST(AmrFormats, EnzoAndHdf5AreRefusedByName) {
+  const std::string folder = test::sharedData("amr/enzo_moving7/DD0010");
+  test::expectErrorMentioning([&] { load(folder); }, {"Enzo output folder", "moving7_0010.hierarchy", ".vthb"});
+  test::expectErrorMentioning([&] { load(folder + "/moving7_0010.hierarchy"); }, {"Enzo output folder"});
+  test::expectErrorMentioning([&] { load(folder + "/moving7_0010.cpu0000"); }, {"HDF5 file", "AMReX plotfiles"});
+}
+
 bool vthbBuilt() { return builtinRegistries().loaders.find("vthb") != nullptr; }
 
 // A header or index file cut anywhere: an error naming the copy, never a crash or a volume.
