@@ -195,6 +195,25 @@ TEST(OverlappingAmr, EachPointTakesTheFinestLevelCoveringIt) {
   EXPECT_LE(testX.max, 2.0 + 1e-6);
 }
 
+// The real hierarchies through every backend the build has, against the double reference.
+TEST(OverlappingAmr, RealHierarchiesRenderAlikeOnEveryBackend) {
+  if (!vthbBuilt()) GTEST_SKIP() << "built without the vti loader (expat), which vthb reads pieces with";
+  for (const auto& [path, array] : {std::pair{kVthb, "TestX"}, std::pair{kPlotfile, "Y(H2)"}}) {
+    const Volume amr = load(test::sharedData(path), array);
+    const ValueRange range = computeRange(amr);
+    const TransferFunction tf = TransferFunction::ramp(range.min, range.max, 0.5);
+    const Camera camera = test::standardCameras(amr.geometry()).front().camera;
+    const Image reference = test::renderVolume("reference", amr, camera, tf, 48, 40, 0.8, 1, 1.0);
+    double coverage = 0;
+    for (const auto& p : reference.pixels()) coverage += p.a > 0.01f;
+    ASSERT_GT(coverage, 100) << path;
+    for (const std::string& backend : test::availableBackends()) {
+      const Image image = test::renderVolume(backend, amr, camera, tf, 48, 40, 0.8, 1, 1.0);
+      EXPECT_EQ(test::budgetViolation(test::compareImages(reference, image), {}), "") << backend << ", " << path;
+    }
+  }
+}
+
 TEST(OverlappingAmr, BrokenCopiesAreRefusedByName) {
   if (!vthbBuilt()) GTEST_SKIP() << "built without the vti loader (expat), which vthb reads pieces with";
   const std::string folder = copyOf("amr/vtk_overlapping_amr", "vthb_broken");
