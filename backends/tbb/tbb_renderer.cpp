@@ -268,6 +268,7 @@ class TbbRenderer final : public Renderer {
     };
 
     const std::int64_t count = span.count();
+    const float startArray[3] = {start.x, start.y, start.z}, deltaArray[3] = {delta.x, delta.y, delta.z};
     CellWalk walk(cells_, start, delta, count);
     std::int64_t j = 0;
     // With no empty cell there is nothing to skip: one run covers the whole span.
@@ -290,7 +291,6 @@ class TbbRenderer final : public Renderer {
       cellEnd = std::max(cellEnd, j);
       if constexpr (std::is_same_v<SamplerType, SparseSampler>) {
         if (useSimd_) {
-          const float startArray[3] = {start.x, start.y, start.z}, deltaArray[3] = {delta.x, delta.y, delta.z};
           if (tbb_backend::marchSparseRun(sparseLayout_, startArray, deltaArray, j, cellEnd, tableView,
                                           minTransmittance, state) == tbb_backend::RunEnd::Opaque)
             return finish(true);
@@ -299,7 +299,6 @@ class TbbRenderer final : public Renderer {
         }
       } else if constexpr (kSimdType<T>) {
         if (useSimd_) {
-          const float startArray[3] = {start.x, start.y, start.z}, deltaArray[3] = {delta.x, delta.y, delta.z};
           auto end = tbb_backend::RunEnd::Done;
           while ((end = tbb_backend::marchRun(block_.data.voxels<T>(), layout_, startArray, deltaArray, j, cellEnd,
                                               tableView, minTransmittance, state)) == tbb_backend::RunEnd::NeedsScalar)

@@ -114,10 +114,8 @@ SparseField amrField(const AmrHierarchy& hierarchy) {
     const glm::dvec3 ratio(hierarchy.refinementBelow(l));
     source.scale = 1.0 / ratio;
     source.offset = 0.5 / ratio - 0.5;
-    source.explicitPage = [&](const Index3& page) {
-      return page.x < boxes.pages.x && page.y < boxes.pages.y && page.z < boxes.pages.z &&
-             !boxes.lists[boxes.index1(page)].empty();
-    };
+    // PageBoxes pages its cells as addLevel pages the (same or stretched) lattice.
+    source.explicitPage = [&](const Index3& page) { return !boxes.lists[boxes.index1(page)].empty(); };
     source.constant = [](const Index3&) { return std::numeric_limits<float>::quiet_NaN(); };
     source.value = [&](const Index3& point) { return boxes.value(glm::min(point, cells - Index3(1))); };
     field.addLevel(source);

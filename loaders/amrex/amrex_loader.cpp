@@ -17,6 +17,22 @@ namespace {
 constexpr const char* kPlotfileVersion = "HyperCLaw-V1.1";
 constexpr std::int64_t kLargestHeader = std::int64_t{64} << 20;  // a Header or Cell_H, in bytes
 
+// Every integer in `text` (AMReX writes boxes and FAB headers as integers among brackets,
+// commas and spaces), each error naming `where` and `what`.
+std::vector<std::int64_t> integersIn(const std::string& where, const std::string& what, const std::string& text) {
+  std::vector<std::int64_t> values;
+  std::string digits;
+  for (const char c : text + " ") {
+    if (std::isdigit(static_cast<unsigned char>(c)) || c == '-') {
+      digits += c;
+    } else if (!digits.empty()) {
+      values.push_back(parseIntegerField(where, what, digits, -(std::int64_t{1} << 40), std::int64_t{1} << 40));
+      digits.clear();
+    }
+  }
+  return values;
+}
+
 // Reads AMReX's text headers: words, numbers and parenthesised boxes, each error naming the file.
 class HeaderText {
  public:
@@ -53,25 +69,14 @@ class HeaderText {
   std::vector<std::int64_t> parenthesised(const std::string& what) {
     skipSpace();
     if (at_ >= text_.size() || text_[at_] != '(') fail(path_, what + ": expected '('");
-    std::vector<std::int64_t> values;
+    const std::size_t start = at_;
     int depth = 0;
-    std::string digits;
-    auto flush = [&] {
-      if (!digits.empty())
-        values.push_back(parseIntegerField(path_, what, digits, -(std::int64_t{1} << 40), 1LL << 40));
-      digits.clear();
-    };
     do {
       if (at_ >= text_.size()) fail(path_, what + ": ends before its closing ')'");
-      const char c = text_[at_++];
-      if (c == '(') ++depth;
-      if (c == ')') --depth;
-      if (std::isdigit(static_cast<unsigned char>(c)) || c == '-')
-        digits += c;
-      else
-        flush();
+      depth += text_[at_] == '(' ? 1 : (text_[at_] == ')' ? -1 : 0);
+      ++at_;
     } while (depth > 0);
-    return values;
+    return integersIn(path_, what, text_.substr(start, at_ - start));
   }
   // A cell-centred box "((lo) (hi) (type))", as inclusive lo and hi.
   void box(const std::string& what, Index3& lo, Index3& hi) {
@@ -115,7 +120,7 @@ struct Plotfile {
   std::string folder;
   std::vector<std::string> fields;
   double time = 0.0;
-  glm::dvec3 probLo, probHi;
+  glm::dvec3 probLo;
   std::vector<PlotLevel> levels;
 };
 
@@ -160,7 +165,7 @@ Plotfile readHeader(const std::string& path) {
   const auto finest = header.integer("the finest level", 0, 63);
   plot.levels.resize(static_cast<std::size_t>(finest + 1));
   for (int a = 0; a < 3; ++a) plot.probLo[a] = header.number("the domain's low corner");
-  for (int a = 0; a < 3; ++a) plot.probHi[a] = header.number("the domain's high corner");
+  for (int a = 0; a < 3; ++a) header.number("the domain's high corner");  // the domain boxes and cell sizes place it
   for (std::int64_t l = 0; l < finest; ++l)
     plot.levels[static_cast<std::size_t>(l)].ratio = static_cast<int>(header.integer("refinement ratios", 1, 64));
   for (auto& level : plot.levels) header.box("a level's domain", level.domainLo, level.domainHi);
@@ -241,16 +246,7 @@ struct RealFormat {
 
 RealFormat parseFabHeader(const std::string& file, const std::string& line) {
   if (line.rfind("FAB ", 0) != 0) fail(file, "expected a FAB header ('FAB ((...') at the FAB's offset");
-  std::vector<std::int64_t> v;
-  std::string digits;
-  for (const char c : line.substr(4) + " ") {
-    if (std::isdigit(static_cast<unsigned char>(c)) || c == '-') {
-      digits += c;
-    } else if (!digits.empty()) {
-      v.push_back(parseIntegerField(file, "the FAB header", digits, -(std::int64_t{1} << 40), 1LL << 40));
-      digits.clear();
-    }
-  }
+  const std::vector<std::int64_t> v = integersIn(file, "the FAB header", line.substr(4));
   static const std::vector<std::int64_t> doubleFormat = {64, 11, 52, 0, 1, 12, 0, 1023};
   static const std::vector<std::int64_t> floatFormat = {32, 8, 23, 0, 1, 9, 0, 127};
   RealFormat format;
@@ -277,9 +273,10 @@ RealFormat parseFabHeader(const std::string& file, const std::string& line) {
   return format;
 }
 
-// The FAB header at a FAB's offset, and where its data starts (the byte after the header line).
-RealFormat fabFormat(const FabPlace& fab, std::int64_t& dataStart) {
-  const std::int64_t size = fileSize(fab.file);
+// The FAB header at a FAB's offset, where its data starts (the byte after the header line)
+// and the size of its file.
+RealFormat fabFormat(const FabPlace& fab, std::int64_t& dataStart, std::int64_t& size) {
+  size = fileSize(fab.file);
   if (fab.offset >= size) fail(fab.file, "a FAB offset (" + std::to_string(fab.offset) + ") lies past its end");
   const auto head = readFileBytes(fab.file, fab.offset, std::min<std::int64_t>(size - fab.offset, 1024));
   const std::string text(reinterpret_cast<const char*>(head.data()), head.size());
@@ -291,8 +288,8 @@ RealFormat fabFormat(const FabPlace& fab, std::int64_t& dataStart) {
 
 // Component `field` of one FAB, cut to its valid box, as float.
 AmrBox readFab(const FabPlace& fab, std::size_t field, std::size_t fieldCount, const Index3& domainLo) {
-  std::int64_t dataStart = 0;
-  const RealFormat format = fabFormat(fab, dataStart);
+  std::int64_t dataStart = 0, fileBytes = 0;
+  const RealFormat format = fabFormat(fab, dataStart, fileBytes);
   if (format.components != static_cast<std::int64_t>(fieldCount))
     fail(fab.file, "a FAB holds " + std::to_string(format.components) + " components, not the Header's " +
                        std::to_string(fieldCount));
@@ -303,7 +300,7 @@ AmrBox readFab(const FabPlace& fab, std::size_t field, std::size_t fieldCount, c
   // Only the chosen component's bytes are read: components follow one another in a FAB.
   const std::int64_t bytesPerComponent = storedCells * format.bytes;
   const std::int64_t start = dataStart + static_cast<std::int64_t>(field) * bytesPerComponent;
-  if (dataStart + format.components * bytesPerComponent > fileSize(fab.file))
+  if (dataStart + format.components * bytesPerComponent > fileBytes)
     fail(fab.file, "the FAB at offset " + std::to_string(fab.offset) + " needs " +
                        std::to_string(format.components * bytesPerComponent) + " bytes after its header; the file " +
                        "ends first (truncated?)");
@@ -314,22 +311,24 @@ AmrBox readFab(const FabPlace& fab, std::size_t field, std::size_t fieldCount, c
   box.hi = fab.hi - domainLo;
   const Index3 cells = box.cells();
   box.values.resize(static_cast<std::size_t>(cells.x * cells.y * cells.z));
-  std::size_t next = 0;
-  for (std::int64_t z = fab.lo.z; z <= fab.hi.z; ++z)
-    for (std::int64_t y = fab.lo.y; y <= fab.hi.y; ++y)
-      for (std::int64_t x = fab.lo.x; x <= fab.hi.x; ++x) {
-        const Index3 s = Index3(x, y, z) - format.lo;
-        const auto at = static_cast<std::size_t>(s.x + stored.x * (s.y + stored.y * s.z)) * std::size_t(format.bytes);
-        if (format.bytes == 8) {
-          double d;
-          std::memcpy(&d, bytes.data() + at, sizeof d);
-          box.values[next++] = static_cast<float>(d);
-        } else {
-          float f;
-          std::memcpy(&f, bytes.data() + at, sizeof f);
-          box.values[next++] = f;
+  auto copyValid = [&](auto real) {  // the valid box out of the (possibly ghost-grown) stored one
+    using Real = decltype(real);
+    std::size_t next = 0;
+    for (std::int64_t z = fab.lo.z; z <= fab.hi.z; ++z)
+      for (std::int64_t y = fab.lo.y; y <= fab.hi.y; ++y) {
+        const Index3 s = Index3(fab.lo.x, y, z) - format.lo;
+        const std::byte* row =
+            bytes.data() + static_cast<std::size_t>(s.x + stored.x * (s.y + stored.y * s.z)) * sizeof(Real);
+        for (std::int64_t x = 0; x < cells.x; ++x, row += sizeof(Real)) {
+          std::memcpy(&real, row, sizeof(Real));
+          box.values[next++] = static_cast<float>(real);
         }
       }
+  };
+  if (format.bytes == 8)
+    copyValid(0.0);
+  else
+    copyValid(0.0f);
   return box;
 }
 
@@ -430,8 +429,8 @@ class AmrexLoader final : public SparseLoader {
     const PlotLayout layout = readLayout(path);
     FileDescription description;
     const PlotLevel& coarse = layout.plot.levels.front();
-    std::int64_t dataStart = 0;
-    const RealFormat format = fabFormat(coarse.fabs.front(), dataStart);
+    std::int64_t dataStart = 0, fileBytes = 0;
+    const RealFormat format = fabFormat(coarse.fabs.front(), dataStart, fileBytes);
     for (const auto& name : layout.plot.fields)
       description.arrays.push_back({name, "cell", format.bytes == 8 ? "float64" : "float32", 1});
     description.chosen = layout.plot.fields[chooseField(layout.plot.folder, layout.plot, options.array)];

@@ -32,16 +32,6 @@ struct VthbFile {
   int emptyBlocks = 0;  // DataSets without a file (held by no process when written)
 };
 
-template <std::size_t N>
-std::array<double, N> numbers(const std::string& where, const std::string& attribute, const std::string& text) {
-  const auto words = splitWords(text);
-  if (words.size() != N)
-    fail(where, "attribute " + attribute + "=\"" + text + "\" must hold " + std::to_string(N) + " numbers");
-  std::array<double, N> values{};
-  for (std::size_t i = 0; i < N; ++i) values[i] = parseNumberField(where, "attribute " + attribute, words[i]);
-  return values;
-}
-
 class VthbScanner {
  public:
   explicit VthbScanner(const std::string& path) : path_(path) {}
@@ -94,7 +84,7 @@ class VthbScanner {
         fail(path_, "VTKFile version \"" + version + "\": vl3 reads overlapping AMR version 1.1 (with amr_box)");
     } else if (name == "vtkOverlappingAMR" || name == "vtkHierarchicalBoxDataSet") {
       sawRoot_ = true;
-      const auto o = numbers<3>(path_, "origin", need(values, "origin", name));
+      const auto o = vti::attributeNumbers<3>(path_, "origin", need(values, "origin", name));
       file_.origin = {o[0], o[1], o[2]};
       const std::string grid = values.count("grid_description") ? values.at("grid_description") : "XYZ";
       if (grid != "XYZ")
@@ -102,7 +92,7 @@ class VthbScanner {
     } else if (name == "Block") {
       if (!sawRoot_) fail(path_, "<Block> outside the AMR element");
       level_ = parseIntegerField(path_, "Block level", need(values, "level", name), 0, 63);
-      const auto s = numbers<3>(path_, "spacing", need(values, "spacing", name));
+      const auto s = vti::attributeNumbers<3>(path_, "spacing", need(values, "spacing", name));
       VthbLevel& level = file_.levels[level_];
       level.spacing = {s[0], s[1], s[2]};
       for (int a = 0; a < 3; ++a)
@@ -114,7 +104,7 @@ class VthbScanner {
         ++file_.emptyBlocks;
         return;
       }
-      const auto box = numbers<6>(path_, "amr_box", need(values, "amr_box", name));
+      const auto box = vti::attributeNumbers<6>(path_, "amr_box", need(values, "amr_box", name));
       Piece piece;
       for (int a = 0; a < 3; ++a) {
         const double lo = box[static_cast<std::size_t>(2 * a)], hi = box[static_cast<std::size_t>(2 * a + 1)];
@@ -195,17 +185,18 @@ VthbLayout readLayout(const std::string& path) {
   return layout;
 }
 
+// What a piece is read with: the user's array and component, nothing of the index file's.
+LoadOptions pieceOptionsOf(const LoadOptions& options) {
+  LoadOptions piece;
+  piece.array = options.array;
+  piece.component = options.component;
+  return piece;
+}
+
 // One piece's chosen cell array, checked against where its amr_box puts it.
 void readPiece(const VthbLayout& layout, std::size_t level, const Piece& piece, const LoadOptions& options,
                AmrBox& box) {
-  LoadOptions pieceOptions;
-  pieceOptions.array = options.array;
-  pieceOptions.component = options.component;
-  const FileDescription description = vti::describeFile(piece.file, pieceOptions);
-  for (const auto& array : description.arrays)
-    if (array.name == description.chosen && array.association != "cell")
-      fail(piece.file, "array '" + array.name + "' is point data; vl3 reads overlapping AMR cell data (--array NAME)");
-  const Volume volume = vti::loadFile(piece.file, pieceOptions);
+  const Volume volume = vti::loadFile(piece.file, pieceOptionsOf(options));
   const Index3 cells = box.cells();
   if (volume.dims() != cells)
     fail(piece.file, "holds " + std::to_string(volume.dims().x) + "x" + std::to_string(volume.dims().y) + "x" +
@@ -227,6 +218,13 @@ void readPiece(const VthbLayout& layout, std::size_t level, const Piece& piece, 
 // The pieces samples in global points [lo, hi] can read (all when `bounds` is null), as a field.
 SparseField readHierarchy(const std::string& path, const LoadOptions& options, const Index3* bounds) {
   VthbLayout layout = readLayout(path);
+  // Pieces share their arrays: the first says whether the chosen one is cell data (a piece
+  // that differs fails its amr_box cell count).
+  const std::string& first = layout.pieces.front().front().file;
+  const FileDescription description = vti::describeFile(first, pieceOptionsOf(options));
+  for (const auto& array : description.arrays)
+    if (array.name == description.chosen && array.association != "cell")
+      fail(first, "array '" + array.name + "' is point data; vl3 reads overlapping AMR cell data (--array NAME)");
   for (std::size_t l = 0; l < layout.pieces.size(); ++l) {
     std::vector<AmrBox> kept;
     for (std::size_t p = 0; p < layout.pieces[l].size(); ++p) {
@@ -257,10 +255,7 @@ class VthbLoader final : public SparseLoader {
 
   FileDescription describe(const std::string& path, const LoadOptions& options) const override {
     const VthbLayout layout = readLayout(path);
-    LoadOptions pieceOptions;
-    pieceOptions.array = options.array;
-    pieceOptions.component = options.component;
-    FileDescription description = vti::describeFile(layout.pieces.front().front().file, pieceOptions);
+    FileDescription description = vti::describeFile(layout.pieces.front().front().file, pieceOptionsOf(options));
     description.notes.clear();
     std::size_t pieces = 0;
     for (const auto& level : layout.pieces) pieces += level.size();

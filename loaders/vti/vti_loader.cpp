@@ -60,21 +60,8 @@ ElementType parseXmlType(const std::string& where, const std::string& name) {
   return it->second;
 }
 
-template <std::size_t N>
-std::array<double, N> numbersOf(const std::string& where, const std::string& attribute, const std::string& text) {
-  const auto words = splitWords(text);
-  if (words.size() != N)
-    fail(where, "attribute " + attribute + "=\"" + text + "\" must hold " + std::to_string(N) + " numbers");
-  std::array<double, N> values{};
-  for (std::size_t i = 0; i < N; ++i) {
-    values[i] = parseNumberField(where, "attribute " + attribute, words[i]);
-    if (!std::isfinite(values[i])) fail(where, "attribute " + attribute + " holds a non-finite number");
-  }
-  return values;
-}
-
 std::array<std::int64_t, 6> extentOf(const std::string& where, const std::string& attribute, const std::string& text) {
-  const auto values = numbersOf<6>(where, attribute, text);
+  const auto values = vti::attributeNumbers<6>(where, attribute, text);
   std::array<std::int64_t, 6> extent{};
   for (std::size_t i = 0; i < 6; ++i) {
     if (values[i] != std::floor(values[i]) || std::abs(values[i]) > 1e12)
@@ -182,16 +169,17 @@ class XmlScanner {
       sawImageData_ = true;
       file_.wholeExtent = extentOf(path_, "WholeExtent", attribute(values, "WholeExtent", name));
       if (values.count("Origin")) {
-        const auto o = numbersOf<3>(path_, "Origin", values.at("Origin"));
+        const auto o = vti::attributeNumbers<3>(path_, "Origin", values.at("Origin"));
         file_.origin = {o[0], o[1], o[2]};
       }
       if (values.count("Spacing")) {
-        const auto s = numbersOf<3>(path_, "Spacing", values.at("Spacing"));
+        const auto s = vti::attributeNumbers<3>(path_, "Spacing", values.at("Spacing"));
         file_.spacing = {s[0], s[1], s[2]};
         for (int a = 0; a < 3; ++a)
           if (!(file_.spacing[a] > 0.0)) fail(path_, "attribute Spacing: spacing must be positive on every axis");
       }
-      if (values.count("Direction")) file_.direction = numbersOf<9>(path_, "Direction", values.at("Direction"));
+      if (values.count("Direction"))
+        file_.direction = vti::attributeNumbers<9>(path_, "Direction", values.at("Direction"));
     } else if (name == "Piece") {
       if (!sawImageData_) fail(path_, "<Piece> outside <ImageData>");
       if (++file_.pieces > 1)

@@ -161,9 +161,7 @@ TEST_P(AmrBackends, RendersAsTheFieldSampledAtTheFinestLevel) {
   const TransferFunction tf = amrTf();
   for (const auto& [cameraName, camera] : test::standardCameras(dense.geometry())) {
     const Image expected = test::renderVolume(backend, dense, camera, tf, 64, 56, 0.8, 1, 1.0);
-    double coverage = 0;
-    for (const auto& p : expected.pixels()) coverage += p.a > 0.01f;
-    ASSERT_GT(coverage, 20) << cameraName;
+    ASSERT_GT(test::coveredPixels(expected), 20) << cameraName;
     const Image image = test::renderVolume(backend, amr, camera, tf, 64, 56, 0.8, 1, 1.0);
     const auto amrError = test::compareImages(expected, image);
     const auto coarseError =

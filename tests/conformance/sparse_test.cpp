@@ -88,9 +88,7 @@ TEST_P(SparseBackends, SparseRendersAsItsDensifiedVolume) {
   const TransferFunction tf = sparseTf();
   for (const auto& [cameraName, camera] : test::standardCameras(dense.geometry())) {
     const Image a = test::renderVolume(backend, dense, camera, tf, 64, 56, 0.8, 1, 1.0);
-    double coverage = 0;
-    for (const auto& p : a.pixels()) coverage += p.a > 0.01f;
-    ASSERT_GT(coverage, 20) << cameraName;
+    ASSERT_GT(test::coveredPixels(a), 20) << cameraName;
     const Image b = test::renderVolume(backend, sparse, camera, tf, 64, 56, 0.8, 1, 1.0);
     EXPECT_LE(test::compareImages(a, b).maxAbsFloat, 1e-5) << cameraName;
     // Blocks of a sparse volume share its pages and blend to the whole.

@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "test_support.hpp"
+#include "loader_fixtures.hpp"
 #include "vl3/io.hpp"
 #include "vl3/sparse_field.hpp"
 
@@ -20,7 +20,7 @@ const std::string kVthb = "amr/vtk_overlapping_amr/HierarchicalBoxDataset.v1.1.v
 Volume load(const std::string& path, const std::string& array = "") {
   LoadOptions options;
   options.array = array;
-  return loadVolume(builtinRegistries(), path, options);
+  return test::load(path, options);
 }
 
 FileDescription describe(const std::string& path) {
@@ -44,11 +44,11 @@ std::string copyOf(const std::string& relative, const std::string& name) {
 }
 
 void replaceInFile(const std::string& path, const std::string& from, const std::string& to) {
-  std::string text = readTextFile(path);
+  std::string text = test::readWhole(path);
   const auto at = text.find(from);
   ASSERT_NE(at, std::string::npos) << from;
   text.replace(at, from.size(), to);
-  std::ofstream(path, std::ios::binary) << text;
+  test::writeFile(path, text);
 }
 
 TEST(AmrexPlotfile, LevelsBoxesAndFieldsAsTheReadmeLists) {
@@ -138,12 +138,12 @@ bool vthbBuilt() { return builtinRegistries().loaders.find("vthb") != nullptr; }
 
 // A header or index file cut anywhere: an error naming the copy, never a crash or a volume.
 void expectTruncationsRefused(const std::string& file, const std::string& input, const std::string& array) {
-  const std::string whole = readTextFile(file);
+  const std::string whole = test::readWhole(file);
   for (double fraction : {0.0, 0.01, 0.25, 0.5, 0.75, 0.97}) {
-    std::ofstream(file, std::ios::binary) << whole.substr(0, static_cast<std::size_t>(fraction * whole.size()));
+    test::writeFile(file, whole.substr(0, static_cast<std::size_t>(fraction * whole.size())));
     test::expectErrorMentioning([&] { load(input, array); }, {fs::path(input).parent_path().filename().string()});
   }
-  std::ofstream(file, std::ios::binary) << whole;
+  test::writeFile(file, whole);
   EXPECT_NO_THROW(load(input, array));
 }
 
@@ -204,9 +204,7 @@ TEST(OverlappingAmr, RealHierarchiesRenderAlikeOnEveryBackend) {
     const TransferFunction tf = TransferFunction::ramp(range.min, range.max, 0.5);
     const Camera camera = test::standardCameras(amr.geometry()).front().camera;
     const Image reference = test::renderVolume("reference", amr, camera, tf, 48, 40, 0.8, 1, 1.0);
-    double coverage = 0;
-    for (const auto& p : reference.pixels()) coverage += p.a > 0.01f;
-    ASSERT_GT(coverage, 100) << path;
+    ASSERT_GT(test::coveredPixels(reference), 100) << path;
     for (const std::string& backend : test::availableBackends()) {
       const Image image = test::renderVolume(backend, amr, camera, tf, 48, 40, 0.8, 1, 1.0);
       EXPECT_EQ(test::budgetViolation(test::compareImages(reference, image), {}), "") << backend << ", " << path;

@@ -88,6 +88,12 @@ TransferFunction deviceTestOpaqueStep() {
                           {{0, 0.0}, {26000, 0.0}, {30000, 0.8}, {65535, 0.95}}, std::nullopt);
 }
 
+int coveredPixels(const Image& image, float alpha) {
+  int covered = 0;
+  for (const auto& p : image.pixels()) covered += p.a > alpha;
+  return covered;
+}
+
 Comparison compareImages(const Image& a, const Image& b) {
   Comparison result;
   const auto bytesA = toRgba8(a, glm::vec3(0.0f));

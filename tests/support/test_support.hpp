@@ -62,6 +62,8 @@ struct Budget {
 // Failure text naming what broke the budget, or "" when within it.
 std::string budgetViolation(const Comparison& diff, const Budget& budget);
 Comparison compareImages(const Image& a, const Image& b);
+// Pixels whose alpha exceeds `alpha`: a render that shows something before images are compared.
+int coveredPixels(const Image& image, float alpha = 0.01f);
 
 // Named cameras for a volume: an orbit view, a view exactly along +X (orthographic),
 // one along -Z (perspective), a grazing view and one from inside the volume.
