@@ -41,7 +41,9 @@ SparseSimdLayout sparseSimdLayout(const SparseField& field) {
       field.pageCount() >= limit)
     return layout;
   layout.usable = cpuHasAvx2();
-  layout.pageBrick = field.pageBrick().data();
+  layout.pageOffset.reserve(field.pageBrick().size());
+  for (const std::int32_t brick : field.pageBrick())
+    layout.pageOffset.push_back(brick < 0 ? -1 : brick * static_cast<std::int32_t>(kBrickVoxels));
   layout.pageValue = field.pageValue().data();
   layout.bricks = field.bricks().data();
   layout.pagesX = static_cast<std::int32_t>(level.pages.x);

@@ -78,7 +78,7 @@ void sampleSparseGroup(const SparseSimdLayout& layout, const float start[3], con
   __m256 fraction[3];
   latticePositions(start, delta, j0, layout.last, index, fraction);
   const __m256i seven = _mm256_set1_epi32(7);
-  constexpr int side = 9, dy = side, dz = side * side, brickVoxels = side * side * side;
+  constexpr int side = 9, dy = side, dz = side * side;
   // Brick-local offset x + 9 y + 81 z, by shifts: 9 y = 8 y + y, 81 z = 64 z + 16 z + z.
   const __m256i lx = _mm256_and_si256(index[0], seven), ly = _mm256_and_si256(index[1], seven),
                 lz = _mm256_and_si256(index[2], seven);
@@ -95,9 +95,9 @@ void sampleSparseGroup(const SparseSimdLayout& layout, const float start[3], con
       _mm256_srli_epi32(index[0], 3),
       _mm256_add_epi32(_mm256_mullo_epi32(_mm256_srli_epi32(index[1], 3), _mm256_set1_epi32(layout.pagesX)),
                        _mm256_mullo_epi32(_mm256_srli_epi32(index[2], 3), _mm256_set1_epi32(layout.pagesXY))));
-  const __m256i brick = _mm256_i32gather_epi32(layout.pageBrick, page, 4);
+  const __m256i brick = _mm256_i32gather_epi32(layout.pageOffset.data(), page, 4);
   const __m256i inBrick = _mm256_cmpgt_epi32(brick, _mm256_set1_epi32(-1));
-  const __m256i o = _mm256_add_epi32(_mm256_mullo_epi32(brick, _mm256_set1_epi32(brickVoxels)), local);
+  const __m256i o = _mm256_add_epi32(brick, local);
   const int bricked = _mm256_movemask_epi8(inBrick);
   if (bricked == -1)  // every lane in a brick (82% of groups on smoke.vdb): no constants to read
     return toTable(interpolate([&](int offset) { return _mm256_i32gather_ps(layout.bricks + offset, o, 4); }), tableLo,

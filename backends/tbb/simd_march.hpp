@@ -4,6 +4,7 @@
 // simd_march.cpp is compiled with -mavx2 -mfma and includes nothing of vl3's, so no
 // AVX2 copy of a shared inline function can leak into the portable code.
 #include <cstdint>
+#include <vector>
 
 namespace vl3 {
 class Volume;
@@ -30,7 +31,9 @@ SimdLayout simdLayout(const Volume& data);
 // 32 bits (then the scalar path runs).
 struct SparseSimdLayout {
   bool usable = false;
-  const std::int32_t* pageBrick = nullptr;  // -1: a constant page
+  // Per page, the offset of its brick's first voxel (brick * 9^3, so the gather that
+  // depends on it waits for no multiply), or -1 for a constant page.
+  std::vector<std::int32_t> pageOffset;
   const float* pageValue = nullptr;
   const float* bricks = nullptr;
   std::int32_t pagesX = 0, pagesXY = 0;
