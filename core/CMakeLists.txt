@@ -1,7 +1,7 @@
 # vl3 core library: data model, interfaces, registry, timing, pipeline.
 # Everything else links it; it depends only on header-only and Debian libraries.
 add_library(vl3_core STATIC
-  src/array_decoding.cpp src/blend_engine.cpp src/bricks.cpp src/camera.cpp src/compositor.cpp src/decomposition.cpp src/distributed.cpp src/in_process_communicator.cpp src/image.cpp src/io.cpp src/loader.cpp src/macro_cells.cpp src/model.cpp src/model_calibration.cpp src/model_geometry.cpp src/pipeline.cpp src/renderer.cpp
+  src/array_decoding.cpp src/blend_engine.cpp src/bricks.cpp src/camera.cpp src/compositor.cpp src/decomposition.cpp src/distributed.cpp src/effects.cpp src/in_process_communicator.cpp src/image.cpp src/io.cpp src/loader.cpp src/macro_cells.cpp src/model.cpp src/model_calibration.cpp src/model_geometry.cpp src/pipeline.cpp src/renderer.cpp
   src/sampling.cpp src/scene.cpp src/sparse_field.cpp src/amr.cpp src/synthetic.cpp src/timing.cpp
   src/transfer_function.cpp src/volume.cpp src/voxel_type.cpp)
 add_library(vl3::core ALIAS vl3_core)

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <optional>
 
 #include "vl3/sampling.hpp"
 #include "vl3/sparse_field.hpp"
@@ -36,6 +38,15 @@ double trilinear(const Volume& data, const Index3& dataLo, const glm::dvec3& p) 
 }
 
 }  // namespace
+
+// What every ray of a frame with effects shares.
+struct EffectsContext {
+  const Effects& effects;
+  EffectFrame frame;
+  const TransferFunction& tf;
+  double dt, unit;
+  PreIntegratedTable preIntegrated;  // empty unless asked for
+};
 
 void ReferenceRenderer::setVolume(const Block& block, StageTimer& timer) {
   auto scope = timer.measure(stage::upload);
@@ -117,12 +128,31 @@ std::vector<glm::dvec4> ReferenceRenderer::march(const Camera& camera, const Ren
   const RayGenerator rays(camera, width, height);
   std::vector<glm::dvec4> pixels(static_cast<std::size_t>(width) * static_cast<std::size_t>(height));
   double samples = 0;
+  const Effects* effects = params.effects && params.effects->any() ? params.effects : nullptr;
+  std::optional<EffectsContext> context;
+  if (effects) {
+    context.emplace(EffectsContext{*effects, effectFrame(*effects, block_.global), tf, dt, unit, {}});
+    if (effects->preIntegrated) context->preIntegrated = buildPreIntegratedTable(tf, dt, unit);
+  }
+  // Pages the transfer function hides may be skipped only where a sample's own colour is all it adds.
+  const bool mayskip = !effects || (effects->mode == RayMode::EmissionAbsorption && !effects->preIntegrated);
   for (int y = 0; y < height; ++y)
     for (int x = 0; x < width; ++x) {
-      const LatticeRay ray = toLattice(rays.ray(x, y), block_.global, dt, camera.nearDistance);
+      const Ray worldRay = rays.ray(x, y);
+      LatticeRay ray = toLattice(worldRay, block_.global, dt, camera.nearDistance);
+      if (effects && effects->jitterSeed) jitterRay(ray, jitterFraction(*effects->jitterSeed, x, y));
       const SampleSpan span = ownedSpan(ray, box);
       glm::dvec4 sum(0.0);
       std::int64_t taken = 0;
+      const std::size_t pixel =
+          static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x);
+      if (effects) {
+        pixels[pixel] =
+            traceEffects(ray, -worldRay.direction, span, valueAt, *context, taken,
+                         [&](const glm::dvec3& p, bool firstOfRay) { return mayskip && skipPage(p, firstOfRay); });
+        samples += static_cast<double>(taken);
+        continue;
+      }
       for (std::int64_t k = span.first; k <= span.last; ++k) {
         const glm::dvec3 p = samplePosition(ray, k);
         if (skipPage(p, k == span.first)) continue;
@@ -133,11 +163,94 @@ std::vector<glm::dvec4> ReferenceRenderer::march(const Camera& camera, const Ren
         sum += (1.0 - sum.a) * glm::dvec4(tf.color(v) * alpha, alpha);
       }
       samples += static_cast<double>(taken);
-      pixels[static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)] = sum;
+      pixels[pixel] = sum;
     }
   timer.count("samples", samples);
   timer.count("rays", static_cast<double>(pixels.size()));
   return pixels;
+}
+
+template <class ValueAt, class SkipPage>
+glm::dvec4 ReferenceRenderer::traceEffects(const LatticeRay& ray, const glm::dvec3& toEye, const SampleSpan& span,
+                                           const ValueAt& valueAt, const EffectsContext& context, std::int64_t& taken,
+                                           const SkipPage& skipPage) const {
+  const Effects& effects = context.effects;
+  const EffectFrame& frame = context.frame;
+  const TransferFunction& tf = context.tf;
+  const glm::dvec3 origin(0.0);
+  auto at = [&](double j) { return ray.origin + j * ray.dt * ray.direction; };
+  auto inVolume = [&](const glm::dvec3& p) {
+    return glm::all(glm::greaterThanEqual(p, origin)) && glm::all(glm::lessThanEqual(p, frame.last));
+  };
+  auto shade = [&](const glm::dvec3& rgb, double alpha, const glm::dvec3& p) {
+    if (!effects.shading.enabled) return rgb;
+    return shadePremultiplied(rgb, alpha, centralGradient<double>(valueAt, p, origin, frame.last), frame.spacing, toEye,
+                              effects.shading, frame.lights);
+  };
+  if (effects.mode == RayMode::MaximumIntensity) {
+    double highest = -std::numeric_limits<double>::infinity();
+    for (std::int64_t k = span.first; k <= span.last; ++k) {
+      const glm::dvec3 p = samplePosition(ray, k);
+      if (isClipped(frame.planes, p)) continue;
+      ++taken;
+      const double v = valueAt(p);
+      if (std::isfinite(v)) highest = std::max(highest, v);
+    }
+    if (!std::isfinite(highest)) return glm::dvec4(0.0);
+    const double alpha = tf.opacity(highest);
+    return glm::dvec4(tf.color(highest) * alpha, alpha);
+  }
+  if (effects.mode == RayMode::Isosurface) {
+    // The crossing between samples k - 1 and k belongs to the block that owns k.
+    double before = 0.0;
+    bool haveBefore = false;
+    if (span.count() > 0) {
+      const glm::dvec3 p = samplePosition(ray, span.first - 1);
+      if (inVolume(p) && !isClipped(frame.planes, p)) {
+        before = valueAt(p);
+        haveBefore = std::isfinite(before);
+      }
+    }
+    for (std::int64_t k = span.first; k <= span.last; ++k) {
+      const glm::dvec3 p = samplePosition(ray, k);
+      haveBefore = haveBefore && !isClipped(frame.planes, p);
+      if (isClipped(frame.planes, p)) continue;
+      ++taken;
+      const double v = valueAt(p);
+      if (!std::isfinite(v)) {
+        haveBefore = false;
+        continue;
+      }
+      if (haveBefore && crossesIso(before, v, effects.isoValue)) {
+        const double j = refineIsoCrossing<double>([&](double s) { return valueAt(at(s)); }, static_cast<double>(k - 1),
+                                                   static_cast<double>(k), effects.isoValue);
+        return glm::dvec4(shade(tf.color(effects.isoValue), 1.0, at(j)), 1.0);
+      }
+      before = v;
+      haveBefore = true;
+    }
+    return glm::dvec4(0.0);
+  }
+  glm::dvec4 sum(0.0);
+  for (std::int64_t k = span.first; k <= span.last; ++k) {
+    const glm::dvec3 p = samplePosition(ray, k);
+    if (isClipped(frame.planes, p) || skipPage(p, k == span.first)) continue;
+    ++taken;
+    const double v = valueAt(p);
+    if (!std::isfinite(v)) continue;  // documented policy: non-finite data is transparent
+    glm::dvec4 c;
+    if (effects.preIntegrated) {
+      // The segment to the next sample (clamped into the volume); a non-finite end holds v.
+      const double next = valueAt(glm::clamp(samplePosition(ray, k + 1), origin, frame.last));
+      c = context.preIntegrated.lookup(context.preIntegrated.entries, v, std::isfinite(next) ? next : v);
+    } else {
+      const double alpha = tf.sampleAlpha(v, context.dt, context.unit);
+      c = glm::dvec4(tf.color(v) * alpha, alpha);
+    }
+    c = glm::dvec4(shade(glm::dvec3(c), c.a, p), c.a);
+    sum += (1.0 - sum.a) * c;
+  }
+  return sum;
 }
 
 void registerReferenceBackend(BackendRegistry& registry) {

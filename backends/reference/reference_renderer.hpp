@@ -3,6 +3,7 @@
 #pragma once
 #include <vector>
 
+#include "vl3/effects.hpp"
 #include "vl3/registry.hpp"
 
 namespace vl3 {
@@ -10,7 +11,7 @@ namespace vl3 {
 class ReferenceRenderer final : public Renderer {
  public:
   std::string name() const override { return "reference"; }
-  Capabilities capabilities() const override { return {false, false, "float64"}; }
+  Capabilities capabilities() const override { return {false, false, "float64", false, true}; }
   void setVolume(const Block& block, StageTimer& timer) override;
   void render(const Camera& camera, const RenderParams& params, Image& image, StageTimer& timer) override;
   // The same render before rounding to float: premultiplied RGBA per pixel, row-major.
@@ -24,6 +25,12 @@ class ReferenceRenderer final : public Renderer {
   template <class ValueAt, class SkipPage>
   std::vector<glm::dvec4> march(const Camera& camera, const RenderParams& params, int width, int height,
                                 StageTimer& timer, const ValueAt& valueAt, const SkipPage& skipPage) const;
+  // One ray with the scene's effects (a pixel's premultiplied RGBA), samples counted in `taken`.
+  // Pages skipPage names are left out as in march() (only where that changes nothing).
+  template <class ValueAt, class SkipPage>
+  glm::dvec4 traceEffects(const LatticeRay& ray, const glm::dvec3& toEye, const SampleSpan& span,
+                          const ValueAt& valueAt, const struct EffectsContext& context, std::int64_t& taken,
+                          const SkipPage& skipPage) const;
   std::vector<glm::dvec4> renderSparse(const Camera& camera, const RenderParams& params, int width, int height,
                                        StageTimer& timer) const;
 

@@ -9,10 +9,12 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <optional>
 #include <string>
 #include <type_traits>
 
 #include "simd_march.hpp"
+#include "vl3/effects.hpp"
 #include "vl3/macro_cells.hpp"
 #include "vl3/registry.hpp"
 #include "vl3/sampling.hpp"
@@ -147,10 +149,62 @@ class SparseSampler {
   const SparseField& field_;
 };
 
+// A frame's effects in the block's float coordinates (positions relative to its `lo`).
+struct TbbEffects {
+  const Effects* effects = nullptr;
+  std::vector<glm::vec4> planes, lights;
+  glm::vec3 spacing{1.0f}, lo{0.0f}, hi{0.0f};  // the whole volume's index bounds, block-local
+  SampleTable maximumIntensity;                 // mip
+  PreIntegratedTable preIntegrated;             // preint: the table's shape, and its entries in float
+  std::vector<glm::vec4> preIntegratedEntries;
+  glm::vec3 isoColour{0.0f};
+  float iso = 0.0f;
+};
+
+TbbEffects tbbEffects(const Effects& effects, const Geometry& global, const glm::dvec3& lo, const TransferFunction& tf,
+                      double dt, double unit) {
+  TbbEffects fx;
+  fx.effects = &effects;
+  const EffectFrame frame = effectFrame(effects, global);
+  for (const glm::dvec4& plane : frame.planes)  // dot(n, p + lo) > w  <=>  dot(n, p) > w - dot(n, lo)
+    fx.planes.emplace_back(glm::vec3(plane), static_cast<float>(plane.w - glm::dot(glm::dvec3(plane), lo)));
+  for (const glm::dvec4& light : frame.lights) fx.lights.emplace_back(light);
+  fx.spacing = glm::vec3(frame.spacing);
+  fx.lo = glm::vec3(-lo);
+  fx.hi = glm::vec3(frame.last - lo);
+  if (effects.mode == RayMode::MaximumIntensity) fx.maximumIntensity = buildMaximumIntensityTable(tf, unit);
+  if (effects.preIntegrated) {
+    fx.preIntegrated = buildPreIntegratedTable(tf, dt, unit);
+    fx.preIntegratedEntries.assign(fx.preIntegrated.entries.begin(), fx.preIntegrated.entries.end());
+  }
+  fx.iso = static_cast<float>(effects.isoValue);
+  fx.isoColour = glm::vec3(tf.color(effects.isoValue));
+  return fx;
+}
+
+// Calls f with the ray mode and shading as compile-time constants: one variant per pair.
+template <class F>
+auto withEffectVariant(const Effects& effects, const F& f) {
+  auto withShade = [&](auto mode) {
+    return effects.shading.enabled ? f(mode, std::true_type{}) : f(mode, std::false_type{});
+  };
+  switch (effects.mode) {
+    case RayMode::MaximumIntensity:
+      return withShade(std::integral_constant<RayMode, RayMode::MaximumIntensity>{});
+    case RayMode::Isosurface:
+      return withShade(std::integral_constant<RayMode, RayMode::Isosurface>{});
+    case RayMode::EmissionAbsorption:
+      break;
+  }
+  return withShade(std::integral_constant<RayMode, RayMode::EmissionAbsorption>{});
+}
+
 class TbbRenderer final : public Renderer {
  public:
   std::string name() const override { return "tbb"; }
-  Capabilities capabilities() const override { return {true, true, useSimd_ ? "float32 (avx2)" : "float32"}; }
+  Capabilities capabilities() const override {
+    return {true, true, useSimd_ ? "float32 (avx2)" : "float32", false, true};
+  }
 
   void setVolume(const Block& block, StageTimer& timer) override {
     auto scope = timer.measure(stage::upload);
@@ -173,13 +227,17 @@ class TbbRenderer final : public Renderer {
     const double dt = worldStep(block_.global, params.stepVoxels);
     const SampleTable table = buildSampleTable(tf, dt, tf.unitDistanceOr(block_.global.minSpacing()));
     cells_.classify(table);
+    const Effects* effects = params.effects && params.effects->any() ? params.effects : nullptr;
+    const glm::dvec3 lo = block_.data.sparse() ? glm::dvec3(0.0) : glm::dvec3(block_.extent.dataLo);
+    std::optional<TbbEffects> fx;
+    if (effects) fx = tbbEffects(*effects, block_.global, lo, tf, dt, tf.unitDistanceOr(block_.global.minSpacing()));
+    const TbbEffects* fxPointer = fx ? &*fx : nullptr;
     Counters total =
         block_.data.sparse()
-            ? renderWith<float>(SparseSampler(*block_.data.sparse()), glm::dvec3(0.0), camera, params, table, dt, image)
+            ? renderWith<float>(SparseSampler(*block_.data.sparse()), lo, camera, params, table, dt, image, fxPointer)
             : dispatchVoxelType(block_.data.type(), [&](auto tag) {
                 using T = typename decltype(tag)::type;
-                return renderWith<T>(Sampler<T>(block_.data), glm::dvec3(block_.extent.dataLo), camera, params, table,
-                                     dt, image);
+                return renderWith<T>(Sampler<T>(block_.data), lo, camera, params, table, dt, image, fxPointer);
               });
     timer.count("samples", total.samples);
     timer.count("rays", static_cast<double>(image.pixelCount()));
@@ -196,7 +254,8 @@ class TbbRenderer final : public Renderer {
   // Positions are sampled relative to `lo`: the block's first voxel, or 0 for sparse fields.
   template <class T, class SamplerType>
   Counters renderWith(const SamplerType& sampler, const glm::dvec3& lo, const Camera& camera,
-                      const RenderParams& params, const SampleTable& table, double dt, Image& image) const {
+                      const RenderParams& params, const SampleTable& table, double dt, Image& image,
+                      const TbbEffects* fx) const {
     const RayGenerator rays(camera, image.width(), image.height());
     const OwnedBox box = block_.extent.ownedBox();
     const auto threshold = static_cast<float>(params.earlyTermination);
@@ -209,8 +268,19 @@ class TbbRenderer final : public Renderer {
                           Counters& local = counters.local();
                           for (int y = tile.rows().begin(); y < tile.rows().end(); ++y)
                             for (int x = tile.cols().begin(); x < tile.cols().end(); ++x) {
-                              const LatticeRay ray = toLattice(rays.ray(x, y), block_.global, dt, camera.nearDistance);
-                              image.at(x, y) = castRay<T>(sampler, lo, ray, box, table, threshold, local);
+                              const Ray worldRay = rays.ray(x, y);
+                              LatticeRay ray = toLattice(worldRay, block_.global, dt, camera.nearDistance);
+                              if (!fx) {
+                                image.at(x, y) = castRay<T>(sampler, lo, ray, box, table, threshold, local);
+                                continue;
+                              }
+                              if (fx->effects->jitterSeed)
+                                jitterRay(ray, jitterFraction(*fx->effects->jitterSeed, x, y));
+                              image.at(x, y) = withEffectVariant(*fx->effects, [&](auto mode, auto shade) {
+                                return castRayEffects<T, SamplerType, decltype(mode)::value, decltype(shade)::value>(
+                                    sampler, lo, ray, glm::vec3(-worldRay.direction), box, table, threshold, *fx,
+                                    local);
+                              });
                             }
                         });
     });
@@ -314,6 +384,117 @@ class TbbRenderer final : public Renderer {
         if (scalarSample(j)) return finish(true);
     }
     return finish(false);
+  }
+
+  // castRay with the scene's effects: the variant for its ray mode and shading, scalar.
+  template <class T, class SamplerType, RayMode kMode, bool kShade>
+  Rgba castRayEffects(const SamplerType& sampler, const glm::dvec3& lo, const LatticeRay& ray, const glm::vec3& toEye,
+                      const OwnedBox& box, const SampleTable& table, float threshold, const TbbEffects& fx,
+                      Counters& counters) const {
+    const SampleSpan span = ownedSpan(ray, box);
+    if (span.count() == 0) return Rgba(0.0f);
+    const glm::vec3 start(samplePosition(ray, span.first) - lo);
+    const glm::vec3 delta(ray.direction * ray.dt);
+    const std::int64_t count = span.count();
+    auto at = [&](float j) { return start + j * delta; };
+    auto value = [&](const glm::vec3& p) { return sampler(p.x, p.y, p.z); };
+    auto inVolume = [&](const glm::vec3& p) {
+      return glm::all(glm::greaterThanEqual(p, fx.lo)) && glm::all(glm::lessThanEqual(p, fx.hi));
+    };
+    auto shade = [&](const glm::vec3& rgb, float alpha, const glm::vec3& p) {
+      if constexpr (!kShade) return rgb;
+      return shadePremultiplied<float>(rgb, alpha, centralGradient<float>(value, p, fx.lo, fx.hi), fx.spacing, toEye,
+                                       fx.effects->shading, fx.lights);
+    };
+    std::int64_t taken = 0;
+    auto finish = [&](const Rgba& pixel, bool terminated) {
+      counters.samples += static_cast<double>(taken);
+      counters.terminated += terminated ? 1 : 0;
+      return pixel;
+    };
+    if constexpr (kMode == RayMode::MaximumIntensity) {
+      float highest = -std::numeric_limits<float>::infinity();
+      for (std::int64_t j = 0; j < count; ++j) {
+        const glm::vec3 p = at(static_cast<float>(j));
+        if (isClipped(fx.planes, p)) continue;
+        ++taken;
+        const float v = value(p);
+        if (std::isfinite(v)) highest = std::max(highest, v);
+      }
+      return finish(std::isfinite(highest) ? fx.maximumIntensity.lookup(highest) : Rgba(0.0f), false);
+    } else if constexpr (kMode == RayMode::Isosurface) {
+      float before = 0.0f;
+      bool haveBefore = false;
+      if (const glm::vec3 p = at(-1.0f); inVolume(p) && !isClipped(fx.planes, p)) {
+        before = value(p);
+        haveBefore = std::isfinite(before);
+      }
+      for (std::int64_t j = 0; j < count; ++j) {
+        const glm::vec3 p = at(static_cast<float>(j));
+        if (isClipped(fx.planes, p)) {
+          haveBefore = false;
+          continue;
+        }
+        ++taken;
+        const float v = value(p);
+        if (!std::isfinite(v)) {
+          haveBefore = false;
+          continue;
+        }
+        if (haveBefore && crossesIso(before, v, fx.iso)) {
+          const auto jf = static_cast<float>(j);
+          const float hit = refineIsoCrossing<float>([&](float s) { return value(at(s)); }, jf - 1.0f, jf, fx.iso);
+          return finish(Rgba(shade(fx.isoColour, 1.0f, at(hit)), 1.0f), true);
+        }
+        before = v;
+        haveBefore = true;
+      }
+      return finish(Rgba(0.0f), false);
+    } else {
+      glm::vec3 colour(0.0f);
+      float transmittance = 1.0f;
+      const float minTransmittance = 1.0f - threshold;
+      // True once the ray is opaque enough to stop.
+      auto sampleAt = [&](std::int64_t j) {
+        const glm::vec3 p = at(static_cast<float>(j));
+        if (isClipped(fx.planes, p)) return false;
+        ++taken;
+        const float v = value(p);
+        if (!std::isfinite(v)) return false;  // documented policy: non-finite data is transparent
+        glm::vec4 c;
+        if (fx.effects->preIntegrated) {
+          const float next = value(glm::clamp(at(static_cast<float>(j + 1)), fx.lo, fx.hi));
+          c = fx.preIntegrated.lookup(fx.preIntegratedEntries, v, std::isfinite(next) ? next : v);
+        } else {
+          c = table.lookup(v);
+        }
+        colour += transmittance * shade(glm::vec3(c), c.a, p);
+        transmittance -= transmittance * c.a;  // see simd_march.cpp: T - T a
+        return transmittance <= minTransmittance;
+      };
+      auto pixel = [&] { return Rgba(colour, 1.0f - transmittance); };
+      // Pre-integrated segments reach into the next cell: no cell may be skipped for them.
+      const bool anyEmpty = cells_.emptyCount() > 0 && !fx.effects->preIntegrated;
+      CellWalk walk(cells_, start, delta, count);
+      std::int64_t j = 0;
+      while (j < count) {
+        if (anyEmpty && walk.empty()) {
+          counters.cellsSkipped += 1;
+          j = std::max(j, walk.lastSample() + 1);
+          walk.advance();
+          continue;
+        }
+        std::int64_t cellEnd = anyEmpty ? walk.lastSample() : count - 1;
+        walk.advance();
+        while (anyEmpty && cellEnd + 1 < count && !walk.empty()) {
+          cellEnd = std::max(cellEnd, walk.lastSample());
+          walk.advance();
+        }
+        for (cellEnd = std::max(cellEnd, j); j <= cellEnd; ++j)
+          if (sampleAt(j)) return finish(pixel(), true);
+      }
+      return finish(pixel(), false);
+    }
   }
 
   Block block_;

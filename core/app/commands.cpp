@@ -57,17 +57,30 @@ void printSummary(const Scene& scene, const std::vector<FrameReport>& reports, s
 
 }  // namespace
 
-int render(const Scene& scene, bool quiet, std::ostream& out, std::ostream& err) {
+namespace {
+
+// The variant line of --verbose: the effects' kernel variant and the backend that ran it.
+void printVariant(const FrameReport& report, std::ostream& err) {
+  err << "vl3: kernel variant '" << report.record["effects"].get<std::string>() << "' on backend "
+      << report.record["backend"].get<std::string>() << "\n";
+}
+
+}  // namespace
+
+int render(const Scene& scene, bool quiet, std::ostream& out, std::ostream& err, bool verbose) {
   // One process: the compositor matters only across ranks, but a wrong name is still an error.
   builtinRegistries().compositors.resolve(scene.compositor, "compositor");
   const auto reports = runScene(builtinRegistries(), scene, [&](const std::string& line) { err << line << "\n"; });
+  if (verbose) printVariant(reports.front(), err);
   if (!quiet) printSummary(scene, reports, out);
   return 0;
 }
 
-int renderDistributed(const Scene& scene, Communicator& comm, bool quiet, std::ostream& out, std::ostream& err) {
+int renderDistributed(const Scene& scene, Communicator& comm, bool quiet, std::ostream& out, std::ostream& err,
+                      bool verbose) {
   const auto reports =
       runDistributedScene(builtinRegistries(), scene, comm, [&](const std::string& line) { err << line << "\n"; });
+  if (comm.rank() == 0 && verbose) printVariant(reports.front(), err);
   if (comm.rank() == 0 && !quiet) {
     out << comm.size() << " ranks, compositor " << reports.front().record["compositor"].get<std::string>() << "\n";
     printSummary(scene, reports, out);

@@ -75,6 +75,7 @@ int main(int argc, char** argv) {
   double step = 0, azimuth = 0, elevation = 0, fov = 0, earlyTermination = 0;
   int frames = 0, blocks = 0, threads = 0;
   bool quiet = false;
+  bool verbose = false;
   LoaderFlags renderLoader;
   render->add_option("scene", sceneFile, "scene file (JSON); flags override it");
   render->add_option("--input", input, "volume file, or synthetic:NAME:SIZE[:TYPE]");
@@ -100,6 +101,7 @@ int main(int argc, char** argv) {
   render->add_option("--out", out, "output PNG (numbered files for several frames)");
   render->add_option("--timings", timings, "write per-frame stage timings as JSON lines");
   render->add_flag("--quiet", quiet, "do not print the timing table");
+  render->add_flag("--verbose", verbose, "say which kernel variant (the scene's effect set) each backend ran");
   render->add_option("--compositor", compositor,
                      "under mpiexec: serial-direct-send, parallel-direct-send, binary-swap, radix-k or auto");
   render->add_option("--radix-k", radixK, "radix-k factors, e.g. 4,2 (their product must be the rank count)");
@@ -197,7 +199,7 @@ int main(int argc, char** argv) {
       if (mpi) {
         vl3::MpiCommunicator& comm = *mpiComm;
         try {
-          return vl3::app::renderDistributed(scene, comm, quiet, std::cout, std::cerr);
+          return vl3::app::renderDistributed(scene, comm, quiet, std::cout, std::cerr, verbose);
         } catch (const vl3::AgreedError& e) {
           if (comm.rank() == 0) std::cerr << "vl3: error: " << e.what() << "\n";
           return 1;
@@ -209,7 +211,7 @@ int main(int argc, char** argv) {
         }
       }
 #endif
-      return vl3::app::render(scene, quiet, std::cout, std::cerr);
+      return vl3::app::render(scene, quiet, std::cout, std::cerr, verbose);
     }
     std::cout << app.help();
     return 0;

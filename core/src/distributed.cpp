@@ -91,7 +91,10 @@ Block loadMyBlock(const Registries& registries, const Scene& scene, Communicator
     const auto shared =
         comm.allGather(comm.rank() == 0 ? toMessage(infoJson({whole.geometry(), whole.type()}).dump()) : Message{});
     info = infoFromJson(nlohmann::json::parse(toText(shared[0])));
-    agreeOnPhase(comm, [&] { decomposition = std::make_unique<Decomposition>(info->geometry.dims, comm.size()); });
+    agreeOnPhase(comm, [&] {
+      decomposition =
+          std::make_unique<Decomposition>(info->geometry.dims, comm.size(), scene.effects.ghostVoxels(scene.step));
+    });
     if (comm.rank() == 0) {
       for (int r = 1; r < comm.size(); ++r) {
         const Block block = extractBlock(whole, *decomposition, r);
@@ -108,7 +111,8 @@ Block loadMyBlock(const Registries& registries, const Scene& scene, Communicator
   }
   Block block;
   agreeOnPhase(comm, [&] {
-    decomposition = std::make_unique<Decomposition>(info->geometry.dims, comm.size());
+    decomposition =
+        std::make_unique<Decomposition>(info->geometry.dims, comm.size(), scene.effects.ghostVoxels(scene.step));
     block.extent = decomposition->blocks()[static_cast<std::size_t>(comm.rank())];
     block.global = info->geometry;
     block.data = loader->loadRegion(scene.input, scene.load, block.extent.dataLo, block.extent.dataHi);
@@ -220,6 +224,7 @@ std::vector<FrameReport> runDistributedScene(const Registries& registries, const
     if (scene.threads < 0) fail("--threads", "thread count must be 0 (all cores) or more");
   });
   checkSameScene(comm, scene);
+  requireEffectsFeasible(scene.effects, comm.size(), "ranks");
   StageTimer setup;
   std::unique_ptr<Decomposition> decomposition;
   Block block;

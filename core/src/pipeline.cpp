@@ -7,6 +7,7 @@
 #include <iomanip>
 #include <sstream>
 
+#include "vl3/effects.hpp"
 #include "vl3/error.hpp"
 #include "vl3/io.hpp"
 #include "vl3/sparse_field.hpp"
@@ -14,10 +15,10 @@
 namespace vl3 {
 
 BlockRenderer::BlockRenderer(const Registries& registries, const std::string& backend, const Volume& volume, int blocks,
-                             StageTimer& timer, const BackendOptions& options)
+                             StageTimer& timer, const BackendOptions& options, int ghost)
     : geometry_(volume.geometry()), sparse_(volume.sparse() != nullptr), decomposition_([&] {
         auto scope = timer.measure(stage::partition);
-        return Decomposition(volume.dims(), blocks);
+        return Decomposition(volume.dims(), blocks, ghost);
       }()) {
   const auto& entry = registries.backends.resolve(backend, "backend");
   backendName_ = entry.name;
@@ -35,6 +36,7 @@ BlockRenderer::BlockRenderer(const Registries& registries, const std::string& ba
 Image BlockRenderer::render(const Camera& camera, const RenderParams& params, int width, int height,
                             StageTimer& timer) {
   requireSupported(*renderers_.front(), params, sparse_);
+  if (params.effects) requireEffectsFeasible(*params.effects, static_cast<int>(renderers_.size()), "--blocks");
   const auto order = decomposition_.visibilityOrder(camera, geometry_);
   Image result(width, height);
   Image partial = renderers_.size() > 1 ? Image(width, height) : Image();
@@ -87,6 +89,7 @@ nlohmann::json frameRecord(const Scene& scene, const Geometry& geometry, VoxelTy
   record["voxel_bytes"] = voxelSize(type);
   record["step"] = scene.step;
   record["interpolation"] = interpolationName(scene.interpolation);
+  record["effects"] = scene.effects.variantName();
   record["stages"] = timer.stagesJson();
   record["counters"] = timer.counters();
   record["total_seconds"] = timer.total();
@@ -105,7 +108,8 @@ std::vector<FrameReport> runScene(const Registries& registries, const Scene& sce
   const ValueRange range = computeRange(volume);
   const TransferFunction tf =
       scene.transferFunction ? *scene.transferFunction : TransferFunction::ramp(range.min, range.max);
-  BlockRenderer renderer(registries, scene.backend, volume, scene.blocks, setup, scene.device);
+  BlockRenderer renderer(registries, scene.backend, volume, scene.blocks, setup, scene.device,
+                         scene.effects.ghostVoxels(scene.step));
   const RenderParams params = renderParams(scene, tf);
   const double aspect = static_cast<double>(scene.width) / scene.height;
 

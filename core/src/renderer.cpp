@@ -4,6 +4,7 @@
 
 #include <cstdlib>
 
+#include "vl3/effects.hpp"
 #include "vl3/error.hpp"
 
 namespace vl3 {
@@ -38,6 +39,9 @@ void requireSupported(const Renderer& renderer, const RenderParams& params, bool
     fail("--interpolation", "backend '" + renderer.name() +
                                 "' has no filtered (texture) sampling; use --interpolation exact or a device "
                                 "backend (opencl)");
+  if (params.effects && params.effects->any() && !renderer.capabilities().effects)
+    fail("effects", "backend '" + renderer.name() + "' does not render effects (" + params.effects->variantName() +
+                        "); use reference or tbb, or a scene without 'effects'");
 }
 
 void countDeviceCounters(StageTimer& timer, std::span<const std::uint32_t> counts, std::size_t slots) {

@@ -8,6 +8,7 @@
 #include <set>
 #include <sstream>
 
+#include "json_fields.hpp"
 #include "vl3/error.hpp"
 #include "vl3/image.hpp"
 #include "vl3/io.hpp"
@@ -16,37 +17,7 @@ namespace vl3 {
 namespace {
 
 using nlohmann::json;
-
-void checkKeys(const json& object, const std::set<std::string>& allowed, const std::string& source,
-               const std::string& context) {
-  if (!object.is_object()) fail(source, "'" + context + "' must be an object");
-  for (const auto& [key, value] : object.items()) {
-    if (allowed.count(key)) continue;
-    std::string list;
-    for (const auto& name : allowed) list += (list.empty() ? "" : ", ") + name;
-    fail(source, "unknown key '" + (context.empty() ? key : context + "." + key) + "' (expected one of: " + list + ")");
-  }
-}
-
-double number(const json& value, const std::string& source, const std::string& key) {
-  if (!value.is_number() || !std::isfinite(value.get<double>())) fail(source, "'" + key + "' must be a finite number");
-  return value.get<double>();
-}
-
-int integer(const json& value, const std::string& source, const std::string& key) {
-  if (!value.is_number_integer()) fail(source, "'" + key + "' must be an integer");
-  return value.get<int>();
-}
-
-std::string text(const json& value, const std::string& source, const std::string& key) {
-  if (!value.is_string()) fail(source, "'" + key + "' must be a string");
-  return value.get<std::string>();
-}
-
-glm::dvec3 vec3(const json& value, const std::string& source, const std::string& key) {
-  if (!value.is_array() || value.size() != 3) fail(source, "'" + key + "' must be an array of 3 numbers");
-  return {number(value[0], source, key), number(value[1], source, key), number(value[2], source, key)};
-}
+using namespace json_fields;
 
 void readLoader(const json& node, LoadOptions& load, const std::string& source) {
   checkKeys(node, {"name", "dims", "type", "endian", "spacing", "origin", "header_bytes", "array", "component"}, source,
@@ -104,7 +75,8 @@ Scene sceneFromJson(const json& root, const std::string& source, const std::stri
                    "frames",    "blocks",     "background",        "out",
                    "timings",   "compositor", "radix_k",           "compress",
                    "densify",   "threads",    "interpolation",     "cl_platform",
-                   "cl_device", "gl_context", "blend_engine",      "calibration"},
+                   "cl_device", "gl_context", "blend_engine",      "calibration",
+                   "effects"},
             source, "");
   Scene scene;
   auto resolve = [&](const std::string& path) {
@@ -117,6 +89,7 @@ Scene sceneFromJson(const json& root, const std::string& source, const std::stri
     scene.transferFunction = tf.is_string() ? TransferFunction::fromFile(resolve(tf.get<std::string>()))
                                             : TransferFunction::fromJson(tf, source + ": transfer_function");
   }
+  if (root.contains("effects")) scene.effects = effectsFromJson(root["effects"], source);
   if (root.contains("camera")) readCamera(root["camera"], scene.camera, source);
   if (root.contains("size"))
     parseImageSize(text(root["size"], source, "size"), scene.width, scene.height, source + ": size");
@@ -140,14 +113,8 @@ Scene sceneFromJson(const json& root, const std::string& source, const std::stri
     scene.calibration = joinPath(baseDir, text(root["calibration"], source, "calibration"));
   if (root.contains("radix_k"))
     scene.radixK = parseIntList(text(root["radix_k"], source, "radix_k"), source + ": radix_k");
-  if (root.contains("densify")) {
-    if (!root["densify"].is_boolean()) fail(source, "'densify' must be true or false");
-    scene.densify = root["densify"].get<bool>();
-  }
-  if (root.contains("compress")) {
-    if (!root["compress"].is_boolean()) fail(source, "'compress' must be true or false");
-    scene.compress = root["compress"].get<bool>();
-  }
+  if (root.contains("densify")) scene.densify = boolean(root["densify"], source, "densify");
+  if (root.contains("compress")) scene.compress = boolean(root["compress"], source, "compress");
   if (root.contains("out")) scene.out = joinPath(baseDir, text(root["out"], source, "out"));
   if (root.contains("timings")) scene.timings = joinPath(baseDir, text(root["timings"], source, "timings"));
   return scene;
@@ -261,6 +228,7 @@ json sceneToJson(const Scene& scene) {
   j["step"] = scene.step;
   j["early_termination"] = scene.earlyTermination;
   j["interpolation"] = interpolationName(scene.interpolation);
+  j["effects"] = effectsToJson(scene.effects);
   j["backend"] = scene.backend;
   j["frames"] = scene.frames;
   j["background"] = {scene.background.x, scene.background.y, scene.background.z};
@@ -276,7 +244,7 @@ json sceneToJson(const Scene& scene) {
 }
 
 RenderParams renderParams(const Scene& scene, const TransferFunction& tf) {
-  return RenderParams{&tf, scene.step, scene.earlyTermination, scene.threads, scene.interpolation};
+  return RenderParams{&tf, scene.step, scene.earlyTermination, scene.threads, scene.interpolation, &scene.effects};
 }
 
 Camera frameCamera(const CameraSpec& spec, const Geometry& geometry, double aspect, int frame, int frames) {

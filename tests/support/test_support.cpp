@@ -55,6 +55,16 @@ Image renderVolume(const std::string& backend, const Volume& volume, const Camer
   return renderer.render(camera, params, width, height, timer);
 }
 
+Image renderWithEffects(const std::string& backend, const Volume& volume, const Camera& camera,
+                        const TransferFunction& tf, const Effects& effects, int width, int height, double step,
+                        int blocks, double earlyTermination) {
+  StageTimer timer;
+  BlockRenderer renderer(builtinRegistries(), backend, volume, blocks, timer, {}, effects.ghostVoxels(step));
+  RenderParams params{&tf, step, earlyTermination, 0, Interpolation::Exact};
+  params.effects = &effects;
+  return renderer.render(camera, params, width, height, timer);
+}
+
 TimedFrame renderTimed(const std::string& backend, const Volume& volume, const Camera& camera,
                        const TransferFunction& tf, double earlyTermination, Interpolation interpolation,
                        const BackendOptions& options) {

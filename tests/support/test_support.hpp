@@ -28,6 +28,11 @@ Image renderVolume(const std::string& backend, const Volume& volume, const Camer
                    int width, int height, double step = 1.0, int blocks = 1, double earlyTermination = 0.999,
                    Interpolation interpolation = Interpolation::Exact);
 
+// renderVolume with the scene effects `effects` (blocks get the ghost layers they need).
+Image renderWithEffects(const std::string& backend, const Volume& volume, const Camera& camera,
+                        const TransferFunction& tf, const Effects& effects, int width, int height, double step = 1.0,
+                        int blocks = 1, double earlyTermination = 0.999);
+
 // One render of a volume on one block (72x64 pixels, step 0.8) with its stage timer:
 // what the device backends' own tests look at.
 struct TimedFrame {

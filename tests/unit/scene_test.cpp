@@ -48,6 +48,44 @@ TEST(Scene, UnknownKeysAreNamed) {
   EXPECT_NE(errorOf(R"({"step": "fast"})").find("'step'"), std::string::npos);
 }
 
+TEST(Scene, ReadsEffects) {
+  const Scene scene = sceneFromJson(json::parse(R"({"effects": {
+    "mode": "isosurface", "iso_value": 120,
+    "shading": {"ambient": 0.1, "gradient_threshold": 2, "lights": [{"headlight": true}, {"direction": [0, 1, 0], "intensity": 0.5}]},
+    "clip_planes": [{"point": [1, 2, 3], "normal": [0, 0, 1]}], "jitter": 77}})"),
+                                    "scene.json", "/data");
+  const Effects& e = scene.effects;
+  EXPECT_EQ(e.mode, RayMode::Isosurface);
+  EXPECT_EQ(e.isoValue, 120.0);
+  EXPECT_TRUE(e.shading.enabled);
+  EXPECT_EQ(e.shading.ambient, 0.1);
+  ASSERT_EQ(e.shading.lights.size(), 2u);
+  EXPECT_EQ(e.shading.lights[0].direction, glm::dvec3(0.0));
+  EXPECT_EQ(e.shading.lights[1].intensity, 0.5);
+  ASSERT_EQ(e.clipPlanes.size(), 1u);
+  EXPECT_EQ(e.clipPlanes[0].point, glm::dvec3(1, 2, 3));
+  EXPECT_EQ(*e.jitterSeed, 77u);
+  EXPECT_EQ(e.variantName(), "iso+shade+clip+jitter");
+  EXPECT_EQ(e.ghostVoxels(1.5), 1 + 1 + 2);  // trilinear, gradient taps, the sample before
+  EXPECT_EQ(Effects{}.variantName(), "plain");
+  EXPECT_FALSE(Effects{}.any());
+  EXPECT_EQ(Effects{}.ghostVoxels(4.0), 1);
+}
+
+TEST(Scene, BadEffectsAreNamed) {
+  EXPECT_NE(errorOf(R"({"effects": {"shade": true}})").find("unknown key 'effects.shade'"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"effects": {"mode": "xray"}})").find("'effects.mode' is 'xray'"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"effects": {"mode": "isosurface"}})").find("iso_value"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"effects": {"clip_planes": [{"normal": [0, 0, 0]}]}})").find("must not be zero"),
+            std::string::npos);
+  EXPECT_NE(errorOf(R"({"effects": {"jitter": -3}})").find("'effects.jitter'"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"effects": {"shading": {"specular": -1}}})").find("must not be negative"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"effects": {"mode": "mip", "pre_integrated": true}})").find("emission-absorption only"),
+            std::string::npos);
+  EXPECT_NE(errorOf(R"({"effects": {"shading": {"lights": [{"intensity": 1}]}}})").find("headlight"),
+            std::string::npos);
+}
+
 TEST(Scene, FlagSyntax) {
   int w = 0, h = 0;
   parseImageSize("1024x768", w, h, "--size");

@@ -17,7 +17,7 @@ namespace vl3 {
 class BlockRenderer {
  public:
   BlockRenderer(const Registries& registries, const std::string& backend, const Volume& volume, int blocks,
-                StageTimer& timer, const BackendOptions& options = {});
+                StageTimer& timer, const BackendOptions& options = {}, int ghost = 1);
   Image render(const Camera& camera, const RenderParams& params, int width, int height, StageTimer& timer);
   const std::string& backendName() const { return backendName_; }
   std::string deviceName() const { return renderers_.front()->deviceName(); }

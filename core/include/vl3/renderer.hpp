@@ -13,6 +13,8 @@
 
 namespace vl3 {
 
+struct Effects;
+
 // How samples are interpolated: exact trilinear arithmetic on the voxels, or the
 // device's own filtered texture sampling (faster on GPUs, lower precision).
 enum class Interpolation { Exact, Filtered };
@@ -26,6 +28,7 @@ struct RenderParams {
   double earlyTermination = 0.999;  // stop a ray once its alpha reaches this (>= 1: never)
   int threads = 0;                  // CPU threads a parallel backend may use (0: all cores)
   Interpolation interpolation = Interpolation::Exact;
+  const Effects* effects = nullptr;  // null or none on: plain emission-absorption
 };
 
 struct Capabilities {
@@ -33,6 +36,7 @@ struct Capabilities {
   bool emptySpaceSkipping = false;
   std::string precision;  // "float64", "float32"
   bool filteredInterpolation = false;
+  bool effects = false;  // renders RenderParams::effects (shading, MIP, clipping, ...)
 };
 
 // Which device a device backend runs on: an index or a name substring, empty for

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "vl3/camera.hpp"
+#include "vl3/effects.hpp"
 #include "vl3/loader.hpp"
 #include "vl3/renderer.hpp"
 #include "vl3/transfer_function.hpp"
@@ -34,6 +35,7 @@ struct Scene {
   double step = 1.0;
   double earlyTermination = 0.999;
   Interpolation interpolation = Interpolation::Exact;
+  Effects effects;  // the scene file's "effects"
   std::string backend = "auto";
   BackendOptions device;  // --cl-platform / --cl-device; ranks may choose differently
   int frames = 1;

@@ -1,0 +1,137 @@
+// Effects on every backend against the reference within the conformance budget, split
+// into blocks as well as whole; backends that do not render effects refuse by name.
+#include <gtest/gtest.h>
+
+#include "test_support.hpp"
+#include "vl3/sparse_field.hpp"
+
+namespace vl3 {
+namespace {
+
+struct NamedEffects {
+  std::string name;
+  Effects effects;
+};
+
+std::vector<NamedEffects> effectCases(const Geometry& geometry) {
+  const glm::dvec3 centre = geometry.origin + 0.5 * glm::dvec3(geometry.dims - Index3(1)) * geometry.spacing;
+  std::vector<NamedEffects> cases;
+  Effects shade;
+  shade.shading.enabled = true;
+  shade.shading.gradientThreshold = 50.0;
+  shade.shading.lights = {Light{{0.0, 0.0, 0.0}, 0.6}, Light{{1.0, 2.0, -0.5}, 0.5}};
+  cases.push_back({"shade", shade});
+  Effects mip;
+  mip.mode = RayMode::MaximumIntensity;
+  cases.push_back({"mip", mip});
+  Effects iso;
+  iso.mode = RayMode::Isosurface;
+  iso.isoValue = 33000.0;
+  iso.shading.enabled = true;
+  cases.push_back({"iso", iso});
+  Effects clip;
+  clip.clipPlanes = {ClipPlane{centre, {1.0, 0.3, 0.0}}, ClipPlane{centre + glm::dvec3(0, 0, 8), {0.0, 0.0, 1.0}}};
+  cases.push_back({"clip", clip});
+  Effects jitter;
+  jitter.jitterSeed = 1234;
+  cases.push_back({"jitter", jitter});
+  Effects preint;
+  preint.preIntegrated = true;
+  cases.push_back({"preint", preint});
+  Effects all = shade;
+  all.clipPlanes = clip.clipPlanes;
+  all.jitterSeed = 99;
+  all.preIntegrated = true;
+  cases.push_back({"shade+clip+jitter+preint", all});
+  return cases;
+}
+
+bool rendersEffects(const std::string& backend) {
+  return builtinRegistries().backends.create(backend, "backend", {})->capabilities().effects;
+}
+
+// A volume with structure at several scales, its ramp and an orbit camera.
+struct EffectsScene {
+  Volume volume = test::deviceTestVolume({40, 36, 30});
+  TransferFunction tf = test::deviceTestRamp();
+  Camera camera = orbitCamera(volume.geometry(), 35.0, 25.0, 1.0, Projection::Perspective, 30.0);
+};
+
+TEST(EffectsConformance, EveryEffectOnEveryBackendMatchesTheReference) {
+  const EffectsScene scene;
+  for (const auto& [name, effects] : effectCases(scene.volume.geometry())) {
+    const Image reference =
+        test::renderWithEffects("reference", scene.volume, scene.camera, scene.tf, effects, 64, 64, 0.7);
+    ASSERT_GT(test::coveredPixels(reference), 300) << name << ": the scene must show something";
+    for (const std::string& backend : test::availableBackends()) {
+      if (backend == "reference" || !rendersEffects(backend)) continue;
+      const Image image = test::renderWithEffects(backend, scene.volume, scene.camera, scene.tf, effects, 64, 64, 0.7);
+      EXPECT_EQ(test::budgetViolation(test::compareImages(image, reference), test::Budget{}), "")
+          << backend << " " << name;
+    }
+  }
+}
+
+TEST(EffectsConformance, BlocksBlendToTheWholeWithEffects) {
+  const EffectsScene scene;
+  for (const auto& [name, effects] : effectCases(scene.volume.geometry())) {
+    if (effects.mode == RayMode::MaximumIntensity) continue;  // one block only (its own test)
+    for (const std::string& backend : {std::string("reference"), std::string("tbb")}) {
+      if (backend == "tbb" && !test::requireBackend("tbb")) continue;
+      const Image whole =
+          test::renderWithEffects(backend, scene.volume, scene.camera, scene.tf, effects, 48, 48, 0.7, 1, 1.0);
+      const Image split =
+          test::renderWithEffects(backend, scene.volume, scene.camera, scene.tf, effects, 48, 48, 0.7, 3, 1.0);
+      const test::Comparison diff = test::compareImages(split, whole);
+      EXPECT_LT(diff.maxAbsFloat, backend == "reference" ? 1e-6 : 2e-4) << backend << " " << name;
+    }
+  }
+}
+
+TEST(EffectsConformance, SparseVolumesTakeEffectsToo) {
+  if (!test::requireBackend("tbb")) return;
+  const EffectsScene scene;
+  const Volume sparse(scene.volume.geometry(),
+                      std::make_shared<SparseField>(sparsify(convertVoxels(scene.volume, VoxelType::Float32))),
+                      Index3(0));
+  for (const auto& [name, effects] : effectCases(scene.volume.geometry())) {
+    const Image dense = test::renderWithEffects("tbb", scene.volume, scene.camera, scene.tf, effects, 48, 48, 0.7);
+    const Image image = test::renderWithEffects("tbb", sparse, scene.camera, scene.tf, effects, 48, 48, 0.7);
+    EXPECT_LT(test::compareImages(image, dense).maxAbsFloat, 1e-4) << name;
+  }
+}
+
+TEST(EffectsConformance, MaximumIntensityOverSeveralBlocksIsRefused) {
+  const EffectsScene scene;
+  Effects mip;
+  mip.mode = RayMode::MaximumIntensity;
+  test::expectErrorMentioning(
+      [&] { test::renderWithEffects("reference", scene.volume, scene.camera, scene.tf, mip, 16, 16, 1.0, 2); },
+      {"maximum-intensity", "one block"});
+}
+
+TEST(EffectsConformance, BackendsWithoutEffectsRefuseNamingThem) {
+  const EffectsScene scene;
+  Effects shade;
+  shade.shading.enabled = true;
+  shade.jitterSeed = 3;
+  for (const std::string& backend : test::availableBackends()) {
+    if (rendersEffects(backend)) continue;
+    test::expectErrorMentioning(
+        [&] { test::renderWithEffects(backend, scene.volume, scene.camera, scene.tf, shade, 16, 16); },
+        {backend, "shade+jitter"});
+  }
+}
+
+TEST(EffectsConformance, NoEffectsRendersExactlyAsBefore) {
+  // An empty effect set takes the plain kernel: bit for bit the image without effects.
+  const EffectsScene scene;
+  for (const std::string& backend : test::availableBackends()) {
+    const Image plain = test::renderVolume(backend, scene.volume, scene.camera, scene.tf, 40, 40, 0.7);
+    const Image none = test::renderWithEffects(backend, scene.volume, scene.camera, scene.tf, Effects{}, 40, 40, 0.7);
+    EXPECT_EQ(test::compareImages(plain, none).maxAbsFloat, 0.0) << backend;
+  }
+}
+
+}  // namespace
+}  // namespace vl3
