@@ -11,6 +11,7 @@
 #include "cl_runtime.hpp"
 #include "kernels/raycast_shared.h"
 #include "vl3/bricks.hpp"
+#include "vl3/effects.hpp"
 #include "vl3/macro_cells.hpp"
 #include "vl3/registry.hpp"
 #include "vl3/sampling.hpp"
@@ -57,6 +58,10 @@ struct KernelFeatures {
   int lanes = 1;            // samples per vector step: 8 on CPU devices (narrow offsets only)
   bool skipEmpty = false;   // some macro-cell is invisible under this transfer function
   bool sparse = false;      // a sparse or AMR field: bricks through page tables
+  // The scene's effects: ray mode (0 emission-absorption, 1 MIP, 2 isosurface) and each effect.
+  bool effects = false;
+  int mode = 0;
+  bool shade = false, clip = false, jitter = false, preint = false;
 };
 
 std::string kernelOptions(const KernelFeatures& f) {
@@ -70,6 +75,14 @@ std::string kernelOptions(const KernelFeatures& f) {
   options += " -DVL3_LANES=" + std::to_string(f.wideIndex ? 1 : f.lanes);
   options += flag("VL3_SKIP_EMPTY", f.skipEmpty);
   options += flag("VL3_SPARSE", f.sparse);
+  options += flag("VL3_EFFECTS", f.effects);
+  if (f.effects) {
+    options += " -DVL3_MODE=" + std::to_string(f.mode);
+    options += flag("VL3_SHADE", f.shade);
+    options += flag("VL3_CLIP", f.clip);
+    options += flag("VL3_JITTER", f.jitter);
+    options += flag("VL3_PREINT", f.preint);
+  }
   // Extra options for experiments (say, -cl-mad-enable); they join the cache key.
   if (const char* extra = std::getenv("VL3_CL_BUILD_OPTIONS")) options += std::string(" ") + extra;
   return options;
@@ -108,7 +121,7 @@ class OpenclRenderer final : public Renderer {
   std::string name() const override { return "opencl"; }
   std::string deviceName() const override { return device_.label(); }
   Capabilities capabilities() const override {
-    return {true, true, device_.fp64 ? "float32 (rays set up in float64)" : "float32", device_.limits.images};
+    return {true, true, device_.fp64 ? "float32 (rays set up in float64)" : "float32", device_.limits.images, true};
   }
 
   void setVolume(const Block& block, StageTimer& timer) override {
@@ -126,8 +139,16 @@ class OpenclRenderer final : public Renderer {
       makeResident(params.interpolation, timer);
       const double dt = worldStep(block_.global, params.stepVoxels);
       const TransferFunction& tf = *params.transferFunction;
-      const SampleTable table = buildSampleTable(tf, dt, tf.unitDistanceOr(block_.global.minSpacing()));
+      const double unit = tf.unitDistanceOr(block_.global.minSpacing());
+      const Effects* effects = params.effects && params.effects->any() ? params.effects : nullptr;
+      const bool mip = effects && effects->mode == RayMode::MaximumIntensity;
+      if (mip && brickList().size() > 1)
+        fail("opencl", "maximum-intensity projection needs the block in one brick on " + device_.label() +
+                           "; it takes " + std::to_string(brickList().size()));
+      // MIP reads the unit-distance table at the ray's maximum instead of the per-step one.
+      const SampleTable table = mip ? buildMaximumIntensityTable(tf, unit) : buildSampleTable(tf, dt, unit);
       uploadFrameData(table, image, timer);
+      uploadEffects(effects, tf, dt, unit, timer);
       bool firstLaunch = false;
       cl::Kernel& kernel = kernelFor(params, firstLaunch, timer);
       Vl3Frame frame = frameFor(camera, params, table, image);
@@ -300,6 +321,50 @@ class OpenclRenderer final : public Renderer {
     timer.count("macrocells_empty", static_cast<double>(emptyCells_));
   }
 
+  // The effects' constants and pre-integrated table (one-entry placeholders without effects).
+  void uploadEffects(const Effects* effects, const TransferFunction& tf, double dt, double unit, StageTimer& timer) {
+    auto scope = timer.measure(stage::upload);
+    Vl3Effects fx{};
+    std::vector<glm::vec4> preTable(1, glm::vec4(0.0f));
+    if (effects) {
+      const EffectFrame frame = effectFrame(*effects, block_.global);
+      if (frame.planes.size() > VL3_MAX_PLANES || frame.lights.size() > VL3_MAX_LIGHTS)
+        fail("opencl", "the kernel takes at most " + std::to_string(VL3_MAX_PLANES) + " clip planes and " +
+                           std::to_string(VL3_MAX_LIGHTS) + " lights; the scene has " +
+                           std::to_string(frame.planes.size()) + " and " + std::to_string(frame.lights.size()));
+      for (std::size_t i = 0; i < frame.planes.size(); ++i)
+        for (int c = 0; c < 4; ++c) fx.planes[i][c] = static_cast<cl_float>(frame.planes[i][c]);
+      for (std::size_t i = 0; i < frame.lights.size(); ++i)
+        for (int c = 0; c < 4; ++c) fx.lights[i][c] = static_cast<cl_float>(frame.lights[i][c]);
+      fx.planeCount = static_cast<cl_int>(frame.planes.size());
+      fx.lightCount = static_cast<cl_int>(frame.lights.size());
+      for (int a = 0; a < 3; ++a) {
+        fx.spacing[a] = static_cast<cl_float>(frame.spacing[a]);
+        fx.last[a] = static_cast<cl_float>(frame.last[a]);
+      }
+      const Shading& shading = effects->shading;
+      fx.ambient = static_cast<cl_float>(shading.ambient);
+      fx.diffuse = static_cast<cl_float>(shading.diffuse);
+      fx.specular = static_cast<cl_float>(shading.specular);
+      fx.shininess = static_cast<cl_float>(shading.shininess);
+      fx.gradientThreshold = static_cast<cl_float>(shading.gradientThreshold);
+      fx.iso = static_cast<cl_float>(effects->isoValue);
+      const glm::dvec3 isoColour = tf.color(effects->isoValue);
+      for (int a = 0; a < 3; ++a) fx.isoColour[a] = static_cast<cl_float>(isoColour[a]);
+      fx.jitterSeed = static_cast<cl_int>(effects->jitterSeed.value_or(0));
+      if (effects->preIntegrated) {
+        const PreIntegratedTable table = buildPreIntegratedTable(tf, dt, unit);
+        preTable.assign(table.entries.begin(), table.entries.end());
+        fx.preLo = static_cast<cl_float>(table.lo);
+        fx.preScale = static_cast<cl_float>(table.scale);
+        fx.preSize = table.size;
+      }
+    }
+    effects_ = cl::Buffer(context_.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof fx, &fx);
+    preTable_ = cl::Buffer(context_.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
+                           preTable.size() * sizeof(glm::vec4), preTable.data());
+  }
+
   // The kernel variant this render needs.
   KernelFeatures features(const RenderParams& params) const {
     std::int64_t largest = 0;
@@ -314,6 +379,17 @@ class OpenclRenderer final : public Renderer {
     f.skipEmpty = emptyCells_ > 0;
     f.sparse = block_.data.sparse() != nullptr;
     if (f.sparse) f.wideIndex = false;  // pages index bricks; offsets within a brick are small
+    if (params.effects && params.effects->any()) {
+      const Effects& e = *params.effects;
+      f.effects = true;
+      f.mode = e.mode == RayMode::MaximumIntensity ? 1 : e.mode == RayMode::Isosurface ? 2 : 0;
+      f.shade = e.shading.enabled;
+      f.clip = !e.clipPlanes.empty();
+      f.jitter = e.jitterSeed.has_value();
+      f.preint = e.preIntegrated;
+      // A maximum, a crossing or a segment may lie where the transfer function hides a cell.
+      f.skipEmpty = f.skipEmpty && f.mode == 0 && !f.preint;
+    }
     return f;
   }
 
@@ -371,6 +447,8 @@ class OpenclRenderer final : public Renderer {
     kernel.setArg(7, pageBrick_);
     kernel.setArg(8, pageValue_);
     kernel.setArg(9, levels_);
+    kernel.setArg(10, effects_);
+    kernel.setArg(11, preTable_);
   }
 
   // Some drivers (PoCL) finish compiling a kernel at its first launch: one launch over
@@ -431,6 +509,7 @@ class OpenclRenderer final : public Renderer {
   cl::Buffer pageBrick_, pageValue_;  // sparse page tables (one-entry placeholders for dense data)
   Vl3Levels levels_{};
   cl::Buffer table_, output_, counterBuffer_;
+  cl::Buffer effects_, preTable_;  // Vl3Effects and the pre-integrated table of this render
   std::size_t tableBytes_ = 0, imageBytes_ = 0;
   std::int64_t emptyCells_ = 0;  // over all bricks, for the current table
   std::map<std::string, cl::Kernel> kernels_;

@@ -89,15 +89,17 @@ TEST(EffectsConformance, BlocksBlendToTheWholeWithEffects) {
 }
 
 TEST(EffectsConformance, SparseVolumesTakeEffectsToo) {
-  if (!test::requireBackend("tbb")) return;
   const EffectsScene scene;
   const Volume sparse(scene.volume.geometry(),
                       std::make_shared<SparseField>(sparsify(convertVoxels(scene.volume, VoxelType::Float32))),
                       Index3(0));
-  for (const auto& [name, effects] : effectCases(scene.volume.geometry())) {
-    const Image dense = test::renderWithEffects("tbb", scene.volume, scene.camera, scene.tf, effects, 48, 48, 0.7);
-    const Image image = test::renderWithEffects("tbb", sparse, scene.camera, scene.tf, effects, 48, 48, 0.7);
-    EXPECT_LT(test::compareImages(image, dense).maxAbsFloat, 1e-4) << name;
+  for (const std::string& backend : test::availableBackends()) {
+    if (!rendersEffects(backend)) continue;
+    for (const auto& [name, effects] : effectCases(scene.volume.geometry())) {
+      const Image dense = test::renderWithEffects(backend, scene.volume, scene.camera, scene.tf, effects, 40, 40, 0.7);
+      const Image image = test::renderWithEffects(backend, sparse, scene.camera, scene.tf, effects, 40, 40, 0.7);
+      EXPECT_LT(test::compareImages(image, dense).maxAbsFloat, 1e-4) << backend << " " << name;
+    }
   }
 }
 

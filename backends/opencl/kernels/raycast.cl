@@ -5,8 +5,10 @@
    the pixel's earlier bricks), VL3_INDEX (int or long offsets),
    VL3_LANES (8: samples in vectors of eight, for CPUs; 1: one at a time, for GPUs),
    VL3_SKIP_EMPTY (walk macro-cells and jump over those the transfer function hides),
-   VL3_SPARSE (a sparse or AMR field: bricks through page tables, global index space). */
-#line 7 "raycast.cl" /* compiler messages name this file's own lines */
+   VL3_SPARSE (a sparse or AMR field: bricks through page tables, global index space),
+   VL3_EFFECTS (the scene asks for effects; then VL3_MODE 0 emission-absorption, 1 MIP,
+   2 isosurface, and VL3_SHADE, VL3_CLIP, VL3_JITTER, VL3_PREINT each on or off). */
+#line 9 "raycast.cl" /* compiler messages name this file's own lines */
 
 /* Ray setup follows core's double arithmetic operation by operation (RayGenerator,
    toLattice, ownedSpan); contraction into fma would change which samples a block owns. */
@@ -274,10 +276,179 @@ static bool composite(RayState* ray, __global const float4* table, const Vl3Fram
 
 /* Samples j = first .. last at start + j * delta; true when the ray terminated early.
    Non-finite data values are transparent (documented policy). */
+#if VL3_EFFECTS
+/* What the effects of one ray need, in the brick's sample coordinates. */
+typedef struct {
+  __global const Vl3Effects* fx;
+  __global const float4* preTable;
+  float planes[VL3_MAX_PLANES][4]; /* offsets moved into sample coordinates */
+  float3 lo, hi;                   /* the whole volume's index bounds */
+  float3 toEye;                    /* unit world direction back along the ray */
+} EffectsRay;
+
+static bool clipped(const EffectsRay* e, float3 p) {
+#if VL3_CLIP
+  for (int i = 0; i < e->fx->planeCount; ++i)
+    if (e->planes[i][0] * p.x + e->planes[i][1] * p.y + e->planes[i][2] * p.z > e->planes[i][3]) return true;
+#endif
+  return false;
+}
+
+static bool inVolume(const EffectsRay* e, float3 p) {
+  return p.x >= e->lo.x && p.y >= e->lo.y && p.z >= e->lo.z && p.x <= e->hi.x && p.y <= e->hi.y && p.z <= e->hi.z;
+}
+
+#if VL3_SHADE
+/* Central differences one voxel either side, taps clamped into the volume (core's centralGradient). */
+static float3 gradientAt(const Sampler* s, VolumeData volume, const Vl3Frame* frame, const EffectsRay* e, float3 p) {
+  const float position[3] = {p.x, p.y, p.z}, lo[3] = {e->lo.x, e->lo.y, e->lo.z}, hi[3] = {e->hi.x, e->hi.y, e->hi.z};
+  float g[3] = {0.0f, 0.0f, 0.0f};
+  for (int a = 0; a < 3; ++a) {
+    float below[3] = {position[0], position[1], position[2]}, above[3] = {position[0], position[1], position[2]};
+    below[a] = clamp(position[a] - 1.0f, lo[a], hi[a]);
+    above[a] = clamp(position[a] + 1.0f, lo[a], hi[a]);
+    const float span = above[a] - below[a];
+    if (!(span > 0.0f)) continue;
+    const float difference = (sampleVolume(s, volume, frame, (float3)(above[0], above[1], above[2])) -
+                              sampleVolume(s, volume, frame, (float3)(below[0], below[1], below[2]))) /
+                             span;
+    if (!isfinite(difference)) return (float3)(0.0f);
+    g[a] = difference;
+  }
+  return (float3)(g[0], g[1], g[2]);
+}
+
+/* Blinn-Phong of a premultiplied colour, lit from both sides (core's shadePremultiplied). */
+static float3 shade(const Sampler* s, VolumeData volume, const Vl3Frame* frame, const EffectsRay* e, float3 rgb,
+                    float alpha, float3 p) {
+  __global const Vl3Effects* fx = e->fx;
+  const float3 g = gradientAt(s, volume, frame, e, p);
+  const float magnitude = length(g);
+  if (!(magnitude > 0.0f) || magnitude < fx->gradientThreshold) return rgb;
+  const float3 normal = normalize(g / (float3)(fx->spacing[0], fx->spacing[1], fx->spacing[2]));
+  float diffuse = 0.0f, specular = 0.0f;
+  for (int i = 0; i < fx->lightCount; ++i) {
+    const float3 direction = (float3)(fx->lights[i][0], fx->lights[i][1], fx->lights[i][2]);
+    const float3 toLight = direction.x == 0.0f && direction.y == 0.0f && direction.z == 0.0f ? e->toEye : direction;
+    const float3 halfway = normalize(toLight + e->toEye);
+    diffuse += fx->lights[i][3] * fabs(dot(normal, toLight));
+    specular += fx->lights[i][3] * pow(fabs(dot(normal, halfway)), fx->shininess);
+  }
+  const float3 lit = rgb * (fx->ambient + fx->diffuse * diffuse) + (float3)(alpha * fx->specular * specular);
+  return fmin(lit, (float3)(alpha));
+}
+#endif
+
+#if VL3_PREINT
+/* Bilinear lookup of the pre-integrated table over (front, back) values. */
+static float4 preIntegrated(const EffectsRay* e, float front, float back) {
+  __global const Vl3Effects* fx = e->fx;
+  const float last = (float)(fx->preSize - 1);
+  const float x = clamp((front - fx->preLo) * fx->preScale, 0.0f, last);
+  const float y = clamp((back - fx->preLo) * fx->preScale, 0.0f, last);
+  const int i = min((int)x, fx->preSize - 2), k = min((int)y, fx->preSize - 2);
+  const float fx_ = x - (float)i, fy = y - (float)k;
+  __global const float4* row = e->preTable + (size_t)i * (size_t)fx->preSize + (size_t)k;
+  __global const float4* next = row + fx->preSize;
+  const float4 low = row[0] + fx_ * (next[0] - row[0]);
+  const float4 high = row[1] + fx_ * (next[1] - row[1]);
+  return low + fy * (high - low);
+}
+#endif
+
+/* One emission-absorption sample with the effects; true once opaque enough. */
+static bool compositeEffects(RayState* ray, const Sampler* s, VolumeData volume, __global const float4* table,
+                             const Vl3Frame* frame, const EffectsRay* e, float3 p, float3 delta, float value) {
+#if VL3_PREINT
+  float next = sampleVolume(s, volume, frame, clamp(p + delta, e->lo, e->hi));
+  if (!isfinite(next)) next = value;
+  float4 c = preIntegrated(e, value, next);
+#else
+  const float x = fmin(fmax((value - frame->tableLo) * frame->tableScale, 0.0f), frame->tableLast);
+  const int i = (int)x;
+  float4 c = table[i] + (x - (float)i) * (table[i + 1] - table[i]);
+#endif
+#if VL3_SHADE
+  c.xyz = shade(s, volume, frame, e, c.xyz, c.w, p);
+#endif
+  ray->colour += ray->transmittance * c.xyz;
+  ray->transmittance -= ray->transmittance * c.w;
+  ++ray->taken;
+  return ray->transmittance <= frame->minTransmittance;
+}
+
+/* MIP: the table (the host's unit-distance one) at the largest finite unclipped value. */
+static void marchMaximum(RayState* ray, const Sampler* s, VolumeData volume, __global const float4* table,
+                         const Vl3Frame* frame, const EffectsRay* e, float3 start, float3 delta, int count) {
+  float highest = -INFINITY;
+  for (int j = 0; j < count; ++j) {
+    const float3 p = start + (float)j * delta;
+    if (clipped(e, p)) continue;
+    ++ray->taken;
+    const float v = sampleVolume(s, volume, frame, p);
+    if (isfinite(v)) highest = fmax(highest, v);
+  }
+  if (!isfinite(highest)) return;
+  const float x = fmin(fmax((highest - frame->tableLo) * frame->tableScale, 0.0f), frame->tableLast);
+  const int i = (int)x;
+  const float4 c = table[i] + (x - (float)i) * (table[i + 1] - table[i]);
+  ray->colour = c.xyz;
+  ray->transmittance = 1.0f - c.w;
+}
+
+/* Isosurface: the first crossing between consecutive samples (the one before the first
+   owned sample included), refined by bisection, shaded, opaque. True on a hit. */
+static bool marchIso(RayState* ray, const Sampler* s, VolumeData volume, const Vl3Frame* frame, const EffectsRay* e,
+                     float3 start, float3 delta, int count) {
+  const float iso = e->fx->iso;
+  float before = 0.0f;
+  bool haveBefore = false;
+  const float3 previous = start - delta;
+  if (inVolume(e, previous) && !clipped(e, previous)) {
+    before = sampleVolume(s, volume, frame, previous);
+    haveBefore = isfinite(before);
+  }
+  for (int j = 0; j < count; ++j) {
+    const float3 p = start + (float)j * delta;
+    if (clipped(e, p)) {
+      haveBefore = false;
+      continue;
+    }
+    ++ray->taken;
+    const float v = sampleVolume(s, volume, frame, p);
+    if (!isfinite(v)) {
+      haveBefore = false;
+      continue;
+    }
+    if (haveBefore && ((before < iso) != (v < iso) || v == iso)) {
+      float j0 = (float)j - 1.0f, j1 = (float)j;
+      const bool rising = sampleVolume(s, volume, frame, start + j0 * delta) < iso;
+      for (int i = 0; i < 24; ++i) {
+        const float middle = (j0 + j1) / 2.0f;
+        if ((sampleVolume(s, volume, frame, start + middle * delta) < iso) == rising)
+          j0 = middle;
+        else
+          j1 = middle;
+      }
+      float3 rgb = (float3)(e->fx->isoColour[0], e->fx->isoColour[1], e->fx->isoColour[2]);
+#if VL3_SHADE
+      rgb = shade(s, volume, frame, e, rgb, 1.0f, start + ((j0 + j1) / 2.0f) * delta);
+#endif
+      ray->colour += ray->transmittance * rgb;
+      ray->transmittance = 0.0f;
+      return true;
+    }
+    before = v;
+    haveBefore = true;
+  }
+  return false;
+}
+#endif
+
 static bool march(RayState* ray, const Sampler* s, VolumeData volume, __global const float4* table,
-                  const Vl3Frame* frame, float3 start, float3 delta, int first, int last) {
+                  const Vl3Frame* frame, float3 start, float3 delta, int first, int last, const void* effects) {
   int j = first;
-#if VL3_LANES == 8
+#if VL3_LANES == 8 && !VL3_EFFECTS
   const float8 lane = (float8)(0.0f, 1.0f, 2.0f, 3.0f, 4.0f, 5.0f, 6.0f, 7.0f);
   for (; j + 7 <= last; j += 8) {
     const float8 jf = (float8)((float)j) + lane;
@@ -300,13 +471,25 @@ static bool march(RayState* ray, const Sampler* s, VolumeData volume, __global c
 #endif
   for (; j <= last; ++j) {
     const float jf = (float)j;
-    const float value =
-        sampleVolume(s, volume, frame, (float3)(start.x + jf * delta.x, start.y + jf * delta.y, start.z + jf * delta.z));
-#if VL3_VOXEL_IS_FLOAT
-    if (!isfinite(value)) continue;
+    const float3 p = (float3)(start.x + jf * delta.x, start.y + jf * delta.y, start.z + jf * delta.z);
+#if VL3_EFFECTS
+    if (clipped((const EffectsRay*)effects, p)) continue;
 #endif
+    const float value = sampleVolume(s, volume, frame, p);
+#if VL3_VOXEL_IS_FLOAT
+    if (!isfinite(value)) {
+#if VL3_EFFECTS
+      ++ray->taken; /* the effects path counts every unclipped sample, as the CPU backends do */
+#endif
+      continue;
+    }
+#endif
+#if VL3_EFFECTS
+    if (compositeEffects(ray, s, volume, table, frame, (const EffectsRay*)effects, p, delta, value)) return true;
+#else
     if (composite(ray, table, frame, fmin(fmax((value - frame->tableLo) * frame->tableScale, 0.0f), frame->tableLast)))
       return true;
+#endif
   }
   return false;
 }
@@ -367,7 +550,7 @@ static void advanceWalk(CellWalk* w, const Vl3Frame* frame) {
    consecutive non-empty cells are sampled in one stretch. */
 static bool marchSkipping(RayState* ray, const Sampler* s, VolumeData volume, __global const float4* table,
                           __global const uchar* empty, const Vl3Frame* frame, float3 start, float3 delta, int count,
-                          uint* skipped) {
+                          uint* skipped, const void* effects) {
   CellWalk walk = startWalk(frame, start, delta, count);
   int j = 0;
   while (j < count) {
@@ -384,7 +567,7 @@ static bool marchSkipping(RayState* ray, const Sampler* s, VolumeData volume, __
       advanceWalk(&walk, frame);
     }
     runEnd = max(runEnd, j);
-    if (march(ray, s, volume, table, frame, start, delta, j, runEnd)) return true;
+    if (march(ray, s, volume, table, frame, start, delta, j, runEnd, effects)) return true;
     j = runEnd + 1;
   }
   return false;
@@ -396,7 +579,8 @@ static bool marchSkipping(RayState* ray, const Sampler* s, VolumeData volume, __
 __kernel void vl3_raycast(VolumeData volume, __global const float4* table, __global const uchar* emptyCells,
                           __global float4* image, __global uint* counters, const Vl3Frame frame,
                           const Vl3RaySetup setup, __global const int* pageBrick, __global const float* pageValue,
-                          const Vl3Levels levels) {
+                          const Vl3Levels levels, __global const Vl3Effects* effects,
+                          __global const float4* preTable) {
   __local uint groupSamples, groupTerminated, groupSkipped;
   const bool leader = get_local_id(0) == 0 && get_local_id(1) == 0;
   if (leader) {
@@ -421,8 +605,21 @@ __kernel void vl3_raycast(VolumeData volume, __global const float4* table, __glo
     ray.colour = (float3)(0.0f);
     ray.transmittance = 1.0f;
 #endif
-    const LatticeRay lattice = latticeRay(&setup, px, py, &frame);
-    const long2 span = terminated ? (long2)(0, -1) : ownedSpan(&lattice, &setup, &frame);
+    LatticeRay lattice = latticeRay(&setup, px, py, &frame);
+    Vl3RaySetup raySetup = setup;
+#if VL3_JITTER
+    /* Every sample moves the pixel's fraction of a step along the ray (core's jitterRay). */
+    uint h = (uint)effects->jitterSeed * 0x9e3779b9u ^ (uint)px * 0x85ebca6bu ^ (uint)py * 0xc2b2ae35u;
+    h ^= h >> 16;
+    h *= 0x7feb352du;
+    h ^= h >> 15;
+    h *= 0x846ca68bu;
+    h ^= h >> 16;
+    const real shift = (real)(h >> 8) * ((real)1.0 / (real)16777216.0) * setup.dt;
+    for (int a = 0; a < 3; ++a) lattice.origin[a] = lattice.origin[a] + shift * lattice.direction[a];
+    raySetup.tNear = setup.tNear - shift;
+#endif
+    const long2 span = terminated ? (long2)(0, -1) : ownedSpan(&lattice, &raySetup, &frame);
     if (span.y >= span.x) {
       /* Positions within the ray are stepped in float from the first owned sample. */
       const real t = (real)span.x * setup.dt;
@@ -439,10 +636,34 @@ __kernel void vl3_raycast(VolumeData volume, __global const float4* table, __glo
       sampler.levels = &levels;
 #endif
       const int count = (int)(span.y - span.x + 1);
-#if VL3_SKIP_EMPTY
-      terminated = marchSkipping(&ray, &sampler, volume, table, emptyCells, &frame, start, delta, count, &skipped);
+#if VL3_EFFECTS
+      EffectsRay e;
+      e.fx = effects;
+      e.preTable = preTable;
+      const float dataLo[3] = {(float)setup.dataLo[0], (float)setup.dataLo[1], (float)setup.dataLo[2]};
+      for (int i = 0; i < effects->planeCount && i < VL3_MAX_PLANES; ++i) {
+        for (int a = 0; a < 3; ++a) e.planes[i][a] = effects->planes[i][a];
+        e.planes[i][3] = effects->planes[i][3] - (effects->planes[i][0] * dataLo[0] + effects->planes[i][1] * dataLo[1] +
+                                                   effects->planes[i][2] * dataLo[2]);
+      }
+      e.lo = (float3)(-dataLo[0], -dataLo[1], -dataLo[2]);
+      e.hi = (float3)(effects->last[0] - dataLo[0], effects->last[1] - dataLo[1], effects->last[2] - dataLo[2]);
+      e.toEye = -normalize((float3)((float)(lattice.direction[0] * setup.spacing[0]),
+                                    (float)(lattice.direction[1] * setup.spacing[1]),
+                                    (float)(lattice.direction[2] * setup.spacing[2])));
+      const void* fxRay = &e;
 #else
-      terminated = march(&ray, &sampler, volume, table, &frame, start, delta, 0, count - 1);
+      const void* fxRay = 0;
+#endif
+#if VL3_EFFECTS && VL3_MODE == 1
+      marchMaximum(&ray, &sampler, volume, table, &frame, &e, start, delta, count);
+#elif VL3_EFFECTS && VL3_MODE == 2
+      terminated = marchIso(&ray, &sampler, volume, &frame, &e, start, delta, count);
+#elif VL3_SKIP_EMPTY
+      terminated =
+          marchSkipping(&ray, &sampler, volume, table, emptyCells, &frame, start, delta, count, &skipped, fxRay);
+#else
+      terminated = march(&ray, &sampler, volume, table, &frame, start, delta, 0, count - 1, fxRay);
 #endif
     }
     image[pixel] = (float4)(ray.colour, 1.0f - ray.transmittance);

@@ -49,6 +49,21 @@ typedef struct {
   vl3_float offset[VL3_MAX_LEVELS][3];
 } Vl3Levels;
 
+/* The scene's effects (VL3_EFFECTS variants), in the volume's global index space; the kernel
+   moves planes and bounds into its own sample coordinates per brick. */
+#define VL3_MAX_PLANES 8
+#define VL3_MAX_LIGHTS 8
+typedef struct {
+  vl3_float planes[VL3_MAX_PLANES][4]; /* clipped where dot(xyz, p) > w */
+  vl3_float lights[VL3_MAX_LIGHTS][4]; /* unit world direction toward the light (0: headlight), intensity */
+  vl3_float spacing[3];                /* world units per voxel */
+  vl3_float last[3];                   /* largest index position per axis (dims - 1) */
+  vl3_float ambient, diffuse, specular, shininess, gradientThreshold;
+  vl3_float iso, isoColour[3];
+  vl3_float preLo, preScale; /* pre-integrated table: (v - lo) * scale in [0, size - 1] */
+  vl3_int preSize, planeCount, lightCount, jitterSeed;
+} Vl3Effects;
+
 /* Edge of a macro-cell in voxels (core's kMacroCellSize); a sparse page has as many cells,
    and its brick (VL3_BRICK_SIDE)^3 points. */
 #define VL3_BRICK_SIDE 9
