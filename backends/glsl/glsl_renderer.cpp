@@ -14,6 +14,7 @@
 #include "gl_target.hpp"
 #include "shaders/raycast_uniforms.h"
 #include "vl3/bricks.hpp"
+#include "vl3/effects.hpp"
 #include "vl3/io.hpp"
 #include "vl3/macro_cells.hpp"
 #include "vl3/registry.hpp"
@@ -52,6 +53,8 @@ class GlslRenderer final : public Renderer {
     gl_.GenBuffers(1, &counters_);
     gl_.GenTextures(1, &table_);
     gl_.GenQueries(1, &timer_);
+    gl_.GenBuffers(1, &effects_);
+    gl_.GenBuffers(1, &preTable_);
   }
   ~GlslRenderer() override {
     try {
@@ -62,6 +65,8 @@ class GlslRenderer final : public Renderer {
     releaseBricks();
     gl_.DeleteQueries(1, &timer_);
     gl_.DeleteTextures(1, &table_);
+    gl_.DeleteBuffers(1, &preTable_);
+    gl_.DeleteBuffers(1, &effects_);
     gl_.DeleteBuffers(1, &counters_);
     gl_.DeleteBuffers(1, &uniforms_);
     gl_.DeleteVertexArrays(1, &vertexArray_);
@@ -69,7 +74,7 @@ class GlslRenderer final : public Renderer {
 
   std::string name() const override { return "glsl"; }
   std::string deviceName() const override { return context_->description(); }
-  Capabilities capabilities() const override { return {true, true, "float32 (rays set up in float64)", true}; }
+  Capabilities capabilities() const override { return {true, true, "float32 (rays set up in float64)", true, true}; }
 
   void setVolume(const Block& block, StageTimer& timer) override {
     context_->makeCurrent();
@@ -114,9 +119,17 @@ class GlslRenderer final : public Renderer {
     const double dt = worldStep(block_.global, params.stepVoxels);
     refuseRaysLlvmpipeWouldCut(dt);
     const TransferFunction& tf = *params.transferFunction;
-    const SampleTable table = buildSampleTable(tf, dt, tf.unitDistanceOr(block_.global.minSpacing()));
+    const double unit = tf.unitDistanceOr(block_.global.minSpacing());
+    const Effects* effects = params.effects && params.effects->any() ? params.effects : nullptr;
+    const bool mip = effects && effects->mode == RayMode::MaximumIntensity;
+    if (mip && brickList().size() > 1)
+      fail("glsl", "maximum-intensity projection needs the block in one brick on " + context_->description() +
+                       "; it takes " + std::to_string(brickList().size()));
+    // MIP reads the unit-distance table at the ray's maximum instead of the per-step one.
+    const SampleTable table = mip ? buildMaximumIntensityTable(tf, unit) : buildSampleTable(tf, dt, unit);
     uploadTable(table, timer);
     uploadEmptyCells(table, timer);
+    uploadEffects(effects, tf, dt, unit, timer);
     const GLuint program = programFor(params, timer);
     draw(program, camera, params, table, dt, image, timer);
     readBack(image, timer);
@@ -251,13 +264,44 @@ class GlslRenderer final : public Renderer {
     gl_.Finish();
   }
 
+  // The effects' constants (binding 6) and pre-integrated table (binding 7): part of T_LoadGPU.
+  void uploadEffects(const Effects* effects, const TransferFunction& tf, double dt, double unit, StageTimer& timer) {
+    static_assert(sizeof(Vl3Effects) == sizeof(DeviceEffects), "the shader reads core's DeviceEffects layout");
+    auto scope = timer.measure(stage::upload);
+    const DeviceEffectsData data = deviceEffectsData(effects, block_.global, tf, dt, unit, "glsl");
+    const DeviceEffects& fx = data.constants;
+    const std::vector<glm::vec4>& preTable = data.preIntegrated;
+    gl_.BindBuffer(GL_SHADER_STORAGE_BUFFER, effects_);
+    gl_.BufferData(GL_SHADER_STORAGE_BUFFER, sizeof fx, &fx, GL_STATIC_DRAW);
+    gl_.BindBuffer(GL_SHADER_STORAGE_BUFFER, preTable_);
+    gl_.BufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(preTable.size() * sizeof(glm::vec4)),
+                   preTable.data(), GL_STATIC_DRAW);
+    gl_.check("uploading the effects");
+  }
+
   // The shader variant for this scene's features, from the #define prelude (cached).
   GLuint programFor(const RenderParams& params, StageTimer& timer) {
     std::string defines =
         "#define VL3_FILTERED " + std::string(params.interpolation == Interpolation::Filtered ? "1" : "0") + "\n";
     defines += "#define VL3_VOXEL_IS_FLOAT " + std::string(isFloatType(block_.data.type()) ? "1" : "0") + "\n";
-    defines += "#define VL3_SKIP_EMPTY " + std::string(emptyCells_ > 0 ? "1" : "0") + "\n";
+    const Effects* effects = params.effects && params.effects->any() ? params.effects : nullptr;
+    // A maximum, a crossing or a segment may lie where the transfer function hides a cell.
+    const bool skipEmpty =
+        emptyCells_ > 0 && (!effects || (effects->mode == RayMode::EmissionAbsorption && !effects->preIntegrated));
+    defines += "#define VL3_SKIP_EMPTY " + std::string(skipEmpty ? "1" : "0") + "\n";
     defines += "#define VL3_SPARSE " + std::string(block_.data.sparse() ? "1" : "0") + "\n";
+    defines += "#define VL3_EFFECTS " + std::string(effects ? "1" : "0") + "\n";
+    if (effects) {
+      const int mode = effects->mode == RayMode::MaximumIntensity ? 1 : effects->mode == RayMode::Isosurface ? 2 : 0;
+      auto define = [&](const char* name, bool on) {
+        defines += "#define " + std::string(name) + (on ? " 1\n" : " 0\n");
+      };
+      defines += "#define VL3_MODE " + std::to_string(mode) + "\n";
+      define("VL3_SHADE", effects->shading.enabled);
+      define("VL3_CLIP", !effects->clipPlanes.empty());
+      define("VL3_JITTER", effects->jitterSeed.has_value());
+      define("VL3_PREINT", effects->preIntegrated);
+    }
     if (const char* extra = std::getenv("VL3_GL_DEFINES")) defines += std::string(extra) + "\n";
     const auto start = std::chrono::steady_clock::now();
     bool built = false;
@@ -314,6 +358,8 @@ class GlslRenderer final : public Renderer {
     gl_.ActiveTexture(GL_TEXTURE1);
     gl_.BindTexture(GL_TEXTURE_1D, table_);
     gl_.BindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, counters_);
+    gl_.BindBufferBase(GL_SHADER_STORAGE_BUFFER, 6, effects_);
+    gl_.BindBufferBase(GL_SHADER_STORAGE_BUFFER, 7, preTable_);
     const RayBasis basis = RayGenerator(camera, image.width(), image.height()).basis();
     gl_.BeginQuery(GL_TIME_ELAPSED, timer_);
     for (std::size_t i = 0; i < sparseBuffers_.size(); ++i)
@@ -364,6 +410,7 @@ class GlslRenderer final : public Renderer {
   ProgramCache programs_;
   FloatTarget target_;
   GLuint vertexArray_ = 0, uniforms_ = 0, counters_ = 0, table_ = 0, timer_ = 0;
+  GLuint effects_ = 0, preTable_ = 0;  // storage buffers of DeviceEffects and the pre-integrated table
   Block block_;
   TextureFormat format_{VoxelType::UInt8, GL_R8, GL_RED, GL_UNSIGNED_BYTE, 255.0f};
   std::optional<BrickPlan> plan_;

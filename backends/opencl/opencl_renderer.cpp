@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -323,43 +324,11 @@ class OpenclRenderer final : public Renderer {
 
   // The effects' constants and pre-integrated table (one-entry placeholders without effects).
   void uploadEffects(const Effects* effects, const TransferFunction& tf, double dt, double unit, StageTimer& timer) {
+    static_assert(sizeof(Vl3Effects) == sizeof(DeviceEffects), "the kernel reads core's DeviceEffects layout");
     auto scope = timer.measure(stage::upload);
-    Vl3Effects fx{};
-    std::vector<glm::vec4> preTable(1, glm::vec4(0.0f));
-    if (effects) {
-      const EffectFrame frame = effectFrame(*effects, block_.global);
-      if (frame.planes.size() > VL3_MAX_PLANES || frame.lights.size() > VL3_MAX_LIGHTS)
-        fail("opencl", "the kernel takes at most " + std::to_string(VL3_MAX_PLANES) + " clip planes and " +
-                           std::to_string(VL3_MAX_LIGHTS) + " lights; the scene has " +
-                           std::to_string(frame.planes.size()) + " and " + std::to_string(frame.lights.size()));
-      for (std::size_t i = 0; i < frame.planes.size(); ++i)
-        for (int c = 0; c < 4; ++c) fx.planes[i][c] = static_cast<cl_float>(frame.planes[i][c]);
-      for (std::size_t i = 0; i < frame.lights.size(); ++i)
-        for (int c = 0; c < 4; ++c) fx.lights[i][c] = static_cast<cl_float>(frame.lights[i][c]);
-      fx.planeCount = static_cast<cl_int>(frame.planes.size());
-      fx.lightCount = static_cast<cl_int>(frame.lights.size());
-      for (int a = 0; a < 3; ++a) {
-        fx.spacing[a] = static_cast<cl_float>(frame.spacing[a]);
-        fx.last[a] = static_cast<cl_float>(frame.last[a]);
-      }
-      const Shading& shading = effects->shading;
-      fx.ambient = static_cast<cl_float>(shading.ambient);
-      fx.diffuse = static_cast<cl_float>(shading.diffuse);
-      fx.specular = static_cast<cl_float>(shading.specular);
-      fx.shininess = static_cast<cl_float>(shading.shininess);
-      fx.gradientThreshold = static_cast<cl_float>(shading.gradientThreshold);
-      fx.iso = static_cast<cl_float>(effects->isoValue);
-      const glm::dvec3 isoColour = tf.color(effects->isoValue);
-      for (int a = 0; a < 3; ++a) fx.isoColour[a] = static_cast<cl_float>(isoColour[a]);
-      fx.jitterSeed = static_cast<cl_int>(effects->jitterSeed.value_or(0));
-      if (effects->preIntegrated) {
-        const PreIntegratedTable table = buildPreIntegratedTable(tf, dt, unit);
-        preTable.assign(table.entries.begin(), table.entries.end());
-        fx.preLo = static_cast<cl_float>(table.lo);
-        fx.preScale = static_cast<cl_float>(table.scale);
-        fx.preSize = table.size;
-      }
-    }
+    DeviceEffectsData data = deviceEffectsData(effects, block_.global, tf, dt, unit, "opencl");
+    DeviceEffects& fx = data.constants;  // CL_MEM_COPY_HOST_PTR takes non-const pointers; it only reads
+    std::vector<glm::vec4>& preTable = data.preIntegrated;
     effects_ = cl::Buffer(context_.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof fx, &fx);
     preTable_ = cl::Buffer(context_.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
                            preTable.size() * sizeof(glm::vec4), preTable.data());

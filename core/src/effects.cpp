@@ -253,6 +253,55 @@ SampleTable buildMaximumIntensityTable(const TransferFunction& tf, double unitDi
   return buildSampleTable(tf, unitDistance, unitDistance);
 }
 
+DeviceEffects deviceEffects(const Effects& effects, const Geometry& global, const TransferFunction& tf,
+                            const PreIntegratedTable* table, const std::string& backend) {
+  const EffectFrame frame = effectFrame(effects, global);
+  if (frame.planes.size() > kDeviceMaxPlanes || frame.lights.size() > kDeviceMaxLights)
+    fail(backend, "the kernels take at most " + std::to_string(kDeviceMaxPlanes) + " clip planes and " +
+                      std::to_string(kDeviceMaxLights) + " lights; the scene has " +
+                      std::to_string(frame.planes.size()) + " and " + std::to_string(frame.lights.size()));
+  DeviceEffects fx{};
+  for (std::size_t i = 0; i < frame.planes.size(); ++i)
+    for (int c = 0; c < 4; ++c) fx.planes[i][c] = static_cast<float>(frame.planes[i][c]);
+  for (std::size_t i = 0; i < frame.lights.size(); ++i)
+    for (int c = 0; c < 4; ++c) fx.lights[i][c] = static_cast<float>(frame.lights[i][c]);
+  fx.planeCount = static_cast<std::int32_t>(frame.planes.size());
+  fx.lightCount = static_cast<std::int32_t>(frame.lights.size());
+  const glm::dvec3 isoColour = tf.color(effects.isoValue);
+  for (int a = 0; a < 3; ++a) {
+    fx.spacing[a] = static_cast<float>(frame.spacing[a]);
+    fx.last[a] = static_cast<float>(frame.last[a]);
+    fx.isoColour[a] = static_cast<float>(isoColour[a]);
+  }
+  const Shading& shading = effects.shading;
+  fx.ambient = static_cast<float>(shading.ambient);
+  fx.diffuse = static_cast<float>(shading.diffuse);
+  fx.specular = static_cast<float>(shading.specular);
+  fx.shininess = static_cast<float>(shading.shininess);
+  fx.gradientThreshold = static_cast<float>(shading.gradientThreshold);
+  fx.iso = static_cast<float>(effects.isoValue);
+  fx.jitterSeed = static_cast<std::int32_t>(effects.jitterSeed.value_or(0));
+  if (table) {
+    fx.preLo = static_cast<float>(table->lo);
+    fx.preScale = static_cast<float>(table->scale);
+    fx.preSize = table->size;
+  }
+  return fx;
+}
+
+DeviceEffectsData deviceEffectsData(const Effects* effects, const Geometry& global, const TransferFunction& tf,
+                                    double dt, double unitDistance, const std::string& backend) {
+  DeviceEffectsData data;
+  if (!effects || !effects->any()) return data;
+  std::optional<PreIntegratedTable> table;
+  if (effects->preIntegrated) {
+    table = buildPreIntegratedTable(tf, dt, unitDistance);
+    data.preIntegrated.assign(table->entries.begin(), table->entries.end());
+  }
+  data.constants = deviceEffects(*effects, global, tf, table ? &*table : nullptr, backend);
+  return data;
+}
+
 void requireEffectsFeasible(const Effects& effects, int blocks, const std::string& where) {
   if (effects.mode == RayMode::MaximumIntensity && blocks > 1)
     fail(where, "maximum-intensity projection runs on one block and one rank only (asked for " +

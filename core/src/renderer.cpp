@@ -41,7 +41,7 @@ void requireSupported(const Renderer& renderer, const RenderParams& params, bool
                                 "backend (opencl)");
   if (params.effects && params.effects->any() && !renderer.capabilities().effects)
     fail("effects", "backend '" + renderer.name() + "' does not render effects (" + params.effects->variantName() +
-                        "); use reference or tbb, or a scene without 'effects'");
+                        "); use another backend, or a scene without 'effects'");
 }
 
 void countDeviceCounters(StageTimer& timer, std::span<const std::uint32_t> counts, std::size_t slots) {

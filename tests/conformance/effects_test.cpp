@@ -112,17 +112,28 @@ TEST(EffectsConformance, MaximumIntensityOverSeveralBlocksIsRefused) {
       {"maximum-intensity", "one block"});
 }
 
+// A backend that renders no effects (as one added before it learns them would be).
+class PlainOnlyRenderer final : public Renderer {
+ public:
+  std::string name() const override { return "plain-only"; }
+  Capabilities capabilities() const override { return {}; }
+  void setVolume(const Block&, StageTimer&) override {}
+  void render(const Camera&, const RenderParams&, Image&, StageTimer&) override {}
+};
+
 TEST(EffectsConformance, BackendsWithoutEffectsRefuseNamingThem) {
-  const EffectsScene scene;
+  const TransferFunction tf = test::deviceTestRamp();
   Effects shade;
   shade.shading.enabled = true;
   shade.jitterSeed = 3;
-  for (const std::string& backend : test::availableBackends()) {
-    if (rendersEffects(backend)) continue;
-    test::expectErrorMentioning(
-        [&] { test::renderWithEffects(backend, scene.volume, scene.camera, scene.tf, shade, 16, 16); },
-        {backend, "shade+jitter"});
-  }
+  RenderParams params{&tf};
+  params.effects = &shade;
+  const PlainOnlyRenderer renderer;
+  test::expectErrorMentioning([&] { requireSupported(renderer, params, false); }, {"plain-only", "shade+jitter"});
+  const Effects none;
+  params.effects = &none;
+  requireSupported(renderer, params, false);  // no effects: nothing to refuse
+  for (const std::string& backend : test::availableBackends()) EXPECT_TRUE(rendersEffects(backend)) << backend;
 }
 
 TEST(EffectsConformance, NoEffectsRendersExactlyAsBefore) {

@@ -1,6 +1,8 @@
 /* Ray casting of one brick, one fragment per pixel. The host prepends a #define prelude
-   (VL3_FILTERED, VL3_VOXEL_IS_FLOAT, VL3_SKIP_EMPTY, VL3_SPARSE) and raycast_uniforms.h; each variant is compiled
-   once per context. Rays and owned samples follow core's double arithmetic. */
+   (VL3_FILTERED, VL3_VOXEL_IS_FLOAT, VL3_SKIP_EMPTY, VL3_SPARSE, VL3_EFFECTS with VL3_MODE
+   0 emission-absorption, 1 MIP, 2 isosurface, VL3_SHADE, VL3_CLIP, VL3_JITTER, VL3_PREINT)
+   and raycast_uniforms.h; each variant is compiled once per context. Rays and owned samples
+   follow core's double arithmetic. */
 layout(binding = 0) uniform sampler3D volume;
 layout(binding = 1) uniform sampler1D table;
 layout(std430, binding = 1) buffer Counters { uint counters[]; };
@@ -12,6 +14,7 @@ struct LatticeRay {
 };
 
 dvec3 boxLo() { return dvec3(boxLoX, boxLoY, boxLoZ); }
+double rayNear; /* tNear, moved with the samples by jitter */
 dvec3 boxHi() { return dvec3(boxHiX, boxHiY, boxHiZ); }
 
 /* As RayGenerator::ray and toLattice, operation by operation ("precise": no fma). */
@@ -41,7 +44,7 @@ LatticeRay latticeRay(int px, int py) {
 
 bool owned(LatticeRay ray, int k) {
   precise double t = double(k) * dt;
-  if (!(t >= tNear)) return false;
+  if (!(t >= rayNear)) return false;
   precise dvec3 p = ray.origin + t * ray.direction;
   const dvec3 lo = boxLo(), hi = boxHi();
   const bvec3 closed = bvec3(closedHiX != 0, closedHiY != 0, closedHiZ != 0);
@@ -68,7 +71,7 @@ bool candidateInterval(LatticeRay ray, out double t0, out double t1) {
     t0 = max(t0, min(ta, tb));
     t1 = min(t1, max(ta, tb));
   }
-  t0 = max(t0, tNear);
+  t0 = max(t0, rayNear);
   return t0 <= t1;
 }
 
@@ -170,20 +173,174 @@ vec3 sum = vec3(0.0);
 float transmittance = 1.0;
 uint taken = 0u;
 
+/* The table's colour and alpha at a data value; low + f (high - low), as the other
+   backends (GLSL's mix is low (1 - f) + high f). */
+vec4 tableAt(float value) {
+  const int tableSize = textureSize(table, 0);
+  const float x = min(max((value - tableLo) * tableScale, 0.0), tableLast);
+  const int e = int(x);
+  const vec4 low = texelFetch(table, e, 0), high = texelFetch(table, min(e + 1, tableSize - 1), 0);
+  return low + (x - float(e)) * (high - low);
+}
+
+#if VL3_EFFECTS
+/* The ray's effect constants in this brick's sample coordinates (set in main). */
+vec4 planes[VL3_MAX_PLANES];
+vec3 volumeLo, volumeHi, toEye;
+
+bool clipped(vec3 p) {
+#if VL3_CLIP
+  for (int i = 0; i < fxPlaneCount; ++i)
+    if (dot(planes[i].xyz, p) > planes[i].w) return true;
+#endif
+  return false;
+}
+
+bool inVolume(vec3 p) { return all(greaterThanEqual(p, volumeLo)) && all(lessThanEqual(p, volumeHi)); }
+
+#if VL3_SHADE
+/* Central differences one voxel either side, taps clamped into the volume (core's centralGradient). */
+vec3 gradientAt(vec3 p) {
+  vec3 g = vec3(0.0);
+  for (int a = 0; a < 3; ++a) {
+    vec3 below = p, above = p;
+    below[a] = clamp(p[a] - 1.0, volumeLo[a], volumeHi[a]);
+    above[a] = clamp(p[a] + 1.0, volumeLo[a], volumeHi[a]);
+    const float span = above[a] - below[a];
+    if (!(span > 0.0)) continue;
+    const float difference = (sampleVolume(above) - sampleVolume(below)) / span;
+    if (isnan(difference) || isinf(difference)) return vec3(0.0);
+    g[a] = difference;
+  }
+  return g;
+}
+
+/* Blinn-Phong of a premultiplied colour, lit from both sides (core's shadePremultiplied). */
+vec3 shade(vec3 rgb, float alpha, vec3 p) {
+  const vec3 g = gradientAt(p);
+  const float magnitude = length(g);
+  if (!(magnitude > 0.0) || magnitude < fxGradientThreshold) return rgb;
+  const vec3 normal = normalize(g / vec3(fxSpacing[0], fxSpacing[1], fxSpacing[2]));
+  float diffuse = 0.0, specular = 0.0;
+  for (int i = 0; i < fxLightCount; ++i) {
+    const vec3 direction = vec3(fxLights[4 * i], fxLights[4 * i + 1], fxLights[4 * i + 2]);
+    const vec3 toLight = all(equal(direction, vec3(0.0))) ? toEye : direction;
+    const vec3 halfway = normalize(toLight + toEye);
+    diffuse += fxLights[4 * i + 3] * abs(dot(normal, toLight));
+    specular += fxLights[4 * i + 3] * pow(abs(dot(normal, halfway)), fxShininess);
+  }
+  const vec3 lit = rgb * (fxAmbient + fxDiffuse * diffuse) + vec3(alpha * fxSpecular * specular);
+  return min(lit, vec3(alpha));
+}
+#endif
+
+#if VL3_PREINT
+layout(std430, binding = 7) readonly buffer PreTable { vec4 preTable[]; };
+
+/* Bilinear lookup of the pre-integrated table over (front, back) values. */
+vec4 preIntegrated(float front, float back) {
+  const float last = float(fxPreSize - 1);
+  const float x = clamp((front - fxPreLo) * fxPreScale, 0.0, last);
+  const float y = clamp((back - fxPreLo) * fxPreScale, 0.0, last);
+  const int i = min(int(x), fxPreSize - 2), k = min(int(y), fxPreSize - 2);
+  const float fx = x - float(i), fy = y - float(k);
+  const int row = i * fxPreSize + k, next = row + fxPreSize;
+  const vec4 low = preTable[row] + fx * (preTable[next] - preTable[row]);
+  const vec4 high = preTable[row + 1] + fx * (preTable[next + 1] - preTable[row + 1]);
+  return low + fy * (high - low);
+}
+#endif
+
+/* MIP: the table (the host's unit-distance one) at the largest finite unclipped value. */
+void marchMaximum(vec3 start, vec3 delta, int count) {
+  float highest = -1.0 / 0.0;
+  for (int j = 0; j < count; ++j) {
+    const vec3 p = start + float(j) * delta;
+    if (clipped(p)) continue;
+    ++taken;
+    const float v = sampleVolume(p);
+    if (!isnan(v) && !isinf(v)) highest = max(highest, v);
+  }
+  if (isinf(highest)) return;
+  const vec4 c = tableAt(highest);
+  sum = c.rgb;
+  transmittance = 1.0 - c.a;
+}
+
+/* Isosurface: the first crossing between consecutive samples (the one before the first
+   owned sample included), refined by bisection, shaded, opaque. True on a hit. */
+bool marchIso(vec3 start, vec3 delta, int count) {
+  float before = 0.0;
+  bool haveBefore = false;
+  const vec3 previous = start - delta;
+  if (inVolume(previous) && !clipped(previous)) {
+    before = sampleVolume(previous);
+    haveBefore = !isnan(before) && !isinf(before);
+  }
+  for (int j = 0; j < count; ++j) {
+    const vec3 p = start + float(j) * delta;
+    if (clipped(p)) {
+      haveBefore = false;
+      continue;
+    }
+    ++taken;
+    const float v = sampleVolume(p);
+    if (isnan(v) || isinf(v)) {
+      haveBefore = false;
+      continue;
+    }
+    if (haveBefore && ((before < fxIso) != (v < fxIso) || v == fxIso)) {
+      float j0 = float(j) - 1.0, j1 = float(j);
+      const bool rising = sampleVolume(start + j0 * delta) < fxIso;
+      for (int i = 0; i < 24; ++i) {
+        const float middle = (j0 + j1) / 2.0;
+        if ((sampleVolume(start + middle * delta) < fxIso) == rising)
+          j0 = middle;
+        else
+          j1 = middle;
+      }
+      vec3 rgb = vec3(fxIsoColour[0], fxIsoColour[1], fxIsoColour[2]);
+#if VL3_SHADE
+      rgb = shade(rgb, 1.0, start + ((j0 + j1) / 2.0) * delta);
+#endif
+      sum += transmittance * rgb;
+      transmittance = 0.0;
+      return true;
+    }
+    before = v;
+    haveBefore = true;
+  }
+  return false;
+}
+#endif
+
 /* Samples j = first .. last at start + j delta; true once the ray is opaque enough.
    Non-finite data values are transparent (documented policy). */
 bool march(vec3 start, vec3 delta, int first, int last) {
-  const int tableSize = textureSize(table, 0);
   for (int j = first; j <= last; ++j) {
-    const float value = sampleVolume(start + float(j) * delta);
-#if VL3_VOXEL_IS_FLOAT
-    if (isnan(value) || isinf(value)) continue;
+    const vec3 p = start + float(j) * delta;
+#if VL3_EFFECTS
+    if (clipped(p)) continue;
 #endif
-    const float x = min(max((value - tableLo) * tableScale, 0.0), tableLast);
-    const int e = int(x);
-    /* low + f (high - low), as the other backends (GLSL's mix is low (1 - f) + high f). */
-    const vec4 low = texelFetch(table, e, 0), high = texelFetch(table, min(e + 1, tableSize - 1), 0);
-    const vec4 c = low + (x - float(e)) * (high - low);
+    const float value = sampleVolume(p);
+#if VL3_VOXEL_IS_FLOAT
+    if (isnan(value) || isinf(value)) {
+#if VL3_EFFECTS
+      ++taken; /* the effects path counts every unclipped sample, as the CPU backends do */
+#endif
+      continue;
+    }
+#endif
+#if VL3_PREINT
+    float next = sampleVolume(clamp(p + delta, volumeLo, volumeHi));
+    if (isnan(next) || isinf(next)) next = value;
+    vec4 c = preIntegrated(value, next);
+#else
+    vec4 c = tableAt(value);
+#endif
+#if VL3_SHADE
+    c.rgb = shade(c.rgb, c.a, p);
+#endif
     sum += transmittance * c.rgb;
     transmittance -= transmittance * c.a; /* T - T a: no bias from rounding 1 - a */
     ++taken;
@@ -262,7 +419,20 @@ bool marchSkipping(vec3 start, vec3 delta, int count, inout uint skipped) {
 
 void main() {
   const int px = int(gl_FragCoord.x), py = int(gl_FragCoord.y); /* image row py: read back unflipped */
-  const LatticeRay ray = latticeRay(px, py);
+  LatticeRay ray = latticeRay(px, py);
+  rayNear = tNear;
+#if VL3_JITTER
+  /* Every sample moves the pixel's fraction of a step along the ray (core's jitterRay). */
+  uint h = uint(fxJitterSeed) * 0x9e3779b9u ^ uint(px) * 0x85ebca6bu ^ uint(py) * 0xc2b2ae35u;
+  h ^= h >> 16;
+  h *= 0x7feb352du;
+  h ^= h >> 15;
+  h *= 0x846ca68bu;
+  h ^= h >> 16;
+  precise double shift = double(h >> 8) * (1.0LF / 16777216.0LF) * dt;
+  ray.origin = ray.origin + shift * ray.direction;
+  rayNear = tNear - shift;
+#endif
   const ivec2 span = ownedSpan(ray);
   bool terminated = false;
   uint skipped = 0u;
@@ -272,7 +442,21 @@ void main() {
     const vec3 start = vec3(ray.origin + t * ray.direction - dvec3(dataLoX, dataLoY, dataLoZ));
     const vec3 delta = vec3(ray.direction * dt);
     const int count = span.y - span.x + 1;
-#if VL3_SKIP_EMPTY
+#if VL3_EFFECTS
+    const vec3 dataLo = vec3(dataLoX, dataLoY, dataLoZ);
+    for (int i = 0; i < fxPlaneCount && i < VL3_MAX_PLANES; ++i) {
+      const vec3 normal = vec3(fxPlanes[4 * i], fxPlanes[4 * i + 1], fxPlanes[4 * i + 2]);
+      planes[i] = vec4(normal, fxPlanes[4 * i + 3] - dot(normal, dataLo));
+    }
+    volumeLo = -dataLo;
+    volumeHi = vec3(fxLast[0], fxLast[1], fxLast[2]) - dataLo;
+    toEye = -normalize(vec3(ray.direction * dvec3(spacingX, spacingY, spacingZ)));
+#endif
+#if VL3_EFFECTS && VL3_MODE == 1
+    marchMaximum(start, delta, count);
+#elif VL3_EFFECTS && VL3_MODE == 2
+    terminated = marchIso(start, delta, count);
+#elif VL3_SKIP_EMPTY
     terminated = marchSkipping(start, delta, count, skipped);
 #else
     terminated = march(start, delta, 0, count - 1);

@@ -31,6 +31,27 @@ VL3_BLOCK(Vl3Frame) {
   int cellGridX, cellGridY, cellGridZ;  /* macro-cells of the brick (empty-space skipping) */
 };
 
+/* The scene's effects (VL3_EFFECTS variants) in a std430 storage block, global index space;
+   4-byte scalars and arrays of them only, so the C++ struct has the same layout. */
+#ifdef VL3_GLSL
+#define VL3_EFFECTS_BLOCK(name) layout(std430, binding = 6) readonly buffer name
+#else
+#define VL3_EFFECTS_BLOCK(name) struct name
+#endif
+#define VL3_MAX_PLANES 8
+#define VL3_MAX_LIGHTS 8
+VL3_EFFECTS_BLOCK(Vl3Effects) {
+  float fxPlanes[4 * VL3_MAX_PLANES]; /* normal, offset: clipped where dot(normal, p) > offset */
+  float fxLights[4 * VL3_MAX_LIGHTS]; /* unit world direction toward the light (0: headlight), intensity */
+  float fxSpacing[3];                 /* world units per voxel */
+  float fxLast[3];                    /* largest index position per axis (dims - 1) */
+  float fxAmbient, fxDiffuse, fxSpecular, fxShininess, fxGradientThreshold;
+  float fxIso;
+  float fxIsoColour[3];
+  float fxPreLo, fxPreScale; /* pre-integrated table: (v - lo) * scale in [0, size - 1] */
+  int fxPreSize, fxPlaneCount, fxLightCount, fxJitterSeed;
+};
+
 /* The counters buffer holds this many slots each of samples, terminated rays and skipped
    macro-cells, in that order. */
 #define VL3_COUNTER_SLOTS 64

@@ -176,6 +176,31 @@ PreIntegratedTable buildPreIntegratedTable(const TransferFunction& tf, double dt
 // The maximum-intensity lookup: colour times opacity over one unit distance, and that opacity.
 SampleTable buildMaximumIntensityTable(const TransferFunction& tf, double unitDistance);
 
+// The effects' constants as the device kernels read them (OpenCL's Vl3Effects, GLSL's std430
+// block of the same name): 4-byte fields only, in this order, global index space.
+inline constexpr int kDeviceMaxPlanes = 8, kDeviceMaxLights = 8;
+struct DeviceEffects {
+  float planes[kDeviceMaxPlanes][4];  // clipped where dot(xyz, p) > w
+  float lights[kDeviceMaxLights][4];  // unit world direction toward the light (0: headlight), intensity
+  float spacing[3], last[3];
+  float ambient, diffuse, specular, shininess, gradientThreshold;
+  float iso, isoColour[3];
+  float preLo, preScale;  // the pre-integrated table's placement (when `table` was given)
+  std::int32_t preSize, planeCount, lightCount, jitterSeed;
+};
+// Fails naming `backend` when the scene has more clip planes or lights than the kernels take.
+DeviceEffects deviceEffects(const Effects& effects, const Geometry& global, const TransferFunction& tf,
+                            const PreIntegratedTable* table, const std::string& backend);
+
+// What a device backend uploads for a render: the constants and the pre-integrated table's
+// float entries (one zero entry, and zero constants, when `effects` is null or has none).
+struct DeviceEffectsData {
+  DeviceEffects constants{};
+  std::vector<glm::vec4> preIntegrated{glm::vec4(0.0f)};
+};
+DeviceEffectsData deviceEffectsData(const Effects* effects, const Geometry& global, const TransferFunction& tf,
+                                    double dt, double unitDistance, const std::string& backend);
+
 // Throws vl3::Error when effects cannot be rendered as asked: MIP split into more than one
 // block (the "over" compositors would blend maxima), pre-integration outside emission-absorption.
 void requireEffectsFeasible(const Effects& effects, int blocks, const std::string& where);
