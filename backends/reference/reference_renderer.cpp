@@ -45,7 +45,7 @@ struct EffectsContext {
   EffectFrame frame;
   const TransferFunction& tf;
   double dt, unit;
-  PreIntegratedTable preIntegrated;  // empty unless asked for
+  std::shared_ptr<const PreIntegratedTable> preIntegrated;  // null unless asked for
 };
 
 void ReferenceRenderer::setVolume(const Block& block, StageTimer& timer) {
@@ -132,7 +132,7 @@ std::vector<glm::dvec4> ReferenceRenderer::march(const Camera& camera, const Ren
   std::optional<EffectsContext> context;
   if (effects) {
     context.emplace(EffectsContext{*effects, effectFrame(*effects, block_.global), tf, dt, unit, {}});
-    if (effects->preIntegrated) context->preIntegrated = buildPreIntegratedTable(tf, dt, unit);
+    if (effects->preIntegrated) context->preIntegrated = cachedPreIntegratedTable(tf, dt, unit);
   }
   // Pages the transfer function hides may be skipped only where a sample's own colour is all it adds.
   const bool mayskip = !effects || (effects->mode == RayMode::EmissionAbsorption && !effects->preIntegrated);
@@ -183,7 +183,7 @@ glm::dvec4 ReferenceRenderer::traceEffects(const LatticeRay& ray, const glm::dve
     return glm::all(glm::greaterThanEqual(p, origin)) && glm::all(glm::lessThanEqual(p, frame.last));
   };
   auto shade = [&](const glm::dvec3& rgb, double alpha, const glm::dvec3& p) {
-    if (!effects.shading.enabled) return rgb;
+    if (!effects.shading.enabled || !(alpha > 0.0)) return rgb;  // a transparent sample adds nothing lit
     return shadePremultiplied(rgb, alpha, centralGradient<double>(valueAt, p, origin, frame.last), frame.spacing, toEye,
                               effects.shading, frame.lights);
   };
@@ -242,7 +242,7 @@ glm::dvec4 ReferenceRenderer::traceEffects(const LatticeRay& ray, const glm::dve
     if (effects.preIntegrated) {
       // The segment to the next sample (clamped into the volume); a non-finite end holds v.
       const double next = valueAt(glm::clamp(samplePosition(ray, k + 1), origin, frame.last));
-      c = context.preIntegrated.lookup(context.preIntegrated.entries, v, std::isfinite(next) ? next : v);
+      c = context.preIntegrated->lookup(context.preIntegrated->entries, v, std::isfinite(next) ? next : v);
     } else {
       const double alpha = tf.sampleAlpha(v, context.dt, context.unit);
       c = glm::dvec4(tf.color(v) * alpha, alpha);

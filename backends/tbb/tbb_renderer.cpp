@@ -153,12 +153,13 @@ class SparseSampler {
 struct TbbEffects {
   const Effects* effects = nullptr;
   std::vector<glm::vec4> planes, lights;
-  glm::vec3 spacing{1.0f}, lo{0.0f}, hi{0.0f};  // the whole volume's index bounds, block-local
-  SampleTable maximumIntensity;                 // mip
-  PreIntegratedTable preIntegrated;             // preint: the table's shape, and its entries in float
+  glm::vec3 spacing{1.0f}, lo{0.0f}, hi{0.0f};              // the whole volume's index bounds, block-local
+  SampleTable maximumIntensity;                             // mip
+  std::shared_ptr<const PreIntegratedTable> preIntegrated;  // preint: the table, and its entries in float
   std::vector<glm::vec4> preIntegratedEntries;
   glm::vec3 isoColour{0.0f};
   float iso = 0.0f;
+  bool perSample = false;  // some effect acts on samples (all but jitter do)
 };
 
 TbbEffects tbbEffects(const Effects& effects, const Geometry& global, const glm::dvec3& lo, const TransferFunction& tf,
@@ -174,10 +175,12 @@ TbbEffects tbbEffects(const Effects& effects, const Geometry& global, const glm:
   fx.hi = glm::vec3(frame.last - lo);
   if (effects.mode == RayMode::MaximumIntensity) fx.maximumIntensity = buildMaximumIntensityTable(tf, unit);
   if (effects.preIntegrated) {
-    fx.preIntegrated = buildPreIntegratedTable(tf, dt, unit);
-    fx.preIntegratedEntries.assign(fx.preIntegrated.entries.begin(), fx.preIntegrated.entries.end());
+    fx.preIntegrated = cachedPreIntegratedTable(tf, dt, unit);
+    fx.preIntegratedEntries.assign(fx.preIntegrated->entries.begin(), fx.preIntegrated->entries.end());
   }
   fx.iso = static_cast<float>(effects.isoValue);
+  fx.perSample = effects.mode != RayMode::EmissionAbsorption || effects.shading.enabled ||
+                 !effects.clipPlanes.empty() || effects.preIntegrated;
   fx.isoColour = glm::vec3(tf.color(effects.isoValue));
   return fx;
 }
@@ -270,12 +273,13 @@ class TbbRenderer final : public Renderer {
                             for (int x = tile.cols().begin(); x < tile.cols().end(); ++x) {
                               const Ray worldRay = rays.ray(x, y);
                               LatticeRay ray = toLattice(worldRay, block_.global, dt, camera.nearDistance);
-                              if (!fx) {
+                              if (fx && fx->effects->jitterSeed)
+                                jitterRay(ray, jitterFraction(*fx->effects->jitterSeed, x, y));
+                              // Jitter alone only moves where rays start: the plain (AVX2) path takes it.
+                              if (!fx || !fx->perSample) {
                                 image.at(x, y) = castRay<T>(sampler, lo, ray, box, table, threshold, local);
                                 continue;
                               }
-                              if (fx->effects->jitterSeed)
-                                jitterRay(ray, jitterFraction(*fx->effects->jitterSeed, x, y));
                               image.at(x, y) = withEffectVariant(*fx->effects, [&](auto mode, auto shade) {
                                 return castRayEffects<T, SamplerType, decltype(mode)::value, decltype(shade)::value>(
                                     sampler, lo, ray, glm::vec3(-worldRay.direction), box, table, threshold, *fx,
@@ -403,6 +407,7 @@ class TbbRenderer final : public Renderer {
     };
     auto shade = [&](const glm::vec3& rgb, float alpha, const glm::vec3& p) {
       if constexpr (!kShade) return rgb;
+      if (!(alpha > 0.0f)) return rgb;  // a transparent sample adds nothing lit: no gradient for it
       return shadePremultiplied<float>(rgb, alpha, centralGradient<float>(value, p, fx.lo, fx.hi), fx.spacing, toEye,
                                        fx.effects->shading, fx.lights);
     };
@@ -464,7 +469,7 @@ class TbbRenderer final : public Renderer {
         glm::vec4 c;
         if (fx.effects->preIntegrated) {
           const float next = value(glm::clamp(at(static_cast<float>(j + 1)), fx.lo, fx.hi));
-          c = fx.preIntegrated.lookup(fx.preIntegratedEntries, v, std::isfinite(next) ? next : v);
+          c = fx.preIntegrated->lookup(fx.preIntegratedEntries, v, std::isfinite(next) ? next : v);
         } else {
           c = table.lookup(v);
         }

@@ -100,12 +100,46 @@ void ModelCli::add(CLI::App& app) {
                              "folder of calibration files for the parameter rows (default calibration/)");
   benchBackends_->add_flag("--json", bench.json, "print JSON instead of the table");
 
+  auto addQuality = [&](CLI::App* command) {
+    command->add_option("scene", qualityScene, "scene file (JSON); flags override it");
+    command->add_option("--input", qualityInput,
+                        "volume file or synthetic:NAME:SIZE (default synthetic:marschner-lobb:64)");
+    command->add_option("--size", qualitySize, "image WxH (default 256x256)");
+    command->add_option("--frames", quality.frames, "frames per setting (default 4; the first warms up)");
+    command->add_option("--backends", qualityBackends, "backends (default: every available one)");
+  };
+  benchEffects_ = bench_->add_subcommand("effects", "the cost of each effect against the same scene without it");
+  addQuality(benchEffects_);
+  benchEffects_->add_option("--repeats", quality.repeats, "alternating rounds (default 3)");
+  benchEffects_->add_option("--json", quality.json, "also write the rows as JSON here");
+  benchAccuracy_ =
+      bench_->add_subcommand("accuracy",
+                             "error against a converged reference and time per frame, over step, interpolation, early "
+                             "termination, pre-integration, jitter and partial-image precision");
+  addQuality(benchAccuracy_);
+  benchAccuracy_->add_option("--out", quality.out,
+                             "folder for accuracy.csv, accuracy.md and plots (default out/accuracy)");
+
   pingPong_ = model_->add_subcommand("ping-pong", "under mpiexec -n 2: one-way MPI times over message sizes");
   pingPong_->add_option("--json", pingPongOut, "write the curve here")->required();
   pingPong_->add_flag("--quick", pingPongQuick, "fewer sizes and repetitions");
 }
 
 std::optional<int> ModelCli::run(Communicator* comm, std::ostream& out, std::ostream& err) {
+  if (bench_ && (*benchEffects_ || *benchAccuracy_)) {
+    if (!qualityScene.empty()) {
+      quality.scene = readSceneFile(qualityScene);
+    } else {
+      quality.scene.width = quality.scene.height = 256;
+    }
+    if (!qualityInput.empty()) quality.scene.input = qualityInput;
+    if (quality.scene.input.empty()) quality.scene.input = "synthetic:marschner-lobb:64";
+    if (!qualitySize.empty()) parseImageSize(qualitySize, quality.scene.width, quality.scene.height, "--size");
+    if (quality.frames < 2) fail("--frames", "at least 2 (the first warms up)");
+    if (quality.repeats < 1) fail("--repeats", "at least 1");
+    if (!qualityBackends.empty()) quality.backends = splitList(qualityBackends);
+    return *benchEffects_ ? benchEffects(quality, out, err) : benchAccuracy(quality, out, err);
+  }
   if (bench_ && *benchBackends_) {
     const int frames = bench.scene.frames, threads = bench.scene.threads;
     if (!benchScene.empty()) bench.scene = readSceneFile(benchScene);

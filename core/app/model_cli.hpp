@@ -26,7 +26,9 @@ class ModelCli {
   std::string validateRanks, validateCompositors;
   std::string pingPongOut;
   bool pingPongQuick = false;
-  CLI::App *bench_ = nullptr, *benchBackends_ = nullptr;
+  CLI::App *bench_ = nullptr, *benchBackends_ = nullptr, *benchEffects_ = nullptr, *benchAccuracy_ = nullptr;
+  BenchQualityOptions quality;
+  std::string qualityScene, qualityInput, qualitySize, qualityBackends;
   BenchBackendsOptions bench;
   std::string benchScene, benchInput, benchSize, benchBackendList;
 };

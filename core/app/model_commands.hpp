@@ -92,6 +92,21 @@ struct BenchBackendsOptions {
   std::string calibrations = "calibration";  // folder of <backend>.json for the parameter rows
   bool json = false;
 };
+// vl3 bench effects and vl3 bench accuracy (one process; MIP and the partial-precision
+// sweep use blocks in it).
+struct BenchQualityOptions {
+  Scene scene;
+  std::vector<std::string> backends;  // default: every available backend
+  int frames = 4;                     // per setting; the first warms up
+  int repeats = 3;                    // bench effects: alternating rounds
+  std::string json;                   // bench effects: also write the rows here
+  std::string out = "out/accuracy";   // bench accuracy: CSV, Markdown and plots
+};
+// Each effect against the same scene without it, per backend, as a table.
+int benchEffects(const BenchQualityOptions& options, std::ostream& out, std::ostream& err);
+// The accuracy sweep: error against the converged reference and time per frame per setting.
+int benchAccuracy(const BenchQualityOptions& options, std::ostream& out, std::ostream& err);
+
 // Under mpiexec (`comm` set, more than one rank) every compositor too; rank 0 prints.
 int benchBackends(const BenchBackendsOptions& options, Communicator* comm, std::ostream& out, std::ostream& err);
 

@@ -58,8 +58,10 @@ void writePlot(const Plot& plot, const std::string& png) {
   for (std::size_t i = 0; i < plot.series.size(); ++i) {
     const auto& s = plot.series[i];
     g << (i ? ", \\\n     " : "") << quoted(data) << " index " << i << " using 1:2 with "
-      << (s.points ? "linespoints pt 7 ps 1.2" : "lines") << " lw 2" << (s.dashed ? " dt 2" : "") << " lc rgb "
-      << quoted(s.colour) << " title " << quoted(s.title);
+      << (s.scatter  ? "points pt 7 ps 1.2"
+          : s.points ? "linespoints pt 7 ps 1.2"
+                     : "lines")
+      << " lw 2" << (s.dashed ? " dt 2" : "") << " lc rgb " << quoted(s.colour) << " title " << quoted(s.title);
   }
   g << "\n";
   writeText(script, g.str());

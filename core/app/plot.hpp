@@ -12,6 +12,7 @@ struct PlotSeries {
   std::vector<double> x, y;
   bool dashed = false;  // measured values: points; predicted: lines (dashed for a second set)
   bool points = false;
+  bool scatter = false;  // points alone, not joined (settings of a sweep)
 };
 
 struct Plot {

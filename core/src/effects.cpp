@@ -2,8 +2,12 @@
 // constants every backend builds them from.
 #include "vl3/effects.hpp"
 
+#include <deque>
+#include <iomanip>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <sstream>
 
 #include "json_fields.hpp"
 #include "vl3/error.hpp"
@@ -248,6 +252,25 @@ PreIntegratedTable buildPreIntegratedTable(const TransferFunction& tf, double dt
   return table;
 }
 
+std::shared_ptr<const PreIntegratedTable> cachedPreIntegratedTable(const TransferFunction& tf, double dt,
+                                                                   double unitDistance) {
+  struct Entry {
+    std::string key;
+    std::shared_ptr<const PreIntegratedTable> table;
+  };
+  static std::mutex mutex;
+  static std::deque<Entry> recent;  // the last few tables (blocks and frames of one scene share one)
+  std::ostringstream key;
+  key << std::setprecision(17) << dt << " " << unitDistance << " " << tf.toJson().dump();
+  std::lock_guard<std::mutex> lock(mutex);
+  for (const Entry& entry : recent)
+    if (entry.key == key.str()) return entry.table;
+  auto table = std::make_shared<const PreIntegratedTable>(buildPreIntegratedTable(tf, dt, unitDistance));
+  recent.push_front({key.str(), table});
+  if (recent.size() > 4) recent.pop_back();
+  return table;
+}
+
 SampleTable buildMaximumIntensityTable(const TransferFunction& tf, double unitDistance) {
   // One unit distance's alpha is the transfer function's opacity itself.
   return buildSampleTable(tf, unitDistance, unitDistance);
@@ -293,12 +316,12 @@ DeviceEffectsData deviceEffectsData(const Effects* effects, const Geometry& glob
                                     double dt, double unitDistance, const std::string& backend) {
   DeviceEffectsData data;
   if (!effects || !effects->any()) return data;
-  std::optional<PreIntegratedTable> table;
+  std::shared_ptr<const PreIntegratedTable> table;
   if (effects->preIntegrated) {
-    table = buildPreIntegratedTable(tf, dt, unitDistance);
+    table = cachedPreIntegratedTable(tf, dt, unitDistance);
     data.preIntegrated.assign(table->entries.begin(), table->entries.end());
   }
-  data.constants = deviceEffects(*effects, global, tf, table ? &*table : nullptr, backend);
+  data.constants = deviceEffects(*effects, global, tf, table.get(), backend);
   return data;
 }
 

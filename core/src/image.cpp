@@ -8,6 +8,7 @@
 #include <cmath>
 #include <csetjmp>
 #include <cstdio>
+#include <glm/gtc/packing.hpp>
 
 #include "vl3/error.hpp"
 #include "vl3/io.hpp"
@@ -33,6 +34,29 @@ void blendUnder(Rgba* accumulated, const Rgba* back, std::size_t count) {
 
 void blendUnder(Image& accumulated, const Image& back) {
   blendUnder(accumulated.pixels().data(), back.pixels().data(), accumulated.pixelCount());
+}
+
+const char* partialPrecisionName(PartialPrecision precision) {
+  switch (precision) {
+    case PartialPrecision::Half:
+      return "half";
+    case PartialPrecision::Byte:
+      return "8-bit";
+    case PartialPrecision::Float32:
+      break;
+  }
+  return "float32";
+}
+
+void roundToPrecision(Image& image, PartialPrecision precision) {
+  if (precision == PartialPrecision::Float32) return;
+  for (Rgba& pixel : image.pixels())
+    for (int c = 0; c < 4; ++c) {
+      float& v = pixel[c];
+      v = precision == PartialPrecision::Half
+              ? glm::unpackHalf1x16(glm::packHalf1x16(v))
+              : static_cast<float>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f)) / 255.0f;
+    }
 }
 
 std::vector<std::uint8_t> toRgba8(const Image& image, const glm::vec3& background) {

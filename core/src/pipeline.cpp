@@ -48,6 +48,7 @@ Image BlockRenderer::render(const Camera& camera, const RenderParams& params, in
     }
     renderer.render(camera, params, partial, timer);
     auto scope = timer.measure(stage::blend);
+    roundToPrecision(partial, partialPrecision_);
     blendUnder(result, partial);
   }
   return result;

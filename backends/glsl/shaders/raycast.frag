@@ -217,6 +217,7 @@ vec3 gradientAt(vec3 p) {
 
 /* Blinn-Phong of a premultiplied colour, lit from both sides (core's shadePremultiplied). */
 vec3 shade(vec3 rgb, float alpha, vec3 p) {
+  if (!(alpha > 0.0)) return rgb; /* a transparent sample adds nothing lit: no gradient for it */
   const vec3 g = gradientAt(p);
   const float magnitude = length(g);
   if (!(magnitude > 0.0) || magnitude < fxGradientThreshold) return rgb;

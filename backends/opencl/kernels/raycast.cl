@@ -322,6 +322,7 @@ static float3 gradientAt(const Sampler* s, VolumeData volume, const Vl3Frame* fr
 static float3 shade(const Sampler* s, VolumeData volume, const Vl3Frame* frame, const EffectsRay* e, float3 rgb,
                     float alpha, float3 p) {
   __global const Vl3Effects* fx = e->fx;
+  if (!(alpha > 0.0f)) return rgb; /* a transparent sample adds nothing lit: no gradient for it */
   const float3 g = gradientAt(s, volume, frame, e, p);
   const float magnitude = length(g);
   if (!(magnitude > 0.0f) || magnitude < fx->gradientThreshold) return rgb;

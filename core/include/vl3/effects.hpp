@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <glm/glm.hpp>
+#include <memory>
 #include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
@@ -172,6 +173,10 @@ struct PreIntegratedTable {
   }
 };
 PreIntegratedTable buildPreIntegratedTable(const TransferFunction& tf, double dt, double unitDistance, int size = 256);
+// The same table, built once per transfer function, step and unit distance and then shared
+// (a small process-wide cache: a render pays for the table only when one of those changes).
+std::shared_ptr<const PreIntegratedTable> cachedPreIntegratedTable(const TransferFunction& tf, double dt,
+                                                                   double unitDistance);
 
 // The maximum-intensity lookup: colour times opacity over one unit distance, and that opacity.
 SampleTable buildMaximumIntensityTable(const TransferFunction& tf, double unitDistance);

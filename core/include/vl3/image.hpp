@@ -41,6 +41,13 @@ void checkImageSize(int width, int height, const std::string& where);
 void blendUnder(Image& accumulated, const Image& back);
 void blendUnder(Rgba* accumulated, const Rgba* back, std::size_t count);
 
+// The precision partial images travel in to the compositor: rounding each channel to it
+// shows what a narrower wire format costs in accuracy (vl3 bench accuracy).
+enum class PartialPrecision { Float32, Half, Byte };
+const char* partialPrecisionName(PartialPrecision precision);
+// Rounds every channel as that format would store it (half: IEEE binary16; byte: k / 255).
+void roundToPrecision(Image& image, PartialPrecision precision);
+
 // 8-bit straight-alpha RGBA of the image composited over an opaque background.
 std::vector<std::uint8_t> toRgba8(const Image& image, const glm::vec3& background);
 

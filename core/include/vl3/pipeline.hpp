@@ -20,6 +20,8 @@ class BlockRenderer {
                 StageTimer& timer, const BackendOptions& options = {}, int ghost = 1);
   Image render(const Camera& camera, const RenderParams& params, int width, int height, StageTimer& timer);
   const std::string& backendName() const { return backendName_; }
+  // Partial images are rounded to this precision before they are blended (default float32).
+  void setPartialPrecision(PartialPrecision precision) { partialPrecision_ = precision; }
   std::string deviceName() const { return renderers_.front()->deviceName(); }
 
  private:
@@ -28,6 +30,7 @@ class BlockRenderer {
   Decomposition decomposition_;
   std::vector<std::unique_ptr<Renderer>> renderers_;
   std::string backendName_;
+  PartialPrecision partialPrecision_ = PartialPrecision::Float32;
 };
 
 struct FrameReport {
