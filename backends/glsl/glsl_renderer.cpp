@@ -283,6 +283,7 @@ class GlslRenderer final : public Renderer {
   GLuint programFor(const RenderParams& params, StageTimer& timer) {
     std::string defines =
         "#define VL3_FILTERED " + std::string(params.interpolation == Interpolation::Filtered ? "1" : "0") + "\n";
+    defines += "#define VL3_NEAREST " + std::string(params.interpolation == Interpolation::Nearest ? "1" : "0") + "\n";
     defines += "#define VL3_VOXEL_IS_FLOAT " + std::string(isFloatType(block_.data.type()) ? "1" : "0") + "\n";
     const Effects* effects = params.effects && params.effects->any() ? params.effects : nullptr;
     // A maximum, a crossing or a segment may lie where the transfer function hides a cell.
@@ -291,16 +292,19 @@ class GlslRenderer final : public Renderer {
     defines += "#define VL3_SKIP_EMPTY " + std::string(skipEmpty ? "1" : "0") + "\n";
     defines += "#define VL3_SPARSE " + std::string(block_.data.sparse() ? "1" : "0") + "\n";
     defines += "#define VL3_EFFECTS " + std::string(effects ? "1" : "0") + "\n";
-    if (effects) {
-      const int mode = effects->mode == RayMode::MaximumIntensity ? 1 : effects->mode == RayMode::Isosurface ? 2 : 0;
+    // Every name is defined (GLSL's preprocessor rejects undefined names in #if, unlike C's).
+    const Effects none;
+    {
+      const Effects& e = effects ? *effects : none;
+      const int mode = e.mode == RayMode::MaximumIntensity ? 1 : e.mode == RayMode::Isosurface ? 2 : 0;
       auto define = [&](const char* name, bool on) {
         defines += "#define " + std::string(name) + (on ? " 1\n" : " 0\n");
       };
       defines += "#define VL3_MODE " + std::to_string(mode) + "\n";
-      define("VL3_SHADE", effects->shading.enabled);
-      define("VL3_CLIP", !effects->clipPlanes.empty());
-      define("VL3_JITTER", effects->jitterSeed.has_value());
-      define("VL3_PREINT", effects->preIntegrated);
+      define("VL3_SHADE", e.shading.enabled);
+      define("VL3_CLIP", !e.clipPlanes.empty());
+      define("VL3_JITTER", e.jitterSeed.has_value());
+      define("VL3_PREINT", e.preIntegrated);
     }
     if (const char* extra = std::getenv("VL3_GL_DEFINES")) defines += std::string(extra) + "\n";
     const auto start = std::chrono::steady_clock::now();

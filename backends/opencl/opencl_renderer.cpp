@@ -54,6 +54,7 @@ struct KernelFeatures {
   bool fp64 = false;
   VoxelType voxel = VoxelType::UInt8;
   bool filtered = false;
+  bool nearest = false;     // the nearest lattice point's value (no blending)
   bool accumulate = false;  // several bricks: continue each pixel's earlier bricks
   bool wideIndex = false;   // bricks of 2^31 voxels or more need 64-bit offsets
   int lanes = 1;            // samples per vector step: 8 on CPU devices (narrow offsets only)
@@ -71,6 +72,7 @@ std::string kernelOptions(const KernelFeatures& f) {
   options += flag("VL3_FP64", f.fp64);
   options += flag("VL3_VOXEL_IS_FLOAT", f.voxel == VoxelType::Float32 || f.voxel == VoxelType::Float64);
   options += flag("VL3_FILTERED", f.filtered);
+  if (f.nearest) options += flag("VL3_NEAREST", true);
   options += flag("VL3_ACCUMULATE", f.accumulate);
   options += std::string(" -DVL3_INDEX=") + (f.wideIndex ? "long" : "int");
   options += " -DVL3_LANES=" + std::to_string(f.wideIndex ? 1 : f.lanes);
@@ -137,7 +139,9 @@ class OpenclRenderer final : public Renderer {
 
   void render(const Camera& camera, const RenderParams& params, Image& image, StageTimer& timer) override {
     try {
-      makeResident(params.interpolation, timer);
+      // Nearest-point sampling reads the same buffers as exact trilinear.
+      makeResident(params.interpolation == Interpolation::Filtered ? Interpolation::Filtered : Interpolation::Exact,
+                   timer);
       const double dt = worldStep(block_.global, params.stepVoxels);
       const TransferFunction& tf = *params.transferFunction;
       const double unit = tf.unitDistanceOr(block_.global.minSpacing());
@@ -342,6 +346,7 @@ class OpenclRenderer final : public Renderer {
     f.fp64 = device_.fp64;
     f.voxel = format_.type;
     f.filtered = params.interpolation == Interpolation::Filtered;
+    f.nearest = params.interpolation == Interpolation::Nearest;
     f.accumulate = brickList().size() > 1;
     f.wideIndex = largest >= (std::int64_t{1} << 31);
     f.lanes = laneCount(device_);

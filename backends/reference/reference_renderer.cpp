@@ -119,12 +119,15 @@ std::vector<glm::dvec4> ReferenceRenderer::renderSparse(const Camera& camera, co
 
 template <class ValueAt, class SkipPage>
 std::vector<glm::dvec4> ReferenceRenderer::march(const Camera& camera, const RenderParams& params, int width,
-                                                 int height, StageTimer& timer, const ValueAt& valueAt,
+                                                 int height, StageTimer& timer, const ValueAt& field,
                                                  const SkipPage& skipPage) const {
   const TransferFunction& tf = *params.transferFunction;
   const double dt = worldStep(block_.global, params.stepVoxels);
   const double unit = tf.unitDistanceOr(block_.global.minSpacing());
   const OwnedBox box = block_.extent.ownedBox();
+  // Nearest: the value at the nearest lattice point (the interpolant there is that voxel).
+  const bool nearest = params.interpolation == Interpolation::Nearest;
+  const auto valueAt = [&](const glm::dvec3& p) { return field(nearest ? glm::floor(p + 0.5) : p); };
   const RayGenerator rays(camera, width, height);
   std::vector<glm::dvec4> pixels(static_cast<std::size_t>(width) * static_cast<std::size_t>(height));
   double samples = 0;
@@ -240,9 +243,10 @@ glm::dvec4 ReferenceRenderer::traceEffects(const LatticeRay& ray, const glm::dve
     if (!std::isfinite(v)) continue;  // documented policy: non-finite data is transparent
     glm::dvec4 c;
     if (effects.preIntegrated) {
-      // The segment to the next sample (clamped into the volume); a non-finite end holds v.
-      const double next = valueAt(glm::clamp(samplePosition(ray, k + 1), origin, frame.last));
-      c = context.preIntegrated->lookup(context.preIntegrated->entries, v, std::isfinite(next) ? next : v);
+      // The neighbours' values, their positions clamped into the volume.
+      const double before = valueAt(glm::clamp(samplePosition(ray, k - 1), origin, frame.last));
+      const double after = valueAt(glm::clamp(samplePosition(ray, k + 1), origin, frame.last));
+      c = preIntegratedSample(*context.preIntegrated, context.preIntegrated->entries, before, v, after);
     } else {
       const double alpha = tf.sampleAlpha(v, context.dt, context.unit);
       c = glm::dvec4(tf.color(v) * alpha, alpha);

@@ -19,12 +19,12 @@ class ReferenceRenderer final : public Renderer {
                                        StageTimer& timer) const;
 
  private:
-  // Integrates every owned sample with valueAt(global index position), except those
+  // Integrates every owned sample with field(global index position), except those
   // skipPage(position, first sample of its ray) says lie where the transfer function is
   // exactly transparent.
   template <class ValueAt, class SkipPage>
   std::vector<glm::dvec4> march(const Camera& camera, const RenderParams& params, int width, int height,
-                                StageTimer& timer, const ValueAt& valueAt, const SkipPage& skipPage) const;
+                                StageTimer& timer, const ValueAt& field, const SkipPage& skipPage) const;
   // One ray with the scene's effects (a pixel's premultiplied RGBA), samples counted in `taken`.
   // Pages skipPage names are left out as in march() (only where that changes nothing).
   template <class ValueAt, class SkipPage>

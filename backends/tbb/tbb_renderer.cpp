@@ -100,11 +100,14 @@ class CellWalk {
   float step_[3] = {0, 0, 0};  // sample indices per cell, per axis
 };
 
-// Trilinear interpolation in block-local voxel coordinates.
+// Nearest-point sampling: the interpolant at the rounded position is that voxel's value.
+inline float nearestPoint(float x) { return std::floor(x + 0.5f); }
+
+// Trilinear interpolation in block-local voxel coordinates (or the nearest voxel).
 template <class T>
 class Sampler {
  public:
-  explicit Sampler(const Volume& data) : voxels_(data.voxels<T>()) {
+  Sampler(const Volume& data, bool nearest) : voxels_(data.voxels<T>()), nearest_(nearest) {
     const Index3& n = data.dims();
     strideY_ = n.x;
     strideZ_ = n.x * n.y;
@@ -115,6 +118,11 @@ class Sampler {
   }
 
   float operator()(float x, float y, float z) const {
+    if (nearest_) {
+      x = nearestPoint(x);
+      y = nearestPoint(y);
+      z = nearestPoint(z);
+    }
     const int ix = std::clamp(static_cast<int>(x), 0, last_[0]);
     const int iy = std::clamp(static_cast<int>(y), 0, last_[1]);
     const int iz = std::clamp(static_cast<int>(z), 0, last_[2]);
@@ -134,6 +142,7 @@ class Sampler {
 
  private:
   const T* voxels_;
+  bool nearest_;
   std::int64_t strideY_ = 0, strideZ_ = 0;
   std::int64_t nextX_ = 0, nextY_ = 0, nextZ_ = 0;
   int last_[3] = {0, 0, 0};
@@ -142,11 +151,15 @@ class Sampler {
 // A sparse field sampled at global index positions (the scalar path; one brick per sample).
 class SparseSampler {
  public:
-  explicit SparseSampler(const SparseField& field) : field_(field) {}
-  float operator()(float x, float y, float z) const { return field_.sample(glm::vec3(x, y, z)); }
+  SparseSampler(const SparseField& field, bool nearest) : field_(field), nearest_(nearest) {}
+  float operator()(float x, float y, float z) const {
+    if (nearest_) return field_.sample(glm::vec3(nearestPoint(x), nearestPoint(y), nearestPoint(z)));
+    return field_.sample(glm::vec3(x, y, z));
+  }
 
  private:
   const SparseField& field_;
+  bool nearest_;
 };
 
 // A frame's effects in the block's float coordinates (positions relative to its `lo`).
@@ -235,13 +248,16 @@ class TbbRenderer final : public Renderer {
     std::optional<TbbEffects> fx;
     if (effects) fx = tbbEffects(*effects, block_.global, lo, tf, dt, tf.unitDistanceOr(block_.global.minSpacing()));
     const TbbEffects* fxPointer = fx ? &*fx : nullptr;
-    Counters total =
-        block_.data.sparse()
-            ? renderWith<float>(SparseSampler(*block_.data.sparse()), lo, camera, params, table, dt, image, fxPointer)
-            : dispatchVoxelType(block_.data.type(), [&](auto tag) {
-                using T = typename decltype(tag)::type;
-                return renderWith<T>(Sampler<T>(block_.data), lo, camera, params, table, dt, image, fxPointer);
-              });
+    // The AVX2 samplers interpolate; nearest-point sampling takes the scalar path.
+    const bool nearest = params.interpolation == Interpolation::Nearest;
+    simdThisRender_ = useSimd_ && !nearest;
+    Counters total = block_.data.sparse() ? renderWith<float>(SparseSampler(*block_.data.sparse(), nearest), lo, camera,
+                                                              params, table, dt, image, fxPointer)
+                                          : dispatchVoxelType(block_.data.type(), [&](auto tag) {
+                                              using T = typename decltype(tag)::type;
+                                              return renderWith<T>(Sampler<T>(block_.data, nearest), lo, camera, params,
+                                                                   table, dt, image, fxPointer);
+                                            });
     timer.count("samples", total.samples);
     timer.count("rays", static_cast<double>(image.pixelCount()));
     timer.count("macrocells_skipped", total.cellsSkipped);
@@ -364,7 +380,7 @@ class TbbRenderer final : public Renderer {
       }
       cellEnd = std::max(cellEnd, j);
       if constexpr (std::is_same_v<SamplerType, SparseSampler>) {
-        if (useSimd_) {
+        if (simdThisRender_) {
           if (tbb_backend::marchSparseRun(sparseLayout_, startArray, deltaArray, j, cellEnd, tableView,
                                           minTransmittance, state) == tbb_backend::RunEnd::Opaque)
             return finish(true);
@@ -372,7 +388,7 @@ class TbbRenderer final : public Renderer {
           continue;
         }
       } else if constexpr (kSimdType<T>) {
-        if (useSimd_) {
+        if (simdThisRender_) {
           auto end = tbb_backend::RunEnd::Done;
           while ((end = tbb_backend::marchRun(block_.data.voxels<T>(), layout_, startArray, deltaArray, j, cellEnd,
                                               tableView, minTransmittance, state)) == tbb_backend::RunEnd::NeedsScalar)
@@ -468,8 +484,10 @@ class TbbRenderer final : public Renderer {
         if (!std::isfinite(v)) return false;  // documented policy: non-finite data is transparent
         glm::vec4 c;
         if (fx.effects->preIntegrated) {
-          const float next = value(glm::clamp(at(static_cast<float>(j + 1)), fx.lo, fx.hi));
-          c = fx.preIntegrated->lookup(fx.preIntegratedEntries, v, std::isfinite(next) ? next : v);
+          const auto jf = static_cast<float>(j);
+          const float before = value(glm::clamp(at(jf - 1.0f), fx.lo, fx.hi));
+          const float after = value(glm::clamp(at(jf + 1.0f), fx.lo, fx.hi));
+          c = preIntegratedSample(*fx.preIntegrated, fx.preIntegratedEntries, before, v, after);
         } else {
           c = table.lookup(v);
         }
@@ -508,6 +526,7 @@ class TbbRenderer final : public Renderer {
   tbb_backend::SimdLayout layout_;
   tbb_backend::SparseSimdLayout sparseLayout_;
   bool useSimd_ = false;
+  bool simdThisRender_ = false;  // useSimd_ unless this render samples nearest points
 };
 
 }  // namespace

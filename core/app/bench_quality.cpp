@@ -247,6 +247,11 @@ std::vector<SweepSetting> sweepSettings(const Scene& scene, const TransferFuncti
     s.params.stepVoxels = step;
     settings.push_back(s);
   }
+  {
+    SweepSetting s = base("interpolation", "nearest");
+    s.params.interpolation = Interpolation::Nearest;
+    settings.push_back(s);
+  }
   if (filtered) {
     SweepSetting s = base("interpolation", "filtered");
     s.params.interpolation = Interpolation::Filtered;

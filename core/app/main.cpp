@@ -81,8 +81,9 @@ int main(int argc, char** argv) {
   render->add_option("--input", input, "volume file, or synthetic:NAME:SIZE[:TYPE]");
   renderLoader.add(*render);
   render->add_option("--backend", backend, "auto, reference, tbb, opencl, ... (see --list-backends)");
-  render->add_option("--interpolation", interpolation,
-                     "exact (trilinear arithmetic, default) or filtered (the device's texture sampling)");
+  render->add_option(
+      "--interpolation", interpolation,
+      "exact (trilinear arithmetic, default), filtered (the device's texture sampling) or nearest (no blending)");
   render->add_option("--cl-platform", clPlatform, "OpenCL platform: index or name substring (default: automatic)");
   render->add_option("--cl-device", clDevice, "OpenCL device: index or name substring (default: automatic)");
   render->add_option("--gl-context", glContext, "GL context provider for the glsl backend: osmesa, egl or auto");

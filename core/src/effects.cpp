@@ -265,7 +265,7 @@ std::shared_ptr<const PreIntegratedTable> cachedPreIntegratedTable(const Transfe
   std::lock_guard<std::mutex> lock(mutex);
   for (const Entry& entry : recent)
     if (entry.key == key.str()) return entry.table;
-  auto table = std::make_shared<const PreIntegratedTable>(buildPreIntegratedTable(tf, dt, unitDistance));
+  auto table = std::make_shared<const PreIntegratedTable>(buildPreIntegratedTable(tf, dt / 2.0, unitDistance));
   recent.push_front({key.str(), table});
   if (recent.size() > 4) recent.pop_back();
   return table;

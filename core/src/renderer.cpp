@@ -10,13 +10,22 @@
 namespace vl3 {
 
 const char* interpolationName(Interpolation interpolation) {
-  return interpolation == Interpolation::Filtered ? "filtered" : "exact";
+  switch (interpolation) {
+    case Interpolation::Filtered:
+      return "filtered";
+    case Interpolation::Nearest:
+      return "nearest";
+    case Interpolation::Exact:
+      break;
+  }
+  return "exact";
 }
 
 Interpolation parseInterpolation(const std::string& text, const std::string& where) {
   if (text == "exact") return Interpolation::Exact;
   if (text == "filtered") return Interpolation::Filtered;
-  fail(where, "expected 'exact' or 'filtered', got '" + text + "'");
+  if (text == "nearest") return Interpolation::Nearest;
+  fail(where, "expected 'exact', 'filtered' or 'nearest', got '" + text + "'");
 }
 
 int localRankOnNode() {

@@ -112,6 +112,30 @@ TEST(AnalyticEffects, MaximumIntensityFindsTheKnownMaximum) {
   EXPECT_NEAR(pixel.b, opacity * 55.0 / 255.0, 1e-12);
 }
 
+TEST(AnalyticEffects, NearestPointSamplingReadsVoxelsUnblended) {
+  // Samples 0.4 voxel off the lattice: trilinear MIP misses the one-voxel peak, nearest hits it.
+  Volume volume(Geometry{{33, 9, 9}, {1, 1, 1}, {0, 0, 0}}, VoxelType::Float32);
+  for (std::int64_t z = 0; z < 9; ++z)
+    for (std::int64_t y = 0; y < 9; ++y)
+      for (std::int64_t x = 0; x < 33; ++x) volume.setValue(x, y, z, 50.0);
+  volume.setValue(21, 4, 4, 200.0);
+  const TransferFunction tf({{0.0, {1.0, 1.0, 1.0}}}, {{0.0, 0.0}, {255.0, 1.0}}, 1.0);
+  Effects mip;
+  mip.mode = RayMode::MaximumIntensity;
+  Camera camera = orthographicAlongX(4.0, 4.0, 1.0);
+  camera.eye.x = -39.6;
+  StageTimer timer;
+  ReferenceRenderer renderer;
+  renderer.setVolume(extractBlock(volume, Decomposition(volume.dims(), 1), 0), timer);
+  RenderParams params{&tf, 1.0, 1.0};
+  params.effects = &mip;
+  const double blended = renderer.renderDouble(camera, params, 1, 1, timer).front().a;
+  params.interpolation = Interpolation::Nearest;
+  const double nearest = renderer.renderDouble(camera, params, 1, 1, timer).front().a;
+  EXPECT_NEAR(nearest, 200.0 / 255.0, 1e-12);
+  EXPECT_NEAR(blended, (50.0 + 0.6 * 150.0) / 255.0, 1e-9);  // the best sample sits 0.4 voxel off
+}
+
 TEST(AnalyticEffects, ClippedSlabTransmitsWhatIsLeft) {
   const std::int64_t length = 32;
   Volume volume(Geometry{{length + 1, 9, 9}, {1, 1, 1}, {0, 0, 0}}, VoxelType::Float32);

@@ -67,6 +67,24 @@ TEST(Cli, OrbitWritesNumberedFramesWithProgress) {
   EXPECT_EQ(count, 3);
 }
 
+TEST(Cli, EffectsFromTheSceneAndTheVariantThatRan) {
+  const std::string scene = test::temporaryPath("effects.json"), png = output("effects.png"),
+                    timings = output("effects.timings.json");
+  std::ofstream(scene) << R"({"input": "synthetic:marschner-lobb:24", "size": "40x30", "backend": "tbb",
+                             "effects": {"shading": {"specular": 0.5}, "clip_planes": [{"point": [0, 0, 0.2], "normal": [0, 0, 1]}]}})";
+  const CommandResult run = vl3("render " + scene + " --verbose --out " + png + " --timings " + timings);
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  EXPECT_NE(run.err.find("kernel variant 'shade+clip' on backend tbb"), std::string::npos) << run.err;
+  EXPECT_EQ(nlohmann::json::parse(readTextFile(timings))["effects"], "shade+clip");
+  const CommandResult plain =
+      vl3("render --input synthetic:marschner-lobb:24 --size 8x8 --verbose --quiet --out " + output("plain.png"));
+  EXPECT_NE(plain.err.find("kernel variant 'plain'"), std::string::npos) << plain.err;
+  std::ofstream(scene) << R"({"input": "synthetic:marschner-lobb:24", "size": "40x30", "effects": {"mode": "mip"}})";
+  expectCleanFailure("render " + scene + " --blocks 2", output("mip.png"), {"maximum-intensity", "one block"});
+  std::ofstream(scene) << R"({"input": "synthetic:marschner-lobb:24", "effects": {"mode": "isosurface"}})";
+  expectCleanFailure("render " + scene, output("iso.png"), {"iso_value"});
+}
+
 TEST(Cli, SceneFileWithFlagOverride) {
   const std::string scene = test::temporaryPath("scene.json"), png = output("scene.png");
   std::ofstream(scene) << R"({"input": "synthetic:marschner-lobb:20", "size": "40x30", "backend": "reference",

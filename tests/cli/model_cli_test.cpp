@@ -4,7 +4,9 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "test_support.hpp"
 #include "vl3/io.hpp"
@@ -109,6 +111,69 @@ TEST(ModelCli, BenchBackendsComparesBackendsOnOneScene) {
   const auto table = vl3("bench backends --input synthetic:field:32 --size 64x64 --frames 2 --backends tbb");
   EXPECT_NE(table.out.find("samples/s"), std::string::npos) << table.out;
   EXPECT_NE(vl3("bench backends --backends nosuch --frames 1").exitCode, 0);
+}
+
+TEST(ModelCli, BenchEffectsTimesEachEffectAgainstThePlainScene) {
+  const std::string rows = test::temporaryPath("bench-effects.json");
+  fs::remove(rows);
+  const auto run =
+      vl3("bench effects --input synthetic:marschner-lobb:24 --size 32x32 --frames 2 --repeats 1 --backends "
+          "reference,tbb --json " +
+          rows);
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  EXPECT_NE(run.out.find("| tbb | shade |"), std::string::npos) << run.out;
+  const auto table = nlohmann::json::parse(readTextFile(rows));
+  std::map<std::string, double> samples;
+  for (const auto& row : table) {
+    const std::string key = row["backend"].get<std::string>() + " " + row["effect"].get<std::string>();
+    samples[key] = row["samples"].get<double>();
+    EXPECT_GT(row["seconds"].get<double>(), 0.0) << key;
+    if (row["effect"] == "plain") {
+      EXPECT_EQ(row["ratio"].get<double>(), 1.0);
+    }
+  }
+  for (const std::string backend : {"reference", "tbb"}) {
+    for (const std::string effect : {"plain", "shade", "mip", "iso", "iso+shade", "clip", "jitter", "preint"})
+      EXPECT_TRUE(samples.count(backend + " " + effect)) << backend << " " << effect;
+    // Counters, not times: the clip plane through the centre removes samples, shading adds none.
+    EXPECT_LT(samples[backend + " clip"], 0.8 * samples[backend + " plain"]) << backend;
+    EXPECT_EQ(samples[backend + " shade"], samples[backend + " plain"]) << backend;
+  }
+}
+
+TEST(ModelCli, BenchAccuracyWritesItsTablePlotsAndAParetoFront) {
+  const std::string folder = test::temporaryPath("bench-accuracy");
+  fs::remove_all(folder);
+  const auto run =
+      vl3("bench accuracy --input synthetic:marschner-lobb:24 --size 40x40 --frames 2 --backends tbb --out " + folder);
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  EXPECT_NE(run.out.find("| tbb | step | 0.125"), std::string::npos) << run.out;
+  std::ifstream csv(folder + "/accuracy.csv");
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line, "backend,parameter,value,seconds,rmse,psnr_db,max_abs,ssim,pareto");
+  std::map<std::string, double> rmse, ssim;
+  int pareto = 0;
+  while (std::getline(csv, line)) {
+    std::vector<std::string> cells;
+    std::string cell;
+    std::istringstream in(line);
+    while (std::getline(in, cell, ',')) cells.push_back(cell);
+    ASSERT_EQ(cells.size(), 9u) << line;
+    rmse[cells[1] + " " + cells[2]] = std::stod(cells[4]);
+    ssim[cells[1] + " " + cells[2]] = std::stod(cells[7]);
+    pareto += cells[8] == "1";
+  }
+  EXPECT_GE(pareto, 1);
+  // Finer steps converge on the reference; narrower partials and earlier termination cost accuracy.
+  EXPECT_LT(rmse["step \"0.125\""], rmse["step \"1\""]);
+  EXPECT_LT(rmse["step \"1\""], rmse["step \"4\""]);
+  EXPECT_GT(ssim["step \"0.125\""], ssim["step \"4\""]);
+  EXPECT_GT(rmse["interpolation \"nearest\""], rmse["step \"1\""]) << "nearest points cost accuracy";
+  EXPECT_LE(rmse["early_termination \"1\""], rmse["early_termination \"0.9\""]);
+  EXPECT_LE(rmse["partial_precision \"half (4 blocks)\""], rmse["partial_precision \"8-bit (4 blocks)\""]);
+  EXPECT_TRUE(fs::exists(folder + "/accuracy.md"));
+  EXPECT_TRUE(fs::exists(folder + "/accuracy_tbb.png")) << run.err;
 }
 
 TEST(ModelCli, BadInputIsNamed) {

@@ -72,6 +72,31 @@ TEST(EffectsConformance, EveryEffectOnEveryBackendMatchesTheReference) {
   }
 }
 
+TEST(EffectsConformance, NearestPointSamplingOnEveryBackendMatchesTheReference) {
+  const EffectsScene scene;
+  Effects shade;
+  shade.shading.enabled = true;
+  for (const Effects& effects : {Effects{}, shade}) {
+    StageTimer timer;
+    auto render = [&](const std::string& backend, Interpolation interpolation) {
+      BlockRenderer renderer(builtinRegistries(), backend, scene.volume, 1, timer, {}, effects.ghostVoxels(0.7));
+      RenderParams params{&scene.tf, 0.7, 0.999, 0, interpolation};
+      params.effects = &effects;
+      return renderer.render(scene.camera, params, 48, 48, timer);
+    };
+    const Image reference = render("reference", Interpolation::Nearest);
+    EXPECT_GT(test::compareImages(reference, render("reference", Interpolation::Exact)).maxAbs8, 2.0)
+        << "nearest differs visibly from trilinear";
+    for (const std::string& backend : test::availableBackends()) {
+      if (backend == "reference") continue;
+      EXPECT_EQ(test::budgetViolation(test::compareImages(render(backend, Interpolation::Nearest), reference),
+                                      test::Budget{}),
+                "")
+          << backend << " " << effects.variantName();
+    }
+  }
+}
+
 TEST(EffectsConformance, BlocksBlendToTheWholeWithEffects) {
   const EffectsScene scene;
   for (const auto& [name, effects] : effectCases(scene.volume.geometry())) {

@@ -1,5 +1,5 @@
 /* Ray casting of one brick, one fragment per pixel. The host prepends a #define prelude
-   (VL3_FILTERED, VL3_VOXEL_IS_FLOAT, VL3_SKIP_EMPTY, VL3_SPARSE, VL3_EFFECTS with VL3_MODE
+   (VL3_FILTERED, VL3_NEAREST, VL3_VOXEL_IS_FLOAT, VL3_SKIP_EMPTY, VL3_SPARSE, VL3_EFFECTS with VL3_MODE
    0 emission-absorption, 1 MIP, 2 isosurface, VL3_SHADE, VL3_CLIP, VL3_JITTER, VL3_PREINT)
    and raycast_uniforms.h; each variant is compiled once per context. Rays and owned samples
    follow core's double arithmetic. */
@@ -138,6 +138,9 @@ float sampleLevel(int l, vec3 p) {
 
 /* The finest level with data at p (a NaN corner falls back to the next coarser one). */
 float sampleVolume(vec3 p) {
+#if VL3_NEAREST
+  p = floor(p + 0.5); /* the interpolant at the nearest lattice point */
+#endif
   for (int l = levelCount - 1; l >= 0; --l) {
     const float v = sampleLevel(l, p);
     if (!isnan(v)) return v;
@@ -152,6 +155,9 @@ float sampleVolume(vec3 p) {
 #else
 /* Exact trilinear interpolation from texel fetches, as the CPU backends. */
 float sampleVolume(vec3 p) {
+#if VL3_NEAREST
+  p = floor(p + 0.5); /* the interpolant at the nearest lattice point is that voxel */
+#endif
   const ivec3 last = max(ivec3(dimX, dimY, dimZ) - 2, ivec3(0));
   const ivec3 i = clamp(ivec3(p), ivec3(0), last);
   const bvec3 thick = greaterThan(ivec3(dimX, dimY, dimZ), ivec3(1));
@@ -333,9 +339,13 @@ bool march(vec3 start, vec3 delta, int first, int last) {
     }
 #endif
 #if VL3_PREINT
-    float next = sampleVolume(clamp(p + delta, volumeLo, volumeHi));
-    if (isnan(next) || isinf(next)) next = value;
-    vec4 c = preIntegrated(value, next);
+    /* The step centred on the sample in two half segments (core's preIntegratedSample). */
+    const float before = sampleVolume(clamp(p - delta, volumeLo, volumeHi));
+    const float after = sampleVolume(clamp(p + delta, volumeLo, volumeHi));
+    const float front = isnan(before) || isinf(before) ? value : (before + value) / 2.0;
+    const float back = isnan(after) || isinf(after) ? value : (value + after) / 2.0;
+    const vec4 first = preIntegrated(front, value), second = preIntegrated(value, back);
+    vec4 c = first + (1.0 - first.a) * second;
 #else
     vec4 c = tableAt(value);
 #endif

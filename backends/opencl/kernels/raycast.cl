@@ -5,10 +5,11 @@
    the pixel's earlier bricks), VL3_INDEX (int or long offsets),
    VL3_LANES (8: samples in vectors of eight, for CPUs; 1: one at a time, for GPUs),
    VL3_SKIP_EMPTY (walk macro-cells and jump over those the transfer function hides),
+   VL3_NEAREST (the nearest lattice point's value instead of trilinear blending),
    VL3_SPARSE (a sparse or AMR field: bricks through page tables, global index space),
    VL3_EFFECTS (the scene asks for effects; then VL3_MODE 0 emission-absorption, 1 MIP,
    2 isosurface, and VL3_SHADE, VL3_CLIP, VL3_JITTER, VL3_PREINT each on or off). */
-#line 9 "raycast.cl" /* compiler messages name this file's own lines */
+#line 10 "raycast.cl" /* compiler messages name this file's own lines */
 
 /* Ray setup follows core's double arithmetic operation by operation (RayGenerator,
    toLattice, ownedSpan); contraction into fma would change which samples a block owns. */
@@ -179,6 +180,9 @@ static float sampleLevel(const Sampler* s, VolumeData bricks, int l, float3 p) {
 
 /* The finest level with data at p (a NaN corner falls back to the next coarser one). */
 static float sampleVolume(const Sampler* s, VolumeData bricks, const Vl3Frame* frame, float3 p) {
+#if VL3_NEAREST
+  p = floor(p + (float3)(0.5f)); /* the interpolant at the nearest lattice point */
+#endif
   for (int l = s->levels->count - 1; l >= 0; --l) {
     const float v = sampleLevel(s, bricks, l, p);
     if (!isnan(v)) return v;
@@ -200,6 +204,9 @@ static float sampleVolume(const Sampler* s, VolumeData volume, const Vl3Frame* f
 
 /* Exact trilinear interpolation in brick-local voxel coordinates, as the CPU backends. */
 static float sampleVolume(const Sampler* s, VolumeData volume, const Vl3Frame* frame, float3 p) {
+#if VL3_NEAREST
+  p = floor(p + (float3)(0.5f)); /* the interpolant at the nearest lattice point is that voxel */
+#endif
   const int ix = clamp((int)p.x, 0, s->last[0]);
   const int iy = clamp((int)p.y, 0, s->last[1]);
   const int iz = clamp((int)p.z, 0, s->last[2]);
@@ -237,6 +244,11 @@ static float8 gather8(VolumeData v, int8 i) {
 
 static float8 sampleVolume8(const Sampler* s, VolumeData volume, const Vl3Frame* frame, float8 x, float8 y,
                             float8 z) {
+#if VL3_NEAREST
+  x = floor(x + 0.5f);
+  y = floor(y + 0.5f);
+  z = floor(z + 0.5f);
+#endif
   const int8 ix = clamp(convert_int8(x), 0, s->last[0]);
   const int8 iy = clamp(convert_int8(y), 0, s->last[1]);
   const int8 iz = clamp(convert_int8(z), 0, s->last[2]);
@@ -361,9 +373,13 @@ static float4 preIntegrated(const EffectsRay* e, float front, float back) {
 static bool compositeEffects(RayState* ray, const Sampler* s, VolumeData volume, __global const float4* table,
                              const Vl3Frame* frame, const EffectsRay* e, float3 p, float3 delta, float value) {
 #if VL3_PREINT
-  float next = sampleVolume(s, volume, frame, clamp(p + delta, e->lo, e->hi));
-  if (!isfinite(next)) next = value;
-  float4 c = preIntegrated(e, value, next);
+  /* The step centred on the sample in two half segments (core's preIntegratedSample). */
+  const float before = sampleVolume(s, volume, frame, clamp(p - delta, e->lo, e->hi));
+  const float after = sampleVolume(s, volume, frame, clamp(p + delta, e->lo, e->hi));
+  const float front = isfinite(before) ? (before + value) / 2.0f : value;
+  const float back = isfinite(after) ? (value + after) / 2.0f : value;
+  const float4 first = preIntegrated(e, front, value), second = preIntegrated(e, value, back);
+  float4 c = first + (1.0f - first.w) * second;
 #else
   const float x = fmin(fmax((value - frame->tableLo) * frame->tableScale, 0.0f), frame->tableLast);
   const int i = (int)x;

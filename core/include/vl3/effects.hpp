@@ -173,10 +173,24 @@ struct PreIntegratedTable {
   }
 };
 PreIntegratedTable buildPreIntegratedTable(const TransferFunction& tf, double dt, double unitDistance, int size = 256);
-// The same table, built once per transfer function, step and unit distance and then shared
-// (a small process-wide cache: a render pays for the table only when one of those changes).
+// The table a render at step dt reads: segments of half a step (see preIntegratedSample),
+// built once per transfer function, step and unit distance and then shared (a small
+// process-wide cache: a render pays for the table only when one of those changes).
 std::shared_ptr<const PreIntegratedTable> cachedPreIntegratedTable(const TransferFunction& tf, double dt,
                                                                    double unitDistance);
+
+// A sample's pre-integrated colour and opacity over the step centred on it (the interval a
+// plain sample stands for): the half step from the midpoint with the sample before, then the
+// half step to the midpoint with the one after, the value linear in each. A non-finite
+// neighbour holds the sample's value. Where all three agree it equals the plain sample.
+template <class Real>
+glm::vec<4, Real> preIntegratedSample(const PreIntegratedTable& table, const std::vector<glm::vec<4, Real>>& entries,
+                                      Real before, Real value, Real after) {
+  const Real front = std::isfinite(before) ? (before + value) / Real(2) : value;
+  const Real back = std::isfinite(after) ? (value + after) / Real(2) : value;
+  const glm::vec<4, Real> first = table.lookup(entries, front, value), second = table.lookup(entries, value, back);
+  return first + (Real(1) - first.a) * second;
+}
 
 // The maximum-intensity lookup: colour times opacity over one unit distance, and that opacity.
 SampleTable buildMaximumIntensityTable(const TransferFunction& tf, double unitDistance);

@@ -15,11 +15,12 @@ namespace vl3 {
 
 struct Effects;
 
-// How samples are interpolated: exact trilinear arithmetic on the voxels, or the
-// device's own filtered texture sampling (faster on GPUs, lower precision).
-enum class Interpolation { Exact, Filtered };
+// How samples are interpolated: exact trilinear arithmetic on the voxels, the device's
+// own filtered texture sampling (faster on GPUs, lower precision), or the nearest
+// lattice point's value (trilinear at the rounded position: one voxel, no blending).
+enum class Interpolation { Exact, Filtered, Nearest };
 const char* interpolationName(Interpolation interpolation);
-// Parses "exact" or "filtered"; throws vl3::Error naming `where`.
+// Parses "exact", "filtered" or "nearest"; throws vl3::Error naming `where`.
 Interpolation parseInterpolation(const std::string& text, const std::string& where);
 
 struct RenderParams {
