@@ -94,12 +94,18 @@ TEST(AnalyticEffects, GradientThresholdLeavesFlatRegionsUnshaded) {
   EXPECT_NEAR(c.g / a.g, (0.6 * 0.8 + 0.2) / 0.6, 1e-9);
 }
 
-TEST(AnalyticEffects, MaximumIntensityFindsTheKnownMaximum) {
+// 50 everywhere but one voxel of 200 at (21, 4, 4).
+Volume peakVolume() {
   Volume volume(Geometry{{33, 9, 9}, {1, 1, 1}, {0, 0, 0}}, VoxelType::Float32);
   for (std::int64_t z = 0; z < 9; ++z)
     for (std::int64_t y = 0; y < 9; ++y)
       for (std::int64_t x = 0; x < 33; ++x) volume.setValue(x, y, z, 50.0);
   volume.setValue(21, 4, 4, 200.0);
+  return volume;
+}
+
+TEST(AnalyticEffects, MaximumIntensityFindsTheKnownMaximum) {
+  const Volume volume = peakVolume();
   const TransferFunction tf({{0.0, {0.0, 0.0, 1.0}}, {255.0, {1.0, 0.0, 0.0}}}, {{0.0, 0.0}, {255.0, 0.9}}, 1.0);
   Effects effects;
   effects.mode = RayMode::MaximumIntensity;
@@ -114,11 +120,7 @@ TEST(AnalyticEffects, MaximumIntensityFindsTheKnownMaximum) {
 
 TEST(AnalyticEffects, NearestPointSamplingReadsVoxelsUnblended) {
   // Samples 0.4 voxel off the lattice: trilinear MIP misses the one-voxel peak, nearest hits it.
-  Volume volume(Geometry{{33, 9, 9}, {1, 1, 1}, {0, 0, 0}}, VoxelType::Float32);
-  for (std::int64_t z = 0; z < 9; ++z)
-    for (std::int64_t y = 0; y < 9; ++y)
-      for (std::int64_t x = 0; x < 33; ++x) volume.setValue(x, y, z, 50.0);
-  volume.setValue(21, 4, 4, 200.0);
+  const Volume volume = peakVolume();
   const TransferFunction tf({{0.0, {1.0, 1.0, 1.0}}}, {{0.0, 0.0}, {255.0, 1.0}}, 1.0);
   Effects mip;
   mip.mode = RayMode::MaximumIntensity;
