@@ -86,6 +86,39 @@ TEST(MpiCli, OverlappingAmrRanksGiveTheSingleRankImage) {
       "vthb");
 }
 
+// Effects across ranks: each rank reads its block with the ghost layers the effects need
+// (gradient taps, the sample before for iso crossings and pre-integration), so shaded,
+// clipped, jittered isosurfaces and pre-integrated scenes composite to the one-rank image.
+TEST(MpiCli, EffectsRanksGiveTheSingleRankImage) {
+  const std::string scene = test::temporaryPath("mpi_effects.json");
+  // Marschner-Lobb at 2.5-voxel steps: with one ghost layer too few, pixels differ by 20/255.
+  for (
+      const char* effects :
+      {R"("mode": "isosurface", "iso_value": 140, "shading": {"specular": 0.4}, "clip_planes": [{"point": [20, 20, 10], "normal": [1, 0.5, 0]}], "jitter": 5)",
+       R"("shading": true, "pre_integrated": true)"}) {
+    std::ofstream(scene) << R"({"input": "synthetic:marschner-lobb:48", "size": "80x80", "step": 2.5,
+      "early_termination": 1, "effects": {)"
+                         << effects << "}}";
+    const std::string single = test::temporaryPath("effects_single.png");
+    ASSERT_EQ(run(std::string(VL3_BINARY) + " render " + scene + " --out " + single).exitCode, 0) << effects;
+    const auto expected = pixels(single);
+    for (int ranks : {2, 4}) {
+      const std::string out = test::temporaryPath("effects_mpi.png");
+      std::filesystem::remove(out);
+      const auto result = run(mpiexec(ranks) + VL3_BINARY + " render " + scene + " --out " + out);
+      ASSERT_EQ(result.exitCode, 0) << ranks << ": " << result.err;
+      const auto actual = pixels(out);
+      int worst = 0, covered = 0;
+      for (std::size_t i = 0; i < actual.size(); ++i) {
+        worst = std::max(worst, std::abs(actual[i] - expected[i]));
+        covered += expected[i] > 0;
+      }
+      EXPECT_GT(covered, 1000) << effects;
+      EXPECT_EQ(worst, 0) << ranks << " ranks: " << effects;
+    }
+  }
+}
+
 // One OpenCL device per rank (here the ranks share PoCL's CPU device).
 TEST(MpiCli, OpenclRanksGiveTheSingleRankImage) {
   std::string whyNot;
