@@ -72,6 +72,31 @@ TEST(Scene, ReadsEffects) {
   EXPECT_EQ(Effects{}.ghostVoxels(4.0), 1);
 }
 
+TEST(Scene, DeviceEffectsCarryTheSceneAndRefuseTooManyPlanes) {
+  Effects effects;
+  effects.shading.enabled = true;
+  effects.isoValue = 7.0;
+  for (int i = 0; i < kDeviceMaxPlanes; ++i) effects.clipPlanes.push_back({{1.0 * i, 0, 0}, {1, 0, 0}});
+  const Geometry geometry{{10, 20, 30}, {1.0, 2.0, 0.5}, {5.0, 0.0, 0.0}};
+  const TransferFunction tf({{0.0, {0.1, 0.2, 0.3}}, {10.0, {0.5, 0.6, 0.7}}}, {{0.0, 0.5}}, 1.0);
+  const DeviceEffects fx = deviceEffects(effects, geometry, tf, nullptr, "opencl");
+  EXPECT_EQ(fx.planeCount, kDeviceMaxPlanes);
+  EXPECT_EQ(fx.lightCount, 1);  // no lights given: one headlight
+  EXPECT_EQ(fx.lights[0][3], 1.0f);
+  // Plane 3 (x > 3 in world units) in index space: dot((1, 0, 0) * spacing, p) > 3 - 5.
+  EXPECT_EQ(fx.planes[3][0], 1.0f);
+  EXPECT_EQ(fx.planes[3][3], -2.0f);
+  EXPECT_FLOAT_EQ(fx.isoColour[0], 0.1f + 0.7f * 0.4f);
+  EXPECT_EQ(fx.last[2], 29.0f);
+  effects.clipPlanes.push_back({{0, 0, 0}, {0, 1, 0}});
+  try {
+    deviceEffects(effects, geometry, tf, nullptr, "opencl");
+    ADD_FAILURE() << "nine planes must be refused";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("at most 8 clip planes"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Scene, BadEffectsAreNamed) {
   EXPECT_NE(errorOf(R"({"effects": {"shade": true}})").find("unknown key 'effects.shade'"), std::string::npos);
   EXPECT_NE(errorOf(R"({"effects": {"mode": "xray"}})").find("'effects.mode' is 'xray'"), std::string::npos);
