@@ -120,13 +120,11 @@ class GlslRenderer final : public Renderer {
     refuseRaysLlvmpipeWouldCut(dt);
     const TransferFunction& tf = *params.transferFunction;
     const double unit = tf.unitDistanceOr(block_.global.minSpacing());
-    const Effects* effects = params.effects && params.effects->any() ? params.effects : nullptr;
-    const bool mip = effects && effects->mode == RayMode::MaximumIntensity;
-    if (mip && brickList().size() > 1)
+    const Effects* effects = activeEffects(params);
+    if (effects && effects->mode == RayMode::MaximumIntensity && brickList().size() > 1)
       fail("glsl", "maximum-intensity projection needs the block in one brick on " + context_->description() +
                        "; it takes " + std::to_string(brickList().size()));
-    // MIP reads the unit-distance table at the ray's maximum instead of the per-step one.
-    const SampleTable table = mip ? buildMaximumIntensityTable(tf, unit) : buildSampleTable(tf, dt, unit);
+    const SampleTable table = sampleTableFor(tf, dt, unit, effects);
     uploadTable(table, timer);
     uploadEmptyCells(table, timer);
     uploadEffects(effects, tf, dt, unit, timer);
@@ -270,7 +268,7 @@ class GlslRenderer final : public Renderer {
     auto scope = timer.measure(stage::upload);
     const DeviceEffectsData data = deviceEffectsData(effects, block_.global, tf, dt, unit, "glsl");
     const DeviceEffects& fx = data.constants;
-    const std::vector<glm::vec4>& preTable = data.preIntegrated;
+    const std::vector<glm::vec4>& preTable = data.preIntegratedEntries();
     gl_.BindBuffer(GL_SHADER_STORAGE_BUFFER, effects_);
     gl_.BufferData(GL_SHADER_STORAGE_BUFFER, sizeof fx, &fx, GL_STATIC_DRAW);
     gl_.BindBuffer(GL_SHADER_STORAGE_BUFFER, preTable_);
@@ -285,27 +283,13 @@ class GlslRenderer final : public Renderer {
         "#define VL3_FILTERED " + std::string(params.interpolation == Interpolation::Filtered ? "1" : "0") + "\n";
     defines += "#define VL3_NEAREST " + std::string(params.interpolation == Interpolation::Nearest ? "1" : "0") + "\n";
     defines += "#define VL3_VOXEL_IS_FLOAT " + std::string(isFloatType(block_.data.type()) ? "1" : "0") + "\n";
-    const Effects* effects = params.effects && params.effects->any() ? params.effects : nullptr;
-    // A maximum, a crossing or a segment may lie where the transfer function hides a cell.
-    const bool skipEmpty =
-        emptyCells_ > 0 && (!effects || (effects->mode == RayMode::EmissionAbsorption && !effects->preIntegrated));
+    const Effects* effects = activeEffects(params);
+    const bool skipEmpty = emptyCells_ > 0 && (!effects || effects->skipsHiddenCells());
     defines += "#define VL3_SKIP_EMPTY " + std::string(skipEmpty ? "1" : "0") + "\n";
     defines += "#define VL3_SPARSE " + std::string(block_.data.sparse() ? "1" : "0") + "\n";
-    defines += "#define VL3_EFFECTS " + std::string(effects ? "1" : "0") + "\n";
-    // Every name is defined (GLSL's preprocessor rejects undefined names in #if, unlike C's).
-    const Effects none;
-    {
-      const Effects& e = effects ? *effects : none;
-      const int mode = e.mode == RayMode::MaximumIntensity ? 1 : e.mode == RayMode::Isosurface ? 2 : 0;
-      auto define = [&](const char* name, bool on) {
-        defines += "#define " + std::string(name) + (on ? " 1\n" : " 0\n");
-      };
-      defines += "#define VL3_MODE " + std::to_string(mode) + "\n";
-      define("VL3_SHADE", e.shading.enabled);
-      define("VL3_CLIP", !e.clipPlanes.empty());
-      define("VL3_JITTER", e.jitterSeed.has_value());
-      define("VL3_PREINT", e.preIntegrated);
-    }
+    // Every name is defined, 0 when off: GLSL's preprocessor rejects undefined names in #if.
+    for (const auto& [name, value] : effectDefines(effects))
+      defines += "#define " + name + " " + std::to_string(value) + "\n";
     if (const char* extra = std::getenv("VL3_GL_DEFINES")) defines += std::string(extra) + "\n";
     const auto start = std::chrono::steady_clock::now();
     bool built = false;

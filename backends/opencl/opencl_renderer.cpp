@@ -54,16 +54,13 @@ struct KernelFeatures {
   bool fp64 = false;
   VoxelType voxel = VoxelType::UInt8;
   bool filtered = false;
-  bool nearest = false;     // the nearest lattice point's value (no blending)
-  bool accumulate = false;  // several bricks: continue each pixel's earlier bricks
-  bool wideIndex = false;   // bricks of 2^31 voxels or more need 64-bit offsets
-  int lanes = 1;            // samples per vector step: 8 on CPU devices (narrow offsets only)
-  bool skipEmpty = false;   // some macro-cell is invisible under this transfer function
-  bool sparse = false;      // a sparse or AMR field: bricks through page tables
-  // The scene's effects: ray mode (0 emission-absorption, 1 MIP, 2 isosurface) and each effect.
-  bool effects = false;
-  int mode = 0;
-  bool shade = false, clip = false, jitter = false, preint = false;
+  bool nearest = false;              // the nearest lattice point's value (no blending)
+  bool accumulate = false;           // several bricks: continue each pixel's earlier bricks
+  bool wideIndex = false;            // bricks of 2^31 voxels or more need 64-bit offsets
+  int lanes = 1;                     // samples per vector step: 8 on CPU devices (narrow offsets only)
+  bool skipEmpty = false;            // some macro-cell is invisible under this transfer function
+  bool sparse = false;               // a sparse or AMR field: bricks through page tables
+  const Effects* effects = nullptr;  // the scene's effects (null: plain rays)
 };
 
 std::string kernelOptions(const KernelFeatures& f) {
@@ -72,20 +69,13 @@ std::string kernelOptions(const KernelFeatures& f) {
   options += flag("VL3_FP64", f.fp64);
   options += flag("VL3_VOXEL_IS_FLOAT", f.voxel == VoxelType::Float32 || f.voxel == VoxelType::Float64);
   options += flag("VL3_FILTERED", f.filtered);
-  if (f.nearest) options += flag("VL3_NEAREST", true);
+  options += flag("VL3_NEAREST", f.nearest);
   options += flag("VL3_ACCUMULATE", f.accumulate);
   options += std::string(" -DVL3_INDEX=") + (f.wideIndex ? "long" : "int");
   options += " -DVL3_LANES=" + std::to_string(f.wideIndex ? 1 : f.lanes);
   options += flag("VL3_SKIP_EMPTY", f.skipEmpty);
   options += flag("VL3_SPARSE", f.sparse);
-  options += flag("VL3_EFFECTS", f.effects);
-  if (f.effects) {
-    options += " -DVL3_MODE=" + std::to_string(f.mode);
-    options += flag("VL3_SHADE", f.shade);
-    options += flag("VL3_CLIP", f.clip);
-    options += flag("VL3_JITTER", f.jitter);
-    options += flag("VL3_PREINT", f.preint);
-  }
+  for (const auto& [name, value] : effectDefines(f.effects)) options += " -D" + name + "=" + std::to_string(value);
   // Extra options for experiments (say, -cl-mad-enable); they join the cache key.
   if (const char* extra = std::getenv("VL3_CL_BUILD_OPTIONS")) options += std::string(" ") + extra;
   return options;
@@ -145,13 +135,11 @@ class OpenclRenderer final : public Renderer {
       const double dt = worldStep(block_.global, params.stepVoxels);
       const TransferFunction& tf = *params.transferFunction;
       const double unit = tf.unitDistanceOr(block_.global.minSpacing());
-      const Effects* effects = params.effects && params.effects->any() ? params.effects : nullptr;
-      const bool mip = effects && effects->mode == RayMode::MaximumIntensity;
-      if (mip && brickList().size() > 1)
+      const Effects* effects = activeEffects(params);
+      if (effects && effects->mode == RayMode::MaximumIntensity && brickList().size() > 1)
         fail("opencl", "maximum-intensity projection needs the block in one brick on " + device_.label() +
                            "; it takes " + std::to_string(brickList().size()));
-      // MIP reads the unit-distance table at the ray's maximum instead of the per-step one.
-      const SampleTable table = mip ? buildMaximumIntensityTable(tf, unit) : buildSampleTable(tf, dt, unit);
+      const SampleTable table = sampleTableFor(tf, dt, unit, effects);
       uploadFrameData(table, image, timer);
       uploadEffects(effects, tf, dt, unit, timer);
       bool firstLaunch = false;
@@ -331,11 +319,12 @@ class OpenclRenderer final : public Renderer {
     static_assert(sizeof(Vl3Effects) == sizeof(DeviceEffects), "the kernel reads core's DeviceEffects layout");
     auto scope = timer.measure(stage::upload);
     DeviceEffectsData data = deviceEffectsData(effects, block_.global, tf, dt, unit, "opencl");
-    DeviceEffects& fx = data.constants;  // CL_MEM_COPY_HOST_PTR takes non-const pointers; it only reads
-    std::vector<glm::vec4>& preTable = data.preIntegrated;
-    effects_ = cl::Buffer(context_.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof fx, &fx);
+    const std::vector<glm::vec4>& preTable = data.preIntegratedEntries();
+    // CL_MEM_COPY_HOST_PTR takes non-const pointers; it only reads them.
+    effects_ =
+        cl::Buffer(context_.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof data.constants, &data.constants);
     preTable_ = cl::Buffer(context_.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
-                           preTable.size() * sizeof(glm::vec4), preTable.data());
+                           preTable.size() * sizeof(glm::vec4), const_cast<glm::vec4*>(preTable.data()));
   }
 
   // The kernel variant this render needs.
@@ -353,17 +342,8 @@ class OpenclRenderer final : public Renderer {
     f.skipEmpty = emptyCells_ > 0;
     f.sparse = block_.data.sparse() != nullptr;
     if (f.sparse) f.wideIndex = false;  // pages index bricks; offsets within a brick are small
-    if (params.effects && params.effects->any()) {
-      const Effects& e = *params.effects;
-      f.effects = true;
-      f.mode = e.mode == RayMode::MaximumIntensity ? 1 : e.mode == RayMode::Isosurface ? 2 : 0;
-      f.shade = e.shading.enabled;
-      f.clip = !e.clipPlanes.empty();
-      f.jitter = e.jitterSeed.has_value();
-      f.preint = e.preIntegrated;
-      // A maximum, a crossing or a segment may lie where the transfer function hides a cell.
-      f.skipEmpty = f.skipEmpty && f.mode == 0 && !f.preint;
-    }
+    f.effects = activeEffects(params);
+    if (f.effects) f.skipEmpty = f.skipEmpty && f.effects->skipsHiddenCells();
     return f;
   }
 

@@ -131,14 +131,13 @@ std::vector<glm::dvec4> ReferenceRenderer::march(const Camera& camera, const Ren
   const RayGenerator rays(camera, width, height);
   std::vector<glm::dvec4> pixels(static_cast<std::size_t>(width) * static_cast<std::size_t>(height));
   double samples = 0;
-  const Effects* effects = params.effects && params.effects->any() ? params.effects : nullptr;
+  const Effects* effects = activeEffects(params);
   std::optional<EffectsContext> context;
   if (effects) {
     context.emplace(EffectsContext{*effects, effectFrame(*effects, block_.global), tf, dt, unit, {}});
     if (effects->preIntegrated) context->preIntegrated = cachedPreIntegratedTable(tf, dt, unit);
   }
-  // Pages the transfer function hides may be skipped only where a sample's own colour is all it adds.
-  const bool mayskip = !effects || (effects->mode == RayMode::EmissionAbsorption && !effects->preIntegrated);
+  const bool mayskip = !effects || effects->skipsHiddenCells();
   for (int y = 0; y < height; ++y)
     for (int x = 0; x < width; ++x) {
       const Ray worldRay = rays.ray(x, y);
@@ -204,35 +203,19 @@ glm::dvec4 ReferenceRenderer::traceEffects(const LatticeRay& ray, const glm::dve
     return glm::dvec4(tf.color(highest) * alpha, alpha);
   }
   if (effects.mode == RayMode::Isosurface) {
-    // The crossing between samples k - 1 and k belongs to the block that owns k.
-    double before = 0.0;
-    bool haveBefore = false;
-    if (span.count() > 0) {
-      const glm::dvec3 p = samplePosition(ray, span.first - 1);
-      if (inVolume(p) && !isClipped(frame.planes, p)) {
-        before = valueAt(p);
-        haveBefore = std::isfinite(before);
-      }
-    }
-    for (std::int64_t k = span.first; k <= span.last; ++k) {
-      const glm::dvec3 p = samplePosition(ray, k);
-      haveBefore = haveBefore && !isClipped(frame.planes, p);
-      if (isClipped(frame.planes, p)) continue;
-      ++taken;
-      const double v = valueAt(p);
-      if (!std::isfinite(v)) {
-        haveBefore = false;
-        continue;
-      }
-      if (haveBefore && crossesIso(before, v, effects.isoValue)) {
-        const double j = refineIsoCrossing<double>([&](double s) { return valueAt(at(s)); }, static_cast<double>(k - 1),
-                                                   static_cast<double>(k), effects.isoValue);
-        return glm::dvec4(shade(tf.color(effects.isoValue), 1.0, at(j)), 1.0);
-      }
-      before = v;
-      haveBefore = true;
-    }
-    return glm::dvec4(0.0);
+    // Sample j of the span is lattice sample span.first + j; the crossing between samples
+    // k - 1 and k belongs to the block that owns k.
+    auto sampleAt = [&](std::int64_t j) {
+      const glm::dvec3 p = samplePosition(ray, span.first + j);
+      if ((j < 0 && !inVolume(p)) || isClipped(frame.planes, p)) return std::numeric_limits<double>::quiet_NaN();
+      if (j >= 0) ++taken;
+      return valueAt(p);
+    };
+    const auto hit = firstIsoCrossing<double>(effects.isoValue, span.count(), sampleAt, [&](double s) {
+      return valueAt(at(static_cast<double>(span.first) + s));
+    });
+    if (!hit) return glm::dvec4(0.0);
+    return glm::dvec4(shade(tf.color(effects.isoValue), 1.0, at(static_cast<double>(span.first) + *hit)), 1.0);
   }
   glm::dvec4 sum(0.0);
   for (std::int64_t k = span.first; k <= span.last; ++k) {
@@ -246,7 +229,7 @@ glm::dvec4 ReferenceRenderer::traceEffects(const LatticeRay& ray, const glm::dve
       // The neighbours' values, their positions clamped into the volume.
       const double before = valueAt(glm::clamp(samplePosition(ray, k - 1), origin, frame.last));
       const double after = valueAt(glm::clamp(samplePosition(ray, k + 1), origin, frame.last));
-      c = preIntegratedSample(*context.preIntegrated, context.preIntegrated->entries, before, v, after);
+      c = preIntegratedSample(*context.preIntegrated, before, v, after);
     } else {
       const double alpha = tf.sampleAlpha(v, context.dt, context.unit);
       c = glm::dvec4(tf.color(v) * alpha, alpha);

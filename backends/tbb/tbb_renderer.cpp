@@ -167,12 +167,9 @@ struct TbbEffects {
   const Effects* effects = nullptr;
   std::vector<glm::vec4> planes, lights;
   glm::vec3 spacing{1.0f}, lo{0.0f}, hi{0.0f};              // the whole volume's index bounds, block-local
-  SampleTable maximumIntensity;                             // mip
-  std::shared_ptr<const PreIntegratedTable> preIntegrated;  // preint: the table, and its entries in float
-  std::vector<glm::vec4> preIntegratedEntries;
+  std::shared_ptr<const PreIntegratedTable> preIntegrated;  // preint only
   glm::vec3 isoColour{0.0f};
   float iso = 0.0f;
-  bool perSample = false;  // some effect acts on samples (all but jitter do)
 };
 
 TbbEffects tbbEffects(const Effects& effects, const Geometry& global, const glm::dvec3& lo, const TransferFunction& tf,
@@ -186,14 +183,8 @@ TbbEffects tbbEffects(const Effects& effects, const Geometry& global, const glm:
   fx.spacing = glm::vec3(frame.spacing);
   fx.lo = glm::vec3(-lo);
   fx.hi = glm::vec3(frame.last - lo);
-  if (effects.mode == RayMode::MaximumIntensity) fx.maximumIntensity = buildMaximumIntensityTable(tf, unit);
-  if (effects.preIntegrated) {
-    fx.preIntegrated = cachedPreIntegratedTable(tf, dt, unit);
-    fx.preIntegratedEntries.assign(fx.preIntegrated->entries.begin(), fx.preIntegrated->entries.end());
-  }
+  if (effects.preIntegrated) fx.preIntegrated = cachedPreIntegratedTable(tf, dt, unit);
   fx.iso = static_cast<float>(effects.isoValue);
-  fx.perSample = effects.mode != RayMode::EmissionAbsorption || effects.shading.enabled ||
-                 !effects.clipPlanes.empty() || effects.preIntegrated;
   fx.isoColour = glm::vec3(tf.color(effects.isoValue));
   return fx;
 }
@@ -241,9 +232,9 @@ class TbbRenderer final : public Renderer {
     auto scope = timer.measure(stage::render);
     const TransferFunction& tf = *params.transferFunction;
     const double dt = worldStep(block_.global, params.stepVoxels);
-    const SampleTable table = buildSampleTable(tf, dt, tf.unitDistanceOr(block_.global.minSpacing()));
+    const Effects* effects = activeEffects(params);
+    const SampleTable table = sampleTableFor(tf, dt, tf.unitDistanceOr(block_.global.minSpacing()), effects);
     cells_.classify(table);
-    const Effects* effects = params.effects && params.effects->any() ? params.effects : nullptr;
     const glm::dvec3 lo = block_.data.sparse() ? glm::dvec3(0.0) : glm::dvec3(block_.extent.dataLo);
     std::optional<TbbEffects> fx;
     if (effects) fx = tbbEffects(*effects, block_.global, lo, tf, dt, tf.unitDistanceOr(block_.global.minSpacing()));
@@ -292,7 +283,7 @@ class TbbRenderer final : public Renderer {
                               if (fx && fx->effects->jitterSeed)
                                 jitterRay(ray, jitterFraction(*fx->effects->jitterSeed, x, y));
                               // Jitter alone only moves where rays start: the plain (AVX2) path takes it.
-                              if (!fx || !fx->perSample) {
+                              if (!fx || !fx->effects->actsOnSamples()) {
                                 image.at(x, y) = castRay<T>(sampler, lo, ray, box, table, threshold, local);
                                 continue;
                               }
@@ -357,53 +348,59 @@ class TbbRenderer final : public Renderer {
       return Rgba(state.colour[0], state.colour[1], state.colour[2], 1.0f - state.transmittance);
     };
 
-    const std::int64_t count = span.count();
     const float startArray[3] = {start.x, start.y, start.z}, deltaArray[3] = {delta.x, delta.y, delta.z};
+    // Samples j .. last of one run; true once the ray is opaque enough.
+    auto run = [&](std::int64_t j, std::int64_t last) {
+      if constexpr (std::is_same_v<SamplerType, SparseSampler>) {
+        if (simdThisRender_)
+          return tbb_backend::marchSparseRun(sparseLayout_, startArray, deltaArray, j, last, tableView,
+                                             minTransmittance, state) == tbb_backend::RunEnd::Opaque;
+      } else if constexpr (kSimdType<T>) {
+        if (simdThisRender_) {
+          auto end = tbb_backend::RunEnd::Done;
+          while ((end = tbb_backend::marchRun(block_.data.voxels<T>(), layout_, startArray, deltaArray, j, last,
+                                              tableView, minTransmittance, state)) == tbb_backend::RunEnd::NeedsScalar)
+            // Near the very end of the data a 32-bit gather would overrun: that group runs in scalar code.
+            for (const std::int64_t groupEnd = std::min(last, j + 7); j <= groupEnd; ++j)
+              if (scalarSample(j)) return true;
+          return end == tbb_backend::RunEnd::Opaque;
+        }
+      }
+      for (; j <= last; ++j)
+        if (scalarSample(j)) return true;
+      return false;
+    };
+    return finish(walkRuns(start, delta, span.count(), cells_.emptyCount() > 0, counters, run));
+  }
+
+  // Walks the macro-cells the samples 0 .. count - 1 cross, front to back: with `skip`, empty
+  // cells are jumped over (and counted), and each stretch of consecutive non-empty cells is
+  // one run(first, last), so sampling runs in long stretches; without, one run covers all.
+  // True as soon as a run says the ray is opaque enough.
+  template <class Run>
+  bool walkRuns(const glm::vec3& start, const glm::vec3& delta, std::int64_t count, bool skip, Counters& counters,
+                const Run& run) const {
     CellWalk walk(cells_, start, delta, count);
     std::int64_t j = 0;
-    // With no empty cell there is nothing to skip: one run covers the whole span.
-    const bool anyEmpty = cells_.emptyCount() > 0;
     while (j < count) {
-      if (anyEmpty && walk.empty()) {
+      if (skip && walk.empty()) {
         counters.cellsSkipped += 1;
         if (!tilePages_.empty()) counters.tilesSkipped += tilePages_[static_cast<std::size_t>(walk.cellIndex())];
         j = std::max(j, walk.lastSample() + 1);  // a cell may hold no sample at all
         walk.advance();
         continue;
       }
-      // Extend the run over the following non-empty cells, so sampling runs in long stretches.
-      std::int64_t cellEnd = anyEmpty ? walk.lastSample() : count - 1;
+      std::int64_t last = skip ? walk.lastSample() : count - 1;
       walk.advance();
-      while (cellEnd + 1 < count && !walk.empty()) {
-        cellEnd = std::max(cellEnd, walk.lastSample());
+      while (last + 1 < count && !walk.empty()) {
+        last = std::max(last, walk.lastSample());
         walk.advance();
       }
-      cellEnd = std::max(cellEnd, j);
-      if constexpr (std::is_same_v<SamplerType, SparseSampler>) {
-        if (simdThisRender_) {
-          if (tbb_backend::marchSparseRun(sparseLayout_, startArray, deltaArray, j, cellEnd, tableView,
-                                          minTransmittance, state) == tbb_backend::RunEnd::Opaque)
-            return finish(true);
-          j = cellEnd + 1;
-          continue;
-        }
-      } else if constexpr (kSimdType<T>) {
-        if (simdThisRender_) {
-          auto end = tbb_backend::RunEnd::Done;
-          while ((end = tbb_backend::marchRun(block_.data.voxels<T>(), layout_, startArray, deltaArray, j, cellEnd,
-                                              tableView, minTransmittance, state)) == tbb_backend::RunEnd::NeedsScalar)
-            // Near the very end of the data a 32-bit gather would overrun: that group runs in scalar code.
-            for (const std::int64_t groupEnd = std::min(cellEnd, j + 7); j <= groupEnd; ++j)
-              if (scalarSample(j)) return finish(true);
-          if (end == tbb_backend::RunEnd::Opaque) return finish(true);
-          j = cellEnd + 1;
-          continue;
-        }
-      }
-      for (; j <= cellEnd; ++j)
-        if (scalarSample(j)) return finish(true);
+      last = std::max(last, j);
+      if (run(j, last)) return true;
+      j = last + 1;
     }
-    return finish(false);
+    return false;
   }
 
   // castRay with the scene's effects: the variant for its ray mode and shading, scalar.
@@ -442,35 +439,17 @@ class TbbRenderer final : public Renderer {
         const float v = value(p);
         if (std::isfinite(v)) highest = std::max(highest, v);
       }
-      return finish(std::isfinite(highest) ? fx.maximumIntensity.lookup(highest) : Rgba(0.0f), false);
+      return finish(std::isfinite(highest) ? table.lookup(highest) : Rgba(0.0f), false);  // the MIP table
     } else if constexpr (kMode == RayMode::Isosurface) {
-      float before = 0.0f;
-      bool haveBefore = false;
-      if (const glm::vec3 p = at(-1.0f); inVolume(p) && !isClipped(fx.planes, p)) {
-        before = value(p);
-        haveBefore = std::isfinite(before);
-      }
-      for (std::int64_t j = 0; j < count; ++j) {
+      auto sampleAt = [&](std::int64_t j) {
         const glm::vec3 p = at(static_cast<float>(j));
-        if (isClipped(fx.planes, p)) {
-          haveBefore = false;
-          continue;
-        }
-        ++taken;
-        const float v = value(p);
-        if (!std::isfinite(v)) {
-          haveBefore = false;
-          continue;
-        }
-        if (haveBefore && crossesIso(before, v, fx.iso)) {
-          const auto jf = static_cast<float>(j);
-          const float hit = refineIsoCrossing<float>([&](float s) { return value(at(s)); }, jf - 1.0f, jf, fx.iso);
-          return finish(Rgba(shade(fx.isoColour, 1.0f, at(hit)), 1.0f), true);
-        }
-        before = v;
-        haveBefore = true;
-      }
-      return finish(Rgba(0.0f), false);
+        if ((j < 0 && !inVolume(p)) || isClipped(fx.planes, p)) return std::numeric_limits<float>::quiet_NaN();
+        if (j >= 0) ++taken;
+        return value(p);
+      };
+      const auto hit = firstIsoCrossing<float>(fx.iso, count, sampleAt, [&](float s) { return value(at(s)); });
+      if (!hit) return finish(Rgba(0.0f), false);
+      return finish(Rgba(shade(fx.isoColour, 1.0f, at(*hit)), 1.0f), true);
     } else {
       glm::vec3 colour(0.0f);
       float transmittance = 1.0f;
@@ -487,7 +466,7 @@ class TbbRenderer final : public Renderer {
           const auto jf = static_cast<float>(j);
           const float before = value(glm::clamp(at(jf - 1.0f), fx.lo, fx.hi));
           const float after = value(glm::clamp(at(jf + 1.0f), fx.lo, fx.hi));
-          c = preIntegratedSample(*fx.preIntegrated, fx.preIntegratedEntries, before, v, after);
+          c = preIntegratedSample(*fx.preIntegrated, before, v, after);
         } else {
           c = table.lookup(v);
         }
@@ -495,28 +474,13 @@ class TbbRenderer final : public Renderer {
         transmittance -= transmittance * c.a;  // see simd_march.cpp: T - T a
         return transmittance <= minTransmittance;
       };
-      auto pixel = [&] { return Rgba(colour, 1.0f - transmittance); };
-      // Pre-integrated segments reach into the next cell: no cell may be skipped for them.
-      const bool anyEmpty = cells_.emptyCount() > 0 && !fx.effects->preIntegrated;
-      CellWalk walk(cells_, start, delta, count);
-      std::int64_t j = 0;
-      while (j < count) {
-        if (anyEmpty && walk.empty()) {
-          counters.cellsSkipped += 1;
-          j = std::max(j, walk.lastSample() + 1);
-          walk.advance();
-          continue;
-        }
-        std::int64_t cellEnd = anyEmpty ? walk.lastSample() : count - 1;
-        walk.advance();
-        while (anyEmpty && cellEnd + 1 < count && !walk.empty()) {
-          cellEnd = std::max(cellEnd, walk.lastSample());
-          walk.advance();
-        }
-        for (cellEnd = std::max(cellEnd, j); j <= cellEnd; ++j)
-          if (sampleAt(j)) return finish(pixel(), true);
-      }
-      return finish(pixel(), false);
+      const bool skip = cells_.emptyCount() > 0 && fx.effects->skipsHiddenCells();
+      const bool terminated = walkRuns(start, delta, count, skip, counters, [&](std::int64_t j, std::int64_t last) {
+        for (; j <= last; ++j)
+          if (sampleAt(j)) return true;
+        return false;
+      });
+      return finish(Rgba(colour, 1.0f - transmittance), terminated);
     }
   }
 

@@ -33,8 +33,7 @@ LoadedScene loadScene(const Scene& scene) {
   loaded.volume = loadVolume(builtinRegistries(), scene.input, scene.load);
   if (scene.densify) loaded.volume = densify(loaded.volume);
   loaded.range = computeRange(loaded.volume);
-  loaded.tf =
-      scene.transferFunction ? *scene.transferFunction : TransferFunction::ramp(loaded.range.min, loaded.range.max);
+  loaded.tf = sceneTransferFunction(scene, loaded.range);
   const double aspect = static_cast<double>(scene.width) / scene.height;
   loaded.camera = frameCamera(scene.camera, loaded.volume.geometry(), aspect, 0, 1);
   return loaded;
@@ -63,10 +62,10 @@ Timed timeRenders(const Scene& scene, const LoadedScene& loaded, const RenderSet
   renderer.setPartialPrecision(setting.precision);
   Timed timed;
   std::vector<double> seconds, samples;
-  for (int frame = 0; frame < std::max(frames, 2); ++frame) {
+  for (int frame = 0; frame < frames; ++frame) {
     StageTimer timer;
     timed.image = renderer.render(loaded.camera, setting.params, scene.width, scene.height, timer);
-    if (frame == 0) continue;
+    if (frame == 0 && frames > 1) continue;
     seconds.push_back(timer.seconds(stage::render) + timer.seconds(stage::readback) + timer.seconds(stage::blend));
     samples.push_back(timer.counter("samples"));
   }
@@ -228,47 +227,45 @@ struct SweepPoint {
 // termination, exact interpolation, no pre-integration or jitter, float32 partials).
 struct SweepSetting {
   std::string parameter, value;
-  RenderParams params;
   Effects effects;
-  int blocks = 1;
-  PartialPrecision precision = PartialPrecision::Float32;
+  RenderSetting render;  // its backend and effects pointer are filled in per run
 };
 
 std::vector<SweepSetting> sweepSettings(const Scene& scene, const TransferFunction& tf, bool filtered) {
   std::vector<SweepSetting> settings;
   auto base = [&](const std::string& parameter, const std::string& value) {
-    SweepSetting s{parameter, value, renderParams(scene, tf), scene.effects};
+    SweepSetting s{parameter, value, scene.effects, {"", renderParams(scene, tf)}};
     return s;
   };
   for (double step : {0.125, 0.25, 0.5, 1.0, 2.0, 4.0}) {
     std::ostringstream name;
     name << step;
     SweepSetting s = base("step", name.str());
-    s.params.stepVoxels = step;
+    s.render.params.stepVoxels = step;
     settings.push_back(s);
   }
   {
     SweepSetting s = base("interpolation", "nearest");
-    s.params.interpolation = Interpolation::Nearest;
+    s.render.params.interpolation = Interpolation::Nearest;
     settings.push_back(s);
   }
   if (filtered) {
     SweepSetting s = base("interpolation", "filtered");
-    s.params.interpolation = Interpolation::Filtered;
+    s.render.params.interpolation = Interpolation::Filtered;
     settings.push_back(s);
   }
   for (double threshold : {0.9, 0.95, 0.99, 0.999, 1.0}) {
     std::ostringstream name;
     name << threshold;
     SweepSetting s = base("early_termination", name.str());
-    s.params.earlyTermination = threshold;
+    s.render.params.earlyTermination = threshold;
     settings.push_back(s);
   }
   for (double step : {1.0, 2.0, 4.0}) {
     std::ostringstream name;
     name << "on at step " << step;
     SweepSetting s = base("pre_integration", name.str());
-    s.params.stepVoxels = step;
+    s.render.params.stepVoxels = step;
     s.effects.preIntegrated = true;
     settings.push_back(s);
   }
@@ -276,14 +273,14 @@ std::vector<SweepSetting> sweepSettings(const Scene& scene, const TransferFuncti
     std::ostringstream name;
     name << "on at step " << step;
     SweepSetting s = base("jitter", name.str());
-    s.params.stepVoxels = step;
+    s.render.params.stepVoxels = step;
     s.effects.jitterSeed = 1u;
     settings.push_back(s);
   }
   for (PartialPrecision precision : {PartialPrecision::Float32, PartialPrecision::Half, PartialPrecision::Byte}) {
     SweepSetting s = base("partial_precision", std::string(partialPrecisionName(precision)) + " (4 blocks)");
-    s.blocks = 4;
-    s.precision = precision;
+    s.render.blocks = 4;
+    s.render.precision = precision;
     settings.push_back(s);
   }
   return settings;
@@ -369,10 +366,11 @@ int benchAccuracy(const BenchQualityOptions& options, std::ostream& out, std::os
         builtinRegistries().backends.create(backend, "backend", scene.device)->capabilities().filteredInterpolation &&
         !loaded.volume.sparse();
     for (SweepSetting& s : sweepSettings(scene, loaded.tf, filtered)) {
-      if (s.blocks > 1 && s.effects.mode == RayMode::MaximumIntensity) continue;  // MIP runs on one block
+      if (s.render.blocks > 1 && s.effects.mode == RayMode::MaximumIntensity) continue;  // MIP runs on one block
       err << "vl3: bench accuracy " << backend << " " << s.parameter << " " << s.value << "\n";
-      s.params.effects = &s.effects;
-      const Timed timed = timeRenders(scene, loaded, {backend, s.params, s.blocks, s.precision}, options.frames);
+      s.render.backend = backend;
+      s.render.params.effects = &s.effects;
+      const Timed timed = timeRenders(scene, loaded, s.render, options.frames);
       points.push_back({backend, s.parameter, s.value, timed.seconds, measureError(timed.image, truth)});
     }
   }

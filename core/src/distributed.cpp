@@ -233,8 +233,7 @@ std::vector<FrameReport> runDistributedScene(const Registries& registries, const
     if (scene.densify) block.data = densify(block.data);
   });
   const ValueRange range = globalRange(comm, block.data);
-  const TransferFunction tf =
-      scene.transferFunction ? *scene.transferFunction : TransferFunction::ramp(range.min, range.max);
+  const TransferFunction tf = sceneTransferFunction(scene, range);
   const RenderParams params = renderParams(scene, tf);
   std::unique_ptr<Renderer> renderer;
   std::unique_ptr<Compositor> compositor;

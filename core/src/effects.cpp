@@ -83,9 +83,7 @@ const char* rayModeName(RayMode mode) {
   return "emission-absorption";
 }
 
-bool Effects::any() const {
-  return mode != RayMode::EmissionAbsorption || shading.enabled || !clipPlanes.empty() || jitterSeed || preIntegrated;
-}
+bool Effects::any() const { return actsOnSamples() || jitterSeed.has_value(); }
 
 int Effects::ghostVoxels(double stepVoxels) const {
   int ghost = 1;  // trilinear interpolation's upper neighbour
@@ -114,8 +112,7 @@ Effects effectsFromJson(const json& node, const std::string& source) {
   checkKeys(node, {"mode", "iso_value", "shading", "clip_planes", "jitter", "pre_integrated"}, source, "effects");
   Effects effects;
   if (node.contains("mode")) {
-    if (!node["mode"].is_string()) fail(source, "'effects.mode' must be a string");
-    const auto name = node["mode"].get<std::string>();
+    const std::string name = text(node["mode"], source, "effects.mode");
     if (name == "emission-absorption")
       effects.mode = RayMode::EmissionAbsorption;
     else if (name == "mip")
@@ -249,6 +246,7 @@ PreIntegratedTable buildPreIntegratedTable(const TransferFunction& tf, double dt
       }
       table.entries[static_cast<std::size_t>(front) * size + back] = glm::dvec4(rgb, 1.0 - transmittance);
     }
+  table.floatEntries.assign(table.entries.begin(), table.entries.end());
   return table;
 }
 
@@ -271,9 +269,22 @@ std::shared_ptr<const PreIntegratedTable> cachedPreIntegratedTable(const Transfe
   return table;
 }
 
-SampleTable buildMaximumIntensityTable(const TransferFunction& tf, double unitDistance) {
+SampleTable sampleTableFor(const TransferFunction& tf, double dt, double unitDistance, const Effects* effects) {
   // One unit distance's alpha is the transfer function's opacity itself.
-  return buildSampleTable(tf, unitDistance, unitDistance);
+  if (effects && effects->mode == RayMode::MaximumIntensity) return buildSampleTable(tf, unitDistance, unitDistance);
+  return buildSampleTable(tf, dt, unitDistance);
+}
+
+std::vector<std::pair<std::string, int>> effectDefines(const Effects* effects) {
+  const Effects none;
+  const Effects& e = effects ? *effects : none;
+  const int mode = e.mode == RayMode::MaximumIntensity ? 1 : e.mode == RayMode::Isosurface ? 2 : 0;
+  return {{"VL3_EFFECTS", effects && effects->any() ? 1 : 0},
+          {"VL3_MODE", mode},
+          {"VL3_SHADE", e.shading.enabled ? 1 : 0},
+          {"VL3_CLIP", e.clipPlanes.empty() ? 0 : 1},
+          {"VL3_JITTER", e.jitterSeed ? 1 : 0},
+          {"VL3_PREINT", e.preIntegrated ? 1 : 0}};
 }
 
 DeviceEffects deviceEffects(const Effects& effects, const Geometry& global, const TransferFunction& tf,
@@ -316,13 +327,14 @@ DeviceEffectsData deviceEffectsData(const Effects* effects, const Geometry& glob
                                     double dt, double unitDistance, const std::string& backend) {
   DeviceEffectsData data;
   if (!effects || !effects->any()) return data;
-  std::shared_ptr<const PreIntegratedTable> table;
-  if (effects->preIntegrated) {
-    table = cachedPreIntegratedTable(tf, dt, unitDistance);
-    data.preIntegrated.assign(table->entries.begin(), table->entries.end());
-  }
-  data.constants = deviceEffects(*effects, global, tf, table.get(), backend);
+  if (effects->preIntegrated) data.table = cachedPreIntegratedTable(tf, dt, unitDistance);
+  data.constants = deviceEffects(*effects, global, tf, data.table.get(), backend);
   return data;
+}
+
+const std::vector<glm::vec4>& DeviceEffectsData::preIntegratedEntries() const {
+  static const std::vector<glm::vec4> placeholder(1, glm::vec4(0.0f));
+  return table ? table->floatEntries : placeholder;
 }
 
 void requireEffectsFeasible(const Effects& effects, int blocks, const std::string& where) {

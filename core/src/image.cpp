@@ -48,24 +48,29 @@ const char* partialPrecisionName(PartialPrecision precision) {
   return "float32";
 }
 
+namespace {
+
+// A channel in [0, 1] as the nearest of 256 levels.
+std::uint8_t toByte(float v) { return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f)); }
+
+}  // namespace
+
 void roundToPrecision(Image& image, PartialPrecision precision) {
   if (precision == PartialPrecision::Float32) return;
   for (Rgba& pixel : image.pixels())
     for (int c = 0; c < 4; ++c) {
       float& v = pixel[c];
-      v = precision == PartialPrecision::Half
-              ? glm::unpackHalf1x16(glm::packHalf1x16(v))
-              : static_cast<float>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f)) / 255.0f;
+      v = precision == PartialPrecision::Half ? glm::unpackHalf1x16(glm::packHalf1x16(v))
+                                              : static_cast<float>(toByte(v)) / 255.0f;
     }
 }
 
 std::vector<std::uint8_t> toRgba8(const Image& image, const glm::vec3& background) {
   std::vector<std::uint8_t> bytes(image.pixelCount() * 4);
-  auto quantize = [](float v) { return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f)); };
   const auto& pixels = image.pixels();
   for (std::size_t i = 0; i < pixels.size(); ++i) {
     const Rgba composed = over(pixels[i], Rgba(background, 1.0f));
-    for (int c = 0; c < 3; ++c) bytes[4 * i + static_cast<std::size_t>(c)] = quantize(composed[c]);
+    for (int c = 0; c < 3; ++c) bytes[4 * i + static_cast<std::size_t>(c)] = toByte(composed[c]);
     bytes[4 * i + 3] = 255;
   }
   return bytes;

@@ -107,8 +107,7 @@ std::vector<FrameReport> runScene(const Registries& registries, const Scene& sce
     if (scene.densify) volume = densify(volume);
   });
   const ValueRange range = computeRange(volume);
-  const TransferFunction tf =
-      scene.transferFunction ? *scene.transferFunction : TransferFunction::ramp(range.min, range.max);
+  const TransferFunction tf = sceneTransferFunction(scene, range);
   BlockRenderer renderer(registries, scene.backend, volume, scene.blocks, setup, scene.device,
                          scene.effects.ghostVoxels(scene.step));
   const RenderParams params = renderParams(scene, tf);

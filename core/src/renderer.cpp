@@ -48,7 +48,7 @@ void requireSupported(const Renderer& renderer, const RenderParams& params, bool
     fail("--interpolation", "backend '" + renderer.name() +
                                 "' has no filtered (texture) sampling; use --interpolation exact or a device "
                                 "backend (opencl)");
-  if (params.effects && params.effects->any() && !renderer.capabilities().effects)
+  if (activeEffects(params) && !renderer.capabilities().effects)
     fail("effects", "backend '" + renderer.name() + "' does not render effects (" + params.effects->variantName() +
                         "); use another backend, or a scene without 'effects'");
 }

@@ -243,6 +243,10 @@ json sceneToJson(const Scene& scene) {
   return j;
 }
 
+TransferFunction sceneTransferFunction(const Scene& scene, const ValueRange& range) {
+  return scene.transferFunction ? *scene.transferFunction : TransferFunction::ramp(range.min, range.max);
+}
+
 RenderParams renderParams(const Scene& scene, const TransferFunction& tf) {
   return RenderParams{&tf, scene.step, scene.earlyTermination, scene.threads, scene.interpolation, &scene.effects};
 }

@@ -277,6 +277,8 @@ TEST(AnalyticEffects, JitterIsDeterministicAndMovesSamplesLessThanAStep) {
   Effects effects;
   effects.jitterSeed = 42;
   const auto image = referenceImage(volume, orthographicAlongX(4.0, 4.0, 1.0), tf, effects, 0.25, 1, 1);
+  // A shifted lattice may take one sample more or fewer inside the slab: at most one sample's
+  // alpha (about 0.1 * 0.25 of the light) either way.
   EXPECT_NEAR(1.0 - image.front().a, std::exp(std::log(0.9) * 16.0), 0.1 * 0.25 * 1.1);
 }
 

@@ -108,7 +108,9 @@ TEST(EffectsConformance, BlocksBlendToTheWholeWithEffects) {
       const Image split =
           test::renderWithEffects(backend, scene.volume, scene.camera, scene.tf, effects, 48, 48, 0.7, 3, 1.0);
       const test::Comparison diff = test::compareImages(split, whole);
-      EXPECT_LT(diff.maxAbsFloat, backend == "reference" ? 1e-6 : 2e-4) << backend << " " << name;
+      // tbb steps positions in float from each block's own first sample, so bisected iso hits
+      // move by float rounding: 1.0e-5 at worst here, the rest 2.5e-6 or less.
+      EXPECT_LT(diff.maxAbsFloat, backend == "reference" ? 1e-6 : 3e-5) << backend << " " << name;
     }
   }
 }
@@ -161,8 +163,9 @@ TEST(EffectsConformance, BackendsWithoutEffectsRefuseNamingThem) {
   for (const std::string& backend : test::availableBackends()) EXPECT_TRUE(rendersEffects(backend)) << backend;
 }
 
-TEST(EffectsConformance, NoEffectsRendersExactlyAsBefore) {
-  // An empty effect set takes the plain kernel: bit for bit the image without effects.
+TEST(EffectsConformance, AnEmptyEffectSetRendersThePlainImage) {
+  // An empty effect set takes the plain kernel: bit for bit the image without effects. (That
+  // the plain kernel is as fast as before effects existed is bench/effects_off.py's to show.)
   const EffectsScene scene;
   for (const std::string& backend : test::availableBackends()) {
     const Image plain = test::renderVolume(backend, scene.volume, scene.camera, scene.tf, 40, 40, 0.7);

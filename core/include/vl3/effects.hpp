@@ -9,8 +9,11 @@
 #include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
+#include "vl3/renderer.hpp"
 #include "vl3/sampling.hpp"
 #include "vl3/transfer_function.hpp"
 
@@ -54,10 +57,27 @@ struct Effects {
   bool needsNeighbourSample() const { return preIntegrated || mode == RayMode::Isosurface; }
   // Ghost layers a block needs so that every value these effects read lies in its data.
   int ghostVoxels(double stepVoxels) const;
+  // Whether cells the transfer function hides may be skipped: only where a sample adds its own
+  // colour alone (a maximum, a crossing or a pre-integrated segment may lie in a hidden cell).
+  bool skipsHiddenCells() const { return mode == RayMode::EmissionAbsorption && !preIntegrated; }
+  // Whether some effect acts on samples (all but jitter, which only moves where rays start).
+  bool actsOnSamples() const {
+    return mode != RayMode::EmissionAbsorption || shading.enabled || !clipPlanes.empty() || preIntegrated;
+  }
   // The kernel variant these effects select, as `vl3 render --verbose` names it: "plain" or
   // the effects joined by '+' (mip, iso, shade, clip, jitter, preint).
   std::string variantName() const;
 };
+
+// The effects a render runs: params.effects when it asks for any, else null (plain rays).
+inline const Effects* activeEffects(const RenderParams& params) {
+  return params.effects && params.effects->any() ? params.effects : nullptr;
+}
+
+// The variant's compile-time names, as the device kernels and shaders test them: VL3_EFFECTS,
+// and with it VL3_MODE (0 emission-absorption, 1 MIP, 2 isosurface), VL3_SHADE, VL3_CLIP,
+// VL3_JITTER and VL3_PREINT; all 0 for null.
+std::vector<std::pair<std::string, int>> effectDefines(const Effects* effects);
 
 // Reads the scene's "effects" object (unknown keys are errors naming them).
 Effects effectsFromJson(const nlohmann::json& json, const std::string& source);
@@ -149,6 +169,22 @@ bool crossesIso(Real before, Real now, Real iso) {
   return (before < iso) != (now < iso) || now == iso;
 }
 
+// The ray parameter of the first iso crossing between consecutive samples j - 1 and j of
+// j = 0 .. count - 1, sample -1 being the one before the first (read from the ghost layers).
+// `sampleAt(j)` is sample j's value, NaN where it is clipped, outside the volume or not finite
+// (which breaks the pair); `valueAt(s)` the value at any ray parameter s, for the bisection.
+template <class Real, class SampleAt, class ValueAt>
+std::optional<Real> firstIsoCrossing(Real iso, std::int64_t count, const SampleAt& sampleAt, const ValueAt& valueAt) {
+  Real before = sampleAt(std::int64_t{-1});
+  for (std::int64_t j = 0; j < count; ++j) {
+    const Real now = sampleAt(j);
+    if (std::isfinite(before) && std::isfinite(now) && crossesIso(before, now, iso))
+      return refineIsoCrossing<Real>(valueAt, static_cast<Real>(j - 1), static_cast<Real>(j), iso);
+    before = now;
+  }
+  return std::nullopt;
+}
+
 // Colour and opacity of ray segments of length dt whose value runs linearly from `front`
 // to `back`: size x size premultiplied RGBA entries over the transfer function's domain,
 // integrated in sub-steps of at most one entry's width. Where front == back it is exactly
@@ -157,10 +193,18 @@ struct PreIntegratedTable {
   int size = 0;
   double lo = 0.0, scale = 0.0;  // entry position (v - lo) * scale in [0, size - 1]
   std::vector<glm::dvec4> entries;
+  std::vector<glm::vec4> floatEntries;  // the same, rounded, for the float backends
 
-  // Bilinear in (front, back); values outside the domain clamp to its ends.
+  // Bilinear in (front, back) over the entries of the caller's precision; values outside the
+  // domain clamp to its ends.
   template <class Real>
-  glm::vec<4, Real> lookup(const std::vector<glm::vec<4, Real>>& table, Real front, Real back) const {
+  glm::vec<4, Real> lookup(Real front, Real back) const {
+    const auto& table = [&]() -> const std::vector<glm::vec<4, Real>>& {
+      if constexpr (std::is_same_v<Real, double>)
+        return entries;
+      else
+        return floatEntries;
+    }();
     const Real last = static_cast<Real>(size - 1);
     const Real x = std::clamp((front - static_cast<Real>(lo)) * static_cast<Real>(scale), Real(0), last);
     const Real y = std::clamp((back - static_cast<Real>(lo)) * static_cast<Real>(scale), Real(0), last);
@@ -184,16 +228,16 @@ std::shared_ptr<const PreIntegratedTable> cachedPreIntegratedTable(const Transfe
 // half step to the midpoint with the one after, the value linear in each. A non-finite
 // neighbour holds the sample's value. Where all three agree it equals the plain sample.
 template <class Real>
-glm::vec<4, Real> preIntegratedSample(const PreIntegratedTable& table, const std::vector<glm::vec<4, Real>>& entries,
-                                      Real before, Real value, Real after) {
+glm::vec<4, Real> preIntegratedSample(const PreIntegratedTable& table, Real before, Real value, Real after) {
   const Real front = std::isfinite(before) ? (before + value) / Real(2) : value;
   const Real back = std::isfinite(after) ? (value + after) / Real(2) : value;
-  const glm::vec<4, Real> first = table.lookup(entries, front, value), second = table.lookup(entries, value, back);
+  const glm::vec<4, Real> first = table.lookup(front, value), second = table.lookup(value, back);
   return first + (Real(1) - first.a) * second;
 }
 
-// The maximum-intensity lookup: colour times opacity over one unit distance, and that opacity.
-SampleTable buildMaximumIntensityTable(const TransferFunction& tf, double unitDistance);
+// The table a frame's rays read for samples at step dt: per-step colour and alpha, or for MIP
+// the colour times opacity over one unit distance, and that opacity, at the ray's maximum.
+SampleTable sampleTableFor(const TransferFunction& tf, double dt, double unitDistance, const Effects* effects);
 
 // The effects' constants as the device kernels read them (OpenCL's Vl3Effects, GLSL's std430
 // block of the same name): 4-byte fields only, in this order, global index space.
@@ -211,11 +255,13 @@ struct DeviceEffects {
 DeviceEffects deviceEffects(const Effects& effects, const Geometry& global, const TransferFunction& tf,
                             const PreIntegratedTable* table, const std::string& backend);
 
-// What a device backend uploads for a render: the constants and the pre-integrated table's
-// float entries (one zero entry, and zero constants, when `effects` is null or has none).
+// What a device backend uploads for a render: the constants and the pre-integrated table
+// (zero constants and no table when `effects` is null or has none).
 struct DeviceEffectsData {
   DeviceEffects constants{};
-  std::vector<glm::vec4> preIntegrated{glm::vec4(0.0f)};
+  std::shared_ptr<const PreIntegratedTable> table;
+  // The table's float entries, or one zero entry to bind in its place.
+  const std::vector<glm::vec4>& preIntegratedEntries() const;
 };
 DeviceEffectsData deviceEffectsData(const Effects* effects, const Geometry& global, const TransferFunction& tf,
                                     double dt, double unitDistance, const std::string& backend);

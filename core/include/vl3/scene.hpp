@@ -64,6 +64,9 @@ std::vector<int> parseIntList(const std::string& text, const std::string& what);
 // Every setting of a scene as JSON (ranks compare it to detect differing scenes).
 nlohmann::json sceneToJson(const Scene& scene);
 
+// The scene's transfer function, or the default ramp over the data's range.
+TransferFunction sceneTransferFunction(const Scene& scene, const ValueRange& range);
+
 // The render parameters a scene asks for, with `tf` as its transfer function.
 RenderParams renderParams(const Scene& scene, const TransferFunction& tf);
 
