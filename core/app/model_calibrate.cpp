@@ -36,21 +36,40 @@ std::string machineName() {
          ")";
 }
 
+// Each size in a fresh `vl3 render` process, as users and the scaling runs start one: a
+// fresh process faults in its block, which a reused one would not. Frame 0 gives the
+// upload; the render is fitted from the steady frames only (frame 0's and 1's renders
+// pay first-touch and warm-up costs, up to twice a steady frame's).
 std::vector<nlohmann::json> renderRecords(const std::string& backend, bool quick) {
   const std::vector<int> sides = quick ? std::vector<int>{64, 128} : std::vector<int>{64, 128, 192};
-  const std::vector<int> images = quick ? std::vector<int>{128, 256} : std::vector<int>{128, 256, 384};
+  const std::vector<int> images = quick ? std::vector<int>{128, 256} : std::vector<int>{128, 256, 512};
+  const std::string folder =
+      (std::filesystem::temp_directory_path() / ("vl3-calibrate-" + std::to_string(getpid()))).string();
+  std::filesystem::create_directories(folder);
   std::vector<nlohmann::json> records;
   for (int side : sides)
     for (int image : images) {
-      Scene scene;
-      scene.input = "synthetic:field:" + std::to_string(side);
-      scene.backend = backend;
-      scene.width = scene.height = image;
-      scene.frames = quick ? 3 : 4;
-      scene.earlyTermination = 1.0;  // every sample counted: the model's Samples_Ray
-      for (const auto& report : runScene(builtinRegistries(), scene, [](const std::string&) {}))
-        records.push_back(report.record);
+      const std::string timings = folder + "/t.json";
+      std::filesystem::remove(timings);
+      const std::string command =
+          selfCommand() + " render --input synthetic:field:" + std::to_string(side) + " --backend " + backend +
+          " --size " + std::to_string(image) + "x" + std::to_string(image) + " --frames " +
+          std::to_string(kWarmUpFrames + (quick ? 3 : 5)) + " --early-termination 1 --quiet --out '" + folder +
+          "/f.png' --timings '" + timings + "' >'" + folder + "/log.txt' 2>&1";
+      if (std::system(command.c_str()) != 0) {
+        std::filesystem::remove_all(folder);
+        fail("vl3 model calibrate", "the calibration render failed: " + command);
+      }
+      auto frames = readRecords(timings);
+      for (std::size_t frame = 0; frame < frames.size(); ++frame) {
+        if (frame == 0)
+          frames[frame]["stages"].erase("render");  // every sample counted: early termination off
+        else if (frame < kWarmUpFrames)
+          continue;
+        records.push_back(std::move(frames[frame]));
+      }
     }
+  std::filesystem::remove_all(folder);
   return records;
 }
 
@@ -60,7 +79,9 @@ model::LinearFit fitBlend(double lanes, bool quick) {
   CpuBlendEngine engine;
   std::vector<std::vector<double>> x;
   std::vector<double> y;
-  for (const int pixels : {1 << 16, 1 << 18, 1 << 20}) {
+  // Compositors blend strips of partial images: from a few thousand pixels (many ranks,
+  // small images) to whole frames.
+  for (const int pixels : {1 << 12, 1 << 14, 1 << 16, 1 << 18}) {
     for (const int layers : {2, 4, 8}) {
       std::vector<std::vector<Rgba>> pieces(static_cast<std::size_t>(layers),
                                             std::vector<Rgba>(static_cast<std::size_t>(pixels), Rgba(0.1f)));
@@ -128,58 +149,6 @@ bool measureNetwork(model::Calibration& c, bool quick, nlohmann::json& notes) {
   return true;
 }
 
-// exchange: compositing as it runs, at 2, 4 and 8 ranks (at most 4 per core): parallel
-// direct-send renders of growing images under mpiexec; per rank count, the network stage
-// of the steady frames against messages and bytes per rank gives s and BW_Node there.
-std::vector<model::RankNetwork> measureExchanges(bool quick, nlohmann::json& notes) {
-  const int cores = model::nodeCores();
-  const std::string folder =
-      (std::filesystem::temp_directory_path() / ("vl3-exchange-" + std::to_string(getpid()))).string();
-  std::filesystem::create_directories(folder);
-  std::vector<model::RankNetwork> fitted;
-  for (int ranks = 2; ranks <= std::min(8, 4 * cores); ranks *= 2) {
-    std::vector<nlohmann::json> records;
-    for (const int side : quick ? std::vector<int>{128, 320} : std::vector<int>{128, 256, 384}) {
-      const std::string timings = folder + "/t.json";
-      const std::string command =
-          mpiexecSelf(ranks) +
-          " render --input synthetic:field:64 --backend tbb --compositor parallel-direct-send --frames 6 --quiet "
-          "--early-termination 1 --threads " +
-          std::to_string(std::max(1, cores / ranks)) + " --size " + std::to_string(side) + "x" + std::to_string(side) +
-          " --out '" + folder + "/f.png' --timings '" + timings + "' >/dev/null 2>&1";
-      if (std::system(command.c_str()) != 0) {
-        notes.push_back("exchange not measured at " + std::to_string(ranks) + " ranks: '" + command + "' failed");
-        break;
-      }
-      for (auto& record : readRecords(timings, kWarmUpFrames)) records.push_back(std::move(record));
-    }
-    const auto c = model::fitFromRecords(records, 1, model::Calibration{});
-    if (c.fits.contains("s,BW_Node")) fitted.push_back({ranks, c.parameters.s, c.parameters.BW_Node});
-  }
-  std::filesystem::remove_all(folder);
-  return fitted;
-}
-
-void printCalibration(const model::Calibration& c, const std::string& path, std::ostream& out) {
-  const auto& m = c.parameters;
-  out << c.backend << " -> " << path << "\n"
-      << std::scientific << std::setprecision(3) << "  BW_SystemBus    " << m.BW_SystemBus << " B/s (upload)\n"
-      << "  BW_Readback     " << m.BW_Readback << " B/s\n"
-      << "  Frag_GPU        " << m.Frag_GPU << " lanes\n"
-      << "  T_ProcessSample " << m.T_ProcessSample << " s per sample per lane\n"
-      << "  T_BlendImages   " << m.T_BlendImages << " s per pixel per lane\n"
-      << "  s               " << m.s << " s\n"
-      << "  BW_Node         " << m.BW_Node << " B/s\n"
-      << "  BW_Pack         " << m.BW_Pack << " B/s\n"
-      << std::defaultfloat << std::setprecision(6);
-  for (const auto& e : m.exchanges)
-    out << "  exchange at " << e.ranks << " ranks: s " << e.s << " s, BW_Node " << e.BW_Node << " B/s\n";
-  for (const auto& [term, fit] : c.fits.items())
-    out << "  fit " << term << ": " << fit["points"] << " points, rms " << fit["rms_s"].get<double>()
-        << " s, median relative residual " << fit["median_relative"].get<double>() << "\n";
-  for (const auto& note : c.notes) out << "  note: " << note.get<std::string>() << "\n";
-}
-
 model::Calibration freshCalibration(const std::string& backend) {
   model::Calibration c;
   c.machine = machineName();
@@ -190,6 +159,63 @@ model::Calibration freshCalibration(const std::string& backend) {
   c.parameters.cores = model::nodeCores();
   c.parameters.compositeOnHost = true;  // compositors blend with the cpu engine by default
   return c;
+}
+
+// exchange: compositing as it runs, at 2, 4 and 8 ranks (at most 4 per core): parallel
+// direct-send renders of growing images under mpiexec; per rank count, the network stage
+// of the steady frames against the messages and bytes of the root's critical path (as
+// the model counts them) gives s and BW_Node there.
+constexpr int kExchangeSide = 64, kExchangeFrames = 8;
+
+std::vector<model::RankNetwork> measureExchanges(bool quick, const model::Calibration& start, nlohmann::json& notes) {
+  const int cores = model::nodeCores();
+  const std::string folder =
+      (std::filesystem::temp_directory_path() / ("vl3-exchange-" + std::to_string(getpid()))).string();
+  std::filesystem::create_directories(folder);
+  std::vector<model::RankNetwork> fitted;
+  for (int ranks = 2; ranks <= std::min(8, 4 * cores); ranks *= 2) {
+    std::vector<nlohmann::json> records;
+    for (const int side : quick ? std::vector<int>{128, 320} : std::vector<int>{128, 256, 512}) {
+      const std::string timings = folder + "/t.json";
+      const std::string command =
+          mpiexecSelf(ranks) + " render --input synthetic:field:" + std::to_string(kExchangeSide) +
+          " --backend tbb --compositor parallel-direct-send --frames " + std::to_string(kExchangeFrames) +
+          " --quiet --early-termination 1 --threads " + std::to_string(std::max(1, cores / ranks)) + " --size " +
+          std::to_string(side) + "x" + std::to_string(side) + " --out '" + folder + "/f.png' --timings '" + timings +
+          "' >/dev/null 2>&1";
+      if (std::system(command.c_str()) != 0) {
+        notes.push_back("exchange not measured at " + std::to_string(ranks) + " ranks: '" + command + "' failed");
+        break;
+      }
+      for (auto& record : readRecords(timings, kWarmUpFrames)) records.push_back(std::move(record));
+    }
+    const auto c = model::fitFromRecords(records, 1, start);
+    if (c.fits.contains("s,BW_Node")) fitted.push_back({ranks, c.parameters.s, c.parameters.BW_Node});
+  }
+  std::filesystem::remove_all(folder);
+  return fitted;
+}
+
+void printCalibration(const model::Calibration& c, const std::string& path, std::ostream& out) {
+  const auto& m = c.parameters;
+  out << c.backend << " -> " << path << "\n"
+      << std::scientific << std::setprecision(3) << "  BW_SystemBus    " << m.BW_SystemBus << " B/s (upload)\n"
+      << "  upload-fixed    " << m.T_UploadFixed << " s + bytes / " << m.BW_UploadMarginal << " B/s\n"
+      << "  BW_Readback     " << m.BW_Readback << " B/s\n"
+      << "  Frag_GPU        " << m.Frag_GPU << " lanes\n"
+      << "  T_ProcessSample " << m.T_ProcessSample << " s per sample per lane\n"
+      << "  T_BlendImages   " << m.T_BlendImages << " s per pixel per lane\n"
+      << "  s               " << m.s << " s\n"
+      << "  BW_Node         " << m.BW_Node << " B/s\n"
+      << "  BW_Pack         " << m.BW_Pack << " B/s\n"
+
+      << std::defaultfloat << std::setprecision(6);
+  for (const auto& e : m.exchanges)
+    out << "  exchange at " << e.ranks << " ranks: s " << e.s << " s, BW_Node " << e.BW_Node << " B/s\n";
+  for (const auto& [term, fit] : c.fits.items())
+    out << "  fit " << term << ": " << fit["points"] << " points, rms " << fit["rms_s"].get<double>()
+        << " s, median relative residual " << fit["median_relative"].get<double>() << "\n";
+  for (const auto& note : c.notes) out << "  note: " << note.get<std::string>() << "\n";
 }
 
 }  // namespace
@@ -217,16 +243,18 @@ int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostr
   const auto blend = fitBlend(cores, options.quick);
   const auto packing = fitPacking(options.quick);
   nlohmann::json exchangeNotes = nlohmann::json::array();
-  const auto exchanges =
-      options.network ? measureExchanges(options.quick, exchangeNotes) : std::vector<model::RankNetwork>{};
+  model::Calibration exchangeStart = freshCalibration("tbb");
+  exchangeStart.parameters.BW_Pack = 1.0 / packing.coefficients[0];
+  const auto exchanges = options.network ? measureExchanges(options.quick, exchangeStart, exchangeNotes)
+                                         : std::vector<model::RankNetwork>{};
   for (const auto& backend : backends) {
     err << "vl3: calibrating " << backend << "\n";
     // The reference backend is serial by design: one lane.
     const double lanes = backend == "reference" ? 1.0 : cores;
     auto c = model::fitFromRecords(renderRecords(backend, options.quick), lanes, freshCalibration(backend));
     c.parameters.T_BlendImages = blend.coefficients[0] / cores * lanes;
-    c.fits["T_BlendImages"] = model::fitJson(blend, "the cpu blend engine, 2-8 layers of 2^16-2^20 pixels");
-    c.parameters.BW_Pack = 1.0 / packing.coefficients[0];
+    c.fits["T_BlendImages"] = model::fitJson(blend, "the cpu blend engine, 2-8 layers of 2^12-2^18 pixels");
+    c.parameters.BW_Pack = exchangeStart.parameters.BW_Pack;
     c.fits["BW_Pack"] = model::fitJson(packing, "a new message from the rows, a new zeroed region from it: 1-16 MiB");
     if (c.parameters.BW_SystemBus <= 0) c.notes.push_back("upload not measured: the backend reported no upload time");
     if (haveNetwork) {

@@ -81,6 +81,9 @@ void ModelCli::add(CLI::App& app) {
   validate_->add_option("--refine", validate.refine, "refinements in the prediction (default all)");
   validate_->add_option("--out", validate.out, "folder for the table, records and plots (default out/validate)");
   validate_->add_option("--frames", validate.frames, "frames per run (default 8; the first 2 warm up)");
+  validate_->add_option(
+      "--repeats", validate.repeats,
+      "rounds over all runs; each run's figure is its median over the rounds (default 3, 2 with --quick)");
   validate_->add_flag("--quick", validate.quick, "smaller runs (under 3 minutes here)");
 
   bench.scene.frames = 5;
@@ -173,6 +176,8 @@ std::optional<int> ModelCli::run(Communicator* comm, std::ostream& out, std::ost
   if (*validate_) {
     if (!validateRanks.empty()) validate.ranks = rankList(validateRanks, "--ranks");
     if (!validateCompositors.empty()) validate.compositors = compositorList(validateCompositors);
+    if (validate.repeats == 0) validate.repeats = validate.quick ? 2 : 3;
+    if (validate.repeats < 1) fail("--repeats", "at least 1");
     if (validate.frames <= static_cast<int>(kWarmUpFrames))
       fail("--frames", "at least " + std::to_string(kWarmUpFrames + 1) + " (the first " +
                            std::to_string(kWarmUpFrames) + " warm up, frame 0 carries the upload)");

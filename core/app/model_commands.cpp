@@ -66,11 +66,36 @@ ScalingPoint scalingPoint(const ScalingSetup& setup, int ranks) {
   return point;
 }
 
-std::string mpiexecSelf(int ranks) {
+model::Problem runProblem(int side, int width, int height, int ranks, int threads, int frame, int frames,
+                          bool footprints) {
+  model::Problem p;
+  p.N = ranks;
+  p.V_Total = std::pow(static_cast<double>(side), 3.0);
+  p.I_Output = static_cast<double>(width) * height;
+  p.Samples_Ray = std::cbrt(p.V_Total / p.N);
+  p.ranksPerNode = ranks;
+  p.threadsPerRank = threads;
+  if (footprints) {
+    Geometry geometry;
+    geometry.dims = Index3(side);
+    const Camera camera = frameCamera(CameraSpec{}, geometry, static_cast<double>(width) / height, frame, frames);
+    model::measureBlockFootprints(p, geometry, camera, width, height, 1.0);
+  }
+  return p;
+}
+
+std::string selfCommand() {
   std::error_code error;
   const auto self = std::filesystem::read_symlink("/proc/self/exe", error);
+  std::string quoted = "'";  // appended piecewise: GCC 12 warns (-Wrestrict) on a + chain here
+  quoted += error ? std::string("vl3") : self.string();
+  quoted += "'";
+  return quoted;
+}
+
+std::string mpiexecSelf(int ranks) {
   return "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpiexec --oversubscribe --bind-to none -n " +
-         std::to_string(ranks) + " '" + (error ? std::string("vl3") : self.string()) + "'";
+         std::to_string(ranks) + " " + selfCommand();
 }
 
 std::vector<nlohmann::json> readRecords(const std::string& path, std::size_t skip) {

@@ -51,6 +51,14 @@ Plot stagePlot(const std::string& title, const std::vector<int>& ranks, const st
 // flags Open MPI needs as root, oversubscribed, threads not bound to one core), a median,
 // and the frame records of a --timings file from frame `skip` on.
 std::string mpiexecSelf(int ranks);
+// The model's problem for `vl3 render --input synthetic:field:SIDE --size WxH` on
+// `ranks` ranks of this node with `threads` each (default camera and step), seen at
+// frame `frame` of `frames` of its orbit; with `footprints`, each block's footprint and
+// samples are measured (the refinements footprint and ray-intersection).
+model::Problem runProblem(int side, int width, int height, int ranks, int threads, int frame, int frames,
+                          bool footprints);
+// This vl3 executable, quoted for a shell command.
+std::string selfCommand();
 double medianOf(std::vector<double> values);
 std::vector<nlohmann::json> readRecords(const std::string& path, std::size_t skip = 0);
 // The first frames fault in fresh buffers and MPI's connections (a 1 MB exchange takes
@@ -82,6 +90,7 @@ struct ValidateOptions {
   std::string refine = "all";
   std::string out = "out/validate";
   int frames = 8;
+  int repeats = 0;  // rounds over all runs (0: 3, or 2 with quick), so slow spells spread over them
   bool quick = false;
 };
 int modelValidate(const ValidateOptions& options, std::ostream& out, std::ostream& err);

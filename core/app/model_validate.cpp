@@ -41,6 +41,17 @@ Groups measuredGroups(const std::vector<nlohmann::json>& records) {
   return {volume, network, render, volume + network + render};
 }
 
+// Each group's median over the rounds of one run.
+Groups medianGroups(const std::vector<Groups>& rounds) {
+  Groups median{};
+  for (std::size_t group = 0; group < median.size(); ++group) {
+    std::vector<double> values;
+    for (const auto& round : rounds) values.push_back(round[group]);
+    median[group] = medianOf(values);
+  }
+  return median;
+}
+
 struct Run {
   std::string scaling, compositor;
   int ranks = 0, side = 0, width = 0, height = 0, threads = 0;
@@ -69,21 +80,9 @@ std::vector<nlohmann::json> runMpi(const Run& run, int frames, const std::string
 // The prediction for a run, averaged over the cameras of its steady frames.
 Groups predictRun(const Run& run, int frames, const model::Parameters& m, const model::Refinements& refine) {
   Groups sum{};
-  Geometry geometry;
-  geometry.dims = Index3(run.side);
   for (int frame = static_cast<int>(kWarmUpFrames); frame < frames; ++frame) {
-    model::Problem p;
-    p.N = run.ranks;
-    p.V_Total = std::pow(static_cast<double>(run.side), 3.0);
-    p.I_Output = static_cast<double>(run.width) * run.height;
-    p.Samples_Ray = std::cbrt(p.V_Total / p.N);
-    p.ranksPerNode = run.ranks;
-    p.threadsPerRank = run.threads;
-    if (refine.footprint || refine.rayIntersection) {
-      const Camera camera =
-          frameCamera(CameraSpec{}, geometry, static_cast<double>(run.width) / run.height, frame, frames);
-      model::measureBlockFootprints(p, geometry, camera, run.width, run.height, 1.0);
-    }
+    const model::Problem p = runProblem(run.side, run.width, run.height, run.ranks, run.threads, frame, frames,
+                                        refine.footprint || refine.rayIntersection);
     const Groups g = groupsOf(model::predict(m, p, run.compositor, refine));
     for (std::size_t i = 0; i < sum.size(); ++i) sum[i] += g[i] / (frames - static_cast<double>(kWarmUpFrames));
   }
@@ -188,20 +187,6 @@ void writePlots(const std::vector<Run>& runs, const ValidateOptions& o) {
 int modelValidate(const ValidateOptions& options, std::ostream& out, std::ostream& err) {
   std::filesystem::create_directories(options.out);
   const int cores = model::nodeCores();
-  std::string calibration = options.calibration;
-  if (calibration.empty()) {
-    calibration = options.out + "/calibration/" + options.backend + ".json";
-    if (!std::filesystem::exists(calibration)) {
-      err << "vl3: no calibration given; measuring one first (" << calibration << ")\n";
-      CalibrateOptions c;
-      c.backends = {options.backend};
-      c.out = options.out + "/calibration";
-      c.quick = options.quick;
-      std::ostringstream ignored;
-      modelCalibrate(c, ignored, err);
-    }
-  }
-  const model::Parameters m = model::readCalibration(calibration).parameters;
   // The runs send uncompressed images, so active-pixels does not describe them.
   model::Refinements refine = model::Refinements::parse(options.refine);
   refine.activePixels = false;
@@ -210,13 +195,39 @@ int modelValidate(const ValidateOptions& options, std::ostream& out, std::ostrea
   auto runs = plannedRuns(options, sizes, cores);
   const std::string folder = options.out + "/run";
   std::filesystem::create_directories(folder);
+  // Rounds over every run rather than repeats of one: this machine has slow spells, and
+  // interleaving spreads them over all runs instead of biasing a few. Its speed also
+  // drifts by up to a fifth over minutes, so without --calibration each round calibrates
+  // first: a round's predictions and measurements see the machine at the same speed.
+  std::vector<std::vector<Groups>> measured(runs.size()), paper(runs.size()), refined(runs.size());
+  for (int round = 0; round < options.repeats; ++round) {
+    std::string calibration = options.calibration;
+    if (calibration.empty()) {
+      CalibrateOptions c;
+      c.backends = {options.backend};
+      c.out = options.out + "/calibration/round-" + std::to_string(round + 1);
+      c.quick = options.quick;
+      err << "vl3: round " << round + 1 << "/" << options.repeats << ": calibrating (" << c.out << ")\n";
+      std::ostringstream ignored;
+      modelCalibrate(c, ignored, err);
+      calibration = c.out + "/" + options.backend + ".json";
+    }
+    const model::Parameters m = model::readCalibration(calibration).parameters;
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+      const Run& run = runs[i];
+      measured[i].push_back(measuredGroups(runMpi(run, frames, options.backend, folder)));
+      paper[i].push_back(predictRun(run, frames, m, model::Refinements::none()));
+      refined[i].push_back(predictRun(run, frames, m, refine));
+      err << "vl3: round " << round + 1 << "/" << options.repeats << ", " << run.scaling << " N=" << run.ranks << " "
+          << run.compositor << ": measured total " << measured[i].back().back() << " s\n";
+    }
+  }
   nlohmann::json log = nlohmann::json::array();
-  for (auto& run : runs) {
-    run.measured = measuredGroups(runMpi(run, frames, options.backend, folder));
-    err << "vl3: " << run.scaling << " N=" << run.ranks << " " << run.compositor << ": measured total "
-        << run.measured.back() << " s\n";
-    run.paper = predictRun(run, frames, m, model::Refinements::none());
-    run.refined = predictRun(run, frames, m, refine);
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    Run& run = runs[i];
+    run.measured = medianGroups(measured[i]);
+    run.paper = medianGroups(paper[i]);
+    run.refined = medianGroups(refined[i]);
     log.push_back({{"scaling", run.scaling},
                    {"compositor", run.compositor},
                    {"ranks", run.ranks},
@@ -225,12 +236,17 @@ int modelValidate(const ValidateOptions& options, std::ostream& out, std::ostrea
                    {"threads", run.threads},
                    {"measured", run.measured},
                    {"paper", run.paper},
-                   {"refined", run.refined}});
+                   {"refined", run.refined},
+                   {"rounds", {{"measured", measured[i]}, {"paper", paper[i]}, {"refined", refined[i]}}}});
   }
   std::ofstream(options.out + "/runs.json") << log.dump(1) << "\n";
   std::ostringstream table;
-  table << "vl3 model validate: backend " << options.backend << ", calibration " << calibration << ", " << cores
-        << " cores, frames " << frames << (options.quick ? " (quick)" : "") << "\n"
+  const std::string calibrationText = options.calibration.empty()
+                                          ? "measured before each round (" + options.out + "/calibration/round-*)"
+                                          : options.calibration;
+  table << "vl3 model validate: backend " << options.backend << ", calibration " << calibrationText << ", " << cores
+        << " cores, frames " << frames << ", medians of " << options.repeats << " rounds"
+        << (options.quick ? " (quick)" : "") << "\n"
         << "strong: synthetic:field:" << sizes.strongSide << " at " << sizes.strongImage << "x" << sizes.strongImage
         << "; weak: " << sizes.weakSide << "^3 voxels and " << sizes.weakImage << "^2 pixels per rank\n";
   writeTable(runs, options, refine.describe(), table);

@@ -283,6 +283,7 @@ std::vector<FrameReport> runDistributedScene(const Registries& registries, const
         frameRecord(scene, block.global, block.data.type(), renderer->name(), frame, comm.size(), report.timer);
     if (!renderer->deviceName().empty()) mine["device"] = renderer->deviceName();
     mine["compositor"] = compositorName;
+    mine["compress"] = scene.compress;
     if (!autoChoice.is_null()) mine["compositor_auto"] = autoChoice;
     mine["blend_engine"] = blendEngine->name();
     report.record = reduceRecords(comm, mine);

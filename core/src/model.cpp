@@ -43,7 +43,8 @@ constexpr Named kFlags[] = {{"footprint", &Refinements::footprint},
                             {"gather", &Refinements::gatherToRoot},
                             {"packing", &Refinements::packing},
                             {"frame-overhead", &Refinements::frameOverhead},
-                            {"exchange", &Refinements::exchange}};
+                            {"exchange", &Refinements::exchange},
+                            {"upload-fixed", &Refinements::uploadFixed}};
 }  // namespace
 
 Refinements Refinements::all() {
@@ -133,6 +134,8 @@ class Assembler {
     for (int rank = 0; rank < p.N; ++rank) largestSentShare_ = std::max(largestSentShare_, sentShare(rank));
   }
 
+  const MessageTally& tally() const { return tally_; }
+
   // Pixels rank r renders: I_rank, or its block's footprint.
   double renderPixels(int r) const { return r_.footprint ? p_.footprints[static_cast<std::size_t>(r)] : I_rank(p_); }
   // Pixels of each partial image as compositors handle it: the paper's I_rank, or
@@ -158,6 +161,17 @@ class Assembler {
     if (r_.packing && m_.BW_Pack > 0) alone += bytes / m_.BW_Pack;
     return alone * (concurrent ? contention(1.0) : 1.0);
   }
+  // `count` messages of `bytes` each on the critical path, tallied for the exchange fits.
+  double messages(double count, double bytes, bool concurrent = true) const {
+    tally_.count += count;
+    tally_.bytes += count * bytes;
+    return count > 0 ? count * message(bytes, concurrent) : 0.0;
+  }
+  // Bytes the root copies within its own memory (its strip into the frame), at BW_Pack.
+  double localCopy(double bytes) const {
+    tally_.localBytes += bytes;
+    return r_.packing ? localCopySeconds(m_, bytes) : 0.0;
+  }
   // The exchange fit measured at the rank count nearest `ranks` (in log2), if any.
   const RankNetwork* exchangeAt(int ranks) const {
     if (!r_.exchange || m_.exchanges.empty() || ranks < 2) return nullptr;
@@ -168,6 +182,14 @@ class Assembler {
     return best;
   }
   double bus(double bytes) const { return m_.BW_SystemBus > 0 ? bytes / m_.BW_SystemBus : 0.0; }
+  // Loading a block: over the bus, or with upload-fixed a fixed cost plus the marginal
+  // bandwidth. A host backend loads on the node's cores, all of them at once (the macro
+  // cells are built on every core), and every rank loads at the same time.
+  double upload(double bytes) const {
+    const bool fixed = r_.uploadFixed && m_.BW_UploadMarginal > 0;
+    const double alone = fixed ? m_.T_UploadFixed + bytes / m_.BW_UploadMarginal : bus(bytes);
+    return alone * (m_.renderOnHost ? contention(m_.cores) : 1.0);
+  }
   double readbackBus(double bytes) const {
     return r_.splitBus && m_.BW_Readback > 0 ? bytes / m_.BW_Readback : bus(bytes);
   }
@@ -180,38 +202,68 @@ class Assembler {
     return std::max(1.0, p_.ranksPerNode * lanes / m_.cores);
   }
   double renderLanes() const { return r_.sharedCores && p_.threadsPerRank > 0 ? p_.threadsPerRank : m_.Frag_GPU; }
-  double blend(double pixels, bool concurrent = true) const {
-    return pixels / m_.Frag_GPU * m_.T_BlendImages * (concurrent ? contention(1.0) : 1.0);
+  // Blending does not contend for shared cores: a rank blends once its pieces are in,
+  // while the others wait in the exchange, asleep between polls when ranks outnumber
+  // cores (measured here: 0.2-0.3 ms for a 512^2 frame at 1, 2, 4 and 8 ranks on 2 cores).
+  double blend(double pixels) const { return pixels / m_.Frag_GPU * m_.T_BlendImages; }
+
+  // When the slowest rank finishes. With shared cores, the ranks of a node (consecutive
+  // ranks, as mpiexec places them) share its cores fairly: while k of them still work,
+  // each runs at min(1, cores / (k x lanes)) of its speed, so a rank with less work frees
+  // its share for the others. Equal work gives work x ranks x lanes / cores.
+  double slowestRank(const std::vector<double>& work, double lanes) const {
+    if (!r_.sharedCores || m_.cores <= 0) return *std::max_element(work.begin(), work.end());
+    const std::size_t perNode = static_cast<std::size_t>(std::max(1, p_.ranksPerNode));
+    double slowest = 0;
+    for (std::size_t first = 0; first < work.size(); first += perNode) {
+      std::vector<double> node(work.begin() + static_cast<std::ptrdiff_t>(first),
+                               work.begin() + static_cast<std::ptrdiff_t>(std::min(work.size(), first + perNode)));
+      std::sort(node.begin(), node.end());
+      double clock = 0, done = 0;
+      for (std::size_t i = 0; i < node.size(); ++i) {
+        const double speed = std::min(1.0, m_.cores / (static_cast<double>(node.size() - i) * lanes));
+        clock += (node[i] - done) / speed;
+        done = node[i];
+      }
+      slowest = std::max(slowest, clock);
+    }
+    return slowest;
   }
 
   void rendering(Prediction& out) const {
     const double lanes = renderLanes();
     const bool fixed = r_.frameOverhead && m_.T_ProcessSampleMarginal > 0;
-    for (int r = 0; r < p_.N; ++r) {  // the slowest rank sets the stage
+    std::vector<double> work;  // each rank's render on its own lanes
+    for (int r = 0; r < p_.N; ++r) {
       const double samples =
           r_.rayIntersection ? p_.samplesPerRank[static_cast<std::size_t>(r)] : renderPixels(r) * p_.Samples_Ray;
-      const double work = fixed ? m_.T_RenderFixed + samples / lanes * m_.T_ProcessSampleMarginal +
-                                      framePixels() / lanes * m_.T_PixelMarginal
-                                : samples / lanes * m_.T_ProcessSample;
-      out.render = std::max(out.render, work * contention(lanes));
+      work.push_back(fixed ? m_.T_RenderFixed + samples / lanes * m_.T_ProcessSampleMarginal +
+                                 framePixels() / lanes * m_.T_PixelMarginal
+                           : samples / lanes * m_.T_ProcessSample);
     }
-    out.upload = bus(V_rank(p_) * m_.d_voxel);
+    out.render = slowestRank(work, lanes);
+    out.upload = upload(V_rank(p_) * m_.d_voxel);
     out.readback = m_.renderOnHost ? 0.0 : readbackBus(framePixels() * m_.d_pixel);
   }
 
   void serial(Prediction& out) const {
     const double image = framePixels() * m_.d_pixel;
+    // The paper's eq. 8: one latency, then every other rank's image in turn.
     out.network = m_.s;
-    for (int r = 1; r < p_.N; ++r) out.network += message(image * sentShare(r), false) - m_.s;
+    tally_.count = 1;
+    for (int r = 1; r < p_.N; ++r) {
+      out.network += message(image * sentShare(r), false) - m_.s;
+      tally_.bytes += image * sentShare(r);
+    }
     out.compositeUpload = p_.N * compositeBus(image);
     out.compositeReadback = p_.N * compositeReadbackBus(p_.I_Output * m_.d_pixel);
-    out.blend = (r_.serialBlendPerImage ? p_.N : 1) * blend(framePixels(), false);
+    out.blend = (r_.serialBlendPerImage ? p_.N : 1) * blend(framePixels());
   }
 
   void parallel(Prediction& out) const {
     const int n = p_.N;
     const double strip = framePixels() * m_.d_pixel / n;
-    out.network = (n - 1) * message(strip * largestSentShare());
+    out.network = messages(n - 1, strip * largestSentShare());
     if (r_.gatherToRoot) out.network += gather();
     out.compositeUpload = n * compositeBus(framePixels() * m_.d_pixel / n);
     out.compositeReadback = n * compositeReadbackBus(p_.I_Output * m_.d_pixel / n);
@@ -222,14 +274,14 @@ class Assembler {
   void radix(Prediction& out, const std::vector<int>& factors, int foldedPairs) const {
     double region = framePixels();
     if (foldedPairs > 0) {  // binary swap's fold: one whole image across, blended
-      out.network += message(region * m_.d_pixel * largestSentShare());
+      out.network += messages(1, region * m_.d_pixel * largestSentShare());
       out.blend += 2 * blend(region);
       out.compositeUpload += 2 * compositeBus(region * m_.d_pixel);
       out.compositeReadback += compositeReadbackBus(region * m_.d_pixel);
     }
     for (int k : factors) {
       const double piece = region / k;
-      out.network += (k - 1) * message(piece * m_.d_pixel * largestSentShare());
+      out.network += messages(k - 1, piece * m_.d_pixel * largestSentShare());
       out.blend += k * blend(piece);
       out.compositeUpload += k * compositeBus(piece * m_.d_pixel);
       out.compositeReadback += compositeReadbackBus(piece * m_.d_pixel);
@@ -238,8 +290,11 @@ class Assembler {
     out.network += gather();
   }
 
+  // Every other rank's strip to the root, and the root's own strip copied into the frame
+  // (at N = 1 the whole image).
   double gather() const {
-    return p_.N > 1 ? (p_.N - 1) * message(p_.I_Output * m_.d_pixel / p_.N * largestSentShare()) : 0.0;
+    const double strip = p_.I_Output * m_.d_pixel / p_.N;
+    return messages(p_.N - 1, strip * largestSentShare()) + localCopy(strip);
   }
 
  private:
@@ -247,9 +302,12 @@ class Assembler {
   const Problem& p_;
   const Refinements& r_;
   double largestSentShare_ = 0;
+  mutable MessageTally tally_;
 };
 
 }  // namespace
+
+double localCopySeconds(const Parameters& m, double bytes) { return m.BW_Pack > 0 ? bytes / m.BW_Pack : 0.0; }
 
 int nodeCores() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
 
@@ -260,10 +318,10 @@ bool modelsCompositor(const std::string& compositor) {
          compositor == "radix-k";
 }
 
-Prediction predict(const Parameters& m, const Problem& p, const std::string& compositor, const Refinements& r) {
+namespace {
+Prediction assemble(const Assembler& a, const Problem& p, const std::string& compositor) {
   if (!modelsCompositor(compositor))
     fail("model", "no model for compositor '" + compositor + "' (modelled: " + kModelledCompositors + ")");
-  const Assembler a(m, p, r);
   Prediction out;
   a.rendering(out);
   if (compositor == "serial-direct-send") {
@@ -279,6 +337,18 @@ Prediction predict(const Parameters& m, const Problem& p, const std::string& com
     a.radix(out, p.radixFactors.empty() ? defaultRadixFactors(p.N) : p.radixFactors, 0);
   }
   return out;
+}
+}  // namespace
+
+Prediction predict(const Parameters& m, const Problem& p, const std::string& compositor, const Refinements& r) {
+  return assemble(Assembler(m, p, r), p, compositor);
+}
+
+MessageTally criticalPathMessages(const Parameters& m, const Problem& p, const std::string& compositor,
+                                  const Refinements& r) {
+  const Assembler a(m, p, r);
+  assemble(a, p, compositor);
+  return a.tally();
 }
 
 }  // namespace vl3::model

@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <fstream>
+#include <optional>
 
 #include "vl3/error.hpp"
 #include "vl3/io.hpp"
@@ -127,7 +128,9 @@ constexpr NumberField kNumbers[] = {{"BW_SystemBus", &Parameters::BW_SystemBus, 
                                     {"BW_Pack", &Parameters::BW_Pack, false},
                                     {"T_RenderFixed", &Parameters::T_RenderFixed, false},
                                     {"T_ProcessSampleMarginal", &Parameters::T_ProcessSampleMarginal, false},
-                                    {"T_PixelMarginal", &Parameters::T_PixelMarginal, false}};
+                                    {"T_PixelMarginal", &Parameters::T_PixelMarginal, false},
+                                    {"T_UploadFixed", &Parameters::T_UploadFixed, false},
+                                    {"BW_UploadMarginal", &Parameters::BW_UploadMarginal, false}};
 constexpr std::pair<const char*, bool Parameters::*> kFlags[] = {{"composite_on_host", &Parameters::compositeOnHost},
                                                                  {"render_on_host", &Parameters::renderOnHost}};
 
@@ -264,6 +267,60 @@ bool fitOne(const std::vector<std::pair<double, double>>& points, double& coeffi
   return coefficient > 0;
 }
 
+// The messages the model puts on a record's critical path (vl3's full-frame partials,
+// the gather to the root), or none: a single rank, a compressed exchange (its bytes
+// depend on the image), a compositor the model does not know, or no network stage.
+std::optional<MessageTally> networkTally(const nlohmann::json& r, const std::string& compositor, int ranks,
+                                         double pixels, const Parameters& m) {
+  if (ranks < 2 || stage(r, "network") <= 0 || r.value("compress", false) || !modelsCompositor(compositor))
+    return std::nullopt;
+  Problem p;
+  p.N = ranks;
+  p.I_Output = pixels;
+  p.footprints.assign(static_cast<std::size_t>(ranks), pixels);
+  Refinements fullFrames;
+  fullFrames.footprint = true;
+  fullFrames.gatherToRoot = true;
+  return criticalPathMessages(m, p, compositor, fullFrames);
+}
+
+// upload-fixed: upload = T_UploadFixed + bytes / BW_UploadMarginal, kept where both are
+// positive (a block's load has costs that do not grow with it: threads, first touches).
+void fitUploadFixed(const std::vector<std::pair<double, double>>& upload, Calibration& c) {
+  std::vector<std::vector<double>> x;
+  std::vector<double> y;
+  for (const auto& [bytes, seconds] : upload) {
+    x.push_back({1.0, bytes});
+    y.push_back(seconds);
+  }
+  if (y.size() < 3) return;
+  const auto fit = fitLeastSquares(x, y);
+  if (fit.coefficients[0] <= 0 || fit.coefficients[1] <= 0) return;
+  c.parameters.T_UploadFixed = fit.coefficients[0];
+  c.parameters.BW_UploadMarginal = 1.0 / fit.coefficients[1];
+  record(c, "T_UploadFixed,BW_UploadMarginal", fit);
+}
+
+// s and BW_Node from the network stage against the critical path's latencies and bytes;
+// where noise makes the latency negative, the bandwidth alone (s = 0), said in the fit.
+void fitNetwork(const std::vector<std::vector<double>>& x, const std::vector<double>& y, Calibration& c) {
+  if (y.size() < 2) return;
+  auto fit = fitLeastSquares(x, y);
+  if (fit.coefficients[0] > 0 && fit.coefficients[1] > 0) {
+    c.parameters.s = fit.coefficients[0];
+    c.parameters.BW_Node = 1.0 / fit.coefficients[1];
+    record(c, "s,BW_Node", fit);
+    return;
+  }
+  std::vector<std::vector<double>> bytesOnly;
+  for (const auto& row : x) bytesOnly.push_back({row[1]});
+  fit = fitLeastSquares(bytesOnly, y);
+  if (fit.coefficients[0] <= 0) return;
+  c.parameters.s = 0;
+  c.parameters.BW_Node = 1.0 / fit.coefficients[0];
+  c.fits["s,BW_Node"] = fitJson(fit, "bytes alone: with a latency term the fit made it negative");
+}
+
 }  // namespace
 
 Calibration fitFromRecords(const std::vector<nlohmann::json>& records, double lanes, const Calibration& start) {
@@ -286,9 +343,9 @@ Calibration fitFromRecords(const std::vector<nlohmann::json>& records, double la
     const std::string compositor = r.value("compositor", "");
     const double blended = blendedPixelsPerRank(compositor, static_cast<int>(ranks), pixels);
     if (stage(r, "blend") > 0 && blended > 0) blend.push_back({blended / lanes, stage(r, "blend")});
-    if (stage(r, "network") > 0 && counter(r, "messages_sent") > 0) {
-      networkX.push_back({counter(r, "messages_sent") / ranks, counter(r, "bytes_sent") / ranks});
-      networkY.push_back(stage(r, "network"));
+    if (const auto tally = networkTally(r, compositor, static_cast<int>(ranks), pixels, m)) {
+      networkX.push_back({tally->count, tally->bytes});
+      networkY.push_back(std::max(0.0, stage(r, "network") - localCopySeconds(m, tally->localBytes)));
     }
   }
   for (const auto& [samples, pixels, seconds] : renderFits) render.push_back({samples, seconds});
@@ -335,14 +392,8 @@ Calibration fitFromRecords(const std::vector<nlohmann::json>& records, double la
         fitted);
     break;
   }
-  if (networkY.size() >= 2) {
-    fit = fitLeastSquares(networkX, networkY);
-    if (fit.coefficients[0] > 0 && fit.coefficients[1] > 0) {
-      m.s = fit.coefficients[0];
-      m.BW_Node = 1.0 / fit.coefficients[1];
-      record(c, "s,BW_Node", fit);
-    }
-  }
+  fitUploadFixed(upload, c);
+  fitNetwork(networkX, networkY, c);
   return c;
 }
 

@@ -211,19 +211,25 @@ TEST(Model, CalibrationRecoversKnownParameters) {
       for (int image : {128, 256, 512}) {
         const double pixels = double(image) * image, voxels = std::pow(double(side), 3);
         const double samples = pixels * side;
-        const double messages = ranks - 1, bytes = messages * pixels / ranks * truth.d_pixel;
+        Problem onFrames;  // the critical path as the model counts it for these records
+        onFrames.N = ranks;
+        onFrames.I_Output = pixels;
+        onFrames.footprints.assign(static_cast<std::size_t>(ranks), pixels);
+        Refinements fullFrames;
+        fullFrames.footprint = fullFrames.gatherToRoot = true;
+        const auto path = criticalPathMessages(truth, onFrames, "parallel-direct-send", fullFrames);
         const double blended = blendedPixelsPerRank("parallel-direct-send", ranks, pixels);
         nlohmann::json r = {{"ranks", ranks},
                             {"image", {image, image}},
                             {"volume", {side, side, side}},
                             {"voxel_bytes", 1},
                             {"compositor", "parallel-direct-send"}};
-        r["counters"] = {{"samples", samples}, {"messages_sent", messages * ranks}, {"bytes_sent", bytes * ranks}};
+        r["counters"] = {{"samples", samples}};
         r["stages"] = {{"upload", voxels / ranks / truth.BW_SystemBus * noise(random)},
                        {"render", samples / ranks / lanes * truth.T_ProcessSample * noise(random)},
                        {"readback", pixels * truth.d_pixel / truth.BW_Readback * noise(random)},
                        {"blend", blended / lanes * truth.T_BlendImages * noise(random)},
-                       {"network", (messages * truth.s + bytes / truth.BW_Node) * noise(random)}};
+                       {"network", (path.count * truth.s + path.bytes / truth.BW_Node) * noise(random)}};
         records.push_back(r);
       }
   Calibration start;
@@ -277,6 +283,83 @@ TEST(Model, ExchangeUsesTheFitAtTheNearestRankCount) {
   Calibration c;
   c.parameters = m;
   EXPECT_EQ(calibrationFromJson(toJson(c), "x.json").parameters.exchanges.size(), 2u);
+}
+
+// The critical path of each compositor's network stage, counted by hand: the root
+// exchanges, then receives every other rank's strip and copies its own.
+TEST(Model, CriticalPathCountsTheRootsMessages) {
+  const auto m = handParameters();
+  auto p = handProblem();  // N = 4
+  p.footprints.assign(4, p.I_Output);
+  Refinements fullFrames;
+  fullFrames.footprint = fullFrames.gatherToRoot = true;
+  const double image = p.I_Output * m.d_pixel, strip = image / 4;
+  auto direct = criticalPathMessages(m, p, "parallel-direct-send", fullFrames);
+  EXPECT_DOUBLE_EQ(direct.count, 6);  // 3 strips exchanged, 3 gathered
+  EXPECT_DOUBLE_EQ(direct.bytes, 6 * strip);
+  EXPECT_DOUBLE_EQ(direct.localBytes, strip);
+  const auto swap = criticalPathMessages(m, p, "binary-swap", fullFrames);
+  EXPECT_DOUBLE_EQ(swap.count, 2 + 3);  // a half, a quarter, then the gather
+  EXPECT_DOUBLE_EQ(swap.bytes, image / 2 + image / 4 + 3 * strip);
+  const auto serial = criticalPathMessages(m, p, "serial-direct-send", fullFrames);
+  EXPECT_DOUBLE_EQ(serial.count, 1);  // eq. 8: one latency
+  EXPECT_DOUBLE_EQ(serial.bytes, 3 * image);
+  // One rank: no message, but the root still copies its image into the frame.
+  p.N = 1;
+  p.footprints.assign(1, p.I_Output);
+  direct = criticalPathMessages(m, p, "parallel-direct-send", fullFrames);
+  EXPECT_DOUBLE_EQ(direct.count, 0);
+  EXPECT_DOUBLE_EQ(direct.localBytes, image);
+  auto packed = m;
+  packed.BW_Pack = 1e10;
+  Refinements withPacking = fullFrames;
+  withPacking.packing = true;
+  EXPECT_DOUBLE_EQ(predict(packed, p, "parallel-direct-send", withPacking).network, image / 1e10);
+}
+
+// shared-cores: a node's ranks share its cores fairly, so a rank with less work frees its
+// share for the slowest (processor sharing), rather than everyone running at 1/contention.
+TEST(Model, SharedCoresShareFairly) {
+  auto m = handParameters();
+  m.cores = 2;
+  auto p = handProblem();  // N = 4
+  p.threadsPerRank = 1;
+  p.ranksPerNode = 4;
+  p.samplesPerRank = {1e6, 1e6, 1e6, 3e6};  // 0.01 s, 0.01 s, 0.01 s and 0.03 s alone
+  Refinements shared;
+  shared.sharedCores = shared.rayIntersection = true;
+  // All four at half speed until 0.02 s, when three are done; the last 0.02 s alone.
+  EXPECT_NEAR(predict(m, p, "radix-k", shared).render, 0.04, 1e-12);
+  p.samplesPerRank.assign(4, 1e6);  // equal work: 4 ranks x 1 lane on 2 cores, twice as slow
+  EXPECT_NEAR(predict(m, p, "radix-k", shared).render, 0.02, 1e-12);
+  p.samplesPerRank = {1e6, 1e6, 1e6, 3e6};
+  p.ranksPerNode = 2;  // two nodes of two ranks: each rank has a core
+  EXPECT_NEAR(predict(m, p, "radix-k", shared).render, 0.03, 1e-12);
+}
+
+// upload-fixed: uploads with a fixed cost give the cost and the marginal bandwidth; with
+// shared cores a host backend's upload slows by the ranks loading at once.
+TEST(Model, UploadFixedSeparatesTheFixedCost) {
+  std::vector<nlohmann::json> records;
+  for (int side : {32, 64, 128, 192})
+    records.push_back({{"ranks", 1},
+                       {"image", {64, 64}},
+                       {"volume", {side, side, side}},
+                       {"voxel_bytes", 1},
+                       {"stages", {{"upload", 1e-3 + std::pow(side, 3.0) / 8e8}}}});
+  auto m = fitFromRecords(records, 2, Calibration{}).parameters;
+  EXPECT_NEAR(m.T_UploadFixed, 1e-3, 1e-9);
+  EXPECT_NEAR(m.BW_UploadMarginal / 8e8, 1.0, 1e-6);
+  EXPECT_LT(m.BW_SystemBus, 8e8) << "without the intercept the bandwidth absorbs the fixed cost";
+  Problem p = handProblem();
+  Refinements fixed;
+  fixed.uploadFixed = true;
+  EXPECT_NEAR(predict(m, p, "radix-k", fixed).upload, 1e-3 + V_rank(p) / 8e8, 1e-12);
+  m.renderOnHost = true;
+  m.cores = 2;
+  p.ranksPerNode = 4;
+  fixed.sharedCores = true;
+  EXPECT_NEAR(predict(m, p, "radix-k", fixed).upload, 4 * (1e-3 + V_rank(p) / 8e8), 1e-12);
 }
 
 TEST(Model, CalibrationFilesRoundTripAndRefuseBadFields) {

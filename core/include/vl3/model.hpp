@@ -42,6 +42,8 @@ struct Parameters {
   double T_RenderFixed = 0;            // frame-overhead: fixed seconds of a frame's render per rank
   double T_ProcessSampleMarginal = 0;  // frame-overhead: the per-sample slope fitted beside it
   double T_PixelMarginal = 0;          // frame-overhead: seconds per frame pixel per lane
+  double T_UploadFixed = 0;            // upload-fixed: fixed seconds of loading a block
+  double BW_UploadMarginal = 0;        // upload-fixed: the per-byte bandwidth fitted beside it
   std::vector<RankNetwork> exchanges;  // exchange: per rank count, from measured compositing
   int cores = 0;                       // shared-cores: cores of one node (0: not modelled)
   // Compositors blend on the host (vl3's cpu blend engine): no image crosses a bus, so
@@ -80,6 +82,7 @@ struct Refinements {
   bool packing = false;              // each message also costs its encoding and decoding (BW_Pack)
   bool exchange = false;             // messages cost what compositing exchanges cost at this rank count
   bool frameOverhead = false;        // render: + T_RenderFixed, + frame pixels x T_PixelMarginal
+  bool uploadFixed = false;          // upload: T_UploadFixed + bytes / BW_UploadMarginal
 
   static Refinements none() { return {}; }
   static Refinements all();
@@ -89,7 +92,7 @@ struct Refinements {
 };
 inline constexpr const char* kRefinementNames =
     "footprint, ray-intersection, network-curve, active-pixels, shared-cores, split-bus, serial-blend-per-image, "
-    "gather, packing, frame-overhead, exchange";
+    "gather, packing, frame-overhead, exchange, upload-fixed";
 
 // --- The paper's equations, each as printed (docs/model.md gives the readings). ---
 double V_rank(const Problem& p);                                          // V_Total / N
@@ -141,6 +144,19 @@ inline constexpr PredictedStage kPredictedStages[] = {{"upload", &Prediction::up
 // paper's), binary-swap and radix-k (beyond it). Throws vl3::Error for others.
 Prediction predict(const Parameters& m, const Problem& p, const std::string& compositor, const Refinements& r);
 bool modelsCompositor(const std::string& compositor);
+
+// The messages predict() puts on the network stage's critical path (the root, which also
+// gathers): how many latencies, their bytes, and the bytes the root copies within its
+// own memory. The exchange fits regress on these, so a fit and the prediction made from
+// it count the same messages.
+struct MessageTally {
+  double count = 0, bytes = 0, localBytes = 0;
+};
+MessageTally criticalPathMessages(const Parameters& m, const Problem& p, const std::string& compositor,
+                                  const Refinements& r);
+// Seconds to copy `bytes` within a rank's own warm memory (the root's strip into the
+// frame, which is fresh memory each frame): at BW_Pack, else free.
+double localCopySeconds(const Parameters& m, double bytes);
 inline constexpr const char* kModelledCompositors = "serial-direct-send, parallel-direct-send, binary-swap, radix-k";
 
 // Fills p.footprints and p.samplesPerRank for `p.N` equal blocks of `geometry` seen by
