@@ -169,14 +169,7 @@ int main(int argc, char** argv) {
       if (render->count("--azimuth")) scene.camera.azimuth = azimuth;
       if (render->count("--elevation")) scene.camera.elevation = elevation;
       if (render->count("--fov")) scene.camera.fovY = fov;
-      if (!projection.empty()) {
-        if (projection == "perspective")
-          scene.camera.projection = vl3::Projection::Perspective;
-        else if (projection == "orthographic")
-          scene.camera.projection = vl3::Projection::Orthographic;
-        else
-          vl3::fail("--projection", "expected perspective or orthographic, got '" + projection + "'");
-      }
+      if (!projection.empty()) scene.camera.projection = vl3::parseProjection(projection, "--projection");
       if (render->count("--frames")) scene.frames = frames;
       if (render->count("--blocks")) scene.blocks = blocks;
       if (render->count("--threads")) scene.threads = threads;

@@ -49,21 +49,20 @@ std::vector<nlohmann::json> renderRecords(const std::string& backend, bool quick
   std::vector<nlohmann::json> records;
   for (int side : sides)
     for (int image : images) {
-      const std::string timings = folder + "/t.json";
-      std::filesystem::remove(timings);
-      const std::string command =
-          selfCommand() + " render --input synthetic:field:" + std::to_string(side) + " --backend " + backend +
-          " --size " + std::to_string(image) + "x" + std::to_string(image) + " --frames " +
-          std::to_string(kWarmUpFrames + (quick ? 3 : 5)) + " --early-termination 1 --quiet --out '" + folder +
-          "/f.png' --timings '" + timings + "' >'" + folder + "/log.txt' 2>&1";
-      if (std::system(command.c_str()) != 0) {
+      // Early termination off: every sample of Samples_Ray is taken.
+      const std::string arguments = "--input synthetic:field:" + std::to_string(side) + " --backend " + backend +
+                                    " --size " + std::to_string(image) + "x" + std::to_string(image) + " --frames " +
+                                    std::to_string(kWarmUpFrames + (quick ? 3 : 5)) + " --early-termination 1";
+      std::vector<nlohmann::json> frames;
+      try {
+        frames = renderRecordsOf(selfCommand(), arguments, folder);
+      } catch (...) {
         std::filesystem::remove_all(folder);
-        fail("vl3 model calibrate", "the calibration render failed: " + command);
+        throw;
       }
-      auto frames = readRecords(timings);
       for (std::size_t frame = 0; frame < frames.size(); ++frame) {
         if (frame == 0)
-          frames[frame]["stages"].erase("render");  // every sample counted: early termination off
+          frames[frame]["stages"].erase("render");  // its render pays the first touches
         else if (frame < kWarmUpFrames)
           continue;
         records.push_back(std::move(frames[frame]));
@@ -165,8 +164,6 @@ model::Calibration freshCalibration(const std::string& backend) {
 // direct-send renders of growing images under mpiexec; per rank count, the network stage
 // of the steady frames against the messages and bytes of the root's critical path (as
 // the model counts them) gives s and BW_Node there.
-constexpr int kExchangeSide = 64, kExchangeFrames = 8;
-
 std::vector<model::RankNetwork> measureExchanges(bool quick, const model::Calibration& start, nlohmann::json& notes) {
   const int cores = model::nodeCores();
   const std::string folder =
@@ -176,18 +173,19 @@ std::vector<model::RankNetwork> measureExchanges(bool quick, const model::Calibr
   for (int ranks = 2; ranks <= std::min(8, 4 * cores); ranks *= 2) {
     std::vector<nlohmann::json> records;
     for (const int side : quick ? std::vector<int>{128, 320} : std::vector<int>{128, 256, 512}) {
-      const std::string timings = folder + "/t.json";
-      const std::string command =
-          mpiexecSelf(ranks) + " render --input synthetic:field:" + std::to_string(kExchangeSide) +
-          " --backend tbb --compositor parallel-direct-send --frames " + std::to_string(kExchangeFrames) +
-          " --quiet --early-termination 1 --threads " + std::to_string(std::max(1, cores / ranks)) + " --size " +
-          std::to_string(side) + "x" + std::to_string(side) + " --out '" + folder + "/f.png' --timings '" + timings +
-          "' >/dev/null 2>&1";
-      if (std::system(command.c_str()) != 0) {
-        notes.push_back("exchange not measured at " + std::to_string(ranks) + " ranks: '" + command + "' failed");
+      const std::string arguments =
+          "--input synthetic:field:64 --backend tbb --compositor parallel-direct-send --frames 8 "
+          "--early-termination 1 --threads " +
+          std::to_string(std::max(1, cores / ranks)) + " --size " + std::to_string(side) + "x" + std::to_string(side);
+      std::vector<nlohmann::json> frames;
+      try {
+        frames = renderRecordsOf(mpiexecSelf(ranks), arguments, folder);
+      } catch (const Error& e) {
+        notes.push_back("exchange not measured at " + std::to_string(ranks) + " ranks: " + e.what());
         break;
       }
-      for (auto& record : readRecords(timings, kWarmUpFrames)) records.push_back(std::move(record));
+      for (std::size_t frame = kWarmUpFrames; frame < frames.size(); ++frame)
+        records.push_back(std::move(frames[frame]));
     }
     const auto c = model::fitFromRecords(records, 1, start);
     if (c.fits.contains("s,BW_Node")) fitted.push_back({ranks, c.parameters.s, c.parameters.BW_Node});
@@ -208,7 +206,6 @@ void printCalibration(const model::Calibration& c, const std::string& path, std:
       << "  s               " << m.s << " s\n"
       << "  BW_Node         " << m.BW_Node << " B/s\n"
       << "  BW_Pack         " << m.BW_Pack << " B/s\n"
-
       << std::defaultfloat << std::setprecision(6);
   for (const auto& e : m.exchanges)
     out << "  exchange at " << e.ranks << " ranks: s " << e.s << " s, BW_Node " << e.BW_Node << " B/s\n";

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -11,6 +12,7 @@
 
 #include "plot.hpp"
 #include "vl3/error.hpp"
+#include "vl3/io.hpp"
 #include "vl3/model_calibration.hpp"
 
 namespace vl3::app {
@@ -96,6 +98,16 @@ std::string selfCommand() {
 std::string mpiexecSelf(int ranks) {
   return "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpiexec --oversubscribe --bind-to none -n " +
          std::to_string(ranks) + " " + selfCommand();
+}
+
+std::vector<nlohmann::json> renderRecordsOf(const std::string& launcher, const std::string& arguments,
+                                            const std::string& folder) {
+  const std::string timings = folder + "/timings.json", log = folder + "/log.txt";
+  std::filesystem::remove(timings);
+  const std::string command = launcher + " render " + arguments + " --quiet --out '" + folder +
+                              "/frame.png' --timings '" + timings + "' > '" + log + "' 2>&1";
+  if (std::system(command.c_str()) != 0) fail("vl3 model", "the run failed: " + command + "\n" + readTextFile(log));
+  return readRecords(timings);
 }
 
 std::vector<nlohmann::json> readRecords(const std::string& path, std::size_t skip) {

@@ -59,6 +59,11 @@ model::Problem runProblem(int side, int width, int height, int ranks, int thread
                           bool footprints);
 // This vl3 executable, quoted for a shell command.
 std::string selfCommand();
+// Runs `LAUNCHER render ARGUMENTS --quiet` with its frame, timings and output in `folder`
+// (LAUNCHER: selfCommand() or mpiexecSelf(n)) and returns the frame records; throws
+// vl3::Error with the command and what it printed when it fails.
+std::vector<nlohmann::json> renderRecordsOf(const std::string& launcher, const std::string& arguments,
+                                            const std::string& folder);
 double medianOf(std::vector<double> values);
 std::vector<nlohmann::json> readRecords(const std::string& path, std::size_t skip = 0);
 // The first frames fault in fresh buffers and MPI's connections (a 1 MB exchange takes

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -59,21 +58,12 @@ struct Run {
 };
 
 std::vector<nlohmann::json> runMpi(const Run& run, int frames, const std::string& backend, const std::string& folder) {
-  const std::string timings = folder + "/timings.json";
-  std::filesystem::remove(timings);
-  std::ostringstream command;
-  command << mpiexecSelf(run.ranks) << " render --input synthetic:field:" << run.side << " --backend " << backend
-          << " --size " << run.width << "x" << run.height << " --frames " << frames << " --compositor "
-          << run.compositor << " --threads " << run.threads << " --early-termination 1 --quiet --out '" << folder
-          << "/frame.png' --timings '" << timings << "' > '" << folder << "/log.txt' 2>&1";
-  if (std::system(command.str().c_str()) != 0) {
-    std::ifstream log(folder + "/log.txt");
-    std::stringstream text;
-    text << log.rdbuf();
-    fail("vl3 model validate", "the run failed: " + command.str() + "\n" + text.str());
-  }
-  auto records = readRecords(timings);
-  if (records.size() <= kWarmUpFrames) fail(timings, "expected a record per frame");
+  std::ostringstream arguments;
+  arguments << "--input synthetic:field:" << run.side << " --backend " << backend << " --size " << run.width << "x"
+            << run.height << " --frames " << frames << " --compositor " << run.compositor << " --threads "
+            << run.threads << " --early-termination 1";
+  auto records = renderRecordsOf(mpiexecSelf(run.ranks), arguments.str(), folder);
+  if (records.size() <= kWarmUpFrames) fail(folder + "/timings.json", "expected a record per frame");
   return records;
 }
 
@@ -216,8 +206,10 @@ int modelValidate(const ValidateOptions& options, std::ostream& out, std::ostrea
     for (std::size_t i = 0; i < runs.size(); ++i) {
       const Run& run = runs[i];
       measured[i].push_back(measuredGroups(runMpi(run, frames, options.backend, folder)));
-      paper[i].push_back(predictRun(run, frames, m, model::Refinements::none()));
-      refined[i].push_back(predictRun(run, frames, m, refine));
+      if (round == 0 || options.calibration.empty()) {  // one calibration for all rounds: predict once
+        paper[i].push_back(predictRun(run, frames, m, model::Refinements::none()));
+        refined[i].push_back(predictRun(run, frames, m, refine));
+      }
       err << "vl3: round " << round + 1 << "/" << options.repeats << ", " << run.scaling << " N=" << run.ranks << " "
           << run.compositor << ": measured total " << measured[i].back().back() << " s\n";
     }

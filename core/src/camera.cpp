@@ -6,10 +6,17 @@
 #include <cmath>
 #include <numbers>
 
+#include "vl3/error.hpp"
+
 namespace vl3 {
 namespace {
 double radians(double degrees) { return degrees * std::numbers::pi / 180.0; }
 }  // namespace
+
+Projection parseProjection(const std::string& text, const std::string& where) {
+  if (const auto projection = valueNamed(kProjectionNames, text)) return *projection;
+  fail(where, "expected " + namesListed(kProjectionNames) + ", got '" + text + "'");
+}
 
 Camera orbitCamera(const Geometry& geometry, double azimuthDegrees, double elevationDegrees, double aspect,
                    Projection projection, double fovYDegrees) {

@@ -69,19 +69,13 @@ void readClipPlanes(const json& node, std::vector<ClipPlane>& planes, const std:
   }
 }
 
+constexpr NamedValue<RayMode> kRayModeNames[] = {{RayMode::EmissionAbsorption, "emission-absorption"},
+                                                 {RayMode::MaximumIntensity, "mip"},
+                                                 {RayMode::Isosurface, "isosurface"}};
+
 }  // namespace
 
-const char* rayModeName(RayMode mode) {
-  switch (mode) {
-    case RayMode::MaximumIntensity:
-      return "mip";
-    case RayMode::Isosurface:
-      return "isosurface";
-    case RayMode::EmissionAbsorption:
-      break;
-  }
-  return "emission-absorption";
-}
+const char* rayModeName(RayMode mode) { return nameOf(kRayModeNames, mode); }
 
 bool Effects::any() const { return actsOnSamples() || jitterSeed.has_value(); }
 
@@ -111,17 +105,7 @@ std::string Effects::variantName() const {
 Effects effectsFromJson(const json& node, const std::string& source) {
   checkKeys(node, {"mode", "iso_value", "shading", "clip_planes", "jitter", "pre_integrated"}, source, "effects");
   Effects effects;
-  if (node.contains("mode")) {
-    const std::string name = text(node["mode"], source, "effects.mode");
-    if (name == "emission-absorption")
-      effects.mode = RayMode::EmissionAbsorption;
-    else if (name == "mip")
-      effects.mode = RayMode::MaximumIntensity;
-    else if (name == "isosurface")
-      effects.mode = RayMode::Isosurface;
-    else
-      fail(source, "'effects.mode' is '" + name + "'; expected emission-absorption, mip or isosurface");
-  }
+  if (node.contains("mode")) effects.mode = named(node["mode"], kRayModeNames, source, "effects.mode");
   if (node.contains("iso_value")) effects.isoValue = number(node["iso_value"], source, "effects.iso_value");
   if (effects.mode == RayMode::Isosurface && !node.contains("iso_value"))
     fail(source, "'effects.mode' isosurface needs 'effects.iso_value'");

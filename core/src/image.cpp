@@ -12,6 +12,7 @@
 
 #include "vl3/error.hpp"
 #include "vl3/io.hpp"
+#include "vl3/names.hpp"
 
 namespace vl3 {
 
@@ -37,15 +38,9 @@ void blendUnder(Image& accumulated, const Image& back) {
 }
 
 const char* partialPrecisionName(PartialPrecision precision) {
-  switch (precision) {
-    case PartialPrecision::Half:
-      return "half";
-    case PartialPrecision::Byte:
-      return "8-bit";
-    case PartialPrecision::Float32:
-      break;
-  }
-  return "float32";
+  static constexpr NamedValue<PartialPrecision> kNames[] = {
+      {PartialPrecision::Float32, "float32"}, {PartialPrecision::Half, "half"}, {PartialPrecision::Byte, "8-bit"}};
+  return nameOf(kNames, precision);
 }
 
 namespace {

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "vl3/error.hpp"
+#include "vl3/names.hpp"
 
 namespace vl3::json_fields {
 
@@ -48,6 +49,14 @@ inline glm::dvec3 vec3(const json& value, const std::string& source, const std::
 inline bool boolean(const json& value, const std::string& source, const std::string& key) {
   if (!value.is_boolean()) fail(source, "'" + key + "' must be true or false");
   return value.get<bool>();
+}
+
+// A text field naming one of `table`'s values; fails with the name and the choices.
+template <class E, std::size_t N>
+E named(const json& value, const NamedValue<E> (&table)[N], const std::string& source, const std::string& key) {
+  const std::string name = text(value, source, key);
+  if (const auto found = valueNamed(table, name)) return *found;
+  fail(source, "'" + key + "' is '" + name + "'; expected " + namesListed(table));
 }
 
 }  // namespace vl3::json_fields

@@ -6,26 +6,20 @@
 
 #include "vl3/effects.hpp"
 #include "vl3/error.hpp"
+#include "vl3/names.hpp"
 
 namespace vl3 {
 
-const char* interpolationName(Interpolation interpolation) {
-  switch (interpolation) {
-    case Interpolation::Filtered:
-      return "filtered";
-    case Interpolation::Nearest:
-      return "nearest";
-    case Interpolation::Exact:
-      break;
-  }
-  return "exact";
-}
+namespace {
+constexpr NamedValue<Interpolation> kInterpolationNames[] = {
+    {Interpolation::Exact, "exact"}, {Interpolation::Filtered, "filtered"}, {Interpolation::Nearest, "nearest"}};
+}  // namespace
+
+const char* interpolationName(Interpolation interpolation) { return nameOf(kInterpolationNames, interpolation); }
 
 Interpolation parseInterpolation(const std::string& text, const std::string& where) {
-  if (text == "exact") return Interpolation::Exact;
-  if (text == "filtered") return Interpolation::Filtered;
-  if (text == "nearest") return Interpolation::Nearest;
-  fail(where, "expected 'exact', 'filtered' or 'nearest', got '" + text + "'");
+  if (const auto interpolation = valueNamed(kInterpolationNames, text)) return *interpolation;
+  fail(where, "expected " + namesListed(kInterpolationNames, "'") + ", got '" + text + "'");
 }
 
 int localRankOnNode() {

@@ -47,15 +47,8 @@ void readLoader(const json& node, LoadOptions& load, const std::string& source) 
 void readCamera(const json& node, CameraSpec& camera, const std::string& source) {
   checkKeys(node, {"projection", "azimuth", "elevation", "fov", "near", "eye", "target", "up", "ortho_height"}, source,
             "camera");
-  if (node.contains("projection")) {
-    const auto name = text(node["projection"], source, "camera.projection");
-    if (name == "perspective")
-      camera.projection = Projection::Perspective;
-    else if (name == "orthographic")
-      camera.projection = Projection::Orthographic;
-    else
-      fail(source, "'camera.projection' is '" + name + "'; expected perspective or orthographic");
-  }
+  if (node.contains("projection"))
+    camera.projection = named(node["projection"], kProjectionNames, source, "camera.projection");
   if (node.contains("azimuth")) camera.azimuth = number(node["azimuth"], source, "camera.azimuth");
   if (node.contains("elevation")) camera.elevation = number(node["elevation"], source, "camera.elevation");
   if (node.contains("fov")) camera.fovY = number(node["fov"], source, "camera.fov");

@@ -6,7 +6,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "vl3/effects.hpp"
 #include "vl3/error.hpp"
+#include "vl3/renderer.hpp"
 
 namespace vl3 {
 namespace {
@@ -108,6 +110,37 @@ TEST(Scene, BadEffectsAreNamed) {
   EXPECT_NE(errorOf(R"({"effects": {"mode": "mip", "pre_integrated": true}})").find("emission-absorption only"),
             std::string::npos);
   EXPECT_NE(errorOf(R"({"effects": {"shading": {"lights": [{"intensity": 1}]}}})").find("headlight"),
+            std::string::npos);
+}
+
+// Enum names come from one table each: every name parses back to the value that prints
+// it, and a bad name lists the choices.
+TEST(Scene, EnumNamesRoundTrip) {
+  for (Interpolation i : {Interpolation::Exact, Interpolation::Filtered, Interpolation::Nearest})
+    EXPECT_EQ(parseInterpolation(interpolationName(i), "--interpolation"), i);
+  for (Projection p : {Projection::Perspective, Projection::Orthographic})
+    EXPECT_EQ(parseProjection(nameOf(kProjectionNames, p), "--projection"), p);
+  EXPECT_STREQ(rayModeName(RayMode::MaximumIntensity), "mip");
+  auto message = [](auto parse) {
+    try {
+      parse();
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(message([] {
+              parseInterpolation("cubic", "--interpolation");
+            }).find("expected 'exact', 'filtered' or 'nearest', got 'cubic'"),
+            std::string::npos);
+  EXPECT_NE(message([] {
+              parseProjection("fisheye", "--projection");
+            }).find("expected perspective or orthographic, got 'fisheye'"),
+            std::string::npos);
+  EXPECT_NE(errorOf(R"({"camera": {"projection": "fisheye"}})")
+                .find("'camera.projection' is 'fisheye'; expected perspective or orthographic"),
+            std::string::npos);
+  EXPECT_NE(errorOf(R"({"effects": {"mode": "xray"}})").find("expected emission-absorption, mip or isosurface"),
             std::string::npos);
 }
 

@@ -2,12 +2,18 @@
 // double precision so that every backend starts from the same rays.
 #pragma once
 #include <glm/glm.hpp>
+#include <string>
 
+#include "vl3/names.hpp"
 #include "vl3/volume.hpp"
 
 namespace vl3 {
 
 enum class Projection { Perspective, Orthographic };
+inline constexpr NamedValue<Projection> kProjectionNames[] = {{Projection::Perspective, "perspective"},
+                                                              {Projection::Orthographic, "orthographic"}};
+// A flag's projection name; throws vl3::Error naming `where` and the choices.
+Projection parseProjection(const std::string& text, const std::string& where);
 
 struct Camera {
   Projection projection = Projection::Perspective;
