@@ -40,7 +40,8 @@ std::string machineName() {
 // fresh process faults in its block, which a reused one would not. Frame 0 gives the
 // upload; the render is fitted from the steady frames only (frame 0's and 1's renders
 // pay first-touch and warm-up costs, up to twice a steady frame's).
-std::vector<nlohmann::json> renderRecords(const std::string& backend, bool quick) {
+// `threads` > 0: each render on that many threads (--threads), else on all cores.
+std::vector<nlohmann::json> renderRecords(const std::string& backend, bool quick, int threads = 0) {
   const std::vector<int> sides = quick ? std::vector<int>{64, 128} : std::vector<int>{64, 128, 192};
   const std::vector<int> images = quick ? std::vector<int>{128, 256} : std::vector<int>{128, 256, 512};
   const std::string folder =
@@ -52,7 +53,8 @@ std::vector<nlohmann::json> renderRecords(const std::string& backend, bool quick
       // Early termination off: every sample of Samples_Ray is taken.
       const std::string arguments = "--input synthetic:field:" + std::to_string(side) + " --backend " + backend +
                                     " --size " + std::to_string(image) + "x" + std::to_string(image) + " --frames " +
-                                    std::to_string(kWarmUpFrames + (quick ? 3 : 5)) + " --early-termination 1";
+                                    std::to_string(kWarmUpFrames + (quick ? 3 : 5)) + " --early-termination 1" +
+                                    (threads > 0 ? " --threads " + std::to_string(threads) : std::string());
       std::vector<nlohmann::json> frames;
       try {
         frames = renderRecordsOf(selfCommand(), arguments, folder);
@@ -61,6 +63,10 @@ std::vector<nlohmann::json> renderRecords(const std::string& backend, bool quick
         throw;
       }
       for (std::size_t frame = 0; frame < frames.size(); ++frame) {
+        // The pixels whose rays hit the volume, for the per-pixel term (the camera orbits).
+        const auto one =
+            runProblem(side, image, image, 1, threads, static_cast<int>(frame), static_cast<int>(frames.size()), true);
+        frames[frame]["footprint_pixels"] = one.footprints.front();
         if (frame == 0)
           frames[frame]["stages"].erase("render");  // its render pays the first touches
         else if (frame < kWarmUpFrames)
@@ -160,11 +166,12 @@ model::Calibration freshCalibration(const std::string& backend) {
   return c;
 }
 
-// exchange: compositing as it runs, at 2, 4 and 8 ranks (at most 4 per core): parallel
-// direct-send renders of growing images under mpiexec; per rank count, the network stage
-// of the steady frames against the messages and bytes of the root's critical path (as
-// the model counts them) gives s and BW_Node there.
-std::vector<model::RankNetwork> measureExchanges(bool quick, const model::Calibration& start, nlohmann::json& notes) {
+// exchange (parallel direct-send) and serial-gather (serial direct-send): compositing as
+// it runs, at 2, 4 and 8 ranks (at most 4 per core), renders of growing images under
+// mpiexec; per rank count, the network stage of the steady frames against the messages
+// and bytes of the root's critical path (as the model counts them) gives s and BW_Node.
+std::vector<model::RankNetwork> measureExchanges(const std::string& compositor, bool quick,
+                                                 const model::Calibration& start, nlohmann::json& notes) {
   const int cores = model::nodeCores();
   const std::string folder =
       (std::filesystem::temp_directory_path() / ("vl3-exchange-" + std::to_string(getpid()))).string();
@@ -173,15 +180,15 @@ std::vector<model::RankNetwork> measureExchanges(bool quick, const model::Calibr
   for (int ranks = 2; ranks <= std::min(8, 4 * cores); ranks *= 2) {
     std::vector<nlohmann::json> records;
     for (const int side : quick ? std::vector<int>{128, 320} : std::vector<int>{128, 256, 512}) {
-      const std::string arguments =
-          "--input synthetic:field:64 --backend tbb --compositor parallel-direct-send --frames 8 "
-          "--early-termination 1 --threads " +
-          std::to_string(std::max(1, cores / ranks)) + " --size " + std::to_string(side) + "x" + std::to_string(side);
+      const std::string arguments = "--input synthetic:field:64 --backend tbb --compositor " + compositor +
+                                    " --frames 8 --early-termination 1 --threads " +
+                                    std::to_string(std::max(1, cores / ranks)) + " --size " + std::to_string(side) +
+                                    "x" + std::to_string(side);
       std::vector<nlohmann::json> frames;
       try {
         frames = renderRecordsOf(mpiexecSelf(ranks), arguments, folder);
       } catch (const Error& e) {
-        notes.push_back("exchange not measured at " + std::to_string(ranks) + " ranks: " + e.what());
+        notes.push_back(compositor + " not measured at " + std::to_string(ranks) + " ranks: " + e.what());
         break;
       }
       for (std::size_t frame = kWarmUpFrames; frame < frames.size(); ++frame)
@@ -192,6 +199,63 @@ std::vector<model::RankNetwork> measureExchanges(bool quick, const model::Calibr
   }
   std::filesystem::remove_all(folder);
   return fitted;
+}
+
+// lane-count: the render fit again with one thread, the share of a rank that has fewer
+// threads than the node has cores (as the scaling runs give each rank). Only tbb takes
+// --threads.
+void measureOneLane(model::Calibration& c, const std::string& backend, bool quick) {
+  if (backend != "tbb" || c.parameters.Frag_GPU <= 1) return;
+  const auto one = model::fitFromRecords(renderRecords(backend, quick, 1), 1, freshCalibration(backend));
+  const auto& p = one.parameters;
+  if (p.T_ProcessSampleMarginal <= 0) {
+    c.notes.push_back("lane-count: the one-thread render fit failed; the all-core fit serves every thread count");
+    return;
+  }
+  c.parameters.renderByLanes = {{1, p.T_RenderFixed, p.T_ProcessSampleMarginal, p.T_PixelMarginal, p.T_VoxelMarginal}};
+  for (const auto& [term, fit] : one.fits.items())
+    if (term.rfind("T_RenderFixed", 0) == 0) c.fits["lane-count: " + term + " (one thread)"] = fit;
+}
+
+// oversubscribed: one-thread ranks under mpiexec at 2 and 4 per core (a scene unlike the
+// validation's); the render stage of the slowest rank over the model's prediction with
+// fair sharing gives the slowdown at that load.
+void measureOversubscription(model::Calibration& c, const std::string& backend, bool quick) {
+  const int cores = c.parameters.cores;
+  if (backend != "tbb" || cores <= 0) return;
+  const std::string folder =
+      (std::filesystem::temp_directory_path() / ("vl3-oversubscribed-" + std::to_string(getpid()))).string();
+  std::filesystem::create_directories(folder);
+  model::Refinements fairSharing = model::Refinements::all();
+  fairSharing.activePixels = fairSharing.oversubscribed = false;
+  constexpr int kSide = 128, kImage = 384;
+  const int frames = static_cast<int>(kWarmUpFrames) + (quick ? 3 : 5);
+  std::vector<model::SharingSlowdown> points;
+  for (const int load : {2, 4}) {
+    const int ranks = load * cores;
+    if (ranks > 64) break;
+    std::vector<nlohmann::json> records;
+    try {
+      records = renderRecordsOf(mpiexecSelf(ranks),
+                                "--input synthetic:field:" + std::to_string(kSide) + " --backend " + backend +
+                                    " --size " + std::to_string(kImage) + "x" + std::to_string(kImage) + " --frames " +
+                                    std::to_string(frames) +
+                                    " --compositor parallel-direct-send --threads 1 --early-termination 1",
+                                folder);
+    } catch (const Error& e) {
+      c.notes.push_back("oversubscribed: not measured at " + std::to_string(ranks) + " ranks: " + e.what());
+      break;
+    }
+    std::vector<double> measured, predicted;
+    for (std::size_t frame = kWarmUpFrames; frame < records.size(); ++frame) {
+      measured.push_back(records[frame]["stages"].value("render", 0.0));
+      const auto p = runProblem(kSide, kImage, kImage, ranks, 1, static_cast<int>(frame), frames, true);
+      predicted.push_back(model::predict(c.parameters, p, "parallel-direct-send", fairSharing).render);
+    }
+    if (medianOf(predicted) > 0) points.push_back({double(load), medianOf(measured) / medianOf(predicted)});
+  }
+  std::filesystem::remove_all(folder);
+  c.parameters.oversubscribed = points;
 }
 
 void printCalibration(const model::Calibration& c, const std::string& path, std::ostream& out) {
@@ -207,8 +271,18 @@ void printCalibration(const model::Calibration& c, const std::string& path, std:
       << "  BW_Node         " << m.BW_Node << " B/s\n"
       << "  BW_Pack         " << m.BW_Pack << " B/s\n"
       << std::defaultfloat << std::setprecision(6);
+  out << "  frame-overhead  " << m.T_RenderFixed << " s + " << m.T_ProcessSampleMarginal << " s per sample + "
+      << m.T_PixelMarginal << " s per pixel + " << m.T_VoxelMarginal << " s per voxel, per lane\n";
+  for (const auto& f : m.renderByLanes)
+    out << "  render on " << f.lanes << " lane(s): " << f.T_RenderFixed << " s + " << f.T_ProcessSampleMarginal
+        << " s per sample + " << f.T_PixelMarginal << " s per pixel + " << f.T_VoxelMarginal
+        << " s per voxel, per lane\n";
+  for (const auto& point : m.oversubscribed)
+    out << "  oversubscribed x" << point.load << " threads per core: render x " << point.factor << "\n";
   for (const auto& e : m.exchanges)
     out << "  exchange at " << e.ranks << " ranks: s " << e.s << " s, BW_Node " << e.BW_Node << " B/s\n";
+  for (const auto& e : m.gathers)
+    out << "  serial gather at " << e.ranks << " ranks: s " << e.s << " s, BW_Node " << e.BW_Node << " B/s\n";
   for (const auto& [term, fit] : c.fits.items())
     out << "  fit " << term << ": " << fit["points"] << " points, rms " << fit["rms_s"].get<double>()
         << " s, median relative residual " << fit["median_relative"].get<double>() << "\n";
@@ -242,8 +316,11 @@ int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostr
   nlohmann::json exchangeNotes = nlohmann::json::array();
   model::Calibration exchangeStart = freshCalibration("tbb");
   exchangeStart.parameters.BW_Pack = 1.0 / packing.coefficients[0];
-  const auto exchanges = options.network ? measureExchanges(options.quick, exchangeStart, exchangeNotes)
-                                         : std::vector<model::RankNetwork>{};
+  std::vector<model::RankNetwork> exchanges, gathers;
+  if (options.network) {
+    exchanges = measureExchanges("parallel-direct-send", options.quick, exchangeStart, exchangeNotes);
+    gathers = measureExchanges("serial-direct-send", options.quick, exchangeStart, exchangeNotes);
+  }
   for (const auto& backend : backends) {
     err << "vl3: calibrating " << backend << "\n";
     // The reference backend is serial by design: one lane.
@@ -263,6 +340,9 @@ int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostr
     for (const auto& note : networkNotes) c.notes.push_back(note);
     for (const auto& note : exchangeNotes) c.notes.push_back(note);
     c.parameters.exchanges = exchanges;
+    c.parameters.gathers = gathers;
+    measureOneLane(c, backend, options.quick);
+    if (options.network) measureOversubscription(c, backend, options.quick);
     const std::string path = options.out + "/" + backend + ".json";
     model::writeCalibration(c, path);
     printCalibration(c, path, out);

@@ -71,7 +71,8 @@ void ModelCli::add(CLI::App& app) {
   calibrate_->add_option("--records-backend", calibrate.fitBackend, "the backend those records are of");
   calibrate_->add_option("--lanes", calibrate.lanes, "Frag_GPU of those records (default: this machine's cores)");
   calibrate_->add_flag("--quick", calibrate.quick, "fewer sizes and repetitions");
-  calibrate_->add_flag("!--no-network", calibrate.network, "skip the MPI ping-pong");
+  calibrate_->add_flag("!--no-network", calibrate.network,
+                       "skip the measurements under mpiexec (ping-pong, exchanges, oversubscription)");
 
   validate_ = model_->add_subcommand("validate", "run strong and weak scaling here and compare with the prediction");
   validate_->add_option("--calibration", validate.calibration, "calibration file (default: measured first)");

@@ -44,7 +44,10 @@ constexpr Named kFlags[] = {{"footprint", &Refinements::footprint},
                             {"packing", &Refinements::packing},
                             {"frame-overhead", &Refinements::frameOverhead},
                             {"exchange", &Refinements::exchange},
-                            {"upload-fixed", &Refinements::uploadFixed}};
+                            {"serial-gather", &Refinements::serialGather},
+                            {"upload-fixed", &Refinements::uploadFixed},
+                            {"lane-count", &Refinements::laneCount},
+                            {"oversubscribed", &Refinements::oversubscribed}};
 }  // namespace
 
 Refinements Refinements::all() {
@@ -173,10 +176,12 @@ class Assembler {
     return r_.packing ? localCopySeconds(m_, bytes) : 0.0;
   }
   // The exchange fit measured at the rank count nearest `ranks` (in log2), if any.
-  const RankNetwork* exchangeAt(int ranks) const {
-    if (!r_.exchange || m_.exchanges.empty() || ranks < 2) return nullptr;
+  const RankNetwork* exchangeAt(int ranks) const { return r_.exchange ? nearest(m_.exchanges, ranks) : nullptr; }
+  const RankNetwork* gatherAt(int ranks) const { return r_.serialGather ? nearest(m_.gathers, ranks) : nullptr; }
+  static const RankNetwork* nearest(const std::vector<RankNetwork>& fits, int ranks) {
+    if (ranks < 2) return nullptr;
     const RankNetwork* best = nullptr;
-    for (const auto& e : m_.exchanges)
+    for (const auto& e : fits)
       if (!best || std::abs(std::log2(double(e.ranks) / ranks)) < std::abs(std::log2(double(best->ranks) / ranks)))
         best = &e;
     return best;
@@ -230,30 +235,49 @@ class Assembler {
     return slowest;
   }
 
+  // The render fit for this rank's lanes: measured at that thread count (lane-count),
+  // else the frame-overhead fit at Frag_GPU lanes.
+  LaneRender renderFit(double lanes) const {
+    LaneRender fit{static_cast<int>(m_.Frag_GPU), m_.T_RenderFixed, m_.T_ProcessSampleMarginal, m_.T_PixelMarginal,
+                   m_.T_VoxelMarginal};
+    if (!r_.laneCount) return fit;
+    for (const auto& measured : m_.renderByLanes)
+      if (measured.lanes == static_cast<int>(std::lround(lanes)) && measured.T_ProcessSampleMarginal > 0)
+        return measured;
+    return fit;
+  }
+
   void rendering(Prediction& out) const {
     const double lanes = renderLanes();
     const bool fixed = r_.frameOverhead && m_.T_ProcessSampleMarginal > 0;
+    const LaneRender fit = renderFit(lanes);
     std::vector<double> work;  // each rank's render on its own lanes
     for (int r = 0; r < p_.N; ++r) {
       const double samples =
           r_.rayIntersection ? p_.samplesPerRank[static_cast<std::size_t>(r)] : renderPixels(r) * p_.Samples_Ray;
-      work.push_back(fixed ? m_.T_RenderFixed + samples / lanes * m_.T_ProcessSampleMarginal +
-                                 framePixels() / lanes * m_.T_PixelMarginal
-                           : samples / lanes * m_.T_ProcessSample);
+      work.push_back(fixed
+                         ? fit.T_RenderFixed + samples / lanes * fit.T_ProcessSampleMarginal +
+                               renderPixels(r) / lanes * fit.T_PixelMarginal + V_rank(p_) / lanes * fit.T_VoxelMarginal
+                         : samples / lanes * m_.T_ProcessSample);
     }
     out.render = slowestRank(work, lanes);
+    if (r_.oversubscribed && r_.sharedCores && m_.cores > 0)
+      out.render *= sharingSlowdown(m_.oversubscribed, p_.ranksPerNode * lanes / m_.cores);
     out.upload = upload(V_rank(p_) * m_.d_voxel);
     out.readback = m_.renderOnHost ? 0.0 : readbackBus(framePixels() * m_.d_pixel);
   }
 
   void serial(Prediction& out) const {
     const double image = framePixels() * m_.d_pixel;
-    // The paper's eq. 8: one latency, then every other rank's image in turn.
-    out.network = m_.s;
+    // The paper's eq. 8: one latency, then every other rank's image in turn; with
+    // serial-gather, at the latency and bandwidth measured for these runs.
+    const RankNetwork* measured = gatherAt(p_.ranksPerNode);
+    out.network = measured ? measured->s : m_.s;
     tally_.count = 1;
     for (int r = 1; r < p_.N; ++r) {
-      out.network += message(image * sentShare(r), false) - m_.s;
-      tally_.bytes += image * sentShare(r);
+      const double bytes = image * sentShare(r);
+      out.network += measured ? bytes / measured->BW_Node : message(bytes, false) - m_.s;
+      tally_.bytes += bytes;
     }
     out.compositeUpload = p_.N * compositeBus(image);
     out.compositeReadback = p_.N * compositeReadbackBus(p_.I_Output * m_.d_pixel);
@@ -316,6 +340,20 @@ double lanesPerRank(int threadsFlag) { return threadsFlag > 0 ? threadsFlag : no
 bool modelsCompositor(const std::string& compositor) {
   return compositor == "serial-direct-send" || compositor == "parallel-direct-send" || compositor == "binary-swap" ||
          compositor == "radix-k";
+}
+
+double sharingSlowdown(const std::vector<SharingSlowdown>& measured, double load) {
+  if (measured.empty() || load <= 1.0) return 1.0;
+  std::vector<SharingSlowdown> points{{1.0, 1.0}};
+  for (const auto& point : measured)
+    if (point.load > 1.0 && point.factor > 0) points.push_back(point);
+  std::sort(points.begin(), points.end(), [](const auto& a, const auto& b) { return a.load < b.load; });
+  for (std::size_t i = 1; i < points.size(); ++i)
+    if (load <= points[i].load) {
+      const double f = std::log2(load / points[i - 1].load) / std::log2(points[i].load / points[i - 1].load);
+      return points[i - 1].factor + f * (points[i].factor - points[i - 1].factor);
+    }
+  return points.back().factor;
 }
 
 namespace {

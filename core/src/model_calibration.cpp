@@ -110,6 +110,23 @@ nlohmann::json exchangesJson(const std::vector<RankNetwork>& exchanges) {
   return list;
 }
 
+nlohmann::json renderByLanesJson(const std::vector<LaneRender>& fits) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const auto& f : fits)
+    list.push_back({{"lanes", f.lanes},
+                    {"T_RenderFixed", f.T_RenderFixed},
+                    {"T_ProcessSampleMarginal", f.T_ProcessSampleMarginal},
+                    {"T_PixelMarginal", f.T_PixelMarginal},
+                    {"T_VoxelMarginal", f.T_VoxelMarginal}});
+  return list;
+}
+
+nlohmann::json oversubscribedJson(const std::vector<SharingSlowdown>& points) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const auto& point : points) list.push_back({{"load", point.load}, {"factor", point.factor}});
+  return list;
+}
+
 // Every number of Parameters under its JSON name: written and read from this one list.
 struct NumberField {
   const char* name;
@@ -129,6 +146,7 @@ constexpr NumberField kNumbers[] = {{"BW_SystemBus", &Parameters::BW_SystemBus, 
                                     {"T_RenderFixed", &Parameters::T_RenderFixed, false},
                                     {"T_ProcessSampleMarginal", &Parameters::T_ProcessSampleMarginal, false},
                                     {"T_PixelMarginal", &Parameters::T_PixelMarginal, false},
+                                    {"T_VoxelMarginal", &Parameters::T_VoxelMarginal, false},
                                     {"T_UploadFixed", &Parameters::T_UploadFixed, false},
                                     {"BW_UploadMarginal", &Parameters::BW_UploadMarginal, false}};
 constexpr std::pair<const char*, bool Parameters::*> kFlags[] = {{"composite_on_host", &Parameters::compositeOnHost},
@@ -137,6 +155,9 @@ constexpr std::pair<const char*, bool Parameters::*> kFlags[] = {{"composite_on_
 nlohmann::json parametersToJson(const Parameters& m) {
   nlohmann::json json = {{"cores", m.cores},
                          {"exchanges", exchangesJson(m.exchanges)},
+                         {"gathers", exchangesJson(m.gathers)},
+                         {"render_by_lanes", renderByLanesJson(m.renderByLanes)},
+                         {"oversubscribed", oversubscribedJson(m.oversubscribed)},
                          {"network_curve", {{"bytes", m.network.bytes}, {"seconds", m.network.seconds}}},
                          {"name", m.name}};
   for (const auto& field : kNumbers) json[field.name] = m.*(field.member);
@@ -174,12 +195,22 @@ Calibration calibrationFromJson(const nlohmann::json& json, const std::string& w
   for (const auto& field : kNumbers)
     if (field.required || p.contains(field.name)) m.*(field.member) = number(p, field.name, where);
   m.cores = p.contains("cores") ? static_cast<int>(number(p, "cores", where)) : 0;
-  if (p.contains("exchanges")) {
-    if (!p["exchanges"].is_array()) fail(where, "calibration field 'exchanges' must be an array");
-    for (const auto& e : p["exchanges"])
-      m.exchanges.push_back(
+  // Lists of fits; files from before a refinement existed lack its list.
+  const auto list = [&](const char* field) {
+    if (!p.contains(field)) return nlohmann::json::array();
+    if (!p[field].is_array()) fail(where, std::string("calibration field '") + field + "' must be an array");
+    return p[field];
+  };
+  for (const auto& [field, fits] : {std::pair{"exchanges", &m.exchanges}, {"gathers", &m.gathers}})
+    for (const auto& e : list(field))
+      fits->push_back(
           {static_cast<int>(number(e, "ranks", where)), number(e, "s", where), number(e, "BW_Node", where)});
-  }
+  for (const auto& f : list("render_by_lanes"))
+    m.renderByLanes.push_back({static_cast<int>(number(f, "lanes", where)), number(f, "T_RenderFixed", where),
+                               number(f, "T_ProcessSampleMarginal", where), number(f, "T_PixelMarginal", where),
+                               number(f, "T_VoxelMarginal", where)});
+  for (const auto& point : list("oversubscribed"))
+    m.oversubscribed.push_back({number(point, "load", where), number(point, "factor", where)});
   m.name = p.value("name", c.machine);
   for (const auto& [field, flag] : kFlags) {
     if (!p.contains(field)) continue;
@@ -301,6 +332,51 @@ void fitUploadFixed(const std::vector<std::pair<double, double>>& upload, Calibr
   record(c, "T_UploadFixed,BW_UploadMarginal", fit);
 }
 
+// frame-overhead: render = T_RenderFixed + samples per lane x T_ProcessSampleMarginal
+// + pixels per lane x T_PixelMarginal (the rays that hit the block: set up, walked and
+// written; a record's `footprint_pixels`, else its whole image) + block voxels per lane x
+// T_VoxelMarginal (a frame brings its block into cache: at few rays per voxel each sample
+// misses, at many the misses are per voxel). The fullest set of columns whose fit keeps
+// every term positive wins; a column that does not vary between records is left out.
+void fitFrameOverhead(const std::vector<std::array<double, 4>>& points, Calibration& c) {
+  if (points.size() < 4) return;
+  auto varies = [&](std::size_t column) {
+    const auto [low, high] = std::minmax_element(points.begin(), points.end(),
+                                                 [&](const auto& a, const auto& b) { return a[column] < b[column]; });
+    return (*high)[column] > 1.5 * (*low)[column];
+  };
+  const bool pixelsVary = varies(1), voxelsVary = varies(2);
+  for (const auto& [withPixels, withVoxels] : {std::pair{true, true}, {false, true}, {true, false}, {false, false}}) {
+    if ((withPixels && !pixelsVary) || (withVoxels && !voxelsVary)) continue;
+    std::vector<std::vector<double>> x;
+    std::vector<double> y;
+    for (const auto& point : points) {
+      x.push_back({1.0, point[0]});
+      if (withPixels) x.back().push_back(point[1]);
+      if (withVoxels) x.back().push_back(point[2]);
+      y.push_back(point[3]);
+    }
+    LinearFit fitted;
+    try {
+      fitted = fitLeastSquares(x, y);
+    } catch (const Error&) {
+      continue;  // these columns are not independent in these records
+    }
+    const auto& k = fitted.coefficients;
+    if (k[1] <= 0 || std::any_of(k.begin(), k.end(), [](double v) { return !(v >= 0) || !std::isfinite(v); })) continue;
+    Parameters& m = c.parameters;
+    m.T_RenderFixed = k[0];
+    m.T_ProcessSampleMarginal = k[1];
+    m.T_PixelMarginal = withPixels ? k[2] : 0.0;
+    m.T_VoxelMarginal = withVoxels ? k.back() : 0.0;
+    std::string terms = "T_RenderFixed,T_ProcessSampleMarginal";
+    if (withPixels) terms += ",T_PixelMarginal";
+    if (withVoxels) terms += ",T_VoxelMarginal";
+    record(c, terms, fitted);
+    return;
+  }
+}
+
 // s and BW_Node from the network stage against the critical path's latencies and bytes;
 // where noise makes the latency negative, the bandwidth alone (s = 0), said in the fit.
 void fitNetwork(const std::vector<std::vector<double>>& x, const std::vector<double>& y, Calibration& c) {
@@ -328,7 +404,7 @@ Calibration fitFromRecords(const std::vector<nlohmann::json>& records, double la
   Parameters& m = c.parameters;
   m.Frag_GPU = lanes;
   std::vector<std::pair<double, double>> upload, render, readback, blend;
-  std::vector<std::array<double, 3>> renderFits;  // samples per lane, pixels per lane, seconds
+  std::vector<std::array<double, 4>> renderFits;  // samples, pixels, voxels per lane; seconds
   std::vector<std::vector<double>> networkX;
   std::vector<double> networkY;
   for (const auto& r : records) {
@@ -338,7 +414,8 @@ Calibration fitFromRecords(const std::vector<nlohmann::json>& records, double la
     const double voxelBytes = r.value("voxel_bytes", 1.0);
     if (stage(r, "upload") > 0) upload.push_back({voxels / ranks * voxelBytes, stage(r, "upload")});
     if (stage(r, "render") > 0 && counter(r, "samples") > 0)
-      renderFits.push_back({counter(r, "samples") / ranks / lanes, pixels / lanes, stage(r, "render")});
+      renderFits.push_back({counter(r, "samples") / ranks / lanes, r.value("footprint_pixels", pixels) / lanes,
+                            voxels / ranks / lanes, stage(r, "render")});
     if (stage(r, "readback") > 0) readback.push_back({pixels * m.d_pixel, stage(r, "readback")});
     const std::string compositor = r.value("compositor", "");
     const double blended = blendedPixelsPerRank(compositor, static_cast<int>(ranks), pixels);
@@ -348,7 +425,7 @@ Calibration fitFromRecords(const std::vector<nlohmann::json>& records, double la
       networkY.push_back(std::max(0.0, stage(r, "network") - localCopySeconds(m, tally->localBytes)));
     }
   }
-  for (const auto& [samples, pixels, seconds] : renderFits) render.push_back({samples, seconds});
+  for (const auto& [samples, pixels, voxels, seconds] : renderFits) render.push_back({samples, seconds});
   // Each term: its points, the parameter it sets, and whether that is 1 / slope.
   const struct {
     const std::vector<std::pair<double, double>>& points;
@@ -368,30 +445,7 @@ Calibration fitFromRecords(const std::vector<nlohmann::json>& records, double la
     term.parameter = term.inverse ? 1.0 / coefficient : coefficient;
     record(c, term.name, fit);
   }
-  // frame-overhead: render = T_RenderFixed + samples per lane x T_ProcessSampleMarginal
-  // + frame pixels per lane x T_PixelMarginal (every rank casts, clips and clears every
-  // pixel of its full-frame partial image, hit or not).
-  // Both regressors where the fit keeps every term positive, else the fixed cost alone.
-  for (const bool withPixels : {true, false}) {
-    if (renderFits.size() < 4) break;
-    std::vector<std::vector<double>> x;
-    std::vector<double> y;
-    for (const auto& point : renderFits) {
-      x.push_back(withPixels ? std::vector<double>{1.0, point[0], point[1]} : std::vector<double>{1.0, point[0]});
-      y.push_back(point[2]);
-    }
-    const auto fitted = fitLeastSquares(x, y);
-    const auto& k = fitted.coefficients;
-    if (k[0] < 0 || k[1] <= 0 || (withPixels && k[2] < 0)) continue;
-    m.T_RenderFixed = k[0];
-    m.T_ProcessSampleMarginal = k[1];
-    m.T_PixelMarginal = withPixels ? k[2] : 0.0;
-    record(
-        c,
-        withPixels ? "T_RenderFixed,T_ProcessSampleMarginal,T_PixelMarginal" : "T_RenderFixed,T_ProcessSampleMarginal",
-        fitted);
-    break;
-  }
+  fitFrameOverhead(renderFits, c);
   fitUploadFixed(upload, c);
   fitNetwork(networkX, networkY, c);
   return c;

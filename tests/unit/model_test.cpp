@@ -244,28 +244,42 @@ TEST(Model, CalibrationRecoversKnownParameters) {
   EXPECT_EQ(fitted.Frag_GPU, lanes);
 }
 
-// frame-overhead: render times with a fixed cost give both the cost and the slope, and
-// the refinement adds the fixed cost to each rank's render.
+// frame-overhead: render times with a fixed cost, a cost per pixel and one per voxel give
+// each term and the slope, and the refinement adds them to each rank's render. A volume
+// that never changes size leaves the voxel term out rather than making it up.
 TEST(Model, FrameOverheadSeparatesTheFixedCost) {
+  auto renderSeconds = [](double samples, int side, int volume) {
+    return 2e-3 + samples / 2 * 1e-8 + side * side / 2 * 3e-9 + std::pow(volume, 3.0) / 2 * 4e-10;
+  };
   std::vector<nlohmann::json> records;
   for (double samples : {1e5, 1e6, 4e6, 1e7})
     for (int side : {64, 256})
-      records.push_back({{"ranks", 1},
-                         {"image", {side, side}},
-                         {"volume", {8, 8, 8}},
-                         {"counters", {{"samples", samples}}},
-                         {"stages", {{"render", 2e-3 + samples / 2 * 1e-8 + side * side / 2 * 3e-9}}}});
+      for (int volume : {16, 128})
+        records.push_back({{"ranks", 1},
+                           {"image", {side, side}},
+                           {"volume", {volume, volume, volume}},
+                           {"counters", {{"samples", samples}}},
+                           {"stages", {{"render", renderSeconds(samples, side, volume)}}}});
   const auto m = fitFromRecords(records, 2, Calibration{}).parameters;
   EXPECT_NEAR(m.T_RenderFixed, 2e-3, 1e-9);
   EXPECT_NEAR(m.T_ProcessSampleMarginal, 1e-8, 1e-14);
   EXPECT_NEAR(m.T_PixelMarginal, 3e-9, 1e-14);
+  EXPECT_NEAR(m.T_VoxelMarginal, 4e-10, 1e-15);
   EXPECT_GT(m.T_ProcessSample, 1e-8) << "without the intercept the slope absorbs the fixed cost";
   Problem p;
   p.I_Output = 1e4;
   p.Samples_Ray = 100;
+  p.V_Total = 1e6;
   Refinements overhead;
   overhead.frameOverhead = true;
-  EXPECT_NEAR(predict(m, p, "serial-direct-send", overhead).render, 2e-3 + 1e6 / 2 * 1e-8 + 1e4 / 2 * 3e-9, 1e-12);
+  EXPECT_NEAR(predict(m, p, "serial-direct-send", overhead).render,
+              2e-3 + 1e6 / 2 * 1e-8 + 1e4 / 2 * 3e-9 + 1e6 / 2 * 4e-10, 1e-12);
+  std::vector<nlohmann::json> oneVolume;
+  for (const auto& r : records)
+    if (r["volume"][0] == 16) oneVolume.push_back(r);
+  const auto without = fitFromRecords(oneVolume, 2, Calibration{}).parameters;
+  EXPECT_EQ(without.T_VoxelMarginal, 0.0);
+  EXPECT_NEAR(without.T_PixelMarginal, 3e-9, 1e-14);
 }
 
 // exchange: messages cost what the compositing exchange measured at the nearest rank count.
@@ -283,6 +297,24 @@ TEST(Model, ExchangeUsesTheFitAtTheNearestRankCount) {
   Calibration c;
   c.parameters = m;
   EXPECT_EQ(calibrationFromJson(toJson(c), "x.json").parameters.exchanges.size(), 2u);
+}
+
+// serial-gather: serial direct-send's root receives each image at the latency and
+// bandwidth fitted from serial runs at the nearest rank count.
+TEST(Model, SerialGatherUsesItsMeasuredRuns) {
+  auto m = handParameters();
+  m.gathers = {{2, 1e-5, 2e9}, {8, 2e-4, 3e9}};
+  auto p = handProblem();  // N = 4
+  p.ranksPerNode = 6;      // nearest measured in log2: 8
+  Refinements gather;
+  gather.serialGather = true;
+  const double image = I_rank(p) * m.d_pixel;
+  EXPECT_DOUBLE_EQ(predict(m, p, "serial-direct-send", gather).network, 2e-4 + 3 * image / 3e9);
+  p.ranksPerNode = 1;  // one rank per node: the paper's eq. 8
+  EXPECT_DOUBLE_EQ(predict(m, p, "serial-direct-send", gather).network, T_NetworkTransfer(m, p));
+  Calibration c;
+  c.parameters = m;
+  EXPECT_EQ(calibrationFromJson(toJson(c), "x.json").parameters.gathers.size(), 2u);
 }
 
 // The critical path of each compositor's network stage, counted by hand: the root
@@ -360,6 +392,46 @@ TEST(Model, UploadFixedSeparatesTheFixedCost) {
   p.ranksPerNode = 4;
   fixed.sharedCores = true;
   EXPECT_NEAR(predict(m, p, "radix-k", fixed).upload, 4 * (1e-3 + V_rank(p) / 8e8), 1e-12);
+}
+
+// lane-count: a rank on one thread renders with the one-thread fit; oversubscribed: the
+// fair-sharing render times the measured slowdown at the node's threads per core,
+// interpolated in log2 of the load. Both survive a calibration file.
+TEST(Model, LaneCountAndOversubscriptionUseTheirMeasurements) {
+  auto m = handParameters();
+  m.cores = 2;
+  m.Frag_GPU = 2;
+  m.T_RenderFixed = 1e-3;
+  m.T_ProcessSampleMarginal = 1e-8;
+  m.renderByLanes = {{1, 2e-3, 0.5e-8, 0.0}};
+  m.oversubscribed = {{2.0, 1.2}, {4.0, 1.5}};
+  auto p = handProblem();  // N = 4
+  p.samplesPerRank.assign(4, 1e6);
+  p.threadsPerRank = 1;
+  p.ranksPerNode = 1;  // a core per rank: no sharing
+  Refinements r;
+  r.rayIntersection = r.frameOverhead = r.sharedCores = true;
+  EXPECT_NEAR(predict(m, p, "radix-k", r).render, 1e-3 + 1e6 * 1e-8, 1e-12);
+  r.laneCount = true;
+  EXPECT_NEAR(predict(m, p, "radix-k", r).render, 2e-3 + 1e6 * 0.5e-8, 1e-12);
+  r.oversubscribed = true;  // load 0.5: no slowdown
+  EXPECT_NEAR(predict(m, p, "radix-k", r).render, 2e-3 + 1e6 * 0.5e-8, 1e-12);
+  p.ranksPerNode = 4;  // 4 one-thread ranks on 2 cores: load 2, twice as slow, x 1.2
+  EXPECT_NEAR(predict(m, p, "radix-k", r).render, 2 * (2e-3 + 1e6 * 0.5e-8) * 1.2, 1e-12);
+  EXPECT_DOUBLE_EQ(sharingSlowdown(m.oversubscribed, 1.0), 1.0);
+  EXPECT_NEAR(sharingSlowdown(m.oversubscribed, std::sqrt(2.0)), 1.1, 1e-12);  // halfway in log2
+  EXPECT_NEAR(sharingSlowdown(m.oversubscribed, std::sqrt(8.0)), 1.35, 1e-12);
+  EXPECT_DOUBLE_EQ(sharingSlowdown(m.oversubscribed, 16.0), 1.5);  // the last point held
+  Calibration c;
+  c.parameters = m;
+  const auto back = calibrationFromJson(toJson(c), "x.json").parameters;
+  ASSERT_EQ(back.renderByLanes.size(), 1u);
+  EXPECT_EQ(back.renderByLanes[0].T_ProcessSampleMarginal, 0.5e-8);
+  ASSERT_EQ(back.oversubscribed.size(), 2u);
+  EXPECT_EQ(back.oversubscribed[1].factor, 1.5);
+  auto json = toJson(c);
+  json["parameters"]["oversubscribed"] = 3;
+  EXPECT_THROW(calibrationFromJson(json, "x.json"), Error);
 }
 
 TEST(Model, CalibrationFilesRoundTripAndRefuseBadFields) {

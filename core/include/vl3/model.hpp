@@ -25,6 +25,21 @@ struct RankNetwork {
   double s = 0, BW_Node = 0;
 };
 
+// A rank's render with `lanes` threads (lane-count refinement): the frame-overhead fit
+// measured at that thread count, since a rank's threads share tiles and wait for the
+// last one (on one thread a sample costs ~8% less per lane here than on two).
+struct LaneRender {
+  int lanes = 0;
+  double T_RenderFixed = 0, T_ProcessSampleMarginal = 0, T_PixelMarginal = 0, T_VoxelMarginal = 0;
+};
+
+// Render slowdown beyond fair sharing when a node's render threads outnumber its cores
+// `load` times (oversubscribed refinement), measured under mpiexec: context switches and
+// caches shared by more working sets than the cores hold.
+struct SharingSlowdown {
+  double load = 0, factor = 1;
+};
+
 // Machine parameters, named as in the paper. Units: bytes, seconds, bytes per second.
 struct Parameters {
   double BW_SystemBus = 0;     // host <-> device bandwidth (eqs 3, 5, 9, 10, 14, 15)
@@ -36,16 +51,20 @@ struct Parameters {
   double d_voxel = 1;          // bytes per voxel
   double d_pixel = 4;          // bytes per pixel of a partial image
   // Beyond the paper (used only by the refinements that name them):
-  double BW_Readback = 0;              // split-bus: device -> host bandwidth, when it differs
-  NetworkCurve network;                // network-curve: measured one-way times over sizes
-  double BW_Pack = 0;                  // packing: bytes per second a compositor encodes and decodes
-  double T_RenderFixed = 0;            // frame-overhead: fixed seconds of a frame's render per rank
-  double T_ProcessSampleMarginal = 0;  // frame-overhead: the per-sample slope fitted beside it
-  double T_PixelMarginal = 0;          // frame-overhead: seconds per frame pixel per lane
-  double T_UploadFixed = 0;            // upload-fixed: fixed seconds of loading a block
-  double BW_UploadMarginal = 0;        // upload-fixed: the per-byte bandwidth fitted beside it
-  std::vector<RankNetwork> exchanges;  // exchange: per rank count, from measured compositing
-  int cores = 0;                       // shared-cores: cores of one node (0: not modelled)
+  double BW_Readback = 0;                       // split-bus: device -> host bandwidth, when it differs
+  NetworkCurve network;                         // network-curve: measured one-way times over sizes
+  double BW_Pack = 0;                           // packing: bytes per second a compositor encodes and decodes
+  double T_RenderFixed = 0;                     // frame-overhead: fixed seconds of a frame's render per rank
+  double T_ProcessSampleMarginal = 0;           // frame-overhead: the per-sample slope fitted beside it
+  double T_PixelMarginal = 0;                   // frame-overhead: seconds per pixel of the block's footprint per lane
+  double T_VoxelMarginal = 0;                   // frame-overhead: seconds per block voxel per lane (caching it)
+  double T_UploadFixed = 0;                     // upload-fixed: fixed seconds of loading a block
+  double BW_UploadMarginal = 0;                 // upload-fixed: the per-byte bandwidth fitted beside it
+  std::vector<RankNetwork> exchanges;           // exchange: per rank count, from measured compositing
+  std::vector<RankNetwork> gathers;             // serial-gather: per rank count, from serial direct-send runs
+  std::vector<LaneRender> renderByLanes;        // lane-count: render fits per threads per rank
+  std::vector<SharingSlowdown> oversubscribed;  // oversubscribed: measured, by threads per core
+  int cores = 0;                                // shared-cores: cores of one node (0: not modelled)
   // Compositors blend on the host (vl3's cpu blend engine): no image crosses a bus, so
   // the terms of eqs 9, 10, 14 and 15 are zero in predict(). False: blending on the device.
   bool compositeOnHost = false;
@@ -81,8 +100,12 @@ struct Refinements {
   bool gatherToRoot = false;         // parallel direct-send's final gather of strips to rank 0
   bool packing = false;              // each message also costs its encoding and decoding (BW_Pack)
   bool exchange = false;             // messages cost what compositing exchanges cost at this rank count
-  bool frameOverhead = false;        // render: + T_RenderFixed, + frame pixels x T_PixelMarginal
-  bool uploadFixed = false;          // upload: T_UploadFixed + bytes / BW_UploadMarginal
+  bool serialGather = false;         // serial direct-send's images cost what its measured runs cost
+  bool frameOverhead =
+      false;  // render: + T_RenderFixed, + footprint pixels x T_PixelMarginal, + voxels x T_VoxelMarginal
+  bool uploadFixed = false;     // upload: T_UploadFixed + bytes / BW_UploadMarginal
+  bool laneCount = false;       // render: the frame-overhead fit measured at the rank's thread count
+  bool oversubscribed = false;  // render: x the slowdown measured at this many threads per core
 
   static Refinements none() { return {}; }
   static Refinements all();
@@ -92,7 +115,7 @@ struct Refinements {
 };
 inline constexpr const char* kRefinementNames =
     "footprint, ray-intersection, network-curve, active-pixels, shared-cores, split-bus, serial-blend-per-image, "
-    "gather, packing, frame-overhead, exchange, upload-fixed";
+    "gather, packing, frame-overhead, exchange, serial-gather, upload-fixed, lane-count, oversubscribed";
 
 // --- The paper's equations, each as printed (docs/model.md gives the readings). ---
 double V_rank(const Problem& p);                                          // V_Total / N
@@ -157,6 +180,9 @@ MessageTally criticalPathMessages(const Parameters& m, const Problem& p, const s
 // Seconds to copy `bytes` within a rank's own warm memory (the root's strip into the
 // frame, which is fresh memory each frame): at BW_Pack, else free.
 double localCopySeconds(const Parameters& m, double bytes);
+// The oversubscribed refinement's factor at `load` threads per core: 1 up to a load of 1,
+// then interpolated in log2(load) between the measured points, the last one held beyond.
+double sharingSlowdown(const std::vector<SharingSlowdown>& measured, double load);
 inline constexpr const char* kModelledCompositors = "serial-direct-send, parallel-direct-send, binary-swap, radix-k";
 
 // Fills p.footprints and p.samplesPerRank for `p.N` equal blocks of `geometry` seen by
