@@ -42,8 +42,10 @@ std::string machineName() {
 // pay first-touch and warm-up costs, up to twice a steady frame's).
 // `threads` > 0: each render on that many threads (--threads), else on all cores.
 std::vector<nlohmann::json> renderRecords(const std::string& backend, bool quick, int threads = 0) {
-  const std::vector<int> sides = quick ? std::vector<int>{64, 128} : std::vector<int>{64, 128, 192};
-  const std::vector<int> images = quick ? std::vector<int>{128, 256} : std::vector<int>{128, 256, 512};
+  // 32^3 into large images is mostly per-pixel work, 192^3 into small ones mostly samples
+  // and voxels: the corners that keep the frame-overhead columns apart.
+  const std::vector<int> sides = quick ? std::vector<int>{32, 64, 128} : std::vector<int>{32, 64, 128, 192};
+  const std::vector<int> images = quick ? std::vector<int>{96, 256} : std::vector<int>{128, 256, 512};
   const std::string folder =
       (std::filesystem::temp_directory_path() / ("vl3-calibrate-" + std::to_string(getpid()))).string();
   std::filesystem::create_directories(folder);
