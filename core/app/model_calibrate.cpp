@@ -172,7 +172,8 @@ model::Calibration freshCalibration(const std::string& backend) {
 // it runs, at 2, 4 and 8 ranks (at most 4 per core), renders of growing images under
 // mpiexec; per rank count, the network stage of the steady frames against the messages
 // and bytes of the root's critical path (as the model counts them) gives s and BW_Node.
-std::vector<model::RankNetwork> measureExchanges(const std::string& compositor, bool quick,
+// `label`: the compositor the fits are kept for (empty: parallel direct-send's, shared).
+std::vector<model::RankNetwork> measureExchanges(const std::string& compositor, const std::string& label, bool quick,
                                                  const model::Calibration& start, nlohmann::json& notes) {
   const int cores = model::nodeCores();
   const std::string folder =
@@ -197,7 +198,7 @@ std::vector<model::RankNetwork> measureExchanges(const std::string& compositor, 
         records.push_back(std::move(frames[frame]));
     }
     const auto c = model::fitFromRecords(records, 1, start);
-    if (c.fits.contains("s,BW_Node")) fitted.push_back({ranks, c.parameters.s, c.parameters.BW_Node});
+    if (c.fits.contains("s,BW_Node")) fitted.push_back({ranks, c.parameters.s, c.parameters.BW_Node, label});
   }
   std::filesystem::remove_all(folder);
   return fitted;
@@ -282,7 +283,8 @@ void printCalibration(const model::Calibration& c, const std::string& path, std:
   for (const auto& point : m.oversubscribed)
     out << "  oversubscribed x" << point.load << " threads per core: render x " << point.factor << "\n";
   for (const auto& e : m.exchanges)
-    out << "  exchange at " << e.ranks << " ranks: s " << e.s << " s, BW_Node " << e.BW_Node << " B/s\n";
+    out << "  exchange" << (e.compositor.empty() ? "" : " (" + e.compositor + ")") << " at " << e.ranks << " ranks: s "
+        << e.s << " s, BW_Node " << e.BW_Node << " B/s\n";
   for (const auto& e : m.gathers)
     out << "  serial gather at " << e.ranks << " ranks: s " << e.s << " s, BW_Node " << e.BW_Node << " B/s\n";
   for (const auto& [term, fit] : c.fits.items())
@@ -320,8 +322,14 @@ int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostr
   exchangeStart.parameters.BW_Pack = 1.0 / packing.coefficients[0];
   std::vector<model::RankNetwork> exchanges, gathers;
   if (options.network) {
-    exchanges = measureExchanges("parallel-direct-send", options.quick, exchangeStart, exchangeNotes);
-    gathers = measureExchanges("serial-direct-send", options.quick, exchangeStart, exchangeNotes);
+    exchanges = measureExchanges("parallel-direct-send", "", options.quick, exchangeStart, exchangeNotes);
+    gathers = measureExchanges("serial-direct-send", "", options.quick, exchangeStart, exchangeNotes);
+    // Binary swap and radix-k send fewer, larger messages per round; --quick leaves them
+    // the shared fits to stay under its time.
+    for (const std::string own : {"binary-swap", "radix-k"})
+      if (!options.quick)
+        for (auto& fit : measureExchanges(own, own, options.quick, exchangeStart, exchangeNotes))
+          exchanges.push_back(std::move(fit));
   }
   for (const auto& backend : backends) {
     err << "vl3: calibrating " << backend << "\n";

@@ -128,7 +128,8 @@ namespace {
 
 class Assembler {
  public:
-  Assembler(const Parameters& m, const Problem& p, const Refinements& r) : m_(m), p_(p), r_(r) {
+  Assembler(const Parameters& m, const Problem& p, const Refinements& r, const std::string& compositor)
+      : m_(m), p_(p), r_(r), compositor_(compositor) {
     if (p.N < 1) fail("model", "the rank count must be at least 1");
     if (r.footprint && p.footprints.size() != static_cast<std::size_t>(p.N))
       fail("model", "the footprint refinement needs one footprint per rank");
@@ -176,13 +177,20 @@ class Assembler {
     return r_.packing ? localCopySeconds(m_, bytes) : 0.0;
   }
   // The exchange fit measured at the rank count nearest `ranks` (in log2), if any.
-  const RankNetwork* exchangeAt(int ranks) const { return r_.exchange ? nearest(m_.exchanges, ranks) : nullptr; }
-  const RankNetwork* gatherAt(int ranks) const { return r_.serialGather ? nearest(m_.gathers, ranks) : nullptr; }
-  static const RankNetwork* nearest(const std::vector<RankNetwork>& fits, int ranks) {
+  // This compositor's own fits where the calibration has them, else the shared ones.
+  const RankNetwork* exchangeAt(int ranks) const {
+    if (!r_.exchange) return nullptr;
+    if (const RankNetwork* own = nearest(m_.exchanges, ranks, compositor_)) return own;
+    return nearest(m_.exchanges, ranks, "");
+  }
+  const RankNetwork* gatherAt(int ranks) const { return r_.serialGather ? nearest(m_.gathers, ranks, "") : nullptr; }
+  // The fit of `compositor` measured at the rank count nearest `ranks` (in log2), if any.
+  static const RankNetwork* nearest(const std::vector<RankNetwork>& fits, int ranks, const std::string& compositor) {
     if (ranks < 2) return nullptr;
     const RankNetwork* best = nullptr;
     for (const auto& e : fits)
-      if (!best || std::abs(std::log2(double(e.ranks) / ranks)) < std::abs(std::log2(double(best->ranks) / ranks)))
+      if (e.compositor == compositor &&
+          (!best || std::abs(std::log2(double(e.ranks) / ranks)) < std::abs(std::log2(double(best->ranks) / ranks))))
         best = &e;
     return best;
   }
@@ -325,6 +333,7 @@ class Assembler {
   const Parameters& m_;
   const Problem& p_;
   const Refinements& r_;
+  const std::string& compositor_;
   double largestSentShare_ = 0;
   mutable MessageTally tally_;
 };
@@ -379,12 +388,12 @@ Prediction assemble(const Assembler& a, const Problem& p, const std::string& com
 }  // namespace
 
 Prediction predict(const Parameters& m, const Problem& p, const std::string& compositor, const Refinements& r) {
-  return assemble(Assembler(m, p, r), p, compositor);
+  return assemble(Assembler(m, p, r, compositor), p, compositor);
 }
 
 MessageTally criticalPathMessages(const Parameters& m, const Problem& p, const std::string& compositor,
                                   const Refinements& r) {
-  const Assembler a(m, p, r);
+  const Assembler a(m, p, r, compositor);
   assemble(a, p, compositor);
   return a.tally();
 }

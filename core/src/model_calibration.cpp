@@ -106,7 +106,10 @@ namespace {
 
 nlohmann::json exchangesJson(const std::vector<RankNetwork>& exchanges) {
   nlohmann::json list = nlohmann::json::array();
-  for (const auto& e : exchanges) list.push_back({{"ranks", e.ranks}, {"s", e.s}, {"BW_Node", e.BW_Node}});
+  for (const auto& e : exchanges) {
+    list.push_back({{"ranks", e.ranks}, {"s", e.s}, {"BW_Node", e.BW_Node}});
+    if (!e.compositor.empty()) list.back()["compositor"] = e.compositor;
+  }
   return list;
 }
 
@@ -203,8 +206,8 @@ Calibration calibrationFromJson(const nlohmann::json& json, const std::string& w
   };
   for (const auto& [field, fits] : {std::pair{"exchanges", &m.exchanges}, {"gathers", &m.gathers}})
     for (const auto& e : list(field))
-      fits->push_back(
-          {static_cast<int>(number(e, "ranks", where)), number(e, "s", where), number(e, "BW_Node", where)});
+      fits->push_back({static_cast<int>(number(e, "ranks", where)), number(e, "s", where), number(e, "BW_Node", where),
+                       e.value("compositor", std::string())});
   for (const auto& f : list("render_by_lanes"))
     m.renderByLanes.push_back({static_cast<int>(number(f, "lanes", where)), number(f, "T_RenderFixed", where),
                                number(f, "T_ProcessSampleMarginal", where), number(f, "T_PixelMarginal", where),

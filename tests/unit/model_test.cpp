@@ -285,7 +285,7 @@ TEST(Model, FrameOverheadSeparatesTheFixedCost) {
 // exchange: messages cost what the compositing exchange measured at the nearest rank count.
 TEST(Model, ExchangeUsesTheFitAtTheNearestRankCount) {
   auto m = handParameters();
-  m.exchanges = {{2, 1e-5, 2e9}, {8, 3e-4, 4e8}};
+  m.exchanges = {{2, 1e-5, 2e9, ""}, {8, 3e-4, 4e8, ""}};
   auto p = handProblem();
   p.ranksPerNode = 7;  // nearest measured: 8
   Refinements exchange;
@@ -294,16 +294,27 @@ TEST(Model, ExchangeUsesTheFitAtTheNearestRankCount) {
   EXPECT_DOUBLE_EQ(predict(m, p, "parallel-direct-send", exchange).network, (p.N - 1) * (3e-4 + strip / 4e8));
   p.ranksPerNode = 1;  // one rank per node: the paper's terms
   EXPECT_DOUBLE_EQ(predict(m, p, "parallel-direct-send", exchange).network, T_NetworkParallel(m, p));
+  // A compositor with fits of its own uses them; the others keep the shared ones.
+  m.exchanges.push_back({8, 5e-4, 1e9, "binary-swap"});
+  p.ranksPerNode = 7;
+  // N = 2: one exchange of half of I_rank, then the gather of a strip of I_Output / 2.
+  p.N = 2;
+  const double half = I_rank(p) * m.d_pixel / 2, gathered = p.I_Output * m.d_pixel / 2;
+  EXPECT_DOUBLE_EQ(predict(m, p, "binary-swap", exchange).network, 2 * 5e-4 + (half + gathered) / 1e9);
+  EXPECT_DOUBLE_EQ(predict(m, p, "radix-k", exchange).network, 2 * 3e-4 + (half + gathered) / 4e8);
   Calibration c;
   c.parameters = m;
-  EXPECT_EQ(calibrationFromJson(toJson(c), "x.json").parameters.exchanges.size(), 2u);
+  const auto back = calibrationFromJson(toJson(c), "x.json").parameters.exchanges;
+  ASSERT_EQ(back.size(), 3u);
+  EXPECT_EQ(back[2].compositor, "binary-swap");
+  EXPECT_EQ(back[0].compositor, "");
 }
 
 // serial-gather: serial direct-send's root receives each image at the latency and
 // bandwidth fitted from serial runs at the nearest rank count.
 TEST(Model, SerialGatherUsesItsMeasuredRuns) {
   auto m = handParameters();
-  m.gathers = {{2, 1e-5, 2e9}, {8, 2e-4, 3e9}};
+  m.gathers = {{2, 1e-5, 2e9, ""}, {8, 2e-4, 3e9, ""}};
   auto p = handProblem();  // N = 4
   p.ranksPerNode = 6;      // nearest measured in log2: 8
   Refinements gather;

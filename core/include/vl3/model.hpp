@@ -20,9 +20,12 @@ struct NetworkCurve {
 
 // Network terms fitted from compositing exchanges run with `ranks` ranks on one node
 // (exchange refinement): what a message costs there, packing and waits included.
+// `compositor`: the compositor whose runs gave the fit; empty for parallel direct-send's,
+// which serve every compositor without fits of its own.
 struct RankNetwork {
   int ranks = 0;
   double s = 0, BW_Node = 0;
+  std::string compositor;
 };
 
 // A rank's render with `lanes` threads (lane-count refinement): the frame-overhead fit
