@@ -22,6 +22,13 @@
 namespace vl3::app {
 namespace {
 
+// A fresh folder of this process under the system's temporary directory.
+std::string scratchFolder(const std::string& purpose) {
+  const auto folder = std::filesystem::temp_directory_path() / ("vl3-" + purpose + "-" + std::to_string(getpid()));
+  std::filesystem::create_directories(folder);
+  return folder.string();
+}
+
 std::string machineName() {
   char host[256] = {0};
   gethostname(host, sizeof host - 1);
@@ -46,9 +53,7 @@ std::vector<nlohmann::json> renderRecords(const std::string& backend, bool quick
   // and voxels: the corners that keep the frame-overhead columns apart.
   const std::vector<int> sides = quick ? std::vector<int>{32, 64, 128} : std::vector<int>{32, 64, 128, 192};
   const std::vector<int> images = quick ? std::vector<int>{96, 256} : std::vector<int>{128, 256, 512};
-  const std::string folder =
-      (std::filesystem::temp_directory_path() / ("vl3-calibrate-" + std::to_string(getpid()))).string();
-  std::filesystem::create_directories(folder);
+  const std::string folder = scratchFolder("calibrate");
   std::vector<nlohmann::json> records;
   for (int side : sides)
     for (int image : images) {
@@ -65,14 +70,14 @@ std::vector<nlohmann::json> renderRecords(const std::string& backend, bool quick
         throw;
       }
       for (std::size_t frame = 0; frame < frames.size(); ++frame) {
-        // The pixels whose rays hit the volume, for the per-pixel term (the camera orbits).
-        const auto one =
-            runProblem(side, image, image, 1, threads, static_cast<int>(frame), static_cast<int>(frames.size()), true);
-        frames[frame]["footprint_pixels"] = one.footprints.front();
         if (frame == 0)
           frames[frame]["stages"].erase("render");  // its render pays the first touches
         else if (frame < kWarmUpFrames)
           continue;
+        // The pixels whose rays hit the volume, for the per-pixel term (the camera orbits).
+        const auto one =
+            runProblem(side, image, image, 1, threads, static_cast<int>(frame), static_cast<int>(frames.size()), true);
+        frames[frame]["footprint_pixels"] = one.footprints.front();
         records.push_back(std::move(frames[frame]));
       }
     }
@@ -176,9 +181,7 @@ model::Calibration freshCalibration(const std::string& backend) {
 std::vector<model::RankNetwork> measureExchanges(const std::string& compositor, const std::string& label, bool quick,
                                                  const model::Calibration& start, nlohmann::json& notes) {
   const int cores = model::nodeCores();
-  const std::string folder =
-      (std::filesystem::temp_directory_path() / ("vl3-exchange-" + std::to_string(getpid()))).string();
-  std::filesystem::create_directories(folder);
+  const std::string folder = scratchFolder("exchange");
   std::vector<model::RankNetwork> fitted;
   for (int ranks = 2; ranks <= std::min(8, 4 * cores); ranks *= 2) {
     std::vector<nlohmann::json> records;
@@ -215,7 +218,7 @@ void measureOneLane(model::Calibration& c, const std::string& backend, bool quic
     c.notes.push_back("lane-count: the one-thread render fit failed; the all-core fit serves every thread count");
     return;
   }
-  c.parameters.renderByLanes = {{1, p.T_RenderFixed, p.T_ProcessSampleMarginal, p.T_PixelMarginal, p.T_VoxelMarginal}};
+  c.parameters.renderByLanes = {model::frameOverheadFit(p, 1)};
   for (const auto& [term, fit] : one.fits.items())
     if (term.rfind("T_RenderFixed", 0) == 0) c.fits["lane-count: " + term + " (one thread)"] = fit;
 }
@@ -226,9 +229,7 @@ void measureOneLane(model::Calibration& c, const std::string& backend, bool quic
 void measureOversubscription(model::Calibration& c, const std::string& backend, bool quick) {
   const int cores = c.parameters.cores;
   if (backend != "tbb" || cores <= 0) return;
-  const std::string folder =
-      (std::filesystem::temp_directory_path() / ("vl3-oversubscribed-" + std::to_string(getpid()))).string();
-  std::filesystem::create_directories(folder);
+  const std::string folder = scratchFolder("oversubscribed");
   model::Refinements fairSharing = model::Refinements::all();
   fairSharing.activePixels = fairSharing.oversubscribed = false;
   constexpr int kSide = 128, kImage = 384;
@@ -326,9 +327,9 @@ int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostr
     gathers = measureExchanges("serial-direct-send", "", options.quick, exchangeStart, exchangeNotes);
     // Binary swap and radix-k send fewer, larger messages per round; --quick leaves them
     // the shared fits to stay under its time.
-    for (const std::string own : {"binary-swap", "radix-k"})
-      if (!options.quick)
-        for (auto& fit : measureExchanges(own, own, options.quick, exchangeStart, exchangeNotes))
+    if (!options.quick)
+      for (const std::string own : {"binary-swap", "radix-k"})
+        for (auto& fit : measureExchanges(own, own, false, exchangeStart, exchangeNotes))
           exchanges.push_back(std::move(fit));
   }
   for (const auto& backend : backends) {

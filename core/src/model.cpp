@@ -246,8 +246,7 @@ class Assembler {
   // The render fit for this rank's lanes: measured at that thread count (lane-count),
   // else the frame-overhead fit at Frag_GPU lanes.
   LaneRender renderFit(double lanes) const {
-    LaneRender fit{static_cast<int>(m_.Frag_GPU), m_.T_RenderFixed, m_.T_ProcessSampleMarginal, m_.T_PixelMarginal,
-                   m_.T_VoxelMarginal};
+    const LaneRender fit = frameOverheadFit(m_, static_cast<int>(m_.Frag_GPU));
     if (!r_.laneCount) return fit;
     for (const auto& measured : m_.renderByLanes)
       if (measured.lanes == static_cast<int>(std::lround(lanes)) && measured.T_ProcessSampleMarginal > 0)
@@ -349,6 +348,10 @@ double lanesPerRank(int threadsFlag) { return threadsFlag > 0 ? threadsFlag : no
 bool modelsCompositor(const std::string& compositor) {
   return compositor == "serial-direct-send" || compositor == "parallel-direct-send" || compositor == "binary-swap" ||
          compositor == "radix-k";
+}
+
+LaneRender frameOverheadFit(const Parameters& m, int lanes) {
+  return {lanes, m.T_RenderFixed, m.T_ProcessSampleMarginal, m.T_PixelMarginal, m.T_VoxelMarginal};
 }
 
 double sharingSlowdown(const std::vector<SharingSlowdown>& measured, double load) {

@@ -104,11 +104,10 @@ struct Refinements {
   bool packing = false;              // each message also costs its encoding and decoding (BW_Pack)
   bool exchange = false;             // messages cost what compositing exchanges cost at this rank count
   bool serialGather = false;         // serial direct-send's images cost what its measured runs cost
-  bool frameOverhead =
-      false;  // render: + T_RenderFixed, + footprint pixels x T_PixelMarginal, + voxels x T_VoxelMarginal
-  bool uploadFixed = false;     // upload: T_UploadFixed + bytes / BW_UploadMarginal
-  bool laneCount = false;       // render: the frame-overhead fit measured at the rank's thread count
-  bool oversubscribed = false;  // render: x the slowdown measured at this many threads per core
+  bool frameOverhead = false;        // render: + T_RenderFixed and per footprint pixel and block voxel
+  bool uploadFixed = false;          // upload: T_UploadFixed + bytes / BW_UploadMarginal
+  bool laneCount = false;            // render: the frame-overhead fit measured at the rank's thread count
+  bool oversubscribed = false;       // render: x the slowdown measured at this many threads per core
 
   static Refinements none() { return {}; }
   static Refinements all();
@@ -183,6 +182,8 @@ MessageTally criticalPathMessages(const Parameters& m, const Problem& p, const s
 // Seconds to copy `bytes` within a rank's own warm memory (the root's strip into the
 // frame, which is fresh memory each frame): at BW_Pack, else free.
 double localCopySeconds(const Parameters& m, double bytes);
+// The frame-overhead fit of `m` (its T_RenderFixed and marginals) as measured at `lanes`.
+LaneRender frameOverheadFit(const Parameters& m, int lanes);
 // The oversubscribed refinement's factor at `load` threads per core: 1 up to a load of 1,
 // then interpolated in log2(load) between the measured points, the last one held beyond.
 double sharingSlowdown(const std::vector<SharingSlowdown>& measured, double load);
