@@ -1,10 +1,15 @@
-// Render benchmark (issue: foundation): synthetic 256^3 uint8 at 1024x1024, step 1,
-// an 8-frame orbit, per backend, with a near-transparent and an opaque-ish transfer function.
+// Render benchmarks: synthetic 256^3 uint8 at 1024x1024, step 1, an 8-frame orbit, per backend,
+// near-transparent and opaque-ish; and sparse against densified data on tbb (issue 7), interleaved.
 #include <benchmark/benchmark.h>
 
+#include <fstream>
+#include <memory>
 #include <thread>
 
+#include "vl3/loader.hpp"
 #include "vl3/pipeline.hpp"
+#include "vl3/scene.hpp"
+#include "vl3/sparse_field.hpp"
 #include "vl3/synthetic.hpp"
 
 namespace {
@@ -31,17 +36,18 @@ TransferFunction opaqueTf() {
                           {{0, 0.0}, {150, 0.0}, {170, 0.6}, {255, 0.95}}, 1.0);
 }
 
-void renderOrbit(benchmark::State& state, const std::string& backend, const TransferFunction& tf) {
+void renderOrbit(benchmark::State& state, const std::string& backend, const TransferFunction& tf,
+                 const Volume& data = volume(), int side = kSide) {
   StageTimer setup;
-  BlockRenderer renderer(builtinRegistries(), backend, volume(), 1, setup);
+  BlockRenderer renderer(builtinRegistries(), backend, data, 1, setup);
   const RenderParams params{&tf, 1.0, 0.999};
   CameraSpec spec;
   int frame = 0;
   StageTimer all;
   for (auto _ : state) {
     StageTimer timer;
-    const Camera camera = frameCamera(spec, volume().geometry(), 1.0, frame++ % kFrames, kFrames);
-    const Image image = renderer.render(camera, params, kSide, kSide, timer);
+    const Camera camera = frameCamera(spec, data.geometry(), 1.0, frame++ % kFrames, kFrames);
+    const Image image = renderer.render(camera, params, side, side, timer);
     benchmark::DoNotOptimize(image.pixels().data());
     state.SetIterationTime(timer.total());
     all.merge(timer);
@@ -60,6 +66,27 @@ void renderOrbit(benchmark::State& state, const std::string& backend, const Tran
     if (name.rfind("device_", 0) == 0) state.counters[name + "_per_frame"] = value / frames;
   state.counters["macrocells_skipped_per_frame"] = all.counter("macrocells_skipped") / frames;
   state.counters["rays_terminated_early_per_frame"] = all.counter("rays_terminated_early") / frames;
+}
+
+// The inputs of bench/sparse_vs_dense.py, each sparse and densified, with the default ramp at
+// 512x512. Run with --benchmark_enable_random_interleaving=true so drift falls on both alike.
+void registerSparseBenchmarks() {
+  const std::string smoke = "../shared/data/vdb/smoke.vdb";
+  for (const std::string& input : {smoke, std::string("synthetic:sparse:512")}) {
+    if (input == smoke && !std::ifstream(smoke)) continue;  // run from the project root to include it
+    auto sparse = std::make_shared<Volume>(loadVolume(builtinRegistries(), input, {}));
+    auto dense = std::make_shared<Volume>(densify(*sparse));
+    const TransferFunction tf = sceneTransferFunction(Scene{}, computeRange(*sparse));
+    const std::string name = input == smoke ? "smoke" : "sparse512";
+    for (const auto& [label, data] : {std::pair{"sparse", sparse}, std::pair{"dense", dense}})
+      benchmark::RegisterBenchmark(
+          ("render_sparse_vs_dense/" + name + "/" + label).c_str(),
+          [data = data, tf](benchmark::State& state) { renderOrbit(state, "tbb", tf, *data, 512); })
+          ->Iterations(kFrames)
+          ->Repetitions(5)
+          ->UseManualTime()
+          ->Unit(benchmark::kMillisecond);
+  }
 }
 
 void registerBenchmarks() {
@@ -82,6 +109,7 @@ void registerBenchmarks() {
 
 int main(int argc, char** argv) {
   registerBenchmarks();
+  registerSparseBenchmarks();
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

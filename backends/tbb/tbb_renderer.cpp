@@ -381,11 +381,16 @@ class TbbRenderer final : public Renderer {
   bool walkRuns(const glm::vec3& start, const glm::vec3& delta, std::int64_t count, bool skip, Counters& counters,
                 const Run& run) const {
     CellWalk walk(cells_, start, delta, count);
+    // Counted in registers and added once per ray: an add per cell to the shared counters
+    // would chain every skipped cell through memory.
+    std::int64_t skipped = 0, tiles = 0;
+    const std::uint8_t* tilePages = tilePages_.empty() ? nullptr : tilePages_.data();
+    bool opaque = false;
     std::int64_t j = 0;
-    while (j < count) {
+    while (j < count && !opaque) {
       if (skip && walk.empty()) {
-        counters.cellsSkipped += 1;
-        if (!tilePages_.empty()) counters.tilesSkipped += tilePages_[static_cast<std::size_t>(walk.cellIndex())];
+        ++skipped;
+        if (tilePages) tiles += tilePages[walk.cellIndex()];
         j = std::max(j, walk.lastSample() + 1);  // a cell may hold no sample at all
         walk.advance();
         continue;
@@ -397,10 +402,12 @@ class TbbRenderer final : public Renderer {
         walk.advance();
       }
       last = std::max(last, j);
-      if (run(j, last)) return true;
+      opaque = run(j, last);
       j = last + 1;
     }
-    return false;
+    counters.cellsSkipped += static_cast<double>(skipped);
+    counters.tilesSkipped += static_cast<double>(tiles);
+    return opaque;
   }
 
   // castRay with the scene's effects: the variant for its ray mode and shading, scalar.
