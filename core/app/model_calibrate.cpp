@@ -48,7 +48,10 @@ std::string machineName() {
 // upload; the render is fitted from the steady frames only (frame 0's and 1's renders
 // pay first-touch and warm-up costs, up to twice a steady frame's).
 // `threads` > 0: each render on that many threads (--threads), else on all cores.
-std::vector<nlohmann::json> renderRecords(const std::string& backend, bool quick, int threads = 0) {
+// `underMpi`: one rank under mpiexec, launched as the scaling runs are. Small frames differ
+// by launch here: 32^3 into 96^2 renders in 0.85 ms as a rank and 1.2 ms started plainly
+// (on two threads; on one the two agree), which the fit would take for a fixed cost.
+std::vector<nlohmann::json> renderRecords(const std::string& backend, bool quick, bool underMpi, int threads = 0) {
   // 32^3 into large images is mostly per-pixel work, 192^3 into small ones mostly samples
   // and voxels: the corners that keep the frame-overhead columns apart.
   const std::vector<int> sides = quick ? std::vector<int>{32, 64, 128} : std::vector<int>{32, 64, 128, 192};
@@ -64,12 +67,17 @@ std::vector<nlohmann::json> renderRecords(const std::string& backend, bool quick
                                     (threads > 0 ? " --threads " + std::to_string(threads) : std::string());
       std::vector<nlohmann::json> frames;
       try {
-        frames = renderRecordsOf(selfCommand(), arguments, folder);
+        frames = underMpi ? renderRecordsOf(mpiexecSelf(1), arguments + " --compositor parallel-direct-send", folder)
+                          : renderRecordsOf(selfCommand(), arguments, folder);
       } catch (...) {
         std::filesystem::remove_all(folder);
         throw;
       }
       for (std::size_t frame = 0; frame < frames.size(); ++frame) {
+        // One rank's compositing stages are copies of its own image: not what the fits of
+        // the network and blend terms are for.
+        for (const char* name : {"network", "composite-upload", "blend", "composite-readback"})
+          frames[frame]["stages"].erase(name);
         if (frame == 0)
           frames[frame]["stages"].erase("render");  // its render pays the first touches
         else if (frame < kWarmUpFrames)
@@ -109,6 +117,30 @@ model::LinearFit fitBlend(double lanes, bool quick) {
       x.push_back({static_cast<double>(layers - 1) * pixels / lanes});
       y.push_back(medianOf(seconds));
     }
+  }
+  return model::fitLeastSquares(x, y);
+}
+
+// BW_LocalCopy: the root's copy of its own strip into the frame. The frame was zeroed (its
+// pages are in) when the frame began, and the render and blend since have pushed it and the
+// strip out of the core's cache: a copy between two mapped buffers, after 8 MiB of other
+// writes, 1-16 MiB.
+model::LinearFit fitLocalCopy(bool quick) {
+  std::vector<std::vector<double>> x;
+  std::vector<double> y;
+  std::vector<std::byte> other(std::size_t{8} << 20);
+  for (const std::size_t bytes : {std::size_t{1} << 20, std::size_t{1} << 22, std::size_t{1} << 24}) {
+    const std::vector<std::byte> strip(bytes, std::byte{1});
+    std::vector<double> seconds;
+    for (int rep = 0; rep < (quick ? 4 : 8); ++rep) {
+      std::vector<std::byte> frame(bytes);
+      std::memset(other.data(), rep, other.size());
+      const auto start = std::chrono::steady_clock::now();
+      std::memcpy(frame.data(), strip.data(), bytes);
+      seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    }
+    x.push_back({static_cast<double>(bytes)});
+    y.push_back(medianOf(seconds));
   }
   return model::fitLeastSquares(x, y);
 }
@@ -210,9 +242,9 @@ std::vector<model::RankNetwork> measureExchanges(const std::string& compositor, 
 // lane-count: the render fit again with one thread, the share of a rank that has fewer
 // threads than the node has cores (as the scaling runs give each rank). Only tbb takes
 // --threads.
-void measureOneLane(model::Calibration& c, const std::string& backend, bool quick) {
+void measureOneLane(model::Calibration& c, const std::string& backend, bool quick, bool underMpi) {
   if (backend != "tbb" || c.parameters.Frag_GPU <= 1) return;
-  const auto one = model::fitFromRecords(renderRecords(backend, quick, 1), 1, freshCalibration(backend));
+  const auto one = model::fitFromRecords(renderRecords(backend, quick, underMpi, 1), 1, freshCalibration(backend));
   const auto& p = one.parameters;
   if (p.T_ProcessSampleMarginal <= 0) {
     c.notes.push_back("lane-count: the one-thread render fit failed; the all-core fit serves every thread count");
@@ -274,6 +306,7 @@ void printCalibration(const model::Calibration& c, const std::string& path, std:
       << "  s               " << m.s << " s\n"
       << "  BW_Node         " << m.BW_Node << " B/s\n"
       << "  BW_Pack         " << m.BW_Pack << " B/s\n"
+      << "  BW_LocalCopy    " << m.BW_LocalCopy << " B/s\n"
       << std::defaultfloat << std::setprecision(6);
   out << "  frame-overhead  " << m.T_RenderFixed << " s + " << m.T_ProcessSampleMarginal << " s per sample + "
       << m.T_PixelMarginal << " s per pixel + " << m.T_VoxelMarginal << " s per voxel, per lane\n";
@@ -318,9 +351,11 @@ int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostr
   const bool haveNetwork = options.network && measureNetwork(network, options.quick, networkNotes);
   const auto blend = fitBlend(cores, options.quick);
   const auto packing = fitPacking(options.quick);
+  const auto localCopy = fitLocalCopy(options.quick);
   nlohmann::json exchangeNotes = nlohmann::json::array();
   model::Calibration exchangeStart = freshCalibration("tbb");
   exchangeStart.parameters.BW_Pack = 1.0 / packing.coefficients[0];
+  exchangeStart.parameters.BW_LocalCopy = 1.0 / localCopy.coefficients[0];
   std::vector<model::RankNetwork> exchanges, gathers;
   if (options.network) {
     exchanges = measureExchanges("parallel-direct-send", "", options.quick, exchangeStart, exchangeNotes);
@@ -336,12 +371,17 @@ int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostr
     err << "vl3: calibrating " << backend << "\n";
     // The reference backend is serial by design: one lane.
     const double lanes = backend == "reference" ? 1.0 : cores;
-    auto c = model::fitFromRecords(renderRecords(backend, options.quick), lanes, freshCalibration(backend));
+    auto c =
+        model::fitFromRecords(renderRecords(backend, options.quick, haveNetwork), lanes, freshCalibration(backend));
     c.parameters.T_BlendImages = blend.coefficients[0] / cores * lanes;
     c.fits["T_BlendImages"] = model::fitJson(blend, "the cpu blend engine, 2-8 layers of 2^12-2^18 pixels");
     c.parameters.BW_Pack = exchangeStart.parameters.BW_Pack;
     c.fits["BW_Pack"] = model::fitJson(packing, "a new message from the rows, a new zeroed region from it: 1-16 MiB");
+    c.parameters.BW_LocalCopy = exchangeStart.parameters.BW_LocalCopy;
+    c.fits["BW_LocalCopy"] = model::fitJson(localCopy, "a strip into a frame zeroed before, out of cache: 1-16 MiB");
     if (c.parameters.BW_SystemBus <= 0) c.notes.push_back("upload not measured: the backend reported no upload time");
+    c.notes.push_back(haveNetwork ? "render fitted from one-rank runs under mpiexec, launched as the scaling runs are"
+                                  : "render fitted from plain processes: mpiexec was not used");
     if (haveNetwork) {
       c.parameters.s = network.parameters.s;
       c.parameters.BW_Node = network.parameters.BW_Node;
@@ -352,7 +392,7 @@ int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostr
     for (const auto& note : exchangeNotes) c.notes.push_back(note);
     c.parameters.exchanges = exchanges;
     c.parameters.gathers = gathers;
-    measureOneLane(c, backend, options.quick);
+    measureOneLane(c, backend, options.quick, haveNetwork);
     if (options.network) measureOversubscription(c, backend, options.quick);
     const std::string path = options.out + "/" + backend + ".json";
     model::writeCalibration(c, path);

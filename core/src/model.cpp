@@ -171,7 +171,7 @@ class Assembler {
     tally_.bytes += count * bytes;
     return count > 0 ? count * message(bytes, concurrent) : 0.0;
   }
-  // Bytes the root copies within its own memory (its strip into the frame), at BW_Pack.
+  // Bytes the root copies within its own memory (its strip into the frame).
   double localCopy(double bytes) const {
     tally_.localBytes += bytes;
     return r_.packing ? localCopySeconds(m_, bytes) : 0.0;
@@ -339,7 +339,10 @@ class Assembler {
 
 }  // namespace
 
-double localCopySeconds(const Parameters& m, double bytes) { return m.BW_Pack > 0 ? bytes / m.BW_Pack : 0.0; }
+double localCopySeconds(const Parameters& m, double bytes) {
+  if (m.BW_LocalCopy > 0) return bytes / m.BW_LocalCopy;
+  return m.BW_Pack > 0 ? bytes / m.BW_Pack : 0.0;  // calibrations from before BW_LocalCopy
+}
 
 int nodeCores() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
 

@@ -243,6 +243,12 @@ TEST(MpiCli, AutoCompositorFollowsTheCalibratedModel) {
   ASSERT_EQ(
       run(std::string(VL3_BINARY) + " model calibrate --backends tbb --quick --no-network --out " + folder).exitCode,
       0);
+  // Without mpiexec the render is fitted from plain processes, and the file says so; the
+  // root's local-copy bandwidth is measured either way.
+  const auto calibration = nlohmann::json::parse(readTextFile(folder + "/tbb.json"));
+  EXPECT_GT(calibration["parameters"]["BW_LocalCopy"].get<double>(), 0.0) << calibration.dump();
+  EXPECT_NE(calibration["notes"].dump().find("render fitted from plain processes"), std::string::npos)
+      << calibration["notes"].dump();
   const std::string timings = test::temporaryPath("auto.json"), out = test::temporaryPath("auto.png");
   const auto result = run(mpiexec(4) + VL3_BINARY + kScene + " --backend tbb --compositor auto --calibration " +
                           folder + "/tbb.json --out " + out + " --timings " + timings);

@@ -358,6 +358,10 @@ TEST(Model, CriticalPathCountsTheRootsMessages) {
   Refinements withPacking = fullFrames;
   withPacking.packing = true;
   EXPECT_DOUBLE_EQ(predict(packed, p, "parallel-direct-send", withPacking).network, image / 1e10);
+  // The root's copy into the frame, zeroed when the frame began, at its own bandwidth.
+  packed.BW_LocalCopy = 3e10;
+  EXPECT_DOUBLE_EQ(localCopySeconds(packed, image), image / 3e10);
+  EXPECT_DOUBLE_EQ(predict(packed, p, "parallel-direct-send", withPacking).network, image / 3e10);
 }
 
 // shared-cores: a node's ranks share its cores fairly, so a rank with less work frees its
@@ -455,9 +459,11 @@ TEST(Model, CalibrationFilesRoundTripAndRefuseBadFields) {
   c.parameters.T_ProcessSampleMarginal = 2e-8;
   c.parameters.T_PixelMarginal = 3e-9;
   c.parameters.renderOnHost = c.parameters.compositeOnHost = true;
+  c.parameters.BW_LocalCopy = 3e10;
   const auto back = calibrationFromJson(toJson(c), "test.json");
   EXPECT_EQ(back.parameters.BW_Node, c.parameters.BW_Node);
   EXPECT_EQ(back.parameters.BW_Pack, 1e10);
+  EXPECT_EQ(back.parameters.BW_LocalCopy, 3e10);
   EXPECT_EQ(back.parameters.T_RenderFixed, 1e-3);
   EXPECT_EQ(back.parameters.T_ProcessSampleMarginal, 2e-8);
   EXPECT_EQ(back.parameters.T_PixelMarginal, 3e-9);

@@ -54,10 +54,11 @@ struct Parameters {
   double d_voxel = 1;          // bytes per voxel
   double d_pixel = 4;          // bytes per pixel of a partial image
   // Beyond the paper (used only by the refinements that name them):
-  double BW_Readback = 0;                       // split-bus: device -> host bandwidth, when it differs
-  NetworkCurve network;                         // network-curve: measured one-way times over sizes
-  double BW_Pack = 0;                           // packing: bytes per second a compositor encodes and decodes
-  double T_RenderFixed = 0;                     // frame-overhead: fixed seconds of a frame's render per rank
+  double BW_Readback = 0;    // split-bus: device -> host bandwidth, when it differs
+  NetworkCurve network;      // network-curve: measured one-way times over sizes
+  double BW_Pack = 0;        // packing: bytes per second a compositor encodes and decodes
+  double BW_LocalCopy = 0;   // gather: bytes per second the root copies its strip into the frame (0: at BW_Pack)
+  double T_RenderFixed = 0;  // frame-overhead: fixed seconds of a frame's render per rank
   double T_ProcessSampleMarginal = 0;           // frame-overhead: the per-sample slope fitted beside it
   double T_PixelMarginal = 0;                   // frame-overhead: seconds per pixel of the block's footprint per lane
   double T_VoxelMarginal = 0;                   // frame-overhead: seconds per block voxel per lane (caching it)
@@ -180,7 +181,7 @@ struct MessageTally {
 MessageTally criticalPathMessages(const Parameters& m, const Problem& p, const std::string& compositor,
                                   const Refinements& r);
 // Seconds to copy `bytes` within a rank's own warm memory (the root's strip into the
-// frame, which is fresh memory each frame): at BW_Pack, else free.
+// frame, zeroed when the frame began): at BW_LocalCopy, else BW_Pack, else free.
 double localCopySeconds(const Parameters& m, double bytes);
 // The frame-overhead fit of `m` (its T_RenderFixed and marginals) as measured at `lanes`.
 LaneRender frameOverheadFit(const Parameters& m, int lanes);
