@@ -9,6 +9,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <ostream>
 
@@ -121,28 +122,39 @@ model::LinearFit fitBlend(double lanes, bool quick) {
   return model::fitLeastSquares(x, y);
 }
 
-// BW_LocalCopy: the root's copy of its own strip into the frame. The frame was zeroed (its
-// pages are in) when the frame began, and the render and blend since have pushed it and the
-// strip out of the core's cache: a copy between two mapped buffers, after 8 MiB of other
-// writes, 1-16 MiB.
-model::LinearFit fitLocalCopy(bool quick) {
+// Seconds per byte of `copy` over 1-16 MiB: the median of its repetitions per size, fitted
+// through the origin. `copy(bytes, source)` returns the seconds it timed.
+using TimedCopy = std::function<double(std::size_t, const std::vector<std::byte>&)>;
+model::LinearFit fitCopySeconds(bool quick, const TimedCopy& copy) {
   std::vector<std::vector<double>> x;
   std::vector<double> y;
-  std::vector<std::byte> other(std::size_t{8} << 20);
   for (const std::size_t bytes : {std::size_t{1} << 20, std::size_t{1} << 22, std::size_t{1} << 24}) {
-    const std::vector<std::byte> strip(bytes, std::byte{1});
+    const std::vector<std::byte> source(bytes, std::byte{1});
     std::vector<double> seconds;
-    for (int rep = 0; rep < (quick ? 4 : 8); ++rep) {
-      std::vector<std::byte> frame(bytes);
-      std::memset(other.data(), rep, other.size());
-      const auto start = std::chrono::steady_clock::now();
-      std::memcpy(frame.data(), strip.data(), bytes);
-      seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-    }
+    for (int rep = 0; rep < (quick ? 4 : 8); ++rep) seconds.push_back(copy(bytes, source));
     x.push_back({static_cast<double>(bytes)});
     y.push_back(medianOf(seconds));
   }
   return model::fitLeastSquares(x, y);
+}
+
+double secondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// BW_LocalCopy: the root's copy of its own strip into the frame. The frame was zeroed (its
+// pages are in) when the frame began, and the render and blend since have pushed it and the
+// strip out of the core's cache: a copy between two mapped buffers, after 8 MiB of other
+// writes.
+model::LinearFit fitLocalCopy(bool quick) {
+  std::vector<std::byte> other(std::size_t{8} << 20);
+  return fitCopySeconds(quick, [&](std::size_t bytes, const std::vector<std::byte>& strip) {
+    std::vector<std::byte> frame(bytes);
+    std::memset(other.data(), 1, other.size());
+    const auto start = std::chrono::steady_clock::now();
+    std::memcpy(frame.data(), strip.data(), bytes);
+    return secondsSince(start);
+  });
 }
 
 // BW_Pack: what a compositor does to each message besides sending it: a new message
@@ -151,22 +163,13 @@ model::LinearFit fitLocalCopy(bool quick) {
 model::LinearFit fitPacking(bool quick) {
   mallopt(M_MMAP_MAX, 0);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
-  std::vector<std::vector<double>> x;
-  std::vector<double> y;
-  for (const std::size_t bytes : {std::size_t{1} << 20, std::size_t{1} << 22, std::size_t{1} << 24}) {
-    const std::vector<std::byte> source(bytes, std::byte{1});
-    std::vector<double> seconds;
-    for (int rep = 0; rep < (quick ? 4 : 8); ++rep) {
-      const auto start = std::chrono::steady_clock::now();
-      std::vector<std::byte> message(source.begin(), source.end());
-      std::vector<std::byte> region(bytes);
-      std::memcpy(region.data(), message.data(), bytes);
-      seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-    }
-    x.push_back({static_cast<double>(bytes)});
-    y.push_back(medianOf(seconds));
-  }
-  return model::fitLeastSquares(x, y);
+  return fitCopySeconds(quick, [](std::size_t bytes, const std::vector<std::byte>& source) {
+    const auto start = std::chrono::steady_clock::now();
+    std::vector<std::byte> message(source.begin(), source.end());
+    std::vector<std::byte> region(bytes);
+    std::memcpy(region.data(), message.data(), bytes);
+    return secondsSince(start);
+  });
 }
 
 // Launches `mpiexec -n 2 vl3 model ping-pong`; false (with a note) when it cannot run.

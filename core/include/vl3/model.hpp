@@ -54,11 +54,11 @@ struct Parameters {
   double d_voxel = 1;          // bytes per voxel
   double d_pixel = 4;          // bytes per pixel of a partial image
   // Beyond the paper (used only by the refinements that name them):
-  double BW_Readback = 0;    // split-bus: device -> host bandwidth, when it differs
-  NetworkCurve network;      // network-curve: measured one-way times over sizes
-  double BW_Pack = 0;        // packing: bytes per second a compositor encodes and decodes
-  double BW_LocalCopy = 0;   // gather: bytes per second the root copies its strip into the frame (0: at BW_Pack)
-  double T_RenderFixed = 0;  // frame-overhead: fixed seconds of a frame's render per rank
+  double BW_Readback = 0;                       // split-bus: device -> host bandwidth, when it differs
+  NetworkCurve network;                         // network-curve: measured one-way times over sizes
+  double BW_Pack = 0;                           // packing: bytes per second a compositor encodes and decodes
+  double BW_LocalCopy = 0;                      // gather: bytes/s of the root's strip into its frame (0: at BW_Pack)
+  double T_RenderFixed = 0;                     // frame-overhead: fixed seconds of a frame's render per rank
   double T_ProcessSampleMarginal = 0;           // frame-overhead: the per-sample slope fitted beside it
   double T_PixelMarginal = 0;                   // frame-overhead: seconds per pixel of the block's footprint per lane
   double T_VoxelMarginal = 0;                   // frame-overhead: seconds per block voxel per lane (caching it)
