@@ -18,28 +18,50 @@ struct Corners {
   __m256 c000, c100, c010, c110, c001, c101, c011, c111;
 };
 
-// Paired loads: for 8- and 16-bit voxels one 32-bit gather at voxel o holds voxels o and o + 1.
+// Float voxels o and o + 1 of eight lanes as one 64-bit element each: two gathers of four
+// elements where two 32-bit gathers would read eight each (about 2% of a frame here).
+class FloatPairGather {
+ public:
+  // Lanes 0 1 4 5 go to the first gather and 2 3 6 7 to the second, so that the per-128-bit
+  // shuffles that split pairs into lo and hi give the lanes back in order.
+  explicit FloatPairGather(__m256i offset) {
+    const __m256i split = _mm256_permutevar8x32_epi32(offset, _mm256_setr_epi32(0, 1, 4, 5, 2, 3, 6, 7));
+    first_ = _mm256_castsi256_si128(split);
+    second_ = _mm256_extracti128_si256(split, 1);
+  }
+
+  void operator()(const float* base, __m256& lo, __m256& hi) const {
+    const auto* pairs = reinterpret_cast<const double*>(base);
+    // The masked form with every lane on: GCC 12 warns on the plain one's undefined source.
+    const __m256d all = _mm256_castsi256_pd(_mm256_set1_epi32(-1)), zero = _mm256_setzero_pd();
+    const __m256 a = _mm256_castpd_ps(_mm256_mask_i32gather_pd(zero, pairs, first_, all, 4));
+    const __m256 b = _mm256_castpd_ps(_mm256_mask_i32gather_pd(zero, pairs, second_, all, 4));
+    lo = _mm256_shuffle_ps(a, b, _MM_SHUFFLE(2, 0, 2, 0));
+    hi = _mm256_shuffle_ps(a, b, _MM_SHUFFLE(3, 1, 3, 1));
+  }
+
+ private:
+  __m128i first_, second_;
+};
+
+// Paired loads: for 8- and 16-bit voxels one 32-bit gather at voxel o holds voxels o and o + 1
+// (float voxels take FloatPairGather).
 template <class T>
 inline void gatherPair(const T* voxels, __m256i offset, __m256& lo, __m256& hi) {
-  const auto* base = reinterpret_cast<const int*>(voxels);
-  if constexpr (sizeof(T) == 4) {
-    const auto* f = reinterpret_cast<const float*>(voxels);
-    lo = _mm256_i32gather_ps(f, offset, 4);
-    hi = _mm256_i32gather_ps(f + 1, offset, 4);
-  } else {
-    constexpr int shift = sizeof(T) == 1 ? 0 : 1;
-    constexpr int bits = 8 * sizeof(T);
-    const __m256i words = _mm256_i32gather_epi32(base, _mm256_slli_epi32(offset, shift), 1);
-    const __m256i mask = _mm256_set1_epi32((1 << bits) - 1);
-    __m256i a = _mm256_and_si256(words, mask);
-    __m256i b = _mm256_and_si256(_mm256_srli_epi32(words, bits), mask);
-    if constexpr (std::is_signed_v<T>) {  // sign-extend the low `bits` bits
-      a = _mm256_srai_epi32(_mm256_slli_epi32(a, 32 - bits), 32 - bits);
-      b = _mm256_srai_epi32(_mm256_slli_epi32(b, 32 - bits), 32 - bits);
-    }
-    lo = _mm256_cvtepi32_ps(a);
-    hi = _mm256_cvtepi32_ps(b);
+  static_assert(sizeof(T) <= 2);
+  constexpr int shift = sizeof(T) == 1 ? 0 : 1;
+  constexpr int bits = 8 * sizeof(T);
+  const __m256i words =
+      _mm256_i32gather_epi32(reinterpret_cast<const int*>(voxels), _mm256_slli_epi32(offset, shift), 1);
+  const __m256i mask = _mm256_set1_epi32((1 << bits) - 1);
+  __m256i a = _mm256_and_si256(words, mask);
+  __m256i b = _mm256_and_si256(_mm256_srli_epi32(words, bits), mask);
+  if constexpr (std::is_signed_v<T>) {  // sign-extend the low `bits` bits
+    a = _mm256_srai_epi32(_mm256_slli_epi32(a, 32 - bits), 32 - bits);
+    b = _mm256_srai_epi32(_mm256_slli_epi32(b, 32 - bits), 32 - bits);
   }
+  lo = _mm256_cvtepi32_ps(a);
+  hi = _mm256_cvtepi32_ps(b);
 }
 
 inline __m256 lerp(__m256 a, __m256 b, __m256 t) { return _mm256_fmadd_ps(t, _mm256_sub_ps(b, a), a); }
@@ -99,9 +121,17 @@ void sampleSparseGroup(const SparseSimdLayout& layout, const float start[3], con
   const __m256i inBrick = _mm256_cmpgt_epi32(brick, _mm256_set1_epi32(-1));
   const __m256i o = _mm256_add_epi32(brick, local);
   const int bricked = _mm256_movemask_epi8(inBrick);
-  if (bricked == -1)  // every lane in a brick (82% of groups on smoke.vdb): no constants to read
-    return toTable(interpolate([&](int offset) { return _mm256_i32gather_ps(layout.bricks + offset, o, 4); }), tableLo,
-                   tableScale, tableLast, out);
+  if (bricked == -1) {  // every lane in a brick (82% of groups on smoke.vdb): no constants to read
+    const FloatPairGather pairs(o);
+    auto row = [&](int offset) {
+      __m256 lo, hi;
+      pairs(layout.bricks + offset, lo, hi);
+      return lerp(lo, hi, fraction[0]);
+    };
+    const __m256 c00 = row(0), c10 = row(dy), c01 = row(dz), c11 = row(dz + dy);
+    return toTable(lerp(lerp(c00, c10, fraction[1]), lerp(c01, c11, fraction[1]), fraction[2]), tableLo, tableScale,
+                   tableLast, out);
+  }
   const __m256 constant = _mm256_i32gather_ps(layout.pageValue, page, 4);
   if (bricked == 0) return toTable(constant, tableLo, tableScale, tableLast, out);
   const __m256 mask = _mm256_castsi256_ps(inBrick);
@@ -135,10 +165,18 @@ void sampleGroup(const T* voxels, const SimdLayout& layout, const float start[3]
   }
   out.needsScalar = false;
   Corners c;
-  gatherPair(voxels, o00, c.c000, c.c100);
-  gatherPair(voxels, o10, c.c010, c.c110);
-  gatherPair(voxels, o01, c.c001, c.c101);
-  gatherPair(voxels, o11, c.c011, c.c111);
+  if constexpr (std::is_same_v<T, float>) {  // one lane split, four rows at their strides
+    const FloatPairGather pairs(o00);
+    pairs(voxels, c.c000, c.c100);
+    pairs(voxels + layout.strideY, c.c010, c.c110);
+    pairs(voxels + layout.strideZ, c.c001, c.c101);
+    pairs(voxels + layout.strideY + layout.strideZ, c.c011, c.c111);
+  } else {
+    gatherPair(voxels, o00, c.c000, c.c100);
+    gatherPair(voxels, o10, c.c010, c.c110);
+    gatherPair(voxels, o01, c.c001, c.c101);
+    gatherPair(voxels, o11, c.c011, c.c111);
+  }
   const __m256 c00 = lerp(c.c000, c.c100, fraction[0]), c10 = lerp(c.c010, c.c110, fraction[0]);
   const __m256 c01 = lerp(c.c001, c.c101, fraction[0]), c11 = lerp(c.c011, c.c111, fraction[0]);
   const __m256 v = lerp(lerp(c00, c10, fraction[1]), lerp(c01, c11, fraction[1]), fraction[2]);
