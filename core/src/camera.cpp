@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "vl3/error.hpp"
@@ -68,6 +69,34 @@ Ray RayGenerator::ray(int px, int py) const {
   if (camera_.projection == Projection::Perspective)
     return {camera_.eye, glm::normalize(b.forward + sx * b.right + sy * b.up)};
   return {camera_.eye + sx * b.right + sy * b.up, b.forward};
+}
+
+PixelRect RayGenerator::footprint(const glm::dvec3& lo, const glm::dvec3& hi) const {
+  const RayBasis& b = basis_;
+  const PixelRect whole{0, 0, width_, height_};
+  double xMin = std::numeric_limits<double>::infinity(), xMax = -xMin, yMin = xMin, yMax = -xMin;
+  for (int corner = 0; corner < 8; ++corner) {
+    const glm::dvec3 p(corner & 1 ? hi.x : lo.x, corner & 2 ? hi.y : lo.y, corner & 4 ? hi.z : lo.z);
+    const glm::dvec3 d = p - camera_.eye;
+    double sx = glm::dot(d, b.right), sy = glm::dot(d, b.up);
+    if (camera_.projection == Projection::Perspective) {
+      const double depth = glm::dot(d, b.forward);
+      if (!(depth > 1e-9 * glm::length(d))) return whole;  // the projection is unbounded
+      sx /= depth;
+      sy /= depth;
+    }
+    // The inverse of ray(): the pixel whose centre's ray passes through p.
+    const double px = (sx / b.halfWidth + 1.0) * 0.5 * width_ - 0.5;
+    const double py = (1.0 - sy / b.halfHeight) * 0.5 * height_ - 0.5;
+    if (!std::isfinite(px) || !std::isfinite(py)) return whole;
+    xMin = std::min(xMin, px);
+    xMax = std::max(xMax, px);
+    yMin = std::min(yMin, py);
+    yMax = std::max(yMax, py);
+  }
+  auto clampTo = [](double v, int n) { return static_cast<int>(std::clamp(v, 0.0, static_cast<double>(n))); };
+  return {clampTo(std::floor(xMin) - 1.0, width_), clampTo(std::floor(yMin) - 1.0, height_),
+          clampTo(std::ceil(xMax) + 2.0, width_), clampTo(std::ceil(yMax) + 2.0, height_)};
 }
 
 }  // namespace vl3

@@ -43,6 +43,15 @@ struct RayBasis {
   double halfWidth = 0.0;
 };
 
+// Pixels [x0, x1) x [y0, y1) of an image.
+struct PixelRect {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  bool contains(int x, int y) const { return x >= x0 && x < x1 && y >= y0 && y < y1; }
+  bool meets(int xBegin, int xEnd, int yBegin, int yEnd) const {
+    return xBegin < x1 && x0 < xEnd && yBegin < y1 && y0 < yEnd;
+  }
+};
+
 // Precomputes the camera basis; ray(px, py) gives the ray through pixel centre (px, py),
 // row 0 at the top of the image.
 class RayGenerator {
@@ -50,6 +59,10 @@ class RayGenerator {
   RayGenerator(const Camera& camera, int width, int height);
   Ray ray(int px, int py) const;
   const RayBasis& basis() const { return basis_; }
+  // A rectangle holding every pixel whose ray can meet the world box [lo, hi]: the box's
+  // corners projected, widened by a pixel for rounding (the box projects inside their
+  // hull). The whole image when a corner lies at or behind the eye's plane.
+  PixelRect footprint(const glm::dvec3& lo, const glm::dvec3& hi) const;
 
  private:
   Camera camera_;
