@@ -41,6 +41,7 @@ namespace vl3::glsl {
   X(PFNGLFRAMEBUFFERTEXTURE2DPROC, FramebufferTexture2D)     \
   X(PFNGLCHECKFRAMEBUFFERSTATUSPROC, CheckFramebufferStatus) \
   X(PFNGLVIEWPORTPROC, Viewport)                             \
+  X(PFNGLSCISSORPROC, Scissor)                               \
   X(PFNGLCLEARCOLORPROC, ClearColor)                         \
   X(PFNGLCLEARPROC, Clear)                                   \
   X(PFNGLENABLEPROC, Enable)                                 \

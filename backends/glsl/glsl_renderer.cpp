@@ -349,6 +349,11 @@ class GlslRenderer final : public Renderer {
     gl_.BindBufferBase(GL_SHADER_STORAGE_BUFFER, 6, effects_);
     gl_.BindBufferBase(GL_SHADER_STORAGE_BUFFER, 7, preTable_);
     const RayBasis basis = RayGenerator(camera, image.width(), image.height()).basis();
+    // Fragments only in the block's footprint (rows are image rows: read back unflipped);
+    // the rest keep the clear's zeros.
+    const PixelRect footprint = blockFootprint(block_, camera, image.width(), image.height());
+    gl_.Enable(GL_SCISSOR_TEST);
+    gl_.Scissor(footprint.x0, footprint.y0, footprint.x1 - footprint.x0, footprint.y1 - footprint.y0);
     gl_.BeginQuery(GL_TIME_ELAPSED, timer_);
     for (std::size_t i = 0; i < sparseBuffers_.size(); ++i)
       gl_.BindBufferBase(GL_SHADER_STORAGE_BUFFER, static_cast<GLuint>(2 + i), sparseBuffers_[i]);
@@ -371,6 +376,7 @@ class GlslRenderer final : public Renderer {
       gl_.DrawArrays(GL_TRIANGLES, 0, 3);
     }
     gl_.EndQuery(GL_TIME_ELAPSED);
+    gl_.Disable(GL_SCISSOR_TEST);
     gl_.Finish();
     gl_.check("ray casting");
     GLuint64 nanoseconds = 0;

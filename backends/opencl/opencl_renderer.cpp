@@ -421,15 +421,24 @@ class OpenclRenderer final : public Renderer {
   void castRays(cl::Kernel& kernel, Vl3Frame frame, const Camera& camera, double dt, const Image& image,
                 StageTimer& timer) {
     auto scope = timer.measure(stage::render);
-    if (brickList().size() > 1) queue_.enqueueFillBuffer(output_, cl_float{0.0f}, 0, image.pixelCount() * sizeof(Rgba));
+    // Work-items cover the block's footprint only (the kernel's bounds check trims the
+    // last groups); pixels outside it keep the cleared buffer's zeros.
+    const PixelRect footprint = blockFootprint(block_, camera, image.width(), image.height());
+    const bool wholeImage =
+        footprint.x0 == 0 && footprint.y0 == 0 && footprint.x1 == image.width() && footprint.y1 == image.height();
+    if (brickList().size() > 1 || !wholeImage)
+      queue_.enqueueFillBuffer(output_, cl_float{0.0f}, 0, image.pixelCount() * sizeof(Rgba));
     const auto round = [](int n) { return (static_cast<std::size_t>(n) + kLocalSide - 1) / kLocalSide * kLocalSide; };
-    const cl::NDRange global(round(image.width()), round(image.height())), local(kLocalSide, kLocalSide);
+    const cl::NDRange offset(static_cast<std::size_t>(footprint.x0), static_cast<std::size_t>(footprint.y0));
+    const cl::NDRange global(round(footprint.x1 - footprint.x0), round(footprint.y1 - footprint.y0));
+    const cl::NDRange local(kLocalSide, kLocalSide);
     std::vector<cl::Event> events;
-    for (const int i : plan_ ? plan_->order(camera) : std::vector<int>{0}) {
-      setArguments(kernel, i, frame, camera, dt);
-      events.emplace_back();
-      queue_.enqueueNDRangeKernel(kernel, cl::NullRange, global, local, nullptr, &events.back());
-    }
+    if (footprint.x0 < footprint.x1 && footprint.y0 < footprint.y1)
+      for (const int i : plan_ ? plan_->order(camera) : std::vector<int>{0}) {
+        setArguments(kernel, i, frame, camera, dt);
+        events.emplace_back();
+        queue_.enqueueNDRangeKernel(kernel, offset, global, local, nullptr, &events.back());
+      }
     queue_.finish();
     double deviceSeconds = 0.0;
     for (const auto& event : events) deviceSeconds += eventSeconds(event);

@@ -270,9 +270,7 @@ class TbbRenderer final : public Renderer {
     const OwnedBox box = block_.extent.ownedBox();
     // Rays outside the block's footprint meet none of its samples: only their pixels are
     // cleared (at 8 ranks a block covers a third of the frame or less).
-    const Geometry& global = block_.global;
-    const PixelRect footprint =
-        rays.footprint(global.origin + box.lo * global.spacing, global.origin + box.hi * global.spacing);
+    const PixelRect footprint = blockFootprint(block_, camera, image.width(), image.height());
     const auto threshold = static_cast<float>(params.earlyTermination);
     tbb::combinable<Counters> counters;
     // --threads: an arena of that many threads (a rank's share of the cores); 0: all cores.

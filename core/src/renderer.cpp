@@ -59,4 +59,11 @@ void countDeviceCounters(StageTimer& timer, std::span<const std::uint32_t> count
   timer.count("macrocells_skipped", skipped);
 }
 
+PixelRect blockFootprint(const Block& block, const Camera& camera, int width, int height) {
+  const OwnedBox box = block.extent.ownedBox();
+  const Geometry& global = block.global;
+  return RayGenerator(camera, width, height)
+      .footprint(global.origin + box.lo * global.spacing, global.origin + box.hi * global.spacing);
+}
+
 }  // namespace vl3

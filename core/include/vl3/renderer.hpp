@@ -76,4 +76,8 @@ void countDeviceCounters(StageTimer& timer, std::span<const std::uint32_t> count
 // interpolation, which no backend has for sparse data).
 void requireSupported(const Renderer& renderer, const RenderParams& params, bool sparseData);
 
+// The pixels whose rays can take a sample in the block (its owned box's footprint, see
+// RayGenerator::footprint): backends cast rays there only and clear the other pixels.
+PixelRect blockFootprint(const Block& block, const Camera& camera, int width, int height);
+
 }  // namespace vl3
