@@ -11,6 +11,7 @@
 
 #include "mpi_communicator.hpp"
 #include "vl3/registry.hpp"
+#include "vl3/timing.hpp"
 
 namespace {
 
@@ -29,11 +30,6 @@ Image partialFor(int rank, int ranks, int side) {
   return image;
 }
 
-double median(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  return values[values.size() / 2];
-}
-
 double memcpySeconds(std::size_t bytes) {
   std::vector<std::byte> from(bytes, std::byte{1}), to(bytes);
   std::vector<double> times;
@@ -42,7 +38,7 @@ double memcpySeconds(std::size_t bytes) {
     std::memcpy(to.data(), from.data(), bytes);
     times.push_back(std::chrono::duration<double>(Clock::now() - start).count());
   }
-  return median(times);
+  return medianOf(times);
 }
 
 }  // namespace
@@ -81,9 +77,9 @@ int main(int argc, char** argv) {
         nlohmann::json row = {{"compositor", entry->name},
                               {"ranks", comm.size()},
                               {"image", {side, side}},
-                              {"median_seconds", median(totals)},
-                              {"median_network_seconds", median(networks)},
-                              {"median_blend_seconds", median(blends)},
+                              {"median_seconds", medianOf(totals)},
+                              {"median_network_seconds", medianOf(networks)},
+                              {"median_blend_seconds", medianOf(blends)},
                               {"bytes_sent_all_ranks", bytes},
                               {"memcpy_seconds_same_bytes", memcpySeconds(static_cast<std::size_t>(bytes))}};
         std::cout << row.dump() << std::endl;

@@ -126,12 +126,6 @@ std::vector<nlohmann::json> readRecords(const std::string& path, std::size_t ski
   return records;
 }
 
-double medianOf(std::vector<double> values) {
-  if (values.empty()) return 0.0;
-  std::nth_element(values.begin(), values.begin() + static_cast<long>(values.size() / 2), values.end());
-  return values[values.size() / 2];
-}
-
 model::Parameters machineParameters(const std::string& machine, const std::string& calibration) {
   if (!calibration.empty()) return model::readCalibration(calibration).parameters;
   if (machine == "tukey") return model::tukey().parameters;

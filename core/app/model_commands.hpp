@@ -9,6 +9,7 @@
 #include "vl3/communicator.hpp"
 #include "vl3/model.hpp"
 #include "vl3/scene.hpp"
+#include "vl3/timing.hpp"
 
 namespace vl3::app {
 
@@ -64,7 +65,6 @@ std::string selfCommand();
 // vl3::Error with the command and what it printed when it fails.
 std::vector<nlohmann::json> renderRecordsOf(const std::string& launcher, const std::string& arguments,
                                             const std::string& folder);
-double medianOf(std::vector<double> values);
 std::vector<nlohmann::json> readRecords(const std::string& path, std::size_t skip = 0);
 // The first frames fault in fresh buffers and MPI's connections (a 1 MB exchange takes
 // 12 ms in frame 0 and 0.6 ms from frame 3 here): steady stages are taken from here on.

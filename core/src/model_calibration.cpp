@@ -10,6 +10,7 @@
 
 #include "vl3/error.hpp"
 #include "vl3/io.hpp"
+#include "vl3/timing.hpp"
 
 namespace vl3::model {
 
@@ -53,10 +54,7 @@ LinearFit fitLeastSquares(const std::vector<std::vector<double>>& x, const std::
     if (y[i] > 0) relative.push_back(std::abs(predicted - y[i]) / y[i]);
   }
   fit.rmsResidual = std::sqrt(squares / static_cast<double>(n));
-  if (!relative.empty()) {
-    std::nth_element(relative.begin(), relative.begin() + static_cast<long>(relative.size() / 2), relative.end());
-    fit.medianRelativeResidual = relative[relative.size() / 2];
-  }
+  fit.medianRelativeResidual = medianOf(relative);
   return fit;
 }
 

@@ -146,10 +146,8 @@ std::string formatTimingTable(const std::vector<FrameReport>& reports) {
   auto statistics = [&](auto get) {
     std::vector<double> values;
     for (const auto& report : reports) values.push_back(get(report.record));
-    std::sort(values.begin(), values.end());
-    const std::size_t n = values.size();
-    const double median = n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
-    return std::array<double, 3>{median, values.front(), values.back()};
+    const auto [low, high] = std::minmax_element(values.begin(), values.end());
+    return std::array<double, 3>{medianOf(values), *low, *high};
   };
   auto number = [](const nlohmann::json& j, const std::string& key) {
     return j.contains(key) ? j[key].get<double>() : 0.0;

@@ -57,4 +57,14 @@ nlohmann::json StageTimer::stagesJson() const {
   return json;
 }
 
+double medianOf(std::vector<double> values) {
+  if (values.empty()) return 0.0;
+  const std::size_t half = values.size() / 2;
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(half), values.end());
+  const double upper = values[half];
+  if (values.size() % 2) return upper;
+  // The lower middle value is the largest of the half below.
+  return 0.5 * (*std::max_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(half)) + upper);
+}
+
 }  // namespace vl3

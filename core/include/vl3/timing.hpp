@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace vl3 {
 
@@ -67,5 +68,9 @@ class StageTimer {
   std::map<std::string, double, std::less<>> stages_;
   std::map<std::string, double, std::less<>> counters_;
 };
+
+// The median: the middle value, or the mean of the two middle ones for an even count
+// (0 for none). Every median vl3 reports (frames, rounds, fits' residuals) is this one.
+double medianOf(std::vector<double> values);
 
 }  // namespace vl3
