@@ -424,7 +424,7 @@ int modelPingPong(Communicator& comm, const std::string& jsonOut, bool quick, st
         comm.send(0, kTag, std::move(message));
         comm.flush();
       }
-      seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / 2);
+      seconds.push_back(secondsSince(start) / 2);
     }
     if (comm.rank() == 0) oneWay.push_back(medianOf(seconds));
   }

@@ -47,9 +47,6 @@ struct RayBasis {
 struct PixelRect {
   int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
   bool contains(int x, int y) const { return x >= x0 && x < x1 && y >= y0 && y < y1; }
-  bool meets(int xBegin, int xEnd, int yBegin, int yEnd) const {
-    return xBegin < x1 && x0 < xEnd && yBegin < y1 && y0 < yEnd;
-  }
 };
 
 // Precomputes the camera basis; ray(px, py) gives the ray through pixel centre (px, py),
