@@ -40,10 +40,21 @@ SparseSimdLayout sparseSimdLayout(const SparseField& field) {
   if (level.scale != glm::dvec3(1.0) || level.offset != glm::dvec3(0.0) || field.brickCount() * kBrickVoxels >= limit ||
       field.pageCount() >= limit)
     return layout;
+  // The sampler adds x + 9 y + 81 z of the global base index, so each page's offset has
+  // its own first point's share of that taken off.
+  const std::int64_t localLimit = level.dims.x + 9 * level.dims.y + 81 * level.dims.z;
+  if (localLimit >= limit / 2) return layout;
   layout.usable = cpuHasAvx2();
-  layout.pageOffset.reserve(field.pageBrick().size());
-  for (const std::int32_t brick : field.pageBrick())
-    layout.pageOffset.push_back(brick < 0 ? -1 : brick * static_cast<std::int32_t>(kBrickVoxels));
+  layout.pageOffset.resize(field.pageBrick().size());
+  const Index3& pages = level.pages;
+  for (std::int64_t pz = 0, page = 0; pz < pages.z; ++pz)
+    for (std::int64_t py = 0; py < pages.y; ++py)
+      for (std::int64_t px = 0; px < pages.x; ++px, ++page) {
+        const std::int32_t brick = field.pageBrick()[static_cast<std::size_t>(page)];
+        const std::int64_t corner = 8 * (px + 9 * py + 81 * pz);
+        layout.pageOffset[static_cast<std::size_t>(page)] =
+            brick < 0 ? kConstantPage : static_cast<std::int32_t>(brick * kBrickVoxels - corner);
+      }
   layout.pageValue = field.pageValue().data();
   layout.bricks = field.bricks().data();
   layout.pagesX = static_cast<std::int32_t>(level.pages.x);

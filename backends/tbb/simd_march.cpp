@@ -99,14 +99,11 @@ void sampleSparseGroup(const SparseSimdLayout& layout, const float start[3], con
   __m256i index[3];
   __m256 fraction[3];
   latticePositions(start, delta, j0, layout.last, index, fraction);
-  const __m256i seven = _mm256_set1_epi32(7);
   constexpr int side = 9, dy = side, dz = side * side;
-  // Brick-local offset x + 9 y + 81 z, by shifts: 9 y = 8 y + y, 81 z = 64 z + 16 z + z.
-  const __m256i lx = _mm256_and_si256(index[0], seven), ly = _mm256_and_si256(index[1], seven),
-                lz = _mm256_and_si256(index[2], seven);
+  // x + 9 y + 81 z of the global base index; the page's offset takes its corner's share off.
   const __m256i local =
-      _mm256_add_epi32(_mm256_add_epi32(lx, _mm256_add_epi32(_mm256_slli_epi32(ly, 3), ly)),
-                       _mm256_add_epi32(_mm256_add_epi32(_mm256_slli_epi32(lz, 6), _mm256_slli_epi32(lz, 4)), lz));
+      _mm256_add_epi32(index[0], _mm256_add_epi32(_mm256_mullo_epi32(index[1], _mm256_set1_epi32(dy)),
+                                                  _mm256_mullo_epi32(index[2], _mm256_set1_epi32(dz))));
   auto interpolate = [&](auto corner) {
     const __m256 c00 = lerp(corner(0), corner(1), fraction[0]), c10 = lerp(corner(dy), corner(dy + 1), fraction[0]);
     const __m256 c01 = lerp(corner(dz), corner(dz + 1), fraction[0]);
@@ -118,7 +115,7 @@ void sampleSparseGroup(const SparseSimdLayout& layout, const float start[3], con
       _mm256_add_epi32(_mm256_mullo_epi32(_mm256_srli_epi32(index[1], 3), _mm256_set1_epi32(layout.pagesX)),
                        _mm256_mullo_epi32(_mm256_srli_epi32(index[2], 3), _mm256_set1_epi32(layout.pagesXY))));
   const __m256i brick = _mm256_i32gather_epi32(layout.pageOffset.data(), page, 4);
-  const __m256i inBrick = _mm256_cmpgt_epi32(brick, _mm256_set1_epi32(-1));
+  const __m256i inBrick = _mm256_cmpgt_epi32(brick, _mm256_set1_epi32(kConstantPage));
   const __m256i o = _mm256_add_epi32(brick, local);
   const int bricked = _mm256_movemask_epi8(inBrick);
   if (bricked == -1) {  // every lane in a brick (82% of groups on smoke.vdb): no constants to read

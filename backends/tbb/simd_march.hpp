@@ -29,10 +29,12 @@ SimdLayout simdLayout(const Volume& data);
 // A sparse field of one level on the global lattice (an OpenVDB grid, synthetic:sparse) as
 // the AVX2 brick sampler reads it; `usable` is false for AMR levels and for offsets beyond
 // 32 bits (then the scalar path runs).
+inline constexpr std::int32_t kConstantPage = INT32_MIN;
 struct SparseSimdLayout {
   bool usable = false;
-  // Per page, the offset of its brick's first voxel (brick * 9^3, so the gather that
-  // depends on it waits for no multiply), or -1 for a constant page.
+  // Per page, the offset of its brick's first voxel (brick * 9^3) less 8 (px + 9 py + 81 pz)
+  // for page (px, py, pz), so that adding x + 9 y + 81 z of a global base index in the page
+  // gives the voxel's offset; kConstantPage for a constant page.
   std::vector<std::int32_t> pageOffset;
   const float* pageValue = nullptr;
   const float* bricks = nullptr;
