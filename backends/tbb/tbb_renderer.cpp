@@ -74,14 +74,17 @@ class CellWalk {
   std::uint8_t flag() const { return flags_[index_]; }
   bool empty() const { return flag() != kSampleCell; }
 
-  // The last sample index inside the current cell (may precede the current sample).
-  std::int64_t lastSample() const {
+  // The last sample index inside the current cell (may precede the current sample; every
+  // index before sample 0 reads as -1, which is all the callers tell apart). Called once
+  // per cell, so it is inlined and needs no floor for negative numbers.
+  [[gnu::always_inline]] std::int64_t lastSample() const {
     const float exit = std::min({next_[0], next_[1], next_[2]});
-    return exit >= static_cast<float>(count_) ? count_ - 1 : static_cast<std::int64_t>(std::floor(exit));
+    if (exit >= static_cast<float>(count_)) return count_ - 1;
+    return exit < 0.0f ? -1 : static_cast<std::int64_t>(exit);
   }
 
   // Steps into the next cell along the ray; at the grid's edge the axis stops stepping.
-  void advance() {
+  [[gnu::always_inline]] void advance() {
     const int a = next_[0] <= next_[1] ? (next_[0] <= next_[2] ? 0 : 2) : (next_[1] <= next_[2] ? 1 : 2);
     const std::int64_t moved = cell_[a] + direction_[a];
     if (moved < 0 || moved >= cells_.grid()[a]) {
@@ -509,8 +512,9 @@ class TbbRenderer final : public Renderer {
     if (tilePages_.empty()) return;
     const std::vector<std::uint8_t>& empty = cells_.emptyFlags();
     skipFlags_.resize(empty.size());
+    static_assert(kSkipCell == 1 && kSkipTile == 3);  // so that the loop below has no branch
     for (std::size_t i = 0; i < empty.size(); ++i)
-      skipFlags_[i] = !empty[i] ? kSampleCell : tilePages_[i] ? kSkipTile : kSkipCell;
+      skipFlags_[i] = static_cast<std::uint8_t>(empty[i] * (1 + 2 * tilePages_[i]));
   }
   const std::uint8_t* skipFlags() const { return tilePages_.empty() ? cells_.emptyFlags().data() : skipFlags_.data(); }
 
