@@ -94,28 +94,35 @@ std::vector<nlohmann::json> renderRecords(const std::string& backend, bool quick
   return records;
 }
 
-// T_BlendImages from the CPU engine: seconds per blended pixel, times Frag_GPU (the
-// model divides pixels by Frag_GPU).
-model::LinearFit fitBlend(double lanes, bool quick) {
+// The CPU blend engine's seconds per blended pixel (T_BlendImages) and per pixel of the
+// first layer, which it copies (T_BlendCopy), on one lane; the model divides pixels by
+// Frag_GPU, so the calibration multiplies both by it.
+model::LinearFit fitBlend(bool quick) {
   CpuBlendEngine engine;
   std::vector<std::vector<double>> x;
   std::vector<double> y;
+  // A compositor's first layer is its own image, rendered before the exchange and out of
+  // cache by now; the others have just arrived, and the output is new.
+  std::vector<unsigned char> evict(std::size_t{64} << 20);
   // Compositors blend strips of partial images: from a few thousand pixels (many ranks,
-  // small images) to whole frames.
+  // small images) to whole frames, one layer (a lone rank's copy) to eight.
   for (const int pixels : {1 << 12, 1 << 14, 1 << 16, 1 << 18}) {
-    for (const int layers : {2, 4, 8}) {
+    for (const int layers : {1, 2, 4, 8}) {
       std::vector<std::vector<Rgba>> pieces(static_cast<std::size_t>(layers),
                                             std::vector<Rgba>(static_cast<std::size_t>(pixels), Rgba(0.1f)));
       std::vector<PixelSpan> spans;
       for (const auto& piece : pieces) spans.push_back({piece.data(), piece.size()});
-      std::vector<Rgba> out(static_cast<std::size_t>(pixels));
       std::vector<double> seconds;
       for (int rep = 0; rep < (quick ? 3 : 7); ++rep) {
+        std::fill(evict.begin(), evict.end(), static_cast<unsigned char>(rep));
+        for (std::size_t layer = 1; layer < pieces.size(); ++layer)  // received: in cache
+          std::fill(pieces[layer].begin(), pieces[layer].end(), Rgba(0.1f));
+        std::vector<Rgba> out(static_cast<std::size_t>(pixels));
         StageTimer timer;
         engine.blendInOrder(spans, 1024, out.data(), timer);
         seconds.push_back(timer.seconds(stage::blend));
       }
-      x.push_back({static_cast<double>(layers - 1) * pixels / lanes});
+      x.push_back({static_cast<double>(layers - 1) * pixels, static_cast<double>(pixels)});
       y.push_back(medianOf(seconds));
     }
   }
@@ -236,7 +243,10 @@ std::vector<model::RankNetwork> measureExchanges(const std::string& compositor, 
         records.push_back(std::move(frames[frame]));
     }
     const auto c = model::fitFromRecords(records, 1, start);
-    if (c.fits.contains("s,BW_Node")) fitted.push_back({ranks, c.parameters.s, c.parameters.BW_Node, label});
+    const double blendFactor =
+        model::blendFactorOf(records, start.parameters.T_BlendImages, start.parameters.T_BlendCopy);
+    if (c.fits.contains("s,BW_Node"))
+      fitted.push_back({ranks, c.parameters.s, c.parameters.BW_Node, label, blendFactor});
   }
   std::filesystem::remove_all(folder);
   return fitted;
@@ -306,6 +316,7 @@ void printCalibration(const model::Calibration& c, const std::string& path, std:
       << "  Frag_GPU        " << m.Frag_GPU << " lanes\n"
       << "  T_ProcessSample " << m.T_ProcessSample << " s per sample per lane\n"
       << "  T_BlendImages   " << m.T_BlendImages << " s per pixel per lane\n"
+      << "  T_BlendCopy     " << m.T_BlendCopy << " s per pixel per lane (a first layer)\n"
       << "  s               " << m.s << " s\n"
       << "  BW_Node         " << m.BW_Node << " B/s\n"
       << "  BW_Pack         " << m.BW_Pack << " B/s\n"
@@ -321,9 +332,10 @@ void printCalibration(const model::Calibration& c, const std::string& path, std:
     out << "  oversubscribed x" << point.load << " threads per core: render x " << point.factor << "\n";
   for (const auto& e : m.exchanges)
     out << "  exchange" << (e.compositor.empty() ? "" : " (" + e.compositor + ")") << " at " << e.ranks << " ranks: s "
-        << e.s << " s, BW_Node " << e.BW_Node << " B/s\n";
+        << e.s << " s, BW_Node " << e.BW_Node << " B/s, blend x " << e.blendFactor << "\n";
   for (const auto& e : m.gathers)
-    out << "  serial gather at " << e.ranks << " ranks: s " << e.s << " s, BW_Node " << e.BW_Node << " B/s\n";
+    out << "  serial gather at " << e.ranks << " ranks: s " << e.s << " s, BW_Node " << e.BW_Node << " B/s, blend x "
+        << e.blendFactor << "\n";
   for (const auto& [term, fit] : c.fits.items())
     out << "  fit " << term << ": " << fit["points"] << " points, rms " << fit["rms_s"].get<double>()
         << " s, median relative residual " << fit["median_relative"].get<double>() << "\n";
@@ -352,13 +364,16 @@ int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostr
   model::Calibration network = freshCalibration("");
   nlohmann::json networkNotes = nlohmann::json::array();
   const bool haveNetwork = options.network && measureNetwork(network, options.quick, networkNotes);
-  const auto blend = fitBlend(cores, options.quick);
+  const auto blend = fitBlend(options.quick);
   const auto packing = fitPacking(options.quick);
   const auto localCopy = fitLocalCopy(options.quick);
   nlohmann::json exchangeNotes = nlohmann::json::array();
   model::Calibration exchangeStart = freshCalibration("tbb");
   exchangeStart.parameters.BW_Pack = 1.0 / packing.coefficients[0];
   exchangeStart.parameters.BW_LocalCopy = 1.0 / localCopy.coefficients[0];
+  exchangeStart.parameters.Frag_GPU = 1;  // the blend engine runs on one lane
+  exchangeStart.parameters.T_BlendImages = blend.coefficients[0];
+  exchangeStart.parameters.T_BlendCopy = blend.coefficients[1];
   std::vector<model::RankNetwork> exchanges, gathers;
   if (options.network) {
     exchanges = measureExchanges("parallel-direct-send", "", options.quick, exchangeStart, exchangeNotes);
@@ -376,8 +391,10 @@ int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostr
     const double lanes = backend == "reference" ? 1.0 : cores;
     auto c =
         model::fitFromRecords(renderRecords(backend, options.quick, haveNetwork), lanes, freshCalibration(backend));
-    c.parameters.T_BlendImages = blend.coefficients[0] / cores * lanes;
-    c.fits["T_BlendImages"] = model::fitJson(blend, "the cpu blend engine, 2-8 layers of 2^12-2^18 pixels");
+    c.parameters.T_BlendImages = blend.coefficients[0] * lanes;
+    c.parameters.T_BlendCopy = blend.coefficients[1] * lanes;
+    c.fits["T_BlendImages,T_BlendCopy"] = model::fitJson(
+        blend, "the cpu blend engine, 1-8 layers of 2^12-2^18 pixels, the first out of cache, per pixel on one lane");
     c.parameters.BW_Pack = exchangeStart.parameters.BW_Pack;
     c.fits["BW_Pack"] = model::fitJson(packing, "a new message from the rows, a new zeroed region from it: 1-16 MiB");
     c.parameters.BW_LocalCopy = exchangeStart.parameters.BW_LocalCopy;

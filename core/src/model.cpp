@@ -47,7 +47,9 @@ constexpr Named kFlags[] = {{"footprint", &Refinements::footprint},
                             {"serial-gather", &Refinements::serialGather},
                             {"upload-fixed", &Refinements::uploadFixed},
                             {"lane-count", &Refinements::laneCount},
-                            {"oversubscribed", &Refinements::oversubscribed}};
+                            {"oversubscribed", &Refinements::oversubscribed},
+                            {"first-layer-copy", &Refinements::firstLayerCopy},
+                            {"shared-blend", &Refinements::sharedBlend}};
 }  // namespace
 
 Refinements Refinements::all() {
@@ -215,10 +217,24 @@ class Assembler {
     return std::max(1.0, p_.ranksPerNode * lanes / m_.cores);
   }
   double renderLanes() const { return r_.sharedCores && p_.threadsPerRank > 0 ? p_.threadsPerRank : m_.Frag_GPU; }
-  // Blending does not contend for shared cores: a rank blends once its pieces are in,
-  // while the others wait in the exchange, asleep between polls when ranks outnumber
-  // cores (measured here: 0.2-0.3 ms for a 512^2 frame at 1, 2, 4 and 8 ranks on 2 cores).
   double blend(double pixels) const { return pixels / m_.Frag_GPU * m_.T_BlendImages; }
+  // `layers` pieces of `pixels` blended into one: with first-layer-copy, the blend engine
+  // copies the first (the rank's own image, long out of cache) and blends the others under
+  // it; with shared-blend, at the slowdown compositing measured at this rank count (ranks
+  // that outnumber the cores blend while others work). Otherwise one blend per layer.
+  double blendLayers(int layers, double pixels) const {
+    const double alone = r_.firstLayerCopy && m_.T_BlendCopy > 0
+                             ? pixels / m_.Frag_GPU * m_.T_BlendCopy + (layers - 1) * blend(pixels)
+                             : layers * blend(pixels);
+    return alone * blendFactor();
+  }
+  double blendFactor() const {
+    if (!r_.sharedBlend) return 1.0;
+    const RankNetwork* fit = compositor_ == "serial-direct-send" ? nearest(m_.gathers, p_.ranksPerNode, "")
+                                                                 : nearest(m_.exchanges, p_.ranksPerNode, compositor_);
+    if (!fit && compositor_ != "serial-direct-send") fit = nearest(m_.exchanges, p_.ranksPerNode, "");
+    return fit && fit->blendFactor > 0 ? fit->blendFactor : 1.0;
+  }
 
   // When the slowest rank finishes. With shared cores, the ranks of a node (consecutive
   // ranks, as mpiexec places them) share its cores fairly: while k of them still work,
@@ -288,7 +304,7 @@ class Assembler {
     }
     out.compositeUpload = p_.N * compositeBus(image);
     out.compositeReadback = p_.N * compositeReadbackBus(p_.I_Output * m_.d_pixel);
-    out.blend = (r_.serialBlendPerImage ? p_.N : 1) * blend(framePixels());
+    out.blend = r_.serialBlendPerImage ? blendLayers(p_.N, framePixels()) : blend(framePixels());
   }
 
   void parallel(Prediction& out) const {
@@ -298,7 +314,7 @@ class Assembler {
     if (r_.gatherToRoot) out.network += gather();
     out.compositeUpload = n * compositeBus(framePixels() * m_.d_pixel / n);
     out.compositeReadback = n * compositeReadbackBus(p_.I_Output * m_.d_pixel / n);
-    out.blend = n * blend(framePixels() / n);
+    out.blend = blendLayers(n, framePixels() / n);
   }
 
   // Rounds of k-way exchanges over a shrinking region, then the gather to rank 0.
@@ -306,14 +322,14 @@ class Assembler {
     double region = framePixels();
     if (foldedPairs > 0) {  // binary swap's fold: one whole image across, blended
       out.network += messages(1, region * m_.d_pixel * largestSentShare());
-      out.blend += 2 * blend(region);
+      out.blend += blendLayers(2, region);
       out.compositeUpload += 2 * compositeBus(region * m_.d_pixel);
       out.compositeReadback += compositeReadbackBus(region * m_.d_pixel);
     }
     for (int k : factors) {
       const double piece = region / k;
       out.network += messages(k - 1, piece * m_.d_pixel * largestSentShare());
-      out.blend += k * blend(piece);
+      out.blend += blendLayers(k, piece);
       out.compositeUpload += k * compositeBus(piece * m_.d_pixel);
       out.compositeReadback += compositeReadbackBus(piece * m_.d_pixel);
       region = piece;

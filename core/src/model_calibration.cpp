@@ -4,10 +4,12 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <fstream>
 #include <optional>
 
+#include "vl3/compositor.hpp"
 #include "vl3/error.hpp"
 #include "vl3/io.hpp"
 #include "vl3/timing.hpp"
@@ -107,6 +109,7 @@ nlohmann::json exchangesJson(const std::vector<RankNetwork>& exchanges) {
   for (const auto& e : exchanges) {
     list.push_back({{"ranks", e.ranks}, {"s", e.s}, {"BW_Node", e.BW_Node}});
     if (!e.compositor.empty()) list.back()["compositor"] = e.compositor;
+    if (e.blendFactor > 0) list.back()["blend_factor"] = e.blendFactor;
   }
   return list;
 }
@@ -149,6 +152,7 @@ constexpr NumberField kNumbers[] = {{"BW_SystemBus", &Parameters::BW_SystemBus, 
                                     {"T_ProcessSampleMarginal", &Parameters::T_ProcessSampleMarginal, false},
                                     {"T_PixelMarginal", &Parameters::T_PixelMarginal, false},
                                     {"T_VoxelMarginal", &Parameters::T_VoxelMarginal, false},
+                                    {"T_BlendCopy", &Parameters::T_BlendCopy, false},
                                     {"T_UploadFixed", &Parameters::T_UploadFixed, false},
                                     {"BW_UploadMarginal", &Parameters::BW_UploadMarginal, false}};
 constexpr std::pair<const char*, bool Parameters::*> kFlags[] = {{"composite_on_host", &Parameters::compositeOnHost},
@@ -206,7 +210,8 @@ Calibration calibrationFromJson(const nlohmann::json& json, const std::string& w
   for (const auto& [field, fits] : {std::pair{"exchanges", &m.exchanges}, {"gathers", &m.gathers}})
     for (const auto& e : list(field))
       fits->push_back({static_cast<int>(number(e, "ranks", where)), number(e, "s", where), number(e, "BW_Node", where),
-                       e.value("compositor", std::string())});
+                       e.value("compositor", std::string()),
+                       e.contains("blend_factor") ? number(e, "blend_factor", where) : 0.0});
   for (const auto& f : list("render_by_lanes"))
     m.renderByLanes.push_back({static_cast<int>(number(f, "lanes", where)), number(f, "T_RenderFixed", where),
                                number(f, "T_ProcessSampleMarginal", where), number(f, "T_PixelMarginal", where),
@@ -268,6 +273,23 @@ double blendedPixelsPerRank(const std::string& compositor, int ranks, double ima
   // Binary swap and radix-k: each round blends (k - 1) pieces of region / k, and the
   // region shrinks by k; both end at (1 - 1/P) of the image; a fold adds one image.
   return (1.0 - 1.0 / power) * imagePixels + (compositor == "binary-swap" && power != ranks ? imagePixels : 0.0);
+}
+
+double copiedPixelsPerRank(const std::string& compositor, int ranks, double imagePixels) {
+  if (ranks < 1) return 0.0;
+  if (compositor == "serial-direct-send") return imagePixels;
+  if (compositor == "parallel-direct-send") return imagePixels / ranks;
+  if (ranks == 1) return 0.0;  // binary swap and radix-k keep a lone image as it is
+  int power = 1;
+  while (power * 2 <= ranks) power *= 2;
+  const bool swap = compositor == "binary-swap";
+  double copied = swap && power != ranks ? imagePixels : 0.0, region = imagePixels;  // the fold's first layer
+  for (const int k : swap ? std::vector<int>(static_cast<std::size_t>(std::countr_zero(unsigned(power))), 2)
+                          : defaultRadixFactors(ranks)) {
+    region /= k;
+    copied += region;
+  }
+  return copied;
 }
 
 namespace {
@@ -420,8 +442,10 @@ Calibration fitFromRecords(const std::vector<nlohmann::json>& records, double la
                             voxels / ranks / lanes, stage(r, "render")});
     if (stage(r, "readback") > 0) readback.push_back({pixels * m.d_pixel, stage(r, "readback")});
     const std::string compositor = r.value("compositor", "");
+    // The first layer's copy, where its cost is known, is not T_BlendImages' to carry.
     const double blended = blendedPixelsPerRank(compositor, static_cast<int>(ranks), pixels);
-    if (stage(r, "blend") > 0 && blended > 0) blend.push_back({blended / lanes, stage(r, "blend")});
+    const double copying = copiedPixelsPerRank(compositor, static_cast<int>(ranks), pixels) / lanes * m.T_BlendCopy;
+    if (stage(r, "blend") > 0 && blended > 0) blend.push_back({blended / lanes, stage(r, "blend") - copying});
     if (const auto tally = networkTally(r, compositor, static_cast<int>(ranks), pixels, m)) {
       networkX.push_back({tally->count, tally->bytes});
       networkY.push_back(std::max(0.0, stage(r, "network") - localCopySeconds(m, tally->localBytes)));
@@ -451,6 +475,20 @@ Calibration fitFromRecords(const std::vector<nlohmann::json>& records, double la
   fitUploadFixed(upload, c);
   fitNetwork(networkX, networkY, c);
   return c;
+}
+
+double blendFactorOf(const std::vector<nlohmann::json>& records, double blendSeconds, double copySeconds) {
+  std::vector<double> ratios;  // measured over alone, per record
+  for (const auto& r : records) {
+    const int ranks = r.value("ranks", 1);
+    const std::string compositor = r.value("compositor", "");
+    const double pixels = r.contains("image") ? product(r["image"]) : 0.0;
+    const double alone = blendedPixelsPerRank(compositor, ranks, pixels) * blendSeconds +
+                         copiedPixelsPerRank(compositor, ranks, pixels) * copySeconds;
+    const double measured = stage(r, "blend");
+    if (alone > 0 && measured > 0) ratios.push_back(measured / alone);
+  }
+  return medianOf(ratios);  // 0 without records; robust to a frame whose rank was preempted
 }
 
 std::vector<CompositorPrediction> predictFrame(const Parameters& m, const Geometry& geometry, int width, int height,

@@ -328,6 +328,87 @@ TEST(Model, SerialGatherUsesItsMeasuredRuns) {
   EXPECT_EQ(calibrationFromJson(toJson(c), "x.json").parameters.gathers.size(), 2u);
 }
 
+// first-layer-copy: k layers cost one copy of the first and k - 1 blends; by hand with
+// T_BlendImages 2e-9 and T_BlendCopy 1e-9 per pixel per lane, on 100 lanes, for images of
+// I_rank pixels (the paper's I_Output / N without the footprint refinement).
+TEST(Model, FirstLayerCopyChargesTheFirstLayerAsACopy) {
+  auto m = handParameters();
+  m.T_BlendCopy = 1e-9;
+  auto p = handProblem();  // N = 4
+  Refinements copy;
+  copy.firstLayerCopy = true;
+  copy.serialBlendPerImage = true;
+  const double perPixelBlend = 2e-9 / 100, perPixelCopy = 1e-9 / 100;
+  // Parallel direct-send: a strip of I_rank / 4 = 62500 pixels from 4 layers.
+  EXPECT_DOUBLE_EQ(predict(m, p, "parallel-direct-send", copy).blend, 62500 * (perPixelCopy + 3 * perPixelBlend));
+  // Serial direct-send: the root's 4 images of 2.5e5 pixels.
+  EXPECT_DOUBLE_EQ(predict(m, p, "serial-direct-send", copy).blend, 2.5e5 * (perPixelCopy + 3 * perPixelBlend));
+  // Binary swap on 3 ranks: the fold (2 layers of the image), then one round of 2 layers
+  // of half of it.
+  p.N = 3;
+  const double image = I_rank(p);
+  EXPECT_DOUBLE_EQ(predict(m, p, "binary-swap", copy).blend,
+                   image * (perPixelCopy + perPixelBlend) + image / 2 * (perPixelCopy + perPixelBlend));
+  // Without the refinement, or without a measured T_BlendCopy, each layer is a blend.
+  copy.firstLayerCopy = false;
+  EXPECT_DOUBLE_EQ(predict(m, p, "binary-swap", copy).blend, 2 * image * perPixelBlend + image * perPixelBlend);
+  copy.firstLayerCopy = true;
+  m.T_BlendCopy = 0;
+  EXPECT_DOUBLE_EQ(predict(m, p, "binary-swap", copy).blend, 2 * image * perPixelBlend + image * perPixelBlend);
+  // The pixels the calibration counts as copied are the same ones.
+  EXPECT_DOUBLE_EQ(copiedPixelsPerRank("parallel-direct-send", 4, 1e6), 2.5e5);
+  EXPECT_DOUBLE_EQ(copiedPixelsPerRank("serial-direct-send", 4, 1e6), 1e6);
+  EXPECT_DOUBLE_EQ(copiedPixelsPerRank("binary-swap", 3, 1e6), 1.5e6);
+  EXPECT_DOUBLE_EQ(copiedPixelsPerRank("binary-swap", 8, 1e6), 5e5 + 2.5e5 + 1.25e5);
+  EXPECT_DOUBLE_EQ(copiedPixelsPerRank("binary-swap", 1, 1e6), 0.0);  // a lone image is kept as it is
+}
+
+// shared-blend: the blend at the slowdown measured in compositing at the nearest rank
+// count (serial direct-send's from its own runs), and recovered from such records.
+TEST(Model, SharedBlendUsesTheFactorMeasuredAtTheRankCount) {
+  auto m = handParameters();
+  m.exchanges = {{2, 1e-5, 2e9, "", 1.2}, {8, 3e-4, 4e8, "", 1.5}};
+  m.gathers = {{8, 2e-4, 3e9, "", 1.1}};
+  auto p = handProblem();  // N = 4
+  p.ranksPerNode = 8;
+  Refinements shared;
+  shared.sharedBlend = true;
+  const double alone = predict(m, p, "parallel-direct-send", Refinements{}).blend;
+  EXPECT_DOUBLE_EQ(predict(m, p, "parallel-direct-send", shared).blend, 1.5 * alone);
+  EXPECT_DOUBLE_EQ(predict(m, p, "radix-k", shared).blend, 1.5 * predict(m, p, "radix-k", Refinements{}).blend);
+  shared.serialBlendPerImage = true;
+  Refinements perImage;
+  perImage.serialBlendPerImage = true;
+  EXPECT_DOUBLE_EQ(predict(m, p, "serial-direct-send", shared).blend,
+                   1.1 * predict(m, p, "serial-direct-send", perImage).blend);
+  p.ranksPerNode = 1;  // no measurement at one rank: the blend engine alone
+  EXPECT_DOUBLE_EQ(predict(m, p, "parallel-direct-send", shared).blend, alone);
+
+  // Records whose blends took 1.3 times the engine's time alone, with noise.
+  std::mt19937 random(7);
+  std::normal_distribution<double> noise(1.0, 0.03);
+  std::vector<nlohmann::json> records;
+  for (const int side : {128, 256, 512})
+    for (int frame = 0; frame < 6; ++frame) {
+      const double pixels = double(side) * side;
+      const double engine = blendedPixelsPerRank("parallel-direct-send", 4, pixels) * 1e-9 +
+                            copiedPixelsPerRank("parallel-direct-send", 4, pixels) * 4e-10;
+      records.push_back({{"ranks", 4},
+                         {"compositor", "parallel-direct-send"},
+                         {"image", {side, side}},
+                         {"stages", {{"blend", 1.3 * engine * noise(random)}}}});
+    }
+  EXPECT_NEAR(blendFactorOf(records, 1e-9, 4e-10), 1.3, 0.03);
+  EXPECT_EQ(blendFactorOf({}, 1e-9, 4e-10), 0.0);
+  Calibration c;
+  c.parameters = m;
+  c.parameters.T_BlendCopy = 4e-10;
+  const auto back = calibrationFromJson(toJson(c), "x.json").parameters;
+  EXPECT_EQ(back.exchanges[1].blendFactor, 1.5);
+  EXPECT_EQ(back.gathers[0].blendFactor, 1.1);
+  EXPECT_EQ(back.T_BlendCopy, 4e-10);
+}
+
 // The critical path of each compositor's network stage, counted by hand: the root
 // exchanges, then receives every other rank's strip and copies its own.
 TEST(Model, CriticalPathCountsTheRootsMessages) {

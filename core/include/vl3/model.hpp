@@ -21,11 +21,14 @@ struct NetworkCurve {
 // Network terms fitted from compositing exchanges run with `ranks` ranks on one node
 // (exchange refinement): what a message costs there, packing and waits included.
 // `compositor`: the compositor whose runs gave the fit; empty for parallel direct-send's,
-// which serve every compositor without fits of its own.
+// which serve every compositor without fits of its own. `blendFactor` (shared-blend
+// refinement): those runs' blend stage over what the blend engine takes alone for the
+// same pixels (0: not measured).
 struct RankNetwork {
   int ranks = 0;
   double s = 0, BW_Node = 0;
   std::string compositor;
+  double blendFactor = 0;
 };
 
 // A rank's render with `lanes` threads (lane-count refinement): the frame-overhead fit
@@ -62,6 +65,7 @@ struct Parameters {
   double T_ProcessSampleMarginal = 0;           // frame-overhead: the per-sample slope fitted beside it
   double T_PixelMarginal = 0;                   // frame-overhead: seconds per pixel of the block's footprint per lane
   double T_VoxelMarginal = 0;                   // frame-overhead: seconds per block voxel per lane (caching it)
+  double T_BlendCopy = 0;                       // first-layer-copy: seconds per pixel per lane of the first layer
   double T_UploadFixed = 0;                     // upload-fixed: fixed seconds of loading a block
   double BW_UploadMarginal = 0;                 // upload-fixed: the per-byte bandwidth fitted beside it
   std::vector<RankNetwork> exchanges;           // exchange: per rank count, from measured compositing
@@ -109,6 +113,8 @@ struct Refinements {
   bool uploadFixed = false;          // upload: T_UploadFixed + bytes / BW_UploadMarginal
   bool laneCount = false;            // render: the frame-overhead fit measured at the rank's thread count
   bool oversubscribed = false;       // render: x the slowdown measured at this many threads per core
+  bool firstLayerCopy = false;       // blend: k layers cost one copy (T_BlendCopy) and k - 1 blends
+  bool sharedBlend = false;          // blend: x the slowdown measured in compositing at this rank count
 
   static Refinements none() { return {}; }
   static Refinements all();
@@ -118,7 +124,8 @@ struct Refinements {
 };
 inline constexpr const char* kRefinementNames =
     "footprint, ray-intersection, network-curve, active-pixels, shared-cores, split-bus, serial-blend-per-image, "
-    "gather, packing, frame-overhead, exchange, serial-gather, upload-fixed, lane-count, oversubscribed";
+    "gather, packing, frame-overhead, exchange, serial-gather, upload-fixed, lane-count, oversubscribed, "
+    "first-layer-copy, shared-blend";
 
 // --- The paper's equations, each as printed (docs/model.md gives the readings). ---
 double V_rank(const Problem& p);                                          // V_Total / N

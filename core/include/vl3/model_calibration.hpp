@@ -49,8 +49,14 @@ void writeCalibration(const Calibration& calibration, const std::string& path);
 // Terms whose stage never ran in the records keep the values of `start`.
 // `lanes` is Frag_GPU for these records (a CPU backend's threads per rank).
 Calibration fitFromRecords(const std::vector<nlohmann::json>& records, double lanes, const Calibration& start);
-// Pixels one rank blends in a frame, as the compositors do (used to fit T_BlendImages).
+// Pixels one rank blends in a frame, as the compositors do (used to fit T_BlendImages),
+// and the pixels of the first layers it copies before blending under them.
 double blendedPixelsPerRank(const std::string& compositor, int ranks, double imagePixels);
+double copiedPixelsPerRank(const std::string& compositor, int ranks, double imagePixels);
+// The shared-blend factor of compositing records: their blend stages over what the blend
+// engine alone takes for the same pixels, at `blendSeconds` per blended pixel and
+// `copySeconds` per copied one (the median of the records' ratios; 0 without blend stages).
+double blendFactorOf(const std::vector<nlohmann::json>& records, double blendSeconds, double copySeconds);
 
 // A prediction of one scene's frame for each compositor the model knows and `available`
 // names, with every refinement on (active-pixels only when `compressed`): the footprints
