@@ -11,6 +11,7 @@
 #include <fstream>
 #include <functional>
 #include <iomanip>
+#include <optional>
 #include <ostream>
 
 #include "model_commands.hpp"
@@ -215,6 +216,39 @@ model::Calibration freshCalibration(const std::string& backend) {
   return c;
 }
 
+// BW_LocalCopy as compositing does it: the network stage of one-rank parallel direct-send
+// renders (128^2-512^2 under mpiexec, frames 2-7 of 8) is the root's copy of its own image
+// into the frame, against that image's bytes. The copy alone in this process runs twice as
+// fast as in a rank that has just rendered (here 34-42 GB/s against 17-21). Empty when
+// mpiexec cannot run (a note says so; the copy alone stands in).
+std::optional<model::LinearFit> measureLocalCopy(bool quick, double pixelBytes, nlohmann::json& notes) {
+  const std::string folder = scratchFolder("local-copy");
+  std::vector<std::vector<double>> x;
+  std::vector<double> y;
+  try {
+    for (const int side : quick ? std::vector<int>{128, 320} : std::vector<int>{128, 256, 512}) {
+      const std::string arguments =
+          "--input synthetic:field:64 --backend tbb --compositor parallel-direct-send"
+          " --frames 8 --size " +
+          std::to_string(side) + "x" + std::to_string(side);
+      const auto frames = renderRecordsOf(mpiexecSelf(1), arguments, folder);
+      for (std::size_t frame = kWarmUpFrames; frame < frames.size(); ++frame) {
+        const double seconds = frames[frame]["stages"].value("network", 0.0);
+        if (seconds > 0) {
+          x.push_back({static_cast<double>(side) * side * pixelBytes});
+          y.push_back(seconds);
+        }
+      }
+    }
+  } catch (const Error& e) {
+    notes.push_back(std::string("BW_LocalCopy from the copy alone: one-rank runs failed: ") + e.what());
+    x.clear();
+  }
+  std::filesystem::remove_all(folder);
+  if (x.empty()) return std::nullopt;
+  return model::fitLeastSquares(x, y);
+}
+
 // exchange (parallel direct-send) and serial-gather (serial direct-send): compositing as
 // it runs, at 2, 4 and 8 ranks (at most 4 per core), renders of growing images under
 // mpiexec; per rank count, the network stage of the steady frames against the messages
@@ -371,6 +405,15 @@ int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostr
   model::Calibration exchangeStart = freshCalibration("tbb");
   exchangeStart.parameters.BW_Pack = 1.0 / packing.coefficients[0];
   exchangeStart.parameters.BW_LocalCopy = 1.0 / localCopy.coefficients[0];
+  std::string localCopyFrom = "a strip into a frame zeroed before, out of cache: 1-16 MiB";
+  auto localCopyFit = localCopy;
+  if (options.network)
+    if (const auto measured = measureLocalCopy(options.quick, exchangeStart.parameters.d_pixel, exchangeNotes);
+        measured && measured->coefficients[0] > 0) {
+      localCopyFit = *measured;
+      exchangeStart.parameters.BW_LocalCopy = 1.0 / measured->coefficients[0];
+      localCopyFrom = "the network stage of one-rank parallel direct-send runs, 128^2-512^2 (the root's own image)";
+    }
   exchangeStart.parameters.Frag_GPU = 1;  // the blend engine runs on one lane
   exchangeStart.parameters.T_BlendImages = blend.coefficients[0];
   exchangeStart.parameters.T_BlendCopy = blend.coefficients[1];
@@ -398,7 +441,7 @@ int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostr
     c.parameters.BW_Pack = exchangeStart.parameters.BW_Pack;
     c.fits["BW_Pack"] = model::fitJson(packing, "a new message from the rows, a new zeroed region from it: 1-16 MiB");
     c.parameters.BW_LocalCopy = exchangeStart.parameters.BW_LocalCopy;
-    c.fits["BW_LocalCopy"] = model::fitJson(localCopy, "a strip into a frame zeroed before, out of cache: 1-16 MiB");
+    c.fits["BW_LocalCopy"] = model::fitJson(localCopyFit, localCopyFrom);
     if (c.parameters.BW_SystemBus <= 0) c.notes.push_back("upload not measured: the backend reported no upload time");
     c.notes.push_back(haveNetwork ? "render fitted from one-rank runs under mpiexec, launched as the scaling runs are"
                                   : "render fitted from plain processes: mpiexec was not used");
