@@ -180,8 +180,8 @@ class Assembler {
   }
   // The exchange fit measured at the rank count nearest `ranks` (in log2), if any.
   // This compositor's own fits where the calibration has them, else the shared ones.
-  const RankNetwork* exchangeAt(int ranks) const {
-    if (!r_.exchange) return nullptr;
+  const RankNetwork* exchangeAt(int ranks) const { return r_.exchange ? measuredExchangeAt(ranks) : nullptr; }
+  const RankNetwork* measuredExchangeAt(int ranks) const {
     if (const RankNetwork* own = nearest(m_.exchanges, ranks, compositor_)) return own;
     return nearest(m_.exchanges, ranks, "");
   }
@@ -231,8 +231,7 @@ class Assembler {
   double blendFactor() const {
     if (!r_.sharedBlend) return 1.0;
     const RankNetwork* fit = compositor_ == "serial-direct-send" ? nearest(m_.gathers, p_.ranksPerNode, "")
-                                                                 : nearest(m_.exchanges, p_.ranksPerNode, compositor_);
-    if (!fit && compositor_ != "serial-direct-send") fit = nearest(m_.exchanges, p_.ranksPerNode, "");
+                                                                 : measuredExchangeAt(p_.ranksPerNode);
     return fit && fit->blendFactor > 0 ? fit->blendFactor : 1.0;
   }
 
@@ -360,6 +359,18 @@ double localCopySeconds(const Parameters& m, double bytes) {
   return m.BW_Pack > 0 ? bytes / m.BW_Pack : 0.0;  // calibrations from before BW_LocalCopy
 }
 
+int largestPowerOfTwo(int ranks) {
+  int power = 1;
+  while (power * 2 <= ranks) power *= 2;
+  return power;
+}
+
+std::vector<int> exchangeRounds(const std::string& compositor, int ranks) {
+  if (compositor == "binary-swap")
+    return std::vector<int>(static_cast<std::size_t>(std::countr_zero(unsigned(largestPowerOfTwo(ranks)))), 2);
+  return defaultRadixFactors(ranks);
+}
+
 int nodeCores() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
 
 double lanesPerRank(int threadsFlag) { return threadsFlag > 0 ? threadsFlag : nodeCores(); }
@@ -398,12 +409,9 @@ Prediction assemble(const Assembler& a, const Problem& p, const std::string& com
   } else if (compositor == "parallel-direct-send") {
     a.parallel(out);
   } else if (compositor == "binary-swap") {
-    int power = 1;
-    while (power * 2 <= p.N) power *= 2;
-    a.radix(out, std::vector<int>(static_cast<std::size_t>(std::countr_zero(static_cast<unsigned>(power))), 2),
-            p.N - power);
+    a.radix(out, exchangeRounds(compositor, p.N), p.N - largestPowerOfTwo(p.N));
   } else {
-    a.radix(out, p.radixFactors.empty() ? defaultRadixFactors(p.N) : p.radixFactors, 0);
+    a.radix(out, p.radixFactors.empty() ? exchangeRounds(compositor, p.N) : p.radixFactors, 0);
   }
   return out;
 }

@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <array>
-#include <bit>
 #include <cmath>
 #include <fstream>
 #include <optional>
@@ -268,8 +267,7 @@ double blendedPixelsPerRank(const std::string& compositor, int ranks, double ima
   if (ranks <= 1) return 0.0;
   if (compositor == "serial-direct-send") return (n - 1) * imagePixels;
   if (compositor == "parallel-direct-send") return (n - 1) * imagePixels / n;
-  int power = 1;
-  while (power * 2 <= ranks) power *= 2;
+  const int power = largestPowerOfTwo(ranks);
   // Binary swap and radix-k: each round blends (k - 1) pieces of region / k, and the
   // region shrinks by k; both end at (1 - 1/P) of the image; a fold adds one image.
   return (1.0 - 1.0 / power) * imagePixels + (compositor == "binary-swap" && power != ranks ? imagePixels : 0.0);
@@ -280,12 +278,9 @@ double copiedPixelsPerRank(const std::string& compositor, int ranks, double imag
   if (compositor == "serial-direct-send") return imagePixels;
   if (compositor == "parallel-direct-send") return imagePixels / ranks;
   if (ranks == 1) return 0.0;  // binary swap and radix-k keep a lone image as it is
-  int power = 1;
-  while (power * 2 <= ranks) power *= 2;
-  const bool swap = compositor == "binary-swap";
-  double copied = swap && power != ranks ? imagePixels : 0.0, region = imagePixels;  // the fold's first layer
-  for (const int k : swap ? std::vector<int>(static_cast<std::size_t>(std::countr_zero(unsigned(power))), 2)
-                          : defaultRadixFactors(ranks)) {
+  const bool fold = compositor == "binary-swap" && largestPowerOfTwo(ranks) != ranks;
+  double copied = fold ? imagePixels : 0.0, region = imagePixels;  // the fold's first layer
+  for (const int k : exchangeRounds(compositor, ranks)) {
     region /= k;
     copied += region;
   }

@@ -195,6 +195,10 @@ LaneRender frameOverheadFit(const Parameters& m, int lanes);
 // The oversubscribed refinement's factor at `load` threads per core: 1 up to a load of 1,
 // then interpolated in log2(load) between the measured points, the last one held beyond.
 double sharingSlowdown(const std::vector<SharingSlowdown>& measured, double load);
+// The largest power of two at most `ranks` (binary swap's exchanging ranks), and the k of
+// each exchange round: all 2 for binary swap, the default k-vector for radix-k.
+int largestPowerOfTwo(int ranks);
+std::vector<int> exchangeRounds(const std::string& compositor, int ranks);
 inline constexpr const char* kModelledCompositors = "serial-direct-send, parallel-direct-send, binary-swap, radix-k";
 
 // Fills p.footprints and p.samplesPerRank for `p.N` equal blocks of `geometry` seen by
