@@ -11,6 +11,7 @@
 #include <fstream>
 #include <functional>
 #include <iomanip>
+#include <map>
 #include <optional>
 #include <ostream>
 
@@ -216,28 +217,49 @@ model::Calibration freshCalibration(const std::string& backend) {
   return c;
 }
 
-// BW_LocalCopy as compositing does it: the network stage of one-rank parallel direct-send
-// renders (128^2-512^2 under mpiexec, frames 2-7 of 8) is the root's copy of its own image
-// into the frame, against that image's bytes. The copy alone in this process runs twice as
-// fast as in a rank that has just rendered (here 34-42 GB/s against 17-21). Empty when
-// mpiexec cannot run (a note says so; the copy alone stands in).
-std::optional<model::LinearFit> measureLocalCopy(bool quick, double pixelBytes, nlohmann::json& notes) {
+// The copies a lone rank makes, as compositing makes them: one-rank parallel direct-send
+// renders under mpiexec (frames 2-7 of 8) at sizes from a weak-scaling strip to a whole
+// frame. Their network stage is the root's copy of its own image into the frame, their
+// blend stage the blend engine's copy of that image as a first layer. The copy alone in
+// this process runs twice as fast as in a rank that has just rendered (here 34-42 GB/s
+// against 17-21), and per byte it costs more once the image outgrows the core's cache.
+struct OneRankCopies {
+  model::LinearFit localCopy;                       // bytes through the origin: 1 / BW_LocalCopy
+  model::MeasuredCurve localCopyCurve, firstLayer;  // copy-curve: medians per size, from 0 bytes
+};
+
+// Medians of `seconds` per size as a curve that starts at 0 bytes in 0 s.
+model::MeasuredCurve curveOfMedians(const std::map<double, std::vector<double>>& secondsBySize) {
+  model::MeasuredCurve curve{{0.0}, {0.0}};
+  for (const auto& [bytes, seconds] : secondsBySize) {
+    curve.bytes.push_back(bytes);
+    curve.seconds.push_back(medianOf(seconds));
+  }
+  return curve;
+}
+
+// Empty when mpiexec cannot run (a note says so; the copy alone stands in).
+std::optional<OneRankCopies> measureOneRankCopies(bool quick, double pixelBytes, nlohmann::json& notes) {
   const std::string folder = scratchFolder("local-copy");
   std::vector<std::vector<double>> x;
   std::vector<double> y;
+  std::map<double, std::vector<double>> local, firstLayer;
   try {
-    for (const int side : quick ? std::vector<int>{128, 320} : std::vector<int>{128, 256, 512}) {
+    for (const int side : quick ? std::vector<int>{128, 320} : std::vector<int>{128, 160, 256, 362, 512}) {
       const std::string arguments =
           "--input synthetic:field:64 --backend tbb --compositor parallel-direct-send"
           " --frames 8 --size " +
           std::to_string(side) + "x" + std::to_string(side);
       const auto frames = renderRecordsOf(mpiexecSelf(1), arguments, folder);
+      const double bytes = static_cast<double>(side) * side * pixelBytes;
       for (std::size_t frame = kWarmUpFrames; frame < frames.size(); ++frame) {
-        const double seconds = frames[frame]["stages"].value("network", 0.0);
-        if (seconds > 0) {
-          x.push_back({static_cast<double>(side) * side * pixelBytes});
+        const auto& stages = frames[frame]["stages"];
+        if (const double seconds = stages.value("network", 0.0); seconds > 0) {
+          x.push_back({bytes});
           y.push_back(seconds);
+          local[bytes].push_back(seconds);
         }
+        if (const double seconds = stages.value("blend", 0.0); seconds > 0) firstLayer[bytes].push_back(seconds);
       }
     }
   } catch (const Error& e) {
@@ -246,7 +268,9 @@ std::optional<model::LinearFit> measureLocalCopy(bool quick, double pixelBytes, 
   }
   std::filesystem::remove_all(folder);
   if (x.empty()) return std::nullopt;
-  return model::fitLeastSquares(x, y);
+  OneRankCopies copies{model::fitLeastSquares(x, y), curveOfMedians(local), {}};
+  if (!firstLayer.empty()) copies.firstLayer = curveOfMedians(firstLayer);
+  return copies;
 }
 
 // exchange (parallel direct-send) and serial-gather (serial direct-send): compositing as
@@ -277,8 +301,7 @@ std::vector<model::RankNetwork> measureExchanges(const std::string& compositor, 
         records.push_back(std::move(frames[frame]));
     }
     const auto c = model::fitFromRecords(records, 1, start);
-    const double blendFactor =
-        model::blendFactorOf(records, start.parameters.T_BlendImages, start.parameters.T_BlendCopy);
+    const double blendFactor = model::blendFactorOf(records, start.parameters);
     if (c.fits.contains("s,BW_Node"))
       fitted.push_back({ranks, c.parameters.s, c.parameters.BW_Node, label, blendFactor});
   }
@@ -356,6 +379,10 @@ void printCalibration(const model::Calibration& c, const std::string& path, std:
       << "  BW_Pack         " << m.BW_Pack << " B/s\n"
       << "  BW_LocalCopy    " << m.BW_LocalCopy << " B/s\n"
       << std::defaultfloat << std::setprecision(6);
+  for (const auto& [label, curve] : {std::pair{"copy-curve: local copy", &m.localCopyCurve},
+                                     std::pair{"copy-curve: first layer", &m.firstLayerCurve}})
+    for (std::size_t i = 1; i < curve->bytes.size(); ++i)
+      out << "  " << label << " of " << curve->bytes[i] << " B: " << curve->seconds[i] << " s\n";
   out << "  frame-overhead  " << m.T_RenderFixed << " s + " << m.T_ProcessSampleMarginal << " s per sample + "
       << m.T_PixelMarginal << " s per pixel + " << m.T_VoxelMarginal << " s per voxel, per lane\n";
   for (const auto& f : m.renderByLanes)
@@ -408,10 +435,12 @@ int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostr
   std::string localCopyFrom = "a strip into a frame zeroed before, out of cache: 1-16 MiB";
   auto localCopyFit = localCopy;
   if (options.network)
-    if (const auto measured = measureLocalCopy(options.quick, exchangeStart.parameters.d_pixel, exchangeNotes);
-        measured && measured->coefficients[0] > 0) {
-      localCopyFit = *measured;
-      exchangeStart.parameters.BW_LocalCopy = 1.0 / measured->coefficients[0];
+    if (const auto measured = measureOneRankCopies(options.quick, exchangeStart.parameters.d_pixel, exchangeNotes);
+        measured && measured->localCopy.coefficients[0] > 0) {
+      localCopyFit = measured->localCopy;
+      exchangeStart.parameters.BW_LocalCopy = 1.0 / measured->localCopy.coefficients[0];
+      exchangeStart.parameters.localCopyCurve = measured->localCopyCurve;
+      exchangeStart.parameters.firstLayerCurve = measured->firstLayer;
       localCopyFrom = "the network stage of one-rank parallel direct-send runs, 128^2-512^2 (the root's own image)";
     }
   exchangeStart.parameters.Frag_GPU = 1;  // the blend engine runs on one lane
@@ -441,6 +470,8 @@ int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostr
     c.parameters.BW_Pack = exchangeStart.parameters.BW_Pack;
     c.fits["BW_Pack"] = model::fitJson(packing, "a new message from the rows, a new zeroed region from it: 1-16 MiB");
     c.parameters.BW_LocalCopy = exchangeStart.parameters.BW_LocalCopy;
+    c.parameters.localCopyCurve = exchangeStart.parameters.localCopyCurve;
+    c.parameters.firstLayerCurve = exchangeStart.parameters.firstLayerCurve;
     c.fits["BW_LocalCopy"] = model::fitJson(localCopyFit, localCopyFrom);
     if (c.parameters.BW_SystemBus <= 0) c.notes.push_back("upload not measured: the backend reported no upload time");
     c.notes.push_back(haveNetwork ? "render fitted from one-rank runs under mpiexec, launched as the scaling runs are"

@@ -13,19 +13,19 @@
 
 namespace vl3::model {
 
-double NetworkCurve::oneWaySeconds(double messageBytes) const {
+double MeasuredCurve::secondsAt(double size) const {
   if (bytes.empty()) return 0.0;
-  if (bytes.size() == 1 || messageBytes <= bytes.front())
-    return seconds.front() * (bytes.size() == 1 ? std::max(1.0, messageBytes / bytes.front()) : 1.0);
+  if (bytes.size() == 1 || size <= bytes.front())
+    return seconds.front() * (bytes.size() == 1 ? std::max(1.0, size / bytes.front()) : 1.0);
   for (std::size_t i = 1; i < bytes.size(); ++i)
-    if (messageBytes <= bytes[i]) {
-      const double f = (messageBytes - bytes[i - 1]) / (bytes[i] - bytes[i - 1]);
+    if (size <= bytes[i]) {
+      const double f = (size - bytes[i - 1]) / (bytes[i] - bytes[i - 1]);
       return seconds[i - 1] + f * (seconds[i] - seconds[i - 1]);
     }
   // Past the largest measured size: the last segment's bandwidth goes on.
   const std::size_t n = bytes.size();
   const double perByte = (seconds[n - 1] - seconds[n - 2]) / (bytes[n - 1] - bytes[n - 2]);
-  return seconds[n - 1] + (messageBytes - bytes[n - 1]) * perByte;
+  return seconds[n - 1] + (size - bytes[n - 1]) * perByte;
 }
 
 namespace {
@@ -49,7 +49,8 @@ constexpr Named kFlags[] = {{"footprint", &Refinements::footprint},
                             {"lane-count", &Refinements::laneCount},
                             {"oversubscribed", &Refinements::oversubscribed},
                             {"first-layer-copy", &Refinements::firstLayerCopy},
-                            {"shared-blend", &Refinements::sharedBlend}};
+                            {"shared-blend", &Refinements::sharedBlend},
+                            {"copy-curve", &Refinements::copyCurve}};
 }  // namespace
 
 Refinements Refinements::all() {
@@ -162,7 +163,7 @@ class Assembler {
     // direct-send's root receives while the others wait, so it keeps the other terms.
     if (const RankNetwork* measured = concurrent ? exchangeAt(p_.ranksPerNode) : nullptr)
       return measured->s + bytes / measured->BW_Node;
-    double alone = r_.networkCurve && !m_.network.empty() ? m_.network.oneWaySeconds(bytes)
+    double alone = r_.networkCurve && !m_.network.empty() ? m_.network.secondsAt(bytes)
                                                           : m_.s + (m_.BW_Node > 0 ? bytes / m_.BW_Node : 0.0);
     if (r_.packing && m_.BW_Pack > 0) alone += bytes / m_.BW_Pack;
     return alone * (concurrent ? contention(1.0) : 1.0);
@@ -176,7 +177,7 @@ class Assembler {
   // Bytes the root copies within its own memory (its strip into the frame).
   double localCopy(double bytes) const {
     tally_.localBytes += bytes;
-    return r_.packing ? localCopySeconds(m_, bytes) : 0.0;
+    return r_.packing ? localCopySeconds(m_, bytes, r_.copyCurve) : 0.0;
   }
   // The exchange fit measured at the rank count nearest `ranks` (in log2), if any.
   // This compositor's own fits where the calibration has them, else the shared ones.
@@ -223,9 +224,8 @@ class Assembler {
   // it; with shared-blend, at the slowdown compositing measured at this rank count (ranks
   // that outnumber the cores blend while others work). Otherwise one blend per layer.
   double blendLayers(int layers, double pixels) const {
-    const double alone = r_.firstLayerCopy && m_.T_BlendCopy > 0
-                             ? pixels / m_.Frag_GPU * m_.T_BlendCopy + (layers - 1) * blend(pixels)
-                             : layers * blend(pixels);
+    const double copy = r_.firstLayerCopy ? firstLayerCopySeconds(m_, pixels, r_.copyCurve) : 0.0;
+    const double alone = copy > 0 ? copy + (layers - 1) * blend(pixels) : layers * blend(pixels);
     return alone * blendFactor();
   }
   double blendFactor() const {
@@ -354,9 +354,15 @@ class Assembler {
 
 }  // namespace
 
-double localCopySeconds(const Parameters& m, double bytes) {
+double localCopySeconds(const Parameters& m, double bytes, bool curve) {
+  if (curve && !m.localCopyCurve.empty()) return m.localCopyCurve.secondsAt(bytes);
   if (m.BW_LocalCopy > 0) return bytes / m.BW_LocalCopy;
   return m.BW_Pack > 0 ? bytes / m.BW_Pack : 0.0;  // calibrations from before BW_LocalCopy
+}
+
+double firstLayerCopySeconds(const Parameters& m, double pixels, bool curve) {
+  if (curve && !m.firstLayerCurve.empty()) return m.firstLayerCurve.secondsAt(pixels * m.d_pixel);
+  return pixels / m.Frag_GPU * m.T_BlendCopy;
 }
 
 int largestPowerOfTwo(int ranks) {

@@ -154,6 +154,11 @@ constexpr NumberField kNumbers[] = {{"BW_SystemBus", &Parameters::BW_SystemBus, 
                                     {"T_BlendCopy", &Parameters::T_BlendCopy, false},
                                     {"T_UploadFixed", &Parameters::T_UploadFixed, false},
                                     {"BW_UploadMarginal", &Parameters::BW_UploadMarginal, false}};
+// The measured curves under their JSON names; files from before a refinement lack its curve.
+constexpr std::pair<const char*, MeasuredCurve Parameters::*> kCurves[] = {
+    {"network_curve", &Parameters::network},
+    {"local_copy_curve", &Parameters::localCopyCurve},
+    {"first_layer_curve", &Parameters::firstLayerCurve}};
 constexpr std::pair<const char*, bool Parameters::*> kFlags[] = {{"composite_on_host", &Parameters::compositeOnHost},
                                                                  {"render_on_host", &Parameters::renderOnHost}};
 
@@ -163,11 +168,30 @@ nlohmann::json parametersToJson(const Parameters& m) {
                          {"gathers", exchangesJson(m.gathers)},
                          {"render_by_lanes", renderByLanesJson(m.renderByLanes)},
                          {"oversubscribed", oversubscribedJson(m.oversubscribed)},
-                         {"network_curve", {{"bytes", m.network.bytes}, {"seconds", m.network.seconds}}},
                          {"name", m.name}};
   for (const auto& field : kNumbers) json[field.name] = m.*(field.member);
+  for (const auto& [name, curve] : kCurves) json[name] = {{"bytes", (m.*curve).bytes}, {"seconds", (m.*curve).seconds}};
   for (const auto& [name, flag] : kFlags) json[name] = m.*flag;
   return json;
+}
+
+MeasuredCurve curveFromJson(const nlohmann::json& json, const std::string& field, const std::string& where) {
+  MeasuredCurve curve;
+  try {
+    curve.bytes = json.at("bytes").get<std::vector<double>>();
+    curve.seconds = json.at("seconds").get<std::vector<double>>();
+  } catch (const nlohmann::json::exception&) {
+    fail(where, "calibration field '" + field + "' needs arrays 'bytes' and 'seconds'");
+  }
+  if (curve.bytes.size() != curve.seconds.size())
+    fail(where, "calibration field '" + field + "' has arrays of different lengths");
+  for (std::size_t i = 0; i < curve.bytes.size(); ++i) {
+    if (!std::isfinite(curve.seconds[i]) || curve.seconds[i] < 0 || !std::isfinite(curve.bytes[i]))
+      fail(where, "calibration field '" + field + "' must hold finite, non-negative times");
+    if (i > 0 && !(curve.bytes[i] > curve.bytes[i - 1]))
+      fail(where, "calibration field '" + field + "' sizes must increase");
+  }
+  return curve;
 }
 
 double number(const nlohmann::json& json, const char* field, const std::string& where) {
@@ -224,20 +248,8 @@ Calibration calibrationFromJson(const nlohmann::json& json, const std::string& w
     m.*flag = p[field].get<bool>();
   }
   if (m.Frag_GPU < 1) fail(where, "calibration field 'Frag_GPU' must be at least 1");
-  if (p.contains("network_curve")) {
-    const auto& curve = p["network_curve"];
-    try {
-      m.network.bytes = curve.at("bytes").get<std::vector<double>>();
-      m.network.seconds = curve.at("seconds").get<std::vector<double>>();
-    } catch (const nlohmann::json::exception&) {
-      fail(where, "calibration field 'network_curve' needs arrays 'bytes' and 'seconds'");
-    }
-    if (m.network.bytes.size() != m.network.seconds.size())
-      fail(where, "calibration field 'network_curve' has arrays of different lengths");
-    for (std::size_t i = 1; i < m.network.bytes.size(); ++i)
-      if (!(m.network.bytes[i] > m.network.bytes[i - 1]))
-        fail(where, "calibration field 'network_curve' sizes must increase");
-  }
+  for (const auto& [field, curve] : kCurves)
+    if (p.contains(field)) m.*curve = curveFromJson(p[field], field, where);
   c.fits = json.value("fits", nlohmann::json::object());
   c.notes = json.value("notes", nlohmann::json::array());
   return c;
@@ -439,11 +451,12 @@ Calibration fitFromRecords(const std::vector<nlohmann::json>& records, double la
     const std::string compositor = r.value("compositor", "");
     // The first layer's copy, where its cost is known, is not T_BlendImages' to carry.
     const double blended = blendedPixelsPerRank(compositor, static_cast<int>(ranks), pixels);
-    const double copying = copiedPixelsPerRank(compositor, static_cast<int>(ranks), pixels) / lanes * m.T_BlendCopy;
+    const double copying =
+        firstLayerCopySeconds(m, copiedPixelsPerRank(compositor, static_cast<int>(ranks), pixels), true);
     if (stage(r, "blend") > 0 && blended > 0) blend.push_back({blended / lanes, stage(r, "blend") - copying});
     if (const auto tally = networkTally(r, compositor, static_cast<int>(ranks), pixels, m)) {
       networkX.push_back({tally->count, tally->bytes});
-      networkY.push_back(std::max(0.0, stage(r, "network") - localCopySeconds(m, tally->localBytes)));
+      networkY.push_back(std::max(0.0, stage(r, "network") - localCopySeconds(m, tally->localBytes, true)));
     }
   }
   for (const auto& [samples, pixels, voxels, seconds] : renderFits) render.push_back({samples, seconds});
@@ -472,14 +485,14 @@ Calibration fitFromRecords(const std::vector<nlohmann::json>& records, double la
   return c;
 }
 
-double blendFactorOf(const std::vector<nlohmann::json>& records, double blendSeconds, double copySeconds) {
+double blendFactorOf(const std::vector<nlohmann::json>& records, const Parameters& engine) {
   std::vector<double> ratios;  // measured over alone, per record
   for (const auto& r : records) {
     const int ranks = r.value("ranks", 1);
     const std::string compositor = r.value("compositor", "");
     const double pixels = r.contains("image") ? product(r["image"]) : 0.0;
-    const double alone = blendedPixelsPerRank(compositor, ranks, pixels) * blendSeconds +
-                         copiedPixelsPerRank(compositor, ranks, pixels) * copySeconds;
+    const double alone = blendedPixelsPerRank(compositor, ranks, pixels) / engine.Frag_GPU * engine.T_BlendImages +
+                         firstLayerCopySeconds(engine, copiedPixelsPerRank(compositor, ranks, pixels), true);
     const double measured = stage(r, "blend");
     if (alone > 0 && measured > 0) ratios.push_back(measured / alone);
   }

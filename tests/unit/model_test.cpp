@@ -117,13 +117,13 @@ TEST(Model, RefinementsChangeOnlyTheirTerms) {
   EXPECT_TRUE(Refinements::parse("footprint,gather").gatherToRoot);
 }
 
-TEST(Model, NetworkCurveInterpolatesAndExtends) {
-  NetworkCurve curve;
+TEST(Model, MeasuredCurveInterpolatesAndExtends) {
+  MeasuredCurve curve;
   curve.bytes = {100, 1000};
   curve.seconds = {1e-6, 10e-6};
-  EXPECT_DOUBLE_EQ(curve.oneWaySeconds(550), 5.5e-6);
-  EXPECT_DOUBLE_EQ(curve.oneWaySeconds(1900), 19e-6);  // the last bandwidth continues
-  EXPECT_DOUBLE_EQ(curve.oneWaySeconds(10), 1e-6);     // latency-bound below the first size
+  EXPECT_DOUBLE_EQ(curve.secondsAt(550), 5.5e-6);
+  EXPECT_DOUBLE_EQ(curve.secondsAt(1900), 19e-6);  // the last bandwidth continues
+  EXPECT_DOUBLE_EQ(curve.secondsAt(10), 1e-6);     // latency-bound below the first size
 }
 
 TEST(Model, BlockFootprintsCoverTheVolumeOnce) {
@@ -398,8 +398,11 @@ TEST(Model, SharedBlendUsesTheFactorMeasuredAtTheRankCount) {
                          {"image", {side, side}},
                          {"stages", {{"blend", 1.3 * engine * noise(random)}}}});
     }
-  EXPECT_NEAR(blendFactorOf(records, 1e-9, 4e-10), 1.3, 0.03);
-  EXPECT_EQ(blendFactorOf({}, 1e-9, 4e-10), 0.0);
+  Parameters engine;  // the blend engine on its one lane
+  engine.T_BlendImages = 1e-9;
+  engine.T_BlendCopy = 4e-10;
+  EXPECT_NEAR(blendFactorOf(records, engine), 1.3, 0.03);
+  EXPECT_EQ(blendFactorOf({}, engine), 0.0);
   Calibration c;
   c.parameters = m;
   c.parameters.T_BlendCopy = 4e-10;
@@ -407,6 +410,59 @@ TEST(Model, SharedBlendUsesTheFactorMeasuredAtTheRankCount) {
   EXPECT_EQ(back.exchanges[1].blendFactor, 1.5);
   EXPECT_EQ(back.gathers[0].blendFactor, 1.1);
   EXPECT_EQ(back.T_BlendCopy, 4e-10);
+}
+
+// copy-curve: the root's copy of its own image and the blend engine's first-layer copy cost
+// what the curves measured at that size (linear between points), not one bandwidth.
+TEST(Model, CopyCurveChargesTheCopiesMeasuredAtTheirSize) {
+  auto m = handParameters();
+  m.BW_LocalCopy = 4e9;
+  m.T_BlendCopy = 1e-9;
+  m.localCopyCurve = {{0, 1e6, 1e7}, {0, 5e-5, 8e-4}};
+  m.firstLayerCurve = {{0, 1e6, 1e7}, {0, 1e-4, 1e-3}};
+  auto p = handProblem();
+  p.N = 1;  // the whole image of 1e6 pixels, 4e6 bytes
+  Refinements linear;
+  linear.packing = linear.gatherToRoot = linear.firstLayerCopy = true;
+  Refinements curve = linear;
+  curve.copyCurve = true;
+  EXPECT_DOUBLE_EQ(predict(m, p, "parallel-direct-send", linear).network, 4e6 / 4e9);
+  EXPECT_DOUBLE_EQ(predict(m, p, "parallel-direct-send", curve).network, 5e-5 + 3e6 / 9e6 * 7.5e-4);
+  EXPECT_DOUBLE_EQ(predict(m, p, "parallel-direct-send", linear).blend, 1e6 / 100 * 1e-9);
+  EXPECT_DOUBLE_EQ(predict(m, p, "parallel-direct-send", curve).blend, 1e-4 + 3e6 / 9e6 * 9e-4);
+  // Four ranks: a strip of 62500 pixels (2.5e5 bytes) copied first, three blended under it.
+  p.N = 4;
+  EXPECT_DOUBLE_EQ(predict(m, p, "parallel-direct-send", curve).blend, 2.5e5 / 1e6 * 1e-4 + 3 * 62500 * 2e-9 / 100);
+  // Without a measured curve the bandwidth stands in.
+  auto unmeasured = m;
+  unmeasured.localCopyCurve = unmeasured.firstLayerCurve = {};
+  EXPECT_DOUBLE_EQ(localCopySeconds(unmeasured, 4e6, true), 4e6 / 4e9);
+  EXPECT_DOUBLE_EQ(firstLayerCopySeconds(unmeasured, 1e6, true), 1e6 / 100 * 1e-9);
+
+  // The shared-blend factor is taken against the same copy cost.
+  Parameters engine;
+  engine.T_BlendImages = 1e-9;
+  engine.firstLayerCurve = m.firstLayerCurve;
+  std::vector<nlohmann::json> records;
+  for (const int side : {128, 256, 512}) {
+    const double pixels = double(side) * side;
+    const double alone = blendedPixelsPerRank("radix-k", 4, pixels) * 1e-9 +
+                         engine.firstLayerCurve.secondsAt(copiedPixelsPerRank("radix-k", 4, pixels) * 4);
+    records.push_back(
+        {{"ranks", 4}, {"compositor", "radix-k"}, {"image", {side, side}}, {"stages", {{"blend", 1.25 * alone}}}});
+  }
+  EXPECT_DOUBLE_EQ(blendFactorOf(records, engine), 1.25);
+
+  // Both curves travel in the calibration file; a curve whose sizes do not increase is refused.
+  Calibration c;
+  c.parameters = m;
+  const auto back = calibrationFromJson(toJson(c), "x.json").parameters;
+  EXPECT_EQ(back.localCopyCurve.seconds, m.localCopyCurve.seconds);
+  EXPECT_EQ(back.firstLayerCurve.bytes, m.firstLayerCurve.bytes);
+  auto json = toJson(c);
+  json["parameters"]["first_layer_curve"]["bytes"] = {0, 1e7, 1e6};
+  EXPECT_THROW(calibrationFromJson(json, "x.json"), Error);
+  EXPECT_TRUE(Refinements::parse("copy-curve").copyCurve);
 }
 
 // The critical path of each compositor's network stage, counted by hand: the root
@@ -441,7 +497,7 @@ TEST(Model, CriticalPathCountsTheRootsMessages) {
   EXPECT_DOUBLE_EQ(predict(packed, p, "parallel-direct-send", withPacking).network, image / 1e10);
   // The root's copy into the frame, zeroed when the frame began, at its own bandwidth.
   packed.BW_LocalCopy = 3e10;
-  EXPECT_DOUBLE_EQ(localCopySeconds(packed, image), image / 3e10);
+  EXPECT_DOUBLE_EQ(localCopySeconds(packed, image, false), image / 3e10);
   EXPECT_DOUBLE_EQ(predict(packed, p, "parallel-direct-send", withPacking).network, image / 3e10);
 }
 

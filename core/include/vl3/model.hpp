@@ -9,13 +9,14 @@
 
 namespace vl3::model {
 
-// One-way message time as measured over sizes (a ping-pong halved): seconds for
-// `bytes`, interpolated linearly between points and extended by the last bandwidth.
-struct NetworkCurve {
+// Seconds as measured over sizes in bytes: interpolated linearly between points and
+// extended by the last segment's bandwidth; below the first point, its time (a message's
+// latency floor; the copy curves start at 0 bytes in 0 s).
+struct MeasuredCurve {
   std::vector<double> bytes;
   std::vector<double> seconds;
   bool empty() const { return bytes.empty(); }
-  double oneWaySeconds(double messageBytes) const;
+  double secondsAt(double size) const;
 };
 
 // Network terms fitted from compositing exchanges run with `ranks` ranks on one node
@@ -58,7 +59,9 @@ struct Parameters {
   double d_pixel = 4;          // bytes per pixel of a partial image
   // Beyond the paper (used only by the refinements that name them):
   double BW_Readback = 0;                       // split-bus: device -> host bandwidth, when it differs
-  NetworkCurve network;                         // network-curve: measured one-way times over sizes
+  MeasuredCurve network;                        // network-curve: one-way times over sizes (a ping-pong halved)
+  MeasuredCurve localCopyCurve;                 // copy-curve: the root's copy of its own image, over sizes
+  MeasuredCurve firstLayerCurve;                // copy-curve: the blend engine's first-layer copy, over sizes
   double BW_Pack = 0;                           // packing: bytes per second a compositor encodes and decodes
   double BW_LocalCopy = 0;                      // gather: bytes/s of the root's strip into its frame (0: at BW_Pack)
   double T_RenderFixed = 0;                     // frame-overhead: fixed seconds of a frame's render per rank
@@ -115,6 +118,7 @@ struct Refinements {
   bool oversubscribed = false;       // render: x the slowdown measured at this many threads per core
   bool firstLayerCopy = false;       // blend: k layers cost one copy (T_BlendCopy) and k - 1 blends
   bool sharedBlend = false;          // blend: x the slowdown measured in compositing at this rank count
+  bool copyCurve = false;            // copies within a rank cost what one-rank runs measured at that size
 
   static Refinements none() { return {}; }
   static Refinements all();
@@ -125,7 +129,7 @@ struct Refinements {
 inline constexpr const char* kRefinementNames =
     "footprint, ray-intersection, network-curve, active-pixels, shared-cores, split-bus, serial-blend-per-image, "
     "gather, packing, frame-overhead, exchange, serial-gather, upload-fixed, lane-count, oversubscribed, "
-    "first-layer-copy, shared-blend";
+    "first-layer-copy, shared-blend, copy-curve";
 
 // --- The paper's equations, each as printed (docs/model.md gives the readings). ---
 double V_rank(const Problem& p);                                          // V_Total / N
@@ -188,8 +192,12 @@ struct MessageTally {
 MessageTally criticalPathMessages(const Parameters& m, const Problem& p, const std::string& compositor,
                                   const Refinements& r);
 // Seconds to copy `bytes` within a rank's own warm memory (the root's strip into the
-// frame, zeroed when the frame began): at BW_LocalCopy, else BW_Pack, else free.
-double localCopySeconds(const Parameters& m, double bytes);
+// frame, zeroed when the frame began): with `curve` (copy-curve) from m.localCopyCurve
+// where measured, else at BW_LocalCopy, else BW_Pack, else free.
+double localCopySeconds(const Parameters& m, double bytes, bool curve);
+// Seconds of the blend engine's copy of a first layer of `pixels`: with `curve` from
+// m.firstLayerCurve where measured, else pixels / Frag_GPU x T_BlendCopy.
+double firstLayerCopySeconds(const Parameters& m, double pixels, bool curve);
 // The frame-overhead fit of `m` (its T_RenderFixed and marginals) as measured at `lanes`.
 LaneRender frameOverheadFit(const Parameters& m, int lanes);
 // The oversubscribed refinement's factor at `load` threads per core: 1 up to a load of 1,

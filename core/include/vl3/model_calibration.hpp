@@ -54,9 +54,10 @@ Calibration fitFromRecords(const std::vector<nlohmann::json>& records, double la
 double blendedPixelsPerRank(const std::string& compositor, int ranks, double imagePixels);
 double copiedPixelsPerRank(const std::string& compositor, int ranks, double imagePixels);
 // The shared-blend factor of compositing records: their blend stages over what the blend
-// engine alone takes for the same pixels, at `blendSeconds` per blended pixel and
-// `copySeconds` per copied one (the median of the records' ratios; 0 without blend stages).
-double blendFactorOf(const std::vector<nlohmann::json>& records, double blendSeconds, double copySeconds);
+// engine alone takes for the same pixels, as `engine` has it: T_BlendImages per blended
+// pixel on Frag_GPU lanes, and its first-layer copy (the measured curve where it has one).
+// The median of the records' ratios; 0 without blend stages.
+double blendFactorOf(const std::vector<nlohmann::json>& records, const Parameters& engine);
 
 // A prediction of one scene's frame for each compositor the model knows and `available`
 // names, with every refinement on (active-pixels only when `compressed`): the footprints
