@@ -81,7 +81,7 @@ void ModelCli::add(CLI::App& app) {
   validate_->add_option("--compositors", validateCompositors, "compositors (default all)");
   validate_->add_option("--refine", validate.refine, "refinements in the prediction (default all)");
   validate_->add_option("--out", validate.out, "folder for the table, records and plots (default out/validate)");
-  validate_->add_option("--frames", validate.frames, "frames per run (default 8; the first 2 warm up)");
+  validate_->add_option("--frames", validate.frames, "frames per run (default 12; the first 2 warm up)");
   validate_->add_option(
       "--repeats", validate.repeats,
       "rounds over all runs; each run's figure is its median over the rounds (default 3, 2 with --quick)");

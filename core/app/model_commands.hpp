@@ -94,7 +94,7 @@ struct ValidateOptions {
   std::vector<std::string> compositors{"serial-direct-send", "parallel-direct-send", "binary-swap", "radix-k"};
   std::string refine = "all";
   std::string out = "out/validate";
-  int frames = 8;
+  int frames = 12;
   int repeats = 0;  // rounds over all runs (0: 3, or 2 with quick), so slow spells spread over them
   bool quick = false;
 };
