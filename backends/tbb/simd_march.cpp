@@ -20,28 +20,33 @@ struct Corners {
 
 // Float voxels o and o + 1 of eight lanes as one 64-bit element each: two gathers of four
 // elements where two 32-bit gathers would read eight each (about 2% of a frame here).
+// Lanes whose `lanes` mask is off read nothing and give 0 (a sparse field's constant pages).
 class FloatPairGather {
  public:
   // Lanes 0 1 4 5 go to the first gather and 2 3 6 7 to the second, so that the per-128-bit
   // shuffles that split pairs into lo and hi give the lanes back in order.
-  explicit FloatPairGather(__m256i offset) {
-    const __m256i split = _mm256_permutevar8x32_epi32(offset, _mm256_setr_epi32(0, 1, 4, 5, 2, 3, 6, 7));
+  explicit FloatPairGather(__m256i offset, __m256i lanes = _mm256_set1_epi32(-1)) {
+    const __m256i order = _mm256_setr_epi32(0, 1, 4, 5, 2, 3, 6, 7);
+    const __m256i split = _mm256_permutevar8x32_epi32(offset, order);
     first_ = _mm256_castsi256_si128(split);
     second_ = _mm256_extracti128_si256(split, 1);
+    const __m256i splitLanes = _mm256_permutevar8x32_epi32(lanes, order);
+    firstLanes_ = _mm256_castsi256_pd(_mm256_cvtepi32_epi64(_mm256_castsi256_si128(splitLanes)));
+    secondLanes_ = _mm256_castsi256_pd(_mm256_cvtepi32_epi64(_mm256_extracti128_si256(splitLanes, 1)));
   }
 
   void operator()(const float* base, __m256& lo, __m256& hi) const {
     const auto* pairs = reinterpret_cast<const double*>(base);
-    // The masked form with every lane on: GCC 12 warns on the plain one's undefined source.
-    const __m256d all = _mm256_castsi256_pd(_mm256_set1_epi32(-1)), zero = _mm256_setzero_pd();
-    const __m256 a = _mm256_castpd_ps(_mm256_mask_i32gather_pd(zero, pairs, first_, all, 4));
-    const __m256 b = _mm256_castpd_ps(_mm256_mask_i32gather_pd(zero, pairs, second_, all, 4));
+    const __m256d zero = _mm256_setzero_pd();
+    const __m256 a = _mm256_castpd_ps(_mm256_mask_i32gather_pd(zero, pairs, first_, firstLanes_, 4));
+    const __m256 b = _mm256_castpd_ps(_mm256_mask_i32gather_pd(zero, pairs, second_, secondLanes_, 4));
     lo = _mm256_shuffle_ps(a, b, _MM_SHUFFLE(2, 0, 2, 0));
     hi = _mm256_shuffle_ps(a, b, _MM_SHUFFLE(3, 1, 3, 1));
   }
 
  private:
   __m128i first_, second_;
+  __m256d firstLanes_, secondLanes_;
 };
 
 // Paired loads: for 8- and 16-bit voxels one 32-bit gather at voxel o holds voxels o and o + 1
@@ -66,11 +71,15 @@ inline void gatherPair(const T* voxels, __m256i offset, __m256& lo, __m256& hi) 
 
 inline __m256 lerp(__m256 a, __m256 b, __m256 t) { return _mm256_fmadd_ps(t, _mm256_sub_ps(b, a), a); }
 
-// Positions start + j * delta of samples j0 .. j0 + 7: base index clamped to [0, n - 2] per
+// The sample indices j0 .. j0 + 7 of a group's lanes.
+inline __m256 laneSamples(float j0) {
+  return _mm256_add_ps(_mm256_set1_ps(j0), _mm256_setr_ps(0, 1, 2, 3, 4, 5, 6, 7));
+}
+
+// Positions start + j * delta of the lanes' samples j: base index clamped to [0, n - 2] per
 // axis and the fraction from it (the scalar samplers' rule).
-inline void latticePositions(const float start[3], const float delta[3], float j0, const std::int32_t last[3],
+inline void latticePositions(const float start[3], const float delta[3], __m256 j, const std::int32_t last[3],
                              __m256i index[3], __m256 fraction[3]) {
-  const __m256 j = _mm256_add_ps(_mm256_set1_ps(j0), _mm256_setr_ps(0, 1, 2, 3, 4, 5, 6, 7));
   for (int a = 0; a < 3; ++a) {
     const __m256 p = _mm256_fmadd_ps(j, _mm256_set1_ps(delta[a]), _mm256_set1_ps(start[a]));
     index[a] =
@@ -92,50 +101,43 @@ inline void toTable(__m256 v, float tableLo, float tableScale, float tableLast, 
   _mm256_store_ps(out.fraction, _mm256_sub_ps(x, _mm256_cvtepi32_ps(i)));
 }
 
-// Samples j0 .. j0 + 7 of a sparse field: each lane finds its page, reads its brick's eight
-// corners (masked gathers) or takes the page's constant.
+// Samples j0 .. j0 + 7 of a sparse field: each lane finds its page and reads its brick's
+// eight corners, or, in a constant page, reads nothing and takes the page's value.
+// Lanes past the run's last sample `jLast` sample it again: their values are dropped, and
+// where they would reach into the skipped page beyond, the group stays in bricks.
 void sampleSparseGroup(const SparseSimdLayout& layout, const float start[3], const float delta[3], float j0,
-                       float tableLo, float tableScale, float tableLast, SampleGroup& out) {
+                       float jLast, float tableLo, float tableScale, float tableLast, SampleGroup& out) {
   __m256i index[3];
   __m256 fraction[3];
-  latticePositions(start, delta, j0, layout.last, index, fraction);
+  latticePositions(start, delta, _mm256_min_ps(laneSamples(j0), _mm256_set1_ps(jLast)), layout.last, index, fraction);
   constexpr int side = 9, dy = side, dz = side * side;
   // x + 9 y + 81 z of the global base index; the page's offset takes its corner's share off.
   const __m256i local =
       _mm256_add_epi32(index[0], _mm256_add_epi32(_mm256_mullo_epi32(index[1], _mm256_set1_epi32(dy)),
                                                   _mm256_mullo_epi32(index[2], _mm256_set1_epi32(dz))));
-  auto interpolate = [&](auto corner) {
-    const __m256 c00 = lerp(corner(0), corner(1), fraction[0]), c10 = lerp(corner(dy), corner(dy + 1), fraction[0]);
-    const __m256 c01 = lerp(corner(dz), corner(dz + 1), fraction[0]);
-    const __m256 c11 = lerp(corner(dz + dy), corner(dz + dy + 1), fraction[0]);
-    return lerp(lerp(c00, c10, fraction[1]), lerp(c01, c11, fraction[1]), fraction[2]);
-  };
   const __m256i page = _mm256_add_epi32(
       _mm256_srli_epi32(index[0], 3),
       _mm256_add_epi32(_mm256_mullo_epi32(_mm256_srli_epi32(index[1], 3), _mm256_set1_epi32(layout.pagesX)),
                        _mm256_mullo_epi32(_mm256_srli_epi32(index[2], 3), _mm256_set1_epi32(layout.pagesXY))));
   const __m256i brick = _mm256_i32gather_epi32(layout.pageOffset.data(), page, 4);
   const __m256i inBrick = _mm256_cmpgt_epi32(brick, _mm256_set1_epi32(kConstantPage));
-  const __m256i o = _mm256_add_epi32(brick, local);
   const int bricked = _mm256_movemask_epi8(inBrick);
-  if (bricked == -1) {  // every lane in a brick (82% of groups on smoke.vdb): no constants to read
-    const FloatPairGather pairs(o);
+  const __m256i o = _mm256_add_epi32(brick, local);
+  auto interpolate = [&](const FloatPairGather& pairs) {
     auto row = [&](int offset) {
       __m256 lo, hi;
       pairs(layout.bricks + offset, lo, hi);
       return lerp(lo, hi, fraction[0]);
     };
     const __m256 c00 = row(0), c10 = row(dy), c01 = row(dz), c11 = row(dz + dy);
-    return toTable(lerp(lerp(c00, c10, fraction[1]), lerp(c01, c11, fraction[1]), fraction[2]), tableLo, tableScale,
-                   tableLast, out);
-  }
+    return lerp(lerp(c00, c10, fraction[1]), lerp(c01, c11, fraction[1]), fraction[2]);
+  };
+  // Every lane in a brick (95% of groups on smoke.vdb): no lane mask to build, no constants.
+  if (bricked == -1) return toTable(interpolate(FloatPairGather(o)), tableLo, tableScale, tableLast, out);
   const __m256 constant = _mm256_i32gather_ps(layout.pageValue, page, 4);
   if (bricked == 0) return toTable(constant, tableLo, tableScale, tableLast, out);
-  const __m256 mask = _mm256_castsi256_ps(inBrick);
-  // Constant lanes keep their page's value and read nothing.
-  __m256 v =
-      interpolate([&](int offset) { return _mm256_mask_i32gather_ps(constant, layout.bricks + offset, o, mask, 4); });
-  v = _mm256_blendv_ps(constant, v, mask);  // a constant page samples its value exactly
+  // Constant lanes read nothing, then take their page's value exactly.
+  const __m256 v = _mm256_blendv_ps(constant, interpolate(FloatPairGather(o, inBrick)), _mm256_castsi256_ps(inBrick));
   toTable(v, tableLo, tableScale, tableLast, out);
 }
 
@@ -146,7 +148,7 @@ void sampleGroup(const T* voxels, const SimdLayout& layout, const float start[3]
                  float tableLo, float tableScale, float tableLast, SampleGroup& out) {
   __m256i index[3];
   __m256 fraction[3];
-  latticePositions(start, delta, j0, layout.last, index, fraction);
+  latticePositions(start, delta, laneSamples(j0), layout.last, index, fraction);
   const __m256i o00 =
       _mm256_add_epi32(index[0], _mm256_add_epi32(_mm256_mullo_epi32(index[1], _mm256_set1_epi32(layout.strideY)),
                                                   _mm256_mullo_epi32(index[2], _mm256_set1_epi32(layout.strideZ))));
@@ -182,7 +184,8 @@ void sampleGroup(const T* voxels, const SimdLayout& layout, const float start[3]
 
 namespace {
 
-// Composites groups of eight samples from `sampleGroupAt(j0, group)` front to back.
+// Composites groups of eight samples from `sampleGroupAt(j0, jLast, group)` front to back
+// (jLast: the run's last sample).
 template <class GroupSampler>
 RunEnd marchGroups(const GroupSampler& sampleGroupAt, std::int64_t& first, std::int64_t last, const TableView& table,
                    float minTransmittance, RayState& state) {
@@ -193,7 +196,7 @@ RunEnd marchGroups(const GroupSampler& sampleGroupAt, std::int64_t& first, std::
   RunEnd end = RunEnd::Done;
   while (first <= last) {
     const int valid = static_cast<int>(std::min<std::int64_t>(8, last - first + 1));
-    sampleGroupAt(static_cast<float>(first), group);
+    sampleGroupAt(static_cast<float>(first), static_cast<float>(last), group);
     if (group.needsScalar) {
       end = RunEnd::NeedsScalar;
       break;
@@ -229,7 +232,7 @@ template <class T>
 RunEnd marchRun(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
                 std::int64_t& first, std::int64_t last, const TableView& table, float minTransmittance,
                 RayState& state) {
-  auto sample = [&](float j0, SampleGroup& group) {
+  auto sample = [&](float j0, float /*jLast*/, SampleGroup& group) {
     sampleGroup(voxels, layout, start, delta, j0, table.lo, table.scale, table.last, group);
   };
   return marchGroups(sample, first, last, table, minTransmittance, state);
@@ -237,9 +240,9 @@ RunEnd marchRun(const T* voxels, const SimdLayout& layout, const float start[3],
 
 RunEnd marchSparseRun(const SparseSimdLayout& layout, const float start[3], const float delta[3], std::int64_t& first,
                       std::int64_t last, const TableView& table, float minTransmittance, RayState& state) {
-  auto sample = [&](float j0, SampleGroup& group) {
+  auto sample = [&](float j0, float jLast, SampleGroup& group) {
     group.needsScalar = false;
-    sampleSparseGroup(layout, start, delta, j0, table.lo, table.scale, table.last, group);
+    sampleSparseGroup(layout, start, delta, j0, jLast, table.lo, table.scale, table.last, group);
   };
   return marchGroups(sample, first, last, table, minTransmittance, state);
 }
