@@ -246,10 +246,11 @@ std::optional<OneRankCopies> measureOneRankCopies(bool quick, double pixelBytes,
   std::map<double, std::vector<double>> local, firstLayer;
   try {
     for (const int side : quick ? std::vector<int>{128, 320} : std::vector<int>{128, 160, 256, 362, 512}) {
+      // As the calibration's other compositing runs: early termination off, every core.
       const std::string arguments =
           "--input synthetic:field:64 --backend tbb --compositor parallel-direct-send"
-          " --frames 8 --size " +
-          std::to_string(side) + "x" + std::to_string(side);
+          " --frames 8 --early-termination 1 --threads " +
+          std::to_string(model::nodeCores()) + " --size " + std::to_string(side) + "x" + std::to_string(side);
       const auto frames = renderRecordsOf(mpiexecSelf(1), arguments, folder);
       const double bytes = static_cast<double>(side) * side * pixelBytes;
       for (std::size_t frame = kWarmUpFrames; frame < frames.size(); ++frame) {
