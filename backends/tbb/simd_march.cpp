@@ -25,12 +25,15 @@ class FloatPairGather {
  public:
   // Lanes 0 1 4 5 go to the first gather and 2 3 6 7 to the second, so that the per-128-bit
   // shuffles that split pairs into lo and hi give the lanes back in order.
-  explicit FloatPairGather(__m256i offset, __m256i lanes = _mm256_set1_epi32(-1)) {
-    const __m256i order = _mm256_setr_epi32(0, 1, 4, 5, 2, 3, 6, 7);
-    const __m256i split = _mm256_permutevar8x32_epi32(offset, order);
+  // Every lane on: the dense path and all-brick groups build no mask (a few ops a group).
+  explicit FloatPairGather(__m256i offset)
+      : firstLanes_(_mm256_castsi256_pd(_mm256_set1_epi32(-1))), secondLanes_(firstLanes_) {
+    const __m256i split = _mm256_permutevar8x32_epi32(offset, laneOrder());
     first_ = _mm256_castsi256_si128(split);
     second_ = _mm256_extracti128_si256(split, 1);
-    const __m256i splitLanes = _mm256_permutevar8x32_epi32(lanes, order);
+  }
+  FloatPairGather(__m256i offset, __m256i lanes) : FloatPairGather(offset) {
+    const __m256i splitLanes = _mm256_permutevar8x32_epi32(lanes, laneOrder());
     firstLanes_ = _mm256_castsi256_pd(_mm256_cvtepi32_epi64(_mm256_castsi256_si128(splitLanes)));
     secondLanes_ = _mm256_castsi256_pd(_mm256_cvtepi32_epi64(_mm256_extracti128_si256(splitLanes, 1)));
   }
@@ -45,8 +48,10 @@ class FloatPairGather {
   }
 
  private:
-  __m128i first_, second_;
+  static __m256i laneOrder() { return _mm256_setr_epi32(0, 1, 4, 5, 2, 3, 6, 7); }
+
   __m256d firstLanes_, secondLanes_;
+  __m128i first_, second_;
 };
 
 // Paired loads: for 8- and 16-bit voxels one 32-bit gather at voxel o holds voxels o and o + 1

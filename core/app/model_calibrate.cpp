@@ -241,9 +241,7 @@ model::MeasuredCurve curveOfMedians(const std::map<double, std::vector<double>>&
 // Empty when mpiexec cannot run (a note says so; the copy alone stands in).
 std::optional<OneRankCopies> measureOneRankCopies(bool quick, double pixelBytes, nlohmann::json& notes) {
   const std::string folder = scratchFolder("local-copy");
-  std::vector<std::vector<double>> x;
-  std::vector<double> y;
-  std::map<double, std::vector<double>> local, firstLayer;
+  std::map<double, std::vector<double>> local, firstLayer;  // seconds by bytes
   try {
     for (const int side : quick ? std::vector<int>{128, 320} : std::vector<int>{128, 160, 256, 362, 512}) {
       // As the calibration's other compositing runs: early termination off, every core.
@@ -255,20 +253,23 @@ std::optional<OneRankCopies> measureOneRankCopies(bool quick, double pixelBytes,
       const double bytes = static_cast<double>(side) * side * pixelBytes;
       for (std::size_t frame = kWarmUpFrames; frame < frames.size(); ++frame) {
         const auto& stages = frames[frame]["stages"];
-        if (const double seconds = stages.value("network", 0.0); seconds > 0) {
-          x.push_back({bytes});
-          y.push_back(seconds);
-          local[bytes].push_back(seconds);
-        }
+        if (const double seconds = stages.value("network", 0.0); seconds > 0) local[bytes].push_back(seconds);
         if (const double seconds = stages.value("blend", 0.0); seconds > 0) firstLayer[bytes].push_back(seconds);
       }
     }
   } catch (const Error& e) {
     notes.push_back(std::string("BW_LocalCopy from the copy alone: one-rank runs failed: ") + e.what());
-    x.clear();
+    local.clear();
   }
   std::filesystem::remove_all(folder);
-  if (x.empty()) return std::nullopt;
+  if (local.empty()) return std::nullopt;
+  std::vector<std::vector<double>> x;
+  std::vector<double> y;
+  for (const auto& [bytes, times] : local)
+    for (const double seconds : times) {
+      x.push_back({bytes});
+      y.push_back(seconds);
+    }
   OneRankCopies copies{model::fitLeastSquares(x, y), curveOfMedians(local), {}};
   if (!firstLayer.empty()) copies.firstLayer = curveOfMedians(firstLayer);
   return copies;

@@ -218,7 +218,7 @@ class Assembler {
     return std::max(1.0, p_.ranksPerNode * lanes / m_.cores);
   }
   double renderLanes() const { return r_.sharedCores && p_.threadsPerRank > 0 ? p_.threadsPerRank : m_.Frag_GPU; }
-  double blend(double pixels) const { return pixels / m_.Frag_GPU * m_.T_BlendImages; }
+  double blend(double pixels) const { return blendSeconds(m_, pixels); }
   // `layers` pieces of `pixels` blended into one: with first-layer-copy, the blend engine
   // copies the first (the rank's own image, long out of cache) and blends the others under
   // it; with shared-blend, at the slowdown compositing measured at this rank count (ranks
@@ -359,6 +359,8 @@ double localCopySeconds(const Parameters& m, double bytes, bool curve) {
   if (m.BW_LocalCopy > 0) return bytes / m.BW_LocalCopy;
   return m.BW_Pack > 0 ? bytes / m.BW_Pack : 0.0;  // calibrations from before BW_LocalCopy
 }
+
+double blendSeconds(const Parameters& m, double pixels) { return pixels / m.Frag_GPU * m.T_BlendImages; }
 
 double firstLayerCopySeconds(const Parameters& m, double pixels, bool curve) {
   if (curve && !m.firstLayerCurve.empty()) return m.firstLayerCurve.secondsAt(pixels * m.d_pixel);

@@ -491,7 +491,7 @@ double blendFactorOf(const std::vector<nlohmann::json>& records, const Parameter
     const int ranks = r.value("ranks", 1);
     const std::string compositor = r.value("compositor", "");
     const double pixels = r.contains("image") ? product(r["image"]) : 0.0;
-    const double alone = blendedPixelsPerRank(compositor, ranks, pixels) / engine.Frag_GPU * engine.T_BlendImages +
+    const double alone = blendSeconds(engine, blendedPixelsPerRank(compositor, ranks, pixels)) +
                          firstLayerCopySeconds(engine, copiedPixelsPerRank(compositor, ranks, pixels), true);
     const double measured = stage(r, "blend");
     if (alone > 0 && measured > 0) ratios.push_back(measured / alone);

@@ -195,6 +195,8 @@ MessageTally criticalPathMessages(const Parameters& m, const Problem& p, const s
 // frame, zeroed when the frame began): with `curve` (copy-curve) from m.localCopyCurve
 // where measured, else at BW_LocalCopy, else BW_Pack, else free.
 double localCopySeconds(const Parameters& m, double bytes, bool curve);
+// Seconds to blend `pixels` under a first layer: pixels / Frag_GPU x T_BlendImages.
+double blendSeconds(const Parameters& m, double pixels);
 // Seconds of the blend engine's copy of a first layer of `pixels`: with `curve` from
 // m.firstLayerCurve where measured, else pixels / Frag_GPU x T_BlendCopy.
 double firstLayerCopySeconds(const Parameters& m, double pixels, bool curve);
