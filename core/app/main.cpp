@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 #include <new>
+#include <optional>
 
 #include "commands.hpp"
 #include "model_cli.hpp"
@@ -127,26 +128,36 @@ int main(int argc, char** argv) {
   vl3::app::ModelCli modelCli;
   modelCli.add(app);
 
+  // Under mpiexec every rank parses the same flags (or, launched MPMD, its own): the ranks
+  // agree on the outcome, so a bad flag is reported once, by rank 0, naming the ranks.
+  vl3::Communicator* modelComm = nullptr;  // the ranks' communicator under mpiexec, for every subcommand
+#ifdef VL3_WITH_MPI
+  std::unique_ptr<vl3::MpiCommunicator> mpiComm;
+  if (mpi) modelComm = (mpiComm = std::make_unique<vl3::MpiCommunicator>()).get();
+#endif
+  const bool speaks = !modelComm || modelComm->rank() == 0;
+  std::optional<int> parsedExit;  // help or version: printed (by rank 0), then exit
+  const auto parse = [&] {
+    try {
+      app.parse(argc, argv);
+    } catch (const CLI::Success& e) {
+      parsedExit = speaks ? app.exit(e) : e.get_exit_code();
+    }
+  };
   try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::Success& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    std::cerr << "vl3: error: " << e.what() << "\n(run 'vl3 --help' or 'vl3 render --help' for the flags)\n";
+    if (modelComm)
+      vl3::agreeOnPhase(*modelComm, parse);
+    else
+      parse();
+  } catch (const std::exception& e) {  // CLI::ParseError, or AgreedError carrying one
+    if (speaks)
+      std::cerr << "vl3: error: " << e.what() << "\n(run 'vl3 --help' or 'vl3 render --help' for the flags)\n";
     return 2;
   }
+  if (parsedExit) return *parsedExit;
 
   try {
     if (listBackends) return vl3::app::listBackends(std::cout);
-    vl3::Communicator* modelComm = nullptr;  // the ranks' communicator under mpiexec, for every subcommand
-#ifdef VL3_WITH_MPI
-    std::unique_ptr<vl3::MpiCommunicator> mpiComm;
-    if (mpi) modelComm = (mpiComm = std::make_unique<vl3::MpiCommunicator>()).get();
-#endif
     if (const auto code = modelCli.run(modelComm, std::cout, std::cerr)) return *code;
     if (*info) {
       vl3::LoadOptions options;

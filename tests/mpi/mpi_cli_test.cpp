@@ -217,6 +217,28 @@ TEST(MpiCli, AnUnreadableFileIsReportedByRankZero) {
   EXPECT_NE(result.err.find("rank 0: /nonexistent/volume.nhdr: file not found"), std::string::npos) << result.err;
 }
 
+std::size_t occurrences(const std::string& text, const std::string& what) {
+  std::size_t count = 0;
+  for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + what.size())) ++count;
+  return count;
+}
+
+// Every rank parses the flags; rank 0 alone reports a bad one, naming the rank that has
+// it (one line, not one per rank interleaved), and every rank exits with status 2.
+TEST(MpiCli, ABadFlagIsReportedOnceByRankZero) {
+  const auto same = run(mpiexec(3) + VL3_BINARY + " render --input synthetic:field:24 --output x.png");
+  EXPECT_EQ(same.exitCode, 2);
+  EXPECT_EQ(occurrences(same.err, "vl3: error:"), 1u) << same.err;
+  EXPECT_NE(same.err.find("vl3: error: rank 0: The following argument was not expected: --output"), std::string::npos)
+      << same.err;
+  const std::string good = std::string(VL3_BINARY) + " render --input synthetic:field:24 --size 32x32 --quiet --out " +
+                           test::temporaryPath("flag.png");
+  const auto mpmd = run(mpiexec(2) + good + " : -n 1 " + VL3_BINARY + " render --bogus");
+  EXPECT_EQ(mpmd.exitCode, 2);
+  EXPECT_EQ(occurrences(mpmd.err, "vl3: error:"), 1u) << mpmd.err;
+  EXPECT_NE(mpmd.err.find("rank 2: The following argument was not expected: --bogus"), std::string::npos) << mpmd.err;
+}
+
 TEST(MpiCli, BadRadixFactorsAreRefusedAtSetupByRankZero) {
   const auto result = run(mpiexec(4) + VL3_BINARY +
                           " render --input synthetic:field:24 --size 32x32 --compositor radix-k "
