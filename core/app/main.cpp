@@ -166,34 +166,41 @@ int main(int argc, char** argv) {
     }
     if (*render) {
       vl3::Scene scene;
-      if (!sceneFile.empty()) scene = vl3::readSceneFile(sceneFile);
-      if (!input.empty()) scene.input = input;
-      renderLoader.apply(scene.load);
-      if (!backend.empty()) scene.backend = backend;
-      if (!interpolation.empty()) scene.interpolation = vl3::parseInterpolation(interpolation, "--interpolation");
-      if (!clPlatform.empty()) scene.device.clPlatform = clPlatform;
-      if (!clDevice.empty()) scene.device.clDevice = clDevice;
-      if (!glContext.empty()) scene.device.glContext = glContext;
-      if (!size.empty()) vl3::parseImageSize(size, scene.width, scene.height, "--size");
-      if (render->count("--step")) scene.step = step;
-      if (!tf.empty()) scene.transferFunction = vl3::TransferFunction::fromFile(tf);
-      if (render->count("--azimuth")) scene.camera.azimuth = azimuth;
-      if (render->count("--elevation")) scene.camera.elevation = elevation;
-      if (render->count("--fov")) scene.camera.fovY = fov;
-      if (!projection.empty()) scene.camera.projection = vl3::parseProjection(projection, "--projection");
-      if (render->count("--frames")) scene.frames = frames;
-      if (render->count("--blocks")) scene.blocks = blocks;
-      if (render->count("--threads")) scene.threads = threads;
-      if (render->count("--early-termination")) scene.earlyTermination = earlyTermination;
-      if (!background.empty()) scene.background = vl3::parseVec3(background, "--background");
-      if (!out.empty()) scene.out = out;
-      if (!timings.empty()) scene.timings = timings;
-      if (!compositor.empty()) scene.compositor = compositor;
-      if (!radixK.empty()) scene.radixK = vl3::parseIntList(radixK, "--radix-k");
-      if (compress) scene.compress = true;
-      if (densify) scene.densify = true;
-      if (!blendEngine.empty()) scene.blendEngine = blendEngine;
-      if (!calibration.empty()) scene.calibration = calibration;
+      // A bad value or an unreadable scene or transfer-function file: agreed like a bad flag.
+      const auto assemble = [&] {
+        if (!sceneFile.empty()) scene = vl3::readSceneFile(sceneFile);
+        if (!input.empty()) scene.input = input;
+        renderLoader.apply(scene.load);
+        if (!backend.empty()) scene.backend = backend;
+        if (!interpolation.empty()) scene.interpolation = vl3::parseInterpolation(interpolation, "--interpolation");
+        if (!clPlatform.empty()) scene.device.clPlatform = clPlatform;
+        if (!clDevice.empty()) scene.device.clDevice = clDevice;
+        if (!glContext.empty()) scene.device.glContext = glContext;
+        if (!size.empty()) vl3::parseImageSize(size, scene.width, scene.height, "--size");
+        if (render->count("--step")) scene.step = step;
+        if (!tf.empty()) scene.transferFunction = vl3::TransferFunction::fromFile(tf);
+        if (render->count("--azimuth")) scene.camera.azimuth = azimuth;
+        if (render->count("--elevation")) scene.camera.elevation = elevation;
+        if (render->count("--fov")) scene.camera.fovY = fov;
+        if (!projection.empty()) scene.camera.projection = vl3::parseProjection(projection, "--projection");
+        if (render->count("--frames")) scene.frames = frames;
+        if (render->count("--blocks")) scene.blocks = blocks;
+        if (render->count("--threads")) scene.threads = threads;
+        if (render->count("--early-termination")) scene.earlyTermination = earlyTermination;
+        if (!background.empty()) scene.background = vl3::parseVec3(background, "--background");
+        if (!out.empty()) scene.out = out;
+        if (!timings.empty()) scene.timings = timings;
+        if (!compositor.empty()) scene.compositor = compositor;
+        if (!radixK.empty()) scene.radixK = vl3::parseIntList(radixK, "--radix-k");
+        if (compress) scene.compress = true;
+        if (densify) scene.densify = true;
+        if (!blendEngine.empty()) scene.blendEngine = blendEngine;
+        if (!calibration.empty()) scene.calibration = calibration;
+      };
+      if (modelComm)
+        vl3::agreeOnPhase(*modelComm, assemble);
+      else
+        assemble();
       if (dryRun) {
         const int ranks = modelComm ? modelComm->size() : 1;
         if (modelComm && modelComm->rank() != 0) return 0;
@@ -220,6 +227,8 @@ int main(int argc, char** argv) {
     }
     std::cout << app.help();
     return 0;
+  } catch (const vl3::AgreedError& e) {
+    if (speaks) std::cerr << "vl3: error: " << e.what() << "\n";
   } catch (const vl3::Error& e) {
     std::cerr << "vl3: error: " << e.what() << "\n";
   } catch (const std::bad_alloc&) {

@@ -224,7 +224,8 @@ std::size_t occurrences(const std::string& text, const std::string& what) {
 }
 
 // Every rank parses the flags; rank 0 alone reports a bad one, naming the rank that has
-// it (one line, not one per rank interleaved), and every rank exits with status 2.
+// it (one line, not one per rank interleaved), and every rank exits with status 2 (a bad
+// flag) or 1 (a bad value).
 TEST(MpiCli, ABadFlagIsReportedOnceByRankZero) {
   const auto same = run(mpiexec(3) + VL3_BINARY + " render --input synthetic:field:24 --output x.png");
   EXPECT_EQ(same.exitCode, 2);
@@ -237,6 +238,11 @@ TEST(MpiCli, ABadFlagIsReportedOnceByRankZero) {
   EXPECT_EQ(mpmd.exitCode, 2);
   EXPECT_EQ(occurrences(mpmd.err, "vl3: error:"), 1u) << mpmd.err;
   EXPECT_NE(mpmd.err.find("rank 2: The following argument was not expected: --bogus"), std::string::npos) << mpmd.err;
+  const auto value = run(mpiexec(3) + VL3_BINARY + " render --input synthetic:field:24 --size 3x --out " +
+                         test::temporaryPath("value.png"));
+  EXPECT_EQ(value.exitCode, 1);
+  EXPECT_EQ(occurrences(value.err, "vl3: error:"), 1u) << value.err;
+  EXPECT_NE(value.err.find("rank 0: --size: expected WIDTHxHEIGHT"), std::string::npos) << value.err;
 }
 
 TEST(MpiCli, BadRadixFactorsAreRefusedAtSetupByRankZero) {
