@@ -244,9 +244,11 @@ std::optional<OneRankCopies> measureOneRankCopies(bool quick, double pixelBytes,
   std::map<double, std::vector<double>> local, firstLayer;  // seconds by bytes
   try {
     for (const int side : quick ? std::vector<int>{128, 320} : std::vector<int>{128, 160, 256, 362, 512}) {
-      // As the calibration's other compositing runs: early termination off, every core.
+      // As the calibration's other compositing runs: early termination off, every core. The
+      // volume (8 MiB) is past the cores' L2, as a real block is: after a 64^3 (1 MiB) render
+      // a 400 KB image was still partly cached, and its copy measured a quarter faster.
       const std::string arguments =
-          "--input synthetic:field:64 --backend tbb --compositor parallel-direct-send"
+          "--input synthetic:field:128 --backend tbb --compositor parallel-direct-send"
           " --frames 8 --early-termination 1 --threads " +
           std::to_string(model::nodeCores()) + " --size " + std::to_string(side) + "x" + std::to_string(side);
       const auto frames = renderRecordsOf(mpiexecSelf(1), arguments, folder);
@@ -275,6 +277,21 @@ std::optional<OneRankCopies> measureOneRankCopies(bool quick, double pixelBytes,
   return copies;
 }
 
+// One record for a run: its first steady frame with each stage replaced by the stage's
+// median over the steady frames. A run's network stage is skewed: now and then a frame
+// finishes its exchange in a third of the usual time (its ranks happened to be scheduled
+// together), and a fit weighted by 1/y^2 over single frames leaned toward those lucky
+// frames, while the scaling runs are judged by their median frames.
+nlohmann::json medianRecord(const std::vector<nlohmann::json>& steady) {
+  nlohmann::json median = steady.front();
+  for (auto& [name, seconds] : median["stages"].items()) {
+    std::vector<double> values;
+    for (const auto& frame : steady) values.push_back(frame["stages"].value(name, 0.0));
+    seconds = medianOf(values);
+  }
+  return median;
+}
+
 // exchange (parallel direct-send) and serial-gather (serial direct-send): compositing as
 // it runs, at 2, 4 and 8 ranks (at most 4 per core), renders of growing images under
 // mpiexec; per rank count, the network stage of the steady frames against the messages
@@ -289,7 +306,7 @@ std::vector<model::RankNetwork> measureExchanges(const std::string& compositor, 
     std::vector<nlohmann::json> records;
     for (const int side : quick ? std::vector<int>{128, 320} : std::vector<int>{128, 256, 512}) {
       const std::string arguments = "--input synthetic:field:64 --backend tbb --compositor " + compositor +
-                                    " --frames 8 --early-termination 1 --threads " +
+                                    " --frames 10 --early-termination 1 --threads " +
                                     std::to_string(std::max(1, cores / ranks)) + " --size " + std::to_string(side) +
                                     "x" + std::to_string(side);
       std::vector<nlohmann::json> frames;
@@ -299,8 +316,8 @@ std::vector<model::RankNetwork> measureExchanges(const std::string& compositor, 
         notes.push_back(compositor + " not measured at " + std::to_string(ranks) + " ranks: " + e.what());
         break;
       }
-      for (std::size_t frame = kWarmUpFrames; frame < frames.size(); ++frame)
-        records.push_back(std::move(frames[frame]));
+      if (frames.size() > kWarmUpFrames)
+        records.push_back(medianRecord({frames.begin() + kWarmUpFrames, frames.end()}));
     }
     const auto c = model::fitFromRecords(records, 1, start);
     const double blendFactor = model::blendFactorOf(records, start.parameters);
@@ -443,7 +460,9 @@ int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostr
       exchangeStart.parameters.BW_LocalCopy = 1.0 / measured->localCopy.coefficients[0];
       exchangeStart.parameters.localCopyCurve = measured->localCopyCurve;
       exchangeStart.parameters.firstLayerCurve = measured->firstLayer;
-      localCopyFrom = "the network stage of one-rank parallel direct-send runs, 128^2-512^2 (the root's own image)";
+      localCopyFrom =
+          "the network stage of one-rank parallel direct-send runs of synthetic:field:128, 128^2-512^2 (the root's "
+          "own image)";
     }
   exchangeStart.parameters.Frag_GPU = 1;  // the blend engine runs on one lane
   exchangeStart.parameters.T_BlendImages = blend.coefficients[0];
