@@ -297,12 +297,15 @@ nlohmann::json medianRecord(const std::vector<nlohmann::json>& steady) {
 // mpiexec; per rank count, the network stage of the steady frames against the messages
 // and bytes of the root's critical path (as the model counts them) gives s and BW_Node.
 // `label`: the compositor the fits are kept for (empty: parallel direct-send's, shared).
+// A compositor's own fits start at 4 ranks: at 2, binary swap and radix-k send what
+// parallel direct-send sends (half an image each way, then half to the root), and their
+// own 2-rank fits differed from the shared one by noise alone (up to 40%).
 std::vector<model::RankNetwork> measureExchanges(const std::string& compositor, const std::string& label, bool quick,
                                                  const model::Calibration& start, nlohmann::json& notes) {
   const int cores = model::nodeCores();
   const std::string folder = scratchFolder("exchange");
   std::vector<model::RankNetwork> fitted;
-  for (int ranks = 2; ranks <= std::min(8, 4 * cores); ranks *= 2) {
+  for (int ranks = label.empty() ? 2 : 4; ranks <= std::min(8, 4 * cores); ranks *= 2) {
     std::vector<nlohmann::json> records;
     for (const int side : quick ? std::vector<int>{128, 320} : std::vector<int>{128, 256, 512}) {
       const std::string arguments = "--input synthetic:field:64 --backend tbb --compositor " + compositor +

@@ -180,11 +180,13 @@ class Assembler {
     return r_.packing ? localCopySeconds(m_, bytes, r_.copyCurve) : 0.0;
   }
   // The exchange fit measured at the rank count nearest `ranks` (in log2), if any.
-  // This compositor's own fits where the calibration has them, else the shared ones.
+  // This compositor's own fit where the calibration has one at that rank count (it has
+  // none at 2, where every exchanging compositor sends the same), else the shared one.
   const RankNetwork* exchangeAt(int ranks) const { return r_.exchange ? measuredExchangeAt(ranks) : nullptr; }
   const RankNetwork* measuredExchangeAt(int ranks) const {
-    if (const RankNetwork* own = nearest(m_.exchanges, ranks, compositor_)) return own;
-    return nearest(m_.exchanges, ranks, "");
+    const RankNetwork* shared = nearest(m_.exchanges, ranks, "");
+    const RankNetwork* own = nearest(m_.exchanges, ranks, compositor_);
+    return own && (!shared || own->ranks == shared->ranks) ? own : shared;
   }
   const RankNetwork* gatherAt(int ranks) const { return r_.serialGather ? nearest(m_.gathers, ranks, "") : nullptr; }
   // The fit of `compositor` measured at the rank count nearest `ranks` (in log2), if any.

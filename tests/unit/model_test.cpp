@@ -302,6 +302,10 @@ TEST(Model, ExchangeUsesTheFitAtTheNearestRankCount) {
   const double half = I_rank(p) * m.d_pixel / 2, gathered = p.I_Output * m.d_pixel / 2;
   EXPECT_DOUBLE_EQ(predict(m, p, "binary-swap", exchange).network, 2 * 5e-4 + (half + gathered) / 1e9);
   EXPECT_DOUBLE_EQ(predict(m, p, "radix-k", exchange).network, 2 * 3e-4 + (half + gathered) / 4e8);
+  // At 2 ranks per node the nearest shared fit is at 2, nearer than binary swap's own at 8:
+  // the shared one serves (at 2 ranks every exchanging compositor sends the same).
+  p.ranksPerNode = 2;
+  EXPECT_DOUBLE_EQ(predict(m, p, "binary-swap", exchange).network, 2 * 1e-5 + (half + gathered) / 2e9);
   Calibration c;
   c.parameters = m;
   const auto back = calibrationFromJson(toJson(c), "x.json").parameters.exchanges;
