@@ -157,9 +157,11 @@ int main(int argc, char** argv) {
   if (parsedExit) return *parsedExit;
 
   try {
-    if (listBackends) return vl3::app::listBackends(std::cout);
+    // Under mpiexec these print what every rank would print alike: rank 0 alone does.
+    if (listBackends) return speaks ? vl3::app::listBackends(std::cout) : 0;
     if (const auto code = modelCli.run(modelComm, std::cout, std::cerr)) return *code;
     if (*info) {
+      if (!speaks) return 0;
       vl3::LoadOptions options;
       infoLoader.apply(options);
       return vl3::app::info(infoPath, options, bins, std::cout);

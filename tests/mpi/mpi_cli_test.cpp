@@ -245,6 +245,18 @@ TEST(MpiCli, ABadFlagIsReportedOnceByRankZero) {
   EXPECT_NE(value.err.find("rank 0: --size: expected WIDTHxHEIGHT"), std::string::npos) << value.err;
 }
 
+// What every rank would print alike (info, the backend list) rank 0 prints once.
+TEST(MpiCli, InfoAndTheBackendListArePrintedOnce) {
+  const auto info = run(mpiexec(3) + VL3_BINARY + " info synthetic:field:16");
+  EXPECT_EQ(info.exitCode, 0) << info.err;
+  EXPECT_EQ(occurrences(info.out, "dims     16 x 16 x 16"), 1u) << info.out;
+  const auto list = run(mpiexec(3) + VL3_BINARY + " --list-backends");
+  EXPECT_EQ(list.exitCode, 0) << list.err;
+  EXPECT_EQ(occurrences(list.out, "reference"),
+            occurrences(run(std::string(VL3_BINARY) + " --list-backends").out, "reference"))
+      << list.out;
+}
+
 TEST(MpiCli, BadRadixFactorsAreRefusedAtSetupByRankZero) {
   const auto result = run(mpiexec(4) + VL3_BINARY +
                           " render --input synthetic:field:24 --size 32x32 --compositor radix-k "
