@@ -359,28 +359,37 @@ void measureOversubscription(model::Calibration& c, const std::string& backend, 
   constexpr int kSide = 128, kImage = 384;
   const int frames = static_cast<int>(kWarmUpFrames) + (quick ? 3 : 5);
   std::vector<model::SharingSlowdown> points;
+  // One launch's render varies with where the scheduler puts its ranks (its factor
+  // ranged x 0.84-1.24 between calibrations), so the factor is the median of launches.
+  const int launches = quick ? 1 : 3;
   for (const int load : {2, 4}) {
     const int ranks = load * cores;
     if (ranks > 64) break;
-    std::vector<nlohmann::json> records;
+    std::vector<double> predicted;
+    for (int frame = static_cast<int>(kWarmUpFrames); frame < frames; ++frame) {
+      const auto p = runProblem(kSide, kImage, kImage, ranks, 1, frame, frames, true);
+      predicted.push_back(model::predict(c.parameters, p, "parallel-direct-send", fairSharing).render);
+    }
+    if (!(medianOf(predicted) > 0)) continue;
+    std::vector<double> factors;
     try {
-      records = renderRecordsOf(mpiexecSelf(ranks),
-                                "--input synthetic:field:" + std::to_string(kSide) + " --backend " + backend +
-                                    " --size " + std::to_string(kImage) + "x" + std::to_string(kImage) + " --frames " +
-                                    std::to_string(frames) +
-                                    " --compositor parallel-direct-send --threads 1 --early-termination 1",
-                                folder);
+      for (int launch = 0; launch < launches; ++launch) {
+        const auto records = renderRecordsOf(mpiexecSelf(ranks),
+                                             "--input synthetic:field:" + std::to_string(kSide) + " --backend " +
+                                                 backend + " --size " + std::to_string(kImage) + "x" +
+                                                 std::to_string(kImage) + " --frames " + std::to_string(frames) +
+                                                 " --compositor parallel-direct-send --threads 1 --early-termination 1",
+                                             folder);
+        std::vector<double> measured;
+        for (std::size_t frame = kWarmUpFrames; frame < records.size(); ++frame)
+          measured.push_back(records[frame]["stages"].value("render", 0.0));
+        factors.push_back(medianOf(measured) / medianOf(predicted));
+      }
     } catch (const Error& e) {
       c.notes.push_back("oversubscribed: not measured at " + std::to_string(ranks) + " ranks: " + e.what());
       break;
     }
-    std::vector<double> measured, predicted;
-    for (std::size_t frame = kWarmUpFrames; frame < records.size(); ++frame) {
-      measured.push_back(records[frame]["stages"].value("render", 0.0));
-      const auto p = runProblem(kSide, kImage, kImage, ranks, 1, static_cast<int>(frame), frames, true);
-      predicted.push_back(model::predict(c.parameters, p, "parallel-direct-send", fairSharing).render);
-    }
-    if (medianOf(predicted) > 0) points.push_back({double(load), medianOf(measured) / medianOf(predicted)});
+    points.push_back({double(load), medianOf(factors)});
   }
   std::filesystem::remove_all(folder);
   c.parameters.oversubscribed = points;
