@@ -205,7 +205,7 @@ int main(int argc, char** argv) {
         assemble();
       if (dryRun) {
         const int ranks = modelComm ? modelComm->size() : 1;
-        if (modelComm && modelComm->rank() != 0) return 0;
+        if (!speaks) return 0;
         return vl3::app::dryRun(scene, ranks, std::cout);
       }
       if (scene.out.empty()) scene.out = "vl3.png";

@@ -32,6 +32,17 @@ std::string scratchFolder(const std::string& purpose) {
   return folder.string();
 }
 
+// The flags of one calibration render: synthetic:field:`side` into a `size`^2 image for
+// `frames` frames, early termination off (every sample of Samples_Ray is taken), on
+// `threads` threads per rank (0: every core), through `compositor` (empty: none given).
+std::string renderFlags(const std::string& backend, int side, int size, int frames, int threads,
+                        const std::string& compositor) {
+  return "--input synthetic:field:" + std::to_string(side) + " --backend " + backend + " --size " +
+         std::to_string(size) + "x" + std::to_string(size) + " --frames " + std::to_string(frames) +
+         " --early-termination 1" + (threads > 0 ? " --threads " + std::to_string(threads) : std::string()) +
+         (compositor.empty() ? std::string() : " --compositor " + compositor);
+}
+
 std::string machineName() {
   char host[256] = {0};
   gethostname(host, sizeof host - 1);
@@ -63,11 +74,8 @@ std::vector<nlohmann::json> renderRecords(const std::string& backend, bool quick
   std::vector<nlohmann::json> records;
   for (int side : sides)
     for (int image : images) {
-      // Early termination off: every sample of Samples_Ray is taken.
-      const std::string arguments = "--input synthetic:field:" + std::to_string(side) + " --backend " + backend +
-                                    " --size " + std::to_string(image) + "x" + std::to_string(image) + " --frames " +
-                                    std::to_string(kWarmUpFrames + (quick ? 3 : 5)) + " --early-termination 1" +
-                                    (threads > 0 ? " --threads " + std::to_string(threads) : std::string());
+      const std::string arguments =
+          renderFlags(backend, side, image, static_cast<int>(kWarmUpFrames) + (quick ? 3 : 5), threads, "");
       std::vector<nlohmann::json> frames;
       try {
         frames = underMpi ? renderRecordsOf(mpiexecSelf(1), arguments + " --compositor parallel-direct-send", folder)
@@ -247,10 +255,7 @@ std::optional<OneRankCopies> measureOneRankCopies(bool quick, double pixelBytes,
       // As the calibration's other compositing runs: early termination off, every core. The
       // volume (8 MiB) is past the cores' L2, as a real block is: after a 64^3 (1 MiB) render
       // a 400 KB image was still partly cached, and its copy measured a quarter faster.
-      const std::string arguments =
-          "--input synthetic:field:128 --backend tbb --compositor parallel-direct-send"
-          " --frames 8 --early-termination 1 --threads " +
-          std::to_string(model::nodeCores()) + " --size " + std::to_string(side) + "x" + std::to_string(side);
+      const std::string arguments = renderFlags("tbb", 128, side, 8, model::nodeCores(), "parallel-direct-send");
       const auto frames = renderRecordsOf(mpiexecSelf(1), arguments, folder);
       const double bytes = static_cast<double>(side) * side * pixelBytes;
       for (std::size_t frame = kWarmUpFrames; frame < frames.size(); ++frame) {
@@ -308,10 +313,7 @@ std::vector<model::RankNetwork> measureExchanges(const std::string& compositor, 
   for (int ranks = label.empty() ? 2 : 4; ranks <= std::min(8, 4 * cores); ranks *= 2) {
     std::vector<nlohmann::json> records;
     for (const int side : quick ? std::vector<int>{128, 320} : std::vector<int>{128, 256, 512}) {
-      const std::string arguments = "--input synthetic:field:64 --backend tbb --compositor " + compositor +
-                                    " --frames 10 --early-termination 1 --threads " +
-                                    std::to_string(std::max(1, cores / ranks)) + " --size " + std::to_string(side) +
-                                    "x" + std::to_string(side);
+      const std::string arguments = renderFlags("tbb", 64, side, 10, std::max(1, cores / ranks), compositor);
       std::vector<nlohmann::json> frames;
       try {
         frames = renderRecordsOf(mpiexecSelf(ranks), arguments, folder);
@@ -374,12 +376,8 @@ void measureOversubscription(model::Calibration& c, const std::string& backend, 
     std::vector<double> factors;
     try {
       for (int launch = 0; launch < launches; ++launch) {
-        const auto records = renderRecordsOf(mpiexecSelf(ranks),
-                                             "--input synthetic:field:" + std::to_string(kSide) + " --backend " +
-                                                 backend + " --size " + std::to_string(kImage) + "x" +
-                                                 std::to_string(kImage) + " --frames " + std::to_string(frames) +
-                                                 " --compositor parallel-direct-send --threads 1 --early-termination 1",
-                                             folder);
+        const auto records = renderRecordsOf(
+            mpiexecSelf(ranks), renderFlags(backend, kSide, kImage, frames, 1, "parallel-direct-send"), folder);
         std::vector<double> measured;
         for (std::size_t frame = kWarmUpFrames; frame < records.size(); ++frame)
           measured.push_back(records[frame]["stages"].value("render", 0.0));
