@@ -187,6 +187,7 @@ class GlslRenderer final : public Renderer {
     gl_.check("uploading a sparse field of " + std::to_string(field.byteSize()) + " bytes");
     cells_.emplace_back(block_.data);
     Brick whole;
+    whole.dataLo = block_.fieldOrigin();
     whole.dims = field.geometry().dims;
     whole.box = block_.extent.ownedBox();
     sparseBricks_ = {whole};

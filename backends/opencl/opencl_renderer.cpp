@@ -123,8 +123,8 @@ class OpenclRenderer final : public Renderer {
     makeResident(Interpolation::Exact, timer);
   }
 
-  // The bricks the kernel runs over: the plan's, or for a sparse field one covering the
-  // block in global index space (the field's own bricks sit behind its page tables).
+  // The bricks the kernel runs over: the plan's, or for a sparse field one over the field's
+  // window of the lattice (the field's own bricks sit behind its page tables).
   const std::vector<Brick>& brickList() const { return plan_ ? plan_->bricks() : sparseBricks_; }
 
   void render(const Camera& camera, const RenderParams& params, Image& image, StageTimer& timer) override {
@@ -262,7 +262,7 @@ class OpenclRenderer final : public Renderer {
         cl::Buffer(context_.context(), CL_MEM_READ_ONLY, resident.cells.emptyFlags().size() * sizeof(cl_uchar));
     bricks_.push_back(std::move(resident));
     Brick whole;
-    whole.dataLo = Index3(0);
+    whole.dataLo = block_.fieldOrigin();
     whole.dims = field.geometry().dims;
     whole.box = block_.extent.ownedBox();
     whole.bytes = field.byteSize();

@@ -84,6 +84,7 @@ std::vector<glm::dvec4> ReferenceRenderer::renderDouble(const Camera& camera, co
 std::vector<glm::dvec4> ReferenceRenderer::renderSparse(const Camera& camera, const RenderParams& params, int width,
                                                         int height, StageTimer& timer) const {
   const SparseField& field = *block_.data.sparse();
+  const glm::dvec3 origin(block_.fieldOrigin());  // positions are global, the field's lattice starts here
   const TransferFunction& tf = *params.transferFunction;
   std::vector<std::uint8_t> transparent(pageMin_.size());
   for (std::size_t i = 0; i < transparent.size(); ++i)
@@ -91,12 +92,13 @@ std::vector<glm::dvec4> ReferenceRenderer::renderSparse(const Camera& camera, co
   double skipped = 0, tilesSkipped = 0;
   std::int64_t lastSkipped = -1;  // count each page once per stretch of a ray
   auto pages = march(
-      camera, params, width, height, timer, [&](const glm::dvec3& p) { return field.sample(p); },
+      camera, params, width, height, timer, [&](const glm::dvec3& p) { return field.sample(p - origin); },
       [&](const glm::dvec3& p, bool firstOfRay) {
         if (firstOfRay) lastSkipped = -1;
         Index3 page;
         for (int a = 0; a < 3; ++a)
-          page[a] = std::clamp<std::int64_t>(static_cast<std::int64_t>(p[a]) / kPageCells, 0, pageGrid_[a] - 1);
+          page[a] =
+              std::clamp<std::int64_t>(static_cast<std::int64_t>(p[a] - origin[a]) / kPageCells, 0, pageGrid_[a] - 1);
         const std::int64_t index = page.x + pageGrid_.x * (page.y + pageGrid_.y * page.z);
         if (!transparent[static_cast<std::size_t>(index)]) {
           lastSkipped = -1;

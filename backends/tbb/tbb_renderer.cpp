@@ -156,7 +156,7 @@ class Sampler {
   int last_[3] = {0, 0, 0};
 };
 
-// A sparse field sampled at global index positions (the scalar path; one brick per sample).
+// A sparse field sampled at positions on its lattice (the scalar path; one brick per sample).
 class SparseSampler {
  public:
   SparseSampler(const SparseField& field, bool nearest) : field_(field), nearest_(nearest) {}
@@ -244,7 +244,7 @@ class TbbRenderer final : public Renderer {
     const SampleTable table = sampleTableFor(tf, dt, tf.unitDistanceOr(block_.global.minSpacing()), effects);
     cells_.classify(table);
     markTiles();
-    const glm::dvec3 lo = block_.data.sparse() ? glm::dvec3(0.0) : glm::dvec3(block_.extent.dataLo);
+    const glm::dvec3 lo(block_.data.sparse() ? block_.fieldOrigin() : block_.extent.dataLo);
     std::optional<TbbEffects> fx;
     if (effects) fx = tbbEffects(*effects, block_.global, lo, tf, dt, tf.unitDistanceOr(block_.global.minSpacing()));
     const TbbEffects* fxPointer = fx ? &*fx : nullptr;
@@ -270,7 +270,7 @@ class TbbRenderer final : public Renderer {
   }
 
  private:
-  // Positions are sampled relative to `lo`: the block's first voxel, or 0 for sparse fields.
+  // Positions are sampled relative to `lo`: the block's first voxel, or its field's first point.
   template <class T, class SamplerType>
   Counters renderWith(const SamplerType& sampler, const glm::dvec3& lo, const Camera& camera,
                       const RenderParams& params, const SampleTable& table, double dt, Image& image,

@@ -30,7 +30,7 @@ void parallelFor(std::int64_t count, const Body& body) {
 }  // namespace
 
 MacroCells::MacroCells(const Volume& data) {
-  if (const SparseField* field = data.sparse()) {  // cells are the field's pages, global index space
+  if (const SparseField* field = data.sparse()) {  // cells are the field's pages, on its own lattice
     field->pageRanges(min_, max_, grid_);
     emptyFlags_.assign(min_.size(), 0);
     return;

@@ -218,37 +218,80 @@ std::vector<std::uint8_t> SparseField::tilePages() const {
   return tiles;
 }
 
-SparseField SparseField::restrictedTo(const Index3& lo, const Index3& hi) const {
-  SparseField part(geometry_);
-  part.levels_ = levels_;
-  part.pageBrick_.assign(pageBrick_.size(), -1);
-  part.pageValue_ = pageValue_;
-  for (const SparseLevel& level : levels_)
-    forEachIndex(level.pages, [&](const Index3& page) {
-      glm::dvec3 supportLo, supportHi;
-      globalSupport(level, page, supportLo, supportHi);
-      bool overlaps = true;
-      for (int a = 0; a < 3; ++a)
-        overlaps = overlaps && supportHi[a] >= static_cast<double>(lo[a]) && supportLo[a] <= static_cast<double>(hi[a]);
-      const auto index = static_cast<std::size_t>(level.pageIndex(page));
-      if (!overlaps) {
-        part.pageValue_[index] = std::numeric_limits<float>::quiet_NaN();
+namespace {
+
+// Whether samples at global points [lo, hi] can read the level's page.
+bool pageServes(const SparseLevel& level, const Index3& page, const Index3& lo, const Index3& hi) {
+  glm::dvec3 supportLo, supportHi;
+  globalSupport(level, page, supportLo, supportHi);
+  for (int a = 0; a < 3; ++a)
+    if (supportHi[a] < static_cast<double>(lo[a]) || supportLo[a] > static_cast<double>(hi[a])) return false;
+  return true;
+}
+
+// The box of the level's pages that samples at global points [lo, hi] can read (page 0
+// alone when none can: the window then holds one NaN page).
+void servingPages(const SparseLevel& level, const Index3& lo, const Index3& hi, Index3& first, Index3& last) {
+  first = level.pages;
+  last = Index3(-1);
+  forEachIndex(level.pages, [&](const Index3& page) {
+    if (!pageServes(level, page, lo, hi)) return;
+    first = glm::min(first, page);
+    last = glm::max(last, page);
+  });
+  if (last.x < 0) first = last = Index3(0);
+}
+
+}  // namespace
+
+SparseField SparseField::restrictedTo(const Index3& lo, const Index3& hi, Index3& origin) const {
+  // The window on the global lattice: the pages a level on that lattice would keep, so the
+  // finest level (on it) keeps its offset 0 and the backends their fast paths.
+  SparseLevel lattice;
+  lattice.dims = geometry_.dims;
+  lattice.pages = pageGridOf(geometry_.dims);
+  Index3 first, last;
+  servingPages(lattice, lo, hi, first, last);
+  origin = first * Index3(kPageCells);
+  const Index3 end = glm::min(geometry_.dims, (last + Index3(1)) * Index3(kPageCells) + Index3(1));
+  SparseField part(regionGeometry(geometry_, origin, end - Index3(1)));
+  for (const SparseLevel& level : levels_) {
+    servingPages(level, lo, hi, first, last);
+    SparseLevel window = level;
+    const Index3 levelOrigin = first * Index3(kPageCells);
+    window.dims = glm::min(level.dims, (last + Index3(1)) * Index3(kPageCells) + Index3(1)) - levelOrigin;
+    window.pages = pageGridOf(window.dims);
+    // Window point q' = q - levelOrigin for level point q = (g' + origin) scale + offset.
+    window.offset = level.offset + glm::dvec3(origin) * level.scale - glm::dvec3(levelOrigin);
+    window.firstPage = part.pageCount();
+    part.pageBrick_.resize(
+        part.pageBrick_.size() + static_cast<std::size_t>(window.pages.x * window.pages.y * window.pages.z), -1);
+    part.pageValue_.resize(part.pageBrick_.size(), std::numeric_limits<float>::quiet_NaN());
+    forEachIndex(window.pages, [&](const Index3& local) {
+      const Index3 page = first + local;
+      if (!pageServes(level, page, lo, hi)) return;  // never sampled: NaN
+      const auto from = static_cast<std::size_t>(level.pageIndex(page));
+      const auto to = static_cast<std::size_t>(window.pageIndex(local));
+      const std::int32_t brick = pageBrick_[from];
+      if (brick < 0) {
+        part.pageValue_[to] = pageValue_[from];
         return;
       }
-      const std::int32_t brick = pageBrick_[index];
-      if (brick < 0) return;
-      part.pageBrick_[index] = static_cast<std::int32_t>(part.brickCount());
-      const auto from = bricks_.begin() + static_cast<std::ptrdiff_t>(brick) * kBrickVoxels;
-      part.bricks_.insert(part.bricks_.end(), from, from + kBrickVoxels);
+      part.pageBrick_[to] = static_cast<std::int32_t>(part.brickCount());
+      const auto values = bricks_.begin() + static_cast<std::ptrdiff_t>(brick) * kBrickVoxels;
+      part.bricks_.insert(part.bricks_.end(), values, values + kBrickVoxels);
     });
+    part.levels_.push_back(window);
+  }
   return part;
 }
 
 Volume sparseRegion(SparseField field, const Index3& lo, const Index3& hi) {
   const Geometry whole = field.geometry();
   const bool all = lo == Index3(0) && hi == whole.dims - Index3(1);
-  auto kept = std::make_shared<SparseField>(all ? std::move(field) : field.restrictedTo(lo, hi));
-  return Volume(regionGeometry(whole, lo, hi), std::move(kept), lo);
+  Index3 origin(0);
+  auto kept = std::make_shared<SparseField>(all ? std::move(field) : field.restrictedTo(lo, hi, origin));
+  return Volume(regionGeometry(whole, lo, hi), std::move(kept), lo - origin);
 }
 
 Volume SparseLoader::load(const std::string& path, const LoadOptions& options) const {

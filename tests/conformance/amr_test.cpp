@@ -173,6 +173,9 @@ TEST_P(AmrBackends, RendersAsTheFieldSampledAtTheFinestLevel) {
     // Blocks of the hierarchy share its levels and blend to the whole.
     const Image split = test::renderVolume(backend, amr, camera, tf, 64, 56, 0.8, 3, 1.0);
     EXPECT_LE(test::compareImages(image, split).maxAbsFloat, 1e-5) << cameraName << ", 3 blocks";
+    // Blocks as MPI ranks hold them, each with its own window of every level.
+    const Image windowed = test::renderWindowedBlocks(backend, amr, camera, tf, 64, 56, 0.8, 3);
+    EXPECT_LE(test::compareImages(image, windowed).maxAbsFloat, 1e-5) << cameraName << ", 3 windowed blocks";
     if (backend != "reference") {  // the float backends against the double reference, on the same levels
       const Image reference = test::renderVolume("reference", amr, camera, tf, 64, 56, 0.8, 1, 1.0);
       EXPECT_EQ(test::budgetViolation(test::compareImages(reference, image), {}), "") << cameraName;

@@ -71,12 +71,26 @@ TEST(SparseField, DensifiesBackToTheSameVoxels) {
   EXPECT_NEAR(field.sample(p), expected, 1e-12);
 }
 
-TEST(SparseField, RestrictionKeepsOnlyTheBricksARegionReads) {
-  const SparseField field = sparsify(sparseScene());
-  const SparseField part = field.restrictedTo({0, 0, 0}, {20, 45, 40});
-  EXPECT_LT(part.brickCount(), field.brickCount());
+TEST(SparseField, RestrictionKeepsOnlyTheWindowARegionReads) {
+  const SparseField field = sparsify(sparseScene());  // 53 x 46 x 41 points: 7 x 6 x 5 pages
+  Index3 origin(-1);
+  const SparseField corner = field.restrictedTo({0, 0, 0}, {20, 45, 40}, origin);
+  EXPECT_EQ(origin, Index3(0));
+  EXPECT_LT(corner.brickCount(), field.brickCount());
   for (const glm::dvec3 p : {glm::dvec3(13.25, 17.5, 10.75), glm::dvec3(19.9, 3.2, 40.0), glm::dvec3(0, 0, 0)})
-    EXPECT_EQ(part.sample(p), field.sample(p));
+    EXPECT_EQ(corner.sample(p), field.sample(p));
+  // A region inside: the window holds the pages whose points 8p .. 8p + 8, one wider on each
+  // side, meet the region (x: pages 3-5, y: 1-4, z: 1-3), and its tables only those.
+  const SparseField inside = field.restrictedTo({26, 17, 10}, {44, 33, 30}, origin);
+  EXPECT_EQ(origin, Index3(24, 8, 8));
+  EXPECT_EQ(inside.geometry().dims, Index3(49, 41, 33) - origin);
+  EXPECT_EQ(inside.pageCount(), 3 * 4 * 3);
+  EXPECT_LT(inside.brickCount(), field.brickCount());
+  for (const glm::dvec3 p :
+       {glm::dvec3(26, 17, 10), glm::dvec3(31.3, 24.6, 19.9), glm::dvec3(44, 33, 30), glm::dvec3(38.5, 30.25, 27.75)}) {
+    EXPECT_EQ(inside.sample(p - glm::dvec3(origin)), field.sample(p)) << p.x << " " << p.y << " " << p.z;
+    EXPECT_EQ(inside.pointValue(Index3(p) - origin), field.pointValue(Index3(p)));
+  }
 }
 
 class SparseBackends : public ::testing::TestWithParam<std::string> {};
@@ -94,6 +108,20 @@ TEST_P(SparseBackends, SparseRendersAsItsDensifiedVolume) {
     // Blocks of a sparse volume share its pages and blend to the whole.
     const Image split = test::renderVolume(backend, sparse, camera, tf, 64, 56, 0.8, 3, 1.0);
     EXPECT_LE(test::compareImages(a, split).maxAbsFloat, 1e-5) << cameraName << ", 3 blocks";
+  }
+}
+
+TEST_P(SparseBackends, BlocksHoldingTheirOwnWindowBlendToTheWhole) {
+  const std::string backend = GetParam();
+  const Volume sparse = asSparse(sparseScene());
+  const TransferFunction tf = sparseTf();
+  for (const auto& [cameraName, camera] : test::standardCameras(sparse.geometry())) {
+    const Image whole = test::renderVolume(backend, sparse, camera, tf, 64, 56, 0.8, 1, 1.0);
+    ASSERT_GT(test::coveredPixels(whole), 20) << cameraName;
+    for (const int blocks : {2, 5}) {
+      const Image split = test::renderWindowedBlocks(backend, sparse, camera, tf, 64, 56, 0.8, blocks);
+      EXPECT_LE(test::compareImages(whole, split).maxAbsFloat, 1e-5) << cameraName << ", " << blocks << " blocks";
+    }
   }
 }
 

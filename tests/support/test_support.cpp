@@ -14,7 +14,9 @@
 #include <iostream>
 #include <limits>
 
+#include "vl3/decomposition.hpp"
 #include "vl3/io.hpp"
+#include "vl3/sparse_field.hpp"
 #include "vl3/synthetic.hpp"
 
 namespace vl3::test {
@@ -53,6 +55,24 @@ Image renderVolume(const std::string& backend, const Volume& volume, const Camer
   BlockRenderer renderer(builtinRegistries(), backend, volume, blocks, timer);
   const RenderParams params{&tf, step, earlyTermination, 0, interpolation};
   return renderer.render(camera, params, width, height, timer);
+}
+
+Image renderWindowedBlocks(const std::string& backend, const Volume& sparse, const Camera& camera,
+                           const TransferFunction& tf, int width, int height, double step, int blocks) {
+  const Decomposition decomposition(sparse.dims(), blocks, 1);
+  const RenderParams params{&tf, step, 1.0, 0, Interpolation::Exact};
+  StageTimer timer;
+  Image result(width, height), partial(width, height);
+  for (const int id : decomposition.visibilityOrder(camera, sparse.geometry())) {
+    const BlockExtent& extent = decomposition.blocks()[static_cast<std::size_t>(id)];
+    const Block block{extent, sparseRegion(*sparse.sparse(), extent.dataLo, extent.dataHi), sparse.geometry()};
+    EXPECT_LT(block.data.sparse()->pageCount(), sparse.sparse()->pageCount()) << "block " << id << " of " << blocks;
+    auto renderer = builtinRegistries().backends.create(backend, "backend");
+    renderer->setVolume(block, timer);
+    renderer->render(camera, params, partial, timer);
+    blendUnder(result, partial);
+  }
+  return result;
 }
 
 Image renderWithEffects(const std::string& backend, const Volume& volume, const Camera& camera,

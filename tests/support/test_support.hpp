@@ -28,6 +28,12 @@ Image renderVolume(const std::string& backend, const Volume& volume, const Camer
                    int width, int height, double step = 1.0, int blocks = 1, double earlyTermination = 0.999,
                    Interpolation interpolation = Interpolation::Exact);
 
+// A sparse volume split into `blocks` blocks as MPI ranks hold them: each block its own
+// window of the field (sparseRegion), so backends sample it relative to the window's origin.
+// Each block's window must have fewer pages than the whole field (checked).
+Image renderWindowedBlocks(const std::string& backend, const Volume& sparse, const Camera& camera,
+                           const TransferFunction& tf, int width, int height, double step, int blocks);
+
 // renderVolume with the scene effects `effects` (blocks get the ghost layers they need).
 Image renderWithEffects(const std::string& backend, const Volume& volume, const Camera& camera,
                         const TransferFunction& tf, const Effects& effects, int width, int height, double step = 1.0,

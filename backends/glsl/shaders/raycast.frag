@@ -105,7 +105,7 @@ ivec2 ownedSpan(LatticeRay ray) {
 #if VL3_SPARSE
 /* A sparse or AMR field in storage buffers (core's SparseField): bricks of 9^3 floats, the
    page tables, and per level 13 ints: dims, pages, first page, then scale and offset as
-   float bits. Positions are global (dataLo is 0). */
+   float bits. Positions are on the field's lattice (dataLo: its first point, global). */
 layout(std430, binding = 2) readonly buffer Bricks { float brickVoxels[]; };
 layout(std430, binding = 3) readonly buffer PageBrick { int pageBrick[]; };
 layout(std430, binding = 4) readonly buffer PageValue { float pageValue[]; };

@@ -6,7 +6,7 @@
    VL3_LANES (8: samples in vectors of eight, for CPUs; 1: one at a time, for GPUs),
    VL3_SKIP_EMPTY (walk macro-cells and jump over those the transfer function hides),
    VL3_NEAREST (the nearest lattice point's value instead of trilinear blending),
-   VL3_SPARSE (a sparse or AMR field: bricks through page tables, global index space),
+   VL3_SPARSE (a sparse or AMR field: bricks through page tables, on the field's lattice),
    VL3_EFFECTS (the scene asks for effects; then VL3_MODE 0 emission-absorption, 1 MIP,
    2 isosurface, and VL3_SHADE, VL3_CLIP, VL3_JITTER, VL3_PREINT each on or off). */
 #line 10 "raycast.cl" /* compiler messages name this file's own lines */
@@ -155,7 +155,7 @@ static Sampler makeSampler(const Vl3Frame* frame) {
 #if VL3_SPARSE
 #define VolumeData __global const float*
 
-/* One level's trilinear value at global position p (core's SparseField::sampleLevel). */
+/* One level's trilinear value at position p of the field's lattice (core's SparseField::sampleLevel). */
 static float sampleLevel(const Sampler* s, VolumeData bricks, int l, float3 p) {
   const Vl3Levels* L = s->levels;
   const float position[3] = {p.x, p.y, p.z};

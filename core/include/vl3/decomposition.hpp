@@ -63,6 +63,10 @@ struct Block {
   BlockExtent extent;
   Volume data;      // dims = dataHi - dataLo + 1, geometry placed in world space
   Geometry global;  // the whole volume's geometry
+
+  // A sparse block: the global point of its field's lattice point 0 (a rank holds a window
+  // of the whole field); backends sample the field relative to it, as dense data to dataLo.
+  Index3 fieldOrigin() const { return extent.dataLo - data.sparseOffset(); }
 };
 
 // Copies one block out of a whole volume; a single block shares the volume's storage.

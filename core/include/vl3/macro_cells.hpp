@@ -14,7 +14,7 @@ inline constexpr int kMacroCellSize = 8;
 class MacroCells {
  public:
   MacroCells() = default;
-  // A sparse volume's cells are its field's pages, over the whole field (global index space).
+  // A sparse volume's cells are its field's pages, over the whole field (its own lattice).
   explicit MacroCells(const Volume& data);
 
   // Marks the cells whose whole value range maps to zero alpha in `table`.

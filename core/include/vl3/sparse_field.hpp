@@ -77,9 +77,11 @@ class SparseField {
   // level is not on the global lattice.
   std::vector<std::uint8_t> tilePages() const;
 
-  // A copy holding only the bricks that samples in global points [lo, hi] can read; other
-  // pages become constant NaN (they are never sampled). MPI ranks keep their block's share.
-  SparseField restrictedTo(const Index3& lo, const Index3& hi) const;
+  // The window of the field that samples at global points [lo, hi] can read: its own
+  // lattice starts at global point `origin` (page-aligned) and its page tables and bricks
+  // cover only that window, pages in it that are never sampled being constant NaN. MPI ranks
+  // keep their block's window, so their memory follows the block, not the whole field.
+  SparseField restrictedTo(const Index3& lo, const Index3& hi, Index3& origin) const;
 
  private:
   template <class Real>
