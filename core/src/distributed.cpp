@@ -141,14 +141,15 @@ ValueRange globalRange(Communicator& comm, const Volume& data) {
 }
 
 // Rank 0's record: per-stage max over ranks as "stages" (the critical path), with
-// min/mean/max beside it; counters summed over ranks.
+// min/mean/max beside it; counters summed over ranks, and each one's largest rank's value.
 nlohmann::json reduceRecords(Communicator& comm, const nlohmann::json& mine) {
   const auto all = comm.allGather(toMessage(mine.dump()));
   if (comm.rank() != 0) return {};
   std::vector<nlohmann::json> records;
   for (const auto& part : all) records.push_back(nlohmann::json::parse(toText(part)));
   nlohmann::json record = records.front();
-  nlohmann::json stages, minimum, mean, maximum, counters = nlohmann::json::object();
+  nlohmann::json stages, minimum, mean, maximum, counters = nlohmann::json::object(),
+                                                 largest = nlohmann::json::object();
   for (const auto name : kStageNames) {
     const std::string key(name);
     double lo = std::numeric_limits<double>::infinity(), hi = 0.0, sum = 0.0;
@@ -164,11 +165,14 @@ nlohmann::json reduceRecords(Communicator& comm, const nlohmann::json& mine) {
     mean[key] = sum / static_cast<double>(records.size());
   }
   for (const auto& r : records)
-    for (const auto& [key, value] : r["counters"].items())
+    for (const auto& [key, value] : r["counters"].items()) {
       counters[key] = counters.value(key, 0.0) + value.get<double>();
+      largest[key] = std::max(largest.value(key, 0.0), value.get<double>());
+    }
   record["stages"] = stages;
   record["stages_across_ranks"] = {{"min", minimum}, {"mean", mean}, {"max", maximum}};
   record["counters"] = counters;
+  record["counters_max_rank"] = largest;
   double total = 0.0;
   for (const auto& [key, value] : stages.items()) total += value.get<double>();
   record["total_seconds"] = total;
@@ -232,6 +236,7 @@ std::vector<FrameReport> runDistributedScene(const Registries& registries, const
     block = loadMyBlock(registries, scene, comm, decomposition);
     if (scene.densify) block.data = densify(block.data);
   });
+  setup.count("volume_bytes", static_cast<double>(block.data.storageBytes()));
   const ValueRange range = globalRange(comm, block.data);
   const TransferFunction tf = sceneTransferFunction(scene, range);
   const RenderParams params = renderParams(scene, tf);

@@ -106,6 +106,7 @@ std::vector<FrameReport> runScene(const Registries& registries, const Scene& sce
     volume = loadVolume(registries, scene.input, scene.load);
     if (scene.densify) volume = densify(volume);
   });
+  setup.count("volume_bytes", static_cast<double>(volume.storageBytes()));
   const ValueRange range = computeRange(volume);
   const TransferFunction tf = sceneTransferFunction(scene, range);
   BlockRenderer renderer(registries, scene.backend, volume, scene.blocks, setup, scene.device,

@@ -55,14 +55,21 @@ void expectRanksGiveTheSingleRankImage(const std::string& loader, const std::str
   if (!builtinRegistries().loaders.find(loader)) GTEST_SKIP() << "built without the " << loader << " loader";
   const std::string scene = " render --input " + input + " --size 80x80 --early-termination 1";
   const std::string single = test::temporaryPath(tag + "_single.png");
-  ASSERT_EQ(run(std::string(VL3_BINARY) + scene + " --out " + single).exitCode, 0);
+  const std::string timings = test::temporaryPath(tag + "_timings.json");
+  ASSERT_EQ(run(std::string(VL3_BINARY) + scene + " --out " + single + " --timings " + timings).exitCode, 0);
   const auto expected = pixels(single);
+  const double wholeBytes = nlohmann::json::parse(readTextFile(timings))["counters"]["volume_bytes"].get<double>();
+  EXPECT_GT(wholeBytes, 0.0);
   for (const char* compositor : {"parallel-direct-send", "radix-k"})
     for (int ranks : {2, 4}) {
       const std::string out = test::temporaryPath(tag + "_mpi.png");
       std::filesystem::remove(out);
-      const auto result = run(mpiexec(ranks) + VL3_BINARY + scene + " --compositor " + compositor + " --out " + out);
+      const auto result = run(mpiexec(ranks) + VL3_BINARY + scene + " --compositor " + compositor + " --out " + out +
+                              " --timings " + timings);
       ASSERT_EQ(result.exitCode, 0) << compositor << " " << ranks << ": " << result.err;
+      // Each rank holds its block's window of the field (bricks and page tables), less than the whole.
+      const auto record = nlohmann::json::parse(readTextFile(timings));
+      EXPECT_LT(record["counters_max_rank"]["volume_bytes"].get<double>(), wholeBytes) << ranks << " ranks";
       const auto actual = pixels(out);
       ASSERT_EQ(actual.size(), expected.size());
       int worst = 0;
