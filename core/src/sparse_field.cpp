@@ -220,42 +220,69 @@ std::vector<std::uint8_t> SparseField::tilePages() const {
 
 namespace {
 
-// Whether samples at global points [lo, hi] can read the level's page.
-bool pageServes(const SparseLevel& level, const Index3& page, const Index3& lo, const Index3& hi) {
+// Whether samples at global points [lo, hi] can read the level's page, on one axis or all.
+bool pageServesOnAxis(const SparseLevel& level, const Index3& page, const Index3& lo, const Index3& hi, int a) {
   glm::dvec3 supportLo, supportHi;
   globalSupport(level, page, supportLo, supportHi);
-  for (int a = 0; a < 3; ++a)
-    if (supportHi[a] < static_cast<double>(lo[a]) || supportLo[a] > static_cast<double>(hi[a])) return false;
-  return true;
+  return supportHi[a] >= static_cast<double>(lo[a]) && supportLo[a] <= static_cast<double>(hi[a]);
+}
+bool pageServes(const SparseLevel& level, const Index3& page, const Index3& lo, const Index3& hi) {
+  return pageServesOnAxis(level, page, lo, hi, 0) && pageServesOnAxis(level, page, lo, hi, 1) &&
+         pageServesOnAxis(level, page, lo, hi, 2);
 }
 
-// The box of the level's pages that samples at global points [lo, hi] can read (page 0
-// alone when none can: the window then holds one NaN page).
+// The box of the level's pages that samples at global points [lo, hi] can read, axis by axis
+// (a page's support is a box); page 0 alone when none can (the window then holds one NaN page).
 void servingPages(const SparseLevel& level, const Index3& lo, const Index3& hi, Index3& first, Index3& last) {
-  first = level.pages;
-  last = Index3(-1);
-  forEachIndex(level.pages, [&](const Index3& page) {
-    if (!pageServes(level, page, lo, hi)) return;
-    first = glm::min(first, page);
-    last = glm::max(last, page);
-  });
-  if (last.x < 0) first = last = Index3(0);
+  bool none = false;
+  for (int a = 0; a < 3; ++a) {
+    first[a] = level.pages[a];
+    last[a] = -1;
+    for (std::int64_t p = 0; p < level.pages[a]; ++p)
+      if (pageServesOnAxis(level, Index3(p), lo, hi, a)) {
+        first[a] = std::min(first[a], p);
+        last[a] = p;
+      }
+    none = none || last[a] < 0;
+  }
+  if (none) first = last = Index3(0);
 }
 
 }  // namespace
 
-SparseField SparseField::restrictedTo(const Index3& lo, const Index3& hi, Index3& origin) const {
-  // The window on the global lattice: the pages a level on that lattice would keep, so the
-  // finest level (on it) keeps its offset 0 and the backends their fast paths.
+LatticeWindow latticeWindow(const Index3& dims, const Index3& lo, const Index3& hi) {
+  // The pages a level on the lattice would keep, so that the finest level (on it) keeps its
+  // offset 0 in the window and the backends their fast paths.
   SparseLevel lattice;
-  lattice.dims = geometry_.dims;
-  lattice.pages = pageGridOf(geometry_.dims);
+  lattice.dims = dims;
+  lattice.pages = pageGridOf(dims);
   Index3 first, last;
   servingPages(lattice, lo, hi, first, last);
-  origin = first * Index3(kPageCells);
-  const Index3 end = glm::min(geometry_.dims, (last + Index3(1)) * Index3(kPageCells) + Index3(1));
-  SparseField part(regionGeometry(geometry_, origin, end - Index3(1)));
+  LatticeWindow window;
+  window.origin = first * Index3(kPageCells);
+  window.dims = glm::min(dims, (last + Index3(1)) * Index3(kPageCells) + Index3(1)) - window.origin;
+  return window;
+}
+
+LevelSource windowOf(LevelSource source, const LatticeWindow& window) {
+  const Index3 origin = window.origin, firstPage = window.origin / Index3(kPageCells);
+  source.dims = window.dims;
+  source.explicitPage = [explicitPage = std::move(source.explicitPage), firstPage](const Index3& page) {
+    return explicitPage(page + firstPage);
+  };
+  source.constant = [constant = std::move(source.constant), firstPage](const Index3& page) {
+    return constant(page + firstPage);
+  };
+  source.value = [value = std::move(source.value), origin](const Index3& point) { return value(point + origin); };
+  return source;
+}
+
+SparseField SparseField::restrictedTo(const Index3& lo, const Index3& hi, Index3& origin) const {
+  const LatticeWindow lattice = latticeWindow(geometry_.dims, lo, hi);
+  origin = lattice.origin;
+  SparseField part(regionGeometry(geometry_, origin, origin + lattice.dims - Index3(1)));
   for (const SparseLevel& level : levels_) {
+    Index3 first, last;
     servingPages(level, lo, hi, first, last);
     SparseLevel window = level;
     const Index3 levelOrigin = first * Index3(kPageCells);
@@ -286,24 +313,29 @@ SparseField SparseField::restrictedTo(const Index3& lo, const Index3& hi, Index3
   return part;
 }
 
-Volume sparseRegion(SparseField field, const Index3& lo, const Index3& hi) {
-  const Geometry whole = field.geometry();
-  const bool all = lo == Index3(0) && hi == whole.dims - Index3(1);
-  Index3 origin(0);
-  auto kept = std::make_shared<SparseField>(all ? std::move(field) : field.restrictedTo(lo, hi, origin));
-  return Volume(regionGeometry(whole, lo, hi), std::move(kept), lo - origin);
+Volume sparseRegion(SparseField field, const Index3& lo, const Index3& hi, const Index3& origin) {
+  const Index3 first = lo - origin, last = hi - origin;  // on the field's own lattice
+  const Geometry own = field.geometry();
+  const LatticeWindow window = latticeWindow(own.dims, first, last);
+  const bool already = window.origin == Index3(0) && window.dims == own.dims;
+  Index3 shift(0);
+  auto kept = std::make_shared<SparseField>(already ? std::move(field) : field.restrictedTo(first, last, shift));
+  return Volume(regionGeometry(own, first, last), std::move(kept), first - shift);
 }
 
 Volume SparseLoader::load(const std::string& path, const LoadOptions& options) const {
-  SparseField field = readField(path, options, nullptr);
+  Index3 origin(0);
+  SparseField field = readField(path, options, nullptr, origin);
   const Index3 last = field.geometry().dims - Index3(1);
-  return sparseRegion(std::move(field), Index3(0), last);
+  return sparseRegion(std::move(field), origin, origin + last, origin);
 }
 
 Volume SparseLoader::loadRegion(const std::string& path, const LoadOptions& options, const Index3& lo,
                                 const Index3& hi) const {
   const Index3 bounds[2] = {lo, hi};
-  return sparseRegion(readField(path, options, bounds), lo, hi);
+  Index3 origin(0);
+  SparseField field = readField(path, options, bounds, origin);
+  return sparseRegion(std::move(field), lo, hi, origin);
 }
 
 SparseField sparsify(const Volume& volume) {

@@ -444,8 +444,10 @@ class AmrexLoader final : public SparseLoader {
   }
 
  protected:
-  // Only the FABs whose cells samples within `bounds` can read are read.
-  SparseField readField(const std::string& path, const LoadOptions& options, const Index3* bounds) const override {
+  // Only the FABs whose cells samples within `bounds` can read are read, into the whole
+  // lattice's levels (`origin` stays 0); sparseRegion then keeps the rank's window.
+  SparseField readField(const std::string& path, const LoadOptions& options, const Index3* bounds,
+                        Index3& /*origin*/) const override {
     return readPlotfile(path, options, bounds);
   }
 };

@@ -132,10 +132,13 @@ Geometry gridGeometry(const std::string& path, const openvdb::GridBase& grid, co
   return geometry;
 }
 
-// The sparse field of a loaded grid: a page is explicit where the tree has a leaf there.
+// The window of the sparse field of a loaded grid: a page is explicit where the tree has a
+// leaf there.
 template <class GridType>
-SparseField buildField(const GridType& grid, const Geometry& geometry, const IndexPlacement& place) {
-  SparseField field(geometry);  // the background is the constant of the pages without leaves
+SparseField buildField(const GridType& grid, const Geometry& geometry, const IndexPlacement& place,
+                       const LatticeWindow& window) {
+  // The background is the constant of the pages without leaves.
+  SparseField field(regionGeometry(geometry, window.origin, window.origin + window.dims - Index3(1)));
   const auto& tree = grid.tree();
   typename GridType::ConstAccessor accessor = grid.getConstAccessor();
   auto coord = [&](const Index3& point) {
@@ -149,7 +152,7 @@ SparseField buildField(const GridType& grid, const Geometry& geometry, const Ind
     return static_cast<float>(accessor.getValue(coord(page * Index3(kPageCells))));
   };
   source.value = [&](const Index3& point) { return static_cast<float>(accessor.getValue(coord(point))); };
-  field.addLevel(source);
+  field.addLevel(windowOf(source, window));
   return field;
 }
 
@@ -196,8 +199,9 @@ class OpenvdbLoader final : public SparseLoader {
 
  protected:
   // The chosen grid as a sparse field; `bounds` (global points lo, hi), when given, clips
-  // the grid to the leaves near them.
-  SparseField readField(const std::string& path, const LoadOptions& options, const Index3* bounds) const override {
+  // the grid to the leaves near them and the field to the window they read.
+  SparseField readField(const std::string& path, const LoadOptions& options, const Index3* bounds,
+                        Index3& origin) const override {
     const auto headers = gridHeaders(path);
     const auto header = chooseGrid(path, *headers, options.array);
     const IndexPlacement place = placement(path, *header);
@@ -226,14 +230,17 @@ class OpenvdbLoader final : public SparseLoader {
       };
       grid->clipGrid(openvdb::BBoxd(world(bounds[0], -margin), world(bounds[1], margin)));
     }
+    const LatticeWindow window =
+        bounds ? latticeWindow(geometry.dims, bounds[0], bounds[1]) : LatticeWindow{Index3(0), geometry.dims};
+    origin = window.origin;
     const bool levelSet = grid->getGridClass() == openvdb::GRID_LEVEL_SET;
     if (auto floats = openvdb::gridPtrCast<openvdb::FloatGrid>(grid)) {
       if (levelSet) openvdb::tools::sdfToFogVolume(*floats);
-      return buildField(*floats, geometry, place);
+      return buildField(*floats, geometry, place, window);
     }
     auto doubles = openvdb::gridPtrCast<openvdb::DoubleGrid>(grid);
     if (levelSet) openvdb::tools::sdfToFogVolume(*doubles);
-    return buildField(*doubles, geometry, place);
+    return buildField(*doubles, geometry, place, window);
   }
 };
 

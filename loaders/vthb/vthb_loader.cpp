@@ -269,8 +269,10 @@ class VthbLoader final : public SparseLoader {
   }
 
  protected:
-  // Only the pieces whose cells samples within `bounds` can read are opened.
-  SparseField readField(const std::string& path, const LoadOptions& options, const Index3* bounds) const override {
+  // Only the pieces whose cells samples within `bounds` can read are opened, into the whole
+  // lattice's levels (`origin` stays 0); sparseRegion then keeps the rank's window.
+  SparseField readField(const std::string& path, const LoadOptions& options, const Index3* bounds,
+                        Index3& /*origin*/) const override {
     return readHierarchy(path, options, bounds);
   }
 };

@@ -2,7 +2,11 @@
 // offset equal the same voxels of the whole volume, for every loader that offers them.
 #include <gtest/gtest.h>
 
+#include <string>
+#include <tuple>
+
 #include "test_support.hpp"
+#include "vl3/sparse_field.hpp"
 
 namespace vl3 {
 namespace {
@@ -35,6 +39,27 @@ TEST(Regions, RawNrrdMetaImageAndSynthetic) {
   expectRegionMatches(test::testData("ramp_int16_be.nhdr"), {}, {1, 1, 0}, {3, 2, 1});
   expectRegionMatches("synthetic:marschner-lobb:24", {}, {4, 0, 9}, {23, 11, 15});
   expectRegionMatches("synthetic:field:20x18x16:float32", {}, {0, 3, 2}, {9, 17, 15});
+}
+
+// Sparse loaders build only the window of the lattice that a region's samples read (an MPI
+// rank's memory follows its block): its page tables cover that window, not the whole grid.
+TEST(Regions, SparseLoadersBuildOnlyTheWindowARegionReads) {
+  const std::string smoke = test::sharedData("vdb/smoke.vdb");  // 112 x 224 x 113 points
+  for (const auto& [path, lo, hi] :
+       {std::tuple{smoke, Index3(30, 60, 20), Index3(80, 150, 90)},
+        std::tuple{std::string("synthetic:sparse:96"), Index3(20, 30, 10), Index3(70, 80, 60)}}) {
+    expectRegionMatches(path, {}, lo, hi);
+    const auto loader = selectLoader(builtinRegistries(), path, {});
+    const Volume whole = loader->load(path, {});
+    const Volume region = loader->loadRegion(path, {}, lo, hi);
+    ASSERT_NE(region.sparse(), nullptr) << path;
+    const LatticeWindow window = latticeWindow(whole.dims(), lo, hi);
+    // The first page whose points, one wider, reach lo: floor((lo - 2) / 8).
+    EXPECT_EQ(window.origin, (lo - Index3(2)) / Index3(8) * Index3(8)) << path;
+    EXPECT_EQ(region.sparse()->geometry().dims, window.dims) << path;
+    EXPECT_EQ(region.sparseOffset(), lo - window.origin) << path;
+    EXPECT_LT(region.sparse()->pageCount(), whole.sparse()->pageCount() / 4) << path;
+  }
 }
 
 TEST(Regions, CompressedDataCannotBeReadByRegion) {

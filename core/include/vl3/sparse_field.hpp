@@ -33,6 +33,13 @@ struct SparseLevel {
   }
 };
 
+// The page-aligned part of a lattice of `dims` points that samples at points [lo, hi] can
+// read: its first point `origin` and its point count (what an MPI rank holds of a field).
+struct LatticeWindow {
+  Index3 origin{0}, dims{2};
+};
+LatticeWindow latticeWindow(const Index3& dims, const Index3& lo, const Index3& hi);
+
 // What a loader tells the builder about one level: which pages hold explicit values (VDB
 // leaves, AMR boxes), the value of every other page, and any point's value.
 struct LevelSource {
@@ -42,6 +49,10 @@ struct LevelSource {
   std::function<float(const Index3& page)> constant;
   std::function<float(const Index3& point)> value;
 };
+
+// A level source on the global lattice as seen from `window`: its pages and points shifted by
+// the window's origin, so a loader builds a rank's window without the whole lattice.
+LevelSource windowOf(LevelSource source, const LatticeWindow& window);
 
 class SparseField {
  public:
@@ -135,9 +146,10 @@ Real SparseField::sample(const glm::tvec3<Real>& p) const {
   return std::numeric_limits<Real>::quiet_NaN();
 }
 
-// Global points [lo, hi] of a field as a volume holding only the bricks they read (the whole
-// field as it is when [lo, hi] is all of it): what a sparse loader's load and loadRegion return.
-Volume sparseRegion(SparseField field, const Index3& lo, const Index3& hi);
+// Global points [lo, hi] of a field as a volume holding only the window they read (the
+// field as it is when it is that window already): what a sparse loader's load and loadRegion
+// return. `origin`: the global point of the field's own point 0 (a loader that built a window).
+Volume sparseRegion(SparseField field, const Index3& lo, const Index3& hi, const Index3& origin = Index3(0));
 
 // A loader whose data becomes a SparseField: load() reads it whole, loadRegion() only what
 // samples in the region can read (a rank's share), both from readField.
@@ -148,8 +160,10 @@ class SparseLoader : public Loader {
                     const Index3& hi) const final;
 
  protected:
-  // The field, or with `bounds` (global points lo, hi) at least what samples there can read.
-  virtual SparseField readField(const std::string& path, const LoadOptions& options, const Index3* bounds) const = 0;
+  // The field, or with `bounds` (global points lo, hi) at least what samples there can read;
+  // a loader that builds only a window of the lattice sets `origin` to its first global point.
+  virtual SparseField readField(const std::string& path, const LoadOptions& options, const Index3* bounds,
+                                Index3& origin) const = 0;
 };
 
 // The sparse form of a dense volume: pages whose points are all equal become constant.
