@@ -24,7 +24,7 @@
 namespace vl3::glsl {
 namespace {
 
-constexpr std::size_t kCounterValues = 3 * VL3_COUNTER_SLOTS;
+constexpr std::size_t kCounterValues = 4 * VL3_COUNTER_SLOTS;
 
 // How voxels live in a texture: 8- and 16-bit unsigned data normalised (exact), the
 // rest as 32-bit float; texel * valueScale is the data value.
@@ -396,7 +396,7 @@ class GlslRenderer final : public Renderer {
     gl_.GetBufferSubData(GL_SHADER_STORAGE_BUFFER, 0, static_cast<GLsizeiptr>(counts.size() * sizeof(GLuint)),
                          counts.data());
     gl_.Finish();
-    countDeviceCounters(timer, counts, VL3_COUNTER_SLOTS);
+    countDeviceCounters(timer, counts, VL3_COUNTER_SLOTS, !cells_.empty() && cells_.front().marksTiles());
   }
 
   std::unique_ptr<GlContext> context_;

@@ -25,7 +25,7 @@ VL3_DEFINE_RAY_SETUP(RaySetup64, cl_double)
 VL3_DEFINE_RAY_SETUP(RaySetup32, cl_float)
 
 constexpr std::size_t kLocalSide = 8;  // work-groups of 8 x 8 pixels
-constexpr std::size_t kCounterValues = 3 * VL3_COUNTER_SLOTS;
+constexpr std::size_t kCounterValues = 4 * VL3_COUNTER_SLOTS;
 static_assert(VL3_CELL_SIZE == kMacroCellSize, "the kernel walks core's macro-cells");
 
 // OpenCL C names of the voxel types, in VoxelType order.
@@ -457,7 +457,7 @@ class OpenclRenderer final : public Renderer {
     queue_.enqueueReadBuffer(counterBuffer_, CL_TRUE, 0, counts.size() * sizeof(cl_uint), counts.data());
     queue_.finish();
     timer.count("device_readback_s", eventSeconds(event));
-    countDeviceCounters(timer, counts, VL3_COUNTER_SLOTS);
+    countDeviceCounters(timer, counts, VL3_COUNTER_SLOTS, !bricks_.empty() && bricks_.front().cells.marksTiles());
   }
 
   const DeviceInfo& device_;

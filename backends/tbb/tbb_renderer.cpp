@@ -39,18 +39,13 @@ struct Counters {
   double samples = 0, cellsSkipped = 0, tilesSkipped = 0, terminated = 0;
 };
 
-// Per macro-cell, what the walk does there: sample it, or skip it (and count it as a
-// constant tile, for sparse fields). One byte read per cell decides both.
-enum SkipFlag : std::uint8_t { kSampleCell = 0, kSkipCell = 1, kSkipTile = 3 };
-
 // Walks the macro-cells a ray crosses, front to back, in units of the sample index
 // j of p(j) = start + j * delta (an incremental 3D DDA). Samples near a face may be
 // credited to the neighbouring cell; the cells' one-voxel padding makes that safe.
 class CellWalk {
  public:
-  CellWalk(const MacroCells& cells, const std::uint8_t* skipFlags, const glm::vec3& start, const glm::vec3& delta,
-           std::int64_t count)
-      : cells_(cells), flags_(skipFlags), count_(count) {
+  CellWalk(const MacroCells& cells, const glm::vec3& start, const glm::vec3& delta, std::int64_t count)
+      : cells_(cells), flags_(cells.emptyFlags().data()), count_(count) {
     const float cellSize = static_cast<float>(kMacroCellSize);
     const std::int64_t strides[3] = {1, cells.grid().x, cells.grid().x * cells.grid().y};
     for (int a = 0; a < 3; ++a) {
@@ -225,11 +220,9 @@ class TbbRenderer final : public Renderer {
     auto scope = timer.measure(stage::upload);
     block_ = block;
     cells_ = MacroCells(block_.data);
-    tilePages_.clear();
     if (const SparseField* field = block_.data.sparse()) {
       sparseLayout_ = tbb_backend::sparseSimdLayout(*field);
       useSimd_ = sparseLayout_.usable && simdAllowed();
-      tilePages_ = field->tilePages();
       return;
     }
     layout_ = tbb_backend::simdLayout(block_.data);
@@ -243,7 +236,6 @@ class TbbRenderer final : public Renderer {
     const Effects* effects = activeEffects(params);
     const SampleTable table = sampleTableFor(tf, dt, tf.unitDistanceOr(block_.global.minSpacing()), effects);
     cells_.classify(table);
-    markTiles();
     const glm::dvec3 lo(block_.data.sparse() ? block_.fieldOrigin() : block_.extent.dataLo);
     std::optional<TbbEffects> fx;
     if (effects) fx = tbbEffects(*effects, block_.global, lo, tf, dt, tf.unitDistanceOr(block_.global.minSpacing()));
@@ -262,7 +254,7 @@ class TbbRenderer final : public Renderer {
     timer.count("rays", static_cast<double>(image.pixelCount()));
     timer.count("macrocells_skipped", total.cellsSkipped);
     timer.count("macrocells_empty", static_cast<double>(cells_.emptyCount()));
-    if (!tilePages_.empty()) {
+    if (cells_.marksTiles()) {
       timer.count("tiles_skipped", total.tilesSkipped);
       timer.count("leaves_skipped", total.cellsSkipped - total.tilesSkipped);
     }
@@ -396,7 +388,7 @@ class TbbRenderer final : public Renderer {
   template <class Run>
   bool walkRuns(const glm::vec3& start, const glm::vec3& delta, std::int64_t count, bool skip, Counters& counters,
                 const Run& run) const {
-    CellWalk walk(cells_, skipFlags(), start, delta, count);
+    CellWalk walk(cells_, start, delta, count);
     // Counted in registers and added once per ray: an add per cell to the shared counters
     // would chain every skipped cell through memory.
     std::int64_t skipped = 0, tiles = 0;
@@ -405,6 +397,7 @@ class TbbRenderer final : public Renderer {
     while (j < count && !opaque) {
       if (const std::uint8_t flag = walk.flag(); skip && flag != kSampleCell) {
         ++skipped;
+        static_assert(kSkipCell >> 1 == 0 && kSkipTile >> 1 == 1, "a tile adds one, a leaf none");
         tiles += flag >> 1;
         j = std::max(j, walk.lastSample() + 1);  // a cell may hold no sample at all
         walk.advance();
@@ -506,22 +499,8 @@ class TbbRenderer final : public Renderer {
     }
   }
 
-  // Sparse fields: the classified cells with their constant tiles marked, so the walk counts
-  // tiles from the flag it already reads instead of reading a second table per skipped page.
-  void markTiles() {
-    if (tilePages_.empty()) return;
-    const std::vector<std::uint8_t>& empty = cells_.emptyFlags();
-    skipFlags_.resize(empty.size());
-    static_assert(kSkipCell == 1 && kSkipTile == 3);  // so that the loop below has no branch
-    for (std::size_t i = 0; i < empty.size(); ++i)
-      skipFlags_[i] = static_cast<std::uint8_t>(empty[i] * (1 + 2 * tilePages_[i]));
-  }
-  const std::uint8_t* skipFlags() const { return tilePages_.empty() ? cells_.emptyFlags().data() : skipFlags_.data(); }
-
   Block block_;
   MacroCells cells_;
-  std::vector<std::uint8_t> tilePages_;  // sparse: 1 where the page is a constant tile
-  std::vector<std::uint8_t> skipFlags_;  // sparse: SkipFlag per page, set each render
   tbb_backend::SimdLayout layout_;
   tbb_backend::SparseSimdLayout sparseLayout_;
   bool useSimd_ = false;

@@ -32,6 +32,7 @@ void parallelFor(std::int64_t count, const Body& body) {
 MacroCells::MacroCells(const Volume& data) {
   if (const SparseField* field = data.sparse()) {  // cells are the field's pages, on its own lattice
     field->pageRanges(min_, max_, grid_);
+    tiles_ = field->tilePages();
     emptyFlags_.assign(min_.size(), 0);
     return;
   }
@@ -80,8 +81,9 @@ void MacroCells::classify(const SampleTable& table) {
     // widening for rounding (background pages of sparse data are the common case).
     const bool hidden =
         min_[i] == max_[i] ? table.lookup(min_[i]) == glm::vec4(0.0f) : !table.anyVisible(min_[i], max_[i]);
-    emptyFlags_[i] = noFinite || hidden;
-    emptyCount_ += emptyFlags_[i];
+    const bool empty = noFinite || hidden;
+    emptyFlags_[i] = !empty ? kSampleCell : (!tiles_.empty() && tiles_[i] ? kSkipTile : kSkipCell);
+    emptyCount_ += empty;
   }
 }
 

@@ -47,16 +47,21 @@ void requireSupported(const Renderer& renderer, const RenderParams& params, bool
                         "); use another backend, or a scene without 'effects'");
 }
 
-void countDeviceCounters(StageTimer& timer, std::span<const std::uint32_t> counts, std::size_t slots) {
-  double samples = 0.0, terminated = 0.0, skipped = 0.0;
+void countDeviceCounters(StageTimer& timer, std::span<const std::uint32_t> counts, std::size_t slots, bool tiles) {
+  double samples = 0.0, terminated = 0.0, skipped = 0.0, tilesSkipped = 0.0;
   for (std::size_t slot = 0; slot < slots; ++slot) {
     samples += counts[slot];
     terminated += counts[slots + slot];
     skipped += counts[2 * slots + slot];
+    tilesSkipped += counts[3 * slots + slot];
   }
   timer.count("samples", samples);
   timer.count("rays_terminated_early", terminated);
   timer.count("macrocells_skipped", skipped);
+  if (tiles) {
+    timer.count("tiles_skipped", tilesSkipped);
+    timer.count("leaves_skipped", skipped - tilesSkipped);
+  }
 }
 
 PixelRect blockFootprint(const Block& block, const Camera& camera, int width, int height) {

@@ -138,10 +138,14 @@ TEST_P(SparseBackends, SkipsInactivePagesAndCountsThem) {
     const auto denseFrame = test::renderTimed(backend, dense, camera, tf);
     EXPECT_LT(counters.at("samples"), 0.9 * denseFrame.timer.counters().at("samples"));
   }
-  if (backend == "reference" || backend == "tbb") {  // the CPU backends split skips by page kind
-    ASSERT_EQ(counters.count("tiles_skipped"), 1u);
-    EXPECT_GT(counters.at("tiles_skipped"), 0.0);
-    EXPECT_EQ(counters.at("tiles_skipped") + counters.at("leaves_skipped"), counters.at("macrocells_skipped"));
+  // Every backend splits its skips by page kind: constant tiles and bricks the table hides.
+  ASSERT_EQ(counters.count("tiles_skipped"), 1u);
+  EXPECT_GT(counters.at("tiles_skipped"), 0.0);
+  EXPECT_EQ(counters.at("tiles_skipped") + counters.at("leaves_skipped"), counters.at("macrocells_skipped"));
+  if (backend == "opencl" || backend == "glsl") {  // the device walks step as tbb's does, from the same cell flags
+    const auto tbbCounters = test::renderTimed("tbb", asSparse(dense), camera, tf).timer.counters();
+    EXPECT_EQ(counters.at("macrocells_skipped"), tbbCounters.at("macrocells_skipped"));
+    EXPECT_EQ(counters.at("tiles_skipped"), tbbCounters.at("tiles_skipped"));
   }
 }
 

@@ -385,7 +385,9 @@ void startWalk(vec3 start, vec3 delta) {
   }
 }
 
-bool cellEmpty() { return texelFetch(emptyCells, cell, 0).r != 0u; }
+/* The cell's flag (core's CellFlag): 0 sample it, 1 skip it, 3 skip it as a constant tile. */
+uint cellFlag() { return texelFetch(emptyCells, cell, 0).r; }
+bool cellEmpty() { return cellFlag() != 0u; }
 
 int cellLastSample(int count) {
   const float exit = min(nextExit.x, min(nextExit.y, nextExit.z));
@@ -404,12 +406,14 @@ void advanceWalk() {
 }
 
 /* Jumps over empty cells; samples runs of consecutive non-empty ones in one stretch. */
-bool marchSkipping(vec3 start, vec3 delta, int count, inout uint skipped) {
+bool marchSkipping(vec3 start, vec3 delta, int count, inout uint skipped, inout uint tiles) {
   startWalk(start, delta);
   int j = 0;
   while (j < count) {
-    if (cellEmpty()) {
+    const uint flag = cellFlag();
+    if (flag != 0u) {
       ++skipped;
+      tiles += flag >> 1u;
       j = max(j, cellLastSample(count) + 1); /* a cell may hold no sample at all */
       advanceWalk();
       continue;
@@ -446,7 +450,7 @@ void main() {
 #endif
   const ivec2 span = ownedSpan(ray);
   bool terminated = false;
-  uint skipped = 0u;
+  uint skipped = 0u, tiles = 0u;
   if (span.y >= span.x) {
     /* Positions within the ray are stepped in float from the first owned sample. */
     const double t = double(span.x) * dt;
@@ -468,7 +472,7 @@ void main() {
 #elif VL3_EFFECTS && VL3_MODE == 2
     terminated = marchIso(start, delta, count);
 #elif VL3_SKIP_EMPTY
-    terminated = marchSkipping(start, delta, count, skipped);
+    terminated = marchSkipping(start, delta, count, skipped, tiles);
 #else
     terminated = march(start, delta, 0, count - 1);
 #endif
@@ -478,4 +482,5 @@ void main() {
   if (taken > 0u) atomicAdd(counters[slot], taken);
   if (terminated) atomicAdd(counters[VL3_COUNTER_SLOTS + int(slot)], 1u);
   if (skipped > 0u) atomicAdd(counters[2 * VL3_COUNTER_SLOTS + int(slot)], skipped);
+  if (tiles > 0u) atomicAdd(counters[3 * VL3_COUNTER_SLOTS + int(slot)], tiles);
 }

@@ -541,8 +541,12 @@ static CellWalk startWalk(const Vl3Frame* frame, float3 start, float3 delta, int
   return w;
 }
 
+/* The cell's flag (core's CellFlag): 0 sample it, 1 skip it, 3 skip it as a constant tile. */
+static uchar cellFlag(const CellWalk* w, const Vl3Frame* frame, __global const uchar* empty) {
+  return empty[w->cell[0] + frame->cellGrid[0] * (w->cell[1] + frame->cellGrid[1] * w->cell[2])];
+}
 static bool cellEmpty(const CellWalk* w, const Vl3Frame* frame, __global const uchar* empty) {
-  return empty[w->cell[0] + frame->cellGrid[0] * (w->cell[1] + frame->cellGrid[1] * w->cell[2])] != 0;
+  return cellFlag(w, frame, empty) != 0;
 }
 
 /* The last sample index inside the current cell (may precede the current sample). */
@@ -567,12 +571,14 @@ static void advanceWalk(CellWalk* w, const Vl3Frame* frame) {
    consecutive non-empty cells are sampled in one stretch. */
 static bool marchSkipping(RayState* ray, const Sampler* s, VolumeData volume, __global const float4* table,
                           __global const uchar* empty, const Vl3Frame* frame, float3 start, float3 delta, int count,
-                          uint* skipped, const void* effects) {
+                          uint* skipped, uint* tiles, const void* effects) {
   CellWalk walk = startWalk(frame, start, delta, count);
   int j = 0;
   while (j < count) {
-    if (cellEmpty(&walk, frame, empty)) {
+    const uchar flag = cellFlag(&walk, frame, empty);
+    if (flag) {
       ++*skipped;
+      *tiles += flag >> 1;
       j = max(j, cellLastSample(&walk) + 1); /* a cell may hold no sample at all */
       advanceWalk(&walk, frame);
       continue;
@@ -598,12 +604,13 @@ __kernel void vl3_raycast(VolumeData volume, __global const float4* table, __glo
                           const Vl3RaySetup setup, __global const int* pageBrick, __global const float* pageValue,
                           const Vl3Levels levels, __global const Vl3Effects* effects,
                           __global const float4* preTable) {
-  __local uint groupSamples, groupTerminated, groupSkipped;
+  __local uint groupSamples, groupTerminated, groupSkipped, groupTiles;
   const bool leader = get_local_id(0) == 0 && get_local_id(1) == 0;
   if (leader) {
     groupSamples = 0;
     groupTerminated = 0;
     groupSkipped = 0;
+    groupTiles = 0;
   }
   barrier(CLK_LOCAL_MEM_FENCE);
   const int px = (int)get_global_id(0), py = (int)get_global_id(1);
@@ -611,7 +618,7 @@ __kernel void vl3_raycast(VolumeData volume, __global const float4* table, __glo
     const size_t pixel = (size_t)py * (size_t)frame.width + (size_t)px;
     RayState ray;
     ray.taken = 0;
-    uint skipped = 0;
+    uint skipped = 0, tiles = 0;
     bool terminated = false;
 #if VL3_ACCUMULATE
     const float4 before = image[pixel];
@@ -678,7 +685,7 @@ __kernel void vl3_raycast(VolumeData volume, __global const float4* table, __glo
       terminated = marchIso(&ray, &sampler, volume, &frame, &e, start, delta, count);
 #elif VL3_SKIP_EMPTY
       terminated =
-          marchSkipping(&ray, &sampler, volume, table, emptyCells, &frame, start, delta, count, &skipped, fxRay);
+          marchSkipping(&ray, &sampler, volume, table, emptyCells, &frame, start, delta, count, &skipped, &tiles, fxRay);
 #else
       terminated = march(&ray, &sampler, volume, table, &frame, start, delta, 0, count - 1, fxRay);
 #endif
@@ -687,6 +694,7 @@ __kernel void vl3_raycast(VolumeData volume, __global const float4* table, __glo
     if (ray.taken) atomic_add(&groupSamples, ray.taken);
     if (terminated && ray.taken) atomic_inc(&groupTerminated);
     if (skipped) atomic_add(&groupSkipped, skipped);
+    if (tiles) atomic_add(&groupTiles, tiles);
   }
   barrier(CLK_LOCAL_MEM_FENCE);
   if (leader) {
@@ -694,5 +702,6 @@ __kernel void vl3_raycast(VolumeData volume, __global const float4* table, __glo
     atomic_add(&counters[slot], groupSamples);
     atomic_add(&counters[VL3_COUNTER_SLOTS + slot], groupTerminated);
     atomic_add(&counters[2 * VL3_COUNTER_SLOTS + slot], groupSkipped);
+    atomic_add(&counters[3 * VL3_COUNTER_SLOTS + slot], groupTiles);
   }
 }

@@ -68,9 +68,10 @@ class Renderer {
 int localRankOnNode();
 
 // Device backends count per ray into `slots` slots for each of samples, early-terminated
-// rays and skipped macro-cells, in that order (fewer atomic collisions); sums them into
-// the timer's counters.
-void countDeviceCounters(StageTimer& timer, std::span<const std::uint32_t> counts, std::size_t slots);
+// rays, skipped macro-cells and skipped constant tiles, in that order (fewer atomic
+// collisions); sums them into the timer's counters, with `tiles` (a sparse field whose cells
+// mark its tiles, MacroCells::marksTiles) tiles_skipped and leaves_skipped as well.
+void countDeviceCounters(StageTimer& timer, std::span<const std::uint32_t> counts, std::size_t slots, bool tiles);
 
 // Throws vl3::Error when the renderer cannot honour params for its data (say, filtered
 // interpolation, which no backend has for sparse data).
