@@ -220,15 +220,17 @@ std::vector<std::uint8_t> SparseField::tilePages() const {
 
 namespace {
 
-// Whether samples at global points [lo, hi] can read the level's page, on one axis or all.
-bool pageServesOnAxis(const SparseLevel& level, const Index3& page, const Index3& lo, const Index3& hi, int a) {
-  glm::dvec3 supportLo, supportHi;
-  globalSupport(level, page, supportLo, supportHi);
+// Whether a page's support [supportLo, supportHi] meets global points [lo, hi] on axis a.
+bool supportMeets(const glm::dvec3& supportLo, const glm::dvec3& supportHi, const Index3& lo, const Index3& hi, int a) {
   return supportHi[a] >= static_cast<double>(lo[a]) && supportLo[a] <= static_cast<double>(hi[a]);
 }
+
+// Whether samples at global points [lo, hi] can read the level's page.
 bool pageServes(const SparseLevel& level, const Index3& page, const Index3& lo, const Index3& hi) {
-  return pageServesOnAxis(level, page, lo, hi, 0) && pageServesOnAxis(level, page, lo, hi, 1) &&
-         pageServesOnAxis(level, page, lo, hi, 2);
+  glm::dvec3 supportLo, supportHi;
+  globalSupport(level, page, supportLo, supportHi);
+  return supportMeets(supportLo, supportHi, lo, hi, 0) && supportMeets(supportLo, supportHi, lo, hi, 1) &&
+         supportMeets(supportLo, supportHi, lo, hi, 2);
 }
 
 // The box of the level's pages that samples at global points [lo, hi] can read, axis by axis
@@ -238,11 +240,13 @@ void servingPages(const SparseLevel& level, const Index3& lo, const Index3& hi, 
   for (int a = 0; a < 3; ++a) {
     first[a] = level.pages[a];
     last[a] = -1;
-    for (std::int64_t p = 0; p < level.pages[a]; ++p)
-      if (pageServesOnAxis(level, Index3(p), lo, hi, a)) {
-        first[a] = std::min(first[a], p);
-        last[a] = p;
-      }
+    for (std::int64_t p = 0; p < level.pages[a]; ++p) {
+      glm::dvec3 supportLo, supportHi;
+      globalSupport(level, Index3(p), supportLo, supportHi);
+      if (!supportMeets(supportLo, supportHi, lo, hi, a)) continue;
+      first[a] = std::min(first[a], p);
+      last[a] = p;
+    }
     none = none || last[a] < 0;
   }
   if (none) first = last = Index3(0);
@@ -280,7 +284,7 @@ LevelSource windowOf(LevelSource source, const LatticeWindow& window) {
 SparseField SparseField::restrictedTo(const Index3& lo, const Index3& hi, Index3& origin) const {
   const LatticeWindow lattice = latticeWindow(geometry_.dims, lo, hi);
   origin = lattice.origin;
-  SparseField part(regionGeometry(geometry_, origin, origin + lattice.dims - Index3(1)));
+  SparseField part(windowGeometry(geometry_, lattice));
   for (const SparseLevel& level : levels_) {
     Index3 first, last;
     servingPages(level, lo, hi, first, last);

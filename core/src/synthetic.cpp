@@ -49,7 +49,7 @@ double syntheticField(double x, double y, double z) {
   return 0.5 + 0.5 * sum / fieldNorm();
 }
 
-SparseField makeSparseBlobs(const Geometry& geometry, const LatticeWindow* window) {
+SparseField makeSparseBlobs(const Geometry& geometry, const LatticeWindow& window) {
   const Index3& dims = geometry.dims;
   checkedVoxelCount(dims, "synthetic:sparse");
   const double radius = 0.1 * static_cast<double>(dims.x);
@@ -73,9 +73,7 @@ SparseField makeSparseBlobs(const Geometry& geometry, const LatticeWindow* windo
     return falloff > 0.0 ? static_cast<float>(falloff * syntheticField(p.x / size.x, p.y / size.y, p.z / size.z))
                          : 0.0f;
   };
-  const LatticeWindow whole{Index3(0), dims};
-  const LatticeWindow& part = window ? *window : whole;
-  SparseField field(regionGeometry(geometry, part.origin, part.origin + part.dims - Index3(1)));
+  SparseField field(windowGeometry(geometry, window));
   LevelSource source;
   source.dims = dims;
   source.explicitPage = [&](const Index3& page) {
@@ -86,7 +84,7 @@ SparseField makeSparseBlobs(const Geometry& geometry, const LatticeWindow* windo
   };
   source.constant = [](const Index3&) { return 0.0f; };
   source.value = [&](const Index3& p) { return value(glm::dvec3(p)); };
-  field.addLevel(windowOf(source, part));
+  field.addLevel(windowOf(source, window));
   return field;
 }
 

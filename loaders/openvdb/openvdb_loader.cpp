@@ -138,7 +138,7 @@ template <class GridType>
 SparseField buildField(const GridType& grid, const Geometry& geometry, const IndexPlacement& place,
                        const LatticeWindow& window) {
   // The background is the constant of the pages without leaves.
-  SparseField field(regionGeometry(geometry, window.origin, window.origin + window.dims - Index3(1)));
+  SparseField field(windowGeometry(geometry, window));
   const auto& tree = grid.tree();
   typename GridType::ConstAccessor accessor = grid.getConstAccessor();
   auto coord = [&](const Index3& point) {
@@ -230,8 +230,7 @@ class OpenvdbLoader final : public SparseLoader {
       };
       grid->clipGrid(openvdb::BBoxd(world(bounds[0], -margin), world(bounds[1], margin)));
     }
-    const LatticeWindow window =
-        bounds ? latticeWindow(geometry.dims, bounds[0], bounds[1]) : LatticeWindow{Index3(0), geometry.dims};
+    const LatticeWindow window = bounds ? latticeWindow(geometry.dims, bounds[0], bounds[1]) : wholeLattice(geometry);
     origin = window.origin;
     const bool levelSet = grid->getGridClass() == openvdb::GRID_LEVEL_SET;
     if (auto floats = openvdb::gridPtrCast<openvdb::FloatGrid>(grid)) {

@@ -36,7 +36,7 @@ class SyntheticLoader final : public Loader {
     const VolumeInfo info = sourceInfo(source, options);
     if (split(source, ':')[1] == "sparse") {
       const LatticeWindow window = latticeWindow(info.geometry.dims, lo, hi);
-      return sparseRegion(makeSparseBlobs(info.geometry, &window), lo, hi, window.origin);
+      return sparseRegion(makeSparseBlobs(info.geometry, window), lo, hi, window.origin);
     }
     Volume volume = makeSyntheticRegion(split(source, ':')[1], info.geometry.dims, info.type, lo, hi);
     volume.geometry() = regionGeometry(info.geometry, lo, hi);

@@ -39,6 +39,11 @@ struct LatticeWindow {
   Index3 origin{0}, dims{2};
 };
 LatticeWindow latticeWindow(const Index3& dims, const Index3& lo, const Index3& hi);
+// The whole lattice `geometry` as a window of itself, and a window's own lattice in world space.
+inline LatticeWindow wholeLattice(const Geometry& geometry) { return {Index3(0), geometry.dims}; }
+inline Geometry windowGeometry(const Geometry& geometry, const LatticeWindow& window) {
+  return regionGeometry(geometry, window.origin, window.origin + window.dims - Index3(1));
+}
 
 // What a loader tells the builder about one level: which pages hold explicit values (VDB
 // leaves, AMR boxes), the value of every other page, and any point's value.

@@ -22,7 +22,7 @@ Volume makeSyntheticRegion(const std::string& name, const Index3& dims, VoxelTyp
 
 // A sparse volume with 5% of its voxels active on `geometry`: twelve blobs of the smooth field
 // (radius a tenth of the x size) in background 0, built page by page, never dense; only
-// `window` of the lattice when given (an MPI rank's).
-SparseField makeSparseBlobs(const Geometry& geometry, const LatticeWindow* window = nullptr);
+// `window` of the lattice (an MPI rank's, or wholeLattice(geometry)).
+SparseField makeSparseBlobs(const Geometry& geometry, const LatticeWindow& window);
 
 }  // namespace vl3
