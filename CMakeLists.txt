@@ -1,5 +1,5 @@
 # vl3: portable parallel volume renderer with a performance model.
-# Top-level build: core library, one folder per backend/loader, the app, tests and benchmarks.
+# Top-level build: one library per layer, one folder per component, the app, tests and benchmarks.
 cmake_minimum_required(VERSION 3.25)
 project(vl3 VERSION 0.1.0 LANGUAGES CXX)
 
@@ -37,12 +37,18 @@ if(VL3_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link -fno-sanitize-recover=undefined)
 endif()
 
+# The layers, lowest first (docs/architecture.md): each folder is one library that links only
+# the layers below it, so an include against the direction does not compile.
 add_subdirectory(core)
-add_subdirectory(backends)
+add_subdirectory(render)
+add_subdirectory(comm)
 add_subdirectory(loaders)
 add_subdirectory(compositors)
+add_subdirectory(backends)
+add_subdirectory(pipeline)
+add_subdirectory(model)
 vl3_generate_registration()
-add_subdirectory(core/app)
+add_subdirectory(apps/vl3)
 
 if(VL3_BUILD_TESTS)
   enable_testing()

@@ -1,7 +1,7 @@
 # Benchmarks (Google Benchmark): speed is measured here, never asserted in tests.
 find_package(benchmark REQUIRED)
 add_executable(vl3_bench_render bench_render.cpp)
-target_link_libraries(vl3_bench_render PRIVATE vl3_all benchmark::benchmark)
+target_link_libraries(vl3_bench_render PRIVATE vl3_all vl3_pipeline benchmark::benchmark)
 vl3_target_warnings(vl3_bench_render RELAXED)
 
 if(VL3_HAVE_MPI)

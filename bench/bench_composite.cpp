@@ -9,7 +9,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
-#include "mpi_communicator.hpp"
+#include "vl3/comm/mpi_communicator.hpp"
 #include "vl3/registry.hpp"
 #include "vl3/timing.hpp"
 

@@ -7,10 +7,10 @@
 #include <thread>
 
 #include "vl3/loader.hpp"
-#include "vl3/pipeline.hpp"
-#include "vl3/scene.hpp"
+#include "vl3/loaders/synthetic.hpp"
+#include "vl3/pipeline/pipeline.hpp"
+#include "vl3/pipeline/scene.hpp"
 #include "vl3/sparse_field.hpp"
-#include "vl3/synthetic.hpp"
 
 namespace {
 
@@ -39,7 +39,7 @@ TransferFunction opaqueTf() {
 void renderOrbit(benchmark::State& state, const std::string& backend, const TransferFunction& tf,
                  const Volume& data = volume(), int side = kSide) {
   StageTimer setup;
-  BlockRenderer renderer(builtinRegistries(), backend, data, 1, setup);
+  InProcessBlocks renderer(builtinRegistries(), backend, data, 1, setup);
   const RenderParams params{&tf, 1.0, 0.999};
   CameraSpec spec;
   int frame = 0;

@@ -5,8 +5,8 @@ set -euo pipefail
 
 usage() {
   echo "usage: scripts/setup.sh demo|test|build" >&2
-  echo "  demo   build, then render scenes/demo.json to out/demo.png (+ out/demo.timings.json)" >&2
-  echo "  test   build, then run the whole test suite with ctest, then fuzz the loaders (scripts/fuzz.sh)" >&2
+  echo "  demo   build the vl3 command, then render scenes/demo.json to out/demo.png (+ out/demo.timings.json)" >&2
+  echo "  test   build, then run the whole test suite with ctest, the minimal build's suite, then fuzz the loaders (scripts/fuzz.sh)" >&2
   echo "  build  install what is missing and build only" >&2
   exit 2
 }
@@ -50,20 +50,27 @@ werror=OFF
 [ "${CI:-}" = "true" ] && werror=ON
 jobs=$(nproc 2>/dev/null || echo 2)
 cmake --preset release -DVL3_WERROR=$werror >/dev/null
-cmake --build --preset release -j "$jobs"
 
 case "$action" in
   demo)
+    # The demo needs the command alone: its libraries, not the tests, benchmarks or fuzzers.
+    cmake --build --preset release -j "$jobs" --target vl3
     mkdir -p out
-    build/release/core/app/vl3 render scenes/demo.json --out out/demo.png --timings out/demo.timings.json
+    build/release/apps/vl3/vl3 render scenes/demo.json --out out/demo.png --timings out/demo.timings.json
     echo "vl3 setup: wrote out/demo.png and out/demo.timings.json"
     ;;
   test)
+    cmake --build --preset release -j "$jobs"
     # The backends this setup installs must run: their tests fail rather than skip.
     export VL3_REQUIRE_BACKENDS=tbb,opencl,glsl
     ctest --preset release -j "$jobs"
+    # Optional components really are optional: the minimal build (reference, tbb, the two
+    # direct-send compositors, no optional package) builds and passes its own suite.
+    cmake --preset minimal -DVL3_WERROR=$werror >/dev/null
+    cmake --build --preset minimal -j "$jobs"
+    VL3_REQUIRE_BACKENDS=tbb ctest --preset minimal -j "$jobs"
     # The parsers again under ASan/UBSan, then a minute of fuzzing (12 s per loader).
     scripts/fuzz.sh 12
     ;;
-  build) ;;
+  build) cmake --build --preset release -j "$jobs" ;;
 esac

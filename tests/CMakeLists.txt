@@ -8,7 +8,7 @@ set(VL3_TEST_DATA "${CMAKE_CURRENT_SOURCE_DIR}/data")
 
 add_library(vl3_test_support STATIC support/test_support.cpp)
 target_include_directories(vl3_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
-target_link_libraries(vl3_test_support PUBLIC vl3_all GTest::gtest)
+target_link_libraries(vl3_test_support PUBLIC vl3_all vl3_model vl3_comm GTest::gtest)
 target_compile_definitions(vl3_test_support PUBLIC VL3_SHARED_DATA="${VL3_SHARED_DATA}"
                            VL3_TEST_DATA="${VL3_TEST_DATA}" VL3_BINARY="$<TARGET_FILE:vl3>")
 vl3_target_warnings(vl3_test_support RELAXED)

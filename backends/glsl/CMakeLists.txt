@@ -29,7 +29,7 @@ set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/embedded_shaders.cpp PRO
 add_library(vl3_backend_glsl STATIC glsl_renderer.cpp gl_context.cpp gl_program.cpp gl_target.cpp
             gl_blend_engine.cpp ${CMAKE_CURRENT_BINARY_DIR}/embedded_shaders.cpp)
 target_include_directories(vl3_backend_glsl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(vl3_backend_glsl PUBLIC vl3_core)
+target_link_libraries(vl3_backend_glsl PUBLIC vl3_render)
 if(OSMESA_FOUND)
   target_link_libraries(vl3_backend_glsl PRIVATE PkgConfig::OSMESA)
   target_compile_definitions(vl3_backend_glsl PRIVATE VL3_HAVE_OSMESA)

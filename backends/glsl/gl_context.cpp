@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "vl3/error.hpp"
+#include "vl3/render/backend_support.hpp"
 #include "vl3/renderer.hpp"
 
 #ifdef VL3_HAVE_OSMESA

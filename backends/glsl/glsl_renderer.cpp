@@ -13,12 +13,13 @@
 #include "gl_program.hpp"
 #include "gl_target.hpp"
 #include "shaders/raycast_uniforms.h"
-#include "vl3/bricks.hpp"
-#include "vl3/effects.hpp"
 #include "vl3/io.hpp"
-#include "vl3/macro_cells.hpp"
 #include "vl3/registry.hpp"
-#include "vl3/sampling.hpp"
+#include "vl3/render/backend_support.hpp"
+#include "vl3/render/bricks.hpp"
+#include "vl3/render/effects.hpp"
+#include "vl3/render/macro_cells.hpp"
+#include "vl3/render/sampling.hpp"
 #include "vl3/sparse_field.hpp"
 
 namespace vl3::glsl {
@@ -74,7 +75,7 @@ class GlslRenderer final : public Renderer {
 
   std::string name() const override { return "glsl"; }
   std::string deviceName() const override { return context_->description(); }
-  Capabilities capabilities() const override { return {true, true, "float32 (rays set up in float64)", true, true}; }
+  Capabilities capabilities() const override { return {true, true}; }
 
   void setVolume(const Block& block, StageTimer& timer) override {
     context_->makeCurrent();

@@ -22,7 +22,7 @@ add_library(vl3_backend_opencl STATIC opencl_renderer.cpp cl_runtime.cpp
 set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/embedded_kernels.cpp PROPERTIES
                             COMPILE_OPTIONS "-Wno-overlength-strings")
 target_include_directories(vl3_backend_opencl PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(vl3_backend_opencl PUBLIC vl3_core PRIVATE OpenCL::OpenCL)
+target_link_libraries(vl3_backend_opencl PUBLIC vl3_render PRIVATE OpenCL::OpenCL)
 vl3_target_warnings(vl3_backend_opencl)
 vl3_add_component(KIND Backend NAME opencl FUNCTION registerOpenclBackend LIBRARY vl3_backend_opencl
                   OPTION VL3_BACKEND_OPENCL ENABLED ON)

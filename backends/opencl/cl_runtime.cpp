@@ -10,6 +10,7 @@
 
 #include "vl3/error.hpp"
 #include "vl3/io.hpp"
+#include "vl3/render/backend_support.hpp"
 
 namespace vl3::opencl {
 namespace embedded {

@@ -11,11 +11,12 @@
 
 #include "cl_runtime.hpp"
 #include "kernels/raycast_shared.h"
-#include "vl3/bricks.hpp"
-#include "vl3/effects.hpp"
-#include "vl3/macro_cells.hpp"
 #include "vl3/registry.hpp"
-#include "vl3/sampling.hpp"
+#include "vl3/render/backend_support.hpp"
+#include "vl3/render/bricks.hpp"
+#include "vl3/render/effects.hpp"
+#include "vl3/render/macro_cells.hpp"
+#include "vl3/render/sampling.hpp"
 #include "vl3/sparse_field.hpp"
 
 namespace vl3::opencl {
@@ -49,7 +50,7 @@ DeviceFormat deviceFormat(VoxelType type, Interpolation interpolation, bool fp64
   return {VoxelType::Float32, cl::ImageFormat(CL_R, CL_FLOAT), 1.0f};
 }
 
-// The feature set a kernel variant is compiled for (DESIGN section 4).
+// The feature set a kernel variant is compiled for (docs/effects.md).
 struct KernelFeatures {
   bool fp64 = false;
   VoxelType voxel = VoxelType::UInt8;
@@ -113,9 +114,7 @@ class OpenclRenderer final : public Renderer {
 
   std::string name() const override { return "opencl"; }
   std::string deviceName() const override { return device_.label(); }
-  Capabilities capabilities() const override {
-    return {true, true, device_.fp64 ? "float32 (rays set up in float64)" : "float32", device_.limits.images, true};
-  }
+  Capabilities capabilities() const override { return {device_.limits.images, true}; }
 
   void setVolume(const Block& block, StageTimer& timer) override {
     block_ = block;

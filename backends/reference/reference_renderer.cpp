@@ -7,7 +7,7 @@
 #include <limits>
 #include <optional>
 
-#include "vl3/sampling.hpp"
+#include "vl3/render/sampling.hpp"
 #include "vl3/sparse_field.hpp"
 
 namespace vl3 {

@@ -3,15 +3,15 @@
 #pragma once
 #include <vector>
 
-#include "vl3/effects.hpp"
 #include "vl3/registry.hpp"
+#include "vl3/render/effects.hpp"
 
 namespace vl3 {
 
 class ReferenceRenderer final : public Renderer {
  public:
   std::string name() const override { return "reference"; }
-  Capabilities capabilities() const override { return {false, false, "float64", false, true}; }
+  Capabilities capabilities() const override { return {false, true}; }
   void setVolume(const Block& block, StageTimer& timer) override;
   void render(const Camera& camera, const RenderParams& params, Image& image, StageTimer& timer) override;
   // The same render before rounding to float: premultiplied RGBA per pixel, row-major.

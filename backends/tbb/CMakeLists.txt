@@ -11,7 +11,7 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   # Only this file is built for AVX2; it runs after a run-time CPU check (simd_layout.cpp).
   set_source_files_properties(simd_march.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
 endif()
-target_link_libraries(vl3_backend_tbb PUBLIC vl3_core PRIVATE TBB::tbb)
+target_link_libraries(vl3_backend_tbb PUBLIC vl3_render PRIVATE TBB::tbb)
 vl3_target_warnings(vl3_backend_tbb)
 vl3_add_component(KIND Backend NAME tbb FUNCTION registerTbbBackend LIBRARY vl3_backend_tbb
                   OPTION VL3_BACKEND_TBB ENABLED ON)

@@ -14,10 +14,11 @@
 #include <type_traits>
 
 #include "simd_march.hpp"
-#include "vl3/effects.hpp"
-#include "vl3/macro_cells.hpp"
 #include "vl3/registry.hpp"
-#include "vl3/sampling.hpp"
+#include "vl3/render/backend_support.hpp"
+#include "vl3/render/effects.hpp"
+#include "vl3/render/macro_cells.hpp"
+#include "vl3/render/sampling.hpp"
 #include "vl3/sparse_field.hpp"
 
 namespace vl3 {
@@ -212,9 +213,7 @@ auto withEffectVariant(const Effects& effects, const F& f) {
 class TbbRenderer final : public Renderer {
  public:
   std::string name() const override { return "tbb"; }
-  Capabilities capabilities() const override {
-    return {true, true, useSimd_ ? "float32 (avx2)" : "float32", false, true};
-  }
+  Capabilities capabilities() const override { return {false, true}; }
 
   void setVolume(const Block& block, StageTimer& timer) override {
     auto scope = timer.measure(stage::upload);

@@ -1,4 +1,9 @@
-# Compositor 'binary-swap' (no dependencies beyond core; always built).
+# Compositor 'binary-swap' (no dependencies beyond core). Option VL3_COMPOSITOR_BINARY_SWAP.
+vl3_component_option(VL3_COMPOSITOR_BINARY_SWAP "binary-swap compositor" ON)
+if(VL3_COMPOSITOR_BINARY_SWAP STREQUAL "OFF")
+  vl3_add_component(KIND Compositor NAME binary-swap OPTION VL3_COMPOSITOR_BINARY_SWAP ENABLED OFF REASON "VL3_COMPOSITOR_BINARY_SWAP=OFF")
+  return()
+endif()
 add_library(vl3_compositor_binary_swap STATIC binary_swap.cpp)
 target_link_libraries(vl3_compositor_binary_swap PUBLIC vl3_compositor_common)
 vl3_target_warnings(vl3_compositor_binary_swap)

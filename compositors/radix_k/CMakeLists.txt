@@ -1,4 +1,9 @@
-# Compositor 'radix-k' (no dependencies beyond core; always built).
+# Compositor 'radix-k' (no dependencies beyond core). Option VL3_COMPOSITOR_RADIX_K.
+vl3_component_option(VL3_COMPOSITOR_RADIX_K "radix-k compositor" ON)
+if(VL3_COMPOSITOR_RADIX_K STREQUAL "OFF")
+  vl3_add_component(KIND Compositor NAME radix-k OPTION VL3_COMPOSITOR_RADIX_K ENABLED OFF REASON "VL3_COMPOSITOR_RADIX_K=OFF")
+  return()
+endif()
 add_library(vl3_compositor_radix_k STATIC radix_k.cpp)
 target_link_libraries(vl3_compositor_radix_k PUBLIC vl3_compositor_common)
 vl3_target_warnings(vl3_compositor_radix_k)

@@ -6,9 +6,10 @@
 #include <filesystem>
 #include <sstream>
 
-#include "vl3/amr.hpp"
 #include "vl3/error.hpp"
 #include "vl3/io.hpp"
+#include "vl3/loaders/amr.hpp"
+#include "vl3/loaders/sparse_loader.hpp"
 #include "vl3/registry.hpp"
 
 namespace vl3 {

@@ -8,6 +8,7 @@
 
 #include "vl3/error.hpp"
 #include "vl3/io.hpp"
+#include "vl3/loaders/raw_layout.hpp"
 #include "vl3/registry.hpp"
 
 namespace vl3 {

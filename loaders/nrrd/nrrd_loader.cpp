@@ -8,9 +8,10 @@
 #include <map>
 #include <sstream>
 
-#include "vl3/array_decoding.hpp"
 #include "vl3/error.hpp"
 #include "vl3/io.hpp"
+#include "vl3/loaders/array_decoding.hpp"
+#include "vl3/loaders/raw_layout.hpp"
 #include "vl3/registry.hpp"
 
 namespace vl3 {

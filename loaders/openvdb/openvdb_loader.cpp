@@ -13,6 +13,7 @@
 
 #include "vl3/error.hpp"
 #include "vl3/io.hpp"
+#include "vl3/loaders/sparse_loader.hpp"
 #include "vl3/registry.hpp"
 #include "vl3/sparse_field.hpp"
 

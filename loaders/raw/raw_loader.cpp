@@ -2,6 +2,7 @@
 // --endian, --spacing, --origin, --header-bytes); the size must match exactly.
 #include "vl3/error.hpp"
 #include "vl3/io.hpp"
+#include "vl3/loaders/raw_layout.hpp"
 #include "vl3/registry.hpp"
 
 namespace vl3 {

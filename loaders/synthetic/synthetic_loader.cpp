@@ -4,9 +4,10 @@
 #include <sstream>
 
 #include "vl3/error.hpp"
+#include "vl3/loaders/sparse_loader.hpp"
+#include "vl3/loaders/synthetic.hpp"
+#include "vl3/parse.hpp"
 #include "vl3/registry.hpp"
-#include "vl3/scene.hpp"
-#include "vl3/synthetic.hpp"
 
 namespace vl3 {
 namespace {

@@ -7,9 +7,10 @@
 #include <memory>
 #include <sstream>
 
-#include "vl3/amr.hpp"
 #include "vl3/error.hpp"
 #include "vl3/io.hpp"
+#include "vl3/loaders/amr.hpp"
+#include "vl3/loaders/sparse_loader.hpp"
 #include "vl3/registry.hpp"
 #include "vti_file.hpp"
 

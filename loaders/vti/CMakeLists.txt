@@ -6,7 +6,7 @@ if(NOT vti_usable)
   return()
 endif()
 add_library(vl3_loader_vti STATIC vti_loader.cpp vti_arrays.cpp)
-target_link_libraries(vl3_loader_vti PUBLIC vl3_core PRIVATE EXPAT::EXPAT ZLIB::ZLIB)
+target_link_libraries(vl3_loader_vti PUBLIC vl3_loader_common PRIVATE EXPAT::EXPAT ZLIB::ZLIB)
 # vti_file.hpp: the vthb loader reads its pieces through it.
 target_include_directories(vl3_loader_vti PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 vl3_target_warnings(vl3_loader_vti)

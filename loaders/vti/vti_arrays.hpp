@@ -4,8 +4,8 @@
 #include <cstdint>
 #include <string>
 
-#include "vl3/array_decoding.hpp"
 #include "vl3/io.hpp"
+#include "vl3/loaders/array_decoding.hpp"
 
 namespace vl3::vti {
 

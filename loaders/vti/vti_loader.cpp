@@ -366,7 +366,7 @@ FileDescription describeFile(const std::string& path, const LoadOptions& options
   FileDescription description;
   for (const auto& array : file.arrays) description.arrays.push_back(array.info);
   const XmlArray& array = chooseArray(path, file, options.array);
-  description.chose(array.info, options.component, path);
+  chooseArray(description, array.info, options.component, path);
   std::string layout = array.appended ? "appended " + file.appendedEncoding
                                       : (array.format == Format::Ascii ? "inline ascii" : "inline base64");
   if (file.compressed && array.format != Format::Ascii)

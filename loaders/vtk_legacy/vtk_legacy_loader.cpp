@@ -5,9 +5,9 @@
 #include <cstring>
 #include <map>
 
-#include "vl3/array_decoding.hpp"
 #include "vl3/error.hpp"
 #include "vl3/io.hpp"
+#include "vl3/loaders/array_decoding.hpp"
 #include "vl3/registry.hpp"
 
 namespace vl3 {
@@ -346,7 +346,7 @@ class VtkLegacyLoader final : public Loader {
     for (const auto& array : file.arrays) description.arrays.push_back(array.info);
     if (!file.dims) return description;
     const LegacyArray& array = chooseArray(path, file, options.array);
-    description.chose(array.info, options.component, path);
+    chooseArray(description, array.info, options.component, path);
     description.notes.push_back(std::string(file.binary ? "BINARY (big-endian)" : "ASCII") + " STRUCTURED_POINTS");
     return description;
   }

@@ -6,7 +6,7 @@
 
 #include "reference_renderer.hpp"
 #include "test_support.hpp"
-#include "vl3/synthetic.hpp"
+#include "vl3/loaders/synthetic.hpp"
 
 namespace vl3 {
 namespace {

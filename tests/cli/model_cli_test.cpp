@@ -10,7 +10,7 @@
 
 #include "test_support.hpp"
 #include "vl3/io.hpp"
-#include "vl3/model_calibration.hpp"
+#include "vl3/model/model_calibration.hpp"
 
 namespace vl3 {
 namespace {

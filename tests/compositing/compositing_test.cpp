@@ -6,8 +6,9 @@
 #include <mutex>
 
 #include "test_support.hpp"
+#include "vl3/comm/in_process.hpp"
 #include "vl3/communicator.hpp"
-#include "vl3/synthetic.hpp"
+#include "vl3/loaders/synthetic.hpp"
 
 namespace vl3 {
 namespace {

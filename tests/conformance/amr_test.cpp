@@ -1,6 +1,6 @@
 // AMR hierarchies on every backend: levels placed exactly (a linear field is reproduced), the
 // finest covering level wins, renders match the field sampled densely at the finest level.
-#include "vl3/amr.hpp"
+#include "vl3/loaders/amr.hpp"
 
 #include <gtest/gtest.h>
 

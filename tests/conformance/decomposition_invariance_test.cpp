@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "test_support.hpp"
-#include "vl3/synthetic.hpp"
+#include "vl3/loaders/synthetic.hpp"
 
 namespace vl3 {
 namespace {

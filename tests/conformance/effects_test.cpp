@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "test_support.hpp"
+#include "vl3/render/backend_support.hpp"
 #include "vl3/sparse_field.hpp"
 
 namespace vl3 {
@@ -79,7 +80,7 @@ TEST(EffectsConformance, NearestPointSamplingOnEveryBackendMatchesTheReference) 
   for (const Effects& effects : {Effects{}, shade}) {
     StageTimer timer;
     auto render = [&](const std::string& backend, Interpolation interpolation) {
-      BlockRenderer renderer(builtinRegistries(), backend, scene.volume, 1, timer, {}, effects.ghostVoxels(0.7));
+      InProcessBlocks renderer(builtinRegistries(), backend, scene.volume, 1, timer, {}, effects.ghostVoxels(0.7));
       RenderParams params{&scene.tf, 0.7, 0.999, 0, interpolation};
       params.effects = &effects;
       return renderer.render(scene.camera, params, 48, 48, timer);

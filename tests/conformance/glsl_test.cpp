@@ -8,7 +8,7 @@
 #include "gl_context.hpp"
 #include "test_support.hpp"
 #include "vl3/io.hpp"
-#include "vl3/synthetic.hpp"
+#include "vl3/loaders/synthetic.hpp"
 
 namespace vl3 {
 namespace {
@@ -84,7 +84,7 @@ TEST_F(Glsl, ShadersAreCompiledOncePerVariant) {
   const TransferFunction ramp = tf();
   const Camera camera = orbitCamera(v.geometry(), 30, 20, 1.0);
   StageTimer setup, first, second, filtered;
-  BlockRenderer renderer(builtinRegistries(), "glsl", v, 1, setup);
+  InProcessBlocks renderer(builtinRegistries(), "glsl", v, 1, setup);
   renderer.render(camera, RenderParams{&ramp, 1.0, 0.999}, 32, 32, first);
   renderer.render(camera, RenderParams{&ramp, 1.0, 0.999}, 32, 32, second);
   renderer.render(camera, RenderParams{&ramp, 1.0, 0.999, 0, Interpolation::Filtered}, 32, 32, filtered);
@@ -111,8 +111,8 @@ TEST_F(Glsl, TakesExactlyTheSamplesTbbTakes) {
   for (const auto& [transfer, early] : {std::pair{tf(), 1.0}, std::pair{test::deviceTestOpaqueStep(), 0.99}})
     for (const auto& [name, camera] : test::standardCameras(v.geometry())) {
       StageTimer glTimer, tbbTimer;
-      BlockRenderer gl(builtinRegistries(), "glsl", v, 1, glTimer);
-      BlockRenderer cpu(builtinRegistries(), "tbb", v, 1, tbbTimer);
+      InProcessBlocks gl(builtinRegistries(), "glsl", v, 1, glTimer);
+      InProcessBlocks cpu(builtinRegistries(), "tbb", v, 1, tbbTimer);
       gl.render(camera, RenderParams{&transfer, 0.7, early}, 48, 40, glTimer);
       cpu.render(camera, RenderParams{&transfer, 0.7, early}, 48, 40, tbbTimer);
       EXPECT_EQ(glTimer.counter("samples"), tbbTimer.counter("samples")) << name;

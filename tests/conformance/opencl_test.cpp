@@ -4,7 +4,7 @@
 #include <unistd.h>
 
 #include "test_support.hpp"
-#include "vl3/synthetic.hpp"
+#include "vl3/loaders/synthetic.hpp"
 
 namespace vl3 {
 namespace {
@@ -64,7 +64,7 @@ TEST_F(Opencl, KernelVariantsAreBuiltOncePerFeatureSet) {
   const Camera camera = orbitCamera(v.geometry(), 30, 20, 1.0);
   const TransferFunction ramp = tf();
   StageTimer setup;
-  BlockRenderer renderer(builtinRegistries(), "opencl", v, 1, setup);
+  InProcessBlocks renderer(builtinRegistries(), "opencl", v, 1, setup);
   const RenderParams params{&ramp, 1.0, 0.999};
   StageTimer first, second, third;
   renderer.render(camera, params, 32, 32, first);
@@ -72,7 +72,7 @@ TEST_F(Opencl, KernelVariantsAreBuiltOncePerFeatureSet) {
   EXPECT_EQ(first.counter("kernel_builds"), 1.0);
   EXPECT_EQ(second.counter("kernel_builds"), 0.0) << "a second frame must not rebuild";
   // Another renderer on the same device shares the cache; a new feature set builds once.
-  BlockRenderer other(builtinRegistries(), "opencl", v, 1, setup);
+  InProcessBlocks other(builtinRegistries(), "opencl", v, 1, setup);
   other.render(camera, params, 32, 32, third);
   EXPECT_EQ(third.counter("kernel_builds"), 0.0);
   StageTimer filtered, filteredAgain;
@@ -113,8 +113,8 @@ TEST_F(Opencl, TakesExactlyTheSamplesTbbTakes) {
   for (const auto& transfer : {tf(), test::deviceTestOpaqueStep()})
     for (const auto& [name, camera] : test::standardCameras(v.geometry())) {
       StageTimer clTimer, tbbTimer;
-      BlockRenderer cl(builtinRegistries(), "opencl", v, 1, clTimer);
-      BlockRenderer cpu(builtinRegistries(), "tbb", v, 1, tbbTimer);
+      InProcessBlocks cl(builtinRegistries(), "opencl", v, 1, clTimer);
+      InProcessBlocks cpu(builtinRegistries(), "tbb", v, 1, tbbTimer);
       const RenderParams params{&transfer, 0.7, 1.0};
       cl.render(camera, params, 48, 40, clTimer);
       cpu.render(camera, params, 48, 40, tbbTimer);
@@ -158,18 +158,18 @@ TEST_F(Opencl, EveryVoxelTypeMatchesTheReference) {
 TEST_F(Opencl, DeviceChoiceByIndexAndNameAndClearErrors) {
   const Volume v = makeSyntheticVolume("marschner-lobb", {8, 8, 8}, VoxelType::UInt8);
   StageTimer timer;
-  BlockRenderer byIndex(builtinRegistries(), "opencl", v, 1, timer, BackendOptions{"0", "0"});
+  InProcessBlocks byIndex(builtinRegistries(), "opencl", v, 1, timer, BackendOptions{"0", "0"});
   EXPECT_EQ(byIndex.deviceName().rfind("platform 0 device 0: ", 0), 0u) << byIndex.deviceName();
   // A piece of the device's own name, in another case, picks it too.
   const std::string label = byIndex.deviceName();
   const std::string name = label.substr(label.find(": ") + 2, 4);
   std::string upper = name;
   for (auto& c : upper) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
-  BlockRenderer byName(builtinRegistries(), "opencl", v, 1, timer, BackendOptions{"", upper});
+  InProcessBlocks byName(builtinRegistries(), "opencl", v, 1, timer, BackendOptions{"", upper});
   EXPECT_EQ(byName.deviceName(), label);
   for (const BackendOptions& wrong : {BackendOptions{"", "no-such-device-xyz"}, BackendOptions{"99", ""}}) {
     // The error lists the devices found.
-    test::expectErrorMentioning([&] { BlockRenderer missing(builtinRegistries(), "opencl", v, 1, timer, wrong); },
+    test::expectErrorMentioning([&] { InProcessBlocks missing(builtinRegistries(), "opencl", v, 1, timer, wrong); },
                                 {"no OpenCL device matches", label});
   }
 }

@@ -5,8 +5,8 @@
 #include <cmath>
 
 #include "test_support.hpp"
+#include "vl3/loaders/synthetic.hpp"
 #include "vl3/sparse_field.hpp"
-#include "vl3/synthetic.hpp"
 
 namespace vl3 {
 namespace {

@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "test_support.hpp"
-#include "vl3/synthetic.hpp"
+#include "vl3/loaders/synthetic.hpp"
 
 namespace vl3 {
 namespace {
@@ -19,7 +19,7 @@ TEST(TbbFeatures, ChangingTheTransferFunctionNeverHidesData) {
   const TransferFunction high({{0, {1, 0, 0}}, {255, {1, 0, 0}}}, {{0, 0.0}, {170, 0.0}, {171, 0.6}, {255, 0.6}},
                               std::nullopt);
   StageTimer timer;
-  BlockRenderer reused(builtinRegistries(), "tbb", volume, 1, timer);
+  InProcessBlocks reused(builtinRegistries(), "tbb", volume, 1, timer);
   StageTimer lowTimer;
   reused.render(camera, RenderParams{&low, 1.0, 1.0}, 64, 64, lowTimer);
   EXPECT_GT(lowTimer.counter("macrocells_empty"), 0) << "the scene must exercise skipping";
@@ -37,7 +37,7 @@ TEST(TbbFeatures, EarlyTerminationThresholdIsHonoured) {
   const Image exact = test::renderVolume("reference", volume, camera, tf, 48, 48);
   for (double threshold : {0.5, 0.9, 0.99}) {
     StageTimer timer;
-    BlockRenderer renderer(builtinRegistries(), "tbb", volume, 1, timer);
+    InProcessBlocks renderer(builtinRegistries(), "tbb", volume, 1, timer);
     const Image cut = renderer.render(camera, RenderParams{&tf, 1.0, threshold}, 48, 48, timer);
     EXPECT_GT(timer.counter("rays_terminated_early"), 0) << threshold;
     for (std::size_t i = 0; i < cut.pixelCount(); ++i) {
@@ -55,7 +55,7 @@ TEST(TbbFeatures, ThreadCountChangesNothingButSpeed) {
   const Camera camera = orbitCamera(volume.geometry(), 20, 30, 1.0);
   const TransferFunction tf = TransferFunction::ramp(0, 255, 0.4);
   StageTimer timer;
-  BlockRenderer renderer(builtinRegistries(), "tbb", volume, 1, timer);
+  InProcessBlocks renderer(builtinRegistries(), "tbb", volume, 1, timer);
   const Image all = renderer.render(camera, RenderParams{&tf, 1.0, 0.999, 0}, 64, 64, timer);
   const Image one = renderer.render(camera, RenderParams{&tf, 1.0, 0.999, 1}, 64, 64, timer);
   EXPECT_EQ(test::compareImages(all, one).maxAbsFloat, 0.0);

@@ -6,6 +6,7 @@
 #include <tuple>
 
 #include "test_support.hpp"
+#include "vl3/loaders/sparse_loader.hpp"
 #include "vl3/sparse_field.hpp"
 
 namespace vl3 {

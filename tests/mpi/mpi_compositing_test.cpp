@@ -3,9 +3,9 @@
 #include <gtest/gtest.h>
 #include <mpi.h>
 
-#include "mpi_communicator.hpp"
 #include "test_support.hpp"
-#include "vl3/synthetic.hpp"
+#include "vl3/comm/mpi_communicator.hpp"
+#include "vl3/loaders/synthetic.hpp"
 
 namespace vl3 {
 namespace {

@@ -6,6 +6,7 @@
 
 #include "../../compositors/common/regions.hpp"
 #include "test_support.hpp"
+#include "vl3/comm/in_process.hpp"
 
 namespace vl3 {
 namespace {

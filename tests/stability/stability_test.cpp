@@ -8,9 +8,10 @@
 #include <mutex>
 
 #include "test_support.hpp"
-#include "vl3/amr.hpp"
+#include "vl3/comm/in_process.hpp"
 #include "vl3/communicator.hpp"
-#include "vl3/synthetic.hpp"
+#include "vl3/loaders/amr.hpp"
+#include "vl3/loaders/synthetic.hpp"
 
 namespace vl3 {
 namespace {

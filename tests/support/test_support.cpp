@@ -1,5 +1,5 @@
 // Implementation of the shared test helpers; rendering goes through the same
-// BlockRenderer that `vl3 render` uses, so tests exercise the real pipeline.
+// InProcessBlocks that `vl3 render` uses, so tests exercise the real pipeline.
 #include "test_support.hpp"
 
 #include <gtest/gtest.h>
@@ -16,8 +16,8 @@
 
 #include "vl3/decomposition.hpp"
 #include "vl3/io.hpp"
+#include "vl3/loaders/synthetic.hpp"
 #include "vl3/sparse_field.hpp"
-#include "vl3/synthetic.hpp"
 
 namespace vl3::test {
 
@@ -52,7 +52,7 @@ Image renderVolume(const std::string& backend, const Volume& volume, const Camer
                    int width, int height, double step, int blocks, double earlyTermination,
                    Interpolation interpolation) {
   StageTimer timer;
-  BlockRenderer renderer(builtinRegistries(), backend, volume, blocks, timer);
+  InProcessBlocks renderer(builtinRegistries(), backend, volume, blocks, timer);
   const RenderParams params{&tf, step, earlyTermination, 0, interpolation};
   return renderer.render(camera, params, width, height, timer);
 }
@@ -79,7 +79,7 @@ Image renderWithEffects(const std::string& backend, const Volume& volume, const 
                         const TransferFunction& tf, const Effects& effects, int width, int height, double step,
                         int blocks, double earlyTermination) {
   StageTimer timer;
-  BlockRenderer renderer(builtinRegistries(), backend, volume, blocks, timer, {}, effects.ghostVoxels(step));
+  InProcessBlocks renderer(builtinRegistries(), backend, volume, blocks, timer, {}, effects.ghostVoxels(step));
   RenderParams params{&tf, step, earlyTermination, 0, Interpolation::Exact};
   params.effects = &effects;
   return renderer.render(camera, params, width, height, timer);
@@ -89,7 +89,7 @@ TimedFrame renderTimed(const std::string& backend, const Volume& volume, const C
                        const TransferFunction& tf, double earlyTermination, Interpolation interpolation,
                        const BackendOptions& options) {
   TimedFrame frame;
-  BlockRenderer renderer(builtinRegistries(), backend, volume, 1, frame.timer, options);
+  InProcessBlocks renderer(builtinRegistries(), backend, volume, 1, frame.timer, options);
   const RenderParams params{&tf, 0.8, earlyTermination, 0, interpolation};
   frame.image = renderer.render(camera, params, 72, 64, frame.timer);
   return frame;

@@ -6,7 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "vl3/pipeline.hpp"
+#include "vl3/loaders/sparse_loader.hpp"
+#include "vl3/pipeline/pipeline.hpp"
 #include "vl3/registry.hpp"
 
 namespace vl3::test {

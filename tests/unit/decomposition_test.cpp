@@ -7,7 +7,7 @@
 #include <set>
 
 #include "vl3/error.hpp"
-#include "vl3/sampling.hpp"
+#include "vl3/render/sampling.hpp"
 
 namespace vl3 {
 namespace {

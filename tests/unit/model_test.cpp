@@ -1,13 +1,13 @@
 // The performance model: each equation against hand-computed values, predict() against
 // the equations, the Tukey trends of the paper's section 5, and calibration recovery.
-#include "vl3/model.hpp"
+#include "vl3/model/model.hpp"
 
 #include <gtest/gtest.h>
 
 #include <random>
 
 #include "vl3/error.hpp"
-#include "vl3/model_calibration.hpp"
+#include "vl3/model/model_calibration.hpp"
 
 namespace vl3::model {
 namespace {

@@ -6,6 +6,7 @@
 
 #include "test_support.hpp"
 #include "vl3/error.hpp"
+#include "vl3/render/backend_support.hpp"
 
 namespace vl3 {
 namespace {

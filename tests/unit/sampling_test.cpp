@@ -1,6 +1,6 @@
 // The global sample lattice: owned spans hold exactly the samples inside a box,
 // and adjacent boxes neither share nor drop a sample.
-#include "vl3/sampling.hpp"
+#include "vl3/render/sampling.hpp"
 
 #include <gtest/gtest.h>
 

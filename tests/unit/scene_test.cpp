@@ -1,13 +1,13 @@
 // Scene files: every key is read, unknown keys are errors naming the key, and the
 // flag syntax (dims, sizes, vectors) is validated.
-#include "vl3/scene.hpp"
+#include "vl3/pipeline/scene.hpp"
 
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
 
-#include "vl3/effects.hpp"
 #include "vl3/error.hpp"
+#include "vl3/render/effects.hpp"
 #include "vl3/renderer.hpp"
 
 namespace vl3 {

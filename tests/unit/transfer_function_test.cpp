@@ -1,6 +1,6 @@
 // Transfer functions: ParaView-style JSON, piecewise-linear evaluation, opacity
 // per unit distance, and the validation errors users see.
-#include "vl3/transfer_function.hpp"
+#include "vl3/render/transfer_function.hpp"
 
 #include <gtest/gtest.h>
 

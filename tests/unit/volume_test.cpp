@@ -8,7 +8,7 @@
 #include <limits>
 
 #include "vl3/error.hpp"
-#include "vl3/synthetic.hpp"
+#include "vl3/loaders/synthetic.hpp"
 
 namespace vl3 {
 namespace {

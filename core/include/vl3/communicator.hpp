@@ -1,4 +1,4 @@
-// Message passing between ranks (DESIGN section 3): an MPI implementation for real
+// Message passing between ranks (docs/architecture.md): an MPI implementation for real
 // runs and an in-process one (threads) so every compositor is tested without mpiexec.
 #pragma once
 #include <cstddef>
@@ -42,9 +42,5 @@ class Communicator {
  private:
   double bytesSent_ = 0, bytesReceived_ = 0, messagesSent_ = 0;
 };
-
-// Runs `body` on `ranks` threads, each with its own in-process communicator, and
-// rethrows the first exception any rank raised (after all ranks have finished).
-void runInProcess(int ranks, const std::function<void(Communicator&)>& body);
 
 }  // namespace vl3

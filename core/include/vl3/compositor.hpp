@@ -1,4 +1,4 @@
-// The Compositor interface (DESIGN section 3): blends every rank's partial image in
+// The Compositor interface (docs/architecture.md): blends every rank's partial image in
 // visibility order into the final image on rank 0, timing stages network and blend.
 #pragma once
 #include <string>
@@ -25,7 +25,6 @@ class Compositor {
  public:
   virtual ~Compositor() = default;
   virtual std::string name() const = 0;
-  virtual bool honoursOrder() const { return true; }
   // Rejects options that cannot work for `ranks` ranks (vl3::Error naming the flag);
   // called at setup, where every rank can agree on the failure.
   virtual void check(int ranks, const CompositeOptions& options) const {

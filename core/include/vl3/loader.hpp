@@ -1,4 +1,4 @@
-// The Loader interface (DESIGN section 3) and the options that describe raw data
+// The Loader interface (docs/architecture.md) and the options that describe raw data
 // when no header does; loadVolume() picks the loader by scheme, extension or magic.
 #pragma once
 #include <cstddef>
@@ -9,7 +9,6 @@
 #include <string>
 #include <vector>
 
-#include "vl3/array_decoding.hpp"
 #include "vl3/timing.hpp"
 #include "vl3/volume.hpp"
 
@@ -29,14 +28,18 @@ struct LoadOptions {
 
 // What `vl3 info` shows beyond the voxels: the arrays a file holds, which one was read, and
 // how the loader interpreted the file (cell data at cell centres, rescaling, ...).
+// An array found in a file, as `vl3 info` lists it.
+struct ArrayInfo {
+  std::string name;
+  std::string association;  // "point", "cell" or "" when the format has no such notion
+  std::string type;
+  int components = 1;
+};
+
 struct FileDescription {
   std::vector<ArrayInfo> arrays;
   std::string chosen;
   std::vector<std::string> notes;
-
-  // Records `array` as the one read, with how it is read: at cell centres for cell data,
-  // and which component (from --component) for several.
-  void chose(const ArrayInfo& array, const std::string& component, const std::string& where);
 };
 
 // What a header says before any voxel is read.
@@ -44,20 +47,6 @@ struct VolumeInfo {
   Geometry geometry;
   VoxelType type = VoxelType::UInt8;
 };
-
-// Uncompressed voxels laid out in files (one after another), readable by region.
-struct RawLayout {
-  std::vector<std::string> files;
-  std::int64_t offset = 0;  // into the first file; -1: the data ends at the end of the file
-  VoxelType type = VoxelType::UInt8;
-  Endian endian = Endian::Little;
-  Geometry geometry;
-  std::string what;  // the header or flags that describe it, for error messages
-};
-
-// Whole volume / voxels [lo, hi] (inclusive) of a raw layout, sizes checked, native byte order.
-Volume readRaw(const RawLayout& layout);
-Volume readRawRegion(const RawLayout& layout, const Index3& lo, const Index3& hi);
 
 class Loader {
  public:

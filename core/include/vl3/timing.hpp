@@ -1,4 +1,4 @@
-// Per-stage timings with the paper's stage names (DESIGN section 4), plus counters,
+// Per-stage timings with the paper's stage names (docs/timing.md), plus counters,
 // recorded per frame and written as one JSON object per line.
 #pragma once
 #include <array>

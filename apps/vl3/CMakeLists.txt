@@ -1,0 +1,8 @@
+# The `vl3` command: render, info, model and --list-backends.
+add_executable(vl3 main.cpp commands.cpp model_cli.cpp model_commands.cpp model_calibrate.cpp model_validate.cpp bench_backends.cpp bench_quality.cpp plot.cpp)
+target_link_libraries(vl3 PRIVATE vl3_all vl3_model vl3_comm CLI11::CLI11)
+if(VL3_HAVE_MPI)
+  target_link_libraries(vl3 PRIVATE vl3_comm_mpi)
+  target_compile_definitions(vl3 PRIVATE VL3_WITH_MPI)
+endif()
+vl3_target_warnings(vl3)

@@ -1,0 +1,195 @@
+// `vl3 model predict|calibrate|validate|ping-pong`: flags parsed here into the option
+// structs of model_commands.hpp.
+#include "model_cli.hpp"
+
+#include <sstream>
+
+#include "vl3/error.hpp"
+#include "vl3/model/model.hpp"
+
+namespace vl3::app {
+namespace {
+
+std::vector<std::string> splitList(const std::string& text) {
+  std::vector<std::string> items;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ','))
+    if (!item.empty()) items.push_back(item);
+  return items;
+}
+
+std::vector<int> rankList(const std::string& text, const std::string& flag) {
+  std::vector<int> ranks;
+  for (int n : parseIntList(text, flag)) {
+    if (n < 1 || n > 1 << 20) fail(flag, "rank counts must be between 1 and 1048576, got " + std::to_string(n));
+    ranks.push_back(n);
+  }
+  return ranks;
+}
+
+std::vector<std::string> compositorList(const std::string& text) {
+  std::vector<std::string> names = splitList(text);
+  if (names.size() == 1 && names.front() == "all")
+    names = {"serial-direct-send", "parallel-direct-send", "binary-swap", "radix-k"};
+  for (const auto& name : names)
+    if (!model::modelsCompositor(name))
+      fail("--compositors", "no model for '" + name + "' (modelled: " + model::kModelledCompositors + ", or all)");
+  return names;
+}
+
+}  // namespace
+
+void ModelCli::add(CLI::App& app) {
+  model_ = app.add_subcommand("model", "the performance model: predict, calibrate, validate");
+  model_->require_subcommand(1);
+
+  predict_ = model_->add_subcommand("predict", "per-stage predictions of strong or weak scaling, as a table and plots");
+  predict_->add_option("--machine", predict.machine, "built-in machine description (tukey, the paper's cluster)");
+  predict_->add_option("--calibration", predict.calibration, "a calibration file from 'vl3 model calibrate'");
+  predict_->add_option("--scaling", predict.setup.scaling, "strong (default) or weak");
+  predict_->add_flag("--both", predict.both, "strong and weak scaling");
+  predict_->add_option("--volume", volume,
+                       "strong: the volume, SIDE or X,Y,Z (default 2048); weak: voxels per rank (default 512)");
+  predict_->add_option("--image", image, "strong: the image WxH (default 2048x2048); weak: per rank (512x512)");
+  predict_->add_option("--voxel-bytes", predict.setup.voxelBytes, "d_voxel (default: the machine's)");
+  predict_->add_option("--step", predict.setup.step, "sample spacing in voxels (default 1)");
+  predict_->add_option("--ranks", ranks, "rank counts, e.g. 1,2,4,8 (default 1..128 in powers of two)");
+  predict_->add_option("--compositors", compositors,
+                       "serial-direct-send, parallel-direct-send, binary-swap, radix-k or all (default: the paper's)");
+  predict_->add_option(
+      "--refine", predict.refine,
+      std::string("refinements beyond the paper: none (default), all, or a list of: ") + model::kRefinementNames);
+  predict_->add_option("--plot", predict.plotDir, "write PNG plots (with their data and gnuplot scripts) here");
+  predict_->add_flag("--json", predict.json, "print JSON instead of tables");
+
+  calibrate_ = model_->add_subcommand("calibrate", "measure this machine's model parameters per backend");
+  calibrate_->add_option("--backends", calibrateBackends, "backends to calibrate (default: every available one)");
+  calibrate_->add_option("--out", calibrate.out, "folder for the calibration files (default calibration/)");
+  calibrate_->add_option("--from-records", calibrate.records,
+                         "fit from these timing files (vl3 render --timings) instead of measuring");
+  calibrate_->add_option("--records-backend", calibrate.fitBackend, "the backend those records are of");
+  calibrate_->add_option("--lanes", calibrate.lanes, "Frag_GPU of those records (default: this machine's cores)");
+  calibrate_->add_flag("--quick", calibrate.quick, "fewer sizes and repetitions");
+  calibrate_->add_flag("!--no-network", calibrate.network,
+                       "skip the measurements under mpiexec (ping-pong, exchanges, oversubscription)");
+
+  validate_ = model_->add_subcommand("validate", "run strong and weak scaling here and compare with the prediction");
+  validate_->add_option("--calibration", validate.calibration, "calibration file (default: measured first)");
+  validate_->add_option("--backend", validate.backend, "backend to validate (default tbb)");
+  validate_->add_option("--ranks", validateRanks, "rank counts (default 1,2,4,8)");
+  validate_->add_option("--compositors", validateCompositors, "compositors (default all)");
+  validate_->add_option("--refine", validate.refine, "refinements in the prediction (default all)");
+  validate_->add_option("--out", validate.out, "folder for the table, records and plots (default out/validate)");
+  validate_->add_option("--frames", validate.frames, "frames per run (default 12; the first 2 warm up)");
+  validate_->add_option(
+      "--repeats", validate.repeats,
+      "rounds over all runs; each run's figure is its median over the rounds (default 3, 2 with --quick)");
+  validate_->add_flag("--quick", validate.quick, "smaller runs (under 3 minutes here)");
+
+  bench.scene.frames = 5;
+  bench_ = app.add_subcommand("bench", "benchmarks users run: the same scene across backends");
+  bench_->require_subcommand(1);
+  benchBackends_ = bench_->add_subcommand(
+      "backends",
+      "a scene on every available backend (under mpiexec: every compositor): stage medians, samples/s, "
+      "calibrated parameters");
+  benchBackends_->add_option("scene", benchScene, "scene file (JSON); flags override it");
+  benchBackends_->add_option("--input", benchInput, "volume file or synthetic:NAME:SIZE (default synthetic:field:128)");
+  benchBackends_->add_option("--size", benchSize, "image WxH (default 512x512)");
+  benchBackends_->add_option("--frames", bench.scene.frames, "frames per backend (default 5; frames 0 and 1 warm up)");
+  benchBackends_->add_option("--threads", bench.scene.threads, "CPU threads per rank (default: all cores)");
+  benchBackends_->add_option("--backends", benchBackendList, "backends to compare (default: every available one)");
+  benchBackends_->add_option("--calibrations", bench.calibrations,
+                             "folder of calibration files for the parameter rows (default calibration/)");
+  benchBackends_->add_flag("--json", bench.json, "print JSON instead of the table");
+
+  auto addQuality = [&](CLI::App* command) {
+    command->add_option("scene", qualityScene, "scene file (JSON); flags override it");
+    command->add_option("--input", qualityInput,
+                        "volume file or synthetic:NAME:SIZE (default synthetic:marschner-lobb:64)");
+    command->add_option("--size", qualitySize, "image WxH (default 256x256)");
+    command->add_option("--frames", quality.frames, "frames per setting (default 4; the first warms up)");
+    command->add_option("--backends", qualityBackends, "backends (default: every available one)");
+  };
+  benchEffects_ = bench_->add_subcommand("effects", "the cost of each effect against the same scene without it");
+  addQuality(benchEffects_);
+  benchEffects_->add_option("--repeats", quality.repeats, "alternating rounds (default 3)");
+  benchEffects_->add_option("--json", quality.json, "also write the rows as JSON here");
+  benchAccuracy_ =
+      bench_->add_subcommand("accuracy",
+                             "error against a converged reference and time per frame, over step, interpolation, early "
+                             "termination, pre-integration, jitter and partial-image precision");
+  addQuality(benchAccuracy_);
+  benchAccuracy_->add_option("--out", quality.out,
+                             "folder for accuracy.csv, accuracy.md and plots (default out/accuracy)");
+
+  pingPong_ = model_->add_subcommand("ping-pong", "under mpiexec -n 2: one-way MPI times over message sizes");
+  pingPong_->add_option("--json", pingPongOut, "write the curve here")->required();
+  pingPong_->add_flag("--quick", pingPongQuick, "fewer sizes and repetitions");
+}
+
+std::optional<int> ModelCli::run(Communicator* comm, std::ostream& out, std::ostream& err) {
+  if (bench_ && (*benchEffects_ || *benchAccuracy_)) {
+    if (!qualityScene.empty()) {
+      quality.scene = readSceneFile(qualityScene);
+    } else {
+      quality.scene.width = quality.scene.height = 256;
+    }
+    if (!qualityInput.empty()) quality.scene.input = qualityInput;
+    if (quality.scene.input.empty()) quality.scene.input = "synthetic:marschner-lobb:64";
+    if (!qualitySize.empty()) parseImageSize(qualitySize, quality.scene.width, quality.scene.height, "--size");
+    if (quality.frames < 2) fail("--frames", "at least 2 (the first warms up)");
+    if (quality.repeats < 1) fail("--repeats", "at least 1");
+    if (!qualityBackends.empty()) quality.backends = splitList(qualityBackends);
+    return *benchEffects_ ? benchEffects(quality, out, err) : benchAccuracy(quality, out, err);
+  }
+  if (bench_ && *benchBackends_) {
+    const int frames = bench.scene.frames, threads = bench.scene.threads;
+    if (!benchScene.empty()) bench.scene = readSceneFile(benchScene);
+    if (benchScene.empty() || benchBackends_->count("--frames")) bench.scene.frames = frames;
+    if (benchBackends_->count("--threads")) bench.scene.threads = threads;
+    if (!benchInput.empty()) bench.scene.input = benchInput;
+    if (bench.scene.input.empty()) bench.scene.input = "synthetic:field:128";
+    if (!benchSize.empty()) parseImageSize(benchSize, bench.scene.width, bench.scene.height, "--size");
+    if (bench.scene.frames < 1) fail("--frames", "at least 1");
+    if (!benchBackendList.empty()) bench.backends = splitList(benchBackendList);
+    return benchBackends(bench, comm && comm->size() > 1 ? comm : nullptr, out, err);
+  }
+  if (!model_ || !*model_) return std::nullopt;
+  if (*predict_) {
+    if (!volume.empty()) {
+      // One side for a cube, or X,Y,Z as --dims takes them.
+      const bool cube = volume.find(',') == std::string::npos;
+      predict.setup.volume = cube ? Index3(parseIntList(volume, "--volume").front()) : parseDims(volume, "--volume");
+      if (predict.setup.volume.x < 1) fail("--volume", "every side must be at least 1");
+    }
+    if (!image.empty()) parseImageSize(image, predict.setup.width, predict.setup.height, "--image");
+    if (!(predict.setup.step > 0)) fail("--step", "must be positive");
+    if (!ranks.empty()) predict.ranks = rankList(ranks, "--ranks");
+    if (!compositors.empty()) predict.compositors = compositorList(compositors);
+    return modelPredict(predict, out);
+  }
+  if (*calibrate_) {
+    if (!calibrateBackends.empty()) calibrate.backends = splitList(calibrateBackends);
+    return modelCalibrate(calibrate, out, err);
+  }
+  if (*validate_) {
+    if (!validateRanks.empty()) validate.ranks = rankList(validateRanks, "--ranks");
+    if (!validateCompositors.empty()) validate.compositors = compositorList(validateCompositors);
+    if (validate.repeats == 0) validate.repeats = validate.quick ? 2 : 3;
+    if (validate.repeats < 1) fail("--repeats", "at least 1");
+    if (validate.frames <= static_cast<int>(kWarmUpFrames))
+      fail("--frames", "at least " + std::to_string(kWarmUpFrames + 1) + " (the first " +
+                           std::to_string(kWarmUpFrames) + " warm up, frame 0 carries the upload)");
+    return modelValidate(validate, out, err);
+  }
+  if (*pingPong_) {
+    if (!comm || comm->size() < 2)
+      fail("vl3 model ping-pong", "run it under mpiexec with at least 2 ranks (mpiexec -n 2 vl3 model ping-pong ...)");
+    return modelPingPong(*comm, pingPongOut, pingPongQuick, out);
+  }
+  return std::nullopt;
+}
+
+}  // namespace vl3::app

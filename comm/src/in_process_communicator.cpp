@@ -1,0 +1,113 @@
+// In-process communicator: ranks are threads, messages are queued per
+// (source, destination, tag) under one mutex. Used by the compositor tests.
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <map>
+#include <mutex>
+#include <thread>
+#include <tuple>
+
+#include "vl3/comm/in_process.hpp"
+#include "vl3/error.hpp"
+
+namespace vl3 {
+namespace {
+
+struct PostOffice {
+  explicit PostOffice(int ranks) : size(ranks) {}
+  const int size;
+  std::mutex mutex;
+  std::condition_variable arrived;
+  std::map<std::tuple<int, int, int>, std::deque<Message>> boxes;  // (source, destination, tag)
+  bool aborted = false;
+  // Barrier state.
+  int waiting = 0;
+  long generation = 0;
+};
+
+constexpr int kGatherTag = -1000;
+
+class InProcessCommunicator final : public Communicator {
+ public:
+  InProcessCommunicator(PostOffice& office, int rank) : office_(office), rank_(rank) {}
+  int rank() const override { return rank_; }
+  int size() const override { return office_.size; }
+
+  void send(int destination, int tag, Message message) override {
+    checkPeer(destination);
+    countSent(message.size());
+    std::lock_guard lock(office_.mutex);
+    office_.boxes[{rank_, destination, tag}].push_back(std::move(message));
+    office_.arrived.notify_all();
+  }
+
+  Message receive(int source, int tag) override {
+    checkPeer(source);
+    std::unique_lock lock(office_.mutex);
+    auto& box = office_.boxes[{source, rank_, tag}];
+    office_.arrived.wait(lock, [&] { return !box.empty() || office_.aborted; });
+    if (box.empty()) throw Error("rank " + std::to_string(rank_) + ": another rank failed");
+    Message message = std::move(box.front());
+    box.pop_front();
+    countReceived(message.size());
+    return message;
+  }
+
+  void flush() override {}
+
+  void barrier() override {
+    std::unique_lock lock(office_.mutex);
+    const long generation = office_.generation;
+    if (++office_.waiting == office_.size) {
+      office_.waiting = 0;
+      ++office_.generation;
+      office_.arrived.notify_all();
+      return;
+    }
+    office_.arrived.wait(lock, [&] { return office_.generation != generation || office_.aborted; });
+    if (office_.aborted) throw Error("rank " + std::to_string(rank_) + ": another rank failed");
+  }
+
+  std::vector<Message> allGather(const Message& mine) override {
+    for (int r = 0; r < size(); ++r)
+      if (r != rank_) send(r, kGatherTag, mine);
+    std::vector<Message> all(static_cast<std::size_t>(size()));
+    for (int r = 0; r < size(); ++r) all[static_cast<std::size_t>(r)] = r == rank_ ? mine : receive(r, kGatherTag);
+    return all;
+  }
+
+ private:
+  void checkPeer(int peer) const {
+    if (peer < 0 || peer >= office_.size || peer == rank_)
+      throw Error("internal: rank " + std::to_string(rank_) + " addressed rank " + std::to_string(peer));
+  }
+
+  PostOffice& office_;
+  int rank_;
+};
+
+}  // namespace
+
+void runInProcess(int ranks, const std::function<void(Communicator&)>& body) {
+  if (ranks < 1) throw Error("in-process run needs at least one rank");
+  PostOffice office(ranks);
+  std::exception_ptr firstError;  // the original failure, not the ranks it woke
+  std::vector<std::thread> threads;
+  for (int r = 0; r < ranks; ++r)
+    threads.emplace_back([&, r] {
+      InProcessCommunicator comm(office, r);
+      try {
+        body(comm);
+      } catch (...) {
+        std::lock_guard lock(office.mutex);
+        if (!firstError) firstError = std::current_exception();
+        office.aborted = true;  // wake ranks waiting on this one
+        office.arrived.notify_all();
+      }
+    });
+  for (auto& thread : threads) thread.join();
+  if (firstError) std::rethrow_exception(firstError);
+}
+
+}  // namespace vl3

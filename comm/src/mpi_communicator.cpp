@@ -1,0 +1,177 @@
+// MPI communicator. Each message travels as an 8-byte length, then chunks of at most
+// 1 GiB under the same tag; MPI keeps messages between a pair in order per tag.
+#include "vl3/comm/mpi_communicator.hpp"
+
+#include <malloc.h>
+#include <mpi.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdint>
+#include <cstdlib>
+#include <thread>
+
+#include "vl3/error.hpp"
+
+namespace vl3 {
+namespace {
+
+constexpr std::size_t kChunk = std::size_t{1} << 30;
+
+void check(int code, const char* what) {
+  if (code == MPI_SUCCESS) return;
+  char text[MPI_MAX_ERROR_STRING];
+  int length = 0;
+  MPI_Error_string(code, text, &length);
+  throw Error(std::string("MPI: ") + what + " failed: " + std::string(text, static_cast<std::size_t>(length)));
+}
+
+}  // namespace
+
+MpiSession::MpiSession(int& argc, char**& argv) {
+  // Compositing allocates image-sized messages every frame. By default glibc hands such
+  // blocks back to the kernel on free, so every frame page-faults them in again, which
+  // measured ten times slower than the transfer itself. Keep freed memory for reuse.
+  mallopt(M_MMAP_MAX, 0);              // large blocks come from the heap too...
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);  // ...which keeps up to 1 GiB of freed memory
+  int initialised = 0;
+  MPI_Initialized(&initialised);
+  if (!initialised) check(MPI_Init(&argc, &argv), "MPI_Init");
+  // Errors come back as codes, so they become vl3::Error instead of killing the job silently.
+  MPI_Comm_set_errhandler(MPI_COMM_WORLD, MPI_ERRORS_RETURN);
+}
+
+MpiSession::~MpiSession() {
+  int finalised = 0;
+  MPI_Finalized(&finalised);
+  if (!finalised) MPI_Finalize();
+}
+
+bool MpiSession::launchedByMpi() {
+  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_SIZE"})
+    if (std::getenv(name)) return true;
+  return false;
+}
+
+void MpiSession::abortAll(int code) {
+  MPI_Abort(MPI_COMM_WORLD, code);
+  std::_Exit(code);
+}
+
+struct MpiCommunicator::Pending {
+  std::uint64_t length = 0;
+  Message message;
+  std::vector<MPI_Request> requests;
+};
+
+MpiCommunicator::MpiCommunicator() {
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
+  MPI_Comm_size(MPI_COMM_WORLD, &size_);
+  MPI_Comm node;
+  int onNode = 1;
+  if (MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node) == MPI_SUCCESS) {
+    MPI_Comm_size(node, &onNode);
+    MPI_Comm_free(&node);
+  }
+  oversubscribed_ = onNode > static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
+
+// MPI's own waits spin. With more ranks than cores, a rank that spins while waiting for
+// another takes the core that rank needs (4 ranks on 2 cores rendered 2-4x slower than
+// the cores' fair share). Then poll, and sleep briefly between polls.
+void MpiCommunicator::wait(int count, void* requests) const {
+  auto* list = static_cast<MPI_Request*>(requests);
+  if (!oversubscribed_) {
+    check(MPI_Waitall(count, list, MPI_STATUSES_IGNORE), "MPI_Waitall");
+    return;
+  }
+  for (int polls = 0;; ++polls) {
+    int done = 0;
+    check(MPI_Testall(count, list, &done, MPI_STATUSES_IGNORE), "MPI_Testall");
+    if (done) return;
+    if (polls > 16) std::this_thread::sleep_for(std::chrono::microseconds(50));
+  }
+}
+
+MpiCommunicator::~MpiCommunicator() {
+  try {
+    flush();
+  } catch (...) {
+  }
+}
+
+void MpiCommunicator::send(int destination, int tag, Message message) {
+  countSent(message.size());
+  auto pending = std::make_unique<Pending>();
+  pending->length = message.size();
+  pending->message = std::move(message);
+  auto& p = *pending;
+  p.requests.emplace_back();
+  check(MPI_Isend(&p.length, 1, MPI_UINT64_T, destination, tag, MPI_COMM_WORLD, &p.requests.back()), "MPI_Isend");
+  for (std::size_t offset = 0; offset < p.message.size(); offset += kChunk) {
+    const auto bytes = static_cast<int>(std::min(kChunk, p.message.size() - offset));
+    p.requests.emplace_back();
+    check(MPI_Isend(p.message.data() + offset, bytes, MPI_BYTE, destination, tag, MPI_COMM_WORLD, &p.requests.back()),
+          "MPI_Isend");
+  }
+  pending_.push_back(std::move(pending));
+}
+
+Message MpiCommunicator::receive(int source, int tag) {
+  std::uint64_t length = 0;
+  MPI_Request request;
+  check(MPI_Irecv(&length, 1, MPI_UINT64_T, source, tag, MPI_COMM_WORLD, &request), "MPI_Irecv");
+  wait(1, &request);
+  Message message(length);
+  std::vector<MPI_Request> chunks;
+  for (std::size_t offset = 0; offset < message.size(); offset += kChunk) {
+    const auto bytes = static_cast<int>(std::min(kChunk, message.size() - offset));
+    chunks.emplace_back();
+    check(MPI_Irecv(message.data() + offset, bytes, MPI_BYTE, source, tag, MPI_COMM_WORLD, &chunks.back()),
+          "MPI_Irecv");
+  }
+  wait(static_cast<int>(chunks.size()), chunks.data());
+  countReceived(message.size());
+  return message;
+}
+
+void MpiCommunicator::flush() {
+  for (auto& pending : pending_) wait(static_cast<int>(pending->requests.size()), pending->requests.data());
+  pending_.clear();
+}
+
+void MpiCommunicator::barrier() {
+  MPI_Request request;
+  check(MPI_Ibarrier(MPI_COMM_WORLD, &request), "MPI_Ibarrier");
+  wait(1, &request);
+}
+
+std::vector<Message> MpiCommunicator::allGather(const Message& mine) {
+  const auto length = static_cast<std::uint64_t>(mine.size());
+  std::vector<std::uint64_t> lengths(static_cast<std::size_t>(size_));
+  MPI_Request request;
+  check(MPI_Iallgather(&length, 1, MPI_UINT64_T, lengths.data(), 1, MPI_UINT64_T, MPI_COMM_WORLD, &request),
+        "MPI_Iallgather");
+  wait(1, &request);
+  std::vector<int> counts(static_cast<std::size_t>(size_)), offsets(static_cast<std::size_t>(size_));
+  std::uint64_t total = 0;
+  for (int r = 0; r < size_; ++r) {
+    counts[static_cast<std::size_t>(r)] = static_cast<int>(lengths[static_cast<std::size_t>(r)]);
+    offsets[static_cast<std::size_t>(r)] = static_cast<int>(total);
+    total += lengths[static_cast<std::size_t>(r)];
+  }
+  if (total > kChunk) throw Error("internal: allGather of " + std::to_string(total) + " bytes");
+  Message all(total);
+  check(MPI_Iallgatherv(mine.data(), static_cast<int>(mine.size()), MPI_BYTE, all.data(), counts.data(), offsets.data(),
+                        MPI_BYTE, MPI_COMM_WORLD, &request),
+        "MPI_Iallgatherv");
+  wait(1, &request);
+  std::vector<Message> parts;
+  for (int r = 0; r < size_; ++r) {
+    const auto begin = all.begin() + offsets[static_cast<std::size_t>(r)];
+    parts.emplace_back(begin, begin + counts[static_cast<std::size_t>(r)]);
+  }
+  return parts;
+}
+
+}  // namespace vl3

@@ -1,0 +1,7 @@
+# The loaders' toolkit: array decoding, raw layouts read by region, the sparse-loader base,
+# AMR hierarchies as fields, and the synthetic volumes.
+add_library(vl3_loader_common STATIC
+  src/amr.cpp src/array_decoding.cpp src/raw_layout.cpp src/sparse_loader.cpp src/synthetic.cpp)
+target_include_directories(vl3_loader_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(vl3_loader_common PUBLIC vl3_core)
+vl3_target_warnings(vl3_loader_common)

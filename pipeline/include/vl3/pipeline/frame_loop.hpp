@@ -1,0 +1,87 @@
+// The one frame loop: a driver renders and composites a frame for any camera and settings
+// (in one process, or as one rank of many); runFrames takes a driver through a scene's frames.
+#pragma once
+#include <functional>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "vl3/image.hpp"
+#include "vl3/pipeline/scene.hpp"
+#include "vl3/timing.hpp"
+
+namespace vl3 {
+
+// What one frame is rendered with besides the loaded data: what a batch orbit sets per frame
+// and what an interactive client may change between frames.
+struct FrameRequest {
+  Camera camera;
+  int width = 0;
+  int height = 0;
+  RenderParams params;
+};
+
+// One frame: the composited image (on rank 0; other ranks keep their share), every stage this
+// rank timed for it, and its record (rank 0's holds every rank's, reduced).
+struct Frame {
+  Image image;
+  StageTimer timer;
+  nlohmann::json record;
+};
+
+class FrameDriver {
+ public:
+  virtual ~FrameDriver() = default;
+
+  // The loaded data as every rank sees it: the global lattice, the voxel type, the value
+  // range over all ranks, and the backend (and its device) that renders it.
+  virtual const Geometry& global() const = 0;
+  virtual VoxelType voxelType() const = 0;
+  virtual const ValueRange& range() const = 0;
+  virtual std::string backendName() const = 0;
+  virtual std::string deviceName() const = 0;
+  virtual int ranks() const = 0;
+  virtual bool isRankZero() const = 0;
+
+  // Renders and composites one frame: stages and counters into frame.timer, the image into
+  // frame.image. Failures are agreed on, so every rank throws the same error.
+  virtual void render(const FrameRequest& request, Frame& frame) = 0;
+  // Runs `phase` so that a failure on any rank (a file rank 0 could not write) reaches all.
+  virtual void agree(const std::function<void()>& phase) = 0;
+  // Completes this rank's frame record with the driver's own fields and reduces it across
+  // ranks: the record rank 0 writes (other ranks get an empty one).
+  virtual nlohmann::json finishRecord(nlohmann::json mine) = 0;
+
+  // The stages of loading and setting up (load, partition, upload): the first frame's.
+  const StageTimer& setupStages() const { return setup_; }
+
+ protected:
+  StageTimer setup_;
+};
+
+// Every check of a scene that needs no data, for every driver: image size, step, frames,
+// blocks, early termination, threads. Throws vl3::Error naming the flag.
+void validateScene(const Scene& scene);
+
+// A frame of a whole run, as runFrames returns it.
+struct FrameReport {
+  int frame = 0;
+  StageTimer timer;
+  nlohmann::json record;  // one JSON line of the timings file
+};
+
+// One frame's JSON record: what was rendered, per-stage seconds and counters.
+nlohmann::json frameRecord(const Scene& scene, const Geometry& geometry, VoxelType type, const std::string& backend,
+                           int frame, int ranks, const StageTimer& timer);
+
+// The scene's frames (an orbit when frames > 1) through `driver`: each frame's camera, the
+// PNG (rank 0), the record and a progress line (`progress`, more than one frame), then the
+// timings file. Returns the frame reports (records on rank 0 only).
+std::vector<FrameReport> runFrames(FrameDriver& driver, const Scene& scene,
+                                   const std::function<void(const std::string&)>& progress);
+
+// The output name of frame i: the path itself for one frame, else name_0000.png.
+std::string frameOutputPath(const std::string& out, int frame, int frames);
+
+}  // namespace vl3

@@ -1,0 +1,76 @@
+// A scene: what to load, how to see it and how to render it. Read from a JSON
+// scene file (unknown keys are errors naming the key) and overridden by CLI flags.
+#pragma once
+#include <nlohmann/json_fwd.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "vl3/camera.hpp"
+#include "vl3/loader.hpp"
+#include "vl3/parse.hpp"
+#include "vl3/render/effects.hpp"
+#include "vl3/render/transfer_function.hpp"
+#include "vl3/renderer.hpp"
+
+namespace vl3 {
+
+struct CameraSpec {
+  Projection projection = Projection::Perspective;
+  double azimuth = 30.0;
+  double elevation = 20.0;
+  double fovY = 30.0;
+  double nearDistance = 0.0;
+  // An explicit eye/target/up replaces the orbit framing.
+  std::optional<glm::dvec3> eye, target, up;
+  std::optional<double> orthoHeight;
+};
+
+struct Scene {
+  std::string input;
+  LoadOptions load;
+  std::optional<TransferFunction> transferFunction;
+  CameraSpec camera;
+  int width = 512;
+  int height = 512;
+  double step = 1.0;
+  double earlyTermination = 0.999;
+  Interpolation interpolation = Interpolation::Exact;
+  Effects effects;  // the scene file's "effects"
+  std::string backend = "auto";
+  BackendOptions device;  // --cl-platform / --cl-device; ranks may choose differently
+  int frames = 1;
+  int blocks = 1;
+  int threads = 0;  // per rank; 0 = all cores
+  glm::dvec3 background{0.0, 0.0, 0.0};
+  std::string compositor = "auto";  // distributed runs only; auto: the model's fastest when calibrated
+  std::string calibration;          // a `vl3 model calibrate` file: auto compositor, --dry-run
+  std::vector<int> radixK;          // radix-k factors (empty: default)
+  bool compress = false;            // run-length encode transparent spans between ranks
+  bool densify = false;             // render sparse data as a dense float32 volume (for comparison)
+  std::string blendEngine = "cpu";  // where compositors blend: cpu or gl
+  std::string out;
+  std::string timings;
+};
+
+// Reads a scene file; relative paths inside it resolve against the file's folder.
+Scene readSceneFile(const std::string& path);
+Scene sceneFromJson(const nlohmann::json& json, const std::string& source, const std::string& baseDir);
+
+// Reads the scene's "effects" object (unknown keys are errors naming them).
+Effects effectsFromJson(const nlohmann::json& json, const std::string& source);
+nlohmann::json effectsToJson(const Effects& effects);
+
+// Every setting of a scene as JSON (ranks compare it to detect differing scenes).
+nlohmann::json sceneToJson(const Scene& scene);
+
+// The scene's transfer function, or the default ramp over the data's range.
+TransferFunction sceneTransferFunction(const Scene& scene, const ValueRange& range);
+
+// The render parameters a scene asks for, with `tf` as its transfer function.
+RenderParams renderParams(const Scene& scene, const TransferFunction& tf);
+
+// The camera of frame `frame` of `frames` (an orbit 360/frames degrees apart).
+Camera frameCamera(const CameraSpec& spec, const Geometry& geometry, double aspect, int frame, int frames);
+
+}  // namespace vl3

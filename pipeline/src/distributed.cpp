@@ -1,0 +1,295 @@
+// Distributed pipeline. Failures that a rank can report (bad file, no memory, no
+// backend) are agreed on at phase boundaries, so every rank exits cleanly and rank 0
+// prints the failing rank's message; the rest is timed like the single-rank pipeline.
+#include "vl3/pipeline/distributed.hpp"
+
+#include <algorithm>
+#include <cstdlib>
+#include <cstring>
+#include <iomanip>
+#include <limits>
+#include <new>
+#include <sstream>
+
+#include "vl3/io.hpp"
+#include "vl3/render/backend_support.hpp"
+#include "vl3/sparse_field.hpp"
+
+namespace vl3 {
+namespace {
+
+constexpr int kScatterTag = 20;
+
+// Testing aid: VL3_FAULT_RANK=r makes rank r fail in phase VL3_FAULT_PHASE (load, render
+// or composite; default load), the way an unreadable file or a lost device would.
+void injectFault(const Communicator& comm, const char* phase) {
+  const char* rank = std::getenv("VL3_FAULT_RANK");
+  if (!rank || std::atoi(rank) != comm.rank()) return;
+  const char* wanted = std::getenv("VL3_FAULT_PHASE");
+  if (std::string(wanted ? wanted : "load") == phase)
+    throw Error(std::string("injected fault in phase ") + phase + " (VL3_FAULT_RANK)");
+}
+
+Message toMessage(const std::string& text) {
+  const auto* bytes = reinterpret_cast<const std::byte*>(text.data());
+  return Message(bytes, bytes + text.size());
+}
+
+std::string toText(const Message& message) {
+  return std::string(reinterpret_cast<const char*>(message.data()), message.size());
+}
+
+// Every rank must have parsed the same scene; the output paths may differ.
+void checkSameScene(Communicator& comm, const Scene& scene) {
+  nlohmann::json mine = sceneToJson(scene);
+  mine.erase("out");  // only rank 0 writes
+  const auto all = comm.allGather(toMessage(mine.dump()));
+  for (int r = 1; r < comm.size(); ++r)
+    if (all[static_cast<std::size_t>(r)] != all[0])
+      throw AgreedError("rank " + std::to_string(r) +
+                        ": its scene differs from rank 0's (same scene file and flags "
+                        "on every rank are required)");
+}
+
+nlohmann::json infoJson(const VolumeInfo& info) {
+  const Geometry& g = info.geometry;
+  return {{"dims", {g.dims.x, g.dims.y, g.dims.z}},
+          {"spacing", {g.spacing.x, g.spacing.y, g.spacing.z}},
+          {"origin", {g.origin.x, g.origin.y, g.origin.z}},
+          {"type", static_cast<int>(info.type)}};
+}
+
+VolumeInfo infoFromJson(const nlohmann::json& j) {
+  VolumeInfo info;
+  for (int a = 0; a < 3; ++a) {
+    info.geometry.dims[a] = j["dims"][static_cast<std::size_t>(a)].get<std::int64_t>();
+    info.geometry.spacing[a] = j["spacing"][static_cast<std::size_t>(a)].get<double>();
+    info.geometry.origin[a] = j["origin"][static_cast<std::size_t>(a)].get<double>();
+  }
+  info.type = static_cast<VoxelType>(j["type"].get<int>());
+  return info;
+}
+
+// This rank's block: read by region where the loader can, else read on rank 0 and scattered.
+Block loadMyBlock(const Registries& registries, const Scene& scene, Communicator& comm,
+                  std::unique_ptr<Decomposition>& decomposition) {
+  std::unique_ptr<Loader> loader;
+  std::optional<VolumeInfo> info;
+  agreeOnPhase(comm, [&] {
+    injectFault(comm, "load");
+    loader = selectLoader(registries, scene.input, scene.load);
+    info = loader->probe(scene.input, scene.load);
+  });
+  const bool byRegion = info.has_value();
+  const auto votes = comm.allGather(Message{byRegion ? std::byte{1} : std::byte{0}});
+  if (std::any_of(votes.begin(), votes.end(), [](const Message& m) { return m.front() == std::byte{0}; })) {
+    // Scatter: rank 0 reads the whole volume and sends every rank its block.
+    Volume whole;
+    agreeOnPhase(comm, [&] {
+      if (comm.rank() == 0) whole = loader->load(scene.input, scene.load);
+    });
+    const auto shared =
+        comm.allGather(comm.rank() == 0 ? toMessage(infoJson({whole.geometry(), whole.type()}).dump()) : Message{});
+    info = infoFromJson(nlohmann::json::parse(toText(shared[0])));
+    agreeOnPhase(comm, [&] {
+      decomposition =
+          std::make_unique<Decomposition>(info->geometry.dims, comm.size(), scene.effects.ghostVoxels(scene.step));
+    });
+    if (comm.rank() == 0) {
+      for (int r = 1; r < comm.size(); ++r) {
+        const Block block = extractBlock(whole, *decomposition, r);
+        comm.send(r, kScatterTag, Message(block.data.bytes(), block.data.bytes() + block.data.byteSize()));
+      }
+      comm.flush();
+      return extractBlock(whole, *decomposition, 0);
+    }
+    const BlockExtent& extent = decomposition->blocks()[static_cast<std::size_t>(comm.rank())];
+    const Geometry local = regionGeometry(info->geometry, extent.dataLo, extent.dataHi);
+    Message bytes = comm.receive(0, kScatterTag);
+    return Block{extent, Volume(local, info->type, std::make_shared<std::vector<std::byte>>(std::move(bytes))),
+                 info->geometry};
+  }
+  Block block;
+  agreeOnPhase(comm, [&] {
+    decomposition =
+        std::make_unique<Decomposition>(info->geometry.dims, comm.size(), scene.effects.ghostVoxels(scene.step));
+    block.extent = decomposition->blocks()[static_cast<std::size_t>(comm.rank())];
+    block.global = info->geometry;
+    block.data = loader->loadRegion(scene.input, scene.load, block.extent.dataLo, block.extent.dataHi);
+  });
+  return block;
+}
+
+// The data range over all ranks (ghost layers overlap, which does not matter for a range).
+ValueRange globalRange(Communicator& comm, const Volume& data) {
+  const ValueRange mine = computeRange(data);
+  const double values[2] = {mine.finiteCount ? mine.min : std::numeric_limits<double>::infinity(),
+                            mine.finiteCount ? mine.max : -std::numeric_limits<double>::infinity()};
+  Message message(sizeof values);
+  std::memcpy(message.data(), values, sizeof values);
+  ValueRange range;
+  range.min = std::numeric_limits<double>::infinity();
+  range.max = -range.min;
+  for (const auto& part : comm.allGather(message)) {
+    double theirs[2];
+    std::memcpy(theirs, part.data(), sizeof theirs);
+    range.min = std::min(range.min, theirs[0]);
+    range.max = std::max(range.max, theirs[1]);
+  }
+  if (range.min > range.max) range.min = range.max = 0.0;
+  return range;
+}
+
+// Rank 0's record: per-stage max over ranks as "stages" (the critical path), with
+// min/mean/max beside it; counters summed over ranks, and each one's largest rank's value.
+nlohmann::json reduceRecords(Communicator& comm, const nlohmann::json& mine) {
+  const auto all = comm.allGather(toMessage(mine.dump()));
+  if (comm.rank() != 0) return {};
+  std::vector<nlohmann::json> records;
+  for (const auto& part : all) records.push_back(nlohmann::json::parse(toText(part)));
+  nlohmann::json record = records.front();
+  nlohmann::json stages, minimum, mean, maximum, counters = nlohmann::json::object(),
+                                                 largest = nlohmann::json::object();
+  for (const auto name : kStageNames) {
+    const std::string key(name);
+    double lo = std::numeric_limits<double>::infinity(), hi = 0.0, sum = 0.0;
+    for (const auto& r : records) {
+      const double v = r["stages"][key].get<double>();
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+      sum += v;
+    }
+    stages[key] = hi;
+    minimum[key] = lo;
+    maximum[key] = hi;
+    mean[key] = sum / static_cast<double>(records.size());
+  }
+  for (const auto& r : records)
+    for (const auto& [key, value] : r["counters"].items()) {
+      counters[key] = counters.value(key, 0.0) + value.get<double>();
+      largest[key] = std::max(largest.value(key, 0.0), value.get<double>());
+    }
+  record["stages"] = stages;
+  record["stages_across_ranks"] = {{"min", minimum}, {"mean", mean}, {"max", maximum}};
+  record["counters"] = counters;
+  record["counters_max_rank"] = largest;
+  double total = 0.0;
+  for (const auto& [key, value] : stages.items()) total += value.get<double>();
+  record["total_seconds"] = total;
+  return record;
+}
+
+}  // namespace
+
+void agreeOnPhase(Communicator& comm, const std::function<void()>& phase) {
+  std::string failure;
+  try {
+    phase();
+  } catch (const std::bad_alloc&) {
+    failure = "out of memory";
+  } catch (const std::exception& e) {
+    failure = e.what();
+    if (failure.empty()) failure = "unknown error";
+  }
+  const auto all = comm.allGather(toMessage(failure));
+  for (int r = 0; r < comm.size(); ++r) {
+    const std::string theirs = toText(all[static_cast<std::size_t>(r)]);
+    if (theirs.rfind("rank ", 0) == 0) throw AgreedError(theirs);  // already attributed
+    if (!theirs.empty()) throw AgreedError("rank " + std::to_string(r) + ": " + theirs);
+  }
+}
+
+namespace {
+
+// One rank of the sort-last pipeline: this rank's block, its renderer, and the compositor
+// that blends every rank's partial image into rank 0's.
+class RankDriver final : public FrameDriver {
+ public:
+  RankDriver(const Registries& registries, const Scene& scene, Communicator& comm, const CompositorChooser& choose)
+      : scene_(scene), comm_(comm) {
+    checkSameScene(comm, scene);
+    requireEffectsFeasible(scene.effects, comm.size(), "ranks");
+    measureLoad(setup_, [&] {
+      block_ = loadMyBlock(registries, scene, comm, decomposition_);
+      if (scene.densify) block_.data = densify(block_.data);
+    });
+    setup_.count("volume_bytes", static_cast<double>(block_.data.storageBytes()));
+    range_ = globalRange(comm, block_.data);
+    agreeOnPhase(comm, [&] {
+      renderer_ = registries.backends.create(scene.backend, "backend", scene.device);
+      const auto& entry = registries.compositors.resolve(
+          choose ? choose(block_.global, comm.size(), autoChoice_) : scene.compositor, "compositor");
+      compositorName_ = entry.name;
+      compositor_ = entry.factory({});
+      compositor_->check(comm.size(), CompositeOptions{scene.radixK, scene.compress});
+      blendEngine_ = registries.blenders.create(scene.blendEngine, "blend engine", scene.device);
+      renderer_->setVolume(block_, setup_);
+    });
+  }
+
+  const Geometry& global() const override { return block_.global; }
+  VoxelType voxelType() const override { return block_.data.type(); }
+  const ValueRange& range() const override { return range_; }
+  std::string backendName() const override { return renderer_->name(); }
+  std::string deviceName() const override { return renderer_->deviceName(); }
+  int ranks() const override { return comm_.size(); }
+  bool isRankZero() const override { return comm_.rank() == 0; }
+
+  void render(const FrameRequest& request, Frame& frame) override {
+    const double sentBefore = comm_.bytesSent(), receivedBefore = comm_.bytesReceived(),
+                 messagesBefore = comm_.messagesSent();
+    Image partial(request.width, request.height), result(request.width, request.height);
+    agreeOnPhase(comm_, [&] {
+      injectFault(comm_, "render");
+      requireSupported(*renderer_, request.params, block_.data.sparse() != nullptr);
+      renderer_->render(request.camera, request.params, partial, frame.timer);
+    });
+    injectFault(comm_, "composite");  // outside any agreement: the others are already exchanging
+    const CompositeOptions options{scene_.radixK, scene_.compress, blendEngine_.get()};
+    compositor_->composite(comm_, partial, decomposition_->visibilityOrder(request.camera, block_.global), options,
+                           result, frame.timer);
+    frame.timer.count("bytes_sent", comm_.bytesSent() - sentBefore);
+    frame.timer.count("bytes_received", comm_.bytesReceived() - receivedBefore);
+    frame.timer.count("messages_sent", comm_.messagesSent() - messagesBefore);
+    frame.image = std::move(result);
+  }
+
+  void agree(const std::function<void()>& phase) override { agreeOnPhase(comm_, phase); }
+
+  nlohmann::json finishRecord(nlohmann::json mine) override {
+    mine["compositor"] = compositorName_;
+    mine["compress"] = scene_.compress;
+    if (!autoChoice_.is_null()) mine["compositor_auto"] = autoChoice_;
+    mine["blend_engine"] = blendEngine_->name();
+    return reduceRecords(comm_, mine);
+  }
+
+ private:
+  const Scene& scene_;
+  Communicator& comm_;
+  std::unique_ptr<Decomposition> decomposition_;
+  Block block_;
+  ValueRange range_;
+  std::unique_ptr<Renderer> renderer_;
+  std::unique_ptr<Compositor> compositor_;
+  std::unique_ptr<BlendEngine> blendEngine_;
+  std::string compositorName_;
+  nlohmann::json autoChoice_;  // why --compositor auto chose what it did
+};
+
+}  // namespace
+
+std::unique_ptr<FrameDriver> makeRankDriver(const Registries& registries, const Scene& scene, Communicator& comm,
+                                            const CompositorChooser& choose) {
+  return std::make_unique<RankDriver>(registries, scene, comm, choose);
+}
+
+std::vector<FrameReport> runDistributedScene(const Registries& registries, const Scene& scene, Communicator& comm,
+                                             const std::function<void(const std::string&)>& progress,
+                                             const CompositorChooser& choose) {
+  agreeOnPhase(comm, [&] { validateScene(scene); });
+  const auto driver = makeRankDriver(registries, scene, comm, choose);
+  return runFrames(*driver, scene, progress);
+}
+
+}  // namespace vl3

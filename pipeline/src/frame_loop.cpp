@@ -1,0 +1,100 @@
+// The frame loop every way of running vl3 shares: a camera per frame, the driver's frame,
+// the PNG, the record, the progress line and the timings file.
+#include "vl3/pipeline/frame_loop.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <iomanip>
+#include <sstream>
+
+#include "vl3/error.hpp"
+#include "vl3/io.hpp"
+
+namespace vl3 {
+
+void validateScene(const Scene& scene) {
+  checkImageSize(scene.width, scene.height, "--size");
+  if (!(scene.step > 0.0) || !std::isfinite(scene.step)) fail("--step", "sample spacing must be a positive number");
+  if (scene.frames < 1) fail("--frames", "frame count must be at least 1");
+  if (scene.blocks < 1) fail("--blocks", "block count must be at least 1");
+  if (!(scene.earlyTermination > 0.0)) fail("--early-termination", "threshold must be positive");
+  if (scene.threads < 0) fail("--threads", "thread count must be 0 (all cores) or more");
+}
+
+nlohmann::json frameRecord(const Scene& scene, const Geometry& geometry, VoxelType type, const std::string& backend,
+                           int frame, int ranks, const StageTimer& timer) {
+  nlohmann::json record;
+  record["frame"] = frame;
+  record["backend"] = backend;
+  record["ranks"] = ranks;
+  record["blocks"] = ranks > 1 ? ranks : scene.blocks;
+  record["image"] = {scene.width, scene.height};
+  record["volume"] = {geometry.dims.x, geometry.dims.y, geometry.dims.z};
+  record["voxel_type"] = voxelTypeName(type);
+  record["voxel_bytes"] = voxelSize(type);
+  record["step"] = scene.step;
+  record["interpolation"] = interpolationName(scene.interpolation);
+  record["effects"] = scene.effects.variantName();
+  record["stages"] = timer.stagesJson();
+  record["counters"] = timer.counters();
+  record["total_seconds"] = timer.total();
+  return record;
+}
+
+std::string frameOutputPath(const std::string& out, int frame, int frames) {
+  if (frames <= 1) return out;
+  const auto dot = out.rfind('.');
+  const auto slash = out.rfind('/');
+  const bool hasExt = dot != std::string::npos && (slash == std::string::npos || dot > slash);
+  char number[16];
+  std::snprintf(number, sizeof number, "_%04d", frame);
+  return hasExt ? out.substr(0, dot) + number + out.substr(dot) : out + number;
+}
+
+namespace {
+
+std::string progressLine(const FrameDriver& driver, int frame, int frames, const nlohmann::json& record) {
+  std::ostringstream line;
+  line << "vl3: frame " << frame + 1 << "/" << frames;
+  if (driver.ranks() > 1) line << " on " << driver.ranks() << " ranks";
+  line << " in " << std::fixed << std::setprecision(3) << record["total_seconds"].get<double>() << " s";
+  return line.str();
+}
+
+}  // namespace
+
+std::vector<FrameReport> runFrames(FrameDriver& driver, const Scene& scene,
+                                   const std::function<void(const std::string&)>& progress) {
+  const TransferFunction tf = sceneTransferFunction(scene, driver.range());
+  FrameRequest request{Camera{}, scene.width, scene.height, renderParams(scene, tf)};
+  const double aspect = static_cast<double>(scene.width) / scene.height;
+  std::vector<FrameReport> reports;
+  std::string lines;
+  for (int index = 0; index < scene.frames; ++index) {
+    Frame frame;
+    if (index == 0) frame.timer.merge(driver.setupStages());
+    request.camera = frameCamera(scene.camera, driver.global(), aspect, index, scene.frames);
+    driver.render(request, frame);
+    driver.agree([&] {
+      if (driver.isRankZero() && !scene.out.empty()) {
+        auto scope = frame.timer.measure(stage::write);
+        writePng(frame.image, frameOutputPath(scene.out, index, scene.frames), glm::vec3(scene.background));
+      }
+    });
+    nlohmann::json mine = frameRecord(scene, driver.global(), driver.voxelType(), driver.backendName(), index,
+                                      driver.ranks(), frame.timer);
+    if (!driver.deviceName().empty()) mine["device"] = driver.deviceName();
+    FrameReport report{index, std::move(frame.timer), driver.finishRecord(std::move(mine))};
+    if (driver.isRankZero()) {
+      lines += report.record.dump() + "\n";
+      if (progress && scene.frames > 1) progress(progressLine(driver, index, scene.frames, report.record));
+    }
+    reports.push_back(std::move(report));
+  }
+  driver.agree([&] {
+    if (driver.isRankZero() && !scene.timings.empty()) writeTextAtomically(scene.timings, lines);
+  });
+  return reports;
+}
+
+}  // namespace vl3
