@@ -252,6 +252,23 @@ TEST(MpiCli, ABadFlagIsReportedOnceByRankZero) {
   EXPECT_NE(value.err.find("rank 0: --size: expected WIDTHxHEIGHT"), std::string::npos) << value.err;
 }
 
+// The ranks check a scene as one process does (one validateScene for both drivers): the MPI path
+// had accepted a zero --early-termination and a non-finite step.
+TEST(MpiCli, ScenesAreValidatedAsInOneProcess) {
+  for (const std::string flag : {"--early-termination 0", "--step nan"}) {
+    const std::string args =
+        " render --input synthetic:field:24 --size 32x32 " + flag + " --out " + test::temporaryPath("checked.png");
+    const auto one = run(std::string(VL3_BINARY) + args);
+    const auto ranks = run(mpiexec(2) + VL3_BINARY + args);
+    EXPECT_EQ(one.exitCode, 1) << flag;
+    EXPECT_EQ(ranks.exitCode, 1) << flag << ranks.err;
+    const std::string what = flag.substr(0, flag.find(' ')) + ": ";
+    EXPECT_NE(one.err.find("vl3: error: " + what), std::string::npos) << one.err;
+    EXPECT_NE(ranks.err.find("vl3: error: rank 0: " + what), std::string::npos) << ranks.err;
+    EXPECT_FALSE(std::filesystem::exists(test::temporaryPath("checked.png"))) << flag;
+  }
+}
+
 // What every rank would print alike (info, the backend list) rank 0 prints once.
 TEST(MpiCli, InfoAndTheBackendListArePrintedOnce) {
   const auto info = run(mpiexec(3) + VL3_BINARY + " info synthetic:field:16");
