@@ -37,6 +37,11 @@ if(VL3_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link -fno-sanitize-recover=undefined)
 endif()
 
+if(VL3_BUILD_TESTS)
+  enable_testing()
+  include(Vl3Tests)
+endif()
+
 # The layers, lowest first (docs/architecture.md): each folder is one library that links only
 # the layers below it, so an include against the direction does not compile.
 add_subdirectory(core)
@@ -51,7 +56,6 @@ vl3_generate_registration()
 add_subdirectory(apps/vl3)
 
 if(VL3_BUILD_TESTS)
-  enable_testing()
   add_subdirectory(tests)
 endif()
 if(VL3_BUILD_BENCH)

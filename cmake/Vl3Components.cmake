@@ -22,12 +22,28 @@ function(vl3_component_option var doc default)
   set_property(CACHE ${var} PROPERTY STRINGS OFF AUTO ON)
 endfunction()
 
-# vl3_add_component(KIND kind NAME name FUNCTION fn LIBRARY lib OPTION opt ENABLED bool [REASON text])
-# Records the component for the generated registerAll() and the configure summary.
+# vl3_add_component(KIND kind NAME name FUNCTION fn LIBRARY lib OPTION opt ENABLED bool [REASON text]
+#                   [TESTS source...] [TEST_LIBRARIES lib...] [TEST_LABELS label...])
+# Records the component for the generated registerAll() and the configure summary. TESTS are the
+# component's own suites, built from its folder into <lib>_tests and labelled with the kind's
+# suite label (backend: conformance, loader: loader, compositor: compositing), TEST_LABELS, and
+# exactly one component label, <kind>:<name> (ctest -L backend:opencl runs OpenCL's alone).
 function(vl3_add_component)
-  cmake_parse_arguments(C "" "KIND;NAME;FUNCTION;LIBRARY;OPTION;ENABLED;REASON" "" ${ARGN})
+  cmake_parse_arguments(C "" "KIND;NAME;FUNCTION;LIBRARY;OPTION;ENABLED;REASON" "TESTS;TEST_LIBRARIES;TEST_LABELS"
+                        ${ARGN})
   string(TOLOWER "${C_KIND}" member)
   if(C_ENABLED)
+    string(TOUPPER "${C_KIND}" kind)
+    set_property(GLOBAL APPEND PROPERTY VL3_COMPILED_${kind}S ${C_NAME})
+    if(C_TESTS AND VL3_BUILD_TESTS)
+      set(suite_label_Backend conformance)
+      set(suite_label_Loader loader)
+      set(suite_label_Compositor compositing)
+      vl3_add_test_suite(${C_LIBRARY}_tests LABELS ${suite_label_${C_KIND}} ${C_TEST_LABELS} "${member}:${C_NAME}"
+                         SOURCES ${C_TESTS})
+      target_link_libraries(${C_LIBRARY}_tests PRIVATE ${C_LIBRARY} ${C_TEST_LIBRARIES})
+      add_dependencies(${C_LIBRARY}_tests vl3)  # suites may run the command as users do
+    endif()
     set_property(GLOBAL APPEND PROPERTY VL3_REGISTRATION_DECLS
       "void ${C_FUNCTION}(${C_KIND}Registry& registry)\;")
     set_property(GLOBAL APPEND PROPERTY VL3_REGISTRATION_CALLS

@@ -6,7 +6,7 @@ set -euo pipefail
 usage() {
   echo "usage: scripts/setup.sh demo|test|build" >&2
   echo "  demo   build the vl3 command, then render scenes/demo.json to out/demo.png (+ out/demo.timings.json)" >&2
-  echo "  test   build, then run the whole test suite with ctest, build the minimal preset's command, then fuzz the loaders (scripts/fuzz.sh)" >&2
+  echo "  test   build, then run the whole test suite with ctest, the minimal build's suite, then fuzz the loaders (scripts/fuzz.sh)" >&2
   echo "  build  install what is missing and build only" >&2
   exit 2
 }
@@ -65,10 +65,10 @@ case "$action" in
     export VL3_REQUIRE_BACKENDS=tbb,opencl,glsl
     ctest --preset release -j "$jobs"
     # Optional components really are optional: the minimal build (reference, tbb, the two
-    # direct-send compositors, no optional package) builds its command and renders the demo.
+    # direct-send compositors, no optional package) builds and passes its own suite.
     cmake --preset minimal -DVL3_WERROR=$werror >/dev/null
-    cmake --build --preset minimal -j "$jobs" --target vl3
-    build/minimal/apps/vl3/vl3 render scenes/demo.json --size 128x128 --quiet --out build/minimal/demo.png
+    cmake --build --preset minimal -j "$jobs"
+    VL3_REQUIRE_BACKENDS=tbb ctest --preset minimal -j "$jobs"
     # The parsers again under ASan/UBSan, then a minute of fuzzing (12 s per loader).
     scripts/fuzz.sh 12
     ;;

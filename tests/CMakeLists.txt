@@ -1,89 +1,59 @@
-# GoogleTest suites: each TEST is its own CTest entry (gtest_discover_tests), labelled
-# unit, analytic, conformance, loader, cli, slow and backend:<name>.
-find_package(GTest REQUIRED)
-include(GoogleTest)
+# The shared GoogleTest suites: each TEST is its own CTest entry (gtest_discover_tests), labelled
+# unit, analytic, conformance, loader, cli, stability, slow, mpi, and backend:<name> or
+# compositor:<name> where a test is about one component. A component's own suites are in its
+# folder (vl3_add_component TESTS).
 
-set(VL3_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "The shared real-data folder")
-set(VL3_TEST_DATA "${CMAKE_CURRENT_SOURCE_DIR}/data")
-
-add_library(vl3_test_support STATIC support/test_support.cpp)
+add_library(vl3_test_support STATIC support/test_support.cpp support/loader_fixtures.cpp
+            support/compositing_fixtures.cpp)
 target_include_directories(vl3_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
-target_link_libraries(vl3_test_support PUBLIC vl3_all vl3_model vl3_comm GTest::gtest)
+target_link_libraries(vl3_test_support PUBLIC vl3_all vl3_model vl3_comm GTest::gtest PRIVATE ZLIB::ZLIB)
 target_compile_definitions(vl3_test_support PUBLIC VL3_SHARED_DATA="${VL3_SHARED_DATA}"
                            VL3_TEST_DATA="${VL3_TEST_DATA}" VL3_BINARY="$<TARGET_FILE:vl3>")
 vl3_target_warnings(vl3_test_support RELAXED)
-
-# vl3_discover(target LIST var LABELS l1 l2 [PREFIX p] [FILTER gtest-filter] [ENVIRONMENT A=1 B=2] [SERIAL]): every
-# TEST of the target becomes a CTest entry (SERIAL: run alone, for tests that need most of the memory). Labels,
-# environment and SERIAL are set from an include file of ours, since gtest_discover_tests(PROPERTIES) splits
-# list values into separate words.
-function(vl3_discover target)
-  cmake_parse_arguments(D "SERIAL" "LIST;PREFIX;FILTER" "LABELS;ENVIRONMENT" ${ARGN})
-  if(NOT D_FILTER)
-    set(D_FILTER "*")
-  endif()
-  gtest_discover_tests(${target} TEST_LIST ${D_LIST} TEST_PREFIX "${D_PREFIX}" TEST_FILTER "${D_FILTER}"
-                       DISCOVERY_TIMEOUT 60)
-  set(script "${CMAKE_CURRENT_BINARY_DIR}/${D_LIST}_properties.cmake")
-  set(text "if(${D_LIST})\n  set_tests_properties(\${${D_LIST}} PROPERTIES LABELS \"${D_LABELS}\")\n")
-  if(D_ENVIRONMENT)
-    string(APPEND text "  set_tests_properties(\${${D_LIST}} PROPERTIES ENVIRONMENT \"${D_ENVIRONMENT}\")\n")
-  endif()
-  if(D_SERIAL)
-    string(APPEND text "  set_tests_properties(\${${D_LIST}} PROPERTIES RUN_SERIAL TRUE)\n")
-  endif()
-  string(APPEND text "endif()\n")
-  file(WRITE "${script}" "${text}")
-  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${script}")
-endfunction()
-
-# vl3_add_test_suite(name LABELS l1 l2 SOURCES a.cpp b.cpp [SERIAL] [ENVIRONMENT A=1])
-function(vl3_add_test_suite name)
-  cmake_parse_arguments(T "SERIAL" "" "LABELS;SOURCES;ENVIRONMENT" ${ARGN})
-  add_executable(${name} ${T_SOURCES})
-  target_link_libraries(${name} PRIVATE vl3_test_support GTest::gtest_main)
-  vl3_target_warnings(${name} RELAXED)
-  set(serial "")
-  if(T_SERIAL)
-    set(serial SERIAL)
-  endif()
-  vl3_discover(${name} LIST ${name}_TESTS LABELS ${T_LABELS} ENVIRONMENT ${T_ENVIRONMENT} ${serial})
-endfunction()
 
 vl3_add_test_suite(vl3_unit_tests LABELS unit SOURCES
   unit/decomposition_test.cpp unit/sampling_test.cpp unit/transfer_function_test.cpp unit/image_test.cpp
   unit/registry_test.cpp unit/scene_test.cpp unit/volume_test.cpp unit/model_test.cpp unit/timing_test.cpp)
 vl3_add_test_suite(vl3_analytic_tests LABELS "analytic;backend:reference" SOURCES analytic/analytic_test.cpp analytic/effects_test.cpp)
-vl3_add_test_suite(vl3_conformance_tests LABELS "conformance;backend:tbb;backend:opencl;backend:glsl;backend:reference" SOURCES
-  conformance/conformance_test.cpp conformance/decomposition_invariance_test.cpp conformance/nonfinite_test.cpp
-  conformance/tbb_features_test.cpp conformance/opencl_test.cpp conformance/sparse_test.cpp conformance/amr_test.cpp
-  conformance/effects_test.cpp)
-# The TBB backend's tests again on its portable (non-AVX2) path.
-vl3_discover(vl3_conformance_tests LIST vl3_conformance_scalar_TESTS PREFIX "scalar_isa."
-             FILTER "*tbb*:*Tbb*:NonFinite.*"
-             LABELS conformance backend:tbb ENVIRONMENT VL3_TBB_ISA=scalar)
-# The glsl backend's own tests reach into its folder (context providers, blend engine).
-if(TARGET vl3_backend_glsl)
-  vl3_add_test_suite(vl3_glsl_tests LABELS "conformance;backend:glsl" SOURCES conformance/glsl_test.cpp)
-  target_link_libraries(vl3_glsl_tests PRIVATE vl3_backend_glsl)
-  add_dependencies(vl3_glsl_tests vl3)
-endif()
+# The conformance suite, shared by every backend: each compiled backend's instances (named
+# .../<backend> or .../<backend>_<case>) are registered under backend:<name>, the tests about no
+# one backend under conformance alone, and the variants a backend asks for (vl3_conformance_variant)
+# again with their environment.
+add_executable(vl3_conformance_tests conformance/conformance_test.cpp conformance/decomposition_invariance_test.cpp
+  conformance/nonfinite_test.cpp conformance/sparse_test.cpp conformance/amr_test.cpp conformance/effects_test.cpp)
+target_link_libraries(vl3_conformance_tests PRIVATE vl3_test_support GTest::gtest_main)
+vl3_target_warnings(vl3_conformance_tests RELAXED)
+get_property(compiled_backends GLOBAL PROPERTY VL3_COMPILED_BACKENDS)
+set(every_backend_instance "")
+foreach(backend IN LISTS compiled_backends)
+  vl3_discover(vl3_conformance_tests LIST vl3_conformance_${backend}_TESTS FILTER "*/${backend}:*/${backend}_*"
+               LABELS conformance backend:${backend})
+  list(APPEND every_backend_instance "*/${backend}" "*/${backend}_*")
+endforeach()
+list(JOIN every_backend_instance ":" every_backend_instance)
+vl3_discover(vl3_conformance_tests LIST vl3_conformance_TESTS FILTER "*-${every_backend_instance}" LABELS conformance)
+get_property(variants GLOBAL PROPERTY VL3_CONFORMANCE_VARIANTS)
+foreach(variant IN LISTS variants)
+  get_property(backend GLOBAL PROPERTY VL3_CONFORMANCE_VARIANT_${variant}_BACKEND)
+  get_property(environment GLOBAL PROPERTY VL3_CONFORMANCE_VARIANT_${variant}_ENVIRONMENT)
+  vl3_discover(vl3_conformance_tests LIST vl3_conformance_${variant}_TESTS PREFIX "${variant}."
+               FILTER "*/${backend}:*/${backend}_*" LABELS conformance backend:${backend} ENVIRONMENT ${environment})
+endforeach()
 vl3_add_test_suite(vl3_loader_tests LABELS loader SOURCES loaders/real_files_test.cpp loaders/bad_input_test.cpp
-  loaders/voxel_types_test.cpp loaders/region_test.cpp loaders/loader_fixtures.cpp loaders/vtk_legacy_test.cpp
-  loaders/vti_test.cpp loaders/nrrd_test.cpp loaders/malformed_test.cpp loaders/amr_files_test.cpp)
-target_link_libraries(vl3_loader_tests PRIVATE ZLIB::ZLIB)
-if(TARGET vl3_loader_openvdb)
-  target_sources(vl3_loader_tests PRIVATE loaders/openvdb_test.cpp)
-endif()
-# DICOM series are written with DCMTK in the test, so that sorting, byte orders and refusals are checked.
-if(TARGET vl3_loader_dicom)
-  target_sources(vl3_loader_tests PRIVATE loaders/dicom_test.cpp)
-  find_package(DCMTK REQUIRED)
-  target_link_libraries(vl3_loader_tests PRIVATE DCMTK::dcmdata DCMTK::oflog)
-endif()
+  loaders/voxel_types_test.cpp loaders/region_test.cpp loaders/malformed_test.cpp loaders/amr_formats_test.cpp)
 vl3_add_test_suite(vl3_stability_tests LABELS "stability;backend:tbb;backend:opencl;backend:glsl;backend:reference;compositing"
   SOURCES stability/stability_test.cpp)
-vl3_add_test_suite(vl3_compositing_tests LABELS "compositing;backend:tbb" SOURCES compositing/compositing_test.cpp)
+# Every compositor against the single-rank render: each compiled one's instances under
+# compositor:<name>.
+add_executable(vl3_compositing_tests compositing/compositing_test.cpp)
+target_link_libraries(vl3_compositing_tests PRIVATE vl3_test_support GTest::gtest_main)
+vl3_target_warnings(vl3_compositing_tests RELAXED)
+get_property(compiled_compositors GLOBAL PROPERTY VL3_COMPILED_COMPOSITORS)
+foreach(compositor IN LISTS compiled_compositors)
+  string(REPLACE "-" "_" instance "${compositor}")
+  vl3_discover(vl3_compositing_tests LIST vl3_compositing_${instance}_TESTS FILTER "*/${instance}"
+               LABELS compositing compositor:${compositor})
+endforeach()
 vl3_add_test_suite(vl3_cli_tests LABELS cli SOURCES cli/cli_test.cpp)
 add_dependencies(vl3_cli_tests vl3)
 vl3_add_test_suite(vl3_model_cli_tests LABELS "cli;model" SOURCES cli/model_cli_test.cpp)
@@ -97,9 +67,7 @@ vl3_add_test_suite(vl3_slow_tests LABELS "slow;stability;backend:tbb;backend:ope
 vl3_add_test_suite(vl3_large_image_tests LABELS "slow;stability;compositing" SOURCES stability/large_image_test.cpp SERIAL
   ENVIRONMENT ${VL3_HUGE_PAGES})
 # Peak memory of the vl3 binary on 125 MiB files (label loader and slow).
-vl3_add_test_suite(vl3_loader_memory_tests LABELS "loader;slow" SOURCES loaders/bounded_memory_test.cpp
-  loaders/loader_fixtures.cpp)
-target_link_libraries(vl3_loader_memory_tests PRIVATE ZLIB::ZLIB)
+vl3_add_test_suite(vl3_loader_memory_tests LABELS "loader;slow" SOURCES loaders/bounded_memory_test.cpp)
 add_dependencies(vl3_loader_memory_tests vl3)
 
 # Under mpiexec (label mpi): compositors over real MPI for several rank counts, and the

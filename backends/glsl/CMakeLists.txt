@@ -40,6 +40,6 @@ if(OpenGL_EGL_FOUND)
 endif()
 vl3_target_warnings(vl3_backend_glsl)
 vl3_add_component(KIND Backend NAME glsl FUNCTION registerGlslBackend LIBRARY vl3_backend_glsl
-                  OPTION VL3_BACKEND_GLSL ENABLED ON)
+                  OPTION VL3_BACKEND_GLSL ENABLED ON TESTS tests/glsl_test.cpp)
 vl3_add_component(KIND Blender NAME gl FUNCTION registerGlBlendEngine LIBRARY vl3_backend_glsl
                   OPTION VL3_BACKEND_GLSL ENABLED ON)

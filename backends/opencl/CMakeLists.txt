@@ -25,4 +25,4 @@ target_include_directories(vl3_backend_opencl PRIVATE ${CMAKE_CURRENT_SOURCE_DIR
 target_link_libraries(vl3_backend_opencl PUBLIC vl3_render PRIVATE OpenCL::OpenCL)
 vl3_target_warnings(vl3_backend_opencl)
 vl3_add_component(KIND Backend NAME opencl FUNCTION registerOpenclBackend LIBRARY vl3_backend_opencl
-                  OPTION VL3_BACKEND_OPENCL ENABLED ON)
+                  OPTION VL3_BACKEND_OPENCL ENABLED ON TESTS tests/opencl_test.cpp)

@@ -14,4 +14,10 @@ endif()
 target_link_libraries(vl3_backend_tbb PUBLIC vl3_render PRIVATE TBB::tbb)
 vl3_target_warnings(vl3_backend_tbb)
 vl3_add_component(KIND Backend NAME tbb FUNCTION registerTbbBackend LIBRARY vl3_backend_tbb
-                  OPTION VL3_BACKEND_TBB ENABLED ON)
+                  OPTION VL3_BACKEND_TBB ENABLED ON TESTS tests/tbb_features_test.cpp)
+if(VL3_BUILD_TESTS)
+  # Its own tests and its conformance instances again on the portable (non-AVX2) path.
+  vl3_discover(vl3_backend_tbb_tests LIST vl3_backend_tbb_scalar_TESTS PREFIX "scalar_isa." LABELS conformance
+               backend:tbb ENVIRONMENT VL3_TBB_ISA=scalar)
+  vl3_conformance_variant(NAME scalar_isa BACKEND tbb ENVIRONMENT VL3_TBB_ISA=scalar)
+endif()

@@ -9,4 +9,4 @@ add_library(vl3_loader_dicom STATIC dicom_loader.cpp)
 target_link_libraries(vl3_loader_dicom PUBLIC vl3_loader_common PRIVATE DCMTK::dcmdata DCMTK::dcmjpeg DCMTK::oflog)
 vl3_target_warnings(vl3_loader_dicom)
 vl3_add_component(KIND Loader NAME dicom FUNCTION registerDicomLoader LIBRARY vl3_loader_dicom OPTION VL3_LOADER_DICOM
-                  ENABLED ON)
+                  ENABLED ON TESTS tests/dicom_test.cpp TEST_LIBRARIES DCMTK::dcmdata DCMTK::oflog)

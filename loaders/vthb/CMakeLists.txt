@@ -8,4 +8,4 @@ find_package(EXPAT REQUIRED)  # found by the vti loader already; its target is p
 add_library(vl3_loader_vthb STATIC vthb_loader.cpp)
 target_link_libraries(vl3_loader_vthb PUBLIC vl3_loader_common PRIVATE vl3_loader_vti EXPAT::EXPAT)
 vl3_target_warnings(vl3_loader_vthb)
-vl3_add_component(KIND Loader NAME vthb FUNCTION registerVthbLoader LIBRARY vl3_loader_vthb OPTION "" ENABLED ON)
+vl3_add_component(KIND Loader NAME vthb FUNCTION registerVthbLoader LIBRARY vl3_loader_vthb OPTION "" ENABLED ON TESTS tests/vthb_test.cpp)

@@ -11,4 +11,4 @@ target_link_libraries(vl3_loader_vti PUBLIC vl3_loader_common PRIVATE EXPAT::EXP
 target_include_directories(vl3_loader_vti PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 vl3_target_warnings(vl3_loader_vti)
 vl3_add_component(KIND Loader NAME vti FUNCTION registerVtiLoader LIBRARY vl3_loader_vti OPTION VL3_LOADER_VTI
-                  ENABLED ON)
+                  ENABLED ON TESTS tests/vti_test.cpp)

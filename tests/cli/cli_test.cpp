@@ -197,6 +197,7 @@ TEST(Cli, UnknownFlagsAndSceneKeysAreNamed) {
 }
 
 TEST(Cli, InfoNamesTheLoaderArraysAndChoice) {
+  if (!test::loaderCompiled("vti")) GTEST_SKIP() << "this build has no vti loader (VL3_LOADER_VTI=OFF)";
   const std::string piece =
       test::sharedData("amr/vtk_overlapping_amr/HierarchicalBoxDataset.v1.1/HierarchicalBoxDataset.v1.1_0.vti");
   const CommandResult run = vl3("info " + piece + " --array TestX --bins 4");
@@ -214,7 +215,7 @@ TEST(Cli, InfoNamesTheLoaderArraysAndChoice) {
 
 // --grid names an OpenVDB grid (the same choice as --array); AMR folders say their levels.
 TEST(Cli, GridAndAmrFieldChoices) {
-  if (builtinRegistries().loaders.find("openvdb")) {
+  if (test::loaderCompiled("openvdb")) {
     const CommandResult grid = vl3("info " + test::sharedData("vdb/smoke.vdb") + " --grid density --bins 2");
     ASSERT_EQ(grid.exitCode, 0) << grid.err;
     EXPECT_NE(grid.out.find("* density"), std::string::npos) << grid.out;
@@ -243,6 +244,7 @@ TEST(Cli, LoadStageReportsReadThroughput) {
 }
 
 TEST(Cli, DicomFolderRendersThroughTheChosenSeries) {
+  if (!test::loaderCompiled("dicom")) GTEST_SKIP() << "this build has no dicom loader (VL3_LOADER_DICOM=OFF)";
   const std::string png = output("ct.png");
   const CommandResult ambiguous = vl3("render --input " + test::sharedData("dicom/pydicom") + " --out " + png);
   EXPECT_EQ(ambiguous.exitCode, 1);

@@ -161,7 +161,7 @@ TEST_P(AmrBackends, RendersAsTheFieldSampledAtTheFinestLevel) {
   const TransferFunction tf = amrTf();
   for (const auto& [cameraName, camera] : test::standardCameras(dense.geometry())) {
     const Image expected = test::renderVolume(backend, dense, camera, tf, 64, 56, 0.8, 1, 1.0);
-    ASSERT_GT(test::coveredPixels(expected), 20) << cameraName;
+    ASSERT_TRUE(test::showsSomething(expected, 20)) << cameraName;
     const Image image = test::renderVolume(backend, amr, camera, tf, 64, 56, 0.8, 1, 1.0);
     const auto amrError = test::compareImages(expected, image);
     const auto coarseError =

@@ -26,12 +26,12 @@ std::vector<Dataset> datasets() {
           {"headsq", file("raw/headsq/quarter.nhdr")}};
 }
 
-// Every backend but the oracle, compiled in or not: one that cannot run here is
+// Every compiled backend but the oracle: one that cannot run here is
 // skipped with its reason, or fails when VL3_REQUIRE_BACKENDS names it.
 std::vector<std::string> backendsUnderTest() {
   std::vector<std::string> names;
   for (const auto* entry : builtinRegistries().backends.entries())
-    if (entry->name != "reference") names.push_back(entry->name);
+    if (entry->compiled && entry->name != "reference") names.push_back(entry->name);
   return names;
 }
 
@@ -67,10 +67,7 @@ void compareWithReference(const std::string& backend, const std::string& dataset
           const Image actual = test::renderVolume(backend, volume, camera, tf, 96, 96, step, 1, 0.999, interpolation);
           const std::string broken = test::budgetViolation(test::compareImages(expected, actual), budget);
           EXPECT_TRUE(broken.empty()) << what << ":" << broken;
-          // The scene must show something, or the comparison proves nothing.
-          double coverage = 0;
-          for (const auto& p : expected.pixels()) coverage += p.a > 0.01f;
-          EXPECT_GT(coverage, 50) << what << ": almost nothing visible";
+          EXPECT_TRUE(test::showsSomething(expected, 50)) << what;
         }
   }
 }

@@ -18,9 +18,7 @@ TEST_P(DecompositionInvariance, SplitRendersEqualTheWhole) {
   for (const auto& [cameraName, camera] : test::standardCameras(volume.geometry())) {
     // Early termination is per block, so it is switched off for an exact comparison.
     const Image whole = test::renderVolume(backend, volume, camera, tf, 64, 64, 0.7, 1, 1.0);
-    double coverage = 0;
-    for (const auto& p : whole.pixels()) coverage += p.a > 0.01f;
-    ASSERT_GT(coverage, 50) << cameraName;
+    ASSERT_TRUE(test::showsSomething(whole, 50)) << cameraName;
     for (int blocks : {2, 3, 7, 8}) {
       const Image split = test::renderVolume(backend, volume, camera, tf, 64, 64, 0.7, blocks, 1.0);
       EXPECT_LE(test::compareImages(whole, split).maxAbsFloat, 1e-5) << cameraName << ", " << blocks << " blocks";

@@ -58,29 +58,41 @@ struct EffectsScene {
   Camera camera = orbitCamera(volume.geometry(), 35.0, 25.0, 1.0, Projection::Perspective, 30.0);
 };
 
-TEST(EffectsConformance, EveryEffectOnEveryBackendMatchesTheReference) {
+// The float backends against the reference (its own instances would compare it with itself).
+std::vector<std::string> backendsButTheReference() {
+  std::vector<std::string> names;
+  for (const auto& name : test::compiledBackends())
+    if (name != "reference") names.push_back(name);
+  return names;
+}
+
+class EffectsVersusReference : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(EffectsVersusReference, EveryEffectMatchesTheReference) {
+  const std::string backend = GetParam();
+  if (!test::requireBackend(backend)) GTEST_SKIP() << backend << " unavailable";
+  if (!rendersEffects(backend)) GTEST_SKIP() << backend << " renders no effects (capabilities().effects is off)";
   const EffectsScene scene;
   for (const auto& [name, effects] : effectCases(scene.volume.geometry())) {
     const Image reference =
         test::renderWithEffects("reference", scene.volume, scene.camera, scene.tf, effects, 64, 64, 0.7);
-    ASSERT_GT(test::coveredPixels(reference), 300) << name << ": the scene must show something";
-    for (const std::string& backend : test::availableBackends()) {
-      if (backend == "reference" || !rendersEffects(backend)) continue;
-      const Image image = test::renderWithEffects(backend, scene.volume, scene.camera, scene.tf, effects, 64, 64, 0.7);
-      EXPECT_EQ(test::budgetViolation(test::compareImages(image, reference), test::Budget{}), "")
-          << backend << " " << name;
-    }
+    ASSERT_TRUE(test::showsSomething(reference, 300)) << name;
+    const Image image = test::renderWithEffects(backend, scene.volume, scene.camera, scene.tf, effects, 64, 64, 0.7);
+    EXPECT_EQ(test::budgetViolation(test::compareImages(image, reference), test::Budget{}), "")
+        << backend << " " << name;
   }
 }
 
-TEST(EffectsConformance, NearestPointSamplingOnEveryBackendMatchesTheReference) {
+TEST_P(EffectsVersusReference, NearestPointSamplingMatchesTheReference) {
+  const std::string backend = GetParam();
+  if (!test::requireBackend(backend)) GTEST_SKIP() << backend << " unavailable";
   const EffectsScene scene;
   Effects shade;
   shade.shading.enabled = true;
   for (const Effects& effects : {Effects{}, shade}) {
     StageTimer timer;
-    auto render = [&](const std::string& backend, Interpolation interpolation) {
-      InProcessBlocks renderer(builtinRegistries(), backend, scene.volume, 1, timer, {}, effects.ghostVoxels(0.7));
+    auto render = [&](const std::string& name, Interpolation interpolation) {
+      InProcessBlocks renderer(builtinRegistries(), name, scene.volume, 1, timer, {}, effects.ghostVoxels(0.7));
       RenderParams params{&scene.tf, 0.7, 0.999, 0, interpolation};
       params.effects = &effects;
       return renderer.render(scene.camera, params, 48, 48, timer);
@@ -88,15 +100,15 @@ TEST(EffectsConformance, NearestPointSamplingOnEveryBackendMatchesTheReference) 
     const Image reference = render("reference", Interpolation::Nearest);
     EXPECT_GT(test::compareImages(reference, render("reference", Interpolation::Exact)).maxAbs8, 2.0)
         << "nearest differs visibly from trilinear";
-    for (const std::string& backend : test::availableBackends()) {
-      if (backend == "reference") continue;
-      EXPECT_EQ(test::budgetViolation(test::compareImages(render(backend, Interpolation::Nearest), reference),
-                                      test::Budget{}),
-                "")
-          << backend << " " << effects.variantName();
-    }
+    EXPECT_EQ(
+        test::budgetViolation(test::compareImages(render(backend, Interpolation::Nearest), reference), test::Budget{}),
+        "")
+        << backend << " " << effects.variantName();
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(AllBackends, EffectsVersusReference, ::testing::ValuesIn(backendsButTheReference()),
+                         [](const auto& test) { return test.param; });
 
 TEST(EffectsConformance, BlocksBlendToTheWholeWithEffects) {
   const EffectsScene scene;
@@ -116,18 +128,20 @@ TEST(EffectsConformance, BlocksBlendToTheWholeWithEffects) {
   }
 }
 
-TEST(EffectsConformance, SparseVolumesTakeEffectsToo) {
+class EffectsOnEveryBackend : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(EffectsOnEveryBackend, SparseVolumesTakeEffectsToo) {
+  const std::string backend = GetParam();
+  if (!test::requireBackend(backend)) GTEST_SKIP() << backend << " unavailable";
+  if (!rendersEffects(backend)) GTEST_SKIP() << backend << " renders no effects (capabilities().effects is off)";
   const EffectsScene scene;
   const Volume sparse(scene.volume.geometry(),
                       std::make_shared<SparseField>(sparsify(convertVoxels(scene.volume, VoxelType::Float32))),
                       Index3(0));
-  for (const std::string& backend : test::availableBackends()) {
-    if (!rendersEffects(backend)) continue;
-    for (const auto& [name, effects] : effectCases(scene.volume.geometry())) {
-      const Image dense = test::renderWithEffects(backend, scene.volume, scene.camera, scene.tf, effects, 40, 40, 0.7);
-      const Image image = test::renderWithEffects(backend, sparse, scene.camera, scene.tf, effects, 40, 40, 0.7);
-      EXPECT_LT(test::compareImages(image, dense).maxAbsFloat, 1e-4) << backend << " " << name;
-    }
+  for (const auto& [name, effects] : effectCases(scene.volume.geometry())) {
+    const Image dense = test::renderWithEffects(backend, scene.volume, scene.camera, scene.tf, effects, 40, 40, 0.7);
+    const Image image = test::renderWithEffects(backend, sparse, scene.camera, scene.tf, effects, 40, 40, 0.7);
+    EXPECT_LT(test::compareImages(image, dense).maxAbsFloat, 1e-4) << backend << " " << name;
   }
 }
 
@@ -164,16 +178,19 @@ TEST(EffectsConformance, BackendsWithoutEffectsRefuseNamingThem) {
   for (const std::string& backend : test::availableBackends()) EXPECT_TRUE(rendersEffects(backend)) << backend;
 }
 
-TEST(EffectsConformance, AnEmptyEffectSetRendersThePlainImage) {
+TEST_P(EffectsOnEveryBackend, AnEmptyEffectSetRendersThePlainImage) {
   // An empty effect set takes the plain kernel: bit for bit the image without effects. (That
   // the plain kernel is as fast as before effects existed is bench/effects_off.py's to show.)
+  const std::string backend = GetParam();
+  if (!test::requireBackend(backend)) GTEST_SKIP() << backend << " unavailable";
   const EffectsScene scene;
-  for (const std::string& backend : test::availableBackends()) {
-    const Image plain = test::renderVolume(backend, scene.volume, scene.camera, scene.tf, 40, 40, 0.7);
-    const Image none = test::renderWithEffects(backend, scene.volume, scene.camera, scene.tf, Effects{}, 40, 40, 0.7);
-    EXPECT_EQ(test::compareImages(plain, none).maxAbsFloat, 0.0) << backend;
-  }
+  const Image plain = test::renderVolume(backend, scene.volume, scene.camera, scene.tf, 40, 40, 0.7);
+  const Image none = test::renderWithEffects(backend, scene.volume, scene.camera, scene.tf, Effects{}, 40, 40, 0.7);
+  EXPECT_EQ(test::compareImages(plain, none).maxAbsFloat, 0.0) << backend;
 }
+
+INSTANTIATE_TEST_SUITE_P(AllBackends, EffectsOnEveryBackend, ::testing::ValuesIn(test::compiledBackends()),
+                         [](const auto& test) { return test.param; });
 
 }  // namespace
 }  // namespace vl3

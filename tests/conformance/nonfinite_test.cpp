@@ -10,7 +10,11 @@
 namespace vl3 {
 namespace {
 
-TEST(NonFinite, BadVoxelsAreTransparentAndLocal) {
+class NonFinite : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(NonFinite, BadVoxelsAreTransparentAndLocal) {
+  const std::string tested = GetParam();
+  if (!test::requireBackend(tested)) GTEST_SKIP() << tested << " unavailable";
   Volume clean(Geometry{{24, 24, 24}, {1, 1, 1}, {0, 0, 0}}, VoxelType::Float32);
   for (std::int64_t z = 0; z < 24; ++z)
     for (std::int64_t y = 0; y < 24; ++y)
@@ -30,12 +34,9 @@ TEST(NonFinite, BadVoxelsAreTransparentAndLocal) {
   top.target = {11.5, 11.5, 0.0};
   top.up = {0, 1, 0};
   top.orthoHeight = 24.0;
-  std::vector<std::pair<std::string, Interpolation>> runs;
-  for (const auto& backend : test::availableBackends()) {
-    runs.emplace_back(backend, Interpolation::Exact);
-    if (builtinRegistries().backends.create(backend, "backend")->capabilities().filteredInterpolation)
-      runs.emplace_back(backend, Interpolation::Filtered);
-  }
+  std::vector<std::pair<std::string, Interpolation>> runs = {{tested, Interpolation::Exact}};
+  if (builtinRegistries().backends.create(tested, "backend")->capabilities().filteredInterpolation)
+    runs.emplace_back(tested, Interpolation::Filtered);
   for (const auto& [name, interpolation] : runs) {
     const std::string backend = name + (interpolation == Interpolation::Filtered ? " (filtered)" : "");
     const Image good = test::renderVolume(name, clean, top, tf, 24, 24, 1.0, 1, 0.999, interpolation);
@@ -61,6 +62,9 @@ TEST(NonFinite, BadVoxelsAreTransparentAndLocal) {
     EXPECT_GT(good.at(px, py).a, 0.5f) << backend;
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(AllBackends, NonFinite, ::testing::ValuesIn(test::compiledBackends()),
+                         [](const auto& test) { return test.param; });
 
 }  // namespace
 }  // namespace vl3

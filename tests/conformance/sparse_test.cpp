@@ -102,7 +102,7 @@ TEST_P(SparseBackends, SparseRendersAsItsDensifiedVolume) {
   const TransferFunction tf = sparseTf();
   for (const auto& [cameraName, camera] : test::standardCameras(dense.geometry())) {
     const Image a = test::renderVolume(backend, dense, camera, tf, 64, 56, 0.8, 1, 1.0);
-    ASSERT_GT(test::coveredPixels(a), 20) << cameraName;
+    ASSERT_TRUE(test::showsSomething(a, 20)) << cameraName;
     const Image b = test::renderVolume(backend, sparse, camera, tf, 64, 56, 0.8, 1, 1.0);
     EXPECT_LE(test::compareImages(a, b).maxAbsFloat, 1e-5) << cameraName;
     // Blocks of a sparse volume share its pages and blend to the whole.
@@ -117,7 +117,7 @@ TEST_P(SparseBackends, BlocksHoldingTheirOwnWindowBlendToTheWhole) {
   const TransferFunction tf = sparseTf();
   for (const auto& [cameraName, camera] : test::standardCameras(sparse.geometry())) {
     const Image whole = test::renderVolume(backend, sparse, camera, tf, 64, 56, 0.8, 1, 1.0);
-    ASSERT_GT(test::coveredPixels(whole), 20) << cameraName;
+    ASSERT_TRUE(test::showsSomething(whole, 20)) << cameraName;
     for (const int blocks : {2, 5}) {
       const Image split = test::renderWindowedBlocks(backend, sparse, camera, tf, 64, 56, 0.8, blocks);
       EXPECT_LE(test::compareImages(whole, split).maxAbsFloat, 1e-5) << cameraName << ", " << blocks << " blocks";

@@ -66,6 +66,7 @@ TEST(BoundedMemory, LegacyVtkBinary) {
 }
 
 TEST(BoundedMemory, VtiAppendedZlibBlocks) {
+  if (!test::loaderCompiled("vti")) GTEST_SKIP() << "this build has no vti loader (VL3_LOADER_VTI=OFF)";
   const std::string path = test::temporaryPath("big.vti");
   {
     const std::string data = test::packed<float>(bigValues(), false);

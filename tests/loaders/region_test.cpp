@@ -45,10 +45,11 @@ TEST(Regions, RawNrrdMetaImageAndSynthetic) {
 // Sparse loaders build only the window of the lattice that a region's samples read (an MPI
 // rank's memory follows its block): its page tables cover that window, not the whole grid.
 TEST(Regions, SparseLoadersBuildOnlyTheWindowARegionReads) {
-  const std::string smoke = test::sharedData("vdb/smoke.vdb");  // 112 x 224 x 113 points
-  for (const auto& [path, lo, hi] :
-       {std::tuple{smoke, Index3(30, 60, 20), Index3(80, 150, 90)},
-        std::tuple{std::string("synthetic:sparse:96"), Index3(20, 30, 10), Index3(70, 80, 60)}}) {
+  std::vector<std::tuple<std::string, Index3, Index3>> cases = {
+      {"synthetic:sparse:96", Index3(20, 30, 10), Index3(70, 80, 60)}};
+  if (test::loaderCompiled("openvdb"))  // 112 x 224 x 113 points
+    cases.emplace_back(test::sharedData("vdb/smoke.vdb"), Index3(30, 60, 20), Index3(80, 150, 90));
+  for (const auto& [path, lo, hi] : cases) {
     expectRegionMatches(path, {}, lo, hi);
     const auto loader = selectLoader(builtinRegistries(), path, {});
     const Volume whole = loader->load(path, {});

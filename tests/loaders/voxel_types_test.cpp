@@ -71,9 +71,7 @@ TEST_P(VoxelTypes, EveryBackendRendersLikeTheReference) {
     EXPECT_LE(diff.maxAbs8, 2.0) << entry->name;
     EXPECT_GE(diff.psnr, 50.0) << entry->name;
   }
-  double coverage = 0;
-  for (const auto& p : expected.pixels()) coverage += p.a > 0.05f;
-  EXPECT_GT(coverage, 100);
+  EXPECT_TRUE(test::showsSomething(expected, 100, 0.05f));
 }
 
 INSTANTIATE_TEST_SUITE_P(AllTypes, VoxelTypes, ::testing::ValuesIn(kTypes),

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <mpi.h>
 
+#include "compositing_fixtures.hpp"
 #include "test_support.hpp"
 #include "vl3/comm/mpi_communicator.hpp"
 #include "vl3/loaders/synthetic.hpp"
@@ -22,30 +23,31 @@ TEST(MpiCompositing, EveryCompositorEqualsTheSingleRankRender) {
   MpiCommunicator& comm = world();
   const Decomposition decomposition(volume.dims(), comm.size());
   StageTimer timer;
-  auto renderer = builtinRegistries().backends.create("tbb", "backend");
+  auto renderer = builtinRegistries().backends.create(test::fastestBackend(), "backend");
   renderer->setVolume(extractBlock(volume, decomposition, comm.rank()), timer);
   int checked = 0;
   for (const auto& [cameraName, camera] : test::standardCameras(volume.geometry())) {
     Image partial(48, 48);
     renderer->render(camera, RenderParams{&tf, 0.7, 1.0}, partial, timer);
     const auto order = decomposition.visibilityOrder(camera, volume.geometry());
-    for (const auto* entry : builtinRegistries().compositors.entries()) {
+    for (const std::string& name : test::compiledCompositors()) {
       for (bool compress : {false, true}) {
         Image result(48, 48);
-        entry->factory({})->composite(comm, partial, order, CompositeOptions{{}, compress}, result, timer);
+        builtinRegistries()
+            .compositors.create(name, "compositor")
+            ->composite(comm, partial, order, CompositeOptions{{}, compress}, result, timer);
         if (comm.rank() != 0) {
           continue;
         }
-        const Image whole = test::renderVolume("tbb", volume, camera, tf, 48, 48, 0.7, 1, 1.0);
+        const Image whole = test::renderVolume(test::fastestBackend(), volume, camera, tf, 48, 48, 0.7, 1, 1.0);
         EXPECT_LE(test::compareImages(whole, result).maxAbsFloat, 1e-5)
-            << entry->name << (compress ? " (compressed)" : "") << ", " << cameraName << ", " << comm.size()
-            << " ranks";
+            << name << (compress ? " (compressed)" : "") << ", " << cameraName << ", " << comm.size() << " ranks";
         ++checked;
       }
     }
   }
   if (comm.rank() == 0) {
-    EXPECT_EQ(checked, 6 * 4 * 2);
+    EXPECT_EQ(checked, 6 * static_cast<int>(test::compiledCompositors().size()) * 2);
   }
 }
 

@@ -5,6 +5,7 @@
 #include <mutex>
 
 #include "../../compositors/common/regions.hpp"
+#include "compositing_fixtures.hpp"
 #include "test_support.hpp"
 #include "vl3/comm/in_process.hpp"
 
@@ -50,11 +51,11 @@ double worstAgainstSelfOver(const Image& frame, const Image& result) {
 // composite must equal the frame over itself everywhere.
 TEST(LargeImage, EveryCompositorAt16384Squared) {
   const Image frame = sparseFrame();
-  for (const auto* entry : builtinRegistries().compositors.entries()) {
+  for (const std::string& name : test::compiledCompositors()) {
     Image result;
     std::mutex mutex;
     runInProcess(2, [&](Communicator& comm) {
-      auto compositor = builtinRegistries().compositors.create(entry->name, "compositor");
+      auto compositor = builtinRegistries().compositors.create(name, "compositor");
       CompositeOptions options;
       options.compress = true;
       StageTimer timer;
@@ -63,9 +64,9 @@ TEST(LargeImage, EveryCompositorAt16384Squared) {
       std::lock_guard lock(mutex);
       if (comm.rank() == 0) result = std::move(mine);
     });
-    ASSERT_EQ(result.width(), kSide) << entry->name;
-    ASSERT_EQ(result.height(), kSide) << entry->name;
-    EXPECT_LE(worstAgainstSelfOver(frame, result), 1e-6) << entry->name;
+    ASSERT_EQ(result.width(), kSide) << name;
+    ASSERT_EQ(result.height(), kSide) << name;
+    EXPECT_LE(worstAgainstSelfOver(frame, result), 1e-6) << name;
   }
 }
 

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <mutex>
 
+#include "compositing_fixtures.hpp"
 #include "test_support.hpp"
 #include "vl3/comm/in_process.hpp"
 #include "vl3/communicator.hpp"
@@ -126,12 +127,6 @@ TEST(Stability, SameImageAtEveryWorldScaleAndConvergingSteps) {
 // 4. Deep compositing: 256 layers of alpha 1e-3. Naive: blending in arbitrary order, or
 // un-premultiplied float accumulation, drifts. Bound 1e-5 against a double composite; the
 // first and last layers swapped must be detected (difference ~2e-4).
-std::vector<std::string> compositorNames() {
-  std::vector<std::string> names;
-  for (const auto* entry : builtinRegistries().compositors.entries()) names.push_back(entry->name);
-  return names;
-}
-
 TEST(Stability, DeepCompositingOf256LowAlphaLayers) {
   constexpr int kLayers = 256, kSide = 8;
   std::vector<Image> layers;
@@ -150,7 +145,7 @@ TEST(Stability, DeepCompositingOf256LowAlphaLayers) {
     const Rgba& p = layers[static_cast<std::size_t>(id)].at(0, 0);
     expected += (1.0 - expected.a) * glm::dvec4(p.r, p.g, p.b, p.a);
   }
-  for (const auto& name : compositorNames()) {
+  for (const auto& name : test::compiledCompositors()) {
     for (bool swapped : {false, true}) {
       std::vector<int> used = order;
       if (swapped) std::swap(used.front(), used.back());

@@ -188,13 +188,39 @@ bool requireBackend(const std::string& name) {
   return false;
 }
 
+std::vector<std::string> compiledBackends() {
+  std::vector<std::string> names;
+  for (const auto* entry : builtinRegistries().backends.entries())
+    if (entry->compiled) names.push_back(entry->name);
+  return names;
+}
+
 std::vector<std::string> availableBackends() {
   std::vector<std::string> names;
+  const bool inTest = ::testing::UnitTest::GetInstance()->current_test_info() != nullptr;
   for (const auto* entry : builtinRegistries().backends.entries()) {
     std::string whyNot;
-    if (entry->available(whyNot)) names.push_back(entry->name);
+    if (entry->available(whyNot))
+      names.push_back(entry->name);
+    else if (inTest && backendRequired(entry->name))
+      ADD_FAILURE() << entry->name << " is required (VL3_REQUIRE_BACKENDS) but unavailable: " << whyNot;
   }
   return names;
+}
+
+std::string fastestBackend() { return builtinRegistries().backends.resolve("auto", "backend").name; }
+
+bool loaderCompiled(const std::string& name) {
+  const auto* entry = builtinRegistries().loaders.find(name);
+  return entry && entry->compiled;
+}
+
+::testing::AssertionResult showsSomething(const Image& image, int minimumPixels, float alpha) {
+  const int covered = coveredPixels(image, alpha);
+  if (covered > minimumPixels) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "the image shows almost nothing (" << covered << " pixels over alpha "
+                                       << alpha << ", " << minimumPixels
+                                       << " needed), so comparing it would prove nothing";
 }
 
 bool backendRequired(const std::string& name) {

@@ -1,6 +1,8 @@
 // Shared helpers for vl3's tests: rendering through the registry, image
 // comparison metrics, standard cameras and the paths of the real data.
 #pragma once
+#include <gtest/gtest.h>
+
 #include <functional>
 #include <optional>
 #include <string>
@@ -74,8 +76,11 @@ struct Budget {
 // Failure text naming what broke the budget, or "" when within it.
 std::string budgetViolation(const Comparison& diff, const Budget& budget);
 Comparison compareImages(const Image& a, const Image& b);
-// Pixels whose alpha exceeds `alpha`: a render that shows something before images are compared.
+// Pixels whose alpha exceeds `alpha`.
 int coveredPixels(const Image& image, float alpha = 0.01f);
+// The one guard before images are compared: more than `minimumPixels` pixels over `alpha`,
+// else a failure saying the comparison would prove nothing. ASSERT_TRUE(showsSomething(...)).
+::testing::AssertionResult showsSomething(const Image& image, int minimumPixels, float alpha = 0.01f);
 
 // Named cameras for a volume: an orbit view, a view exactly along +X (orthographic),
 // one along -Z (perspective), a grazing view and one from inside the volume.
@@ -107,8 +112,17 @@ class ScopedEnvironment {
 // backend can run here; true when it can.
 bool requireBackend(const std::string& name);
 
-// The registered backends that can run here (the reference among them).
+// The backends compiled into this build (the reference among them), whether or not they can
+// run here: what parameterised suites instantiate over, each instance calling requireBackend.
+std::vector<std::string> compiledBackends();
+// The registered backends that can run here (the reference among them). Called in a test, a
+// backend that VL3_REQUIRE_BACKENDS names and that cannot run fails the test, so a loop over
+// these never shrinks silently (the unit test RequiredBackends.RunHere guards the rest).
 std::vector<std::string> availableBackends();
+// The backend `--backend auto` picks: what suites about something else (compositing) render with.
+std::string fastestBackend();
+// Whether a loader was compiled into this build (suites over several formats skip the others).
+bool loaderCompiled(const std::string& name);
 
 // The backends a test must not skip (VL3_REQUIRE_BACKENDS=tbb,opencl, set by the setup script).
 bool backendRequired(const std::string& name);

@@ -4,8 +4,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdlib>
+
 #include "test_support.hpp"
 #include "vl3/error.hpp"
+#include "vl3/io.hpp"
 #include "vl3/render/backend_support.hpp"
 
 namespace vl3 {
@@ -57,6 +61,16 @@ TEST(Registry, LocalRankComesFromTheLauncher) {
     EXPECT_EQ(localRankOnNode(), 3) << "an unreadable value is ignored";
   }
   EXPECT_EQ(localRankOnNode(), 0);
+}
+
+// Suites instantiate over the backends available here; this is the guard that a backend the
+// setup installed (VL3_REQUIRE_BACKENDS) is among them, so their lists cannot shrink silently.
+TEST(RequiredBackends, RunHere) {
+  const char* list = std::getenv("VL3_REQUIRE_BACKENDS");
+  if (!list) GTEST_SKIP() << "VL3_REQUIRE_BACKENDS is not set: no backend is required";
+  std::string names(list);
+  std::replace(names.begin(), names.end(), ',', ' ');
+  for (const auto& name : splitWords(names)) EXPECT_TRUE(test::requireBackend(name)) << name;
 }
 
 }  // namespace

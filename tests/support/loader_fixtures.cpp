@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -25,6 +26,71 @@ std::string loadError(const std::string& path, const LoadOptions& options) {
     return e.what();
   }
   return "";
+}
+
+Volume loadArray(const std::string& path, const std::string& array) {
+  LoadOptions options;
+  options.array = array;
+  return load(path, options);
+}
+
+void expectTruncationsRefused(const std::string& file, const std::string& input, const std::string& array) {
+  const std::string whole = readWhole(file);
+  for (double fraction : {0.0, 0.01, 0.25, 0.5, 0.75, 0.97}) {
+    writeFile(file, whole.substr(0, static_cast<std::size_t>(fraction * static_cast<double>(whole.size()))));
+    expectErrorMentioning([&] { loadArray(input, array); },
+                          {std::filesystem::path(input).parent_path().filename().string()});
+  }
+  writeFile(file, whole);
+  EXPECT_NO_THROW(loadArray(input, array));
+}
+
+FileDescription describeFile(const std::string& path) {
+  return selectLoader(builtinRegistries(), path, {})->describe(path, {});
+}
+
+bool notesMention(const FileDescription& description, const std::string& words) {
+  for (const auto& note : description.notes)
+    if (note.find(words) != std::string::npos) return true;
+  return false;
+}
+
+std::string copyOf(const std::string& relative, const std::string& name) {
+  namespace fs = std::filesystem;
+  const std::string to = temporaryPath(name);
+  fs::remove_all(to);
+  fs::copy(sharedData(relative), to, fs::copy_options::recursive);
+  fs::permissions(to, fs::perms::owner_write, fs::perm_options::add);
+  if (fs::is_directory(to))
+    for (const auto& entry : fs::recursive_directory_iterator(to))
+      fs::permissions(entry.path(), fs::perms::owner_write, fs::perm_options::add);
+  return to;
+}
+
+void replaceInFile(const std::string& path, const std::string& from, const std::string& to) {
+  std::string text = readWhole(path);
+  const auto at = text.find(from);
+  ASSERT_NE(at, std::string::npos) << from;
+  text.replace(at, from.size(), to);
+  writeFile(path, text);
+}
+
+std::string edited(const std::string& source, const std::string& name, const std::string& from, const std::string& to) {
+  std::string text = readWhole(source);
+  EXPECT_NE(text.find(from), std::string::npos) << "'" << from << "' in " << source;
+  for (auto at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size()))
+    text.replace(at, from.size(), to);
+  const std::string path = temporaryPath(name);
+  writeFile(path, text);
+  return path;
+}
+
+void expectLoadErrorMentions(const std::string& path, const std::vector<std::string>& words,
+                             const LoadOptions& options) {
+  const std::string message = loadError(path, options);
+  ASSERT_NE(message, "") << path << " loaded";
+  EXPECT_NE(message.find(std::filesystem::path(path).filename().string()), std::string::npos) << message;
+  for (const auto& word : words) EXPECT_NE(message.find(word), std::string::npos) << "'" << word << "' in " << message;
 }
 
 void writeFile(const std::string& path, const std::string& bytes) {

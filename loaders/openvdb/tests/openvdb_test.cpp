@@ -5,26 +5,17 @@
 #include <filesystem>
 #include <fstream>
 
-#include "test_support.hpp"
+#include "loader_fixtures.hpp"
 #include "vl3/io.hpp"
 #include "vl3/sparse_field.hpp"
 
 namespace vl3 {
 namespace {
 
-Volume load(const std::string& path, const LoadOptions& options = {}) {
-  return loadVolume(builtinRegistries(), path, options);
-}
+using test::load;
+using test::notesMention;
 
-FileDescription describe(const std::string& path) {
-  return selectLoader(builtinRegistries(), path, {})->describe(path, {});
-}
-
-bool notesMention(const FileDescription& d, const std::string& word) {
-  for (const auto& note : d.notes)
-    if (note.find(word) != std::string::npos) return true;
-  return false;
-}
+FileDescription describe(const std::string& path) { return test::describeFile(path); }
 
 TEST(OpenVdb, SmokeIsAHalfFloatFogVolumeKeptSparse) {
   const std::string path = test::sharedData("vdb/smoke.vdb");

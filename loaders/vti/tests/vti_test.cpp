@@ -197,5 +197,45 @@ TEST(Vti, DirectionFlipsAreReorderedAndRotationsRefused) {
                               {"dir_rotated.vti", "Direction", "not axis-aligned", "does not resample"});
 }
 
+// Corrupt zlib and base64, extents that disagree, unknown types and compressors, other
+// datasets, bad XML, offsets past the end: each refused naming the file and the fault.
+TEST(Vti, MalformedFilesAreRefusedByName) {
+  const std::string vase = test::sharedData("vtk/vase.vti");
+  const std::string text = test::readWhole(vase);
+  // A byte in the middle of the zlib stream, changed to another base64 letter.
+  const auto data = text.find("format=\"binary\"");
+  const auto middle = text.find('>', data) + 2000;
+  std::string corrupt = text;
+  corrupt[middle] = corrupt[middle] == 'A' ? 'B' : 'A';
+  test::writeFile(test::temporaryPath("corrupt_zlib.vti"), corrupt);
+  test::expectLoadErrorMentions(test::temporaryPath("corrupt_zlib.vti"), {"SLCImage", "corrupt"});
+  std::string badBase64 = text;
+  badBase64[middle] = '!';
+  test::writeFile(test::temporaryPath("bad_base64.vti"), badBase64);
+  test::expectLoadErrorMentions(test::temporaryPath("bad_base64.vti"), {"bad base64 character '!'"});
+  test::expectLoadErrorMentions(test::edited(vase, "more_extent.vti", "xtent=\"0 114", "xtent=\"0 115"),
+                                {"SLCImage", "the extent and type need"});
+  test::expectLoadErrorMentions(test::edited(vase, "negative_extent.vti", "xtent=\"0 114", "xtent=\"0 -114"),
+                                {"WholeExtent", "ends before it starts"});
+  test::expectLoadErrorMentions(test::edited(vase, "absurd_extent.vti", "xtent=\"0 114", "xtent=\"0 999999999"),
+                                {"more than zlib can expand"});
+  test::expectLoadErrorMentions(test::edited(vase, "int128.vti", "type=\"UInt8\"", "type=\"Int128\""),
+                                {"type 'Int128'"});
+  test::expectLoadErrorMentions(test::edited(vase, "lz4.vti", "vtkZLibDataCompressor", "vtkLZ4DataCompressor"),
+                                {"vtkLZ4DataCompressor"});
+  test::expectLoadErrorMentions(
+      test::edited(vase, "unstructured.vti", "type=\"ImageData\"", "type=\"UnstructuredGrid\""),
+      {"UnstructuredGrid", "ImageData only"});
+  test::expectLoadErrorMentions(test::edited(vase, "not_xml.vti", "<ImageData", "<ImageData <"), {"XML error"});
+  const std::string piece =
+      test::sharedData("amr/vtk_overlapping_amr/HierarchicalBoxDataset.v1.1/HierarchicalBoxDataset.v1.1_0.vti");
+  const std::string pieceText = test::readWhole(piece);
+  const auto offset = pieceText.find("offset=\"", pieceText.find("Name=\"VectorXYZ\""));
+  std::string past = pieceText;
+  past.replace(offset, std::string("offset=\"0\"").size(), "offset=\"99999999\"");
+  test::writeFile(test::temporaryPath("offset_past_end.vti"), past);
+  test::expectLoadErrorMentions(test::temporaryPath("offset_past_end.vti"), {"VectorXYZ", "past the end"});
+}
+
 }  // namespace
 }  // namespace vl3

@@ -1,0 +1,52 @@
+# The test helpers, included before the component folders so that each component declares its
+# own suites (vl3_add_component TESTS); the shared suites and their support library are in tests/.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+set(VL3_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "The shared real-data folder")
+set(VL3_TEST_DATA "${PROJECT_SOURCE_DIR}/tests/data")
+
+# vl3_discover(target LIST var LABELS l1 l2 [PREFIX p] [FILTER gtest-filter] [ENVIRONMENT A=1 B=2] [SERIAL]): every
+# TEST of the target becomes a CTest entry (SERIAL: run alone, for tests that need most of the memory). Labels,
+# environment and SERIAL are set from an include file of ours, since gtest_discover_tests(PROPERTIES) splits
+# list values into separate words.
+function(vl3_discover target)
+  cmake_parse_arguments(D "SERIAL" "LIST;PREFIX;FILTER" "LABELS;ENVIRONMENT" ${ARGN})
+  if(NOT D_FILTER)
+    set(D_FILTER "*")
+  endif()
+  gtest_discover_tests(${target} TEST_LIST ${D_LIST} TEST_PREFIX "${D_PREFIX}" TEST_FILTER "${D_FILTER}"
+                       DISCOVERY_TIMEOUT 60)
+  set(script "${CMAKE_CURRENT_BINARY_DIR}/${D_LIST}_properties.cmake")
+  set(text "if(${D_LIST})\n  set_tests_properties(\${${D_LIST}} PROPERTIES LABELS \"${D_LABELS}\")\n")
+  if(D_ENVIRONMENT)
+    string(APPEND text "  set_tests_properties(\${${D_LIST}} PROPERTIES ENVIRONMENT \"${D_ENVIRONMENT}\")\n")
+  endif()
+  if(D_SERIAL)
+    string(APPEND text "  set_tests_properties(\${${D_LIST}} PROPERTIES RUN_SERIAL TRUE)\n")
+  endif()
+  string(APPEND text "endif()\n")
+  file(WRITE "${script}" "${text}")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${script}")
+endfunction()
+
+# vl3_add_test_suite(name LABELS l1 l2 SOURCES a.cpp b.cpp [SERIAL] [ENVIRONMENT A=1])
+function(vl3_add_test_suite name)
+  cmake_parse_arguments(T "SERIAL" "" "LABELS;SOURCES;ENVIRONMENT" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE vl3_test_support GTest::gtest_main)
+  vl3_target_warnings(${name} RELAXED)
+  set(serial "")
+  if(T_SERIAL)
+    set(serial SERIAL)
+  endif()
+  vl3_discover(${name} LIST ${name}_TESTS LABELS ${T_LABELS} ENVIRONMENT ${T_ENVIRONMENT} ${serial})
+endfunction()
+
+# vl3_conformance_variant(NAME n BACKEND b ENVIRONMENT A=1): the shared conformance suite's
+# instances of backend b once more, prefixed "n.", with that environment (tbb's portable path).
+function(vl3_conformance_variant)
+  cmake_parse_arguments(V "" "NAME;BACKEND" "ENVIRONMENT" ${ARGN})
+  set_property(GLOBAL APPEND PROPERTY VL3_CONFORMANCE_VARIANTS ${V_NAME})
+  set_property(GLOBAL PROPERTY VL3_CONFORMANCE_VARIANT_${V_NAME}_BACKEND ${V_BACKEND})
+  set_property(GLOBAL PROPERTY VL3_CONFORMANCE_VARIANT_${V_NAME}_ENVIRONMENT ${V_ENVIRONMENT})
+endfunction()

@@ -1,0 +1,76 @@
+// The compositing suites' scene and in-process runs (compositing_fixtures.hpp).
+#include "compositing_fixtures.hpp"
+
+#include <mutex>
+
+#include "vl3/comm/in_process.hpp"
+#include "vl3/loaders/synthetic.hpp"
+
+namespace vl3::test {
+
+const Volume& compositingVolume() {
+  static const Volume volume = [] {
+    Volume v = makeSyntheticVolume("marschner-lobb", {37, 31, 29}, VoxelType::Float32);
+    v.geometry().spacing = {1.0, 1.1, 0.9};
+    return v;
+  }();
+  return volume;
+}
+
+const TransferFunction& compositingTf() {
+  static const TransferFunction tf({{0.0, {0.1, 0.2, 0.9}}, {1.0, {0.9, 0.3, 0.1}}}, {{0.0, 0.0}, {1.0, 0.6}},
+                                   std::nullopt);
+  return tf;
+}
+
+std::vector<NamedCamera> compositingCameras() {
+  std::vector<NamedCamera> chosen;
+  for (const auto& c : standardCameras(compositingVolume().geometry()))
+    if (c.name != "grazing_top_face") chosen.push_back(c);
+  return chosen;
+}
+
+Image singleRankRender(const Camera& camera) {
+  return renderVolume(fastestBackend(), compositingVolume(), camera, compositingTf(), kCompositingSide,
+                      kCompositingSide, 0.7, 1, 1.0);
+}
+
+Partials renderPartials(int ranks, const Camera& camera) {
+  const Decomposition decomposition(compositingVolume().dims(), ranks);
+  Partials partials;
+  partials.order = decomposition.visibilityOrder(camera, compositingVolume().geometry());
+  for (int id = 0; id < ranks; ++id) {
+    StageTimer timer;
+    auto renderer = builtinRegistries().backends.create(fastestBackend(), "backend");
+    renderer->setVolume(extractBlock(compositingVolume(), decomposition, id), timer);
+    Image image(kCompositingSide, kCompositingSide);
+    renderer->render(camera, RenderParams{&compositingTf(), 0.7, 1.0}, image, timer);
+    partials.images.push_back(std::move(image));
+  }
+  return partials;
+}
+
+Outcome compositeInProcess(const std::string& name, const Partials& partials, const CompositeOptions& options) {
+  Outcome outcome{Image(kCompositingSide, kCompositingSide)};
+  std::mutex mutex;
+  runInProcess(static_cast<int>(partials.images.size()), [&](Communicator& comm) {
+    auto compositor = builtinRegistries().compositors.create(name, "compositor");
+    StageTimer timer;
+    Image result(kCompositingSide, kCompositingSide);
+    compositor->composite(comm, partials.images[static_cast<std::size_t>(comm.rank())], partials.order, options, result,
+                          timer);
+    std::lock_guard lock(mutex);
+    outcome.bytesSent += comm.bytesSent();
+    if (comm.rank() == 0) outcome.image = std::move(result);
+  });
+  return outcome;
+}
+
+std::vector<std::string> compiledCompositors() {
+  std::vector<std::string> names;
+  for (const auto* entry : builtinRegistries().compositors.entries())
+    if (entry->compiled) names.push_back(entry->name);
+  return names;
+}
+
+}  // namespace vl3::test

@@ -1,0 +1,37 @@
+// The compositing suites' scene: one volume split for 1..8 ranks, each block's partial image
+// rendered on its own, and a compositor run over in-process ranks.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "test_support.hpp"
+
+namespace vl3::test {
+
+inline constexpr int kCompositingSide = 48;  // image width and height
+
+const Volume& compositingVolume();
+const TransferFunction& compositingTf();
+// The standard cameras but the grazing one: orbit, orbit_back, along x, along -z, inside.
+std::vector<NamedCamera> compositingCameras();
+// The whole volume on one block, by the backend the partial images are rendered with.
+Image singleRankRender(const Camera& camera);
+
+// Each block's partial image, rendered on its own, and the visibility order.
+struct Partials {
+  std::vector<Image> images;
+  std::vector<int> order;
+};
+Partials renderPartials(int ranks, const Camera& camera);
+
+struct Outcome {
+  Image image;
+  double bytesSent = 0;
+};
+// Compositor `name` over partials.images.size() in-process ranks; rank 0's image.
+Outcome compositeInProcess(const std::string& name, const Partials& partials, const CompositeOptions& options = {});
+
+// The compositors compiled into this build, by name.
+std::vector<std::string> compiledCompositors();
+
+}  // namespace vl3::test
