@@ -57,6 +57,16 @@ function(vl3_add_component)
   endif()
 endfunction()
 
+# vl3_component_settings(FUNCTION fn SOURCE file): the component's own settings (flags and scene
+# keys), declared by `void fn(SettingSpecs&)` in `file`, which needs core alone. Called before the
+# component's option decides whether it is built, so a component left out still declares them.
+function(vl3_component_settings)
+  cmake_parse_arguments(S "" "FUNCTION;SOURCE" "" ${ARGN})
+  set_property(GLOBAL APPEND PROPERTY VL3_SETTINGS_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/${S_SOURCE})
+  set_property(GLOBAL APPEND PROPERTY VL3_REGISTRATION_DECLS "void ${S_FUNCTION}(SettingSpecs& settings)\;")
+  set_property(GLOBAL APPEND PROPERTY VL3_REGISTRATION_CALLS "  ${S_FUNCTION}(registries.settings)\;")
+endfunction()
+
 # vl3_component_packages(KIND kind NAME name OPTION opt RESULT var REASON text PACKAGES p...)
 # Finds the packages a component needs (REQUIRED when its option is ON). When the option
 # is OFF or a package is missing, records the component as not compiled and sets var FALSE.
@@ -89,7 +99,8 @@ function(vl3_generate_registration)
   list(JOIN calls "\n" VL3_CALLS)
   configure_file(${PROJECT_SOURCE_DIR}/cmake/register_all.cpp.in
                  ${PROJECT_BINARY_DIR}/generated/register_all.cpp @ONLY)
-  add_library(vl3_all STATIC ${PROJECT_BINARY_DIR}/generated/register_all.cpp)
+  get_property(settings GLOBAL PROPERTY VL3_SETTINGS_SOURCES)
+  add_library(vl3_all STATIC ${PROJECT_BINARY_DIR}/generated/register_all.cpp ${settings})
   target_link_libraries(vl3_all PUBLIC vl3_core ${libs})
   add_library(vl3::all ALIAS vl3_all)
 endfunction()

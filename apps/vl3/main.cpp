@@ -2,6 +2,7 @@
 // Any vl3::Error becomes one clear line on stderr and exit status 1.
 #include <CLI/CLI.hpp>
 #include <iostream>
+#include <map>
 #include <new>
 #include <optional>
 
@@ -9,6 +10,7 @@
 #include "model_cli.hpp"
 #include "vl3/error.hpp"
 #include "vl3/pipeline/distributed.hpp"
+#include "vl3/registry.hpp"
 #ifdef VL3_WITH_MPI
 #include "vl3/comm/mpi_communicator.hpp"
 #endif
@@ -70,7 +72,7 @@ int main(int argc, char** argv) {
 
   CLI::App* render = app.add_subcommand("render", "render a scene file and/or flags to PNG");
   std::string sceneFile, input, backend, size, tf, projection, out, timings, background, compositor, radixK;
-  std::string interpolation, clPlatform, clDevice, glContext, blendEngine;
+  std::string interpolation, blendEngine;
   bool compress = false, dryRun = false, densify = false;
   std::string calibration;
   double step = 0, azimuth = 0, elevation = 0, fov = 0, earlyTermination = 0;
@@ -85,9 +87,10 @@ int main(int argc, char** argv) {
   render->add_option(
       "--interpolation", interpolation,
       "exact (trilinear arithmetic, default), filtered (the device's texture sampling) or nearest (no blending)");
-  render->add_option("--cl-platform", clPlatform, "OpenCL platform: index or name substring (default: automatic)");
-  render->add_option("--cl-device", clDevice, "OpenCL device: index or name substring (default: automatic)");
-  render->add_option("--gl-context", glContext, "GL context provider for the glsl backend: osmesa, egl or auto");
+  // The components' own settings, declared from their folders (compiled in or not).
+  std::map<std::string, std::string> componentSettings;
+  for (const auto& setting : vl3::builtinRegistries().settings)
+    render->add_option(setting.flag, componentSettings[setting.key], setting.help + " [" + setting.owner + "]");
   render->add_option("--size", size, "image size WxH (default 512x512)");
   render->add_option("--step", step, "sample spacing in voxels (default 1)");
   render->add_option("--tf", tf, "transfer function JSON file");
@@ -170,14 +173,13 @@ int main(int argc, char** argv) {
       vl3::Scene scene;
       // A bad value or an unreadable scene or transfer-function file: agreed like a bad flag.
       const auto assemble = [&] {
-        if (!sceneFile.empty()) scene = vl3::readSceneFile(sceneFile);
+        if (!sceneFile.empty()) scene = vl3::readSceneFile(sceneFile, vl3::builtinRegistries().settings);
         if (!input.empty()) scene.input = input;
         renderLoader.apply(scene.load);
         if (!backend.empty()) scene.backend = backend;
         if (!interpolation.empty()) scene.interpolation = vl3::parseInterpolation(interpolation, "--interpolation");
-        if (!clPlatform.empty()) scene.device.clPlatform = clPlatform;
-        if (!clDevice.empty()) scene.device.clDevice = clDevice;
-        if (!glContext.empty()) scene.device.glContext = glContext;
+        for (const auto& [key, value] : componentSettings)
+          if (!value.empty()) scene.device.set(key, value);
         if (!size.empty()) vl3::parseImageSize(size, scene.width, scene.height, "--size");
         if (render->count("--step")) scene.step = step;
         if (!tf.empty()) scene.transferFunction = vl3::TransferFunction::fromFile(tf);

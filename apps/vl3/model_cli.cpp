@@ -6,6 +6,7 @@
 
 #include "vl3/error.hpp"
 #include "vl3/model/model.hpp"
+#include "vl3/registry.hpp"
 
 namespace vl3::app {
 namespace {
@@ -132,7 +133,7 @@ void ModelCli::add(CLI::App& app) {
 std::optional<int> ModelCli::run(Communicator* comm, std::ostream& out, std::ostream& err) {
   if (bench_ && (*benchEffects_ || *benchAccuracy_)) {
     if (!qualityScene.empty()) {
-      quality.scene = readSceneFile(qualityScene);
+      quality.scene = readSceneFile(qualityScene, builtinRegistries().settings);
     } else {
       quality.scene.width = quality.scene.height = 256;
     }
@@ -146,7 +147,7 @@ std::optional<int> ModelCli::run(Communicator* comm, std::ostream& out, std::ost
   }
   if (bench_ && *benchBackends_) {
     const int frames = bench.scene.frames, threads = bench.scene.threads;
-    if (!benchScene.empty()) bench.scene = readSceneFile(benchScene);
+    if (!benchScene.empty()) bench.scene = readSceneFile(benchScene, builtinRegistries().settings);
     if (benchScene.empty() || benchBackends_->count("--frames")) bench.scene.frames = frames;
     if (benchBackends_->count("--threads")) bench.scene.threads = threads;
     if (!benchInput.empty()) bench.scene.input = benchInput;

@@ -1,5 +1,6 @@
 # GLSL backend: fragment-shader ray casting over 3D textures on OpenGL 4.5 core, with an
 # OSMesa context (headless software) and an EGL one (GPU nodes). Option VL3_BACKEND_GLSL.
+vl3_component_settings(FUNCTION declareGlslSettings SOURCE settings.cpp)
 vl3_component_option(VL3_BACKEND_GLSL "GLSL ray caster on OpenGL (OSMesa, EGL)" AUTO)
 set(reason "neither OSMesa (libosmesa6-dev) nor EGL (libegl-dev) found, or no GL/glcorearb.h (libgl-dev)")
 if(VL3_BACKEND_GLSL STREQUAL "OFF")

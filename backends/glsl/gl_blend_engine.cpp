@@ -8,7 +8,7 @@
 namespace vl3::glsl {
 
 GlBlendEngine::GlBlendEngine(const BackendOptions& options)
-    : context_(makeContext(options.glContext)), gl_(context_->gl()), programs_(gl_), target_(gl_) {
+    : context_(makeContext(options.get("gl_context", "auto"))), gl_(context_->gl()), programs_(gl_), target_(gl_) {
   gl_.GenVertexArrays(1, &vertexArray_);
 }
 

@@ -44,7 +44,7 @@ TextureFormat textureFormat(VoxelType type) {
 class GlslRenderer final : public Renderer {
  public:
   explicit GlslRenderer(const BackendOptions& options)
-      : context_(makeContext(options.glContext)),
+      : context_(makeContext(options.get("gl_context", "auto"))),
         gl_(context_->gl()),
         onLlvmpipe_(context_->description().find("llvmpipe") != std::string::npos),
         programs_(gl_),

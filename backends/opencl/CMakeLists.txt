@@ -1,5 +1,6 @@
 # OpenCL backend: ray casting kernels for any OpenCL device (PoCL on CPUs here).
 # Option VL3_BACKEND_OPENCL; kernels are embedded in the binary at build time.
+vl3_component_settings(FUNCTION declareOpenclSettings SOURCE settings.cpp)
 vl3_component_option(VL3_BACKEND_OPENCL "OpenCL ray caster" AUTO)
 set(reason "OpenCL not found (ocl-icd-opencl-dev, opencl-headers, opencl-clhpp-headers)")
 vl3_component_packages(KIND Backend NAME opencl OPTION VL3_BACKEND_OPENCL RESULT opencl_usable

@@ -148,23 +148,23 @@ const DeviceInfo& selectDevice(const BackendOptions& options) {
   if (devices.empty()) fail("opencl", whyNot);
   std::vector<const DeviceInfo*> candidates;
   for (const auto& device : devices) {
-    const std::string& p = options.clPlatform;
+    const std::string p = options.get("cl_platform");
     const bool platformMatches =
         p.empty() || (isIndex(p) ? device.platformIndex == std::stoi(p)
                                  : lower(device.platformName).find(lower(p)) != std::string::npos);
-    const std::string& d = options.clDevice;
+    const std::string d = options.get("cl_device");
     const bool deviceMatches = d.empty() || (isIndex(d) ? device.deviceIndex == std::stoi(d)
                                                         : lower(device.name).find(lower(d)) != std::string::npos);
     if (platformMatches && deviceMatches) candidates.push_back(&device);
   }
   if (candidates.empty())
-    fail("--cl-platform/--cl-device", "no OpenCL device matches platform '" + options.clPlatform + "' device '" +
-                                          options.clDevice + "'; found:" + deviceList(devices));
+    fail("--cl-platform/--cl-device", "no OpenCL device matches platform '" + options.get("cl_platform") +
+                                          "' device '" + options.get("cl_device") + "'; found:" + deviceList(devices));
   // Automatic: the most capable kind first, then discovery order; ranks on one node
   // take that kind's devices in turn (one rank per device).
   std::stable_sort(candidates.begin(), candidates.end(),
                    [](const DeviceInfo* a, const DeviceInfo* b) { return typeRank(*a) < typeRank(*b); });
-  if (!options.clDevice.empty()) return *candidates.front();
+  if (!options.get("cl_device").empty()) return *candidates.front();
   std::size_t sameKind = 0;
   while (sameKind < candidates.size() && typeRank(*candidates[sameKind]) == typeRank(*candidates.front())) ++sameKind;
   return *candidates[static_cast<std::size_t>(localRankOnNode()) % sameKind];

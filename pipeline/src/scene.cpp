@@ -62,15 +62,16 @@ void readCamera(const json& node, CameraSpec& camera, const std::string& source)
 
 }  // namespace
 
-Scene sceneFromJson(const json& root, const std::string& source, const std::string& baseDir) {
-  checkKeys(root, {"input",     "loader",     "transfer_function", "camera",
-                   "size",      "step",       "early_termination", "backend",
-                   "frames",    "blocks",     "background",        "out",
-                   "timings",   "compositor", "radix_k",           "compress",
-                   "densify",   "threads",    "interpolation",     "cl_platform",
-                   "cl_device", "gl_context", "blend_engine",      "calibration",
-                   "effects"},
-            source, "");
+Scene sceneFromJson(const json& root, const std::string& source, const std::string& baseDir,
+                    const SettingSpecs& settings) {
+  std::set<std::string> keys = {"input",       "loader",     "transfer_function", "camera",
+                                "size",        "step",       "early_termination", "backend",
+                                "frames",      "blocks",     "background",        "out",
+                                "timings",     "compositor", "radix_k",           "compress",
+                                "densify",     "threads",    "interpolation",     "blend_engine",
+                                "calibration", "effects"};
+  for (const auto& setting : settings) keys.insert(setting.key);
+  checkKeys(root, keys, source, "");
   Scene scene;
   auto resolve = [&](const std::string& path) {
     return path.rfind("synthetic:", 0) == 0 ? path : joinPath(baseDir, path);
@@ -93,9 +94,8 @@ Scene sceneFromJson(const json& root, const std::string& source, const std::stri
   if (root.contains("interpolation"))
     scene.interpolation =
         parseInterpolation(text(root["interpolation"], source, "interpolation"), source + ": interpolation");
-  if (root.contains("cl_platform")) scene.device.clPlatform = text(root["cl_platform"], source, "cl_platform");
-  if (root.contains("cl_device")) scene.device.clDevice = text(root["cl_device"], source, "cl_device");
-  if (root.contains("gl_context")) scene.device.glContext = text(root["gl_context"], source, "gl_context");
+  for (const auto& setting : settings)
+    if (root.contains(setting.key)) scene.device.set(setting.key, text(root[setting.key], source, setting.key));
   if (root.contains("blend_engine")) scene.blendEngine = text(root["blend_engine"], source, "blend_engine");
   if (root.contains("frames")) scene.frames = integer(root["frames"], source, "frames");
   if (root.contains("blocks")) scene.blocks = integer(root["blocks"], source, "blocks");
@@ -113,14 +113,14 @@ Scene sceneFromJson(const json& root, const std::string& source, const std::stri
   return scene;
 }
 
-Scene readSceneFile(const std::string& path) {
+Scene readSceneFile(const std::string& path, const SettingSpecs& settings) {
   json root;
   try {
     root = json::parse(readTextFile(path));
   } catch (const json::parse_error& e) {
     fail(path, std::string("not valid JSON: ") + e.what());
   }
-  return sceneFromJson(root, path, directoryOf(path));
+  return sceneFromJson(root, path, directoryOf(path), settings);
 }
 
 json sceneToJson(const Scene& scene) {

@@ -4,9 +4,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "vl3/error.hpp"
+#include "vl3/registry.hpp"
 #include "vl3/render/effects.hpp"
 #include "vl3/renderer.hpp"
 
@@ -17,7 +20,7 @@ using nlohmann::json;
 
 std::string errorOf(const std::string& text) {
   try {
-    sceneFromJson(json::parse(text), "scene.json", "/data");
+    sceneFromJson(json::parse(text), "scene.json", "/data", builtinRegistries().settings);
   } catch (const Error& e) {
     return e.what();
   }
@@ -30,7 +33,7 @@ TEST(Scene, ReadsEveryKey) {
     "camera": {"azimuth": 45, "elevation": 10, "projection": "orthographic", "fov": 40},
     "size": "320x200", "step": 0.5, "early_termination": 0.95, "backend": "reference", "frames": 3, "blocks": 2,
     "transfer_function": {"color": [[0, 1, 1, 1]], "opacity": [[0, 0.1]]}, "out": "o.png"})"),
-                                    "scene.json", "/data");
+                                    "scene.json", "/data", builtinRegistries().settings);
   EXPECT_EQ(scene.input, "/data/head.raw");
   EXPECT_EQ(*scene.load.dims, Index3(4, 5, 6));
   EXPECT_EQ(*scene.load.type, VoxelType::Int16);
@@ -50,12 +53,39 @@ TEST(Scene, UnknownKeysAreNamed) {
   EXPECT_NE(errorOf(R"({"step": "fast"})").find("'step'"), std::string::npos);
 }
 
+// Components declare their own settings (flag and scene key) from their folders, and do so when
+// they are not compiled in too: a scene naming them parses on every build.
+TEST(Scene, ComponentsDeclareTheirOwnSettings) {
+  std::map<std::string, std::string> owners;
+  for (const auto& setting : builtinRegistries().settings) {
+    std::string flag = "--" + setting.key;
+    std::replace(flag.begin(), flag.end(), '_', '-');
+    EXPECT_EQ(setting.flag, flag) << "a setting's flag is its key, dashed";
+    owners[setting.key] = setting.owner;
+  }
+  EXPECT_EQ(owners["cl_platform"], "opencl");
+  EXPECT_EQ(owners["cl_device"], "opencl");
+  EXPECT_EQ(owners["gl_context"], "glsl");
+  const Scene scene = sceneFromJson(json::parse(R"({"cl_device": "1", "gl_context": "egl"})"), "scene.json", "/data",
+                                    builtinRegistries().settings);
+  EXPECT_EQ(scene.device.get("cl_device"), "1");
+  EXPECT_EQ(scene.device.get("gl_context"), "egl");
+  EXPECT_EQ(scene.device.get("cl_platform", "unset"), "unset");
+  // Without the components' declarations the same keys are unknown, named with the others.
+  try {
+    sceneFromJson(json::parse(R"({"cl_device": "1"})"), "scene.json", "/data", {});
+    ADD_FAILURE() << "cl_device parsed without its declaration";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown key 'cl_device'"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Scene, ReadsEffects) {
   const Scene scene = sceneFromJson(json::parse(R"({"effects": {
     "mode": "isosurface", "iso_value": 120,
     "shading": {"ambient": 0.1, "gradient_threshold": 2, "lights": [{"headlight": true}, {"direction": [0, 1, 0], "intensity": 0.5}]},
     "clip_planes": [{"point": [1, 2, 3], "normal": [0, 0, 1]}], "jitter": 77}})"),
-                                    "scene.json", "/data");
+                                    "scene.json", "/data", builtinRegistries().settings);
   const Effects& e = scene.effects;
   EXPECT_EQ(e.mode, RayMode::Isosurface);
   EXPECT_EQ(e.isoValue, 120.0);

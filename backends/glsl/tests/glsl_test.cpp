@@ -23,7 +23,7 @@ class Glsl : public ::testing::Test {
   static Frame render(const Volume& volume, const Camera& camera, const TransferFunction& tf, double early = 0.999,
                       Interpolation interpolation = Interpolation::Exact, const std::string& context = "auto") {
     BackendOptions options;
-    options.glContext = context;
+    options.set("gl_context", context);
     return test::renderTimed("glsl", volume, camera, tf, early, interpolation, options);
   }
   static Volume volume() { return test::deviceTestVolume({40, 36, 33}); }

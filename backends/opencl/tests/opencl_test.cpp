@@ -158,16 +158,22 @@ TEST_F(Opencl, EveryVoxelTypeMatchesTheReference) {
 TEST_F(Opencl, DeviceChoiceByIndexAndNameAndClearErrors) {
   const Volume v = makeSyntheticVolume("marschner-lobb", {8, 8, 8}, VoxelType::UInt8);
   StageTimer timer;
-  InProcessBlocks byIndex(builtinRegistries(), "opencl", v, 1, timer, BackendOptions{"0", "0"});
+  auto devices = [](const std::string& platform, const std::string& device) {
+    BackendOptions options;
+    options.set("cl_platform", platform);
+    options.set("cl_device", device);
+    return options;
+  };
+  InProcessBlocks byIndex(builtinRegistries(), "opencl", v, 1, timer, devices("0", "0"));
   EXPECT_EQ(byIndex.deviceName().rfind("platform 0 device 0: ", 0), 0u) << byIndex.deviceName();
   // A piece of the device's own name, in another case, picks it too.
   const std::string label = byIndex.deviceName();
   const std::string name = label.substr(label.find(": ") + 2, 4);
   std::string upper = name;
   for (auto& c : upper) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
-  InProcessBlocks byName(builtinRegistries(), "opencl", v, 1, timer, BackendOptions{"", upper});
+  InProcessBlocks byName(builtinRegistries(), "opencl", v, 1, timer, devices("", upper));
   EXPECT_EQ(byName.deviceName(), label);
-  for (const BackendOptions& wrong : {BackendOptions{"", "no-such-device-xyz"}, BackendOptions{"99", ""}}) {
+  for (const BackendOptions& wrong : {devices("", "no-such-device-xyz"), devices("99", "")}) {
     // The error lists the devices found.
     test::expectErrorMentioning([&] { InProcessBlocks missing(builtinRegistries(), "opencl", v, 1, timer, wrong); },
                                 {"no OpenCL device matches", label});

@@ -9,6 +9,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "vl3/component_settings.hpp"
 #include "vl3/compositor.hpp"
 #include "vl3/error.hpp"
 #include "vl3/loader.hpp"
@@ -145,6 +146,7 @@ struct Registries {
   LoaderRegistry loaders;
   CompositorRegistry compositors;
   BlenderRegistry blenders;  // blend engines for the compositors ("cpu", "gl")
+  SettingSpecs settings;     // every component's own settings, compiled in or not
 };
 
 // Generated from the enabled CMake options (cmake/register_all.cpp.in).

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "vl3/camera.hpp"
+#include "vl3/component_settings.hpp"
 #include "vl3/decomposition.hpp"
 #include "vl3/image.hpp"
 #include "vl3/timing.hpp"
@@ -36,13 +37,9 @@ struct Capabilities {
   bool effects = false;  // renders RenderParams::effects (shading, MIP, clipping, ...)
 };
 
-// Which device a device backend runs on: an index or a name substring, empty for
-// automatic; and which GL context provider the glsl backend uses.
-struct BackendOptions {
-  std::string clPlatform;
-  std::string clDevice;
-  std::string glContext = "auto";  // osmesa, egl or auto
-};
+// What a backend (or blend engine) is made with: the settings components declare for themselves
+// (--cl-device, --gl-context, ...), by key.
+using BackendOptions = ComponentSettings;
 
 class Renderer {
  public:

@@ -38,7 +38,7 @@ struct Scene {
   Interpolation interpolation = Interpolation::Exact;
   Effects effects;  // the scene file's "effects"
   std::string backend = "auto";
-  BackendOptions device;  // --cl-platform / --cl-device; ranks may choose differently
+  BackendOptions device;  // the components' own settings (--cl-device, ...); ranks may choose differently
   int frames = 1;
   int blocks = 1;
   int threads = 0;  // per rank; 0 = all cores
@@ -54,8 +54,10 @@ struct Scene {
 };
 
 // Reads a scene file; relative paths inside it resolve against the file's folder.
-Scene readSceneFile(const std::string& path);
-Scene sceneFromJson(const nlohmann::json& json, const std::string& source, const std::string& baseDir);
+// `settings`: the components' own keys (Registries::settings), accepted beside the scene's.
+Scene readSceneFile(const std::string& path, const SettingSpecs& settings);
+Scene sceneFromJson(const nlohmann::json& json, const std::string& source, const std::string& baseDir,
+                    const SettingSpecs& settings);
 
 // Reads the scene's "effects" object (unknown keys are errors naming them).
 Effects effectsFromJson(const nlohmann::json& json, const std::string& source);
