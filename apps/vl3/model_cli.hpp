@@ -1,4 +1,4 @@
-// Flags of `vl3 model ...` and `vl3 bench ...`, kept apart from main.cpp's render flags.
+// Flags of `vl3 model ...`, kept apart from the other commands' flags.
 // add() declares the subcommands; run() dispatches to the one that was parsed.
 #pragma once
 #include <CLI/CLI.hpp>
@@ -12,7 +12,7 @@ namespace vl3::app {
 class ModelCli {
  public:
   void add(CLI::App& app);
-  // The exit code when a model or bench subcommand was parsed; nothing otherwise.
+  // The exit code when a model subcommand was parsed; nothing otherwise.
   // `comm` is the MPI communicator when launched under mpiexec (ping-pong needs it).
   std::optional<int> run(Communicator* comm, std::ostream& out, std::ostream& err);
 
@@ -26,11 +26,6 @@ class ModelCli {
   std::string validateRanks, validateCompositors;
   std::string pingPongOut;
   bool pingPongQuick = false;
-  CLI::App *bench_ = nullptr, *benchBackends_ = nullptr, *benchEffects_ = nullptr, *benchAccuracy_ = nullptr;
-  BenchQualityOptions quality;
-  std::string qualityScene, qualityInput, qualitySize, qualityBackends;
-  BenchBackendsOptions bench;
-  std::string benchScene, benchInput, benchSize, benchBackendList;
 };
 
 }  // namespace vl3::app

@@ -1,0 +1,36 @@
+// `vl3 render`: its flags, the scene they assemble over a scene file, and the run (in one
+// process, or as one rank of an MPI job).
+#pragma once
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <map>
+#include <string>
+
+#include "loader_flags.hpp"
+#include "vl3/communicator.hpp"
+
+namespace vl3::app {
+
+class RenderCommand {
+ public:
+  void add(CLI::App& app);
+  bool chosen() const { return command_ && *command_; }
+  // Assembles the scene (agreed on by `ranks` under mpiexec, else nullptr) and renders it.
+  // `abortAll` ends every rank at once when one fails in the middle of an exchange.
+  int run(Communicator* ranks, const std::function<void(int)>& abortAll);
+
+ private:
+  CLI::App* command_ = nullptr;
+  std::string sceneFile, input, backend, size, tf, projection, out, timings, background, compositor, radixK;
+  std::string interpolation, blendEngine;
+  bool compress = false, dryRun = false, densify = false;
+  std::string calibration;
+  double step = 0, azimuth = 0, elevation = 0, fov = 0, earlyTermination = 0;
+  int frames = 0, blocks = 0, threads = 0;
+  bool quiet = false;
+  bool verbose = false;
+  LoaderFlags renderLoader;
+  std::map<std::string, std::string> componentSettings;
+};
+
+}  // namespace vl3::app
