@@ -25,7 +25,7 @@ void expectSameVolume(const Volume& a, const Volume& b, double tolerance = 0.0);
 // Both volumes rendered by the reference backend give the same image.
 void expectSameRender(const Volume& a, const Volume& b);
 // `path` loaded with --array `array` ("" for the first).
-Volume loadArray(const std::string& path, const std::string& array);
+Volume loadArray(const std::string& path, const std::string& array = "");
 // A header or index file of `input` cut at several points: each an error naming the folder,
 // never a crash or a volume; `input` loads again once the file is whole.
 void expectTruncationsRefused(const std::string& file, const std::string& input, const std::string& array);

@@ -25,7 +25,6 @@ class ComponentSettings {
     const auto found = values_.find(key);
     return found == values_.end() ? fallback : found->second;
   }
-  const std::map<std::string, std::string>& values() const { return values_; }
 
  private:
   std::map<std::string, std::string> values_;

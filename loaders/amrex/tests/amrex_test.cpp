@@ -18,14 +18,13 @@ using test::copyOf;
 using test::notesMention;
 using test::replaceInFile;
 
-Volume load(const std::string& path, const std::string& array = "") { return test::loadArray(path, array); }
-
-FileDescription describe(const std::string& path) { return test::describeFile(path); }
+using test::describeFile;
 using test::expectTruncationsRefused;
+using test::loadArray;
 
 TEST(AmrexPlotfile, LevelsBoxesAndFieldsAsTheReadmeLists) {
   const std::string path = test::sharedData(kPlotfile);
-  const Volume v = load(path);
+  const Volume v = loadArray(path);
   ASSERT_NE(v.sparse(), nullptr);
   // Domains 8^3 / 16^3 / 32^3 on [0, 0.016]^3: the lattice is the finest cells' centres.
   EXPECT_EQ(v.dims(), Index3(32));
@@ -38,7 +37,7 @@ TEST(AmrexPlotfile, LevelsBoxesAndFieldsAsTheReadmeLists) {
   EXPECT_EQ(levels[0].dims, Index3(8));
   EXPECT_EQ(levels[1].dims, Index3(16));
   EXPECT_EQ(levels[2].dims, Index3(32));
-  const FileDescription d = describe(path);
+  const FileDescription d = describeFile(path);
   ASSERT_EQ(d.arrays.size(), 4u);
   EXPECT_EQ(d.arrays[0].name, "Y(H)");
   EXPECT_EQ(d.arrays[3].name, "Y(O2)");
@@ -54,15 +53,15 @@ TEST(AmrexPlotfile, LevelsBoxesAndFieldsAsTheReadmeLists) {
 // lists them), read from 64 boxes in 4 files at their FabOnDisk offsets.
 TEST(AmrexPlotfile, FieldsHoldTheFinestLevelsValues) {
   const std::string path = test::sharedData(kPlotfile);
-  const ValueRange water = computeRange(load(path, "Y(H2O)"));
+  const ValueRange water = computeRange(loadArray(path, "Y(H2O)"));
   EXPECT_EQ(water.min, static_cast<double>(static_cast<float>(5.6778470341907143e-11)));
   EXPECT_EQ(water.max, static_cast<double>(static_cast<float>(0.08165388135997632)));
-  const ValueRange hydrogen = computeRange(load(path, "Y(H)"));
+  const ValueRange hydrogen = computeRange(loadArray(path, "Y(H)"));
   EXPECT_EQ(hydrogen.min, static_cast<double>(static_cast<float>(-2.098366129631689e-23)));
   EXPECT_EQ(hydrogen.max, static_cast<double>(static_cast<float>(1.931134614444334e-05)));
   // The Header names the folder's format too.
-  EXPECT_EQ(computeRange(load(joinPath(path, "Header"), "Y(H2O)")).max, water.max);
-  test::expectErrorMentioning([&] { load(path, "Y(CO2)"); }, {"no field named 'Y(CO2)'", "Y(H2O)", "Y(O2)"});
+  EXPECT_EQ(computeRange(loadArray(joinPath(path, "Header"), "Y(H2O)")).max, water.max);
+  test::expectErrorMentioning([&] { loadArray(path, "Y(CO2)"); }, {"no field named 'Y(CO2)'", "Y(H2O)", "Y(O2)"});
 }
 
 TEST(AmrexPlotfile, ARegionReadsOnlyTheBoxesItReaches) {
@@ -83,19 +82,19 @@ TEST(AmrexPlotfile, ARegionReadsOnlyTheBoxesItReaches) {
 TEST(AmrexPlotfile, BrokenCopiesAreRefusedByName) {
   std::string copy = copyOf(kPlotfile, "plt_truncated");
   fs::resize_file(copy + "/Level_2/Cell_D_00001", 100000);
-  test::expectErrorMentioning([&] { load(copy); }, {"Cell_D_00001", "truncated"});
+  test::expectErrorMentioning([&] { loadArray(copy); }, {"Cell_D_00001", "truncated"});
   copy = copyOf(kPlotfile, "plt_version");
   replaceInFile(copy + "/Header", "HyperCLaw-V1.1", "HyperCLaw-V9.9");
-  test::expectErrorMentioning([&] { load(copy, "Y(H)"); }, {"Header", "HyperCLaw-V1.1"});
+  test::expectErrorMentioning([&] { loadArray(copy, "Y(H)"); }, {"Header", "HyperCLaw-V1.1"});
   copy = copyOf(kPlotfile, "plt_no_cell_h");
   fs::remove(copy + "/Level_1/Cell_H");
-  test::expectErrorMentioning([&] { load(copy); }, {"Level_1/Cell_H", "missing"});
+  test::expectErrorMentioning([&] { loadArray(copy); }, {"Level_1/Cell_H", "missing"});
   copy = copyOf(kPlotfile, "plt_offset");
   replaceInFile(copy + "/Level_1/Cell_H", "FabOnDisk: Cell_D_00001 16470", "FabOnDisk: Cell_D_00001 99999999");
-  test::expectErrorMentioning([&] { load(copy); }, {"Cell_D_00001", "past its end"});
+  test::expectErrorMentioning([&] { loadArray(copy); }, {"Cell_D_00001", "past its end"});
   copy = copyOf(kPlotfile, "plt_boxes");
   replaceInFile(copy + "/Level_1/Cell_H", "(8 0", "(7 0");
-  test::expectErrorMentioning([&] { load(copy); }, {"Cell_H", "7 boxes", "8"});
+  test::expectErrorMentioning([&] { loadArray(copy); }, {"Cell_H", "7 boxes", "8"});
 }
 
 TEST(AmrexPlotfile, CutHeadersAreRefused) {

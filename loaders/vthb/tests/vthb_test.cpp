@@ -19,14 +19,13 @@ using test::copyOf;
 using test::notesMention;
 using test::replaceInFile;
 
-Volume load(const std::string& path, const std::string& array = "") { return test::loadArray(path, array); }
-
-FileDescription describe(const std::string& path) { return test::describeFile(path); }
+using test::describeFile;
 using test::expectTruncationsRefused;
+using test::loadArray;
 
 TEST(OverlappingAmr, LevelsAndBlocksAsTheReadmeLists) {
   const std::string path = test::sharedData(kVthb);
-  const Volume v = load(path, "TestX");
+  const Volume v = loadArray(path, "TestX");
   ASSERT_NE(v.sparse(), nullptr);
   ASSERT_EQ(v.sparse()->levels().size(), 4u);
   // Level 0 is 4x3x3 cells of 0.833 x 0.833 x 0.667 from (-1.75, -1.25, 0); three halvings.
@@ -35,7 +34,7 @@ TEST(OverlappingAmr, LevelsAndBlocksAsTheReadmeLists) {
   EXPECT_NEAR(v.geometry().spacing.z, 0.666667 / 8, 1e-7);
   EXPECT_NEAR(v.geometry().origin.x, -1.75 + 0.5 * 0.833333 / 8, 1e-6);
   EXPECT_NEAR(v.geometry().origin.y, -1.25 + 0.5 * 0.833333 / 8, 1e-6);
-  const FileDescription d = describe(path);
+  const FileDescription d = describeFile(path);
   for (const char* level : {"level 0: 1 boxes", "level 1: 8 boxes", "level 2: 40 boxes", "level 3: 32 boxes"})
     EXPECT_TRUE(notesMention(d, level)) << level;
   EXPECT_TRUE(notesMention(d, "81 .vti pieces"));
@@ -47,7 +46,7 @@ TEST(OverlappingAmr, LevelsAndBlocksAsTheReadmeLists) {
 // The pieces' own "Depth" (their level) and "BlockId" arrays show which level each point took.
 TEST(OverlappingAmr, EachPointTakesTheFinestLevelCoveringIt) {
   const std::string path = test::sharedData(kVthb);
-  const Volume depth = load(path, "Depth");
+  const Volume depth = loadArray(path, "Depth");
   // The range spans every level's cells; on the lattice, level 1 covers the whole domain, so
   // no point falls back to level 0.
   EXPECT_EQ(computeRange(depth).min, 0.0);
@@ -57,9 +56,9 @@ TEST(OverlappingAmr, EachPointTakesTheFinestLevelCoveringIt) {
   EXPECT_EQ(lattice.max, 3.0);
   // Block 50 is level 3's amr_box (3..5, 18..20, 6..8).
   EXPECT_EQ(depth.value(4, 19, 7), 3.0);
-  EXPECT_EQ(load(path, "BlockId").value(4, 19, 7), 50.0);
+  EXPECT_EQ(loadArray(path, "BlockId").value(4, 19, 7), 50.0);
   // TestX stays within the pieces' own ranges (RangeMin of block 50 is the lowest).
-  const ValueRange testX = computeRange(load(path, "TestX"));
+  const ValueRange testX = computeRange(loadArray(path, "TestX"));
   EXPECT_GE(testX.min, -2.8958333358 - 1e-6);
   EXPECT_LE(testX.max, 2.0 + 1e-6);
 }
@@ -67,7 +66,7 @@ TEST(OverlappingAmr, EachPointTakesTheFinestLevelCoveringIt) {
 // The real hierarchies through every backend the build has, against the double reference.
 TEST(OverlappingAmr, RealHierarchiesRenderAlikeOnEveryBackend) {
   for (const auto& [path, array] : {std::pair{kVthb, "TestX"}, std::pair{kPlotfile, "Y(H2)"}}) {
-    const Volume amr = load(test::sharedData(path), array);
+    const Volume amr = loadArray(test::sharedData(path), array);
     const ValueRange range = computeRange(amr);
     const TransferFunction tf = TransferFunction::ramp(range.min, range.max, 0.5);
     const Camera camera = test::standardCameras(amr.geometry()).front().camera;
@@ -85,14 +84,14 @@ TEST(OverlappingAmr, BrokenCopiesAreRefusedByName) {
   const std::string index = folder + "/HierarchicalBoxDataset.v1.1.vthb";
   expectTruncationsRefused(index, index, "TestX");
   replaceInFile(index, "amr_box=\"3 5 18 20 6 8\"", "amr_box=\"3 6 18 20 6 8\"");
-  test::expectErrorMentioning([&] { load(index, "TestX"); }, {"_50.vti", "amr_box has 4x3x3"});
+  test::expectErrorMentioning([&] { loadArray(index, "TestX"); }, {"_50.vti", "amr_box has 4x3x3"});
   replaceInFile(index, "amr_box=\"3 6 18 20 6 8\"", "amr_box=\"4 6 18 20 6 8\"");
-  test::expectErrorMentioning([&] { load(index, "TestX"); }, {"_50.vti", "not where its amr_box puts it"});
+  test::expectErrorMentioning([&] { loadArray(index, "TestX"); }, {"_50.vti", "not where its amr_box puts it"});
   replaceInFile(index, "amr_box=\"4 6 18 20 6 8\"", "amr_box=\"3 5 18 20 6 8\"");
   fs::remove(folder + "/HierarchicalBoxDataset.v1.1/HierarchicalBoxDataset.v1.1_61.vti");
-  test::expectErrorMentioning([&] { load(index, "TestX"); }, {"_61.vti"});
+  test::expectErrorMentioning([&] { loadArray(index, "TestX"); }, {"_61.vti"});
   replaceInFile(index, "version=\"1.1\"", "version=\"1.0\"");
-  test::expectErrorMentioning([&] { load(index, "TestX"); }, {"version \"1.0\"", "1.1"});
+  test::expectErrorMentioning([&] { loadArray(index, "TestX"); }, {"version \"1.0\"", "1.1"});
 }
 
 }  // namespace
