@@ -34,6 +34,16 @@ for i in $(seq 0 11); do
     -m "(0008,0018)=1.3.6.1.4.1.5962.99.$i" "$slice" >/dev/null
 done
 render dicom --input "$out/series" --size 256x256
+# The device backends on the same scenes (dense, effects, sparse, AMR), where they run here.
+for backend in opencl glsl; do
+  "$vl3" render --input synthetic:marschner-lobb:16 --backend "$backend" --out "$out/probe.png" >/dev/null 2>&1 ||
+    continue
+  render "${backend}_demo" "$root/scenes/demo.json" --backend "$backend"
+  render "${backend}_effects" "$root/scenes/effects.json" --size 384x384 --backend "$backend"
+  render "${backend}_smoke_vdb" --input "$data/vdb/smoke.vdb" --size 256x256 --backend "$backend"
+  render "${backend}_amrex" --input "$data/amr/amrex_plt1_Y" --array 'Y(H2O)' --size 256x256 --backend "$backend"
+done
+rm -f "$out/probe.png"
 for compositor in serial-direct-send parallel-direct-send binary-swap radix-k; do
   mpiexec --oversubscribe -n 4 "$vl3" render "$root/scenes/demo.json" --size 256x256 --threads 1 \
     --compositor "$compositor" --out "$out/mpi4_$compositor.png" >/dev/null

@@ -4,7 +4,7 @@
 # folder (vl3_add_component TESTS).
 
 add_library(vl3_test_support STATIC support/test_support.cpp support/loader_fixtures.cpp
-            support/compositing_fixtures.cpp)
+            support/compositing_fixtures.cpp support/mirror_cases.cpp)
 target_include_directories(vl3_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(vl3_test_support PUBLIC vl3_all vl3_model vl3_comm GTest::gtest PRIVATE ZLIB::ZLIB)
 target_compile_definitions(vl3_test_support PUBLIC VL3_SHARED_DATA="${VL3_SHARED_DATA}"

@@ -333,11 +333,16 @@ std::vector<model::RankNetwork> measureExchanges(const std::string& compositor, 
   return fitted;
 }
 
+// Whether the backend runs on as many threads as --threads gives it (the lane-count and
+// oversubscription fits need that).
+bool takesThreadCount(const std::string& backend) {
+  return builtinRegistries().backends.create(backend, "backend")->capabilities().threadCount;
+}
+
 // lane-count: the render fit again with one thread, the share of a rank that has fewer
-// threads than the node has cores (as the scaling runs give each rank). Only tbb takes
-// --threads.
+// threads than the node has cores (as the scaling runs give each rank).
 void measureOneLane(model::Calibration& c, const std::string& backend, bool quick, bool underMpi) {
-  if (backend != "tbb" || c.parameters.Frag_GPU <= 1) return;
+  if (!takesThreadCount(backend) || c.parameters.Frag_GPU <= 1) return;
   const auto one = model::fitFromRecords(renderRecords(backend, quick, underMpi, 1), 1, freshCalibration(backend));
   const auto& p = one.parameters;
   if (p.T_ProcessSampleMarginal <= 0) {
@@ -354,7 +359,7 @@ void measureOneLane(model::Calibration& c, const std::string& backend, bool quic
 // fair sharing gives the slowdown at that load.
 void measureOversubscription(model::Calibration& c, const std::string& backend, bool quick) {
   const int cores = c.parameters.cores;
-  if (backend != "tbb" || cores <= 0) return;
+  if (!takesThreadCount(backend) || cores <= 0) return;
   const std::string folder = scratchFolder("oversubscribed");
   model::Refinements fairSharing = model::Refinements::all();
   fairSharing.activePixels = fairSharing.oversubscribed = false;

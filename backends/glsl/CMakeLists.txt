@@ -22,7 +22,8 @@ if((NOT OSMESA_FOUND AND NOT OpenGL_EGL_FOUND) OR NOT VL3_GLCOREARB_H)
   vl3_add_component(KIND Blender NAME gl OPTION VL3_BACKEND_GLSL ENABLED OFF REASON "${reason}")
   return()
 endif()
-set(shaders ${CMAKE_CURRENT_SOURCE_DIR}/shaders/raycast_uniforms.h ${CMAKE_CURRENT_SOURCE_DIR}/shaders/raycast.frag
+get_target_property(render_dir vl3_render SOURCE_DIR)
+set(shaders ${render_dir}/include/vl3/render/device/layout.h ${CMAKE_CURRENT_SOURCE_DIR}/shaders/raycast.frag
             ${CMAKE_CURRENT_SOURCE_DIR}/shaders/fullscreen.vert ${CMAKE_CURRENT_SOURCE_DIR}/shaders/blend.frag)
 vl3_embed_text(${CMAKE_CURRENT_BINARY_DIR}/embedded_shaders.cpp NAMESPACE vl3::glsl::embedded FILES ${shaders})
 set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/embedded_shaders.cpp PROPERTIES
@@ -41,6 +42,6 @@ if(OpenGL_EGL_FOUND)
 endif()
 vl3_target_warnings(vl3_backend_glsl)
 vl3_add_component(KIND Backend NAME glsl FUNCTION registerGlslBackend LIBRARY vl3_backend_glsl
-                  OPTION VL3_BACKEND_GLSL ENABLED ON TESTS tests/glsl_test.cpp)
+                  OPTION VL3_BACKEND_GLSL ENABLED ON TESTS tests/glsl_test.cpp tests/mirrors_test.cpp)
 vl3_add_component(KIND Blender NAME gl FUNCTION registerGlBlendEngine LIBRARY vl3_backend_glsl
                   OPTION VL3_BACKEND_GLSL ENABLED ON)

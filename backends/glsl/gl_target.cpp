@@ -3,6 +3,7 @@
 #include "gl_target.hpp"
 
 #include <algorithm>
+#include <cstring>
 
 #include "vl3/error.hpp"
 
@@ -61,6 +62,13 @@ int maxTargetSide(const GlApi& gl) {
   gl.GetIntegerv(GL_MAX_TEXTURE_SIZE, &texture);
   gl.GetIntegerv(GL_MAX_VIEWPORT_DIMS, viewport);
   return std::min({texture, viewport[0], viewport[1]});
+}
+
+void uploadStorageBlock(const GlApi& gl, GLuint buffer, const void* data, std::size_t bytes, GLenum usage) {
+  std::vector<unsigned char> padded(storageBlockBytes(bytes), 0);
+  std::memcpy(padded.data(), data, bytes);
+  gl.BindBuffer(GL_SHADER_STORAGE_BUFFER, buffer);
+  gl.BufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(padded.size()), padded.data(), usage);
 }
 
 }  // namespace vl3::glsl

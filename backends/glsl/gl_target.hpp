@@ -1,6 +1,7 @@
-// A float RGBA render target (texture + framebuffer object) of one image size, and the
-// embedded shader sources; shared by the ray caster and the blend engine.
+// A float RGBA render target (texture + framebuffer object) of one image size, storage-block
+// uploads and the embedded shader sources; shared by the ray caster and the blend engine.
 #pragma once
+#include <cstddef>
 #include <vector>
 
 #include "gl_context.hpp"
@@ -10,7 +11,7 @@
 namespace vl3::glsl {
 
 namespace embedded {
-extern const char* const raycast_uniforms_h;
+extern const char* const layout_h;
 extern const char* const raycast_frag;
 extern const char* const fullscreen_vert;
 extern const char* const blend_frag;
@@ -39,6 +40,13 @@ class FloatTarget {
 
 // Adds texture names to `pool` until it holds `count`; kept for reuse across frames.
 void growTexturePool(const GlApi& gl, std::vector<GLuint>& pool, std::size_t count);
+
+// Bytes a std430 block of a `bytes`-sized host struct takes in a storage buffer: drivers size
+// blocks in 16-byte steps (Mesa gives a 340-byte Vl3Effects 352), and reads from a buffer
+// smaller than its block are undefined.
+constexpr std::size_t storageBlockBytes(std::size_t bytes) { return (bytes + 15) / 16 * 16; }
+// Fills `buffer` with the struct at `data`, zero-padded to storageBlockBytes.
+void uploadStorageBlock(const GlApi& gl, GLuint buffer, const void* data, std::size_t bytes, GLenum usage);
 
 // Largest image side the context can render to (texture size and viewport limits).
 int maxTargetSide(const GlApi& gl);

@@ -12,11 +12,11 @@
 #include "gl_context.hpp"
 #include "gl_program.hpp"
 #include "gl_target.hpp"
-#include "shaders/raycast_uniforms.h"
 #include "vl3/io.hpp"
 #include "vl3/registry.hpp"
 #include "vl3/render/backend_support.hpp"
 #include "vl3/render/bricks.hpp"
+#include "vl3/render/device/layout.hpp"
 #include "vl3/render/effects.hpp"
 #include "vl3/render/macro_cells.hpp"
 #include "vl3/render/sampling.hpp"
@@ -25,7 +25,10 @@
 namespace vl3::glsl {
 namespace {
 
-constexpr std::size_t kCounterValues = 4 * VL3_COUNTER_SLOTS;
+constexpr std::size_t kCounterValues = VL3_COUNTER_KINDS * VL3_COUNTER_SLOTS;
+// The sparse field's storage buffers, in the order uploadSparse makes them.
+constexpr GLuint kSparseBindings[] = {VL3_BUFFER_BRICKS, VL3_BUFFER_PAGE_BRICK, VL3_BUFFER_PAGE_VALUE,
+                                      VL3_BUFFER_LEVELS};
 
 // How voxels live in a texture: 8- and 16-bit unsigned data normalised (exact), the
 // rest as 32-bit float; texel * valueScale is the data value.
@@ -50,7 +53,7 @@ class GlslRenderer final : public Renderer {
         programs_(gl_),
         target_(gl_) {
     gl_.GenVertexArrays(1, &vertexArray_);
-    gl_.GenBuffers(1, &uniforms_);
+    gl_.GenBuffers(1, &frame_);
     gl_.GenBuffers(1, &counters_);
     gl_.GenTextures(1, &table_);
     gl_.GenQueries(1, &timer_);
@@ -69,7 +72,7 @@ class GlslRenderer final : public Renderer {
     gl_.DeleteBuffers(1, &preTable_);
     gl_.DeleteBuffers(1, &effects_);
     gl_.DeleteBuffers(1, &counters_);
-    gl_.DeleteBuffers(1, &uniforms_);
+    gl_.DeleteBuffers(1, &frame_);
     gl_.DeleteVertexArrays(1, &vertexArray_);
   }
 
@@ -160,19 +163,7 @@ class GlslRenderer final : public Renderer {
       fail("glsl", "the sparse field's " + std::to_string(field.brickCount()) + " bricks need " +
                        std::to_string(brickBytes) + " bytes, more than the " + std::to_string(largest) +
                        "-byte largest storage buffer of " + context_->description() + "; use more blocks or ranks");
-    std::vector<GLint> levels{static_cast<GLint>(field.levels().size())};
-    for (const SparseLevel& level : field.levels()) {
-      for (int a = 0; a < 3; ++a) levels.push_back(static_cast<GLint>(level.dims[a]));
-      for (int a = 0; a < 3; ++a) levels.push_back(static_cast<GLint>(level.pages[a]));
-      levels.push_back(static_cast<GLint>(level.firstPage));
-      for (const glm::dvec3& v : {level.scale, level.offset})
-        for (int a = 0; a < 3; ++a) {
-          const auto f = static_cast<float>(v[a]);
-          GLint bits = 0;
-          std::memcpy(&bits, &f, sizeof bits);
-          levels.push_back(bits);
-        }
-    }
+    const device::Vl3Levels levels = device::deviceLevels(field, "glsl");
     sparseBuffers_.resize(4);
     gl_.GenBuffers(4, sparseBuffers_.data());
     auto upload = [&](int i, const void* data, std::size_t bytes) {
@@ -184,7 +175,7 @@ class GlslRenderer final : public Renderer {
     upload(0, field.bricks().data(), brickBytes);
     upload(1, field.pageBrick().data(), field.pageBrick().size() * sizeof(GLint));
     upload(2, field.pageValue().data(), field.pageValue().size() * sizeof(float));
-    upload(3, levels.data(), levels.size() * sizeof(GLint));
+    uploadStorageBlock(gl_, sparseBuffers_[3], &levels, sizeof levels, GL_STATIC_DRAW);
     gl_.check("uploading a sparse field of " + std::to_string(field.byteSize()) + " bytes");
     cells_.emplace_back(block_.data);
     Brick whole;
@@ -264,15 +255,13 @@ class GlslRenderer final : public Renderer {
     gl_.Finish();
   }
 
-  // The effects' constants (binding 6) and pre-integrated table (binding 7): part of T_LoadGPU.
+  // The effects' constants and pre-integrated table: part of T_LoadGPU.
   void uploadEffects(const Effects* effects, const TransferFunction& tf, double dt, double unit, StageTimer& timer) {
-    static_assert(sizeof(Vl3Effects) == sizeof(DeviceEffects), "the shader reads core's DeviceEffects layout");
     auto scope = timer.measure(stage::upload);
     const DeviceEffectsData data = deviceEffectsData(effects, block_.global, tf, dt, unit, "glsl");
-    const DeviceEffects& fx = data.constants;
+    const device::Vl3Effects& fx = data.constants;
     const std::vector<glm::vec4>& preTable = data.preIntegratedEntries();
-    gl_.BindBuffer(GL_SHADER_STORAGE_BUFFER, effects_);
-    gl_.BufferData(GL_SHADER_STORAGE_BUFFER, sizeof fx, &fx, GL_STATIC_DRAW);
+    uploadStorageBlock(gl_, effects_, &fx, sizeof fx, GL_STATIC_DRAW);
     gl_.BindBuffer(GL_SHADER_STORAGE_BUFFER, preTable_);
     gl_.BufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(preTable.size() * sizeof(glm::vec4)),
                    preTable.data(), GL_STATIC_DRAW);
@@ -295,10 +284,9 @@ class GlslRenderer final : public Renderer {
     if (const char* extra = std::getenv("VL3_GL_DEFINES")) defines += std::string(extra) + "\n";
     const auto start = std::chrono::steady_clock::now();
     bool built = false;
-    const GLuint program = programs_.program(
-        {{"fullscreen.vert", embedded::fullscreen_vert}},
-        {{"raycast_uniforms.h", embedded::raycast_uniforms_h}, {"raycast.frag", embedded::raycast_frag}}, defines,
-        built);
+    const GLuint program =
+        programs_.program({{"fullscreen.vert", embedded::fullscreen_vert}},
+                          {{"layout.h", embedded::layout_h}, {"raycast.frag", embedded::raycast_frag}}, defines, built);
     timer.count("shader_builds", built ? 1.0 : 0.0);
     timer.count("shader_build_s",
                 built ? std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() : 0.0);
@@ -307,33 +295,13 @@ class GlslRenderer final : public Renderer {
 
   static bool isFloatType(VoxelType type) { return type == VoxelType::Float32 || type == VoxelType::Float64; }
 
-  Vl3Frame frameFor(const Camera& camera, const RayBasis& b, const RenderParams& params, const SampleTable& table,
-                    double dt, const Image& image, const Brick& brick, const MacroCells& cells) const {
-    Vl3Frame f{};
-    f.eyeX = camera.eye.x, f.eyeY = camera.eye.y, f.eyeZ = camera.eye.z;
-    f.forwardX = b.forward.x, f.forwardY = b.forward.y, f.forwardZ = b.forward.z;
-    f.rightX = b.right.x, f.rightY = b.right.y, f.rightZ = b.right.z;
-    f.upX = b.up.x, f.upY = b.up.y, f.upZ = b.up.z;
-    f.halfWidth = b.halfWidth, f.halfHeight = b.halfHeight;
-    const Geometry& g = block_.global;
-    f.originX = g.origin.x, f.originY = g.origin.y, f.originZ = g.origin.z;
-    f.spacingX = g.spacing.x, f.spacingY = g.spacing.y, f.spacingZ = g.spacing.z;
-    f.dt = dt, f.tNear = camera.nearDistance;
-    f.boxLoX = brick.box.lo.x, f.boxLoY = brick.box.lo.y, f.boxLoZ = brick.box.lo.z;
-    f.boxHiX = brick.box.hi.x, f.boxHiY = brick.box.hi.y, f.boxHiZ = brick.box.hi.z;
-    f.dataLoX = static_cast<double>(brick.dataLo.x), f.dataLoY = static_cast<double>(brick.dataLo.y),
-    f.dataLoZ = static_cast<double>(brick.dataLo.z);
-    f.width = image.width(), f.height = image.height();
-    f.perspective = camera.projection == Projection::Perspective ? 1 : 0;
-    f.closedHiX = brick.box.closedHi.x, f.closedHiY = brick.box.closedHi.y, f.closedHiZ = brick.box.closedHi.z;
-    f.dimX = static_cast<int>(brick.dims.x), f.dimY = static_cast<int>(brick.dims.y),
-    f.dimZ = static_cast<int>(brick.dims.z);
-    f.tableLo = table.lo, f.tableScale = table.scale;
-    f.tableLast = static_cast<float>(table.entries.size() - 2);  // last entry is padding
-    f.minTransmittance = static_cast<float>(1.0 - std::min(params.earlyTermination, 1.0));
-    f.valueScale = format_.valueScale, f.valueOffset = 0.0f;
-    f.cellGridX = static_cast<int>(cells.grid().x), f.cellGridY = static_cast<int>(cells.grid().y),
-    f.cellGridZ = static_cast<int>(cells.grid().z);
+  device::Vl3GlFrame frameFor(const Camera& camera, const RayBasis& basis, const RenderParams& params,
+                              const SampleTable& table, double dt, const Image& image, const Brick& brick,
+                              const MacroCells& cells) const {
+    device::Vl3GlFrame f{};
+    device::fillRaySetup(f, camera, basis, block_.global, dt, brick);
+    device::fillFrame(f, camera, params, table, image.width(), image.height(), format_.valueScale);
+    device::fillBrick(f, brick, cells.grid());
     return f;
   }
 
@@ -345,11 +313,11 @@ class GlslRenderer final : public Renderer {
     target_.bindCleared(image.width(), image.height());
     gl_.UseProgram(program);
     gl_.BindVertexArray(vertexArray_);
-    gl_.ActiveTexture(GL_TEXTURE1);
+    gl_.ActiveTexture(GL_TEXTURE0 + VL3_UNIT_TABLE);
     gl_.BindTexture(GL_TEXTURE_1D, table_);
-    gl_.BindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, counters_);
-    gl_.BindBufferBase(GL_SHADER_STORAGE_BUFFER, 6, effects_);
-    gl_.BindBufferBase(GL_SHADER_STORAGE_BUFFER, 7, preTable_);
+    gl_.BindBufferBase(GL_SHADER_STORAGE_BUFFER, VL3_BUFFER_COUNTERS, counters_);
+    gl_.BindBufferBase(GL_SHADER_STORAGE_BUFFER, VL3_BUFFER_EFFECTS, effects_);
+    gl_.BindBufferBase(GL_SHADER_STORAGE_BUFFER, VL3_BUFFER_PRE_TABLE, preTable_);
     const RayBasis basis = RayGenerator(camera, image.width(), image.height()).basis();
     // Fragments only in the block's footprint (rows are image rows: read back unflipped);
     // the rest keep the clear's zeros.
@@ -358,22 +326,18 @@ class GlslRenderer final : public Renderer {
     gl_.Scissor(footprint.x0, footprint.y0, footprint.x1 - footprint.x0, footprint.y1 - footprint.y0);
     gl_.BeginQuery(GL_TIME_ELAPSED, timer_);
     for (std::size_t i = 0; i < sparseBuffers_.size(); ++i)
-      gl_.BindBufferBase(GL_SHADER_STORAGE_BUFFER, static_cast<GLuint>(2 + i), sparseBuffers_[i]);
+      gl_.BindBufferBase(GL_SHADER_STORAGE_BUFFER, kSparseBindings[i], sparseBuffers_[i]);
     for (const int i : plan_ ? plan_->order(camera) : std::vector<int>{0}) {
       const auto brick = static_cast<std::size_t>(i);
-      const Vl3Frame frame = frameFor(camera, basis, params, table, dt, image, brickList()[brick], cells_[brick]);
-      gl_.BindBuffer(GL_UNIFORM_BUFFER, uniforms_);
-      // std140 rounds a block up to 16 bytes.
-      const auto size = static_cast<GLsizeiptr>((sizeof(Vl3Frame) + 15) / 16 * 16);
-      std::vector<unsigned char> bytes(static_cast<std::size_t>(size), 0);
-      std::memcpy(bytes.data(), &frame, sizeof frame);
-      gl_.BufferData(GL_UNIFORM_BUFFER, size, bytes.data(), GL_STREAM_DRAW);
-      gl_.BindBufferBase(GL_UNIFORM_BUFFER, 0, uniforms_);
+      const device::Vl3GlFrame frame =
+          frameFor(camera, basis, params, table, dt, image, brickList()[brick], cells_[brick]);
+      uploadStorageBlock(gl_, frame_, &frame, sizeof frame, GL_STREAM_DRAW);
+      gl_.BindBufferBase(GL_SHADER_STORAGE_BUFFER, VL3_BUFFER_FRAME, frame_);
       if (emptyCells_ > 0) {
-        gl_.ActiveTexture(GL_TEXTURE2);
+        gl_.ActiveTexture(GL_TEXTURE0 + VL3_UNIT_EMPTY_CELLS);
         gl_.BindTexture(GL_TEXTURE_3D, cellTextures_[brick]);
       }
-      gl_.ActiveTexture(GL_TEXTURE0);
+      gl_.ActiveTexture(GL_TEXTURE0 + VL3_UNIT_VOLUME);
       if (!textures_.empty()) gl_.BindTexture(GL_TEXTURE_3D, textures_[brick]);
       gl_.DrawArrays(GL_TRIANGLES, 0, 3);
     }
@@ -405,8 +369,8 @@ class GlslRenderer final : public Renderer {
   const bool onLlvmpipe_;  // its loop and texture-size limits apply
   ProgramCache programs_;
   FloatTarget target_;
-  GLuint vertexArray_ = 0, uniforms_ = 0, counters_ = 0, table_ = 0, timer_ = 0;
-  GLuint effects_ = 0, preTable_ = 0;  // storage buffers of DeviceEffects and the pre-integrated table
+  GLuint vertexArray_ = 0, frame_ = 0, counters_ = 0, table_ = 0, timer_ = 0;
+  GLuint effects_ = 0, preTable_ = 0;  // storage buffers of Vl3Effects and the pre-integrated table
   Block block_;
   TextureFormat format_{VoxelType::UInt8, GL_R8, GL_RED, GL_UNSIGNED_BYTE, 255.0f};
   std::optional<BrickPlan> plan_;
@@ -414,7 +378,7 @@ class GlslRenderer final : public Renderer {
   std::vector<MacroCells> cells_;      // per brick
   std::vector<GLuint> cellTextures_;   // their empty flags, per brick
   std::vector<Brick> sparseBricks_;    // sparse fields: one brick over the block, global index space
-  std::vector<GLuint> sparseBuffers_;  // bricks, page tables, levels (storage bindings 2-5)
+  std::vector<GLuint> sparseBuffers_;  // bricks, page tables, levels (kSparseBindings)
   std::int64_t emptyCells_ = 0;        // over all bricks, for the current table
 };
 

@@ -16,7 +16,8 @@ if(NOT VL3_OPENCL_HPP)
   vl3_add_component(KIND Backend NAME opencl OPTION VL3_BACKEND_OPENCL ENABLED OFF REASON "${reason}")
   return()
 endif()
-set(kernels ${CMAKE_CURRENT_SOURCE_DIR}/kernels/raycast_shared.h ${CMAKE_CURRENT_SOURCE_DIR}/kernels/raycast.cl)
+get_target_property(render_dir vl3_render SOURCE_DIR)
+set(kernels ${render_dir}/include/vl3/render/device/layout.h ${CMAKE_CURRENT_SOURCE_DIR}/kernels/raycast.cl)
 vl3_embed_text(${CMAKE_CURRENT_BINARY_DIR}/embedded_kernels.cpp NAMESPACE vl3::opencl::embedded FILES ${kernels})
 add_library(vl3_backend_opencl STATIC opencl_renderer.cpp cl_runtime.cpp
             ${CMAKE_CURRENT_BINARY_DIR}/embedded_kernels.cpp)
@@ -26,4 +27,4 @@ target_include_directories(vl3_backend_opencl PRIVATE ${CMAKE_CURRENT_SOURCE_DIR
 target_link_libraries(vl3_backend_opencl PUBLIC vl3_render PRIVATE OpenCL::OpenCL)
 vl3_target_warnings(vl3_backend_opencl)
 vl3_add_component(KIND Backend NAME opencl FUNCTION registerOpenclBackend LIBRARY vl3_backend_opencl
-                  OPTION VL3_BACKEND_OPENCL ENABLED ON TESTS tests/opencl_test.cpp)
+                  OPTION VL3_BACKEND_OPENCL ENABLED ON TESTS tests/opencl_test.cpp tests/mirrors_test.cpp)

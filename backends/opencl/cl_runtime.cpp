@@ -14,7 +14,7 @@
 
 namespace vl3::opencl {
 namespace embedded {
-extern const char* const raycast_shared_h;
+extern const char* const layout_h;
 extern const char* const raycast_cl;
 }  // namespace embedded
 
@@ -193,19 +193,7 @@ cl::Program DeviceContext::program(const std::string& options, bool& built, doub
   const auto found = programs_.find(options);
   if (found != programs_.end()) return found->second;
   const auto start = std::chrono::steady_clock::now();
-  cl::Program program(context_, cl::Program::Sources{embedded::raycast_shared_h, embedded::raycast_cl});
-  try {
-    program.build(std::vector<cl::Device>{info_.device}, options.c_str());
-  } catch (const cl::Error& e) {
-    std::string log;
-    try {
-      log = program.getBuildInfo<CL_PROGRAM_BUILD_LOG>(info_.device);
-    } catch (const cl::Error&) {
-      log = "(no build log)";
-    }
-    fail("opencl", "kernel build failed on " + info_.label() + " (" + errorName(e.err()) + ") with options '" +
-                       options + "'; compiler log:\n" + log);
-  }
+  cl::Program program = buildProgram(context_, info_, kernelSources(), options);
   seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   built = true;
   programs_.emplace(options, program);
@@ -218,6 +206,35 @@ bool DeviceContext::claimFirstLaunch(const std::string& options) {
   const bool first = !launched;
   launched = true;
   return first;
+}
+
+cl::Program::Sources kernelSources(const std::vector<std::pair<std::string, std::string>>& extra) {
+  cl::Program::Sources sources;
+  auto add = [&](const std::string& name, const std::string& text) {
+    sources.push_back("#line 1 \"" + name + "\"\n" + text);
+  };
+  add("layout.h", embedded::layout_h);
+  add("raycast.cl", embedded::raycast_cl);
+  for (const auto& [name, text] : extra) add(name, text);
+  return sources;
+}
+
+cl::Program buildProgram(const cl::Context& context, const DeviceInfo& info, const cl::Program::Sources& sources,
+                         const std::string& options) {
+  cl::Program program(context, sources);
+  try {
+    program.build(std::vector<cl::Device>{info.device}, options.c_str());
+  } catch (const cl::Error& e) {
+    std::string log;
+    try {
+      log = program.getBuildInfo<CL_PROGRAM_BUILD_LOG>(info.device);
+    } catch (const cl::Error&) {
+      log = "(no build log)";
+    }
+    fail("opencl", "kernel build failed on " + info.label() + " (" + errorName(e.err()) + ") with options '" + options +
+                       "'; compiler log:\n" + log);
+  }
+  return program;
 }
 
 DeviceContext& contextFor(const DeviceInfo& info) {

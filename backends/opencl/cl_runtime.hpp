@@ -79,6 +79,16 @@ class DeviceContext {
 
 DeviceContext& contextFor(const DeviceInfo& info);
 
+// The ray caster's sources as the device compiles them: the shared layout header, then
+// raycast.cl, then `extra` (the mirror tests' kernels), each opened by a #line naming it so
+// compiler messages give the file's own line numbers.
+cl::Program::Sources kernelSources(const std::vector<std::pair<std::string, std::string>>& extra = {});
+
+// `sources` built for `info` in `context`; a failure throws vl3::Error with the options and
+// the compiler's log.
+cl::Program buildProgram(const cl::Context& context, const DeviceInfo& info, const cl::Program::Sources& sources,
+                         const std::string& options);
+
 // The name of an OpenCL error code ("CL_OUT_OF_RESOURCES").
 std::string errorName(cl_int code);
 // Rethrows the OpenCL error in flight as vl3::Error naming the call and the code.

@@ -10,10 +10,10 @@
 #include <vector>
 
 #include "cl_runtime.hpp"
-#include "kernels/raycast_shared.h"
 #include "vl3/registry.hpp"
 #include "vl3/render/backend_support.hpp"
 #include "vl3/render/bricks.hpp"
+#include "vl3/render/device/layout.hpp"
 #include "vl3/render/effects.hpp"
 #include "vl3/render/macro_cells.hpp"
 #include "vl3/render/sampling.hpp"
@@ -22,11 +22,13 @@
 namespace vl3::opencl {
 namespace {
 
-VL3_DEFINE_RAY_SETUP(RaySetup64, cl_double)
-VL3_DEFINE_RAY_SETUP(RaySetup32, cl_float)
+using device::Vl3Frame;
+using device::Vl3Levels;
+using RaySetup64 = device::Vl3RaySetup<cl_double>;
+using RaySetup32 = device::Vl3RaySetup<cl_float>;
 
 constexpr std::size_t kLocalSide = 8;  // work-groups of 8 x 8 pixels
-constexpr std::size_t kCounterValues = 4 * VL3_COUNTER_SLOTS;
+constexpr std::size_t kCounterValues = VL3_COUNTER_KINDS * VL3_COUNTER_SLOTS;
 static_assert(VL3_CELL_SIZE == kMacroCellSize, "the kernel walks core's macro-cells");
 
 // OpenCL C names of the voxel types, in VoxelType order.
@@ -87,23 +89,8 @@ int laneCount(const DeviceInfo& device) { return device.type == "CPU" ? 8 : 1; }
 
 template <class Setup>
 Setup raySetup(const Camera& camera, const RayBasis& basis, const Geometry& global, double dt, const Brick& brick) {
-  using Real = std::remove_reference_t<decltype(Setup{}.dt)>;
   Setup s{};
-  for (int a = 0; a < 3; ++a) {
-    s.eye[a] = static_cast<Real>(camera.eye[a]);
-    s.forward[a] = static_cast<Real>(basis.forward[a]);
-    s.right[a] = static_cast<Real>(basis.right[a]);
-    s.up[a] = static_cast<Real>(basis.up[a]);
-    s.gridOrigin[a] = static_cast<Real>(global.origin[a]);
-    s.spacing[a] = static_cast<Real>(global.spacing[a]);
-    s.boxLo[a] = static_cast<Real>(brick.box.lo[a]);
-    s.boxHi[a] = static_cast<Real>(brick.box.hi[a]);
-    s.dataLo[a] = static_cast<Real>(brick.dataLo[a]);
-  }
-  s.halfWidth = static_cast<Real>(basis.halfWidth);
-  s.halfHeight = static_cast<Real>(basis.halfHeight);
-  s.dt = static_cast<Real>(dt);
-  s.tNear = static_cast<Real>(camera.nearDistance);
+  device::fillRaySetup(s, camera, basis, global, dt, brick);
   return s;
 }
 
@@ -221,27 +208,13 @@ class OpenclRenderer final : public Renderer {
   // the block's owned box in global index space.
   void uploadSparse(Interpolation interpolation, StageTimer& timer) {
     const SparseField& field = *block_.data.sparse();
-    if (field.levels().size() > VL3_MAX_LEVELS)
-      fail("opencl", "the field has " + std::to_string(field.levels().size()) + " levels; the kernel takes at most " +
-                         std::to_string(VL3_MAX_LEVELS));
+    levels_ = device::deviceLevels(field, "opencl");
     const std::uint64_t largest = effectiveLimits(device_).maxAllocation;
     if (field.bricks().size() * sizeof(float) > largest)
       fail("opencl", "the sparse field's " + std::to_string(field.brickCount()) + " bricks need " +
                          std::to_string(field.bricks().size() * sizeof(float)) + " bytes, more than the " +
                          std::to_string(largest) + "-byte largest allocation of " + device_.label());
     format_ = {VoxelType::Float32, cl::ImageFormat(CL_R, CL_FLOAT), 1.0f};
-    levels_ = Vl3Levels{};
-    levels_.count = static_cast<cl_int>(field.levels().size());
-    for (std::size_t l = 0; l < field.levels().size(); ++l) {
-      const SparseLevel& level = field.levels()[l];
-      for (int a = 0; a < 3; ++a) {
-        levels_.dims[l][a] = static_cast<cl_int>(level.dims[a]);
-        levels_.pages[l][a] = static_cast<cl_int>(level.pages[a]);
-        levels_.scale[l][a] = static_cast<cl_float>(level.scale[a]);
-        levels_.offset[l][a] = static_cast<cl_float>(level.offset[a]);
-      }
-      levels_.firstPage[l] = static_cast<cl_int>(level.firstPage);
-    }
     double deviceSeconds = 0.0;
     auto upload = [&](const void* data, std::size_t bytes) {
       cl::Buffer buffer(context_.context(), CL_MEM_READ_ONLY, std::max<std::size_t>(bytes, 4));
@@ -315,7 +288,6 @@ class OpenclRenderer final : public Renderer {
 
   // The effects' constants and pre-integrated table (one-entry placeholders without effects).
   void uploadEffects(const Effects* effects, const TransferFunction& tf, double dt, double unit, StageTimer& timer) {
-    static_assert(sizeof(Vl3Effects) == sizeof(DeviceEffects), "the kernel reads core's DeviceEffects layout");
     auto scope = timer.measure(stage::upload);
     DeviceEffectsData data = deviceEffectsData(effects, block_.global, tf, dt, unit, "opencl");
     const std::vector<glm::vec4>& preTable = data.preIntegratedEntries();
@@ -363,26 +335,14 @@ class OpenclRenderer final : public Renderer {
   Vl3Frame frameFor(const Camera& camera, const RenderParams& params, const SampleTable& table,
                     const Image& image) const {
     Vl3Frame frame{};
-    frame.width = image.width();
-    frame.height = image.height();
-    frame.perspective = camera.projection == Projection::Perspective ? 1 : 0;
-    frame.tableLo = table.lo;
-    frame.tableScale = table.scale;
-    frame.tableLast = static_cast<float>(table.entries.size() - 2);  // last entry is padding
-    frame.minTransmittance = static_cast<float>(1.0 - std::min(params.earlyTermination, 1.0));
-    frame.valueScale = format_.valueScale;
-    frame.valueOffset = 0.0f;
+    device::fillFrame(frame, camera, params, table, image.width(), image.height(), format_.valueScale);
     return frame;
   }
 
   void setArguments(cl::Kernel& kernel, int brickIndex, Vl3Frame& frame, const Camera& camera, double dt) {
     const Brick& brick = brickList()[static_cast<std::size_t>(brickIndex)];
     const ResidentBrick& resident = bricks_[static_cast<std::size_t>(brickIndex)];
-    for (int a = 0; a < 3; ++a) {
-      frame.closedHi[a] = brick.box.closedHi[a] ? 1 : 0;
-      frame.dims[a] = static_cast<cl_int>(brick.dims[a]);
-      frame.cellGrid[a] = static_cast<cl_int>(resident.cells.grid()[a]);
-    }
+    device::fillBrick(frame, brick, resident.cells.grid());
     if (*resident_ == Interpolation::Filtered)
       kernel.setArg(0, resident.image);
     else

@@ -40,70 +40,6 @@ struct Counters {
   double samples = 0, cellsSkipped = 0, tilesSkipped = 0, terminated = 0;
 };
 
-// Walks the macro-cells a ray crosses, front to back, in units of the sample index
-// j of p(j) = start + j * delta (an incremental 3D DDA). Samples near a face may be
-// credited to the neighbouring cell; the cells' one-voxel padding makes that safe.
-class CellWalk {
- public:
-  CellWalk(const MacroCells& cells, const glm::vec3& start, const glm::vec3& delta, std::int64_t count)
-      : cells_(cells), flags_(cells.emptyFlags().data()), count_(count) {
-    const float cellSize = static_cast<float>(kMacroCellSize);
-    const std::int64_t strides[3] = {1, cells.grid().x, cells.grid().x * cells.grid().y};
-    for (int a = 0; a < 3; ++a) {
-      const std::int64_t last = cells.grid()[a] - 1;
-      cell_[a] = std::clamp<std::int64_t>(static_cast<std::int64_t>(start[a] / cellSize), 0, last);
-      index_ += cell_[a] * strides[a];
-      if (delta[a] == 0.0f) {
-        next_[a] = step_[a] = std::numeric_limits<float>::infinity();
-        direction_[a] = 0;
-        continue;
-      }
-      direction_[a] = delta[a] > 0.0f ? 1 : -1;
-      stride_[a] = direction_[a] * strides[a];
-      const auto face = static_cast<float>((delta[a] > 0.0f ? cell_[a] + 1 : cell_[a]) * kMacroCellSize);
-      next_[a] = (face - start[a]) / delta[a];
-      step_[a] = cellSize / std::abs(delta[a]);
-    }
-  }
-
-  // The cell's linear index is kept as the walk steps, so a test costs one load.
-  std::uint8_t flag() const { return flags_[index_]; }
-  bool empty() const { return flag() != kSampleCell; }
-
-  // The last sample index inside the current cell (may precede the current sample; every
-  // index before sample 0 reads as -1, which is all the callers tell apart). Called once
-  // per cell, so it is inlined and needs no floor for negative numbers.
-  [[gnu::always_inline]] std::int64_t lastSample() const {
-    const float exit = std::min({next_[0], next_[1], next_[2]});
-    if (exit >= static_cast<float>(count_)) return count_ - 1;
-    return exit < 0.0f ? -1 : static_cast<std::int64_t>(exit);
-  }
-
-  // Steps into the next cell along the ray; at the grid's edge the axis stops stepping.
-  [[gnu::always_inline]] void advance() {
-    const int a = next_[0] <= next_[1] ? (next_[0] <= next_[2] ? 0 : 2) : (next_[1] <= next_[2] ? 1 : 2);
-    const std::int64_t moved = cell_[a] + direction_[a];
-    if (moved < 0 || moved >= cells_.grid()[a]) {
-      next_[a] = std::numeric_limits<float>::infinity();
-      return;
-    }
-    cell_[a] = moved;
-    index_ += stride_[a];
-    next_[a] += step_[a];
-  }
-
- private:
-  const MacroCells& cells_;
-  const std::uint8_t* flags_;
-  std::int64_t count_;
-  std::int64_t index_ = 0;
-  std::int64_t stride_[3] = {0, 0, 0};
-  std::int64_t cell_[3] = {0, 0, 0};
-  int direction_[3] = {0, 0, 0};
-  float next_[3] = {0, 0, 0};  // sample index at which the ray leaves the cell, per axis
-  float step_[3] = {0, 0, 0};  // sample indices per cell, per axis
-};
-
 // Nearest-point sampling: the interpolant at the rounded position is that voxel's value.
 inline float nearestPoint(float x) { return std::floor(x + 0.5f); }
 
@@ -213,7 +149,7 @@ auto withEffectVariant(const Effects& effects, const F& f) {
 class TbbRenderer final : public Renderer {
  public:
   std::string name() const override { return "tbb"; }
-  Capabilities capabilities() const override { return {false, true}; }
+  Capabilities capabilities() const override { return {false, true, true}; }
 
   void setVolume(const Block& block, StageTimer& timer) override {
     auto scope = timer.measure(stage::upload);
@@ -387,7 +323,7 @@ class TbbRenderer final : public Renderer {
   template <class Run>
   bool walkRuns(const glm::vec3& start, const glm::vec3& delta, std::int64_t count, bool skip, Counters& counters,
                 const Run& run) const {
-    CellWalk walk(cells_, start, delta, count);
+    CellWalk walk(cells_.grid(), cells_.emptyFlags().data(), start, delta, count);
     // Counted in registers and added once per ray: an add per cell to the shared counters
     // would chain every skipped cell through memory.
     std::int64_t skipped = 0, tiles = 0;

@@ -155,14 +155,14 @@ std::vector<std::pair<std::string, int>> effectDefines(const Effects* effects) {
           {"VL3_PREINT", e.preIntegrated ? 1 : 0}};
 }
 
-DeviceEffects deviceEffects(const Effects& effects, const Geometry& global, const TransferFunction& tf,
-                            const PreIntegratedTable* table, const std::string& backend) {
+device::Vl3Effects deviceEffects(const Effects& effects, const Geometry& global, const TransferFunction& tf,
+                                 const PreIntegratedTable* table, const std::string& backend) {
   const EffectFrame frame = effectFrame(effects, global);
-  if (frame.planes.size() > kDeviceMaxPlanes || frame.lights.size() > kDeviceMaxLights)
-    fail(backend, "the kernels take at most " + std::to_string(kDeviceMaxPlanes) + " clip planes and " +
-                      std::to_string(kDeviceMaxLights) + " lights; the scene has " +
-                      std::to_string(frame.planes.size()) + " and " + std::to_string(frame.lights.size()));
-  DeviceEffects fx{};
+  if (frame.planes.size() > VL3_MAX_PLANES || frame.lights.size() > VL3_MAX_LIGHTS)
+    fail(backend, "the kernels take at most " + std::to_string(VL3_MAX_PLANES) + " clip planes and " +
+                      std::to_string(VL3_MAX_LIGHTS) + " lights; the scene has " + std::to_string(frame.planes.size()) +
+                      " and " + std::to_string(frame.lights.size()));
+  device::Vl3Effects fx{};
   for (std::size_t i = 0; i < frame.planes.size(); ++i)
     for (int c = 0; c < 4; ++c) fx.planes[i][c] = static_cast<float>(frame.planes[i][c]);
   for (std::size_t i = 0; i < frame.lights.size(); ++i)

@@ -108,11 +108,11 @@ TEST(Scene, DeviceEffectsCarryTheSceneAndRefuseTooManyPlanes) {
   Effects effects;
   effects.shading.enabled = true;
   effects.isoValue = 7.0;
-  for (int i = 0; i < kDeviceMaxPlanes; ++i) effects.clipPlanes.push_back({{1.0 * i, 0, 0}, {1, 0, 0}});
+  for (int i = 0; i < VL3_MAX_PLANES; ++i) effects.clipPlanes.push_back({{1.0 * i, 0, 0}, {1, 0, 0}});
   const Geometry geometry{{10, 20, 30}, {1.0, 2.0, 0.5}, {5.0, 0.0, 0.0}};
   const TransferFunction tf({{0.0, {0.1, 0.2, 0.3}}, {10.0, {0.5, 0.6, 0.7}}}, {{0.0, 0.5}}, 1.0);
-  const DeviceEffects fx = deviceEffects(effects, geometry, tf, nullptr, "opencl");
-  EXPECT_EQ(fx.planeCount, kDeviceMaxPlanes);
+  const device::Vl3Effects fx = deviceEffects(effects, geometry, tf, nullptr, "opencl");
+  EXPECT_EQ(fx.planeCount, VL3_MAX_PLANES);
   EXPECT_EQ(fx.lightCount, 1);  // no lights given: one headlight
   EXPECT_EQ(fx.lights[0][3], 1.0f);
   // Plane 3 (x > 3 in world units) in index space: dot((1, 0, 0) * spacing, p) > 3 - 5.

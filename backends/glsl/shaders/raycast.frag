@@ -1,11 +1,11 @@
 /* Ray casting of one brick, one fragment per pixel. The host prepends a #define prelude
-   (VL3_FILTERED, VL3_NEAREST, VL3_VOXEL_IS_FLOAT, VL3_SKIP_EMPTY, VL3_SPARSE, VL3_EFFECTS with VL3_MODE
-   0 emission-absorption, 1 MIP, 2 isosurface, VL3_SHADE, VL3_CLIP, VL3_JITTER, VL3_PREINT)
-   and raycast_uniforms.h; each variant is compiled once per context. Rays and owned samples
-   follow core's double arithmetic. */
-layout(binding = 0) uniform sampler3D volume;
-layout(binding = 1) uniform sampler1D table;
-layout(std430, binding = 1) buffer Counters { uint counters[]; };
+   (VL3_FILTERED, VL3_NEAREST, VL3_VOXEL_IS_FLOAT, VL3_SKIP_EMPTY, VL3_SPARSE, VL3_EFFECTS with
+   VL3_MODE 0 emission-absorption, 1 MIP, 2 isosurface, VL3_SHADE, VL3_CLIP, VL3_JITTER,
+   VL3_PREINT) and render's device/layout.h (the blocks it shares with the host); each variant
+   is compiled once per context. Rays and owned samples follow core's double arithmetic. */
+layout(binding = VL3_UNIT_VOLUME) uniform sampler3D volume;
+layout(binding = VL3_UNIT_TABLE) uniform sampler1D table;
+layout(std430, binding = VL3_BUFFER_COUNTERS) buffer Counters { uint counters[]; };
 layout(location = 0) out vec4 colour;
 
 struct LatticeRay {
@@ -13,18 +13,20 @@ struct LatticeRay {
   dvec3 direction;  /* index-space displacement per world unit */
 };
 
-dvec3 boxLo() { return dvec3(boxLoX, boxLoY, boxLoZ); }
-double rayNear; /* tNear, moved with the samples by jitter */
-dvec3 boxHi() { return dvec3(boxHiX, boxHiY, boxHiZ); }
+dvec3 boxLo() { return dvec3(frame.boxLo[0], frame.boxLo[1], frame.boxLo[2]); }
+double rayNear; /* frame.tNear, moved with the samples by jitter */
+dvec3 boxHi() { return dvec3(frame.boxHi[0], frame.boxHi[1], frame.boxHi[2]); }
 
 /* As RayGenerator::ray and toLattice, operation by operation ("precise": no fma). */
 LatticeRay latticeRay(int px, int py) {
-  precise double sx = (2.0LF * (double(px) + 0.5LF) / double(width) - 1.0LF) * halfWidth;
-  precise double sy = (1.0LF - 2.0LF * (double(py) + 0.5LF) / double(height)) * halfHeight;
-  const dvec3 eye = dvec3(eyeX, eyeY, eyeZ), forward = dvec3(forwardX, forwardY, forwardZ);
-  const dvec3 right = dvec3(rightX, rightY, rightZ), up = dvec3(upX, upY, upZ);
+  precise double sx = (2.0LF * (double(px) + 0.5LF) / double(frame.width) - 1.0LF) * frame.halfWidth;
+  precise double sy = (1.0LF - 2.0LF * (double(py) + 0.5LF) / double(frame.height)) * frame.halfHeight;
+  const dvec3 eye = dvec3(frame.eye[0], frame.eye[1], frame.eye[2]);
+  const dvec3 forward = dvec3(frame.forward[0], frame.forward[1], frame.forward[2]);
+  const dvec3 right = dvec3(frame.right[0], frame.right[1], frame.right[2]);
+  const dvec3 up = dvec3(frame.up[0], frame.up[1], frame.up[2]);
   precise dvec3 origin, direction;
-  if (perspective != 0) {
+  if (frame.perspective != 0) {
     precise dvec3 across = forward + sx * right;
     direction = across + sy * up;
     precise double squared = direction.x * direction.x + direction.y * direction.y + direction.z * direction.z;
@@ -36,18 +38,19 @@ LatticeRay latticeRay(int px, int py) {
     direction = forward;
   }
   LatticeRay ray;
-  const dvec3 gridOrigin = dvec3(originX, originY, originZ), spacing = dvec3(spacingX, spacingY, spacingZ);
+  const dvec3 gridOrigin = dvec3(frame.gridOrigin[0], frame.gridOrigin[1], frame.gridOrigin[2]);
+  const dvec3 spacing = dvec3(frame.spacing[0], frame.spacing[1], frame.spacing[2]);
   ray.origin = (origin - gridOrigin) / spacing;
   ray.direction = direction / spacing;
   return ray;
 }
 
 bool owned(LatticeRay ray, int k) {
-  precise double t = double(k) * dt;
+  precise double t = double(k) * frame.dt;
   if (!(t >= rayNear)) return false;
   precise dvec3 p = ray.origin + t * ray.direction;
   const dvec3 lo = boxLo(), hi = boxHi();
-  const bvec3 closed = bvec3(closedHiX != 0, closedHiY != 0, closedHiZ != 0);
+  const bvec3 closed = bvec3(frame.closedHi[0] != 0, frame.closedHi[1] != 0, frame.closedHi[2] != 0);
   for (int a = 0; a < 3; ++a) {
     if (!(p[a] >= lo[a])) return false;
     if (closed[a] ? !(p[a] <= hi[a]) : !(p[a] < hi[a])) return false;
@@ -91,7 +94,7 @@ int ownedEdge(LatticeRay ray, int inside, int outside) {
 ivec2 ownedSpan(LatticeRay ray) {
   double t0, t1;
   if (!candidateInterval(ray, t0, t1)) return ivec2(0, -1);
-  const int kLo = int(floor(t0 / dt)) - 2, kHi = int(ceil(t1 / dt)) + 2;
+  const int kLo = int(floor(t0 / frame.dt)) - 2, kHi = int(ceil(t1 / frame.dt)) + 2;
   int inside = kLo + (kHi - kLo) / 2;
   if (!owned(ray, inside)) {
     inside = -1;
@@ -104,26 +107,24 @@ ivec2 ownedSpan(LatticeRay ray) {
 
 #if VL3_SPARSE
 /* A sparse or AMR field in storage buffers (core's SparseField): bricks of 9^3 floats, the
-   page tables, and per level 13 ints: dims, pages, first page, then scale and offset as
-   float bits. Positions are on the field's lattice (dataLo: its first point, global). */
-layout(std430, binding = 2) readonly buffer Bricks { float brickVoxels[]; };
-layout(std430, binding = 3) readonly buffer PageBrick { int pageBrick[]; };
-layout(std430, binding = 4) readonly buffer PageValue { float pageValue[]; };
-layout(std430, binding = 5) readonly buffer Levels { int levelCount; int levelData[]; };
-const int kBrickSide = 9, kLevelInts = 13;
+   page tables, and the levels (device/layout.h). Positions are on the field's lattice
+   (dataLo: its first point, global). */
+layout(std430, binding = VL3_BUFFER_BRICKS) readonly buffer Bricks { float brickVoxels[]; };
+layout(std430, binding = VL3_BUFFER_PAGE_BRICK) readonly buffer PageBrick { int pageBrick[]; };
+layout(std430, binding = VL3_BUFFER_PAGE_VALUE) readonly buffer PageValue { float pageValue[]; };
+const int kBrickSide = VL3_BRICK_SIDE;
 
 float sampleLevel(int l, vec3 p) {
-  const int base = l * kLevelInts;
-  const ivec3 dims = ivec3(levelData[base], levelData[base + 1], levelData[base + 2]);
-  const ivec3 pages = ivec3(levelData[base + 3], levelData[base + 4], levelData[base + 5]);
-  const vec3 scale = intBitsToFloat(ivec3(levelData[base + 7], levelData[base + 8], levelData[base + 9]));
-  const vec3 offset = intBitsToFloat(ivec3(levelData[base + 10], levelData[base + 11], levelData[base + 12]));
+  const ivec3 dims = ivec3(levels.dims[l][0], levels.dims[l][1], levels.dims[l][2]);
+  const ivec3 pages = ivec3(levels.pages[l][0], levels.pages[l][1], levels.pages[l][2]);
+  const vec3 scale = vec3(levels.scale[l][0], levels.scale[l][1], levels.scale[l][2]);
+  const vec3 offset = vec3(levels.offset[l][0], levels.offset[l][1], levels.offset[l][2]);
   precise vec3 q = p * scale;
   q = clamp(q + offset, vec3(0.0), vec3(dims - 1));
   const ivec3 i = min(ivec3(q), dims - 2);
   const vec3 f = q - vec3(i);
-  const ivec3 page = i / 8, within = i - page * 8;
-  const int index = levelData[base + 6] + page.x + pages.x * (page.y + pages.y * page.z);
+  const ivec3 page = i / VL3_CELL_SIZE, within = i - page * VL3_CELL_SIZE;
+  const int index = levels.firstPage[l] + page.x + pages.x * (page.y + pages.y * page.z);
   const int brick = pageBrick[index];
   if (brick < 0) return pageValue[index];
   const int dy = kBrickSide, dz = kBrickSide * kBrickSide;
@@ -141,7 +142,7 @@ float sampleVolume(vec3 p) {
 #if VL3_NEAREST
   p = floor(p + 0.5); /* the interpolant at the nearest lattice point */
 #endif
-  for (int l = levelCount - 1; l >= 0; --l) {
+  for (int l = levels.count - 1; l >= 0; --l) {
     const float v = sampleLevel(l, p);
     if (!isnan(v)) return v;
   }
@@ -150,7 +151,8 @@ float sampleVolume(vec3 p) {
 #elif VL3_FILTERED
 /* The texture unit's filtering (GL_LINEAR); texel centres sit at i + 0.5. */
 float sampleVolume(vec3 p) {
-  return texture(volume, (p + 0.5) / vec3(dimX, dimY, dimZ)).r * valueScale + valueOffset;
+  const vec3 dims = vec3(frame.dims[0], frame.dims[1], frame.dims[2]);
+  return texture(volume, (p + 0.5) / dims).r * frame.valueScale + frame.valueOffset;
 }
 #else
 /* Exact trilinear interpolation from texel fetches, as the CPU backends. */
@@ -158,9 +160,9 @@ float sampleVolume(vec3 p) {
 #if VL3_NEAREST
   p = floor(p + 0.5); /* the interpolant at the nearest lattice point is that voxel */
 #endif
-  const ivec3 last = max(ivec3(dimX, dimY, dimZ) - 2, ivec3(0));
+  const ivec3 last = max(ivec3(frame.dims[0], frame.dims[1], frame.dims[2]) - 2, ivec3(0));
   const ivec3 i = clamp(ivec3(p), ivec3(0), last);
-  const bvec3 thick = greaterThan(ivec3(dimX, dimY, dimZ), ivec3(1));
+  const bvec3 thick = greaterThan(ivec3(frame.dims[0], frame.dims[1], frame.dims[2]), ivec3(1));
   const vec3 f = mix(vec3(0.0), p - vec3(i), thick);
   const ivec3 d = ivec3(thick);
   float v000 = texelFetch(volume, i, 0).r, v100 = texelFetch(volume, i + ivec3(d.x, 0, 0), 0).r;
@@ -170,7 +172,7 @@ float sampleVolume(vec3 p) {
   const float c00 = v000 + f.x * (v100 - v000), c10 = v010 + f.x * (v110 - v010);
   const float c01 = v001 + f.x * (v101 - v001), c11 = v011 + f.x * (v111 - v011);
   const float c0 = c00 + f.y * (c10 - c00), c1 = c01 + f.y * (c11 - c01);
-  return (c0 + f.z * (c1 - c0)) * valueScale + valueOffset;
+  return (c0 + f.z * (c1 - c0)) * frame.valueScale + frame.valueOffset;
 }
 #endif
 
@@ -183,7 +185,7 @@ uint taken = 0u;
    backends (GLSL's mix is low (1 - f) + high f). */
 vec4 tableAt(float value) {
   const int tableSize = textureSize(table, 0);
-  const float x = min(max((value - tableLo) * tableScale, 0.0), tableLast);
+  const float x = min(max((value - frame.tableLo) * frame.tableScale, 0.0), frame.tableLast);
   const int e = int(x);
   const vec4 low = texelFetch(table, e, 0), high = texelFetch(table, min(e + 1, tableSize - 1), 0);
   return low + (x - float(e)) * (high - low);
@@ -196,7 +198,7 @@ vec3 volumeLo, volumeHi, toEye;
 
 bool clipped(vec3 p) {
 #if VL3_CLIP
-  for (int i = 0; i < fxPlaneCount; ++i)
+  for (int i = 0; i < fx.planeCount; ++i)
     if (dot(planes[i].xyz, p) > planes[i].w) return true;
 #endif
   return false;
@@ -221,40 +223,44 @@ vec3 gradientAt(vec3 p) {
   return g;
 }
 
-/* Blinn-Phong of a premultiplied colour, lit from both sides (core's shadePremultiplied). */
-vec3 shade(vec3 rgb, float alpha, vec3 p) {
-  if (!(alpha > 0.0)) return rgb; /* a transparent sample adds nothing lit: no gradient for it */
-  const vec3 g = gradientAt(p);
+/* Blinn-Phong of a premultiplied colour, lit from both sides, for an index-space gradient g
+   (core's shadePremultiplied). */
+vec3 shadeGradient(vec3 rgb, float alpha, vec3 g) {
   const float magnitude = length(g);
-  if (!(magnitude > 0.0) || magnitude < fxGradientThreshold) return rgb;
-  const vec3 normal = normalize(g / vec3(fxSpacing[0], fxSpacing[1], fxSpacing[2]));
+  if (!(magnitude > 0.0) || magnitude < fx.gradientThreshold) return rgb;
+  const vec3 normal = normalize(g / vec3(fx.spacing[0], fx.spacing[1], fx.spacing[2]));
   float diffuse = 0.0, specular = 0.0;
-  for (int i = 0; i < fxLightCount; ++i) {
-    const vec3 direction = vec3(fxLights[4 * i], fxLights[4 * i + 1], fxLights[4 * i + 2]);
+  for (int i = 0; i < fx.lightCount; ++i) {
+    const vec3 direction = vec3(fx.lights[i][0], fx.lights[i][1], fx.lights[i][2]);
     const vec3 toLight = all(equal(direction, vec3(0.0))) ? toEye : direction;
     const vec3 halfway = normalize(toLight + toEye);
-    diffuse += fxLights[4 * i + 3] * abs(dot(normal, toLight));
-    specular += fxLights[4 * i + 3] * pow(abs(dot(normal, halfway)), fxShininess);
+    diffuse += fx.lights[i][3] * abs(dot(normal, toLight));
+    specular += fx.lights[i][3] * pow(abs(dot(normal, halfway)), fx.shininess);
   }
-  const vec3 lit = rgb * (fxAmbient + fxDiffuse * diffuse) + vec3(alpha * fxSpecular * specular);
+  const vec3 lit = rgb * (fx.ambient + fx.diffuse * diffuse) + vec3(alpha * fx.specular * specular);
   return min(lit, vec3(alpha));
+}
+
+vec3 shade(vec3 rgb, float alpha, vec3 p) {
+  if (!(alpha > 0.0)) return rgb; /* a transparent sample adds nothing lit: no gradient for it */
+  return shadeGradient(rgb, alpha, gradientAt(p));
 }
 #endif
 
 #if VL3_PREINT
-layout(std430, binding = 7) readonly buffer PreTable { vec4 preTable[]; };
+layout(std430, binding = VL3_BUFFER_PRE_TABLE) readonly buffer PreTable { vec4 preTable[]; };
 
 /* Bilinear lookup of the pre-integrated table over (front, back) values. */
 vec4 preIntegrated(float front, float back) {
-  const float last = float(fxPreSize - 1);
-  const float x = clamp((front - fxPreLo) * fxPreScale, 0.0, last);
-  const float y = clamp((back - fxPreLo) * fxPreScale, 0.0, last);
-  const int i = min(int(x), fxPreSize - 2), k = min(int(y), fxPreSize - 2);
-  const float fx = x - float(i), fy = y - float(k);
-  const int row = i * fxPreSize + k, next = row + fxPreSize;
-  const vec4 low = preTable[row] + fx * (preTable[next] - preTable[row]);
-  const vec4 high = preTable[row + 1] + fx * (preTable[next + 1] - preTable[row + 1]);
-  return low + fy * (high - low);
+  const float last = float(fx.preSize - 1);
+  const float x = clamp((front - fx.preLo) * fx.preScale, 0.0, last);
+  const float y = clamp((back - fx.preLo) * fx.preScale, 0.0, last);
+  const int i = min(int(x), fx.preSize - 2), k = min(int(y), fx.preSize - 2);
+  const float tx = x - float(i), ty = y - float(k);
+  const int row = i * fx.preSize + k, next = row + fx.preSize;
+  const vec4 low = preTable[row] + tx * (preTable[next] - preTable[row]);
+  const vec4 high = preTable[row + 1] + tx * (preTable[next + 1] - preTable[row + 1]);
+  return low + ty * (high - low);
 }
 #endif
 
@@ -296,17 +302,17 @@ bool marchIso(vec3 start, vec3 delta, int count) {
       haveBefore = false;
       continue;
     }
-    if (haveBefore && ((before < fxIso) != (v < fxIso) || v == fxIso)) {
+    if (haveBefore && ((before < fx.iso) != (v < fx.iso) || v == fx.iso)) {
       float j0 = float(j) - 1.0, j1 = float(j);
-      const bool rising = sampleVolume(start + j0 * delta) < fxIso;
+      const bool rising = sampleVolume(start + j0 * delta) < fx.iso;
       for (int i = 0; i < 24; ++i) {
         const float middle = (j0 + j1) / 2.0;
-        if ((sampleVolume(start + middle * delta) < fxIso) == rising)
+        if ((sampleVolume(start + middle * delta) < fx.iso) == rising)
           j0 = middle;
         else
           j1 = middle;
       }
-      vec3 rgb = vec3(fxIsoColour[0], fxIsoColour[1], fxIsoColour[2]);
+      vec3 rgb = vec3(fx.isoColour[0], fx.isoColour[1], fx.isoColour[2]);
 #if VL3_SHADE
       rgb = shade(rgb, 1.0, start + ((j0 + j1) / 2.0) * delta);
 #endif
@@ -355,7 +361,7 @@ bool march(vec3 start, vec3 delta, int first, int last) {
     sum += transmittance * c.rgb;
     transmittance -= transmittance * c.a; /* T - T a: no bias from rounding 1 - a */
     ++taken;
-    if (transmittance <= minTransmittance) return true;
+    if (transmittance <= frame.minTransmittance) return true;
   }
   return false;
 }
@@ -363,14 +369,14 @@ bool march(vec3 start, vec3 delta, int first, int last) {
 #if VL3_SKIP_EMPTY
 /* Empty-space skipping over core's macro-cells, with the tbb and opencl backends' DDA:
    the cells a ray crosses, front to back, in units of the sample index j. */
-layout(binding = 2) uniform usampler3D emptyCells;
-const int kCellSize = 8;
+layout(binding = VL3_UNIT_EMPTY_CELLS) uniform usampler3D emptyCells;
+const int kCellSize = VL3_CELL_SIZE;
 
 ivec3 cell, direction;
 vec3 nextExit, cellStep; /* sample index at which the ray leaves the cell; per cell */
 
 void startWalk(vec3 start, vec3 delta) {
-  const ivec3 grid = ivec3(cellGridX, cellGridY, cellGridZ);
+  const ivec3 grid = ivec3(frame.cellGrid[0], frame.cellGrid[1], frame.cellGrid[2]);
   for (int a = 0; a < 3; ++a) {
     cell[a] = clamp(int(start[a] / float(kCellSize)), 0, grid[a] - 1);
     if (delta[a] == 0.0) {
@@ -397,7 +403,7 @@ int cellLastSample(int count) {
 void advanceWalk() {
   const int a = nextExit.x <= nextExit.y ? (nextExit.x <= nextExit.z ? 0 : 2) : (nextExit.y <= nextExit.z ? 1 : 2);
   const int moved = cell[a] + direction[a];
-  if (moved < 0 || moved >= ivec3(cellGridX, cellGridY, cellGridZ)[a]) {
+  if (moved < 0 || moved >= ivec3(frame.cellGrid[0], frame.cellGrid[1], frame.cellGrid[2])[a]) {
     nextExit[a] = 1.0 / 0.0;
     return;
   }
@@ -432,40 +438,47 @@ bool marchSkipping(vec3 start, vec3 delta, int count, inout uint skipped, inout 
 }
 #endif
 
-void main() {
-  const int px = int(gl_FragCoord.x), py = int(gl_FragCoord.y); /* image row py: read back unflipped */
-  LatticeRay ray = latticeRay(px, py);
-  rayNear = tNear;
-#if VL3_JITTER
-  /* Every sample moves the pixel's fraction of a step along the ray (core's jitterRay). */
-  uint h = uint(fxJitterSeed) * 0x9e3779b9u ^ uint(px) * 0x85ebca6bu ^ uint(py) * 0xc2b2ae35u;
+/* The pixel's ray offset in [0, 1) of a step: core's jitterFraction, the same integer mix. */
+double jitterFraction(int seed, int px, int py) {
+  uint h = uint(seed) * 0x9e3779b9u ^ uint(px) * 0x85ebca6bu ^ uint(py) * 0xc2b2ae35u;
   h ^= h >> 16;
   h *= 0x7feb352du;
   h ^= h >> 15;
   h *= 0x846ca68bu;
   h ^= h >> 16;
-  precise double shift = double(h >> 8) * (1.0LF / 16777216.0LF) * dt;
+  return double(h >> 8) * (1.0LF / 16777216.0LF);
+}
+
+void main() {
+  const int px = int(gl_FragCoord.x), py = int(gl_FragCoord.y); /* image row py: read back unflipped */
+  LatticeRay ray = latticeRay(px, py);
+  rayNear = frame.tNear;
+#if VL3_JITTER
+  /* Every sample moves the pixel's fraction of a step along the ray (core's jitterRay). */
+  precise double shift = jitterFraction(fx.jitterSeed, px, py) * frame.dt;
   ray.origin = ray.origin + shift * ray.direction;
-  rayNear = tNear - shift;
+  rayNear = frame.tNear - shift;
 #endif
   const ivec2 span = ownedSpan(ray);
   bool terminated = false;
   uint skipped = 0u, tiles = 0u;
   if (span.y >= span.x) {
     /* Positions within the ray are stepped in float from the first owned sample. */
-    const double t = double(span.x) * dt;
-    const vec3 start = vec3(ray.origin + t * ray.direction - dvec3(dataLoX, dataLoY, dataLoZ));
-    const vec3 delta = vec3(ray.direction * dt);
+    const double t = double(span.x) * frame.dt;
+    const dvec3 firstVoxel = dvec3(frame.dataLo[0], frame.dataLo[1], frame.dataLo[2]);
+    const vec3 start = vec3(ray.origin + t * ray.direction - firstVoxel);
+    const vec3 delta = vec3(ray.direction * frame.dt);
     const int count = span.y - span.x + 1;
 #if VL3_EFFECTS
-    const vec3 dataLo = vec3(dataLoX, dataLoY, dataLoZ);
-    for (int i = 0; i < fxPlaneCount && i < VL3_MAX_PLANES; ++i) {
-      const vec3 normal = vec3(fxPlanes[4 * i], fxPlanes[4 * i + 1], fxPlanes[4 * i + 2]);
-      planes[i] = vec4(normal, fxPlanes[4 * i + 3] - dot(normal, dataLo));
+    const vec3 dataLo = vec3(frame.dataLo[0], frame.dataLo[1], frame.dataLo[2]);
+    for (int i = 0; i < fx.planeCount && i < VL3_MAX_PLANES; ++i) {
+      const vec3 normal = vec3(fx.planes[i][0], fx.planes[i][1], fx.planes[i][2]);
+      planes[i] = vec4(normal, fx.planes[i][3] - dot(normal, dataLo));
     }
     volumeLo = -dataLo;
-    volumeHi = vec3(fxLast[0], fxLast[1], fxLast[2]) - dataLo;
-    toEye = -normalize(vec3(ray.direction * dvec3(spacingX, spacingY, spacingZ)));
+    volumeHi = vec3(fx.last[0], fx.last[1], fx.last[2]) - dataLo;
+    const dvec3 spacing = dvec3(frame.spacing[0], frame.spacing[1], frame.spacing[2]);
+    toEye = -normalize(vec3(ray.direction * spacing));
 #endif
 #if VL3_EFFECTS && VL3_MODE == 1
     marchMaximum(start, delta, count);

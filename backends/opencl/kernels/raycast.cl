@@ -1,5 +1,6 @@
-/* Ray casting of one brick, one work-item per pixel. The host prepends raycast_shared.h
-   and builds one variant per feature set with -D options (cached per device):
+/* Ray casting of one brick, one work-item per pixel. The host prepends render's
+   device/layout.h (the structs and limits it shares with the host) and builds one
+   variant per feature set with -D options (cached per device):
    VL3_FP64 (rays set up in double), VL3_VOXEL (stored type), VL3_VOXEL_IS_FLOAT,
    VL3_FILTERED (image sampling instead of exact trilinear), VL3_ACCUMULATE (continue
    the pixel's earlier bricks), VL3_INDEX (int or long offsets),
@@ -9,7 +10,6 @@
    VL3_SPARSE (a sparse or AMR field: bricks through page tables, on the field's lattice),
    VL3_EFFECTS (the scene asks for effects; then VL3_MODE 0 emission-absorption, 1 MIP,
    2 isosurface, and VL3_SHADE, VL3_CLIP, VL3_JITTER, VL3_PREINT each on or off). */
-#line 10 "raycast.cl" /* compiler messages name this file's own lines */
 
 /* Ray setup follows core's double arithmetic operation by operation (RayGenerator,
    toLattice, ownedSpan); contraction into fma would change which samples a block owns. */
@@ -22,7 +22,9 @@ typedef double real;
 typedef float real;
 #endif
 
-VL3_DEFINE_RAY_SETUP(Vl3RaySetup, real)
+typedef struct {
+  VL3_RAY_SETUP_FIELDS(VL3_DECLARE_SCALAR, VL3_DECLARE_ARRAY, real)
+} Vl3RaySetup;
 
 typedef struct {
   real origin[3];     /* index-space position at t = 0 */
@@ -330,25 +332,28 @@ static float3 gradientAt(const Sampler* s, VolumeData volume, const Vl3Frame* fr
   return (float3)(g[0], g[1], g[2]);
 }
 
-/* Blinn-Phong of a premultiplied colour, lit from both sides (core's shadePremultiplied). */
-static float3 shade(const Sampler* s, VolumeData volume, const Vl3Frame* frame, const EffectsRay* e, float3 rgb,
-                    float alpha, float3 p) {
-  __global const Vl3Effects* fx = e->fx;
-  if (!(alpha > 0.0f)) return rgb; /* a transparent sample adds nothing lit: no gradient for it */
-  const float3 g = gradientAt(s, volume, frame, e, p);
+/* Blinn-Phong of a premultiplied colour, lit from both sides, for an index-space gradient g
+   (core's shadePremultiplied). */
+static float3 shadeGradient(__global const Vl3Effects* fx, float3 toEye, float3 rgb, float alpha, float3 g) {
   const float magnitude = length(g);
   if (!(magnitude > 0.0f) || magnitude < fx->gradientThreshold) return rgb;
   const float3 normal = normalize(g / (float3)(fx->spacing[0], fx->spacing[1], fx->spacing[2]));
   float diffuse = 0.0f, specular = 0.0f;
   for (int i = 0; i < fx->lightCount; ++i) {
     const float3 direction = (float3)(fx->lights[i][0], fx->lights[i][1], fx->lights[i][2]);
-    const float3 toLight = direction.x == 0.0f && direction.y == 0.0f && direction.z == 0.0f ? e->toEye : direction;
-    const float3 halfway = normalize(toLight + e->toEye);
+    const float3 toLight = direction.x == 0.0f && direction.y == 0.0f && direction.z == 0.0f ? toEye : direction;
+    const float3 halfway = normalize(toLight + toEye);
     diffuse += fx->lights[i][3] * fabs(dot(normal, toLight));
     specular += fx->lights[i][3] * pow(fabs(dot(normal, halfway)), fx->shininess);
   }
   const float3 lit = rgb * (fx->ambient + fx->diffuse * diffuse) + (float3)(alpha * fx->specular * specular);
   return fmin(lit, (float3)(alpha));
+}
+
+static float3 shade(const Sampler* s, VolumeData volume, const Vl3Frame* frame, const EffectsRay* e, float3 rgb,
+                    float alpha, float3 p) {
+  if (!(alpha > 0.0f)) return rgb; /* a transparent sample adds nothing lit: no gradient for it */
+  return shadeGradient(e->fx, e->toEye, rgb, alpha, gradientAt(s, volume, frame, e, p));
 }
 #endif
 
@@ -597,6 +602,17 @@ static bool marchSkipping(RayState* ray, const Sampler* s, VolumeData volume, __
 }
 #endif
 
+/* The pixel's ray offset in [0, 1) of a step: core's jitterFraction, the same integer mix. */
+static real jitterFraction(int seed, int px, int py) {
+  uint h = (uint)seed * 0x9e3779b9u ^ (uint)px * 0x85ebca6bu ^ (uint)py * 0xc2b2ae35u;
+  h ^= h >> 16;
+  h *= 0x7feb352du;
+  h ^= h >> 15;
+  h *= 0x846ca68bu;
+  h ^= h >> 16;
+  return (real)(h >> 8) * ((real)1.0 / (real)16777216.0);
+}
+
 /* Samples taken and rays terminated early are summed per work-group in local memory,
    then added to one of VL3_COUNTER_SLOTS global slots (the host sums them in 64 bits). */
 __kernel void vl3_raycast(VolumeData volume, __global const float4* table, __global const uchar* emptyCells,
@@ -633,13 +649,7 @@ __kernel void vl3_raycast(VolumeData volume, __global const float4* table, __glo
     Vl3RaySetup raySetup = setup;
 #if VL3_JITTER
     /* Every sample moves the pixel's fraction of a step along the ray (core's jitterRay). */
-    uint h = (uint)effects->jitterSeed * 0x9e3779b9u ^ (uint)px * 0x85ebca6bu ^ (uint)py * 0xc2b2ae35u;
-    h ^= h >> 16;
-    h *= 0x7feb352du;
-    h ^= h >> 15;
-    h *= 0x846ca68bu;
-    h ^= h >> 16;
-    const real shift = (real)(h >> 8) * ((real)1.0 / (real)16777216.0) * setup.dt;
+    const real shift = jitterFraction(effects->jitterSeed, px, py) * setup.dt;
     for (int a = 0; a < 3; ++a) lattice.origin[a] = lattice.origin[a] + shift * lattice.direction[a];
     raySetup.tNear = setup.tNear - shift;
 #endif

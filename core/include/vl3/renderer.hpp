@@ -34,7 +34,8 @@ struct RenderParams {
 // What a backend can honour beyond plain exact sampling; requireSupported refuses the rest.
 struct Capabilities {
   bool filteredInterpolation = false;
-  bool effects = false;  // renders RenderParams::effects (shading, MIP, clipping, ...)
+  bool effects = false;      // renders RenderParams::effects (shading, MIP, clipping, ...)
+  bool threadCount = false;  // honours RenderParams::threads (--threads): a rank's share of the cores
 };
 
 // What a backend (or blend engine) is made with: the settings components declare for themselves

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "vl3/names.hpp"
+#include "vl3/render/device/layout.h"
 #include "vl3/render/sampling.hpp"
 #include "vl3/render/transfer_function.hpp"
 #include "vl3/renderer.hpp"
@@ -238,26 +239,16 @@ glm::vec<4, Real> preIntegratedSample(const PreIntegratedTable& table, Real befo
 // the colour times opacity over one unit distance, and that opacity, at the ray's maximum.
 SampleTable sampleTableFor(const TransferFunction& tf, double dt, double unitDistance, const Effects* effects);
 
-// The effects' constants as the device kernels read them (OpenCL's Vl3Effects, GLSL's std430
-// block of the same name): 4-byte fields only, in this order, global index space.
-inline constexpr int kDeviceMaxPlanes = 8, kDeviceMaxLights = 8;
-struct DeviceEffects {
-  float planes[kDeviceMaxPlanes][4];  // clipped where dot(xyz, p) > w
-  float lights[kDeviceMaxLights][4];  // unit world direction toward the light (0: headlight), intensity
-  float spacing[3], last[3];
-  float ambient, diffuse, specular, shininess, gradientThreshold;
-  float iso, isoColour[3];
-  float preLo, preScale;  // the pre-integrated table's placement (when `table` was given)
-  std::int32_t preSize, planeCount, lightCount, jitterSeed;
-};
+// The effects' constants as the device kernels read them (device/layout.h), in global index
+// space; the pre-integrated table's placement when `table` was given.
 // Fails naming `backend` when the scene has more clip planes or lights than the kernels take.
-DeviceEffects deviceEffects(const Effects& effects, const Geometry& global, const TransferFunction& tf,
-                            const PreIntegratedTable* table, const std::string& backend);
+device::Vl3Effects deviceEffects(const Effects& effects, const Geometry& global, const TransferFunction& tf,
+                                 const PreIntegratedTable* table, const std::string& backend);
 
 // What a device backend uploads for a render: the constants and the pre-integrated table
 // (zero constants and no table when `effects` is null or has none).
 struct DeviceEffectsData {
-  DeviceEffects constants{};
+  device::Vl3Effects constants{};
   std::shared_ptr<const PreIntegratedTable> table;
   // The table's float entries, or one zero entry to bind in its place.
   const std::vector<glm::vec4>& preIntegratedEntries() const;
