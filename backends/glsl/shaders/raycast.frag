@@ -8,6 +8,8 @@ layout(binding = VL3_UNIT_TABLE) uniform sampler1D table;
 layout(std430, binding = VL3_BUFFER_COUNTERS) buffer Counters { uint counters[]; };
 layout(location = 0) out vec4 colour;
 
+Vl3GlFrame frame; /* this draw's frame (frameBlock.stored), set first in main */
+
 struct LatticeRay {
   dvec3 origin;     /* index-space position at t = 0 */
   dvec3 direction;  /* index-space displacement per world unit */
@@ -450,6 +452,7 @@ double jitterFraction(int seed, int px, int py) {
 }
 
 void main() {
+  frame = frameBlock.stored;
   const int px = int(gl_FragCoord.x), py = int(gl_FragCoord.y); /* image row py: read back unflipped */
   LatticeRay ray = latticeRay(px, py);
   rayNear = frame.tNear;

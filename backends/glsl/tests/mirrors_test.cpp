@@ -29,6 +29,7 @@ layout(std430, binding = 9) buffer MirrorValues { double mirrorValues[]; };
 layout(std430, binding = 10) readonly buffer MirrorInput { float mirrorInput[]; };
 
 void main() {
+  frame = frameBlock.stored;
   const int px = int(gl_FragCoord.x), py = int(gl_FragCoord.y);
 #if VL3_MIRROR == 0
   /* Every block referenced, so the driver lays all three out. */
@@ -161,7 +162,7 @@ std::vector<Field> hostFields() {
   std::vector<Field> fields;
   {
     using Struct = device::Vl3GlFrame;
-    const std::string block = "Vl3FrameBlock";
+    const std::string block = "Vl3FrameBlock.stored";
     VL3_RAY_SETUP_FIELDS(VL3_HOST_FIELD, VL3_HOST_ARRAY, double)
     VL3_FRAME_FIELDS(VL3_HOST_FIELD, VL3_HOST_ARRAY)
   }

@@ -75,11 +75,16 @@
 #define VL3_DECLARE_ARRAY2(type, name, n, m) type name[n][m];
 
 #if defined(VL3_GLSL)
-/* The GLSL ray caster reads one block per draw: ray setup in double, then the frame. */
-layout(std430, binding = VL3_BUFFER_FRAME) readonly buffer Vl3FrameBlock {
+/* The GLSL ray caster reads one frame per draw: ray setup in double, then the frame. The shader
+   copies it into a variable of its own once per fragment (reads from a storage block in the
+   sample loop cost llvmpipe a tenth of the frame time). */
+struct Vl3GlFrame {
   VL3_RAY_SETUP_FIELDS(VL3_DECLARE_SCALAR, VL3_DECLARE_ARRAY, double)
   VL3_FRAME_FIELDS(VL3_DECLARE_SCALAR, VL3_DECLARE_ARRAY)
-} frame;
+};
+layout(std430, binding = VL3_BUFFER_FRAME) readonly buffer Vl3FrameBlock {
+  Vl3GlFrame stored;
+} frameBlock;
 layout(std430, binding = VL3_BUFFER_LEVELS) readonly buffer Vl3LevelsBlock {
   VL3_LEVELS_FIELDS(VL3_DECLARE_SCALAR, VL3_DECLARE_ARRAY, VL3_DECLARE_ARRAY2)
 } levels;
