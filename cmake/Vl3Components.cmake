@@ -62,9 +62,21 @@ endfunction()
 # component's option decides whether it is built, so a component left out still declares them.
 function(vl3_component_settings)
   cmake_parse_arguments(S "" "FUNCTION;SOURCE" "" ${ARGN})
-  set_property(GLOBAL APPEND PROPERTY VL3_SETTINGS_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/${S_SOURCE})
-  set_property(GLOBAL APPEND PROPERTY VL3_REGISTRATION_DECLS "void ${S_FUNCTION}(SettingSpecs& settings)\;")
-  set_property(GLOBAL APPEND PROPERTY VL3_REGISTRATION_CALLS "  ${S_FUNCTION}(registries.settings)\;")
+  vl3_component_declaration(${S_FUNCTION} ${S_SOURCE} SettingSpecs settings)
+endfunction()
+
+# vl3_component_exchange(FUNCTION fn SOURCE file): a compositor's exchange as the performance
+# model costs it, declared by `void fn(ExchangeShapes&)` in `file` (core alone), compiled in or not.
+function(vl3_component_exchange)
+  cmake_parse_arguments(S "" "FUNCTION;SOURCE" "" ${ARGN})
+  vl3_component_declaration(${S_FUNCTION} ${S_SOURCE} ExchangeShapes exchanges)
+endfunction()
+
+# A declaring function the generated registerAll() calls with one member of the registries.
+function(vl3_component_declaration function source type member)
+  set_property(GLOBAL APPEND PROPERTY VL3_DECLARATION_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/${source})
+  set_property(GLOBAL APPEND PROPERTY VL3_REGISTRATION_DECLS "void ${function}(${type}& ${member})\;")
+  set_property(GLOBAL APPEND PROPERTY VL3_REGISTRATION_CALLS "  ${function}(registries.${member})\;")
 endfunction()
 
 # vl3_component_packages(KIND kind NAME name OPTION opt RESULT var REASON text PACKAGES p...)
@@ -99,8 +111,8 @@ function(vl3_generate_registration)
   list(JOIN calls "\n" VL3_CALLS)
   configure_file(${PROJECT_SOURCE_DIR}/cmake/register_all.cpp.in
                  ${PROJECT_BINARY_DIR}/generated/register_all.cpp @ONLY)
-  get_property(settings GLOBAL PROPERTY VL3_SETTINGS_SOURCES)
-  add_library(vl3_all STATIC ${PROJECT_BINARY_DIR}/generated/register_all.cpp ${settings})
+  get_property(declarations GLOBAL PROPERTY VL3_DECLARATION_SOURCES)
+  add_library(vl3_all STATIC ${PROJECT_BINARY_DIR}/generated/register_all.cpp ${declarations})
   target_link_libraries(vl3_all PUBLIC vl3_core ${libs})
   add_library(vl3::all ALIAS vl3_all)
 endfunction()

@@ -152,7 +152,9 @@ RankMemory memoryPerRank(const Geometry& geometry, VoxelType type, int ranks, in
   }
   const double frame = static_cast<double>(width) * height * sizeof(Rgba);
   m.images = 2 * frame;  // the partial image and rank 0's result
-  if (ranks > 1) m.compositing = compositor == "serial-direct-send" ? (ranks - 1) * frame : frame;
+  const ExchangeShape* shape = model::exchangeShape(compositor);
+  const bool gathers = shape && shape->kind == ExchangeShape::Kind::Gather;  // every image on the root
+  if (ranks > 1) m.compositing = gathers ? (ranks - 1) * frame : frame;
   return m;
 }
 
@@ -204,7 +206,7 @@ int dryRun(const Scene& scene, int ranks, std::ostream& out) {
     const auto m = memoryPerRank(g, info->type, ranks, scene.width, scene.height, p.compositor);
     out << std::setw(22) << mebibytes(m.block + m.images + m.compositing);
   }
-  const auto m = memoryPerRank(g, info->type, ranks, scene.width, scene.height, "parallel-direct-send");
+  const auto m = memoryPerRank(g, info->type, ranks, scene.width, scene.height, "");  // block and images
   out << std::right << "\n\nmemory: block with ghosts " << mebibytes(m.block) << " (device backends hold it again on "
       << "the device), partial image and result " << mebibytes(m.images) << ", compositing as listed\n"
       << "--compositor auto with this calibration would pick " << model::fastest(predictions).compositor << "\n";

@@ -32,6 +32,24 @@ std::string scratchFolder(const std::string& purpose) {
   return folder.string();
 }
 
+// The compiled compositors whose declared exchange is of `kind`, in declaration order: the
+// calibration runs them to fit that kind's network terms.
+std::vector<std::string> compiledCompositors(ExchangeShape::Kind kind) {
+  std::vector<std::string> names;
+  std::string whyNot;
+  for (const auto& name : model::modelledCompositors({kind}))
+    if (const auto* entry = builtinRegistries().compositors.find(name); entry && entry->available(whyNot))
+      names.push_back(name);
+  return names;
+}
+
+// The first of them; fails when the build has none.
+std::string compiledCompositor(ExchangeShape::Kind kind) {
+  const auto names = compiledCompositors(kind);
+  if (names.empty()) fail("vl3 model calibrate", "no compiled compositor declares the exchange it needs to measure");
+  return names.front();
+}
+
 // The flags of one calibration render: synthetic:field:`side` into a `size`^2 image for
 // `frames` frames, early termination off (every sample of Samples_Ray is taken), on
 // `threads` threads per rank (0: every core), through `compositor` (empty: none given).
@@ -78,8 +96,11 @@ std::vector<nlohmann::json> renderRecords(const std::string& backend, bool quick
           renderFlags(backend, side, image, static_cast<int>(kWarmUpFrames) + (quick ? 3 : 5), threads, "");
       std::vector<nlohmann::json> frames;
       try {
-        frames = underMpi ? renderRecordsOf(mpiexecSelf(1), arguments + " --compositor parallel-direct-send", folder)
-                          : renderRecordsOf(selfCommand(), arguments, folder);
+        frames = underMpi
+                     ? renderRecordsOf(
+                           mpiexecSelf(1),
+                           arguments + " --compositor " + compiledCompositor(ExchangeShape::Kind::DirectSend), folder)
+                     : renderRecordsOf(selfCommand(), arguments, folder);
       } catch (...) {
         std::filesystem::remove_all(folder);
         throw;
@@ -255,7 +276,8 @@ std::optional<OneRankCopies> measureOneRankCopies(bool quick, double pixelBytes,
       // As the calibration's other compositing runs: early termination off, every core. The
       // volume (8 MiB) is past the cores' L2, as a real block is: after a 64^3 (1 MiB) render
       // a 400 KB image was still partly cached, and its copy measured a quarter faster.
-      const std::string arguments = renderFlags("tbb", 128, side, 8, model::nodeCores(), "parallel-direct-send");
+      const std::string arguments =
+          renderFlags("tbb", 128, side, 8, model::nodeCores(), compiledCompositor(ExchangeShape::Kind::DirectSend));
       const auto frames = renderRecordsOf(mpiexecSelf(1), arguments, folder);
       const double bytes = static_cast<double>(side) * side * pixelBytes;
       for (std::size_t frame = kWarmUpFrames; frame < frames.size(); ++frame) {
@@ -375,14 +397,17 @@ void measureOversubscription(model::Calibration& c, const std::string& backend, 
     std::vector<double> predicted;
     for (int frame = static_cast<int>(kWarmUpFrames); frame < frames; ++frame) {
       const auto p = runProblem(kSide, kImage, kImage, ranks, 1, frame, frames, true);
-      predicted.push_back(model::predict(c.parameters, p, "parallel-direct-send", fairSharing).render);
+      predicted.push_back(
+          model::predict(c.parameters, p, compiledCompositor(ExchangeShape::Kind::DirectSend), fairSharing).render);
     }
     if (!(medianOf(predicted) > 0)) continue;
     std::vector<double> factors;
     try {
       for (int launch = 0; launch < launches; ++launch) {
         const auto records = renderRecordsOf(
-            mpiexecSelf(ranks), renderFlags(backend, kSide, kImage, frames, 1, "parallel-direct-send"), folder);
+            mpiexecSelf(ranks),
+            renderFlags(backend, kSide, kImage, frames, 1, compiledCompositor(ExchangeShape::Kind::DirectSend)),
+            folder);
         std::vector<double> measured;
         for (std::size_t frame = kWarmUpFrames; frame < records.size(); ++frame)
           measured.push_back(records[frame]["stages"].value("render", 0.0));
@@ -484,12 +509,14 @@ int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostr
   exchangeStart.parameters.T_BlendCopy = blend.coefficients[1];
   std::vector<model::RankNetwork> exchanges, gathers;
   if (options.network) {
-    exchanges = measureExchanges("parallel-direct-send", "", options.quick, exchangeStart, exchangeNotes);
-    gathers = measureExchanges("serial-direct-send", "", options.quick, exchangeStart, exchangeNotes);
-    // Binary swap and radix-k send fewer, larger messages per round; --quick leaves them
-    // the shared fits to stay under its time.
+    exchanges = measureExchanges(compiledCompositor(ExchangeShape::Kind::DirectSend), "", options.quick, exchangeStart,
+                                 exchangeNotes);
+    gathers = measureExchanges(compiledCompositor(ExchangeShape::Kind::Gather), "", options.quick, exchangeStart,
+                               exchangeNotes);
+    // Swap rounds send fewer, larger messages per round; --quick leaves them the shared fits
+    // to stay under its time.
     if (!options.quick)
-      for (const std::string own : {"binary-swap", "radix-k"})
+      for (const std::string& own : compiledCompositors(ExchangeShape::Kind::SwapRounds))
         for (auto& fit : measureExchanges(own, own, false, exchangeStart, exchangeNotes))
           exchanges.push_back(std::move(fit));
   }

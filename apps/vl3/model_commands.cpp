@@ -229,7 +229,7 @@ int modelPredict(const PredictOptions& options, std::ostream& out) {
   const model::Refinements refine = model::Refinements::parse(options.refine);
   const auto ranks = options.ranks.empty() ? defaultRanks() : options.ranks;
   auto compositors = options.compositors;
-  if (compositors.empty()) compositors = {"serial-direct-send", "parallel-direct-send"};
+  if (compositors.empty()) compositors = model::papersCompositors();
   std::vector<std::string> scalings{options.setup.scaling};
   if (options.both) scalings = {"strong", "weak"};
   if (!options.plotDir.empty()) std::filesystem::create_directories(options.plotDir);

@@ -91,7 +91,7 @@ struct ValidateOptions {
   std::string calibration;  // default: calibration/<backend>.json, measured first if missing
   std::string backend = "tbb";
   std::vector<int> ranks{1, 2, 4, 8};
-  std::vector<std::string> compositors{"serial-direct-send", "parallel-direct-send", "binary-swap", "radix-k"};
+  std::vector<std::string> compositors = model::modelledCompositors();
   std::string refine = "all";
   std::string out = "out/validate";
   int frames = 12;

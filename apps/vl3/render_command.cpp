@@ -40,7 +40,7 @@ void RenderCommand::add(CLI::App& app) {
   command_->add_flag("--quiet", quiet, "do not print the timing table");
   command_->add_flag("--verbose", verbose, "say which kernel variant (the scene's effect set) each backend ran");
   command_->add_option("--compositor", compositor,
-                       "under mpiexec: serial-direct-send, parallel-direct-send, binary-swap, radix-k or auto");
+                       "under mpiexec: " + builtinRegistries().compositors.names() + " or auto");
   command_->add_option("--radix-k", radixK, "radix-k factors, e.g. 4,2 (their product must be the rank count)");
   command_->add_flag("--compress", compress, "run-length encode transparent pixels sent between ranks");
   command_->add_flag("--densify", densify, "render sparse or AMR data as a dense float32 volume (to compare)");

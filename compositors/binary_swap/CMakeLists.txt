@@ -1,4 +1,5 @@
 # Compositor 'binary-swap' (no dependencies beyond core). Option VL3_COMPOSITOR_BINARY_SWAP.
+vl3_component_exchange(FUNCTION declareBinarySwapExchange SOURCE exchange.cpp)
 vl3_component_option(VL3_COMPOSITOR_BINARY_SWAP "binary-swap compositor" ON)
 if(VL3_COMPOSITOR_BINARY_SWAP STREQUAL "OFF")
   vl3_add_component(KIND Compositor NAME binary-swap OPTION VL3_COMPOSITOR_BINARY_SWAP ENABLED OFF REASON "VL3_COMPOSITOR_BINARY_SWAP=OFF")

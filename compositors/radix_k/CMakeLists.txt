@@ -1,4 +1,5 @@
 # Compositor 'radix-k' (no dependencies beyond core). Option VL3_COMPOSITOR_RADIX_K.
+vl3_component_exchange(FUNCTION declareRadixKExchange SOURCE exchange.cpp)
 vl3_component_option(VL3_COMPOSITOR_RADIX_K "radix-k compositor" ON)
 if(VL3_COMPOSITOR_RADIX_K STREQUAL "OFF")
   vl3_add_component(KIND Compositor NAME radix-k OPTION VL3_COMPOSITOR_RADIX_K ENABLED OFF REASON "VL3_COMPOSITOR_RADIX_K=OFF")

@@ -1,4 +1,5 @@
 # Compositor 'serial-direct-send' (no dependencies beyond core; always built).
+vl3_component_exchange(FUNCTION declareSerialDirectSendExchange SOURCE exchange.cpp)
 add_library(vl3_compositor_serial_direct_send STATIC serial_direct_send.cpp)
 target_link_libraries(vl3_compositor_serial_direct_send PUBLIC vl3_compositor_common)
 vl3_target_warnings(vl3_compositor_serial_direct_send)

@@ -10,6 +10,7 @@
 
 #include "vl3/compositor.hpp"
 #include "vl3/error.hpp"
+#include "vl3/registry.hpp"
 
 namespace vl3::model {
 
@@ -232,8 +233,9 @@ class Assembler {
   }
   double blendFactor() const {
     if (!r_.sharedBlend) return 1.0;
-    const RankNetwork* fit = compositor_ == "serial-direct-send" ? nearest(m_.gathers, p_.ranksPerNode, "")
-                                                                 : measuredExchangeAt(p_.ranksPerNode);
+    const RankNetwork* fit = requireExchange(compositor_).kind == ExchangeShape::Kind::Gather
+                                 ? nearest(m_.gathers, p_.ranksPerNode, "")
+                                 : measuredExchangeAt(p_.ranksPerNode);
     return fit && fit->blendFactor > 0 ? fit->blendFactor : 1.0;
   }
 
@@ -376,18 +378,39 @@ int largestPowerOfTwo(int ranks) {
 }
 
 std::vector<int> exchangeRounds(const std::string& compositor, int ranks) {
-  if (compositor == "binary-swap")
-    return std::vector<int>(static_cast<std::size_t>(std::countr_zero(unsigned(largestPowerOfTwo(ranks)))), 2);
-  return defaultRadixFactors(ranks);
+  const ExchangeShape& shape = requireExchange(compositor);
+  return shape.kind == ExchangeShape::Kind::SwapRounds ? shape.rounds(ranks) : std::vector<int>{};
 }
 
 int nodeCores() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
 
 double lanesPerRank(int threadsFlag) { return threadsFlag > 0 ? threadsFlag : nodeCores(); }
 
-bool modelsCompositor(const std::string& compositor) {
-  return compositor == "serial-direct-send" || compositor == "parallel-direct-send" || compositor == "binary-swap" ||
-         compositor == "radix-k";
+const ExchangeShape* exchangeShape(const std::string& compositor) {
+  for (const ExchangeShape& shape : builtinRegistries().exchanges)
+    if (shape.compositor == compositor) return &shape;
+  return nullptr;
+}
+
+bool modelsCompositor(const std::string& compositor) { return exchangeShape(compositor) != nullptr; }
+
+const ExchangeShape& requireExchange(const std::string& compositor) {
+  if (const ExchangeShape* shape = exchangeShape(compositor)) return *shape;
+  std::string known;
+  for (const auto& name : modelledCompositors()) known += (known.empty() ? "" : ", ") + name;
+  fail("model", "no model for compositor '" + compositor + "' (modelled: " + known + ")");
+}
+
+std::vector<std::string> modelledCompositors(const std::vector<ExchangeShape::Kind>& kinds) {
+  std::vector<std::string> names;
+  for (const ExchangeShape& shape : builtinRegistries().exchanges)
+    if (kinds.empty() || std::find(kinds.begin(), kinds.end(), shape.kind) != kinds.end())
+      names.push_back(shape.compositor);
+  return names;
+}
+
+std::vector<std::string> papersCompositors() {
+  return modelledCompositors({ExchangeShape::Kind::Gather, ExchangeShape::Kind::DirectSend});
 }
 
 LaneRender frameOverheadFit(const Parameters& m, int lanes) {
@@ -410,18 +433,22 @@ double sharingSlowdown(const std::vector<SharingSlowdown>& measured, double load
 
 namespace {
 Prediction assemble(const Assembler& a, const Problem& p, const std::string& compositor) {
-  if (!modelsCompositor(compositor))
-    fail("model", "no model for compositor '" + compositor + "' (modelled: " + kModelledCompositors + ")");
+  const ExchangeShape& shape = requireExchange(compositor);
   Prediction out;
   a.rendering(out);
-  if (compositor == "serial-direct-send") {
-    a.serial(out);
-  } else if (compositor == "parallel-direct-send") {
-    a.parallel(out);
-  } else if (compositor == "binary-swap") {
-    a.radix(out, exchangeRounds(compositor, p.N), p.N - largestPowerOfTwo(p.N));
-  } else {
-    a.radix(out, p.radixFactors.empty() ? exchangeRounds(compositor, p.N) : p.radixFactors, 0);
+  switch (shape.kind) {
+    case ExchangeShape::Kind::Gather:
+      a.serial(out);
+      break;
+    case ExchangeShape::Kind::DirectSend:
+      a.parallel(out);
+      break;
+    case ExchangeShape::Kind::SwapRounds:
+      if (shape.foldsToPowerOfTwo)
+        a.radix(out, shape.rounds(p.N), p.N - largestPowerOfTwo(p.N));
+      else
+        a.radix(out, p.radixFactors.empty() ? shape.rounds(p.N) : p.radixFactors, 0);
+      break;
   }
   return out;
 }

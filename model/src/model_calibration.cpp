@@ -277,20 +277,22 @@ void writeCalibration(const Calibration& calibration, const std::string& path) {
 double blendedPixelsPerRank(const std::string& compositor, int ranks, double imagePixels) {
   const double n = ranks;
   if (ranks <= 1) return 0.0;
-  if (compositor == "serial-direct-send") return (n - 1) * imagePixels;
-  if (compositor == "parallel-direct-send") return (n - 1) * imagePixels / n;
+  const ExchangeShape& shape = requireExchange(compositor);
+  if (shape.kind == ExchangeShape::Kind::Gather) return (n - 1) * imagePixels;
+  if (shape.kind == ExchangeShape::Kind::DirectSend) return (n - 1) * imagePixels / n;
+  // Swap rounds: each round blends (k - 1) pieces of region / k, and the region shrinks by
+  // k; all end at (1 - 1/P) of the image; a fold adds one image.
   const int power = largestPowerOfTwo(ranks);
-  // Binary swap and radix-k: each round blends (k - 1) pieces of region / k, and the
-  // region shrinks by k; both end at (1 - 1/P) of the image; a fold adds one image.
-  return (1.0 - 1.0 / power) * imagePixels + (compositor == "binary-swap" && power != ranks ? imagePixels : 0.0);
+  return (1.0 - 1.0 / power) * imagePixels + (shape.foldsToPowerOfTwo && power != ranks ? imagePixels : 0.0);
 }
 
 double copiedPixelsPerRank(const std::string& compositor, int ranks, double imagePixels) {
-  if (ranks < 1) return 0.0;
-  if (compositor == "serial-direct-send") return imagePixels;
-  if (compositor == "parallel-direct-send") return imagePixels / ranks;
-  if (ranks == 1) return 0.0;  // binary swap and radix-k keep a lone image as it is
-  const bool fold = compositor == "binary-swap" && largestPowerOfTwo(ranks) != ranks;
+  if (ranks < 1 || (ranks == 1 && !modelsCompositor(compositor))) return 0.0;  // a lone rank's record names none
+  const ExchangeShape& shape = requireExchange(compositor);
+  if (shape.kind == ExchangeShape::Kind::Gather) return imagePixels;
+  if (shape.kind == ExchangeShape::Kind::DirectSend) return imagePixels / ranks;
+  if (ranks == 1) return 0.0;  // swap rounds keep a lone image as it is
+  const bool fold = shape.foldsToPowerOfTwo && largestPowerOfTwo(ranks) != ranks;
   double copied = fold ? imagePixels : 0.0, region = imagePixels;  // the fold's first layer
   for (const int k : exchangeRounds(compositor, ranks)) {
     region /= k;

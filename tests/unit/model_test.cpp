@@ -8,6 +8,7 @@
 
 #include "vl3/error.hpp"
 #include "vl3/model/model_calibration.hpp"
+#include "vl3/registry.hpp"
 
 namespace vl3::model {
 namespace {
@@ -622,6 +623,40 @@ TEST(Model, CalibrationFilesRoundTripAndRefuseBadFields) {
     EXPECT_NE(std::string(e.what()).find("'s'"), std::string::npos) << e.what();
   }
   EXPECT_THROW(calibrationFromJson(nlohmann::json{{"x", 1}}, "x.json"), Error);
+}
+
+// Each compositor folder declares its exchange (exchange.cpp), compiled in or not: the model
+// costs every compositor the build knows, by its shape, and names none itself.
+TEST(ModelCompositors, EveryCompositorTheBuildKnowsDeclaresItsExchange) {
+  for (const auto* entry : builtinRegistries().compositors.entries())
+    EXPECT_TRUE(modelsCompositor(entry->name)) << entry->name << (entry->compiled ? "" : " (not compiled)");
+  EXPECT_EQ(modelledCompositors().size(), builtinRegistries().compositors.entries().size());
+  EXPECT_FALSE(modelsCompositor("no-such-compositor"));
+  try {
+    predict(tukey().parameters, Problem{}, "no-such-compositor", Refinements::none());
+    ADD_FAILURE() << "an undeclared compositor must be refused";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("no model for compositor 'no-such-compositor' (modelled: "), std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(ModelCompositors, ShapesGiveThePapersPairAndTheRoundsOfEachRankCount) {
+  EXPECT_EQ(papersCompositors(), (std::vector<std::string>{"serial-direct-send", "parallel-direct-send"}));
+  EXPECT_EQ(requireExchange("serial-direct-send").kind, ExchangeShape::Kind::Gather);
+  EXPECT_EQ(requireExchange("parallel-direct-send").kind, ExchangeShape::Kind::DirectSend);
+  // Binary swap: the largest power of two's halves, after a fold; radix-k: N's merged factors.
+  EXPECT_EQ(exchangeRounds("binary-swap", 6), (std::vector<int>{2, 2}));
+  EXPECT_EQ(exchangeRounds("binary-swap", 8), (std::vector<int>{2, 2, 2}));
+  EXPECT_TRUE(requireExchange("binary-swap").foldsToPowerOfTwo);
+  EXPECT_EQ(exchangeRounds("radix-k", 12), (std::vector<int>{4, 3}));
+  EXPECT_EQ(exchangeRounds("radix-k", 7), (std::vector<int>{7}));
+  EXPECT_FALSE(requireExchange("radix-k").foldsToPowerOfTwo);
+  EXPECT_TRUE(exchangeRounds("parallel-direct-send", 8).empty());
+  // A fold blends one whole image more: 6 ranks fold to 4, then (1 - 1/4) of the image.
+  EXPECT_DOUBLE_EQ(blendedPixelsPerRank("binary-swap", 6, 100.0), 175.0);
+  EXPECT_DOUBLE_EQ(blendedPixelsPerRank("serial-direct-send", 4, 100.0), 300.0);
+  EXPECT_DOUBLE_EQ(blendedPixelsPerRank("parallel-direct-send", 4, 100.0), 75.0);
 }
 
 }  // namespace

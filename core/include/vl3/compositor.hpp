@@ -1,6 +1,7 @@
 // The Compositor interface (docs/architecture.md): blends every rank's partial image in
 // visibility order into the final image on rank 0, timing stages network and blend.
 #pragma once
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,24 @@ struct CompositeOptions {
   bool compress = false;               // send run-length-encoded transparent spans
   BlendEngine* blendEngine = nullptr;  // where pieces are blended (null: core's over on the CPU)
 };
+
+// How a compositor's exchange runs, as the performance model costs it (docs/model.md). Each
+// compositor folder declares its own (exchange.cpp), compiled in or not, so the model names no
+// compositor and a build predicts one it does not run.
+struct ExchangeShape {
+  enum class Kind {
+    Gather,      // every partial image to one rank, blended there (the paper's serial direct-send)
+    DirectSend,  // every rank receives its strip of every image (the paper's parallel direct-send)
+    SwapRounds,  // rounds of k-way exchanges within groups, then the strips gathered
+  };
+  std::string compositor;
+  Kind kind = Kind::SwapRounds;
+  bool foldsToPowerOfTwo = false;  // ranks past the largest power of two first fold into it
+  // SwapRounds: each round's k for this many ranks (the exchanging ones, after any fold); for
+  // one that does not fold, --radix-k's factors take their place when given.
+  std::function<std::vector<int>(int ranks)> rounds;
+};
+using ExchangeShapes = std::vector<ExchangeShape>;
 
 // Radix-k's default factors (the compositor and the model's term): N's prime factors,
 // merged while a product stays at most 4 (8 -> 4, 2; 12 -> 4, 3; 7 -> 7).

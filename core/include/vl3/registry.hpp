@@ -147,6 +147,7 @@ struct Registries {
   CompositorRegistry compositors;
   BlenderRegistry blenders;  // blend engines for the compositors ("cpu", "gl")
   SettingSpecs settings;     // every component's own settings, compiled in or not
+  ExchangeShapes exchanges;  // every compositor's exchange as the model costs it, compiled in or not
 };
 
 // Generated from the enabled CMake options (cmake/register_all.cpp.in).

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "vl3/camera.hpp"
+#include "vl3/compositor.hpp"
 #include "vl3/volume.hpp"
 
 namespace vl3::model {
@@ -177,10 +178,19 @@ inline constexpr PredictedStage kPredictedStages[] = {{"upload", &Prediction::up
                                                       {"blend", &Prediction::blend},
                                                       {"composite-readback", &Prediction::compositeReadback}};
 
-// The compositors the model knows: serial-direct-send and parallel-direct-send (the
-// paper's), binary-swap and radix-k (beyond it). Throws vl3::Error for others.
+// The model costs a compositor by the exchange its folder declares (core's ExchangeShape, in
+// the build's registries, compiled in or not): the paper's gather and direct send, and swap
+// rounds beyond it. Throws vl3::Error for a compositor that declares none.
 Prediction predict(const Parameters& m, const Problem& p, const std::string& compositor, const Refinements& r);
+// The declared exchange, or null.
+const ExchangeShape* exchangeShape(const std::string& compositor);
 bool modelsCompositor(const std::string& compositor);
+// The declared exchange; throws vl3::Error naming the compositor and those the model costs.
+const ExchangeShape& requireExchange(const std::string& compositor);
+// The compositors the model costs, in declaration order, optionally of some kinds only.
+std::vector<std::string> modelledCompositors(const std::vector<ExchangeShape::Kind>& kinds = {});
+// The paper's compositors (a gather and a direct send), the default of vl3 model predict.
+std::vector<std::string> papersCompositors();
 
 // The messages predict() puts on the network stage's critical path (the root, which also
 // gathers): how many latencies, their bytes, and the bytes the root copies within its
@@ -205,11 +215,10 @@ LaneRender frameOverheadFit(const Parameters& m, int lanes);
 // The oversubscribed refinement's factor at `load` threads per core: 1 up to a load of 1,
 // then interpolated in log2(load) between the measured points, the last one held beyond.
 double sharingSlowdown(const std::vector<SharingSlowdown>& measured, double load);
-// The largest power of two at most `ranks` (binary swap's exchanging ranks), and the k of
-// each exchange round: all 2 for binary swap, the default k-vector for radix-k.
+// The largest power of two at most `ranks` (a folding compositor's exchanging ranks), and the k
+// of each exchange round of a compositor with swap rounds, by default (none for the others).
 int largestPowerOfTwo(int ranks);
 std::vector<int> exchangeRounds(const std::string& compositor, int ranks);
-inline constexpr const char* kModelledCompositors = "serial-direct-send, parallel-direct-send, binary-swap, radix-k";
 
 // Fills p.footprints and p.samplesPerRank for `p.N` equal blocks of `geometry` seen by
 // `camera` at width x height and a step in voxels, by casting a grid of at most
