@@ -42,6 +42,30 @@ function(vl3_add_test_suite name)
   vl3_discover(${name} LIST ${name}_TESTS LABELS ${T_LABELS} ENVIRONMENT ${T_ENVIRONMENT} ${serial})
 endfunction()
 
+# vl3_discover_per_backend(target LABELS l1 l2 [OTHER_LABELS l3] [ENVIRONMENT A=1] [SERIAL]): a suite
+# parameterised by backend (instances named .../<backend> or .../<backend>_<case>) registered under
+# backend:<name> for each compiled backend, with LABELS; its other tests with OTHER_LABELS (or LABELS).
+function(vl3_discover_per_backend target)
+  cmake_parse_arguments(D "SERIAL" "" "LABELS;OTHER_LABELS;ENVIRONMENT" ${ARGN})
+  set(serial "")
+  if(D_SERIAL)
+    set(serial SERIAL)
+  endif()
+  get_property(compiled_backends GLOBAL PROPERTY VL3_COMPILED_BACKENDS)
+  set(instances "")
+  foreach(backend IN LISTS compiled_backends)
+    vl3_discover(${target} LIST ${target}_${backend}_TESTS FILTER "*/${backend}:*/${backend}_*"
+                 LABELS ${D_LABELS} backend:${backend} ENVIRONMENT ${D_ENVIRONMENT} ${serial})
+    list(APPEND instances "*/${backend}" "*/${backend}_*")
+  endforeach()
+  list(JOIN instances ":" instances)
+  if(NOT D_OTHER_LABELS)
+    set(D_OTHER_LABELS ${D_LABELS})
+  endif()
+  vl3_discover(${target} LIST ${target}_TESTS FILTER "*-${instances}" LABELS ${D_OTHER_LABELS}
+               ENVIRONMENT ${D_ENVIRONMENT} ${serial})
+endfunction()
+
 # vl3_conformance_variant(NAME n BACKEND b ENVIRONMENT A=1): the shared conformance suite's
 # instances of backend b once more, prefixed "n.", with that environment (tbb's portable path).
 function(vl3_conformance_variant)

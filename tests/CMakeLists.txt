@@ -23,15 +23,7 @@ add_executable(vl3_conformance_tests conformance/conformance_test.cpp conformanc
   conformance/nonfinite_test.cpp conformance/sparse_test.cpp conformance/amr_test.cpp conformance/effects_test.cpp)
 target_link_libraries(vl3_conformance_tests PRIVATE vl3_test_support GTest::gtest_main)
 vl3_target_warnings(vl3_conformance_tests RELAXED)
-get_property(compiled_backends GLOBAL PROPERTY VL3_COMPILED_BACKENDS)
-set(every_backend_instance "")
-foreach(backend IN LISTS compiled_backends)
-  vl3_discover(vl3_conformance_tests LIST vl3_conformance_${backend}_TESTS FILTER "*/${backend}:*/${backend}_*"
-               LABELS conformance backend:${backend})
-  list(APPEND every_backend_instance "*/${backend}" "*/${backend}_*")
-endforeach()
-list(JOIN every_backend_instance ":" every_backend_instance)
-vl3_discover(vl3_conformance_tests LIST vl3_conformance_TESTS FILTER "*-${every_backend_instance}" LABELS conformance)
+vl3_discover_per_backend(vl3_conformance_tests LABELS conformance)
 get_property(variants GLOBAL PROPERTY VL3_CONFORMANCE_VARIANTS)
 foreach(variant IN LISTS variants)
   get_property(backend GLOBAL PROPERTY VL3_CONFORMANCE_VARIANT_${variant}_BACKEND)
@@ -41,8 +33,11 @@ foreach(variant IN LISTS variants)
 endforeach()
 vl3_add_test_suite(vl3_loader_tests LABELS loader SOURCES loaders/real_files_test.cpp loaders/bad_input_test.cpp
   loaders/voxel_types_test.cpp loaders/region_test.cpp loaders/malformed_test.cpp loaders/amr_formats_test.cpp)
-vl3_add_test_suite(vl3_stability_tests LABELS "stability;backend:tbb;backend:opencl;backend:glsl;backend:reference;compositing"
-  SOURCES stability/stability_test.cpp)
+# The hard cases, per compiled backend (backend:<name>), and those of the compositors.
+add_executable(vl3_stability_tests stability/stability_test.cpp)
+target_link_libraries(vl3_stability_tests PRIVATE vl3_test_support GTest::gtest_main)
+vl3_target_warnings(vl3_stability_tests RELAXED)
+vl3_discover_per_backend(vl3_stability_tests LABELS stability OTHER_LABELS stability compositing)
 # Every compositor against the single-rank render: each compiled one's instances under
 # compositor:<name>.
 add_executable(vl3_compositing_tests compositing/compositing_test.cpp)
@@ -62,8 +57,10 @@ add_dependencies(vl3_model_cli_tests vl3)
 # gigabyte buffers take transparent huge pages: with 4 KiB pages, first touch runs at
 # 0.3 GB/s on these machines and would be most of the test's time.
 set(VL3_HUGE_PAGES "GLIBC_TUNABLES=glibc.malloc.hugetlb=1")
-vl3_add_test_suite(vl3_slow_tests LABELS "slow;stability;backend:tbb;backend:opencl;backend:glsl;backend:reference" SOURCES
-  stability/large_volume_test.cpp SERIAL ENVIRONMENT ${VL3_HUGE_PAGES})
+add_executable(vl3_slow_tests stability/large_volume_test.cpp)
+target_link_libraries(vl3_slow_tests PRIVATE vl3_test_support GTest::gtest_main)
+vl3_target_warnings(vl3_slow_tests RELAXED)
+vl3_discover_per_backend(vl3_slow_tests LABELS slow stability SERIAL ENVIRONMENT ${VL3_HUGE_PAGES})
 vl3_add_test_suite(vl3_large_image_tests LABELS "slow;stability;compositing" SOURCES stability/large_image_test.cpp SERIAL
   ENVIRONMENT ${VL3_HUGE_PAGES})
 # Peak memory of the vl3 binary on 125 MiB files (label loader and slow).

@@ -110,23 +110,28 @@ TEST_P(EffectsVersusReference, NearestPointSamplingMatchesTheReference) {
 INSTANTIATE_TEST_SUITE_P(AllBackends, EffectsVersusReference, ::testing::ValuesIn(backendsButTheReference()),
                          [](const auto& test) { return test.param; });
 
-TEST(EffectsConformance, BlocksBlendToTheWholeWithEffects) {
+class EffectsInBlocks : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(EffectsInBlocks, BlocksBlendToTheWholeWithEffects) {
+  const std::string backend = GetParam();
+  if (!test::requireBackend(backend)) GTEST_SKIP() << backend << " unavailable";
+  if (!rendersEffects(backend)) GTEST_SKIP() << backend << " renders no effects (capabilities().effects is off)";
   const EffectsScene scene;
   for (const auto& [name, effects] : effectCases(scene.volume.geometry())) {
     if (effects.mode == RayMode::MaximumIntensity) continue;  // one block only (its own test)
-    for (const std::string& backend : {std::string("reference"), std::string("tbb")}) {
-      if (backend == "tbb" && !test::requireBackend("tbb")) continue;
-      const Image whole =
-          test::renderWithEffects(backend, scene.volume, scene.camera, scene.tf, effects, 48, 48, 0.7, 1, 1.0);
-      const Image split =
-          test::renderWithEffects(backend, scene.volume, scene.camera, scene.tf, effects, 48, 48, 0.7, 3, 1.0);
-      const test::Comparison diff = test::compareImages(split, whole);
-      // tbb steps positions in float from each block's own first sample, so bisected iso hits
-      // move by float rounding: 1.0e-5 at worst here, the rest 2.5e-6 or less.
-      EXPECT_LT(diff.maxAbsFloat, backend == "reference" ? 1e-6 : 3e-5) << backend << " " << name;
-    }
+    const Image whole =
+        test::renderWithEffects(backend, scene.volume, scene.camera, scene.tf, effects, 48, 48, 0.7, 1, 1.0);
+    const Image split =
+        test::renderWithEffects(backend, scene.volume, scene.camera, scene.tf, effects, 48, 48, 0.7, 3, 1.0);
+    const test::Comparison diff = test::compareImages(split, whole);
+    // The float backends step positions in float from each block's own first sample, so
+    // bisected iso hits move by float rounding: 1.0e-5 at worst here, the rest 2.5e-6 or less.
+    EXPECT_LT(diff.maxAbsFloat, backend == "reference" ? 1e-6 : 3e-5) << name;
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(AllBackends, EffectsInBlocks, ::testing::ValuesIn(test::compiledBackends()),
+                         [](const auto& test) { return test.param; });
 
 class EffectsOnEveryBackend : public ::testing::TestWithParam<std::string> {};
 

@@ -17,8 +17,6 @@
 namespace vl3 {
 namespace {
 
-using test::availableBackends;
-
 // One orthographic ray along +x through the middle of a slab whose x extent is [0, length].
 Camera slabCamera(double length) {
   Camera camera;
@@ -48,86 +46,95 @@ bool isLlvmpipe() {
   return renderer->deviceName().find("llvmpipe") != std::string::npos;
 }
 
+// Each case below but the compositors' runs once per compiled backend: instances .../<backend>,
+// labelled backend:<name>; one that cannot run here is skipped with its reason, or fails when
+// VL3_REQUIRE_BACKENDS names it.
+class Stability : public ::testing::TestWithParam<std::string> {
+ protected:
+  void SetUp() override {
+    if (!test::requireBackend(GetParam())) GTEST_SKIP() << GetParam() << " unavailable";
+  }
+  const std::string& backend() const { return GetParam(); }
+  // This backend against the reference on one scene, within the conformance budget, finite.
+  void expectLikeReference(const Volume& volume, const Camera& camera, const TransferFunction& tf,
+                           const std::string& what, int blocks = 1, double step = 0.7) const;
+};
+
 // 1. Tiny steps. Naive: alpha per sample as 1 - (1 - a)^dt cancels to 0 in float when dt is
 // tiny, so the slab vanishes; and 80,000 float products drift. Bound: relative error of the
 // transmittance <= 1e-4 against exp(-sigma L).
-TEST(Stability, TinyStepsConvergeToBeerLambert) {
+TEST_P(Stability, TinyStepsConvergeToBeerLambert) {
   const double alpha0 = 0.05, sigma = -std::log1p(-alpha0);
   const TransferFunction tf({{0.0, {1.0, 0.5, 0.25}}}, {{0.0, alpha0}}, 1.0);
   const std::int64_t length = 8;
   const double transmittance = std::exp(-sigma * static_cast<double>(length));
-  for (const auto& backend : availableBackends()) {
-    if (backend == "glsl" && isLlvmpipe()) {
-      // llvmpipe ends a shader after 65,535 loop iterations: 80,000 samples must be refused, not cut.
-      test::expectErrorMentioning(
-          [&] { test::renderVolume(backend, constantSlab(100.0, length), slabCamera(length), tf, 1, 1, 1e-4, 1, 1.0); },
-          {"65,535", "llvmpipe", "--step"});
-      // At 3e-4 voxel (46,000 samples along the longest ray) it runs, and converges as the others.
-      const Image image =
-          test::renderVolume(backend, constantSlab(100.0, length), slabCamera(length), tf, 1, 1, 3e-4, 1, 1.0);
-      EXPECT_NEAR((1.0 - image.at(0, 0).a) / transmittance, 1.0, 1e-4) << backend << " at 3e-4";
-      continue;
-    }
+  if (backend() == "glsl" && isLlvmpipe()) {
+    // llvmpipe ends a shader after 65,535 loop iterations: 80,000 samples must be refused, not cut.
+    test::expectErrorMentioning(
+        [&] { test::renderVolume(backend(), constantSlab(100.0, length), slabCamera(length), tf, 1, 1, 1e-4, 1, 1.0); },
+        {"65,535", "llvmpipe", "--step"});
+    // At 3e-4 voxel (46,000 samples along the longest ray) it runs, and converges as the others.
     const Image image =
-        test::renderVolume(backend, constantSlab(100.0, length), slabCamera(length), tf, 1, 1, 1e-4, 1, 1.0);
-    const Rgba p = image.at(0, 0);
-    EXPECT_NEAR((1.0 - p.a) / transmittance, 1.0, 1e-4) << backend;
-    EXPECT_NEAR(p.g / (0.5 * (1.0 - transmittance)), 1.0, 1e-4) << backend;
+        test::renderVolume(backend(), constantSlab(100.0, length), slabCamera(length), tf, 1, 1, 3e-4, 1, 1.0);
+    EXPECT_NEAR((1.0 - image.at(0, 0).a) / transmittance, 1.0, 1e-4) << "at 3e-4";
+    return;
   }
+  const Image image =
+      test::renderVolume(backend(), constantSlab(100.0, length), slabCamera(length), tf, 1, 1, 1e-4, 1, 1.0);
+  const Rgba p = image.at(0, 0);
+  EXPECT_NEAR((1.0 - p.a) / transmittance, 1.0, 1e-4);
+  EXPECT_NEAR(p.g / (0.5 * (1.0 - transmittance)), 1.0, 1e-4);
 }
 
 // 2. Huge extinction. Naive: exp(-sigma dt) underflows or sigma is inf, giving inf * 0 = NaN
 // colour, or alpha stays just under 1. Values: alpha exactly 1, colour exactly the emission.
-TEST(Stability, HugeExtinctionSaturatesExactly) {
+TEST_P(Stability, HugeExtinctionSaturatesExactly) {
   for (double opacity : {1.0, 1.0 - 1e-12}) {  // sigma = inf, and sigma = 27.6 per unit
     const TransferFunction tf({{0.0, {0.2, 0.4, 0.8}}}, {{0.0, opacity}}, 1e-3);  // per 1/1000 voxel: sigma >= 2.7e4
-    for (const auto& backend : availableBackends())
-      for (double step : {1e-3, 1.0, 4.0}) {
-        const Image image = test::renderVolume(backend, constantSlab(100.0, 8), slabCamera(8), tf, 1, 1, step, 1, 1.0);
-        ASSERT_TRUE(allFinite(image)) << backend;
-        const Rgba p = image.at(0, 0);
-        EXPECT_EQ(p.a, 1.0f) << backend << " opacity " << opacity << " step " << step;
-        EXPECT_NEAR(p.b, 0.8, 1e-6) << backend;
-      }
+    for (double step : {1e-3, 1.0, 4.0}) {
+      const Image image = test::renderVolume(backend(), constantSlab(100.0, 8), slabCamera(8), tf, 1, 1, step, 1, 1.0);
+      ASSERT_TRUE(allFinite(image));
+      const Rgba p = image.at(0, 0);
+      EXPECT_EQ(p.a, 1.0f) << "opacity " << opacity << " step " << step;
+      EXPECT_NEAR(p.b, 0.8, 1e-6);
+    }
   }
 }
 
 // 3. Step and scale invariance. Naive: opacity per sample rather than per distance makes the
 // image depend on the step; absolute epsilons break at spacing 1000 or 0.001.
-TEST(Stability, SameImageAtEveryWorldScaleAndConvergingSteps) {
+TEST_P(Stability, SameImageAtEveryWorldScaleAndConvergingSteps) {
   Volume base = makeSyntheticVolume("marschner-lobb", {33, 33, 33}, VoxelType::Float32);
   const ValueRange range = computeRange(base);
   const TransferFunction tf = TransferFunction::ramp(range.min, range.max, 0.3);
-  for (const auto& backend : availableBackends()) {
-    const Image unit =
-        test::renderVolume(backend, base, orbitCamera(base.geometry(), 30, 20, 1.0), tf, 48, 48, 0.5, 1, 1.0);
-    for (double scale : {1000.0, 0.001}) {
-      Volume scaled = base;
-      scaled.geometry().spacing *= scale;
-      scaled.geometry().origin = glm::dvec3(-7.0 * scale);
-      const Image image =
-          test::renderVolume(backend, scaled, orbitCamera(scaled.geometry(), 30, 20, 1.0), tf, 48, 48, 0.5, 1, 1.0);
-      EXPECT_LE(test::compareImages(unit, image).maxAbsFloat, 2e-4) << backend << " at scale " << scale;
-    }
-    // Halving the step: the change shrinks with the step (first-order quadrature at least).
-    std::vector<double> changes;
-    Image previous =
-        test::renderVolume(backend, base, orbitCamera(base.geometry(), 30, 20, 1.0), tf, 48, 48, 2.0, 1, 1.0);
-    for (double step : {1.0, 0.5, 0.25}) {
-      const Image image =
-          test::renderVolume(backend, base, orbitCamera(base.geometry(), 30, 20, 1.0), tf, 48, 48, step, 1, 1.0);
-      changes.push_back(test::compareImages(previous, image).maxAbsFloat);
-      previous = image;
-    }
-    EXPECT_LT(changes[1], 0.75 * changes[0]) << backend;
-    EXPECT_LT(changes[2], 0.75 * changes[1]) << backend;
+  const Image unit =
+      test::renderVolume(backend(), base, orbitCamera(base.geometry(), 30, 20, 1.0), tf, 48, 48, 0.5, 1, 1.0);
+  for (double scale : {1000.0, 0.001}) {
+    Volume scaled = base;
+    scaled.geometry().spacing *= scale;
+    scaled.geometry().origin = glm::dvec3(-7.0 * scale);
+    const Image image =
+        test::renderVolume(backend(), scaled, orbitCamera(scaled.geometry(), 30, 20, 1.0), tf, 48, 48, 0.5, 1, 1.0);
+    EXPECT_LE(test::compareImages(unit, image).maxAbsFloat, 2e-4) << "at scale " << scale;
   }
+  // Halving the step: the change shrinks with the step (first-order quadrature at least).
+  std::vector<double> changes;
+  Image previous =
+      test::renderVolume(backend(), base, orbitCamera(base.geometry(), 30, 20, 1.0), tf, 48, 48, 2.0, 1, 1.0);
+  for (double step : {1.0, 0.5, 0.25}) {
+    const Image image =
+        test::renderVolume(backend(), base, orbitCamera(base.geometry(), 30, 20, 1.0), tf, 48, 48, step, 1, 1.0);
+    changes.push_back(test::compareImages(previous, image).maxAbsFloat);
+    previous = image;
+  }
+  EXPECT_LT(changes[1], 0.75 * changes[0]);
+  EXPECT_LT(changes[2], 0.75 * changes[1]);
 }
 
 // 4. Deep compositing: 256 layers of alpha 1e-3. Naive: blending in arbitrary order, or
 // un-premultiplied float accumulation, drifts. Bound 1e-5 against a double composite; the
 // first and last layers swapped must be detected (difference ~2e-4).
-TEST(Stability, DeepCompositingOf256LowAlphaLayers) {
+TEST(StabilityCompositing, DeepCompositingOf256LowAlphaLayers) {
   constexpr int kLayers = 256, kSide = 8;
   std::vector<Image> layers;
   for (int i = 0; i < kLayers; ++i) {
@@ -170,17 +177,14 @@ TEST(Stability, DeepCompositingOf256LowAlphaLayers) {
   }
 }
 
-// Each backend against the reference on one scene, within the conformance budget, finite.
-void expectLikeReference(const Volume& volume, const Camera& camera, const TransferFunction& tf,
-                         const std::string& what, int blocks = 1, double step = 0.7) {
+void Stability::expectLikeReference(const Volume& volume, const Camera& camera, const TransferFunction& tf,
+                                    const std::string& what, int blocks, double step) const {
   const Image reference = test::renderVolume("reference", volume, camera, tf, 40, 36, step, 1, 1.0);
   ASSERT_TRUE(allFinite(reference)) << what;
-  for (const auto& backend : availableBackends()) {
-    const Image image = test::renderVolume(backend, volume, camera, tf, 40, 36, step, blocks, 1.0);
-    EXPECT_TRUE(allFinite(image)) << backend << ", " << what;
-    const std::string violation = test::budgetViolation(test::compareImages(reference, image), test::Budget{});
-    EXPECT_EQ(violation, "") << backend << ", " << what << ", " << blocks << " block(s)";
-  }
+  const Image image = test::renderVolume(backend(), volume, camera, tf, 40, 36, step, blocks, 1.0);
+  EXPECT_TRUE(allFinite(image)) << what;
+  const std::string violation = test::budgetViolation(test::compareImages(reference, image), test::Budget{});
+  EXPECT_EQ(violation, "") << what << ", " << blocks << " block(s)";
 }
 
 Volume unitField(VoxelType type = VoxelType::Float32) {
@@ -191,7 +195,7 @@ Volume unitField(VoxelType type = VoxelType::Float32) {
 // lerp written a + f (b - a) overflows between the largest finite values of opposite sign;
 // denormals flushed to zero on one backend and not another. Policy: they are finite data,
 // classified by the transfer function (clamped to its domain) like any other value.
-TEST(Stability, DenormalsAndTypeExtremesAreOrdinaryData) {
+TEST_P(Stability, DenormalsAndTypeExtremesAreOrdinaryData) {
   Volume field = unitField();
   for (std::int64_t x = 3; x < 22; x += 6)
     for (std::int64_t y = 4; y < 20; y += 5) {
@@ -222,7 +226,7 @@ TEST(Stability, DenormalsAndTypeExtremesAreOrdinaryData) {
 
 // 6. Degenerate transfer functions. Naive: division by a zero-width segment, NaN from a
 // zero data range, alpha 1 turned into an infinite extinction times a zero distance.
-TEST(Stability, DegenerateTransferFunctions) {
+TEST_P(Stability, DegenerateTransferFunctions) {
   const Volume field = unitField();
   const Camera camera = orbitCamera(field.geometry(), 20, 30, 1.0);
   const glm::dvec3 white(1.0);
@@ -241,20 +245,14 @@ TEST(Stability, DegenerateTransferFunctions) {
   EXPECT_TRUE(allFinite(exactJump));
   EXPECT_EQ(test::budgetViolation(test::compareImages(reference, exactJump), test::Budget{}), "")
       << "reference, exact zero-width step against its one-entry ramp";
-  for (const auto& backend : availableBackends()) {
-    if (backend == "reference") continue;
-    const Image image = test::renderVolume(backend, field, camera, jump, 40, 36, 0.7, 1, 1.0);
-    EXPECT_EQ(test::budgetViolation(test::compareImages(reference, image), test::Budget{}), "")
-        << backend << ", zero-width step";
-  }
+  const Image image = test::renderVolume(backend(), field, camera, jump, 40, 36, 0.7, 1, 1.0);
+  EXPECT_EQ(test::budgetViolation(test::compareImages(reference, image), test::Budget{}), "") << "zero-width step";
   expectLikeReference(field, camera, TransferFunction({{0.3, {0.2, 0.5, 0.7}}}, {{0.3, 0.02}}, std::nullopt),
                       "single control point");
   expectLikeReference(field, camera, TransferFunction({{0.0, white}}, {{0.0, 1.0}}, std::nullopt), "all opaque");
   const TransferFunction transparent({{0.0, white}}, {{0.0, 0.0}, {1.0, 0.0}}, std::nullopt);
-  for (const auto& backend : availableBackends()) {
-    const Image image = test::renderVolume(backend, field, camera, transparent, 40, 36, 0.7, 1, 1.0);
-    for (const auto& p : image.pixels()) ASSERT_EQ(p, Rgba(0.0f)) << backend << ": all-transparent must be empty";
-  }
+  const Image empty = test::renderVolume(backend(), field, camera, transparent, 40, 36, 0.7, 1, 1.0);
+  for (const auto& p : empty.pixels()) ASSERT_EQ(p, Rgba(0.0f)) << "all-transparent must be empty";
   // A constant volume: the data range has zero width; the default ramp must still be defined.
   Volume constant(Geometry{{12, 12, 12}, {1, 1, 1}, {0, 0, 0}}, VoxelType::Float32);
   for (std::int64_t z = 0; z < 12; ++z)
@@ -269,7 +267,7 @@ TEST(Stability, DegenerateTransferFunctions) {
 // samples on it; a near plane inside the volume starts rays at the wrong sample; extreme
 // fields of view overflow the ray basis. Each scene: backends against the reference, and
 // 1 against 8 blocks for the same backend within 1e-5.
-TEST(Stability, CamerasOnFacesCornersAndBlockPlanes) {
+TEST_P(Stability, CamerasOnFacesCornersAndBlockPlanes) {
   const Volume field = unitField();
   const Geometry& g = field.geometry();
   const glm::dvec3 centre = 0.5 * (g.worldMin() + g.worldMax());
@@ -314,17 +312,15 @@ TEST(Stability, CamerasOnFacesCornersAndBlockPlanes) {
   cameras.emplace_back("field of view 179 degrees", wide);
   for (const auto& [what, camera] : cameras) {
     expectLikeReference(field, camera, tf, what);
-    for (const auto& backend : availableBackends()) {
-      const Image one = test::renderVolume(backend, field, camera, tf, 41, 35, 0.7, 1, 1.0);
-      const Image eight = test::renderVolume(backend, field, camera, tf, 41, 35, 0.7, 8, 1.0);
-      EXPECT_LE(test::compareImages(one, eight).maxAbsFloat, 1e-5) << backend << ", " << what << ": 1 vs 8 blocks";
-    }
+    const Image one = test::renderVolume(backend(), field, camera, tf, 41, 35, 0.7, 1, 1.0);
+    const Image eight = test::renderVolume(backend(), field, camera, tf, 41, 35, 0.7, 8, 1.0);
+    EXPECT_LE(test::compareImages(one, eight).maxAbsFloat, 1e-5) << what << ": 1 vs 8 blocks";
   }
 }
 
 // 8 (part). Spacing ratios of 1000:1. Naive: a step in voxels of one axis becomes a
 // thousand voxels on another; epsilons relative to one axis miss the others.
-TEST(Stability, SpacingRatioOfAThousand) {
+TEST_P(Stability, SpacingRatioOfAThousand) {
   Volume field = unitField();
   field.geometry().spacing = {1.0, 1.0, 1000.0};
   const TransferFunction tf({{0.0, {0.1, 0.3, 0.9}}, {1.0, {0.9, 0.4, 0.1}}}, {{0.0, 0.0}, {1.0, 0.4}}, 1.0);
@@ -384,7 +380,7 @@ Camera latticeCamera(const Geometry& g, int axis, int pixels) {
   return camera;
 }
 
-TEST(Stability, SparseAndAmrSeamsAreInvisible) {
+TEST_P(Stability, SparseAndAmrSeamsAreInvisible) {
   const float value = 0.6f;
   const TransferFunction tf({{0.0, {0.9, 0.5, 0.2}}}, {{0.0, 0.08}}, 1.0);
   const Volume amr = seamAmr(value);
@@ -393,21 +389,22 @@ TEST(Stability, SparseAndAmrSeamsAreInvisible) {
   Volume dense(g, VoxelType::Float32);
   for (std::int64_t i = 0; i < dense.voxelCount(); ++i) dense.mutableVoxels<float>()[i] = value;
   const Volume pages = seamPages(g, value);
-  for (const auto& backend : availableBackends())
-    for (const auto& [what, camera] : {std::pair{std::string("along x"), latticeCamera(g, 0, 16)},
-                                       std::pair{std::string("along z"), latticeCamera(g, 2, 16)},
-                                       std::pair{std::string("orbit"), orbitCamera(g, 30, 20, 1.0)}}) {
-      const Image expected = test::renderVolume(backend, dense, camera, tf, 24, 16, 0.5, 1, 1.0);
-      ASSERT_GT(expected.at(12, 8).a, 0.1f) << backend << ", " << what;
-      for (const auto& [kind, volume] : {std::pair{"AMR", &amr}, std::pair{"pages", &pages}}) {
-        const Image one = test::renderVolume(backend, *volume, camera, tf, 24, 16, 0.5, 1, 1.0);
-        EXPECT_LE(test::compareImages(expected, one).maxAbsFloat, 1e-5) << backend << ", " << kind << ", " << what;
-        const Image four = test::renderVolume(backend, *volume, camera, tf, 24, 16, 0.5, 4, 1.0);
-        EXPECT_LE(test::compareImages(one, four).maxAbsFloat, 1e-5)
-            << backend << ", " << kind << ", " << what << ", 4 blocks";
-      }
+  for (const auto& [what, camera] : {std::pair{std::string("along x"), latticeCamera(g, 0, 16)},
+                                     std::pair{std::string("along z"), latticeCamera(g, 2, 16)},
+                                     std::pair{std::string("orbit"), orbitCamera(g, 30, 20, 1.0)}}) {
+    const Image expected = test::renderVolume(backend(), dense, camera, tf, 24, 16, 0.5, 1, 1.0);
+    ASSERT_GT(expected.at(12, 8).a, 0.1f) << what;
+    for (const auto& [kind, volume] : {std::pair{"AMR", &amr}, std::pair{"pages", &pages}}) {
+      const Image one = test::renderVolume(backend(), *volume, camera, tf, 24, 16, 0.5, 1, 1.0);
+      EXPECT_LE(test::compareImages(expected, one).maxAbsFloat, 1e-5) << kind << ", " << what;
+      const Image four = test::renderVolume(backend(), *volume, camera, tf, 24, 16, 0.5, 4, 1.0);
+      EXPECT_LE(test::compareImages(one, four).maxAbsFloat, 1e-5) << kind << ", " << what << ", 4 blocks";
     }
+  }
 }
+
+INSTANTIATE_TEST_SUITE_P(AllBackends, Stability, ::testing::ValuesIn(test::compiledBackends()),
+                         [](const auto& test) { return test.param; });
 
 }  // namespace
 }  // namespace vl3
