@@ -66,6 +66,16 @@ function(vl3_discover_per_backend target)
                ENVIRONMENT ${D_ENVIRONMENT} ${serial})
 endfunction()
 
+# vl3_conformance_budget(BACKEND b INTERPOLATION filtered BUDGET maxAbs8 fractionWithin1 psnr): the
+# budget a backend's README states for the shared conformance suite where it differs from the
+# suite's own, declared from the backend's folder; tests/ writes them into declared_budgets.hpp.
+function(vl3_conformance_budget)
+  cmake_parse_arguments(B "" "BACKEND;INTERPOLATION" "BUDGET" ${ARGN})
+  list(JOIN B_BUDGET ", " numbers)
+  set_property(GLOBAL APPEND PROPERTY VL3_CONFORMANCE_BUDGETS
+               "{\"${B_BACKEND}\", \"${B_INTERPOLATION}\", {${numbers}}}")
+endfunction()
+
 # vl3_conformance_variant(NAME n BACKEND b ENVIRONMENT A=1): the shared conformance suite's
 # instances of backend b once more, prefixed "n.", with that environment (tbb's portable path).
 function(vl3_conformance_variant)

@@ -45,3 +45,7 @@ vl3_add_component(KIND Backend NAME glsl FUNCTION registerGlslBackend LIBRARY vl
                   OPTION VL3_BACKEND_GLSL ENABLED ON TESTS tests/glsl_test.cpp tests/mirrors_test.cpp)
 vl3_add_component(KIND Blender NAME gl FUNCTION registerGlBlendEngine LIBRARY vl3_backend_glsl
                   OPTION VL3_BACKEND_GLSL ENABLED ON)
+if(VL3_BUILD_TESTS)
+  # llvmpipe filters 8-bit textures in 8-bit fixed point (README, "Budgets against the reference").
+  vl3_conformance_budget(BACKEND glsl INTERPOLATION filtered BUDGET 32.0 0.5 38.0)
+endif()

@@ -2,6 +2,7 @@
 // volumes, six cameras, three transfer functions and three step sizes, within budgets.
 #include <gtest/gtest.h>
 
+#include "declared_budgets.hpp"
 #include "test_support.hpp"
 #include "vl3/loaders/synthetic.hpp"
 
@@ -47,9 +48,11 @@ std::vector<std::string> filteredBackends() {
 // The budgets each backend's README states (exact interpolation, and filtered where offered).
 test::Budget exactBudget() { return {2.0, 0.999, 50.0}; }
 // Filtered sampling's budget is the device's: texture units (and llvmpipe, for 8-bit
-// textures) interpolate in 8-bit fixed point; see the backends' READMEs for the reasons.
+// textures) interpolate in 8-bit fixed point. A backend whose README states a wider one
+// declares it from its folder (vl3_conformance_budget), with the reason there.
 test::Budget filteredBudget(const std::string& backend) {
-  if (backend == "glsl") return {32.0, 0.5, 38.0};
+  for (const auto& declared : test::kDeclaredBudgets)
+    if (declared.backend == backend && declared.interpolation == "filtered") return declared.budget;
   return {6.0, 0.99, 40.0};
 }
 
