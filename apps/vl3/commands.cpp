@@ -17,6 +17,21 @@
 
 namespace vl3::app {
 
+namespace {
+
+// One line per entry: its name, then its summary, or why it cannot run here (one left out of
+// the build says which option turns it on).
+template <class Registry>
+void listEntries(std::ostream& out, const Registry& registry, int width) {
+  for (const auto* entry : registry.entries()) {
+    std::string whyNot;
+    const bool available = entry->available(whyNot);
+    out << "  " << std::left << std::setw(width) << entry->name << (available ? entry->summary : whyNot) << "\n";
+  }
+}
+
+}  // namespace
+
 int listBackends(std::ostream& out) {
   const Registries& registries = builtinRegistries();
   out << "backends (auto picks the first available):\n";
@@ -29,17 +44,11 @@ int listBackends(std::ostream& out) {
       for (const auto& line : entry->details()) out << "      " << line << "\n";
   }
   out << "compositors (under mpiexec; auto picks the first):\n";
-  for (const auto* entry : registries.compositors.entries())
-    out << "  " << std::left << std::setw(22) << entry->name << entry->summary << "\n";
+  listEntries(out, registries.compositors, 22);
   out << "blend engines (--blend-engine, under mpiexec):\n";
-  for (const auto* entry : registries.blenders.entries()) {
-    std::string whyNot;
-    const bool available = entry->available(whyNot);
-    out << "  " << std::left << std::setw(12) << entry->name << (available ? entry->summary : whyNot) << "\n";
-  }
+  listEntries(out, registries.blenders, 12);
   out << "loaders:\n";
-  for (const auto* entry : registries.loaders.entries())
-    out << "  " << std::left << std::setw(12) << entry->name << entry->summary << "\n";
+  listEntries(out, registries.loaders, 12);
   return 0;
 }
 

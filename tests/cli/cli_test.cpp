@@ -114,6 +114,26 @@ TEST(Cli, ListBackendsAndInfo) {
   EXPECT_NE(raw.out.find("0 .. 249"), std::string::npos) << raw.err;
 }
 
+// A component left out of the build is listed with the option that turns it on (the minimal
+// build leaves out binary swap, radix-k and the optional loaders and backends).
+TEST(Cli, ComponentsLeftOutNameTheirOption) {
+  const CommandResult list = vl3("--list-backends");
+  ASSERT_EQ(list.exitCode, 0) << list.err;
+  const Registries& registries = builtinRegistries();
+  auto expectNamed = [&](const auto& registry) {
+    for (const auto* entry : registry.entries()) {
+      if (entry->compiled) continue;
+      EXPECT_NE(list.out.find("reconfigure with -D" + entry->cmakeOption + "=ON"), std::string::npos)
+          << entry->name << " left out, in:\n"
+          << list.out;
+    }
+  };
+  expectNamed(registries.backends);
+  expectNamed(registries.compositors);
+  expectNamed(registries.loaders);
+  expectNamed(registries.blenders);
+}
+
 // The opencl backend as users meet it: its devices listed, a missing driver explained,
 // a wrong device named, and a scene that asks for filtered sampling.
 TEST(Cli, OpenclDevicesAndMissingDriver) {
