@@ -69,6 +69,25 @@ std::vector<RayCase> randomRayCases(int count, std::uint32_t seed) {
   });
 }
 
+std::size_t expectRaysAsTheOriginal(const RayCase& c, std::uint32_t seed, const std::vector<std::int64_t>& first,
+                                    const std::vector<std::int64_t>& last, const std::vector<double>& jitter) {
+  std::size_t owned = 0;
+  for (int py = 0; py < c.height; ++py)
+    for (int px = 0; px < c.width; ++px) {
+      const auto i = static_cast<std::size_t>(py * c.width + px);
+      const SampleSpan span = ownedSpan(c.ray(px, py), c.brick.box);
+      const bool same = span.count() == 0 ? last[i] < first[i] : first[i] == span.first && last[i] == span.last;
+      if (!same || jitter[i] != jitterFraction(seed, px, py)) {
+        ADD_FAILURE() << "pixel " << px << "," << py << ": device span " << first[i] << ".." << last[i] << ", C++ "
+                      << span.first << ".." << span.last << "; jitter " << jitter[i] << " against "
+                      << jitterFraction(seed, px, py);
+        return owned;
+      }
+      owned += span.count() > 0;
+    }
+  return owned;
+}
+
 std::vector<WalkCase> randomWalkCases(int count, std::uint32_t seed) {
   return drawCases(count, seed, [](Random& random, int) {
     WalkCase w;

@@ -9,7 +9,7 @@
 #include "vl3/camera.hpp"
 #include "vl3/decomposition.hpp"
 #include "vl3/render/bricks.hpp"
-#include "vl3/render/device/layout.h"
+#include "vl3/render/device/layout.hpp"
 #include "vl3/render/effects.hpp"
 #include "vl3/render/sampling.hpp"
 #include "vl3/volume.hpp"
@@ -27,6 +27,22 @@ struct RayCase {
   LatticeRay ray(int px, int py) const;
 };
 std::vector<RayCase> randomRayCases(int count, std::uint32_t seed);
+// The case's ray setup and frame fields as the kernels read them (Vl3RaySetup and Vl3Frame,
+// or both in Vl3GlFrame); no table, which spans do not read.
+template <class Setup, class Frame>
+void fillDeviceCase(const RayCase& c, Setup& setup, Frame& frame) {
+  const RayBasis basis = RayGenerator(c.camera, c.width, c.height).basis();
+  device::fillRaySetup(setup, c.camera, basis, c.global, c.dt, c.brick);
+  frame.width = c.width;
+  frame.height = c.height;
+  frame.perspective = c.camera.projection == Projection::Perspective ? 1 : 0;
+  device::fillBrick(frame, c.brick, Index3(1));
+}
+// Checks a device's first and last owned sample and jitter fraction (seed `seed`) of every
+// pixel of `c`, row-major, against ownedSpan and jitterFraction; the count of pixels that own
+// samples (an empty span may be any last < first).
+std::size_t expectRaysAsTheOriginal(const RayCase& c, std::uint32_t seed, const std::vector<std::int64_t>& first,
+                                    const std::vector<std::int64_t>& last, const std::vector<double>& jitter);
 
 // A start, step and sample count on a grid of macro-cells: a case for the cell walk.
 struct WalkCase {

@@ -3,7 +3,6 @@
 // them out, ownedSpan on random rays and blocks, the cell walk, Blinn-Phong, the jitter hash.
 #include <gtest/gtest.h>
 
-#include <cstring>
 #include <memory>
 #include <string>
 #include <vector>
@@ -76,7 +75,7 @@ class GlslMirrors : public ::testing::Test {
   }
   void TearDown() override {
     if (!context_) return;
-    if (!buffers_.empty()) gl().DeleteBuffers(static_cast<GLsizei>(buffers_.size()), buffers_.data());
+    releaseBuffers();
     gl().DeleteVertexArrays(1, &vertexArray_);
     target_.reset();
     programs_.reset();
@@ -106,10 +105,9 @@ class GlslMirrors : public ::testing::Test {
     gl().GenBuffers(1, &buffer);
     buffers_.push_back(buffer);
     bindings_.push_back(binding);
-    // Zero-padded as the renderer uploads its blocks; zeros where no data is given.
-    std::vector<unsigned char> bytesOut(storageBlockBytes(std::max<std::size_t>(bytes, 4)), 0);
-    if (data) std::memcpy(bytesOut.data(), data, bytes);
-    uploadStorageBlock(gl(), buffer, bytesOut.data(), bytesOut.size(), GL_DYNAMIC_READ);
+    // Padded as the renderer uploads its blocks; zeros where no data is given.
+    const std::vector<unsigned char> zeros(data ? 0 : bytes, 0);
+    uploadStorageBlock(gl(), buffer, data ? data : zeros.data(), bytes, GL_DYNAMIC_READ);
     gl().BindBufferBase(GL_SHADER_STORAGE_BUFFER, binding, buffer);
   }
   template <class T>
@@ -207,12 +205,7 @@ TEST_F(GlslMirrors, OwnedSpansAndJitterEqualTheCppOriginalsOnRandomRays) {
   std::size_t rays = 0, owned = 0;
   for (const test::RayCase& c : test::randomRayCases(60, 2718)) {
     device::Vl3GlFrame frame{};
-    const RayBasis basis = RayGenerator(c.camera, c.width, c.height).basis();
-    device::fillRaySetup(frame, c.camera, basis, c.global, c.dt, c.brick);
-    frame.width = c.width;
-    frame.height = c.height;
-    frame.perspective = c.camera.projection == Projection::Perspective ? 1 : 0;
-    device::fillBrick(frame, c.brick, Index3(1));
+    test::fillDeviceCase(c, frame, frame);
     device::Vl3Effects fx{};
     fx.jitterSeed = static_cast<int>(rays % 100000);
     const std::size_t pixels = static_cast<std::size_t>(c.width) * static_cast<std::size_t>(c.height);
@@ -221,21 +214,15 @@ TEST_F(GlslMirrors, OwnedSpansAndJitterEqualTheCppOriginalsOnRandomRays) {
     bind(kInts, nullptr, pixels * 2 * sizeof(GLint));
     bind(kValues, nullptr, pixels * sizeof(double));
     draw(linked, c.width, c.height);
+    std::vector<std::int64_t> first, last;
     const std::vector<GLint> spans = read<GLint>(kInts, pixels * 2);
-    const std::vector<double> jitter = read<double>(kValues, pixels);
-    for (int py = 0; py < c.height; ++py)
-      for (int px = 0; px < c.width; ++px) {
-        const auto i = static_cast<std::size_t>(py * c.width + px);
-        const SampleSpan span = ownedSpan(c.ray(px, py), c.brick.box);
-        if (span.count() == 0) {
-          ASSERT_LT(spans[2 * i + 1], spans[2 * i]) << "case " << rays << " pixel " << px << "," << py;
-        } else {
-          ASSERT_EQ(spans[2 * i], span.first) << "case " << rays << " pixel " << px << "," << py;
-          ASSERT_EQ(spans[2 * i + 1], span.last) << "case " << rays << " pixel " << px << "," << py;
-          ++owned;
-        }
-        ASSERT_EQ(jitter[i], jitterFraction(static_cast<std::uint32_t>(fx.jitterSeed), px, py));
-      }
+    for (std::size_t i = 0; i < pixels; ++i) {
+      first.push_back(spans[2 * i]);
+      last.push_back(spans[2 * i + 1]);
+    }
+    SCOPED_TRACE("case at ray " + std::to_string(rays));
+    owned += test::expectRaysAsTheOriginal(c, static_cast<std::uint32_t>(fx.jitterSeed), first, last,
+                                           read<double>(kValues, pixels));
     rays += pixels;
     releaseBuffers();
   }

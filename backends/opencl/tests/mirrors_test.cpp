@@ -195,13 +195,8 @@ TEST_F(OpenclMirrors, OwnedSpansAndJitterEqualTheCppOriginalsOnRandomRays) {
   std::size_t rays = 0, owned = 0;
   for (const test::RayCase& c : test::randomRayCases(60, 2718)) {
     device::Vl3RaySetup<cl_double> setup{};
-    const RayBasis basis = RayGenerator(c.camera, c.width, c.height).basis();
-    device::fillRaySetup(setup, c.camera, basis, c.global, c.dt, c.brick);
     device::Vl3Frame frame{};
-    frame.width = c.width;
-    frame.height = c.height;
-    frame.perspective = c.camera.projection == Projection::Perspective ? 1 : 0;
-    device::fillBrick(frame, c.brick, Index3(1));
+    test::fillDeviceCase(c, setup, frame);
     const std::size_t pixels = static_cast<std::size_t>(c.width) * static_cast<std::size_t>(c.height);
     const cl::Buffer spans = output(pixels * sizeof(cl_long2)), jitter = output(pixels * sizeof(double));
     const int seed = static_cast<int>(rays % 100000);
@@ -211,22 +206,14 @@ TEST_F(OpenclMirrors, OwnedSpansAndJitterEqualTheCppOriginalsOnRandomRays) {
     kernel.setArg(3, spans);
     kernel.setArg(4, jitter);
     run(kernel, cl::NDRange(roundUp(c.width), roundUp(c.height)), cl::NDRange(8, 8));
-    const std::vector<cl_long2> deviceSpans = read<cl_long2>(spans, pixels);
-    const std::vector<double> deviceJitter = read<double>(jitter, pixels);
-    for (int py = 0; py < c.height; ++py)
-      for (int px = 0; px < c.width; ++px) {
-        const auto i = static_cast<std::size_t>(py * c.width + px);
-        const SampleSpan span = ownedSpan(c.ray(px, py), c.brick.box);
-        const cl_long2 got = deviceSpans[i];
-        if (span.count() == 0) {
-          ASSERT_LT(got.s[1], got.s[0]) << "case " << rays << " pixel " << px << "," << py;
-        } else {
-          ASSERT_EQ(got.s[0], span.first) << "case " << rays << " pixel " << px << "," << py;
-          ASSERT_EQ(got.s[1], span.last) << "case " << rays << " pixel " << px << "," << py;
-          ++owned;
-        }
-        ASSERT_EQ(deviceJitter[i], jitterFraction(static_cast<std::uint32_t>(seed), px, py));
-      }
+    std::vector<std::int64_t> first, last;
+    for (const cl_long2& span : read<cl_long2>(spans, pixels)) {
+      first.push_back(span.s[0]);
+      last.push_back(span.s[1]);
+    }
+    SCOPED_TRACE("case at ray " + std::to_string(rays));
+    owned +=
+        test::expectRaysAsTheOriginal(c, static_cast<std::uint32_t>(seed), first, last, read<double>(jitter, pixels));
     rays += pixels;
   }
   EXPECT_GT(rays, 10000u);
