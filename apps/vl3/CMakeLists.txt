@@ -1,6 +1,6 @@
 # The `vl3` command: main.cpp is the MPI session and dispatch; one file per command (render, info,
 # model, bench) parses its flags; commands.cpp and model_*.cpp / bench_*.cpp run them.
-add_executable(vl3 main.cpp render_command.cpp info_command.cpp loader_flags.cpp flag_lists.cpp model_cli.cpp
+add_executable(vl3 main.cpp render_command.cpp info_command.cpp scene_flags.cpp flag_lists.cpp model_cli.cpp
                bench_cli.cpp commands.cpp model_commands.cpp model_calibrate.cpp model_validate.cpp bench_backends.cpp
                bench_quality.cpp plot.cpp)
 target_link_libraries(vl3 PRIVATE vl3_all vl3_model vl3_comm CLI11::CLI11)

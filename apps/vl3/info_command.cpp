@@ -10,14 +10,14 @@ namespace vl3::app {
 void InfoCommand::add(CLI::App& app) {
   command_ = app.add_subcommand("info", "print the loader, arrays, dims, type, spacing, origin, range and a histogram");
   command_->add_option("file", path, "volume file or synthetic:NAME:SIZE")->required();
-  loader.add(*command_);
+  loaderFlags.add(*command_, [](const SceneSetting& setting) { return setting.group() == "loader"; });
   command_->add_option("--bins", bins, "histogram bins")->check(CLI::Range(1, 4096));
 }
 
 int InfoCommand::run() {
-  LoadOptions options;
-  loader.apply(options);
-  return info(path, options, bins, std::cout);
+  Scene scene;
+  loaderFlags.apply(scene);
+  return info(path, scene.load, bins, std::cout);
 }
 
 }  // namespace vl3::app

@@ -3,7 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <string>
 
-#include "loader_flags.hpp"
+#include "scene_flags.hpp"
 
 namespace vl3::app {
 
@@ -17,7 +17,7 @@ class InfoCommand {
   CLI::App* command_ = nullptr;
   std::string path;
   int bins = 16;
-  LoaderFlags loader;
+  SceneFlags loaderFlags;  // the scene settings of the loader group
 };
 
 }  // namespace vl3::app

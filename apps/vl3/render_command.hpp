@@ -6,7 +6,7 @@
 #include <map>
 #include <string>
 
-#include "loader_flags.hpp"
+#include "scene_flags.hpp"
 #include "vl3/communicator.hpp"
 
 namespace vl3::app {
@@ -21,15 +21,9 @@ class RenderCommand {
 
  private:
   CLI::App* command_ = nullptr;
-  std::string sceneFile, input, backend, size, tf, projection, out, timings, background, compositor, radixK;
-  std::string interpolation, blendEngine;
-  bool compress = false, dryRun = false, densify = false;
-  std::string calibration;
-  double step = 0, azimuth = 0, elevation = 0, fov = 0, earlyTermination = 0;
-  int frames = 0, blocks = 0, threads = 0;
-  bool quiet = false;
-  bool verbose = false;
-  LoaderFlags renderLoader;
+  std::string sceneFile;
+  bool dryRun = false, quiet = false, verbose = false;
+  SceneFlags sceneFlags;
   std::map<std::string, std::string> componentSettings;
 };
 

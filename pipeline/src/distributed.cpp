@@ -42,7 +42,8 @@ std::string toText(const Message& message) {
 // Every rank must have parsed the same scene; the output paths may differ.
 void checkSameScene(Communicator& comm, const Scene& scene) {
   nlohmann::json mine = sceneToJson(scene);
-  mine.erase("out");  // only rank 0 writes
+  mine.erase("out");  // only rank 0 writes them
+  mine.erase("timings");
   const auto all = comm.allGather(toMessage(mine.dump()));
   for (int r = 1; r < comm.size(); ++r)
     if (all[static_cast<std::size_t>(r)] != all[0])

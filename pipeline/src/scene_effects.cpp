@@ -1,5 +1,5 @@
 // The scene file's "effects" object: read with every key checked (an unknown or mistyped
-// key is an error naming it), and written back for the ranks' scene comparison.
+// key is an error naming it), and written back in the same syntax.
 #include <nlohmann/json.hpp>
 
 #include "json_fields.hpp"
@@ -95,24 +95,30 @@ Effects effectsFromJson(const json& node, const std::string& source) {
 
 json effectsToJson(const Effects& effects) {
   json lights = json::array();
-  for (const Light& light : effects.shading.lights)
-    lights.push_back(
-        {{"direction", {light.direction.x, light.direction.y, light.direction.z}}, {"intensity", light.intensity}});
+  for (const Light& light : effects.shading.lights) {
+    const glm::dvec3& d = light.direction;
+    json item = {{"intensity", light.intensity}};
+    if (glm::length(d) == 0.0)
+      item["headlight"] = true;
+    else
+      item["direction"] = {d.x, d.y, d.z};
+    lights.push_back(item);
+  }
   json planes = json::array();
   for (const ClipPlane& plane : effects.clipPlanes)
     planes.push_back({{"point", {plane.point.x, plane.point.y, plane.point.z}},
                       {"normal", {plane.normal.x, plane.normal.y, plane.normal.z}}});
   const Shading& s = effects.shading;
+  const json shading = !s.enabled ? json(false)
+                                  : json{{"ambient", s.ambient},
+                                         {"diffuse", s.diffuse},
+                                         {"specular", s.specular},
+                                         {"shininess", s.shininess},
+                                         {"gradient_threshold", s.gradientThreshold},
+                                         {"lights", lights}};
   return {{"mode", rayModeName(effects.mode)},
           {"iso_value", effects.isoValue},
-          {"shading",
-           {{"enabled", s.enabled},
-            {"ambient", s.ambient},
-            {"diffuse", s.diffuse},
-            {"specular", s.specular},
-            {"shininess", s.shininess},
-            {"gradient_threshold", s.gradientThreshold},
-            {"lights", lights}}},
+          {"shading", shading},
           {"clip_planes", planes},
           {"jitter", effects.jitterSeed ? json(*effects.jitterSeed) : json(false)},
           {"pre_integrated", effects.preIntegrated}};

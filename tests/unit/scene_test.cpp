@@ -7,8 +7,11 @@
 #include <algorithm>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 
+#include "test_support.hpp"
 #include "vl3/error.hpp"
+#include "vl3/pipeline/scene_settings.hpp"
 #include "vl3/registry.hpp"
 #include "vl3/render/effects.hpp"
 #include "vl3/renderer.hpp"
@@ -171,6 +174,133 @@ TEST(Scene, EnumNamesRoundTrip) {
                 .find("'camera.projection' is 'fisheye'; expected perspective or orthographic"),
             std::string::npos);
   EXPECT_NE(errorOf(R"({"effects": {"mode": "xray"}})").find("expected emission-absorption, mip or isosurface"),
+            std::string::npos);
+}
+
+// A value for every scene setting that differs from its default, as a scene file writes it and,
+// for a setting with a flag, as the flag spells it. A setting added to the table without a row
+// here fails the tests below, naming its key.
+struct SettingSample {
+  json file;
+  std::string flag;  // "" for a file-only setting
+};
+
+std::map<std::string, SettingSample> settingSamples() {
+  const std::string tf = test::testData("low_opacity_tf.json");
+  return {
+      {"input", {"/data/v.raw", "/data/v.raw"}},
+      {"loader.dims", {{4, 5, 6}, "4,5,6"}},
+      {"loader.type", {"int16", "int16"}},
+      {"loader.endian", {"big", "big"}},
+      {"loader.spacing", {{1.0, 2.0, 3.0}, "1,2,3"}},
+      {"loader.origin", {{-1.0, 0.5, 2.0}, "-1,0.5,2"}},
+      {"loader.header_bytes", {16, "16"}},
+      {"loader.name", {"raw", "raw"}},
+      {"loader.array", {"density", "density"}},
+      {"loader.component", {"x", "x"}},
+      {"backend", {"reference", "reference"}},
+      {"interpolation", {"filtered", "filtered"}},
+      {"size", {"320x200", "320x200"}},
+      {"step", {0.5, "0.5"}},
+      {"transfer_function", {tf, tf}},
+      {"camera.azimuth", {45.0, "45"}},
+      {"camera.elevation", {-10.0, "-10"}},
+      {"camera.fov", {40.0, "40"}},
+      {"camera.projection", {"orthographic", "orthographic"}},
+      {"camera.near", {0.25, ""}},
+      {"camera.eye", {{1.0, 2.0, 3.0}, ""}},
+      {"camera.target", {{0.0, 1.0, 0.0}, ""}},
+      {"camera.up", {{0.0, 0.0, 1.0}, ""}},
+      {"camera.ortho_height", {7.5, ""}},
+      {"frames", {3, "3"}},
+      {"blocks", {2, "2"}},
+      {"threads", {4, "4"}},
+      {"early_termination", {0.95, "0.95"}},
+      {"background", {{0.25, 0.5, 1.0}, "0.25,0.5,1"}},
+      {"out", {"/out/o.png", "/out/o.png"}},
+      {"timings", {"/out/t.jsonl", "/out/t.jsonl"}},
+      {"compositor", {"radix-k", "radix-k"}},
+      {"radix_k", {"4,2", "4,2"}},
+      {"compress", {true, ""}},
+      {"densify", {true, ""}},
+      {"blend_engine", {"gl", "gl"}},
+      {"calibration", {"/cal/tbb.json", "/cal/tbb.json"}},
+      {"effects",
+       {json::parse(R"({"mode": "isosurface", "iso_value": 0.5, "jitter": 7, "clip_planes":
+                      [{"point": [0, 0, 0], "normal": [1, 0, 0]}], "shading": {"ambient": 0.1, "lights":
+                      [{"headlight": true}, {"direction": [0, 1, 0], "intensity": 0.5}]}})"),
+        ""}},
+  };
+}
+
+json fileWith(const SceneSetting& setting, const json& value) {
+  json file = json::object();
+  (setting.group().empty() ? file : file[setting.group()])[setting.name()] = value;
+  return file;
+}
+
+json written(const Scene& scene, const SceneSetting& setting) {
+  const json all = sceneToJson(scene);
+  const json* holder = setting.group().empty() ? &all : all.contains(setting.group()) ? &all[setting.group()] : nullptr;
+  return holder && holder->contains(setting.name()) ? (*holder)[setting.name()] : json();
+}
+
+// Every setting of the table reads its file key, writes what it read in the same syntax, and
+// takes its flag's text to the same value: the file and the flag of a setting cannot drift.
+TEST(SceneSettings, EachReadsItsKeyAndItsFlagAlike) {
+  const auto samples = settingSamples();
+  std::set<std::string> flags;
+  for (const auto& setting : sceneSettings()) {
+    SCOPED_TRACE(setting.key);
+    const auto sample = samples.find(setting.key);
+    ASSERT_NE(sample, samples.end()) << "no sample value for the setting '" << setting.key << "'";
+    const Scene fromFile = sceneFromJson(fileWith(setting, sample->second.file), "scene.json", "/", {});
+    const json value = written(fromFile, setting);
+    EXPECT_NE(value, written(Scene{}, setting)) << "the sample did not change the setting";
+    json expected = sceneToJson(Scene{});
+    expected.merge_patch(fileWith(setting, value));
+    EXPECT_EQ(sceneToJson(fromFile), expected) << "the key changed another setting";
+    EXPECT_EQ(value, written(sceneFromJson(fileWith(setting, value), "scene.json", "/", {}), setting))
+        << "what it writes does not read back";
+    EXPECT_EQ(setting.flag.empty(), sample->second.flag.empty() && !setting.isSwitch);
+    if (setting.flag.empty()) continue;
+    EXPECT_TRUE(flags.insert(setting.flagName()).second) << setting.flagName() << " twice";
+    Scene fromFlag;
+    setting.parse(fromFlag, sample->second.flag, setting.flagName());
+    EXPECT_EQ(written(fromFlag, setting), value) << setting.flagName() << " " << sample->second.flag;
+  }
+  EXPECT_EQ(samples.size(), sceneSettings().size()) << "a sample names a setting the table lacks";
+}
+
+// A whole scene written out reads back to the same scene (ranks compare scenes this way).
+TEST(SceneSettings, AWrittenSceneReadsBack) {
+  json file = json::object();
+  for (const auto& setting : sceneSettings()) {
+    const json one = fileWith(setting, settingSamples().at(setting.key).file);
+    file.merge_patch(one);
+  }
+  const json once = sceneToJson(sceneFromJson(file, "scene.json", "/", {}));
+  EXPECT_EQ(sceneToJson(sceneFromJson(once, "scene.json", "/", {})), once);
+}
+
+// A bad value names the flag given, or the key and the file.
+TEST(SceneSettings, BadValuesNameTheFlagOrTheKey) {
+  const auto& table = sceneSettings();
+  const auto step = std::find_if(table.begin(), table.end(), [](const auto& s) { return s.key == "step"; });
+  const auto fov = std::find_if(table.begin(), table.end(), [](const auto& s) { return s.key == "camera.fov"; });
+  ASSERT_NE(step, table.end());
+  ASSERT_NE(fov, table.end());
+  Scene scene;
+  test::expectErrorMentioning([&] { step->parse(scene, "nan", "--step"); }, {"--step", "'nan'"});
+  test::expectErrorMentioning([&] { step->parse(scene, "1.5x", "--step"); }, {"--step", "'1.5x'"});
+  test::expectErrorMentioning([&] { fov->parse(scene, "180", "--fov"); }, {"--fov", "between 0 and 180"});
+  EXPECT_NE(errorOf(R"({"camera": {"fov": 0}})").find("scene.json: 'camera.fov' must be between 0 and 180"),
+            std::string::npos);
+  EXPECT_NE(errorOf(R"({"frames": 1.5})").find("'frames' must be an integer"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"threads": 4294967296})").find("'threads' is out of range"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"loader": {"header_bytes": -1}})").find("'loader.header_bytes' is out of range"),
+            std::string::npos);
+  EXPECT_NE(errorOf(R"({"loader": {"dims": [4, 5.5, 6]}})").find("'loader.dims' must be an array of 3 integers"),
             std::string::npos);
 }
 

@@ -1,6 +1,7 @@
 // Parsers for the flag syntax (also used inside scene files), throwing vl3::Error naming
 // `what`: the flag or key being read.
 #pragma once
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -13,5 +14,8 @@ glm::dvec3 parseVec3(const std::string& text, const std::string& what);
 Index3 parseDims(const std::string& text, const std::string& what);
 void parseImageSize(const std::string& text, int& width, int& height, const std::string& what);
 std::vector<int> parseIntList(const std::string& text, const std::string& what);
+// One finite number, or one integer, consumed whole ("1.5x" and "nan" are errors).
+double parseNumber(const std::string& text, const std::string& what);
+std::int64_t parseInteger(const std::string& text, const std::string& what);
 
 }  // namespace vl3

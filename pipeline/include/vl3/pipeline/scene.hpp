@@ -63,7 +63,8 @@ Scene sceneFromJson(const nlohmann::json& json, const std::string& source, const
 Effects effectsFromJson(const nlohmann::json& json, const std::string& source);
 nlohmann::json effectsToJson(const Effects& effects);
 
-// Every setting of a scene as JSON (ranks compare it to detect differing scenes).
+// Every setting of a scene as a scene file writes it (sceneFromJson reads it back), but the
+// components' own, which ranks may choose differently; ranks compare it to detect differing scenes.
 nlohmann::json sceneToJson(const Scene& scene);
 
 // The scene's transfer function, or the default ramp over the data's range.
