@@ -16,6 +16,8 @@ option(VL3_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(VL3_BUILD_BENCH "Build the benchmarks in bench/" ON)
 option(VL3_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(VL3_FUZZ "Build the libFuzzer targets in fuzz/ (clang; implies the sanitizers)" OFF)
+option(VL3_EXAMPLE_COMPONENTS "Build the test-sized example components in tests/examples/ (the minimal preset does)"
+       OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(Vl3Components)

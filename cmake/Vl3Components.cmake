@@ -57,6 +57,31 @@ function(vl3_add_component)
   endif()
 endfunction()
 
+# vl3_add_component_folders(EXAMPLES kind): adds every folder beside the calling CMakeLists.txt that
+# has a CMakeLists.txt of its own, in name order, but common/ (the caller adds what its components
+# share first). With VL3_EXAMPLE_COMPONENTS, also the test-sized examples in tests/examples/<kind>/,
+# which prove that a component is one folder: nothing outside a component's folder names it.
+function(vl3_add_component_folders)
+  cmake_parse_arguments(F "" "EXAMPLES" "" ${ARGN})
+  file(GLOB folders LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
+  list(SORT folders)
+  foreach(folder IN LISTS folders)
+    if(NOT folder STREQUAL "common" AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/CMakeLists.txt)
+      add_subdirectory(${folder})
+    endif()
+  endforeach()
+  if(VL3_EXAMPLE_COMPONENTS AND F_EXAMPLES)
+    set(examples ${PROJECT_SOURCE_DIR}/tests/examples/${F_EXAMPLES})
+    file(GLOB folders LIST_DIRECTORIES true RELATIVE ${examples} ${examples}/*)
+    list(SORT folders)
+    foreach(folder IN LISTS folders)
+      if(EXISTS ${examples}/${folder}/CMakeLists.txt)
+        add_subdirectory(${examples}/${folder} ${CMAKE_CURRENT_BINARY_DIR}/examples/${folder})
+      endif()
+    endforeach()
+  endif()
+endfunction()
+
 # vl3_component_settings(FUNCTION fn SOURCE file): the component's own settings (flags and scene
 # keys), declared by `void fn(SettingSpecs&)` in `file`, which needs core alone. Called before the
 # component's option decides whether it is built, so a component left out still declares them.

@@ -1,5 +1,5 @@
-# One folder per compositing algorithm; common/ holds the region exchange they share.
+# One folder per compositing algorithm; common/ holds the region exchange they share. Every other
+# folder here with a CMakeLists.txt is a compositor (its priority, not the folder order, decides
+# what "auto" picks).
 add_subdirectory(common)
-foreach(compositor serial_direct_send parallel_direct_send binary_swap radix_k)
-  add_subdirectory(${compositor})
-endforeach()
+vl3_add_component_folders(EXAMPLES compositors)

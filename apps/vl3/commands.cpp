@@ -191,7 +191,7 @@ int dryRun(const Scene& scene, int ranks, std::ostream& out) {
   const auto parameters = model::readCalibration(calibration).parameters;
   const double aspect = static_cast<double>(scene.width) / scene.height;
   const double threads = model::lanesPerRank(scene.threads);
-  const auto names = registries.compositors.availableNames();
+  const auto names = model::modelledAmong(registries.compositors.availableNames());
   const auto predictions =
       model::predictFrame(parameters, info->geometry, scene.width, scene.height, scene.step, ranks, threads,
                           frameCamera(scene.camera, info->geometry, aspect, 0, scene.frames), scene.compress, names);

@@ -11,7 +11,8 @@ namespace vl3::model {
 namespace {
 
 // --compositor auto with a calibration: the compositor the model predicts fastest for
-// this volume, image, rank count and first camera. Without one: the first registered.
+// this volume, image, rank count and first camera, of those it models. Without one: the
+// available one of highest priority.
 std::string chooseCompositor(const Registries& registries, const Scene& scene, const Geometry& geometry, int ranks,
                              nlohmann::json& why) {
   if (scene.compositor != "auto" || scene.calibration.empty())
@@ -22,7 +23,7 @@ std::string chooseCompositor(const Registries& registries, const Scene& scene, c
   const auto predictions =
       predictFrame(calibration.parameters, geometry, scene.width, scene.height, scene.step, ranks,
                    lanesPerRank(scene.threads), frameCamera(scene.camera, geometry, aspect, 0, scene.frames),
-                   scene.compress, registries.compositors.availableNames());
+                   scene.compress, modelledAmong(registries.compositors.availableNames()));
   const auto& best = fastest(predictions);
   why = {
       {"calibration", scene.calibration}, {"chosen", best.compositor}, {"predicted_total", nlohmann::json::object()}};

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <iterator>
 #include <sstream>
 #include <thread>
 
@@ -402,11 +403,20 @@ const ExchangeShape& requireExchange(const std::string& compositor) {
 }
 
 std::vector<std::string> modelledCompositors(const std::vector<ExchangeShape::Kind>& kinds) {
-  std::vector<std::string> names;
+  // By kind (the paper's gather and direct-send first), then in their folders' order.
+  std::vector<const ExchangeShape*> shapes;
   for (const ExchangeShape& shape : builtinRegistries().exchanges)
-    if (kinds.empty() || std::find(kinds.begin(), kinds.end(), shape.kind) != kinds.end())
-      names.push_back(shape.compositor);
+    if (kinds.empty() || std::find(kinds.begin(), kinds.end(), shape.kind) != kinds.end()) shapes.push_back(&shape);
+  std::stable_sort(shapes.begin(), shapes.end(), [](const auto* a, const auto* b) { return a->kind < b->kind; });
+  std::vector<std::string> names;
+  for (const ExchangeShape* shape : shapes) names.push_back(shape->compositor);
   return names;
+}
+
+std::vector<std::string> modelledAmong(const std::vector<std::string>& names) {
+  std::vector<std::string> modelled;
+  std::copy_if(names.begin(), names.end(), std::back_inserter(modelled), modelsCompositor);
+  return modelled;
 }
 
 std::vector<std::string> papersCompositors() {

@@ -221,7 +221,7 @@ class RankDriver final : public FrameDriver {
       const auto& entry = registries.compositors.resolve(
           choose ? choose(block_.global, comm.size(), autoChoice_) : scene.compositor, "compositor");
       compositorName_ = entry.name;
-      compositor_ = entry.factory({});
+      compositor_ = entry.factory(scene.device);
       compositor_->check(comm.size(), CompositeOptions{scene.radixK, scene.compress});
       blendEngine_ = registries.blenders.create(scene.blendEngine, "blend engine", scene.device);
       renderer_->setVolume(block_, setup_);

@@ -50,18 +50,21 @@ Partials renderPartials(int ranks, const Camera& camera) {
   return partials;
 }
 
-Outcome compositeInProcess(const std::string& name, const Partials& partials, const CompositeOptions& options) {
-  Outcome outcome{Image(kCompositingSide, kCompositingSide)};
+Outcome compositeInProcess(const std::string& name, const Partials& partials, const CompositeOptions& options,
+                           const ComponentSettings& settings) {
+  Outcome outcome{Image(kCompositingSide, kCompositingSide), 0.0, {}};
   std::mutex mutex;
   runInProcess(static_cast<int>(partials.images.size()), [&](Communicator& comm) {
-    auto compositor = builtinRegistries().compositors.create(name, "compositor");
+    auto compositor = builtinRegistries().compositors.create(name, "compositor", settings);
     StageTimer timer;
     Image result(kCompositingSide, kCompositingSide);
     compositor->composite(comm, partials.images[static_cast<std::size_t>(comm.rank())], partials.order, options, result,
                           timer);
     std::lock_guard lock(mutex);
     outcome.bytesSent += comm.bytesSent();
-    if (comm.rank() == 0) outcome.image = std::move(result);
+    if (comm.rank() != 0) return;
+    outcome.image = std::move(result);
+    outcome.rootCounters = timer.counters();
   });
   return outcome;
 }

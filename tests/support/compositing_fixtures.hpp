@@ -1,6 +1,8 @@
 // The compositing suites' scene: one volume split for 1..8 ranks, each block's partial image
 // rendered on its own, and a compositor run over in-process ranks.
 #pragma once
+#include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -27,9 +29,12 @@ Partials renderPartials(int ranks, const Camera& camera);
 struct Outcome {
   Image image;
   double bytesSent = 0;
+  std::map<std::string, double, std::less<>> rootCounters;  // rank 0's timer's counters
 };
-// Compositor `name` over partials.images.size() in-process ranks; rank 0's image.
-Outcome compositeInProcess(const std::string& name, const Partials& partials, const CompositeOptions& options = {});
+// Compositor `name`, made with `settings` (its own, as --flags give them), over
+// partials.images.size() in-process ranks; rank 0's image.
+Outcome compositeInProcess(const std::string& name, const Partials& partials, const CompositeOptions& options = {},
+                           const ComponentSettings& settings = {});
 
 // The compositors compiled into this build, by name.
 std::vector<std::string> compiledCompositors();

@@ -625,12 +625,16 @@ TEST(Model, CalibrationFilesRoundTripAndRefuseBadFields) {
   EXPECT_THROW(calibrationFromJson(nlohmann::json{{"x", 1}}, "x.json"), Error);
 }
 
-// Each compositor folder declares its exchange (exchange.cpp), compiled in or not: the model
-// costs every compositor the build knows, by its shape, and names none itself.
-TEST(ModelCompositors, EveryCompositorTheBuildKnowsDeclaresItsExchange) {
-  for (const auto* entry : builtinRegistries().compositors.entries())
-    EXPECT_TRUE(modelsCompositor(entry->name)) << entry->name << (entry->compiled ? "" : " (not compiled)");
-  EXPECT_EQ(modelledCompositors().size(), builtinRegistries().compositors.entries().size());
+// Each of vl3's compositor folders declares its exchange (exchange.cpp), compiled in or not: the
+// model costs each by its shape and names none itself. A compositor that declares none (the
+// relay example) is left out of predictions; its own test checks that.
+TEST(ModelCompositors, EveryCompositorOfVl3DeclaresItsExchange) {
+  const std::vector<std::string> vl3s = {"serial-direct-send", "parallel-direct-send", "binary-swap", "radix-k"};
+  for (const auto& name : vl3s) {
+    EXPECT_TRUE(modelsCompositor(name)) << name;
+    EXPECT_NE(builtinRegistries().compositors.find(name), nullptr) << name << " is not registered, compiled in or not";
+  }
+  EXPECT_EQ(modelledCompositors(), vl3s) << "by kind: the paper's gather and direct send, then the swap rounds";
   EXPECT_FALSE(modelsCompositor("no-such-compositor"));
   try {
     predict(tukey().parameters, Problem{}, "no-such-compositor", Refinements::none());

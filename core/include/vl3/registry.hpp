@@ -138,7 +138,7 @@ class Registry {
 
 using BackendRegistry = Registry<Renderer, BackendOptions>;
 using LoaderRegistry = Registry<Loader>;
-using CompositorRegistry = Registry<Compositor>;
+using CompositorRegistry = Registry<Compositor, ComponentSettings>;  // made with their own settings
 using BlenderRegistry = Registry<BlendEngine, BackendOptions>;
 
 struct Registries {

@@ -187,8 +187,11 @@ const ExchangeShape* exchangeShape(const std::string& compositor);
 bool modelsCompositor(const std::string& compositor);
 // The declared exchange; throws vl3::Error naming the compositor and those the model costs.
 const ExchangeShape& requireExchange(const std::string& compositor);
-// The compositors the model costs, in declaration order, optionally of some kinds only.
+// The compositors the model costs, by kind (gather, direct send, swap rounds), then in their
+// folders' order; optionally of some kinds only.
 std::vector<std::string> modelledCompositors(const std::vector<ExchangeShape::Kind>& kinds = {});
+// Those of `names` the model costs: a compositor that declares no exchange is not predicted.
+std::vector<std::string> modelledAmong(const std::vector<std::string>& names);
 // The paper's compositors (a gather and a direct send), the default of vl3 model predict.
 std::vector<std::string> papersCompositors();
 
