@@ -61,6 +61,10 @@ std::string renderFlags(const std::string& backend, int side, int size, int fram
          (compositor.empty() ? std::string() : " --compositor " + compositor);
 }
 
+// The backend the compositing runs render with: only their exchange and blend are measured, so
+// the registry's first choice (the fastest available, tbb on a CPU) serves.
+std::string compositingBackend() { return builtinRegistries().backends.resolve("auto", "backend").name; }
+
 std::string machineName() {
   char host[256] = {0};
   gethostname(host, sizeof host - 1);
@@ -276,8 +280,8 @@ std::optional<OneRankCopies> measureOneRankCopies(bool quick, double pixelBytes,
       // As the calibration's other compositing runs: early termination off, every core. The
       // volume (8 MiB) is past the cores' L2, as a real block is: after a 64^3 (1 MiB) render
       // a 400 KB image was still partly cached, and its copy measured a quarter faster.
-      const std::string arguments =
-          renderFlags("tbb", 128, side, 8, model::nodeCores(), compiledCompositor(ExchangeShape::Kind::DirectSend));
+      const std::string arguments = renderFlags(compositingBackend(), 128, side, 8, model::nodeCores(),
+                                                compiledCompositor(ExchangeShape::Kind::DirectSend));
       const auto frames = renderRecordsOf(mpiexecSelf(1), arguments, folder);
       const double bytes = static_cast<double>(side) * side * pixelBytes;
       for (std::size_t frame = kWarmUpFrames; frame < frames.size(); ++frame) {
@@ -335,7 +339,8 @@ std::vector<model::RankNetwork> measureExchanges(const std::string& compositor, 
   for (int ranks = label.empty() ? 2 : 4; ranks <= std::min(8, 4 * cores); ranks *= 2) {
     std::vector<nlohmann::json> records;
     for (const int side : quick ? std::vector<int>{128, 320} : std::vector<int>{128, 256, 512}) {
-      const std::string arguments = renderFlags("tbb", 64, side, 10, std::max(1, cores / ranks), compositor);
+      const std::string arguments =
+          renderFlags(compositingBackend(), 64, side, 10, std::max(1, cores / ranks), compositor);
       std::vector<nlohmann::json> frames;
       try {
         frames = renderRecordsOf(mpiexecSelf(ranks), arguments, folder);
@@ -488,7 +493,7 @@ int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostr
   const auto packing = fitPacking(options.quick);
   const auto localCopy = fitLocalCopy(options.quick);
   nlohmann::json exchangeNotes = nlohmann::json::array();
-  model::Calibration exchangeStart = freshCalibration("tbb");
+  model::Calibration exchangeStart = freshCalibration(compositingBackend());
   exchangeStart.parameters.BW_Pack = 1.0 / packing.coefficients[0];
   exchangeStart.parameters.BW_LocalCopy = 1.0 / localCopy.coefficients[0];
   std::string localCopyFrom = "a strip into a frame zeroed before, out of cache: 1-16 MiB";
@@ -522,8 +527,8 @@ int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostr
   }
   for (const auto& backend : backends) {
     err << "vl3: calibrating " << backend << "\n";
-    // The reference backend is serial by design: one lane.
-    const double lanes = backend == "reference" ? 1.0 : cores;
+    // A backend serial by design (the reference) renders on one lane.
+    const double lanes = builtinRegistries().backends.create(backend, "backend")->capabilities().serial ? 1.0 : cores;
     auto c =
         model::fitFromRecords(renderRecords(backend, options.quick, haveNetwork), lanes, freshCalibration(backend));
     c.parameters.T_BlendImages = blend.coefficients[0] * lanes;

@@ -11,7 +11,7 @@ namespace vl3 {
 class ReferenceRenderer final : public Renderer {
  public:
   std::string name() const override { return "reference"; }
-  Capabilities capabilities() const override { return {false, true}; }
+  Capabilities capabilities() const override { return {.effects = true, .serial = true}; }
   void setVolume(const Block& block, StageTimer& timer) override;
   void render(const Camera& camera, const RenderParams& params, Image& image, StageTimer& timer) override;
   // The same render before rounding to float: premultiplied RGBA per pixel, row-major.

@@ -2,6 +2,7 @@
 // identically (1e-5), blocks of a sparse volume blend to the whole, and the tree skips.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "test_support.hpp"
@@ -142,7 +143,10 @@ TEST_P(SparseBackends, SkipsInactivePagesAndCountsThem) {
   ASSERT_EQ(counters.count("tiles_skipped"), 1u);
   EXPECT_GT(counters.at("tiles_skipped"), 0.0);
   EXPECT_EQ(counters.at("tiles_skipped") + counters.at("leaves_skipped"), counters.at("macrocells_skipped"));
-  if (backend == "opencl" || backend == "glsl") {  // the device walks step as tbb's does, from the same cell flags
+  // Every backend but the oracle walks the render layer's macro-cells (CellWalk, or a kernel's
+  // mirror of it) from the same cell flags, so it skips what tbb's walk skips.
+  const auto compiled = test::compiledBackends();
+  if (backend != "reference" && backend != "tbb" && std::count(compiled.begin(), compiled.end(), "tbb")) {
     const auto tbbCounters = test::renderTimed("tbb", asSparse(dense), camera, tf).timer.counters();
     EXPECT_EQ(counters.at("macrocells_skipped"), tbbCounters.at("macrocells_skipped"));
     EXPECT_EQ(counters.at("tiles_skipped"), tbbCounters.at("tiles_skipped"));

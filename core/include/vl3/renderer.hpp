@@ -36,6 +36,7 @@ struct Capabilities {
   bool filteredInterpolation = false;
   bool effects = false;      // renders RenderParams::effects (shading, MIP, clipping, ...)
   bool threadCount = false;  // honours RenderParams::threads (--threads): a rank's share of the cores
+  bool serial = false;       // renders on one core by design: the model gives it one lane
 };
 
 // What a backend (or blend engine) is made with: the settings components declare for themselves
