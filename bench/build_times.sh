@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # How long each translation unit takes to compile, and each library in all: a Release build in
 # its own folder (build/timing) with every compile timed. Prints the libraries' totals and the
-# slowest translation units. Run it on a quiet machine: it builds everything once.
+# slowest translation units. Run it on a quiet machine: it builds everything (or TARGET) once.
+# usage: bench/build_times.sh [SLOWEST_N] [TARGET]
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=$root/build/timing
 slowest=${1:-5}
+target=${2:-all}  # vl3: what `scripts/setup.sh demo` builds
 mkdir -p "$build"
 log=$build/compile_times.tsv
 : > "$log"
@@ -27,7 +29,9 @@ exit $status
 LAUNCH
 chmod +x "$launcher"
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER_LAUNCHER="$launcher" >/dev/null
-cmake --build "$build" --clean-first -j "$(nproc)" >/dev/null
+start=$(date +%s)
+cmake --build "$build" --clean-first -j "$(nproc)" --target "$target" >/dev/null
+echo "target $target built in $(( $(date +%s) - start )) s of wall time on $(nproc) cores"
 python3 - "$log" "$slowest" <<'PY'
 import collections, re, sys
 log, slowest = sys.argv[1], int(sys.argv[2])

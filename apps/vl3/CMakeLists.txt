@@ -9,3 +9,7 @@ if(VL3_HAVE_MPI)
   target_compile_definitions(vl3 PRIVATE VL3_WITH_MPI)
 endif()
 vl3_target_warnings(vl3)
+# The command's own files parse flags and drive the libraries: none is a hot path. At -O1 they
+# build in two thirds of the time (bench/build_times.sh vl3): CLI11, header-only in Debian's
+# 2.1, defines its validators in its header, and -O3 optimises them again in every file.
+target_compile_options(vl3 PRIVATE $<$<CONFIG:Release>:-O1>)
