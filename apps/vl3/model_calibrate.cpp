@@ -396,23 +396,21 @@ void measureOversubscription(model::Calibration& c, const std::string& backend, 
   // One launch's render varies with where the scheduler puts its ranks (its factor
   // ranged x 0.84-1.24 between calibrations), so the factor is the median of launches.
   const int launches = quick ? 1 : 3;
+  const std::string compositor = compiledCompositor(ExchangeShape::Kind::DirectSend);
   for (const int load : {2, 4}) {
     const int ranks = load * cores;
     if (ranks > 64) break;
     std::vector<double> predicted;
     for (int frame = static_cast<int>(kWarmUpFrames); frame < frames; ++frame) {
       const auto p = runProblem(kSide, kImage, kImage, ranks, 1, frame, frames, true);
-      predicted.push_back(
-          model::predict(c.parameters, p, compiledCompositor(ExchangeShape::Kind::DirectSend), fairSharing).render);
+      predicted.push_back(model::predict(c.parameters, p, compositor, fairSharing).render);
     }
     if (!(medianOf(predicted) > 0)) continue;
     std::vector<double> factors;
     try {
       for (int launch = 0; launch < launches; ++launch) {
-        const auto records = renderRecordsOf(
-            mpiexecSelf(ranks),
-            renderFlags(backend, kSide, kImage, frames, 1, compiledCompositor(ExchangeShape::Kind::DirectSend)),
-            folder);
+        const auto records =
+            renderRecordsOf(mpiexecSelf(ranks), renderFlags(backend, kSide, kImage, frames, 1, compositor), folder);
         std::vector<double> measured;
         for (std::size_t frame = kWarmUpFrames; frame < records.size(); ++frame)
           measured.push_back(records[frame]["stages"].value("render", 0.0));

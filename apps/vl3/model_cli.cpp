@@ -4,6 +4,7 @@
 
 #include "flag_lists.hpp"
 #include "vl3/error.hpp"
+#include "vl3/names.hpp"
 #include "vl3/model/model.hpp"
 #include "vl3/registry.hpp"
 
@@ -19,19 +20,13 @@ std::vector<int> rankList(const std::string& text, const std::string& flag) {
   return ranks;
 }
 
-std::string joined(const std::vector<std::string>& names) {
-  std::string text;
-  for (const auto& name : names) text += (text.empty() ? "" : ", ") + name;
-  return text;
-}
-
 std::vector<std::string> compositorList(const std::string& text) {
   std::vector<std::string> names = splitList(text);
   if (names.size() == 1 && names.front() == "all") names = model::modelledCompositors();
   for (const auto& name : names)
     if (!model::modelsCompositor(name))
       fail("--compositors",
-           "no model for '" + name + "' (modelled: " + joined(model::modelledCompositors()) + ", or all)");
+           "no model for '" + name + "' (modelled: " + joinedNames(model::modelledCompositors()) + ", or all)");
   return names;
 }
 
@@ -53,8 +48,8 @@ void ModelCli::add(CLI::App& app) {
   predict_->add_option("--step", predict.setup.step, "sample spacing in voxels (default 1)");
   predict_->add_option("--ranks", ranks, "rank counts, e.g. 1,2,4,8 (default 1..128 in powers of two)");
   predict_->add_option("--compositors", compositors,
-                       joined(model::modelledCompositors()) + " or all (default: the paper's, " +
-                           joined(model::papersCompositors()) + ")");
+                       joinedNames(model::modelledCompositors()) + " or all (default: the paper's, " +
+                           joinedNames(model::papersCompositors()) + ")");
   predict_->add_option(
       "--refine", predict.refine,
       std::string("refinements beyond the paper: none (default), all, or a list of: ") + model::kRefinementNames);

@@ -15,9 +15,7 @@ void RenderCommand::add(CLI::App& app) {
   command_ = app.add_subcommand("render", "render a scene file and/or flags to PNG");
   command_->add_option("scene", sceneFile, "scene file (JSON); flags override it");
   sceneFlags.add(*command_);
-  // The components' own settings, declared from their folders (compiled in or not).
-  for (const auto& setting : builtinRegistries().settings)
-    command_->add_option(setting.flag, componentSettings[setting.key], setting.help + " [" + setting.owner + "]");
+  sceneFlags.addComponentSettings(*command_, builtinRegistries().settings);
   command_->add_flag("--quiet", quiet, "do not print the timing table");
   command_->add_flag("--verbose", verbose, "say which kernel variant (the scene's effect set) each backend ran");
   command_->add_flag("--dry-run", dryRun,
@@ -31,8 +29,6 @@ int RenderCommand::run(Communicator* ranks, const std::function<void(int)>& abor
   const auto assemble = [&] {
     if (!sceneFile.empty()) scene = readSceneFile(sceneFile, builtinRegistries().settings);
     sceneFlags.apply(scene);
-    for (const auto& [key, value] : componentSettings)
-      if (!value.empty()) scene.device.set(key, value);
   };
   if (ranks)
     agreeOnPhase(*ranks, assemble);

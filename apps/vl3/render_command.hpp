@@ -3,7 +3,6 @@
 #pragma once
 #include <CLI/CLI.hpp>
 #include <functional>
-#include <map>
 #include <string>
 
 #include "scene_flags.hpp"
@@ -24,7 +23,6 @@ class RenderCommand {
   std::string sceneFile;
   bool dryRun = false, quiet = false, verbose = false;
   SceneFlags sceneFlags;
-  std::map<std::string, std::string> componentSettings;
 };
 
 }  // namespace vl3::app

@@ -15,10 +15,18 @@ void SceneFlags::add(CLI::App& command, const std::function<bool(const SceneSett
   }
 }
 
+void SceneFlags::addComponentSettings(CLI::App& command, const SettingSpecs& settings) {
+  for (const auto& setting : settings)
+    componentFlags_.emplace_back(setting.key, command.add_option(setting.flag, componentValues_[setting.key],
+                                                                 setting.help + " [" + setting.owner + "]"));
+}
+
 void SceneFlags::apply(Scene& scene) const {
   for (const auto& [setting, option] : flags_)
     if (option->count() > 0)
       setting->parse(scene, setting->isSwitch ? "" : values_.at(setting->key), setting->flagName());
+  for (const auto& [key, option] : componentFlags_)
+    if (option->count() > 0) scene.device.set(key, componentValues_.at(key));
 }
 
 }  // namespace vl3::app

@@ -11,6 +11,7 @@
 
 #include "vl3/compositor.hpp"
 #include "vl3/error.hpp"
+#include "vl3/names.hpp"
 #include "vl3/registry.hpp"
 
 namespace vl3::model {
@@ -397,9 +398,7 @@ bool modelsCompositor(const std::string& compositor) { return exchangeShape(comp
 
 const ExchangeShape& requireExchange(const std::string& compositor) {
   if (const ExchangeShape* shape = exchangeShape(compositor)) return *shape;
-  std::string known;
-  for (const auto& name : modelledCompositors()) known += (known.empty() ? "" : ", ") + name;
-  fail("model", "no model for compositor '" + compositor + "' (modelled: " + known + ")");
+  fail("model", "no model for compositor '" + compositor + "' (modelled: " + joinedNames(modelledCompositors()) + ")");
 }
 
 std::vector<std::string> modelledCompositors(const std::vector<ExchangeShape::Kind>& kinds) {

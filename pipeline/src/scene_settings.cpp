@@ -320,72 +320,80 @@ std::vector<SceneSetting> cameraSettings() {
   };
 }
 
-std::vector<SceneSetting> allSettings() {
-  std::vector<SceneSetting> table = {
+std::vector<SceneSetting> inputSettings() {
+  return {
       field<Input>(
           "input", "--input", "volume file, or synthetic:NAME:SIZE[:TYPE]", [](auto& s) -> auto& { return s.input; }),
   };
-  for (auto& setting : loaderSettings()) table.push_back(std::move(setting));
-  for (auto& setting : std::vector<SceneSetting>{
-           field<Text>(
-               "backend", "--backend", "auto, reference, tbb, opencl, ... (see --list-backends)",
-               [](auto& s) -> auto& { return s.backend; }),
-           field<InterpolationName>(
-               "interpolation", "--interpolation",
-               "exact (trilinear arithmetic, default), filtered (the device's texture sampling) "
-               "or nearest (no blending)",
-               [](auto& s) -> auto& { return s.interpolation; }),
-           imageSize(),
-           field<Number>(
-               "step", "--step", "sample spacing in voxels (default 1)", [](auto& s) -> auto& { return s.step; }),
-           transferFunction(),
-       })
-    table.push_back(std::move(setting));
-  for (auto& setting : cameraSettings()) table.push_back(std::move(setting));
-  for (auto& setting : std::vector<SceneSetting>{
-           field<Integer<int>>(
-               "frames", "--frames", "render an orbit of N frames, 360/N degrees apart",
-               [](auto& s) -> auto& { return s.frames; }),
-           field<Integer<int>>(
-               "blocks", "--blocks", "split the volume into N blocks in this process",
-               [](auto& s) -> auto& { return s.blocks; }),
-           field<Integer<int>>(
-               "threads", "--threads", "CPU threads per rank for parallel backends (default: all cores)",
-               [](auto& s) -> auto& { return s.threads; }),
-           field<Number>(
-               "early_termination", "--early-termination", "stop rays at this opacity (1 disables)",
-               [](auto& s) -> auto& { return s.earlyTermination; }),
-           field<Vec3>(
-               "background", "--background", "background colour R,G,B in [0,1]",
-               [](auto& s) -> auto& { return s.background; }),
-           field<Path>(
-               "out", "--out", "output PNG (numbered files for several frames)",
-               [](auto& s) -> auto& { return s.out; }),
-           field<Path>(
-               "timings", "--timings", "write per-frame stage timings as JSON lines",
-               [](auto& s) -> auto& { return s.timings; }),
-           field<Text>(
-               "compositor", "--compositor", "under mpiexec: a compositor --list-backends names, or auto",
-               [](auto& s) -> auto& { return s.compositor; }),
-           field<IntList>(
-               "radix_k", "--radix-k", "radix-k factors, e.g. 4,2 (their product must be the rank count)",
-               [](auto& s) -> auto& { return s.radixK; }),
-           field<Switch>(
-               "compress", "--compress", "run-length encode transparent pixels sent between ranks",
-               [](auto& s) -> auto& { return s.compress; }),
-           field<Switch>(
-               "densify", "--densify", "render sparse or AMR data as a dense float32 volume (to compare)",
-               [](auto& s) -> auto& { return s.densify; }),
-           field<Text>(
-               "blend_engine", "--blend-engine", "under mpiexec: where compositors blend, cpu (default) or gl",
-               [](auto& s) -> auto& { return s.blendEngine; }),
-           field<Path>(
-               "calibration", "--calibration",
-               "a 'vl3 model calibrate' file: --compositor auto picks the model's fastest, --dry-run predicts",
-               [](auto& s) -> auto& { return s.calibration; }),
-           effects(),
-       })
-    table.push_back(std::move(setting));
+}
+
+std::vector<SceneSetting> renderSettings() {
+  return {
+      field<Text>(
+          "backend", "--backend", "auto, reference, tbb, opencl, ... (see --list-backends)",
+          [](auto& s) -> auto& { return s.backend; }),
+      field<InterpolationName>(
+          "interpolation", "--interpolation",
+          "exact (trilinear arithmetic, default), filtered (the device's texture sampling) "
+          "or nearest (no blending)",
+          [](auto& s) -> auto& { return s.interpolation; }),
+      imageSize(),
+      field<Number>(
+          "step", "--step", "sample spacing in voxels (default 1)", [](auto& s) -> auto& { return s.step; }),
+      transferFunction(),
+  };
+}
+
+std::vector<SceneSetting> runSettings() {
+  return {
+      field<Integer<int>>(
+          "frames", "--frames", "render an orbit of N frames, 360/N degrees apart",
+          [](auto& s) -> auto& { return s.frames; }),
+      field<Integer<int>>(
+          "blocks", "--blocks", "split the volume into N blocks in this process",
+          [](auto& s) -> auto& { return s.blocks; }),
+      field<Integer<int>>(
+          "threads", "--threads", "CPU threads per rank for parallel backends (default: all cores)",
+          [](auto& s) -> auto& { return s.threads; }),
+      field<Number>(
+          "early_termination", "--early-termination", "stop rays at this opacity (1 disables)",
+          [](auto& s) -> auto& { return s.earlyTermination; }),
+      field<Vec3>(
+          "background", "--background", "background colour R,G,B in [0,1]",
+          [](auto& s) -> auto& { return s.background; }),
+      field<Path>(
+          "out", "--out", "output PNG (numbered files for several frames)", [](auto& s) -> auto& { return s.out; }),
+      field<Path>(
+          "timings", "--timings", "write per-frame stage timings as JSON lines",
+          [](auto& s) -> auto& { return s.timings; }),
+      field<Text>(
+          "compositor", "--compositor", "under mpiexec: a compositor --list-backends names, or auto",
+          [](auto& s) -> auto& { return s.compositor; }),
+      field<IntList>(
+          "radix_k", "--radix-k", "radix-k factors, e.g. 4,2 (their product must be the rank count)",
+          [](auto& s) -> auto& { return s.radixK; }),
+      field<Switch>(
+          "compress", "--compress", "run-length encode transparent pixels sent between ranks",
+          [](auto& s) -> auto& { return s.compress; }),
+      field<Switch>(
+          "densify", "--densify", "render sparse or AMR data as a dense float32 volume (to compare)",
+          [](auto& s) -> auto& { return s.densify; }),
+      field<Text>(
+          "blend_engine", "--blend-engine", "under mpiexec: where compositors blend, cpu (default) or gl",
+          [](auto& s) -> auto& { return s.blendEngine; }),
+      field<Path>(
+          "calibration", "--calibration",
+          "a 'vl3 model calibrate' file: --compositor auto picks the model's fastest, --dry-run predicts",
+          [](auto& s) -> auto& { return s.calibration; }),
+      effects(),
+  };
+}
+
+// The table in the CLI's order: what to read, how to read it, how to render and see it, the run.
+std::vector<SceneSetting> allSettings() {
+  std::vector<SceneSetting> table;
+  for (const auto part : {inputSettings, loaderSettings, renderSettings, cameraSettings, runSettings})
+    for (auto& setting : part()) table.push_back(std::move(setting));
   return table;
 }
 

@@ -5,6 +5,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace vl3 {
 
@@ -26,6 +27,13 @@ std::optional<E> valueNamed(const NamedValue<E> (&table)[N], std::string_view na
   for (const auto& entry : table)
     if (name == entry.name) return entry.value;
   return std::nullopt;
+}
+
+// "a, b, c": names as a message lists them.
+inline std::string joinedNames(const std::vector<std::string>& names) {
+  std::string list;
+  for (const auto& name : names) list += (list.empty() ? "" : ", ") + name;
+  return list;
 }
 
 // "a, b or c", each name between `quote`s: the choices an error message lists.
