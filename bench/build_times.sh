@@ -28,7 +28,7 @@ printf '%d.%09d\t%s\n' $((elapsed / 1000000000)) $((elapsed % 1000000000)) "$out
 exit $status
 LAUNCH
 chmod +x "$launcher"
-cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER_LAUNCHER="$launcher" >/dev/null
+cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER_LAUNCHER="$launcher" >/dev/null
 start=$(date +%s)
 cmake --build "$build" --clean-first -j "$(nproc)" --target "$target" >/dev/null
 echo "target $target built in $(( $(date +%s) - start )) s of wall time on $(nproc) cores"

@@ -11,7 +11,7 @@ cd "$root"
 jobs=$(nproc 2>/dev/null || echo 2)
 loaders=(nrrd metaimage vtk vti vthb amrex dicom)
 
-cmake --preset fuzz >/dev/null
+scripts/configure.sh fuzz
 cmake --build --preset fuzz -j "$jobs" --target vl3_loader_tests $(printf 'vl3_fuzz_%s ' "${loaders[@]}")
 echo "vl3 fuzz: the loader tests under ASan/UBSan"
 ctest --preset fuzz -j "$jobs"

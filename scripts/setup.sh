@@ -25,8 +25,9 @@ export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 # opencl backend runs for real without a GPU), clinfo to inspect platforms.
 # OpenGL: OSMesa (llvmpipe, headless) and EGL with Mesa's vendor library and drivers,
 # so the glsl backend and its blend engine run for real here too. gnuplot draws the
-# model's plots (vl3 model predict/validate --plot).
-packages=(cmake g++ make pkg-config libtbb-dev libglm-dev libpng-dev zlib1g-dev nlohmann-json3-dev
+# model's plots (vl3 model predict/validate --plot). Ninja builds (the presets name it): unlike
+# make it compiles a library's files while the libraries it links are still compiling.
+packages=(cmake ninja-build g++ make pkg-config libtbb-dev libglm-dev libpng-dev zlib1g-dev nlohmann-json3-dev
           libcli11-dev libexpat1-dev libdcmtk-dev libopenvdb-dev libboost-iostreams-dev libgtest-dev libgmock-dev libbenchmark-dev libopenmpi-dev openmpi-bin python3
           ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers pocl-opencl-icd clinfo
           libosmesa6-dev libgl-dev libegl-dev libegl-mesa0 libgl1-mesa-dri gnuplot-nox)
@@ -49,7 +50,8 @@ fi
 werror=OFF
 [ "${CI:-}" = "true" ] && werror=ON
 jobs=$(nproc 2>/dev/null || echo 2)
-cmake --preset release -DVL3_WERROR=$werror >/dev/null
+
+scripts/configure.sh release -DVL3_WERROR=$werror
 
 case "$action" in
   demo)
@@ -66,7 +68,7 @@ case "$action" in
     ctest --preset release -j "$jobs"
     # Optional components really are optional: the minimal build (reference, tbb, the two
     # direct-send compositors, no optional package) builds and passes its own suite.
-    cmake --preset minimal -DVL3_WERROR=$werror >/dev/null
+    scripts/configure.sh minimal -DVL3_WERROR=$werror
     cmake --build --preset minimal -j "$jobs"
     VL3_REQUIRE_BACKENDS=tbb ctest --preset minimal -j "$jobs"
     # The parsers again under ASan/UBSan, then a minute of fuzzing (12 s per loader).

@@ -3,6 +3,7 @@
 #include "vl3/timing.hpp"
 
 #include <algorithm>
+#include <nlohmann/json.hpp>
 
 #include "vl3/error.hpp"
 

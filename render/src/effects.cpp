@@ -5,6 +5,7 @@
 #include <deque>
 #include <iomanip>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 

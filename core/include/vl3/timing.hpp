@@ -4,7 +4,7 @@
 #include <array>
 #include <chrono>
 #include <map>
-#include <nlohmann/json.hpp>
+#include <nlohmann/json_fwd.hpp>  // the full header costs 2 s in every file; users include it
 #include <string>
 #include <string_view>
 #include <vector>
