@@ -55,6 +55,7 @@ add_subdirectory(backends)
 add_subdirectory(pipeline)
 add_subdirectory(model)
 vl3_generate_registration()
+add_subdirectory(serve)
 add_subdirectory(apps/vl3)
 
 if(VL3_BUILD_TESTS)

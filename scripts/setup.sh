@@ -25,14 +25,20 @@ export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 # opencl backend runs for real without a GPU), clinfo to inspect platforms.
 # OpenGL: OSMesa (llvmpipe, headless) and EGL with Mesa's vendor library and drivers,
 # so the glsl backend and its blend engine run for real here too. gnuplot draws the
-# model's plots (vl3 model predict/validate --plot). Ninja builds (the presets name it): unlike
+# model's plots (vl3 model predict/validate --plot). vl3 serve: Boost.Beast (in libboost-dev's
+# headers) for HTTP and WebSocket, TurboJPEG for its frames. Ninja builds (the presets name it): unlike
 # make it compiles a library's files while the libraries it links are still compiling.
 packages=(cmake ninja-build g++ make pkg-config libtbb-dev libglm-dev libpng-dev zlib1g-dev nlohmann-json3-dev
-          libcli11-dev libexpat1-dev libdcmtk-dev libopenvdb-dev libboost-iostreams-dev libgtest-dev libgmock-dev libbenchmark-dev libopenmpi-dev openmpi-bin python3
+          libcli11-dev libexpat1-dev libboost-dev libturbojpeg0-dev libdcmtk-dev libopenvdb-dev libboost-iostreams-dev libgtest-dev libgmock-dev libbenchmark-dev libopenmpi-dev openmpi-bin python3
           ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers pocl-opencl-icd clinfo
           libosmesa6-dev libgl-dev libegl-dev libegl-mesa0 libgl1-mesa-dri gnuplot-nox)
-# The test action also fuzzes the loaders: clang with its libFuzzer and sanitizer runtimes.
-if [ "$action" = test ]; then packages+=(clang libclang-rt-14-dev); fi
+# The test action also fuzzes the loaders: clang with its libFuzzer and sanitizer runtimes; and
+# drives the viewer in Debian's Chromium with playwright-core from npm (Node.js and npm from
+# Debian unless the machine has them already).
+if [ "$action" = test ]; then
+  packages+=(clang libclang-rt-14-dev chromium)
+  command -v node >/dev/null && command -v npm >/dev/null || packages+=(nodejs npm)
+fi
 missing=()
 for package in "${packages[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed"; then
@@ -62,6 +68,8 @@ case "$action" in
     echo "vl3 setup: wrote out/demo.png and out/demo.timings.json"
     ;;
   test)
+    # playwright-core as the lock file has it; it drives /usr/bin/chromium, never a downloaded one.
+    npm ci --prefix serve/tests/browser --no-audit --no-fund --loglevel=error
     cmake --build --preset release -j "$jobs"
     # The backends this setup installs must run: their tests fail rather than skip.
     export VL3_REQUIRE_BACKENDS=tbb,opencl,glsl

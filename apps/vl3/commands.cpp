@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <iomanip>
+#include <iostream>
 #include <ostream>
 
 #include "vl3/decomposition.hpp"
@@ -84,6 +85,19 @@ int render(const Scene& scene, bool quiet, std::ostream& out, std::ostream& err,
   if (verbose) printVariant(reports.front(), err);
   if (!quiet) printSummary(scene, reports, out);
   return 0;
+}
+
+int runAsRank(Communicator& comm, const std::function<int()>& body, const std::function<void(int)>& abortAll) {
+  try {
+    return body();
+  } catch (const AgreedError& e) {
+    if (comm.rank() == 0) std::cerr << "vl3: error: " << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "vl3: error: rank " << comm.rank() << ": " << e.what() << "\n";
+    abortAll(1);
+    return 1;
+  }
 }
 
 int renderDistributed(const Scene& scene, Communicator& comm, bool quiet, std::ostream& out, std::ostream& err,

@@ -1,6 +1,7 @@
 // The vl3 subcommands, separated from argument parsing so tests can call them.
 // Each returns the process exit code.
 #pragma once
+#include <functional>
 #include <iosfwd>
 #include <string>
 
@@ -13,6 +14,10 @@ int listBackends(std::ostream& out);
 // `verbose` adds which kernel variant (effect set) ran on which backend.
 int render(const Scene& scene, bool quiet, std::ostream& out, std::ostream& err, bool verbose = false);
 // The same across the ranks of `comm`; only rank 0 prints.
+// Runs `body` as one rank of an MPI job: an error every rank agreed on is reported once, by rank
+// 0, and returns 1; any other failure may leave ranks waiting on this one in the middle of an
+// exchange, so `abortAll` ends them all rather than let them hang.
+int runAsRank(Communicator& comm, const std::function<int()>& body, const std::function<void(int)>& abortAll);
 int renderDistributed(const Scene& scene, Communicator& comm, bool quiet, std::ostream& out, std::ostream& err,
                       bool verbose = false);
 int info(const std::string& path, const LoadOptions& options, int bins, std::ostream& out);

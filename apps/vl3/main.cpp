@@ -1,5 +1,5 @@
 // The vl3 command: the MPI session, one CLI11 parser that every rank agrees on, and dispatch to
-// the command parsed (render, info, model, bench). Any vl3::Error becomes one line and status 1.
+// the command parsed (render, serve, info, model, bench). Any vl3::Error becomes one line and status 1.
 #include <CLI/CLI.hpp>
 #include <cstdlib>
 #include <iostream>
@@ -11,6 +11,7 @@
 #include "info_command.hpp"
 #include "model_cli.hpp"
 #include "render_command.hpp"
+#include "serve_command.hpp"
 #include "vl3/error.hpp"
 #include "vl3/pipeline/distributed.hpp"
 #include "vl3/registry.hpp"
@@ -32,6 +33,9 @@ int main(int argc, char** argv) {
 
   vl3::app::RenderCommand render;
   render.add(app);
+
+  vl3::app::ServeCommand serve;
+  serve.add(app);
 
   vl3::app::InfoCommand info;
   info.add(app);
@@ -83,6 +87,7 @@ int main(int argc, char** argv) {
     if (const auto code = modelCli.run(ranksComm, std::cout, std::cerr)) return *code;
     if (info.chosen()) return isRankZero ? info.run() : 0;
     if (render.chosen()) return render.run(ranksComm, abortAll);
+    if (serve.chosen()) return serve.run(ranksComm, abortAll);
     std::cout << app.help();
     return 0;
   } catch (const vl3::AgreedError& e) {

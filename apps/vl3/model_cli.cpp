@@ -4,8 +4,8 @@
 
 #include "flag_lists.hpp"
 #include "vl3/error.hpp"
-#include "vl3/names.hpp"
 #include "vl3/model/model.hpp"
+#include "vl3/names.hpp"
 #include "vl3/registry.hpp"
 
 namespace vl3::app {

@@ -39,21 +39,9 @@ int RenderCommand::run(Communicator* ranks, const std::function<void(int)>& abor
     return app::dryRun(scene, ranks ? ranks->size() : 1, std::cout);
   }
   if (scene.out.empty()) scene.out = "vl3.png";
-  if (ranks) {
-    Communicator& comm = *ranks;
-    try {
-      return app::renderDistributed(scene, comm, quiet, std::cout, std::cerr, verbose);
-    } catch (const AgreedError& e) {
-      if (comm.rank() == 0) std::cerr << "vl3: error: " << e.what() << "\n";
-      return 1;
-    } catch (const std::exception& e) {
-      // A failure in the middle of an exchange: the other ranks may be waiting on this
-      // one, so end them all now rather than hang.
-      std::cerr << "vl3: error: rank " << comm.rank() << ": " << e.what() << "\n";
-      abortAll(1);
-      return 1;
-    }
-  }
+  if (ranks)
+    return runAsRank(
+        *ranks, [&] { return app::renderDistributed(scene, *ranks, quiet, std::cout, std::cerr, verbose); }, abortAll);
   return app::render(scene, quiet, std::cout, std::cerr, verbose);
 }
 

@@ -71,27 +71,45 @@ std::vector<std::uint8_t> toRgba8(const Image& image, const glm::vec3& backgroun
   return bytes;
 }
 
-void writePng(const Image& image, const std::string& path, const glm::vec3& background) {
+namespace {
+
+void appendToBuffer(png_structp png, png_bytep data, png_size_t length) {
+  auto* out = static_cast<std::vector<std::uint8_t>*>(png_get_io_ptr(png));
+  out->insert(out->end(), data, data + length);
+}
+
+void flushNothing(png_structp) {}
+
+}  // namespace
+
+std::vector<std::uint8_t> encodePng(const Image& image, const glm::vec3& background) {
   const auto bytes = toRgba8(image, background);
-  writeFileAtomically(path, [&](std::FILE* file) {
-    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
-    png_infop info = png ? png_create_info_struct(png) : nullptr;
-    if (!png || !info) {
-      png_destroy_write_struct(&png, &info);
-      fail(path, "cannot initialise libpng");
-    }
-    if (setjmp(png_jmpbuf(png))) {
-      png_destroy_write_struct(&png, &info);
-      fail(path, "libpng failed while writing");
-    }
-    png_init_io(png, file);
-    png_set_IHDR(png, info, static_cast<png_uint_32>(image.width()), static_cast<png_uint_32>(image.height()), 8,
-                 PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-    png_write_info(png, info);
-    for (int y = 0; y < image.height(); ++y)
-      png_write_row(png, bytes.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(image.width()) * 4);
-    png_write_end(png, nullptr);
+  std::vector<std::uint8_t> encoded;
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png ? png_create_info_struct(png) : nullptr;
+  if (!png || !info) {
     png_destroy_write_struct(&png, &info);
+    fail("PNG", "cannot initialise libpng");
+  }
+  if (setjmp(png_jmpbuf(png))) {
+    png_destroy_write_struct(&png, &info);
+    fail("PNG", "libpng failed while encoding");
+  }
+  png_set_write_fn(png, &encoded, appendToBuffer, flushNothing);
+  png_set_IHDR(png, info, static_cast<png_uint_32>(image.width()), static_cast<png_uint_32>(image.height()), 8,
+               PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_write_info(png, info);
+  for (int y = 0; y < image.height(); ++y)
+    png_write_row(png, bytes.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(image.width()) * 4);
+  png_write_end(png, nullptr);
+  png_destroy_write_struct(&png, &info);
+  return encoded;
+}
+
+void writePng(const Image& image, const std::string& path, const glm::vec3& background) {
+  const auto encoded = encodePng(image, background);
+  writeFileAtomically(path, [&](std::FILE* file) {
+    if (std::fwrite(encoded.data(), 1, encoded.size(), file) != encoded.size()) fail(path, "cannot write the PNG");
   });
 }
 

@@ -202,6 +202,20 @@ void agreeOnPhase(Communicator& comm, const std::function<void()>& phase) {
 
 namespace {
 
+// Every rank's counts summed, so each rank holds the histogram of the whole volume.
+Histogram globalHistogram(Communicator& comm, const Volume& data, const ValueRange& range, int bins) {
+  Histogram histogram = computeHistogram(data, range, bins);
+  Message message(histogram.counts.size() * sizeof(std::int64_t));
+  std::memcpy(message.data(), histogram.counts.data(), message.size());
+  std::fill(histogram.counts.begin(), histogram.counts.end(), 0);
+  for (const auto& part : comm.allGather(message)) {
+    std::vector<std::int64_t> theirs(histogram.counts.size());
+    std::memcpy(theirs.data(), part.data(), std::min(part.size(), message.size()));
+    for (std::size_t i = 0; i < theirs.size(); ++i) histogram.counts[i] += theirs[i];
+  }
+  return histogram;
+}
+
 // One rank of the sort-last pipeline: this rank's block, its renderer, and the compositor
 // that blends every rank's partial image into rank 0's.
 class RankDriver final : public FrameDriver {
@@ -235,6 +249,7 @@ class RankDriver final : public FrameDriver {
   std::string deviceName() const override { return renderer_->deviceName(); }
   int ranks() const override { return comm_.size(); }
   bool isRankZero() const override { return comm_.rank() == 0; }
+  Histogram histogram(int bins) override { return globalHistogram(comm_, block_.data, range_, bins); }
 
   void render(const FrameRequest& request, Frame& frame) override {
     const double sentBefore = comm_.bytesSent(), receivedBefore = comm_.bytesReceived(),

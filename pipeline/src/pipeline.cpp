@@ -72,6 +72,7 @@ class LocalDriver final : public FrameDriver {
   std::string deviceName() const override { return blocks_.deviceName(); }
   int ranks() const override { return 1; }
   bool isRankZero() const override { return true; }
+  Histogram histogram(int bins) override { return computeHistogram(volume_, range_, bins); }
 
   void render(const FrameRequest& request, Frame& frame) override {
     frame.image = blocks_.render(request.camera, request.params, request.width, request.height, frame.timer);

@@ -19,28 +19,51 @@ using json_fields::checkKeys;
 using json_fields::text;
 using nlohmann::json;
 
+namespace {
+
+// Reads into `scene` the keys of `root` that `rows` declare; a key neither they nor `extraKeys`
+// name fails, named with the keys it could have been.
+void readSettings(Scene& scene, const json& root, const SceneFile& file, const std::vector<const SceneSetting*>& rows,
+                  const std::set<std::string>& extraKeys) {
+  std::set<std::string> keys = extraKeys;
+  std::map<std::string, std::set<std::string>> groups;  // "camera" -> its keys
+  for (const SceneSetting* setting : rows) {
+    keys.insert(setting->group().empty() ? setting->key : setting->group());
+    if (!setting->group().empty()) groups[setting->group()].insert(setting->name());
+  }
+  checkKeys(root, keys, file.source, "");
+  for (const auto& [group, names] : groups)
+    if (root.contains(group)) checkKeys(root.at(group), names, file.source, group);
+  for (const SceneSetting* setting : rows) {
+    const json* holder = &root;
+    if (!setting->group().empty()) holder = root.contains(setting->group()) ? &root.at(setting->group()) : nullptr;
+    if (holder && holder->contains(setting->name())) setting->read(scene, holder->at(setting->name()), file);
+  }
+}
+
+}  // namespace
+
 Scene sceneFromJson(const json& root, const std::string& source, const std::string& baseDir,
                     const SettingSpecs& settings) {
-  std::set<std::string> keys;
-  std::map<std::string, std::set<std::string>> groups;  // "camera" -> its keys
-  for (const auto& setting : sceneSettings()) {
-    keys.insert(setting.group().empty() ? setting.key : setting.group());
-    if (!setting.group().empty()) groups[setting.group()].insert(setting.name());
-  }
-  for (const auto& setting : settings) keys.insert(setting.key);
-  checkKeys(root, keys, source, "");
-  for (const auto& [group, names] : groups)
-    if (root.contains(group)) checkKeys(root.at(group), names, source, group);
+  std::vector<const SceneSetting*> rows;
+  for (const auto& setting : sceneSettings()) rows.push_back(&setting);
+  std::set<std::string> componentKeys;
+  for (const auto& setting : settings) componentKeys.insert(setting.key);
   Scene scene;
-  const SceneFile file{source, baseDir};
-  for (const auto& setting : sceneSettings()) {
-    const json* holder = &root;
-    if (!setting.group().empty()) holder = root.contains(setting.group()) ? &root.at(setting.group()) : nullptr;
-    if (holder && holder->contains(setting.name())) setting.read(scene, holder->at(setting.name()), file);
-  }
+  readSettings(scene, root, SceneFile{source, baseDir}, rows, componentKeys);
   for (const auto& setting : settings)
     if (root.contains(setting.key)) scene.device.set(setting.key, text(root[setting.key], source, setting.key));
   return scene;
+}
+
+void applySceneChange(Scene& scene, const json& change, const std::string& source,
+                      const std::set<std::string>& allowed) {
+  std::vector<const SceneSetting*> rows;
+  for (const auto& setting : sceneSettings())
+    if (allowed.count(setting.key)) rows.push_back(&setting);
+  Scene changed = scene;
+  readSettings(changed, change, SceneFile{source, ""}, rows, {});
+  scene = std::move(changed);
 }
 
 Scene readSceneFile(const std::string& path, const SettingSpecs& settings) {

@@ -51,6 +51,8 @@ void roundToPrecision(Image& image, PartialPrecision precision);
 // 8-bit straight-alpha RGBA of the image composited over an opaque background.
 std::vector<std::uint8_t> toRgba8(const Image& image, const glm::vec3& background);
 
+// The PNG file's bytes (RGBA, 8 bits a channel), as writePng writes them.
+std::vector<std::uint8_t> encodePng(const Image& image, const glm::vec3& background);
 // Writes a PNG atomically (temporary name, then rename); throws vl3::Error on failure.
 void writePng(const Image& image, const std::string& path, const glm::vec3& background);
 std::vector<std::uint8_t> readPngRgba8(const std::string& path, int& width, int& height);

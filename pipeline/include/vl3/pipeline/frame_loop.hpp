@@ -43,6 +43,9 @@ class FrameDriver {
   virtual std::string deviceName() const = 0;
   virtual int ranks() const = 0;
   virtual bool isRankZero() const = 0;
+  // The data's histogram over range() (every rank calls it; ghost layers count twice, which a
+  // transfer-function editor's picture does not show).
+  virtual Histogram histogram(int bins) = 0;
 
   // Renders and composites one frame: stages and counters into frame.timer, the image into
   // frame.image. Failures are agreed on, so every rank throws the same error.

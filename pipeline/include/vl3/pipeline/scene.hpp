@@ -3,6 +3,7 @@
 #pragma once
 #include <nlohmann/json_fwd.hpp>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -58,6 +59,12 @@ struct Scene {
 Scene readSceneFile(const std::string& path, const SettingSpecs& settings);
 Scene sceneFromJson(const nlohmann::json& json, const std::string& source, const std::string& baseDir,
                     const SettingSpecs& settings);
+
+// Applies `change`, in a scene file's syntax, to `scene`: only the settings whose keys `allowed`
+// names ("step", "camera.azimuth") may appear, any other key is an error naming it, and on an
+// error `scene` is left as it was. Relative paths resolve against nothing (the working folder).
+void applySceneChange(Scene& scene, const nlohmann::json& change, const std::string& source,
+                      const std::set<std::string>& allowed);
 
 // Reads the scene's "effects" object (unknown keys are errors naming them).
 Effects effectsFromJson(const nlohmann::json& json, const std::string& source);

@@ -1,0 +1,56 @@
+// What waits to go to one client: a bounded queue of text messages and one frame, the latest
+// (latest frame wins), which goes out once fewer than kFramesInFlight frames are unacknowledged.
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace vl3::serve {
+
+// A frame as the render loop hands it to every client: the header's common fields and the
+// encoded image; each client's copy adds its own `input_seq`.
+struct OutgoingFrame {
+  nlohmann::json header;  // with "seq"
+  std::vector<std::uint8_t> image;
+  std::map<int, std::int64_t> inputSeq;  // client id -> the last message of theirs it reflects
+};
+
+inline constexpr int kFramesInFlight = 2;
+inline constexpr std::size_t kMaxQueuedTexts = 64;
+
+class Outbox {
+ public:
+  // A text waits behind the others; when kMaxQueuedTexts wait already it is dropped.
+  void pushText(std::string text);
+  // Replaces the frame waiting, if any (that one is dropped).
+  void offerFrame(std::shared_ptr<const OutgoingFrame> frame);
+  // The client has every frame up to `seq`.
+  void acknowledge(std::int64_t seq);
+
+  struct Item {
+    std::string text;                            // a text message, or
+    std::shared_ptr<const OutgoingFrame> frame;  // a frame (counted in flight from now)
+  };
+  // The next message that may go now: texts first, then the waiting frame while fewer than
+  // kFramesInFlight sent frames are unacknowledged.
+  std::optional<Item> next();
+  void clear();
+
+  long framesDropped() const { return framesDropped_; }
+  long textsDropped() const { return textsDropped_; }
+  std::size_t inFlight() const { return unacknowledged_.size(); }
+
+ private:
+  std::deque<std::string> texts_;
+  std::shared_ptr<const OutgoingFrame> frame_;
+  std::deque<std::int64_t> unacknowledged_;
+  long framesDropped_ = 0, textsDropped_ = 0;
+};
+
+}  // namespace vl3::serve

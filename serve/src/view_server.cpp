@@ -1,0 +1,528 @@
+// The render loop of `vl3 serve`: client messages change one shared scene under a lock; the
+// loop renders what the interaction state asks for, at the quality the chooser predicts meets
+// the frame budget, encodes it once and offers it to every client (latest frame wins).
+#include "vl3/serve/view_server.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <condition_variable>
+#include <deque>
+#include <filesystem>
+#include <mutex>
+#include <set>
+
+#include "vl3/error.hpp"
+#include "vl3/model/model_calibration.hpp"
+#include "vl3/pipeline/distributed.hpp"
+#include "vl3/pipeline/scene_settings.hpp"
+#include "vl3/serve/interaction.hpp"
+#include "vl3/serve/jpeg.hpp"
+#include "vl3/serve/viewer_assets.hpp"
+#include "vl3/serve/wire.hpp"
+
+namespace vl3::serve {
+
+using nlohmann::json;
+
+StillCodec parseStillCodec(const std::string& text, const std::string& where) {
+  if (text == "jpeg") return StillCodec::Jpeg;
+  if (text == "png") return StillCodec::Png;
+  if (text == "both") return StillCodec::Both;
+  fail(where, "'" + text + "' is not a still codec (expected jpeg, png or both)");
+}
+
+namespace {
+
+constexpr int kCommandTag = 9100;
+constexpr std::size_t kMaxWaitingSnapshots = 8;
+constexpr int kInteractiveJpegQuality = 50;
+constexpr int kStillJpegQuality = 90;
+constexpr int kHistogramBins = 256;
+
+// Every key a frame command carries: what a client may change, and the explicit camera.
+std::set<std::string> commandKeys() {
+  std::set<std::string> keys{"size",       "step",         "transfer_function", "effects", "early_termination",
+                             "background", "interpolation"};
+  for (const auto& setting : sceneSettings())
+    if (setting.group() == "camera") keys.insert(setting.key);
+  return keys;
+}
+
+json onlyKeys(const json& full, const std::set<std::string>& keys) {
+  json out = json::object();
+  for (const auto& key : keys) {
+    const auto dot = key.find('.');
+    if (dot == std::string::npos) {
+      if (full.contains(key)) out[key] = full[key];
+    } else {
+      const std::string group = key.substr(0, dot), name = key.substr(dot + 1);
+      if (full.contains(group) && full[group].contains(name)) out[group][name] = full[group][name];
+    }
+  }
+  return out;
+}
+
+Message toMessage(const std::string& text) {
+  const auto* bytes = reinterpret_cast<const std::byte*>(text.data());
+  return Message(bytes, bytes + text.size());
+}
+
+// A frame command: the view's settings, the size and step to render it at, or stop.
+struct FrameCommand {
+  json scene;  // commandKeys() of the view
+  int width = 0, height = 0;
+  double stepFactor = 1.0;
+  bool stop = false;
+  int status = 0;
+
+  json toJson() const {
+    return {{"scene", scene}, {"width", width},  {"height", height}, {"step_factor", stepFactor},
+            {"stop", stop},   {"status", status}};
+  }
+  static FrameCommand fromJson(const json& j) {
+    return {j.at("scene"),
+            j.at("width").get<int>(),
+            j.at("height").get<int>(),
+            j.at("step_factor").get<double>(),
+            j.at("stop").get<bool>(),
+            j.at("status").get<int>()};
+  }
+};
+
+// Renders a command on this rank: every rank builds the same request from the same command.
+void renderCommand(FrameDriver& driver, const Scene& base, const FrameCommand& command, Frame& frame) {
+  Scene scene = base;
+  applySceneChange(scene, command.scene, "frame command", commandKeys());
+  scene.step *= command.stepFactor;
+  const TransferFunction tf = sceneTransferFunction(scene, driver.range());
+  const double aspect = static_cast<double>(scene.width) / scene.height;
+  const FrameRequest request{frameCamera(scene.camera, driver.global(), aspect, 0, 1), command.width, command.height,
+                             renderParams(scene, tf)};
+  driver.render(request, frame);
+}
+
+// Ranks other than 0: render every command until a stop arrives. A failure every rank agreed
+// on is rank 0's to report; the next command goes on.
+int followCommands(FrameDriver& driver, const Scene& base, Communicator& comm) {
+  for (;;) {
+    const Message message = comm.receive(0, kCommandTag);
+    const auto command =
+        FrameCommand::fromJson(json::parse(std::string(reinterpret_cast<const char*>(message.data()), message.size())));
+    if (command.stop) return command.status;
+    Frame frame;
+    try {
+      renderCommand(driver, base, command, frame);
+    } catch (const AgreedError&) {
+    }
+  }
+}
+
+const char* contentTypeOf(const std::string& path) {
+  if (path.ends_with(".js")) return "text/javascript; charset=utf-8";
+  if (path.ends_with(".css")) return "text/css; charset=utf-8";
+  return "text/html; charset=utf-8";
+}
+
+class ViewLoop {
+ public:
+  ViewLoop(FrameDriver& driver, const Scene& scene, Communicator* comm, const ServeOptions& options,
+           const std::atomic<bool>& stop)
+      : driver_(driver),
+        base_(scene),
+        comm_(comm),
+        options_(options),
+        stop_(stop),
+        chooser_(0.8 / options.targetFps),
+        view_(scene),
+        lastGood_(scene) {
+    if (!options.calibration.empty()) seedChooser(model::readCalibration(options.calibration).parameters);
+  }
+
+  // The network thread ends first: its handlers reach into this loop.
+  ~ViewLoop() {
+    if (server_) server_->stop();
+  }
+  ViewLoop(const ViewLoop&) = delete;
+  ViewLoop& operator=(const ViewLoop&) = delete;
+
+  int run(const std::function<void(const std::string&)>& announce) {
+    histogram_ = driver_.histogram(kHistogramBins);
+    // The first frame proves the scene renders before anyone is told to connect.
+    Frame first;
+    try {
+      render(commandFor(view_, 1.0, 1.0), first);
+    } catch (const Error&) {
+      stopFollowers(1);
+      throw;
+    }
+    recordCost(first, 1.0);
+    server_ = std::make_unique<HttpServer>(options_.server, handlers());
+    server_->start();
+    announce("http://" + options_.server.host + ":" + std::to_string(server_->port()) +
+             "/?token=" + options_.server.token);
+    int status = 1;
+    try {
+      status = loop();
+    } catch (...) {
+      stopFollowers(1);
+      throw;
+    }
+    stopFollowers(status);
+    return status;
+  }
+
+ private:
+  struct Snapshot {
+    Scene scene;
+    std::function<void(HttpReply)> respond;
+  };
+
+  ServerHandlers handlers() {
+    ServerHandlers h;
+    h.get = [this](const HttpRequest& request, std::function<void(HttpReply)> respond) {
+      get(request, std::move(respond));
+    };
+    h.opened = [this](const std::shared_ptr<ClientLink>& link) { opened(link); };
+    h.text = [this](ClientLink& link, const std::string& text) { received(link, text); };
+    h.closed = [this](ClientLink& link) {
+      std::lock_guard lock(mutex_);
+      clients_.erase(link.id());
+      inputSeq_.erase(link.id());
+    };
+    return h;
+  }
+
+  void seedChooser(const model::Parameters& m) {
+    const double lanes = std::max(1.0, m.Frag_GPU);
+    const double perSample = (m.T_ProcessSampleMarginal > 0 ? m.T_ProcessSampleMarginal : m.T_ProcessSample) / lanes;
+    chooser_.seed(m.T_RenderFixed, m.T_PixelMarginal / lanes, perSample);
+  }
+
+  // --- the network thread ---
+
+  void get(const HttpRequest& request, std::function<void(HttpReply)> respond) {
+    if (request.path == "/snapshot.png") {
+      std::lock_guard lock(mutex_);
+      Scene scene;
+      try {
+        scene = sceneWithQuery(view_, request.query, options_.limits);
+      } catch (const Error& e) {
+        return respond({400, "text/plain; charset=utf-8", std::string(e.what()) + "\n"});
+      }
+      if (snapshots_.size() >= kMaxWaitingSnapshots)
+        return respond({503, "text/plain; charset=utf-8", "too many snapshots waiting\n"});
+      snapshots_.push_back({std::move(scene), std::move(respond)});
+      wake_.notify_one();
+      return;
+    }
+    const std::string path = request.path == "/" ? "/index.html" : request.path;
+    const char* asset = viewerAsset(path);
+    if (!asset) return respond({404, "text/plain; charset=utf-8", "no such route: " + request.path + "\n"});
+    std::string body = asset;
+    // The page's own requests carry the token as the page's address does.
+    for (std::size_t at = body.find("{{TOKEN}}"); at != std::string::npos; at = body.find("{{TOKEN}}", at))
+      body.replace(at, 9, options_.server.token);
+    respond({200, contentTypeOf(path), std::move(body)});
+  }
+
+  void opened(const std::shared_ptr<ClientLink>& link) {
+    std::lock_guard lock(mutex_);
+    clients_[link->id()] = link;
+    link->sendText(sceneMessage(view_));
+    interaction_.owe(Clock::now());
+    wake_.notify_one();
+  }
+
+  void received(ClientLink& link, const std::string& text) {
+    try {
+      const ClientMessage message = parseClientMessage(text);
+      if (message.type == ClientMessageType::Ack) return link.acknowledge(message.seq);
+      std::lock_guard lock(mutex_);
+      view_ = applyClientMessage(view_, message, options_.limits);
+      if (message.type != ClientMessageType::Resize) inputSeq_[link.id()] = message.seq;
+      if (message.type != ClientMessageType::Camera) sceneChanged_ = true;
+      interaction_.input(Clock::now());
+      wake_.notify_one();
+    } catch (const Error& e) {
+      link.sendText(errorMessage(e.what()));
+      if (link.countError() >= kMaxClientErrors) {
+        link.sendText(errorMessage("too many errors (" + std::to_string(kMaxClientErrors) + "): closing"));
+        link.close();
+      }
+    }
+  }
+
+  // --- the render thread ---
+
+  int loop() {
+    std::unique_lock lock(mutex_);
+    auto lastStats = Clock::now();
+    while (!stop_) {
+      const auto now = Clock::now();
+      if (now - lastStats >= std::chrono::seconds(1)) {
+        sendStats();
+        lastStats = now;
+      }
+      if (!snapshots_.empty()) {
+        Snapshot snapshot = std::move(snapshots_.front());
+        snapshots_.pop_front();
+        lock.unlock();
+        renderSnapshot(snapshot);
+        lock.lock();
+        continue;
+      }
+      if (sceneChanged_) {
+        sceneChanged_ = false;
+        const std::string message = sceneMessage(view_);
+        for (const auto& [id, client] : clients_) client->sendText(message);
+      }
+      const auto quality = clients_.empty() ? std::nullopt : interaction_.next(now);
+      if (quality) {
+        const Scene scene = view_;
+        const auto inputSeq = inputSeq_;
+        const auto clients = clients_;
+        lock.unlock();
+        const bool ok = renderForClients(scene, *quality, inputSeq, clients);
+        lock.lock();
+        if (!ok) return 1;
+        continue;
+      }
+      const auto wait = interaction_.untilStill(now).value_or(std::chrono::milliseconds(100));
+      wake_.wait_for(lock, std::min<Clock::duration>(wait, std::chrono::milliseconds(100)));
+    }
+    return 0;
+  }
+
+  FrameCommand commandFor(const Scene& scene, double scale, double stepFactor) const {
+    FrameCommand command;
+    // The scene's own camera keys, not liveSceneJson's explicit eye: the orbit's doubles are the
+    // ones `vl3 render` computes, so a still equals its image exactly.
+    command.scene = onlyKeys(sceneToJson(scene), commandKeys());
+    command.width = std::max(1, static_cast<int>(std::lround(scene.width * scale)));
+    command.height = std::max(1, static_cast<int>(std::lround(scene.height * scale)));
+    command.stepFactor = stepFactor;
+    return command;
+  }
+
+  void render(const FrameCommand& command, Frame& frame) {
+    if (comm_)
+      for (int r = 1; r < comm_->size(); ++r) comm_->send(r, kCommandTag, toMessage(command.toJson().dump()));
+    renderCommand(driver_, base_, command, frame);
+  }
+
+  void stopFollowers(int status) {
+    if (!comm_) return;
+    FrameCommand stop;
+    stop.stop = true;
+    stop.status = status;
+    for (int r = 1; r < comm_->size(); ++r) comm_->send(r, kCommandTag, toMessage(stop.toJson().dump()));
+    comm_->flush();
+  }
+
+  void recordCost(const Frame& frame, double stepFactor) {
+    const double pixels = static_cast<double>(frame.image.width()) * frame.image.height();
+    const double samples = frame.timer.counter("samples");
+    if (pixels > 0 && samples > 0) samplesPerPixel_ = samples / pixels * stepFactor;
+    chooser_.record(pixels, samples, frame.timer.total());
+  }
+
+  // Renders the view for the clients; false after a failure that is not the latest change's.
+  bool renderForClients(const Scene& scene, Quality quality, const std::map<int, std::int64_t>& inputSeq,
+                        const std::map<int, std::shared_ptr<ClientLink>>& clients) {
+    QualityChoice choice;
+    if (quality == Quality::Interactive)
+      choice = chooser_.choose(scene.width, scene.height, samplesPerPixel_);
+    else
+      choice.predictedSeconds = chooser_.predict(static_cast<double>(scene.width) * scene.height,
+                                                 samplesPerPixel_ * scene.width * scene.height);
+    Frame frame;
+    try {
+      render(commandFor(scene, choice.scale, choice.stepFactor), frame);
+    } catch (const Error& e) {
+      return recover(scene, e.what());
+    }
+    {
+      std::lock_guard lock(mutex_);
+      lastGood_ = scene;
+    }
+    recordCost(frame, choice.stepFactor);
+    if (clients.empty()) return true;
+    const auto rgba = toRgba8(frame.image, glm::vec3(scene.background));
+    const auto encodeStart = Clock::now();
+    if (quality == Quality::Interactive) {
+      auto image = jpeg_.encode(rgba.data(), frame.image.width(), frame.image.height(), kInteractiveJpegQuality,
+                                ChromaSubsampling::Quarter);
+      offer(scene, frame, quality, choice, "jpeg", std::move(image), encodeStart, inputSeq, clients);
+      return true;
+    }
+    if (options_.still != StillCodec::Png) {
+      auto image = jpeg_.encode(rgba.data(), frame.image.width(), frame.image.height(), kStillJpegQuality,
+                                ChromaSubsampling::Full);
+      offer(scene, frame, quality, choice, "jpeg", std::move(image), encodeStart, inputSeq, clients);
+    }
+    if (options_.still != StillCodec::Jpeg) {
+      const auto pngStart = Clock::now();
+      offer(scene, frame, quality, choice, "png", encodePng(frame.image, glm::vec3(scene.background)), pngStart,
+            inputSeq, clients);
+    }
+    return true;
+  }
+
+  void offer(const Scene& scene, const Frame& frame, Quality quality, const QualityChoice& choice,
+             const std::string& codec, std::vector<std::uint8_t> image, Clock::time_point encodeStart,
+             const std::map<int, std::int64_t>& inputSeq, const std::map<int, std::shared_ptr<ClientLink>>& clients) {
+    auto out = std::make_shared<OutgoingFrame>();
+    json stages = frame.timer.stagesJson();
+    stages["encode"] = std::chrono::duration<double>(Clock::now() - encodeStart).count();
+    out->header = {{"seq", ++frameSeq_},
+                   {"quality", qualityName(quality)},
+                   {"codec", codec},
+                   {"width", frame.image.width()},
+                   {"height", frame.image.height()},
+                   {"full_width", scene.width},
+                   {"full_height", scene.height},
+                   {"x", 0},
+                   {"y", 0},
+                   {"scale", choice.scale},
+                   {"step", scene.step * choice.stepFactor},
+                   {"stages", stages},
+                   {"predicted_s", choice.predictedSeconds},
+                   {"measured_s", frame.timer.total()},
+                   {"samples", frame.timer.counter("samples")},
+                   {"bytes", image.size()},
+                   {"ranks", driver_.ranks()}};
+    out->image = std::move(image);
+    out->inputSeq = inputSeq;
+    for (const auto& [id, client] : clients) client->offerFrame(out);
+  }
+
+  // A failed render: the latest change is undone when it caused it; otherwise the server stops.
+  bool recover(const Scene& failed, const std::string& why) {
+    std::lock_guard lock(mutex_);
+    const bool changed = sceneToJson(failed) != sceneToJson(lastGood_);
+    const std::string message =
+        changed ? "render: " + why + " (the change was undone)" : "render failed, the server stops: " + why;
+    for (const auto& [id, client] : clients_) client->sendText(errorMessage(message));
+    if (!changed) return false;
+    view_ = lastGood_;
+    sceneChanged_ = true;
+    interaction_.owe(Clock::now());
+    return true;
+  }
+
+  void renderSnapshot(const Snapshot& snapshot) {
+    Frame frame;
+    try {
+      render(commandFor(snapshot.scene, 1.0, 1.0), frame);
+    } catch (const Error& e) {
+      return snapshot.respond({500, "text/plain; charset=utf-8", std::string("render: ") + e.what() + "\n"});
+    }
+    const auto png = encodePng(frame.image, glm::vec3(snapshot.scene.background));
+    snapshot.respond({200, "image/png", std::string(png.begin(), png.end())});
+  }
+
+  std::string sceneMessage(const Scene& scene) const {
+    const auto& range = driver_.range();
+    const auto& dims = driver_.global().dims;
+    const glm::dvec3 lo = driver_.global().worldMin(), hi = driver_.global().worldMax();
+    json live = liveSceneJson(scene, driver_.global());
+    // The function the frames use, the default ramp included, so a saved scene renders alike.
+    live["transfer_function"] = sceneTransferFunction(scene, range).toJson();
+    return json{{"type", "scene"},
+                {"scene", live},
+                {"volume",
+                 {{"dims", {dims.x, dims.y, dims.z}},
+                  {"voxel_type", voxelTypeName(driver_.voxelType())},
+                  {"world_min", {lo.x, lo.y, lo.z}},
+                  {"world_max", {hi.x, hi.y, hi.z}},
+                  {"range", {range.min, range.max}}}},
+                {"histogram", {{"min", histogram_.min}, {"max", histogram_.max}, {"counts", histogram_.counts}}},
+                {"backend", driver_.backendName()},
+                {"ranks", driver_.ranks()},
+                {"target_fps", options_.targetFps},
+                {"limits", {{"max_width", options_.limits.maxWidth}, {"max_height", options_.limits.maxHeight}}}}
+        .dump(-1, ' ', false, json::error_handler_t::replace);
+  }
+
+  void sendStats() {
+    for (const auto& [id, client] : clients_) {
+      json stats = client->stats();
+      stats["type"] = "stats";
+      stats["clients"] = clients_.size();
+      stats["budget_s"] = chooser_.budget();
+      client->sendText(stats.dump());
+    }
+  }
+
+  FrameDriver& driver_;
+  const Scene& base_;
+  Communicator* comm_;
+  const ServeOptions& options_;
+  const std::atomic<bool>& stop_;
+  QualityChooser chooser_;
+  JpegEncoder jpeg_;
+  Histogram histogram_;
+  double samplesPerPixel_ = 0;
+  std::int64_t frameSeq_ = 0;
+
+  // Before the clients: they are Beast's objects and must go while its network thread's
+  // context still exists, which the server's destructor ends.
+  std::unique_ptr<HttpServer> server_;
+
+  std::mutex mutex_;  // guards what follows; the network thread and the render thread share it
+  std::condition_variable wake_;
+  Scene view_;
+  Scene lastGood_;
+  bool sceneChanged_ = false;
+  InteractionState interaction_;
+  std::map<int, std::shared_ptr<ClientLink>> clients_;
+  std::map<int, std::int64_t> inputSeq_;
+  std::deque<Snapshot> snapshots_;
+};
+
+}  // namespace
+
+json liveSceneJson(const Scene& scene, const Geometry& geometry) {
+  json j = sceneToJson(scene);
+  for (const char* key : {"out", "timings", "frames"}) j.erase(key);
+  const Camera camera = frameCamera(scene.camera, geometry, static_cast<double>(scene.width) / scene.height, 0, 1);
+  j["camera"]["eye"] = {camera.eye.x, camera.eye.y, camera.eye.z};
+  j["camera"]["target"] = {camera.target.x, camera.target.y, camera.target.z};
+  j["camera"]["up"] = {camera.up.x, camera.up.y, camera.up.z};
+  if (j.contains("input") && j["input"].is_string()) {
+    const std::string input = j["input"].get<std::string>();
+    std::error_code ec;
+    if (std::filesystem::exists(input, ec)) j["input"] = std::filesystem::absolute(input, ec).string();
+  }
+  return j;
+}
+
+Scene sceneWithQuery(const Scene& scene, const std::map<std::string, std::string>& query, const LiveLimits& limits) {
+  const std::set<std::string> keys = commandKeys();
+  Scene changed = scene;
+  for (const auto& [name, value] : query) {
+    if (name == "token") continue;
+    const SceneSetting* row = nullptr;
+    for (const auto& setting : sceneSettings())
+      if (keys.count(setting.key) && setting.name() == name && setting.parse) row = &setting;
+    if (!row || name == "transfer_function" || name == "effects")
+      fail("query", "'" + name + "' is not a parameter of this route (camera keys, size, step, ...)");
+    row->parse(changed, value, name);
+  }
+  ClientMessage check;
+  check.type = ClientMessageType::Set;
+  check.change = json::object();
+  return applyClientMessage(changed, check, limits);
+}
+
+int serve(FrameDriver& driver, const Scene& scene, Communicator* comm, const ServeOptions& options,
+          const std::atomic<bool>& stop, const std::function<void(const std::string&)>& announce) {
+  if (comm && comm->rank() != 0) {
+    (void)driver.histogram(kHistogramBins);  // rank 0's first collective
+    return followCommands(driver, scene, *comm);
+  }
+  ViewLoop loop(driver, scene, comm, options, stop);
+  return loop.run(announce);
+}
+
+}  // namespace vl3::serve

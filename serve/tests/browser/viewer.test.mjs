@@ -1,0 +1,149 @@
+// The viewer end to end in Debian's Chromium (playwright-core, executablePath /usr/bin/chromium;
+// no downloaded browser) against `vl3 serve` on 127.0.0.1: the page shows the volume, a drag turns
+// it and a still follows, a transfer-function edit changes it, and Save scene reproduces the view
+// with `vl3 render`. Screenshots go to $VL3_SCREENSHOTS. Run by ctest (label browser).
+import {test, before, after} from 'node:test';
+import assert from 'node:assert/strict';
+import {spawn, execFileSync} from 'node:child_process';
+import {mkdtempSync, readFileSync, writeFileSync, mkdirSync} from 'node:fs';
+import {tmpdir} from 'node:os';
+import {join} from 'node:path';
+import {chromium} from 'playwright-core';
+
+const vl3 = process.env.VL3_BINARY;
+const screenshots = process.env.VL3_SCREENSHOTS || mkdtempSync(join(tmpdir(), 'vl3-shots-'));
+const work = mkdtempSync(join(tmpdir(), 'vl3-browser-'));
+mkdirSync(screenshots, {recursive: true});
+const scene = ['--input', 'synthetic:marschner-lobb:64', '--size', '480x360', '--step', '1', '--backend', 'tbb'];
+
+let server, url, browser, page;
+
+// Starts `vl3 serve` and resolves with its URL line (bounded: 60 s).
+function startServer() {
+  return new Promise((resolve, reject) => {
+    server = spawn(vl3, ['serve', ...scene, '--listen', '127.0.0.1:0'], {stdio: ['ignore', 'pipe', 'pipe']});
+    let output = '', errors = '';
+    const timer = setTimeout(() => reject(new Error('vl3 serve printed no URL: ' + errors)), 60000);
+    server.stderr.on('data', (d) => { errors += d; });
+    server.stdout.on('data', (d) => {
+      output += d;
+      const match = output.match(/http:\/\/127\.0\.0\.1:\d+\/\?token=[A-Za-z0-9_.~-]+/);
+      if (match) {
+        clearTimeout(timer);
+        resolve(match[0]);
+      }
+    });
+    server.on('exit', (code) => reject(new Error(`vl3 serve exited ${code}: ${errors}`)));
+  });
+}
+
+// Waits (bounded) until `predicate` holds in the page.
+async function until(predicate, arg, timeout = 20000) {
+  await page.waitForFunction(predicate, arg, {timeout, polling: 20});
+}
+
+// The canvas's pixels that are not the background (black): the volume shows.
+async function coveredPixels() {
+  return page.evaluate(() => {
+    const view = document.getElementById('view');
+    const data = view.getContext('2d').getImageData(0, 0, view.width, view.height).data;
+    let covered = 0;
+    for (let i = 0; i < data.length; i += 4) if (data[i] + data[i + 1] + data[i + 2] > 30) ++covered;
+    return covered;
+  });
+}
+
+async function canvasHash() {
+  return page.evaluate(() => {
+    const view = document.getElementById('view');
+    const data = view.getContext('2d').getImageData(0, 0, view.width, view.height).data;
+    let hash = 0;
+    for (let i = 0; i < data.length; i += 7) hash = (hash * 31 + data[i]) >>> 0;
+    return hash;
+  });
+}
+
+// Frames counted so far, and the newest still's seq.
+const frames = () => page.evaluate(() => window.vl3.frames);
+
+before(async () => {
+  url = await startServer();
+  browser = await chromium.launch({
+    executablePath: '/usr/bin/chromium',
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+           '--disable-background-networking', '--disable-component-update', '--disable-sync'],
+  });
+  page = await browser.newPage({viewport: {width: 1100, height: 700}, acceptDownloads: true});
+  page.on('pageerror', (e) => console.error('page error:', e.message));
+  await page.goto(url);
+  await until(() => window.vl3 && window.vl3.lastHeader && window.vl3.lastHeader.quality === 'still' &&
+                    window.vl3.scene && window.vl3.lastHeader.full_width === document.getElementById('view').width);
+});
+
+after(async () => {
+  if (browser) await browser.close();
+  if (server) server.kill('SIGTERM');
+});
+
+test('the page loads and the canvas shows the volume', async () => {
+  await page.screenshot({path: join(screenshots, 'viewer-loaded.png')});
+  const view = await page.evaluate(() => [document.getElementById('view').width, document.getElementById('view').height]);
+  const covered = await coveredPixels();
+  assert.ok(covered > view[0] * view[1] * 0.05, `only ${covered} of ${view[0] * view[1]} pixels show the volume`);
+  const stats = await page.locator('#stats').innerText();
+  for (const word of ['render', 'fps', 'bytes', 'still']) assert.ok(stats.includes(word), `stats lack ${word}: ${stats}`);
+});
+
+test('a drag turns the view and a still arrives within 500 ms of mouse-up', async () => {
+  const before = await canvasHash();
+  const box = await page.locator('#view').boundingBox();
+  const x = box.x + box.width / 2, y = box.y + box.height / 2;
+  await page.mouse.move(x, y);
+  await page.mouse.down();
+  for (let i = 1; i <= 15; ++i) {
+    await page.mouse.move(x + 12 * i, y + 3 * i);
+    await page.waitForTimeout(16);
+  }
+  const sentBefore = await page.evaluate(() => window.vl3.seq);
+  await page.mouse.up();
+  const released = Date.now();
+  // The still that reflects the last camera message.
+  await until((seq) => window.vl3.lastHeader.quality === 'still' && window.vl3.lastHeader.input_seq >= seq,
+              sentBefore, 5000);
+  const waited = Date.now() - released;
+  await page.screenshot({path: join(screenshots, 'viewer-turned.png')});
+  assert.notEqual(await canvasHash(), before, 'the drag did not change the image');
+  assert.ok(waited <= 500, `the still came ${waited} ms after mouse-up`);
+});
+
+test('a transfer-function edit changes the image', async () => {
+  const before = await canvasHash();
+  const seen = await frames();
+  const box = await page.locator('#tf').boundingBox();
+  // A new opaque point in the middle of the range.
+  await page.mouse.click(box.x + box.width * 0.55, box.y + box.height * 0.1);
+  await until((n) => window.vl3.frames > n && window.vl3.lastHeader.quality === 'still', seen, 10000);
+  await page.screenshot({path: join(screenshots, 'viewer-tf-edited.png')});
+  assert.notEqual(await canvasHash(), before, 'the edit did not change the image');
+});
+
+test('save scene reproduces the view with vl3 render', async () => {
+  // The still after everything above, then the scene the button saves.
+  await until(() => window.vl3.lastPng !== null && window.vl3.lastHeader.codec === 'png');
+  const download = page.waitForEvent('download');
+  await page.click('#save-scene');
+  const saved = join(work, 'saved-scene.json');
+  await (await download).saveAs(saved);
+  const still = Buffer.from(await page.evaluate(async () => {
+    const bytes = new Uint8Array(await window.vl3.lastPng.arrayBuffer());
+    let text = '';
+    for (const b of bytes) text += String.fromCharCode(b);
+    return btoa(text);
+  }), 'base64');
+  const rendered = join(work, 'rendered.png');
+  execFileSync(vl3, ['render', saved, '--out', rendered, '--quiet'], {timeout: 60000});
+  const scene = JSON.parse(readFileSync(saved, 'utf8'));
+  assert.ok(scene.camera.eye && scene.transfer_function, 'the saved scene has its camera and transfer function');
+  writeFileSync(join(screenshots, 'viewer-still.png'), still);
+  assert.ok(readFileSync(rendered).equals(still), 'vl3 render of the saved scene differs from the still');
+});
