@@ -17,3 +17,11 @@ foreach(entry IN LISTS fuzzed_loaders)
   target_link_options(vl3_fuzz_${loader} PRIVATE -fsanitize=fuzzer)
   vl3_target_warnings(vl3_fuzz_${loader})
 endforeach()
+
+# The client messages of vl3 serve (docs/streaming.md), when the server is built.
+if(TARGET vl3_serve)
+  add_executable(vl3_fuzz_message message_fuzzer.cpp)
+  target_link_libraries(vl3_fuzz_message PRIVATE vl3_serve)
+  target_link_options(vl3_fuzz_message PRIVATE -fsanitize=fuzzer)
+  vl3_target_warnings(vl3_fuzz_message)
+endif()

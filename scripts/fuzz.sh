@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # vl3 fuzzing: builds the `fuzz` preset (clang, ASan + UBSan, libFuzzer), runs the loader
-# test suite under the sanitizers, then each loader's fuzzer for SECONDS (default 12) from
-# the seed corpus in fuzz/corpus (plus small real files from ../shared/data when present).
+# test suite under the sanitizers, then each parser's fuzzer (the loaders', and vl3 serve's client
+# messages) for SECONDS (default 12) from the seed corpus in fuzz/corpus (plus small real files
+# from ../shared/data when present).
 # Any crash, sanitizer report or leak fails the run; the crashing input is kept in build/fuzz.
 set -euo pipefail
 seconds=${1:-12}
@@ -10,9 +11,10 @@ root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
 jobs=$(nproc 2>/dev/null || echo 2)
 loaders=(nrrd metaimage vtk vti vthb amrex dicom)
+parsers=("${loaders[@]}" message)
 
 scripts/configure.sh fuzz
-cmake --build --preset fuzz -j "$jobs" --target vl3_loader_tests $(printf 'vl3_fuzz_%s ' "${loaders[@]}")
+cmake --build --preset fuzz -j "$jobs" --target vl3_loader_tests $(printf 'vl3_fuzz_%s ' "${parsers[@]}")
 echo "vl3 fuzz: the loader tests under ASan/UBSan"
 ctest --preset fuzz -j "$jobs"
 
@@ -25,21 +27,21 @@ declare -A real=(
   [vthb]="$shared/amr/vtk_overlapping_amr/HierarchicalBoxDataset.v1.1.vthb"
   [amrex]="$shared/amr/amrex_plt1_Y/Header"
   [dicom]="$shared/dicom/pydicom/MR_small.dcm")
-for loader in "${loaders[@]}"; do
-  work="build/fuzz/corpus-$loader"
-  mkdir -p "$work" "build/fuzz/findings-$loader"
-  cp fuzz/corpus/"$loader"/* "$work"/ 2>/dev/null || true
-  for file in ${real[$loader]}; do [ -f "$file" ] && cp "$file" "$work"/; done
-  echo "vl3 fuzz: $loader for ${seconds}s"
+for parser in "${parsers[@]}"; do
+  work="build/fuzz/corpus-$parser"
+  mkdir -p "$work" "build/fuzz/findings-$parser"
+  cp fuzz/corpus/"$parser"/* "$work"/ 2>/dev/null || true
+  for file in ${real[$parser]:-}; do [ -f "$file" ] && cp "$file" "$work"/; done
+  echo "vl3 fuzz: $parser for ${seconds}s"
   # Leaks are checked by the sanitizer run above; here a found input must crash to count.
-  log="build/fuzz/fuzz-$loader.log"
+  log="build/fuzz/fuzz-$parser.log"
   status=0
   ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1 \
-    "build/fuzz/fuzz/vl3_fuzz_$loader" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
-    -max_len=65536 -artifact_prefix="build/fuzz/findings-$loader/" -print_final_stats=1 "$work" >"$log" 2>&1 || status=$?
+    "build/fuzz/fuzz/vl3_fuzz_$parser" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+    -max_len=65536 -artifact_prefix="build/fuzz/findings-$parser/" -print_final_stats=1 "$work" >"$log" 2>&1 || status=$?
   grep -E "^(==[0-9]+==ERROR|SUMMARY|stat::number_of_executed_units|stat::average_exec_per_sec|Test unit written)|runtime error" "$log" || true
   if [ "$status" -ne 0 ]; then
-    echo "vl3 fuzz: the $loader fuzzer found a crash; input in build/fuzz/findings-$loader, log in $log" >&2
+    echo "vl3 fuzz: the $parser fuzzer found a crash; input in build/fuzz/findings-$parser, log in $log" >&2
     exit 1
   fi
 done

@@ -41,10 +41,21 @@ set_property(GLOBAL APPEND PROPERTY VL3_SUMMARY "serve: ON")
 set(VL3_HAVE_SERVE ON PARENT_SCOPE)
 
 if(VL3_BUILD_TESTS)
-  vl3_add_test_suite(vl3_serve_tests LABELS serve SOURCES tests/serve_unit_test.cpp tests/serve_test.cpp
-                     tests/websocket_client.cpp)
-  target_link_libraries(vl3_serve_tests PRIVATE vl3_serve Boost::headers PkgConfig::TURBOJPEG)
+  # The server as a client meets it (a child vl3 serve, HTTP, WebSocket): tests and bench/bench_serve.
+  add_library(vl3_serve_test_client STATIC tests/websocket_client.cpp)
+  target_include_directories(vl3_serve_test_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+  target_link_libraries(vl3_serve_test_client PUBLIC vl3_serve vl3_test_support PRIVATE Boost::headers)
+  vl3_target_warnings(vl3_serve_test_client RELAXED)
+  vl3_add_test_suite(vl3_serve_tests LABELS serve SOURCES tests/serve_unit_test.cpp tests/serve_test.cpp)
+  target_link_libraries(vl3_serve_tests PRIVATE vl3_serve_test_client PkgConfig::TURBOJPEG)
   add_dependencies(vl3_serve_tests vl3)
+  if(VL3_HAVE_MPI)
+    vl3_add_test_suite(vl3_serve_mpi_tests LABELS "serve;mpi" SOURCES tests/serve_mpi_test.cpp
+                       ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+    target_link_libraries(vl3_serve_mpi_tests PRIVATE vl3_serve_test_client)
+    target_compile_definitions(vl3_serve_mpi_tests PRIVATE VL3_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+    add_dependencies(vl3_serve_mpi_tests vl3)
+  endif()
 endif()
 
 # The viewer in a real browser: Debian's Chromium driven by playwright-core (serve/tests/browser,
