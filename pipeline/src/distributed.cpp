@@ -21,13 +21,17 @@ namespace {
 constexpr int kScatterTag = 20;
 
 // Testing aid: VL3_FAULT_RANK=r makes rank r fail in phase VL3_FAULT_PHASE (load, render
-// or composite; default load), the way an unreadable file or a lost device would.
+// or composite; default load), the way an unreadable file or a lost device would; after
+// VL3_FAULT_AFTER times through the phase (default 0), as a device lost mid-run would.
 void injectFault(const Communicator& comm, const char* phase) {
   const char* rank = std::getenv("VL3_FAULT_RANK");
   if (!rank || std::atoi(rank) != comm.rank()) return;
   const char* wanted = std::getenv("VL3_FAULT_PHASE");
-  if (std::string(wanted ? wanted : "load") == phase)
-    throw Error(std::string("injected fault in phase ") + phase + " (VL3_FAULT_RANK)");
+  if (std::string(wanted ? wanted : "load") != phase) return;
+  static int passes = 0;
+  const char* after = std::getenv("VL3_FAULT_AFTER");
+  if (passes++ < (after ? std::atoi(after) : 0)) return;
+  throw Error(std::string("injected fault in phase ") + phase + " (VL3_FAULT_RANK)");
 }
 
 Message toMessage(const std::string& text) {

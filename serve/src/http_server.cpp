@@ -119,8 +119,9 @@ class HttpServer::Impl {
   tcp::acceptor acceptor;
   std::thread thread;
   unsigned short boundPort = 0;
-  int connections = 0;  // TCP connections open (network thread only)
-  int clients = 0;      // WebSocket clients among them
+  int connections = 0;          // TCP connections open (network thread only)
+  std::atomic<int> clients{0};  // WebSocket clients among them (read by stop() off the thread)
+  std::set<ClientLink*> links;  // those clients, for a graceful stop (network thread only)
   int nextClientId = 1;
   std::set<std::shared_ptr<Connection>> live;  // every connection, so stop() can close them
 
@@ -164,6 +165,7 @@ class WebSocketClient final : public ClientLink,
     ws_.async_accept(request, [self = shared_from_this()](beast::error_code ec) {
       if (ec) return self->finish();
       self->open_ = true;
+      self->server_.links.insert(self.get());
       if (self->server_.handlers.opened) self->server_.handlers.opened(self);
       self->read();
     });
@@ -283,6 +285,7 @@ class WebSocketClient final : public ClientLink,
     outbox_.clear();
     --server_.clients;
     --server_.connections;
+    server_.links.erase(this);
     server_.live.erase(shared_from_this());
     if (open_ && server_.handlers.closed) server_.handlers.closed(*this);
     forceClose();
@@ -442,8 +445,18 @@ void HttpServer::start() {
 
 unsigned short HttpServer::port() const { return impl_->boundPort; }
 
-void HttpServer::stop() {
+void HttpServer::stop(std::chrono::milliseconds grace) {
   if (!impl_->thread.joinable()) return;
+  if (grace.count() > 0) {
+    net::post(impl_->io, [impl = impl_.get()] {
+      beast::error_code ignored;
+      impl->acceptor.close(ignored);
+      for (ClientLink* link : impl->links) link->close();
+    });
+    const auto deadline = std::chrono::steady_clock::now() + grace;
+    while (impl_->clients > 0 && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
   net::post(impl_->io, [impl = impl_.get()] {
     beast::error_code ignored;
     impl->acceptor.close(ignored);

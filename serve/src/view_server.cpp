@@ -167,6 +167,7 @@ class ViewLoop {
       stopFollowers(1);
       throw;
     }
+    server_->stop(std::chrono::milliseconds(500));  // the clients get why, and a close frame
     stopFollowers(status);
     return status;
   }

@@ -1,5 +1,6 @@
 // `mpiexec -n 3 vl3 serve`: rank 0 serves and every rank renders and composites each frame; the
-// still equals `mpiexec -n 3 vl3 render`'s image, SIGTERM ends every rank, a failing rank ends all.
+// still equals `mpiexec -n 3 vl3 render`'s image, SIGTERM ends every rank, a failing rank ends
+// all, and one that fails while clients watch tells them why first.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -109,6 +110,24 @@ TEST(ServeMpi, AFailingRankEndsEveryRankWithItsMessage) {
   EXPECT_NE(result.err.find("injected fault"), std::string::npos) << result.err;
   EXPECT_EQ(result.out.find("serving at"), std::string::npos) << "a server that cannot render announced itself";
   EXPECT_LT(took, 30.0);
+}
+
+TEST(ServeMpi, ARankThatFailsWhileServingTellsTheClientsAndEndsEveryRank) {
+  // Rank 1 renders the first frame, then fails, as a device lost mid-run would.
+  ::setenv("VL3_FAULT_RANK", "1", 1);
+  ::setenv("VL3_FAULT_PHASE", "render", 1);
+  ::setenv("VL3_FAULT_AFTER", "1", 1);
+  ServeProcess server(kScene, kLauncher);
+  for (const char* name : {"VL3_FAULT_RANK", "VL3_FAULT_PHASE", "VL3_FAULT_AFTER"}) ::unsetenv(name);
+  WebSocketClient client(server.port(), "/ws?token=" + server.token());  // owed a still: it fails
+  const auto error = client.nextText("error", seconds(30));
+  ASSERT_TRUE(error.has_value()) << server.errorOutput();
+  const std::string message = (*error)["message"];
+  for (const char* word : {"rank 1", "injected fault", "server stops"})
+    EXPECT_NE(message.find(word), std::string::npos) << word << " in: " << message;
+  const auto status = server.waitExit(seconds(10));
+  ASSERT_TRUE(status.has_value()) << "ranks still running 10 s after the failure";
+  EXPECT_NE(*status, 0);
 }
 
 }  // namespace

@@ -68,8 +68,10 @@ class HttpServer {
   // Binds and starts the network thread; throws vl3::Error naming the address when it cannot.
   void start();
   unsigned short port() const;
-  // Closes every connection and joins the network thread.
-  void stop();
+  // Closes every connection and joins the network thread. With a `grace`, WebSocket clients
+  // first get what waits for them (an error saying why the server stops) and a close frame,
+  // for at most that long.
+  void stop(std::chrono::milliseconds grace = std::chrono::milliseconds(0));
 
   class Impl;  // Beast's side, in http_server.cpp alone
 
