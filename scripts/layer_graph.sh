@@ -13,7 +13,7 @@ cat > "$build/CMakeGraphVizOptions.cmake" <<'OPTIONS'
 set(GRAPHVIZ_EXTERNAL_LIBS FALSE)
 set(GRAPHVIZ_GENERATE_PER_TARGET FALSE)
 set(GRAPHVIZ_GENERATE_DEPENDERS FALSE)
-set(GRAPHVIZ_IGNORE_TARGETS "^vl3_.*_tests$" "^vl3_test_support$" "^vl3_bench_" "^vl3_fuzz_" "^vl3_(backend_(tbb|opencl|glsl)|loader_(nrrd|metaimage|vtk_legacy|vti|vthb|dicom|openvdb|amrex|synthetic)|compositor_(parallel_direct_send|binary_swap|radix_k))$")
+set(GRAPHVIZ_IGNORE_TARGETS "^vl3_.*_tests$" "^vl3_test_support$" "^vl3_serve_test_client$" "^vl3_bench_" "^vl3_fuzz_" "^vl3_(backend_(tbb|opencl|glsl)|loader_(nrrd|metaimage|vtk_legacy|vti|vthb|dicom|openvdb|amrex|synthetic)|compositor_(parallel_direct_send|binary_swap|radix_k))$")
 OPTIONS
 (cd "$build" && cmake --graphviz="$work/layers.dot" . >/dev/null)
 rm -f "$build/CMakeGraphVizOptions.cmake"

@@ -342,6 +342,16 @@ TEST(Serve, SigtermAndSigintEndTheServerCleanly) {
   }
 }
 
+TEST(Serve, ANonLoopbackAddressIsWarnedAbout) {
+  // 192.0.2.1 (TEST-NET-1) is no interface of this machine: the warning comes, then the bind
+  // fails naming the address; nothing listens anywhere but loopback.
+  const auto result = vl3::test::runCommand("timeout 60 " + std::string(VL3_BINARY) + " serve" + joined(kScene) +
+                                            " --listen 192.0.2.1:0");
+  EXPECT_NE(result.exitCode, 0);
+  EXPECT_NE(result.err.find("warning: listening on 192.0.2.1, not loopback"), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("--listen 192.0.2.1:0: cannot listen"), std::string::npos) << result.err;
+}
+
 TEST(Serve, BadFlagsAreRefusedBeforeListening) {
   const auto bad = [](const std::string& flags) {
     return vl3::test::runCommand("timeout 60 " + std::string(VL3_BINARY) + " serve" + joined(kScene) + " " + flags);
