@@ -1,7 +1,8 @@
 // vl3 serve under a client that orbits: a camera message every 16 ms, every frame acknowledged,
 // for SECONDS; then the still after the last input, and TurboJPEG's encode of a 1920x1080 frame.
-// Prints delivered frames per second, input-to-frame latency (p50, p95), the server's own
-// overhead (latency less render and composite, p95), bytes per frame, and the still's delay.
+// Prints delivered frames per second, input-to-frame latency (p50, p95), the server's overhead
+// (latency less render and composite, p95) split into the wait for the frame in progress and
+// the rest, bytes per frame, and the still's delay.
 // usage: vl3_bench_serve SECONDS [--mpi N] -- SERVE_ARGS...   (docs/streaming.md, Benchmarks)
 #include <signal.h>
 
@@ -80,7 +81,7 @@ int main(int argc, char** argv) {
   client.nextFrame(milliseconds(60000));  // the first still
 
   std::map<std::int64_t, Clock::time_point> sent;
-  std::vector<double> latency, overhead, bytes;
+  std::vector<double> latency, overhead, ownOverhead, waited, bytes;
   int frames = 0;
   std::int64_t seq = 0, lastReflected = 0;
   const auto start = Clock::now();
@@ -102,9 +103,13 @@ int main(int argc, char** argv) {
     const std::int64_t reflected = header["input_seq"].get<std::int64_t>();
     if (reflected > lastReflected && sent.count(reflected)) {
       const double l = seconds(Clock::now() - sent[reflected]);
+      const double renderAndComposite =
+          stage(header, "render") + stage(header, "readback") + stage(header, "network") + stage(header, "blend");
+      const double queued = header.value("input_wait_s", 0.0);
       latency.push_back(l);
-      overhead.push_back(l - (stage(header, "render") + stage(header, "readback") + stage(header, "network") +
-                              stage(header, "blend")));
+      overhead.push_back(l - renderAndComposite);
+      waited.push_back(queued);
+      ownOverhead.push_back(l - renderAndComposite - queued);
       lastReflected = reflected;
     }
   }
@@ -129,6 +134,10 @@ int main(int argc, char** argv) {
               1e3 * percentile(latency, 0.5), 1e3 * percentile(latency, 0.95), latency.size());
   std::printf("server overhead      p95 %.1f ms (latency less render and composite)\n",
               1e3 * percentile(overhead, 0.95));
+  std::printf("  waiting for the frame in progress  p50 %.1f ms, p95 %.1f ms\n", 1e3 * percentile(waited, 0.5),
+              1e3 * percentile(waited, 0.95));
+  std::printf("  the rest (transit, encode, send)   p50 %.1f ms, p95 %.1f ms\n", 1e3 * percentile(ownOverhead, 0.5),
+              1e3 * percentile(ownOverhead, 0.95));
   std::printf("bytes per frame      median %.1f KiB\n", percentile(bytes, 0.5) / 1024);
   std::printf("still after input    %.0f ms (its full render %.0f ms; %.0f ms besides)\n", 1e3 * stillDelay,
               1e3 * stillRender, 1e3 * (stillDelay - stillRender));

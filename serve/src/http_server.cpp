@@ -265,8 +265,10 @@ class WebSocketClient final : public ClientLink,
     writing_ = true;
     outFrame_ = std::move(frame);
     nlohmann::json header = outFrame_->header;
-    const auto mine = outFrame_->inputSeq.find(id_);
-    header["input_seq"] = mine == outFrame_->inputSeq.end() ? -1 : mine->second;
+    const auto mine = outFrame_->inputs.find(id_);
+    const ReflectedInput input = mine == outFrame_->inputs.end() ? ReflectedInput{} : mine->second;
+    header["input_seq"] = input.seq;
+    header["input_wait_s"] = input.waitedSeconds;
     outPrefix_ = framePrefix(header);
     const std::array<net::const_buffer, 2> buffers{net::buffer(outPrefix_), net::buffer(outFrame_->image)};
     ws_.binary(true);

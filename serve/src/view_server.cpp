@@ -188,7 +188,7 @@ class ViewLoop {
     h.closed = [this](ClientLink& link) {
       std::lock_guard lock(mutex_);
       clients_.erase(link.id());
-      inputSeq_.erase(link.id());
+      inputs_.erase(link.id());
     };
     return h;
   }
@@ -240,7 +240,7 @@ class ViewLoop {
       if (message.type == ClientMessageType::Ack) return link.acknowledge(message.seq);
       std::lock_guard lock(mutex_);
       view_ = applyClientMessage(view_, message, options_.limits);
-      if (message.type != ClientMessageType::Resize) inputSeq_[link.id()] = message.seq;
+      if (message.type != ClientMessageType::Resize) inputs_[link.id()] = {message.seq, Clock::now()};
       if (message.type != ClientMessageType::Camera) sceneChanged_ = true;
       interaction_.input(Clock::now());
       wake_.notify_one();
@@ -280,10 +280,12 @@ class ViewLoop {
       const auto quality = clients_.empty() ? std::nullopt : interaction_.next(now);
       if (quality) {
         const Scene scene = view_;
-        const auto inputSeq = inputSeq_;
+        std::map<int, ReflectedInput> inputs;
+        for (const auto& [id, input] : inputs_)
+          inputs[id] = {input.seq, std::chrono::duration<double>(now - input.arrived).count()};
         const auto clients = clients_;
         lock.unlock();
-        const bool ok = renderForClients(scene, *quality, inputSeq, clients);
+        const bool ok = renderForClients(scene, *quality, inputs, clients);
         lock.lock();
         if (!ok) return 1;
         continue;
@@ -328,7 +330,7 @@ class ViewLoop {
   }
 
   // Renders the view for the clients; false after a failure that is not the latest change's.
-  bool renderForClients(const Scene& scene, Quality quality, const std::map<int, std::int64_t>& inputSeq,
+  bool renderForClients(const Scene& scene, Quality quality, const std::map<int, ReflectedInput>& inputs,
                         const std::map<int, std::shared_ptr<ClientLink>>& clients) {
     QualityChoice choice;
     if (quality == Quality::Interactive)
@@ -353,25 +355,25 @@ class ViewLoop {
     if (quality == Quality::Interactive) {
       auto image = jpeg_.encode(rgba.data(), frame.image.width(), frame.image.height(), kInteractiveJpegQuality,
                                 ChromaSubsampling::Quarter);
-      offer(scene, frame, quality, choice, "jpeg", std::move(image), encodeStart, inputSeq, clients);
+      offer(scene, frame, quality, choice, "jpeg", std::move(image), encodeStart, inputs, clients);
       return true;
     }
     if (options_.still != StillCodec::Png) {
       auto image = jpeg_.encode(rgba.data(), frame.image.width(), frame.image.height(), kStillJpegQuality,
                                 ChromaSubsampling::Full);
-      offer(scene, frame, quality, choice, "jpeg", std::move(image), encodeStart, inputSeq, clients);
+      offer(scene, frame, quality, choice, "jpeg", std::move(image), encodeStart, inputs, clients);
     }
     if (options_.still != StillCodec::Jpeg) {
       const auto pngStart = Clock::now();
-      offer(scene, frame, quality, choice, "png", encodePng(frame.image, glm::vec3(scene.background)), pngStart,
-            inputSeq, clients);
+      offer(scene, frame, quality, choice, "png", encodePng(frame.image, glm::vec3(scene.background)), pngStart, inputs,
+            clients);
     }
     return true;
   }
 
   void offer(const Scene& scene, const Frame& frame, Quality quality, const QualityChoice& choice,
              const std::string& codec, std::vector<std::uint8_t> image, Clock::time_point encodeStart,
-             const std::map<int, std::int64_t>& inputSeq, const std::map<int, std::shared_ptr<ClientLink>>& clients) {
+             const std::map<int, ReflectedInput>& inputs, const std::map<int, std::shared_ptr<ClientLink>>& clients) {
     auto out = std::make_shared<OutgoingFrame>();
     json stages = frame.timer.stagesJson();
     stages["encode"] = std::chrono::duration<double>(Clock::now() - encodeStart).count();
@@ -393,7 +395,7 @@ class ViewLoop {
                    {"bytes", image.size()},
                    {"ranks", driver_.ranks()}};
     out->image = std::move(image);
-    out->inputSeq = inputSeq;
+    out->inputs = inputs;
     for (const auto& [id, client] : clients) client->offerFrame(out);
   }
 
@@ -477,7 +479,11 @@ class ViewLoop {
   bool sceneChanged_ = false;
   InteractionState interaction_;
   std::map<int, std::shared_ptr<ClientLink>> clients_;
-  std::map<int, std::int64_t> inputSeq_;
+  struct LatestInput {
+    std::int64_t seq;
+    Clock::time_point arrived;
+  };
+  std::map<int, LatestInput> inputs_;  // each client's last message, and when it arrived
   std::deque<Snapshot> snapshots_;
 };
 

@@ -141,8 +141,8 @@ TEST(Serve, AClientGetsTheSceneThenAStillAndACameraMessageMovesTheView) {
   EXPECT_TRUE((*scene)["scene"]["camera"].contains("eye"));
   auto first = nextStillPng(client, seconds(30));
   ASSERT_TRUE(first.has_value());
-  for (const char* key : {"seq", "input_seq", "quality", "codec", "width", "height", "full_width", "full_height", "x",
-                          "y", "scale", "step", "stages", "predicted_s", "bytes"})
+  for (const char* key : {"seq", "input_seq", "input_wait_s", "quality", "codec", "width", "height", "full_width",
+                          "full_height", "x", "y", "scale", "step", "stages", "predicted_s", "bytes"})
     EXPECT_TRUE(first->header.contains(key)) << key;
   EXPECT_EQ(first->header["quality"], "still");
   EXPECT_EQ(first->header["bytes"], first->image.size());

@@ -13,12 +13,19 @@
 
 namespace vl3::serve {
 
+// A client's last message that a frame reflects, and how long it waited for the frame in
+// progress when it arrived before this frame's render could start.
+struct ReflectedInput {
+  std::int64_t seq = -1;
+  double waitedSeconds = 0;
+};
+
 // A frame as the render loop hands it to every client: the header's common fields and the
-// encoded image; each client's copy adds its own `input_seq`.
+// encoded image; each client's copy adds its own `input_seq` and `input_wait_s`.
 struct OutgoingFrame {
   nlohmann::json header;  // with "seq"
   std::vector<std::uint8_t> image;
-  std::map<int, std::int64_t> inputSeq;  // client id -> the last message of theirs it reflects
+  std::map<int, ReflectedInput> inputs;  // by client id
 };
 
 inline constexpr int kFramesInFlight = 2;
