@@ -1,7 +1,7 @@
 // The viewer end to end in Debian's Chromium (playwright-core, executablePath /usr/bin/chromium;
-// no downloaded browser) against `vl3 serve` on 127.0.0.1: the page shows the volume, a drag turns
-// it and a still follows, a transfer-function edit changes it, and Save scene reproduces the view
-// with `vl3 render`. Screenshots go to $VL3_SCREENSHOTS. Run by ctest (label browser).
+// no downloaded browser) against `vl3 serve` on 127.0.0.1: the page shows the volume, a mouse or
+// touch drag turns it and a still follows, a transfer-function edit changes it, and Save scene
+// reproduces the view with `vl3 render`. Screenshots go to $VL3_SCREENSHOTS. Run by ctest (label browser).
 import {test, before, after} from 'node:test';
 import assert from 'node:assert/strict';
 import {spawn, execFileSync} from 'node:child_process';
@@ -116,6 +116,26 @@ test('a drag turns the view and a still arrives within 500 ms of mouse-up', asyn
   assert.ok(waited <= 500, `the still came ${waited} ms after mouse-up`);
 });
 
+test('a one-finger touch drag turns the view too', async () => {
+  const before = await canvasHash();
+  const box = await page.locator('#view').boundingBox();
+  const x = box.x + box.width / 2, y = box.y + box.height / 2;
+  const cdp = await page.context().newCDPSession(page);
+  await cdp.send('Emulation.setTouchEmulationEnabled', {enabled: true, maxTouchPoints: 2});
+  await cdp.send('Input.dispatchTouchEvent', {type: 'touchStart', touchPoints: [{x, y}]});
+  for (let i = 1; i <= 10; ++i) {
+    await cdp.send('Input.dispatchTouchEvent', {type: 'touchMove', touchPoints: [{x: x - 10 * i, y: y + 4 * i}]});
+    await page.waitForTimeout(16);
+  }
+  const sentBefore = await page.evaluate(() => window.vl3.seq);
+  await cdp.send('Input.dispatchTouchEvent', {type: 'touchEnd', touchPoints: []});
+  await until((seq) => window.vl3.lastHeader.quality === 'still' && window.vl3.lastHeader.input_seq >= seq,
+              sentBefore, 5000);
+  assert.ok(sentBefore > 0);
+  assert.notEqual(await canvasHash(), before, 'the touch drag did not change the image');
+  await cdp.send('Emulation.setTouchEmulationEnabled', {enabled: false});
+});
+
 test('a transfer-function edit changes the image', async () => {
   const before = await canvasHash();
   const seen = await frames();
@@ -128,8 +148,14 @@ test('a transfer-function edit changes the image', async () => {
 });
 
 test('save scene reproduces the view with vl3 render', async () => {
-  // The still after everything above, then the scene the button saves.
-  await until(() => window.vl3.lastPng !== null && window.vl3.lastHeader.codec === 'png');
+  // The still after everything above (the last message reflected, at the view's latest size:
+  // a resize from the touch emulation may still be on its way), then the scene the button saves.
+  await page.waitForTimeout(500);
+  await until(() => {
+    const {lastHeader: h, scene, seq} = window.vl3;
+    return window.vl3.lastPng !== null && h.codec === 'png' && h.input_seq === seq &&
+           `${h.full_width}x${h.full_height}` === scene.scene.size;
+  });
   const download = page.waitForEvent('download');
   await page.click('#save-scene');
   const saved = join(work, 'saved-scene.json');
