@@ -18,25 +18,6 @@
 
 namespace vl3::app {
 
-namespace {
-
-std::atomic<bool> stopRequested{false};
-
-extern "C" void requestStop(int) { stopRequested = true; }
-
-// SIGINT and SIGTERM end the server cleanly: under mpiexec every rank gets them, and rank 0
-// tells the others to stop, so none is left waiting.
-void installStopHandlers() {
-  struct sigaction action {};
-  action.sa_handler = requestStop;
-  sigemptyset(&action.sa_mask);
-  sigaction(SIGINT, &action, nullptr);
-  sigaction(SIGTERM, &action, nullptr);
-  std::signal(SIGPIPE, SIG_IGN);  // a client that goes away mid-write is an error code, not a signal
-}
-
-}  // namespace
-
 void ServeCommand::add(CLI::App& app) {
   command_ = app.add_subcommand("serve", "serve a scene to browsers: turn it, edit its transfer function, stream it");
   command_->add_option("scene", sceneFile, "scene file (JSON); flags override it");
@@ -56,6 +37,21 @@ void ServeCommand::add(CLI::App& app) {
 
 #ifdef VL3_WITH_SERVE
 namespace {
+
+std::atomic<bool> stopRequested{false};
+
+extern "C" void requestStop(int) { stopRequested = true; }
+
+// SIGINT and SIGTERM end the server cleanly: under mpiexec every rank gets them, and rank 0
+// tells the others to stop, so none is left waiting.
+void installStopHandlers() {
+  struct sigaction action {};
+  action.sa_handler = requestStop;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+  std::signal(SIGPIPE, SIG_IGN);  // a client that goes away mid-write is an error code, not a signal
+}
 
 serve::ServerOptions serverOptions(const std::string& listen, const std::string& token, int maxClients) {
   serve::ServerOptions options;
