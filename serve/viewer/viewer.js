@@ -20,6 +20,7 @@ const state = {
   fps: 0,
   lastPng: null,     // the latest full-quality still, for "save PNG"
   frames: 0,
+  requested: null,   // the view size last asked for
 };
 window.vl3 = state;  // for the browser tests
 
@@ -331,7 +332,8 @@ function sendSize() {
   const height = Math.max(16, Math.round(view.clientHeight * devicePixelRatio));
   const limits = state.scene.limits;
   const fit = Math.min(1, limits.max_width / width, limits.max_height / height);
-  send({type: 'resize', width: Math.floor(width * fit), height: Math.floor(height * fit)});
+  state.requested = {width: Math.floor(width * fit), height: Math.floor(height * fit)};
+  send({type: 'resize', ...state.requested});
 }
 let resizeTimer = 0;
 new ResizeObserver(() => {

@@ -76,8 +76,12 @@ before(async () => {
   page = await browser.newPage({viewport: {width: 1100, height: 700}, acceptDownloads: true});
   page.on('pageerror', (e) => console.error('page error:', e.message));
   await page.goto(url);
-  await until(() => window.vl3 && window.vl3.lastHeader && window.vl3.lastHeader.quality === 'still' &&
-                    window.vl3.scene && window.vl3.lastHeader.full_width === document.getElementById('view').width);
+  // The still at the size the page asked for (its first resize settled).
+  await until(() => {
+    const s = window.vl3;
+    return s && s.lastHeader && s.requested && s.lastHeader.quality === 'still' && s.lastHeader.codec === 'png' &&
+           s.lastHeader.full_width === s.requested.width && s.lastHeader.full_height === s.requested.height;
+  }, undefined, 30000);
 });
 
 after(async () => {
@@ -90,6 +94,7 @@ test('the page loads and the canvas shows the volume', async () => {
   const view = await page.evaluate(() => [document.getElementById('view').width, document.getElementById('view').height]);
   const covered = await coveredPixels();
   assert.ok(covered > view[0] * view[1] * 0.05, `only ${covered} of ${view[0] * view[1]} pixels show the volume`);
+  await until(() => window.vl3.lastHeader.quality === 'still');
   const stats = await page.locator('#stats').innerText();
   for (const word of ['render', 'fps', 'bytes', 'still']) assert.ok(stats.includes(word), `stats lack ${word}: ${stats}`);
 });
@@ -134,6 +139,27 @@ test('a one-finger touch drag turns the view too', async () => {
   assert.ok(sentBefore > 0);
   assert.notEqual(await canvasHash(), before, 'the touch drag did not change the image');
   await cdp.send('Emulation.setTouchEmulationEnabled', {enabled: false});
+});
+
+test('double click re-centres on the volume and r resets the camera', async () => {
+  const home = await page.evaluate(() => window.vl3.home);
+  const box = await page.locator('#view').boundingBox();
+  // Pan away (shift drag), then double click: the target is the volume's centre again.
+  await page.keyboard.down('Shift');
+  await page.mouse.move(box.x + 200, box.y + 200);
+  await page.mouse.down();
+  await page.mouse.move(box.x + 260, box.y + 230, {steps: 5});
+  await page.mouse.up();
+  await page.keyboard.up('Shift');
+  const panned = await page.evaluate(() => window.vl3.camera.target);
+  assert.notDeepEqual(panned, home.target, 'the shift drag did not pan');
+  await page.mouse.dblclick(box.x + 200, box.y + 200);
+  assert.deepEqual(await page.evaluate(() => window.vl3.camera.target), home.target);
+  await page.keyboard.press('r');
+  assert.deepEqual(await page.evaluate(() => window.vl3.camera), home);
+  // The server shows the reset view: a still reflecting the last message.
+  await until(() => window.vl3.lastHeader.quality === 'still' && window.vl3.lastHeader.input_seq === window.vl3.seq,
+              undefined, 5000);
 });
 
 test('a transfer-function edit changes the image', async () => {
