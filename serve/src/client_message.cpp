@@ -11,14 +11,6 @@
 
 namespace vl3::serve {
 
-namespace {
-
-using nlohmann::json;
-
-const std::string kSource = "message";
-
-// What a client may change while serving: how the data looks, never what is read or where
-// anything is written.
 const std::set<std::string>& liveSceneKeys() {
   static const std::set<std::string> keys = [] {
     std::set<std::string> k{"size",       "step",         "transfer_function", "effects", "early_termination",
@@ -29,6 +21,12 @@ const std::set<std::string>& liveSceneKeys() {
   }();
   return keys;
 }
+
+namespace {
+
+using nlohmann::json;
+
+const std::string kSource = "message";
 
 const std::set<std::string>& cameraKeys() {
   static const std::set<std::string> keys = [] {

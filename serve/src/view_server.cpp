@@ -39,15 +39,6 @@ constexpr int kInteractiveJpegQuality = 50;
 constexpr int kStillJpegQuality = 90;
 constexpr int kHistogramBins = 256;
 
-// Every key a frame command carries: what a client may change, and the explicit camera.
-std::set<std::string> commandKeys() {
-  std::set<std::string> keys{"size",       "step",         "transfer_function", "effects", "early_termination",
-                             "background", "interpolation"};
-  for (const auto& setting : sceneSettings())
-    if (setting.group() == "camera") keys.insert(setting.key);
-  return keys;
-}
-
 json onlyKeys(const json& full, const std::set<std::string>& keys) {
   json out = json::object();
   for (const auto& key : keys) {
@@ -69,7 +60,7 @@ Message toMessage(const std::string& text) {
 
 // A frame command: the view's settings, the size and step to render it at, or stop.
 struct FrameCommand {
-  json scene;  // commandKeys() of the view
+  json scene;  // liveSceneKeys() of the view
   int width = 0, height = 0;
   double stepFactor = 1.0;
   bool stop = false;
@@ -92,7 +83,7 @@ struct FrameCommand {
 // Renders a command on this rank: every rank builds the same request from the same command.
 void renderCommand(FrameDriver& driver, const Scene& base, const FrameCommand& command, Frame& frame) {
   Scene scene = base;
-  applySceneChange(scene, command.scene, "frame command", commandKeys());
+  applySceneChange(scene, command.scene, "frame command", liveSceneKeys());
   scene.step *= command.stepFactor;
   const TransferFunction tf = sceneTransferFunction(scene, driver.range());
   const double aspect = static_cast<double>(scene.width) / scene.height;
@@ -300,7 +291,7 @@ class ViewLoop {
     FrameCommand command;
     // The scene's own camera keys, not liveSceneJson's explicit eye: the orbit's doubles are the
     // ones `vl3 render` computes, so a still equals its image exactly.
-    command.scene = onlyKeys(sceneToJson(scene), commandKeys());
+    command.scene = onlyKeys(sceneToJson(scene), liveSceneKeys());
     command.width = std::max(1, static_cast<int>(std::lround(scene.width * scale)));
     command.height = std::max(1, static_cast<int>(std::lround(scene.height * scale)));
     command.stepFactor = stepFactor;
@@ -505,7 +496,7 @@ json liveSceneJson(const Scene& scene, const Geometry& geometry) {
 }
 
 Scene sceneWithQuery(const Scene& scene, const std::map<std::string, std::string>& query, const LiveLimits& limits) {
-  const std::set<std::string> keys = commandKeys();
+  const std::set<std::string>& keys = liveSceneKeys();
   Scene changed = scene;
   for (const auto& [name, value] : query) {
     if (name == "token") continue;

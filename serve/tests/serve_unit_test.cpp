@@ -126,12 +126,12 @@ TEST(ServeMessages, OutOfRangeOrForbiddenValuesAreRefusedAndChangeNothing) {
   const LiveLimits limits{640, 480};
   expectErrorMentioning([&] { applied(scene, R"({"type":"resize","width":1000,"height":200})", limits); },
                         {"size", "--max-size"});
-  // A refused change leaves the scene as it was.
+  // A refused change leaves the scene as it was: applySceneChange changes it in place, and a
+  // valid key read before the bad one must not stay applied.
   Scene view = sampleScene();
-  try {
-    view = applied(view, R"({"type":"set","seq":1,"scene":{"step":0.5,"early_termination":7}})");
-  } catch (const Error&) {
-  }
+  expectErrorMentioning(
+      [&] { applySceneChange(view, json::parse(R"({"step":0.5,"camera":{"fov":500}})"), "message", liveSceneKeys()); },
+      {"fov"});
   EXPECT_EQ(view.step, 1.0);
 }
 

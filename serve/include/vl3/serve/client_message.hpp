@@ -4,6 +4,8 @@
 #include <cstddef>
 #include <cstdint>
 #include <nlohmann/json.hpp>
+#include <set>
+#include <string>
 #include <string_view>
 
 #include "vl3/pipeline/scene.hpp"
@@ -13,6 +15,10 @@ namespace vl3::serve {
 inline constexpr std::size_t kMaxClientMessageBytes = 64 * 1024;
 // The finest step a client may ask for, in voxels: finer ones cost without showing more.
 inline constexpr double kFinestLiveStep = 0.05;
+
+// The scene keys a client may change while serving ("step", "camera.azimuth", ...): how the data
+// looks, never what is read or where anything is written. Frame commands carry these too.
+const std::set<std::string>& liveSceneKeys();
 
 enum class ClientMessageType { Camera, Set, Ack, Resize };
 
