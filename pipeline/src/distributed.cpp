@@ -34,15 +34,6 @@ void injectFault(const Communicator& comm, const char* phase) {
   throw Error(std::string("injected fault in phase ") + phase + " (VL3_FAULT_RANK)");
 }
 
-Message toMessage(const std::string& text) {
-  const auto* bytes = reinterpret_cast<const std::byte*>(text.data());
-  return Message(bytes, bytes + text.size());
-}
-
-std::string toText(const Message& message) {
-  return std::string(reinterpret_cast<const char*>(message.data()), message.size());
-}
-
 // Every rank must have parsed the same scene; the output paths may differ.
 void checkSameScene(Communicator& comm, const Scene& scene) {
   nlohmann::json mine = sceneToJson(scene);

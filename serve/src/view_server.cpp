@@ -53,11 +53,6 @@ json onlyKeys(const json& full, const std::set<std::string>& keys) {
   return out;
 }
 
-Message toMessage(const std::string& text) {
-  const auto* bytes = reinterpret_cast<const std::byte*>(text.data());
-  return Message(bytes, bytes + text.size());
-}
-
 // A frame command: the view's settings, the size and step to render it at, or stop.
 struct FrameCommand {
   json scene;  // liveSceneKeys() of the view
@@ -97,8 +92,7 @@ void renderCommand(FrameDriver& driver, const Scene& base, const FrameCommand& c
 int followCommands(FrameDriver& driver, const Scene& base, Communicator& comm) {
   for (;;) {
     const Message message = comm.receive(0, kCommandTag);
-    const auto command =
-        FrameCommand::fromJson(json::parse(std::string(reinterpret_cast<const char*>(message.data()), message.size())));
+    const auto command = FrameCommand::fromJson(json::parse(toText(message)));
     if (command.stop) return command.status;
     Frame frame;
     try {

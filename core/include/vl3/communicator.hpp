@@ -11,6 +11,15 @@ namespace vl3 {
 
 using Message = std::vector<std::byte>;
 
+// Text as a message's bytes, and back (errors, scenes and commands that ranks exchange).
+inline Message toMessage(const std::string& text) {
+  const auto* bytes = reinterpret_cast<const std::byte*>(text.data());
+  return Message(bytes, bytes + text.size());
+}
+inline std::string toText(const Message& message) {
+  return std::string(reinterpret_cast<const char*>(message.data()), message.size());
+}
+
 class Communicator {
  public:
   virtual ~Communicator() = default;
