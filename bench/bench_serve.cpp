@@ -1,8 +1,8 @@
 // vl3 serve under a client that orbits: a camera message every 16 ms, every frame acknowledged,
 // for SECONDS; then the still after the last input, and TurboJPEG's encode of a 1920x1080 frame.
 // Prints delivered frames per second, input-to-frame latency (p50, p95), the server's overhead
-// (latency less render and composite, p95) split into the wait for the frame in progress and
-// the rest, bytes per frame, and the still's delay.
+// (latency less render and composite, p95) split into the wait for the frame in progress, the
+// copy to 8 bits and the encode, and the rest (transit), bytes per frame, and the still's delay.
 // usage: vl3_bench_serve SECONDS [--mpi N] -- SERVE_ARGS...   (docs/streaming.md, Benchmarks)
 #include <signal.h>
 
@@ -81,7 +81,7 @@ int main(int argc, char** argv) {
   client.nextFrame(milliseconds(60000));  // the first still
 
   std::map<std::int64_t, Clock::time_point> sent;
-  std::vector<double> latency, overhead, ownOverhead, waited, bytes;
+  std::vector<double> latency, overhead, ownOverhead, waited, encoding, transit, bytes, scales, steps;
   int frames = 0;
   std::int64_t seq = 0, lastReflected = 0;
   const auto start = Clock::now();
@@ -100,6 +100,10 @@ int main(int argc, char** argv) {
     client.sendText(nlohmann::json{{"type", "ack"}, {"seq", header["seq"]}}.dump());
     ++frames;
     bytes.push_back(header["bytes"].get<double>());
+    if (header["quality"] == "interactive") {
+      scales.push_back(header["scale"].get<double>());
+      steps.push_back(header["step"].get<double>());
+    }
     const std::int64_t reflected = header["input_seq"].get<std::int64_t>();
     if (reflected > lastReflected && sent.count(reflected)) {
       const double l = seconds(Clock::now() - sent[reflected]);
@@ -110,6 +114,9 @@ int main(int argc, char** argv) {
       overhead.push_back(l - renderAndComposite);
       waited.push_back(queued);
       ownOverhead.push_back(l - renderAndComposite - queued);
+      const double copyAndEncode = header["measured_s"].get<double>() - renderAndComposite;  // the copy and the encode
+      encoding.push_back(copyAndEncode);
+      transit.push_back(l - renderAndComposite - queued - copyAndEncode);
       lastReflected = reflected;
     }
   }
@@ -123,7 +130,8 @@ int main(int argc, char** argv) {
     if (frame->header["quality"] == "still" && frame->header["input_seq"] == seq) {
       if (stillDelay < 0) {  // the first of the still's images
         stillDelay = seconds(Clock::now() - lastInput);
-        stillRender = frame->header["measured_s"].get<double>();
+        const auto& h = frame->header;
+        stillRender = stage(h, "render") + stage(h, "readback") + stage(h, "network") + stage(h, "blend");
       }
       if (frame->header["codec"] == "png") break;
     }
@@ -136,9 +144,15 @@ int main(int argc, char** argv) {
               1e3 * percentile(overhead, 0.95));
   std::printf("  waiting for the frame in progress  p50 %.1f ms, p95 %.1f ms\n", 1e3 * percentile(waited, 0.5),
               1e3 * percentile(waited, 0.95));
-  std::printf("  the rest (transit, encode, send)   p50 %.1f ms, p95 %.1f ms\n", 1e3 * percentile(ownOverhead, 0.5),
+  std::printf("  the rest (encode, transit)         p50 %.1f ms, p95 %.1f ms\n", 1e3 * percentile(ownOverhead, 0.5),
               1e3 * percentile(ownOverhead, 0.95));
+  std::printf("    the copy to 8 bits and encode    p50 %.1f ms, p95 %.1f ms\n", 1e3 * percentile(encoding, 0.5),
+              1e3 * percentile(encoding, 0.95));
+  std::printf("    transit (both ways) and the rest p50 %.1f ms, p95 %.1f ms\n", 1e3 * percentile(transit, 0.5),
+              1e3 * percentile(transit, 0.95));
   std::printf("bytes per frame      median %.1f KiB\n", percentile(bytes, 0.5) / 1024);
+  std::printf("interactive frames   scale median %.3f (p5 %.3f), step median %.3g\n", percentile(scales, 0.5),
+              percentile(scales, 0.05), percentile(steps, 0.5));
   std::printf("still after input    %.0f ms (its full render %.0f ms; %.0f ms besides)\n", 1e3 * stillDelay,
               1e3 * stillRender, 1e3 * (stillDelay - stillRender));
   std::printf("encode 1920x1080     %.1f ms (TurboJPEG, quality 50, 4:2:0, median of 15)\n", 1e3 * encode);

@@ -414,6 +414,10 @@ void HttpServer::Impl::accept() {
         socket.close(ignored);
       } else {
         ++connections;
+        // Small messages (a frame's header, an error) go out at once rather than wait on
+        // Nagle's algorithm for the peer's delayed acknowledgement.
+        beast::error_code ignored;
+        socket.set_option(tcp::no_delay(true), ignored);
         auto connection = std::make_shared<HttpConnection>(*this, std::move(socket));
         live.insert(connection);
         connection->start();

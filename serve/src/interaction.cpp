@@ -13,8 +13,30 @@ namespace vl3::serve {
 const char* qualityName(Quality quality) { return quality == Quality::Still ? "still" : "interactive"; }
 
 void InteractionState::input(Clock::time_point now) {
+  const Clock::duration gap = now - lastInput_;
+  if (gap < settle_) {
+    gaps_.push_back(gap);
+    while (gaps_.size() > kPaceWindow) gaps_.pop_front();
+  } else {
+    gaps_.clear();
+  }
   lastInput_ = now;
   changed_ = true;
+}
+
+std::optional<Clock::duration> InteractionState::inputInterval() const {
+  if (gaps_.size() < 3) return std::nullopt;
+  std::vector<Clock::duration> sorted(gaps_.begin(), gaps_.end());
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+  return sorted[sorted.size() / 2];
+}
+
+double interactiveBudget(double targetFps, std::optional<Clock::duration> inputInterval) {
+  constexpr double kShare = 0.8, kFastestPace = 1.0 / 60;
+  double seconds = 1.0 / targetFps;
+  if (inputInterval)
+    seconds = std::min(seconds, std::max(kFastestPace, std::chrono::duration<double>(*inputInterval).count()));
+  return kShare * seconds;
 }
 
 void InteractionState::owe(Clock::time_point now) {
@@ -91,7 +113,7 @@ double QualityChooser::predict(double pixels, double samples) const {
   return fixed_ + perPixel_ * pixels + perSample_ * samples;
 }
 
-QualityChoice QualityChooser::choose(int width, int height, double samplesPerPixel) const {
+QualityChoice QualityChooser::choose(int width, int height, double samplesPerPixel, double budgetSeconds) const {
   // Fewer pixels first (they are scaled up smoothly), then a coarser step.
   static constexpr std::array<std::array<double, 2>, 9> kLadder{{{1.0, 1.0},
                                                                  {0.75, 1.0},
@@ -107,7 +129,7 @@ QualityChoice QualityChooser::choose(int width, int height, double samplesPerPix
   for (const auto& [scale, stepFactor] : kLadder) {
     const double pixels = fullPixels * scale * scale;
     choice = {scale, stepFactor, predict(pixels, samplesPerPixel * pixels / stepFactor)};
-    if (!fitted_ || choice.predictedSeconds <= budget_) return choice;
+    if (!fitted_ || choice.predictedSeconds <= budgetSeconds) return choice;
   }
   return choice;
 }

@@ -117,7 +117,7 @@ class ViewLoop {
         comm_(comm),
         options_(options),
         stop_(stop),
-        chooser_(0.8 / options.targetFps),
+        budget_(interactiveBudget(options.targetFps, std::nullopt)),
         view_(scene),
         lastGood_(scene) {
     if (!options.calibration.empty()) seedChooser(model::readCalibration(options.calibration).parameters);
@@ -140,7 +140,7 @@ class ViewLoop {
       stopFollowers(1);
       throw;
     }
-    recordCost(first, 1.0);
+    recordCost(first, 1.0, first.timer.total());
     server_ = std::make_unique<HttpServer>(options_.server, handlers());
     server_->start();
     announce("http://" + options_.server.host + ":" + std::to_string(server_->port()) +
@@ -265,6 +265,7 @@ class ViewLoop {
       const auto quality = clients_.empty() ? std::nullopt : interaction_.next(now);
       if (quality) {
         const Scene scene = view_;
+        budget_ = interactiveBudget(options_.targetFps, interaction_.inputInterval());
         std::map<int, ReflectedInput> inputs;
         for (const auto& [id, input] : inputs_)
           inputs[id] = {input.seq, std::chrono::duration<double>(now - input.arrived).count()};
@@ -307,11 +308,11 @@ class ViewLoop {
     comm_->flush();
   }
 
-  void recordCost(const Frame& frame, double stepFactor) {
+  void recordCost(const Frame& frame, double stepFactor, double busySeconds) {
     const double pixels = static_cast<double>(frame.image.width()) * frame.image.height();
     const double samples = frame.timer.counter("samples");
     if (pixels > 0 && samples > 0) samplesPerPixel_ = samples / pixels * stepFactor;
-    chooser_.record(pixels, samples, frame.timer.total());
+    chooser_.record(pixels, samples, busySeconds);
   }
 
   // Renders the view for the clients; false after a failure that is not the latest change's.
@@ -319,11 +320,12 @@ class ViewLoop {
                         const std::map<int, std::shared_ptr<ClientLink>>& clients) {
     QualityChoice choice;
     if (quality == Quality::Interactive)
-      choice = chooser_.choose(scene.width, scene.height, samplesPerPixel_);
+      choice = chooser_.choose(scene.width, scene.height, samplesPerPixel_, budget_);
     else
       choice.predictedSeconds = chooser_.predict(static_cast<double>(scene.width) * scene.height,
                                                  samplesPerPixel_ * scene.width * scene.height);
     Frame frame;
+    const auto start = Clock::now();
     try {
       render(commandFor(scene, choice.scale, choice.stepFactor), frame);
     } catch (const Error& e) {
@@ -333,35 +335,49 @@ class ViewLoop {
       std::lock_guard lock(mutex_);
       lastGood_ = scene;
     }
-    recordCost(frame, choice.stepFactor);
-    if (clients.empty()) return true;
-    const auto rgba = toRgba8(frame.image, glm::vec3(scene.background));
-    const auto encodeStart = Clock::now();
-    if (quality == Quality::Interactive) {
-      auto image = jpeg_.encode(rgba.data(), frame.image.width(), frame.image.height(), kInteractiveJpegQuality,
-                                ChromaSubsampling::Quarter);
-      offer(scene, frame, quality, choice, "jpeg", std::move(image), encodeStart, inputs, clients);
+    if (clients.empty()) {
+      recordCost(frame, choice.stepFactor, frame.timer.total());
       return true;
     }
-    if (options_.still != StillCodec::Png) {
-      auto image = jpeg_.encode(rgba.data(), frame.image.width(), frame.image.height(), kStillJpegQuality,
-                                ChromaSubsampling::Full);
-      offer(scene, frame, quality, choice, "jpeg", std::move(image), encodeStart, inputs, clients);
+    const auto rgba = toRgba8(frame.image, glm::vec3(scene.background));
+    const auto encodeStart = Clock::now();
+    const bool interactive = quality == Quality::Interactive;
+    if (interactive || options_.still != StillCodec::Png) {
+      auto image = jpeg_.encode(rgba.data(), frame.image.width(), frame.image.height(),
+                                interactive ? kInteractiveJpegQuality : kStillJpegQuality,
+                                interactive ? ChromaSubsampling::Quarter : ChromaSubsampling::Full);
+      // The chooser predicts the render thread's whole time, up to the first image it sends.
+      const Clock::time_point end = Clock::now();
+      recordCost(frame, choice.stepFactor, seconds(end - start));
+      offer(scene, frame, quality, choice, "jpeg", std::move(image), {encodeStart, end, seconds(end - start)}, inputs,
+            clients);
     }
-    if (options_.still != StillCodec::Jpeg) {
+    if (!interactive && options_.still != StillCodec::Jpeg) {
       const auto pngStart = Clock::now();
-      offer(scene, frame, quality, choice, "png", encodePng(frame.image, glm::vec3(scene.background)), pngStart, inputs,
+      auto image = encodePng(frame.image, glm::vec3(scene.background));
+      const Clock::time_point end = Clock::now();
+      if (options_.still == StillCodec::Png) recordCost(frame, choice.stepFactor, seconds(end - start));
+      offer(scene, frame, quality, choice, "png", std::move(image), {pngStart, end, seconds(end - start)}, inputs,
             clients);
     }
     return true;
   }
 
+  static double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+
+  // When an image's encode began and ended, and the render thread's time from the frame command
+  // to that image.
+  struct EncodeSpan {
+    Clock::time_point start, end;
+    double busySeconds;
+  };
+
   void offer(const Scene& scene, const Frame& frame, Quality quality, const QualityChoice& choice,
-             const std::string& codec, std::vector<std::uint8_t> image, Clock::time_point encodeStart,
+             const std::string& codec, std::vector<std::uint8_t> image, const EncodeSpan& span,
              const std::map<int, ReflectedInput>& inputs, const std::map<int, std::shared_ptr<ClientLink>>& clients) {
     auto out = std::make_shared<OutgoingFrame>();
     json stages = frame.timer.stagesJson();
-    stages["encode"] = std::chrono::duration<double>(Clock::now() - encodeStart).count();
+    stages["encode"] = seconds(span.end - span.start);
     out->header = {{"seq", ++frameSeq_},
                    {"quality", qualityName(quality)},
                    {"codec", codec},
@@ -375,7 +391,7 @@ class ViewLoop {
                    {"step", scene.step * choice.stepFactor},
                    {"stages", stages},
                    {"predicted_s", choice.predictedSeconds},
-                   {"measured_s", frame.timer.total()},
+                   {"measured_s", span.busySeconds},
                    {"samples", frame.timer.counter("samples")},
                    {"bytes", image.size()},
                    {"ranks", driver_.ranks()}};
@@ -437,7 +453,7 @@ class ViewLoop {
       json stats = client->stats();
       stats["type"] = "stats";
       stats["clients"] = clients_.size();
-      stats["budget_s"] = chooser_.budget();
+      stats["budget_s"] = budget_;
       client->sendText(stats.dump());
     }
   }
@@ -451,6 +467,7 @@ class ViewLoop {
   JpegEncoder jpeg_;
   Histogram histogram_;
   double samplesPerPixel_ = 0;
+  double budget_;  // the last interactive frame's (interactiveBudget)
   std::int64_t frameSeq_ = 0;
 
   // Before the clients: they are Beast's objects and must go while its network thread's

@@ -177,6 +177,32 @@ TEST(ServeInteraction, AQuietChangeAndANewClientGetAStillAtOnce) {
   EXPECT_FALSE(state.next(t0 + milliseconds(600)).has_value());
 }
 
+TEST(ServeInteraction, ThePaceIsTheMedianGapOfTheGestureUnderWay) {
+  InteractionState state(milliseconds(150));
+  const Clock::time_point t0 = Clock::time_point() + std::chrono::hours(1);
+  state.input(t0);
+  state.input(t0 + milliseconds(16));
+  state.input(t0 + milliseconds(32));
+  EXPECT_FALSE(state.inputInterval().has_value());  // two gaps only
+  state.input(t0 + milliseconds(80));               // one slow gap of 48 ms
+  EXPECT_EQ(*state.inputInterval(), milliseconds(16));
+  state.input(t0 + milliseconds(90));
+  EXPECT_EQ(*state.inputInterval(), milliseconds(16));  // the median of 16, 16, 48, 10
+  // A pause of the settle time starts a new gesture whose pace is not yet known.
+  state.input(t0 + milliseconds(300));
+  EXPECT_FALSE(state.inputInterval().has_value());
+  for (int i = 1; i <= 20; ++i) state.input(t0 + milliseconds(300 + 40 * i));
+  EXPECT_EQ(*state.inputInterval(), milliseconds(40));
+}
+
+TEST(ServeInteraction, TheBudgetIsTheShorterOfTheFrameRateAndThePace) {
+  EXPECT_DOUBLE_EQ(interactiveBudget(15, std::nullopt), 0.8 / 15);
+  EXPECT_DOUBLE_EQ(interactiveBudget(15, milliseconds(200)), 0.8 / 15);  // slow input: the frame rate rules
+  EXPECT_DOUBLE_EQ(interactiveBudget(15, milliseconds(25)), 0.8 * 0.025);
+  EXPECT_DOUBLE_EQ(interactiveBudget(15, milliseconds(2)), 0.8 / 60);  // never below 1/60 s
+  EXPECT_DOUBLE_EQ(interactiveBudget(100, milliseconds(25)), 0.8 / 100);
+}
+
 std::shared_ptr<const OutgoingFrame> frameNumbered(std::int64_t seq) {
   auto frame = std::make_shared<OutgoingFrame>();
   frame->header = {{"seq", seq}};
@@ -218,7 +244,7 @@ TEST(ServeOutbox, TextsGoFirstAndTheirQueueIsBounded) {
 TEST(ServeQuality, TheFitRecoversAKnownCostAndTheChoiceMeetsTheBudget) {
   // seconds = 2 ms + 10 ns per pixel + 2 ns per sample, measured exactly.
   const auto cost = [](double pixels, double samples) { return 0.002 + 1e-8 * pixels + 2e-9 * samples; };
-  QualityChooser chooser(0.05);
+  QualityChooser chooser;
   const double samplesPerPixel = 300;
   for (const double scale : {1.0, 0.5, 0.75, 0.25, 0.6, 0.9, 0.4})
     for (const double stepFactor : {1.0, 2.0}) {
@@ -227,7 +253,7 @@ TEST(ServeQuality, TheFitRecoversAKnownCostAndTheChoiceMeetsTheBudget) {
       chooser.record(pixels, samples, cost(pixels, samples));
     }
   EXPECT_NEAR(chooser.predict(1e6, 3e8), cost(1e6, 3e8), 1e-6);
-  const QualityChoice choice = chooser.choose(1280, 720, samplesPerPixel);
+  const QualityChoice choice = chooser.choose(1280, 720, samplesPerPixel, 0.05);
   // Full size costs 0.56 s, 0.75 0.32 s, 0.5 0.14 s, 0.5 at twice the step 0.073 s, 0.375 at
   // twice the step 0.042 s: the first within 50 ms.
   EXPECT_EQ(choice.scale, 0.375);
@@ -237,8 +263,8 @@ TEST(ServeQuality, TheFitRecoversAKnownCostAndTheChoiceMeetsTheBudget) {
 }
 
 TEST(ServeQuality, WithoutFramesTheFirstChoiceIsFullQuality) {
-  const QualityChooser chooser(0.01);
-  const QualityChoice choice = chooser.choose(1920, 1080, 500);
+  const QualityChooser chooser;
+  const QualityChoice choice = chooser.choose(1920, 1080, 500, 0.01);
   EXPECT_EQ(choice.scale, 1.0);
   EXPECT_EQ(choice.stepFactor, 1.0);
 }

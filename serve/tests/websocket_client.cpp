@@ -220,6 +220,8 @@ WebSocketClient::WebSocketClient(unsigned short port, const std::string& target,
                                                    });
   if (!runUntil(impl_->io, deadline, [&] { return done; }) || error)
     throw std::runtime_error("connect: " + error.message());
+  beast::error_code ignored;  // as browsers do: small messages (acks, camera moves) go at once
+  beast::get_lowest_layer(impl_->ws).socket().set_option(tcp::no_delay(true), ignored);
   impl_->ws.set_option(websocket::stream_base::decorator([origin](websocket::request_type& request) {
     if (!origin.empty()) request.set(http::field::origin, origin);
   }));
