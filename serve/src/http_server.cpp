@@ -133,6 +133,10 @@ namespace {
 
 class WebSocketClient;
 
+double secondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
 http::response<http::string_body> makeResponse(unsigned version, bool keepAlive, const HttpReply& reply) {
   http::response<http::string_body> response{static_cast<http::status>(reply.status), version};
   response.set(http::field::server, "vl3");
@@ -269,11 +273,15 @@ class WebSocketClient final : public ClientLink,
     const ReflectedInput input = mine == outFrame_->inputs.end() ? ReflectedInput{} : mine->second;
     header["input_seq"] = input.seq;
     header["input_wait_s"] = input.waitedSeconds;
+    header["send_s"] = lastSendSeconds_;
     outPrefix_ = framePrefix(header);
     const std::array<net::const_buffer, 2> buffers{net::buffer(outPrefix_), net::buffer(outFrame_->image)};
     ws_.binary(true);
     ws_.async_write(buffers, [self = shared_from_this()](beast::error_code ec, std::size_t) {
       self->writing_ = false;
+      // The send stage: from the frame's encode to its last byte handed to TCP (the outbox's
+      // wait for acks included); told with the next frame, the first that can know it.
+      self->lastSendSeconds_ = secondsSince(self->outFrame_->ready);
       self->outFrame_.reset();
       if (ec) return self->finish();
       ++self->framesSent_;
@@ -297,6 +305,7 @@ class WebSocketClient final : public ClientLink,
   websocket::stream<beast::tcp_stream> ws_;
   beast::flat_buffer buffer_;
   int id_;
+  double lastSendSeconds_ = 0;  // the network thread's only
   bool open_ = false, writing_ = false, closing_ = false, finished_ = false;
   Outbox outbox_;
   std::string outText_;

@@ -141,8 +141,9 @@ TEST(Serve, AClientGetsTheSceneThenAStillAndACameraMessageMovesTheView) {
   EXPECT_TRUE((*scene)["scene"]["camera"].contains("eye"));
   auto first = nextStillPng(client, seconds(30));
   ASSERT_TRUE(first.has_value());
-  for (const char* key : {"seq", "input_seq", "input_wait_s", "quality", "codec", "width", "height", "full_width",
-                          "full_height", "x", "y", "scale", "step", "stages", "predicted_s", "bytes"})
+  for (const char* key :
+       {"seq", "input_seq", "input_wait_s", "send_s", "quality", "codec", "width", "height", "full_width",
+        "full_height", "x", "y", "scale", "step", "stages", "predicted_s", "measured_s", "bytes"})
     EXPECT_TRUE(first->header.contains(key)) << key;
   EXPECT_EQ(first->header["quality"], "still");
   EXPECT_EQ(first->header["bytes"], first->image.size());
@@ -151,6 +152,9 @@ TEST(Serve, AClientGetsTheSceneThenAStillAndACameraMessageMovesTheView) {
   auto still = nextStillPng(client, seconds(30), 5);
   ASSERT_TRUE(still.has_value());
   EXPECT_EQ(still->header["input_seq"], 5);
+  // The JPEG before this PNG was sent: its send stage is known, from its encode to TCP.
+  EXPECT_GT(still->header["send_s"].get<double>(), 0.0);
+  EXPECT_LT(still->header["send_s"].get<double>(), 30.0);
   int width = 0, height = 0, w = 0, h = 0;
   const auto served = pngPixels(still->image, width, height);
   const auto rendered = renderedPixels({"--azimuth", "75", "--elevation", "30"}, w, h);

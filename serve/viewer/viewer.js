@@ -75,6 +75,8 @@ function showStats(header, latency) {
   const rows = [];
   for (const name of ['render', 'readback', 'network', 'blend', 'encode'])
     if (header.stages[name] !== undefined) rows.push([name, `${(header.stages[name] * 1000).toFixed(1)} ms`]);
+  // The server knows a frame's send only once it is sent: this is the previous frame's.
+  if (header.send_s !== undefined) rows.push(['send', `${(header.send_s * 1000).toFixed(1)} ms`]);
   rows.push(['predicted', `${(header.predicted_s * 1000).toFixed(1)} ms`]);
   rows.push(['fps', state.fps.toFixed(1)]);
   if (latency !== null) rows.push(['input to frame', `${latency.toFixed(0)} ms`]);

@@ -96,7 +96,7 @@ test('the page loads and the canvas shows the volume', async () => {
   assert.ok(covered > view[0] * view[1] * 0.05, `only ${covered} of ${view[0] * view[1]} pixels show the volume`);
   await until(() => window.vl3.lastHeader.quality === 'still');
   const stats = await page.locator('#stats').innerText();
-  for (const word of ['render', 'fps', 'bytes', 'still']) assert.ok(stats.includes(word), `stats lack ${word}: ${stats}`);
+  for (const word of ['render', 'encode', 'send', 'fps', 'bytes', 'still']) assert.ok(stats.includes(word), `stats lack ${word}: ${stats}`);
 });
 
 test('a drag turns the view and a still arrives within 500 ms of mouse-up', async () => {

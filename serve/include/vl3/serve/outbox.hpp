@@ -1,6 +1,7 @@
 // What waits to go to one client: a bounded queue of text messages and one frame, the latest
 // (latest frame wins), which goes out once fewer than kFramesInFlight frames are unacknowledged.
 #pragma once
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <deque>
@@ -21,11 +22,12 @@ struct ReflectedInput {
 };
 
 // A frame as the render loop hands it to every client: the header's common fields and the
-// encoded image; each client's copy adds its own `input_seq` and `input_wait_s`.
+// encoded image; each client's copy adds its own `input_seq`, `input_wait_s` and `send_s`.
 struct OutgoingFrame {
   nlohmann::json header;  // with "seq"
   std::vector<std::uint8_t> image;
-  std::map<int, ReflectedInput> inputs;  // by client id
+  std::map<int, ReflectedInput> inputs;                                            // by client id
+  std::chrono::steady_clock::time_point ready = std::chrono::steady_clock::now();  // encoded, offered
 };
 
 inline constexpr int kFramesInFlight = 2;
