@@ -1,8 +1,11 @@
 # libFuzzer targets, one per parser (VL3_FUZZ=ON, clang; see scripts/fuzz.sh and docs/loaders.md).
 # loader:file name the input is written to (an AMReX plotfile's Header, with no levels beside it).
-set(fuzzed_loaders "nrrd:input.nrrd" "metaimage:input.mha" "vtk:input.vtk" "amrex:Header")
+set(fuzzed_loaders "nrrd:input.nrrd" "metaimage:input.mha" "vtk:input.vtk" "amrex:Header" "qvis:input.dat")
 if(TARGET vl3_loader_vti)
   list(APPEND fuzzed_loaders "vti:input.vti" "vthb:input.vthb")
+endif()
+if(TARGET vl3_loader_voreen)
+  list(APPEND fuzzed_loaders "voreen:input.vvd")
 endif()
 if(TARGET vl3_loader_dicom)
   list(APPEND fuzzed_loaders "dicom:input.dcm")

@@ -2,6 +2,6 @@
 # Listed, unlike backends and compositors: a path goes to the first loader in this order that
 # claims it, so the order is a choice.
 add_subdirectory(common)
-foreach(loader raw nrrd metaimage vtk_legacy vti vthb dicom openvdb amrex synthetic)
+foreach(loader raw nrrd metaimage qvis voreen vtk_legacy vti vthb dicom openvdb amrex synthetic)
   add_subdirectory(${loader})
 endforeach()

@@ -10,7 +10,7 @@ case "$seconds" in ''|*[!0-9]*) echo "usage: scripts/fuzz.sh [SECONDS_PER_FUZZER
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
 jobs=$(nproc 2>/dev/null || echo 2)
-loaders=(nrrd metaimage vtk vti vthb amrex dicom)
+loaders=(nrrd metaimage qvis voreen vtk vti vthb amrex dicom)
 parsers=("${loaders[@]}" message)
 
 scripts/configure.sh fuzz

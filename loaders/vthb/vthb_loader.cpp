@@ -1,7 +1,5 @@
 // Loader 'vthb': VTK overlapping AMR (.vthb, version 1.1): levels of amr_box blocks, each a
 // .vti piece read by the vti loader, assembled into an AMR hierarchy kept sparse.
-#include <expat.h>
-
 #include <cmath>
 #include <map>
 #include <memory>
@@ -11,6 +9,7 @@
 #include "vl3/io.hpp"
 #include "vl3/loaders/amr.hpp"
 #include "vl3/loaders/sparse_loader.hpp"
+#include "vl3/loaders/xml_elements.hpp"
 #include "vl3/registry.hpp"
 #include "vti_file.hpp"
 
@@ -38,44 +37,15 @@ class VthbScanner {
   explicit VthbScanner(const std::string& path) : path_(path) {}
 
   VthbFile scan() {
-    std::unique_ptr<XML_ParserStruct, decltype(&XML_ParserFree)> parser(XML_ParserCreate(nullptr), XML_ParserFree);
-    if (!parser) fail(path_, "cannot create an XML parser");
-    XML_SetUserData(parser.get(), this);
-    XML_SetElementHandler(parser.get(), &VthbScanner::onStart, nullptr);
-    parser_ = parser.get();
-    if (fileSize(path_) > (std::int64_t{256} << 20)) fail(path_, "is over 256 MiB: not a .vthb index file");
-    const std::string text = readTextFile(path_);
-    const auto status = XML_Parse(parser_, text.data(), static_cast<int>(text.size()), XML_TRUE);
-    if (!error_.empty()) fail(path_, error_);
-    if (status != XML_STATUS_OK)
-      fail(path_, std::string("XML error at line ") + std::to_string(XML_GetCurrentLineNumber(parser_)) + ": " +
-                      XML_ErrorString(XML_GetErrorCode(parser_)));
+    scanXmlElements(path_, std::int64_t{256} << 20, "a .vthb index file",
+                    [this](const std::string& name, const XmlAttributes& values) { start(name, values); });
     if (!sawRoot_) fail(path_, "no <vtkOverlappingAMR> or <vtkHierarchicalBoxDataSet> element");
     if (file_.levels.empty()) fail(path_, "holds no <Block level=...> with data sets");
     return file_;
   }
 
  private:
-  static void onStart(void* self, const XML_Char* name, const XML_Char** attributes) {
-    auto* scanner = static_cast<VthbScanner*>(self);
-    std::map<std::string, std::string> values;
-    for (int i = 0; attributes[i]; i += 2) values[attributes[i]] = attributes[i + 1];
-    try {
-      scanner->start(name, values);
-    } catch (const Error& e) {
-      scanner->error_ = e.what();
-      XML_StopParser(scanner->parser_, XML_FALSE);
-    }
-  }
-
-  std::string need(const std::map<std::string, std::string>& values, const std::string& key,
-                   const std::string& element) {
-    const auto it = values.find(key);
-    if (it == values.end()) fail(path_, "<" + element + "> has no " + key + " attribute");
-    return it->second;
-  }
-
-  void start(const std::string& name, const std::map<std::string, std::string>& values) {
+  void start(const std::string& name, const XmlAttributes& values) {
     if (name == "VTKFile") {
       const std::string type = values.count("type") ? values.at("type") : "";
       if (type != "vtkOverlappingAMR" && type != "vtkHierarchicalBoxDataSet")
@@ -85,15 +55,15 @@ class VthbScanner {
         fail(path_, "VTKFile version \"" + version + "\": vl3 reads overlapping AMR version 1.1 (with amr_box)");
     } else if (name == "vtkOverlappingAMR" || name == "vtkHierarchicalBoxDataSet") {
       sawRoot_ = true;
-      const auto o = vti::attributeNumbers<3>(path_, "origin", need(values, "origin", name));
+      const auto o = vti::attributeNumbers<3>(path_, "origin", xmlAttribute(path_, values, "origin", name));
       file_.origin = {o[0], o[1], o[2]};
       const std::string grid = values.count("grid_description") ? values.at("grid_description") : "XYZ";
       if (grid != "XYZ")
         fail(path_, "grid_description \"" + grid + "\": vl3 renders 3D (XYZ) AMR, not 1D or 2D slices");
     } else if (name == "Block") {
       if (!sawRoot_) fail(path_, "<Block> outside the AMR element");
-      level_ = parseIntegerField(path_, "Block level", need(values, "level", name), 0, 63);
-      const auto s = vti::attributeNumbers<3>(path_, "spacing", need(values, "spacing", name));
+      level_ = parseIntegerField(path_, "Block level", xmlAttribute(path_, values, "level", name), 0, 63);
+      const auto s = vti::attributeNumbers<3>(path_, "spacing", xmlAttribute(path_, values, "spacing", name));
       VthbLevel& level = file_.levels[level_];
       level.spacing = {s[0], s[1], s[2]};
       for (int a = 0; a < 3; ++a)
@@ -105,7 +75,7 @@ class VthbScanner {
         ++file_.emptyBlocks;
         return;
       }
-      const auto box = vti::attributeNumbers<6>(path_, "amr_box", need(values, "amr_box", name));
+      const auto box = vti::attributeNumbers<6>(path_, "amr_box", xmlAttribute(path_, values, "amr_box", name));
       Piece piece;
       for (int a = 0; a < 3; ++a) {
         const double lo = box[static_cast<std::size_t>(2 * a)], hi = box[static_cast<std::size_t>(2 * a + 1)];
@@ -120,10 +90,8 @@ class VthbScanner {
   }
 
   std::string path_;
-  XML_Parser parser_ = nullptr;
   VthbFile file_;
   std::int64_t level_ = -1;
-  std::string error_;
   bool sawRoot_ = false;
 };
 

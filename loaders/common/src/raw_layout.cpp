@@ -49,4 +49,19 @@ Volume readRawRegion(const RawLayout& layout, const Index3& lo, const Index3& hi
   return Volume(local, layout.type, std::move(data));
 }
 
+Volume RawLayoutLoader::load(const std::string& path, const LoadOptions& options) const {
+  return readRaw(layout(path, options));
+}
+
+std::optional<VolumeInfo> RawLayoutLoader::probe(const std::string& path, const LoadOptions& options) const {
+  const RawLayout raw = layout(path, options);
+  checkVoxelFiles(raw.files, raw.offset, checkedByteCount(raw.geometry.dims, raw.type, raw.what), raw.what);
+  return VolumeInfo{raw.geometry, raw.type};
+}
+
+Volume RawLayoutLoader::loadRegion(const std::string& path, const LoadOptions& options, const Index3& lo,
+                                   const Index3& hi) const {
+  return readRawRegion(layout(path, options), lo, hi);
+}
+
 }  // namespace vl3

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "vl3/loader.hpp"
 #include "vl3/volume.hpp"
 
 namespace vl3 {
@@ -22,5 +23,18 @@ struct RawLayout {
 // Whole volume / voxels [lo, hi] (inclusive) of a raw layout, sizes checked, native byte order.
 Volume readRaw(const RawLayout& layout);
 Volume readRawRegion(const RawLayout& layout, const Index3& lo, const Index3& hi);
+
+// A loader whose header, name or flags lay out uncompressed voxels: read whole, probed (sizes
+// checked) and read by region alike; a format supplies the layout only.
+class RawLayoutLoader : public Loader {
+ public:
+  Volume load(const std::string& path, const LoadOptions& options) const override;
+  std::optional<VolumeInfo> probe(const std::string& path, const LoadOptions& options) const override;
+  Volume loadRegion(const std::string& path, const LoadOptions& options, const Index3& lo,
+                    const Index3& hi) const override;
+
+ protected:
+  virtual RawLayout layout(const std::string& path, const LoadOptions& options) const = 0;
+};
 
 }  // namespace vl3
