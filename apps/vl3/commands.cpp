@@ -115,10 +115,10 @@ int renderDistributed(const Scene& scene, Communicator& comm, bool quiet, std::o
 
 int info(const std::string& path, const LoadOptions& options, int bins, std::ostream& out) {
   const auto loader = selectLoader(builtinRegistries(), path, options);
-  const FileDescription description = loader->describe(path, options);
   StageTimer timer;
   Volume volume;
   measureLoad(timer, [&] { volume = loader->load(path, options); });
+  const FileDescription description = loader->describe(path, options);  // after the load: it says what was read
   const Geometry& g = volume.geometry();
   const ValueRange range = computeRange(volume);
   out << "file     " << path << "\n";
@@ -126,10 +126,15 @@ int info(const std::string& path, const LoadOptions& options, int bins, std::ost
       << timer.seconds(stage::load) << " s, " << timer.counter("load_mb_per_s") << " MB/s)\n";
   if (!description.arrays.empty()) {
     out << "arrays   " << description.arrays.size() << "\n";
-    for (const auto& array : description.arrays)
-      out << "  " << (array.name == description.chosen ? "* " : "  ") << array.name << "  "
+    for (std::size_t i = 0; i < description.arrays.size(); ++i) {
+      const ArrayInfo& array = description.arrays[i];
+      const bool chosen = description.chosenIndex >= 0 ? static_cast<std::size_t>(description.chosenIndex) == i
+                                                       : array.name == description.chosen;
+      out << "  " << (chosen ? "* " : "  ") << "#" << i << " " << array.name << "  "
           << (array.association.empty() ? "" : array.association + " data, ") << array.type << ", " << array.components
           << " component(s)\n";
+      for (const auto& detail : array.details) out << "        " << detail << "\n";
+    }
   }
   for (const auto& note : description.notes) out << "note     " << note << "\n";
   out << "dims     " << g.dims.x << " x " << g.dims.y << " x " << g.dims.z << " (" << volume.voxelCount()
@@ -140,6 +145,10 @@ int info(const std::string& path, const LoadOptions& options, int bins, std::ost
         << field->brickCount() << " bricks: " << field->byteSize() << " bytes, "
         << 100.0 * static_cast<double>(field->byteSize()) / static_cast<double>(4 * volume.voxelCount())
         << "% of dense float32\n";
+  if (description.activeVoxels)
+    out << "active   " << *description.activeVoxels << " voxels, "
+        << 100.0 * static_cast<double>(*description.activeVoxels) / static_cast<double>(volume.voxelCount())
+        << "% of the box vl3 renders\n";
   out << "spacing  " << g.spacing.x << " " << g.spacing.y << " " << g.spacing.z << "\n";
   out << "origin   " << g.origin.x << " " << g.origin.y << " " << g.origin.z << "\n";
   out << "range    " << range.min << " .. " << range.max << "\n";

@@ -44,12 +44,23 @@ class HeaderText {
   const std::string& path() const { return path_; }
 
   std::string line(const std::string& what) {
-    skipLineEnd();
+    if (lineNumber_ > 0) skipLineEnd();
     if (at_ >= text_.size()) fail(path_, "ends before " + what);
     const std::size_t end = std::min(text_.find('\n', at_), text_.size());
     std::string result = trim(text_.substr(at_, end - at_));
     at_ = end;
+    ++lineNumber_;
     return result;
+  }
+  // The next line as a reader of its own, its errors naming the line: the Header is read line
+  // by line (as yt reads it), so what a line holds is counted on that line.
+  HeaderText nextLine(const std::string& what) {
+    std::string text = line(what);
+    return HeaderText(path_ + " line " + std::to_string(lineNumber_), std::move(text));
+  }
+  // Nothing may follow on a line read whole.
+  void end(const std::string& what) {
+    if (!atEnd()) fail(path_, what + ": unexpected '" + text_.substr(at_) + "' after it");
   }
   bool atEnd() {
     skipSpace();
@@ -98,8 +109,10 @@ class HeaderText {
     if (at_ < text_.size() && text_[at_] == '\r') ++at_;
     if (at_ < text_.size() && text_[at_] == '\n') ++at_;
   }
+  HeaderText(std::string where, std::string text) : path_(std::move(where)), text_(std::move(text)) {}
   std::string path_, text_;
   std::size_t at_ = 0;
+  int lineNumber_ = 0;
 };
 
 // One FAB of a level: its valid box and where its data lies.
@@ -130,24 +143,58 @@ std::string plotfileFolder(const std::string& path) {
   return std::filesystem::is_directory(path, ec) ? path : directoryOf(path);
 }
 
+// A line of exactly `count` numbers.
+std::vector<double> numbersOnLine(HeaderText& header, const std::string& what, std::size_t count) {
+  HeaderText line = header.nextLine(what);
+  std::vector<double> values;
+  for (std::size_t i = 0; i < count; ++i) values.push_back(line.number(what));
+  line.end(what + " (" + std::to_string(count) + " numbers)");
+  return values;
+}
+
+std::int64_t integerLine(HeaderText& header, const std::string& what, std::int64_t minimum, std::int64_t maximum) {
+  HeaderText line = header.nextLine(what);
+  const std::int64_t value = line.integer(what, minimum, maximum);
+  line.end(what);
+  return value;
+}
+
+// Level l's lines: "level boxes time", the step, each box's corners (a line per axis), the prefix.
 void readLevelBoxes(HeaderText& header, Plotfile& plot, std::size_t level) {
   const std::string what = "level " + std::to_string(level);
-  if (header.integer(what + " number", 0, 1000) != static_cast<std::int64_t>(level))
-    fail(header.path(), what + ": levels are out of order");
-  const std::int64_t boxes = header.integer(what + " box count", 1, 1 << 24);
-  header.number(what + " time");
-  header.integer(what + " step", 0, std::numeric_limits<std::int64_t>::max());
-  for (std::int64_t b = 0; b < boxes * 3; ++b) {
-    header.number(what + " box corners");
-    header.number(what + " box corners");
-  }
-  plot.levels[level].prefix = header.word(what + " data prefix (Level_N/Cell)");
-  if (plot.levels[level].prefix.find("..") != std::string::npos || plot.levels[level].prefix.front() == '/')
-    fail(header.path(), what + ": data prefix '" + plot.levels[level].prefix + "' leaves the plotfile folder");
+  HeaderText head = header.nextLine(what + " (level, box count, time)");
+  if (head.integer(what + " number", 0, 1000) != static_cast<std::int64_t>(level))
+    fail(head.path(), what + ": levels are out of order");
+  const std::int64_t boxes = head.integer(what + " box count", 1, 1 << 24);
+  head.number(what + " time");
+  head.end(what + " (level, box count, time)");
+  integerLine(header, what + " step", 0, std::numeric_limits<std::int64_t>::max());
+  for (std::int64_t b = 0; b < boxes * 3; ++b) numbersOnLine(header, what + " box corners (low, high)", 2);
+  HeaderText prefixLine = header.nextLine(what + " data prefix (Level_N/Cell)");
+  std::string& prefix = plot.levels[level].prefix;
+  prefix = prefixLine.word(what + " data prefix (Level_N/Cell)");
+  prefixLine.end(what + " data prefix");
+  if (prefix.find("..") != std::string::npos || prefix.front() == '/')
+    fail(header.path(), what + ": data prefix '" + prefix + "' leaves the plotfile folder");
   plot.levels[level].fabs.resize(static_cast<std::size_t>(boxes));
 }
 
-// The plotfile's Header: fields, domain per level, cell sizes, and the boxes per level.
+// The ratios line: AMReX's writer puts one ratio per level below the finest; other writers put
+// one per level, the finest's included (its value unused). Any other count is refused.
+void readRatios(HeaderText& header, Plotfile& plot) {
+  HeaderText line = header.nextLine("the refinement ratios");
+  std::vector<std::int64_t> ratios;
+  while (!line.atEnd()) ratios.push_back(line.integer("a refinement ratio", 1, 64));
+  const std::size_t below = plot.levels.size() - 1;
+  if (ratios.size() != below && ratios.size() != below + 1)
+    fail(line.path(), "holds " + std::to_string(ratios.size()) + " refinement ratios; a plotfile of " +
+                          std::to_string(plot.levels.size()) + " levels has " + std::to_string(below) +
+                          " (one per level below the finest, as AMReX writes) or " + std::to_string(below + 1) +
+                          " (one per level)");
+  for (std::size_t l = 0; l < below; ++l) plot.levels[l].ratio = static_cast<int>(ratios[l]);
+}
+
+// The plotfile's Header, line by line: fields, domain per level, cell sizes, boxes per level.
 Plotfile readHeader(const std::string& path) {
   Plotfile plot;
   plot.folder = plotfileFolder(path);
@@ -157,28 +204,34 @@ Plotfile readHeader(const std::string& path) {
   const std::string version = header.line("the version line");
   if (version != kPlotfileVersion)
     fail(headerPath, "starts with '" + version + "', not " + kPlotfileVersion + " (an AMReX plotfile header)");
-  const auto fields = header.integer("the number of fields", 1, 100000);
+  const auto fields = integerLine(header, "the number of fields", 1, 100000);
   for (std::int64_t f = 0; f < fields; ++f) plot.fields.push_back(header.line("field names"));
-  const auto dimensions = header.integer("the space dimension", 1, 3);
+  const auto dimensions = integerLine(header, "the space dimension", 1, 3);
   if (dimensions != 3)
     fail(headerPath, "is a " + std::to_string(dimensions) + "D plotfile; vl3 renders 3D plotfiles only");
-  plot.time = header.number("the time");
-  const auto finest = header.integer("the finest level", 0, 63);
+  plot.time = numbersOnLine(header, "the time", 1)[0];
+  const auto finest = integerLine(header, "the finest level", 0, 63);
   plot.levels.resize(static_cast<std::size_t>(finest + 1));
-  for (int a = 0; a < 3; ++a) plot.probLo[a] = header.number("the domain's low corner");
-  for (int a = 0; a < 3; ++a) header.number("the domain's high corner");  // the domain boxes and cell sizes place it
-  for (std::int64_t l = 0; l < finest; ++l)
-    plot.levels[static_cast<std::size_t>(l)].ratio = static_cast<int>(header.integer("refinement ratios", 1, 64));
-  for (auto& level : plot.levels) header.box("a level's domain", level.domainLo, level.domainHi);
-  for (std::int64_t l = 0; l <= finest; ++l) header.integer("level steps", 0, std::numeric_limits<std::int64_t>::max());
-  for (auto& level : plot.levels)
+  const auto lo = numbersOnLine(header, "the domain's low corner", 3);
+  plot.probLo = glm::dvec3(lo[0], lo[1], lo[2]);
+  numbersOnLine(header, "the domain's high corner", 3);  // the domain boxes and cell sizes place it
+  readRatios(header, plot);
+  HeaderText domains = header.nextLine("the level domains");
+  for (auto& level : plot.levels) domains.box("a level's domain", level.domainLo, level.domainHi);
+  domains.end("the level domains (one box per level)");
+  HeaderText steps = header.nextLine("the level steps");
+  for (std::int64_t l = 0; l <= finest; ++l) steps.integer("level steps", 0, std::numeric_limits<std::int64_t>::max());
+  steps.end("the level steps (one per level)");
+  for (auto& level : plot.levels) {
+    const auto size = numbersOnLine(header, "a level's cell size", 3);
     for (int a = 0; a < 3; ++a) {
-      level.cellSize[a] = header.number("cell sizes");
+      level.cellSize[a] = size[static_cast<std::size_t>(a)];
       if (!(level.cellSize[a] > 0.0)) fail(headerPath, "a level's cell size is not positive");
     }
-  if (header.integer("the coordinate system", 0, 2) != 0)
+  }
+  if (integerLine(header, "the coordinate system", 0, 2) != 0)
     fail(headerPath, "uses curvilinear (RZ or spherical) coordinates; vl3 renders Cartesian plotfiles");
-  header.integer("the boundary width", 0, 1 << 20);
+  integerLine(header, "the boundary width", 0, 1 << 20);
   for (std::size_t l = 0; l < plot.levels.size(); ++l) readLevelBoxes(header, plot, l);
   return plot;
 }
@@ -433,7 +486,7 @@ class AmrexLoader final : public SparseLoader {
     std::int64_t dataStart = 0, fileBytes = 0;
     const RealFormat format = fabFormat(coarse.fabs.front(), dataStart, fileBytes);
     for (const auto& name : layout.plot.fields)
-      description.arrays.push_back({name, "cell", format.bytes == 8 ? "float64" : "float32", 1});
+      description.arrays.push_back({name, "cell", format.bytes == 8 ? "float64" : "float32", 1, {}});
     description.chosen = layout.plot.fields[chooseField(layout.plot.folder, layout.plot, options.array)];
     std::ostringstream header;
     header << "AMReX plotfile (" << kPlotfileVersion << "), time " << layout.plot.time << ", "

@@ -10,4 +10,4 @@ add_library(vl3_loader_openvdb STATIC openvdb_loader.cpp)
 target_link_libraries(vl3_loader_openvdb PUBLIC vl3_loader_common PRIVATE OpenVDB::openvdb)
 vl3_target_warnings(vl3_loader_openvdb)
 vl3_add_component(KIND Loader NAME openvdb FUNCTION registerOpenvdbLoader LIBRARY vl3_loader_openvdb
-                  OPTION VL3_LOADER_OPENVDB ENABLED ON TESTS tests/openvdb_test.cpp)
+                  OPTION VL3_LOADER_OPENVDB ENABLED ON TESTS tests/openvdb_test.cpp TEST_LIBRARIES OpenVDB::openvdb)

@@ -60,24 +60,86 @@ std::string scalarGridList(const openvdb::GridPtrVec& grids) {
 
 std::string allGridList(const openvdb::GridPtrVec& grids) {
   std::string list;
-  for (const auto& grid : grids) list += (list.empty() ? "" : ", ") + grid->getName() + " (" + gridKind(*grid) + ")";
+  for (std::size_t i = 0; i < grids.size(); ++i)
+    list +=
+        (list.empty() ? "#" : ", #") + std::to_string(i) + " " + grids[i]->getName() + " (" + gridKind(*grids[i]) + ")";
   return list;
 }
 
-// --array/--grid NAME, or the first float or double grid; anything else refused with the list.
-openvdb::GridBase::ConstPtr chooseGrid(const std::string& path, const openvdb::GridPtrVec& grids,
-                                       const std::string& wanted) {
-  for (const auto& grid : grids) {
-    if (!wanted.empty() && grid->getName() != wanted) continue;
-    if (isScalarGrid(*grid)) return grid;
-    if (!wanted.empty())
-      fail(path, "grid '" + wanted + "' is " + gridKind(*grid) +
-                     ", not a scalar grid; vl3 renders float and double grids (scalar grids here: " +
-                     scalarGridList(grids) + ")");
+// `--grid #N` (or a bare number no grid is named) counts grids from 0 in file order, as
+// `vl3 info` numbers them; nothing when `wanted` is a name.
+std::optional<std::size_t> gridIndexIn(const openvdb::GridPtrVec& grids, const std::string& wanted) {
+  const std::string digits = wanted.starts_with('#') ? wanted.substr(1) : wanted;
+  if (digits.empty() || digits.size() > 9 || digits.find_first_not_of("0123456789") != std::string::npos)
+    return std::nullopt;
+  if (!wanted.starts_with('#'))
+    for (const auto& grid : grids)
+      if (grid->getName() == wanted) return std::nullopt;  // a grid of that name comes first
+  return static_cast<std::size_t>(std::stoul(digits));
+}
+
+// --array/--grid NAME or #N, or the first float or double grid; anything else refused with
+// the list. Returns the grid's place in the file: names may repeat (Houdini writes three
+// grids named `density`), so the place, not the name, says which grid to read.
+std::size_t chooseGrid(const std::string& path, const openvdb::GridPtrVec& grids, const std::string& wanted) {
+  auto scalarOrRefused = [&](std::size_t i) {
+    if (isScalarGrid(*grids[i])) return i;
+    fail(path, "grid #" + std::to_string(i) + " '" + grids[i]->getName() + "' is " + gridKind(*grids[i]) +
+                   ", not a scalar grid; vl3 renders float and double grids (scalar grids here: " +
+                   scalarGridList(grids) + ")");
+  };
+  if (const auto index = gridIndexIn(grids, wanted)) {
+    if (*index >= grids.size())
+      fail(path, "--grid " + wanted + ": the file holds " + std::to_string(grids.size()) + " grids, #0 to #" +
+                     std::to_string(grids.size() - 1) + " (grids: " + allGridList(grids) + ")");
+    return scalarOrRefused(*index);
+  }
+  for (std::size_t i = 0; i < grids.size(); ++i) {
+    if (!wanted.empty() && grids[i]->getName() == wanted) return scalarOrRefused(i);
+    if (wanted.empty() && isScalarGrid(*grids[i])) return i;
   }
   if (!wanted.empty()) fail(path, "no grid named '" + wanted + "' (grids: " + allGridList(grids) + ")");
   fail(path, "no scalar grid to render: vl3 renders float and double grids, and this file holds " + allGridList(grids) +
                  " (point and vector grids are not volumes)");
+}
+
+// The active voxels the file's metadata counts (as vdb_print prints them), or the tree's when
+// the metadata lacks it.
+std::int64_t activeVoxelCount(const openvdb::GridBase& grid) {
+  if (const auto count = grid.getMetadata<openvdb::Int64Metadata>(openvdb::GridBase::META_FILE_VOXEL_COUNT))
+    return count->value();
+  return static_cast<std::int64_t>(grid.activeVoxelCount());
+}
+
+// What `vl3 info` prints under a grid: its class, active voxels, and index and world boxes.
+std::vector<std::string> gridDetails(const openvdb::GridBase& grid) {
+  const auto lo = grid.getMetadata<openvdb::Vec3IMetadata>(openvdb::GridBase::META_FILE_BBOX_MIN);
+  const auto hi = grid.getMetadata<openvdb::Vec3IMetadata>(openvdb::GridBase::META_FILE_BBOX_MAX);
+  std::ostringstream counts;
+  counts << "class " << openvdb::GridBase::gridClassToString(grid.getGridClass()) << ", value type " << grid.valueType()
+         << ", " << activeVoxelCount(grid) << " active voxels";
+  std::vector<std::string> lines{counts.str()};
+  if (!lo || !hi || lo->value()[0] > hi->value()[0]) {
+    lines.push_back("no active voxels: no bounding box");
+    return lines;
+  }
+  const openvdb::Vec3i a = lo->value(), b = hi->value();
+  std::ostringstream index, world;
+  index << "index box (" << a[0] << ", " << a[1] << ", " << a[2] << ") .. (" << b[0] << ", " << b[1] << ", " << b[2]
+        << ")";
+  // The world box of the corner voxels' centres, over all eight corners (any linear transform).
+  openvdb::Vec3d wlo(std::numeric_limits<double>::max()), whi(-std::numeric_limits<double>::max());
+  for (int corner = 0; corner < 8; ++corner) {
+    const openvdb::Vec3d p = grid.transform().indexToWorld(
+        openvdb::Vec3d(corner & 1 ? b[0] : a[0], corner & 2 ? b[1] : a[1], corner & 4 ? b[2] : a[2]));
+    wlo = openvdb::math::minComponent(wlo, p);
+    whi = openvdb::math::maxComponent(whi, p);
+  }
+  world << "world box (" << wlo[0] << ", " << wlo[1] << ", " << wlo[2] << ") .. (" << whi[0] << ", " << whi[1] << ", "
+        << whi[2] << ")";
+  lines.push_back(index.str());
+  lines.push_back(world.str());
+  return lines;
 }
 
 // The index box vl3 renders: the active voxels' box, its low corner moved down to a leaf
@@ -168,11 +230,11 @@ class OpenvdbLoader final : public SparseLoader {
 
   std::optional<VolumeInfo> probe(const std::string& path, const LoadOptions& options) const override {
     const auto grids = gridHeaders(path);
-    const auto grid = chooseGrid(path, *grids, options.array);
+    const auto& grid = (*grids)[chooseGrid(path, *grids, options.array)];
     return VolumeInfo{gridGeometry(path, *grid, placement(path, *grid)), VoxelType::Float32};
   }
 
-  // The grid is clipped to the leaves near [lo, hi] before it becomes a field, which keeps
+  // Every grid numbered, with its class, counts and boxes; the one read marked by its place.
   FileDescription describe(const std::string& path, const LoadOptions& options) const override {
     const auto grids = gridHeaders(path);
     FileDescription description;
@@ -181,10 +243,19 @@ class OpenvdbLoader final : public SparseLoader {
       info.name = grid->getName();
       info.type = gridKind(*grid);
       info.components = grid->isType<openvdb::Vec3SGrid>() || grid->isType<openvdb::Vec3DGrid>() ? 3 : 1;
+      info.details = gridDetails(*grid);
       description.arrays.push_back(info);
     }
-    const auto grid = chooseGrid(path, *grids, options.array);
+    const std::size_t chosen = chooseGrid(path, *grids, options.array);
+    const auto& grid = (*grids)[chosen];
     description.chosen = grid->getName();
+    description.chosenIndex = static_cast<int>(chosen);
+    description.activeVoxels = activeVoxelCount(*grid);
+    const auto sameName = std::count_if(grids->begin(), grids->end(),
+                                        [&](const auto& other) { return other->getName() == grid->getName(); });
+    if (sameName > 1)
+      description.notes.push_back(std::to_string(sameName) + " grids are named '" + grid->getName() + "': #" +
+                                  std::to_string(chosen) + " is read; choose another with --grid '#N'");
     const IndexPlacement place = placement(path, *grid);
     std::ostringstream note;
     note << "sparse: vl3 voxel (0,0,0) is VDB index (" << place.lo.x() << ", " << place.lo.y() << ", " << place.lo.z()
@@ -204,7 +275,8 @@ class OpenvdbLoader final : public SparseLoader {
   SparseField readField(const std::string& path, const LoadOptions& options, const Index3* bounds,
                         Index3& origin) const override {
     const auto headers = gridHeaders(path);
-    const auto header = chooseGrid(path, *headers, options.array);
+    const std::size_t chosen = chooseGrid(path, *headers, options.array);
+    const auto& header = (*headers)[chosen];
     const IndexPlacement place = placement(path, *header);
     const Geometry geometry = gridGeometry(path, *header, place);
     openvdb::GridBase::Ptr grid;
@@ -216,9 +288,11 @@ class OpenvdbLoader final : public SparseLoader {
       std::ifstream in(path, std::ios::binary);
       openvdb::io::Stream stream(in, false);
       if (in.fail()) fail(path, "the file ends before its grids do (truncated?)");
-      for (const auto& candidate : *stream.getGrids())
-        if (candidate->getName() == header->getName()) grid = candidate;
-      if (!grid) fail(path, "grid '" + header->getName() + "' listed in the header could not be read");
+      const auto grids = stream.getGrids();
+      if (grids && chosen < grids->size()) grid = (*grids)[chosen];  // the same file order as the headers
+      if (!grid || grid->getName() != header->getName())
+        fail(path,
+             "grid #" + std::to_string(chosen) + " '" + header->getName() + "' listed in the header could not be read");
     } catch (const openvdb::Exception& e) {
       fail(path, "OpenVDB could not read grid '" + header->getName() + "': " + e.what());
     }

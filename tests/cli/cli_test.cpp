@@ -224,8 +224,8 @@ TEST(Cli, InfoNamesTheLoaderArraysAndChoice) {
   ASSERT_EQ(run.exitCode, 0) << run.err;
   EXPECT_NE(run.out.find("loader   vti (read "), std::string::npos) << run.out;
   EXPECT_NE(run.out.find("arrays   5"), std::string::npos) << run.out;
-  EXPECT_NE(run.out.find("* TestX  cell data, float64, 1 component(s)"), std::string::npos) << run.out;
-  EXPECT_NE(run.out.find("    VectorXYZ  cell data, float64, 3 component(s)"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("* #1 TestX  cell data, float64, 1 component(s)"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("    #0 VectorXYZ  cell data, float64, 3 component(s)"), std::string::npos) << run.out;
   EXPECT_NE(run.out.find("cell data: one sample at each cell centre"), std::string::npos) << run.out;
   EXPECT_NE(run.out.find("dims     4 x 3 x 3"), std::string::npos) << run.out;
   const CommandResult component = vl3("info " + test::sharedData("vtk/vase_4comp.vti") + " --component 9");
@@ -238,17 +238,47 @@ TEST(Cli, GridAndAmrFieldChoices) {
   if (test::loaderCompiled("openvdb")) {
     const CommandResult grid = vl3("info " + test::sharedData("vdb/smoke.vdb") + " --grid density --bins 2");
     ASSERT_EQ(grid.exitCode, 0) << grid.err;
-    EXPECT_NE(grid.out.find("* density"), std::string::npos) << grid.out;
+    EXPECT_NE(grid.out.find("* #0 density  float, fog volume"), std::string::npos) << grid.out;
+    EXPECT_NE(grid.out.find("class fog volume, value type float, 1049275 active voxels"), std::string::npos)
+        << grid.out;
+    EXPECT_NE(grid.out.find("index box (1, 2, 1) .. (111, 223, 112)"), std::string::npos) << grid.out;
+    EXPECT_NE(grid.out.find("active   1049275 voxels, 37.0"), std::string::npos) << grid.out;
     const CommandResult missing = vl3("info " + test::sharedData("vdb/smoke.vdb") + " --grid temperature");
     EXPECT_EQ(missing.exitCode, 1);
-    EXPECT_NE(missing.err.find("no grid named 'temperature' (grids: density"), std::string::npos) << missing.err;
+    EXPECT_NE(missing.err.find("no grid named 'temperature' (grids: #0 density"), std::string::npos) << missing.err;
   }
   const CommandResult plot = vl3("info " + test::sharedData("amr/amrex_plt1_Y") + " --array 'Y(O2)' --bins 2");
   ASSERT_EQ(plot.exitCode, 0) << plot.err;
   EXPECT_NE(plot.out.find("loader   amrex"), std::string::npos) << plot.out;
-  EXPECT_NE(plot.out.find("* Y(O2)"), std::string::npos) << plot.out;
+  EXPECT_NE(plot.out.find("* #3 Y(O2)"), std::string::npos) << plot.out;
   EXPECT_NE(plot.out.find("AMR level 2: 64 boxes"), std::string::npos) << plot.out;
   EXPECT_NE(plot.out.find("dims     32 x 32 x 32"), std::string::npos) << plot.out;
+}
+
+// One DICOM slice: read as a slab, said so by `vl3 info`, seen face on with --slice (a slab of
+// 64x64 CT values over most of the image), where the orbit camera sees it at an angle.
+TEST(Cli, ASingleDicomSliceRendersFaceOnWithSlice) {
+  if (!test::loaderCompiled("dicom")) GTEST_SKIP() << "this build has no dicom loader (VL3_LOADER_DICOM=OFF)";
+  const std::string slice = test::sharedData("dicom/pydicom/CT_small.dcm");
+  const CommandResult info = vl3("info " + slice + " --bins 2");
+  ASSERT_EQ(info.exitCode, 0) << info.err;
+  EXPECT_NE(info.out.find("dims     128 x 128 x 2"), std::string::npos) << info.out;
+  EXPECT_NE(info.out.find("one slice along z: rendered as a slab one spacing thick"), std::string::npos) << info.out;
+  auto covered = [&](const std::string& flags) {
+    const std::string png = output("ct_slice.png");
+    const CommandResult run =
+        vl3("render --input " + slice + " --size 64x64 --backend reference --projection orthographic " + flags +
+            " --out " + png);
+    EXPECT_EQ(run.exitCode, 0) << run.err;
+    int w = 0, h = 0;
+    const auto rgba = readPngRgba8(png, w, h);
+    int lit = 0;
+    for (std::size_t i = 0; i < rgba.size(); i += 4) lit += rgba[i] + rgba[i + 1] + rgba[i + 2] > 0;
+    return lit;
+  };
+  const int faceOn = covered("--slice"), oblique = covered("");
+  EXPECT_GT(faceOn, 64 * 64 / 5);  // the body in the square slice, face on
+  EXPECT_GT(faceOn, oblique);
 }
 
 TEST(Cli, LoadStageReportsReadThroughput) {

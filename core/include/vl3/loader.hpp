@@ -34,12 +34,15 @@ struct ArrayInfo {
   std::string association;  // "point", "cell" or "" when the format has no such notion
   std::string type;
   int components = 1;
+  std::vector<std::string> details;  // lines printed under it (an OpenVDB grid's boxes, counts)
 };
 
 struct FileDescription {
   std::vector<ArrayInfo> arrays;
   std::string chosen;
+  int chosenIndex = -1;  // where names repeat (OpenVDB grids): the one read; -1: by `chosen`
   std::vector<std::string> notes;
+  std::optional<std::int64_t> activeVoxels;  // sparse formats that define them (OpenVDB)
 };
 
 // What a header says before any voxel is read.

@@ -1,6 +1,7 @@
 // The OpenVDB loader against the real .vdb files of ../shared/data (grids, classes, voxel
 // sizes and boxes as its README lists them), the refusals, and sparse-vs-dense rendering.
 #include <gtest/gtest.h>
+#include <openvdb/openvdb.h>
 
 #include <filesystem>
 #include <fstream>
@@ -69,6 +70,68 @@ TEST(OpenVdb, AnUnknownGridNameListsTheGrids) {
   LoadOptions options;
   options.array = "temperature";
   test::expectErrorMentioning([&] { load(test::sharedData("vdb/smoke.vdb"), options); }, {"temperature", "density"});
+}
+
+// As Houdini exports them: three float grids all named `density` (each a cube of value i + 1,
+// 8, 16 and 24 voxels wide) and a vector grid after them.
+std::string writeRepeatedNames() {
+  openvdb::initialize();
+  openvdb::GridPtrVec grids;
+  for (int i = 0; i < 3; ++i) {
+    auto grid = openvdb::FloatGrid::create(0.0f);
+    grid->setName("density");
+    grid->setGridClass(openvdb::GRID_FOG_VOLUME);
+    grid->setTransform(openvdb::math::Transform::createLinearTransform(0.5));
+    auto accessor = grid->getAccessor();
+    const int side = 8 * (i + 1);
+    for (int z = 0; z < side; ++z)
+      for (int y = 0; y < side; ++y)
+        for (int x = 0; x < side; ++x) accessor.setValue(openvdb::Coord(x, y, z), static_cast<float>(i + 1));
+    grids.push_back(grid);
+  }
+  auto velocity = openvdb::Vec3SGrid::create();
+  velocity->setName("vel");
+  velocity->getAccessor().setValue(openvdb::Coord(0), openvdb::Vec3s(1, 0, 0));
+  grids.push_back(velocity);
+  const std::string path = test::temporaryPath("three_densities.vdb");
+  openvdb::io::File(path).write(grids);
+  return path;
+}
+
+TEST(OpenVdb, RepeatedGridNamesAreChosenByTheirPlace) {
+  const std::string path = writeRepeatedNames();
+  auto withGrid = [](const std::string& grid) {
+    LoadOptions options;
+    options.array = grid;
+    return options;
+  };
+  const Volume first = load(path);
+  EXPECT_EQ(first.dims(), Index3(8));
+  EXPECT_EQ(first.sparse()->pointValue(Index3(3)), 1.0);
+  const Volume second = load(path, withGrid("#1"));
+  EXPECT_EQ(second.dims(), Index3(16));
+  EXPECT_EQ(second.sparse()->pointValue(Index3(3)), 2.0);
+  const Volume third = load(path, withGrid("2"));  // no grid is named "2": a number is a place
+  EXPECT_EQ(third.dims(), Index3(24));
+  EXPECT_EQ(third.sparse()->pointValue(Index3(20)), 3.0);
+  EXPECT_EQ(load(path, withGrid("density")).dims(), Index3(8));  // a name: the first of that name
+  test::expectErrorMentioning([&] { load(path, withGrid("#4")); }, {"4 grids", "#0 to #3", "#3 vel"});
+  test::expectErrorMentioning([&] { load(path, withGrid("#3")); }, {"grid #3 'vel'", "not a scalar grid"});
+  test::expectErrorMentioning([&] { load(path, withGrid("#x")); }, {"no grid named '#x'"});
+
+  const FileDescription d = test::describeFile(path);
+  ASSERT_EQ(d.arrays.size(), 4u);
+  EXPECT_EQ(d.chosenIndex, 0);
+  ASSERT_TRUE(d.activeVoxels.has_value());
+  EXPECT_EQ(*d.activeVoxels, 512);
+  ASSERT_EQ(d.arrays[1].details.size(), 3u);
+  EXPECT_EQ(d.arrays[1].details[0], "class fog volume, value type float, 4096 active voxels");
+  EXPECT_EQ(d.arrays[1].details[1], "index box (0, 0, 0) .. (15, 15, 15)");
+  EXPECT_EQ(d.arrays[1].details[2], "world box (0, 0, 0) .. (7.5, 7.5, 7.5)");
+  EXPECT_TRUE(notesMention(d, "3 grids are named 'density': #0 is read"));
+  LoadOptions options;
+  options.array = "#2";
+  EXPECT_EQ(selectLoader(builtinRegistries(), path, options)->describe(path, options).chosenIndex, 2);
 }
 
 TEST(OpenVdb, TruncatedAndCorruptFilesGiveErrors) {
