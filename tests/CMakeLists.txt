@@ -52,7 +52,8 @@ foreach(variant IN LISTS variants)
                FILTER "*/${backend}:*/${backend}_*" LABELS conformance backend:${backend} ENVIRONMENT ${environment})
 endforeach()
 vl3_add_test_suite(vl3_loader_tests LABELS loader SOURCES loaders/real_files_test.cpp loaders/bad_input_test.cpp
-  loaders/voxel_types_test.cpp loaders/region_test.cpp loaders/malformed_test.cpp loaders/amr_formats_test.cpp)
+  loaders/voxel_types_test.cpp loaders/region_test.cpp loaders/malformed_test.cpp loaders/amr_formats_test.cpp
+  loaders/one_slice_test.cpp)
 # The hard cases, per compiled backend (backend:<name>), and those of the compositors.
 add_executable(vl3_stability_tests stability/stability_test.cpp)
 target_link_libraries(vl3_stability_tests PRIVATE vl3_test_support GTest::gtest_main)

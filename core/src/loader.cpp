@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "slab_loader.hpp"
 #include "vl3/error.hpp"
 #include "vl3/io.hpp"
 #include "vl3/registry.hpp"
@@ -95,7 +96,7 @@ std::unique_ptr<Loader> selectLoader(const Registries& registries, const std::st
          "--dims X,Y,Z and --type (loaders: " +
              registries.loaders.names() + ")");
   for (auto& candidate : loaders)
-    if (candidate.get() == loader) return std::move(candidate);
+    if (candidate.get() == loader) return readingSlicesAsSlabs(std::move(candidate));
   return nullptr;
 }
 

@@ -94,9 +94,36 @@ RenderParams renderParams(const Scene& scene, const TransferFunction& tf) {
   return RenderParams{&tf, scene.step, scene.earlyTermination, scene.threads, scene.interpolation, &scene.effects};
 }
 
+namespace {
+
+// The thinnest axis of the volume's box (z, then y, on ties): a one-slice volume's normal.
+int thinnestAxis(const Geometry& geometry) {
+  const glm::dvec3 extent = geometry.worldMax() - geometry.worldMin();
+  int axis = 2;
+  for (int a = 1; a >= 0; --a)
+    if (extent[a] < extent[axis]) axis = a;
+  return axis;
+}
+
+// Looking down the thinnest axis from its positive side at the orbit's distance, with y up
+// for a z slice and z up otherwise; an orbit's turn spins the view about that axis.
+void lookStraightAtSlice(Camera& camera, const Geometry& geometry, double turnDegrees) {
+  const int axis = thinnestAxis(geometry);
+  glm::dvec3 normal(0.0), up(0.0);
+  normal[axis] = 1.0;
+  up[axis == 2 ? 1 : 2] = 1.0;
+  const double distance = glm::length(camera.eye - camera.target);
+  const double angle = turnDegrees * std::numbers::pi / 180.0;
+  camera.eye = camera.target + normal * distance;
+  camera.up = up * std::cos(angle) + glm::cross(normal, up) * std::sin(angle);
+}
+
+}  // namespace
+
 Camera frameCamera(const CameraSpec& spec, const Geometry& geometry, double aspect, int frame, int frames) {
   const double turn = frames > 1 ? 360.0 * frame / frames : 0.0;
   Camera camera = orbitCamera(geometry, spec.azimuth + turn, spec.elevation, aspect, spec.projection, spec.fovY);
+  if (spec.slice) lookStraightAtSlice(camera, geometry, turn);
   if (spec.target) camera.target = *spec.target;
   if (spec.up) camera.up = *spec.up;
   if (spec.eye) {

@@ -317,6 +317,10 @@ std::vector<SceneSetting> cameraSettings() {
           "camera.up", "", "", [](auto& s) -> auto& { return s.camera.up; }),
       field<Optional<Number>>(
           "camera.ortho_height", "", "", [](auto& s) -> auto& { return s.camera.orthoHeight; }),
+      field<Switch>(
+          "camera.slice", "--slice",
+          "look straight along the volume's thinnest axis (face on at a one-slice volume; orbits spin in its plane)",
+          [](auto& s) -> auto& { return s.camera.slice; }),
   };
 }
 

@@ -207,6 +207,7 @@ std::map<std::string, SettingSample> settingSamples() {
       {"camera.elevation", {-10.0, "-10"}},
       {"camera.fov", {40.0, "40"}},
       {"camera.projection", {"orthographic", "orthographic"}},
+      {"camera.slice", {true, ""}},
       {"camera.near", {0.25, ""}},
       {"camera.eye", {{1.0, 2.0, 3.0}, ""}},
       {"camera.target", {{0.0, 1.0, 0.0}, ""}},

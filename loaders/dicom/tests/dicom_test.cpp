@@ -23,13 +23,13 @@ namespace fs = std::filesystem;
 TEST(Dicom, CtSmallSignedRescaledSlice) {
   const std::string path = test::sharedData("dicom/pydicom/CT_small.dcm");
   const Volume v = load(path);
-  EXPECT_EQ(v.dims(), Index3(128, 128, 1));
+  EXPECT_EQ(v.dims(), Index3(128, 128, 2));  // one slice, read as a slab one spacing thick
   EXPECT_EQ(v.type(), VoxelType::Int16);
   EXPECT_NEAR(v.geometry().spacing.x, 0.661468, 1e-6);
   EXPECT_NEAR(v.geometry().spacing.y, 0.661468, 1e-6);
   EXPECT_NEAR(v.geometry().origin.x, -158.135803, 1e-6);
   EXPECT_NEAR(v.geometry().origin.y, -179.035797, 1e-6);
-  EXPECT_NEAR(v.geometry().origin.z, -75.699997, 1e-6);
+  EXPECT_NEAR(v.geometry().origin.z + 0.5 * v.geometry().spacing.z, -75.699997, 1e-6);  // the slice, mid-slab
   // Second path: the uncompressed pixel data (int16 LE), the 32,768 bytes before the file's
   // 12-byte trailing-padding element header and its 126 bytes; the loader adds RescaleIntercept -1024.
   const std::string pixels = test::temporaryPath("ct_small_pixels.raw");
@@ -44,15 +44,16 @@ TEST(Dicom, CtSmallSignedRescaledSlice) {
     for (std::int64_t x = 0; x < 128; ++x) ASSERT_EQ(v.value(x, y, 0), stored.value(x, y, 0) - 1024);
   EXPECT_EQ(computeRange(stored).min, 128);
   EXPECT_EQ(computeRange(stored).max, 2191);
-  Volume rescaled(v.geometry(), VoxelType::Int16);
-  for (std::int64_t y = 0; y < 128; ++y)
-    for (std::int64_t x = 0; x < 128; ++x) rescaled.setValue(x, y, 0, stored.value(x, y, 0) - 1024);
+  Volume rescaled(v.geometry(), VoxelType::Int16);  // both planes of the slab
+  for (std::int64_t z = 0; z < 2; ++z)
+    for (std::int64_t y = 0; y < 128; ++y)
+      for (std::int64_t x = 0; x < 128; ++x) rescaled.setValue(x, y, z, stored.value(x, y, 0) - 1024);
   test::expectSameRender(v, rescaled);
 }
 
 TEST(Dicom, MrSmallSlice) {
   const Volume v = load(test::sharedData("dicom/pydicom/MR_small.dcm"));
-  EXPECT_EQ(v.dims(), Index3(64, 64, 1));
+  EXPECT_EQ(v.dims(), Index3(64, 64, 2));  // one slice, read as a slab one spacing thick
   EXPECT_EQ(v.type(), VoxelType::Int16);
   EXPECT_NEAR(v.geometry().spacing.x, 0.3125, 1e-9);
   EXPECT_EQ(computeRange(v).min, 127);
@@ -64,7 +65,7 @@ TEST(Dicom, FolderWithTwoSeriesAsksWhichOne) {
                               {"pydicom", "2 series", "--array", "1.3.6.1.4.1.5962.1.3.1.1.20040119072730.12322"});
   LoadOptions ct;
   ct.array = "1.3.6.1.4.1.5962.1.3.1.1.20040119072730.12322";
-  EXPECT_EQ(load(test::sharedData("dicom/pydicom"), ct).dims(), Index3(128, 128, 1));
+  EXPECT_EQ(load(test::sharedData("dicom/pydicom"), ct).dims(), Index3(128, 128, 2));
 }
 
 struct SliceSpec {

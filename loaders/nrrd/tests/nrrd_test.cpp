@@ -25,14 +25,15 @@ TEST(Nrrd, BeachRgbLeadingComponentAxis) {
     LoadOptions options;
     options.component = std::to_string(c);
     const Volume channel = load(path, options);
-    ASSERT_EQ(channel.dims(), Index3(100, 100, 1));
+    ASSERT_EQ(channel.dims(), Index3(100, 100, 2));  // one slice, read as a slab one spacing thick
     EXPECT_EQ(channel.type(), VoxelType::UInt8);
     Volume fromRaw(channel.geometry(), VoxelType::UInt8);
-    for (std::int64_t y = 0; y < 100; ++y)
-      for (std::int64_t x = 0; x < 100; ++x) {
-        ASSERT_EQ(channel.value(x, y, 0), interleaved.value(c, x, y));
-        fromRaw.setValue(x, y, 0, interleaved.value(c, x, y));
-      }
+    for (std::int64_t z = 0; z < 2; ++z)
+      for (std::int64_t y = 0; y < 100; ++y)
+        for (std::int64_t x = 0; x < 100; ++x) {
+          ASSERT_EQ(channel.value(x, y, z), interleaved.value(c, x, y));
+          fromRaw.setValue(x, y, z, interleaved.value(c, x, y));
+        }
     test::expectSameRender(channel, fromRaw);
   }
   const Volume magnitude = load(path);

@@ -37,16 +37,17 @@ TEST(VtkLegacy, IronProteinBinaryWithAspectRatioAndBlankLines) {
 
 TEST(VtkLegacy, MatrixAsciiFlatImage) {
   const Volume v = load(test::sharedData("vtk/matrix.vtk"));
-  EXPECT_EQ(v.dims(), Index3(10, 5, 1));
+  EXPECT_EQ(v.dims(), Index3(10, 5, 2));  // one slice, read as a slab one spacing thick
   EXPECT_EQ(v.type(), VoxelType::Float32);
   const ValueRange r = computeRange(v);
   EXPECT_EQ(r.min, 0);
   EXPECT_EQ(r.max, 1);
   // Second path: the same values written as a BINARY (big-endian) legacy file.
+  const std::vector<double> all = test::allValues(v), firstPlane(all.begin(), all.begin() + 50);
   std::ostringstream binary;
   binary << "# vtk DataFile Version 3.0\nmatrix again\nBINARY\nDATASET STRUCTURED_POINTS\nDIMENSIONS 10 5 1\n"
          << "SPACING 1 1 1\nORIGIN 0 0 0\nPOINT_DATA 50\nSCALARS values float\nLOOKUP_TABLE default\n"
-         << test::packed<float>(test::allValues(v), true) << "\n";
+         << test::packed<float>(firstPlane, true) << "\n";
   const std::string copy = test::temporaryPath("matrix_binary.vtk");
   test::writeFile(copy, binary.str());
   test::expectSameVolume(v, load(copy));

@@ -25,6 +25,7 @@ struct CameraSpec {
   // An explicit eye/target/up replaces the orbit framing.
   std::optional<glm::dvec3> eye, target, up;
   std::optional<double> orthoHeight;
+  bool slice = false;  // look straight along the volume's thinnest axis (a one-slice volume's normal)
 };
 
 struct Scene {
