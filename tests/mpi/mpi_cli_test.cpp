@@ -87,6 +87,42 @@ TEST(MpiCli, AmrexPlotfileRanksGiveTheSingleRankImage) {
                                     "amrex");
 }
 
+// A one-slice volume is a slab of two planes: ranks split it, a rank may hold one plane (read
+// by region from a 2D NRRD) or get its block scattered (a DICOM slice), and the face-on image
+// is the one-rank image.
+TEST(MpiCli, OneSliceRanksGiveTheSingleRankImage) {
+  const std::string nrrd = test::temporaryPath("mpi_slice.nrrd");
+  std::string bytes;
+  for (int y = 0; y < 40; ++y)
+    for (int x = 0; x < 48; ++x) bytes += static_cast<char>((x * 5 + y * 3) % 256);
+  std::ofstream(nrrd, std::ios::binary) << "NRRD0004\ntype: uint8\ndimension: 2\nsizes: 48 40\nencoding: raw\n\n"
+                                        << bytes;
+  std::vector<std::string> inputs{nrrd};
+  if (builtinRegistries().loaders.find("dicom"))
+    inputs.push_back(std::string(VL3_SHARED_DATA) + "/dicom/pydicom/CT_small.dcm");
+  for (const std::string& input : inputs) {
+    const std::string scene = " render --input " + input + " --slice --size 64x64 --early-termination 1";
+    const std::string single = test::temporaryPath("slice_single.png");
+    ASSERT_EQ(run(std::string(VL3_BINARY) + scene + " --out " + single).exitCode, 0) << input;
+    const auto expected = pixels(single);
+    for (int ranks : {2, 3}) {
+      const std::string out = test::temporaryPath("slice_mpi.png");
+      std::filesystem::remove(out);
+      const auto result = run(mpiexec(ranks) + VL3_BINARY + scene + " --out " + out);
+      ASSERT_EQ(result.exitCode, 0) << input << ", " << ranks << " ranks: " << result.err;
+      const auto actual = pixels(out);
+      ASSERT_EQ(actual.size(), expected.size());
+      int worst = 0, lit = 0;
+      for (std::size_t i = 0; i < actual.size(); ++i) {
+        worst = std::max(worst, std::abs(actual[i] - expected[i]));
+        lit += i % 4 != 3 && actual[i] > 0;
+      }
+      EXPECT_LE(worst, 1) << input << ", " << ranks << " ranks";
+      EXPECT_GT(lit, 64 * 64 / 4) << input << ": the slice shows";
+    }
+  }
+}
+
 TEST(MpiCli, OverlappingAmrRanksGiveTheSingleRankImage) {
   expectRanksGiveTheSingleRankImage(
       "vthb", std::string(VL3_SHARED_DATA) + "/amr/vtk_overlapping_amr/HierarchicalBoxDataset.v1.1.vthb --array TestX",
