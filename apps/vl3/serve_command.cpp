@@ -29,7 +29,9 @@ void ServeCommand::add(CLI::App& app) {
   command_->add_option("--token", token,
                        "the token every request must carry (default: a random 128-bit one; at least 16 of "
                        "A-Z a-z 0-9 - _ . ~)");
-  command_->add_option("--target-fps", targetFps, "frames per second to hold while the view moves (default 15)");
+  command_->add_option(
+      "--target-fps", targetFps,
+      "the lowest frame rate to hold while the view moves (default 15; frames also fit the input's pace)");
   command_->add_option("--max-clients", maxClients, "WebSocket clients at once (default 8)");
   command_->add_option("--max-size", maxSize, "the largest view a client may ask for, WxH (default 4096x4096)");
   command_->add_option("--still", still, "codec of the still after input stops: jpeg, png or both (default)");
