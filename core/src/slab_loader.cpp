@@ -94,7 +94,7 @@ class SlabLoader final : public Loader {
       if (thin[a])
         description.notes.push_back(std::string("one slice along ") + kAxisNames[a] +
                                     ": rendered as a slab one spacing thick (the slice repeated at -/+ half a "
-                                    "spacing); --slice looks straight at it");
+                                    "spacing), seen face on by default (camera.slice)");
     return description;
   }
 

@@ -105,6 +105,18 @@ int thinnestAxis(const Geometry& geometry) {
   return axis;
 }
 
+// A slab: an axis of two points while the others have more, which is how vl3 reads a one-slice
+// volume (a DICOM slice, a 2D image); seen with the default orbit it is looked at face on.
+bool looksStraightAtSlice(const CameraSpec& spec, const Geometry& geometry) {
+  if (spec.slice) return *spec.slice;
+  const CameraSpec defaults;
+  if (spec.eye || spec.azimuth != defaults.azimuth || spec.elevation != defaults.elevation) return false;
+  const Index3& d = geometry.dims;
+  for (int a = 0; a < 3; ++a)
+    if (d[a] == 2 && d[(a + 1) % 3] > 2 && d[(a + 2) % 3] > 2) return true;
+  return false;
+}
+
 // Looking down the thinnest axis from its positive side at the orbit's distance, with y up
 // for a z slice and z up otherwise; an orbit's turn spins the view about that axis.
 void lookStraightAtSlice(Camera& camera, const Geometry& geometry, double turnDegrees) {
@@ -123,7 +135,7 @@ void lookStraightAtSlice(Camera& camera, const Geometry& geometry, double turnDe
 Camera frameCamera(const CameraSpec& spec, const Geometry& geometry, double aspect, int frame, int frames) {
   const double turn = frames > 1 ? 360.0 * frame / frames : 0.0;
   Camera camera = orbitCamera(geometry, spec.azimuth + turn, spec.elevation, aspect, spec.projection, spec.fovY);
-  if (spec.slice) lookStraightAtSlice(camera, geometry, turn);
+  if (looksStraightAtSlice(spec, geometry)) lookStraightAtSlice(camera, geometry, turn);
   if (spec.target) camera.target = *spec.target;
   if (spec.up) camera.up = *spec.up;
   if (spec.eye) {

@@ -102,6 +102,17 @@ struct Switch {
   static json toFile(bool value) { return value; }
 };
 
+// A switch that may be left unset (the setting then follows its own default rule).
+struct OptionalSwitch {
+  static constexpr bool isSwitch = true;
+  static constexpr const char* metavar = "";
+  static std::optional<bool> fromFile(const json& v, const SceneFile& file, const std::string& key) {
+    return boolean(v, file.source, key);
+  }
+  static std::optional<bool> fromFlag(const std::string&, const std::string&) { return true; }
+  static json toFile(const std::optional<bool>& value) { return value ? json(*value) : json(); }
+};
+
 struct Vec3 : Valued {
   static constexpr const char* metavar = "X,Y,Z";
   static glm::dvec3 fromFile(const json& v, const SceneFile& file, const std::string& key) {
@@ -317,9 +328,10 @@ std::vector<SceneSetting> cameraSettings() {
           "camera.up", "", "", [](auto& s) -> auto& { return s.camera.up; }),
       field<Optional<Number>>(
           "camera.ortho_height", "", "", [](auto& s) -> auto& { return s.camera.orthoHeight; }),
-      field<Switch>(
+      field<OptionalSwitch>(
           "camera.slice", "--slice",
-          "look straight along the volume's thinnest axis (face on at a one-slice volume; orbits spin in its plane)",
+          "look straight along the volume's thinnest axis (the default for a one-slice volume under the default "
+          "orbit; false in a scene turns it off; orbits spin in its plane)",
           [](auto& s) -> auto& { return s.camera.slice; }),
   };
 }

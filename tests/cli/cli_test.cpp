@@ -255,8 +255,8 @@ TEST(Cli, GridAndAmrFieldChoices) {
   EXPECT_NE(plot.out.find("dims     32 x 32 x 32"), std::string::npos) << plot.out;
 }
 
-// One DICOM slice: read as a slab, said so by `vl3 info`, seen face on with --slice (a slab of
-// 64x64 CT values over most of the image), where the orbit camera sees it at an angle.
+// One DICOM slice: read as a slab, said so by `vl3 info`, seen face on by default and with
+// --slice, where an orbit camera set otherwise sees it at an angle.
 TEST(Cli, ASingleDicomSliceRendersFaceOnWithSlice) {
   if (!test::loaderCompiled("dicom")) GTEST_SKIP() << "this build has no dicom loader (VL3_LOADER_DICOM=OFF)";
   const std::string slice = test::sharedData("dicom/pydicom/CT_small.dcm");
@@ -276,8 +276,9 @@ TEST(Cli, ASingleDicomSliceRendersFaceOnWithSlice) {
     for (std::size_t i = 0; i < rgba.size(); i += 4) lit += rgba[i] + rgba[i + 1] + rgba[i + 2] > 0;
     return lit;
   };
-  const int faceOn = covered("--slice"), oblique = covered("");
+  const int faceOn = covered("--slice"), byDefault = covered(""), oblique = covered("--elevation 25");
   EXPECT_GT(faceOn, 64 * 64 / 5);  // the body in the square slice, face on
+  EXPECT_EQ(byDefault, faceOn);    // a slab under the default orbit is seen face on
   EXPECT_GT(faceOn, oblique);
 }
 

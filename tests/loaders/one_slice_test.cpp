@@ -77,5 +77,27 @@ TEST(OneSlice, SliceLooksStraightAtItAndTheSliceAloneShowsNothing) {
   EXPECT_EQ(test::coveredPixels(test::renderVolume("reference", slice, camera, tf, 48, 48)), 0);
 }
 
+// Unset, --slice follows the volume: a slab under the default orbit is seen face on; a camera
+// set otherwise, or slice false, keeps the orbit; a volume that is no slab keeps it too.
+TEST(OneSlice, ASlabIsSeenFaceOnByDefault) {
+  const Geometry slab = load(writeSlice()).geometry();
+  auto viewAxis = [](const CameraSpec& spec, const Geometry& g) {
+    return glm::normalize(frameCamera(spec, g, 1.0, 0, 1).eye - frameCamera(spec, g, 1.0, 0, 1).target);
+  };
+  EXPECT_NEAR(viewAxis(CameraSpec{}, slab).z, 1.0, 1e-12);
+  CameraSpec turned;
+  turned.azimuth = 75;
+  EXPECT_LT(viewAxis(turned, slab).z, 0.5);
+  CameraSpec off;
+  off.slice = false;
+  EXPECT_LT(viewAxis(off, slab).z, 0.5);
+  Geometry cube = slab;
+  cube.dims.z = 3;  // three planes: no slab, and z still its thinnest extent (2 against 2.5 and 6)
+  EXPECT_LT(viewAxis(CameraSpec{}, cube).z, 0.5);
+  CameraSpec on;
+  on.slice = true;
+  EXPECT_NEAR(viewAxis(on, cube).z, 1.0, 1e-12);  // asked for: the thinnest axis, here z
+}
+
 }  // namespace
 }  // namespace vl3

@@ -25,7 +25,9 @@ struct CameraSpec {
   // An explicit eye/target/up replaces the orbit framing.
   std::optional<glm::dvec3> eye, target, up;
   std::optional<double> orthoHeight;
-  bool slice = false;  // look straight along the volume's thinnest axis (a one-slice volume's normal)
+  // Look straight along the volume's thinnest axis (a one-slice volume's normal). Unset: so for
+  // a slab (a one-slice volume as vl3 reads it) under the default orbit, not otherwise.
+  std::optional<bool> slice;
 };
 
 struct Scene {
