@@ -22,7 +22,8 @@ for target in $(ninja -C build/fuzz -t targets all | grep -o '^vl3_loader_[a-z_]
 done
 cmake --build --preset fuzz -j "$jobs" --target "${suites[@]}" $(printf 'vl3_fuzz_%s ' "${parsers[@]}")
 echo "vl3 fuzz: the loader tests under ASan/UBSan (${suites[*]})"
-ctest --preset fuzz -j "$jobs" -LE 'loader:openvdb|slow'
+# The preset builds the reference backend only: the sanitizers are here for the parsers.
+VL3_REQUIRE_BACKENDS=reference ctest --preset fuzz -j "$jobs" -LE 'loader:openvdb|slow'
 
 shared="$root/../shared/data"
 declare -A real=(

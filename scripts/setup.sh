@@ -79,7 +79,7 @@ case "$action" in
     scripts/configure.sh minimal -DVL3_WERROR=$werror
     cmake --build --preset minimal -j "$jobs"
     VL3_REQUIRE_BACKENDS=tbb ctest --preset minimal -j "$jobs"
-    # The parsers again under ASan/UBSan, then a minute of fuzzing (12 s per loader).
+    # The parsers again under ASan/UBSan, then two minutes of fuzzing (12 s per parser).
     scripts/fuzz.sh 12
     ;;
   build) cmake --build --preset release -j "$jobs" ;;

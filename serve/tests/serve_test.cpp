@@ -189,6 +189,25 @@ TEST(Serve, InteractiveFramesAreJpegAndTheStillFollowsWhenInputStops) {
   EXPECT_EQ(still->header["scale"], 1.0);
 }
 
+// The interactive budget follows the input's pace (decision 28): messages about 20 ms apart give
+// a budget of 80% of their median gap, well under 80% of 1/15 s (53 ms).
+TEST(Serve, TheInteractiveBudgetFollowsTheInputsPace) {
+  ServeProcess server(kScene);
+  WebSocketClient client(server.port(), wsTarget(server));
+  ASSERT_TRUE(nextStillPng(client, seconds(30)).has_value());
+  for (int i = 0; i < 30; ++i) {
+    client.sendText(json{{"type", "camera"}, {"seq", 100 + i}, {"camera", {{"azimuth", 3 * i}}}}.dump());
+    std::this_thread::sleep_for(milliseconds(20));
+    while (auto message = client.read(milliseconds(1)))
+      if (message->binary) client.sendText(json{{"type", "ack"}, {"seq", message->frame.header["seq"]}}.dump());
+  }
+  const auto stats = client.nextText("stats", seconds(5));
+  ASSERT_TRUE(stats.has_value());
+  const double budget = (*stats)["budget_s"].get<double>();
+  EXPECT_GE(budget, 0.8 / 60 - 1e-9);
+  EXPECT_LT(budget, 0.8 * 0.05) << "the pace (gaps under 50 ms even on a busy machine), not 1/15 s";
+}
+
 TEST(Serve, SetChangesTheTransferFunctionAndTheEffects) {
   ServeProcess server(kScene);
   WebSocketClient client(server.port(), wsTarget(server));
