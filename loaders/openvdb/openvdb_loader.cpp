@@ -10,6 +10,7 @@
 #include <fstream>
 #include <mutex>
 #include <sstream>
+#include <utility>
 
 #include "vl3/error.hpp"
 #include "vl3/io.hpp"
@@ -103,6 +104,16 @@ std::size_t chooseGrid(const std::string& path, const openvdb::GridPtrVec& grids
                  " (point and vector grids are not volumes)");
 }
 
+// The active voxels' index box (inclusive): the file's metadata, or the tree's when the metadata
+// lacks it; max < min on some axis when no voxel is active.
+std::pair<openvdb::Vec3i, openvdb::Vec3i> activeIndexBox(const openvdb::GridBase& grid) {
+  const auto lo = grid.getMetadata<openvdb::Vec3IMetadata>(openvdb::GridBase::META_FILE_BBOX_MIN);
+  const auto hi = grid.getMetadata<openvdb::Vec3IMetadata>(openvdb::GridBase::META_FILE_BBOX_MAX);
+  if (lo && hi) return {lo->value(), hi->value()};
+  const openvdb::CoordBBox box = grid.evalActiveVoxelBoundingBox();
+  return {box.min().asVec3i(), box.max().asVec3i()};
+}
+
 // The active voxels the file's metadata counts (as vdb_print prints them), or the tree's when
 // the metadata lacks it.
 std::int64_t activeVoxelCount(const openvdb::GridBase& grid) {
@@ -113,17 +124,15 @@ std::int64_t activeVoxelCount(const openvdb::GridBase& grid) {
 
 // What `vl3 info` prints under a grid: its class, active voxels, and index and world boxes.
 std::vector<std::string> gridDetails(const openvdb::GridBase& grid) {
-  const auto lo = grid.getMetadata<openvdb::Vec3IMetadata>(openvdb::GridBase::META_FILE_BBOX_MIN);
-  const auto hi = grid.getMetadata<openvdb::Vec3IMetadata>(openvdb::GridBase::META_FILE_BBOX_MAX);
+  const auto [a, b] = activeIndexBox(grid);
   std::ostringstream counts;
   counts << "class " << openvdb::GridBase::gridClassToString(grid.getGridClass()) << ", value type " << grid.valueType()
          << ", " << activeVoxelCount(grid) << " active voxels";
   std::vector<std::string> lines{counts.str()};
-  if (!lo || !hi || lo->value()[0] > hi->value()[0]) {
+  if (b[0] < a[0] || b[1] < a[1] || b[2] < a[2]) {
     lines.push_back("no active voxels: no bounding box");
     return lines;
   }
-  const openvdb::Vec3i a = lo->value(), b = hi->value();
   std::ostringstream index, world;
   index << "index box (" << a[0] << ", " << a[1] << ", " << a[2] << ") .. (" << b[0] << ", " << b[1] << ", " << b[2]
         << ")";
@@ -150,17 +159,7 @@ struct IndexPlacement {
 };
 
 IndexPlacement placement(const std::string& path, const openvdb::GridBase& grid) {
-  openvdb::Vec3i min, max;
-  const auto bboxMin = grid.getMetadata<openvdb::Vec3IMetadata>(openvdb::GridBase::META_FILE_BBOX_MIN);
-  const auto bboxMax = grid.getMetadata<openvdb::Vec3IMetadata>(openvdb::GridBase::META_FILE_BBOX_MAX);
-  if (bboxMin && bboxMax) {
-    min = bboxMin->value();
-    max = bboxMax->value();
-  } else {
-    const openvdb::CoordBBox box = grid.evalActiveVoxelBoundingBox();
-    min = box.min().asVec3i();
-    max = box.max().asVec3i();
-  }
+  const auto [min, max] = activeIndexBox(grid);
   IndexPlacement place;
   for (int a = 0; a < 3; ++a) {
     if (max[a] < min[a]) fail(path, "grid '" + grid.getName() + "' has no active voxels");
