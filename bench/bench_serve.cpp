@@ -3,14 +3,20 @@
 // Prints delivered frames per second, input-to-frame latency (p50, p95), the server's overhead
 // (latency less render and composite, p95) split into the wait for the frame in progress, the
 // copy to 8 bits and the encode, and the rest (transit), bytes per frame, and the still's delay.
+// With a wall (SERVE_ARGS with --wall), a client per tile reads its pieces and acknowledges
+// them; it reports the frames every tile showed (swaps) per second while orbiting, and stills
+// per second (a camera message, then the still on every tile, in turn).
 // usage: vl3_bench_serve SECONDS [--mpi N] -- SERVE_ARGS...   (docs/streaming.md, Benchmarks)
 #include <signal.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <map>
+#include <memory>
+#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -58,6 +64,44 @@ double encodeSeconds(const ServeProcess& server) {
   return percentile(times, 0.5);
 }
 
+// A wall's tile as its page behaves: every piece read, each frame acknowledged once whole, the
+// swaps counted; on a thread of its own until stopped.
+class TileReader {
+ public:
+  TileReader(const ServeProcess& server, const std::string& address)
+      : client_(server.port(), "/ws?token=" + server.token() + "&tile=" + address), thread_([this] { run(); }) {}
+  ~TileReader() {
+    stop_ = true;
+    thread_.join();
+  }
+  long swaps() const { return swaps_; }
+  std::int64_t lastSwap() const { return lastSwap_; }
+
+ private:
+  void run() {
+    while (!stop_) {
+      auto message = client_.read(milliseconds(50));
+      if (!message) continue;
+      if (!message->binary) {
+        const auto text = nlohmann::json::parse(message->text);
+        if (text.value("type", "") == "swap") {
+          ++swaps_;
+          lastSwap_ = text["seq"].get<std::int64_t>();
+        }
+        continue;
+      }
+      const auto& header = message->frame.header;
+      if (header["piece"].get<int>() + 1 >= header["pieces"].get<int>())
+        client_.sendText(nlohmann::json{{"type", "ack"}, {"seq", header["seq"]}}.dump());
+    }
+  }
+  WebSocketClient client_;
+  std::atomic<bool> stop_{false};
+  std::atomic<long> swaps_{0};
+  std::atomic<std::int64_t> lastSwap_{-1};
+  std::thread thread_;
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -77,8 +121,19 @@ int main(int argc, char** argv) {
 
   ServeProcess server(args, launcher);
   WebSocketClient client(server.port(), "/ws?token=" + server.token());
-  client.nextText("scene", milliseconds(60000));
+  const auto scene = client.nextText("scene", milliseconds(60000));
+  std::vector<std::unique_ptr<TileReader>> tiles;
+  if (scene && (*scene)["wall"].is_object())
+    for (const auto& tile : (*scene)["wall"]["tiles"])
+      tiles.push_back(std::make_unique<TileReader>(
+          server, std::to_string(tile["tile"][0].get<int>()) + "," + std::to_string(tile["tile"][1].get<int>())));
   client.nextFrame(milliseconds(60000));  // the first still
+  const auto swapsBefore = [&] {
+    long least = tiles.empty() ? 0 : tiles.front()->swaps();
+    for (const auto& t : tiles) least = std::min(least, t->swaps());
+    return least;
+  };
+  const long wallSwapsAtStart = swapsBefore();
 
   std::map<std::int64_t, Clock::time_point> sent;
   std::vector<double> latency, overhead, ownOverhead, waited, encoding, transit, bytes, scales, steps;
@@ -97,9 +152,10 @@ int main(int argc, char** argv) {
     auto message = client.read(wait);
     if (!message || !message->binary) continue;
     const auto& header = message->frame.header;
+    if (header["piece"].get<int>() + 1 < header["pieces"].get<int>()) continue;  // the frame's last piece counts
     client.sendText(nlohmann::json{{"type", "ack"}, {"seq", header["seq"]}}.dump());
     ++frames;
-    bytes.push_back(header["bytes"].get<double>());
+    bytes.push_back(header["frame_bytes"].get<double>());
     if (header["quality"] == "interactive") {
       scales.push_back(header["scale"].get<double>());
       steps.push_back(header["step"].get<double>());
@@ -121,6 +177,7 @@ int main(int argc, char** argv) {
     }
   }
   const double elapsed = seconds(Clock::now() - start);
+  const long wallSwaps = swapsBefore() - wallSwapsAtStart;
   // The still: from the last input to the PNG that reflects it, less one full render.
   const auto lastInput = sent[seq];
   double stillDelay = -1, stillRender = 0;
@@ -135,6 +192,29 @@ int main(int argc, char** argv) {
       }
       if (frame->header["codec"] == "png") break;
     }
+  }
+  // A wall's stills in turn: a camera message, then its still shown on every tile.
+  double stillsPerSecond = 0;
+  if (!tiles.empty()) {
+    const int stills = 5;
+    const auto first = Clock::now();
+    for (int k = 0; k < stills; ++k) {
+      ++seq;
+      client.sendText(nlohmann::json{{"type", "camera"}, {"seq", seq}, {"camera", {{"azimuth", 2.0 * seq}}}}.dump());
+      std::int64_t stillSeq = -1;
+      while (stillSeq < 0) {
+        auto frame = client.nextFrame(milliseconds(60000));
+        if (!frame) break;
+        if (frame->header["quality"] == "still" && frame->header["input_seq"] == seq && frame->header["codec"] == "png")
+          stillSeq = frame->header["seq"];
+      }
+      const auto deadline = Clock::now() + std::chrono::seconds(60);
+      auto shown = [&] {
+        return std::all_of(tiles.begin(), tiles.end(), [&](const auto& t) { return t->lastSwap() >= stillSeq; });
+      };
+      while (!shown() && Clock::now() < deadline) std::this_thread::sleep_for(milliseconds(1));
+    }
+    stillsPerSecond = stills / seconds(Clock::now() - first);
   }
   const double encode = encodeSeconds(server);
   std::printf("delivered            %.1f frames/s (%d frames in %.1f s)\n", frames / elapsed, frames, elapsed);
@@ -156,6 +236,13 @@ int main(int argc, char** argv) {
   std::printf("still after input    %.0f ms (its full render %.0f ms; %.0f ms besides)\n", 1e3 * stillDelay,
               1e3 * stillRender, 1e3 * (stillDelay - stillRender));
   std::printf("encode 1920x1080     %.1f ms (TurboJPEG, quality 50, 4:2:0, median of 15)\n", 1e3 * encode);
+  if (!tiles.empty()) {
+    std::printf("wall                 %zu tiles: %.1f frames/s shown on every tile while orbiting (%ld swaps)\n",
+                tiles.size(), wallSwaps / elapsed, wallSwaps);
+    std::printf("wall stills          %.2f stills/s (a camera message, then the PNG still on every tile, 5 in turn)\n",
+                stillsPerSecond);
+  }
+  tiles.clear();
   server.stop(SIGTERM, milliseconds(5000));
   return 0;
 }

@@ -19,9 +19,9 @@ import sys
 import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-VL3 = os.path.join(ROOT, "build", "release", "core", "app", "vl3")
+VL3 = os.path.join(ROOT, "build", "release", "apps", "vl3", "vl3")
 STAGES = ["load", "partition", "upload", "render", "readback", "network", "composite-upload", "blend",
-          "composite-readback", "write"]
+          "composite-readback", "encode", "stream", "write"]
 COMPOSITORS = ["serial-direct-send", "parallel-direct-send", "binary-swap", "radix-k"]
 ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
 

@@ -29,10 +29,12 @@ if(NOT Boost_FOUND OR NOT TURBOJPEG_FOUND)
 endif()
 
 set(viewer ${CMAKE_CURRENT_SOURCE_DIR}/viewer/index.html ${CMAKE_CURRENT_SOURCE_DIR}/viewer/viewer.js
-    ${CMAKE_CURRENT_SOURCE_DIR}/viewer/tf_editor.js ${CMAKE_CURRENT_SOURCE_DIR}/viewer/viewer.css)
+    ${CMAKE_CURRENT_SOURCE_DIR}/viewer/tf_editor.js ${CMAKE_CURRENT_SOURCE_DIR}/viewer/viewer.css
+    ${CMAKE_CURRENT_SOURCE_DIR}/viewer/frames.js ${CMAKE_CURRENT_SOURCE_DIR}/viewer/wall.html
+    ${CMAKE_CURRENT_SOURCE_DIR}/viewer/wall.js)
 vl3_embed_text(${CMAKE_CURRENT_BINARY_DIR}/embedded_viewer.cpp NAMESPACE vl3::serve::assets FILES ${viewer})
-add_library(vl3_serve STATIC src/client_message.cpp src/http_server.cpp src/interaction.cpp src/jpeg.cpp
-            src/outbox.cpp src/view_server.cpp src/viewer_assets.cpp src/wire.cpp ${CMAKE_CURRENT_BINARY_DIR}/embedded_viewer.cpp)
+add_library(vl3_serve STATIC src/client_message.cpp src/frame_pieces.cpp src/http_server.cpp src/interaction.cpp
+            src/jpeg.cpp src/outbox.cpp src/view_server.cpp src/viewer_assets.cpp src/wall.cpp src/wire.cpp ${CMAKE_CURRENT_BINARY_DIR}/embedded_viewer.cpp)
 add_library(vl3::serve ALIAS vl3_serve)
 target_include_directories(vl3_serve PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(vl3_serve PUBLIC vl3_pipeline vl3_model PRIVATE Boost::headers PkgConfig::TURBOJPEG Threads::Threads)
@@ -46,7 +48,8 @@ if(VL3_BUILD_TESTS)
   target_include_directories(vl3_serve_test_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tests)
   target_link_libraries(vl3_serve_test_client PUBLIC vl3_serve vl3_test_support PRIVATE Boost::headers)
   vl3_target_warnings(vl3_serve_test_client RELAXED)
-  vl3_add_test_suite(vl3_serve_tests LABELS serve SOURCES tests/serve_unit_test.cpp tests/serve_test.cpp)
+  vl3_add_test_suite(vl3_serve_tests LABELS serve SOURCES tests/serve_unit_test.cpp tests/serve_test.cpp
+                     tests/wall_test.cpp)
   target_link_libraries(vl3_serve_tests PRIVATE vl3_serve_test_client PkgConfig::TURBOJPEG)
   add_dependencies(vl3_serve_tests vl3)
   if(VL3_HAVE_MPI)
@@ -66,6 +69,7 @@ if(VL3_BUILD_TESTS)
     set(VL3_NODE node)  # the test then fails naming it, rather than be left out
   endif()
   add_test(NAME ServeBrowser.Viewer COMMAND ${VL3_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/tests/browser/viewer.test.mjs)
-  set_tests_properties(ServeBrowser.Viewer PROPERTIES LABELS "serve;browser" TIMEOUT 240
+  add_test(NAME ServeBrowser.Wall COMMAND ${VL3_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/tests/browser/wall.test.mjs)
+  set_tests_properties(ServeBrowser.Viewer ServeBrowser.Wall PROPERTIES LABELS "serve;browser" TIMEOUT 240
                        ENVIRONMENT "VL3_BINARY=$<TARGET_FILE:vl3>;VL3_SCREENSHOTS=${CMAKE_BINARY_DIR}/screenshots")
 endif()

@@ -13,7 +13,8 @@ vl3_target_warnings(vl3_test_support RELAXED)
 
 vl3_add_test_suite(vl3_unit_tests LABELS unit SOURCES
   unit/decomposition_test.cpp unit/sampling_test.cpp unit/transfer_function_test.cpp unit/image_test.cpp
-  unit/registry_test.cpp unit/scene_test.cpp unit/volume_test.cpp unit/model_test.cpp unit/timing_test.cpp)
+  unit/registry_test.cpp unit/scene_test.cpp unit/volume_test.cpp unit/model_test.cpp unit/timing_test.cpp
+  unit/image_pieces_test.cpp)
 vl3_add_test_suite(vl3_analytic_tests LABELS "analytic;backend:reference" SOURCES analytic/analytic_test.cpp analytic/effects_test.cpp)
 # The conformance suite, shared by every backend: each compiled backend's instances (named
 # .../<backend> or .../<backend>_<case>) are registered under backend:<name>, the tests about no

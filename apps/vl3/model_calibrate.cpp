@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -21,6 +22,9 @@
 #include "vl3/model/model_calibration.hpp"
 #include "vl3/pipeline/pipeline.hpp"
 #include "vl3/registry.hpp"
+#ifdef VL3_WITH_SERVE
+#include "vl3/serve/frame_pieces.hpp"
+#endif
 
 namespace vl3::app {
 namespace {
@@ -467,6 +471,71 @@ void printCalibration(const model::Calibration& c, const std::string& path, std:
 
 }  // namespace
 
+// T_EncodePixel and d_encoded of each codec vl3 streams in: a rendered frame (one spacing a
+// sample, the default transfer function) converted and encoded as the frame loop does it, the
+// median of several runs on one core. JPEG only where the server is built (TurboJPEG).
+void measureCodecs(model::Calibration& c, bool quick) {
+  Scene scene;
+  scene.input = "synthetic:marschner-lobb:96";
+  scene.backend = builtinRegistries().backends.resolve("auto", "backend").name;
+  scene.width = quick ? 640 : 1280;
+  scene.height = quick ? 360 : 720;
+  const auto driver = makeLocalDriver(builtinRegistries(), scene);
+  const TransferFunction tf = sceneTransferFunction(scene, driver->range());
+  const FrameRequest request{frameCamera(scene.camera, driver->global(), 16.0 / 9.0, 0, 1),
+                             scene.width,
+                             scene.height,
+                             renderParams(scene, tf),
+                             {}};
+  Frame frame;
+  driver->render(request, frame);
+  const ImageShare share{scene.width, scene.height, 0, scene.height, frame.image.pixels()};
+  const double pixels = static_cast<double>(scene.width) * scene.height;
+  std::vector<std::pair<std::string, ShareEncoder>> encoders{{"png", pngRowsEncoder(glm::vec3(0.0f))}};
+#ifdef VL3_WITH_SERVE
+  for (const auto& [name, quality, chroma] : {std::tuple{"jpeg-q50", 50, serve::ChromaSubsampling::Quarter},
+                                              {"jpeg-q90", 90, serve::ChromaSubsampling::Full}}) {
+    serve::PieceRequest jpeg;
+    jpeg.codecs = {kCodecJpeg};
+    jpeg.jpegQuality = quality;
+    jpeg.chroma = chroma;
+    jpeg.regions = {{0, 0, scene.width, scene.height}};
+    encoders.emplace_back(name, serve::pieceEncoder(jpeg, glm::vec3(0.0f)));
+  }
+#endif
+  // The fit's quality as the other terms report it: each run's distance from its codec's median.
+  std::vector<double> squared, relative;
+  std::string measured;
+  for (const auto& [name, encode] : encoders) {
+    std::vector<double> times;
+    double bytes = 0;
+    for (int run = 0; run < (quick ? 3 : 7); ++run) {
+      const auto start = std::chrono::steady_clock::now();
+      const auto pieces = encode(share);
+      times.push_back(secondsSince(start));
+      bytes = 0;
+      for (const auto& piece : pieces) bytes += static_cast<double>(piece.bytes.size());
+    }
+    const double median = medianOf(times);
+    for (double t : times) {
+      squared.push_back((t - median) * (t - median));
+      relative.push_back(std::abs(t - median) / median);
+    }
+    c.parameters.codecs.push_back({name, median / pixels, bytes / pixels});
+    if (!measured.empty()) measured += ", ";  // apart: GCC 12 warns wrongly of overlap in "" + string
+    measured += name;
+  }
+  model::LinearFit fit;
+  fit.points = squared.size();
+  double sum = 0;
+  for (double v : squared) sum += v;
+  fit.rmsResidual = std::sqrt(sum / static_cast<double>(squared.size()));
+  fit.medianRelativeResidual = medianOf(relative);
+  c.fits["codecs"] = model::fitJson(fit, measured + " of a " + std::to_string(scene.width) + "x" +
+                                             std::to_string(scene.height) + " frame of " + scene.input + " by " +
+                                             scene.backend + ", on one core (each codec's median of its runs)");
+}
+
 int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostream& err) {
   std::filesystem::create_directories(options.out);
   const double cores = model::nodeCores();
@@ -489,6 +558,8 @@ int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostr
   const bool haveNetwork = options.network && measureNetwork(network, options.quick, networkNotes);
   const auto blend = fitBlend(options.quick);
   const auto packing = fitPacking(options.quick);
+  model::Calibration codecs = freshCalibration("");
+  measureCodecs(codecs, options.quick);
   const auto localCopy = fitLocalCopy(options.quick);
   nlohmann::json exchangeNotes = nlohmann::json::array();
   model::Calibration exchangeStart = freshCalibration(compositingBackend());
@@ -554,6 +625,8 @@ int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostr
     c.parameters.gathers = gathers;
     measureOneLane(c, backend, options.quick, haveNetwork);
     if (options.network) measureOversubscription(c, backend, options.quick);
+    c.parameters.codecs = codecs.parameters.codecs;
+    c.fits["codecs"] = codecs.fits["codecs"];
     const std::string path = options.out + "/" + backend + ".json";
     model::writeCalibration(c, path);
     printCalibration(c, path, out);

@@ -53,6 +53,10 @@ void ModelCli::add(CLI::App& app) {
   predict_->add_option(
       "--refine", predict.refine,
       std::string("refinements beyond the paper: none (default), all, or a list of: ") + model::kRefinementNames);
+  predict_->add_option("--codec", predict.setup.codec,
+                       std::string("streaming: every frame encoded in this codec, each rank its share (") +
+                           model::kModelCodecs + "; default: none)");
+  predict_->add_option("--encode-on", encodeOn, "streaming: ranks (default) or root, which encodes after a raw gather");
   predict_->add_option("--plot", predict.plotDir, "write PNG plots (with their data and gnuplot scripts) here");
   predict_->add_flag("--json", predict.json, "print JSON instead of tables");
 
@@ -98,6 +102,10 @@ std::optional<int> ModelCli::run(Communicator* comm, std::ostream& out, std::ost
     if (!(predict.setup.step > 0)) fail("--step", "must be positive");
     if (!ranks.empty()) predict.ranks = rankList(ranks, "--ranks");
     if (!compositors.empty()) predict.compositors = compositorList(compositors);
+    if (encodeOn != "ranks" && encodeOn != "root")
+      fail("--encode-on", "expected ranks or root, got '" + encodeOn + "'");
+    if (encodeOn == "root" && predict.setup.codec.empty()) fail("--encode-on", "only with --codec");
+    predict.setup.encodeOnRoot = encodeOn == "root";
     return modelPredict(predict, out);
   }
   if (*calibrate_) {

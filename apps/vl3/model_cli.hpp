@@ -20,6 +20,7 @@ class ModelCli {
   CLI::App *model_ = nullptr, *predict_ = nullptr, *calibrate_ = nullptr, *validate_ = nullptr, *pingPong_ = nullptr;
   PredictOptions predict;
   std::string volume, image, ranks, compositors;
+  std::string encodeOn = "ranks";
   CalibrateOptions calibrate;
   std::string calibrateBackends;
   ValidateOptions validate;

@@ -65,6 +65,8 @@ ScalingPoint scalingPoint(const ScalingSetup& setup, int ranks) {
   // of side V_rank^(1/3), at `step` voxels per sample.
   p.Samples_Ray = std::cbrt(p.V_Total / ranks) / setup.step;
   p.ranksPerNode = 1;
+  p.codec = setup.codec;
+  p.encodeOnRoot = setup.encodeOnRoot;
   return point;
 }
 
@@ -163,11 +165,13 @@ std::vector<Row> predictStudy(const model::Parameters& m, const ScalingSetup& se
   return rows;
 }
 
-void printStudy(const std::vector<Row>& rows, const std::string& title, std::ostream& out) {
+void printStudy(const std::vector<Row>& rows, const std::string& title, bool streaming, std::ostream& out) {
   out << title << "\n";
   out << std::setw(6) << "N" << std::setw(16) << "volume" << std::setw(12) << "image" << std::setw(12) << "upload"
       << std::setw(12) << "render" << std::setw(12) << "readback" << std::setw(12) << "vol.rend." << std::setw(12)
-      << "comp.net." << std::setw(12) << "comp.rend." << std::setw(12) << "total"
+      << "comp.net." << std::setw(12) << "comp.rend.";
+  if (streaming) out << std::setw(12) << "encode" << std::setw(12) << "stream";
+  out << std::setw(12) << "total"
       << "\n";
   for (const auto& row : rows) {
     const auto& g = row.point.geometry;
@@ -177,13 +181,16 @@ void printStudy(const std::vector<Row>& rows, const std::string& title, std::ost
     image << row.point.width << "x" << row.point.height;
     out << std::setw(6) << row.ranks << std::setw(16) << volume.str() << std::setw(12) << image.str() << std::scientific
         << std::setprecision(3);
-    for (double v : {p.upload, p.render, p.readback, p.volumeRendering(), p.compositingNetwork(), p.compositingRender(),
-                     p.total()})
+    for (double v :
+         {p.upload, p.render, p.readback, p.volumeRendering(), p.compositingNetwork(), p.compositingRender()})
       out << std::setw(12) << v;
+    if (streaming) out << std::setw(12) << p.encode << std::setw(12) << p.stream;
+    out << std::setw(12) << p.total();
     out << std::defaultfloat << std::setprecision(6) << "\n";
   }
   out << "(seconds per frame; vol.rend. = upload + render + readback, comp.rend. = composite-upload + blend + "
-         "composite-readback)\n\n";
+         "composite-readback"
+      << (streaming ? "; encode and stream: T_Encode and T_Stream, each rank's share to rank 0" : "") << ")\n\n";
 }
 
 nlohmann::json stagesJson(const model::Prediction& p) {
@@ -228,6 +235,7 @@ int modelPredict(const PredictOptions& options, std::ostream& out) {
   const model::Parameters m = machineParameters(options.machine, options.calibration);
   const model::Refinements refine = model::Refinements::parse(options.refine);
   const auto ranks = options.ranks.empty() ? defaultRanks() : options.ranks;
+  if (!options.setup.codec.empty()) model::codecCost(m, options.setup.codec);  // refused before any output
   auto compositors = options.compositors;
   if (compositors.empty()) compositors = model::papersCompositors();
   std::vector<std::string> scalings{options.setup.scaling};
@@ -242,11 +250,14 @@ int modelPredict(const PredictOptions& options, std::ostream& out) {
     if (setup.voxelBytes > 0) machine.d_voxel = setup.voxelBytes;
     for (const auto& compositor : compositors) {
       const auto rows = predictStudy(machine, setup, ranks, compositor, refine);
-      const std::string title = scaling + " scaling, " + compositor;
+      const std::string title = scaling + " scaling, " + compositor +
+                                (setup.codec.empty() ? ""
+                                                     : ", frames streamed as " + setup.codec +
+                                                           (setup.encodeOnRoot ? " (encoded on rank 0)" : ""));
       if (options.json)
         all["studies"].push_back({{"scaling", scaling}, {"compositor", compositor}, {"rows", studyJson(rows)}});
       else
-        printStudy(rows, title, out);
+        printStudy(rows, title, !setup.codec.empty(), out);
       if (options.plotDir.empty()) continue;
       std::vector<double> volume, network, render, total;
       for (const auto& row : rows) {

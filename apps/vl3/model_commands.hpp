@@ -20,6 +20,8 @@ struct ScalingSetup {
   int width = 0, height = 0;       // strong: the image; weak: pixels per rank (0: the paper's)
   double voxelBytes = 0;           // 0: the machine's d_voxel
   double step = 1;                 // samples per voxel spacing
+  std::string codec;               // streaming: frames encoded in this codec (empty: not encoded)
+  bool encodeOnRoot = false;       // streaming: rank 0 encodes after a raw gather
 };
 
 // One point of a study: the model's Problem and what the geometric refinements need.

@@ -35,6 +35,14 @@ void ServeCommand::add(CLI::App& app) {
   command_->add_option("--max-clients", maxClients, "WebSocket clients at once (default 8)");
   command_->add_option("--max-size", maxSize, "the largest view a client may ask for, WxH (default 4096x4096)");
   command_->add_option("--still", still, "codec of the still after input stops: jpeg, png or both (default)");
+  command_->add_option("--wall", wall,
+                       "drive a display wall: COLSxROWS tiles of --tile WxH, or a layout file (JSON); each "
+                       "display opens /wall?token=T&tile=C,R");
+  command_->add_option("--tile", tile, "with --wall COLSxROWS: each tile's size in pixels, WxH");
+  command_->add_option("--bezel", bezel,
+                       "with --wall COLSxROWS: the pixels hidden between neighbouring tiles, BX,BY (default 0,0)");
+  command_->add_option("--wall-timeout", wallTimeout,
+                       "seconds a wall waits for a tile's acknowledgement before it swaps without it (default 2)");
 }
 
 #ifdef VL3_WITH_SERVE
@@ -75,6 +83,39 @@ serve::ServerOptions serverOptions(const std::string& listen, const std::string&
   return options;
 }
 
+// "AxB" as two counts of at least 1 (a wall's columns and rows, a tile's pixels).
+std::pair<int, int> parsePair(const std::string& text, const std::string& flag, const std::string& what) {
+  const auto x = text.find('x');
+  if (x == std::string::npos) fail(flag, "'" + text + "' is not " + what);
+  const auto a = parseInteger(text.substr(0, x), flag), b = parseInteger(text.substr(x + 1), flag);
+  if (a < 1 || b < 1 || a > kMaxImageSide || b > kMaxImageSide)
+    fail(flag, "'" + text + "': each of " + what + " must be from 1 to " + std::to_string(kMaxImageSide));
+  return {static_cast<int>(a), static_cast<int>(b)};
+}
+
+// --wall COLSxROWS with --tile and --bezel, or --wall FILE.
+serve::WallLayout wallOptions(const std::string& wall, const std::string& tile, const std::string& bezel) {
+  const bool grid = wall.find_first_not_of("0123456789x") == std::string::npos;
+  if (!grid) {
+    if (!tile.empty() || !bezel.empty())
+      fail(tile.empty() ? "--bezel" : "--tile", "comes with --wall COLSxROWS, not a layout file");
+    return serve::readWallLayout(wall);
+  }
+  const auto [columns, rows] = parsePair(wall, "--wall", "COLSxROWS");
+  if (tile.empty()) fail("--tile", "--wall COLSxROWS needs each tile's size, --tile WxH");
+  const auto [width, height] = parsePair(tile, "--tile", "WxH");
+  int bx = 0, by = 0;
+  if (!bezel.empty()) {
+    const auto values = parseIntList(bezel, "--bezel");
+    if (values.size() != 2) fail("--bezel", "expected BX,BY (two numbers of pixels)");
+    bx = values[0];
+    by = values[1];
+  }
+  auto layout = serve::gridWall(columns, rows, width, height, bx, by);
+  serve::checkWall(layout, "--wall");
+  return layout;
+}
+
 }  // namespace
 #endif
 
@@ -96,6 +137,15 @@ int ServeCommand::run(Communicator* ranks, const std::function<void(int)>& abort
     parseImageSize(maxSize, options.limits.maxWidth, options.limits.maxHeight, "--max-size");
     options.still = serve::parseStillCodec(still, "--still");
     options.calibration = scene.calibration;
+    if (!wall.empty()) {
+      options.wall = wallOptions(wall, tile, bezel);
+      scene.width = options.wall->width;
+      scene.height = options.wall->height;
+    } else if (!tile.empty() || !bezel.empty()) {
+      fail(tile.empty() ? "--bezel" : "--tile", "only with --wall");
+    }
+    if (!(wallTimeout > 0 && wallTimeout <= 60)) fail("--wall-timeout", "must be above 0 and at most 60 seconds");
+    options.wallTimeout = std::chrono::milliseconds(static_cast<long>(wallTimeout * 1000));
   };
   if (ranks)
     agreeOnPhase(*ranks, assemble);

@@ -25,6 +25,8 @@ class ServeCommand {
   int maxClients = 8;
   std::string maxSize = "4096x4096";
   std::string still = "both";
+  std::string wall, tile, bezel;
+  double wallTimeout = 2.0;
   SceneFlags sceneFlags;
 };
 

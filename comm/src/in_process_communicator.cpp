@@ -35,21 +35,12 @@ class InProcessCommunicator final : public Communicator {
   int size() const override { return office_.size; }
 
   void send(int destination, int tag, Message message) override {
-    checkPeer(destination);
     countSent(message.size());
-    std::lock_guard lock(office_.mutex);
-    office_.boxes[{rank_, destination, tag}].push_back(std::move(message));
-    office_.arrived.notify_all();
+    post(destination, tag, std::move(message));
   }
 
   Message receive(int source, int tag) override {
-    checkPeer(source);
-    std::unique_lock lock(office_.mutex);
-    auto& box = office_.boxes[{source, rank_, tag}];
-    office_.arrived.wait(lock, [&] { return !box.empty() || office_.aborted; });
-    if (box.empty()) throw Error("rank " + std::to_string(rank_) + ": another rank failed");
-    Message message = std::move(box.front());
-    box.pop_front();
+    Message message = take(source, tag);
     countReceived(message.size());
     return message;
   }
@@ -71,13 +62,44 @@ class InProcessCommunicator final : public Communicator {
 
   std::vector<Message> allGather(const Message& mine) override {
     for (int r = 0; r < size(); ++r)
-      if (r != rank_) send(r, kGatherTag, mine);
-    std::vector<Message> all(static_cast<std::size_t>(size()));
-    for (int r = 0; r < size(); ++r) all[static_cast<std::size_t>(r)] = r == rank_ ? mine : receive(r, kGatherTag);
-    return all;
+      if (r != rank_) post(r, kGatherTag, mine);
+    return takeFromEach(mine);
+  }
+
+  std::vector<Message> gather(int root, const Message& mine) override {
+    if (rank_ != root) {
+      post(root, kGatherTag, mine);
+      return {};
+    }
+    return takeFromEach(mine);
   }
 
  private:
+  // Collectives go by post and take, uncounted, as MPI's collectives are.
+  void post(int destination, int tag, Message message) {
+    checkPeer(destination);
+    std::lock_guard lock(office_.mutex);
+    office_.boxes[{rank_, destination, tag}].push_back(std::move(message));
+    office_.arrived.notify_all();
+  }
+
+  Message take(int source, int tag) {
+    checkPeer(source);
+    std::unique_lock lock(office_.mutex);
+    auto& box = office_.boxes[{source, rank_, tag}];
+    office_.arrived.wait(lock, [&] { return !box.empty() || office_.aborted; });
+    if (box.empty()) throw Error("rank " + std::to_string(rank_) + ": another rank failed");
+    Message message = std::move(box.front());
+    box.pop_front();
+    return message;
+  }
+
+  std::vector<Message> takeFromEach(const Message& mine) {
+    std::vector<Message> all(static_cast<std::size_t>(size()));
+    for (int r = 0; r < size(); ++r) all[static_cast<std::size_t>(r)] = r == rank_ ? mine : take(r, kGatherTag);
+    return all;
+  }
+
   void checkPeer(int peer) const {
     if (peer < 0 || peer >= office_.size || peer == rank_)
       throw Error("internal: rank " + std::to_string(rank_) + " addressed rank " + std::to_string(peer));

@@ -174,4 +174,34 @@ std::vector<Message> MpiCommunicator::allGather(const Message& mine) {
   return parts;
 }
 
+std::vector<Message> MpiCommunicator::gather(int root, const Message& mine) {
+  const auto length = static_cast<std::uint64_t>(mine.size());
+  const bool isRoot = rank_ == root;
+  std::vector<std::uint64_t> lengths(isRoot ? static_cast<std::size_t>(size_) : 0);
+  MPI_Request request;
+  check(MPI_Igather(&length, 1, MPI_UINT64_T, lengths.data(), 1, MPI_UINT64_T, root, MPI_COMM_WORLD, &request),
+        "MPI_Igather");
+  wait(1, &request);
+  std::vector<int> counts(lengths.size()), offsets(lengths.size());
+  std::uint64_t total = 0;
+  for (std::size_t r = 0; r < lengths.size(); ++r) {
+    counts[r] = static_cast<int>(lengths[r]);
+    offsets[r] = static_cast<int>(total);
+    total += lengths[r];
+  }
+  // MPI counts and displacements are ints; a frame's compressed pieces stay far below.
+  if (length > kChunk || total > kChunk) throw Error("MPI: gather of " + std::to_string(total) + " bytes to one rank");
+  Message all(total);
+  check(MPI_Igatherv(mine.data(), static_cast<int>(mine.size()), MPI_BYTE, all.data(), counts.data(), offsets.data(),
+                     MPI_BYTE, root, MPI_COMM_WORLD, &request),
+        "MPI_Igatherv");
+  wait(1, &request);
+  std::vector<Message> parts;
+  for (std::size_t r = 0; r < lengths.size(); ++r) {
+    const auto begin = all.begin() + offsets[r];
+    parts.emplace_back(begin, begin + counts[r]);
+  }
+  return parts;
+}
+
 }  // namespace vl3

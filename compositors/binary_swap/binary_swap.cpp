@@ -8,17 +8,17 @@
 namespace vl3 {
 namespace {
 
-class BinarySwap final : public Compositor {
+class BinarySwap final : public compositing::StripCompositor {
  public:
   std::string name() const override { return "binary-swap"; }
 
-  void composite(Communicator& comm, const Image& partial, const std::vector<int>& order,
-                 const CompositeOptions& options, Image& result, StageTimer& timer) override {
+ protected:
+  compositing::RegionResult exchange(Communicator& comm, const Image& partial, const std::vector<int>& order,
+                                     const CompositeOptions& options, StageTimer& timer) override {
     Image folded;
     const auto active = compositing::foldToPowerOfTwo(comm, partial, folded, order, options, timer);
     const std::vector<int> halves(static_cast<std::size_t>(std::countr_zero(active.size())), 2);
-    compositing::exchangeAndGather(comm, folded.pixelCount() ? folded : partial, active, halves, options, result,
-                                   timer);
+    return compositing::radixExchange(comm, folded.pixelCount() ? folded : partial, active, halves, options, timer);
   }
 };
 

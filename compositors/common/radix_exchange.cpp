@@ -76,11 +76,18 @@ RegionResult radixExchange(Communicator& comm, const Image& own, const std::vect
   return result;
 }
 
-void exchangeAndGather(Communicator& comm, const Image& own, const std::vector<int>& active,
-                       const std::vector<int>& factors, const CompositeOptions& options, Image& result,
-                       StageTimer& timer) {
-  const auto mine = radixExchange(comm, own, active, factors, options, timer);
-  gatherToRoot(comm, mine.pixels, mine.rows, own.width(), own.height(), mine.holds, options.compress, result, timer);
+void StripCompositor::composite(Communicator& comm, const Image& partial, const std::vector<int>& order,
+                                const CompositeOptions& options, Image& result, StageTimer& timer) {
+  const auto mine = exchange(comm, partial, order, options, timer);
+  gatherToRoot(comm, mine.pixels, mine.rows, partial.width(), partial.height(), mine.holds, options.compress, result,
+               timer);
+}
+
+void StripCompositor::compositeShare(Communicator& comm, const Image& partial, const std::vector<int>& order,
+                                     const CompositeOptions& options, ImageShare& share, StageTimer& timer) {
+  auto mine = exchange(comm, partial, order, options, timer);
+  share = ImageShare{partial.width(), partial.height(), mine.rows.begin, mine.holds ? mine.rows.count() : 0, {}};
+  if (mine.holds) share.pixels = std::move(mine.pixels);
 }
 
 std::vector<int> foldToPowerOfTwo(Communicator& comm, const Image& partial, Image& folded,

@@ -19,11 +19,20 @@ struct RegionResult {
 RegionResult radixExchange(Communicator& comm, const Image& own, const std::vector<int>& active,
                            const std::vector<int>& factors, const CompositeOptions& options, StageTimer& timer);
 
-// radixExchange, then every rank's final region to rank 0's `result`.
-void exchangeAndGather(Communicator& comm, const Image& own, const std::vector<int>& active,
-                       const std::vector<int>& factors, const CompositeOptions& options, Image& result,
-                       StageTimer& timer);
+// A compositor that leaves each rank a strip of rows (parallel direct-send, binary swap,
+// radix-k): it says how the strips come about; composite gathers them to rank 0, and
+// compositeShare leaves each rank its own.
+class StripCompositor : public Compositor {
+ public:
+  void composite(Communicator& comm, const Image& partial, const std::vector<int>& order,
+                 const CompositeOptions& options, Image& result, StageTimer& timer) final;
+  void compositeShare(Communicator& comm, const Image& partial, const std::vector<int>& order,
+                      const CompositeOptions& options, ImageShare& share, StageTimer& timer) final;
 
+ protected:
+  virtual RegionResult exchange(Communicator& comm, const Image& partial, const std::vector<int>& order,
+                                const CompositeOptions& options, StageTimer& timer) = 0;
+};
 
 // Folds N ranks to the largest power of two P <= N: the first N - P pairs of
 // neighbours in `order` send back to front; returns the remaining ranks, front to

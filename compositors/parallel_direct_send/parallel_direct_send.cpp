@@ -6,14 +6,15 @@
 namespace vl3 {
 namespace {
 
-class ParallelDirectSend final : public Compositor {
+class ParallelDirectSend final : public compositing::StripCompositor {
  public:
   std::string name() const override { return "parallel-direct-send"; }
 
-  void composite(Communicator& comm, const Image& partial, const std::vector<int>& order,
-                 const CompositeOptions& options, Image& result, StageTimer& timer) override {
+ protected:
+  compositing::RegionResult exchange(Communicator& comm, const Image& partial, const std::vector<int>& order,
+                                     const CompositeOptions& options, StageTimer& timer) override {
     // One radix-k round with k = N is exactly direct-send.
-    compositing::exchangeAndGather(comm, partial, order, {static_cast<int>(order.size())}, options, result, timer);
+    return compositing::radixExchange(comm, partial, order, {static_cast<int>(order.size())}, options, timer);
   }
 };
 

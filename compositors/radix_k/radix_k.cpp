@@ -7,7 +7,7 @@
 namespace vl3 {
 namespace {
 
-class RadixK final : public Compositor {
+class RadixK final : public compositing::StripCompositor {
  public:
   std::string name() const override { return "radix-k"; }
 
@@ -22,12 +22,13 @@ class RadixK final : public Compositor {
            "the factors multiply to " + std::to_string(product) + " but there are " + std::to_string(ranks) + " ranks");
   }
 
-  void composite(Communicator& comm, const Image& partial, const std::vector<int>& order,
-                 const CompositeOptions& options, Image& result, StageTimer& timer) override {
+ protected:
+  compositing::RegionResult exchange(Communicator& comm, const Image& partial, const std::vector<int>& order,
+                                     const CompositeOptions& options, StageTimer& timer) override {
     const int n = static_cast<int>(order.size());
     check(n, options);
     const std::vector<int> factors = options.radixK.empty() ? defaultRadixFactors(n) : options.radixK;
-    compositing::exchangeAndGather(comm, partial, order, factors, options, result, timer);
+    return compositing::radixExchange(comm, partial, order, factors, options, timer);
   }
 };
 

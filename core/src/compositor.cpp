@@ -1,5 +1,5 @@
-// What core holds for every compositor: radix-k's default factors, shared by the
-// radix-k compositor and the model's radix-k term so both split N the same way.
+// What core holds for every compositor: radix-k's default factors, shared by the radix-k
+// compositor and the model's radix-k term, and the default share (all rows on rank 0).
 #include "vl3/compositor.hpp"
 
 #include <algorithm>
@@ -22,6 +22,16 @@ std::vector<int> defaultRadixFactors(int ranks) {
   }
   std::sort(factors.rbegin(), factors.rend());
   return factors;
+}
+
+void Compositor::compositeShare(Communicator& comm, const Image& partial, const std::vector<int>& order,
+                                const CompositeOptions& options, ImageShare& share, StageTimer& timer) {
+  Image result;
+  composite(comm, partial, order, options, result, timer);
+  share = ImageShare{partial.width(), partial.height(), 0, 0, {}};
+  if (comm.rank() != 0) return;
+  share.rowCount = partial.height();
+  share.pixels = std::move(result.pixels());
 }
 
 }  // namespace vl3

@@ -1,12 +1,11 @@
-// Image storage, blending and PNG output through libpng. PNGs are written
-// atomically so that a failed frame never leaves a truncated file behind.
+// Image storage, blending, 8-bit conversion and PNG files (encoded in image_pieces.cpp). PNGs
+// are written atomically so that a failed frame never leaves a truncated file behind.
 #include "vl3/image.hpp"
 
 #include <png.h>
 
 #include <algorithm>
 #include <cmath>
-#include <csetjmp>
 #include <cstdio>
 #include <glm/gtc/packing.hpp>
 
@@ -60,57 +59,34 @@ void roundToPrecision(Image& image, PartialPrecision precision) {
     }
 }
 
+PixelRect intersect(const PixelRect& a, const PixelRect& b) {
+  const PixelRect r{std::max(a.x0, b.x0), std::max(a.y0, b.y0), std::min(a.x1, b.x1), std::min(a.y1, b.y1)};
+  return r.empty() ? PixelRect{} : r;
+}
+
+void toRgba8(const Rgba* pixels, std::size_t count, const glm::vec3& background, std::uint8_t* out) {
+  const Rgba opaque(background, 1.0f);
+  for (std::size_t i = 0; i < count; ++i) {
+    const Rgba composed = over(pixels[i], opaque);
+    for (int c = 0; c < 3; ++c) out[4 * i + static_cast<std::size_t>(c)] = toByte(composed[c]);
+    out[4 * i + 3] = 255;
+  }
+}
+
 std::vector<std::uint8_t> toRgba8(const Image& image, const glm::vec3& background) {
   std::vector<std::uint8_t> bytes(image.pixelCount() * 4);
-  const auto& pixels = image.pixels();
-  for (std::size_t i = 0; i < pixels.size(); ++i) {
-    const Rgba composed = over(pixels[i], Rgba(background, 1.0f));
-    for (int c = 0; c < 3; ++c) bytes[4 * i + static_cast<std::size_t>(c)] = toByte(composed[c]);
-    bytes[4 * i + 3] = 255;
-  }
+  toRgba8(image.pixels().data(), image.pixelCount(), background, bytes.data());
   return bytes;
 }
 
-namespace {
-
-void appendToBuffer(png_structp png, png_bytep data, png_size_t length) {
-  auto* out = static_cast<std::vector<std::uint8_t>*>(png_get_io_ptr(png));
-  out->insert(out->end(), data, data + length);
-}
-
-void flushNothing(png_structp) {}
-
-}  // namespace
-
-std::vector<std::uint8_t> encodePng(const Image& image, const glm::vec3& background) {
-  const auto bytes = toRgba8(image, background);
-  std::vector<std::uint8_t> encoded;
-  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
-  png_infop info = png ? png_create_info_struct(png) : nullptr;
-  if (!png || !info) {
-    png_destroy_write_struct(&png, &info);
-    fail("PNG", "cannot initialise libpng");
-  }
-  if (setjmp(png_jmpbuf(png))) {
-    png_destroy_write_struct(&png, &info);
-    fail("PNG", "libpng failed while encoding");
-  }
-  png_set_write_fn(png, &encoded, appendToBuffer, flushNothing);
-  png_set_IHDR(png, info, static_cast<png_uint_32>(image.width()), static_cast<png_uint_32>(image.height()), 8,
-               PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-  png_write_info(png, info);
-  for (int y = 0; y < image.height(); ++y)
-    png_write_row(png, bytes.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(image.width()) * 4);
-  png_write_end(png, nullptr);
-  png_destroy_write_struct(&png, &info);
-  return encoded;
+void writePngFile(const std::vector<std::uint8_t>& png, const std::string& path) {
+  writeFileAtomically(path, [&](std::FILE* file) {
+    if (std::fwrite(png.data(), 1, png.size(), file) != png.size()) fail(path, "cannot write the PNG");
+  });
 }
 
 void writePng(const Image& image, const std::string& path, const glm::vec3& background) {
-  const auto encoded = encodePng(image, background);
-  writeFileAtomically(path, [&](std::FILE* file) {
-    if (std::fwrite(encoded.data(), 1, encoded.size(), file) != encoded.size()) fail(path, "cannot write the PNG");
-  });
+  writePngFile(encodePng(image, background), path);
 }
 
 std::vector<std::uint8_t> readPngRgba8(const std::string& path, int& width, int& height) {

@@ -316,7 +316,7 @@ class Assembler {
     const int n = p_.N;
     const double strip = framePixels() * m_.d_pixel / n;
     out.network = messages(n - 1, strip * largestSentShare());
-    if (r_.gatherToRoot) out.network += gather();
+    if (r_.gatherToRoot && !streamsShares()) out.network += gather();
     out.compositeUpload = n * compositeBus(framePixels() * m_.d_pixel / n);
     out.compositeReadback = n * compositeReadbackBus(p_.I_Output * m_.d_pixel / n);
     out.blend = blendLayers(n, framePixels() / n);
@@ -339,8 +339,18 @@ class Assembler {
       out.compositeReadback += compositeReadbackBus(piece * m_.d_pixel);
       region = piece;
     }
-    out.network += gather();
+    if (!streamsShares()) out.network += gather();
   }
+
+  // Each rank's share encoded where it is and the pieces gathered (T_Encode, T_Stream); the
+  // strips then never travel raw. On the root alone after the gather: `encoders` 1.
+  void streaming(Prediction& out, int encoders) const {
+    if (p_.codec.empty()) return;
+    out.encode = T_Encode(m_, p_, encoders);
+    if (encoders > 1)
+      out.stream = (encoders - 1) * message(p_.I_Output / encoders * codecCost(m_, p_.codec).d_encoded, false);
+  }
+  bool streamsShares() const { return !p_.codec.empty() && !p_.encodeOnRoot; }
 
   // Every other rank's strip to the root, and the root's own strip copied into the frame
   // (at N = 1 the whole image).
@@ -422,6 +432,28 @@ std::vector<std::string> papersCompositors() {
   return modelledCompositors({ExchangeShape::Kind::Gather, ExchangeShape::Kind::DirectSend});
 }
 
+const CodecCost& codecCost(const Parameters& m, const std::string& codec) {
+  for (const auto& cost : m.codecs)
+    if (cost.codec == codec) return cost;
+  std::string known;
+  for (const auto& cost : m.codecs) {
+    if (!known.empty()) known += ", ";  // apart: GCC 12 warns wrongly of overlap in "" + string
+    known += cost.codec;
+  }
+  fail("--codec", "the machine description has no cost for '" + codec + "' (it has: " +
+                      (known.empty() ? std::string("none; vl3 model calibrate measures them") : known) + ")");
+}
+
+double T_Encode(const Parameters& m, const Problem& p, int encoders) {
+  return p.I_Output / std::max(1, encoders) * codecCost(m, p.codec).T_EncodePixel;
+}
+
+double T_Stream(const Parameters& m, const Problem& p, int encoders) {
+  if (encoders <= 1) return 0.0;
+  const double bytes = p.I_Output / encoders * codecCost(m, p.codec).d_encoded;
+  return (encoders - 1) * (m.s + (m.BW_Node > 0 ? bytes / m.BW_Node : 0.0));
+}
+
 LaneRender frameOverheadFit(const Parameters& m, int lanes) {
   return {lanes, m.T_RenderFixed, m.T_ProcessSampleMarginal, m.T_PixelMarginal, m.T_VoxelMarginal};
 }
@@ -445,20 +477,25 @@ Prediction assemble(const Assembler& a, const Problem& p, const std::string& com
   const ExchangeShape& shape = requireExchange(compositor);
   Prediction out;
   a.rendering(out);
+  int holders = p.N;  // the ranks left holding a strip of the final image
   switch (shape.kind) {
     case ExchangeShape::Kind::Gather:
       a.serial(out);
+      holders = 1;
       break;
     case ExchangeShape::Kind::DirectSend:
       a.parallel(out);
       break;
     case ExchangeShape::Kind::SwapRounds:
-      if (shape.foldsToPowerOfTwo)
+      if (shape.foldsToPowerOfTwo) {
         a.radix(out, shape.rounds(p.N), p.N - largestPowerOfTwo(p.N));
-      else
+        holders = largestPowerOfTwo(p.N);
+      } else {
         a.radix(out, p.radixFactors.empty() ? shape.rounds(p.N) : p.radixFactors, 0);
+      }
       break;
   }
+  a.streaming(out, p.encodeOnRoot ? 1 : holders);
   return out;
 }
 }  // namespace

@@ -84,6 +84,8 @@ MachineDescription tukey() {
   m.network.bytes = {8, 1024, 4096, 16384, 65536, 262144, 1048576, 4194304};
   m.network.seconds = {1.7e-6, 2.6e-6, 4.0e-6, 10.0e-6, 28.0e-6, 92.0e-6, 340.0e-6, 1330.0e-6};
   m.cores = 16;
+  // Streaming: the nodes' CPU cores encode (the paper's vl3 encoded on the CPU after readback).
+  m.codecs = {{"png", 1.0 / 12e6, 0.6}, {"jpeg-q50", 1.0 / 45e6, 0.08}, {"jpeg-q90", 1.0 / 30e6, 0.35}};
   d.sources = {
       "BW_SystemBus = 5.5 GB/s: PCIe 2.0 x16 is 8 GB/s raw; NVIDIA SDK bandwidthTest (the paper's tool) typically "
       "reads 5-6 GB/s pinned host-to-device on such nodes (assumed, not in the paper)",
@@ -97,7 +99,11 @@ MachineDescription tukey() {
       "T_BlendImages = 448 / 20e9 s: an M2070 blends about 20 G RGBA8 pixels per second (ROP rate; assumed)",
       "d_voxel = 1 byte (the paper's 8-bit data), d_pixel = 4 bytes (RGBA, the paper's example)",
       "network curve (network-curve only): one-way times shaped like OSU results on QDR/MVAPICH2 (assumed)",
-      "cores = 16 per node (AMD Dual Opteron 6128, paper section 5); 2 GPUs per node"};
+      "cores = 16 per node (AMD Dual Opteron 6128, paper section 5); 2 GPUs per node",
+      "codecs (streaming only): one 2 GHz Opteron 6128 core converts and encodes 12 Mpixel/s as PNG (zlib level 6), "
+      "45 Mpixel/s as JPEG quality 50 with 4:2:0 chroma and 30 Mpixel/s at quality 90 with 4:4:4 (libjpeg-turbo's "
+      "published rates, scaled to the clock; assumed); a volume rendering compresses to 0.6, 0.08 and 0.35 bytes "
+      "per pixel (this machine's measured ratios for rendered frames; assumed to hold)"};
   return d;
 }
 
@@ -121,6 +127,13 @@ nlohmann::json renderByLanesJson(const std::vector<LaneRender>& fits) {
                     {"T_ProcessSampleMarginal", f.T_ProcessSampleMarginal},
                     {"T_PixelMarginal", f.T_PixelMarginal},
                     {"T_VoxelMarginal", f.T_VoxelMarginal}});
+  return list;
+}
+
+nlohmann::json codecsJson(const std::vector<CodecCost>& codecs) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const auto& c : codecs)
+    list.push_back({{"codec", c.codec}, {"T_EncodePixel", c.T_EncodePixel}, {"d_encoded", c.d_encoded}});
   return list;
 }
 
@@ -168,6 +181,7 @@ nlohmann::json parametersToJson(const Parameters& m) {
                          {"gathers", exchangesJson(m.gathers)},
                          {"render_by_lanes", renderByLanesJson(m.renderByLanes)},
                          {"oversubscribed", oversubscribedJson(m.oversubscribed)},
+                         {"codecs", codecsJson(m.codecs)},
                          {"name", m.name}};
   for (const auto& field : kNumbers) json[field.name] = m.*(field.member);
   for (const auto& [name, curve] : kCurves) json[name] = {{"bytes", (m.*curve).bytes}, {"seconds", (m.*curve).seconds}};
@@ -241,6 +255,12 @@ Calibration calibrationFromJson(const nlohmann::json& json, const std::string& w
                                number(f, "T_VoxelMarginal", where)});
   for (const auto& point : list("oversubscribed"))
     m.oversubscribed.push_back({number(point, "load", where), number(point, "factor", where)});
+  for (const auto& codec : list("codecs")) {
+    if (!codec.contains("codec") || !codec["codec"].is_string())
+      fail(where, "a calibration codec needs its name, 'codec'");
+    m.codecs.push_back(
+        {codec["codec"].get<std::string>(), number(codec, "T_EncodePixel", where), number(codec, "d_encoded", where)});
+  }
   m.name = p.value("name", c.machine);
   for (const auto& [field, flag] : kFlags) {
     if (!p.contains(field)) continue;

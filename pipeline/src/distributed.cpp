@@ -249,7 +249,7 @@ class RankDriver final : public FrameDriver {
   void render(const FrameRequest& request, Frame& frame) override {
     const double sentBefore = comm_.bytesSent(), receivedBefore = comm_.bytesReceived(),
                  messagesBefore = comm_.messagesSent();
-    Image partial(request.width, request.height), result(request.width, request.height);
+    Image partial(request.width, request.height), result;
     agreeOnPhase(comm_, [&] {
       injectFault(comm_, "render");
       requireSupported(*renderer_, request.params, block_.data.sparse() != nullptr);
@@ -257,12 +257,22 @@ class RankDriver final : public FrameDriver {
     });
     injectFault(comm_, "composite");  // outside any agreement: the others are already exchanging
     const CompositeOptions options{scene_.radixK, scene_.compress, blendEngine_.get()};
-    compositor_->composite(comm_, partial, decomposition_->visibilityOrder(request.camera, block_.global), options,
-                           result, frame.timer);
+    const auto order = decomposition_->visibilityOrder(request.camera, block_.global);
+    ImageShare share;
+    if (request.encodeShare)
+      compositor_->compositeShare(comm_, partial, order, options, share, frame.timer);
+    else
+      compositor_->composite(comm_, partial, order, options, result, frame.timer);
     frame.timer.count("bytes_sent", comm_.bytesSent() - sentBefore);
     frame.timer.count("bytes_received", comm_.bytesReceived() - receivedBefore);
     frame.timer.count("messages_sent", comm_.messagesSent() - messagesBefore);
-    frame.image = std::move(result);
+    if (!request.encodeShare) {
+      frame.image = std::move(result);
+      return;
+    }
+    std::vector<EncodedPiece> mine;
+    agreeOnPhase(comm_, [&] { mine = encodeShare(share, request.encodeShare, frame.timer); });
+    frame.pieces = gatherPieces(comm_, std::move(mine), frame.timer);
   }
 
   void agree(const std::function<void()>& phase) override { agreeOnPhase(comm_, phase); }

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <iomanip>
+#include <iterator>
 #include <sstream>
 
 #include "vl3/error.hpp"
@@ -19,6 +20,42 @@ void validateScene(const Scene& scene) {
   if (scene.blocks < 1) fail("--blocks", "block count must be at least 1");
   if (!(scene.earlyTermination > 0.0)) fail("--early-termination", "threshold must be positive");
   if (scene.threads < 0) fail("--threads", "thread count must be 0 (all cores) or more");
+  if (scene.encodeOn != "ranks" && scene.encodeOn != "root")
+    fail("--encode-on", "'" + scene.encodeOn + "' is not where frames are encoded (expected ranks or root)");
+}
+
+std::vector<EncodedPiece> encodeShare(const ImageShare& share, const ShareEncoder& encode, StageTimer& timer) {
+  std::vector<EncodedPiece> pieces;
+  {
+    auto scope = timer.measure(stage::encode);
+    if (share.rowCount > 0) pieces = encode(share);
+  }
+  double bytes = 0;
+  for (const auto& piece : pieces) bytes += static_cast<double>(piece.bytes.size());
+  timer.count("encoded_pixels", static_cast<double>(share.rowCount) * share.width);
+  timer.count("stream_bytes", bytes);
+  return pieces;
+}
+
+std::vector<EncodedPiece> gatherPieces(Communicator& comm, std::vector<EncodedPiece> mine, StageTimer& timer) {
+  if (comm.size() == 1) return mine;
+  auto scope = timer.measure(stage::stream);
+  const auto parts = comm.gather(0, packPieces(mine));
+  if (comm.rank() != 0) return {};
+  for (std::size_t r = 1; r < parts.size(); ++r) {
+    auto theirs = unpackPieces(parts[r]);
+    std::move(theirs.begin(), theirs.end(), std::back_inserter(mine));
+  }
+  return mine;
+}
+
+ShareEncoder pngRowsEncoder(const glm::vec3& background) {
+  return [background](const ImageShare& share) {
+    std::vector<std::uint8_t> rgba(share.pixels.size() * 4);
+    toRgba8(share.pixels.data(), share.pixels.size(), background, rgba.data());
+    const PixelRect rows{0, share.firstRow, share.width, share.firstRow + share.rowCount};
+    return std::vector<EncodedPiece>{encodePngRows(rgba.data(), static_cast<std::size_t>(share.width) * 4, rows)};
+  };
 }
 
 nlohmann::json frameRecord(const Scene& scene, const Geometry& geometry, VoxelType type, const std::string& backend,
@@ -66,7 +103,10 @@ std::string progressLine(const FrameDriver& driver, int frame, int frames, const
 std::vector<FrameReport> runFrames(FrameDriver& driver, const Scene& scene,
                                    const std::function<void(const std::string&)>& progress) {
   const TransferFunction tf = sceneTransferFunction(scene, driver.range());
-  FrameRequest request{Camera{}, scene.width, scene.height, renderParams(scene, tf)};
+  FrameRequest request{Camera{}, scene.width, scene.height, renderParams(scene, tf), {}};
+  const glm::vec3 background(scene.background);
+  // Only a frame that is written is encoded; each rank its own rows unless told otherwise.
+  if (!scene.out.empty() && scene.encodeOn == "ranks") request.encodeShare = pngRowsEncoder(background);
   const double aspect = static_cast<double>(scene.width) / scene.height;
   std::vector<FrameReport> reports;
   std::string lines;
@@ -78,7 +118,9 @@ std::vector<FrameReport> runFrames(FrameDriver& driver, const Scene& scene,
     driver.agree([&] {
       if (driver.isRankZero() && !scene.out.empty()) {
         auto scope = frame.timer.measure(stage::write);
-        writePng(frame.image, frameOutputPath(scene.out, index, scene.frames), glm::vec3(scene.background));
+        const auto png = request.encodeShare ? assemblePng({0, 0, scene.width, scene.height}, std::move(frame.pieces))
+                                             : encodePng(frame.image, background);
+        writePngFile(png, frameOutputPath(scene.out, index, scene.frames));
       }
     });
     nlohmann::json mine = frameRecord(scene, driver.global(), driver.voxelType(), driver.backendName(), index,

@@ -76,6 +76,10 @@ class LocalDriver final : public FrameDriver {
 
   void render(const FrameRequest& request, Frame& frame) override {
     frame.image = blocks_.render(request.camera, request.params, request.width, request.height, frame.timer);
+    if (!request.encodeShare) return;
+    const ImageShare share{request.width, request.height, 0, request.height, std::move(frame.image.pixels())};
+    frame.image = Image();
+    frame.pieces = encodeShare(share, request.encodeShare, frame.timer);
   }
   void agree(const std::function<void()>& phase) override { phase(); }
   nlohmann::json finishRecord(nlohmann::json mine) override { return mine; }

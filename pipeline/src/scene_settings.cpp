@@ -397,6 +397,10 @@ std::vector<SceneSetting> runSettings() {
       field<Text>(
           "blend_engine", "--blend-engine", "under mpiexec: where compositors blend, cpu (default) or gl",
           [](auto& s) -> auto& { return s.blendEngine; }),
+      field<Text>(
+          "encode_on", "--encode-on",
+          "where frames are encoded: ranks (each its rows; rank 0 gets bytes, default) or root",
+          [](auto& s) -> auto& { return s.encodeOn; }),
       field<Path>(
           "calibration", "--calibration",
           "a 'vl3 model calibrate' file: --compositor auto picks the model's fastest, --dry-run predicts",

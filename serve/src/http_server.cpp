@@ -160,8 +160,8 @@ class WebSocketClient final : public ClientLink,
                               public Connection,
                               public std::enable_shared_from_this<WebSocketClient> {
  public:
-  WebSocketClient(HttpServer::Impl& server, tcp::socket socket, int id)
-      : server_(server), ws_(std::move(socket)), id_(id) {}
+  WebSocketClient(HttpServer::Impl& server, tcp::socket socket, int id, std::map<std::string, std::string> query)
+      : server_(server), ws_(std::move(socket)), id_(id), query_(std::move(query)) {}
 
   void start(http::request<http::empty_body> request) {
     ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
@@ -176,6 +176,11 @@ class WebSocketClient final : public ClientLink,
   }
 
   int id() const override { return id_; }
+  const std::map<std::string, std::string>& query() const override { return query_; }
+
+  void showOnly(int region) override {
+    net::post(server_.io, [self = shared_from_this(), region] { self->region_ = region; });
+  }
 
   void sendText(std::string text) override {
     net::post(server_.io, [self = shared_from_this(), text = std::move(text)]() mutable {
@@ -264,26 +269,58 @@ class WebSocketClient final : public ClientLink,
     });
   }
 
-  // The header (with this client's input_seq) and the image every client shares, as one message.
+  // The frame's pieces for this client, one message each (header, then the piece's bytes), with
+  // no other message between them.
   void writeFrame(std::shared_ptr<const OutgoingFrame> frame) {
     writing_ = true;
     outFrame_ = std::move(frame);
+    outPieces_.clear();
+    outFrameBytes_ = 0;
+    for (std::size_t i = 0; i < outFrame_->pieces.size(); ++i)
+      if (region_ < 0 || outFrame_->pieces[i].region == region_) {
+        outPieces_.push_back(i);
+        outFrameBytes_ += outFrame_->pieces[i].bytes.size();
+      }
+    outPiece_ = 0;
+    writePiece();
+  }
+
+  void writePiece() {
     nlohmann::json header = outFrame_->header;
     const auto mine = outFrame_->inputs.find(id_);
     const ReflectedInput input = mine == outFrame_->inputs.end() ? ReflectedInput{} : mine->second;
     header["input_seq"] = input.seq;
     header["input_wait_s"] = input.waitedSeconds;
     header["send_s"] = lastSendSeconds_;
+    header["pieces"] = outPieces_.size();
+    header["piece"] = outPiece_;
+    header["frame_bytes"] = outFrameBytes_;
+    static const std::vector<std::uint8_t> kNone;
+    const auto& bytes = outPieces_.empty() ? kNone : outFrame_->pieces[outPieces_[outPiece_]].bytes;
+    if (!outPieces_.empty()) {
+      const auto& piece = outFrame_->pieces[outPieces_[outPiece_]];
+      header["x"] = piece.rect.x0;
+      header["y"] = piece.rect.y0;
+      header["width"] = piece.rect.width();
+      header["height"] = piece.rect.height();
+      header["region"] = piece.region;
+    }
+    header["bytes"] = bytes.size();
     outPrefix_ = framePrefix(header);
-    const std::array<net::const_buffer, 2> buffers{net::buffer(outPrefix_), net::buffer(outFrame_->image)};
+    const std::array<net::const_buffer, 2> buffers{net::buffer(outPrefix_), net::buffer(bytes)};
     ws_.binary(true);
     ws_.async_write(buffers, [self = shared_from_this()](beast::error_code ec, std::size_t) {
+      if (ec) {
+        self->writing_ = false;
+        self->outFrame_.reset();
+        return self->finish();
+      }
+      if (++self->outPiece_ < self->outPieces_.size()) return self->writePiece();
       self->writing_ = false;
       // The send stage: from the frame's encode to its last byte handed to TCP (the outbox's
       // wait for acks included); told with the next frame, the first that can know it.
       self->lastSendSeconds_ = secondsSince(self->outFrame_->ready);
       self->outFrame_.reset();
-      if (ec) return self->finish();
       ++self->framesSent_;
       self->pump();
     });
@@ -310,7 +347,11 @@ class WebSocketClient final : public ClientLink,
   Outbox outbox_;
   std::string outText_;
   std::shared_ptr<const OutgoingFrame> outFrame_;
+  std::vector<std::size_t> outPieces_;  // this client's pieces of outFrame_
+  std::size_t outPiece_ = 0, outFrameBytes_ = 0;
   std::vector<std::uint8_t> outPrefix_;
+  std::map<std::string, std::string> query_;
+  int region_ = -1;
   int errors_ = 0;
   std::atomic<long> framesSent_{0}, framesDropped_{0}, textsDropped_{0};
 };
@@ -365,6 +406,9 @@ class HttpConnection final : public Connection, public std::enable_shared_from_t
     const auto origin = request[http::field::origin];
     if (!origin.empty() && !sameOrigin(origin, request[http::field::host]))
       return reply(textReply(403, "WebSocket from another origin refused: " + std::string(origin)), false);
+    if (server_.handlers.admit)
+      if (const std::string why = server_.handlers.admit(target); !why.empty())
+        return reply(textReply(400, why), false);
     if (server_.clients >= server_.options.maxClients)
       return reply(textReply(503, "this server has its " + std::to_string(server_.options.maxClients) +
                                       " clients already (--max-clients)"),
@@ -372,7 +416,8 @@ class HttpConnection final : public Connection, public std::enable_shared_from_t
     ++server_.clients;
     stream_.expires_never();
     server_.live.erase(shared_from_this());
-    auto client = std::make_shared<WebSocketClient>(server_, stream_.release_socket(), server_.nextClientId++);
+    auto client =
+        std::make_shared<WebSocketClient>(server_, stream_.release_socket(), server_.nextClientId++, target.query);
     server_.live.insert(client);
     finished_ = true;  // the connection is the client's now: it counts it and closes it
     client->start(std::move(request));

@@ -16,11 +16,12 @@ JpegEncoder::JpegEncoder() : handle_(tjInitCompress()) {
 JpegEncoder::~JpegEncoder() { tjDestroy(handle_); }
 
 std::vector<std::uint8_t> JpegEncoder::encode(const std::uint8_t* rgba, int width, int height, int quality,
-                                              ChromaSubsampling chroma) {
+                                              ChromaSubsampling chroma, std::size_t stride) {
   unsigned char* out = nullptr;
   unsigned long size = 0;
   const int sampling = chroma == ChromaSubsampling::Quarter ? TJSAMP_420 : TJSAMP_444;
-  if (tjCompress2(handle_, rgba, width, 0, height, TJPF_RGBA, &out, &size, sampling, quality, TJFLAG_FASTDCT) != 0) {
+  if (tjCompress2(handle_, rgba, width, static_cast<int>(stride), height, TJPF_RGBA, &out, &size, sampling, quality,
+                  TJFLAG_FASTDCT) != 0) {
     tjFree(out);
     fail("JPEG", std::string("cannot encode: ") + tjGetErrorStr2(handle_));
   }

@@ -15,6 +15,7 @@
 #include "vl3/model/model_calibration.hpp"
 #include "vl3/pipeline/distributed.hpp"
 #include "vl3/pipeline/scene_settings.hpp"
+#include "vl3/serve/frame_pieces.hpp"
 #include "vl3/serve/interaction.hpp"
 #include "vl3/serve/jpeg.hpp"
 #include "vl3/serve/viewer_assets.hpp"
@@ -53,38 +54,59 @@ json onlyKeys(const json& full, const std::set<std::string>& keys) {
   return out;
 }
 
-// A frame command: the view's settings, the size and step to render it at, or stop.
+// A frame command: the view's settings, the size and step to render it at and what each rank
+// encodes of it, or stop.
 struct FrameCommand {
   json scene;  // liveSceneKeys() of the view
   int width = 0, height = 0;
   double stepFactor = 1.0;
+  PieceRequest pieces;  // no codecs: rank 0 gets the image
   bool stop = false;
   int status = 0;
 
   json toJson() const {
-    return {{"scene", scene}, {"width", width},  {"height", height}, {"step_factor", stepFactor},
-            {"stop", stop},   {"status", status}};
+    return {{"scene", scene},
+            {"width", width},
+            {"height", height},
+            {"step_factor", stepFactor},
+            {"pieces", pieces.toJson()},
+            {"stop", stop},
+            {"status", status}};
   }
   static FrameCommand fromJson(const json& j) {
     return {j.at("scene"),
             j.at("width").get<int>(),
             j.at("height").get<int>(),
             j.at("step_factor").get<double>(),
+            PieceRequest::fromJson(j.at("pieces")),
             j.at("stop").get<bool>(),
             j.at("status").get<int>()};
   }
 };
 
 // Renders a command on this rank: every rank builds the same request from the same command.
+// With codecs, each rank encodes its share (encode_on ranks) or rank 0 the whole frame (root),
+// with the same encoder; rank 0's frame then holds the pieces.
 void renderCommand(FrameDriver& driver, const Scene& base, const FrameCommand& command, Frame& frame) {
   Scene scene = base;
   applySceneChange(scene, command.scene, "frame command", liveSceneKeys());
   scene.step *= command.stepFactor;
   const TransferFunction tf = sceneTransferFunction(scene, driver.range());
   const double aspect = static_cast<double>(scene.width) / scene.height;
-  const FrameRequest request{frameCamera(scene.camera, driver.global(), aspect, 0, 1), command.width, command.height,
-                             renderParams(scene, tf)};
+  FrameRequest request{frameCamera(scene.camera, driver.global(), aspect, 0, 1),
+                       command.width,
+                       command.height,
+                       renderParams(scene, tf),
+                       {}};
+  const bool encode = !command.pieces.codecs.empty();
+  const ShareEncoder encoder = encode ? pieceEncoder(command.pieces, glm::vec3(scene.background)) : ShareEncoder{};
+  if (encode && scene.encodeOn == "ranks") request.encodeShare = encoder;
   driver.render(request, frame);
+  if (encode && !request.encodeShare && driver.isRankZero()) {
+    const ImageShare whole{command.width, command.height, 0, command.height, std::move(frame.image.pixels())};
+    frame.image = Image();
+    frame.pieces = encodeShare(whole, encoder, frame.timer);
+  }
 }
 
 // Ranks other than 0: render every command until a stop arrives. A failure every rank agreed
@@ -119,7 +141,8 @@ class ViewLoop {
         stop_(stop),
         budget_(interactiveBudget(options.targetFps, std::nullopt)),
         view_(scene),
-        lastGood_(scene) {
+        lastGood_(scene),
+        barrier_(options.wallTimeout) {
     if (!options.calibration.empty()) seedChooser(model::readCalibration(options.calibration).parameters);
   }
 
@@ -140,7 +163,7 @@ class ViewLoop {
       stopFollowers(1);
       throw;
     }
-    recordCost(first, 1.0, first.timer.total());
+    recordCost(first, commandFor(view_, 1.0, 1.0), first.timer.total());
     server_ = std::make_unique<HttpServer>(options_.server, handlers());
     server_->start();
     announce("http://" + options_.server.host + ":" + std::to_string(server_->port()) +
@@ -168,20 +191,53 @@ class ViewLoop {
     h.get = [this](const HttpRequest& request, std::function<void(HttpReply)> respond) {
       get(request, std::move(respond));
     };
+    h.admit = [this](const HttpRequest& request) { return admit(request); };
     h.opened = [this](const std::shared_ptr<ClientLink>& link) { opened(link); };
     h.text = [this](ClientLink& link, const std::string& text) { received(link, text); };
     h.closed = [this](ClientLink& link) {
       std::lock_guard lock(mutex_);
       clients_.erase(link.id());
       inputs_.erase(link.id());
+      if (tiles_.erase(link.id())) apply(barrier_.leave(link.id(), Clock::now()));
     };
     return h;
+  }
+
+  // --- the wall (under mutex_) ---
+
+  // The tile a /wall or /ws address names ("" without tile=), or why it cannot be served.
+  std::string tileProblem(const HttpRequest& request) const {
+    const auto tile = request.query.find("tile");
+    if (tile == request.query.end()) return "";
+    if (!options_.wall) return "tile=" + tile->second + ": this server drives no wall (vl3 serve --wall)";
+    try {
+      options_.wall->tileIndex(tile->second, "tile");
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "";
+  }
+
+  std::string admit(const HttpRequest& request) const { return tileProblem(request); }
+
+  // Carries out what the barrier says: every tile shows frame `swap`, then gets `send`.
+  void apply(const WallBarrier::Step& step) {
+    if (step.swap) {
+      const std::string swap = json{{"type", "swap"}, {"seq", *step.swap}}.dump();
+      for (const auto& [id, link] : tiles_) link->sendText(swap);
+    }
+    if (step.send)
+      for (const auto& [id, link] : tiles_) link->offerFrame(step.send);
   }
 
   void seedChooser(const model::Parameters& m) {
     const double lanes = std::max(1.0, m.Frag_GPU);
     const double perSample = (m.T_ProcessSampleMarginal > 0 ? m.T_ProcessSampleMarginal : m.T_ProcessSample) / lanes;
-    chooser_.seed(m.T_RenderFixed, m.T_PixelMarginal / lanes, perSample);
+    // Interactive frames are JPEG at quality 50, each rank encoding its share (T_Encode).
+    double encodePerPixel = 0;
+    for (const auto& codec : m.codecs)
+      if (codec.codec == "jpeg-q50") encodePerPixel = codec.T_EncodePixel / driver_.ranks();
+    chooser_.seed(m.T_RenderFixed, m.T_PixelMarginal / lanes + encodePerPixel, perSample);
   }
 
   // --- the network thread ---
@@ -201,7 +257,17 @@ class ViewLoop {
       wake_.notify_one();
       return;
     }
-    const std::string path = request.path == "/" ? "/index.html" : request.path;
+    if (request.path == "/wall" || request.path == "/wall.html") {
+      if (!options_.wall)
+        return respond({404, "text/plain; charset=utf-8", "this server drives no wall (vl3 serve --wall)\n"});
+      if (!request.query.count("tile"))
+        return respond({400, "text/plain; charset=utf-8", "a wall page needs its tile: /wall?token=T&tile=C,R\n"});
+      if (const std::string why = tileProblem(request); !why.empty())
+        return respond({400, "text/plain; charset=utf-8", why + "\n"});
+    }
+    const std::string path = request.path == "/"       ? "/index.html"
+                             : request.path == "/wall" ? "/wall.html"
+                                                       : request.path;
     const char* asset = viewerAsset(path);
     if (!asset) return respond({404, "text/plain; charset=utf-8", "no such route: " + request.path + "\n"});
     std::string body = asset;
@@ -213,6 +279,13 @@ class ViewLoop {
 
   void opened(const std::shared_ptr<ClientLink>& link) {
     std::lock_guard lock(mutex_);
+    const auto tile = link->query().find("tile");
+    if (tile != link->query().end()) {
+      // Admitted, so the address is one of the wall's.
+      link->showOnly(options_.wall->tileIndex(tile->second, "tile"));
+      tiles_[link->id()] = link;
+      barrier_.join(link->id());
+    }
     clients_[link->id()] = link;
     link->sendText(sceneMessage(view_));
     interaction_.owe(Clock::now());
@@ -222,8 +295,14 @@ class ViewLoop {
   void received(ClientLink& link, const std::string& text) {
     try {
       const ClientMessage message = parseClientMessage(text);
-      if (message.type == ClientMessageType::Ack) return link.acknowledge(message.seq);
+      if (message.type == ClientMessageType::Ack) {
+        link.acknowledge(message.seq);
+        std::lock_guard lock(mutex_);
+        if (tiles_.count(link.id())) apply(barrier_.acknowledged(link.id(), message.seq, Clock::now()));
+        return;
+      }
       std::lock_guard lock(mutex_);
+      if (message.type == ClientMessageType::Resize && options_.wall) return;  // the wall's size is fixed
       view_ = applyClientMessage(view_, message, options_.limits);
       if (message.type != ClientMessageType::Resize) inputs_[link.id()] = {message.seq, Clock::now()};
       if (message.type != ClientMessageType::Camera) sceneChanged_ = true;
@@ -245,6 +324,7 @@ class ViewLoop {
     auto lastStats = Clock::now();
     while (!stop_) {
       const auto now = Clock::now();
+      apply(barrier_.expire(now));
       if (now - lastStats >= std::chrono::seconds(1)) {
         sendStats();
         lastStats = now;
@@ -276,8 +356,9 @@ class ViewLoop {
         if (!ok) return 1;
         continue;
       }
-      const auto wait = interaction_.untilStill(now).value_or(std::chrono::milliseconds(100));
-      wake_.wait_for(lock, std::min<Clock::duration>(wait, std::chrono::milliseconds(100)));
+      Clock::duration wait = interaction_.untilStill(now).value_or(std::chrono::milliseconds(100));
+      if (const auto deadline = barrier_.deadline()) wait = std::min<Clock::duration>(wait, *deadline - now);
+      wake_.wait_for(lock, std::clamp<Clock::duration>(wait, Clock::duration::zero(), std::chrono::milliseconds(100)));
     }
     return 0;
   }
@@ -308,11 +389,25 @@ class ViewLoop {
     comm_->flush();
   }
 
-  void recordCost(const Frame& frame, double stepFactor, double busySeconds) {
-    const double pixels = static_cast<double>(frame.image.width()) * frame.image.height();
+  void recordCost(const Frame& frame, const FrameCommand& command, double busySeconds) {
+    const double pixels = static_cast<double>(command.width) * command.height;
     const double samples = frame.timer.counter("samples");
-    if (pixels > 0 && samples > 0) samplesPerPixel_ = samples / pixels * stepFactor;
+    if (pixels > 0 && samples > 0) samplesPerPixel_ = samples / pixels * command.stepFactor;
     chooser_.record(pixels, samples, busySeconds);
+  }
+
+  // What each rank encodes of a frame: JPEG while the view moves, the still's codecs after, cut
+  // at the wall's tiles (at the frame's size) or the whole frame.
+  PieceRequest piecesFor(Quality quality, int width, int height) const {
+    PieceRequest request;
+    const bool interactive = quality == Quality::Interactive;
+    if (interactive || options_.still != StillCodec::Png) request.codecs.push_back(kCodecJpeg);
+    if (!interactive && options_.still != StillCodec::Jpeg) request.codecs.push_back(kCodecPng);
+    request.jpegQuality = interactive ? kInteractiveJpegQuality : kStillJpegQuality;
+    request.chroma = interactive ? ChromaSubsampling::Quarter : ChromaSubsampling::Full;
+    request.regions =
+        options_.wall ? options_.wall->regionsAt(width, height) : std::vector<PixelRect>{{0, 0, width, height}};
+    return request;
   }
 
   // Renders the view for the clients; false after a failure that is not the latest change's.
@@ -326,8 +421,12 @@ class ViewLoop {
                                                  samplesPerPixel_ * scene.width * scene.height);
     Frame frame;
     const auto start = Clock::now();
+    FrameCommand command = commandFor(scene, choice.scale, choice.stepFactor);
+    if (!clients.empty()) command.pieces = piecesFor(quality, command.width, command.height);
+    std::vector<EncodedPiece> pieces;
     try {
-      render(commandFor(scene, choice.scale, choice.stepFactor), frame);
+      render(command, frame);
+      pieces = joinRegions(std::move(frame.pieces), command.pieces.regions);
     } catch (const Error& e) {
       return recover(scene, e.what());
     }
@@ -335,69 +434,48 @@ class ViewLoop {
       std::lock_guard lock(mutex_);
       lastGood_ = scene;
     }
-    if (clients.empty()) {
-      recordCost(frame, choice.stepFactor, frame.timer.total());
-      return true;
-    }
-    const auto rgba = toRgba8(frame.image, glm::vec3(scene.background));
-    const auto encodeStart = Clock::now();
-    const bool interactive = quality == Quality::Interactive;
-    if (interactive || options_.still != StillCodec::Png) {
-      auto image = jpeg_.encode(rgba.data(), frame.image.width(), frame.image.height(),
-                                interactive ? kInteractiveJpegQuality : kStillJpegQuality,
-                                interactive ? ChromaSubsampling::Quarter : ChromaSubsampling::Full);
-      // The chooser predicts the render thread's whole time, up to the first image it sends.
-      const Clock::time_point end = Clock::now();
-      recordCost(frame, choice.stepFactor, seconds(end - start));
-      offer(scene, frame, quality, choice, "jpeg", std::move(image), {encodeStart, end, seconds(end - start)}, inputs,
-            clients);
-    }
-    if (!interactive && options_.still != StillCodec::Jpeg) {
-      const auto pngStart = Clock::now();
-      auto image = encodePng(frame.image, glm::vec3(scene.background));
-      const Clock::time_point end = Clock::now();
-      if (options_.still == StillCodec::Png) recordCost(frame, choice.stepFactor, seconds(end - start));
-      offer(scene, frame, quality, choice, "png", std::move(image), {pngStart, end, seconds(end - start)}, inputs,
-            clients);
+    // The chooser predicts the render thread's whole time: render, composite, encode, gather.
+    const double busy = seconds(Clock::now() - start);
+    recordCost(frame, command, busy);
+    if (clients.empty()) return true;
+    for (const char* codec : {kCodecJpeg, kCodecPng}) {
+      std::vector<EncodedPiece> mine;
+      for (auto& piece : pieces)
+        if (piece.codec == codec) mine.push_back(std::move(piece));
+      if (!mine.empty()) offer(scene, frame, command, quality, choice, codec, std::move(mine), busy, inputs, clients);
     }
     return true;
   }
 
   static double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
-  // When an image's encode began and ended, and the render thread's time from the frame command
-  // to that image.
-  struct EncodeSpan {
-    Clock::time_point start, end;
-    double busySeconds;
-  };
-
-  void offer(const Scene& scene, const Frame& frame, Quality quality, const QualityChoice& choice,
-             const std::string& codec, std::vector<std::uint8_t> image, const EncodeSpan& span,
-             const std::map<int, ReflectedInput>& inputs, const std::map<int, std::shared_ptr<ClientLink>>& clients) {
+  void offer(const Scene& scene, const Frame& frame, const FrameCommand& command, Quality quality,
+             const QualityChoice& choice, const std::string& codec, std::vector<EncodedPiece> pieces,
+             double busySeconds, const std::map<int, ReflectedInput>& inputs,
+             const std::map<int, std::shared_ptr<ClientLink>>& clients) {
     auto out = std::make_shared<OutgoingFrame>();
-    json stages = frame.timer.stagesJson();
-    stages["encode"] = seconds(span.end - span.start);
     out->header = {{"seq", ++frameSeq_},
                    {"quality", qualityName(quality)},
                    {"codec", codec},
-                   {"width", frame.image.width()},
-                   {"height", frame.image.height()},
+                   {"frame_width", command.width},
+                   {"frame_height", command.height},
                    {"full_width", scene.width},
                    {"full_height", scene.height},
-                   {"x", 0},
-                   {"y", 0},
                    {"scale", choice.scale},
                    {"step", scene.step * choice.stepFactor},
-                   {"stages", stages},
+                   {"stages", frame.timer.stagesJson()},
                    {"predicted_s", choice.predictedSeconds},
-                   {"measured_s", span.busySeconds},
+                   {"measured_s", busySeconds},
                    {"samples", frame.timer.counter("samples")},
-                   {"bytes", image.size()},
+                   {"encoded_on", scene.encodeOn},
                    {"ranks", driver_.ranks()}};
-    out->image = std::move(image);
+    out->pieces = std::move(pieces);
     out->inputs = inputs;
-    for (const auto& [id, client] : clients) client->offerFrame(out);
+    std::shared_ptr<const OutgoingFrame> shared = std::move(out);
+    std::lock_guard lock(mutex_);
+    for (const auto& [id, client] : clients)
+      if (!tiles_.count(id)) client->offerFrame(shared);
+    apply(barrier_.offer(shared, Clock::now()));
   }
 
   // A failed render: the latest change is undone when it caused it; otherwise the server stops.
@@ -416,13 +494,17 @@ class ViewLoop {
 
   void renderSnapshot(const Snapshot& snapshot) {
     Frame frame;
+    FrameCommand command = commandFor(snapshot.scene, 1.0, 1.0);
+    command.pieces.codecs = {kCodecPng};
+    command.pieces.regions = {{0, 0, command.width, command.height}};
+    std::vector<EncodedPiece> png;
     try {
-      render(commandFor(snapshot.scene, 1.0, 1.0), frame);
+      render(command, frame);
+      png = joinRegions(std::move(frame.pieces), command.pieces.regions);
     } catch (const Error& e) {
       return snapshot.respond({500, "text/plain; charset=utf-8", std::string("render: ") + e.what() + "\n"});
     }
-    const auto png = encodePng(frame.image, glm::vec3(snapshot.scene.background));
-    snapshot.respond({200, "image/png", std::string(png.begin(), png.end())});
+    snapshot.respond({200, "image/png", std::string(png.at(0).bytes.begin(), png.at(0).bytes.end())});
   }
 
   std::string sceneMessage(const Scene& scene) const {
@@ -444,6 +526,7 @@ class ViewLoop {
                 {"backend", driver_.backendName()},
                 {"ranks", driver_.ranks()},
                 {"target_fps", options_.targetFps},
+                {"wall", options_.wall ? options_.wall->toJson() : json()},
                 {"limits", {{"max_width", options_.limits.maxWidth}, {"max_height", options_.limits.maxHeight}}}}
         .dump(-1, ' ', false, json::error_handler_t::replace);
   }
@@ -454,6 +537,8 @@ class ViewLoop {
       stats["type"] = "stats";
       stats["clients"] = clients_.size();
       stats["budget_s"] = budget_;
+      if (options_.wall)
+        stats["wall"] = {{"tiles", tiles_.size()}, {"swaps", barrier_.swaps()}, {"dropped", barrier_.dropped()}};
       client->sendText(stats.dump());
     }
   }
@@ -464,7 +549,6 @@ class ViewLoop {
   const ServeOptions& options_;
   const std::atomic<bool>& stop_;
   QualityChooser chooser_;
-  JpegEncoder jpeg_;
   Histogram histogram_;
   double samplesPerPixel_ = 0;
   double budget_;  // the last interactive frame's (interactiveBudget)
@@ -487,6 +571,8 @@ class ViewLoop {
   };
   std::map<int, LatestInput> inputs_;  // each client's last message, and when it arrived
   std::deque<Snapshot> snapshots_;
+  std::map<int, std::shared_ptr<ClientLink>> tiles_;  // the wall's pages, by client id
+  WallBarrier barrier_;
 };
 
 }  // namespace

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -11,6 +13,7 @@
 
 #include "test_support.hpp"
 #include "vl3/image.hpp"
+#include "vl3/serve/jpeg.hpp"
 #include "websocket_client.hpp"
 
 namespace vl3::serve::test {
@@ -33,7 +36,7 @@ std::string joined(const std::vector<std::string>& words) {
   return out;
 }
 
-std::optional<FrameMessage> stillReflecting(WebSocketClient& client, std::int64_t inputSeq, milliseconds timeout) {
+std::optional<WholeFrame> stillReflecting(WebSocketClient& client, std::int64_t inputSeq, milliseconds timeout) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   while (std::chrono::steady_clock::now() < deadline) {
     auto frame =
@@ -96,6 +99,62 @@ TEST(ServeMpi, EveryRankRendersAndTheStillEqualsTheMpiRender) {
   const auto status = server.waitExit(milliseconds(5000));
   ASSERT_TRUE(status.has_value()) << "mpiexec still running 5 s after its ranks got SIGTERM";
   EXPECT_EQ(*status, 0) << server.errorOutput();
+}
+
+// A still's JPEG comes as every rank's piece (the ranks that hold rows of the final image), which
+// cover the frame exactly once; drawn at their places they are within 35 dB of the PNG still.
+TEST(ServeMpi, EachRankEncodesItsRowsAndThePiecesMakeTheFrame) {
+  const std::vector<std::tuple<std::string, int, std::size_t>> runs = {{"radix-k", 2, 2},
+                                                                       {"radix-k", 4, 4},
+                                                                       {"parallel-direct-send", 3, 3},
+                                                                       {"binary-swap", 3, 2},
+                                                                       {"serial-direct-send", 3, 1}};
+  for (const auto& [compositor, ranks, holders] : runs) {
+    std::vector<std::string> scene = kScene;
+    scene.back() = compositor;
+    ServeProcess server(scene, {VL3_MPIEXEC, "--oversubscribe", "-n", std::to_string(ranks)});
+    WebSocketClient client(server.port(), "/ws?token=" + server.token());
+    client.sendText(R"({"type":"camera","seq":2,"camera":{"azimuth":70,"elevation":-20}})");
+    std::optional<WholeFrame> jpeg, png;
+    const auto deadline = std::chrono::steady_clock::now() + seconds(60);
+    while (!png && std::chrono::steady_clock::now() < deadline) {
+      auto frame = client.nextFrame(seconds(60));
+      ASSERT_TRUE(frame.has_value()) << compositor << " " << ranks << ": " << server.errorOutput();
+      if (frame->header["input_seq"] != 2 || frame->header["quality"] != "still") continue;
+      (frame->header["codec"] == "jpeg" ? jpeg : png) = std::move(frame);
+    }
+    ASSERT_TRUE(jpeg && png) << compositor << " " << ranks;
+    const int width = 160, height = 120;
+    EXPECT_EQ(jpeg->pieces.size(), holders) << compositor << " " << ranks;
+    std::vector<int> covered(static_cast<std::size_t>(width) * height, 0);
+    std::vector<std::uint8_t> drawn(static_cast<std::size_t>(width) * height * 4, 0);
+    for (const auto& piece : jpeg->pieces) {
+      const int x0 = piece.header["x"], y0 = piece.header["y"];
+      int w = 0, h = 0;
+      const auto rgba = decodeJpeg(piece.image, w, h);
+      ASSERT_EQ(w, piece.header["width"].get<int>());
+      ASSERT_EQ(h, piece.header["height"].get<int>());
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+          const std::size_t at = static_cast<std::size_t>(y0 + y) * width + (x0 + x);
+          ++covered[at];
+          std::copy_n(&rgba[(static_cast<std::size_t>(y) * w + x) * 4], 4, &drawn[at * 4]);
+        }
+    }
+    EXPECT_TRUE(std::all_of(covered.begin(), covered.end(), [](int n) { return n == 1; }))
+        << compositor << " " << ranks << ": the pieces do not cover the frame exactly once";
+    ASSERT_EQ(png->pieces.size(), 1u);  // every rank's rows joined into one PNG on rank 0
+    const std::string path = vl3::test::temporaryPath("serve_mpi_pieces.png");
+    std::ofstream(path, std::ios::binary)
+        .write(reinterpret_cast<const char*>(png->image.data()), static_cast<std::streamsize>(png->image.size()));
+    int w = 0, h = 0;
+    const auto still = readPngRgba8(path, w, h);
+    double squared = 0;
+    for (std::size_t i = 0; i < still.size(); ++i)
+      if (i % 4 != 3) squared += std::pow(static_cast<double>(still[i]) - drawn[i], 2);
+    const double psnr = 10 * std::log10(255.0 * 255.0 / (squared / (static_cast<double>(still.size()) * 3 / 4)));
+    EXPECT_GE(psnr, 35.0) << compositor << " " << ranks;
+  }
 }
 
 TEST(ServeMpi, AFailingRankEndsEveryRankWithItsMessage) {

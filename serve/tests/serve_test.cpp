@@ -70,8 +70,8 @@ std::vector<std::uint8_t> pngPixels(const std::vector<std::uint8_t>& png, int& w
 
 // Frames until a still PNG arrives that reflects the client's message `inputSeq` (any still when
 // -1), every frame acknowledged; texts on the way into `texts`.
-std::optional<FrameMessage> nextStillPng(WebSocketClient& client, milliseconds timeout, std::int64_t inputSeq = -1,
-                                         std::vector<std::string>* texts = nullptr) {
+std::optional<WholeFrame> nextStillPng(WebSocketClient& client, milliseconds timeout, std::int64_t inputSeq = -1,
+                                       std::vector<std::string>* texts = nullptr) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   while (std::chrono::steady_clock::now() < deadline) {
     auto frame =

@@ -267,9 +267,9 @@ std::optional<Received> WebSocketClient::read(milliseconds timeout) {
 
 std::string WebSocketClient::lastError() const { return impl_->error; }
 
-std::optional<FrameMessage> WebSocketClient::nextFrame(milliseconds timeout, std::vector<std::string>* texts,
-                                                       bool ack) {
+std::optional<WholeFrame> WebSocketClient::nextFrame(milliseconds timeout, std::vector<std::string>* texts, bool ack) {
   const auto deadline = Clock::now() + timeout;
+  WholeFrame frame;
   while (Clock::now() < deadline) {
     auto message = read(std::chrono::duration_cast<milliseconds>(deadline - Clock::now()));
     if (!message) return std::nullopt;
@@ -277,8 +277,15 @@ std::optional<FrameMessage> WebSocketClient::nextFrame(milliseconds timeout, std
       if (texts) texts->push_back(message->text);
       continue;
     }
-    if (ack) sendText(nlohmann::json{{"type", "ack"}, {"seq", message->frame.header["seq"]}}.dump());
-    return std::move(message->frame);
+    const auto& header = message->frame.header;
+    if (!frame.pieces.empty() && header["seq"] != frame.header["seq"]) frame.pieces.clear();  // a frame cut short
+    frame.header = header;
+    const auto count = header.value("pieces", 1);
+    if (count > 0) frame.pieces.push_back(std::move(message->frame));
+    if (static_cast<int>(frame.pieces.size()) < count) continue;
+    if (ack) sendText(nlohmann::json{{"type", "ack"}, {"seq", frame.header["seq"]}}.dump());
+    if (!frame.pieces.empty()) frame.image = frame.pieces.front().image;
+    return frame;
   }
   return std::nullopt;
 }

@@ -50,6 +50,14 @@ struct HttpResult {
 };
 HttpResult httpGet(unsigned short port, const std::string& target, milliseconds timeout = milliseconds(30000));
 
+// A frame's pieces as they came (one message each), the last one's header, and the first one's
+// image (the whole frame's, when it came in one piece).
+struct WholeFrame {
+  nlohmann::json header;
+  std::vector<std::uint8_t> image;
+  std::vector<FrameMessage> pieces;
+};
+
 struct Received {
   bool binary = false;
   std::string text;
@@ -65,9 +73,9 @@ class WebSocketClient {
   void sendBinary(const std::vector<std::uint8_t>& bytes);
   // The next message, or nothing when none came within `timeout` (or the server closed).
   std::optional<Received> read(milliseconds timeout);
-  // Messages until a frame arrives (texts into `texts`); acknowledges it when `ack`.
-  std::optional<FrameMessage> nextFrame(milliseconds timeout, std::vector<std::string>* texts = nullptr,
-                                        bool ack = true);
+  // Messages until every piece of a frame has arrived (texts into `texts`); acknowledges it
+  // when `ack`.
+  std::optional<WholeFrame> nextFrame(milliseconds timeout, std::vector<std::string>* texts = nullptr, bool ack = true);
   // Texts until one whose JSON "type" is `type`.
   std::optional<nlohmann::json> nextText(const std::string& type, milliseconds timeout);
   bool closedByServer() const { return closed_; }

@@ -1,8 +1,10 @@
-// vl3's viewer: one WebSocket to `vl3 serve` (docs/streaming.md). Frames arrive as a length-
-// prefixed JSON header and an image; input goes back as camera and scene messages, at most one
-// camera message per animation frame; every frame is acknowledged.
+// vl3's viewer: one WebSocket to `vl3 serve` (docs/streaming.md). Frames arrive as pieces (each
+// rank's, or a wall's tiles), each a length-prefixed JSON header and an image; input goes back as
+// camera and scene messages, at most one camera message per animation frame; every frame is
+// acknowledged once its pieces are in.
 const token = new URLSearchParams(location.search).get('token') || '';
 const {TransferFunctionEditor} = await import('./tf_editor.js?token=' + encodeURIComponent(token));
+const {FrameAssembler, drawPieces} = await import('./frames.js?token=' + encodeURIComponent(token));
 
 const view = document.getElementById('view');
 const statusLine = document.getElementById('status');
@@ -46,20 +48,19 @@ function send(message) {
 
 // --- frames ---
 
+const assembler = new FrameAssembler();
+
 async function onFrame(buffer) {
-  const bytes = new Uint8Array(buffer);
-  const length = bytes[0] | (bytes[1] << 8) | (bytes[2] << 16) | (bytes[3] << 24);
-  const header = JSON.parse(new TextDecoder().decode(bytes.subarray(4, 4 + length)));
-  const image = bytes.subarray(4 + length);
+  const frame = await assembler.add(buffer);
+  if (!frame) return;
+  const header = frame.header;
   send({type: 'ack', seq: header.seq});
-  const blob = new Blob([image], {type: header.codec === 'png' ? 'image/png' : 'image/jpeg'});
-  if (header.codec === 'png') state.lastPng = blob;
-  const bitmap = await createImageBitmap(blob);
+  if (header.codec === 'png') state.lastPng = await stillPng(frame);
   view.width = header.full_width;
   view.height = header.full_height;
   const g = view.getContext('2d');
-  g.imageSmoothingEnabled = true;
-  g.drawImage(bitmap, 0, 0, header.full_width, header.full_height);
+  if (frame.pieces.length !== 1) g.clearRect(0, 0, view.width, view.height);  // a wall's bezels stay dark
+  drawPieces(g, frame);
   const now = performance.now();
   if (state.lastFrameAt) state.fps = 0.8 * state.fps + 0.2 * (1000 / Math.max(1, now - state.lastFrameAt));
   state.lastFrameAt = now;
@@ -71,17 +72,26 @@ async function onFrame(buffer) {
   showStats(header, latency);
 }
 
+// The still as one PNG: the server's file when it sent one piece, else the canvas's.
+async function stillPng(frame) {
+  if (frame.pieces.length === 1) return frame.pieces[0].blob;
+  const h = frame.header;
+  const canvas = new OffscreenCanvas(h.full_width, h.full_height);
+  drawPieces(canvas.getContext('2d'), frame);
+  return canvas.convertToBlob({type: 'image/png'});
+}
+
 function showStats(header, latency) {
   const rows = [];
-  for (const name of ['render', 'readback', 'network', 'blend', 'encode'])
+  for (const name of ['render', 'readback', 'network', 'blend', 'encode', 'stream'])
     if (header.stages[name] !== undefined) rows.push([name, `${(header.stages[name] * 1000).toFixed(1)} ms`]);
   // The server knows a frame's send only once it is sent: this is the previous frame's.
   if (header.send_s !== undefined) rows.push(['send', `${(header.send_s * 1000).toFixed(1)} ms`]);
   rows.push(['predicted', `${(header.predicted_s * 1000).toFixed(1)} ms`]);
   rows.push(['fps', state.fps.toFixed(1)]);
   if (latency !== null) rows.push(['input to frame', `${latency.toFixed(0)} ms`]);
-  rows.push(['bytes', `${(header.bytes / 1024).toFixed(1)} KiB`]);
-  rows.push(['frame', `${header.quality}, ${header.width}x${header.height}, step ${header.step.toFixed(2)}`]);
+  rows.push(['bytes', `${(header.frame_bytes / 1024).toFixed(1)} KiB in ${header.pieces} piece${header.pieces === 1 ? '' : 's'}`]);
+  rows.push(['frame', `${header.quality}, ${header.frame_width}x${header.frame_height}, step ${header.step.toFixed(2)}`]);
   statsBody.replaceChildren(...rows.map(([k, v]) => {
     const tr = document.createElement('tr');
     tr.innerHTML = '<td></td><td></td>';
@@ -329,7 +339,7 @@ window.addEventListener('keydown', (e) => {
 
 // The view's size follows the canvas's size on screen (within the server's limit).
 function sendSize() {
-  if (!state.scene) return;
+  if (!state.scene || state.scene.wall) return;  // a wall's frame has the wall's size
   const width = Math.max(16, Math.round(view.clientWidth * devicePixelRatio));
   const height = Math.max(16, Math.round(view.clientHeight * devicePixelRatio));
   const limits = state.scene.limits;

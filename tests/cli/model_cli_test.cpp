@@ -39,6 +39,35 @@ TEST(ModelCli, PredictPrintsThePapersEquations) {
   }
 }
 
+// The paper's production run (6144x3072 on 128 GPUs of Tukey) streamed: the encode and stream
+// columns are T_Encode and T_Stream of the Tukey description, and bad codec flags are named.
+TEST(ModelCli, PredictStreamsTheProductionFrame) {
+  const auto run =
+      vl3("model predict --image 6144x3072 --volume 8192 --ranks 1,128 --compositors radix-k "
+          "--codec jpeg-q50 --json");
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  const auto json = nlohmann::json::parse(run.out);
+  const auto m = model::tukey().parameters;
+  for (const auto& row : json["studies"][0]["rows"]) {
+    model::Problem p;
+    p.N = row["ranks"].get<int>();
+    p.I_Output = 6144.0 * 3072.0;
+    p.codec = "jpeg-q50";
+    EXPECT_NEAR(row["stages"]["encode"].get<double>(), model::T_Encode(m, p, p.N), 1e-12);
+    EXPECT_NEAR(row["stages"]["stream"].get<double>(), model::T_Stream(m, p, p.N), 1e-12);
+  }
+  const auto table = vl3("model predict --image 6144x3072 --ranks 128 --compositors radix-k --codec png");
+  ASSERT_EQ(table.exitCode, 0) << table.err;
+  EXPECT_NE(table.out.find("encode"), std::string::npos);
+  EXPECT_NE(table.out.find("streamed as png"), std::string::npos);
+  const auto bad = vl3("model predict --codec webp");
+  EXPECT_NE(bad.exitCode, 0);
+  EXPECT_NE(bad.err.find("no cost for 'webp' (it has: png, jpeg-q50, jpeg-q90)"), std::string::npos) << bad.err;
+  const auto root = vl3("model predict --encode-on root");
+  EXPECT_NE(root.exitCode, 0);
+  EXPECT_NE(root.err.find("only with --codec"), std::string::npos) << root.err;
+}
+
 TEST(ModelCli, PredictWritesPlotsOfBothScalings) {
   const std::string folder = test::temporaryPath("model-plots");
   fs::remove_all(folder);

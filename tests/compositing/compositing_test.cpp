@@ -10,6 +10,7 @@ namespace vl3 {
 namespace {
 
 using test::compositeInProcess;
+using test::kCompositingSide;
 using test::Outcome;
 using test::Partials;
 using test::renderPartials;
@@ -47,6 +48,46 @@ TEST_P(EveryCompositor, CompressionKeepsPixelsAndSendsFewerBytes) {
   const Outcome packed = compositeInProcess(GetParam(), partials, compressed);
   EXPECT_EQ(test::compareImages(plain.image, packed.image).maxAbsFloat, 0.0);
   EXPECT_LT(packed.bytesSent, 0.6 * plain.bytesSent) << plain.bytesSent << " vs " << packed.bytesSent;
+}
+
+// Partial images whose every row differs (its colour holds the row, the column and the rank), so
+// a share placed at the wrong rows cannot match the gathered image.
+Partials markedRowPartials(int ranks) {
+  Partials partials;
+  const float alpha = 0.3f, side = static_cast<float>(kCompositingSide);
+  for (int r = 0; r < ranks; ++r) {
+    Image image(kCompositingSide, kCompositingSide);
+    for (int y = 0; y < kCompositingSide; ++y)
+      for (int x = 0; x < kCompositingSide; ++x)
+        image.at(x, y) =
+            alpha * Rgba((static_cast<float>(y) + 1) / (side + 1), (static_cast<float>(x) + 1) / (side + 1),
+                         static_cast<float>(r + 1) / static_cast<float>(ranks + 1), 1.0f);
+    partials.images.push_back(std::move(image));
+    partials.order.push_back(ranks - 1 - r);  // front to back: the last rank nearest
+  }
+  return partials;
+}
+
+TEST_P(EveryCompositor, SharesCoverTheFrameOnceAndEqualTheGatheredImage) {
+  for (int ranks = 1; ranks <= 8; ++ranks) {
+    const Partials partials = markedRowPartials(ranks);
+    const Image gathered = compositeInProcess(GetParam(), partials).image;
+    const auto shares = test::sharesInProcess(GetParam(), partials);
+    std::vector<int> holders(kCompositingSide, 0);
+    for (const auto& share : shares) {
+      ASSERT_EQ(share.width, kCompositingSide);
+      ASSERT_EQ(share.pixels.size(), static_cast<std::size_t>(share.rowCount) * kCompositingSide);
+      for (int y = share.firstRow; y < share.firstRow + share.rowCount; ++y) {
+        ++holders[static_cast<std::size_t>(y)];
+        for (int x = 0; x < kCompositingSide; ++x)
+          ASSERT_EQ(share.pixels[static_cast<std::size_t>(y - share.firstRow) * kCompositingSide + x],
+                    gathered.at(x, y))
+              << ranks << " ranks, row " << y << ", column " << x;
+      }
+    }
+    for (int y = 0; y < kCompositingSide; ++y)
+      EXPECT_EQ(holders[static_cast<std::size_t>(y)], 1) << ranks << " ranks: row " << y << " held this many times";
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Compositors, EveryCompositor, ::testing::ValuesIn(test::compiledCompositors()),

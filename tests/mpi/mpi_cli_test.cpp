@@ -49,6 +49,29 @@ TEST(MpiCli, EveryCompositorAndRankCountGivesTheSingleRankImage) {
     }
 }
 
+// Each rank encodes its rows and rank 0 joins the compressed pieces: the PNG decodes to exactly
+// the image gathered whole and encoded on rank 0, for every compositor; the record has the
+// encode and stream stages and the bytes streamed.
+TEST(MpiCli, PerRankEncodingWritesTheImageEncodedOnRankZero) {
+  for (const char* compositor : {"serial-direct-send", "parallel-direct-send", "binary-swap", "radix-k"})
+    for (int ranks : {1, 2, 3, 4}) {
+      const std::string pieces = test::temporaryPath("pieces.png"), root = test::temporaryPath("root.png"),
+                        timings = test::temporaryPath("pieces.json");
+      const std::string common = mpiexec(ranks) + VL3_BINARY + kScene + " --compositor " + compositor;
+      ASSERT_EQ(run(common + " --out " + pieces + " --timings " + timings).exitCode, 0) << compositor << " " << ranks;
+      ASSERT_EQ(run(common + " --encode-on root --out " + root).exitCode, 0) << compositor << " " << ranks;
+      EXPECT_EQ(pixels(pieces), pixels(root)) << compositor << ", " << ranks << " ranks";
+      std::ifstream lines(timings);
+      std::string line;
+      ASSERT_TRUE(std::getline(lines, line));
+      const auto record = nlohmann::json::parse(line);
+      EXPECT_GT(record["stages"]["encode"].get<double>(), 0.0);
+      if (ranks > 1) EXPECT_GT(record["stages"]["stream"].get<double>(), 0.0);
+      EXPECT_EQ(record["counters"]["encoded_pixels"].get<double>(), 96.0 * 96.0);
+      EXPECT_GT(record["counters"]["stream_bytes"].get<double>(), 0.0);
+    }
+}
+
 // Sparse and AMR inputs: each rank reads the leaves or boxes near its block (probe and
 // loadRegion), and the image is the one a single rank renders.
 void expectRanksGiveTheSingleRankImage(const std::string& loader, const std::string& input, const std::string& tag) {

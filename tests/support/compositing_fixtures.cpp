@@ -69,6 +69,17 @@ Outcome compositeInProcess(const std::string& name, const Partials& partials, co
   return outcome;
 }
 
+std::vector<ImageShare> sharesInProcess(const std::string& name, const Partials& partials) {
+  std::vector<ImageShare> shares(partials.images.size());
+  runInProcess(static_cast<int>(partials.images.size()), [&](Communicator& comm) {
+    auto compositor = builtinRegistries().compositors.create(name, "compositor", {});
+    StageTimer timer;
+    const auto rank = static_cast<std::size_t>(comm.rank());
+    compositor->compositeShare(comm, partials.images[rank], partials.order, {}, shares[rank], timer);
+  });
+  return shares;
+}
+
 std::vector<std::string> compiledCompositors() {
   std::vector<std::string> names;
   for (const auto* entry : builtinRegistries().compositors.entries())

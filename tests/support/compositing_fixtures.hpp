@@ -36,6 +36,9 @@ struct Outcome {
 Outcome compositeInProcess(const std::string& name, const Partials& partials, const CompositeOptions& options = {},
                            const ComponentSettings& settings = {});
 
+// Compositor `name`'s compositeShare over in-process ranks: every rank's share, by rank.
+std::vector<ImageShare> sharesInProcess(const std::string& name, const Partials& partials);
+
 // The compositors compiled into this build, by name.
 std::vector<std::string> compiledCompositors();
 

@@ -6,6 +6,7 @@
 
 #include <random>
 
+#include "test_support.hpp"
 #include "vl3/error.hpp"
 #include "vl3/model/model_calibration.hpp"
 #include "vl3/registry.hpp"
@@ -611,6 +612,10 @@ TEST(Model, CalibrationFilesRoundTripAndRefuseBadFields) {
   EXPECT_EQ(back.parameters.T_PixelMarginal, 3e-9);
   EXPECT_TRUE(back.parameters.renderOnHost && back.parameters.compositeOnHost);
   EXPECT_EQ(back.parameters.network.seconds, c.parameters.network.seconds);
+  ASSERT_EQ(back.parameters.codecs.size(), c.parameters.codecs.size());
+  EXPECT_EQ(back.parameters.codecs[1].codec, "jpeg-q50");
+  EXPECT_EQ(back.parameters.codecs[1].T_EncodePixel, c.parameters.codecs[1].T_EncodePixel);
+  EXPECT_EQ(back.parameters.codecs[1].d_encoded, c.parameters.codecs[1].d_encoded);
   auto json = toJson(c);
   json["parameters"]["BW_Node"] = "fast";
   EXPECT_THROW(calibrationFromJson(json, "test.json"), Error);
@@ -623,6 +628,49 @@ TEST(Model, CalibrationFilesRoundTripAndRefuseBadFields) {
     EXPECT_NE(std::string(e.what()).find("'s'"), std::string::npos) << e.what();
   }
   EXPECT_THROW(calibrationFromJson(nlohmann::json{{"x", 1}}, "x.json"), Error);
+}
+
+// T_Encode and T_Stream as docs/streaming.md writes them: each rank that holds a strip encodes
+// it, the root receives the others' pieces in turn; a gathering compositor or encoding on the
+// root encodes the whole frame once and streams nothing, and streamed strips never travel raw.
+TEST(ModelStreaming, EncodeAndStreamAreTheirClosedForms) {
+  Parameters m = tukey().parameters;
+  m.s = 1e-5;
+  m.BW_Node = 1e9;
+  m.codecs = {{"jpeg-q50", 2e-8, 0.1}};
+  Problem p;
+  p.V_Total = 512.0 * 512 * 512;
+  p.I_Output = 6144.0 * 3072;
+  p.N = 4;
+  p.Samples_Ray = 256;
+  const double I = p.I_Output;
+  const Prediction raw = predict(m, p, "radix-k", Refinements::none());
+  EXPECT_EQ(raw.encode, 0.0);
+  EXPECT_EQ(raw.stream, 0.0);
+  p.codec = "jpeg-q50";
+  for (const char* strips : {"parallel-direct-send", "radix-k"}) {
+    const Prediction streamed = predict(m, p, strips, Refinements::none());
+    EXPECT_DOUBLE_EQ(streamed.encode, I / 4 * 2e-8) << strips;
+    EXPECT_DOUBLE_EQ(streamed.stream, 3 * (1e-5 + I / 4 * 0.1 / 1e9)) << strips;
+    EXPECT_DOUBLE_EQ(streamed.stream, T_Stream(m, p, 4));
+    EXPECT_DOUBLE_EQ(streamed.total(), streamed.volumeRendering() + streamed.network + streamed.compositingRender() +
+                                           streamed.encode + streamed.stream);
+  }
+  // Radix-k's gather of raw strips is replaced by the stream.
+  const Prediction radix = predict(m, p, "radix-k", Refinements::none());
+  EXPECT_LT(radix.network, raw.network);
+  const Prediction serial = predict(m, p, "serial-direct-send", Refinements::none());
+  EXPECT_DOUBLE_EQ(serial.encode, I * 2e-8);
+  EXPECT_EQ(serial.stream, 0.0);
+  p.N = 3;  // binary swap folds 3 ranks into 2, which hold the strips
+  EXPECT_DOUBLE_EQ(predict(m, p, "binary-swap", Refinements::none()).encode, I / 2 * 2e-8);
+  p.encodeOnRoot = true;
+  const Prediction root = predict(m, p, "radix-k", Refinements::none());
+  EXPECT_DOUBLE_EQ(root.encode, I * 2e-8);
+  EXPECT_EQ(root.stream, 0.0);
+  p.codec = "png";
+  vl3::test::expectErrorMentioning([&] { predict(m, p, "radix-k", Refinements::none()); },
+                                   {"has no cost for 'png' (it has: jpeg-q50)"});
 }
 
 // Each of vl3's compositor folders declares its exchange (exchange.cpp), compiled in or not: the

@@ -225,6 +225,7 @@ std::map<std::string, SettingSample> settingSamples() {
       {"compress", {true, ""}},
       {"densify", {true, ""}},
       {"blend_engine", {"gl", "gl"}},
+      {"encode_on", {"root", "root"}},
       {"calibration", {"/cal/tbb.json", "/cal/tbb.json"}},
       {"effects",
        {json::parse(R"({"mode": "isosurface", "iso_value": 0.5, "jitter": 7, "clip_planes":

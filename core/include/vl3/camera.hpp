@@ -4,6 +4,7 @@
 #include <glm/glm.hpp>
 #include <string>
 
+#include "vl3/image.hpp"
 #include "vl3/names.hpp"
 #include "vl3/volume.hpp"
 
@@ -41,12 +42,6 @@ struct RayBasis {
   glm::dvec3 forward{}, right{}, up{};
   double halfHeight = 0.0;  // tan(fov/2) for perspective, world half height for ortho
   double halfWidth = 0.0;
-};
-
-// Pixels [x0, x1) x [y0, y1) of an image.
-struct PixelRect {
-  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
-  bool contains(int x, int y) const { return x >= x0 && x < x1 && y >= y0 && y < y1; }
 };
 
 // Precomputes the camera basis; ray(px, py) gives the ray through pixel centre (px, py),

@@ -36,6 +36,9 @@ class Communicator {
   virtual void barrier() = 0;
   // Every rank's `mine`, indexed by rank, on every rank.
   virtual std::vector<Message> allGather(const Message& mine) = 0;
+  // Every rank's `mine`, indexed by rank, on `root` only (others get an empty vector). Not
+  // counted in bytesSent: what it carries (the encoded pieces) is counted by its caller.
+  virtual std::vector<Message> gather(int root, const Message& mine) = 0;
 
   double bytesSent() const { return bytesSent_; }
   double bytesReceived() const { return bytesReceived_; }

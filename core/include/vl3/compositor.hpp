@@ -40,6 +40,15 @@ using ExchangeShapes = std::vector<ExchangeShape>;
 // merged while a product stays at most 4 (8 -> 4, 2; 12 -> 4, 3; 7 -> 7).
 std::vector<int> defaultRadixFactors(int ranks);
 
+// The rows of the final image one rank holds once compositing is done, before anything is
+// gathered: where per-rank encoding starts (docs/streaming.md).
+struct ImageShare {
+  int width = 0, height = 0;  // the whole frame's
+  int firstRow = 0;
+  int rowCount = 0;          // 0: this rank holds none
+  std::vector<Rgba> pixels;  // rowCount rows of `width`, from firstRow
+};
+
 class Compositor {
  public:
   virtual ~Compositor() = default;
@@ -55,6 +64,11 @@ class Compositor {
   // receives the composited image; other ranks leave it untouched.
   virtual void composite(Communicator& comm, const Image& partial, const std::vector<int>& order,
                          const CompositeOptions& options, Image& result, StageTimer& timer) = 0;
+  // As composite, but each rank keeps the rows it holds at the end in `share` and nothing is
+  // gathered. This default composites to rank 0, which then holds every row (serial
+  // direct-send's shape); compositors that leave each rank a strip override it.
+  virtual void compositeShare(Communicator& comm, const Image& partial, const std::vector<int>& order,
+                              const CompositeOptions& options, ImageShare& share, StageTimer& timer);
 };
 
 }  // namespace vl3

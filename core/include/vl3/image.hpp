@@ -13,6 +13,17 @@ using Rgba = glm::vec4;  // premultiplied colour, alpha in w
 // front over back, both premultiplied.
 inline Rgba over(const Rgba& front, const Rgba& back) { return front + (1.0f - front.a) * back; }
 
+// Pixels [x0, x1) x [y0, y1) of an image.
+struct PixelRect {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  bool contains(int x, int y) const { return x >= x0 && x < x1 && y >= y0 && y < y1; }
+  int width() const { return x1 - x0; }
+  int height() const { return y1 - y0; }
+  bool empty() const { return x1 <= x0 || y1 <= y0; }
+  bool operator==(const PixelRect&) const = default;
+};
+PixelRect intersect(const PixelRect& a, const PixelRect& b);
+
 class Image {
  public:
   Image() = default;
@@ -50,11 +61,15 @@ void roundToPrecision(Image& image, PartialPrecision precision);
 
 // 8-bit straight-alpha RGBA of the image composited over an opaque background.
 std::vector<std::uint8_t> toRgba8(const Image& image, const glm::vec3& background);
+// The same for `count` pixels, written to `out` (4 bytes a pixel).
+void toRgba8(const Rgba* pixels, std::size_t count, const glm::vec3& background, std::uint8_t* out);
 
-// The PNG file's bytes (RGBA, 8 bits a channel), as writePng writes them.
+// The PNG file's bytes (RGBA, 8 bits a channel), as writePng writes them (image_pieces.cpp).
 std::vector<std::uint8_t> encodePng(const Image& image, const glm::vec3& background);
 // Writes a PNG atomically (temporary name, then rename); throws vl3::Error on failure.
 void writePng(const Image& image, const std::string& path, const glm::vec3& background);
+// Writes a PNG file's bytes (encodePng's, assemblePng's) the same way.
+void writePngFile(const std::vector<std::uint8_t>& png, const std::string& path);
 std::vector<std::uint8_t> readPngRgba8(const std::string& path, int& width, int& height);
 
 }  // namespace vl3

@@ -21,10 +21,12 @@ inline constexpr std::string_view network = "network";    // T_NetworkTransfer
 inline constexpr std::string_view compositeUpload = "composite-upload";
 inline constexpr std::string_view blend = "blend";  // T_BlendImages x iterations
 inline constexpr std::string_view compositeReadback = "composite-readback";
+inline constexpr std::string_view encode = "encode";  // T_Encode: each rank's share to 8 bits, compressed
+inline constexpr std::string_view stream = "stream";  // T_Stream: the compressed pieces gathered to rank 0
 inline constexpr std::string_view write = "write";
 }  // namespace stage
 
-inline constexpr std::array<std::string_view, 10> kStageNames = {stage::load,
+inline constexpr std::array<std::string_view, 12> kStageNames = {stage::load,
                                                                  stage::partition,
                                                                  stage::upload,
                                                                  stage::render,
@@ -33,6 +35,8 @@ inline constexpr std::array<std::string_view, 10> kStageNames = {stage::load,
                                                                  stage::compositeUpload,
                                                                  stage::blend,
                                                                  stage::compositeReadback,
+                                                                 stage::encode,
+                                                                 stage::stream,
                                                                  stage::write};
 
 // Accumulates seconds per stage and counts per counter name for one frame.

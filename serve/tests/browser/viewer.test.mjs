@@ -4,43 +4,18 @@
 // reproduces the view with `vl3 render`. Screenshots go to $VL3_SCREENSHOTS. Run by ctest (label browser).
 import {test, before, after} from 'node:test';
 import assert from 'node:assert/strict';
-import {spawn, execFileSync} from 'node:child_process';
-import {mkdtempSync, readFileSync, writeFileSync, mkdirSync} from 'node:fs';
+import {execFileSync} from 'node:child_process';
+import {mkdtempSync, readFileSync, writeFileSync} from 'node:fs';
 import {tmpdir} from 'node:os';
 import {join} from 'node:path';
-import {chromium} from 'playwright-core';
+import {vl3, screenshots, startServer, launchBrowser, until as untilIn} from './harness.mjs';
 
-const vl3 = process.env.VL3_BINARY;
-const screenshots = process.env.VL3_SCREENSHOTS || mkdtempSync(join(tmpdir(), 'vl3-shots-'));
 const work = mkdtempSync(join(tmpdir(), 'vl3-browser-'));
-mkdirSync(screenshots, {recursive: true});
 const scene = ['--input', 'synthetic:marschner-lobb:64', '--size', '480x360', '--step', '1', '--backend', 'tbb'];
 
 let server, url, browser, page;
 
-// Starts `vl3 serve` and resolves with its URL line (bounded: 60 s).
-function startServer() {
-  return new Promise((resolve, reject) => {
-    server = spawn(vl3, ['serve', ...scene, '--listen', '127.0.0.1:0'], {stdio: ['ignore', 'pipe', 'pipe']});
-    let output = '', errors = '';
-    const timer = setTimeout(() => reject(new Error('vl3 serve printed no URL: ' + errors)), 60000);
-    server.stderr.on('data', (d) => { errors += d; });
-    server.stdout.on('data', (d) => {
-      output += d;
-      const match = output.match(/http:\/\/127\.0\.0\.1:\d+\/\?token=[A-Za-z0-9_.~-]+/);
-      if (match) {
-        clearTimeout(timer);
-        resolve(match[0]);
-      }
-    });
-    server.on('exit', (code) => reject(new Error(`vl3 serve exited ${code}: ${errors}`)));
-  });
-}
-
-// Waits (bounded) until `predicate` holds in the page.
-async function until(predicate, arg, timeout = 20000) {
-  await page.waitForFunction(predicate, arg, {timeout, polling: 20});
-}
+const until = (predicate, arg, timeout) => untilIn(page, predicate, arg, timeout);
 
 // The canvas's pixels that are not the background (black): the volume shows.
 async function coveredPixels() {
@@ -67,12 +42,8 @@ async function canvasHash() {
 const frames = () => page.evaluate(() => window.vl3.frames);
 
 before(async () => {
-  url = await startServer();
-  browser = await chromium.launch({
-    executablePath: '/usr/bin/chromium',
-    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-           '--disable-background-networking', '--disable-component-update', '--disable-sync'],
-  });
+  ({server, url} = await startServer(scene));
+  browser = await launchBrowser();
   page = await browser.newPage({viewport: {width: 1100, height: 700}, acceptDownloads: true});
   page.on('pageerror', (e) => console.error('page error:', e.message));
   await page.goto(url);

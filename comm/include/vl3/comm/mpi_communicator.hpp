@@ -32,6 +32,7 @@ class MpiCommunicator final : public Communicator {
   void flush() override;
   void barrier() override;
   std::vector<Message> allGather(const Message& mine) override;
+  std::vector<Message> gather(int root, const Message& mine) override;
   // True when this node runs more ranks than it has cores: waits then sleep between
   // polls instead of spinning, so that waiting ranks leave the cores to working ones.
   bool oversubscribed() const { return oversubscribed_; }

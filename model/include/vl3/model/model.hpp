@@ -49,6 +49,14 @@ struct SharingSlowdown {
 };
 
 // Machine parameters, named as in the paper. Units: bytes, seconds, bytes per second.
+// Streaming (beyond the paper; docs/streaming.md): what encoding a frame in one codec costs.
+struct CodecCost {
+  std::string codec;         // png, jpeg-q50 (interactive frames), jpeg-q90 (stills)
+  double T_EncodePixel = 0;  // seconds per pixel on one core: to 8 bits, then compressed
+  double d_encoded = 0;      // compressed bytes per pixel
+};
+inline constexpr const char* kModelCodecs = "png, jpeg-q50, jpeg-q90";
+
 struct Parameters {
   double BW_SystemBus = 0;     // host <-> device bandwidth (eqs 3, 5, 9, 10, 14, 15)
   double Frag_GPU = 1;         // pixels processed at once (fragment shaders; CPU threads)
@@ -77,6 +85,7 @@ struct Parameters {
   std::vector<LaneRender> renderByLanes;        // lane-count: render fits per threads per rank
   std::vector<SharingSlowdown> oversubscribed;  // oversubscribed: measured, by threads per core
   int cores = 0;                                // shared-cores: cores of one node (0: not modelled)
+  std::vector<CodecCost> codecs;                // streaming: T_Encode and T_Stream's codecs
   // Compositors blend on the host (vl3's cpu blend engine): no image crosses a bus, so
   // the terms of eqs 9, 10, 14 and 15 are zero in predict(). False: blending on the device.
   bool compositeOnHost = false;
@@ -98,6 +107,10 @@ struct Problem {
   int ranksPerNode = 1;                // shared-cores: ranks that share one node's cores
   double threadsPerRank = 0;           // shared-cores: lanes each rank asks for (0: Frag_GPU)
   std::vector<int> radixFactors;       // radix-k: the k-vector (empty: N's default factors)
+  // Streaming: every frame encoded in this codec (one of kModelCodecs; empty: none), by each
+  // rank its share, or by rank 0 after a raw gather (encodeOnRoot).
+  std::string codec;
+  bool encodeOnRoot = false;
 };
 
 // The refinements beyond the paper; all off is the paper's model exactly.
@@ -152,16 +165,24 @@ double T_ReadBackfromGPUParallel(const Parameters& m, const Problem& p);  // eq 
 double ParallelC_Itr(const Parameters& m, const Problem& p);              // (I_rank / N) / Frag_GPU
 double T_ParallelCompositing(const Parameters& m, const Problem& p);      // eq 16
 double T_Total(double render, double compositing);                        // eq 1
+// Streaming (docs/streaming.md), with H the ranks that encode (1 on the root, else those the
+// compositor leaves a strip): T_Encode = I_Output / H x T_EncodePixel, and T_Stream = (H - 1)
+// x (s + I_Output / H x d_encoded / BW_Node), the root receiving each share in turn.
+const CodecCost& codecCost(const Parameters& m, const std::string& codec);  // throws naming the known
+double T_Encode(const Parameters& m, const Problem& p, int encoders);
+double T_Stream(const Parameters& m, const Problem& p, int encoders);
 
 // Per-stage prediction with vl3's stage names (docs/timing.md maps them to the terms).
 struct Prediction {
   double upload = 0, render = 0, readback = 0;                   // T_Render's three terms
   double network = 0;                                            // T_NetworkTransfer
   double compositeUpload = 0, blend = 0, compositeReadback = 0;  // T_GPUCompositing's terms
+  double encode = 0, stream = 0;                                 // T_Encode, T_Stream (streaming)
   double volumeRendering() const { return upload + render + readback; }
   double compositingNetwork() const { return network; }
   double compositingRender() const { return compositeUpload + blend + compositeReadback; }
-  double total() const { return T_Total(volumeRendering(), compositingNetwork() + compositingRender()); }
+  double streaming() const { return encode + stream; }
+  double total() const { return T_Total(volumeRendering(), compositingNetwork() + compositingRender() + streaming()); }
 };
 
 // Each predicted stage under its vl3 stage name, in pipeline order: tables, JSON and
@@ -176,7 +197,9 @@ inline constexpr PredictedStage kPredictedStages[] = {{"upload", &Prediction::up
                                                       {"network", &Prediction::network},
                                                       {"composite-upload", &Prediction::compositeUpload},
                                                       {"blend", &Prediction::blend},
-                                                      {"composite-readback", &Prediction::compositeReadback}};
+                                                      {"composite-readback", &Prediction::compositeReadback},
+                                                      {"encode", &Prediction::encode},
+                                                      {"stream", &Prediction::stream}};
 
 // The model costs a compositor by the exchange its folder declares (core's ExchangeShape, in
 // the build's registries, compiled in or not): the paper's gather and direct send, and swap

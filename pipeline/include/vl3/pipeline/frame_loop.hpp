@@ -7,11 +7,18 @@
 #include <string>
 #include <vector>
 
+#include "vl3/communicator.hpp"
+#include "vl3/compositor.hpp"
 #include "vl3/image.hpp"
+#include "vl3/image_pieces.hpp"
 #include "vl3/pipeline/scene.hpp"
 #include "vl3/timing.hpp"
 
 namespace vl3 {
+
+// Encodes the rows of the final frame one rank holds (docs/streaming.md). Every rank calls it
+// on its own share, so it must depend on nothing but the share and what every rank knows.
+using ShareEncoder = std::function<std::vector<EncodedPiece>(const ImageShare& share)>;
 
 // What one frame is rendered with besides the loaded data: what a batch orbit sets per frame
 // and what an interactive client may change between frames.
@@ -20,15 +27,29 @@ struct FrameRequest {
   int width = 0;
   int height = 0;
   RenderParams params;
+  // Set: each rank encodes its share of the final frame and rank 0 receives only the pieces
+  // (scene key encode_on "ranks"); unset: rank 0 receives the composited image.
+  ShareEncoder encodeShare;
 };
 
-// One frame: the composited image (on rank 0; other ranks keep their share), every stage this
-// rank timed for it, and its record (rank 0's holds every rank's, reduced).
+// One frame: the composited image or, when the request encoded shares, every rank's pieces
+// (both on rank 0 only), every stage this rank timed for it, and its record (rank 0's holds
+// every rank's, reduced).
 struct Frame {
   Image image;
+  std::vector<EncodedPiece> pieces;
   StageTimer timer;
   nlohmann::json record;
 };
+
+// This rank's share encoded (stage encode; counters encoded_pixels and stream_bytes).
+std::vector<EncodedPiece> encodeShare(const ImageShare& share, const ShareEncoder& encode, StageTimer& timer);
+// Every rank's pieces to rank 0 (stage stream): all of them there, none elsewhere. Every rank
+// calls it, with pieces or without.
+std::vector<EncodedPiece> gatherPieces(Communicator& comm, std::vector<EncodedPiece> mine, StageTimer& timer);
+
+// The batch writer's encoder: PNG rows over the background, assembled by assemblePng.
+ShareEncoder pngRowsEncoder(const glm::vec3& background);
 
 class FrameDriver {
  public:

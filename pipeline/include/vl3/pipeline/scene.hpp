@@ -53,6 +53,7 @@ struct Scene {
   bool compress = false;            // run-length encode transparent spans between ranks
   bool densify = false;             // render sparse data as a dense float32 volume (for comparison)
   std::string blendEngine = "cpu";  // where compositors blend: cpu or gl
+  std::string encodeOn = "ranks";   // where frames are encoded: ranks (each its share) or root
   std::string out;
   std::string timings;
 };

@@ -35,6 +35,10 @@ class ClientLink {
   virtual void sendText(std::string text) = 0;
   virtual void offerFrame(std::shared_ptr<const OutgoingFrame> frame) = 0;
   virtual void acknowledge(std::int64_t seq) = 0;
+  // Frames bring this client only the pieces of `region` (a wall's tile); -1, the default: all.
+  virtual void showOnly(int region) = 0;
+  // The query of the address it connected to (/ws?token=...&tile=C,R), decoded.
+  virtual const std::map<std::string, std::string>& query() const = 0;
   virtual void close() = 0;
   // Errors this client has caused so far (the render loop closes it after kMaxClientErrors).
   virtual int countError() = 0;
@@ -46,6 +50,9 @@ inline constexpr int kMaxClientErrors = 100;
 struct ServerHandlers {
   // Any GET but /ws, the token already checked: call `respond` once, from any thread.
   std::function<void(const HttpRequest&, std::function<void(HttpReply)> respond)> get;
+  // A WebSocket upgrade to /ws, the token and Origin checked: empty to accept, else why not
+  // (the reply is a 400 with it). On the network thread.
+  std::function<std::string(const HttpRequest&)> admit;
   std::function<void(const std::shared_ptr<ClientLink>&)> opened;
   std::function<void(ClientLink&, const std::string& text)> text;  // on the network thread
   std::function<void(ClientLink&)> closed;

@@ -1,6 +1,7 @@
 // JPEG through TurboJPEG: interactive frames at quality ~50 with 4:2:0 chroma, stills at 90
 // with 4:4:4 (docs/streaming.md).
 #pragma once
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -16,9 +17,9 @@ class JpegEncoder {
   ~JpegEncoder();
   JpegEncoder(const JpegEncoder&) = delete;
   JpegEncoder& operator=(const JpegEncoder&) = delete;
-  // 8-bit RGBA rows, top row first (alpha is ignored).
+  // 8-bit RGBA rows `stride` bytes apart (0: packed), top row first (alpha is ignored).
   std::vector<std::uint8_t> encode(const std::uint8_t* rgba, int width, int height, int quality,
-                                   ChromaSubsampling chroma);
+                                   ChromaSubsampling chroma, std::size_t stride = 0);
 
  private:
   void* handle_;

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "vl3/image_pieces.hpp"
+
 namespace vl3::serve {
 
 // A client's last message that a frame reflects, and how long it waited for the frame in
@@ -22,10 +24,12 @@ struct ReflectedInput {
 };
 
 // A frame as the render loop hands it to every client: the header's common fields and the
-// encoded image; each client's copy adds its own `input_seq`, `input_wait_s` and `send_s`.
+// encoded pieces, each sent as a message of its own with its place (x, y, width, height) and
+// its number among the client's (piece, pieces); each client's copy adds its own `input_seq`,
+// `input_wait_s` and `send_s`, and a wall's tile gets only its region's pieces.
 struct OutgoingFrame {
   nlohmann::json header;  // with "seq"
-  std::vector<std::uint8_t> image;
+  std::vector<EncodedPiece> pieces;
   std::map<int, ReflectedInput> inputs;                                            // by client id
   std::chrono::steady_clock::time_point ready = std::chrono::steady_clock::now();  // encoded, offered
 };

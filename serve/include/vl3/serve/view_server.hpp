@@ -3,14 +3,17 @@
 // frame and every rank renders and composites it.
 #pragma once
 #include <atomic>
+#include <chrono>
 #include <functional>
 #include <iosfwd>
+#include <optional>
 #include <string>
 
 #include "vl3/communicator.hpp"
 #include "vl3/pipeline/frame_loop.hpp"
 #include "vl3/serve/client_message.hpp"
 #include "vl3/serve/http_server.hpp"
+#include "vl3/serve/wall.hpp"
 
 namespace vl3::serve {
 
@@ -22,7 +25,9 @@ struct ServeOptions {
   double targetFps = 15.0;
   StillCodec still = StillCodec::Both;
   LiveLimits limits;
-  std::string calibration;  // a `vl3 model calibrate` file whose render terms seed the quality choice
+  std::string calibration;         // a `vl3 model calibrate` file whose render terms seed the quality choice
+  std::optional<WallLayout> wall;  // --wall: the view is the wall's frame, each tile a page
+  std::chrono::milliseconds wallTimeout{2000};
 };
 
 // The scene's settings a client sees and may change (sceneToJson of those keys), with the
