@@ -46,68 +46,83 @@ std::vector<std::uint8_t> writePngWith(int width, int height, Body&& write) {
   return encoded;
 }
 
-int paeth(int a, int b, int c) {
-  const int p = a + b - c, pa = std::abs(p - a), pb = std::abs(p - b), pc = std::abs(p - c);
-  return pa <= pb && pa <= pc ? a : pb <= pc ? b : c;
+// A filtered row's bytes read as signed, their magnitudes summed: libpng's measure of how well
+// the row will compress.
+long filteredCost(const std::uint8_t* filtered, std::size_t length) {
+  long cost = 0;
+  for (std::size_t i = 0; i < length; ++i) {
+    const int v = static_cast<std::int8_t>(filtered[i]);
+    cost += v < 0 ? -v : v;
+  }
+  return cost;
 }
 
-// One scanline filtered (PNG filter types 1 Sub, 2 Up, 4 Paeth; `above` null for a piece's
-// first row), choosing the type whose bytes, read as signed, sum smallest (libpng's heuristic).
+// One scanline filtered: Up (type 2) or Sub (type 1), whichever measures smaller; Sub alone for
+// a piece's first row, whose row above another rank holds. (Paeth and Average compress volume
+// renderings no better here and cost more than the deflate.)
 void filterRow(const std::uint8_t* row, const std::uint8_t* above, std::size_t length, std::uint8_t* out,
                std::vector<std::uint8_t>& scratch) {
-  scratch.resize(3 * length);
-  std::uint8_t* filtered[3] = {scratch.data(), scratch.data() + length, scratch.data() + 2 * length};
-  long cost[3] = {0, 0, 0};
-  for (std::size_t i = 0; i < length; ++i) {
-    const int left = i >= kBytesPerPixel ? row[i - kBytesPerPixel] : 0;
-    const int up = above ? above[i] : 0;
-    const int corner = above && i >= kBytesPerPixel ? above[i - kBytesPerPixel] : 0;
-    const std::uint8_t values[3] = {static_cast<std::uint8_t>(row[i] - left), static_cast<std::uint8_t>(row[i] - up),
-                                    static_cast<std::uint8_t>(row[i] - paeth(left, up, corner))};
-    for (int f = 0; f < 3; ++f) {
-      filtered[f][i] = values[f];
-      cost[f] += values[f] < 128 ? values[f] : 256 - values[f];
+  scratch.resize(length);
+  std::uint8_t* sub = scratch.data();
+  for (std::size_t i = 0; i < length && i < kBytesPerPixel; ++i) sub[i] = row[i];
+  for (std::size_t i = kBytesPerPixel; i < length; ++i) sub[i] = static_cast<std::uint8_t>(row[i] - row[i - kBytesPerPixel]);
+  if (above) {
+    std::uint8_t* up = out + 1;
+    for (std::size_t i = 0; i < length; ++i) up[i] = static_cast<std::uint8_t>(row[i] - above[i]);
+    if (filteredCost(up, length) <= filteredCost(sub, length)) {
+      out[0] = 2;
+      return;
     }
   }
-  int best = 0;
-  if (above)
-    for (int f = 1; f < 3; ++f)
-      if (cost[f] < cost[best]) best = f;
-  static constexpr std::uint8_t kType[3] = {1, 2, 4};
-  out[0] = kType[best];
-  std::memcpy(out + 1, filtered[best], length);
+  out[0] = 1;
+  std::memcpy(out + 1, sub, length);
 }
 
-// Raw deflate (no zlib header of its own) at libpng's level and strategy for filtered rows,
-// ended by a sync flush so that the next piece starts on a byte.
-std::vector<std::uint8_t> deflatePiece(const std::vector<std::uint8_t>& scanlines) {
-  z_stream z{};
-  if (deflateInit2(&z, Z_DEFAULT_COMPRESSION, Z_DEFLATED, -15, 8, Z_FILTERED) != Z_OK)
-    fail("PNG", "cannot initialise zlib");
-  constexpr std::size_t kStep = std::size_t{1} << 30;  // zlib counts in 32 bits
-  std::vector<std::uint8_t> out(std::min<std::size_t>(deflateBound(&z, scanlines.size()) + 64, kStep));
-  std::size_t consumed = 0, produced = 0;
-  int status = Z_OK;
-  do {
-    const std::size_t chunk = std::min(scanlines.size() - consumed, kStep);
-    z.next_in = const_cast<std::uint8_t*>(scanlines.data() + consumed);
-    z.avail_in = static_cast<uInt>(chunk);
-    consumed += chunk;
-    const int flush = consumed == scanlines.size() ? Z_SYNC_FLUSH : Z_NO_FLUSH;
+// Raw deflate (no zlib header of its own) fed a few rows at a time, ended by a sync flush so
+// that the next piece starts on a byte. Run-length matching only (Z_RLE): on filtered renderings
+// it is five times faster than libpng's default (level 6, Z_FILTERED) for 9% more bytes.
+class RowDeflater {
+ public:
+  explicit RowDeflater(std::size_t expected) {
+    if (deflateInit2(&z_, Z_DEFAULT_COMPRESSION, Z_DEFLATED, -15, 8, Z_RLE) != Z_OK)
+      fail("PNG", "cannot initialise zlib");
+    out_.resize(expected / 16 + 1024);
+  }
+  ~RowDeflater() { deflateEnd(&z_); }
+  RowDeflater(const RowDeflater&) = delete;
+  RowDeflater& operator=(const RowDeflater&) = delete;
+
+  void feed(const std::uint8_t* data, std::size_t length, bool last) {
+    adler_ = static_cast<std::uint32_t>(adler32_z(adler_, data, length));
+    raw_ += length;
+    z_.next_in = const_cast<std::uint8_t*>(data);
+    z_.avail_in = static_cast<uInt>(length);  // a few rows: far below 4 GiB
+    int status = Z_OK;
     do {
-      if (produced == out.size()) out.resize(out.size() + std::min(out.size(), kStep));
-      z.next_out = out.data() + produced;
-      z.avail_out = static_cast<uInt>(std::min(out.size() - produced, kStep));
-      const uInt room = z.avail_out;
-      status = deflate(&z, flush);
-      produced += room - z.avail_out;
-    } while (status == Z_OK && z.avail_out == 0);
-  } while (status == Z_OK && consumed < scanlines.size());
-  deflateEnd(&z);
-  if (status != Z_OK && status != Z_BUF_ERROR) fail("PNG", "zlib failed while compressing rows");
-  out.resize(produced);
-  return out;
-}
+      if (produced_ == out_.size()) out_.resize(out_.size() * 2);
+      const std::size_t room = std::min<std::size_t>(out_.size() - produced_, std::size_t{1} << 30);
+      z_.next_out = out_.data() + produced_;
+      z_.avail_out = static_cast<uInt>(room);
+      status = deflate(&z_, last ? Z_SYNC_FLUSH : Z_NO_FLUSH);
+      produced_ += room - z_.avail_out;
+    } while (status == Z_OK && (z_.avail_in > 0 || z_.avail_out == 0));
+    if (status != Z_OK && status != Z_BUF_ERROR) fail("PNG", "zlib failed while compressing rows");
+  }
+
+  void finish(EncodedPiece& piece) {
+    out_.resize(produced_);
+    piece.bytes = std::move(out_);
+    piece.adler = adler_;
+    piece.rawBytes = raw_;
+  }
+
+ private:
+  z_stream z_{};
+  std::vector<std::uint8_t> out_;
+  std::size_t produced_ = 0;
+  std::uint32_t adler_ = static_cast<std::uint32_t>(adler32_z(0, nullptr, 0));
+  std::uint64_t raw_ = 0;
+};
 
 void put32(std::vector<std::uint8_t>& out, std::uint32_t v) {
   for (int shift = 24; shift >= 0; shift -= 8) out.push_back(static_cast<std::uint8_t>(v >> shift));
@@ -164,18 +179,24 @@ class Unpacker {
 
 EncodedPiece encodePngRows(const std::uint8_t* rgba, std::size_t stride, const PixelRect& rect) {
   const std::size_t rowBytes = static_cast<std::size_t>(rect.width()) * kBytesPerPixel;
-  std::vector<std::uint8_t> scanlines(static_cast<std::size_t>(rect.height()) * (rowBytes + 1)), scratch;
-  for (int y = 0; y < rect.height(); ++y) {
-    const std::uint8_t* row = rgba + static_cast<std::size_t>(y) * stride;
-    filterRow(row, y > 0 ? row - stride : nullptr, rowBytes,
-              scanlines.data() + static_cast<std::size_t>(y) * (rowBytes + 1), scratch);
+  // Rows are filtered into a buffer of about 256 KiB and deflated from there: the piece's
+  // scanlines are never held whole.
+  const int rowsPerChunk = static_cast<int>(std::max<std::size_t>(1, (std::size_t{256} << 10) / (rowBytes + 1)));
+  std::vector<std::uint8_t> chunk(static_cast<std::size_t>(rowsPerChunk) * (rowBytes + 1)), scratch;
+  RowDeflater deflater(static_cast<std::size_t>(rect.height()) * (rowBytes + 1));
+  for (int first = 0; first < rect.height(); first += rowsPerChunk) {
+    const int rows = std::min(rowsPerChunk, rect.height() - first);
+    for (int r = 0; r < rows; ++r) {
+      const std::uint8_t* row = rgba + static_cast<std::size_t>(first + r) * stride;
+      filterRow(row, first + r > 0 ? row - stride : nullptr, rowBytes,
+                chunk.data() + static_cast<std::size_t>(r) * (rowBytes + 1), scratch);
+    }
+    deflater.feed(chunk.data(), static_cast<std::size_t>(rows) * (rowBytes + 1), first + rows == rect.height());
   }
   EncodedPiece piece;
   piece.rect = rect;
   piece.codec = kCodecPngRows;
-  piece.rawBytes = scanlines.size();
-  piece.adler = static_cast<std::uint32_t>(adler32_z(adler32_z(0, nullptr, 0), scanlines.data(), scanlines.size()));
-  piece.bytes = deflatePiece(scanlines);
+  deflater.finish(piece);
   return piece;
 }
 
