@@ -113,7 +113,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> launcher, args;
   int i = 2;
   if (std::string(argv[i]) == "--mpi") {
-    launcher = {"mpiexec", "--oversubscribe", "-n", argv[i + 1]};
+    launcher = {"mpiexec", "--oversubscribe", "--bind-to", "none", "-n", argv[i + 1]};
     i += 2;
   }
   if (i < argc && std::string(argv[i]) == "--") ++i;
@@ -180,7 +180,7 @@ int main(int argc, char** argv) {
   const long wallSwaps = swapsBefore() - wallSwapsAtStart;
   // The still: from the last input to the PNG that reflects it, less one full render.
   const auto lastInput = sent[seq];
-  double stillDelay = -1, stillRender = 0;
+  double stillDelay = -1, stillRender = 0, stillEncode = 0, stillStream = 0, stillBusy = 0;
   for (;;) {
     auto frame = client.nextFrame(milliseconds(30000));
     if (!frame) break;
@@ -189,6 +189,9 @@ int main(int argc, char** argv) {
         stillDelay = seconds(Clock::now() - lastInput);
         const auto& h = frame->header;
         stillRender = stage(h, "render") + stage(h, "readback") + stage(h, "network") + stage(h, "blend");
+        stillEncode = stage(h, "encode");
+        stillStream = stage(h, "stream");
+        stillBusy = h["measured_s"].get<double>();
       }
       if (frame->header["codec"] == "png") break;
     }
@@ -235,6 +238,9 @@ int main(int argc, char** argv) {
               percentile(scales, 0.05), percentile(steps, 0.5));
   std::printf("still after input    %.0f ms (its full render %.0f ms; %.0f ms besides)\n", 1e3 * stillDelay,
               1e3 * stillRender, 1e3 * (stillDelay - stillRender));
+  std::printf("still's encode       %.0f ms, stream %.1f ms, of the render thread's %.0f ms (%.1f%%; every codec)\n",
+              1e3 * stillEncode, 1e3 * stillStream, 1e3 * stillBusy,
+              100 * (stillEncode + stillStream) / std::max(1e-9, stillBusy));
   std::printf("encode 1920x1080     %.1f ms (TurboJPEG, quality 50, 4:2:0, median of 15)\n", 1e3 * encode);
   if (!tiles.empty()) {
     std::printf("wall                 %zu tiles: %.1f frames/s shown on every tile while orbiting (%ld swaps)\n",

@@ -21,7 +21,7 @@ SHOWN = ["render", "network", "blend", "encode", "stream", "write"]
 
 def run(ranks, args, where, work):
     out, timings = os.path.join(work, f"frame_{where}.png"), os.path.join(work, f"t_{ranks}_{where}.json")
-    command = ["mpiexec", "--oversubscribe", "-n", str(ranks), VL3, "render", "--input", args.input, "--size", args.size,
+    command = ["mpiexec", "--oversubscribe", "--bind-to", "none", "-n", str(ranks), VL3, "render", "--input", args.input, "--size", args.size,
                "--compositor", args.compositor, "--frames", str(args.frames), "--backend", "tbb", "--encode-on", where,
                "--out", out, "--timings", timings, "--quiet"]
     subprocess.run(command, check=True, env=ENV)
@@ -29,18 +29,22 @@ def run(ranks, args, where, work):
     medians = {s: statistics.median(r["stages"][s] for r in records) for s in SHOWN}
     medians["total"] = statistics.median(r["total_seconds"] for r in records)
     medians["bytes"] = statistics.median(r["counters"].get("stream_bytes", 0) for r in records)
-    medians["png_bytes"] = os.path.getsize(os.path.join(work, f"frame_{where}_0001.png" if args.frames > 1 else out))
     return medians
 
 
 def predicted(ranks, args):
+    """The model's encode and stream for this run (vl3 render --dry-run: every refinement on)."""
     if not args.calibration:
         return None
-    width, height = args.size.split("x")
-    command = [VL3, "model", "predict", "--calibration", args.calibration, "--ranks", str(ranks), "--image", args.size,
-               "--volume", args.input.rsplit(":", 1)[1], "--compositors", args.compositor, "--codec", "png", "--json"]
-    result = json.loads(subprocess.run(command, check=True, capture_output=True, text=True).stdout)
-    return result["studies"][0]["rows"][0]["stages"]
+    command = ["mpiexec", "--oversubscribe", "--bind-to", "none", "-n", str(ranks), VL3, "render", "--input",
+               args.input, "--size", args.size, "--backend", "tbb", "--out", "unused.png", "--dry-run",
+               "--calibration", args.calibration]
+    lines = subprocess.run(command, check=True, capture_output=True, text=True, env=ENV).stdout.splitlines()
+    names = next(line for line in lines if line.startswith("predicted seconds")).split()[2:]
+    column = names.index(args.compositor) + 1
+    stages = {line.split()[0]: float(line.split()[column]) for line in lines
+              if line.split() and line.split()[0] in ("encode", "stream")}
+    return stages
 
 
 def main():
@@ -54,7 +58,7 @@ def main():
     args = parser.parse_args()
     print(f"{args.input} at {args.size}, {args.compositor}, tbb, medians of frames 2..{args.frames}")
     print(f"{'N':>3} {'encode on':>9} " + " ".join(f"{s:>9}" for s in SHOWN) +
-          f" {'total':>9} {'out %':>6} {'MB sent':>8} {'PNG MB':>7}  model encode/stream")
+          f" {'total':>9} {'out %':>6} {'MB coded':>8}  model encode/stream")
     with tempfile.TemporaryDirectory() as work:
         for ranks in [int(n) for n in args.ranks.split(",")]:
             model = predicted(ranks, args)
@@ -65,7 +69,6 @@ def main():
                 out = m["encode"] + m["stream"] + m["write"]
                 line = f"{ranks:>3} {where:>9} " + " ".join(f"{m[s]:>9.4f}" for s in SHOWN)
                 line += f" {m['total']:>9.4f} {100 * out / m['total']:>5.1f}% {m['bytes'] / 1e6:>8.2f}"
-                line += f" {m['png_bytes'] / 1e6:>7.2f}"
                 if model and where == "ranks":
                     line += f"  {model['encode']:.4f} / {model['stream']:.4f}"
                 print(line, flush=True)

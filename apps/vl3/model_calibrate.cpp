@@ -491,7 +491,7 @@ void measureCodecs(model::Calibration& c, bool quick) {
   driver->render(request, frame);
   const ImageShare share{scene.width, scene.height, 0, scene.height, frame.image.pixels()};
   const double pixels = static_cast<double>(scene.width) * scene.height;
-  std::vector<std::pair<std::string, ShareEncoder>> encoders{{"png", pngRowsEncoder(glm::vec3(0.0f))}};
+  std::vector<std::pair<std::string, ShareEncoder>> encoders{{"png", pngRowsEncoder(glm::vec3(0.0f), 1)}};
 #ifdef VL3_WITH_SERVE
   for (const auto& [name, quality, chroma] : {std::tuple{"jpeg-q50", 50, serve::ChromaSubsampling::Quarter},
                                               {"jpeg-q90", 90, serve::ChromaSubsampling::Full}}) {
@@ -500,7 +500,7 @@ void measureCodecs(model::Calibration& c, bool quick) {
     jpeg.jpegQuality = quality;
     jpeg.chroma = chroma;
     jpeg.regions = {{0, 0, scene.width, scene.height}};
-    encoders.emplace_back(name, serve::pieceEncoder(jpeg, glm::vec3(0.0f)));
+    encoders.emplace_back(name, serve::pieceEncoder(jpeg, glm::vec3(0.0f), 1));
   }
 #endif
   // The fit's quality as the other terms report it: each run's distance from its codec's median.

@@ -2,6 +2,7 @@
 // then vl3::serve::serve over the single-process or the per-rank driver.
 #include "serve_command.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <iostream>
@@ -141,6 +142,9 @@ int ServeCommand::run(Communicator* ranks, const std::function<void(int)>& abort
       options.wall = wallOptions(wall, tile, bezel);
       scene.width = options.wall->width;
       scene.height = options.wall->height;
+      // The view is the wall's frame, whatever --max-size allows a client to ask for.
+      options.limits.maxWidth = std::max(options.limits.maxWidth, scene.width);
+      options.limits.maxHeight = std::max(options.limits.maxHeight, scene.height);
     } else if (!tile.empty() || !bezel.empty()) {
       fail(tile.empty() ? "--bezel" : "--tile", "only with --wall");
     }

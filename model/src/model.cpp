@@ -346,11 +346,18 @@ class Assembler {
   // strips then never travel raw. On the root alone after the gather: `encoders` 1.
   void streaming(Prediction& out, int encoders) const {
     if (p_.codec.empty()) return;
-    out.encode = T_Encode(m_, p_, encoders);
+    out.encode = T_Encode(m_, p_, encoders) / encodeLanes(encoders);
     if (encoders > 1)
       out.stream = (encoders - 1) * message(p_.I_Output / encoders * codecCost(m_, p_.codec).d_encoded, false);
   }
   bool streamsShares() const { return !p_.codec.empty() && !p_.encodeOnRoot; }
+  // Cores a rank encodes on: one (T_EncodePixel's), or with shared-cores its threads, as many as
+  // its share of the node's cores among the ranks that encode (a fraction when they outnumber
+  // the cores; all of them for the root alone).
+  double encodeLanes(int encoders) const {
+    if (!r_.sharedCores || m_.cores <= 0) return 1.0;
+    return std::min(renderLanes(), static_cast<double>(m_.cores) / std::clamp(p_.ranksPerNode, 1, encoders));
+  }
 
   // Every other rank's strip to the root, and the root's own strip copied into the frame
   // (at N = 1 the whole image).

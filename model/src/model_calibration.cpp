@@ -85,7 +85,7 @@ MachineDescription tukey() {
   m.network.seconds = {1.7e-6, 2.6e-6, 4.0e-6, 10.0e-6, 28.0e-6, 92.0e-6, 340.0e-6, 1330.0e-6};
   m.cores = 16;
   // Streaming: the nodes' CPU cores encode (the paper's vl3 encoded on the CPU after readback).
-  m.codecs = {{"png", 1.0 / 12e6, 0.6}, {"jpeg-q50", 1.0 / 45e6, 0.08}, {"jpeg-q90", 1.0 / 30e6, 0.35}};
+  m.codecs = {{"png", 45e-9, 0.28}, {"jpeg-q50", 20e-9, 0.025}, {"jpeg-q90", 22e-9, 0.064}};
   d.sources = {
       "BW_SystemBus = 5.5 GB/s: PCIe 2.0 x16 is 8 GB/s raw; NVIDIA SDK bandwidthTest (the paper's tool) typically "
       "reads 5-6 GB/s pinned host-to-device on such nodes (assumed, not in the paper)",
@@ -100,10 +100,10 @@ MachineDescription tukey() {
       "d_voxel = 1 byte (the paper's 8-bit data), d_pixel = 4 bytes (RGBA, the paper's example)",
       "network curve (network-curve only): one-way times shaped like OSU results on QDR/MVAPICH2 (assumed)",
       "cores = 16 per node (AMD Dual Opteron 6128, paper section 5); 2 GPUs per node",
-      "codecs (streaming only): one 2 GHz Opteron 6128 core converts and encodes 12 Mpixel/s as PNG (zlib level 6), "
-      "45 Mpixel/s as JPEG quality 50 with 4:2:0 chroma and 30 Mpixel/s at quality 90 with 4:4:4 (libjpeg-turbo's "
-      "published rates, scaled to the clock; assumed); a volume rendering compresses to 0.6, 0.08 and 0.35 bytes "
-      "per pixel (this machine's measured ratios for rendered frames; assumed to hold)"};
+      "codecs (streaming only): one Opteron 6128 core (2 GHz, 2010) encodes at half the rate `vl3 model calibrate` "
+      "measured on one core of this machine (AMD EPYC, 2026-12-22): PNG 45 ns a pixel (22 ns here), JPEG quality 50 "
+      "with 4:2:0 chroma 20 ns (9.5), quality 90 with 4:4:4 22 ns (10.7); compressed sizes as measured here on a "
+      "rendered frame: 0.28, 0.025 and 0.064 bytes a pixel (assumed)"};
   return d;
 }
 
@@ -523,8 +523,11 @@ double blendFactorOf(const std::vector<nlohmann::json>& records, const Parameter
 
 std::vector<CompositorPrediction> predictFrame(const Parameters& m, const Geometry& geometry, int width, int height,
                                                double step, int ranks, double threadsPerRank, const Camera& camera,
-                                               bool compressed, const std::vector<std::string>& available) {
+                                               bool compressed, const std::vector<std::string>& available,
+                                               const std::string& codec, bool onRoot) {
   Problem p;
+  p.codec = codec;
+  p.encodeOnRoot = onRoot;
   p.N = ranks;
   p.V_Total = static_cast<double>(geometry.dims.x) * static_cast<double>(geometry.dims.y) *
               static_cast<double>(geometry.dims.z);
@@ -538,6 +541,13 @@ std::vector<CompositorPrediction> predictFrame(const Parameters& m, const Geomet
   for (const auto& name : available)
     if (modelsCompositor(name)) out.push_back({name, predict(m, p, name, refine)});
   return out;
+}
+
+std::string writtenCodec(const Parameters& m, const std::string& out) {
+  if (out.empty()) return "";
+  for (const auto& cost : m.codecs)
+    if (cost.codec == "png") return "png";
+  return "";  // a calibration from before the streaming terms
 }
 
 const CompositorPrediction& fastest(const std::vector<CompositorPrediction>& predictions) {

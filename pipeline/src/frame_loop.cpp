@@ -2,11 +2,14 @@
 // the PNG, the record, the progress line and the timings file.
 #include "vl3/pipeline/frame_loop.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <iomanip>
 #include <iterator>
 #include <sstream>
+#include <thread>
 
 #include "vl3/error.hpp"
 #include "vl3/io.hpp"
@@ -49,13 +52,43 @@ std::vector<EncodedPiece> gatherPieces(Communicator& comm, std::vector<EncodedPi
   return mine;
 }
 
-ShareEncoder pngRowsEncoder(const glm::vec3& background) {
-  return [background](const ImageShare& share) {
-    std::vector<std::uint8_t> rgba(share.pixels.size() * 4);
-    toRgba8(share.pixels.data(), share.pixels.size(), background, rgba.data());
-    const PixelRect rows{0, share.firstRow, share.width, share.firstRow + share.rowCount};
-    return std::vector<EncodedPiece>{encodePngRows(rgba.data(), static_cast<std::size_t>(share.width) * 4, rows)};
+ShareEncoder inBands(const glm::vec3& background, int threads, BandEncoder encode) {
+  return [background, threads, encode = std::move(encode)](const ImageShare& share) {
+    // Bands of rows on threads of their own, each converted and encoded apart: PNG rows join
+    // whatever the cut, and JPEG pieces are drawn where they belong.
+    const int bands = std::clamp(threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency()), 1,
+                                 std::max(1, share.rowCount / 16));
+    std::vector<std::vector<EncodedPiece>> pieces(static_cast<std::size_t>(bands));
+    std::vector<std::exception_ptr> failures(pieces.size());
+    const auto encodeBand = [&](int band) {
+      try {
+        const int first = share.rowCount * band / bands, last = share.rowCount * (band + 1) / bands;
+        const std::size_t offset = static_cast<std::size_t>(first) * share.width;
+        const std::size_t count = static_cast<std::size_t>(last - first) * share.width;
+        std::vector<std::uint8_t> rgba(count * 4);
+        toRgba8(share.pixels.data() + offset, count, background, rgba.data());
+        pieces[static_cast<std::size_t>(band)] =
+            encode(rgba.data(), {0, share.firstRow + first, share.width, share.firstRow + last});
+      } catch (...) {
+        failures[static_cast<std::size_t>(band)] = std::current_exception();
+      }
+    };
+    std::vector<std::thread> workers;
+    for (int band = 1; band < bands; ++band) workers.emplace_back(encodeBand, band);
+    encodeBand(0);
+    for (auto& worker : workers) worker.join();
+    for (const auto& failure : failures)
+      if (failure) std::rethrow_exception(failure);
+    std::vector<EncodedPiece> all;
+    for (auto& band : pieces) std::move(band.begin(), band.end(), std::back_inserter(all));
+    return all;
   };
+}
+
+ShareEncoder pngRowsEncoder(const glm::vec3& background, int threads) {
+  return inBands(background, threads, [](const std::uint8_t* rgba, const PixelRect& rows) {
+    return std::vector<EncodedPiece>{encodePngRows(rgba, static_cast<std::size_t>(rows.width()) * 4, rows)};
+  });
 }
 
 nlohmann::json frameRecord(const Scene& scene, const Geometry& geometry, VoxelType type, const std::string& backend,
@@ -104,9 +137,11 @@ std::vector<FrameReport> runFrames(FrameDriver& driver, const Scene& scene,
                                    const std::function<void(const std::string&)>& progress) {
   const TransferFunction tf = sceneTransferFunction(scene, driver.range());
   FrameRequest request{Camera{}, scene.width, scene.height, renderParams(scene, tf), {}};
-  const glm::vec3 background(scene.background);
-  // Only a frame that is written is encoded; each rank its own rows unless told otherwise.
-  if (!scene.out.empty() && scene.encodeOn == "ranks") request.encodeShare = pngRowsEncoder(background);
+  // Only a frame that is written is encoded: each rank its own rows, or (encode_on root) rank 0
+  // the gathered frame, with the same encoder.
+  const ShareEncoder encoder = pngRowsEncoder(glm::vec3(scene.background), scene.threads);
+  const bool onRanks = scene.encodeOn == "ranks";
+  if (!scene.out.empty() && onRanks) request.encodeShare = encoder;
   const double aspect = static_cast<double>(scene.width) / scene.height;
   std::vector<FrameReport> reports;
   std::string lines;
@@ -116,12 +151,14 @@ std::vector<FrameReport> runFrames(FrameDriver& driver, const Scene& scene,
     request.camera = frameCamera(scene.camera, driver.global(), aspect, index, scene.frames);
     driver.render(request, frame);
     driver.agree([&] {
-      if (driver.isRankZero() && !scene.out.empty()) {
-        auto scope = frame.timer.measure(stage::write);
-        const auto png = request.encodeShare ? assemblePng({0, 0, scene.width, scene.height}, std::move(frame.pieces))
-                                             : encodePng(frame.image, background);
-        writePngFile(png, frameOutputPath(scene.out, index, scene.frames));
+      if (!driver.isRankZero() || scene.out.empty()) return;
+      if (!onRanks) {
+        const ImageShare whole{scene.width, scene.height, 0, scene.height, std::move(frame.image.pixels())};
+        frame.pieces = encodeShare(whole, encoder, frame.timer);
       }
+      auto scope = frame.timer.measure(stage::write);
+      writePngFile(assemblePng({0, 0, scene.width, scene.height}, std::move(frame.pieces)),
+                   frameOutputPath(scene.out, index, scene.frames));
     });
     nlohmann::json mine = frameRecord(scene, driver.global(), driver.voxelType(), driver.backendName(), index,
                                       driver.ranks(), frame.timer);

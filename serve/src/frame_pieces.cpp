@@ -27,20 +27,17 @@ PieceRequest PieceRequest::fromJson(const nlohmann::json& json) {
   return request;
 }
 
-ShareEncoder pieceEncoder(const PieceRequest& request, const glm::vec3& background) {
-  return [request, background](const ImageShare& share) {
-    std::vector<std::uint8_t> rgba(share.pixels.size() * 4);
-    toRgba8(share.pixels.data(), share.pixels.size(), background, rgba.data());
-    const std::size_t stride = static_cast<std::size_t>(share.width) * 4;
-    const PixelRect mine{0, share.firstRow, share.width, share.firstRow + share.rowCount};
-    // One TurboJPEG handle per thread: every rank's render thread encodes.
+ShareEncoder pieceEncoder(const PieceRequest& request, const glm::vec3& background, int threads) {
+  return inBands(background, threads, [request](const std::uint8_t* rgba, const PixelRect& band) {
+    const std::size_t stride = static_cast<std::size_t>(band.width()) * 4;
+    // One TurboJPEG handle per thread: a handle is not shared between threads.
     thread_local JpegEncoder jpeg;
     std::vector<EncodedPiece> pieces;
     for (std::size_t i = 0; i < request.regions.size(); ++i) {
-      const PixelRect rect = intersect(request.regions[i], mine);
+      const PixelRect rect = intersect(request.regions[i], band);
       if (rect.empty()) continue;
-      const std::uint8_t* first = rgba.data() + static_cast<std::size_t>(rect.y0 - share.firstRow) * stride +
-                                  static_cast<std::size_t>(rect.x0) * 4;
+      const std::uint8_t* first =
+          rgba + static_cast<std::size_t>(rect.y0 - band.y0) * stride + static_cast<std::size_t>(rect.x0) * 4;
       for (const auto& codec : request.codecs) {
         EncodedPiece piece;
         if (codec == kCodecPng) {
@@ -57,7 +54,7 @@ ShareEncoder pieceEncoder(const PieceRequest& request, const glm::vec3& backgrou
       }
     }
     return pieces;
-  };
+  });
 }
 
 std::vector<EncodedPiece> joinRegions(std::vector<EncodedPiece> pieces, const std::vector<PixelRect>& regions) {

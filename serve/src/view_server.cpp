@@ -99,7 +99,8 @@ void renderCommand(FrameDriver& driver, const Scene& base, const FrameCommand& c
                        renderParams(scene, tf),
                        {}};
   const bool encode = !command.pieces.codecs.empty();
-  const ShareEncoder encoder = encode ? pieceEncoder(command.pieces, glm::vec3(scene.background)) : ShareEncoder{};
+  const ShareEncoder encoder =
+      encode ? pieceEncoder(command.pieces, glm::vec3(scene.background), scene.threads) : ShareEncoder{};
   if (encode && scene.encodeOn == "ranks") request.encodeShare = encoder;
   driver.render(request, frame);
   if (encode && !request.encodeShare && driver.isRankZero()) {

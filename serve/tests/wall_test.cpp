@@ -256,6 +256,19 @@ TEST(ServeWall, BadWallsAndTileAddressesAreRefused) {
   EXPECT_EQ(test::httpGet(server.port(), "/wall?token=" + token).status, 400);
   EXPECT_EQ(test::httpGet(server.port(), "/wall?tile=0,0").status, 401);
   EXPECT_EQ(test::upgradeStatus(server.port(), "/ws?token=" + token + "&tile=0,7"), 400);
+  // A wall larger than --max-size still takes camera messages: the view is the wall's frame.
+  test::ServeProcess wide({"--input", "synthetic:field:16", "--wall", "2x1", "--tile", "64x64", "--max-size", "64x64"});
+  test::WebSocketClient controller(wide.port(), "/ws?token=" + wide.token());
+  controller.sendText(R"({"type":"camera","seq":3,"camera":{"azimuth":10}})");
+  bool reflected = false;
+  for (int frames = 0; frames < 20 && !reflected; ++frames) {
+    std::vector<std::string> texts;
+    const auto frame = controller.nextFrame(seconds(30), &texts);
+    ASSERT_TRUE(frame.has_value()) << wide.errorOutput();
+    for (const auto& text : texts) EXPECT_EQ(text.find("\"error\""), std::string::npos) << text;
+    reflected = frame->header["input_seq"] == 3;
+  }
+  EXPECT_TRUE(reflected);
   test::ServeProcess plain({"--input", "synthetic:field:16"});
   EXPECT_EQ(test::httpGet(plain.port(), "/wall?token=" + plain.token() + "&tile=0,0").status, 404);
   EXPECT_EQ(test::upgradeStatus(plain.port(), "/ws?token=" + plain.token() + "&tile=0,0"), 400);

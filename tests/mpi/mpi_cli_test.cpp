@@ -66,7 +66,9 @@ TEST(MpiCli, PerRankEncodingWritesTheImageEncodedOnRankZero) {
       ASSERT_TRUE(std::getline(lines, line));
       const auto record = nlohmann::json::parse(line);
       EXPECT_GT(record["stages"]["encode"].get<double>(), 0.0);
-      if (ranks > 1) EXPECT_GT(record["stages"]["stream"].get<double>(), 0.0);
+      if (ranks > 1) {
+        EXPECT_GT(record["stages"]["stream"].get<double>(), 0.0);
+      }
       EXPECT_EQ(record["counters"]["encoded_pixels"].get<double>(), 96.0 * 96.0);
       EXPECT_GT(record["counters"]["stream_bytes"].get<double>(), 0.0);
     }

@@ -62,14 +62,18 @@ double blendFactorOf(const std::vector<nlohmann::json>& records, const Parameter
 // A prediction of one scene's frame for each compositor the model knows and `available`
 // names, with every refinement on (active-pixels only when `compressed`): the footprints
 // and samples of `ranks` equal blocks seen by `camera`, ranks sharing this node's cores
-// with `threadsPerRank` each.
+// with `threadsPerRank` each; with `codec`, every frame encoded so (encode_on: `onRoot`).
 struct CompositorPrediction {
   std::string compositor;
   Prediction stages;
 };
 std::vector<CompositorPrediction> predictFrame(const Parameters& m, const Geometry& geometry, int width, int height,
                                                double step, int ranks, double threadsPerRank, const Camera& camera,
-                                               bool compressed, const std::vector<std::string>& available);
+                                               bool compressed, const std::vector<std::string>& available,
+                                               const std::string& codec = "", bool onRoot = false);
+// The codec a scene's frames are encoded in as `m` can cost it: png when they are written
+// (`vl3 render --out`) and the calibration has it, else none.
+std::string writtenCodec(const Parameters& m, const std::string& out);
 // The fastest of them; throws vl3::Error when none is modelled.
 const CompositorPrediction& fastest(const std::vector<CompositorPrediction>& predictions);
 

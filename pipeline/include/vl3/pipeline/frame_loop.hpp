@@ -48,8 +48,13 @@ std::vector<EncodedPiece> encodeShare(const ImageShare& share, const ShareEncode
 // calls it, with pieces or without.
 std::vector<EncodedPiece> gatherPieces(Communicator& comm, std::vector<EncodedPiece> mine, StageTimer& timer);
 
-// The batch writer's encoder: PNG rows over the background, assembled by assemblePng.
-ShareEncoder pngRowsEncoder(const glm::vec3& background);
+// Encodes a band of whole rows of the frame (`rows`) from their 8-bit RGBA, rows packed.
+using BandEncoder = std::function<std::vector<EncodedPiece>(const std::uint8_t* rgba, const PixelRect& rows)>;
+// A share cut into bands of rows, one per thread (`threads`; 0: every core), each band turned
+// to 8 bits over the background and encoded by `encode` on its thread.
+ShareEncoder inBands(const glm::vec3& background, int threads, BandEncoder encode);
+// The batch writer's encoder: PNG rows in bands, joined by assemblePng.
+ShareEncoder pngRowsEncoder(const glm::vec3& background, int threads);
 
 class FrameDriver {
  public:

@@ -22,8 +22,9 @@ struct PieceRequest {
   static PieceRequest fromJson(const nlohmann::json& json);
 };
 
-// The encoder every rank runs: its rows of each region in each codec (PNG as PngRows pieces).
-ShareEncoder pieceEncoder(const PieceRequest& request, const glm::vec3& background);
+// The encoder every rank runs: its rows of each region in each codec (PNG as PngRows pieces),
+// in bands of rows on `threads` threads (0: every core; JPEG then comes as a piece a band).
+ShareEncoder pieceEncoder(const PieceRequest& request, const glm::vec3& background, int threads);
 // On rank 0: each region's PngRows pieces joined into that region's PNG; JPEG pieces kept.
 std::vector<EncodedPiece> joinRegions(std::vector<EncodedPiece> pieces, const std::vector<PixelRect>& regions);
 
