@@ -142,12 +142,12 @@ int ServeCommand::run(Communicator* ranks, const std::function<void(int)>& abort
       options.wall = wallOptions(wall, tile, bezel);
       scene.width = options.wall->width;
       scene.height = options.wall->height;
-      // The view is the wall's frame, whatever --max-size allows a client to ask for.
-      options.limits.maxWidth = std::max(options.limits.maxWidth, scene.width);
-      options.limits.maxHeight = std::max(options.limits.maxHeight, scene.height);
     } else if (!tile.empty() || !bezel.empty()) {
       fail(tile.empty() ? "--bezel" : "--tile", "only with --wall");
     }
+    // The scene's own size (a wall's frame) is allowed, whatever --max-size lets a client ask for.
+    options.limits.maxWidth = std::max(options.limits.maxWidth, scene.width);
+    options.limits.maxHeight = std::max(options.limits.maxHeight, scene.height);
     if (!(wallTimeout > 0 && wallTimeout <= 60)) fail("--wall-timeout", "must be above 0 and at most 60 seconds");
     options.wallTimeout = std::chrono::milliseconds(static_cast<long>(wallTimeout * 1000));
   };

@@ -192,7 +192,7 @@ class ViewLoop {
     h.get = [this](const HttpRequest& request, std::function<void(HttpReply)> respond) {
       get(request, std::move(respond));
     };
-    h.admit = [this](const HttpRequest& request) { return admit(request); };
+    h.admit = [this](const HttpRequest& request) { return tileProblem(request); };
     h.opened = [this](const std::shared_ptr<ClientLink>& link) { opened(link); };
     h.text = [this](ClientLink& link, const std::string& text) { received(link, text); };
     h.closed = [this](ClientLink& link) {
@@ -204,9 +204,9 @@ class ViewLoop {
     return h;
   }
 
-  // --- the wall (under mutex_) ---
+  // --- the wall ---
 
-  // The tile a /wall or /ws address names ("" without tile=), or why it cannot be served.
+  // Why the tile a /wall or /ws address names cannot be served ("" when it can, or names none).
   std::string tileProblem(const HttpRequest& request) const {
     const auto tile = request.query.find("tile");
     if (tile == request.query.end()) return "";
@@ -219,9 +219,7 @@ class ViewLoop {
     return "";
   }
 
-  std::string admit(const HttpRequest& request) const { return tileProblem(request); }
-
-  // Carries out what the barrier says: every tile shows frame `swap`, then gets `send`.
+  // Carries out what the barrier says (under mutex_): every tile shows frame `swap`, then gets `send`.
   void apply(const WallBarrier::Step& step) {
     if (step.swap) {
       const std::string swap = json{{"type", "swap"}, {"seq", *step.swap}}.dump();

@@ -256,7 +256,7 @@ TEST(ServeWall, BadWallsAndTileAddressesAreRefused) {
   EXPECT_EQ(test::httpGet(server.port(), "/wall?token=" + token).status, 400);
   EXPECT_EQ(test::httpGet(server.port(), "/wall?tile=0,0").status, 401);
   EXPECT_EQ(test::upgradeStatus(server.port(), "/ws?token=" + token + "&tile=0,7"), 400);
-  // A wall larger than --max-size still takes camera messages: the view is the wall's frame.
+  // A wall larger than --max-size still takes camera messages: the scene's own size is allowed.
   test::ServeProcess wide({"--input", "synthetic:field:16", "--wall", "2x1", "--tile", "64x64", "--max-size", "64x64"});
   test::WebSocketClient controller(wide.port(), "/ws?token=" + wide.token());
   controller.sendText(R"({"type":"camera","seq":3,"camera":{"azimuth":10}})");

@@ -97,6 +97,20 @@ TEST(ImagePieces, AWholeImageEncodesAsOnePieceOfTheSameBytes) {
   EXPECT_EQ(encodePng(image, background), assemblePng(whole, {encodePngRows(rgba.data(), 31 * 4, whole)}));
 }
 
+// Noise does not compress: 2048x2600 pixels of it make more than 16 MiB of deflate, which goes
+// out as several IDAT chunks.
+TEST(ImagePieces, AFileOfSeveralDataChunksDecodes) {
+  const int width = 2048, height = 2600;
+  std::vector<std::uint8_t> frame(static_cast<std::size_t>(width) * height * 4);
+  std::mt19937 random(11);
+  for (std::size_t i = 0; i < frame.size(); ++i) frame[i] = i % 4 == 3 ? 255 : static_cast<std::uint8_t>(random());
+  const PixelRect whole{0, 0, width, height};
+  const auto png = assemblePng(whole, piecesOf(frame, width, whole, {900, 1800}));
+  ASSERT_GT(png.size(), std::size_t{16} << 20);
+  int w = 0, h = 0;
+  EXPECT_EQ(decoded(png, w, h), frame);
+}
+
 TEST(ImagePieces, GapsOverlapsAndForeignPiecesAreRefused) {
   const int width = 40, height = 30;
   const auto frame = testFrame(width, height);
