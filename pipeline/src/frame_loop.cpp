@@ -9,6 +9,7 @@
 #include <iomanip>
 #include <iterator>
 #include <sstream>
+#include <system_error>
 #include <thread>
 
 #include "vl3/error.hpp"
@@ -74,7 +75,13 @@ ShareEncoder inBands(const glm::vec3& background, int threads, BandEncoder encod
       }
     };
     std::vector<std::thread> workers;
-    for (int band = 1; band < bands; ++band) workers.emplace_back(encodeBand, band);
+    for (int band = 1; band < bands; ++band) {
+      try {
+        workers.emplace_back(encodeBand, band);
+      } catch (const std::system_error&) {
+        encodeBand(band);  // no thread to be had: this one encodes the band itself
+      }
+    }
     encodeBand(0);
     for (auto& worker : workers) worker.join();
     for (const auto& failure : failures)
