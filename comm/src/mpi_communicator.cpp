@@ -146,6 +146,38 @@ void MpiCommunicator::barrier() {
   wait(1, &request);
 }
 
+namespace {
+
+// Where each rank's bytes lie in a gathered buffer: MPI's int counts and displacements.
+struct GatherLayout {
+  std::vector<int> counts, offsets;
+  std::uint64_t total = 0;
+};
+
+GatherLayout layoutOf(const std::vector<std::uint64_t>& lengths, const char* what) {
+  GatherLayout layout;
+  for (const std::uint64_t length : lengths) {
+    layout.counts.push_back(static_cast<int>(length));
+    layout.offsets.push_back(static_cast<int>(layout.total));
+    layout.total += length;
+  }
+  // MPI counts and displacements are ints; what vl3 gathers (texts, encoded pieces) stays far below.
+  if (layout.total > kChunk)
+    throw Error(std::string("MPI: ") + what + " of " + std::to_string(layout.total) + " bytes");
+  return layout;
+}
+
+std::vector<Message> splitGathered(const Message& all, const GatherLayout& layout) {
+  std::vector<Message> parts;
+  for (std::size_t r = 0; r < layout.counts.size(); ++r) {
+    const auto begin = all.begin() + layout.offsets[r];
+    parts.emplace_back(begin, begin + layout.counts[r]);
+  }
+  return parts;
+}
+
+}  // namespace
+
 std::vector<Message> MpiCommunicator::allGather(const Message& mine) {
   const auto length = static_cast<std::uint64_t>(mine.size());
   std::vector<std::uint64_t> lengths(static_cast<std::size_t>(size_));
@@ -153,55 +185,30 @@ std::vector<Message> MpiCommunicator::allGather(const Message& mine) {
   check(MPI_Iallgather(&length, 1, MPI_UINT64_T, lengths.data(), 1, MPI_UINT64_T, MPI_COMM_WORLD, &request),
         "MPI_Iallgather");
   wait(1, &request);
-  std::vector<int> counts(static_cast<std::size_t>(size_)), offsets(static_cast<std::size_t>(size_));
-  std::uint64_t total = 0;
-  for (int r = 0; r < size_; ++r) {
-    counts[static_cast<std::size_t>(r)] = static_cast<int>(lengths[static_cast<std::size_t>(r)]);
-    offsets[static_cast<std::size_t>(r)] = static_cast<int>(total);
-    total += lengths[static_cast<std::size_t>(r)];
-  }
-  if (total > kChunk) throw Error("internal: allGather of " + std::to_string(total) + " bytes");
-  Message all(total);
-  check(MPI_Iallgatherv(mine.data(), static_cast<int>(mine.size()), MPI_BYTE, all.data(), counts.data(), offsets.data(),
-                        MPI_BYTE, MPI_COMM_WORLD, &request),
+  const GatherLayout layout = layoutOf(lengths, "allGather");
+  Message all(layout.total);
+  check(MPI_Iallgatherv(mine.data(), static_cast<int>(mine.size()), MPI_BYTE, all.data(), layout.counts.data(),
+                        layout.offsets.data(), MPI_BYTE, MPI_COMM_WORLD, &request),
         "MPI_Iallgatherv");
   wait(1, &request);
-  std::vector<Message> parts;
-  for (int r = 0; r < size_; ++r) {
-    const auto begin = all.begin() + offsets[static_cast<std::size_t>(r)];
-    parts.emplace_back(begin, begin + counts[static_cast<std::size_t>(r)]);
-  }
-  return parts;
+  return splitGathered(all, layout);
 }
 
 std::vector<Message> MpiCommunicator::gather(int root, const Message& mine) {
   const auto length = static_cast<std::uint64_t>(mine.size());
-  const bool isRoot = rank_ == root;
-  std::vector<std::uint64_t> lengths(isRoot ? static_cast<std::size_t>(size_) : 0);
+  if (length > kChunk) throw Error("MPI: gather of " + std::to_string(length) + " bytes from one rank");
+  std::vector<std::uint64_t> lengths(rank_ == root ? static_cast<std::size_t>(size_) : 0);
   MPI_Request request;
   check(MPI_Igather(&length, 1, MPI_UINT64_T, lengths.data(), 1, MPI_UINT64_T, root, MPI_COMM_WORLD, &request),
         "MPI_Igather");
   wait(1, &request);
-  std::vector<int> counts(lengths.size()), offsets(lengths.size());
-  std::uint64_t total = 0;
-  for (std::size_t r = 0; r < lengths.size(); ++r) {
-    counts[r] = static_cast<int>(lengths[r]);
-    offsets[r] = static_cast<int>(total);
-    total += lengths[r];
-  }
-  // MPI counts and displacements are ints; a frame's compressed pieces stay far below.
-  if (length > kChunk || total > kChunk) throw Error("MPI: gather of " + std::to_string(total) + " bytes to one rank");
-  Message all(total);
-  check(MPI_Igatherv(mine.data(), static_cast<int>(mine.size()), MPI_BYTE, all.data(), counts.data(), offsets.data(),
-                     MPI_BYTE, root, MPI_COMM_WORLD, &request),
+  const GatherLayout layout = layoutOf(lengths, "gather");  // empty off the root
+  Message all(layout.total);
+  check(MPI_Igatherv(mine.data(), static_cast<int>(mine.size()), MPI_BYTE, all.data(), layout.counts.data(),
+                     layout.offsets.data(), MPI_BYTE, root, MPI_COMM_WORLD, &request),
         "MPI_Igatherv");
   wait(1, &request);
-  std::vector<Message> parts;
-  for (std::size_t r = 0; r < lengths.size(); ++r) {
-    const auto begin = all.begin() + offsets[r];
-    parts.emplace_back(begin, begin + counts[r]);
-  }
-  return parts;
+  return splitGathered(all, layout);
 }
 
 }  // namespace vl3
