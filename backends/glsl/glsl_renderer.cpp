@@ -135,6 +135,8 @@ class GlslRenderer final : public Renderer {
     const GLuint program = programFor(params, timer);
     draw(program, camera, params, table, dt, image, timer);
     readBack(image, timer);
+    // Outside the footprint the output kept its zeros: compositors send only the footprint.
+    image.setActive(blockFootprint(block_, camera, image.width(), image.height()));
   }
 
  private:

@@ -134,6 +134,8 @@ class OpenclRenderer final : public Renderer {
       if (firstLaunch) warmUp(kernel, frame, camera, dt, timer);
       castRays(kernel, frame, camera, dt, image, timer);
       readBack(image, timer);
+      // Outside the footprint the output kept its zeros: compositors send only the footprint.
+      image.setActive(blockFootprint(block_, camera, image.width(), image.height()));
     } catch (const cl::Error& e) {
       rethrowAsError(e, "rendering on " + device_.label());
     }

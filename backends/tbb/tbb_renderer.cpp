@@ -38,6 +38,7 @@ bool simdAllowed() {
 
 struct Counters {
   double samples = 0, cellsSkipped = 0, tilesSkipped = 0, terminated = 0;
+  PixelRect covered;  // the pixels this thread left not transparent
 };
 
 // Nearest-point sampling: the interpolant at the rounded position is that voxel's value.
@@ -212,31 +213,31 @@ class TbbRenderer final : public Renderer {
     // --threads: an arena of that many threads (a rank's share of the cores); 0: all cores.
     tbb::task_arena arena(params.threads > 0 ? params.threads : tbb::task_arena::automatic);
     arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range2d<int>(0, image.height(), kTile, 0, image.width(), kTile),
-                        [&](const tbb::blocked_range2d<int>& tile) {
-                          Counters& local = counters.local();
-                          for (int y = tile.rows().begin(); y < tile.rows().end(); ++y)
-                            for (int x = tile.cols().begin(); x < tile.cols().end(); ++x) {
-                              if (!footprint.contains(x, y)) {
-                                image.at(x, y) = Rgba(0.0f);
-                                continue;
-                              }
-                              const Ray worldRay = rays.ray(x, y);
-                              LatticeRay ray = toLattice(worldRay, block_.global, dt, camera.nearDistance);
-                              if (fx && fx->effects->jitterSeed)
-                                jitterRay(ray, jitterFraction(*fx->effects->jitterSeed, x, y));
-                              // Jitter alone only moves where rays start: the plain (AVX2) path takes it.
-                              if (!fx || !fx->effects->actsOnSamples()) {
-                                image.at(x, y) = castRay<T>(sampler, lo, ray, box, table, threshold, local);
-                                continue;
-                              }
-                              image.at(x, y) = withEffectVariant(*fx->effects, [&](auto mode, auto shade) {
-                                return castRayEffects<T, SamplerType, decltype(mode)::value, decltype(shade)::value>(
-                                    sampler, lo, ray, glm::vec3(-worldRay.direction), box, table, threshold, *fx,
-                                    local);
-                              });
-                            }
-                        });
+      tbb::parallel_for(
+          tbb::blocked_range2d<int>(0, image.height(), kTile, 0, image.width(), kTile),
+          [&](const tbb::blocked_range2d<int>& tile) {
+            Counters& local = counters.local();
+            for (int y = tile.rows().begin(); y < tile.rows().end(); ++y)
+              for (int x = tile.cols().begin(); x < tile.cols().end(); ++x) {
+                if (!footprint.contains(x, y)) {
+                  image.at(x, y) = Rgba(0.0f);
+                  continue;
+                }
+                const Ray worldRay = rays.ray(x, y);
+                LatticeRay ray = toLattice(worldRay, block_.global, dt, camera.nearDistance);
+                if (fx && fx->effects->jitterSeed) jitterRay(ray, jitterFraction(*fx->effects->jitterSeed, x, y));
+                // Jitter alone only moves where rays start: the plain (AVX2) path takes it.
+                const Rgba colour =
+                    !fx || !fx->effects->actsOnSamples()
+                        ? castRay<T>(sampler, lo, ray, box, table, threshold, local)
+                        : withEffectVariant(*fx->effects, [&](auto mode, auto shade) {
+                            return castRayEffects<T, SamplerType, decltype(mode)::value, decltype(shade)::value>(
+                                sampler, lo, ray, glm::vec3(-worldRay.direction), box, table, threshold, *fx, local);
+                          });
+                image.at(x, y) = colour;
+                if (colour != Rgba(0.0f)) local.covered = unite(local.covered, {x, y, x + 1, y + 1});
+              }
+          });
     });
     Counters sum;
     counters.combine_each([&](const Counters& c) {
@@ -244,7 +245,10 @@ class TbbRenderer final : public Renderer {
       sum.cellsSkipped += c.cellsSkipped;
       sum.tilesSkipped += c.tilesSkipped;
       sum.terminated += c.terminated;
+      sum.covered = unite(sum.covered, c.covered);
     });
+    // Compositors send only these pixels (Image::active).
+    image.setActive(sum.covered);
     return sum;
   }
 

@@ -118,21 +118,74 @@ void MpiCommunicator::send(int destination, int tag, Message message) {
 }
 
 Message MpiCommunicator::receive(int source, int tag) {
+  Message message;
+  receiveInto(source, tag, message);
+  return message;
+}
+
+void MpiCommunicator::receiveInto(int source, int tag, Message& into) {
   std::uint64_t length = 0;
   MPI_Request request;
   check(MPI_Irecv(&length, 1, MPI_UINT64_T, source, tag, MPI_COMM_WORLD, &request), "MPI_Irecv");
   wait(1, &request);
-  Message message(length);
+  into.resize(length);
   std::vector<MPI_Request> chunks;
-  for (std::size_t offset = 0; offset < message.size(); offset += kChunk) {
-    const auto bytes = static_cast<int>(std::min(kChunk, message.size() - offset));
+  for (std::size_t offset = 0; offset < into.size(); offset += kChunk) {
+    const auto bytes = static_cast<int>(std::min(kChunk, into.size() - offset));
     chunks.emplace_back();
-    check(MPI_Irecv(message.data() + offset, bytes, MPI_BYTE, source, tag, MPI_COMM_WORLD, &chunks.back()),
-          "MPI_Irecv");
+    check(MPI_Irecv(into.data() + offset, bytes, MPI_BYTE, source, tag, MPI_COMM_WORLD, &chunks.back()), "MPI_Irecv");
   }
   wait(static_cast<int>(chunks.size()), chunks.data());
-  countReceived(message.size());
-  return message;
+  countReceived(into.size());
+}
+
+namespace {
+
+// The parts' bytes from `offset`, at most kChunk of them, as one derived type over absolute
+// addresses (sent from MPI_BOTTOM): each chunk is the message its receive expects.
+MPI_Datatype chunkType(const std::vector<Communicator::Bytes>& parts, std::size_t& part, std::size_t& within) {
+  std::vector<int> lengths;
+  std::vector<MPI_Aint> addresses;
+  std::size_t room = kChunk;
+  while (part < parts.size() && room > 0) {
+    const std::size_t take = std::min(room, parts[part].size - within);
+    if (take > 0) {
+      MPI_Aint address;
+      MPI_Get_address(static_cast<const std::byte*>(parts[part].data) + within, &address);
+      addresses.push_back(address);
+      lengths.push_back(static_cast<int>(take));
+    }
+    room -= take;
+    within += take;
+    if (within == parts[part].size) {
+      ++part;
+      within = 0;
+    }
+  }
+  MPI_Datatype type;
+  check(MPI_Type_create_hindexed(static_cast<int>(lengths.size()), lengths.data(), addresses.data(), MPI_BYTE, &type),
+        "MPI_Type_create_hindexed");
+  check(MPI_Type_commit(&type), "MPI_Type_commit");
+  return type;
+}
+
+}  // namespace
+
+void MpiCommunicator::sendParts(int destination, int tag, const std::vector<Bytes>& parts) {
+  auto pending = std::make_unique<Pending>();
+  for (const Bytes& part : parts) pending->length += part.size;
+  countSent(pending->length);
+  auto& p = *pending;
+  p.requests.emplace_back();
+  check(MPI_Isend(&p.length, 1, MPI_UINT64_T, destination, tag, MPI_COMM_WORLD, &p.requests.back()), "MPI_Isend");
+  std::size_t part = 0, within = 0;
+  for (std::size_t offset = 0; offset < p.length; offset += kChunk) {
+    MPI_Datatype type = chunkType(parts, part, within);
+    p.requests.emplace_back();
+    check(MPI_Isend(MPI_BOTTOM, 1, type, destination, tag, MPI_COMM_WORLD, &p.requests.back()), "MPI_Isend");
+    MPI_Type_free(&type);  // freed once the send that uses it completes
+  }
+  pending_.push_back(std::move(pending));
 }
 
 void MpiCommunicator::flush() {

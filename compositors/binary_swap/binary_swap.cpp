@@ -13,12 +13,9 @@ class BinarySwap final : public compositing::StripCompositor {
   std::string name() const override { return "binary-swap"; }
 
  protected:
-  compositing::RegionResult exchange(Communicator& comm, const Image& partial, const std::vector<int>& order,
-                                     const CompositeOptions& options, StageTimer& timer) override {
-    Image folded;
-    const auto active = compositing::foldToPowerOfTwo(comm, partial, folded, order, options, timer);
-    const std::vector<int> halves(static_cast<std::size_t>(std::countr_zero(active.size())), 2);
-    return compositing::radixExchange(comm, folded.pixelCount() ? folded : partial, active, halves, options, timer);
+  bool foldsToPowerOfTwo() const override { return true; }
+  std::vector<int> rounds(int ranks, const CompositeOptions&) const override {
+    return std::vector<int>(static_cast<std::size_t>(std::countr_zero(static_cast<unsigned>(ranks))), 2);
   }
 };
 

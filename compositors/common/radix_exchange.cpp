@@ -1,8 +1,11 @@
-// Radix-k exchange and the power-of-two fold. Groups are taken so that every
-// member's current composite covers a contiguous run of the visibility order.
+// Radix-k exchange and the power-of-two fold. Groups are taken so that every member's
+// current composite covers a contiguous run of the visibility order. Every rank plans every
+// rank's rows and active rectangle round by round, so empty pieces are neither sent nor
+// awaited, and each round's blend sends the next round's pieces as soon as they are done.
 #include "radix_exchange.hpp"
 
 #include <algorithm>
+#include <cstring>
 
 #include "vl3/error.hpp"
 
@@ -15,111 +18,200 @@ int indexOf(const std::vector<int>& ranks, int rank) {
   const auto it = std::find(ranks.begin(), ranks.end(), rank);
   return it == ranks.end() ? -1 : static_cast<int>(it - ranks.begin());
 }
+
+// Round `round`'s group of `position`: its members' positions and this one's index in it.
+struct Group {
+  std::vector<int> positions;
+  int member = 0;
+};
+
+Group groupOf(const std::vector<int>& factors, int round, int position) {
+  int stride = 1;
+  for (int r = 0; r < round; ++r) stride *= factors[static_cast<std::size_t>(r)];
+  const int k = factors[static_cast<std::size_t>(round)];
+  const int base = position / (stride * k) * (stride * k) + position % stride;
+  Group group;
+  group.member = (position - base) / stride;
+  for (int i = 0; i < k; ++i) group.positions.push_back(base + i * stride);
+  return group;
+}
+
+// Every position's rows and active rectangle before each round (and, last, after them all).
+struct Plan {
+  std::vector<std::vector<Rows>> rows;
+  std::vector<std::vector<PixelRect>> rects;
+};
+
+Plan planRounds(const std::vector<int>& factors, const std::vector<PixelRect>& start, int width, int height) {
+  const std::size_t n = start.size();
+  Plan plan{{std::vector<Rows>(n, Rows{0, height})}, {start}};
+  for (std::size_t r = 0; r < factors.size(); ++r) {
+    std::vector<Rows> rows(n);
+    std::vector<PixelRect> rects(n);
+    for (std::size_t p = 0; p < n; ++p) {
+      const Group group = groupOf(factors, static_cast<int>(r), static_cast<int>(p));
+      rows[p] = splitRows(plan.rows[r][p], factors[r], group.member);
+      for (int q : group.positions)
+        rects[p] = unite(rects[p], intersect(plan.rects[r][static_cast<std::size_t>(q)], rowsRect(rows[p], width)));
+    }
+    plan.rows.push_back(std::move(rows));
+    plan.rects.push_back(std::move(rects));
+  }
+  return plan;
+}
+
 }  // namespace
 
-RegionResult radixExchange(Communicator& comm, const Image& own, const std::vector<int>& active,
-                           const std::vector<int>& factors, const CompositeOptions& options, StageTimer& timer) {
-  const bool compress = options.compress;
-  const int width = own.width();
+std::vector<int> StripCompositor::fold(Communicator& comm, const std::vector<int>& order, std::vector<PixelRect>& rects,
+                                       Held& held, int width, const CompositeOptions& options, StageTimer& timer) {
+  const int n = static_cast<int>(order.size());
+  int power = 1;
+  while (power * 2 <= n) power *= 2;
+  const int extra = n - power;
+  const Rows all = held.rows;
+  std::vector<int> remaining;
+  for (int i = 0; i < n; ++i) {
+    const int rank = order[static_cast<std::size_t>(i)];
+    const bool pairFront = i < 2 * extra && i % 2 == 0, pairBack = i < 2 * extra && i % 2 == 1;
+    if (!pairBack) remaining.push_back(rank);
+    if (!pairFront) continue;
+    const int back = order[static_cast<std::size_t>(i + 1)];
+    const PixelRect backRect = rects[static_cast<std::size_t>(back)];
+    auto& frontRect = rects[static_cast<std::size_t>(rank)];
+    const PixelRect joined = unite(frontRect, backRect);
+    if (comm.rank() == back) {
+      auto network = timer.measure(stage::network);
+      timer.count("pixels_sent", sendPiece(comm, rank, kFoldTag, held, all, width, wireOf(options), workspace_.single));
+      comm.flush();
+    } else if (comm.rank() == rank) {
+      Piece behind;
+      {
+        auto network = timer.measure(stage::network);
+        behind = receivePiece(comm, back, kFoldTag, all, backRect, width, workspace_.received);
+      }
+      workspace_.folded.resize(static_cast<std::size_t>(all.count()) * static_cast<std::size_t>(width));
+      blendPieces({pieceOf(held, all, width), behind}, all, all, width, workspace_.folded.data(), options, timer);
+      held = {all, workspace_.folded.data(), joined};
+    }
+    frontRect = joined;
+  }
+  return remaining;
+}
+
+RegionResult StripCompositor::exchange(Communicator& comm, const Image& partial, const std::vector<int>& order,
+                                       const CompositeOptions& options, StageTimer& timer) {
+  const int width = partial.width();
+  const Wire wire = wireOf(options);
+  Workspace& ws = workspace_;
+  std::vector<PixelRect> rects;
+  {
+    auto network = timer.measure(stage::network);
+    rects = activeRects(comm, partial.active());
+  }
   RegionResult result;
-  const int position = indexOf(active, comm.rank());
-  if (position < 0) return result;
+  Held held{{0, partial.height()}, partial.pixels().data(), partial.active()};
+  const std::vector<int> active = foldsToPowerOfTwo() ? fold(comm, order, rects, held, width, options, timer) : order;
+  const std::vector<int> factors = rounds(static_cast<int>(active.size()), options);
   long product = 1;
   for (int k : factors) product *= k;
   if (product != static_cast<long>(active.size()))
     throw Error("compositing: radix-k factors multiply to " + std::to_string(product) + ", not the " +
                 std::to_string(active.size()) + " compositing ranks");
+  std::vector<PixelRect> start;
+  for (int rank : active) start.push_back(rects[static_cast<std::size_t>(rank)]);
+  const Plan plan = planRounds(factors, start, width, partial.height());
+  const std::size_t last = factors.size();
+  for (std::size_t p = 0; p < active.size(); ++p)
+    result.holdings.push_back({active[p], plan.rows[last][p], plan.rects[last][p]});
+  const int position = indexOf(active, comm.rank());
+  if (position < 0) return result;
+  const auto pos = static_cast<std::size_t>(position);
   result.holds = true;
-  result.rows = {0, own.height()};
-  // The rows held so far: the partial image itself until the first round has blended.
-  const Rgba* held = own.pixels().data();
-  int stride = 1;
+
+  // Round r's pieces of `from` to the other members, rows `rows` of it (the whole of it, or one
+  // of the next round's pieces as soon as it is blended).
+  auto sendToGroup = [&](std::size_t round, const Held& from, int index) {
+    const Group group = groupOf(factors, static_cast<int>(round), position);
+    if (index == group.member) return;
+    auto& slots = ws.outgoing[round % 2];
+    slots.resize(group.positions.size());
+    const int to = active[static_cast<std::size_t>(group.positions[static_cast<std::size_t>(index)])];
+    const Rows piece = splitRows(from.rows, factors[round], index);
+    auto network = timer.measure(stage::network);
+    timer.count("pixels_sent", sendPiece(comm, to, kRoundTag + static_cast<int>(round), from, piece, width, wire,
+                                         slots[static_cast<std::size_t>(index)]));
+  };
+  if (!factors.empty())
+    for (int i = 0; i < factors[0]; ++i) sendToGroup(0, held, i);
   for (std::size_t round = 0; round < factors.size(); ++round) {
-    const int k = factors[round];
-    const int base = position / (stride * k) * (stride * k) + position % stride;
-    const int member = (position - base) / stride;
-    std::vector<int> members;
-    for (int i = 0; i < k; ++i) members.push_back(active[static_cast<std::size_t>(base + i * stride)]);
-    const int tag = kRoundTag + static_cast<int>(round);
-    const Rows mineRows = splitRows(result.rows, k, member);
-    auto rowsIn = [&](const Rows& piece) { return held + static_cast<long>(piece.begin - result.rows.begin) * width; };
-    const std::size_t count = static_cast<std::size_t>(mineRows.count()) * static_cast<std::size_t>(width);
-    std::vector<std::vector<Rgba>> received(static_cast<std::size_t>(k));
-    std::vector<PixelSpan> pieces(static_cast<std::size_t>(k));
+    const Group group = groupOf(factors, static_cast<int>(round), position);
+    const Rows mine = plan.rows[round + 1][pos];
+    std::vector<Piece> pieces(group.positions.size());
+    ws.incoming.resize(std::max(ws.incoming.size(), pieces.size()));
     {
       auto network = timer.measure(stage::network);
-      for (int i = 0; i < k; ++i) {
-        if (i == member) continue;
-        const Rows piece = splitRows(result.rows, k, i);
-        comm.send(members[static_cast<std::size_t>(i)], tag, encodeRows(rowsIn(piece), width, piece, compress));
+      for (std::size_t i = 0; i < pieces.size(); ++i) {
+        if (static_cast<int>(i) == group.member) continue;
+        const auto from = static_cast<std::size_t>(group.positions[i]);
+        pieces[i] = receivePiece(comm, active[from], kRoundTag + static_cast<int>(round), mine,
+                                 intersect(plan.rects[round][from], rowsRect(mine, width)), width, ws.incoming[i]);
       }
-      for (int i = 0; i < k; ++i) {
-        if (i == member) continue;
-        Rows rows;
-        auto& pixels = received[static_cast<std::size_t>(i)];
-        pixels = decodeRows(comm.receive(members[static_cast<std::size_t>(i)], tag), width, rows);
-        if (rows.begin != mineRows.begin || rows.end != mineRows.end)
-          throw Error("compositing: a rank sent rows for the wrong region");
-        pieces[static_cast<std::size_t>(i)] = spanOf(pixels);
-      }
-      comm.flush();
+      comm.flush();  // this round's sends are in: their buffers may be written again
     }
-    pieces[static_cast<std::size_t>(member)] = {rowsIn(mineRows), count};
-    std::vector<Rgba> blended(count);
-    blendInOrder(pieces, width, blended.data(), options, timer);
-    result.pixels = std::move(blended);
-    held = result.pixels.data();
-    result.rows = mineRows;
-    stride *= k;
+    pieces[static_cast<std::size_t>(group.member)] = pieceOf(held, mine, width);
+    auto& out = ws.blended[round % 2];
+    out.resize(static_cast<std::size_t>(mine.count()) * static_cast<std::size_t>(width));
+    const Held next{mine, out.data(), plan.rects[round + 1][pos]};
+    // Blended piece by piece of the next round's split, each sent as soon as it is done.
+    const int nextK = round + 1 < factors.size() ? factors[round + 1] : 1;
+    for (int c = 0; c < nextK; ++c) {
+      blendPieces(pieces, mine, splitRows(mine, nextK, c), width, out.data(), options, timer);
+      if (nextK > 1) sendToGroup(round + 1, next, c);
+    }
+    held = next;
+    result.buffer = static_cast<int>(round % 2);
   }
-  if (factors.empty()) result.pixels = own.pixels();
+  result.held = held;
   return result;
 }
 
 void StripCompositor::composite(Communicator& comm, const Image& partial, const std::vector<int>& order,
                                 const CompositeOptions& options, Image& result, StageTimer& timer) {
   const auto mine = exchange(comm, partial, order, options, timer);
-  gatherToRoot(comm, mine.pixels, mine.rows, partial.width(), partial.height(), mine.holds, options.compress, result,
-               timer);
+  const int width = partial.width();
+  auto network = timer.measure(stage::network);
+  if (comm.rank() != 0) {
+    if (mine.holds) {
+      timer.count("pixels_sent",
+                  sendPiece(comm, 0, kGatherTag, mine.held, mine.held.rows, width, wireOf(options), workspace_.single));
+      comm.flush();
+    }
+    return;
+  }
+  sizeFrame(result, width, partial.height());
+  const Rows all{0, partial.height()};
+  for (const Holding& holding : mine.holdings) {
+    if (holding.rows.count() == 0) continue;
+    const Piece piece = holding.rank == 0 ? pieceOf(mine.held, holding.rows, width)
+                                          : receivePiece(comm, holding.rank, kGatherTag, holding.rows, holding.active,
+                                                         width, workspace_.received);
+    blendPieces({piece}, all, holding.rows, width, result.pixels().data(), options, timer);
+  }
 }
 
 void StripCompositor::compositeShare(Communicator& comm, const Image& partial, const std::vector<int>& order,
                                      const CompositeOptions& options, ImageShare& share, StageTimer& timer) {
   auto mine = exchange(comm, partial, order, options, timer);
-  share = ImageShare{partial.width(), partial.height(), mine.rows.begin, mine.holds ? mine.rows.count() : 0, {}};
-  if (mine.holds) share.pixels = std::move(mine.pixels);
-}
-
-std::vector<int> foldToPowerOfTwo(Communicator& comm, const Image& partial, Image& folded,
-                                  const std::vector<int>& order, const CompositeOptions& options, StageTimer& timer) {
-  const bool compress = options.compress;
-  const int n = static_cast<int>(order.size());
-  int power = 1;
-  while (power * 2 <= n) power *= 2;
-  const int extra = n - power;
-  std::vector<int> remaining;
-  for (int i = 0; i < n; ++i) {
-    const bool pairFront = i < 2 * extra && i % 2 == 0, pairBack = i < 2 * extra && i % 2 == 1;
-    if (!pairBack) remaining.push_back(order[static_cast<std::size_t>(i)]);
-    if (order[static_cast<std::size_t>(i)] != comm.rank()) continue;
-    if (pairBack) {
-      auto network = timer.measure(stage::network);
-      comm.send(order[static_cast<std::size_t>(i - 1)], kFoldTag,
-                encodeRows(partial.pixels().data(), partial.width(), {0, partial.height()}, compress));
-      comm.flush();
-    } else if (pairFront) {
-      Rows rows;
-      std::vector<Rgba> back;
-      {
-        auto network = timer.measure(stage::network);
-        back = decodeRows(comm.receive(order[static_cast<std::size_t>(i + 1)], kFoldTag), partial.width(), rows);
-      }
-      if (back.size() != partial.pixelCount()) throw Error("compositing: a folded image of the wrong size");
-      folded = Image(partial.width(), partial.height());
-      blendInOrder({spanOf(partial.pixels()), spanOf(back)}, partial.width(), folded.pixels().data(), options, timer);
-    }
+  share = ImageShare{partial.width(), partial.height(), mine.held.rows.begin, mine.holds ? mine.held.rows.count() : 0,
+                     std::move(share.pixels)};
+  if (!mine.holds) return share.pixels.clear();
+  const std::size_t count = static_cast<std::size_t>(share.rowCount) * static_cast<std::size_t>(partial.width());
+  if (mine.buffer >= 0) {  // the blend's own buffer becomes the share; the share's old one is kept for next time
+    std::swap(share.pixels, workspace_.blended[mine.buffer]);
+    share.pixels.resize(count);
+  } else {
+    share.pixels.assign(mine.held.pixels, mine.held.pixels + count);
   }
-  return remaining;
 }
 
 }  // namespace vl3::compositing

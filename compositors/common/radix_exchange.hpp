@@ -1,6 +1,6 @@
-// Radix-k rounds (Peterka et al.): in round i, groups of k_i ranks adjacent in
-// visibility order split their common region k_i ways and exchange the pieces.
-// Parallel direct-send is the single round k = N; binary swap is all k = 2.
+// Radix-k rounds (Peterka et al.): in round i, groups of k_i ranks adjacent in visibility
+// order split their common region k_i ways and exchange the pieces. Parallel direct-send is
+// the single round k = N; binary swap is all k = 2 after a fold to a power of two.
 #pragma once
 #include <vector>
 
@@ -8,16 +8,31 @@
 
 namespace vl3::compositing {
 
-struct RegionResult {
-  Rows rows;                 // the rows this rank holds composited over all ranks
-  std::vector<Rgba> pixels;  // those rows' pixels
-  bool holds = false;        // false for ranks folded away before the rounds
+// Buffers a compositor keeps across frames: a frame's messages and blends land in pages the
+// previous frame already touched (a fresh page costs ~0.3 GB/s on first touch).
+struct Workspace {
+  std::vector<Rgba> blended[2];       // round r blends into blended[r % 2]
+  std::vector<Rgba> folded;           // a fold's front rank's blend
+  std::vector<Message> incoming;      // one per member of a round
+  std::vector<Outgoing> outgoing[2];  // round r's sends, kept until the next round's flush
+  Outgoing single;                    // a fold's or the gather's one send
+  Message received;                   // a fold's or the gather's one receive
 };
 
-// `own`: this rank's full partial image. `active`: the ranks taking part, front to
-// back; the product of `factors` must equal active.size(). Stages network and blend.
-RegionResult radixExchange(Communicator& comm, const Image& own, const std::vector<int>& active,
-                           const std::vector<int>& factors, const CompositeOptions& options, StageTimer& timer);
+// The rows and active rectangle one rank holds when the exchange is done; every rank knows
+// every holder's, so nothing transparent is sent or waited for.
+struct Holding {
+  int rank = 0;
+  Rows rows;
+  PixelRect active;
+};
+
+struct RegionResult {
+  Held held;                      // this rank's, when `holds`
+  bool holds = false;             // false for ranks folded away before the rounds
+  int buffer = -1;                // which workspace.blended holds held's pixels (-1: another)
+  std::vector<Holding> holdings;  // every holder's, on every rank
+};
 
 // A compositor that leaves each rank a strip of rows (parallel direct-send, binary swap,
 // radix-k): it says how the strips come about; composite gathers them to rank 0, and
@@ -30,15 +45,18 @@ class StripCompositor : public Compositor {
                       const CompositeOptions& options, ImageShare& share, StageTimer& timer) final;
 
  protected:
-  virtual RegionResult exchange(Communicator& comm, const Image& partial, const std::vector<int>& order,
-                                const CompositeOptions& options, StageTimer& timer) = 0;
-};
+  // Each round's k for `ranks` exchanging ranks (their product must be `ranks`).
+  virtual std::vector<int> rounds(int ranks, const CompositeOptions& options) const = 0;
+  // Whether N ranks first fold to the largest power of two P <= N: the first N - P pairs of
+  // neighbours in visibility order send back to front.
+  virtual bool foldsToPowerOfTwo() const { return false; }
 
-// Folds N ranks to the largest power of two P <= N: the first N - P pairs of
-// neighbours in `order` send back to front; returns the remaining ranks, front to
-// back. A rank that receives writes `partial` over the received image to `folded`;
-// the others leave it empty and go on with `partial`.
-std::vector<int> foldToPowerOfTwo(Communicator& comm, const Image& partial, Image& folded,
-                                  const std::vector<int>& order, const CompositeOptions& options, StageTimer& timer);
+ private:
+  RegionResult exchange(Communicator& comm, const Image& partial, const std::vector<int>& order,
+                        const CompositeOptions& options, StageTimer& timer);
+  std::vector<int> fold(Communicator& comm, const std::vector<int>& order, std::vector<PixelRect>& rects, Held& held,
+                        int width, const CompositeOptions& options, StageTimer& timer);
+  Workspace workspace_;
+};
 
 }  // namespace vl3::compositing

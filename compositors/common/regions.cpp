@@ -1,5 +1,6 @@
-// Wire format: a header (rows, width, compressed flag) then either every pixel, or
-// alternating runs: a count of fully transparent pixels, a count of others, their values.
+// Pieces on the wire: a header (rows, width, format, runs, active rectangle) then the active
+// pixels converted to the wire format, raw or as runs: a count of transparent pixels, a count
+// of others, the others' values. Blends read pieces where they lie: in a message or a buffer.
 #include "regions.hpp"
 
 #include <algorithm>
@@ -12,9 +13,13 @@
 namespace vl3::compositing {
 namespace {
 
-struct Header {
-  std::int32_t begin, end, width, compressed;
-};
+enum HeaderField { kBegin, kEnd, kWidth, kFormat, kRuns, kX0, kY0, kX1, kY1, kFields };
+
+bool transparent(const Rgba& p) { return p.r == 0.0f && p.g == 0.0f && p.b == 0.0f && p.a == 0.0f; }
+
+std::size_t pixelsIn(const PixelRect& r) {
+  return r.empty() ? 0 : static_cast<std::size_t>(r.width()) * static_cast<std::size_t>(r.height());
+}
 
 void appendBytes(Message& message, const void* data, std::size_t bytes) {
   const std::size_t old = message.size();
@@ -22,37 +27,155 @@ void appendBytes(Message& message, const void* data, std::size_t bytes) {
   if (bytes) std::memcpy(message.data() + old, data, bytes);
 }
 
-template <class T>
-void append(Message& message, const T& value) {
-  appendBytes(message, &value, sizeof(T));
+std::uint32_t readCount(const std::byte* at) {
+  std::uint32_t value;
+  std::memcpy(&value, at, sizeof value);
+  return value;
 }
 
-void appendPixels(Message& message, const Rgba* pixels, std::size_t count) {
-  appendBytes(message, pixels, count * sizeof(Rgba));
+// Appends the active pixels of rows [y0, y1) as runs (see the file's header).
+void encodeRuns(const Rgba* firstRow, std::size_t stride, const PixelRect& r, WireFormat format, Message& body) {
+  const std::size_t bpp = wireBytesPerPixel(format);
+  constexpr std::size_t kNoRun = ~std::size_t{0};
+  std::size_t header = kNoRun;
+  std::uint32_t clear = 0, visible = 0;
+  const std::uint32_t zero = 0;
+  auto closeRun = [&] {
+    if (header == kNoRun) return;
+    std::memcpy(body.data() + header + 4, &visible, 4);
+    header = kNoRun;
+    visible = clear = 0;
+  };
+  for (int y = 0; y < r.height(); ++y) {
+    const Rgba* row = firstRow + static_cast<std::size_t>(y) * stride;
+    for (int x = 0; x < r.width();) {
+      int a = x;
+      while (a < r.width() && transparent(row[a])) ++a;
+      if (a > x) {
+        closeRun();
+        clear += static_cast<std::uint32_t>(a - x);
+      }
+      int b = a;
+      while (b < r.width() && !transparent(row[b])) ++b;
+      if (b > a) {
+        if (header == kNoRun) {
+          header = body.size();
+          appendBytes(body, &clear, 4);
+          appendBytes(body, &zero, 4);
+        }
+        const std::size_t at = body.size(), n = static_cast<std::size_t>(b - a);
+        body.resize(at + n * bpp);
+        encodeWire(row + a, n, format, body.data() + at);
+        visible += static_cast<std::uint32_t>(n);
+      }
+      x = b;
+    }
+  }
+  closeRun();
+  if (clear > 0) {
+    appendBytes(body, &clear, 4);
+    appendBytes(body, &zero, 4);
+  }
 }
 
-bool transparent(const Rgba& p) { return p.r == 0.0f && p.g == 0.0f && p.b == 0.0f && p.a == 0.0f; }
-
-class Reader {
- public:
-  explicit Reader(const Message& message) : message_(message) {}
-  template <class T>
-  T read() {
-    T value;
-    take(&value, sizeof(T));
-    return value;
+// Calls visit(y, x, count, values) for each stretch of other-than-transparent pixels of a
+// runs piece, split at row ends, rows in [part.begin, part.end) only.
+template <class Visit>
+void forEachVisible(const Piece& piece, const Rows& part, Visit visit) {
+  const auto w = static_cast<std::size_t>(piece.active.width());
+  const std::size_t bpp = wireBytesPerPixel(piece.format);
+  std::size_t at = 0, index = 0;
+  while (at < piece.bytes) {
+    index += readCount(piece.data + at);
+    std::size_t visible = readCount(piece.data + at + 4);
+    at += 8;
+    while (visible > 0) {
+      const int y = piece.active.y0 + static_cast<int>(index / w);
+      const std::size_t x = index % w, n = std::min(visible, w - x);
+      if (y >= part.end) return;
+      if (y >= part.begin) visit(y, piece.active.x0 + static_cast<int>(x), n, piece.data + at);
+      at += n * bpp;
+      index += n;
+      visible -= n;
+    }
   }
-  void take(void* out, std::size_t bytes) {
-    if (offset_ + bytes > message_.size()) throw Error("compositing: truncated image message");
-    if (bytes == 0) return;  // an empty region: `out` may be null
-    std::memcpy(out, message_.data() + offset_, bytes);
-    offset_ += bytes;
-  }
+}
 
- private:
-  const Message& message_;
-  std::size_t offset_ = 0;
-};
+// A runs body must cover exactly the rectangle and hold every value it announces.
+void checkRuns(const Piece& piece) {
+  const std::size_t total = pixelsIn(piece.active), bpp = wireBytesPerPixel(piece.format);
+  std::size_t at = 0, index = 0;
+  while (at < piece.bytes) {
+    if (at + 8 > piece.bytes) throw Error("compositing: truncated image message");
+    const std::size_t clear = readCount(piece.data + at), visible = readCount(piece.data + at + 4);
+    at += 8;
+    if (index + clear + visible > total) throw Error("compositing: run lengths overflow the region");
+    if (visible * bpp > piece.bytes - at) throw Error("compositing: truncated image message");
+    index += clear + visible;
+    at += visible * bpp;
+  }
+  if (index != total)
+    throw Error("compositing: runs cover " + std::to_string(index) + " of the region's " + std::to_string(total) +
+                " active pixels");
+}
+
+Rgba* rowOf(Rgba* out, const Rows& region, int width, int y) {
+  return out + static_cast<std::ptrdiff_t>(y - region.begin) * width;
+}
+
+const std::byte* pixelAt(const Piece& piece, int x, int y) {
+  const std::size_t index =
+      static_cast<std::size_t>(y - piece.active.y0) * piece.stride + static_cast<std::size_t>(x - piece.active.x0);
+  return piece.data + index * wireBytesPerPixel(piece.format);
+}
+
+// accumulated = accumulated over `piece` on rows `part`.
+void blendUnderPiece(const Piece& piece, const Rows& region, const Rows& part, int width, Rgba* out) {
+  if (piece.runs) {
+    forEachVisible(piece, part, [&](int y, int x, std::size_t n, const std::byte* values) {
+      blendUnderWire(rowOf(out, region, width, y) + x, values, n, piece.format);
+    });
+    return;
+  }
+  const PixelRect r = intersect(piece.active, rowsRect(part, width));
+  for (int y = r.y0; y < r.y1; ++y)
+    blendUnderWire(rowOf(out, region, width, y) + r.x0, pixelAt(piece, r.x0, y), static_cast<std::size_t>(r.width()),
+                   piece.format);
+}
+
+void zeroRows(Rgba* out, const Rows& region, int width, const Rows& rows) {
+  if (rows.count() > 0)
+    std::fill_n(rowOf(out, region, width, rows.begin), static_cast<std::size_t>(rows.count()) * width, Rgba(0.0f));
+}
+
+// The first piece's pixels written over `part`, transparent outside its rectangle: the same
+// values as blending it over transparent pixels, in one pass.
+void placePiece(const Piece& piece, const Rows& region, const Rows& part, int width, Rgba* out) {
+  const PixelRect r = intersect(piece.active, rowsRect(part, width));
+  if (piece.runs || r.empty()) {
+    zeroRows(out, region, width, part);
+    if (!r.empty()) blendUnderPiece(piece, region, part, width, out);
+    return;
+  }
+  zeroRows(out, region, width, {part.begin, r.y0});
+  zeroRows(out, region, width, {r.y1, part.end});
+  for (int y = r.y0; y < r.y1; ++y) {
+    Rgba* row = rowOf(out, region, width, y);
+    std::fill(row, row + r.x0, Rgba(0.0f));
+    std::fill(row + r.x1, row + width, Rgba(0.0f));
+    decodeWire(pixelAt(piece, r.x0, y), static_cast<std::size_t>(r.width()), piece.format, row + r.x0);
+  }
+}
+
+void cpuBlend(const std::vector<Piece>& pieces, const Rows& region, const Rows& part, int width, Rgba* out) {
+  const PixelRect partRect = rowsRect(part, width);
+  std::size_t first = 0;
+  while (first < pieces.size() && intersect(pieces[first].active, partRect).empty()) ++first;
+  if (first == pieces.size()) return zeroRows(out, region, width, part);
+  placePiece(pieces[first], region, part, width, out);
+  for (std::size_t i = first + 1; i < pieces.size(); ++i)
+    if (!intersect(pieces[i].active, partRect).empty()) blendUnderPiece(pieces[i], region, part, width, out);
+}
 
 }  // namespace
 
@@ -62,109 +185,120 @@ Rows splitRows(const Rows& rows, int pieces, int index) {
           rows.begin + static_cast<int>(total * (index + 1) / pieces)};
 }
 
-Message encodeRows(const Rgba* pixels, int width, const Rows& rows, bool compress) {
-  Message message;
-  const auto count = static_cast<std::size_t>(rows.count()) * static_cast<std::size_t>(width);
-  append(message, Header{rows.begin, rows.end, width, compress ? 1 : 0});
-  if (!compress) {
-    appendPixels(message, pixels, count);
-    return message;
+PixelRect rowsRect(const Rows& rows, int width) { return {0, rows.begin, width, rows.end}; }
+
+std::vector<PixelRect> activeRects(Communicator& comm, const PixelRect& mine) {
+  const std::int32_t corners[4] = {mine.x0, mine.y0, mine.x1, mine.y1};
+  Message message(sizeof corners);
+  std::memcpy(message.data(), corners, sizeof corners);
+  std::vector<PixelRect> rects;
+  for (const Message& theirs : comm.allGather(message)) {
+    if (theirs.size() != sizeof corners) throw Error("compositing: a rank sent a malformed active rectangle");
+    std::int32_t c[4];
+    std::memcpy(c, theirs.data(), sizeof c);
+    rects.push_back(PixelRect{c[0], c[1], c[2], c[3]});
   }
-  std::size_t i = 0;
-  while (i < count) {
-    std::size_t clear = 0, visible = 0;
-    while (i + clear < count && transparent(pixels[i + clear])) ++clear;
-    while (i + clear + visible < count && !transparent(pixels[i + clear + visible])) ++visible;
-    append(message, static_cast<std::uint32_t>(clear));
-    append(message, static_cast<std::uint32_t>(visible));
-    appendPixels(message, pixels + i + clear, visible);
-    i += clear + visible;
-  }
-  return message;
+  return rects;
 }
 
-namespace {
+Wire wireOf(const CompositeOptions& options) { return {options.wire, options.compress}; }
 
-Header readHeader(Reader& reader, int width) {
-  const auto header = reader.read<Header>();
-  if (header.width != width || header.end < header.begin)
-    throw Error("compositing: image message for a different image size");
-  return header;
+Piece pieceOf(const Held& held, const Rows& rows, int width) {
+  Piece piece;
+  piece.active = intersect(held.active, rowsRect(rows, width));
+  piece.stride = static_cast<std::size_t>(width);
+  if (piece.active.empty()) return piece;
+  const Rgba* first = held.pixels + static_cast<std::size_t>(piece.active.y0 - held.rows.begin) * piece.stride +
+                      static_cast<std::size_t>(piece.active.x0);
+  piece.data = reinterpret_cast<const std::byte*>(first);
+  piece.bytes = ((static_cast<std::size_t>(piece.active.height()) - 1) * piece.stride +
+                 static_cast<std::size_t>(piece.active.width())) *
+                sizeof(Rgba);
+  return piece;
 }
 
-// The header's rows into `out`, which holds them all; transparent runs are left as they are.
-void decodeBody(Reader& reader, const Header& header, Rgba* out) {
-  const auto count = static_cast<std::size_t>(header.end - header.begin) * static_cast<std::size_t>(header.width);
-  if (!header.compressed) {
-    reader.take(out, count * sizeof(Rgba));
+double sendPiece(Communicator& comm, int destination, int tag, const Held& held, const Rows& rows, int width,
+                 const Wire& wire, Outgoing& outgoing) {
+  const Piece source = pieceOf(held, rows, width);
+  const PixelRect& r = source.active;
+  if (r.empty()) return 0;
+  std::int32_t* h = outgoing.header;
+  h[kBegin] = rows.begin, h[kEnd] = rows.end, h[kWidth] = width, h[kFormat] = static_cast<std::int32_t>(wire.format);
+  h[kRuns] = wire.runs ? 1 : 0, h[kX0] = r.x0, h[kY0] = r.y0, h[kX1] = r.x1, h[kY1] = r.y1;
+  std::vector<Communicator::Bytes> parts{{outgoing.header, sizeof outgoing.header}};
+  const auto* first = reinterpret_cast<const Rgba*>(source.data);
+  const auto rowPixels = static_cast<std::size_t>(r.width());
+  if (wire.format == WireFormat::Float32 && !wire.runs) {
+    if (r.width() == width) {  // whole rows: one contiguous block
+      parts.push_back({first, pixelsIn(r) * sizeof(Rgba)});
+    } else {
+      for (int y = 0; y < r.height(); ++y)
+        parts.push_back({first + static_cast<std::size_t>(y) * source.stride, rowPixels * sizeof(Rgba)});
+    }
+  } else {
+    outgoing.body.clear();
+    if (wire.runs) {
+      encodeRuns(first, source.stride, r, wire.format, outgoing.body);
+    } else {
+      const std::size_t bpp = wireBytesPerPixel(wire.format);
+      outgoing.body.resize(pixelsIn(r) * bpp);
+      for (int y = 0; y < r.height(); ++y)
+        encodeWire(first + static_cast<std::size_t>(y) * source.stride, rowPixels, wire.format,
+                   outgoing.body.data() + static_cast<std::size_t>(y) * rowPixels * bpp);
+    }
+    parts.push_back({outgoing.body.data(), outgoing.body.size()});
+  }
+  comm.sendParts(destination, tag, parts);
+  return static_cast<double>(pixelsIn(r));
+}
+
+Piece receivePiece(Communicator& comm, int source, int tag, const Rows& rows, const PixelRect& expected, int width,
+                   Message& message) {
+  Piece piece;
+  piece.active = expected;
+  if (expected.empty()) return piece;
+  comm.receiveInto(source, tag, message);
+  std::int32_t h[kFields];
+  if (message.size() < sizeof h) throw Error("compositing: truncated image message");
+  std::memcpy(h, message.data(), sizeof h);
+  if (h[kWidth] != width) throw Error("compositing: image message for a different image size");
+  if (h[kBegin] != rows.begin || h[kEnd] != rows.end) throw Error("compositing: a rank sent rows for the wrong region");
+  if (PixelRect{h[kX0], h[kY0], h[kX1], h[kY1]} != expected)
+    throw Error("compositing: a rank sent a different active rectangle than it announced");
+  if (h[kFormat] < 0 || h[kFormat] > static_cast<int>(WireFormat::Byte) || (h[kRuns] != 0 && h[kRuns] != 1))
+    throw Error("compositing: an image message in an unknown wire format");
+  piece.format = static_cast<WireFormat>(h[kFormat]);
+  piece.runs = h[kRuns] == 1;
+  piece.data = message.data() + sizeof h;
+  piece.bytes = message.size() - sizeof h;
+  piece.stride = static_cast<std::size_t>(expected.width());
+  if (piece.runs)
+    checkRuns(piece);
+  else if (piece.bytes != pixelsIn(expected) * wireBytesPerPixel(piece.format))
+    throw Error("compositing: truncated image message");
+  return piece;
+}
+
+void blendPieces(const std::vector<Piece>& pieces, const Rows& region, const Rows& part, int width, Rgba* out,
+                 const CompositeOptions& options, StageTimer& timer) {
+  if (!options.blendEngine || dynamic_cast<const CpuBlendEngine*>(options.blendEngine)) {
+    auto blend = timer.measure(stage::blend);
+    cpuBlend(pieces, region, part, width, out);
     return;
   }
-  std::size_t i = 0;
-  while (i < count) {
-    const auto clear = reader.read<std::uint32_t>();
-    const auto visible = reader.read<std::uint32_t>();
-    if (i + clear + visible > count) throw Error("compositing: run lengths overflow the region");
-    std::fill(out + i, out + i + clear, Rgba(0.0f));
-    i += clear;
-    reader.take(out + i, visible * sizeof(Rgba));
-    i += visible;
+  // Another engine blends float spans of equal length: each piece decoded for it.
+  const std::size_t count = static_cast<std::size_t>(part.count()) * static_cast<std::size_t>(width);
+  std::vector<std::vector<Rgba>> decoded(pieces.size(), std::vector<Rgba>(count));
+  std::vector<PixelSpan> spans;
+  for (std::size_t i = 0; i < pieces.size(); ++i) {
+    placePiece(pieces[i], part, part, width, decoded[i].data());
+    spans.push_back({decoded[i].data(), count});
   }
+  if (!spans.empty()) options.blendEngine->blendInOrder(spans, width, rowOf(out, region, width, part.begin), timer);
 }
-
-}  // namespace
-
-std::vector<Rgba> decodeRows(const Message& message, int width, Rows& rows) {
-  Reader reader(message);
-  const auto header = readHeader(reader, width);
-  rows = {header.begin, header.end};
-  std::vector<Rgba> pixels(static_cast<std::size_t>(rows.count()) * static_cast<std::size_t>(width));
-  decodeBody(reader, header, pixels.data());
-  return pixels;
-}
-
-void decodeRowsIntoFrame(const Message& message, int width, int height, Rgba* frame) {
-  Reader reader(message);
-  const auto header = readHeader(reader, width);
-  if (header.begin < 0 || header.end > height) throw Error("compositing: a rank sent rows outside the image");
-  decodeBody(reader, header, frame + static_cast<std::size_t>(header.begin) * static_cast<std::size_t>(width));
-}
-
-BlendEngine& blendEngineOf(const CompositeOptions& options) {
-  static thread_local CpuBlendEngine cpu;
-  return options.blendEngine ? *options.blendEngine : cpu;
-}
-
-void blendInOrder(const std::vector<PixelSpan>& pieces, int width, Rgba* out, const CompositeOptions& options,
-                  StageTimer& timer) {
-  blendEngineOf(options).blendInOrder(pieces, width, out, timer);
-}
-
-PixelSpan spanOf(const std::vector<Rgba>& pixels) { return {pixels.data(), pixels.size()}; }
 
 void sizeFrame(Image& result, int width, int height) {
   if (result.width() != width || result.height() != height) result = Image(width, height);
-}
-
-void gatherToRoot(Communicator& comm, const std::vector<Rgba>& mine, const Rows& rows, int width, int height,
-                  bool holdsRegion, bool compress, Image& result, StageTimer& timer) {
-  auto network = timer.measure(stage::network);
-  // Every rank tells rank 0 whether it holds a region, so rank 0 knows whom to wait for.
-  const Message flag{holdsRegion ? std::byte{1} : std::byte{0}};
-  const auto holders = comm.allGather(flag);
-  if (comm.rank() != 0) {
-    if (holdsRegion) {
-      comm.send(0, kGatherTag, encodeRows(mine.data(), width, rows, compress));
-      comm.flush();
-    }
-    return;
-  }
-  sizeFrame(result, width, height);
-  if (holdsRegion)
-    std::copy(mine.begin(), mine.end(), result.pixels().begin() + static_cast<std::ptrdiff_t>(rows.begin) * width);
-  for (int r = 1; r < comm.size(); ++r) {
-    if (holders[static_cast<std::size_t>(r)].front() == std::byte{0}) continue;
-    decodeRowsIntoFrame(comm.receive(r, kGatherTag), width, height, result.pixels().data());
-  }
 }
 
 }  // namespace vl3::compositing

@@ -1,5 +1,6 @@
-// Image regions (row ranges) as compositors exchange them: split, encode for the
-// wire (raw, or with transparent spans run-length encoded), decode and blend.
+// Image regions as compositors exchange them: rows of the frame, of which only an active
+// rectangle travels, in a wire format (float32, half, rgba8), raw or with transparent runs
+// skipped; pieces are read in place from the messages and blended there (docs/distributed.md).
 #pragma once
 #include <vector>
 
@@ -7,6 +8,7 @@
 #include "vl3/compositor.hpp"
 #include "vl3/image.hpp"
 #include "vl3/timing.hpp"
+#include "vl3/wire.hpp"
 
 namespace vl3::compositing {
 
@@ -14,34 +16,70 @@ struct Rows {
   int begin = 0;
   int end = 0;  // exclusive
   int count() const { return end - begin; }
+  bool operator==(const Rows&) const = default;
 };
 
 // Piece `index` of `rows` split into `pieces` near-equal parts (some may be empty).
 Rows splitRows(const Rows& rows, int pieces, int index);
+// The rows as a rectangle of a `width`-wide frame.
+PixelRect rowsRect(const Rows& rows, int width);
 
-// Pixels of `rows` of an image `width` wide, starting at `pixels` (row `rows.begin`).
-Message encodeRows(const Rgba* pixels, int width, const Rows& rows, bool compress);
-// Decodes a message from encodeRows; throws vl3::Error on a malformed message.
-std::vector<Rgba> decodeRows(const Message& message, int width, Rows& rows);
-// Decodes straight into the rows of a `width` x `height` frame that the message names.
-void decodeRowsIntoFrame(const Message& message, int width, int height, Rgba* frame);
+// Rows of the frame as one rank holds them: every pixel valid, transparent outside `active`.
+struct Held {
+  Rows rows;
+  const Rgba* pixels = nullptr;  // rows.count() rows of the frame's width, row rows.begin first
+  PixelRect active;              // within rows; empty when they are all transparent
+};
 
-// Blends pieces front to back: pieces[0] is nearest the camera. All have equal size.
-// The options' blend engine, or core's over on the CPU.
-BlendEngine& blendEngineOf(const CompositeOptions& options);
-// pieces[0] in front, written to `out` (which may be pieces[0]); the engine records
-// the blend stages.
-void blendInOrder(const std::vector<PixelSpan>& pieces, int width, Rgba* out, const CompositeOptions& options,
-                  StageTimer& timer);
-PixelSpan spanOf(const std::vector<Rgba>& pixels);
+// One rank's pixels of some rows, as a blend reads them: `active`'s pixels in `format`, either
+// row after row (`stride` pixels apart) or, when `runs`, as alternating counts of transparent
+// and other pixels with the others' values; transparent outside `active`.
+struct Piece {
+  PixelRect active;
+  WireFormat format = WireFormat::Float32;
+  bool runs = false;
+  const std::byte* data = nullptr;
+  std::size_t bytes = 0;
+  std::size_t stride = 0;  // pixels from one row of `active` to the next (raw pieces)
+};
+
+// How pieces travel: the options' wire format and compression.
+struct Wire {
+  WireFormat format = WireFormat::Float32;
+  bool runs = false;
+};
+Wire wireOf(const CompositeOptions& options);
+
+// Every rank's partial image's active rectangle, by rank (one small all-gather).
+std::vector<PixelRect> activeRects(Communicator& comm, const PixelRect& mine);
+
+// `rows` of what `held` holds, in place (float32, raw): no bytes copied.
+Piece pieceOf(const Held& held, const Rows& rows, int width);
+
+// A message on its way: header and converted body kept here until the communicator's flush,
+// since sendParts leaves the bytes where they are.
+struct Outgoing {
+  std::int32_t header[9] = {};
+  Message body;
+};
+// Sends `rows` of `held` to `destination`, unless their active part is empty (then the
+// receiver expects nothing). Float32 raw goes straight from `held`'s pixels. Returns pixels sent.
+double sendPiece(Communicator& comm, int destination, int tag, const Held& held, const Rows& rows, int width,
+                 const Wire& wire, Outgoing& outgoing);
+// The piece a rank sent for `rows` whose active part must be `expected` (empty: nothing was
+// sent and nothing is read), read in place from `message`; throws vl3::Error on a message that
+// does not match or is malformed.
+Piece receivePiece(Communicator& comm, int source, int tag, const Rows& rows, const PixelRect& expected, int width,
+                   Message& message);
+
+// Blends `pieces` (front to back) over the rows `part` of `region`, into `out` (region rows
+// of `width`, row region.begin first): afterwards every pixel of `part` is valid. On the CPU
+// each piece is read where it lies; another blend engine gets them decoded to float.
+void blendPieces(const std::vector<Piece>& pieces, const Rows& region, const Rows& part, int width, Rgba* out,
+                 const CompositeOptions& options, StageTimer& timer);
 
 // Gives `result` the frame's size unless it has it already (rank 0's result image).
 void sizeFrame(Image& result, int width, int height);
-
-// Sends each rank's final region to rank 0, which writes it into `result`.
-// `mine` are this rank's pixels of `rows` in a `width` x `height` frame.
-void gatherToRoot(Communicator& comm, const std::vector<Rgba>& mine, const Rows& rows, int width, int height,
-                  bool holdsRegion, bool compress, Image& result, StageTimer& timer);
 
 inline constexpr int kGatherTag = 900;
 

@@ -11,11 +11,8 @@ class ParallelDirectSend final : public compositing::StripCompositor {
   std::string name() const override { return "parallel-direct-send"; }
 
  protected:
-  compositing::RegionResult exchange(Communicator& comm, const Image& partial, const std::vector<int>& order,
-                                     const CompositeOptions& options, StageTimer& timer) override {
-    // One radix-k round with k = N is exactly direct-send.
-    return compositing::radixExchange(comm, partial, order, {static_cast<int>(order.size())}, options, timer);
-  }
+  // One radix-k round with k = N is exactly direct-send.
+  std::vector<int> rounds(int ranks, const CompositeOptions&) const override { return {ranks}; }
 };
 
 }  // namespace

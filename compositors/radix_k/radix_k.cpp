@@ -23,12 +23,9 @@ class RadixK final : public compositing::StripCompositor {
   }
 
  protected:
-  compositing::RegionResult exchange(Communicator& comm, const Image& partial, const std::vector<int>& order,
-                                     const CompositeOptions& options, StageTimer& timer) override {
-    const int n = static_cast<int>(order.size());
-    check(n, options);
-    const std::vector<int> factors = options.radixK.empty() ? defaultRadixFactors(n) : options.radixK;
-    return compositing::radixExchange(comm, partial, order, factors, options, timer);
+  std::vector<int> rounds(int ranks, const CompositeOptions& options) const override {
+    check(ranks, options);
+    return options.radixK.empty() ? defaultRadixFactors(ranks) : options.radixK;
   }
 };
 

@@ -1,5 +1,5 @@
-// Serial direct-send (paper section 4.2.1): every rank sends its whole partial image
-// to rank 0, which blends them front to back.
+// Serial direct-send (paper section 4.2.1): every rank sends its partial image (its active
+// rectangle) to rank 0, which blends them front to back.
 #include "regions.hpp"
 #include "vl3/error.hpp"
 #include "vl3/registry.hpp"
@@ -15,33 +15,36 @@ class SerialDirectSend final : public Compositor {
 
   void composite(Communicator& comm, const Image& partial, const std::vector<int>& order,
                  const CompositeOptions& options, Image& result, StageTimer& timer) override {
+    using namespace compositing;
     const int width = partial.width();
-    const compositing::Rows all{0, partial.height()};
-    if (comm.rank() != 0) {
-      auto network = timer.measure(stage::network);
-      comm.send(0, kTag, compositing::encodeRows(partial.pixels().data(), width, all, options.compress));
-      comm.flush();
-      return;
-    }
-    std::vector<std::vector<Rgba>> received(order.size());
-    std::vector<PixelSpan> layers(order.size());
+    const Rows all{0, partial.height()};
+    const Held own{all, partial.pixels().data(), partial.active()};
+    std::vector<PixelRect> rects;
     {
       auto network = timer.measure(stage::network);
-      for (std::size_t i = 0; i < order.size(); ++i) {
-        if (order[i] == 0) {
-          layers[i] = compositing::spanOf(partial.pixels());
-          continue;
-        }
-        compositing::Rows rows;
-        received[i] = compositing::decodeRows(comm.receive(order[i], kTag), width, rows);
-        if (rows.begin != all.begin || rows.end != all.end)
-          throw Error("compositing: rank " + std::to_string(order[i]) + " sent a partial image of the wrong size");
-        layers[i] = compositing::spanOf(received[i]);
+      rects = activeRects(comm, partial.active());  // rank 0 waits only for ranks with pixels
+      if (comm.rank() != 0) {
+        timer.count("pixels_sent", sendPiece(comm, 0, kTag, own, all, width, wireOf(options), outgoing_));
+        comm.flush();
+        return;
       }
     }
-    compositing::sizeFrame(result, width, partial.height());
-    compositing::blendInOrder(layers, width, result.pixels().data(), options, timer);
+    std::vector<Piece> layers(order.size());
+    incoming_.resize(order.size());
+    {
+      auto network = timer.measure(stage::network);
+      for (std::size_t i = 0; i < order.size(); ++i)
+        layers[i] = order[i] == 0 ? pieceOf(own, all, width)
+                                  : receivePiece(comm, order[i], kTag, all, rects[static_cast<std::size_t>(order[i])],
+                                                 width, incoming_[i]);
+    }
+    sizeFrame(result, width, partial.height());
+    blendPieces(layers, all, all, width, result.pixels().data(), options, timer);
   }
+
+ private:
+  compositing::Outgoing outgoing_;  // kept across frames, as the messages are
+  std::vector<Message> incoming_;
 };
 
 }  // namespace

@@ -1,8 +1,12 @@
 // What core holds for every compositor: radix-k's default factors, shared by the radix-k
-// compositor and the model's radix-k term, and the default share (all rows on rank 0).
+// compositor and the model's radix-k term, the default share (all rows on rank 0), and the
+// communicator's copying sendParts.
 #include "vl3/compositor.hpp"
 
 #include <algorithm>
+#include <cstring>
+
+#include "vl3/communicator.hpp"
 
 namespace vl3 {
 
@@ -22,6 +26,34 @@ std::vector<int> defaultRadixFactors(int ranks) {
   }
   std::sort(factors.rbegin(), factors.rend());
   return factors;
+}
+
+WireEncodings wireEncodings(const ExchangeShape& shape, int ranks, bool gathered) {
+  if (ranks <= 1) return {};
+  const int back = gathered ? 1 : 0;
+  if (shape.kind == ExchangeShape::Kind::Gather) return {1, ranks - 1};
+  if (shape.kind == ExchangeShape::Kind::DirectSend) return {1 + back, ranks - 1 + back};
+  int power = 1;
+  while (power * 2 <= ranks) power *= 2;
+  const int fold = shape.foldsToPowerOfTwo && power != ranks ? 1 : 0;
+  WireEncodings encodings{fold + back, fold + back};
+  for (int k : shape.rounds(shape.foldsToPowerOfTwo ? power : ranks)) {
+    encodings.stages += 1;
+    encodings.edges += k - 1;
+  }
+  return encodings;
+}
+
+void Communicator::sendParts(int destination, int tag, const std::vector<Bytes>& parts) {
+  std::size_t total = 0;
+  for (const Bytes& part : parts) total += part.size;
+  Message message(total);
+  std::size_t offset = 0;
+  for (const Bytes& part : parts) {
+    if (part.size) std::memcpy(message.data() + offset, part.data, part.size);
+    offset += part.size;
+  }
+  send(destination, tag, std::move(message));
 }
 
 void Compositor::compositeShare(Communicator& comm, const Image& partial, const std::vector<int>& order,

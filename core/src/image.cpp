@@ -7,11 +7,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <glm/gtc/packing.hpp>
 
 #include "vl3/error.hpp"
 #include "vl3/io.hpp"
 #include "vl3/names.hpp"
+#include "vl3/wire.hpp"
+#include "wire_simd.hpp"
 
 namespace vl3 {
 
@@ -24,11 +25,15 @@ void checkImageSize(int width, int height, const std::string& where) {
 Image::Image(int width, int height) : width_(width), height_(height) {
   checkImageSize(width, height, "image");
   pixels_.assign(static_cast<std::size_t>(width) * static_cast<std::size_t>(height), Rgba(0.0f));
+  active_ = {0, 0, width, height};
 }
+
+void Image::setActive(const PixelRect& rect) { active_ = intersect(rect, {0, 0, width_, height_}); }
 
 void Image::clear() { std::fill(pixels_.begin(), pixels_.end(), Rgba(0.0f)); }
 
 void blendUnder(Rgba* accumulated, const Rgba* back, std::size_t count) {
+  if (wire_simd::usable()) return wire_simd::blendUnder(&accumulated[0][0], &back[0][0], count);
   for (std::size_t i = 0; i < count; ++i) accumulated[i] = over(accumulated[i], back[i]);
 }
 
@@ -42,20 +47,13 @@ const char* partialPrecisionName(PartialPrecision precision) {
   return nameOf(kNames, precision);
 }
 
-namespace {
-
-// A channel in [0, 1] as the nearest of 256 levels.
-std::uint8_t toByte(float v) { return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f)); }
-
-}  // namespace
-
 void roundToPrecision(Image& image, PartialPrecision precision) {
   if (precision == PartialPrecision::Float32) return;
   for (Rgba& pixel : image.pixels())
     for (int c = 0; c < 4; ++c) {
       float& v = pixel[c];
-      v = precision == PartialPrecision::Half ? glm::unpackHalf1x16(glm::packHalf1x16(v))
-                                              : static_cast<float>(toByte(v)) / 255.0f;
+      v = precision == PartialPrecision::Half ? floatFromHalf(halfFromFloat(v))
+                                              : static_cast<float>(byteFromChannel(v)) / 255.0f;
     }
 }
 
@@ -64,11 +62,17 @@ PixelRect intersect(const PixelRect& a, const PixelRect& b) {
   return r.empty() ? PixelRect{} : r;
 }
 
+PixelRect unite(const PixelRect& a, const PixelRect& b) {
+  if (a.empty()) return b.empty() ? PixelRect{} : b;
+  if (b.empty()) return a;
+  return {std::min(a.x0, b.x0), std::min(a.y0, b.y0), std::max(a.x1, b.x1), std::max(a.y1, b.y1)};
+}
+
 void toRgba8(const Rgba* pixels, std::size_t count, const glm::vec3& background, std::uint8_t* out) {
   const Rgba opaque(background, 1.0f);
   for (std::size_t i = 0; i < count; ++i) {
     const Rgba composed = over(pixels[i], opaque);
-    for (int c = 0; c < 3; ++c) out[4 * i + static_cast<std::size_t>(c)] = toByte(composed[c]);
+    for (int c = 0; c < 3; ++c) out[4 * i + static_cast<std::size_t>(c)] = byteFromChannel(composed[c]);
     out[4 * i + 3] = 255;
   }
 }

@@ -37,17 +37,113 @@ TEST_P(EveryCompositor, AWrongOrderIsCaught) {
   EXPECT_GT(test::compareImages(whole, compositeInProcess(GetParam(), partials).image).maxAbsFloat, 1e-3);
 }
 
-TEST_P(EveryCompositor, CompressionKeepsPixelsAndSendsFewerBytes) {
-  // A sparse scene: a far camera leaves most of the image empty.
+// A sparse scene: a far camera leaves most of the image empty.
+Partials sparsePartials() {
   Camera camera = orbitCamera(test::compositingVolume().geometry(), 50, 30, 1.0);
   camera.fovYDegrees = 90.0;
-  const Partials partials = renderPartials(6, camera);
+  return renderPartials(6, camera);
+}
+
+Partials withWholeImagesActive(Partials partials) {
+  for (Image& image : partials.images) image.setActive({0, 0, image.width(), image.height()});
+  return partials;
+}
+
+TEST_P(EveryCompositor, ActiveRectanglesSendOnlyTheirPixelsAndKeepTheImage) {
+  const Partials partials = sparsePartials();
+  const Outcome whole = compositeInProcess(GetParam(), withWholeImagesActive(partials));
+  const Outcome active = compositeInProcess(GetParam(), partials);
+  EXPECT_EQ(test::compareImages(whole.image, active.image).maxAbsFloat, 0.0);
+  EXPECT_LT(active.bytesSent, 0.5 * whole.bytesSent) << whole.bytesSent << " vs " << active.bytesSent;
+}
+
+TEST_P(EveryCompositor, CompressionKeepsPixelsAndSendsFewerBytes) {
+  const Partials partials = withWholeImagesActive(sparsePartials());
   const Outcome plain = compositeInProcess(GetParam(), partials);
   CompositeOptions compressed;
   compressed.compress = true;
-  const Outcome packed = compositeInProcess(GetParam(), partials, compressed);
-  EXPECT_EQ(test::compareImages(plain.image, packed.image).maxAbsFloat, 0.0);
-  EXPECT_LT(packed.bytesSent, 0.6 * plain.bytesSent) << plain.bytesSent << " vs " << packed.bytesSent;
+  for (WireFormat wire : {WireFormat::Float32, WireFormat::Half}) {
+    compressed.wire = wire;
+    CompositeOptions raw;
+    raw.wire = wire;
+    const Outcome packed = compositeInProcess(GetParam(), partials, compressed);
+    EXPECT_EQ(test::compareImages(compositeInProcess(GetParam(), partials, raw).image, packed.image).maxAbsFloat, 0.0);
+    EXPECT_LT(packed.bytesSent, 0.6 * plain.bytesSent) << plain.bytesSent << " vs " << packed.bytesSent;
+  }
+}
+
+// Half and rgba8 partials: within one rounding bound per encoding a pixel can go through, of the
+// float32 single-rank image, and not equal to it (the format was used).
+TEST_P(EveryCompositor, EveryWireFormatStaysWithinItsBound) {
+  const ExchangeShape* shape = nullptr;
+  for (const ExchangeShape& s : builtinRegistries().exchanges)
+    if (s.compositor == GetParam()) shape = &s;
+  ASSERT_NE(shape, nullptr);
+  const auto cameras = test::compositingCameras();
+  for (const auto& [cameraName, camera] : {cameras[0], cameras[3]}) {
+    const Image whole = singleRankRender(camera);
+    for (int ranks = 1; ranks <= 8; ++ranks) {
+      const Partials partials = renderPartials(ranks, camera);
+      for (WireFormat wire : {WireFormat::Half, WireFormat::Byte}) {
+        CompositeOptions options;
+        options.wire = wire;
+        const double error =
+            test::compareImages(whole, compositeInProcess(GetParam(), partials, options).image).maxAbsFloat;
+        const WireEncodings encodings = wireEncodings(*shape, ranks, true);
+        EXPECT_LE(error, wireErrorBound(wire, encodings) + 1e-5)
+            << wireFormatName(wire) << ", " << cameraName << ", " << ranks << " ranks, " << encodings.stages
+            << " stages, " << encodings.edges << " edges";
+        if (encodings.edges > 0) {
+          EXPECT_GT(error, 1e-5) << wireFormatName(wire) << ", " << ranks << " ranks: the format was not used";
+        }
+      }
+    }
+  }
+}
+
+// Four ranks of which three rendered nothing (a zero-opacity block, one behind the camera): only
+// the one rank's pixels travel, at most once per encoding, and the image is that rank's.
+TEST_P(EveryCompositor, RanksWithEmptyFootprintsSendNothing) {
+  Partials partials;
+  const int side = kCompositingSide, rows = 6;
+  for (int r = 0; r < 4; ++r) {
+    Image image(side, side);
+    image.setActive({});
+    if (r == 2) {
+      for (int y = 0; y < rows; ++y)
+        for (int x = 0; x < side; ++x) image.at(x, y) = Rgba(0.2f, 0.1f, 0.05f, 0.4f);
+      image.setActive({0, 0, side, rows});
+    }
+    partials.images.push_back(std::move(image));
+    partials.order.push_back(3 - r);
+  }
+  const Outcome outcome = compositeInProcess(GetParam(), partials);
+  EXPECT_EQ(test::compareImages(partials.images[2], outcome.image).maxAbsFloat, 0.0);
+  const double message = 36 + rows * side * 16.0;  // header and the rectangle, float32
+  EXPECT_LE(outcome.bytesSent, 3 * message) << outcome.bytesSent;
+  for (int r : {0, 1, 3}) {
+    if (GetParam() == "serial-direct-send") {
+      EXPECT_EQ(outcome.bytesSentByRank[static_cast<std::size_t>(r)], 0.0) << "rank " << r;
+    }
+  }
+}
+
+// A block that covers a corner of the image: its rank sends that rectangle and nothing else.
+TEST(SerialDirectSend, ACornerBlockSendsOnlyItsRectangle) {
+  Partials partials;
+  for (int r = 0; r < 2; ++r) {
+    Image image(kCompositingSide, kCompositingSide);
+    for (int y = 0; y < 12; ++y)
+      for (int x = 0; x < 12; ++x) image.at(x, y) = Rgba(0.1f * (r + 1), 0.0f, 0.0f, 0.3f);
+    image.setActive({0, 0, 12, 12});
+    partials.images.push_back(std::move(image));
+    partials.order.push_back(r);
+  }
+  const Outcome outcome = compositeInProcess("serial-direct-send", partials);
+  EXPECT_EQ(outcome.bytesSentByRank[1], 36 + 12 * 12 * 16.0);
+  Image expected = partials.images[0];
+  blendUnder(expected, partials.images[1]);
+  EXPECT_EQ(test::compareImages(expected, outcome.image).maxAbsFloat, 0.0);
 }
 
 // Partial images whose every row differs (its colour holds the row, the column and the rank), so

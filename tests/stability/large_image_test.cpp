@@ -70,15 +70,24 @@ TEST(LargeImage, EveryCompositorAt16384Squared) {
   }
 }
 
-// An uncompressed full frame is 2^32 + 16 bytes: past 32-bit byte counts.
+// An uncompressed full frame is 2^32 + 36 bytes: past 32-bit byte counts.
 TEST(LargeImage, UncompressedFrameMessageRoundTrips) {
   const Image frame = sparseFrame();
   Image decoded(kSide, kSide);
-  {
-    const Message message = compositing::encodeRows(frame.pixels().data(), kSide, {0, kSide}, false);
+  const compositing::Rows all{0, kSide};
+  runInProcess(2, [&](Communicator& comm) {
+    if (comm.rank() == 1) {
+      compositing::Outgoing outgoing;
+      const compositing::Held held{all, frame.pixels().data(), frame.active()};
+      compositing::sendPiece(comm, 0, 1, held, all, kSide, {}, outgoing);
+      return;
+    }
+    Message message;
+    const compositing::Piece piece = compositing::receivePiece(comm, 1, 1, all, frame.active(), kSide, message);
     ASSERT_GT(message.size(), std::size_t{1} << 32);
-    compositing::decodeRowsIntoFrame(message, kSide, kSide, decoded.pixels().data());
-  }
+    StageTimer timer;
+    compositing::blendPieces({piece}, all, all, kSide, decoded.pixels().data(), {}, timer);
+  });
   EXPECT_EQ(std::memcmp(decoded.pixels().data(), frame.pixels().data(), frame.pixelCount() * sizeof(Rgba)), 0);
 }
 

@@ -52,7 +52,7 @@ Partials renderPartials(int ranks, const Camera& camera) {
 
 Outcome compositeInProcess(const std::string& name, const Partials& partials, const CompositeOptions& options,
                            const ComponentSettings& settings) {
-  Outcome outcome{Image(kCompositingSide, kCompositingSide), 0.0, {}};
+  Outcome outcome{Image(kCompositingSide, kCompositingSide), 0.0, std::vector<double>(partials.images.size()), {}};
   std::mutex mutex;
   runInProcess(static_cast<int>(partials.images.size()), [&](Communicator& comm) {
     auto compositor = builtinRegistries().compositors.create(name, "compositor", settings);
@@ -62,6 +62,7 @@ Outcome compositeInProcess(const std::string& name, const Partials& partials, co
                           timer);
     std::lock_guard lock(mutex);
     outcome.bytesSent += comm.bytesSent();
+    outcome.bytesSentByRank[static_cast<std::size_t>(comm.rank())] = comm.bytesSent();
     if (comm.rank() != 0) return;
     outcome.image = std::move(result);
     outcome.rootCounters = timer.counters();

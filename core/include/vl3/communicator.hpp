@@ -31,6 +31,18 @@ class Communicator {
   // Blocks until the message from `source` with `tag` arrives; messages between a
   // pair of ranks with the same tag arrive in the order they were sent.
   virtual Message receive(int source, int tag) = 0;
+
+  // Bytes a message is made of, left where they are.
+  struct Bytes {
+    const void* data = nullptr;
+    std::size_t size = 0;
+  };
+  // As send, of `parts` one after another, without copying them into a message: they must
+  // stay unchanged until flush(). This default copies (the in-process ranks share memory).
+  virtual void sendParts(int destination, int tag, const std::vector<Bytes>& parts);
+  // As receive, into `into` (resized to the message; a buffer kept across frames keeps its
+  // pages, so a large receive touches no fresh memory). This default moves the message in.
+  virtual void receiveInto(int source, int tag, Message& into) { into = receive(source, tag); }
   // Waits until every send of this rank has left.
   virtual void flush() = 0;
   virtual void barrier() = 0;

@@ -9,13 +9,15 @@
 #include "vl3/communicator.hpp"
 #include "vl3/image.hpp"
 #include "vl3/timing.hpp"
+#include "vl3/wire.hpp"
 
 namespace vl3 {
 
 struct CompositeOptions {
-  std::vector<int> radixK;             // radix-k factors (empty: the default for the rank count)
-  bool compress = false;               // send run-length-encoded transparent spans
-  BlendEngine* blendEngine = nullptr;  // where pieces are blended (null: core's over on the CPU)
+  std::vector<int> radixK;                // radix-k factors (empty: the default for the rank count)
+  bool compress = false;                  // send run-length-encoded transparent spans
+  BlendEngine* blendEngine = nullptr;     // where pieces are blended (null: core's over on the CPU)
+  WireFormat wire = WireFormat::Float32;  // how partial images travel between ranks
 };
 
 // How a compositor's exchange runs, as the performance model costs it (docs/model.md). Each
@@ -35,6 +37,11 @@ struct ExchangeShape {
   std::function<std::vector<int>(int ranks)> rounds;
 };
 using ExchangeShapes = std::vector<ExchangeShape>;
+
+// How often one pixel's layers are encoded on their way to the final image through `shape`'s
+// exchange of `ranks` ranks (with the gather to rank 0 when `gathered`): `stages` encodings
+// deep (the fold, each round, the gather), `edges` encoded values in all (docs/distributed.md).
+WireEncodings wireEncodings(const ExchangeShape& shape, int ranks, bool gathered);
 
 // Radix-k's default factors (the compositor and the model's term): N's prime factors,
 // merged while a product stays at most 4 (8 -> 4, 2; 12 -> 4, 3; 7 -> 7).

@@ -23,6 +23,8 @@ struct PixelRect {
   bool operator==(const PixelRect&) const = default;
 };
 PixelRect intersect(const PixelRect& a, const PixelRect& b);
+// The smallest rectangle holding both (an empty one adds nothing).
+PixelRect unite(const PixelRect& a, const PixelRect& b);
 
 class Image {
  public:
@@ -37,11 +39,16 @@ class Image {
   std::vector<Rgba>& pixels() { return pixels_; }
   const std::vector<Rgba>& pixels() const { return pixels_; }
   void clear();
+  // Every pixel outside this rectangle is transparent: a renderer that knows where its block
+  // can reach says so, and compositors send only what lies inside. The whole image unless set.
+  const PixelRect& active() const { return active_; }
+  void setActive(const PixelRect& rect);  // clipped to the image
 
  private:
   int width_ = 0;
   int height_ = 0;
   std::vector<Rgba> pixels_;
+  PixelRect active_;
 };
 
 inline constexpr int kMaxImageSide = 32768;

@@ -29,6 +29,9 @@ class MpiCommunicator final : public Communicator {
   int size() const override { return size_; }
   void send(int destination, int tag, Message message) override;
   Message receive(int source, int tag) override;
+  // Straight from the parts (an MPI derived type over their addresses) into `into`.
+  void sendParts(int destination, int tag, const std::vector<Bytes>& parts) override;
+  void receiveInto(int source, int tag, Message& into) override;
   void flush() override;
   void barrier() override;
   std::vector<Message> allGather(const Message& mine) override;
