@@ -1,6 +1,6 @@
-// Compositing benchmark, run under mpiexec: each compositor's time for one full-frame
-// composite at several image sizes, next to a plain memory copy of the bytes it moved.
-// Prints one JSON object per (compositor, size) on rank 0.
+// Compositing benchmark, run under mpiexec: each compositor's time for one full-frame composite
+// at several image sizes and wire formats (auto as vl3 render picks it, and each one named),
+// next to a plain memory copy of the bytes it moved. One JSON object per row on rank 0.
 #include <mpi.h>
 
 #include <algorithm>
@@ -12,21 +12,27 @@
 #include "vl3/comm/mpi_communicator.hpp"
 #include "vl3/registry.hpp"
 #include "vl3/timing.hpp"
+#include "vl3/wire.hpp"
 
 namespace {
 
 using namespace vl3;
 using Clock = std::chrono::steady_clock;
 
-// A partial image as a block would leave it: a band of semi-transparent colour.
-Image partialFor(int rank, int ranks, int side) {
+// A partial image as a block would leave it: a band of semi-transparent colour, of which
+// `transparent` is left clear in spans of 32 pixels (what run-length encoding saves).
+Image partialFor(int rank, int ranks, int side, double transparent) {
   Image image(side, side);
   const int begin = side * rank / ranks / 2, end = side - begin;
+  double covered = 0;
   for (int y = 0; y < side; ++y)
     for (int x = begin; x < end; ++x) {
+      if ((x / 32 * 37 + y * 11) % 100 < static_cast<int>(transparent * 100)) continue;
+      covered += 1;
       const float a = 0.05f + 0.5f * static_cast<float>((x + y + rank) % 17) / 17.0f;
       image.at(x, y) = Rgba(0.8f * a, 0.5f * a, 0.2f * a, a);
     }
+  image.setActive({begin, 0, end, side}, covered);  // as a renderer reports its block's footprint
   return image;
 }
 
@@ -49,41 +55,59 @@ int main(int argc, char** argv) {
   const int repetitions = argc > 1 ? std::max(1, std::atoi(argv[1])) : 5;
   std::vector<int> order(static_cast<std::size_t>(comm.size()));
   for (int r = 0; r < comm.size(); ++r) order[static_cast<std::size_t>(r)] = r;
-  for (int side : {1024, 2048}) {
-    const Image partial = partialFor(comm.rank(), comm.size(), side);
+  const std::vector<int> sides = argc > 2 ? std::vector<int>{std::atoi(argv[2])} : std::vector<int>{1024, 2048};
+  // With a transparent share: each row again with --compress (runs) on.
+  const double transparent = argc > 3 ? std::atof(argv[3]) : 0.0;
+  const std::vector<bool> runs = argc > 3 ? std::vector<bool>{false, true} : std::vector<bool>{false};
+  for (int side : sides) {
+    const Image partial = partialFor(comm.rank(), comm.size(), side, transparent);
     for (const auto* entry : builtinRegistries().compositors.entries()) {
-      auto compositor = entry->factory({});
-      std::vector<double> totals, networks, blends;
-      double bytes = 0;
-      for (int i = 0; i < repetitions; ++i) {
-        Image result(side, side);
-        StageTimer timer;
-        const double before = comm.bytesSent();
-        comm.barrier();
-        const auto start = Clock::now();
-        compositor->composite(comm, partial, order, {}, result, timer);
-        double mine[3] = {std::chrono::duration<double>(Clock::now() - start).count(), timer.seconds(stage::network),
-                          timer.seconds(stage::blend)};
-        double slowest[3];
-        MPI_Allreduce(mine, slowest, 3, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
-        double sent = comm.bytesSent() - before, allSent = 0;
-        MPI_Allreduce(&sent, &allSent, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
-        totals.push_back(slowest[0]);
-        networks.push_back(slowest[1]);
-        blends.push_back(slowest[2]);
-        bytes = allSent;
-      }
-      if (comm.rank() == 0) {
-        nlohmann::json row = {{"compositor", entry->name},
-                              {"ranks", comm.size()},
-                              {"image", {side, side}},
-                              {"median_seconds", medianOf(totals)},
-                              {"median_network_seconds", medianOf(networks)},
-                              {"median_blend_seconds", medianOf(blends)},
-                              {"bytes_sent_all_ranks", bytes},
-                              {"memcpy_seconds_same_bytes", memcpySeconds(static_cast<std::size_t>(bytes))}};
-        std::cout << row.dump() << std::endl;
-      }
+      const ExchangeShape* shape = nullptr;
+      for (const ExchangeShape& s : builtinRegistries().exchanges)
+        if (s.compositor == entry->name) shape = &s;
+      const WireFormat chosen =
+          shape ? smallestWireWithin(wireEncodings(*shape, comm.size(), true)) : WireFormat::Float32;
+      for (const std::string wire : {"auto", "float32", "half", "rgba8"})
+        for (const bool compress : runs) {
+          CompositeOptions options;
+          options.compress = compress;
+          options.wire = wire == "auto" ? chosen : *wireFormatNamed(wire);
+          auto compositor = entry->factory({});  // kept across repetitions, as a run keeps it
+          std::vector<double> totals, networks, blends;
+          double bytes = 0;
+          Image result(side, side);
+          for (int i = 0; i < repetitions; ++i) {
+            StageTimer timer;
+            const double before = comm.bytesSent();
+            comm.barrier();
+            const auto start = Clock::now();
+            compositor->composite(comm, partial, order, options, result, timer);
+            double mine[3] = {std::chrono::duration<double>(Clock::now() - start).count(),
+                              timer.seconds(stage::network), timer.seconds(stage::blend)};
+            double slowest[3];
+            MPI_Allreduce(mine, slowest, 3, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+            double sent = comm.bytesSent() - before, allSent = 0;
+            MPI_Allreduce(&sent, &allSent, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+            totals.push_back(slowest[0]);
+            networks.push_back(slowest[1]);
+            blends.push_back(slowest[2]);
+            bytes = allSent;
+          }
+          if (comm.rank() == 0) {
+            nlohmann::json row = {{"compositor", entry->name},
+                                  {"wire", wire == "auto" ? std::string("auto=") + wireFormatName(chosen) : wire},
+                                  {"runs", compress},
+                                  {"transparent", transparent},
+                                  {"ranks", comm.size()},
+                                  {"image", {side, side}},
+                                  {"median_seconds", medianOf(totals)},
+                                  {"median_network_seconds", medianOf(networks)},
+                                  {"median_blend_seconds", medianOf(blends)},
+                                  {"bytes_sent_all_ranks", bytes},
+                                  {"memcpy_seconds_same_bytes", memcpySeconds(static_cast<std::size_t>(bytes))}};
+            std::cout << row.dump() << std::endl;
+          }
+        }
     }
   }
   return 0;

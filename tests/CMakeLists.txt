@@ -103,7 +103,7 @@ if(VL3_HAVE_MPI)
   add_executable(vl3_mpi_compositing_tests mpi/mpi_compositing_test.cpp)
   target_link_libraries(vl3_mpi_compositing_tests PRIVATE vl3_test_support vl3_comm_mpi GTest::gtest)
   vl3_target_warnings(vl3_mpi_compositing_tests RELAXED)
-  foreach(ranks 1 2 3 4 8)
+  foreach(ranks 1 2 3 4 5 6 7 8)
     add_test(NAME mpi.compositing.ranks_${ranks}
              COMMAND ${MPIEXEC_EXECUTABLE} --oversubscribe -n ${ranks} $<TARGET_FILE:vl3_mpi_compositing_tests>)
     set_tests_properties(mpi.compositing.ranks_${ranks} PROPERTIES LABELS "mpi;compositing" TIMEOUT 300

@@ -38,7 +38,8 @@ bool simdAllowed() {
 
 struct Counters {
   double samples = 0, cellsSkipped = 0, tilesSkipped = 0, terminated = 0;
-  PixelRect covered;  // the pixels this thread left not transparent
+  PixelRect covered;  // the pixels this thread left not transparent...
+  double coveredPixels = 0;  // ...and how many of them
 };
 
 // Nearest-point sampling: the interpolant at the rounded position is that voxel's value.
@@ -246,9 +247,10 @@ class TbbRenderer final : public Renderer {
       sum.tilesSkipped += c.tilesSkipped;
       sum.terminated += c.terminated;
       sum.covered = unite(sum.covered, c.covered);
+      sum.coveredPixels += c.coveredPixels;
     });
     // Compositors send only these pixels (Image::active).
-    image.setActive(sum.covered);
+    image.setActive(sum.covered, sum.coveredPixels);
     return sum;
   }
 

@@ -63,7 +63,8 @@ Plan planRounds(const std::vector<int>& factors, const std::vector<PixelRect>& s
 }  // namespace
 
 std::vector<int> StripCompositor::fold(Communicator& comm, const std::vector<int>& order, std::vector<PixelRect>& rects,
-                                       Held& held, int width, const CompositeOptions& options, StageTimer& timer) {
+                                       Held& held, int width, const Wire& wire, const CompositeOptions& options,
+                                       StageTimer& timer) {
   const int n = static_cast<int>(order.size());
   int power = 1;
   while (power * 2 <= n) power *= 2;
@@ -81,7 +82,7 @@ std::vector<int> StripCompositor::fold(Communicator& comm, const std::vector<int
     const PixelRect joined = unite(frontRect, backRect);
     if (comm.rank() == back) {
       auto network = timer.measure(stage::network);
-      timer.count("pixels_sent", sendPiece(comm, rank, kFoldTag, held, all, width, wireOf(options), workspace_.single));
+      timer.count("pixels_sent", sendPiece(comm, rank, kFoldTag, held, all, width, wire, workspace_.single));
       comm.flush();
     } else if (comm.rank() == rank) {
       Piece behind;
@@ -99,9 +100,9 @@ std::vector<int> StripCompositor::fold(Communicator& comm, const std::vector<int
 }
 
 RegionResult StripCompositor::exchange(Communicator& comm, const Image& partial, const std::vector<int>& order,
-                                       const CompositeOptions& options, StageTimer& timer) {
+                                       const CompositeOptions& options, StageTimer& timer, Rgba* frame) {
   const int width = partial.width();
-  const Wire wire = wireOf(options);
+  const Wire wire = wireOf(options, partial.transparentShare());
   Workspace& ws = workspace_;
   std::vector<PixelRect> rects;
   {
@@ -110,7 +111,8 @@ RegionResult StripCompositor::exchange(Communicator& comm, const Image& partial,
   }
   RegionResult result;
   Held held{{0, partial.height()}, partial.pixels().data(), partial.active()};
-  const std::vector<int> active = foldsToPowerOfTwo() ? fold(comm, order, rects, held, width, options, timer) : order;
+  const std::vector<int> active =
+      foldsToPowerOfTwo() ? fold(comm, order, rects, held, width, wire, options, timer) : order;
   const std::vector<int> factors = rounds(static_cast<int>(active.size()), options);
   long product = 1;
   for (int k : factors) product *= k;
@@ -159,17 +161,21 @@ RegionResult StripCompositor::exchange(Communicator& comm, const Image& partial,
       comm.flush();  // this round's sends are in: their buffers may be written again
     }
     pieces[static_cast<std::size_t>(group.member)] = pieceOf(held, mine, width);
-    auto& out = ws.blended[round % 2];
-    out.resize(static_cast<std::size_t>(mine.count()) * static_cast<std::size_t>(width));
-    const Held next{mine, out.data(), plan.rects[round + 1][pos]};
+    // The last round on a rank with the frame blends into the frame's rows: no copy after.
+    const bool intoFrame = frame && round + 1 == factors.size();
+    auto& buffer = ws.blended[round % 2];
+    if (!intoFrame) buffer.resize(static_cast<std::size_t>(mine.count()) * static_cast<std::size_t>(width));
+    Rgba* out = intoFrame ? frame + static_cast<std::ptrdiff_t>(mine.begin) * width : buffer.data();
+    const Held next{mine, out, plan.rects[round + 1][pos]};
     // Blended piece by piece of the next round's split, each sent as soon as it is done.
     const int nextK = round + 1 < factors.size() ? factors[round + 1] : 1;
     for (int c = 0; c < nextK; ++c) {
-      blendPieces(pieces, mine, splitRows(mine, nextK, c), width, out.data(), options, timer);
+      blendPieces(pieces, mine, splitRows(mine, nextK, c), width, out, options, timer);
       if (nextK > 1) sendToGroup(round + 1, next, c);
     }
     held = next;
-    result.buffer = static_cast<int>(round % 2);
+    result.buffer = intoFrame ? -1 : static_cast<int>(round % 2);
+    result.inFrame = intoFrame;
   }
   result.held = held;
   return result;
@@ -177,24 +183,28 @@ RegionResult StripCompositor::exchange(Communicator& comm, const Image& partial,
 
 void StripCompositor::composite(Communicator& comm, const Image& partial, const std::vector<int>& order,
                                 const CompositeOptions& options, Image& result, StageTimer& timer) {
-  const auto mine = exchange(comm, partial, order, options, timer);
   const int width = partial.width();
-  auto network = timer.measure(stage::network);
+  if (comm.rank() == 0) sizeFrame(result, width, partial.height());
+  const auto mine = exchange(comm, partial, order, options, timer, comm.rank() == 0 ? result.pixels().data() : nullptr);
   if (comm.rank() != 0) {
     if (mine.holds) {
-      timer.count("pixels_sent",
-                  sendPiece(comm, 0, kGatherTag, mine.held, mine.held.rows, width, wireOf(options), workspace_.single));
+      auto network = timer.measure(stage::network);
+      timer.count("pixels_sent", sendPiece(comm, 0, kGatherTag, mine.held, mine.held.rows, width,
+                                           wireOf(options, partial.transparentShare()), workspace_.single));
       comm.flush();
     }
     return;
   }
-  sizeFrame(result, width, partial.height());
   const Rows all{0, partial.height()};
   for (const Holding& holding : mine.holdings) {
-    if (holding.rows.count() == 0) continue;
-    const Piece piece = holding.rank == 0 ? pieceOf(mine.held, holding.rows, width)
-                                          : receivePiece(comm, holding.rank, kGatherTag, holding.rows, holding.active,
-                                                         width, workspace_.received);
+    if (holding.rows.count() == 0 || (holding.rank == 0 && mine.inFrame)) continue;
+    Piece piece;
+    if (holding.rank == 0) {
+      piece = pieceOf(mine.held, holding.rows, width);
+    } else {
+      auto network = timer.measure(stage::network);
+      piece = receivePiece(comm, holding.rank, kGatherTag, holding.rows, holding.active, width, workspace_.received);
+    }
     blendPieces({piece}, all, holding.rows, width, result.pixels().data(), options, timer);
   }
 }

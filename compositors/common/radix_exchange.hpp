@@ -31,6 +31,7 @@ struct RegionResult {
   Held held;                      // this rank's, when `holds`
   bool holds = false;             // false for ranks folded away before the rounds
   int buffer = -1;                // which workspace.blended holds held's pixels (-1: another)
+  bool inFrame = false;           // held's pixels are already the frame's rows
   std::vector<Holding> holdings;  // every holder's, on every rank
 };
 
@@ -52,10 +53,11 @@ class StripCompositor : public Compositor {
   virtual bool foldsToPowerOfTwo() const { return false; }
 
  private:
+  // `frame`: rank 0's result image when it is gathered there; its last round blends into it.
   RegionResult exchange(Communicator& comm, const Image& partial, const std::vector<int>& order,
-                        const CompositeOptions& options, StageTimer& timer);
+                        const CompositeOptions& options, StageTimer& timer, Rgba* frame = nullptr);
   std::vector<int> fold(Communicator& comm, const std::vector<int>& order, std::vector<PixelRect>& rects, Held& held,
-                        int width, const CompositeOptions& options, StageTimer& timer);
+                        int width, const Wire& wire, const CompositeOptions& options, StageTimer& timer);
   Workspace workspace_;
 };
 

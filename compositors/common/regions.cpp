@@ -201,7 +201,9 @@ std::vector<PixelRect> activeRects(Communicator& comm, const PixelRect& mine) {
   return rects;
 }
 
-Wire wireOf(const CompositeOptions& options) { return {options.wire, options.compress}; }
+Wire wireOf(const CompositeOptions& options, double transparentShare) {
+  return {options.wire, sendsRuns(options, transparentShare)};
+}
 
 Piece pieceOf(const Held& held, const Rows& rows, int width) {
   Piece piece;

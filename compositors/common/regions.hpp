@@ -43,12 +43,13 @@ struct Piece {
   std::size_t stride = 0;  // pixels from one row of `active` to the next (raw pieces)
 };
 
-// How pieces travel: the options' wire format and compression.
+// How pieces travel: the options' wire format, and runs when --compress asks for them or,
+// left to choose, when the model says they pay for a partial `transparentShare` transparent.
 struct Wire {
   WireFormat format = WireFormat::Float32;
   bool runs = false;
 };
-Wire wireOf(const CompositeOptions& options);
+Wire wireOf(const CompositeOptions& options, double transparentShare);
 
 // Every rank's partial image's active rectangle, by rank (one small all-gather).
 std::vector<PixelRect> activeRects(Communicator& comm, const PixelRect& mine);

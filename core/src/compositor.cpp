@@ -28,6 +28,13 @@ std::vector<int> defaultRadixFactors(int ranks) {
   return factors;
 }
 
+bool sendsRuns(const CompositeOptions& options, double transparentShare) {
+  if (options.compress) return true;
+  if (!options.compressAuto || options.linkBytesPerSecond <= 0) return false;
+  const double saved = transparentShare * static_cast<double>(wireBytesPerPixel(options.wire));
+  return saved / options.linkBytesPerSecond > options.runsSecondsPerPixel;
+}
+
 WireEncodings wireEncodings(const ExchangeShape& shape, int ranks, bool gathered) {
   if (ranks <= 1) return {};
   const int back = gathered ? 1 : 0;

@@ -28,7 +28,15 @@ Image::Image(int width, int height) : width_(width), height_(height) {
   active_ = {0, 0, width, height};
 }
 
-void Image::setActive(const PixelRect& rect) { active_ = intersect(rect, {0, 0, width_, height_}); }
+void Image::setActive(const PixelRect& rect, double covered) {
+  active_ = intersect(rect, {0, 0, width_, height_});
+  covered_ = covered;
+}
+
+double Image::transparentShare() const {
+  const double area = active_.empty() ? 0.0 : static_cast<double>(active_.width()) * active_.height();
+  return covered_ < 0 || area <= 0 ? 0.0 : std::clamp(1.0 - covered_ / area, 0.0, 1.0);
+}
 
 void Image::clear() { std::fill(pixels_.begin(), pixels_.end(), Rgba(0.0f)); }
 

@@ -23,8 +23,8 @@ std::string chooseCompositor(const Registries& registries, const Scene& scene, c
   const auto predictions =
       predictFrame(calibration.parameters, geometry, scene.width, scene.height, scene.step, ranks,
                    lanesPerRank(scene.threads), frameCamera(scene.camera, geometry, aspect, 0, scene.frames),
-                   scene.compress, modelledAmong(registries.compositors.availableNames()),
-                   writtenCodec(calibration.parameters, scene.out), scene.encodeOn == "root");
+                   scene.compress.value_or(false), modelledAmong(registries.compositors.availableNames()),
+                   writtenCodec(calibration.parameters, scene.out), scene.encodeOn == "root", scene.wire);
   const auto& best = fastest(predictions);
   why = {
       {"calibration", scene.calibration}, {"chosen", best.compositor}, {"predicted_total", nlohmann::json::object()}};

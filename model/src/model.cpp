@@ -296,7 +296,7 @@ class Assembler {
   }
 
   void serial(Prediction& out) const {
-    const double image = framePixels() * m_.d_pixel;
+    const double image = framePixels() * m_.d_pixel * p_.wireScale;
     // The paper's eq. 8: one latency, then every other rank's image in turn; with
     // serial-gather, at the latency and bandwidth measured for these runs.
     const RankNetwork* measured = gatherAt(p_.ranksPerNode);
@@ -314,7 +314,7 @@ class Assembler {
 
   void parallel(Prediction& out) const {
     const int n = p_.N;
-    const double strip = framePixels() * m_.d_pixel / n;
+    const double strip = framePixels() * m_.d_pixel * p_.wireScale / n;
     out.network = messages(n - 1, strip * largestSentShare());
     if (r_.gatherToRoot && !streamsShares()) out.network += gather();
     out.compositeUpload = n * compositeBus(framePixels() * m_.d_pixel / n);
@@ -326,14 +326,14 @@ class Assembler {
   void radix(Prediction& out, const std::vector<int>& factors, int foldedPairs) const {
     double region = framePixels();
     if (foldedPairs > 0) {  // binary swap's fold: one whole image across, blended
-      out.network += messages(1, region * m_.d_pixel * largestSentShare());
+      out.network += messages(1, region * m_.d_pixel * p_.wireScale * largestSentShare());
       out.blend += blendLayers(2, region);
       out.compositeUpload += 2 * compositeBus(region * m_.d_pixel);
       out.compositeReadback += compositeReadbackBus(region * m_.d_pixel);
     }
     for (int k : factors) {
       const double piece = region / k;
-      out.network += messages(k - 1, piece * m_.d_pixel * largestSentShare());
+      out.network += messages(k - 1, piece * m_.d_pixel * p_.wireScale * largestSentShare());
       out.blend += blendLayers(k, piece);
       out.compositeUpload += k * compositeBus(piece * m_.d_pixel);
       out.compositeReadback += compositeReadbackBus(piece * m_.d_pixel);
@@ -362,7 +362,7 @@ class Assembler {
   // Every other rank's strip to the root, and the root's own strip copied into the frame
   // (at N = 1 the whole image).
   double gather() const {
-    const double strip = p_.I_Output * m_.d_pixel / p_.N;
+    const double strip = p_.I_Output * m_.d_pixel * p_.wireScale / p_.N;
     return messages(p_.N - 1, strip * largestSentShare()) + localCopy(strip);
   }
 

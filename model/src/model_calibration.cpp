@@ -12,6 +12,7 @@
 #include "vl3/error.hpp"
 #include "vl3/io.hpp"
 #include "vl3/timing.hpp"
+#include "vl3/wire.hpp"
 
 namespace vl3::model {
 
@@ -524,7 +525,7 @@ double blendFactorOf(const std::vector<nlohmann::json>& records, const Parameter
 std::vector<CompositorPrediction> predictFrame(const Parameters& m, const Geometry& geometry, int width, int height,
                                                double step, int ranks, double threadsPerRank, const Camera& camera,
                                                bool compressed, const std::vector<std::string>& available,
-                                               const std::string& codec, bool onRoot) {
+                                               const std::string& codec, bool onRoot, const std::string& wire) {
   Problem p;
   p.codec = codec;
   p.encodeOnRoot = onRoot;
@@ -538,8 +539,15 @@ std::vector<CompositorPrediction> predictFrame(const Parameters& m, const Geomet
   Refinements refine = Refinements::all();
   refine.activePixels = compressed;
   std::vector<CompositorPrediction> out;
-  for (const auto& name : available)
-    if (modelsCompositor(name)) out.push_back({name, predict(m, p, name, refine)});
+  for (const auto& name : available) {
+    if (!modelsCompositor(name)) continue;
+    // --wire auto differs by compositor: its encodings decide the format.
+    const auto format = wire == "auto" ? smallestWireWithin(wireEncodings(requireExchange(name), ranks, true))
+                                       : wireFormatNamed(wire).value_or(WireFormat::Float32);
+    p.wireScale =
+        static_cast<double>(wireBytesPerPixel(format)) / static_cast<double>(wireBytesPerPixel(WireFormat::Float32));
+    out.push_back({name, predict(m, p, name, refine)});
+  }
   return out;
 }
 

@@ -14,6 +14,7 @@
 #include "vl3/io.hpp"
 #include "vl3/render/backend_support.hpp"
 #include "vl3/sparse_field.hpp"
+#include "vl3/wire.hpp"
 
 namespace vl3 {
 namespace {
@@ -211,6 +212,30 @@ Histogram globalHistogram(Communicator& comm, const Volume& data, const ValueRan
   return histogram;
 }
 
+// --wire: as named, or (auto) the smallest format whose error bound, for the encodings a pixel
+// goes through in this compositor's exchange of `ranks` ranks, fits the accuracy budget.
+WireFormat chooseWire(const Registries& registries, const std::string& setting, const std::string& compositor,
+                      int ranks, nlohmann::json& why) {
+  if (setting != "auto") return *wireFormatNamed(setting);
+  const ExchangeShape* shape = nullptr;
+  for (const ExchangeShape& s : registries.exchanges)
+    if (s.compositor == compositor) shape = &s;
+  if (!shape) {
+    why = {{"chosen", "float32"}, {"because", "compositor '" + compositor + "' declares no exchange shape"}};
+    return WireFormat::Float32;
+  }
+  const WireEncodings encodings = wireEncodings(*shape, ranks, true);
+  const WireFormat chosen = smallestWireWithin(encodings);
+  why = {{"chosen", wireFormatName(chosen)},
+         {"stages", encodings.stages},
+         {"edges", encodings.edges},
+         {"budget", kWireErrorBudget},
+         {"bounds",
+          {{"rgba8", wireErrorBound(WireFormat::Byte, encodings)},
+           {"half", wireErrorBound(WireFormat::Half, encodings)}}}};
+  return chosen;
+}
+
 // One rank of the sort-last pipeline: this rank's block, its renderer, and the compositor
 // that blends every rank's partial image into rank 0's.
 class RankDriver final : public FrameDriver {
@@ -231,7 +256,8 @@ class RankDriver final : public FrameDriver {
           choose ? choose(block_.global, comm.size(), autoChoice_) : scene.compositor, "compositor");
       compositorName_ = entry.name;
       compositor_ = entry.factory(scene.device);
-      compositor_->check(comm.size(), CompositeOptions{scene.radixK, scene.compress});
+      compositor_->check(comm.size(), compositeOptions());
+      wire_ = chooseWire(registries, scene.wire, compositorName_, comm.size(), wireChoice_);
       blendEngine_ = registries.blenders.create(scene.blendEngine, "blend engine", scene.device);
       renderer_->setVolume(block_, setup_);
     });
@@ -249,14 +275,18 @@ class RankDriver final : public FrameDriver {
   void render(const FrameRequest& request, Frame& frame) override {
     const double sentBefore = comm_.bytesSent(), receivedBefore = comm_.bytesReceived(),
                  messagesBefore = comm_.messagesSent();
-    Image partial(request.width, request.height), result;
+    // The renderer's buffer is kept across frames: its pages stay faulted in.
+    if (partial_.width() != request.width || partial_.height() != request.height)
+      partial_ = Image(request.width, request.height);
+    Image& partial = partial_;
+    Image result;
     agreeOnPhase(comm_, [&] {
       injectFault(comm_, "render");
       requireSupported(*renderer_, request.params, block_.data.sparse() != nullptr);
       renderer_->render(request.camera, request.params, partial, frame.timer);
     });
     injectFault(comm_, "composite");  // outside any agreement: the others are already exchanging
-    const CompositeOptions options{scene_.radixK, scene_.compress, blendEngine_.get()};
+    const CompositeOptions options = compositeOptions();
     const auto order = decomposition_->visibilityOrder(request.camera, block_.global);
     ImageShare share;
     if (request.encodeShare)
@@ -279,13 +309,30 @@ class RankDriver final : public FrameDriver {
 
   nlohmann::json finishRecord(nlohmann::json mine) override {
     mine["compositor"] = compositorName_;
-    mine["compress"] = scene_.compress;
+    // Runs as this rank sent them last (left to the model: where they paid for its partial).
+    mine["compress"] = sendsRuns(compositeOptions(), partial_.transparentShare());
+    mine["compress_auto"] = !scene_.compress.has_value();
+    mine["wire"] = wireFormatName(wire_);
+    if (!wireChoice_.is_null()) mine["wire_auto"] = wireChoice_;
     if (!autoChoice_.is_null()) mine["compositor_auto"] = autoChoice_;
     mine["blend_engine"] = blendEngine_->name();
     return reduceRecords(comm_, mine);
   }
 
  private:
+  // Runs left to the model cost, per pixel, what this project's machine measured
+  // (bench/bench_composite.cpp, docs/distributed.md): MPI's shared memory moved 14 GB/s and the
+  // run encoder took 1 ns more per active pixel than raw.
+  static constexpr double kLinkBytesPerSecond = 14e9, kRunsSecondsPerPixel = 1e-9;
+
+  CompositeOptions compositeOptions() const {
+    CompositeOptions options{scene_.radixK, scene_.compress.value_or(false), blendEngine_.get(), wire_};
+    options.compressAuto = !scene_.compress.has_value();
+    options.linkBytesPerSecond = kLinkBytesPerSecond;
+    options.runsSecondsPerPixel = kRunsSecondsPerPixel;
+    return options;
+  }
+
   const Scene& scene_;
   Communicator& comm_;
   std::unique_ptr<Decomposition> decomposition_;
@@ -296,6 +343,9 @@ class RankDriver final : public FrameDriver {
   std::unique_ptr<BlendEngine> blendEngine_;
   std::string compositorName_;
   nlohmann::json autoChoice_;  // why --compositor auto chose what it did
+  WireFormat wire_ = WireFormat::Float32;
+  nlohmann::json wireChoice_;
+  Image partial_;  // why --wire auto chose what it did
 };
 
 }  // namespace

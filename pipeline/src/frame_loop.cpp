@@ -14,6 +14,7 @@
 
 #include "vl3/error.hpp"
 #include "vl3/io.hpp"
+#include "vl3/wire.hpp"
 
 namespace vl3 {
 
@@ -26,6 +27,8 @@ void validateScene(const Scene& scene) {
   if (scene.threads < 0) fail("--threads", "thread count must be 0 (all cores) or more");
   if (scene.encodeOn != "ranks" && scene.encodeOn != "root")
     fail("--encode-on", "'" + scene.encodeOn + "' is not where frames are encoded (expected ranks or root)");
+  if (scene.wire != "auto" && !wireFormatNamed(scene.wire))
+    fail("--wire", "'" + scene.wire + "' is not a wire format (expected auto, float32, half or rgba8)");
 }
 
 std::vector<EncodedPiece> encodeShare(const ImageShare& share, const ShareEncoder& encode, StageTimer& timer) {

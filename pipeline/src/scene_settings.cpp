@@ -388,9 +388,16 @@ std::vector<SceneSetting> runSettings() {
       field<IntList>(
           "radix_k", "--radix-k", "radix-k factors, e.g. 4,2 (their product must be the rank count)",
           [](auto& s) -> auto& { return s.radixK; }),
-      field<Switch>(
-          "compress", "--compress", "run-length encode transparent pixels sent between ranks",
+      field<OptionalSwitch>(
+          "compress", "--compress",
+          "run-length encode transparent pixels sent between ranks (default: where the bytes saved outweigh the "
+          "encoding; false in a scene turns it off)",
           [](auto& s) -> auto& { return s.compress; }),
+      field<Text>(
+          "wire", "--wire",
+          "how partial images travel between ranks: float32, half, rgba8, or auto (the smallest within "
+          "the accuracy budget)",
+          [](auto& s) -> auto& { return s.wire; }),
       field<Switch>(
           "densify", "--densify", "render sparse or AMR data as a dense float32 volume (to compare)",
           [](auto& s) -> auto& { return s.densify; }),

@@ -4,13 +4,17 @@
 #include <sys/wait.h>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "test_support.hpp"
 #include "vl3/io.hpp"
+#include "vl3/registry.hpp"
+#include "vl3/wire.hpp"
 
 namespace vl3 {
 namespace {
@@ -49,6 +53,59 @@ TEST(MpiCli, EveryCompositorAndRankCountGivesTheSingleRankImage) {
     }
 }
 
+// --wire: each format within its error bound of one rank's image (in 8-bit levels, plus the
+// last level's rounding), fewer bytes the narrower it is, and the record says which was used
+// and, for auto, why.
+TEST(MpiCli, WireFormatsStayWithinTheirBoundsAndTheRecordSaysWhich) {
+  const std::string single = test::temporaryPath("wire_single.png");
+  ASSERT_EQ(run(std::string(VL3_BINARY) + kScene + " --out " + single).exitCode, 0);
+  const auto expected = pixels(single);
+  for (const char* compositor : {"parallel-direct-send", "binary-swap"})
+    for (int ranks : {2, 3, 4}) {
+      double floatPixels = 0;
+      std::map<std::string, double> bytes;
+      for (const char* wire : {"float32", "half", "rgba8", "auto"}) {
+        const std::string out = test::temporaryPath("wire.png"), timings = test::temporaryPath("wire.json");
+        const auto result = run(mpiexec(ranks) + VL3_BINARY + kScene + " --compositor " + compositor + " --wire " +
+                                wire + " --compress --out " + out + " --timings " + timings);
+        ASSERT_EQ(result.exitCode, 0) << compositor << " " << ranks << " " << wire << ": " << result.err;
+        const auto record = nlohmann::json::parse(readTextFile(timings));
+        const std::string used = record["wire"];
+        if (std::string(wire) == "auto") {
+          EXPECT_EQ(record["wire_auto"]["chosen"], used);
+          EXPECT_GT(record["wire_auto"]["stages"].get<int>(), 0);
+          EXPECT_LE(record["wire_auto"]["bounds"][used == "float32" ? "half" : used].get<double>(),
+                    record["wire_auto"]["budget"].get<double>() * (used == "float32" ? 1e9 : 1.0));
+        } else {
+          EXPECT_EQ(used, wire);
+        }
+        const ExchangeShape* shape = nullptr;
+        for (const ExchangeShape& s : builtinRegistries().exchanges)
+          if (s.compositor == compositor) shape = &s;
+        ASSERT_NE(shape, nullptr);
+        const double bound = wireErrorBound(*wireFormatNamed(used), wireEncodings(*shape, ranks, true));
+        const auto actual = pixels(out);
+        int worst = 0;
+        for (std::size_t i = 0; i < actual.size(); ++i) worst = std::max(worst, std::abs(actual[i] - expected[i]));
+        EXPECT_LE(worst, static_cast<int>(std::ceil(bound * 255)) + 1) << compositor << ", " << ranks << ", " << wire;
+        // The same pixels and runs travel (--compress: the partials' transparent spans are the same
+        // in every format), so what a format saves is its bytes less per visible pixel, 8 for half and
+        // 12 for rgba8; to 1%, since later rounds' spans follow the rounded values.
+        const double sent = record["counters"]["pixels_sent"].get<double>();
+        bytes[wire] = record["counters"]["bytes_sent"].get<double>();
+        if (std::string(wire) == "float32") floatPixels = sent;
+        EXPECT_EQ(sent, floatPixels) << compositor << ", " << ranks << ", " << wire;
+        EXPECT_GT(record["counters"]["pixels_sent"].get<double>(), 0.0);
+      }
+      const double halfSaves = bytes["float32"] - bytes["half"], byteSaves = bytes["float32"] - bytes["rgba8"];
+      EXPECT_GT(halfSaves, 0.0) << compositor << ", " << ranks;
+      EXPECT_NEAR(halfSaves * 12, byteSaves * 8, 0.01 * byteSaves * 8) << compositor << ", " << ranks;
+    }
+  const auto bad = run(mpiexec(2) + VL3_BINARY + kScene + " --wire fp16 --out " + test::temporaryPath("bad.png"));
+  EXPECT_NE(bad.exitCode, 0);
+  EXPECT_NE(bad.err.find("--wire"), std::string::npos) << bad.err;
+}
+
 // Each rank encodes its rows and rank 0 joins the compressed pieces: the PNG decodes to exactly
 // the image gathered whole and encoded on rank 0, for every compositor; the record has the
 // encode and stream stages and the bytes streamed.
@@ -57,7 +114,9 @@ TEST(MpiCli, PerRankEncodingWritesTheImageEncodedOnRankZero) {
     for (int ranks : {1, 2, 3, 4}) {
       const std::string pieces = test::temporaryPath("pieces.png"), root = test::temporaryPath("root.png"),
                         timings = test::temporaryPath("pieces.json");
-      const std::string common = mpiexec(ranks) + VL3_BINARY + kScene + " --compositor " + compositor;
+      // float32: the gather to rank 0 would be one more rounding in a narrower format.
+      const std::string common =
+          mpiexec(ranks) + VL3_BINARY + kScene + " --compositor " + compositor + " --wire float32";
       ASSERT_EQ(run(common + " --out " + pieces + " --timings " + timings).exitCode, 0) << compositor << " " << ranks;
       ASSERT_EQ(run(common + " --encode-on root --out " + root).exitCode, 0) << compositor << " " << ranks;
       EXPECT_EQ(pixels(pieces), pixels(root)) << compositor << ", " << ranks << " ranks";

@@ -1,5 +1,6 @@
-// Under mpiexec: every compositor over real MPI, each rank rendering its own block,
-// equals the single-rank render within 1e-5 on the float image (checked on rank 0).
+// Under mpiexec: every compositor and wire format over real MPI, each rank rendering its own
+// block: float32 equals the single-rank render within 1e-5 on the float image, half and rgba8
+// within their bounds (checked on rank 0).
 #include <gtest/gtest.h>
 #include <mpi.h>
 
@@ -7,6 +8,7 @@
 #include "test_support.hpp"
 #include "vl3/comm/mpi_communicator.hpp"
 #include "vl3/loaders/synthetic.hpp"
+#include "vl3/wire.hpp"
 
 namespace vl3 {
 namespace {
@@ -31,23 +33,32 @@ TEST(MpiCompositing, EveryCompositorEqualsTheSingleRankRender) {
     renderer->render(camera, RenderParams{&tf, 0.7, 1.0}, partial, timer);
     const auto order = decomposition.visibilityOrder(camera, volume.geometry());
     for (const std::string& name : test::compiledCompositors()) {
-      for (bool compress : {false, true}) {
-        Image result(48, 48);
-        builtinRegistries()
-            .compositors.create(name, "compositor")
-            ->composite(comm, partial, order, CompositeOptions{{}, compress}, result, timer);
-        if (comm.rank() != 0) {
-          continue;
+      const ExchangeShape* shape = nullptr;
+      for (const ExchangeShape& s : builtinRegistries().exchanges)
+        if (s.compositor == name) shape = &s;
+      for (WireFormat wire : {WireFormat::Float32, WireFormat::Half, WireFormat::Byte})
+        for (bool compress : {false, true}) {
+          CompositeOptions options{{}, compress};
+          options.wire = wire;
+          Image result(48, 48);
+          builtinRegistries()
+              .compositors.create(name, "compositor")
+              ->composite(comm, partial, order, options, result, timer);
+          if (comm.rank() != 0) {
+            continue;
+          }
+          const Image whole = test::renderVolume(test::fastestBackend(), volume, camera, tf, 48, 48, 0.7, 1, 1.0);
+          // float32 as one rank's image; half and rgba8 within their bound for this exchange.
+          const double bound = shape ? wireErrorBound(wire, wireEncodings(*shape, comm.size(), true)) : 0.0;
+          EXPECT_LE(test::compareImages(whole, result).maxAbsFloat, bound + 1e-5)
+              << name << " " << wireFormatName(wire) << (compress ? " (compressed)" : "") << ", " << cameraName << ", "
+              << comm.size() << " ranks";
+          ++checked;
         }
-        const Image whole = test::renderVolume(test::fastestBackend(), volume, camera, tf, 48, 48, 0.7, 1, 1.0);
-        EXPECT_LE(test::compareImages(whole, result).maxAbsFloat, 1e-5)
-            << name << (compress ? " (compressed)" : "") << ", " << cameraName << ", " << comm.size() << " ranks";
-        ++checked;
-      }
     }
   }
   if (comm.rank() == 0) {
-    EXPECT_EQ(checked, 6 * static_cast<int>(test::compiledCompositors().size()) * 2);
+    EXPECT_EQ(checked, 6 * static_cast<int>(test::compiledCompositors().size()) * 3 * 2);
   }
 }
 

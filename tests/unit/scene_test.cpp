@@ -223,6 +223,7 @@ std::map<std::string, SettingSample> settingSamples() {
       {"compositor", {"radix-k", "radix-k"}},
       {"radix_k", {"4,2", "4,2"}},
       {"compress", {true, ""}},
+      {"wire", {"half", "half"}},
       {"densify", {true, ""}},
       {"blend_engine", {"gl", "gl"}},
       {"encode_on", {"root", "root"}},

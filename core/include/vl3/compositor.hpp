@@ -18,7 +18,17 @@ struct CompositeOptions {
   bool compress = false;                  // send run-length-encoded transparent spans
   BlendEngine* blendEngine = nullptr;     // where pieces are blended (null: core's over on the CPU)
   WireFormat wire = WireFormat::Float32;  // how partial images travel between ranks
+  // --compress unset: run-length encode where it pays, by the model's terms: the bytes the
+  // transparent share of a partial's active pixels saves at linkBytesPerSecond, against
+  // runsSecondsPerPixel more to encode each active pixel (docs/distributed.md).
+  bool compressAuto = false;
+  double linkBytesPerSecond = 0;
+  double runsSecondsPerPixel = 0;
 };
+
+// Whether a partial `transparentShare` transparent in its active rectangle travels as runs:
+// --compress on, or left to the model and the bytes saved take longer than the encoding.
+bool sendsRuns(const CompositeOptions& options, double transparentShare);
 
 // How a compositor's exchange runs, as the performance model costs it (docs/model.md). Each
 // compositor folder declares its own (exchange.cpp), compiled in or not, so the model names no

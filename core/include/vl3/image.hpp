@@ -42,13 +42,18 @@ class Image {
   // Every pixel outside this rectangle is transparent: a renderer that knows where its block
   // can reach says so, and compositors send only what lies inside. The whole image unless set.
   const PixelRect& active() const { return active_; }
-  void setActive(const PixelRect& rect);  // clipped to the image
+  // Clipped to the image. `covered`: how many of its pixels are not transparent, when known.
+  void setActive(const PixelRect& rect, double covered = -1);
+  // The share of the active rectangle that is transparent (0 when not known): what run-length
+  // encoding would save (--compress).
+  double transparentShare() const;
 
  private:
   int width_ = 0;
   int height_ = 0;
   std::vector<Rgba> pixels_;
   PixelRect active_;
+  double covered_ = -1;
 };
 
 inline constexpr int kMaxImageSide = 32768;

@@ -111,6 +111,9 @@ struct Problem {
   // rank its share, or by rank 0 after a raw gather (encodeOnRoot).
   std::string codec;
   bool encodeOnRoot = false;
+  // The wire format's bytes per pixel over float32's (--wire: half 0.5, rgba8 0.25): scales
+  // what every compositing message carries, not the readback.
+  double wireScale = 1;
 };
 
 // The refinements beyond the paper; all off is the paper's model exactly.

@@ -67,10 +67,12 @@ struct CompositorPrediction {
   std::string compositor;
   Prediction stages;
 };
+// `wire`: a --wire name; auto takes each compositor's own choice.
 std::vector<CompositorPrediction> predictFrame(const Parameters& m, const Geometry& geometry, int width, int height,
                                                double step, int ranks, double threadsPerRank, const Camera& camera,
                                                bool compressed, const std::vector<std::string>& available,
-                                               const std::string& codec = "", bool onRoot = false);
+                                               const std::string& codec = "", bool onRoot = false,
+                                               const std::string& wire = "float32");
 // The codec a scene's frames are encoded in as `m` can cost it: png when they are written
 // (`vl3 render --out`) and the calibration has it, else none.
 std::string writtenCodec(const Parameters& m, const std::string& out);

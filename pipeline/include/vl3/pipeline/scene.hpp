@@ -50,7 +50,10 @@ struct Scene {
   std::string compositor = "auto";  // distributed runs only; auto: the model's fastest when calibrated
   std::string calibration;          // a `vl3 model calibrate` file: auto compositor, --dry-run
   std::vector<int> radixK;          // radix-k factors (empty: default)
-  bool compress = false;            // run-length encode transparent spans between ranks
+  // Run-length encode transparent spans between ranks: on, off, or unset (where the model
+  // says the bytes saved outweigh the encoding).
+  std::optional<bool> compress;
+  std::string wire = "auto";        // partial images between ranks: float32, half, rgba8, or auto
   bool densify = false;             // render sparse data as a dense float32 volume (for comparison)
   std::string blendEngine = "cpu";  // where compositors blend: cpu or gl
   std::string encodeOn = "ranks";   // where frames are encoded: ranks (each its share) or root

@@ -1,5 +1,6 @@
 // Relay: the partial images pass along a chain from the farthest rank to the nearest, each
-// rank blending its own image over what reaches it, in bands of rows so that ranks overlap.
+// rank blending its own image over what reaches it, in bands of rows so that ranks overlap;
+// only the active pixels travel, in the wire format asked for.
 #include <algorithm>
 
 #include "regions.hpp"
@@ -25,70 +26,66 @@ class Relay final : public Compositor {
 
   void composite(Communicator& comm, const Image& partial, const std::vector<int>& order,
                  const CompositeOptions& options, Image& result, StageTimer& timer) override {
+    using namespace compositing;
     const int width = partial.width(), height = partial.height();
     const auto here = std::find(order.begin(), order.end(), comm.rank());
     if (here == order.end()) throw Error("relay: rank " + std::to_string(comm.rank()) + " is not in the order");
     const auto position = static_cast<std::size_t>(here - order.begin());
+    std::vector<PixelRect> rects;
+    {
+      auto network = timer.measure(stage::network);
+      rects = activeRects(comm, partial.active());
+    }
+    // What reaches each position: its rank's active pixels and those of every rank behind it.
+    std::vector<PixelRect> reaching(order.size() + 1);
+    for (std::size_t p = order.size(); p-- > 0;)
+      reaching[p] = unite(rects[static_cast<std::size_t>(order[p])], reaching[p + 1]);
+    const Wire wire = wireOf(options, partial.transparentShare());
+    const Held own{{0, height}, partial.pixels().data(), partial.active()};
     const int step = rows_ > 0 ? std::min(rows_, height) : height;
-    if (comm.rank() == 0) compositing::sizeFrame(result, width, height);
+    if (comm.rank() == 0) sizeFrame(result, width, height);
     int bands = 0;
     for (int begin = 0; begin < height; begin += step, ++bands) {
-      const compositing::Rows rows{begin, std::min(height, begin + step)};
-      passOn(comm, order, position, rows, blendBand(comm, partial, order, position, rows, options, timer), width,
-             options, result, timer);
+      const Rows rows{begin, std::min(height, begin + step)};
+      if (bands >= 2) comm.flush();  // the band two back has left: its buffers may be written again
+      Piece behind;
+      if (position + 1 < order.size()) {
+        auto network = timer.measure(stage::network);
+        behind = receivePiece(comm, order[position + 1], kTag, rows,
+                              intersect(reaching[position + 1], rowsRect(rows, width)), width, incoming_);
+      }
+      const bool last = position == 0 && comm.rank() == 0;  // nearest and rank 0: straight into the frame
+      auto& band = bands_[bands % 2];
+      if (!last) band.resize(static_cast<std::size_t>(rows.count()) * static_cast<std::size_t>(width));
+      Rgba* out = last ? result.pixels().data() + static_cast<std::ptrdiff_t>(begin) * width : band.data();
+      blendPieces({pieceOf(own, rows, width), behind}, rows, rows, width, out, options, timer);
+      if (last) continue;
+      auto network = timer.measure(stage::network);
+      sendPiece(comm, position > 0 ? order[position - 1] : 0, kTag,
+                {rows, out, intersect(reaching[position], rowsRect(rows, width))}, rows, width, wire,
+                outgoing_[bands % 2]);
     }
     // Rank 0 not nearest the camera: the finished bands come to it from the nearest rank.
     if (comm.rank() == 0 && order.front() != 0)
       for (int begin = 0; begin < height; begin += step) {
-        const compositing::Rows rows{begin, std::min(height, begin + step)};
-        place(receiveBand(comm, order.front(), rows, width, timer), rows, result);
+        const Rows rows{begin, std::min(height, begin + step)};
+        Piece band;
+        {
+          auto network = timer.measure(stage::network);
+          band = receivePiece(comm, order.front(), kTag, rows, intersect(reaching[0], rowsRect(rows, width)), width,
+                              incoming_);
+        }
+        blendPieces({band}, {0, height}, rows, width, result.pixels().data(), options, timer);
       }
     comm.flush();
     timer.count("relay_bands", bands);
   }
 
  private:
-  // This rank's rows of `rows` over what the rank behind it passed on (nothing, for the last).
-  static std::vector<Rgba> blendBand(Communicator& comm, const Image& partial, const std::vector<int>& order,
-                                     std::size_t position, const compositing::Rows& rows,
-                                     const CompositeOptions& options, StageTimer& timer) {
-    const int width = partial.width();
-    const Rgba* mine = partial.pixels().data() + static_cast<std::size_t>(rows.begin) * width;
-    const auto count = static_cast<std::size_t>(rows.count()) * width;
-    if (position + 1 == order.size()) return std::vector<Rgba>(mine, mine + count);
-    std::vector<Rgba> behind = receiveBand(comm, order[position + 1], rows, width, timer);
-    std::vector<Rgba> band(count);
-    compositing::blendInOrder({PixelSpan{mine, count}, compositing::spanOf(behind)}, width, band.data(), options,
-                              timer);
-    return band;
-  }
-
-  static std::vector<Rgba> receiveBand(Communicator& comm, int source, const compositing::Rows& rows, int width,
-                                       StageTimer& timer) {
-    auto network = timer.measure(stage::network);
-    compositing::Rows got;
-    std::vector<Rgba> pixels = compositing::decodeRows(comm.receive(source, kTag), width, got);
-    if (got.begin != rows.begin || got.end != rows.end)
-      throw Error("relay: rank " + std::to_string(source) + " passed on rows other than the band expected");
-    return pixels;
-  }
-
-  // Passes the band on toward the camera; the nearest rank's band goes to rank 0.
-  static void passOn(Communicator& comm, const std::vector<int>& order, std::size_t position,
-                     const compositing::Rows& rows, const std::vector<Rgba>& band, int width,
-                     const CompositeOptions& options, Image& result, StageTimer& timer) {
-    if (position == 0 && comm.rank() == 0) return place(band, rows, result);
-    auto network = timer.measure(stage::network);
-    comm.send(position > 0 ? order[position - 1] : 0, kTag,
-              compositing::encodeRows(band.data(), width, rows, options.compress));
-  }
-
-  static void place(const std::vector<Rgba>& band, const compositing::Rows& rows, Image& result) {
-    std::copy(band.begin(), band.end(),
-              result.pixels().begin() + static_cast<std::ptrdiff_t>(rows.begin) * result.width());
-  }
-
   int rows_;
+  std::vector<Rgba> bands_[2];  // a band and the one before it, whose send may still be going
+  compositing::Outgoing outgoing_[2];
+  Message incoming_;
 };
 
 }  // namespace
