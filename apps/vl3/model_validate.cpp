@@ -71,8 +71,9 @@ std::vector<nlohmann::json> runMpi(const Run& run, int frames, const std::string
 Groups predictRun(const Run& run, int frames, const model::Parameters& m, const model::Refinements& refine) {
   Groups sum{};
   for (int frame = static_cast<int>(kWarmUpFrames); frame < frames; ++frame) {
-    const model::Problem p = runProblem(run.side, run.width, run.height, run.ranks, run.threads, frame, frames,
-                                        refine.footprint || refine.rayIntersection);
+    model::Problem p = runProblem(run.side, run.width, run.height, run.ranks, run.threads, frame, frames,
+                                  refine.footprint || refine.rayIntersection);
+    p.wireScale = model::wireScaleOf("auto", run.compositor, run.ranks);  // the runs leave --wire to auto
     const Groups g = groupsOf(model::predict(m, p, run.compositor, refine));
     for (std::size_t i = 0; i < sum.size(); ++i) sum[i] += g[i] / (frames - static_cast<double>(kWarmUpFrames));
   }

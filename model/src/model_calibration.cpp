@@ -363,6 +363,7 @@ std::optional<MessageTally> networkTally(const nlohmann::json& r, const std::str
   p.N = ranks;
   p.I_Output = pixels;
   p.footprints.assign(static_cast<std::size_t>(ranks), pixels);
+  p.wireScale = wireScaleOf(r.value("wire", std::string("float32")), compositor, ranks);  // as the run sent them
   Refinements fullFrames;
   fullFrames.footprint = true;
   fullFrames.gatherToRoot = true;
@@ -522,6 +523,13 @@ double blendFactorOf(const std::vector<nlohmann::json>& records, const Parameter
   return medianOf(ratios);  // 0 without records; robust to a frame whose rank was preempted
 }
 
+double wireScaleOf(const std::string& wire, const std::string& compositor, int ranks) {
+  // auto differs by compositor: its encodings decide the format, as the run decides it.
+  const auto format = wire == "auto" ? smallestWireWithin(wireEncodings(requireExchange(compositor), ranks, true))
+                                     : wireFormatNamed(wire).value_or(WireFormat::Float32);
+  return static_cast<double>(wireBytesPerPixel(format)) / static_cast<double>(wireBytesPerPixel(WireFormat::Float32));
+}
+
 std::vector<CompositorPrediction> predictFrame(const Parameters& m, const Geometry& geometry, int width, int height,
                                                double step, int ranks, double threadsPerRank, const Camera& camera,
                                                bool compressed, const std::vector<std::string>& available,
@@ -541,11 +549,7 @@ std::vector<CompositorPrediction> predictFrame(const Parameters& m, const Geomet
   std::vector<CompositorPrediction> out;
   for (const auto& name : available) {
     if (!modelsCompositor(name)) continue;
-    // --wire auto differs by compositor: its encodings decide the format.
-    const auto format = wire == "auto" ? smallestWireWithin(wireEncodings(requireExchange(name), ranks, true))
-                                       : wireFormatNamed(wire).value_or(WireFormat::Float32);
-    p.wireScale =
-        static_cast<double>(wireBytesPerPixel(format)) / static_cast<double>(wireBytesPerPixel(WireFormat::Float32));
+    p.wireScale = wireScaleOf(wire, name, ranks);
     out.push_back({name, predict(m, p, name, refine)});
   }
   return out;

@@ -67,6 +67,10 @@ struct CompositorPrediction {
   std::string compositor;
   Prediction stages;
 };
+// What a --wire name (auto: the run's own choice for this compositor and rank count) sends per
+// pixel, over float32's 16 bytes: Problem::wireScale.
+double wireScaleOf(const std::string& wire, const std::string& compositor, int ranks);
+
 // `wire`: a --wire name; auto takes each compositor's own choice.
 std::vector<CompositorPrediction> predictFrame(const Parameters& m, const Geometry& geometry, int width, int height,
                                                double step, int ranks, double threadsPerRank, const Camera& camera,
