@@ -75,10 +75,11 @@ TEST_P(EveryCompositor, CompressionKeepsPixelsAndSendsFewerBytes) {
 // Half and rgba8 partials: within one rounding bound per encoding a pixel can go through, of the
 // float32 single-rank image, and not equal to it (the format was used).
 TEST_P(EveryCompositor, EveryWireFormatStaysWithinItsBound) {
+  // A compositor that declares no exchange shape (the relay example) encodes a pixel at most
+  // once per rank (none at one rank): that many stages and values.
   const ExchangeShape* shape = nullptr;
   for (const ExchangeShape& s : builtinRegistries().exchanges)
     if (s.compositor == GetParam()) shape = &s;
-  ASSERT_NE(shape, nullptr);
   const auto cameras = test::compositingCameras();
   for (const auto& [cameraName, camera] : {cameras[0], cameras[3]}) {
     const Image whole = singleRankRender(camera);
@@ -89,7 +90,9 @@ TEST_P(EveryCompositor, EveryWireFormatStaysWithinItsBound) {
         options.wire = wire;
         const double error =
             test::compareImages(whole, compositeInProcess(GetParam(), partials, options).image).maxAbsFloat;
-        const WireEncodings encodings = wireEncodings(*shape, ranks, true);
+        const WireEncodings encodings = shape       ? wireEncodings(*shape, ranks, true)
+                                        : ranks > 1 ? WireEncodings{ranks, ranks}
+                                                    : WireEncodings{};
         EXPECT_LE(error, wireErrorBound(wire, encodings) + 1e-5)
             << wireFormatName(wire) << ", " << cameraName << ", " << ranks << " ranks, " << encodings.stages
             << " stages, " << encodings.edges << " edges";
