@@ -1,5 +1,5 @@
-// MPI communicator. Each message travels as an 8-byte length, then chunks of at most
-// 1 GiB under the same tag; MPI keeps messages between a pair in order per tag.
+// MPI communicator. Each message travels as a lead (an 8-byte length and the first bytes),
+// then chunks of at most 1 GiB under the same tag; MPI keeps messages between a pair in order.
 #include "vl3/comm/mpi_communicator.hpp"
 
 #include <malloc.h>
@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <thread>
 
 #include "vl3/error.hpp"
@@ -58,9 +59,14 @@ void MpiSession::abortAll(int code) {
   std::_Exit(code);
 }
 
+// A message's first MPI message: its length, then its first bytes (a compositor's header), so
+// that what follows is usually one contiguous block MPI moves in a single copy.
+constexpr std::size_t kInline = 120;
+constexpr std::size_t kLead = sizeof(std::uint64_t) + kInline;
+
 struct MpiCommunicator::Pending {
-  std::uint64_t length = 0;
-  Message message;
+  std::byte lead[kLead] = {};
+  Message message;  // send's own bytes; sendParts leaves the caller's where they are
   std::vector<MPI_Request> requests;
 };
 
@@ -101,20 +107,10 @@ MpiCommunicator::~MpiCommunicator() {
 }
 
 void MpiCommunicator::send(int destination, int tag, Message message) {
-  countSent(message.size());
   auto pending = std::make_unique<Pending>();
-  pending->length = message.size();
   pending->message = std::move(message);
-  auto& p = *pending;
-  p.requests.emplace_back();
-  check(MPI_Isend(&p.length, 1, MPI_UINT64_T, destination, tag, MPI_COMM_WORLD, &p.requests.back()), "MPI_Isend");
-  for (std::size_t offset = 0; offset < p.message.size(); offset += kChunk) {
-    const auto bytes = static_cast<int>(std::min(kChunk, p.message.size() - offset));
-    p.requests.emplace_back();
-    check(MPI_Isend(p.message.data() + offset, bytes, MPI_BYTE, destination, tag, MPI_COMM_WORLD, &p.requests.back()),
-          "MPI_Isend");
-  }
-  pending_.push_back(std::move(pending));
+  const std::vector<Bytes> parts{{pending->message.data(), pending->message.size()}};  // before the move below
+  post(destination, tag, parts, std::move(pending));
 }
 
 Message MpiCommunicator::receive(int source, int tag) {
@@ -124,13 +120,17 @@ Message MpiCommunicator::receive(int source, int tag) {
 }
 
 void MpiCommunicator::receiveInto(int source, int tag, Message& into) {
-  std::uint64_t length = 0;
+  std::byte lead[kLead];
   MPI_Request request;
-  check(MPI_Irecv(&length, 1, MPI_UINT64_T, source, tag, MPI_COMM_WORLD, &request), "MPI_Irecv");
+  check(MPI_Irecv(lead, static_cast<int>(kLead), MPI_BYTE, source, tag, MPI_COMM_WORLD, &request), "MPI_Irecv");
   wait(1, &request);
+  std::uint64_t length = 0;
+  std::memcpy(&length, lead, sizeof length);
+  const std::size_t inlined = std::min<std::uint64_t>(kInline, length);
   into.resize(length);
+  if (inlined) std::memcpy(into.data(), lead + sizeof length, inlined);
   std::vector<MPI_Request> chunks;
-  for (std::size_t offset = 0; offset < into.size(); offset += kChunk) {
+  for (std::size_t offset = inlined; offset < into.size(); offset += kChunk) {
     const auto bytes = static_cast<int>(std::min(kChunk, into.size() - offset));
     chunks.emplace_back();
     check(MPI_Irecv(into.data() + offset, bytes, MPI_BYTE, source, tag, MPI_COMM_WORLD, &chunks.back()), "MPI_Irecv");
@@ -172,16 +172,40 @@ MPI_Datatype chunkType(const std::vector<Communicator::Bytes>& parts, std::size_
 }  // namespace
 
 void MpiCommunicator::sendParts(int destination, int tag, const std::vector<Bytes>& parts) {
-  auto pending = std::make_unique<Pending>();
-  for (const Bytes& part : parts) pending->length += part.size;
-  countSent(pending->length);
-  auto& p = *pending;
+  post(destination, tag, parts, std::make_unique<Pending>());
+}
+
+void MpiCommunicator::post(int destination, int tag, const std::vector<Bytes>& parts,
+                           std::unique_ptr<Pending> pending) {
+  std::uint64_t length = 0;
+  for (const Bytes& part : parts) length += part.size;
+  countSent(length);
+  Pending& p = *pending;
+  std::memcpy(p.lead, &length, sizeof length);
+  // The first bytes ride in the lead; `rest` are the parts after them.
+  std::vector<Bytes> rest;
+  std::size_t inlined = 0;
+  for (const Bytes& part : parts) {
+    const std::size_t take = std::min(kInline - inlined, part.size);
+    if (take) std::memcpy(p.lead + sizeof length + inlined, part.data, take);
+    inlined += take;
+    if (take < part.size) rest.push_back({static_cast<const std::byte*>(part.data) + take, part.size - take});
+  }
   p.requests.emplace_back();
-  check(MPI_Isend(&p.length, 1, MPI_UINT64_T, destination, tag, MPI_COMM_WORLD, &p.requests.back()), "MPI_Isend");
+  check(MPI_Isend(p.lead, static_cast<int>(sizeof length + inlined), MPI_BYTE, destination, tag, MPI_COMM_WORLD,
+                  &p.requests.back()),
+        "MPI_Isend");
   std::size_t part = 0, within = 0;
-  for (std::size_t offset = 0; offset < p.length; offset += kChunk) {
-    MPI_Datatype type = chunkType(parts, part, within);
+  for (std::size_t offset = inlined; offset < length; offset += kChunk) {
     p.requests.emplace_back();
+    if (rest.size() == 1) {  // one block: plain bytes, which shared memory moves in one copy
+      const auto bytes = static_cast<int>(std::min<std::uint64_t>(kChunk, length - offset));
+      check(MPI_Isend(static_cast<const std::byte*>(rest[0].data) + (offset - inlined), bytes, MPI_BYTE, destination,
+                      tag, MPI_COMM_WORLD, &p.requests.back()),
+            "MPI_Isend");
+      continue;
+    }
+    MPI_Datatype type = chunkType(rest, part, within);
     check(MPI_Isend(MPI_BOTTOM, 1, type, destination, tag, MPI_COMM_WORLD, &p.requests.back()), "MPI_Isend");
     MPI_Type_free(&type);  // freed once the send that uses it completes
   }

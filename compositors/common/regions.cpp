@@ -230,20 +230,18 @@ double sendPiece(Communicator& comm, int destination, int tag, const Held& held,
   std::vector<Communicator::Bytes> parts{{outgoing.header, sizeof outgoing.header}};
   const auto* first = reinterpret_cast<const Rgba*>(source.data);
   const auto rowPixels = static_cast<std::size_t>(r.width());
-  if (wire.format == WireFormat::Float32 && !wire.runs) {
-    if (r.width() == width) {  // whole rows: one contiguous block
-      parts.push_back({first, pixelsIn(r) * sizeof(Rgba)});
-    } else {
-      for (int y = 0; y < r.height(); ++y)
-        parts.push_back({first + static_cast<std::size_t>(y) * source.stride, rowPixels * sizeof(Rgba)});
-    }
+  if (wire.format == WireFormat::Float32 && !wire.runs && r.width() == width) {
+    // Whole rows: one contiguous block, sent from where it lies. (Narrower rectangles are
+    // packed: row by row as an MPI derived type, Open MPI's shared memory moved them 2-3x
+    // slower than a packed block, bench_composite at 4 ranks.)
+    parts.push_back({first, pixelsIn(r) * sizeof(Rgba)});
   } else {
-    outgoing.body.clear();
     if (wire.runs) {
+      outgoing.body.clear();
       encodeRuns(first, source.stride, r, wire.format, outgoing.body);
     } else {
       const std::size_t bpp = wireBytesPerPixel(wire.format);
-      outgoing.body.resize(pixelsIn(r) * bpp);
+      outgoing.body.resize(pixelsIn(r) * bpp);  // a kept buffer of this size already: no pass to clear it
       for (int y = 0; y < r.height(); ++y)
         encodeWire(first + static_cast<std::size_t>(y) * source.stride, rowPixels, wire.format,
                    outgoing.body.data() + static_cast<std::size_t>(y) * rowPixels * bpp);

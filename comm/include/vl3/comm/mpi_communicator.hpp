@@ -42,6 +42,7 @@ class MpiCommunicator final : public Communicator {
 
  private:
   struct Pending;
+  void post(int destination, int tag, const std::vector<Bytes>& parts, std::unique_ptr<Pending> pending);
   void wait(int count, void* requests) const;
   int rank_ = 0, size_ = 1;
   bool oversubscribed_ = false;
