@@ -8,6 +8,7 @@
 #include "vl3/wire.hpp"
 
 #if defined(__AVX2__) && defined(__F16C__)
+#include <cpuid.h>
 #include <immintrin.h>
 #define VL3_WIRE_SIMD 1
 #endif
@@ -20,7 +21,10 @@ bool usable() {
   static const bool use = [] {
     const char* isa = std::getenv("VL3_WIRE_ISA");
     if (isa && std::strcmp(isa, "scalar") == 0) return false;
-    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("f16c");
+    // F16C from CPUID leaf 1 (ECX bit 29): clang's __builtin_cpu_supports does not know it.
+    unsigned eax = 0, ebx = 0, ecx = 0, edx = 0;
+    const bool f16c = __get_cpuid(1, &eax, &ebx, &ecx, &edx) && (ecx & (1u << 29));
+    return __builtin_cpu_supports("avx2") && f16c;
   }();
   return use;
 }
