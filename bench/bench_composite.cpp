@@ -62,11 +62,7 @@ int main(int argc, char** argv) {
   for (int side : sides) {
     const Image partial = partialFor(comm.rank(), comm.size(), side, transparent);
     for (const auto* entry : builtinRegistries().compositors.entries()) {
-      const ExchangeShape* shape = nullptr;
-      for (const ExchangeShape& s : builtinRegistries().exchanges)
-        if (s.compositor == entry->name) shape = &s;
-      const WireFormat chosen =
-          shape ? smallestWireWithin(wireEncodings(*shape, comm.size(), true)) : WireFormat::Float32;
+      const WireFormat chosen = autoWire(findExchange(builtinRegistries().exchanges, entry->name), comm.size());
       for (const std::string wire : {"auto", "float32", "half", "rgba8"})
         for (const bool compress : runs) {
           CompositeOptions options;

@@ -66,9 +66,7 @@ std::vector<int> StripCompositor::fold(Communicator& comm, const std::vector<int
                                        Held& held, int width, const Wire& wire, const CompositeOptions& options,
                                        StageTimer& timer) {
   const int n = static_cast<int>(order.size());
-  int power = 1;
-  while (power * 2 <= n) power *= 2;
-  const int extra = n - power;
+  const int extra = n - largestPowerOfTwo(n);
   const Rows all = held.rows;
   std::vector<int> remaining;
   for (int i = 0; i < n; ++i) {

@@ -35,13 +35,24 @@ bool sendsRuns(const CompositeOptions& options, double transparentShare) {
   return saved / options.linkBytesPerSecond > options.runsSecondsPerPixel;
 }
 
+int largestPowerOfTwo(int ranks) {
+  int power = 1;
+  while (power * 2 <= ranks) power *= 2;
+  return power;
+}
+
+const ExchangeShape* findExchange(const ExchangeShapes& shapes, const std::string& compositor) {
+  for (const ExchangeShape& shape : shapes)
+    if (shape.compositor == compositor) return &shape;
+  return nullptr;
+}
+
 WireEncodings wireEncodings(const ExchangeShape& shape, int ranks, bool gathered) {
   if (ranks <= 1) return {};
   const int back = gathered ? 1 : 0;
   if (shape.kind == ExchangeShape::Kind::Gather) return {1, ranks - 1};
   if (shape.kind == ExchangeShape::Kind::DirectSend) return {1 + back, ranks - 1 + back};
-  int power = 1;
-  while (power * 2 <= ranks) power *= 2;
+  const int power = largestPowerOfTwo(ranks);
   const int fold = shape.foldsToPowerOfTwo && power != ranks ? 1 : 0;
   WireEncodings encodings{fold + back, fold + back};
   for (int k : shape.rounds(shape.foldsToPowerOfTwo ? power : ranks)) {
@@ -49,6 +60,10 @@ WireEncodings wireEncodings(const ExchangeShape& shape, int ranks, bool gathered
     encodings.edges += k - 1;
   }
   return encodings;
+}
+
+WireFormat autoWire(const ExchangeShape* shape, int ranks) {
+  return shape ? smallestWireWithin(wireEncodings(*shape, ranks, true)) : WireFormat::Float32;
 }
 
 void Communicator::sendParts(int destination, int tag, const std::vector<Bytes>& parts) {

@@ -390,12 +390,6 @@ double firstLayerCopySeconds(const Parameters& m, double pixels, bool curve) {
   return pixels / m.Frag_GPU * m.T_BlendCopy;
 }
 
-int largestPowerOfTwo(int ranks) {
-  int power = 1;
-  while (power * 2 <= ranks) power *= 2;
-  return power;
-}
-
 std::vector<int> exchangeRounds(const std::string& compositor, int ranks) {
   const ExchangeShape& shape = requireExchange(compositor);
   return shape.kind == ExchangeShape::Kind::SwapRounds ? shape.rounds(ranks) : std::vector<int>{};
@@ -406,9 +400,7 @@ int nodeCores() { return static_cast<int>(std::max(1u, std::thread::hardware_con
 double lanesPerRank(int threadsFlag) { return threadsFlag > 0 ? threadsFlag : nodeCores(); }
 
 const ExchangeShape* exchangeShape(const std::string& compositor) {
-  for (const ExchangeShape& shape : builtinRegistries().exchanges)
-    if (shape.compositor == compositor) return &shape;
-  return nullptr;
+  return findExchange(builtinRegistries().exchanges, compositor);
 }
 
 bool modelsCompositor(const std::string& compositor) { return exchangeShape(compositor) != nullptr; }

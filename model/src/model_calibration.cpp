@@ -525,7 +525,7 @@ double blendFactorOf(const std::vector<nlohmann::json>& records, const Parameter
 
 double wireScaleOf(const std::string& wire, const std::string& compositor, int ranks) {
   // auto differs by compositor: its encodings decide the format, as the run decides it.
-  const auto format = wire == "auto" ? smallestWireWithin(wireEncodings(requireExchange(compositor), ranks, true))
+  const auto format = wire == "auto" ? autoWire(&requireExchange(compositor), ranks)
                                      : wireFormatNamed(wire).value_or(WireFormat::Float32);
   return static_cast<double>(wireBytesPerPixel(format)) / static_cast<double>(wireBytesPerPixel(WireFormat::Float32));
 }

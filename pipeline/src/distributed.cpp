@@ -217,15 +217,14 @@ Histogram globalHistogram(Communicator& comm, const Volume& data, const ValueRan
 WireFormat chooseWire(const Registries& registries, const std::string& setting, const std::string& compositor,
                       int ranks, nlohmann::json& why) {
   if (setting != "auto") return *wireFormatNamed(setting);
-  const ExchangeShape* shape = nullptr;
-  for (const ExchangeShape& s : registries.exchanges)
-    if (s.compositor == compositor) shape = &s;
+  const ExchangeShape* shape = findExchange(registries.exchanges, compositor);
+  const WireFormat chosen = autoWire(shape, ranks);
   if (!shape) {
-    why = {{"chosen", "float32"}, {"because", "compositor '" + compositor + "' declares no exchange shape"}};
-    return WireFormat::Float32;
+    why = {{"chosen", wireFormatName(chosen)},
+           {"because", "compositor '" + compositor + "' declares no exchange shape"}};
+    return chosen;
   }
   const WireEncodings encodings = wireEncodings(*shape, ranks, true);
-  const WireFormat chosen = smallestWireWithin(encodings);
   why = {{"chosen", wireFormatName(chosen)},
          {"stages", encodings.stages},
          {"edges", encodings.edges},
@@ -344,8 +343,8 @@ class RankDriver final : public FrameDriver {
   std::string compositorName_;
   nlohmann::json autoChoice_;  // why --compositor auto chose what it did
   WireFormat wire_ = WireFormat::Float32;
-  nlohmann::json wireChoice_;
-  Image partial_;  // why --wire auto chose what it did
+  nlohmann::json wireChoice_;  // why --wire auto chose what it did
+  Image partial_;              // the renderer's buffer, kept across frames
 };
 
 }  // namespace

@@ -77,9 +77,7 @@ TEST_P(EveryCompositor, CompressionKeepsPixelsAndSendsFewerBytes) {
 TEST_P(EveryCompositor, EveryWireFormatStaysWithinItsBound) {
   // A compositor that declares no exchange shape (the relay example) encodes a pixel at most
   // once per rank (none at one rank): that many stages and values.
-  const ExchangeShape* shape = nullptr;
-  for (const ExchangeShape& s : builtinRegistries().exchanges)
-    if (s.compositor == GetParam()) shape = &s;
+  const ExchangeShape* shape = findExchange(builtinRegistries().exchanges, GetParam());
   const auto cameras = test::compositingCameras();
   for (const auto& [cameraName, camera] : {cameras[0], cameras[3]}) {
     const Image whole = singleRankRender(camera);

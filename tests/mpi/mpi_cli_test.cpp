@@ -74,14 +74,20 @@ TEST(MpiCli, WireFormatsStayWithinTheirBoundsAndTheRecordSaysWhich) {
         if (std::string(wire) == "auto") {
           EXPECT_EQ(record["wire_auto"]["chosen"], used);
           EXPECT_GT(record["wire_auto"]["stages"].get<int>(), 0);
-          EXPECT_LE(record["wire_auto"]["bounds"][used == "float32" ? "half" : used].get<double>(),
-                    record["wire_auto"]["budget"].get<double>() * (used == "float32" ? 1e9 : 1.0));
+          // The chosen format's bound fits the budget and every smaller one's does not.
+          const double budget = record["wire_auto"]["budget"].get<double>();
+          const auto& bounds = record["wire_auto"]["bounds"];
+          if (used != "float32") {
+            EXPECT_LE(bounds[used].get<double>(), budget) << compositor << ", " << ranks;
+          }
+          for (const std::string smaller : {"rgba8", "half"}) {
+            if (smaller == used) break;
+            EXPECT_GT(bounds[smaller].get<double>(), budget) << smaller << ", " << compositor << ", " << ranks;
+          }
         } else {
           EXPECT_EQ(used, wire);
         }
-        const ExchangeShape* shape = nullptr;
-        for (const ExchangeShape& s : builtinRegistries().exchanges)
-          if (s.compositor == compositor) shape = &s;
+        const ExchangeShape* shape = findExchange(builtinRegistries().exchanges, compositor);
         ASSERT_NE(shape, nullptr);
         const double bound = wireErrorBound(*wireFormatNamed(used), wireEncodings(*shape, ranks, true));
         const auto actual = pixels(out);

@@ -33,9 +33,7 @@ TEST(MpiCompositing, EveryCompositorEqualsTheSingleRankRender) {
     renderer->render(camera, RenderParams{&tf, 0.7, 1.0}, partial, timer);
     const auto order = decomposition.visibilityOrder(camera, volume.geometry());
     for (const std::string& name : test::compiledCompositors()) {
-      const ExchangeShape* shape = nullptr;
-      for (const ExchangeShape& s : builtinRegistries().exchanges)
-        if (s.compositor == name) shape = &s;
+      const ExchangeShape* shape = findExchange(builtinRegistries().exchanges, name);
       for (WireFormat wire : {WireFormat::Float32, WireFormat::Half, WireFormat::Byte})
         for (bool compress : {false, true}) {
           CompositeOptions options{{}, compress};

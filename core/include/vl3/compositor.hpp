@@ -48,10 +48,18 @@ struct ExchangeShape {
 };
 using ExchangeShapes = std::vector<ExchangeShape>;
 
+// The largest power of two at most `ranks`: the ranks a folding exchange keeps.
+int largestPowerOfTwo(int ranks);
+// The exchange `compositor` declares among `shapes`, or null when it declares none.
+const ExchangeShape* findExchange(const ExchangeShapes& shapes, const std::string& compositor);
+
 // How often one pixel's layers are encoded on their way to the final image through `shape`'s
 // exchange of `ranks` ranks (with the gather to rank 0 when `gathered`): `stages` encodings
 // deep (the fold, each round, the gather), `edges` encoded values in all (docs/distributed.md).
 WireEncodings wireEncodings(const ExchangeShape& shape, int ranks, bool gathered);
+// --wire auto for `ranks` ranks of an exchange shaped so (null: float32, nothing to bound it):
+// the smallest format within kWireErrorBudget for its encodings, the frame gathered to rank 0.
+WireFormat autoWire(const ExchangeShape* shape, int ranks);
 
 // Radix-k's default factors (the compositor and the model's term): N's prime factors,
 // merged while a product stays at most 4 (8 -> 4, 2; 12 -> 4, 3; 7 -> 7).

@@ -244,9 +244,8 @@ LaneRender frameOverheadFit(const Parameters& m, int lanes);
 // The oversubscribed refinement's factor at `load` threads per core: 1 up to a load of 1,
 // then interpolated in log2(load) between the measured points, the last one held beyond.
 double sharingSlowdown(const std::vector<SharingSlowdown>& measured, double load);
-// The largest power of two at most `ranks` (a folding compositor's exchanging ranks), and the k
-// of each exchange round of a compositor with swap rounds, by default (none for the others).
-int largestPowerOfTwo(int ranks);
+// The k of each exchange round of a compositor with swap rounds, by default (none for the
+// others). (largestPowerOfTwo, a folding compositor's exchanging ranks, is core's.)
 std::vector<int> exchangeRounds(const std::string& compositor, int ranks);
 
 // Fills p.footprints and p.samplesPerRank for `p.N` equal blocks of `geometry` seen by
