@@ -1,7 +1,7 @@
 # vl3 core: the contracts and data model every layer above builds on (Renderer, Compositor,
 # Loader, Communicator, Registry, Volume and SparseField, Image, Camera, timing, parsers).
 add_library(vl3_core STATIC
-  src/blend_engine.cpp src/camera.cpp src/compositor.cpp src/decomposition.cpp src/image.cpp src/image_pieces.cpp src/io.cpp src/loader.cpp
+  src/blend_engine.cpp src/camera.cpp src/compositor.cpp src/decomposition.cpp src/exchange_plan.cpp src/image.cpp src/image_pieces.cpp src/io.cpp src/loader.cpp
   src/parse.cpp src/renderer.cpp src/slab_loader.cpp src/sparse_field.cpp src/timing.cpp src/volume.cpp src/voxel_type.cpp
   src/wire.cpp src/wire_simd.cpp)
 add_library(vl3::core ALIAS vl3_core)

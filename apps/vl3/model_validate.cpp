@@ -67,13 +67,21 @@ std::vector<nlohmann::json> runMpi(const Run& run, int frames, const std::string
   return records;
 }
 
-// The prediction for a run, averaged over the cameras of its steady frames.
-Groups predictRun(const Run& run, int frames, const model::Parameters& m, const model::Refinements& refine) {
+// Whether a run's partials travelled as runs (--compress left to the model): as its records say.
+bool sentRuns(const std::vector<nlohmann::json>& records) {
+  std::size_t with = 0;
+  for (std::size_t i = kWarmUpFrames; i < records.size(); ++i) with += records[i].value("compress", false) ? 1 : 0;
+  return 2 * with > records.size() - kWarmUpFrames;
+}
+
+// The prediction for a run, averaged over the cameras of its steady frames; `runs` as it sent them.
+Groups predictRun(const Run& run, int frames, const model::Parameters& m, const model::Refinements& refine, bool runs) {
   Groups sum{};
   for (int frame = static_cast<int>(kWarmUpFrames); frame < frames; ++frame) {
     model::Problem p = runProblem(run.side, run.width, run.height, run.ranks, run.threads, frame, frames,
-                                  refine.footprint || refine.rayIntersection);
+                                  refine.footprint || refine.rayIntersection || refine.activePixels);
     p.wireScale = model::wireScaleOf("auto", run.compositor, run.ranks);  // the runs leave --wire to auto
+    p.runs = runs;
     const Groups g = groupsOf(model::predict(m, p, run.compositor, refine));
     for (std::size_t i = 0; i < sum.size(); ++i) sum[i] += g[i] / (frames - static_cast<double>(kWarmUpFrames));
   }
@@ -178,9 +186,7 @@ void writePlots(const std::vector<Run>& runs, const ValidateOptions& o) {
 int modelValidate(const ValidateOptions& options, std::ostream& out, std::ostream& err) {
   std::filesystem::create_directories(options.out);
   const int cores = model::nodeCores();
-  // The runs send uncompressed images, so active-pixels does not describe them.
-  model::Refinements refine = model::Refinements::parse(options.refine);
-  refine.activePixels = false;
+  const model::Refinements refine = model::Refinements::parse(options.refine);
   const Sizes sizes = options.quick ? Sizes{96, 256, 48, 96} : Sizes{160, 512, 80, 160};
   const int frames = options.quick ? std::min(options.frames, 5) : options.frames;
   auto runs = plannedRuns(options, sizes, cores);
@@ -206,10 +212,11 @@ int modelValidate(const ValidateOptions& options, std::ostream& out, std::ostrea
     const model::Parameters m = model::readCalibration(calibration).parameters;
     for (std::size_t i = 0; i < runs.size(); ++i) {
       const Run& run = runs[i];
-      measured[i].push_back(measuredGroups(runMpi(run, frames, options.backend, folder)));
+      const auto records = runMpi(run, frames, options.backend, folder);
+      measured[i].push_back(measuredGroups(records));
       if (round == 0 || options.calibration.empty()) {  // one calibration for all rounds: predict once
-        paper[i].push_back(predictRun(run, frames, m, model::Refinements::none()));
-        refined[i].push_back(predictRun(run, frames, m, refine));
+        paper[i].push_back(predictRun(run, frames, m, model::Refinements::none(), false));
+        refined[i].push_back(predictRun(run, frames, m, refine, sentRuns(records)));
       }
       err << "vl3: round " << round + 1 << "/" << options.repeats << ", " << run.scaling << " N=" << run.ranks << " "
           << run.compositor << ": measured total " << measured[i].back().back() << " s\n";

@@ -1,7 +1,6 @@
-// Radix-k exchange and the power-of-two fold. Groups are taken so that every member's
-// current composite covers a contiguous run of the visibility order. Every rank plans every
-// rank's rows and active rectangle round by round, so empty pieces are neither sent nor
-// awaited, and each round's blend sends the next round's pieces as soon as they are done.
+// Radix-k exchange and the power-of-two fold. Every rank plans every rank's rows and active
+// rectangle round by round (planExchange), so empty pieces are neither sent nor awaited, and
+// each round's blend sends the next round's pieces as soon as they are done.
 #include "radix_exchange.hpp"
 
 #include <algorithm>
@@ -17,47 +16,6 @@ constexpr int kFoldTag = 90;
 int indexOf(const std::vector<int>& ranks, int rank) {
   const auto it = std::find(ranks.begin(), ranks.end(), rank);
   return it == ranks.end() ? -1 : static_cast<int>(it - ranks.begin());
-}
-
-// Round `round`'s group of `position`: its members' positions and this one's index in it.
-struct Group {
-  std::vector<int> positions;
-  int member = 0;
-};
-
-Group groupOf(const std::vector<int>& factors, int round, int position) {
-  int stride = 1;
-  for (int r = 0; r < round; ++r) stride *= factors[static_cast<std::size_t>(r)];
-  const int k = factors[static_cast<std::size_t>(round)];
-  const int base = position / (stride * k) * (stride * k) + position % stride;
-  Group group;
-  group.member = (position - base) / stride;
-  for (int i = 0; i < k; ++i) group.positions.push_back(base + i * stride);
-  return group;
-}
-
-// Every position's rows and active rectangle before each round (and, last, after them all).
-struct Plan {
-  std::vector<std::vector<Rows>> rows;
-  std::vector<std::vector<PixelRect>> rects;
-};
-
-Plan planRounds(const std::vector<int>& factors, const std::vector<PixelRect>& start, int width, int height) {
-  const std::size_t n = start.size();
-  Plan plan{{std::vector<Rows>(n, Rows{0, height})}, {start}};
-  for (std::size_t r = 0; r < factors.size(); ++r) {
-    std::vector<Rows> rows(n);
-    std::vector<PixelRect> rects(n);
-    for (std::size_t p = 0; p < n; ++p) {
-      const Group group = groupOf(factors, static_cast<int>(r), static_cast<int>(p));
-      rows[p] = splitRows(plan.rows[r][p], factors[r], group.member);
-      for (int q : group.positions)
-        rects[p] = unite(rects[p], intersect(plan.rects[r][static_cast<std::size_t>(q)], rowsRect(rows[p], width)));
-    }
-    plan.rows.push_back(std::move(rows));
-    plan.rects.push_back(std::move(rects));
-  }
-  return plan;
 }
 
 }  // namespace
@@ -119,7 +77,7 @@ RegionResult StripCompositor::exchange(Communicator& comm, const Image& partial,
                 std::to_string(active.size()) + " compositing ranks");
   std::vector<PixelRect> start;
   for (int rank : active) start.push_back(rects[static_cast<std::size_t>(rank)]);
-  const Plan plan = planRounds(factors, start, width, partial.height());
+  const ExchangePlan plan = planExchange(factors, start, width, partial.height());
   const std::size_t last = factors.size();
   for (std::size_t p = 0; p < active.size(); ++p)
     result.holdings.push_back({active[p], plan.rows[last][p], plan.rects[last][p]});
@@ -131,7 +89,7 @@ RegionResult StripCompositor::exchange(Communicator& comm, const Image& partial,
   // Round r's pieces of `from` to the other members, rows `rows` of it (the whole of it, or one
   // of the next round's pieces as soon as it is blended).
   auto sendToGroup = [&](std::size_t round, const Held& from, int index) {
-    const Group group = groupOf(factors, static_cast<int>(round), position);
+    const ExchangeGroup group = exchangeGroupOf(factors, static_cast<int>(round), position);
     if (index == group.member) return;
     auto& slots = ws.outgoing[round % 2];
     slots.resize(group.positions.size());
@@ -144,7 +102,7 @@ RegionResult StripCompositor::exchange(Communicator& comm, const Image& partial,
   if (!factors.empty())
     for (int i = 0; i < factors[0]; ++i) sendToGroup(0, held, i);
   for (std::size_t round = 0; round < factors.size(); ++round) {
-    const Group group = groupOf(factors, static_cast<int>(round), position);
+    const ExchangeGroup group = exchangeGroupOf(factors, static_cast<int>(round), position);
     const Rows mine = plan.rows[round + 1][pos];
     std::vector<Piece> pieces(group.positions.size());
     ws.incoming.resize(std::max(ws.incoming.size(), pieces.size()));

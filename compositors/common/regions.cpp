@@ -17,10 +17,6 @@ enum HeaderField { kBegin, kEnd, kWidth, kFormat, kRuns, kX0, kY0, kX1, kY1, kFi
 
 bool transparent(const Rgba& p) { return p.r == 0.0f && p.g == 0.0f && p.b == 0.0f && p.a == 0.0f; }
 
-std::size_t pixelsIn(const PixelRect& r) {
-  return r.empty() ? 0 : static_cast<std::size_t>(r.width()) * static_cast<std::size_t>(r.height());
-}
-
 void appendBytes(Message& message, const void* data, std::size_t bytes) {
   const std::size_t old = message.size();
   message.resize(old + bytes);
@@ -178,14 +174,6 @@ void cpuBlend(const std::vector<Piece>& pieces, const Rows& region, const Rows& 
 }
 
 }  // namespace
-
-Rows splitRows(const Rows& rows, int pieces, int index) {
-  const long total = rows.count();
-  return {rows.begin + static_cast<int>(total * index / pieces),
-          rows.begin + static_cast<int>(total * (index + 1) / pieces)};
-}
-
-PixelRect rowsRect(const Rows& rows, int width) { return {0, rows.begin, width, rows.end}; }
 
 std::vector<PixelRect> activeRects(Communicator& comm, const PixelRect& mine) {
   const std::int32_t corners[4] = {mine.x0, mine.y0, mine.x1, mine.y1};

@@ -6,23 +6,14 @@
 
 #include "vl3/communicator.hpp"
 #include "vl3/compositor.hpp"
+#include "vl3/exchange_plan.hpp"
 #include "vl3/image.hpp"
 #include "vl3/timing.hpp"
 #include "vl3/wire.hpp"
 
 namespace vl3::compositing {
 
-struct Rows {
-  int begin = 0;
-  int end = 0;  // exclusive
-  int count() const { return end - begin; }
-  bool operator==(const Rows&) const = default;
-};
-
-// Piece `index` of `rows` split into `pieces` near-equal parts (some may be empty).
-Rows splitRows(const Rows& rows, int pieces, int index);
-// The rows as a rectangle of a `width`-wide frame.
-PixelRect rowsRect(const Rows& rows, int width);
+// Rows, splitRows and rowsRect are vl3/exchange_plan.hpp's, shared with the model.
 
 // Rows of the frame as one rank holds them: every pixel valid, transparent outside `active`.
 struct Held {

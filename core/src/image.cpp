@@ -34,7 +34,7 @@ void Image::setActive(const PixelRect& rect, double covered) {
 }
 
 double Image::transparentShare() const {
-  const double area = active_.empty() ? 0.0 : static_cast<double>(active_.width()) * active_.height();
+  const auto area = static_cast<double>(pixelsIn(active_));
   return covered_ < 0 || area <= 0 ? 0.0 : std::clamp(1.0 - covered_ / area, 0.0, 1.0);
 }
 
@@ -74,6 +74,10 @@ PixelRect unite(const PixelRect& a, const PixelRect& b) {
   if (a.empty()) return b.empty() ? PixelRect{} : b;
   if (b.empty()) return a;
   return {std::min(a.x0, b.x0), std::min(a.y0, b.y0), std::max(a.x1, b.x1), std::max(a.y1, b.y1)};
+}
+
+std::size_t pixelsIn(const PixelRect& rect) {
+  return rect.empty() ? 0 : static_cast<std::size_t>(rect.width()) * static_cast<std::size_t>(rect.height());
 }
 
 void toRgba8(const Rgba* pixels, std::size_t count, const glm::vec3& background, std::uint8_t* out) {

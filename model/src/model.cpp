@@ -11,6 +11,7 @@
 
 #include "vl3/compositor.hpp"
 #include "vl3/error.hpp"
+#include "vl3/exchange_plan.hpp"
 #include "vl3/names.hpp"
 #include "vl3/registry.hpp"
 
@@ -132,6 +133,17 @@ double T_Total(double render, double compositing) { return render + compositing;
 // ---- predict(): the same terms per stage, with refinements. ----
 namespace {
 
+// The fit of `compositor` measured at the rank count nearest `ranks` (in log2), if any.
+const RankNetwork* nearestFit(const std::vector<RankNetwork>& fits, int ranks, const std::string& compositor) {
+  if (ranks < 2) return nullptr;
+  const RankNetwork* best = nullptr;
+  for (const auto& e : fits)
+    if (e.compositor == compositor &&
+        (!best || std::abs(std::log2(double(e.ranks) / ranks)) < std::abs(std::log2(double(best->ranks) / ranks))))
+      best = &e;
+  return best;
+}
+
 class Assembler {
  public:
   Assembler(const Parameters& m, const Problem& p, const Refinements& r, const std::string& compositor)
@@ -141,6 +153,9 @@ class Assembler {
       fail("model", "the footprint refinement needs one footprint per rank");
     if (r.rayIntersection && p.samplesPerRank.size() != static_cast<std::size_t>(p.N))
       fail("model", "the ray-intersection refinement needs the samples of every rank");
+    if (!p.activeRects.empty() && (p.activeRects.size() != static_cast<std::size_t>(p.N) || p.width < 1 ||
+                                   p.height < 1 || (!p.order.empty() && p.order.size() != p.activeRects.size())))
+      fail("model", "active rectangles need one per rank, the frame's size, and an order of every rank");
     for (int rank = 0; rank < p.N; ++rank) largestSentShare_ = std::max(largestSentShare_, sentShare(rank));
   }
 
@@ -151,12 +166,44 @@ class Assembler {
   // Pixels of each partial image as compositors handle it: the paper's I_rank, or
   // with footprints, the whole frame (vl3's partial images are full frames).
   double framePixels() const { return r_.footprint ? p_.I_Output : I_rank(p_); }
-  // Share of a frame's pixels that travel: all of them, or only the active ones.
+  // Without active rectangles, the share of a frame's pixels that travel: all of them, or with
+  // active-pixels its footprint's share (with runs, of that the non-transparent share).
   double sentShare(int r) const {
     if (!r_.activePixels) return 1.0;
-    return std::min(1.0, renderPixels(r) * p_.activeFraction / std::max(1.0, framePixels()));
+    return std::min(1.0, renderPixels(r) * runsShare() / std::max(1.0, framePixels()));
   }
   double largestSentShare() const { return largestSentShare_; }
+  double runsShare() const { return p_.runs ? p_.activeFraction : 1.0; }
+
+  // ---- active-pixels with rectangles: the pixels the compositors' plan sends. ----
+  bool planned() const { return r_.activePixels && !p_.activeRects.empty(); }
+  // Bytes of `pixels` of planned rectangles as they travel: in the wire format, with runs only
+  // the covered share (the footprints over their rectangles) of the non-transparent ones.
+  double plannedBytes(double pixels) const {
+    double share = 1;
+    if (p_.runs) {
+      double covered = 0, rects = 0;
+      for (int r = 0; r < p_.N; ++r) {
+        covered += renderPixels(r);
+        rects += static_cast<double>(pixelsIn(p_.activeRects[static_cast<std::size_t>(r)]));
+      }
+      share = (rects > 0 ? std::min(1.0, covered / rects) : 1.0) * p_.activeFraction;
+    }
+    return pixels * share * m_.d_pixel * p_.wireScale;
+  }
+  PixelRect rectOf(int rank) const { return p_.activeRects[static_cast<std::size_t>(rank)]; }
+  // The most any rank receives in the fold and in each round, and the root in the gather.
+  struct Traffic {
+    double fold = 0;
+    std::vector<double> rounds;
+    double gather = 0;
+  };
+  Traffic busiest() const {
+    const PlannedTraffic planned = plannedTraffic(p_, compositor_);
+    Traffic traffic{*std::max_element(planned.fold.begin(), planned.fold.end()), {}, planned.gather};
+    for (const auto& round : planned.rounds) traffic.rounds.push_back(*std::max_element(round.begin(), round.end()));
+    return traffic;
+  }
   // One-way time of a message: s + bytes / BW_Node, or the measured curve; with packing,
   // the compositor's encoding and decoding of it. `concurrent`: every rank exchanges at
   // once, so with shared cores each gets its share of a core (serial direct-send's
@@ -192,15 +239,8 @@ class Assembler {
     return own && (!shared || own->ranks == shared->ranks) ? own : shared;
   }
   const RankNetwork* gatherAt(int ranks) const { return r_.serialGather ? nearest(m_.gathers, ranks, "") : nullptr; }
-  // The fit of `compositor` measured at the rank count nearest `ranks` (in log2), if any.
   static const RankNetwork* nearest(const std::vector<RankNetwork>& fits, int ranks, const std::string& compositor) {
-    if (ranks < 2) return nullptr;
-    const RankNetwork* best = nullptr;
-    for (const auto& e : fits)
-      if (e.compositor == compositor &&
-          (!best || std::abs(std::log2(double(e.ranks) / ranks)) < std::abs(std::log2(double(best->ranks) / ranks))))
-        best = &e;
-    return best;
+    return nearestFit(fits, ranks, compositor);
   }
   double bus(double bytes) const { return m_.BW_SystemBus > 0 ? bytes / m_.BW_SystemBus : 0.0; }
   // Loading a block: over the bus, or with upload-fixed a fixed cost plus the marginal
@@ -303,7 +343,7 @@ class Assembler {
     out.network = measured ? measured->s : m_.s;
     tally_.count = 1;
     for (int r = 1; r < p_.N; ++r) {
-      const double bytes = image * sentShare(r);
+      const double bytes = planned() ? plannedBytes(static_cast<double>(pixelsIn(rectOf(r)))) : image * sentShare(r);
       out.network += measured ? bytes / measured->BW_Node : message(bytes, false) - m_.s;
       tally_.bytes += bytes;
     }
@@ -315,8 +355,14 @@ class Assembler {
   void parallel(Prediction& out) const {
     const int n = p_.N;
     const double strip = framePixels() * m_.d_pixel * p_.wireScale / n;
-    out.network = messages(n - 1, strip * largestSentShare());
-    if (r_.gatherToRoot && !streamsShares()) out.network += gather();
+    if (planned()) {
+      const Traffic traffic = busiest();
+      out.network = messages(n - 1, plannedBytes(traffic.rounds.front()) / std::max(1, n - 1));
+      if (r_.gatherToRoot && !streamsShares()) out.network += gather(traffic);
+    } else {
+      out.network = messages(n - 1, strip * largestSentShare());
+      if (r_.gatherToRoot && !streamsShares()) out.network += gather();
+    }
     out.compositeUpload = n * compositeBus(framePixels() * m_.d_pixel / n);
     out.compositeReadback = n * compositeReadbackBus(p_.I_Output * m_.d_pixel / n);
     out.blend = blendLayers(n, framePixels() / n);
@@ -325,21 +371,25 @@ class Assembler {
   // Rounds of k-way exchanges over a shrinking region, then the gather to rank 0.
   void radix(Prediction& out, const std::vector<int>& factors, int foldedPairs) const {
     double region = framePixels();
+    const Traffic traffic = planned() ? busiest() : Traffic{};
     if (foldedPairs > 0) {  // binary swap's fold: one whole image across, blended
-      out.network += messages(1, region * m_.d_pixel * p_.wireScale * largestSentShare());
+      out.network +=
+          messages(1, planned() ? plannedBytes(traffic.fold) : region * m_.d_pixel * p_.wireScale * largestSentShare());
       out.blend += blendLayers(2, region);
       out.compositeUpload += 2 * compositeBus(region * m_.d_pixel);
       out.compositeReadback += compositeReadbackBus(region * m_.d_pixel);
     }
-    for (int k : factors) {
+    for (std::size_t round = 0; round < factors.size(); ++round) {
+      const int k = factors[round];
       const double piece = region / k;
-      out.network += messages(k - 1, piece * m_.d_pixel * p_.wireScale * largestSentShare());
+      out.network += messages(k - 1, planned() ? plannedBytes(traffic.rounds[round]) / std::max(1, k - 1)
+                                               : piece * m_.d_pixel * p_.wireScale * largestSentShare());
       out.blend += blendLayers(k, piece);
       out.compositeUpload += k * compositeBus(piece * m_.d_pixel);
       out.compositeReadback += compositeReadbackBus(piece * m_.d_pixel);
       region = piece;
     }
-    if (!streamsShares()) out.network += gather();
+    if (!streamsShares()) out.network += planned() ? gather(traffic) : gather();
   }
 
   // Each rank's share encoded where it is and the pieces gathered (T_Encode, T_Stream); the
@@ -364,6 +414,11 @@ class Assembler {
   double gather() const {
     const double strip = p_.I_Output * m_.d_pixel * p_.wireScale / p_.N;
     return messages(p_.N - 1, strip * largestSentShare()) + localCopy(strip);
+  }
+  // The planned gather: the root receives each other holder's active part of its strip in turn.
+  double gather(const Traffic& traffic) const {
+    const double strip = p_.I_Output * m_.d_pixel * p_.wireScale / p_.N;
+    return messages(p_.N - 1, plannedBytes(traffic.gather) / std::max(1, p_.N - 1)) + localCopy(strip);
   }
 
  private:
@@ -393,6 +448,28 @@ double firstLayerCopySeconds(const Parameters& m, double pixels, bool curve) {
 std::vector<int> exchangeRounds(const std::string& compositor, int ranks) {
   const ExchangeShape& shape = requireExchange(compositor);
   return shape.kind == ExchangeShape::Kind::SwapRounds ? shape.rounds(ranks) : std::vector<int>{};
+}
+
+double linkBytesPerSecond(const Parameters& m, int ranks) {
+  if (const RankNetwork* measured = nearestFit(m.exchanges, std::max(2, ranks), ""); measured && measured->BW_Node > 0)
+    return measured->BW_Node;
+  return std::max(0.0, m.BW_Node);
+}
+
+bool predictedRuns(const Parameters& m, const Problem& p, std::optional<bool> compress, WireFormat wire) {
+  CompositeOptions options;
+  options.compress = compress.value_or(false);
+  options.compressAuto = !compress.has_value();
+  options.wire = wire;
+  const double link = linkBytesPerSecond(m, p.N);
+  options.linkBytesPerSecond = link > 0 ? link : kDefaultLinkBytesPerSecond;
+  options.runsSecondsPerPixel = kRunsSecondsPerPixel;
+  double covered = 0, rects = 0;
+  for (std::size_t r = 0; r < p.activeRects.size() && r < p.footprints.size(); ++r) {
+    covered += p.footprints[r];
+    rects += static_cast<double>(pixelsIn(p.activeRects[r]));
+  }
+  return sendsRuns(options, rects > 0 ? std::clamp(1.0 - covered / rects, 0.0, 1.0) : 0.0);
 }
 
 int nodeCores() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
@@ -469,6 +546,51 @@ double sharingSlowdown(const std::vector<SharingSlowdown>& measured, double load
       return points[i - 1].factor + f * (points[i].factor - points[i - 1].factor);
     }
   return points.back().factor;
+}
+
+PlannedTraffic plannedTraffic(const Problem& p, const std::string& compositor) {
+  const ExchangeShape& shape = requireExchange(compositor);
+  const auto n = static_cast<std::size_t>(p.N);
+  if (p.activeRects.size() != n) fail("model", "planned traffic needs one active rectangle per rank");
+  PlannedTraffic traffic{std::vector<double>(n, 0.0), {}, 0.0};
+  auto pixels = [](const PixelRect& rect) { return static_cast<double>(pixelsIn(rect)); };
+  if (shape.kind == ExchangeShape::Kind::Gather) {  // every other rank's rectangle to the root
+    for (std::size_t r = 1; r < n; ++r) traffic.gather += pixels(p.activeRects[r]);
+    return traffic;
+  }
+  std::vector<int> front = p.order;
+  if (front.empty())
+    for (int r = 0; r < p.N; ++r) front.push_back(r);
+  // The fold: each pair's back sends its rectangle to its front, which holds both after.
+  const int folded = shape.foldsToPowerOfTwo ? p.N - largestPowerOfTwo(p.N) : 0;
+  std::vector<int> ranks;
+  std::vector<PixelRect> rects;
+  for (std::size_t i = 0; i < n; ++i) {
+    const bool paired = static_cast<int>(i) < 2 * folded;
+    if (paired && i % 2 == 1) continue;
+    PixelRect rect = p.activeRects[static_cast<std::size_t>(front[i])];
+    if (paired) {
+      const PixelRect back = p.activeRects[static_cast<std::size_t>(front[i + 1])];
+      traffic.fold[static_cast<std::size_t>(front[i])] = pixels(back);
+      rect = unite(rect, back);
+    }
+    ranks.push_back(front[i]);
+    rects.push_back(rect);
+  }
+  const int exchanging = static_cast<int>(ranks.size());
+  const std::vector<int> factors = shape.kind == ExchangeShape::Kind::DirectSend         ? std::vector<int>{exchanging}
+                                   : !shape.foldsToPowerOfTwo && !p.radixFactors.empty() ? p.radixFactors
+                                                                                         : shape.rounds(exchanging);
+  const ExchangePlan plan = planExchange(factors, rects, p.width, p.height);
+  for (std::size_t round = 0; round < factors.size(); ++round) {
+    traffic.rounds.emplace_back(n, 0.0);
+    for (std::size_t pos = 0; pos < ranks.size(); ++pos)
+      traffic.rounds.back()[static_cast<std::size_t>(ranks[pos])] =
+          pixelsReceived(plan, factors, static_cast<int>(round), static_cast<int>(pos), p.width);
+  }
+  for (std::size_t pos = 0; pos < ranks.size(); ++pos)
+    if (ranks[pos] != 0) traffic.gather += pixels(plan.rects.back()[pos]);
+  return traffic;
 }
 
 namespace {

@@ -352,13 +352,14 @@ bool fitOne(const std::vector<std::pair<double, double>>& points, double& coeffi
   return coefficient > 0;
 }
 
-// The messages the model puts on a record's critical path (vl3's full-frame partials,
-// the gather to the root), or none: a single rank, a compressed exchange (its bytes
-// depend on the image), a compositor the model does not know, or no network stage.
+// The messages the model puts on a record's critical path (the exchange, the gather to the
+// root), carrying the bytes the busiest rank received as the record measured them (active
+// rectangles, runs and the wire format as they travelled; records from before counters per
+// rank: full frames in the record's wire); none for a single rank, a compositor the model
+// does not know, or no network stage.
 std::optional<MessageTally> networkTally(const nlohmann::json& r, const std::string& compositor, int ranks,
                                          double pixels, const Parameters& m) {
-  if (ranks < 2 || stage(r, "network") <= 0 || r.value("compress", false) || !modelsCompositor(compositor))
-    return std::nullopt;
+  if (ranks < 2 || stage(r, "network") <= 0 || !modelsCompositor(compositor)) return std::nullopt;
   Problem p;
   p.N = ranks;
   p.I_Output = pixels;
@@ -367,7 +368,13 @@ std::optional<MessageTally> networkTally(const nlohmann::json& r, const std::str
   Refinements fullFrames;
   fullFrames.footprint = true;
   fullFrames.gatherToRoot = true;
-  return criticalPathMessages(m, p, compositor, fullFrames);
+  MessageTally tally = criticalPathMessages(m, p, compositor, fullFrames);
+  const double received = r.contains("counters_max_rank") ? r["counters_max_rank"].value("bytes_received", 0.0) : 0.0;
+  if (received > 0)
+    tally.bytes = received;
+  else if (r.value("compress", false))
+    return std::nullopt;  // its bytes depend on the image
+  return tally;
 }
 
 // upload-fixed: upload = T_UploadFixed + bytes / BW_UploadMarginal, kept where both are
@@ -523,16 +530,20 @@ double blendFactorOf(const std::vector<nlohmann::json>& records, const Parameter
   return medianOf(ratios);  // 0 without records; robust to a frame whose rank was preempted
 }
 
-double wireScaleOf(const std::string& wire, const std::string& compositor, int ranks) {
+WireFormat wireFormatOf(const std::string& wire, const std::string& compositor, int ranks) {
   // auto differs by compositor: its encodings decide the format, as the run decides it.
-  const auto format = wire == "auto" ? autoWire(&requireExchange(compositor), ranks)
-                                     : wireFormatNamed(wire).value_or(WireFormat::Float32);
+  return wire == "auto" ? autoWire(&requireExchange(compositor), ranks)
+                        : wireFormatNamed(wire).value_or(WireFormat::Float32);
+}
+
+double wireScaleOf(const std::string& wire, const std::string& compositor, int ranks) {
+  const WireFormat format = wireFormatOf(wire, compositor, ranks);
   return static_cast<double>(wireBytesPerPixel(format)) / static_cast<double>(wireBytesPerPixel(WireFormat::Float32));
 }
 
 std::vector<CompositorPrediction> predictFrame(const Parameters& m, const Geometry& geometry, int width, int height,
                                                double step, int ranks, double threadsPerRank, const Camera& camera,
-                                               bool compressed, const std::vector<std::string>& available,
+                                               std::optional<bool> compress, const std::vector<std::string>& available,
                                                const std::string& codec, bool onRoot, const std::string& wire) {
   Problem p;
   p.codec = codec;
@@ -544,12 +555,12 @@ std::vector<CompositorPrediction> predictFrame(const Parameters& m, const Geomet
   p.ranksPerNode = ranks;
   p.threadsPerRank = threadsPerRank;
   measureBlockFootprints(p, geometry, camera, width, height, step);
-  Refinements refine = Refinements::all();
-  refine.activePixels = compressed;
+  const Refinements refine = Refinements::all();
   std::vector<CompositorPrediction> out;
   for (const auto& name : available) {
     if (!modelsCompositor(name)) continue;
     p.wireScale = wireScaleOf(wire, name, ranks);
+    p.runs = predictedRuns(m, p, compress, wireFormatOf(wire, name, ranks));
     out.push_back({name, predict(m, p, name, refine)});
   }
   return out;

@@ -1,5 +1,5 @@
-// Block footprints and samples per rank for the model's geometric refinements: a
-// subsampled grid of camera rays clipped against each block's owned box (slab test).
+// Block footprints, their bounding rectangles and samples per rank for the model's refinements:
+// a subsampled grid of camera rays clipped against each block's owned box (slab test).
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -38,6 +38,10 @@ void measureBlockFootprints(Problem& p, const Geometry& geometry, const Camera& 
   const double step = worldStep(geometry, stepVoxels);
   p.footprints.assign(static_cast<std::size_t>(p.N), 0.0);
   p.samplesPerRank.assign(static_cast<std::size_t>(p.N), 0.0);
+  p.activeRects.assign(static_cast<std::size_t>(p.N), PixelRect{});
+  p.width = width;
+  p.height = height;
+  p.order = decomposition.visibilityOrder(camera, geometry);
   double hitRays = 0, totalSamples = 0;
   for (int py = stride / 2; py < height; py += stride)
     for (int px = stride / 2; px < width; px += stride) {
@@ -49,6 +53,10 @@ void measureBlockFootprints(Problem& p, const Geometry& geometry, const Camera& 
         if (length <= 0) continue;
         const auto r = static_cast<std::size_t>(block.id);
         p.footprints[r] += perRay;
+        // The pixels this ray stands for, within the frame: the footprint's bounding box.
+        const int x0 = px - stride / 2, y0 = py - stride / 2;
+        p.activeRects[r] =
+            unite(p.activeRects[r], intersect({x0, y0, x0 + stride, y0 + stride}, {0, 0, width, height}));
         p.samplesPerRank[r] += perRay * length / step;
         hitRays += perRay;
         totalSamples += perRay * length / step;

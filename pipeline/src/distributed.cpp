@@ -251,8 +251,14 @@ class RankDriver final : public FrameDriver {
     range_ = globalRange(comm, block_.data);
     agreeOnPhase(comm, [&] {
       renderer_ = registries.backends.create(scene.backend, "backend", scene.device);
-      const auto& entry = registries.compositors.resolve(
-          choose ? choose(block_.global, comm.size(), autoChoice_) : scene.compositor, "compositor");
+      const CompositingChoice choice =
+          choose ? choose(block_.global, comm.size()) : CompositingChoice{scene.compositor, nullptr, 0};
+      const auto& entry = registries.compositors.resolve(choice.compositor, "compositor");
+      autoChoice_ = choice.why;
+      if (choice.linkBytesPerSecond > 0) {
+        linkBytesPerSecond_ = choice.linkBytesPerSecond;
+        linkFrom_ = scene.calibration;
+      }
       compositorName_ = entry.name;
       compositor_ = entry.factory(scene.device);
       compositor_->check(comm.size(), compositeOptions());
@@ -311,6 +317,11 @@ class RankDriver final : public FrameDriver {
     // Runs as this rank sent them last (left to the model: where they paid for its partial).
     mine["compress"] = sendsRuns(compositeOptions(), partial_.transparentShare());
     mine["compress_auto"] = !scene_.compress.has_value();
+    if (!scene_.compress.has_value())
+      mine["compress_weighed"] = {{"transparent_share", partial_.transparentShare()},
+                                  {"link_bytes_per_second", linkBytesPerSecond_},
+                                  {"link_from", linkFrom_},
+                                  {"runs_seconds_per_pixel", kRunsSecondsPerPixel}};
     mine["wire"] = wireFormatName(wire_);
     if (!wireChoice_.is_null()) mine["wire_auto"] = wireChoice_;
     if (!autoChoice_.is_null()) mine["compositor_auto"] = autoChoice_;
@@ -319,15 +330,10 @@ class RankDriver final : public FrameDriver {
   }
 
  private:
-  // Runs left to the model cost, per pixel, what this project's machine measured
-  // (bench/bench_composite.cpp, docs/distributed.md): MPI's shared memory moved 14 GB/s and the
-  // run encoder took 1 ns more per active pixel than raw.
-  static constexpr double kLinkBytesPerSecond = 14e9, kRunsSecondsPerPixel = 1e-9;
-
   CompositeOptions compositeOptions() const {
     CompositeOptions options{scene_.radixK, scene_.compress.value_or(false), blendEngine_.get(), wire_};
     options.compressAuto = !scene_.compress.has_value();
-    options.linkBytesPerSecond = kLinkBytesPerSecond;
+    options.linkBytesPerSecond = linkBytesPerSecond_;
     options.runsSecondsPerPixel = kRunsSecondsPerPixel;
     return options;
   }
@@ -342,6 +348,9 @@ class RankDriver final : public FrameDriver {
   std::unique_ptr<BlendEngine> blendEngine_;
   std::string compositorName_;
   nlohmann::json autoChoice_;  // why --compositor auto chose what it did
+  // What runs left to the model save per byte: the calibration's link, else this project's.
+  double linkBytesPerSecond_ = kDefaultLinkBytesPerSecond;
+  std::string linkFrom_ = "default";
   WireFormat wire_ = WireFormat::Float32;
   nlohmann::json wireChoice_;  // why --wire auto chose what it did
   Image partial_;              // the renderer's buffer, kept across frames

@@ -5,6 +5,7 @@
 #include <algorithm>
 
 #include "compositing_fixtures.hpp"
+#include "vl3/model/model.hpp"
 
 namespace vl3 {
 namespace {
@@ -125,6 +126,33 @@ TEST_P(EveryCompositor, RanksWithEmptyFootprintsSendNothing) {
   for (int r : {0, 1, 3}) {
     if (GetParam() == "serial-direct-send") {
       EXPECT_EQ(outcome.bytesSentByRank[static_cast<std::size_t>(r)], 0.0) << "rank " << r;
+    }
+  }
+}
+
+// The model's plan of what each rank receives (active-pixels) is what the compositor sends: per
+// rank, the planned pixels at 16 bytes, plus at most one 36-byte header per message.
+TEST_P(EveryCompositor, TheModelPlansTheBytesEachRankReceives) {
+  std::vector<std::pair<std::string, Partials>> cases;
+  for (const auto& [cameraName, camera] : test::compositingCameras())
+    for (int ranks = 1; ranks <= 8; ++ranks)
+      cases.emplace_back(cameraName + ", " + std::to_string(ranks) + " ranks", renderPartials(ranks, camera));
+  cases.emplace_back("sparse, 6 ranks", sparsePartials());
+  for (const auto& [name, partials] : cases) {
+    model::Problem p;
+    p.N = static_cast<int>(partials.images.size());
+    p.width = p.height = kCompositingSide;
+    p.order = partials.order;
+    for (const Image& image : partials.images) p.activeRects.push_back(image.active());
+    const model::PlannedTraffic planned = model::plannedTraffic(p, GetParam());
+    const Outcome outcome = compositeInProcess(GetParam(), partials);
+    for (int r = 0; r < p.N; ++r) {
+      const auto rank = static_cast<std::size_t>(r);
+      double pixels = planned.fold[rank] + (r == 0 ? planned.gather : 0.0);
+      for (const auto& round : planned.rounds) pixels += round[rank];
+      const double headers = outcome.bytesReceivedByRank[rank] - 16 * pixels;
+      EXPECT_GE(headers, 0.0) << name << ", rank " << r;
+      EXPECT_LE(headers, 36.0 * (2 * p.N + static_cast<double>(planned.rounds.size()) * p.N)) << name << ", rank " << r;
     }
   }
 }

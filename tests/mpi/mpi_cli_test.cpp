@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "test_support.hpp"
+#include "vl3/compositor.hpp"
 #include "vl3/io.hpp"
 #include "vl3/registry.hpp"
 #include "vl3/wire.hpp"
@@ -453,6 +454,18 @@ TEST(MpiCli, AutoCompositorFollowsTheCalibratedModel) {
     if (total.get<double>() < best) best = total.get<double>(), fastest = name;
   EXPECT_EQ(fastest, record["compositor"].get<std::string>());
   EXPECT_EQ(why["predicted_total"].size(), 4u);
+  // --compress unset: the calibration measured no link (--no-network), so this project's stands in.
+  EXPECT_EQ(record["compress_weighed"]["link_from"], "default") << record.dump();
+  EXPECT_EQ(record["compress_weighed"]["link_bytes_per_second"].get<double>(), kDefaultLinkBytesPerSecond);
+  // With a measured link the runs weigh that one.
+  auto measured = calibration;
+  measured["parameters"]["BW_Node"] = 3e9;
+  const std::string linked = folder + "/linked.json";
+  std::ofstream(linked) << measured.dump();
+  ASSERT_EQ(run(mpiexec(2) + VL3_BINARY + kScene + " --calibration " + linked + " --timings " + timings).exitCode, 0);
+  const auto weighed = nlohmann::json::parse(readTextFile(timings))["compress_weighed"];
+  EXPECT_EQ(weighed["link_from"], linked) << weighed.dump();
+  EXPECT_EQ(weighed["link_bytes_per_second"].get<double>(), 3e9);
   // The dry run under the same mpiexec predicts for 4 ranks and renders nothing.
   std::filesystem::remove(out);
   const auto dry = run(mpiexec(4) + VL3_BINARY + kScene + " --backend tbb --dry-run --calibration " + folder +

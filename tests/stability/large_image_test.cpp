@@ -74,7 +74,7 @@ TEST(LargeImage, EveryCompositorAt16384Squared) {
 TEST(LargeImage, UncompressedFrameMessageRoundTrips) {
   const Image frame = sparseFrame();
   Image decoded(kSide, kSide);
-  const compositing::Rows all{0, kSide};
+  const Rows all{0, kSide};
   runInProcess(2, [&](Communicator& comm) {
     if (comm.rank() == 1) {
       compositing::Outgoing outgoing;

@@ -52,7 +52,9 @@ Partials renderPartials(int ranks, const Camera& camera) {
 
 Outcome compositeInProcess(const std::string& name, const Partials& partials, const CompositeOptions& options,
                            const ComponentSettings& settings) {
-  Outcome outcome{Image(kCompositingSide, kCompositingSide), 0.0, std::vector<double>(partials.images.size()), {}};
+  const std::size_t ranks = partials.images.size();
+  Outcome outcome{
+      Image(kCompositingSide, kCompositingSide), 0.0, std::vector<double>(ranks), std::vector<double>(ranks), {}};
   std::mutex mutex;
   runInProcess(static_cast<int>(partials.images.size()), [&](Communicator& comm) {
     auto compositor = builtinRegistries().compositors.create(name, "compositor", settings);
@@ -63,6 +65,7 @@ Outcome compositeInProcess(const std::string& name, const Partials& partials, co
     std::lock_guard lock(mutex);
     outcome.bytesSent += comm.bytesSent();
     outcome.bytesSentByRank[static_cast<std::size_t>(comm.rank())] = comm.bytesSent();
+    outcome.bytesReceivedByRank[static_cast<std::size_t>(comm.rank())] = comm.bytesReceived();
     if (comm.rank() != 0) return;
     outcome.image = std::move(result);
     outcome.rootCounters = timer.counters();

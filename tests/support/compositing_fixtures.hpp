@@ -30,6 +30,7 @@ struct Outcome {
   Image image;
   double bytesSent = 0;
   std::vector<double> bytesSentByRank;
+  std::vector<double> bytesReceivedByRank;
   std::map<std::string, double, std::less<>> rootCounters;  // rank 0's timer's counters
 };
 // Compositor `name`, made with `settings` (its own, as --flags give them), over

@@ -108,7 +108,8 @@ TEST(Model, RefinementsChangeOnlyTheirTerms) {
   Refinements shared;
   shared.sharedCores = true;
   EXPECT_DOUBLE_EQ(predict(m, p, "parallel-direct-send", shared).render, 4 * T_GPURender(m, p));
-  // Active pixels: a quarter of the pixels travel, so a quarter of the bytes.
+  // Active pixels with runs, no rectangles: a quarter of the pixels travel, so a quarter of the bytes.
+  p.runs = true;
   p.activeFraction = 0.25;
   Refinements active;
   active.activePixels = true;
@@ -146,6 +147,90 @@ TEST(Model, BlockFootprintsCoverTheVolumeOnce) {
   EXPECT_NEAR(samples, one.samplesPerRank[0], 1e-6 * samples);
   EXPECT_GT(pixels, one.footprints[0]);
   EXPECT_LT(one.footprints[0], 256.0 * 256.0);
+}
+
+// Each block's rectangle holds its footprint and lies in the frame; in the middle of a
+// perspective view of eight blocks, none covers the whole frame.
+TEST(Model, BlockRectanglesHoldTheirFootprints) {
+  Geometry g;
+  g.dims = Index3(64);
+  Problem p;
+  p.N = 8;
+  measureBlockFootprints(p, g, orbitCamera(g, 30, 20, 1.0), 300, 200, 1.0);
+  ASSERT_EQ(p.activeRects.size(), 8u);
+  EXPECT_EQ(p.width, 300);
+  EXPECT_EQ(p.height, 200);
+  EXPECT_EQ(p.order.size(), 8u);
+  for (int r = 0; r < 8; ++r) {
+    const PixelRect& rect = p.activeRects[static_cast<std::size_t>(r)];
+    EXPECT_EQ(intersect(rect, {0, 0, 300, 200}), rect) << "rank " << r;
+    EXPECT_GE(static_cast<double>(pixelsIn(rect)), p.footprints[static_cast<std::size_t>(r)]) << "rank " << r;
+    EXPECT_LT(pixelsIn(rect), 300u * 200u) << "rank " << r;
+  }
+}
+
+// Active rectangles: rank 1's block covers a 50 x 10 corner, rank 0's the whole frame. Parallel
+// direct-send then moves rank 1's corner to rank 0 (rows 0-49) and rank 0's rows 50-99 to rank 1,
+// the larger on the critical path, and the gather brings rank 1's strip, which rank 0 filled.
+TEST(Model, ActiveRectanglesDecideTheBytesOnTheCriticalPath) {
+  const auto m = handParameters();
+  Problem p;
+  p.N = 2;
+  p.I_Output = 100 * 100;
+  p.width = p.height = 100;
+  p.activeRects = {{0, 0, 100, 100}, {0, 0, 50, 10}};
+  p.footprints = {100 * 100, 50 * 10};
+  Refinements r;
+  r.activePixels = r.footprint = r.gatherToRoot = true;
+  const auto planned = plannedTraffic(p, "parallel-direct-send");
+  EXPECT_EQ(planned.rounds.front(), (std::vector<double>{500, 5000}));
+  EXPECT_EQ(planned.gather, 5000);
+  EXPECT_DOUBLE_EQ(criticalPathMessages(m, p, "parallel-direct-send", r).bytes, (5000 + 5000) * m.d_pixel);
+  // Serial direct-send brings rank 1's corner alone; half a float32's bytes in half.
+  p.wireScale = 0.5;
+  EXPECT_DOUBLE_EQ(criticalPathMessages(m, p, "serial-direct-send", r).bytes, 500 * m.d_pixel * 0.5);
+  // With runs, only the covered share travels: the footprints over their rectangles, here all.
+  p.runs = true;
+  p.activeFraction = 0.5;
+  EXPECT_DOUBLE_EQ(criticalPathMessages(m, p, "serial-direct-send", r).bytes, 500 * m.d_pixel * 0.5 * 0.5);
+  // Binary swap at 3 ranks folds the back of the first pair into its front.
+  p.N = 3;
+  p.activeRects.push_back({10, 10, 20, 30});
+  p.footprints.push_back(200);
+  p.order = {2, 1, 0};
+  EXPECT_EQ(plannedTraffic(p, "binary-swap").fold, (std::vector<double>{0, 0, 500}));
+  p.order = {1, 2};
+  EXPECT_THROW(predict(m, p, "binary-swap", r), Error);
+}
+
+// --compress left unset: runs where the transparent share of the rectangles saves more at the
+// calibrated link than the encoder costs; the link is the exchange fit nearest the rank count.
+TEST(Model, RunsArePredictedWhereTheyPay) {
+  Parameters m = handParameters();
+  m.BW_Node = 0;
+  EXPECT_EQ(linkBytesPerSecond(m, 4), 0.0);  // not measured
+  m.BW_Node = 2e9;
+  EXPECT_EQ(linkBytesPerSecond(m, 4), 2e9);
+  m.exchanges = {{2, 1e-6, 3e9, "", 0}, {8, 1e-6, 1e9, "", 0}, {4, 1e-6, 7e9, "radix-k", 0}};
+  EXPECT_EQ(linkBytesPerSecond(m, 4), 3e9);  // log2 distance ties: the first; radix-k's own is not shared
+  EXPECT_EQ(linkBytesPerSecond(m, 6), 1e9);
+  Problem p;
+  p.N = 2;
+  p.width = p.height = 100;
+  p.activeRects = {{0, 0, 100, 100}, {0, 0, 100, 100}};
+  p.footprints = {1000, 1000};  // a tenth covered: 16 B x 0.9 / 1 GB/s saves 14 ns a pixel
+  m.exchanges.clear();
+  m.BW_Node = 1e9;
+  EXPECT_TRUE(predictedRuns(m, p, std::nullopt, WireFormat::Float32));
+  EXPECT_TRUE(predictedRuns(m, p, std::nullopt, WireFormat::Byte));  // 4 B x 0.9: 3.6 ns, still more than 1 ns
+  m.BW_Node = 14e9;
+  EXPECT_FALSE(predictedRuns(m, p, std::nullopt, WireFormat::Byte));  // at 14 GB/s: 0.26 ns
+  m.BW_Node = 1e9;
+  p.footprints = {9990, 9990};
+  EXPECT_FALSE(predictedRuns(m, p, std::nullopt, WireFormat::Float32));
+  EXPECT_TRUE(predictedRuns(m, p, true, WireFormat::Float32));
+  p.footprints = {1000, 1000};
+  EXPECT_FALSE(predictedRuns(m, p, false, WireFormat::Float32));
 }
 
 // Paper section 5.1: serial direct-send's total flattens or rises at large N; parallel

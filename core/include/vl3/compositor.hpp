@@ -29,6 +29,11 @@ struct CompositeOptions {
 // Whether a partial `transparentShare` transparent in its active rectangle travels as runs:
 // --compress on, or left to the model and the bytes saved take longer than the encoding.
 bool sendsRuns(const CompositeOptions& options, double transparentShare);
+// What --compress auto weighs where no calibration gives this machine's link: this project's
+// machine measured (bench/bench_composite.cpp, docs/distributed.md) MPI's shared memory
+// moving 14 GB/s, and the run encoder taking 1 ns more per active pixel than raw rows.
+inline constexpr double kDefaultLinkBytesPerSecond = 14e9;
+inline constexpr double kRunsSecondsPerPixel = 1e-9;
 
 // How a compositor's exchange runs, as the performance model costs it (docs/model.md). Each
 // compositor folder declares its own (exchange.cpp), compiled in or not, so the model names no

@@ -25,6 +25,8 @@ struct PixelRect {
 PixelRect intersect(const PixelRect& a, const PixelRect& b);
 // The smallest rectangle holding both (an empty one adds nothing).
 PixelRect unite(const PixelRect& a, const PixelRect& b);
+// Its pixels (0 when empty).
+std::size_t pixelsIn(const PixelRect& rect);
 
 class Image {
  public:

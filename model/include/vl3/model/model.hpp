@@ -1,6 +1,7 @@
 // The paper's performance model (section 4, equations 1-16) with its parameters named
 // as in the paper, and named refinements beyond it, each switchable on its own.
 #pragma once
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -103,10 +104,20 @@ struct Problem {
   // Beyond the paper:
   std::vector<double> footprints;      // footprint: pixels each rank's block covers
   std::vector<double> samplesPerRank;  // ray-intersection: samples each rank takes
-  double activeFraction = 1;           // active-pixels: share of non-transparent pixels sent
-  int ranksPerNode = 1;                // shared-cores: ranks that share one node's cores
-  double threadsPerRank = 0;           // shared-cores: lanes each rank asks for (0: Frag_GPU)
-  std::vector<int> radixFactors;       // radix-k: the k-vector (empty: N's default factors)
+  // active-pixels: what travels is each rank's active rectangle (by rank, in a width x height
+  // frame: its block's footprint's bounding box), planned round by round as the compositors
+  // plan it (vl3/exchange_plan.hpp) over the ranks front to back in `order` (empty: rank
+  // order). Without rectangles, a rank sends its footprint's share of every piece.
+  std::vector<PixelRect> activeRects;
+  int width = 0, height = 0;
+  std::vector<int> order;
+  // Transparent runs skipped (--compress, or auto where they pay): of each active rectangle only
+  // its covered share (footprint over rectangle) times activeFraction travels.
+  bool runs = false;
+  double activeFraction = 1;      // share of a footprint's pixels that are not transparent
+  int ranksPerNode = 1;           // shared-cores: ranks that share one node's cores
+  double threadsPerRank = 0;      // shared-cores: lanes each rank asks for (0: Frag_GPU)
+  std::vector<int> radixFactors;  // radix-k: the k-vector (empty: N's default factors)
   // Streaming: every frame encoded in this codec (one of kModelCodecs; empty: none), by each
   // rank its share, or by rank 0 after a raw gather (encodeOnRoot).
   std::string codec;
@@ -121,7 +132,7 @@ struct Refinements {
   bool footprint = false;            // I_rank from each block's projected footprint, not I_Output/N
   bool rayIntersection = false;      // samples from the ray-block intersection, not Samples_Ray
   bool networkCurve = false;         // message-size-dependent network time from measured curves
-  bool activePixels = false;         // compressed exchange: only active pixels travel
+  bool activePixels = false;         // only each block's active rectangle travels (runs: its covered pixels)
   bool sharedCores = false;          // ranks sharing a node's cores slow each other
   bool splitBus = false;             // readback at BW_Readback instead of BW_SystemBus
   bool serialBlendPerImage = false;  // serial blend term inside N x [...] as in eq 11, not eq 12
@@ -251,9 +262,28 @@ std::vector<int> exchangeRounds(const std::string& compositor, int ranks);
 // Fills p.footprints and p.samplesPerRank for `p.N` equal blocks of `geometry` seen by
 // `camera` at width x height and a step in voxels, by casting a grid of at most
 // 256 x 256 rays against each block's box (the refinements footprint and
-// ray-intersection); also sets p.Samples_Ray to the mean samples per hit ray.
+// ray-intersection); also sets p.Samples_Ray to the mean samples per hit ray, and for
+// active-pixels each footprint's bounding rectangle, the frame's size and the visibility order.
 void measureBlockFootprints(Problem& p, const Geometry& geometry, const Camera& camera, int width, int height,
                             double stepVoxels);
+
+// active-pixels: the pixels each rank receives as `compositor` plans its exchange over p's
+// active rectangles (p.order front to back): in the fold and in each round, by rank; and the
+// pixels the root receives in the gather (serial direct-send: every other rank's rectangle).
+struct PlannedTraffic {
+  std::vector<double> fold;
+  std::vector<std::vector<double>> rounds;
+  double gather = 0;
+};
+PlannedTraffic plannedTraffic(const Problem& p, const std::string& compositor);
+
+// The link `--compress` left unset weighs for `ranks` ranks as the calibration measured it:
+// its compositing exchanges nearest that rank count, else its ping-pong BW_Node; 0 when it
+// measured neither (then kDefaultLinkBytesPerSecond stands in).
+double linkBytesPerSecond(const Parameters& m, int ranks);
+// Whether `p`'s partials travel as runs (compress: --compress, nullopt for the model's choice) in
+// `wire`: sendsRuns for the transparent share of the footprints' rectangles (dense blocks).
+bool predictedRuns(const Parameters& m, const Problem& p, std::optional<bool> compress, WireFormat wire);
 
 // This node's cores (at least 1), and the lanes a rank renders with for a --threads
 // value (0: all cores, as the CPU backends do).

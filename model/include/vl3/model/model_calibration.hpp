@@ -60,9 +60,10 @@ double copiedPixelsPerRank(const std::string& compositor, int ranks, double imag
 double blendFactorOf(const std::vector<nlohmann::json>& records, const Parameters& engine);
 
 // A prediction of one scene's frame for each compositor the model knows and `available`
-// names, with every refinement on (active-pixels only when `compressed`): the footprints
-// and samples of `ranks` equal blocks seen by `camera`, ranks sharing this node's cores
-// with `threadsPerRank` each; with `codec`, every frame encoded so (encode_on: `onRoot`).
+// names, with every refinement on: the footprints, their rectangles and samples of `ranks`
+// equal blocks seen by `camera`, ranks sharing this node's cores with `threadsPerRank` each,
+// runs as `compress` has them (nullopt: where they pay, predictedRuns); with `codec`, every
+// frame encoded so (encode_on: `onRoot`).
 struct CompositorPrediction {
   std::string compositor;
   Prediction stages;
@@ -70,11 +71,13 @@ struct CompositorPrediction {
 // What a --wire name (auto: the run's own choice for this compositor and rank count) sends per
 // pixel, over float32's 16 bytes: Problem::wireScale.
 double wireScaleOf(const std::string& wire, const std::string& compositor, int ranks);
+// The format a --wire name sends in for this compositor and rank count.
+WireFormat wireFormatOf(const std::string& wire, const std::string& compositor, int ranks);
 
 // `wire`: a --wire name; auto takes each compositor's own choice.
 std::vector<CompositorPrediction> predictFrame(const Parameters& m, const Geometry& geometry, int width, int height,
                                                double step, int ranks, double threadsPerRank, const Camera& camera,
-                                               bool compressed, const std::vector<std::string>& available,
+                                               std::optional<bool> compress, const std::vector<std::string>& available,
                                                const std::string& codec = "", bool onRoot = false,
                                                const std::string& wire = "float32");
 // The codec a scene's frames are encoded in as `m` can cost it: png when they are written

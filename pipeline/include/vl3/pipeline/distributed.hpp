@@ -24,10 +24,16 @@ void agreeOnPhase(Communicator& comm, const std::function<void()>& phase);
 
 // One rank per block (comm.size() blocks). Returns the frame reports on rank 0
 // (other ranks return theirs without records).
-// Names the compositor once the volume's global lattice is known: how `--compositor auto`
-// consults the model (model::compositorChooser), filling `why` with its reasons. Without one,
-// the scene's compositor is resolved by name ("auto": the first registered).
-using CompositorChooser = std::function<std::string(const Geometry& global, int ranks, nlohmann::json& why)>;
+// What the model decides once the volume's global lattice is known (model::compositorChooser):
+// the compositor (`--compositor auto` consults it) and why, and the link bandwidth that
+// `--compress` left unset weighs (0: none calibrated, kDefaultLinkBytesPerSecond). Without a
+// chooser, the scene's compositor is resolved by name ("auto": the first registered).
+struct CompositingChoice {
+  std::string compositor;
+  nlohmann::json why;
+  double linkBytesPerSecond = 0;
+};
+using CompositorChooser = std::function<CompositingChoice(const Geometry& global, int ranks)>;
 
 // The frame loop's driver for one rank of comm.size(): this rank reads and renders its own
 // block, and every frame is composited into rank 0's image with the chosen compositor.
