@@ -56,7 +56,7 @@ std::vector<int> StripCompositor::fold(Communicator& comm, const std::vector<int
 }
 
 RegionResult StripCompositor::exchange(Communicator& comm, const Image& partial, const std::vector<int>& order,
-                                       const CompositeOptions& options, StageTimer& timer, Rgba* frame) {
+                                       const CompositeOptions& options, StageTimer& timer, bool gathered, Rgba* frame) {
   const int width = partial.width();
   const Wire wire = wireOf(options, partial.transparentShare());
   Workspace& ws = workspace_;
@@ -118,16 +118,23 @@ RegionResult StripCompositor::exchange(Communicator& comm, const Image& partial,
     }
     pieces[static_cast<std::size_t>(group.member)] = pieceOf(held, mine, width);
     // The last round on a rank with the frame blends into the frame's rows: no copy after.
-    const bool intoFrame = frame && round + 1 == factors.size();
+    const bool lastRound = round + 1 == factors.size(), intoFrame = frame && lastRound;
     auto& buffer = ws.blended[round % 2];
     if (!intoFrame) buffer.resize(static_cast<std::size_t>(mine.count()) * static_cast<std::size_t>(width));
     Rgba* out = intoFrame ? frame + static_cast<std::ptrdiff_t>(mine.begin) * width : buffer.data();
     const Held next{mine, out, plan.rects[round + 1][pos]};
-    // Blended piece by piece of the next round's split, each sent as soon as it is done.
-    const int nextK = round + 1 < factors.size() ? factors[round + 1] : 1;
+    // Blended piece by piece of the next round's split, each sent as soon as it is done; after
+    // the last round, piece by piece of the gather to rank 0.
+    const bool toRoot = lastRound && gathered && comm.rank() != 0;
+    const int nextK = !lastRound ? factors[round + 1] : toRoot ? gatherPieces(mine) : 1;
+    if (toRoot) ws.gathering.resize(static_cast<std::size_t>(nextK));
     for (int c = 0; c < nextK; ++c) {
       blendPieces(pieces, mine, splitRows(mine, nextK, c), width, out, options, timer);
-      if (nextK > 1) sendToGroup(round + 1, next, c);
+      if (!lastRound && nextK > 1) sendToGroup(round + 1, next, c);
+      if (!toRoot) continue;
+      auto network = timer.measure(stage::network);
+      timer.count("pixels_sent", sendPiece(comm, 0, kGatherTag, next, splitRows(mine, nextK, c), width, wire,
+                                           ws.gathering[static_cast<std::size_t>(c)]));
     }
     held = next;
     result.buffer = intoFrame ? -1 : static_cast<int>(round % 2);
@@ -141,33 +148,38 @@ void StripCompositor::composite(Communicator& comm, const Image& partial, const 
                                 const CompositeOptions& options, Image& result, StageTimer& timer) {
   const int width = partial.width();
   if (comm.rank() == 0) sizeFrame(result, width, partial.height());
-  const auto mine = exchange(comm, partial, order, options, timer, comm.rank() == 0 ? result.pixels().data() : nullptr);
-  if (comm.rank() != 0) {
-    if (mine.holds) {
-      auto network = timer.measure(stage::network);
-      timer.count("pixels_sent", sendPiece(comm, 0, kGatherTag, mine.held, mine.held.rows, width,
-                                           wireOf(options, partial.transparentShare()), workspace_.single));
-      comm.flush();
-    }
+  const auto mine =
+      exchange(comm, partial, order, options, timer, true, comm.rank() == 0 ? result.pixels().data() : nullptr);
+  if (comm.rank() != 0) {  // its strip went to rank 0 as its last round blended it
+    auto network = timer.measure(stage::network);
+    comm.flush();
     return;
   }
   const Rows all{0, partial.height()};
   for (const Holding& holding : mine.holdings) {
     if (holding.rows.count() == 0 || (holding.rank == 0 && mine.inFrame)) continue;
-    Piece piece;
     if (holding.rank == 0) {
-      piece = pieceOf(mine.held, holding.rows, width);
-    } else {
-      auto network = timer.measure(stage::network);
-      piece = receivePiece(comm, holding.rank, kGatherTag, holding.rows, holding.active, width, workspace_.received);
+      blendPieces({pieceOf(mine.held, holding.rows, width)}, all, holding.rows, width, result.pixels().data(), options,
+                  timer);
+      continue;
     }
-    blendPieces({piece}, all, holding.rows, width, result.pixels().data(), options, timer);
+    const int pieces = gatherPieces(holding.rows);
+    for (int c = 0; c < pieces; ++c) {
+      const Rows rows = splitRows(holding.rows, pieces, c);
+      Piece piece;
+      {
+        auto network = timer.measure(stage::network);
+        piece = receivePiece(comm, holding.rank, kGatherTag, rows, intersect(holding.active, rowsRect(rows, width)),
+                             width, workspace_.received);
+      }
+      blendPieces({piece}, all, rows, width, result.pixels().data(), options, timer);
+    }
   }
 }
 
 void StripCompositor::compositeShare(Communicator& comm, const Image& partial, const std::vector<int>& order,
                                      const CompositeOptions& options, ImageShare& share, StageTimer& timer) {
-  auto mine = exchange(comm, partial, order, options, timer);
+  auto mine = exchange(comm, partial, order, options, timer, false, nullptr);
   share = ImageShare{partial.width(), partial.height(), mine.held.rows.begin, mine.holds ? mine.held.rows.count() : 0,
                      std::move(share.pixels)};
   if (!mine.holds) return share.pixels.clear();

@@ -15,7 +15,8 @@ struct Workspace {
   std::vector<Rgba> folded;           // a fold's front rank's blend
   std::vector<Message> incoming;      // one per member of a round
   std::vector<Outgoing> outgoing[2];  // round r's sends, kept until the next round's flush
-  Outgoing single;                    // a fold's or the gather's one send
+  Outgoing single;                    // a fold's one send
+  std::vector<Outgoing> gathering;    // the gather's pieces, sent as the last round blends them
   Message received;                   // a fold's or the gather's one receive
 };
 
@@ -53,9 +54,10 @@ class StripCompositor : public Compositor {
   virtual bool foldsToPowerOfTwo() const { return false; }
 
  private:
-  // `frame`: rank 0's result image when it is gathered there; its last round blends into it.
+  // `gathered`: the frame is gathered to rank 0, whose last round blends into `frame`, while
+  // every other holder sends its strip piece by piece as its last round blends it.
   RegionResult exchange(Communicator& comm, const Image& partial, const std::vector<int>& order,
-                        const CompositeOptions& options, StageTimer& timer, Rgba* frame = nullptr);
+                        const CompositeOptions& options, StageTimer& timer, bool gathered, Rgba* frame);
   std::vector<int> fold(Communicator& comm, const std::vector<int>& order, std::vector<PixelRect>& rects, Held& held,
                         int width, const Wire& wire, const CompositeOptions& options, StageTimer& timer);
   Workspace workspace_;

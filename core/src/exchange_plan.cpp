@@ -2,6 +2,8 @@
 // rectangles, so that empty pieces are neither sent nor awaited.
 #include "vl3/exchange_plan.hpp"
 
+#include <algorithm>
+
 namespace vl3 {
 
 Rows splitRows(const Rows& rows, int pieces, int index) {
@@ -11,6 +13,8 @@ Rows splitRows(const Rows& rows, int pieces, int index) {
 }
 
 PixelRect rowsRect(const Rows& rows, int width) { return {0, rows.begin, width, rows.end}; }
+
+int gatherPieces(const Rows& rows) { return std::clamp(rows.count() / 8, 1, 4); }
 
 ExchangeGroup exchangeGroupOf(const std::vector<int>& factors, int round, int position) {
   int stride = 1;

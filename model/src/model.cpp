@@ -415,10 +415,12 @@ class Assembler {
     const double strip = p_.I_Output * m_.d_pixel * p_.wireScale / p_.N;
     return messages(p_.N - 1, strip * largestSentShare()) + localCopy(strip);
   }
-  // The planned gather: the root receives each other holder's active part of its strip in turn.
+  // The planned gather: the root receives each other holder's active part of its strip in turn,
+  // in as many pieces as the strip's rows make (gatherPieces).
   double gather(const Traffic& traffic) const {
     const double strip = p_.I_Output * m_.d_pixel * p_.wireScale / p_.N;
-    return messages(p_.N - 1, plannedBytes(traffic.gather) / std::max(1, p_.N - 1)) + localCopy(strip);
+    const double count = (p_.N - 1) * gatherPieces({0, p_.height / p_.N});
+    return messages(count, count > 0 ? plannedBytes(traffic.gather) / count : 0.0) + localCopy(strip);
   }
 
  private:

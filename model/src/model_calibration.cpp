@@ -11,6 +11,7 @@
 #include "vl3/compositor.hpp"
 #include "vl3/error.hpp"
 #include "vl3/io.hpp"
+#include "vl3/pipeline/frame_loop.hpp"
 #include "vl3/timing.hpp"
 #include "vl3/wire.hpp"
 
@@ -353,28 +354,32 @@ bool fitOne(const std::vector<std::pair<double, double>>& points, double& coeffi
 }
 
 // The messages the model puts on a record's critical path (the exchange, the gather to the
-// root), carrying the bytes the busiest rank received as the record measured them (active
-// rectangles, runs and the wire format as they travelled; records from before counters per
-// rank: full frames in the record's wire); none for a single rank, a compositor the model
-// does not know, or no network stage.
+// root), as it counts them for a prediction: the active rectangles of the blocks' footprints
+// seen by the record's camera, runs as the record sent them, in its wire format (records from
+// before cameras were written: full frames, and none with runs, whose bytes depend on the
+// image); none for a single rank, a compositor the model does not know, or no network stage.
 std::optional<MessageTally> networkTally(const nlohmann::json& r, const std::string& compositor, int ranks,
                                          double pixels, const Parameters& m) {
   if (ranks < 2 || stage(r, "network") <= 0 || !modelsCompositor(compositor)) return std::nullopt;
   Problem p;
   p.N = ranks;
   p.I_Output = pixels;
-  p.footprints.assign(static_cast<std::size_t>(ranks), pixels);
   p.wireScale = wireScaleOf(r.value("wire", std::string("float32")), compositor, ranks);  // as the run sent them
-  Refinements fullFrames;
-  fullFrames.footprint = true;
-  fullFrames.gatherToRoot = true;
-  MessageTally tally = criticalPathMessages(m, p, compositor, fullFrames);
-  const double received = r.contains("counters_max_rank") ? r["counters_max_rank"].value("bytes_received", 0.0) : 0.0;
-  if (received > 0)
-    tally.bytes = received;
-  else if (r.value("compress", false))
-    return std::nullopt;  // its bytes depend on the image
-  return tally;
+  Refinements planned;
+  planned.footprint = true;
+  planned.gatherToRoot = true;
+  const auto camera = recordCamera(r);
+  const auto geometry = recordGeometry(r);
+  if (camera && geometry && r.contains("image")) {
+    measureBlockFootprints(p, *geometry, *camera, r["image"][0].get<int>(), r["image"][1].get<int>(),
+                           r.value("step", 1.0));
+    p.runs = r.value("compress", false);
+    planned.activePixels = true;
+  } else {
+    if (r.value("compress", false)) return std::nullopt;
+    p.footprints.assign(static_cast<std::size_t>(ranks), pixels);
+  }
+  return criticalPathMessages(m, p, compositor, planned);
 }
 
 // upload-fixed: upload = T_UploadFixed + bytes / BW_UploadMarginal, kept where both are

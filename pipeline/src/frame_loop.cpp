@@ -12,6 +12,7 @@
 #include <system_error>
 #include <thread>
 
+#include "json_fields.hpp"
 #include "vl3/error.hpp"
 #include "vl3/io.hpp"
 #include "vl3/wire.hpp"
@@ -101,8 +102,49 @@ ShareEncoder pngRowsEncoder(const glm::vec3& background, int threads) {
   });
 }
 
-nlohmann::json frameRecord(const Scene& scene, const Geometry& geometry, VoxelType type, const std::string& backend,
-                           int frame, int ranks, const StageTimer& timer) {
+namespace {
+
+nlohmann::json vectorJson(const glm::dvec3& v) { return nlohmann::json::array({v.x, v.y, v.z}); }
+
+// A field of a record's object, read as the scene parser reads its own (failing with the key).
+const nlohmann::json& field(const nlohmann::json& object, const std::string& path, const std::string& key) {
+  if (!object.is_object() || !object.contains(key)) fail("timing record", "'" + path + "." + key + "' is missing");
+  return object[key];
+}
+
+}  // namespace
+
+std::optional<Camera> recordCamera(const nlohmann::json& record) {
+  using namespace json_fields;
+  if (!record.contains("camera")) return std::nullopt;
+  const auto& c = record["camera"];
+  const std::string source = "timing record";
+  Camera camera;
+  camera.projection = named(field(c, "camera", "projection"), kProjectionNames, source, "camera.projection");
+  camera.eye = vec3(field(c, "camera", "eye"), source, "camera.eye");
+  camera.target = vec3(field(c, "camera", "target"), source, "camera.target");
+  camera.up = vec3(field(c, "camera", "up"), source, "camera.up");
+  camera.fovYDegrees = number(field(c, "camera", "fov_y"), source, "camera.fov_y");
+  camera.orthoHeight = number(field(c, "camera", "ortho_height"), source, "camera.ortho_height");
+  camera.nearDistance = number(field(c, "camera", "near"), source, "camera.near");
+  return camera;
+}
+
+std::optional<Geometry> recordGeometry(const nlohmann::json& record) {
+  using namespace json_fields;
+  if (!record.contains("geometry") || !record.contains("volume")) return std::nullopt;
+  const std::string source = "timing record";
+  const glm::dvec3 dims = vec3(record["volume"], source, "volume");
+  Geometry geometry;
+  geometry.dims =
+      Index3(static_cast<std::int64_t>(dims.x), static_cast<std::int64_t>(dims.y), static_cast<std::int64_t>(dims.z));
+  geometry.origin = vec3(field(record["geometry"], "geometry", "origin"), source, "geometry.origin");
+  geometry.spacing = vec3(field(record["geometry"], "geometry", "spacing"), source, "geometry.spacing");
+  return geometry;
+}
+
+nlohmann::json frameRecord(const Scene& scene, const Geometry& geometry, const Camera& camera, VoxelType type,
+                           const std::string& backend, int frame, int ranks, const StageTimer& timer) {
   nlohmann::json record;
   record["frame"] = frame;
   record["backend"] = backend;
@@ -110,6 +152,14 @@ nlohmann::json frameRecord(const Scene& scene, const Geometry& geometry, VoxelTy
   record["blocks"] = ranks > 1 ? ranks : scene.blocks;
   record["image"] = {scene.width, scene.height};
   record["volume"] = {geometry.dims.x, geometry.dims.y, geometry.dims.z};
+  record["geometry"] = {{"origin", vectorJson(geometry.origin)}, {"spacing", vectorJson(geometry.spacing)}};
+  record["camera"] = {{"projection", nameOf(kProjectionNames, camera.projection)},
+                      {"eye", vectorJson(camera.eye)},
+                      {"target", vectorJson(camera.target)},
+                      {"up", vectorJson(camera.up)},
+                      {"fov_y", camera.fovYDegrees},
+                      {"ortho_height", camera.orthoHeight},
+                      {"near", camera.nearDistance}};
   record["voxel_type"] = voxelTypeName(type);
   record["voxel_bytes"] = voxelSize(type);
   record["step"] = scene.step;
@@ -170,8 +220,8 @@ std::vector<FrameReport> runFrames(FrameDriver& driver, const Scene& scene,
       writePngFile(assemblePng({0, 0, scene.width, scene.height}, std::move(frame.pieces)),
                    frameOutputPath(scene.out, index, scene.frames));
     });
-    nlohmann::json mine = frameRecord(scene, driver.global(), driver.voxelType(), driver.backendName(), index,
-                                      driver.ranks(), frame.timer);
+    nlohmann::json mine = frameRecord(scene, driver.global(), request.camera, driver.voxelType(), driver.backendName(),
+                                      index, driver.ranks(), frame.timer);
     if (!driver.deviceName().empty()) mine["device"] = driver.deviceName();
     FrameReport report{index, std::move(frame.timer), driver.finishRecord(std::move(mine))};
     if (driver.isRankZero()) {

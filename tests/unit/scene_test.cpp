@@ -11,6 +11,7 @@
 
 #include "test_support.hpp"
 #include "vl3/error.hpp"
+#include "vl3/pipeline/frame_loop.hpp"
 #include "vl3/pipeline/scene_settings.hpp"
 #include "vl3/registry.hpp"
 #include "vl3/render/effects.hpp"
@@ -332,6 +333,44 @@ TEST(Scene, OrbitFramesTurnAboutTheVolume) {
   const glm::dvec3 centre(5.0);
   EXPECT_NEAR(glm::length(a.eye - centre), glm::length(b.eye - centre), 1e-9);
   EXPECT_NEAR(glm::dot(glm::normalize(a.eye - centre), glm::normalize(b.eye - centre)), -1.0, 1e-9);
+}
+
+// A frame record carries the view it was rendered with, so the model can plan that frame's
+// footprints again (calibration); a malformed one is refused naming the field.
+TEST(FrameRecord, CarriesItsCameraAndVolumeLattice) {
+  Scene scene;
+  scene.width = 64;
+  scene.height = 48;
+  Geometry geometry;
+  geometry.dims = Index3(10, 20, 30);
+  geometry.spacing = {0.5, 1.0, 2.0};
+  geometry.origin = {-1.0, 2.0, 3.5};
+  Camera camera = orbitCamera(geometry, 35, 10, 4.0 / 3.0, Projection::Orthographic);
+  camera.nearDistance = 0.25;
+  const auto record = frameRecord(scene, geometry, camera, VoxelType::UInt8, "tbb", 3, 2, StageTimer{});
+  const auto back = recordCamera(record);
+  ASSERT_TRUE(back.has_value());
+  EXPECT_EQ(back->projection, camera.projection);
+  EXPECT_EQ(back->eye, camera.eye);
+  EXPECT_EQ(back->target, camera.target);
+  EXPECT_EQ(back->up, camera.up);
+  EXPECT_EQ(back->orthoHeight, camera.orthoHeight);
+  EXPECT_EQ(back->nearDistance, 0.25);
+  const auto lattice = recordGeometry(record);
+  ASSERT_TRUE(lattice.has_value());
+  EXPECT_EQ(lattice->dims, geometry.dims);
+  EXPECT_EQ(lattice->spacing, geometry.spacing);
+  EXPECT_EQ(lattice->origin, geometry.origin);
+  EXPECT_FALSE(recordCamera(nlohmann::json{{"frame", 0}}).has_value());  // a record from before
+  auto broken = record;
+  broken["camera"].erase("up");
+  test::expectErrorMentioning([&] { recordCamera(broken); }, {"camera.up"});
+  broken = record;
+  broken["camera"]["projection"] = "fisheye";
+  test::expectErrorMentioning([&] { recordCamera(broken); }, {"camera.projection"});
+  broken = record;
+  broken["geometry"]["spacing"] = {1, 2};
+  test::expectErrorMentioning([&] { recordGeometry(broken); }, {"geometry.spacing"});
 }
 
 }  // namespace

@@ -36,6 +36,10 @@ struct ExchangePlan {
 };
 ExchangePlan planExchange(const std::vector<int>& factors, const std::vector<PixelRect>& start, int width, int height);
 
+// How many pieces a strip of `rows` travels to rank 0 in: up to four, of at least 8 rows, so
+// that the root receives and places the first while the sender still blends the rest.
+int gatherPieces(const Rows& rows);
+
 // Pixels position `position` receives in round `round` of `plan`: every other group member's
 // active part of the rows it keeps.
 double pixelsReceived(const ExchangePlan& plan, const std::vector<int>& factors, int round, int position, int width);

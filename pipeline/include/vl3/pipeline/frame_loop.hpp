@@ -4,6 +4,7 @@
 #include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -100,9 +101,14 @@ struct FrameReport {
   nlohmann::json record;  // one JSON line of the timings file
 };
 
-// One frame's JSON record: what was rendered, per-stage seconds and counters.
-nlohmann::json frameRecord(const Scene& scene, const Geometry& geometry, VoxelType type, const std::string& backend,
-                           int frame, int ranks, const StageTimer& timer);
+// One frame's JSON record: what was rendered, per-stage seconds and counters. Its "camera"
+// and "volume" with "geometry" (origin, spacing) let the model see the frame as it was seen.
+nlohmann::json frameRecord(const Scene& scene, const Geometry& geometry, const Camera& camera, VoxelType type,
+                           const std::string& backend, int frame, int ranks, const StageTimer& timer);
+// The camera and volume lattice a record was rendered with, if it has them (records from
+// before they were written do not); throws vl3::Error naming the malformed field.
+std::optional<Camera> recordCamera(const nlohmann::json& record);
+std::optional<Geometry> recordGeometry(const nlohmann::json& record);
 
 // The scene's frames (an orbit when frames > 1) through `driver`: each frame's camera, the
 // PNG (rank 0), the record and a progress line (`progress`, more than one frame), then the
