@@ -133,6 +133,17 @@ double T_Total(double render, double compositing) { return render + compositing;
 // ---- predict(): the same terms per stage, with refinements. ----
 namespace {
 
+// The share of the active rectangles' pixels that the footprints cover (1 without both).
+double coveredShare(const Problem& p) {
+  if (p.activeRects.empty() || p.footprints.size() != p.activeRects.size()) return 1.0;
+  double covered = 0, rects = 0;
+  for (std::size_t r = 0; r < p.activeRects.size(); ++r) {
+    covered += p.footprints[r];
+    rects += static_cast<double>(pixelsIn(p.activeRects[r]));
+  }
+  return rects > 0 ? std::clamp(covered / rects, 0.0, 1.0) : 1.0;
+}
+
 // The fit of `compositor` measured at the rank count nearest `ranks` (in log2), if any.
 const RankNetwork* nearestFit(const std::vector<RankNetwork>& fits, int ranks, const std::string& compositor) {
   if (ranks < 2) return nullptr;
@@ -180,15 +191,7 @@ class Assembler {
   // Bytes of `pixels` of planned rectangles as they travel: in the wire format, with runs only
   // the covered share (the footprints over their rectangles) of the non-transparent ones.
   double plannedBytes(double pixels) const {
-    double share = 1;
-    if (p_.runs) {
-      double covered = 0, rects = 0;
-      for (int r = 0; r < p_.N; ++r) {
-        covered += renderPixels(r);
-        rects += static_cast<double>(pixelsIn(p_.activeRects[static_cast<std::size_t>(r)]));
-      }
-      share = (rects > 0 ? std::min(1.0, covered / rects) : 1.0) * p_.activeFraction;
-    }
+    const double share = p_.runs ? coveredShare(p_) * p_.activeFraction : 1.0;
     return pixels * share * m_.d_pixel * p_.wireScale;
   }
   PixelRect rectOf(int rank) const { return p_.activeRects[static_cast<std::size_t>(rank)]; }
@@ -466,12 +469,7 @@ bool predictedRuns(const Parameters& m, const Problem& p, std::optional<bool> co
   const double link = linkBytesPerSecond(m, p.N);
   options.linkBytesPerSecond = link > 0 ? link : kDefaultLinkBytesPerSecond;
   options.runsSecondsPerPixel = kRunsSecondsPerPixel;
-  double covered = 0, rects = 0;
-  for (std::size_t r = 0; r < p.activeRects.size() && r < p.footprints.size(); ++r) {
-    covered += p.footprints[r];
-    rects += static_cast<double>(pixelsIn(p.activeRects[r]));
-  }
-  return sendsRuns(options, rects > 0 ? std::clamp(1.0 - covered / rects, 0.0, 1.0) : 0.0);
+  return sendsRuns(options, 1.0 - coveredShare(p));
 }
 
 int nodeCores() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
@@ -553,7 +551,8 @@ double sharingSlowdown(const std::vector<SharingSlowdown>& measured, double load
 PlannedTraffic plannedTraffic(const Problem& p, const std::string& compositor) {
   const ExchangeShape& shape = requireExchange(compositor);
   const auto n = static_cast<std::size_t>(p.N);
-  if (p.activeRects.size() != n) fail("model", "planned traffic needs one active rectangle per rank");
+  if (p.activeRects.size() != n || p.width < 1 || p.height < 1)
+    fail("model", "planned traffic needs one active rectangle per rank and the frame's size");
   PlannedTraffic traffic{std::vector<double>(n, 0.0), {}, 0.0};
   auto pixels = [](const PixelRect& rect) { return static_cast<double>(pixelsIn(rect)); };
   if (shape.kind == ExchangeShape::Kind::Gather) {  // every other rank's rectangle to the root
