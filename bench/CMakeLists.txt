@@ -3,11 +3,17 @@ find_package(benchmark REQUIRED)
 add_executable(vl3_bench_render bench_render.cpp)
 target_link_libraries(vl3_bench_render PRIVATE vl3_all vl3_pipeline benchmark::benchmark)
 vl3_target_warnings(vl3_bench_render RELAXED)
+add_executable(vl3_bench_wire bench_wire.cpp)
+target_link_libraries(vl3_bench_wire PRIVATE vl3_core benchmark::benchmark)
+vl3_target_warnings(vl3_bench_wire RELAXED)
 
 if(VL3_HAVE_MPI)
   add_executable(vl3_bench_composite bench_composite.cpp)
   target_link_libraries(vl3_bench_composite PRIVATE vl3_all vl3_comm_mpi)
   vl3_target_warnings(vl3_bench_composite RELAXED)
+  add_executable(vl3_bench_sendrecv bench_sendrecv.cpp)
+  target_link_libraries(vl3_bench_sendrecv PRIVATE vl3_comm_mpi)
+  vl3_target_warnings(vl3_bench_sendrecv RELAXED)
 endif()
 
 # vl3 serve under an orbiting client (docs/streaming.md): the test client drives the real server.

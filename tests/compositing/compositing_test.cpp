@@ -133,6 +133,13 @@ TEST_P(EveryCompositor, RanksWithEmptyFootprintsSendNothing) {
 // The model's plan of what each rank receives (active-pixels) is what the compositor sends: per
 // rank, the planned pixels at 16 bytes, plus at most one 36-byte header per message.
 TEST_P(EveryCompositor, TheModelPlansTheBytesEachRankReceives) {
+  if (!model::modelsCompositor(GetParam())) {  // one that declares no exchange shape (the relay example)
+    model::Problem p;
+    p.activeRects = {{0, 0, 1, 1}};
+    p.width = p.height = 1;
+    test::expectErrorMentioning([&] { model::plannedTraffic(p, GetParam()); }, {"no model", GetParam()});
+    return;
+  }
   std::vector<std::pair<std::string, Partials>> cases;
   for (const auto& [cameraName, camera] : test::compositingCameras())
     for (int ranks = 1; ranks <= 8; ++ranks)
