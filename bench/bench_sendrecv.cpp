@@ -1,6 +1,5 @@
-// Open MPI's shared memory alone, under mpiexec -n 2: one MPI_Sendrecv of each size each way,
-// the median of 12, against a memcpy of the same bytes (docs/benchmarks.md compares its copy
-// mechanisms with --mca btl_vader_single_copy_mechanism cma|none).
+// Open MPI's shared memory alone, under mpiexec -n 2: one MPI_Sendrecv of each size each way
+// against a memcpy of it, medians of 12 (docs/benchmarks.md: its copy mechanisms compared).
 #include <mpi.h>
 
 #include <chrono>

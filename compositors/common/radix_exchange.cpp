@@ -1,6 +1,5 @@
-// Radix-k exchange and the power-of-two fold. Every rank plans every rank's rows and active
-// rectangle round by round (planExchange), so empty pieces are neither sent nor awaited, and
-// each round's blend sends the next round's pieces as soon as they are done.
+// Radix-k exchange and the power-of-two fold, planned alike on every rank (planExchange); each
+// round's blend sends the next round's pieces, or the gather's, as soon as they are done.
 #include "radix_exchange.hpp"
 
 #include <algorithm>
