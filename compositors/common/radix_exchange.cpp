@@ -22,24 +22,17 @@ int indexOf(const std::vector<int>& ranks, int rank) {
 std::vector<int> StripCompositor::fold(Communicator& comm, const std::vector<int>& order, std::vector<PixelRect>& rects,
                                        Held& held, int width, const Wire& wire, const CompositeOptions& options,
                                        StageTimer& timer) {
-  const int n = static_cast<int>(order.size());
-  const int extra = n - largestPowerOfTwo(n);
   const Rows all = held.rows;
-  std::vector<int> remaining;
-  for (int i = 0; i < n; ++i) {
-    const int rank = order[static_cast<std::size_t>(i)];
-    const bool pairFront = i < 2 * extra && i % 2 == 0, pairBack = i < 2 * extra && i % 2 == 1;
-    if (!pairBack) remaining.push_back(rank);
-    if (!pairFront) continue;
-    const int back = order[static_cast<std::size_t>(i + 1)];
+  const Fold plan = planFold(order);
+  for (const auto& [front, back] : plan.pairs) {
     const PixelRect backRect = rects[static_cast<std::size_t>(back)];
-    auto& frontRect = rects[static_cast<std::size_t>(rank)];
+    auto& frontRect = rects[static_cast<std::size_t>(front)];
     const PixelRect joined = unite(frontRect, backRect);
     if (comm.rank() == back) {
       auto network = timer.measure(stage::network);
-      timer.count("pixels_sent", sendPiece(comm, rank, kFoldTag, held, all, width, wire, workspace_.single));
+      timer.count("pixels_sent", sendPiece(comm, front, kFoldTag, held, all, width, wire, workspace_.single));
       comm.flush();
-    } else if (comm.rank() == rank) {
+    } else if (comm.rank() == front) {
       Piece behind;
       {
         auto network = timer.measure(stage::network);
@@ -51,7 +44,7 @@ std::vector<int> StripCompositor::fold(Communicator& comm, const std::vector<int
     }
     frontRect = joined;
   }
-  return remaining;
+  return plan.remaining;
 }
 
 RegionResult StripCompositor::exchange(Communicator& comm, const Image& partial, const std::vector<int>& order,

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 
+#include "vl3/compositor.hpp"
+
 namespace vl3 {
 
 Rows splitRows(const Rows& rows, int pieces, int index) {
@@ -25,6 +27,17 @@ ExchangeGroup exchangeGroupOf(const std::vector<int>& factors, int round, int po
   group.member = (position - base) / stride;
   for (int i = 0; i < k; ++i) group.positions.push_back(base + i * stride);
   return group;
+}
+
+Fold planFold(const std::vector<int>& order) {
+  const std::size_t pairs = order.size() - static_cast<std::size_t>(largestPowerOfTwo(static_cast<int>(order.size())));
+  Fold fold;
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    if (i < 2 * pairs && i % 2 == 1) continue;
+    if (i < 2 * pairs) fold.pairs.push_back({order[i], order[i + 1]});
+    fold.remaining.push_back(order[i]);
+  }
+  return fold;
 }
 
 ExchangePlan planExchange(const std::vector<int>& factors, const std::vector<PixelRect>& start, int width, int height) {

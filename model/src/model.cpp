@@ -548,6 +548,16 @@ double sharingSlowdown(const std::vector<SharingSlowdown>& measured, double load
   return points.back().factor;
 }
 
+namespace {
+// Each round's k for p's ranks as `shape` exchanges them: one round of N for direct-send; after
+// a fold, the rounds of the power of two left; else --radix-k's factors where given.
+std::vector<int> exchangeFactors(const ExchangeShape& shape, const Problem& p) {
+  if (shape.kind == ExchangeShape::Kind::DirectSend) return {p.N};
+  if (shape.foldsToPowerOfTwo) return shape.rounds(largestPowerOfTwo(p.N));
+  return p.radixFactors.empty() ? shape.rounds(p.N) : p.radixFactors;
+}
+}  // namespace
+
 PlannedTraffic plannedTraffic(const Problem& p, const std::string& compositor) {
   const ExchangeShape& shape = requireExchange(compositor);
   const auto n = static_cast<std::size_t>(p.N);
@@ -563,25 +573,17 @@ PlannedTraffic plannedTraffic(const Problem& p, const std::string& compositor) {
   if (front.empty())
     for (int r = 0; r < p.N; ++r) front.push_back(r);
   // The fold: each pair's back sends its rectangle to its front, which holds both after.
-  const int folded = shape.foldsToPowerOfTwo ? p.N - largestPowerOfTwo(p.N) : 0;
-  std::vector<int> ranks;
-  std::vector<PixelRect> rects;
-  for (std::size_t i = 0; i < n; ++i) {
-    const bool paired = static_cast<int>(i) < 2 * folded;
-    if (paired && i % 2 == 1) continue;
-    PixelRect rect = p.activeRects[static_cast<std::size_t>(front[i])];
-    if (paired) {
-      const PixelRect back = p.activeRects[static_cast<std::size_t>(front[i + 1])];
-      traffic.fold[static_cast<std::size_t>(front[i])] = pixels(back);
-      rect = unite(rect, back);
-    }
-    ranks.push_back(front[i]);
-    rects.push_back(rect);
+  std::vector<PixelRect> byRank = p.activeRects;
+  const Fold fold = shape.foldsToPowerOfTwo ? planFold(front) : Fold{{}, front};
+  for (const auto& [to, from] : fold.pairs) {
+    traffic.fold[static_cast<std::size_t>(to)] = pixels(byRank[static_cast<std::size_t>(from)]);
+    byRank[static_cast<std::size_t>(to)] =
+        unite(byRank[static_cast<std::size_t>(to)], byRank[static_cast<std::size_t>(from)]);
   }
-  const int exchanging = static_cast<int>(ranks.size());
-  const std::vector<int> factors = shape.kind == ExchangeShape::Kind::DirectSend         ? std::vector<int>{exchanging}
-                                   : !shape.foldsToPowerOfTwo && !p.radixFactors.empty() ? p.radixFactors
-                                                                                         : shape.rounds(exchanging);
+  const std::vector<int>& ranks = fold.remaining;
+  std::vector<PixelRect> rects;
+  for (int rank : ranks) rects.push_back(byRank[static_cast<std::size_t>(rank)]);
+  const std::vector<int> factors = exchangeFactors(shape, p);
   const ExchangePlan plan = planExchange(factors, rects, p.width, p.height);
   for (std::size_t round = 0; round < factors.size(); ++round) {
     traffic.rounds.emplace_back(n, 0.0);
@@ -609,12 +611,8 @@ Prediction assemble(const Assembler& a, const Problem& p, const std::string& com
       a.parallel(out);
       break;
     case ExchangeShape::Kind::SwapRounds:
-      if (shape.foldsToPowerOfTwo) {
-        a.radix(out, shape.rounds(p.N), p.N - largestPowerOfTwo(p.N));
-        holders = largestPowerOfTwo(p.N);
-      } else {
-        a.radix(out, p.radixFactors.empty() ? shape.rounds(p.N) : p.radixFactors, 0);
-      }
+      a.radix(out, exchangeFactors(shape, p), shape.foldsToPowerOfTwo ? p.N - largestPowerOfTwo(p.N) : 0);
+      if (shape.foldsToPowerOfTwo) holders = largestPowerOfTwo(p.N);
       break;
   }
   a.streaming(out, p.encodeOnRoot ? 1 : holders);

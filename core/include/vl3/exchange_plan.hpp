@@ -28,6 +28,17 @@ struct ExchangeGroup {
 };
 ExchangeGroup exchangeGroupOf(const std::vector<int>& factors, int round, int position);
 
+// The fold to the largest power of two P of N ranks given front to back: the first N - P
+// neighbour pairs each fold their back into their front; `remaining` are the P ranks left, in order.
+struct FoldPair {
+  int front = 0, back = 0;
+};
+struct Fold {
+  std::vector<FoldPair> pairs;
+  std::vector<int> remaining;
+};
+Fold planFold(const std::vector<int>& order);
+
 // Every position's rows and active rectangle before each round, and last after them all
 // (factors.size() + 1 entries), from each position's partial's active rectangle.
 struct ExchangePlan {
