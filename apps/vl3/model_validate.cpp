@@ -67,21 +67,28 @@ std::vector<nlohmann::json> runMpi(const Run& run, int frames, const std::string
   return records;
 }
 
-// Whether a run's partials travelled as runs (--compress left to the model): as its records say.
-bool sentRuns(const std::vector<nlohmann::json>& records) {
+// How a run's partials travelled (--compress left to the model), as its records say: as runs
+// in most steady frames or not, and the compression ratio the runs measured.
+struct SentRuns {
+  bool runs = false;
+  double ratio = 0;
+};
+SentRuns sentRuns(const std::vector<nlohmann::json>& records) {
   std::size_t with = 0;
   for (std::size_t i = kWarmUpFrames; i < records.size(); ++i) with += records[i].value("compress", false) ? 1 : 0;
-  return 2 * with > records.size() - kWarmUpFrames;
+  return {2 * with > records.size() - kWarmUpFrames, model::measuredRunsRatio(records, kWarmUpFrames)};
 }
 
-// The prediction for a run, averaged over the cameras of its steady frames; `runs` as it sent them.
-Groups predictRun(const Run& run, int frames, const model::Parameters& m, const model::Refinements& refine, bool runs) {
+// The prediction for a run, averaged over the cameras of its steady frames; runs as it sent them.
+Groups predictRun(const Run& run, int frames, const model::Parameters& m, const model::Refinements& refine,
+                  const SentRuns& runs) {
   Groups sum{};
   for (int frame = static_cast<int>(kWarmUpFrames); frame < frames; ++frame) {
     model::Problem p = runProblem(run.side, run.width, run.height, run.ranks, run.threads, frame, frames,
                                   refine.footprint || refine.rayIntersection || refine.activePixels);
     p.wireScale = model::wireScaleOf("auto", run.compositor, run.ranks);  // the runs leave --wire to auto
-    p.runs = runs;
+    p.runs = runs.runs;
+    p.runsRatio = runs.ratio;
     const Groups g = groupsOf(model::predict(m, p, run.compositor, refine));
     for (std::size_t i = 0; i < sum.size(); ++i) sum[i] += g[i] / (frames - static_cast<double>(kWarmUpFrames));
   }
@@ -215,7 +222,7 @@ int modelValidate(const ValidateOptions& options, std::ostream& out, std::ostrea
       const auto records = runMpi(run, frames, options.backend, folder);
       measured[i].push_back(measuredGroups(records));
       if (round == 0 || options.calibration.empty()) {  // one calibration for all rounds: predict once
-        paper[i].push_back(predictRun(run, frames, m, model::Refinements::none(), false));
+        paper[i].push_back(predictRun(run, frames, m, model::Refinements::none(), {}));
         refined[i].push_back(predictRun(run, frames, m, refine, sentRuns(records)));
       }
       err << "vl3: round " << round + 1 << "/" << options.repeats << ", " << run.scaling << " N=" << run.ranks << " "

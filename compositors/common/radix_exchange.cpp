@@ -30,7 +30,7 @@ std::vector<int> StripCompositor::fold(Communicator& comm, const std::vector<int
     const PixelRect joined = unite(frontRect, backRect);
     if (comm.rank() == back) {
       auto network = timer.measure(stage::network);
-      timer.count("pixels_sent", sendPiece(comm, front, kFoldTag, held, all, width, wire, workspace_.single));
+      sendPiece(comm, front, kFoldTag, held, all, width, wire, workspace_.single, timer);
       comm.flush();
     } else if (comm.rank() == front) {
       Piece behind;
@@ -88,8 +88,8 @@ RegionResult StripCompositor::exchange(Communicator& comm, const Image& partial,
     const int to = active[static_cast<std::size_t>(group.positions[static_cast<std::size_t>(index)])];
     const Rows piece = splitRows(from.rows, factors[round], index);
     auto network = timer.measure(stage::network);
-    timer.count("pixels_sent", sendPiece(comm, to, kRoundTag + static_cast<int>(round), from, piece, width, wire,
-                                         slots[static_cast<std::size_t>(index)]));
+    sendPiece(comm, to, kRoundTag + static_cast<int>(round), from, piece, width, wire,
+              slots[static_cast<std::size_t>(index)], timer);
   };
   if (!factors.empty())
     for (int i = 0; i < factors[0]; ++i) sendToGroup(0, held, i);
@@ -125,8 +125,8 @@ RegionResult StripCompositor::exchange(Communicator& comm, const Image& partial,
       if (!lastRound && nextK > 1) sendToGroup(round + 1, next, c);
       if (!toRoot) continue;
       auto network = timer.measure(stage::network);
-      timer.count("pixels_sent", sendPiece(comm, 0, kGatherTag, next, splitRows(mine, nextK, c), width, wire,
-                                           ws.gathering[static_cast<std::size_t>(c)]));
+      sendPiece(comm, 0, kGatherTag, next, splitRows(mine, nextK, c), width, wire,
+                ws.gathering[static_cast<std::size_t>(c)], timer);
     }
     held = next;
     result.buffer = intoFrame ? -1 : static_cast<int>(round % 2);

@@ -207,11 +207,11 @@ Piece pieceOf(const Held& held, const Rows& rows, int width) {
   return piece;
 }
 
-double sendPiece(Communicator& comm, int destination, int tag, const Held& held, const Rows& rows, int width,
-                 const Wire& wire, Outgoing& outgoing) {
+void sendPiece(Communicator& comm, int destination, int tag, const Held& held, const Rows& rows, int width,
+               const Wire& wire, Outgoing& outgoing, StageTimer& timer) {
   const Piece source = pieceOf(held, rows, width);
   const PixelRect& r = source.active;
-  if (r.empty()) return 0;
+  if (r.empty()) return;
   std::int32_t* h = outgoing.header;
   h[kBegin] = rows.begin, h[kEnd] = rows.end, h[kWidth] = width, h[kFormat] = static_cast<std::int32_t>(wire.format);
   h[kRuns] = wire.runs ? 1 : 0, h[kX0] = r.x0, h[kY0] = r.y0, h[kX1] = r.x1, h[kY1] = r.y1;
@@ -227,6 +227,8 @@ double sendPiece(Communicator& comm, int destination, int tag, const Held& held,
     if (wire.runs) {
       outgoing.body.clear();
       encodeRuns(first, source.stride, r, wire.format, outgoing.body);
+      timer.count("runs_bytes", static_cast<double>(outgoing.body.size()));
+      timer.count("runs_raw_bytes", static_cast<double>(pixelsIn(r) * wireBytesPerPixel(wire.format)));
     } else {
       const std::size_t bpp = wireBytesPerPixel(wire.format);
       outgoing.body.resize(pixelsIn(r) * bpp);  // a kept buffer of this size already: no pass to clear it
@@ -237,7 +239,7 @@ double sendPiece(Communicator& comm, int destination, int tag, const Held& held,
     parts.push_back({outgoing.body.data(), outgoing.body.size()});
   }
   comm.sendParts(destination, tag, parts);
-  return static_cast<double>(pixelsIn(r));
+  timer.count("pixels_sent", static_cast<double>(pixelsIn(r)));
 }
 
 Piece receivePiece(Communicator& comm, int source, int tag, const Rows& rows, const PixelRect& expected, int width,

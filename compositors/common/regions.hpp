@@ -55,9 +55,11 @@ struct Outgoing {
   Message body;
 };
 // Sends `rows` of `held` to `destination`, unless their active part is empty (then the
-// receiver expects nothing). Float32 raw goes straight from `held`'s pixels. Returns pixels sent.
-double sendPiece(Communicator& comm, int destination, int tag, const Held& held, const Rows& rows, int width,
-                 const Wire& wire, Outgoing& outgoing);
+// receiver expects nothing). Float32 raw goes straight from `held`'s pixels. Counts in `timer`
+// pixels_sent (the active rectangle's) and, for runs, runs_bytes against runs_raw_bytes (what the
+// same pixels take raw): the compression ratio as measured, which the model reads back.
+void sendPiece(Communicator& comm, int destination, int tag, const Held& held, const Rows& rows, int width,
+               const Wire& wire, Outgoing& outgoing, StageTimer& timer);
 // The piece a rank sent for `rows` whose active part must be `expected` (empty: nothing was
 // sent and nothing is read), read in place from `message`; throws vl3::Error on a message that
 // does not match or is malformed.

@@ -24,8 +24,7 @@ class SerialDirectSend final : public Compositor {
       auto network = timer.measure(stage::network);
       rects = activeRects(comm, partial.active());  // rank 0 waits only for ranks with pixels
       if (comm.rank() != 0) {
-        timer.count("pixels_sent",
-                    sendPiece(comm, 0, kTag, own, all, width, wireOf(options, partial.transparentShare()), outgoing_));
+        sendPiece(comm, 0, kTag, own, all, width, wireOf(options, partial.transparentShare()), outgoing_, timer);
         comm.flush();
         return;
       }

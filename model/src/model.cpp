@@ -144,6 +144,10 @@ double coveredShare(const Problem& p) {
   return rects > 0 ? std::clamp(covered / rects, 0.0, 1.0) : 1.0;
 }
 
+// The share of the active rectangles' raw bytes that runs take: as measured, else what the
+// footprints cover of them.
+double runsShare(const Problem& p) { return p.runsRatio > 0 ? p.runsRatio : coveredShare(p); }
+
 // The fit of `compositor` measured at the rank count nearest `ranks` (in log2), if any.
 const RankNetwork* nearestFit(const std::vector<RankNetwork>& fits, int ranks, const std::string& compositor) {
   if (ranks < 2) return nullptr;
@@ -178,20 +182,20 @@ class Assembler {
   // with footprints, the whole frame (vl3's partial images are full frames).
   double framePixels() const { return r_.footprint ? p_.I_Output : I_rank(p_); }
   // Without active rectangles, the share of a frame's pixels that travel: all of them, or with
-  // active-pixels its footprint's share (with runs, of that the non-transparent share).
+  // active-pixels its footprint's share (with runs, of that the measured ratio).
   double sentShare(int r) const {
     if (!r_.activePixels) return 1.0;
-    return std::min(1.0, renderPixels(r) * runsShare() / std::max(1.0, framePixels()));
+    const double runs = p_.runs && p_.runsRatio > 0 ? p_.runsRatio : 1.0;
+    return std::min(1.0, renderPixels(r) * runs / std::max(1.0, framePixels()));
   }
   double largestSentShare() const { return largestSentShare_; }
-  double runsShare() const { return p_.runs ? p_.activeFraction : 1.0; }
 
   // ---- active-pixels with rectangles: the pixels the compositors' plan sends. ----
   bool planned() const { return r_.activePixels && !p_.activeRects.empty(); }
   // Bytes of `pixels` of planned rectangles as they travel: in the wire format, with runs only
-  // the covered share (the footprints over their rectangles) of the non-transparent ones.
+  // their share as measured, else the footprints' covered share of the rectangles.
   double plannedBytes(double pixels) const {
-    const double share = p_.runs ? coveredShare(p_) * p_.activeFraction : 1.0;
+    const double share = p_.runs ? runsShare(p_) : 1.0;
     return pixels * share * m_.d_pixel * p_.wireScale;
   }
   PixelRect rectOf(int rank) const { return p_.activeRects[static_cast<std::size_t>(rank)]; }
@@ -469,7 +473,7 @@ bool predictedRuns(const Parameters& m, const Problem& p, std::optional<bool> co
   const double link = linkBytesPerSecond(m, p.N);
   options.linkBytesPerSecond = link > 0 ? link : kDefaultLinkBytesPerSecond;
   options.runsSecondsPerPixel = kRunsSecondsPerPixel;
-  return sendsRuns(options, 1.0 - coveredShare(p));
+  return sendsRuns(options, 1.0 - runsShare(p));
 }
 
 int nodeCores() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }

@@ -355,9 +355,9 @@ bool fitOne(const std::vector<std::pair<double, double>>& points, double& coeffi
 
 // The messages the model puts on a record's critical path (the exchange, the gather to the
 // root), as it counts them for a prediction: the active rectangles of the blocks' footprints
-// seen by the record's camera, runs as the record sent them, in its wire format (records from
-// before cameras were written: full frames, and none with runs, whose bytes depend on the
-// image); none for a single rank, a compositor the model does not know, or no network stage.
+// seen by the record's camera, runs as the record sent them (at the ratio it measured), in its wire format (records
+// from before cameras were written: full frames, and none with runs, whose bytes depend on the image); none for a
+// single rank, a compositor the model does not know, or no network stage.
 std::optional<MessageTally> networkTally(const nlohmann::json& r, const std::string& compositor, int ranks,
                                          double pixels, const Parameters& m) {
   if (ranks < 2 || stage(r, "network") <= 0 || !modelsCompositor(compositor)) return std::nullopt;
@@ -374,6 +374,7 @@ std::optional<MessageTally> networkTally(const nlohmann::json& r, const std::str
     measureBlockFootprints(p, *geometry, *camera, r["image"][0].get<int>(), r["image"][1].get<int>(),
                            r.value("step", 1.0));
     p.runs = r.value("compress", false);
+    p.runsRatio = measuredRunsRatio({r});
     planned.activePixels = true;
   } else {
     if (r.value("compress", false)) return std::nullopt;
@@ -381,6 +382,19 @@ std::optional<MessageTally> networkTally(const nlohmann::json& r, const std::str
   }
   return criticalPathMessages(m, p, compositor, planned);
 }
+
+}  // namespace
+
+double measuredRunsRatio(const std::vector<nlohmann::json>& records, std::size_t first) {
+  double runs = 0, raw = 0;
+  for (std::size_t i = first; i < records.size(); ++i) {
+    runs += counter(records[i], "runs_bytes");
+    raw += counter(records[i], "runs_raw_bytes");
+  }
+  return raw > 0 ? runs / raw : 0.0;
+}
+
+namespace {
 
 // upload-fixed: upload = T_UploadFixed + bytes / BW_UploadMarginal, kept where both are
 // positive (a block's load has costs that do not grow with it: threads, first touches).

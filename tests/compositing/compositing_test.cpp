@@ -70,7 +70,17 @@ TEST_P(EveryCompositor, CompressionKeepsPixelsAndSendsFewerBytes) {
     const Outcome packed = compositeInProcess(GetParam(), partials, compressed);
     EXPECT_EQ(test::compareImages(compositeInProcess(GetParam(), partials, raw).image, packed.image).maxAbsFloat, 0.0);
     EXPECT_LT(packed.bytesSent, 0.6 * plain.bytesSent) << plain.bytesSent << " vs " << packed.bytesSent;
+    // The counters the model reads the compression ratio from: every body's bytes (each message
+    // a 36-byte header and runs), against the same active pixels raw.
+    const auto counter = [&](const char* name) {
+      const auto it = packed.counters.find(name);
+      return it == packed.counters.end() ? 0.0 : it->second;
+    };
+    EXPECT_EQ(counter("runs_bytes") + 36 * packed.messagesSent, packed.bytesSent) << wireFormatName(wire);
+    EXPECT_EQ(counter("runs_raw_bytes"), counter("pixels_sent") * static_cast<double>(wireBytesPerPixel(wire)));
+    EXPECT_LT(counter("runs_bytes"), 0.6 * counter("runs_raw_bytes"));
   }
+  EXPECT_EQ(plain.counters.count("runs_bytes"), 0u);  // raw pieces count no runs
 }
 
 // Half and rgba8 partials: within one rounding bound per encoding a pixel can go through, of the

@@ -79,7 +79,8 @@ TEST(LargeImage, UncompressedFrameMessageRoundTrips) {
     if (comm.rank() == 1) {
       compositing::Outgoing outgoing;
       const compositing::Held held{all, frame.pixels().data(), frame.active()};
-      compositing::sendPiece(comm, 0, 1, held, all, kSide, {}, outgoing);
+      StageTimer timer;
+      compositing::sendPiece(comm, 0, 1, held, all, kSide, {}, outgoing, timer);
       return;
     }
     Message message;

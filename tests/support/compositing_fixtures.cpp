@@ -53,8 +53,10 @@ Partials renderPartials(int ranks, const Camera& camera) {
 Outcome compositeInProcess(const std::string& name, const Partials& partials, const CompositeOptions& options,
                            const ComponentSettings& settings) {
   const std::size_t ranks = partials.images.size();
-  Outcome outcome{
-      Image(kCompositingSide, kCompositingSide), 0.0, std::vector<double>(ranks), std::vector<double>(ranks), {}};
+  Outcome outcome;
+  outcome.image = Image(kCompositingSide, kCompositingSide);
+  outcome.bytesSentByRank.resize(ranks);
+  outcome.bytesReceivedByRank.resize(ranks);
   std::mutex mutex;
   runInProcess(static_cast<int>(partials.images.size()), [&](Communicator& comm) {
     auto compositor = builtinRegistries().compositors.create(name, "compositor", settings);
@@ -66,6 +68,8 @@ Outcome compositeInProcess(const std::string& name, const Partials& partials, co
     outcome.bytesSent += comm.bytesSent();
     outcome.bytesSentByRank[static_cast<std::size_t>(comm.rank())] = comm.bytesSent();
     outcome.bytesReceivedByRank[static_cast<std::size_t>(comm.rank())] = comm.bytesReceived();
+    outcome.messagesSent += comm.messagesSent();
+    for (const auto& [counter, value] : timer.counters()) outcome.counters[counter] += value;
     if (comm.rank() != 0) return;
     outcome.image = std::move(result);
     outcome.rootCounters = timer.counters();

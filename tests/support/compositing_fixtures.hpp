@@ -31,7 +31,9 @@ struct Outcome {
   double bytesSent = 0;
   std::vector<double> bytesSentByRank;
   std::vector<double> bytesReceivedByRank;
+  double messagesSent = 0;
   std::map<std::string, double, std::less<>> rootCounters;  // rank 0's timer's counters
+  std::map<std::string, double, std::less<>> counters;      // every rank's, summed
 };
 // Compositor `name`, made with `settings` (its own, as --flags give them), over
 // partials.images.size() in-process ranks; rank 0's image.

@@ -108,9 +108,9 @@ TEST(Model, RefinementsChangeOnlyTheirTerms) {
   Refinements shared;
   shared.sharedCores = true;
   EXPECT_DOUBLE_EQ(predict(m, p, "parallel-direct-send", shared).render, 4 * T_GPURender(m, p));
-  // Active pixels with runs, no rectangles: a quarter of the pixels travel, so a quarter of the bytes.
+  // Active pixels with runs, no rectangles, at a measured ratio of a quarter: a quarter of the bytes.
   p.runs = true;
-  p.activeFraction = 0.25;
+  p.runsRatio = 0.25;
   Refinements active;
   active.activePixels = true;
   const auto compressed = predict(m, p, "serial-direct-send", active);
@@ -189,10 +189,16 @@ TEST(Model, ActiveRectanglesDecideTheBytesOnTheCriticalPath) {
   // Serial direct-send brings rank 1's corner alone; half a float32's bytes in half.
   p.wireScale = 0.5;
   EXPECT_DOUBLE_EQ(criticalPathMessages(m, p, "serial-direct-send", r).bytes, 500 * m.d_pixel * 0.5);
-  // With runs, only the covered share travels: the footprints over their rectangles, here all.
+  // With runs, only the covered share travels: the footprints over their rectangles, here all;
+  // then the ratio a run measured, where it has one.
   p.runs = true;
-  p.activeFraction = 0.5;
+  EXPECT_DOUBLE_EQ(criticalPathMessages(m, p, "serial-direct-send", r).bytes, 500 * m.d_pixel * 0.5);
+  p.footprints[1] = 250;  // (10000 + 250) of (10000 + 500) covered
+  EXPECT_DOUBLE_EQ(criticalPathMessages(m, p, "serial-direct-send", r).bytes, 500 * m.d_pixel * 0.5 * 10250 / 10500);
+  p.runsRatio = 0.5;
   EXPECT_DOUBLE_EQ(criticalPathMessages(m, p, "serial-direct-send", r).bytes, 500 * m.d_pixel * 0.5 * 0.5);
+  p.runsRatio = 0;
+  p.footprints[1] = 500;
   // Binary swap at 3 ranks folds the back of the first pair into its front.
   p.N = 3;
   p.activeRects.push_back({10, 10, 20, 30});
@@ -228,9 +234,25 @@ TEST(Model, RunsArePredictedWhereTheyPay) {
   m.BW_Node = 1e9;
   p.footprints = {9990, 9990};
   EXPECT_FALSE(predictedRuns(m, p, std::nullopt, WireFormat::Float32));
+  p.runsRatio = 0.1;  // the footprints cover all, but runs measured a tenth: the data decides
+  EXPECT_TRUE(predictedRuns(m, p, std::nullopt, WireFormat::Float32));
+  p.runsRatio = 0;
   EXPECT_TRUE(predictedRuns(m, p, true, WireFormat::Float32));
   p.footprints = {1000, 1000};
   EXPECT_FALSE(predictedRuns(m, p, false, WireFormat::Float32));
+}
+
+// The compression ratio as runs measured it: the records' runs bytes over the same pixels raw,
+// summed over the frames from `first` (the warm-up ones left out); none without runs.
+TEST(Model, RunsRatioIsWhatTheRecordsRunsMeasured) {
+  const auto record = [](double runs, double raw) {
+    return nlohmann::json{{"counters", {{"runs_bytes", runs}, {"runs_raw_bytes", raw}, {"pixels_sent", 9.0}}}};
+  };
+  const std::vector<nlohmann::json> records{record(900, 1000), record(100, 1000), record(300, 1000)};
+  EXPECT_DOUBLE_EQ(measuredRunsRatio(records), 1300.0 / 3000);
+  EXPECT_DOUBLE_EQ(measuredRunsRatio(records, 1), 400.0 / 2000);
+  EXPECT_EQ(measuredRunsRatio(records, 3), 0.0);
+  EXPECT_EQ(measuredRunsRatio({nlohmann::json{{"counters", {{"pixels_sent", 9.0}}}}, nlohmann::json::object()}), 0.0);
 }
 
 // Paper section 5.1: serial direct-send's total flattens or rises at large N; parallel

@@ -111,10 +111,12 @@ struct Problem {
   std::vector<PixelRect> activeRects;
   int width = 0, height = 0;
   std::vector<int> order;
-  // Transparent runs skipped (--compress, or auto where they pay): of each active rectangle only
-  // its covered share (footprint over rectangle) times activeFraction travels.
+  // Transparent runs skipped (--compress, or auto where they pay): of each active rectangle's
+  // raw bytes, runsRatio travels when measured (a run's counters runs_bytes over runs_raw_bytes,
+  // recordRunsRatio), else the footprints' covered share of their rectangles. Without rectangles
+  // the ratio applies to the footprints.
   bool runs = false;
-  double activeFraction = 1;      // share of a footprint's pixels that are not transparent
+  double runsRatio = 0;           // 0: not measured
   int ranksPerNode = 1;           // shared-cores: ranks that share one node's cores
   double threadsPerRank = 0;      // shared-cores: lanes each rank asks for (0: Frag_GPU)
   std::vector<int> radixFactors;  // radix-k: the k-vector (empty: N's default factors)

@@ -59,6 +59,10 @@ double copiedPixelsPerRank(const std::string& compositor, int ranks, double imag
 // The median of the records' ratios; 0 without blend stages.
 double blendFactorOf(const std::vector<nlohmann::json>& records, const Parameters& engine);
 
+// The compression ratio runs measured in records from `first` on: their counters runs_bytes
+// over runs_raw_bytes, summed (Problem::runsRatio); 0 where nothing travelled as runs.
+double measuredRunsRatio(const std::vector<nlohmann::json>& records, std::size_t first = 0);
+
 // A prediction of one scene's frame for each compositor the model knows and `available`
 // names, with every refinement on: the footprints, their rectangles and samples of `ranks`
 // equal blocks seen by `camera`, ranks sharing this node's cores with `threadsPerRank` each,

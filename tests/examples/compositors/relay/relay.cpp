@@ -63,7 +63,7 @@ class Relay final : public Compositor {
       auto network = timer.measure(stage::network);
       sendPiece(comm, position > 0 ? order[position - 1] : 0, kTag,
                 {rows, out, intersect(reaching[position], rowsRect(rows, width))}, rows, width, wire,
-                outgoing_[bands % 2]);
+                outgoing_[bands % 2], timer);
     }
     // Rank 0 not nearest the camera: the finished bands come to it from the nearest rank.
     if (comm.rank() == 0 && order.front() != 0)
