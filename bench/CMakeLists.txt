@@ -14,6 +14,9 @@ if(VL3_HAVE_MPI)
   add_executable(vl3_bench_sendrecv bench_sendrecv.cpp)
   target_link_libraries(vl3_bench_sendrecv PRIVATE vl3_comm_mpi)
   vl3_target_warnings(vl3_bench_sendrecv RELAXED)
+  add_executable(vl3_bench_shared_window bench_shared_window.cpp)
+  target_link_libraries(vl3_bench_shared_window PRIVATE vl3_comm_mpi)
+  vl3_target_warnings(vl3_bench_shared_window RELAXED)
 endif()
 
 # vl3 serve under an orbiting client (docs/streaming.md): the test client drives the real server.
