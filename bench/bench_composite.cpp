@@ -60,17 +60,29 @@ int main(int argc, char** argv) {
   const double transparent = argc > 3 ? std::atof(argv[3]) : 0.0;
   const std::vector<bool> runs = argc > 3 ? std::vector<bool>{false, true} : std::vector<bool>{false};
   for (int side : sides) {
-    const Image partial = partialFor(comm.rank(), comm.size(), side, transparent);
+    const Image own = partialFor(comm.rank(), comm.size(), side, transparent);
+    // As vl3 render renders on one node: into memory the ranks share, read there in place.
+    std::string whyNot;
+    const auto shared = SharedPartials::make(comm, side, side, whyNot);
+    if (!shared && comm.rank() == 0) std::cerr << "vl3_bench_composite: no rows in place: " << whyNot << "\n";
+    if (shared) {
+      shared->partial().pixels().assign(own.pixels().begin(), own.pixels().end());
+      shared->partial().setActive(own.active(), (1.0 - own.transparentShare()) * double(pixelsIn(own.active())));
+    }
     for (const auto* entry : builtinRegistries().compositors.entries()) {
       const WireFormat chosen = autoWire(findExchange(builtinRegistries().exchanges, entry->name), comm.size());
-      for (const std::string wire : {"auto", "float32", "half", "rgba8"})
+      for (const std::string wire : {"auto, in place", "auto", "float32", "half", "rgba8"})
         for (const bool compress : runs) {
+          const bool inPlace = wire == "auto, in place";
+          if (inPlace && !shared) continue;
+          const Image& partial = inPlace ? shared->partial() : own;
           CompositeOptions options;
           options.compress = compress;
-          options.wire = wire == "auto" ? chosen : *wireFormatNamed(wire);
+          options.wire = wire.rfind("auto", 0) == 0 ? chosen : *wireFormatNamed(wire);
+          if (inPlace) options.inPlace = shared->inPlace();
           auto compositor = entry->factory({});  // kept across repetitions, as a run keeps it
           std::vector<double> totals, networks, blends;
-          double bytes = 0;
+          double bytes = 0, bytesInPlace = 0;
           Image result(side, side);
           for (int i = 0; i < repetitions; ++i) {
             StageTimer timer;
@@ -82,25 +94,30 @@ int main(int argc, char** argv) {
                               timer.seconds(stage::network), timer.seconds(stage::blend)};
             double slowest[3];
             MPI_Allreduce(mine, slowest, 3, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
-            double sent = comm.bytesSent() - before, allSent = 0;
-            MPI_Allreduce(&sent, &allSent, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+            // What moved between ranks: the messages, and the float32 pixels read in place.
+            double moved[2] = {comm.bytesSent() - before, timer.counter("pixels_in_place") * sizeof(Rgba)}, all[2];
+            MPI_Allreduce(moved, all, 2, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
             totals.push_back(slowest[0]);
             networks.push_back(slowest[1]);
             blends.push_back(slowest[2]);
-            bytes = allSent;
+            bytes = all[0];
+            bytesInPlace = all[1];
           }
           if (comm.rank() == 0) {
-            nlohmann::json row = {{"compositor", entry->name},
-                                  {"wire", wire == "auto" ? std::string("auto=") + wireFormatName(chosen) : wire},
-                                  {"runs", compress},
-                                  {"transparent", transparent},
-                                  {"ranks", comm.size()},
-                                  {"image", {side, side}},
-                                  {"median_seconds", medianOf(totals)},
-                                  {"median_network_seconds", medianOf(networks)},
-                                  {"median_blend_seconds", medianOf(blends)},
-                                  {"bytes_sent_all_ranks", bytes},
-                                  {"memcpy_seconds_same_bytes", memcpySeconds(static_cast<std::size_t>(bytes))}};
+            nlohmann::json row = {
+                {"compositor", entry->name},
+                {"wire", wire.rfind("auto", 0) == 0 ? std::string("auto=") + wireFormatName(chosen) : wire},
+                {"in_place", inPlace},
+                {"runs", compress},
+                {"transparent", transparent},
+                {"ranks", comm.size()},
+                {"image", {side, side}},
+                {"median_seconds", medianOf(totals)},
+                {"median_network_seconds", medianOf(networks)},
+                {"median_blend_seconds", medianOf(blends)},
+                {"bytes_sent_all_ranks", bytes},
+                {"bytes_read_in_place_all_ranks", bytesInPlace},
+                {"memcpy_seconds_same_bytes", memcpySeconds(static_cast<std::size_t>(bytes + bytesInPlace))}};
             std::cout << row.dump() << std::endl;
           }
         }

@@ -1,9 +1,11 @@
 // In-process communicator: ranks are threads, messages are queued per
 // (source, destination, tag) under one mutex. Used by the compositor tests.
 #include <condition_variable>
+#include <cstring>
 #include <deque>
 #include <exception>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <thread>
 #include <tuple>
@@ -24,9 +26,28 @@ struct PostOffice {
   // Barrier state.
   int waiting = 0;
   long generation = 0;
+  // Every rank's shared segments, freed when the run ends: a rank may read another's until then.
+  std::vector<std::unique_ptr<std::byte[]>> segments;
 };
 
 constexpr int kGatherTag = -1000;
+
+// The ranks are threads of one process: each segment is heap memory of the rank that asked for
+// it, which every rank reads and writes, kept by the run until it ends (PostOffice::segments).
+class InProcessSegments final : public SharedSegments {
+ public:
+  InProcessSegments(Communicator& comm, std::vector<std::byte*> segments)
+      : comm_(comm), segments_(std::move(segments)) {}
+  std::byte* segment(int rank) const override { return segments_.at(static_cast<std::size_t>(rank)); }
+  void release() override {
+    comm_.barrier();  // no rank uses them any more; the run frees them
+    segments_.clear();
+  }
+
+ private:
+  Communicator& comm_;
+  std::vector<std::byte*> segments_;
+};
 
 class InProcessCommunicator final : public Communicator {
  public:
@@ -46,6 +67,24 @@ class InProcessCommunicator final : public Communicator {
   }
 
   void flush() override {}
+
+  std::unique_ptr<SharedSegments> shareMemory(std::size_t bytes, std::string& why) override {
+    std::byte* mine = nullptr;
+    {
+      std::lock_guard lock(office_.mutex);
+      mine = office_.segments.emplace_back(new std::byte[bytes]).get();
+    }
+    Message address(sizeof mine);
+    std::memcpy(address.data(), &mine, sizeof mine);
+    std::vector<std::byte*> segments;
+    for (const Message& theirs : allGather(address)) {
+      std::byte* base = nullptr;
+      std::memcpy(&base, theirs.data(), sizeof base);
+      segments.push_back(base);
+    }
+    why.clear();
+    return std::make_unique<InProcessSegments>(*this, std::move(segments));
+  }
 
   void barrier() override {
     std::unique_lock lock(office_.mutex);

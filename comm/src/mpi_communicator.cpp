@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <string>
 #include <thread>
 
 #include "vl3/error.hpp"
@@ -19,12 +20,15 @@ namespace {
 
 constexpr std::size_t kChunk = std::size_t{1} << 30;
 
-void check(int code, const char* what) {
-  if (code == MPI_SUCCESS) return;
+std::string mpiErrorText(int code) {
   char text[MPI_MAX_ERROR_STRING];
   int length = 0;
   MPI_Error_string(code, text, &length);
-  throw Error(std::string("MPI: ") + what + " failed: " + std::string(text, static_cast<std::size_t>(length)));
+  return std::string(text, static_cast<std::size_t>(length));
+}
+
+void check(int code, const char* what) {
+  if (code != MPI_SUCCESS) throw Error(std::string("MPI: ") + what + " failed: " + mpiErrorText(code));
 }
 
 }  // namespace
@@ -215,6 +219,69 @@ void MpiCommunicator::post(int destination, int tag, const std::vector<Bytes>& p
 void MpiCommunicator::flush() {
   for (auto& pending : pending_) wait(static_cast<int>(pending->requests.size()), pending->requests.data());
   pending_.clear();
+}
+
+namespace {
+
+// One window over the node's ranks; each rank's segment found by MPI_Win_shared_query.
+class MpiSegments final : public SharedSegments {
+ public:
+  MpiSegments(MPI_Comm node, MPI_Win window, int ranks) : node_(node), window_(window) {
+    for (int r = 0; r < ranks; ++r) {
+      MPI_Aint bytes = 0;
+      int unit = 0;
+      std::byte* base = nullptr;
+      check(MPI_Win_shared_query(window_, r, &bytes, &unit, &base), "MPI_Win_shared_query");
+      segments_.push_back(base);
+    }
+  }
+  // Not released: freeing is collective, and a rank on its way out after a failure would wait
+  // there for ranks that never come. MPI_Finalize frees the window.
+  ~MpiSegments() override = default;
+  std::byte* segment(int rank) const override { return segments_.at(static_cast<std::size_t>(rank)); }
+  void release() override {
+    segments_.clear();
+    check(MPI_Win_free(&window_), "MPI_Win_free");
+    MPI_Comm_free(&node_);
+  }
+
+ private:
+  MPI_Comm node_;
+  MPI_Win window_;
+  std::vector<std::byte*> segments_;
+};
+
+}  // namespace
+
+std::unique_ptr<SharedSegments> MpiCommunicator::shareMemory(std::size_t bytes, std::string& why) {
+  MPI_Comm node;
+  check(MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node), "MPI_Comm_split_type");
+  int onNode = 0;
+  MPI_Comm_size(node, &onNode);
+  if (onNode != size_) {  // the same answer on every rank: some rank's node lacks another
+    MPI_Comm_free(&node);
+    why = "the " + std::to_string(size_) + " ranks are on more than one node (this one has " + std::to_string(onNode) +
+          ")";
+    return nullptr;
+  }
+  MPI_Comm_set_errhandler(node, MPI_ERRORS_RETURN);
+  MPI_Info info;
+  MPI_Info_create(&info);
+  MPI_Info_set(info, "alloc_shared_noncontig", "true");  // each segment on its own rank's pages
+  std::byte* base = nullptr;
+  MPI_Win window = MPI_WIN_NULL;
+  const int code = MPI_Win_allocate_shared(static_cast<MPI_Aint>(bytes), 1, info, node, &base, &window);
+  MPI_Info_free(&info);
+  int allocated = code == MPI_SUCCESS ? 1 : 0, everywhere = 0;
+  check(MPI_Allreduce(&allocated, &everywhere, 1, MPI_INT, MPI_MIN, node), "MPI_Allreduce");
+  if (!everywhere) {
+    if (allocated) MPI_Win_free(&window);
+    MPI_Comm_free(&node);
+    why = "MPI_Win_allocate_shared failed" + (allocated ? std::string(" on another rank") : ": " + mpiErrorText(code));
+    return nullptr;
+  }
+  why.clear();
+  return std::make_unique<MpiSegments>(node, window, size_);
 }
 
 void MpiCommunicator::barrier() {

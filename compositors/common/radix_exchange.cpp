@@ -28,13 +28,16 @@ std::vector<int> StripCompositor::fold(Communicator& comm, const std::vector<int
     const PixelRect backRect = rects[static_cast<std::size_t>(back)];
     auto& frontRect = rects[static_cast<std::size_t>(front)];
     const PixelRect joined = unite(frontRect, backRect);
-    if (comm.rank() == back) {
+    const bool inPlace = options.inPlace.on();  // the back rank's partial read where it lies
+    if (comm.rank() == back && !inPlace) {
       auto network = timer.measure(stage::network);
       sendPiece(comm, front, kFoldTag, held, all, width, wire, workspace_.single, timer);
       comm.flush();
     } else if (comm.rank() == front) {
       Piece behind;
-      {
+      if (inPlace) {
+        behind = inPlacePiece(options.inPlace, back, backRect, all, width, timer);
+      } else {
         auto network = timer.measure(stage::network);
         behind = receivePiece(comm, back, kFoldTag, all, backRect, width, workspace_.received);
       }
@@ -77,12 +80,23 @@ RegionResult StripCompositor::exchange(Communicator& comm, const Image& partial,
   if (position < 0) return result;
   const auto pos = static_cast<std::size_t>(position);
   result.holds = true;
+  // In place: the first round reads the others' partials where they lie (all but a fold's
+  // fronts, whose blend is their own), and the last round leaves the rows in this rank's strip
+  // area, where rank 0 reads them: nothing is gathered.
+  const bool inPlace = options.inPlace.on();
+  std::vector<bool> holdsPartial(static_cast<std::size_t>(comm.size()), true);
+  if (foldsToPowerOfTwo())
+    for (const auto& pair : planFold(order).pairs) holdsPartial[static_cast<std::size_t>(pair.front)] = false;
+  const auto readInPlace = [&](std::size_t round, int rank) {
+    return inPlace && round == 0 && holdsPartial[static_cast<std::size_t>(rank)];
+  };
+  if (inPlace && gathered && comm.rank() != 0) frame = options.inPlace.strips.at(static_cast<std::size_t>(comm.rank()));
 
   // Round r's pieces of `from` to the other members, rows `rows` of it (the whole of it, or one
   // of the next round's pieces as soon as it is blended).
   auto sendToGroup = [&](std::size_t round, const Held& from, int index) {
     const ExchangeGroup group = exchangeGroupOf(factors, static_cast<int>(round), position);
-    if (index == group.member) return;
+    if (index == group.member || readInPlace(round, comm.rank())) return;
     auto& slots = ws.outgoing[round % 2];
     slots.resize(group.positions.size());
     const int to = active[static_cast<std::size_t>(group.positions[static_cast<std::size_t>(index)])];
@@ -103,8 +117,11 @@ RegionResult StripCompositor::exchange(Communicator& comm, const Image& partial,
       for (std::size_t i = 0; i < pieces.size(); ++i) {
         if (static_cast<int>(i) == group.member) continue;
         const auto from = static_cast<std::size_t>(group.positions[i]);
-        pieces[i] = receivePiece(comm, active[from], kRoundTag + static_cast<int>(round), mine,
-                                 intersect(plan.rects[round][from], rowsRect(mine, width)), width, ws.incoming[i]);
+        pieces[i] =
+            readInPlace(round, active[from])
+                ? inPlacePiece(options.inPlace, active[from], plan.rects[round][from], mine, width, timer)
+                : receivePiece(comm, active[from], kRoundTag + static_cast<int>(round), mine,
+                               intersect(plan.rects[round][from], rowsRect(mine, width)), width, ws.incoming[i]);
       }
       comm.flush();  // this round's sends are in: their buffers may be written again
     }
@@ -117,7 +134,7 @@ RegionResult StripCompositor::exchange(Communicator& comm, const Image& partial,
     const Held next{mine, out, plan.rects[round + 1][pos]};
     // Blended piece by piece of the next round's split, each sent as soon as it is done; after
     // the last round, piece by piece of the gather to rank 0.
-    const bool toRoot = lastRound && gathered && comm.rank() != 0;
+    const bool toRoot = lastRound && gathered && comm.rank() != 0 && !inPlace;
     const int nextK = !lastRound ? factors[round + 1] : toRoot ? gatherPieces(mine) : 1;
     if (toRoot) ws.gathering.resize(static_cast<std::size_t>(nextK));
     for (int c = 0; c < nextK; ++c) {
@@ -140,19 +157,31 @@ void StripCompositor::composite(Communicator& comm, const Image& partial, const 
                                 const CompositeOptions& options, Image& result, StageTimer& timer) {
   const int width = partial.width();
   if (comm.rank() == 0) sizeFrame(result, width, partial.height());
+  const bool inPlace = options.inPlace.on();
   const auto mine =
       exchange(comm, partial, order, options, timer, true, comm.rank() == 0 ? result.pixels().data() : nullptr);
   if (comm.rank() != 0) {  // its strip went to rank 0 as its last round blended it
-    auto network = timer.measure(stage::network);
-    comm.flush();
+    {
+      auto network = timer.measure(stage::network);
+      comm.flush();
+    }
+    if (inPlace) waitForEveryRank(comm, timer);
     return;
   }
+  if (inPlace) waitForEveryRank(comm, timer);  // every holder's rows are in its strip area
   const Rows all{0, partial.height()};
   for (const Holding& holding : mine.holdings) {
     if (holding.rows.count() == 0 || (holding.rank == 0 && mine.inFrame)) continue;
     if (holding.rank == 0) {
       blendPieces({pieceOf(mine.held, holding.rows, width)}, all, holding.rows, width, result.pixels().data(), options,
                   timer);
+      continue;
+    }
+    if (inPlace) {
+      const Rgba* strip = options.inPlace.strips.at(static_cast<std::size_t>(holding.rank));
+      const Piece piece = pieceOf({all, strip, holding.active}, holding.rows, width);
+      timer.count("pixels_in_place", static_cast<double>(pixelsIn(piece.active)));
+      blendPieces({piece}, all, holding.rows, width, result.pixels().data(), options, timer);
       continue;
     }
     const int pieces = gatherPieces(holding.rows);
@@ -174,14 +203,18 @@ void StripCompositor::compositeShare(Communicator& comm, const Image& partial, c
   auto mine = exchange(comm, partial, order, options, timer, false, nullptr);
   share = ImageShare{partial.width(), partial.height(), mine.held.rows.begin, mine.holds ? mine.held.rows.count() : 0,
                      std::move(share.pixels)};
-  if (!mine.holds) return share.pixels.clear();
-  const std::size_t count = static_cast<std::size_t>(share.rowCount) * static_cast<std::size_t>(partial.width());
-  if (mine.buffer >= 0) {  // the blend's own buffer becomes the share; the share's old one is kept for next time
-    std::swap(share.pixels, workspace_.blended[mine.buffer]);
-    share.pixels.resize(count);
+  if (!mine.holds) {
+    share.pixels.clear();
   } else {
-    share.pixels.assign(mine.held.pixels, mine.held.pixels + count);
+    const std::size_t count = static_cast<std::size_t>(share.rowCount) * static_cast<std::size_t>(partial.width());
+    if (mine.buffer >= 0) {  // the blend's own buffer becomes the share; the share's old one is kept for next time
+      std::swap(share.pixels, workspace_.blended[mine.buffer]);
+      share.pixels.resize(count);
+    } else {
+      share.pixels.assign(mine.held.pixels, mine.held.pixels + count);
+    }
   }
+  if (options.inPlace.on()) waitForEveryRank(comm, timer);
 }
 
 }  // namespace vl3::compositing

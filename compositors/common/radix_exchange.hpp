@@ -11,8 +11,8 @@ namespace vl3::compositing {
 // Buffers a compositor keeps across frames: a frame's messages and blends land in pages the
 // previous frame already touched (a fresh page costs ~0.3 GB/s on first touch).
 struct Workspace {
-  std::vector<Rgba> blended[2];       // round r blends into blended[r % 2]
-  std::vector<Rgba> folded;           // a fold's front rank's blend
+  Pixels blended[2];                  // round r blends into blended[r % 2]
+  Pixels folded;                      // a fold's front rank's blend
   std::vector<Message> incoming;      // one per member of a round
   std::vector<Outgoing> outgoing[2];  // round r's sends, kept until the next round's flush
   Outgoing single;                    // a fold's one send

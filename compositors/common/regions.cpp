@@ -4,6 +4,7 @@
 #include "regions.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -240,6 +241,21 @@ void sendPiece(Communicator& comm, int destination, int tag, const Held& held, c
   }
   comm.sendParts(destination, tag, parts);
   timer.count("pixels_sent", static_cast<double>(pixelsIn(r)));
+}
+
+Piece inPlacePiece(const InPlace& inPlace, int rank, const PixelRect& active, const Rows& rows, int width,
+                   StageTimer& timer) {
+  const Piece piece =
+      pieceOf({{0, rows.end}, inPlace.partials.at(static_cast<std::size_t>(rank)), active}, rows, width);
+  timer.count("pixels_in_place", static_cast<double>(pixelsIn(piece.active)));
+  return piece;
+}
+
+void waitForEveryRank(Communicator& comm, StageTimer& timer) {
+  std::atomic_thread_fence(std::memory_order_seq_cst);  // this rank's rows are out before it says so
+  if (comm.rank() != 0) return comm.barrier();          // done: no stage of the frame waits for it
+  auto network = timer.measure(stage::network);         // rank 0 waits for the others' final rows
+  comm.barrier();
 }
 
 Piece receivePiece(Communicator& comm, int source, int tag, const Rows& rows, const PixelRect& expected, int width,

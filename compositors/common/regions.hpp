@@ -66,6 +66,15 @@ void sendPiece(Communicator& comm, int destination, int tag, const Held& held, c
 Piece receivePiece(Communicator& comm, int source, int tag, const Rows& rows, const PixelRect& expected, int width,
                    Message& message);
 
+// `rows` of `rank`'s partial image, whose active rectangle is `active`, read where it lies in
+// the memory the ranks share (float32, raw): nothing sent. Counts pixels_in_place in `timer`.
+Piece inPlacePiece(const InPlace& inPlace, int rank, const PixelRect& active, const Rows& rows, int width,
+                   StageTimer& timer);
+// In place, a rank may return only once no other reads its partial any more: every rank waits
+// for every other. Timed as network on rank 0 only, where it waits for the others' final rows;
+// elsewhere the wait follows the rank's work and holds up no stage of the frame.
+void waitForEveryRank(Communicator& comm, StageTimer& timer);
+
 // Blends `pieces` (front to back) over the rows `part` of `region`, into `out` (region rows
 // of `width`, row region.begin first): afterwards every pixel of `part` is valid. On the CPU
 // each piece is read where it lies; another blend engine gets them decoded to float.

@@ -19,27 +19,34 @@ class SerialDirectSend final : public Compositor {
     const int width = partial.width();
     const Rows all{0, partial.height()};
     const Held own{all, partial.pixels().data(), partial.active()};
+    const bool inPlace = options.inPlace.on();  // rank 0 reads every partial where it lies
     std::vector<PixelRect> rects;
     {
       auto network = timer.measure(stage::network);
       rects = activeRects(comm, partial.active());  // rank 0 waits only for ranks with pixels
-      if (comm.rank() != 0) {
+      if (comm.rank() != 0 && !inPlace) {
         sendPiece(comm, 0, kTag, own, all, width, wireOf(options, partial.transparentShare()), outgoing_, timer);
         comm.flush();
         return;
       }
     }
-    std::vector<Piece> layers(order.size());
-    incoming_.resize(order.size());
-    {
-      auto network = timer.measure(stage::network);
-      for (std::size_t i = 0; i < order.size(); ++i)
-        layers[i] = order[i] == 0 ? pieceOf(own, all, width)
-                                  : receivePiece(comm, order[i], kTag, all, rects[static_cast<std::size_t>(order[i])],
-                                                 width, incoming_[i]);
+    if (comm.rank() == 0) {
+      std::vector<Piece> layers(order.size());
+      incoming_.resize(order.size());
+      {
+        auto network = timer.measure(stage::network);
+        for (std::size_t i = 0; i < order.size(); ++i) {
+          const int rank = order[i];
+          const PixelRect& rect = rects[static_cast<std::size_t>(rank)];
+          layers[i] = rank == 0 ? pieceOf(own, all, width)
+                      : inPlace ? inPlacePiece(options.inPlace, rank, rect, all, width, timer)
+                                : receivePiece(comm, rank, kTag, all, rect, width, incoming_[i]);
+        }
+      }
+      sizeFrame(result, width, partial.height());
+      blendPieces(layers, all, all, width, result.pixels().data(), options, timer);
     }
-    sizeFrame(result, width, partial.height());
-    blendPieces(layers, all, all, width, result.pixels().data(), options, timer);
+    if (inPlace) waitForEveryRank(comm, timer);
   }
 
  private:

@@ -66,6 +66,38 @@ WireFormat autoWire(const ExchangeShape* shape, int ranks) {
   return shape ? smallestWireWithin(wireEncodings(*shape, ranks, true)) : WireFormat::Float32;
 }
 
+std::unique_ptr<SharedSegments> Communicator::shareMemory(std::size_t bytes, std::string& why) {
+  (void)bytes;
+  why = "this communicator shares no memory between ranks";
+  return nullptr;
+}
+
+std::unique_ptr<SharedPartials> SharedPartials::make(Communicator& comm, int width, int height, std::string& whyNot) {
+  checkImageSize(width, height, "shared partial image");
+  const std::size_t frameBytes = static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * sizeof(Rgba);
+  // The final rows' room is a whole frame at their offsets: only the pages a rank writes are used.
+  auto segments = comm.shareMemory(2 * frameBytes, whyNot);
+  if (!segments) return nullptr;
+  std::unique_ptr<SharedPartials> shared(new SharedPartials);
+  shared->segments_ = std::move(segments);
+  shared->memory_ = std::make_unique<std::pmr::monotonic_buffer_resource>(shared->segments_->segment(comm.rank()),
+                                                                          frameBytes, std::pmr::null_memory_resource());
+  shared->partial_ = std::make_unique<Image>(width, height, shared->memory_.get());
+  for (int r = 0; r < comm.size(); ++r) {
+    std::byte* segment = shared->segments_->segment(r);
+    shared->inPlace_.partials.push_back(reinterpret_cast<const Rgba*>(segment));
+    shared->inPlace_.strips.push_back(reinterpret_cast<Rgba*>(segment + frameBytes));
+  }
+  return shared;
+}
+
+void SharedPartials::release() {
+  partial_.reset();
+  memory_.reset();
+  inPlace_ = {};
+  segments_->release();
+}
+
 void Communicator::sendParts(int destination, int tag, const std::vector<Bytes>& parts) {
   std::size_t total = 0;
   for (const Bytes& part : parts) total += part.size;

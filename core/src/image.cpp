@@ -22,7 +22,8 @@ void checkImageSize(int width, int height, const std::string& where) {
                     " is out of range; each side must be between 1 and " + std::to_string(kMaxImageSide));
 }
 
-Image::Image(int width, int height) : width_(width), height_(height) {
+Image::Image(int width, int height, std::pmr::memory_resource* memory)
+    : width_(width), height_(height), pixels_(memory) {
   checkImageSize(width, height, "image");
   pixels_.assign(static_cast<std::size_t>(width) * static_cast<std::size_t>(height), Rgba(0.0f));
   active_ = {0, 0, width, height};

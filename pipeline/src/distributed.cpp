@@ -8,6 +8,7 @@
 #include <cstring>
 #include <iomanip>
 #include <limits>
+#include <memory>
 #include <new>
 #include <sstream>
 
@@ -281,14 +282,16 @@ class RankDriver final : public FrameDriver {
     const double sentBefore = comm_.bytesSent(), receivedBefore = comm_.bytesReceived(),
                  messagesBefore = comm_.messagesSent();
     // The renderer's buffer is kept across frames: its pages stay faulted in.
-    if (partial_.width() != request.width || partial_.height() != request.height)
-      partial_ = Image(request.width, request.height);
-    Image& partial = partial_;
+    if (!partial_ || partial_->width() != request.width || partial_->height() != request.height)
+      sizeBuffers(request.width, request.height);
+    Image& partial = *partial_;
     Image result;
     agreeOnPhase(comm_, [&] {
       injectFault(comm_, "render");
       requireSupported(*renderer_, request.params, block_.data.sparse() != nullptr);
       renderer_->render(request.camera, request.params, partial, frame.timer);
+      if (inPlace_.on() && partial.pixels().data() != inPlace_.partials[static_cast<std::size_t>(comm_.rank())])
+        throw Error("backend '" + renderer_->name() + "' moved its image out of the memory the ranks share");
     });
     injectFault(comm_, "composite");  // outside any agreement: the others are already exchanging
     const CompositeOptions options = compositeOptions();
@@ -315,14 +318,16 @@ class RankDriver final : public FrameDriver {
   nlohmann::json finishRecord(nlohmann::json mine) override {
     mine["compositor"] = compositorName_;
     // Runs as this rank sent them last (left to the model: where they paid for its partial).
-    mine["compress"] = sendsRuns(compositeOptions(), partial_.transparentShare());
+    mine["compress"] = sendsRuns(compositeOptions(), partial_ ? partial_->transparentShare() : 0.0);
     mine["compress_auto"] = !scene_.compress.has_value();
     if (!scene_.compress.has_value())
-      mine["compress_weighed"] = {{"transparent_share", partial_.transparentShare()},
+      mine["compress_weighed"] = {{"transparent_share", partial_ ? partial_->transparentShare() : 0.0},
                                   {"link_bytes_per_second", linkBytesPerSecond_},
                                   {"link_from", linkFrom_},
                                   {"runs_seconds_per_pixel", kRunsSecondsPerPixel}};
     mine["wire"] = wireFormatName(wire_);
+    mine["in_place"] = inPlace_.on();
+    if (!inPlace_.on()) mine["in_place_why_not"] = sharedWhyNot_;
     if (!wireChoice_.is_null()) mine["wire_auto"] = wireChoice_;
     if (!autoChoice_.is_null()) mine["compositor_auto"] = autoChoice_;
     mine["blend_engine"] = blendEngine_->name();
@@ -331,11 +336,32 @@ class RankDriver final : public FrameDriver {
 
  private:
   CompositeOptions compositeOptions() const {
-    CompositeOptions options{scene_.radixK, scene_.compress.value_or(false), blendEngine_.get(), wire_};
+    CompositeOptions options;
+    options.radixK = scene_.radixK;
+    options.compress = scene_.compress.value_or(false);
+    options.blendEngine = blendEngine_.get();
+    options.wire = wire_;
     options.compressAuto = !scene_.compress.has_value();
     options.linkBytesPerSecond = linkBytesPerSecond_;
     options.runsSecondsPerPixel = kRunsSecondsPerPixel;
+    options.inPlace = inPlace_;
     return options;
+  }
+
+  // The renderer's buffer for frames of this size: in memory the ranks share when they can,
+  // else its own. Every rank calls it together: shared memory comes and goes collectively.
+  void sizeBuffers(int width, int height) {
+    ownPartial_.reset();
+    if (shared_) shared_->release();
+    shared_.reset();
+    if (scene_.sharedMemory == "off")
+      sharedWhyNot_ = "--shared-memory off";
+    else if (comm_.size() == 1)
+      sharedWhyNot_ = "one rank";
+    else
+      shared_ = SharedPartials::make(comm_, width, height, sharedWhyNot_);
+    partial_ = shared_ ? &shared_->partial() : (ownPartial_ = std::make_unique<Image>(width, height)).get();
+    inPlace_ = shared_ ? shared_->inPlace() : InPlace{};
   }
 
   const Scene& scene_;
@@ -353,7 +379,12 @@ class RankDriver final : public FrameDriver {
   std::string linkFrom_ = "default";
   WireFormat wire_ = WireFormat::Float32;
   nlohmann::json wireChoice_;  // why --wire auto chose what it did
-  Image partial_;              // the renderer's buffer, kept across frames
+  // The renderer's buffer, kept across frames: in memory the ranks share, or its own.
+  std::unique_ptr<SharedPartials> shared_;
+  std::unique_ptr<Image> ownPartial_;
+  Image* partial_ = nullptr;
+  InPlace inPlace_;
+  std::string sharedWhyNot_;
 };
 
 }  // namespace

@@ -30,6 +30,8 @@ void validateScene(const Scene& scene) {
     fail("--encode-on", "'" + scene.encodeOn + "' is not where frames are encoded (expected ranks or root)");
   if (scene.wire != "auto" && !wireFormatNamed(scene.wire))
     fail("--wire", "'" + scene.wire + "' is not a wire format (expected auto, float32, half or rgba8)");
+  if (scene.sharedMemory != "auto" && scene.sharedMemory != "off")
+    fail("--shared-memory", "'" + scene.sharedMemory + "' is not a choice (expected auto or off)");
 }
 
 std::vector<EncodedPiece> encodeShare(const ImageShare& share, const ShareEncoder& encode, StageTimer& timer) {

@@ -398,6 +398,11 @@ std::vector<SceneSetting> runSettings() {
           "how partial images travel between ranks: float32, half, rgba8, or auto (the smallest within "
           "the accuracy budget)",
           [](auto& s) -> auto& { return s.wire; }),
+      field<Text>(
+          "shared_memory", "--shared-memory",
+          "under mpiexec on one node: ranks read each other's partial images where they lie (auto, the "
+          "default) or always send them (off)",
+          [](auto& s) -> auto& { return s.sharedMemory; }),
       field<Switch>(
           "densify", "--densify", "render sparse or AMR data as a dense float32 volume (to compare)",
           [](auto& s) -> auto& { return s.densify; }),

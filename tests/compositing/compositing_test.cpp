@@ -211,24 +211,56 @@ Partials markedRowPartials(int ranks) {
 }
 
 TEST_P(EveryCompositor, SharesCoverTheFrameOnceAndEqualTheGatheredImage) {
-  for (int ranks = 1; ranks <= 8; ++ranks) {
-    const Partials partials = markedRowPartials(ranks);
-    const Image gathered = compositeInProcess(GetParam(), partials).image;
-    const auto shares = test::sharesInProcess(GetParam(), partials);
-    std::vector<int> holders(kCompositingSide, 0);
-    for (const auto& share : shares) {
-      ASSERT_EQ(share.width, kCompositingSide);
-      ASSERT_EQ(share.pixels.size(), static_cast<std::size_t>(share.rowCount) * kCompositingSide);
-      for (int y = share.firstRow; y < share.firstRow + share.rowCount; ++y) {
-        ++holders[static_cast<std::size_t>(y)];
-        for (int x = 0; x < kCompositingSide; ++x)
-          ASSERT_EQ(share.pixels[static_cast<std::size_t>(y - share.firstRow) * kCompositingSide + x],
-                    gathered.at(x, y))
-              << ranks << " ranks, row " << y << ", column " << x;
+  for (int ranks = 1; ranks <= 8; ++ranks)
+    for (const bool inPlace : {false, true}) {
+      const Partials partials = markedRowPartials(ranks);
+      const Image gathered = compositeInProcess(GetParam(), partials).image;
+      const auto shares = test::sharesInProcess(GetParam(), partials, inPlace);
+      std::vector<int> holders(kCompositingSide, 0);
+      for (const auto& share : shares) {
+        ASSERT_EQ(share.width, kCompositingSide);
+        ASSERT_EQ(share.pixels.size(), static_cast<std::size_t>(share.rowCount) * kCompositingSide);
+        for (int y = share.firstRow; y < share.firstRow + share.rowCount; ++y) {
+          ++holders[static_cast<std::size_t>(y)];
+          for (int x = 0; x < kCompositingSide; ++x)
+            ASSERT_EQ(share.pixels[static_cast<std::size_t>(y - share.firstRow) * kCompositingSide + x],
+                      gathered.at(x, y))
+                << ranks << " ranks" << (inPlace ? " in place" : "") << ", row " << y << ", column " << x;
+        }
       }
+      for (int y = 0; y < kCompositingSide; ++y)
+        EXPECT_EQ(holders[static_cast<std::size_t>(y)], 1) << ranks << " ranks: row " << y << " held this many times";
     }
-    for (int y = 0; y < kCompositingSide; ++y)
-      EXPECT_EQ(holders[static_cast<std::size_t>(y)], 1) << ranks << " ranks: row " << y << " held this many times";
+}
+
+// Ranks of one node read each other's partials where they lie: the image is the one messages
+// give, bit for bit in float32, and what is read in place is not sent. Direct-send, serial
+// direct-send and a single swap round send no pixels at all; later swap rounds, and a fold's
+// fronts, still send theirs.
+TEST_P(EveryCompositor, InPlaceGivesTheImageMessagesGive) {
+  std::vector<std::pair<std::string, Partials>> cases;
+  for (const auto& [cameraName, camera] : test::compositingCameras())
+    for (int ranks = 1; ranks <= 8; ++ranks)
+      cases.emplace_back(cameraName + ", " + std::to_string(ranks) + " ranks", renderPartials(ranks, camera));
+  cases.emplace_back("sparse, 6 ranks", sparsePartials());
+  const ExchangeShape* shape = findExchange(builtinRegistries().exchanges, GetParam());
+  for (const auto& [name, partials] : cases) {
+    const Outcome messages = compositeInProcess(GetParam(), partials);
+    const Outcome inPlace = test::compositeInPlace(GetParam(), partials);
+    EXPECT_EQ(test::compareImages(messages.image, inPlace.image).maxAbsFloat, 0.0) << name;
+    const auto ranks = partials.images.size();
+    if (!shape) {  // a compositor that does not read in place (the relay example) sends as before
+      EXPECT_EQ(inPlace.bytesSent, messages.bytesSent) << name;
+      continue;
+    }
+    if (shape->kind != ExchangeShape::Kind::SwapRounds || ranks <= 2) {
+      EXPECT_EQ(inPlace.bytesSent, 0.0) << name;
+    } else {
+      EXPECT_LT(inPlace.bytesSent, messages.bytesSent) << name;
+    }
+    if (ranks > 1 && messages.bytesSent > 0) {
+      EXPECT_GT(inPlace.counters.count("pixels_in_place"), 0u) << name;
+    }
   }
 }
 

@@ -56,7 +56,7 @@ TEST(MpiCli, EveryCompositorAndRankCountGivesTheSingleRankImage) {
 
 // --wire: each format within its error bound of one rank's image (in 8-bit levels, plus the
 // last level's rounding), fewer bytes the narrower it is, and the record says which was used
-// and, for auto, why.
+// and, for auto, why. With messages: in place (the default on one node) few pixels travel.
 TEST(MpiCli, WireFormatsStayWithinTheirBoundsAndTheRecordSaysWhich) {
   const std::string single = test::temporaryPath("wire_single.png");
   ASSERT_EQ(run(std::string(VL3_BINARY) + kScene + " --out " + single).exitCode, 0);
@@ -68,7 +68,7 @@ TEST(MpiCli, WireFormatsStayWithinTheirBoundsAndTheRecordSaysWhich) {
       for (const char* wire : {"float32", "half", "rgba8", "auto"}) {
         const std::string out = test::temporaryPath("wire.png"), timings = test::temporaryPath("wire.json");
         const auto result = run(mpiexec(ranks) + VL3_BINARY + kScene + " --compositor " + compositor + " --wire " +
-                                wire + " --compress --out " + out + " --timings " + timings);
+                                wire + " --compress --shared-memory off --out " + out + " --timings " + timings);
         ASSERT_EQ(result.exitCode, 0) << compositor << " " << ranks << " " << wire << ": " << result.err;
         const auto record = nlohmann::json::parse(readTextFile(timings));
         const std::string used = record["wire"];
@@ -322,11 +322,46 @@ TEST(MpiCli, TimingsAreReducedOverRanks) {
     EXPECT_EQ(record["ranks"], 3);
     EXPECT_EQ(record["compositor"], "radix-k");
     for (const char* k : {"min", "mean", "max"}) EXPECT_TRUE(record["stages_across_ranks"][k].contains("network"));
-    EXPECT_GT(record["counters"]["bytes_sent"].get<double>(), 0.0);
+    // One node: radix-k's one round of 3 reads every partial in place, and nothing is sent.
+    EXPECT_TRUE(record["in_place"].get<bool>()) << record.dump();
+    EXPECT_GT(record["counters"]["pixels_in_place"].get<double>(), 0.0);
+    EXPECT_EQ(record["counters"]["bytes_sent"].get<double>(), 0.0);
     EXPECT_GE(record["stages"]["render"].get<double>(), record["stages_across_ranks"]["min"]["render"].get<double>());
     ++frames;
   }
   EXPECT_EQ(frames, 2);
+}
+
+// On one node the ranks read each other's partials where they lie (--shared-memory auto): in
+// float32, the image messages give (--shared-memory off), and the record says which and why. A
+// bad choice is refused by name.
+TEST(MpiCli, InPlaceGivesTheImageMessagesGive) {
+  for (const char* compositor : {"serial-direct-send", "parallel-direct-send", "binary-swap", "radix-k"})
+    for (int ranks : {2, 3, 5}) {
+      std::map<std::string, nlohmann::json> records;
+      std::map<std::string, std::vector<std::uint8_t>> images;
+      for (const std::string sharing : {"auto", "off"}) {
+        const std::string out = test::temporaryPath("in_place_" + sharing + ".png"),
+                          timings = test::temporaryPath("in_place_" + sharing + ".json");
+        const auto result =
+            run(mpiexec(ranks) + VL3_BINARY + kScene + " --compositor " + compositor +
+                " --wire float32 --shared-memory " + sharing + " --out " + out + " --timings " + timings);
+        ASSERT_EQ(result.exitCode, 0) << compositor << " " << ranks << " " << sharing << ": " << result.err;
+        records[sharing] = nlohmann::json::parse(readTextFile(timings));
+        images[sharing] = pixels(out);
+      }
+      EXPECT_EQ(images["auto"], images["off"]) << compositor << ", " << ranks << " ranks";
+      EXPECT_TRUE(records["auto"]["in_place"].get<bool>()) << records["auto"].dump();
+      EXPECT_GT(records["auto"]["counters"]["pixels_in_place"].get<double>(), 0.0);
+      EXPECT_LT(records["auto"]["counters"]["bytes_sent"].get<double>(),
+                records["off"]["counters"]["bytes_sent"].get<double>());
+      EXPECT_FALSE(records["off"]["in_place"].get<bool>());
+      EXPECT_EQ(records["off"]["in_place_why_not"], "--shared-memory off");
+    }
+  const auto bad =
+      run(mpiexec(2) + VL3_BINARY + kScene + " --shared-memory maybe --out " + test::temporaryPath("b.png"));
+  EXPECT_NE(bad.exitCode, 0);
+  EXPECT_NE(bad.err.find("--shared-memory"), std::string::npos) << bad.err;
 }
 
 TEST(MpiCli, AFailingRankEndsEveryRankQuicklyWithItsMessage) {

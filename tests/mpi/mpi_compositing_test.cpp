@@ -1,6 +1,6 @@
 // Under mpiexec: every compositor and wire format over real MPI, each rank rendering its own
-// block: float32 equals the single-rank render within 1e-5 on the float image, half and rgba8
-// within their bounds (checked on rank 0).
+// block, with messages and in place: float32 equals the single-rank render within 1e-5 on the
+// float image, half and rgba8 within their bounds (checked on rank 0).
 #include <gtest/gtest.h>
 #include <mpi.h>
 
@@ -27,36 +27,44 @@ TEST(MpiCompositing, EveryCompositorEqualsTheSingleRankRender) {
   StageTimer timer;
   auto renderer = builtinRegistries().backends.create(test::fastestBackend(), "backend");
   renderer->setVolume(extractBlock(volume, decomposition, comm.rank()), timer);
+  // The ranks of one node share memory (an MPI-3 window): each partial is also read in place.
+  std::string whyNot;
+  const auto shared = SharedPartials::make(comm, 48, 48, whyNot);
+  ASSERT_TRUE(shared) << whyNot;
   int checked = 0;
-  for (const auto& [cameraName, camera] : test::standardCameras(volume.geometry())) {
-    Image partial(48, 48);
-    renderer->render(camera, RenderParams{&tf, 0.7, 1.0}, partial, timer);
-    const auto order = decomposition.visibilityOrder(camera, volume.geometry());
-    for (const std::string& name : test::compiledCompositors()) {
-      const ExchangeShape* shape = findExchange(builtinRegistries().exchanges, name);
-      for (WireFormat wire : {WireFormat::Float32, WireFormat::Half, WireFormat::Byte})
-        for (bool compress : {false, true}) {
-          CompositeOptions options{{}, compress};
-          options.wire = wire;
-          Image result(48, 48);
-          builtinRegistries()
-              .compositors.create(name, "compositor")
-              ->composite(comm, partial, order, options, result, timer);
-          if (comm.rank() != 0) {
-            continue;
+  for (const auto& [cameraName, camera] : test::standardCameras(volume.geometry()))
+    for (const bool inPlace : {false, true}) {
+      Image own(48, 48);
+      Image& partial = inPlace ? shared->partial() : own;
+      renderer->render(camera, RenderParams{&tf, 0.7, 1.0}, partial, timer);
+      const auto order = decomposition.visibilityOrder(camera, volume.geometry());
+      for (const std::string& name : test::compiledCompositors()) {
+        const ExchangeShape* shape = findExchange(builtinRegistries().exchanges, name);
+        for (WireFormat wire : {WireFormat::Float32, WireFormat::Half, WireFormat::Byte})
+          for (bool compress : {false, true}) {
+            CompositeOptions options;
+            options.compress = compress;
+            options.wire = wire;
+            if (inPlace) options.inPlace = shared->inPlace();
+            Image result(48, 48);
+            builtinRegistries()
+                .compositors.create(name, "compositor")
+                ->composite(comm, partial, order, options, result, timer);
+            if (comm.rank() != 0) {
+              continue;
+            }
+            const Image whole = test::renderVolume(test::fastestBackend(), volume, camera, tf, 48, 48, 0.7, 1, 1.0);
+            // float32 as one rank's image; half and rgba8 within their bound for this exchange.
+            const double bound = shape ? wireErrorBound(wire, wireEncodings(*shape, comm.size(), true)) : 0.0;
+            EXPECT_LE(test::compareImages(whole, result).maxAbsFloat, bound + 1e-5)
+                << name << " " << wireFormatName(wire) << (compress ? " (compressed)" : "")
+                << (inPlace ? " in place" : "") << ", " << cameraName << ", " << comm.size() << " ranks";
+            ++checked;
           }
-          const Image whole = test::renderVolume(test::fastestBackend(), volume, camera, tf, 48, 48, 0.7, 1, 1.0);
-          // float32 as one rank's image; half and rgba8 within their bound for this exchange.
-          const double bound = shape ? wireErrorBound(wire, wireEncodings(*shape, comm.size(), true)) : 0.0;
-          EXPECT_LE(test::compareImages(whole, result).maxAbsFloat, bound + 1e-5)
-              << name << " " << wireFormatName(wire) << (compress ? " (compressed)" : "") << ", " << cameraName << ", "
-              << comm.size() << " ranks";
-          ++checked;
-        }
+      }
     }
-  }
   if (comm.rank() == 0) {
-    EXPECT_EQ(checked, 6 * static_cast<int>(test::compiledCompositors().size()) * 3 * 2);
+    EXPECT_EQ(checked, 6 * 2 * static_cast<int>(test::compiledCompositors().size()) * 3 * 2);
   }
 }
 

@@ -1,6 +1,8 @@
 // The compositing suites' scene and in-process runs (compositing_fixtures.hpp).
 #include "compositing_fixtures.hpp"
 
+#include <algorithm>
+#include <memory>
 #include <mutex>
 
 #include "vl3/comm/in_process.hpp"
@@ -50,8 +52,31 @@ Partials renderPartials(int ranks, const Camera& camera) {
   return partials;
 }
 
-Outcome compositeInProcess(const std::string& name, const Partials& partials, const CompositeOptions& options,
-                           const ComponentSettings& settings) {
+namespace {
+
+// Rank `comm.rank()`'s partial as a compositor gets it: as rendered, or copied into memory the
+// ranks share, with the options saying where every rank's lies.
+struct RankPartial {
+  std::unique_ptr<SharedPartials> shared;
+  const Image* image = nullptr;
+  CompositeOptions options;
+};
+RankPartial rankPartial(Communicator& comm, const Partials& partials, const CompositeOptions& options, bool inPlace) {
+  RankPartial mine{nullptr, &partials.images[static_cast<std::size_t>(comm.rank())], options};
+  if (!inPlace) return mine;
+  std::string whyNot;
+  mine.shared = SharedPartials::make(comm, kCompositingSide, kCompositingSide, whyNot);
+  if (!mine.shared) throw Error("in-process ranks shared no memory: " + whyNot);
+  Image& shared = mine.shared->partial();
+  std::copy(mine.image->pixels().begin(), mine.image->pixels().end(), shared.pixels().begin());
+  shared.setActive(mine.image->active());
+  mine.image = &shared;
+  mine.options.inPlace = mine.shared->inPlace();
+  return mine;
+}
+
+Outcome composited(const std::string& name, const Partials& partials, const CompositeOptions& options,
+                   const ComponentSettings& settings, bool inPlace) {
   const std::size_t ranks = partials.images.size();
   Outcome outcome;
   outcome.image = Image(kCompositingSide, kCompositingSide);
@@ -60,10 +85,10 @@ Outcome compositeInProcess(const std::string& name, const Partials& partials, co
   std::mutex mutex;
   runInProcess(static_cast<int>(partials.images.size()), [&](Communicator& comm) {
     auto compositor = builtinRegistries().compositors.create(name, "compositor", settings);
+    const RankPartial mine = rankPartial(comm, partials, options, inPlace);
     StageTimer timer;
     Image result(kCompositingSide, kCompositingSide);
-    compositor->composite(comm, partials.images[static_cast<std::size_t>(comm.rank())], partials.order, options, result,
-                          timer);
+    compositor->composite(comm, *mine.image, partials.order, mine.options, result, timer);
     std::lock_guard lock(mutex);
     outcome.bytesSent += comm.bytesSent();
     outcome.bytesSentByRank[static_cast<std::size_t>(comm.rank())] = comm.bytesSent();
@@ -77,13 +102,25 @@ Outcome compositeInProcess(const std::string& name, const Partials& partials, co
   return outcome;
 }
 
-std::vector<ImageShare> sharesInProcess(const std::string& name, const Partials& partials) {
+}  // namespace
+
+Outcome compositeInProcess(const std::string& name, const Partials& partials, const CompositeOptions& options,
+                           const ComponentSettings& settings) {
+  return composited(name, partials, options, settings, false);
+}
+
+Outcome compositeInPlace(const std::string& name, const Partials& partials, const CompositeOptions& options) {
+  return composited(name, partials, options, {}, true);
+}
+
+std::vector<ImageShare> sharesInProcess(const std::string& name, const Partials& partials, bool inPlace) {
   std::vector<ImageShare> shares(partials.images.size());
   runInProcess(static_cast<int>(partials.images.size()), [&](Communicator& comm) {
     auto compositor = builtinRegistries().compositors.create(name, "compositor", {});
+    const RankPartial mine = rankPartial(comm, partials, {}, inPlace);
     StageTimer timer;
-    const auto rank = static_cast<std::size_t>(comm.rank());
-    compositor->compositeShare(comm, partials.images[rank], partials.order, {}, shares[rank], timer);
+    compositor->compositeShare(comm, *mine.image, partials.order, mine.options,
+                               shares[static_cast<std::size_t>(comm.rank())], timer);
   });
   return shares;
 }

@@ -40,8 +40,13 @@ struct Outcome {
 Outcome compositeInProcess(const std::string& name, const Partials& partials, const CompositeOptions& options = {},
                            const ComponentSettings& settings = {});
 
-// Compositor `name`'s compositeShare over in-process ranks: every rank's share, by rank.
-std::vector<ImageShare> sharesInProcess(const std::string& name, const Partials& partials);
+// The same, each rank's partial first copied into memory the ranks share and composited in
+// place (CompositeOptions::inPlace), as ranks of one node composite.
+Outcome compositeInPlace(const std::string& name, const Partials& partials, const CompositeOptions& options = {});
+
+// Compositor `name`'s compositeShare over in-process ranks: every rank's share, by rank; with
+// `inPlace`, from partials in memory the ranks share.
+std::vector<ImageShare> sharesInProcess(const std::string& name, const Partials& partials, bool inPlace = false);
 
 // The compositors compiled into this build, by name.
 std::vector<std::string> compiledCompositors();

@@ -225,6 +225,7 @@ std::map<std::string, SettingSample> settingSamples() {
       {"radix_k", {"4,2", "4,2"}},
       {"compress", {true, ""}},
       {"wire", {"half", "half"}},
+      {"shared_memory", {"off", "off"}},
       {"densify", {true, ""}},
       {"blend_engine", {"gl", "gl"}},
       {"encode_on", {"root", "root"}},

@@ -20,6 +20,19 @@ inline std::string toText(const Message& message) {
   return std::string(reinterpret_cast<const char*>(message.data()), message.size());
 }
 
+// Memory that every rank reads and writes in place, where the ranks share one node's: a
+// segment of each rank's, allocated by all of them together (docs/distributed.md#in-place-on-
+// one-node). Released by all together with release(); a handle dropped without it keeps its
+// memory until the process ends, so a rank on its way out after a failure waits for no other.
+class SharedSegments {
+ public:
+  virtual ~SharedSegments() = default;
+  // Rank r's segment: this rank's own, or another's, read and written where it lies.
+  virtual std::byte* segment(int rank) const = 0;
+  // Collective: gives the memory back; no segment may be used after it.
+  virtual void release() = 0;
+};
+
 class Communicator {
  public:
   virtual ~Communicator() = default;
@@ -43,6 +56,9 @@ class Communicator {
   // As receive, into `into` (resized to the message; a buffer kept across frames keeps its
   // pages, so a large receive touches no fresh memory). This default moves the message in.
   virtual void receiveInto(int source, int tag, Message& into) { into = receive(source, tag); }
+  // Collective: a segment of `bytes` (each rank its own size) on every rank, where all ranks
+  // share one node's memory; else null on every rank and `why` says why. This default has none.
+  virtual std::unique_ptr<SharedSegments> shareMemory(std::size_t bytes, std::string& why);
   // Waits until every send of this rank has left.
   virtual void flush() = 0;
   virtual void barrier() = 0;

@@ -2,6 +2,8 @@
 // visibility order into the final image on rank 0, timing stages network and blend.
 #pragma once
 #include <functional>
+#include <memory>
+#include <memory_resource>
 #include <string>
 #include <vector>
 
@@ -12,6 +14,38 @@
 #include "vl3/wire.hpp"
 
 namespace vl3 {
+
+// Where every rank's partial image lies in memory that all ranks share, and a frame-sized area
+// of each where it may leave its final rows (Communicator::shareMemory, docs/distributed.md#in-
+// place-on-one-node): a compositor may read the others' pixels there instead of sending them.
+// Each rank then waits at a barrier before it returns, since others may still read its partial;
+// rank 0 reads the others' final rows after it.
+struct InPlace {
+  std::vector<const Rgba*> partials;  // by rank, each a full frame (empty: nothing shared)
+  std::vector<Rgba*> strips;          // by rank, each a full frame's room; rows at their frame offsets
+  bool on() const { return !partials.empty(); }
+};
+
+// A rank's partial image in memory the ranks share, with room for its final rows after it, and
+// where every rank's lie (InPlace). Made and released by every rank together.
+class SharedPartials {
+ public:
+  // Collective: null on every rank where the ranks share no memory (`whyNot` says why).
+  static std::unique_ptr<SharedPartials> make(Communicator& comm, int width, int height, std::string& whyNot);
+  Image& partial() { return *partial_; }
+  const InPlace& inPlace() const { return inPlace_; }
+  // Collective: gives the memory back (SharedSegments::release); dropped without it, the memory
+  // stays until the process ends.
+  void release();
+
+ private:
+  SharedPartials() = default;
+  // Destroyed in this order's reverse: the image, its memory resource, the memory.
+  std::unique_ptr<SharedSegments> segments_;
+  std::unique_ptr<std::pmr::monotonic_buffer_resource> memory_;
+  std::unique_ptr<Image> partial_;
+  InPlace inPlace_;
+};
 
 struct CompositeOptions {
   std::vector<int> radixK;                // radix-k factors (empty: the default for the rank count)
@@ -24,6 +58,7 @@ struct CompositeOptions {
   bool compressAuto = false;
   double linkBytesPerSecond = 0;
   double runsSecondsPerPixel = 0;
+  InPlace inPlace;
 };
 
 // Whether a partial `transparentShare` transparent in its active rectangle travels as runs:
@@ -75,8 +110,8 @@ std::vector<int> defaultRadixFactors(int ranks);
 struct ImageShare {
   int width = 0, height = 0;  // the whole frame's
   int firstRow = 0;
-  int rowCount = 0;          // 0: this rank holds none
-  std::vector<Rgba> pixels;  // rowCount rows of `width`, from firstRow
+  int rowCount = 0;  // 0: this rank holds none
+  Pixels pixels;     // rowCount rows of `width`, from firstRow
 };
 
 class Compositor {

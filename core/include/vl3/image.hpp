@@ -3,12 +3,16 @@
 #pragma once
 #include <cstdint>
 #include <glm/glm.hpp>
+#include <memory_resource>
 #include <string>
 #include <vector>
 
 namespace vl3 {
 
 using Rgba = glm::vec4;  // premultiplied colour, alpha in w
+// An image's pixels, from a memory resource: the heap, or memory other ranks of the node read in
+// place (Communicator::shareMemory).
+using Pixels = std::pmr::vector<Rgba>;
 
 // front over back, both premultiplied.
 inline Rgba over(const Rgba& front, const Rgba& back) { return front + (1.0f - front.a) * back; }
@@ -31,15 +35,16 @@ std::size_t pixelsIn(const PixelRect& rect);
 class Image {
  public:
   Image() = default;
-  Image(int width, int height);  // validates 1..32768 per side, throws vl3::Error
+  // Validates 1..32768 per side, throws vl3::Error; the pixels come from `memory`.
+  Image(int width, int height, std::pmr::memory_resource* memory = std::pmr::get_default_resource());
 
   int width() const { return width_; }
   int height() const { return height_; }
   std::size_t pixelCount() const { return pixels_.size(); }
   Rgba& at(int x, int y) { return pixels_[static_cast<std::size_t>(y) * width_ + x]; }
   const Rgba& at(int x, int y) const { return pixels_[static_cast<std::size_t>(y) * width_ + x]; }
-  std::vector<Rgba>& pixels() { return pixels_; }
-  const std::vector<Rgba>& pixels() const { return pixels_; }
+  Pixels& pixels() { return pixels_; }
+  const Pixels& pixels() const { return pixels_; }
   void clear();
   // Every pixel outside this rectangle is transparent: a renderer that knows where its block
   // can reach says so, and compositors send only what lies inside. The whole image unless set.
@@ -53,7 +58,7 @@ class Image {
  private:
   int width_ = 0;
   int height_ = 0;
-  std::vector<Rgba> pixels_;
+  Pixels pixels_;
   PixelRect active_;
   double covered_ = -1;
 };

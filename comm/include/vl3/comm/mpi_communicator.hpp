@@ -32,6 +32,8 @@ class MpiCommunicator final : public Communicator {
   // Straight from the parts (an MPI derived type over their addresses) into `into`.
   void sendParts(int destination, int tag, const std::vector<Bytes>& parts) override;
   void receiveInto(int source, int tag, Message& into) override;
+  // An MPI-3 shared window over the ranks, when they are all on one node.
+  std::unique_ptr<SharedSegments> shareMemory(std::size_t bytes, std::string& why) override;
   void flush() override;
   void barrier() override;
   std::vector<Message> allGather(const Message& mine) override;

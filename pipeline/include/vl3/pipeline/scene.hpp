@@ -53,7 +53,9 @@ struct Scene {
   // Run-length encode transparent spans between ranks: on, off, or unset (where the model
   // says the bytes saved outweigh the encoding).
   std::optional<bool> compress;
-  std::string wire = "auto";        // partial images between ranks: float32, half, rgba8, or auto
+  std::string wire = "auto";  // partial images between ranks: float32, half, rgba8, or auto
+  // Ranks on one node read each other's partial images in place (auto) or always send them (off).
+  std::string sharedMemory = "auto";
   bool densify = false;             // render sparse data as a dense float32 volume (for comparison)
   std::string blendEngine = "cpu";  // where compositors blend: cpu or gl
   std::string encodeOn = "ranks";   // where frames are encoded: ranks (each its share) or root
