@@ -215,10 +215,10 @@ int dryRun(const Scene& scene, int ranks, std::ostream& out) {
   const double aspect = static_cast<double>(scene.width) / scene.height;
   const double threads = model::lanesPerRank(scene.threads);
   const auto names = model::modelledAmong(registries.compositors.availableNames());
-  const auto predictions =
-      model::predictFrame(parameters, info->geometry, scene.width, scene.height, scene.step, ranks, threads,
-                          frameCamera(scene.camera, info->geometry, aspect, 0, scene.frames), scene.compress, names,
-                          model::writtenCodec(parameters, scene.out), scene.encodeOn == "root", scene.wire);
+  const auto predictions = model::predictFrame(
+      parameters, info->geometry, scene.width, scene.height, scene.step, ranks, threads,
+      frameCamera(scene.camera, info->geometry, aspect, 0, scene.frames), scene.compress, names,
+      model::writtenCodec(parameters, scene.out), scene.encodeOn == "root", scene.wire, scene.sharedMemory != "off");
   const auto& g = info->geometry;
   out << "dry run (nothing rendered): " << scene.input << ", " << g.dims.x << "x" << g.dims.y << "x" << g.dims.z << " "
       << voxelTypeName(info->type) << ", " << scene.width << "x" << scene.height << ", " << ranks << " rank(s) of "

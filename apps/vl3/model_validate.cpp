@@ -68,15 +68,20 @@ std::vector<nlohmann::json> runMpi(const Run& run, int frames, const std::string
 }
 
 // How a run's partials travelled (--compress left to the model), as its records say: as runs
-// in most steady frames or not, and the compression ratio the runs measured.
+// in most steady frames or not, the compression ratio the runs measured, and in place or not.
 struct SentRuns {
   bool runs = false;
   double ratio = 0;
+  bool inPlace = false;  // read where they lay (--shared-memory auto on one node)
 };
 SentRuns sentRuns(const std::vector<nlohmann::json>& records) {
-  std::size_t with = 0;
-  for (std::size_t i = kWarmUpFrames; i < records.size(); ++i) with += records[i].value("compress", false) ? 1 : 0;
-  return {2 * with > records.size() - kWarmUpFrames, model::measuredRunsRatio(records, kWarmUpFrames)};
+  std::size_t with = 0, inPlace = 0;
+  for (std::size_t i = kWarmUpFrames; i < records.size(); ++i) {
+    with += records[i].value("compress", false) ? 1 : 0;
+    inPlace += records[i].value("in_place", false) ? 1 : 0;
+  }
+  const std::size_t steady = records.size() - kWarmUpFrames;
+  return {2 * with > steady, model::measuredRunsRatio(records, kWarmUpFrames), 2 * inPlace > steady};
 }
 
 // The prediction for a run, averaged over the cameras of its steady frames; runs as it sent them.
@@ -89,6 +94,7 @@ Groups predictRun(const Run& run, int frames, const model::Parameters& m, const 
     p.wireScale = model::wireScaleOf("auto", run.compositor, run.ranks);  // the runs leave --wire to auto
     p.runs = runs.runs;
     p.runsRatio = runs.ratio;
+    p.inPlace = runs.inPlace;
     const Groups g = groupsOf(model::predict(m, p, run.compositor, refine));
     for (std::size_t i = 0; i < sum.size(); ++i) sum[i] += g[i] / (frames - static_cast<double>(kWarmUpFrames));
   }

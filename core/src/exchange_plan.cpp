@@ -58,13 +58,14 @@ ExchangePlan planExchange(const std::vector<int>& factors, const std::vector<Pix
   return plan;
 }
 
-double pixelsReceived(const ExchangePlan& plan, const std::vector<int>& factors, int round, int position, int width) {
+double pixelsReceived(const ExchangePlan& plan, const std::vector<int>& factors, int round, int position, int width,
+                      const std::function<bool(int position)>& sends) {
   const auto r = static_cast<std::size_t>(round);
   const ExchangeGroup group = exchangeGroupOf(factors, round, position);
   const PixelRect kept = rowsRect(plan.rows[r + 1][static_cast<std::size_t>(position)], width);
   double pixels = 0;
   for (int q : group.positions)
-    if (q != position)
+    if (q != position && (!sends || sends(q)))
       pixels += static_cast<double>(pixelsIn(intersect(plan.rects[r][static_cast<std::size_t>(q)], kept)));
   return pixels;
 }

@@ -23,11 +23,11 @@ CompositingChoice chooseCompositor(const Registries& registries, const Scene& sc
     return {registries.compositors.resolve(scene.compositor, "compositor").name, nullptr, link};
   const double aspect = static_cast<double>(scene.width) / scene.height;
   // A rank renders with --threads lanes, or all cores when it is 0, as the backends do.
-  const auto predictions =
-      predictFrame(calibration.parameters, geometry, scene.width, scene.height, scene.step, ranks,
-                   lanesPerRank(scene.threads), frameCamera(scene.camera, geometry, aspect, 0, scene.frames),
-                   scene.compress, modelledAmong(registries.compositors.availableNames()),
-                   writtenCodec(calibration.parameters, scene.out), scene.encodeOn == "root", scene.wire);
+  const auto predictions = predictFrame(
+      calibration.parameters, geometry, scene.width, scene.height, scene.step, ranks, lanesPerRank(scene.threads),
+      frameCamera(scene.camera, geometry, aspect, 0, scene.frames), scene.compress,
+      modelledAmong(registries.compositors.availableNames()), writtenCodec(calibration.parameters, scene.out),
+      scene.encodeOn == "root", scene.wire, scene.sharedMemory != "off");
   const auto& best = fastest(predictions);
   nlohmann::json why = {
       {"calibration", scene.calibration}, {"chosen", best.compositor}, {"predicted_total", nlohmann::json::object()}};

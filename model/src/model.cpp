@@ -204,10 +204,18 @@ class Assembler {
     double fold = 0;
     std::vector<double> rounds;
     double gather = 0;
+    double inPlaceGather = 0;
   };
+  // `count` messages of `bytes` each where pixels travel; in place, where they are all read
+  // where they lie, none: the barrier the ranks end with costs one latency (inPlaceBarrier).
+  double exchangeMessages(double count, double bytes) const {
+    return p_.inPlace && bytes <= 0 ? 0.0 : messages(count, bytes);
+  }
+  double inPlaceBarrier() const { return p_.inPlace ? messages(1, 0.0) : 0.0; }
   Traffic busiest() const {
     const PlannedTraffic planned = plannedTraffic(p_, compositor_);
-    Traffic traffic{*std::max_element(planned.fold.begin(), planned.fold.end()), {}, planned.gather};
+    Traffic traffic{
+        *std::max_element(planned.fold.begin(), planned.fold.end()), {}, planned.gather, planned.inPlaceGather};
     for (const auto& round : planned.rounds) traffic.rounds.push_back(*std::max_element(round.begin(), round.end()));
     return traffic;
   }
@@ -349,7 +357,8 @@ class Assembler {
     const RankNetwork* measured = gatherAt(p_.ranksPerNode);
     out.network = measured ? measured->s : m_.s;
     tally_.count = 1;
-    for (int r = 1; r < p_.N; ++r) {
+    if (p_.inPlace) out.network = 0, tally_.count = 0;  // the root blends each image where it lies
+    for (int r = 1; r < p_.N && !p_.inPlace; ++r) {
       const double bytes = planned() ? plannedBytes(static_cast<double>(pixelsIn(rectOf(r)))) : image * sentShare(r);
       out.network += measured ? bytes / measured->BW_Node : message(bytes, false) - m_.s;
       tally_.bytes += bytes;
@@ -357,6 +366,7 @@ class Assembler {
     out.compositeUpload = p_.N * compositeBus(image);
     out.compositeReadback = p_.N * compositeReadbackBus(p_.I_Output * m_.d_pixel);
     out.blend = r_.serialBlendPerImage ? blendLayers(p_.N, framePixels()) : blend(framePixels());
+    out.network += inPlaceBarrier();
   }
 
   void parallel(Prediction& out) const {
@@ -364,8 +374,9 @@ class Assembler {
     const double strip = framePixels() * m_.d_pixel * p_.wireScale / n;
     if (planned()) {
       const Traffic traffic = busiest();
-      out.network = messages(n - 1, plannedBytes(traffic.rounds.front()) / std::max(1, n - 1));
+      out.network = exchangeMessages(n - 1, plannedBytes(traffic.rounds.front()) / std::max(1, n - 1));
       if (r_.gatherToRoot && !streamsShares()) out.network += gather(traffic);
+      out.network += inPlaceBarrier();
     } else {
       out.network = messages(n - 1, strip * largestSentShare());
       if (r_.gatherToRoot && !streamsShares()) out.network += gather();
@@ -380,8 +391,8 @@ class Assembler {
     double region = framePixels();
     const Traffic traffic = planned() ? busiest() : Traffic{};
     if (foldedPairs > 0) {  // binary swap's fold: one whole image across, blended
-      out.network +=
-          messages(1, planned() ? plannedBytes(traffic.fold) : region * m_.d_pixel * p_.wireScale * largestSentShare());
+      out.network += exchangeMessages(
+          1, planned() ? plannedBytes(traffic.fold) : region * m_.d_pixel * p_.wireScale * largestSentShare());
       out.blend += blendLayers(2, region);
       out.compositeUpload += 2 * compositeBus(region * m_.d_pixel);
       out.compositeReadback += compositeReadbackBus(region * m_.d_pixel);
@@ -389,14 +400,15 @@ class Assembler {
     for (std::size_t round = 0; round < factors.size(); ++round) {
       const int k = factors[round];
       const double piece = region / k;
-      out.network += messages(k - 1, planned() ? plannedBytes(traffic.rounds[round]) / std::max(1, k - 1)
-                                               : piece * m_.d_pixel * p_.wireScale * largestSentShare());
+      out.network += exchangeMessages(k - 1, planned() ? plannedBytes(traffic.rounds[round]) / std::max(1, k - 1)
+                                                       : piece * m_.d_pixel * p_.wireScale * largestSentShare());
       out.blend += blendLayers(k, piece);
       out.compositeUpload += k * compositeBus(piece * m_.d_pixel);
       out.compositeReadback += compositeReadbackBus(piece * m_.d_pixel);
       region = piece;
     }
     if (!streamsShares()) out.network += planned() ? gather(traffic) : gather();
+    out.network += inPlaceBarrier();
   }
 
   // Each rank's share encoded where it is and the pieces gathered (T_Encode, T_Stream); the
@@ -424,8 +436,10 @@ class Assembler {
   }
   // The planned gather: the root receives each other holder's active part of its strip in turn,
   // in as many pieces as the strip's rows make (gatherPieces).
+  // In place, the root copies the others' active rows from where they lie, in float32.
   double gather(const Traffic& traffic) const {
     const double strip = p_.I_Output * m_.d_pixel * p_.wireScale / p_.N;
+    if (p_.inPlace) return localCopy(strip + traffic.inPlaceGather * m_.d_pixel);
     const double count = (p_.N - 1) * gatherPieces({0, p_.height / p_.N});
     return messages(count, count > 0 ? plannedBytes(traffic.gather) / count : 0.0) + localCopy(strip);
   }
@@ -570,7 +584,8 @@ PlannedTraffic plannedTraffic(const Problem& p, const std::string& compositor) {
   PlannedTraffic traffic{std::vector<double>(n, 0.0), {}, 0.0};
   auto pixels = [](const PixelRect& rect) { return static_cast<double>(pixelsIn(rect)); };
   if (shape.kind == ExchangeShape::Kind::Gather) {  // every other rank's rectangle to the root
-    for (std::size_t r = 1; r < n; ++r) traffic.gather += pixels(p.activeRects[r]);
+    if (!p.inPlace)                                 // in place the root blends each where it lies
+      for (std::size_t r = 1; r < n; ++r) traffic.gather += pixels(p.activeRects[r]);
     return traffic;
   }
   std::vector<int> front = p.order;
@@ -579,8 +594,10 @@ PlannedTraffic plannedTraffic(const Problem& p, const std::string& compositor) {
   // The fold: each pair's back sends its rectangle to its front, which holds both after.
   std::vector<PixelRect> byRank = p.activeRects;
   const Fold fold = shape.foldsToPowerOfTwo ? planFold(front) : Fold{{}, front};
+  std::vector<bool> holdsBlend(n, false);  // a fold's fronts: their first round travels even in place
   for (const auto& [to, from] : fold.pairs) {
-    traffic.fold[static_cast<std::size_t>(to)] = pixels(byRank[static_cast<std::size_t>(from)]);
+    holdsBlend[static_cast<std::size_t>(to)] = true;
+    if (!p.inPlace) traffic.fold[static_cast<std::size_t>(to)] = pixels(byRank[static_cast<std::size_t>(from)]);
     byRank[static_cast<std::size_t>(to)] =
         unite(byRank[static_cast<std::size_t>(to)], byRank[static_cast<std::size_t>(from)]);
   }
@@ -589,14 +606,19 @@ PlannedTraffic plannedTraffic(const Problem& p, const std::string& compositor) {
   for (int rank : ranks) rects.push_back(byRank[static_cast<std::size_t>(rank)]);
   const std::vector<int> factors = exchangeFactors(shape, p);
   const ExchangePlan plan = planExchange(factors, rects, p.width, p.height);
+  const auto sends = [&](std::size_t round) -> std::function<bool(int)> {
+    if (!p.inPlace || round > 0) return {};
+    return
+        [&](int position) { return holdsBlend[static_cast<std::size_t>(ranks[static_cast<std::size_t>(position)])]; };
+  };
   for (std::size_t round = 0; round < factors.size(); ++round) {
     traffic.rounds.emplace_back(n, 0.0);
     for (std::size_t pos = 0; pos < ranks.size(); ++pos)
       traffic.rounds.back()[static_cast<std::size_t>(ranks[pos])] =
-          pixelsReceived(plan, factors, static_cast<int>(round), static_cast<int>(pos), p.width);
+          pixelsReceived(plan, factors, static_cast<int>(round), static_cast<int>(pos), p.width, sends(round));
   }
   for (std::size_t pos = 0; pos < ranks.size(); ++pos)
-    if (ranks[pos] != 0) traffic.gather += pixels(plan.rects.back()[pos]);
+    if (ranks[pos] != 0) (p.inPlace ? traffic.inPlaceGather : traffic.gather) += pixels(plan.rects.back()[pos]);
   return traffic;
 }
 

@@ -375,6 +375,7 @@ std::optional<MessageTally> networkTally(const nlohmann::json& r, const std::str
                            r.value("step", 1.0));
     p.runs = r.value("compress", false);
     p.runsRatio = measuredRunsRatio({r});
+    p.inPlace = r.value("in_place", false);
     planned.activePixels = true;
   } else {
     if (r.value("compress", false)) return std::nullopt;
@@ -563,8 +564,10 @@ double wireScaleOf(const std::string& wire, const std::string& compositor, int r
 std::vector<CompositorPrediction> predictFrame(const Parameters& m, const Geometry& geometry, int width, int height,
                                                double step, int ranks, double threadsPerRank, const Camera& camera,
                                                std::optional<bool> compress, const std::vector<std::string>& available,
-                                               const std::string& codec, bool onRoot, const std::string& wire) {
+                                               const std::string& codec, bool onRoot, const std::string& wire,
+                                               bool inPlace) {
   Problem p;
+  p.inPlace = inPlace && ranks > 1;
   p.codec = codec;
   p.encodeOnRoot = onRoot;
   p.N = ranks;

@@ -155,23 +155,30 @@ TEST_P(EveryCompositor, TheModelPlansTheBytesEachRankReceives) {
     for (int ranks = 1; ranks <= 8; ++ranks)
       cases.emplace_back(cameraName + ", " + std::to_string(ranks) + " ranks", renderPartials(ranks, camera));
   cases.emplace_back("sparse, 6 ranks", sparsePartials());
-  for (const auto& [name, partials] : cases) {
-    model::Problem p;
-    p.N = static_cast<int>(partials.images.size());
-    p.width = p.height = kCompositingSide;
-    p.order = partials.order;
-    for (const Image& image : partials.images) p.activeRects.push_back(image.active());
-    const model::PlannedTraffic planned = model::plannedTraffic(p, GetParam());
-    const Outcome outcome = compositeInProcess(GetParam(), partials);
-    for (int r = 0; r < p.N; ++r) {
-      const auto rank = static_cast<std::size_t>(r);
-      double pixels = planned.fold[rank] + (r == 0 ? planned.gather : 0.0);
-      for (const auto& round : planned.rounds) pixels += round[rank];
-      const double headers = outcome.bytesReceivedByRank[rank] - 16 * pixels;
-      EXPECT_GE(headers, 0.0) << name << ", rank " << r;
-      EXPECT_LE(headers, 36.0 * (2 * p.N + static_cast<double>(planned.rounds.size()) * p.N)) << name << ", rank " << r;
+  for (const auto& [name, partials] : cases)
+    for (const bool inPlace : {false, true}) {  // in place: only what is not read where it lies
+      model::Problem p;
+      p.N = static_cast<int>(partials.images.size());
+      p.width = p.height = kCompositingSide;
+      p.order = partials.order;
+      p.inPlace = inPlace;
+      for (const Image& image : partials.images) p.activeRects.push_back(image.active());
+      const model::PlannedTraffic planned = model::plannedTraffic(p, GetParam());
+      const Outcome outcome =
+          inPlace ? test::compositeInPlace(GetParam(), partials) : compositeInProcess(GetParam(), partials);
+      for (int r = 0; r < p.N; ++r) {
+        const auto rank = static_cast<std::size_t>(r);
+        double pixels = planned.fold[rank] + (r == 0 ? planned.gather : 0.0);
+        for (const auto& round : planned.rounds) pixels += round[rank];
+        const double headers = outcome.bytesReceivedByRank[rank] - 16 * pixels;
+        EXPECT_GE(headers, 0.0) << name << (inPlace ? " in place" : "") << ", rank " << r;
+        EXPECT_LE(headers, 36.0 * (2 * p.N + static_cast<double>(planned.rounds.size()) * p.N))
+            << name << (inPlace ? " in place" : "") << ", rank " << r;
+      }
+      if (inPlace && p.N > 1 && GetParam() != "serial-direct-send") {  // rank 0 copies the others' final rows
+        EXPECT_GT(planned.inPlaceGather, 0.0) << name;
+      }
     }
-  }
 }
 
 // A block that covers a corner of the image: its rank sends that rectangle and nothing else.

@@ -186,6 +186,15 @@ TEST(Model, ActiveRectanglesDecideTheBytesOnTheCriticalPath) {
   EXPECT_EQ(planned.rounds.front(), (std::vector<double>{500, 5000}));
   EXPECT_EQ(planned.gather, 5000);
   EXPECT_DOUBLE_EQ(criticalPathMessages(m, p, "parallel-direct-send", r).bytes, (5000 + 5000) * m.d_pixel);
+  // In place nothing travels: rank 1's final rows are copied by rank 0 from where they lie.
+  p.inPlace = true;
+  const auto inPlace = plannedTraffic(p, "parallel-direct-send");
+  EXPECT_EQ(inPlace.rounds.front(), (std::vector<double>{0, 0}));
+  EXPECT_EQ(inPlace.gather, 0);
+  EXPECT_EQ(inPlace.inPlaceGather, 5000);
+  EXPECT_DOUBLE_EQ(criticalPathMessages(m, p, "parallel-direct-send", r).bytes, 0.0);
+  EXPECT_DOUBLE_EQ(criticalPathMessages(m, p, "serial-direct-send", r).bytes, 0.0);
+  p.inPlace = false;
   // Serial direct-send brings rank 1's corner alone; half a float32's bytes in half.
   p.wireScale = 0.5;
   EXPECT_DOUBLE_EQ(criticalPathMessages(m, p, "serial-direct-send", r).bytes, 500 * m.d_pixel * 0.5);

@@ -1,6 +1,7 @@
 // Which rows and active rectangle every rank holds before and after each round of a k-way
 // exchange: the compositors' schedule and the model's count of the bytes it moves.
 #pragma once
+#include <functional>
 #include <vector>
 
 #include "vl3/image.hpp"
@@ -52,7 +53,9 @@ ExchangePlan planExchange(const std::vector<int>& factors, const std::vector<Pix
 int gatherPieces(const Rows& rows);
 
 // Pixels position `position` receives in round `round` of `plan`: every other group member's
-// active part of the rows it keeps.
-double pixelsReceived(const ExchangePlan& plan, const std::vector<int>& factors, int round, int position, int width);
+// active part of the rows it keeps; with `sends`, only from the members it says send theirs
+// (the others' are read in place).
+double pixelsReceived(const ExchangePlan& plan, const std::vector<int>& factors, int round, int position, int width,
+                      const std::function<bool(int position)>& sends = {});
 
 }  // namespace vl3

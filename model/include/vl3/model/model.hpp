@@ -116,7 +116,11 @@ struct Problem {
   // recordRunsRatio), else the footprints' covered share of their rectangles. Without rectangles
   // the ratio applies to the footprints.
   bool runs = false;
-  double runsRatio = 0;           // 0: not measured
+  double runsRatio = 0;  // 0: not measured
+  // The ranks of one node read each other's partials in place (--shared-memory auto): the fold
+  // and the first round travel only from ranks that hold a blend, the gather not at all; rank 0
+  // copies the others' final rows instead (docs/distributed.md#in-place-on-one-node).
+  bool inPlace = false;
   int ranksPerNode = 1;           // shared-cores: ranks that share one node's cores
   double threadsPerRank = 0;      // shared-cores: lanes each rank asks for (0: Frag_GPU)
   std::vector<int> radixFactors;  // radix-k: the k-vector (empty: N's default factors)
@@ -272,10 +276,13 @@ void measureBlockFootprints(Problem& p, const Geometry& geometry, const Camera& 
 // active-pixels: the pixels each rank receives as `compositor` plans its exchange over p's
 // active rectangles (p.order front to back): in the fold and in each round, by rank; and the
 // pixels the root receives in the gather (serial direct-send: every other rank's rectangle).
+// In place, what is read where it lies is not received: `inPlaceGather` holds the gather's
+// pixels rank 0 copies from the others instead.
 struct PlannedTraffic {
   std::vector<double> fold;
   std::vector<std::vector<double>> rounds;
   double gather = 0;
+  double inPlaceGather = 0;
 };
 PlannedTraffic plannedTraffic(const Problem& p, const std::string& compositor);
 

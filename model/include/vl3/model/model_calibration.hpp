@@ -78,12 +78,13 @@ double wireScaleOf(const std::string& wire, const std::string& compositor, int r
 // The format a --wire name sends in for this compositor and rank count.
 WireFormat wireFormatOf(const std::string& wire, const std::string& compositor, int ranks);
 
-// `wire`: a --wire name; auto takes each compositor's own choice.
+// `wire`: a --wire name; auto takes each compositor's own choice. `inPlace`: the ranks (all on
+// this node) read each other's partials where they lie (--shared-memory auto).
 std::vector<CompositorPrediction> predictFrame(const Parameters& m, const Geometry& geometry, int width, int height,
                                                double step, int ranks, double threadsPerRank, const Camera& camera,
                                                std::optional<bool> compress, const std::vector<std::string>& available,
                                                const std::string& codec = "", bool onRoot = false,
-                                               const std::string& wire = "float32");
+                                               const std::string& wire = "float32", bool inPlace = false);
 // The codec a scene's frames are encoded in as `m` can cost it: png when they are written
 // (`vl3 render --out`) and the calibration has it, else none.
 std::string writtenCodec(const Parameters& m, const std::string& out);
