@@ -336,15 +336,18 @@ nlohmann::json medianRecord(const std::vector<nlohmann::json>& steady) {
 // parallel direct-send sends (half an image each way, then half to the root), and their
 // own 2-rank fits differed from the shared one by noise alone (up to 40%).
 std::vector<model::RankNetwork> measureExchanges(const std::string& compositor, const std::string& label, bool quick,
-                                                 const model::Calibration& start, nlohmann::json& notes) {
+                                                 const model::Calibration& start, nlohmann::json& notes,
+                                                 bool inPlace = false) {
   const int cores = model::nodeCores();
   const std::string folder = scratchFolder("exchange");
   std::vector<model::RankNetwork> fitted;
-  for (int ranks = label.empty() ? 2 : 4; ranks <= std::min(8, 4 * cores); ranks *= 2) {
+  for (int ranks = label.empty() || inPlace ? 2 : 4; ranks <= std::min(8, 4 * cores); ranks *= 2) {
     std::vector<nlohmann::json> records;
     for (const int side : quick ? std::vector<int>{128, 320} : std::vector<int>{128, 256, 512}) {
+      // The link itself with messages; in place (the default on one node) only the wait.
       const std::string arguments =
-          renderFlags(compositingBackend(), 64, side, 10, std::max(1, cores / ranks), compositor);
+          renderFlags(compositingBackend(), 64, side, 10, std::max(1, cores / ranks), compositor) +
+          (inPlace ? "" : " --shared-memory off");
       std::vector<nlohmann::json> frames;
       try {
         frames = renderRecordsOf(mpiexecSelf(ranks), arguments, folder);
@@ -355,8 +358,14 @@ std::vector<model::RankNetwork> measureExchanges(const std::string& compositor, 
       if (frames.size() > kWarmUpFrames)
         records.push_back(medianRecord({frames.begin() + kWarmUpFrames, frames.end()}));
     }
-    const auto c = model::fitFromRecords(records, 1, start);
     const double blendFactor = model::blendFactorOf(records, start.parameters);
+    if (inPlace) {  // nothing sent: the network stage is rank 0's wait, the median over sizes
+      std::vector<double> waits;
+      for (const auto& r : records) waits.push_back(r["stages"].value("network", 0.0));
+      if (!waits.empty()) fitted.push_back({ranks, medianOf(waits), 0.0, label, blendFactor});
+      continue;
+    }
+    const auto c = model::fitFromRecords(records, 1, start);
     if (c.fits.contains("s,BW_Node"))
       fitted.push_back({ranks, c.parameters.s, c.parameters.BW_Node, label, blendFactor});
   }
@@ -587,6 +596,9 @@ int modelCalibrate(const CalibrateOptions& options, std::ostream& out, std::ostr
                                  exchangeNotes);
     gathers = measureExchanges(compiledCompositor(ExchangeShape::Kind::Gather), "", options.quick, exchangeStart,
                                exchangeNotes);
+    for (auto& wait : measureExchanges(compiledCompositor(ExchangeShape::Kind::DirectSend), model::kInPlaceWait,
+                                       options.quick, exchangeStart, exchangeNotes, true))
+      exchanges.push_back(std::move(wait));
     // Swap rounds send fewer, larger messages per round; --quick leaves them the shared fits
     // to stay under its time.
     if (!options.quick)

@@ -211,7 +211,16 @@ class Assembler {
   double exchangeMessages(double count, double bytes) const {
     return p_.inPlace && bytes <= 0 ? 0.0 : messages(count, bytes);
   }
-  double inPlaceBarrier() const { return p_.inPlace ? messages(1, 0.0) : 0.0; }
+  // With exchange, rank 0's wait measured in place at the nearest rank count: the ranks that
+  // share its cores finish their rows while it waits.
+  double inPlaceBarrier() const {
+    if (!p_.inPlace) return 0.0;
+    if (const RankNetwork* wait = r_.exchange ? nearest(m_.exchanges, p_.ranksPerNode, kInPlaceWait) : nullptr) {
+      tally_.count += 1;
+      return wait->s;
+    }
+    return messages(1, 0.0);
+  }
   Traffic busiest() const {
     const PlannedTraffic planned = plannedTraffic(p_, compositor_);
     Traffic traffic{
@@ -290,9 +299,13 @@ class Assembler {
   }
   double blendFactor() const {
     if (!r_.sharedBlend) return 1.0;
-    const RankNetwork* fit = requireExchange(compositor_).kind == ExchangeShape::Kind::Gather
-                                 ? nearest(m_.gathers, p_.ranksPerNode, "")
-                                 : measuredExchangeAt(p_.ranksPerNode);
+    // In place a strip's blend reads the others' memory: the factor measured in place, where
+    // there is one (parallel direct-send's; serial direct-send's root keeps its gathers').
+    const bool gather = requireExchange(compositor_).kind == ExchangeShape::Kind::Gather;
+    const RankNetwork* inPlace = p_.inPlace && !gather ? nearest(m_.exchanges, p_.ranksPerNode, kInPlaceWait) : nullptr;
+    const RankNetwork* fit = inPlace  ? inPlace
+                             : gather ? nearest(m_.gathers, p_.ranksPerNode, "")
+                                      : measuredExchangeAt(p_.ranksPerNode);
     return fit && fit->blendFactor > 0 ? fit->blendFactor : 1.0;
   }
 

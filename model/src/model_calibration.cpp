@@ -463,6 +463,8 @@ void fitFrameOverhead(const std::vector<std::array<double, 4>>& points, Calibrat
 // where noise makes the latency negative, the bandwidth alone (s = 0), said in the fit.
 void fitNetwork(const std::vector<std::vector<double>>& x, const std::vector<double>& y, Calibration& c) {
   if (y.size() < 2) return;
+  // Records composited in place sent no bytes: they measure no link (BW_Node stays as it was).
+  if (std::none_of(x.begin(), x.end(), [](const auto& row) { return row[1] > 0; })) return;
   auto fit = fitLeastSquares(x, y);
   if (fit.coefficients[0] > 0 && fit.coefficients[1] > 0) {
     c.parameters.s = fit.coefficients[0];

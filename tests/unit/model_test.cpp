@@ -9,6 +9,7 @@
 #include "test_support.hpp"
 #include "vl3/error.hpp"
 #include "vl3/model/model_calibration.hpp"
+#include "vl3/pipeline/frame_loop.hpp"
 #include "vl3/registry.hpp"
 
 namespace vl3::model {
@@ -360,6 +361,31 @@ TEST(Model, CalibrationRecoversKnownParameters) {
   EXPECT_NEAR(fitted.BW_Node / truth.BW_Node, 1.0, 0.05);
   EXPECT_NEAR(fitted.s / truth.s, 1.0, 0.10);
   EXPECT_EQ(fitted.Frag_GPU, lanes);
+}
+
+// Records composited in place sent no bytes: they measure no link, so the fit leaves the one it
+// started from rather than failing or making one up.
+TEST(Model, InPlaceRecordsLeaveTheLinkUnfitted) {
+  Scene scene;
+  scene.width = scene.height = 64;
+  Geometry geometry;
+  geometry.dims = Index3(32, 32, 32);
+  const Camera camera = orbitCamera(geometry, 30, 20, 1.0);
+  std::vector<nlohmann::json> records;
+  for (int ranks : {2, 4, 8}) {
+    auto r = frameRecord(scene, geometry, camera, VoxelType::UInt8, "tbb", 2, ranks, StageTimer{});
+    r["compositor"] = "parallel-direct-send";
+    r["wire"] = "float32";
+    r["in_place"] = true;
+    r["stages"] = {{"network", 1e-5 * ranks}};
+    records.push_back(r);
+  }
+  Calibration start;
+  start.parameters.BW_Node = 3e9;
+  start.parameters.d_pixel = 16;
+  const auto fitted = fitFromRecords(records, 1, start);
+  EXPECT_EQ(fitted.parameters.BW_Node, 3e9);
+  EXPECT_FALSE(fitted.fits.contains("s,BW_Node")) << fitted.fits.dump();
 }
 
 // frame-overhead: render times with a fixed cost, a cost per pixel and one per voxel give

@@ -21,8 +21,8 @@ inline std::string toText(const Message& message) {
 }
 
 // Memory that every rank reads and writes in place, where the ranks share one node's: a
-// segment of each rank's, allocated by all of them together (docs/distributed.md#in-place-on-
-// one-node). Released by all together with release(); a handle dropped without it keeps its
+// segment of each rank's, allocated by all of them together (docs/distributed.md, "In place on
+// one node"). Released by all together with release(); a handle dropped without it keeps its
 // memory until the process ends, so a rank on its way out after a failure waits for no other.
 class SharedSegments {
  public:

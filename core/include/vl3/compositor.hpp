@@ -16,8 +16,8 @@
 namespace vl3 {
 
 // Where every rank's partial image lies in memory that all ranks share, and a frame-sized area
-// of each where it may leave its final rows (Communicator::shareMemory, docs/distributed.md#in-
-// place-on-one-node): a compositor may read the others' pixels there instead of sending them.
+// of each where it may leave its final rows (Communicator::shareMemory; docs/distributed.md,
+// "In place on one node"): a compositor may read the others' pixels there instead of sending them.
 // Each rank then waits at a barrier before it returns, since others may still read its partial;
 // rank 0 reads the others' final rows after it.
 struct InPlace {

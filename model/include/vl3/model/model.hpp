@@ -33,6 +33,9 @@ struct RankNetwork {
   std::string compositor;
   double blendFactor = 0;
 };
+// The `exchanges` entry whose `s` is rank 0's wait at the barrier an in-place composite ends
+// with, as measured at that rank count (no bytes travel: BW_Node 0).
+inline constexpr const char* kInPlaceWait = "in-place";
 
 // A rank's render with `lanes` threads (lane-count refinement): the frame-overhead fit
 // measured at that thread count, since a rank's threads share tiles and wait for the
@@ -119,7 +122,7 @@ struct Problem {
   double runsRatio = 0;  // 0: not measured
   // The ranks of one node read each other's partials in place (--shared-memory auto): the fold
   // and the first round travel only from ranks that hold a blend, the gather not at all; rank 0
-  // copies the others' final rows instead (docs/distributed.md#in-place-on-one-node).
+  // copies the others' final rows instead (docs/distributed.md, "In place on one node").
   bool inPlace = false;
   int ranksPerNode = 1;           // shared-cores: ranks that share one node's cores
   double threadsPerRank = 0;      // shared-cores: lanes each rank asks for (0: Frag_GPU)
