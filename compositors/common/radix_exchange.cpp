@@ -19,11 +19,9 @@ int indexOf(const std::vector<int>& ranks, int rank) {
 
 }  // namespace
 
-std::vector<int> StripCompositor::fold(Communicator& comm, const std::vector<int>& order, std::vector<PixelRect>& rects,
-                                       Held& held, int width, const Wire& wire, const CompositeOptions& options,
-                                       StageTimer& timer) {
+void StripCompositor::fold(Communicator& comm, const Fold& plan, std::vector<PixelRect>& rects, Held& held, int width,
+                           const Wire& wire, const CompositeOptions& options, StageTimer& timer) {
   const Rows all = held.rows;
-  const Fold plan = planFold(order);
   for (const auto& [front, back] : plan.pairs) {
     const PixelRect backRect = rects[static_cast<std::size_t>(back)];
     auto& frontRect = rects[static_cast<std::size_t>(front)];
@@ -36,7 +34,7 @@ std::vector<int> StripCompositor::fold(Communicator& comm, const std::vector<int
     } else if (comm.rank() == front) {
       Piece behind;
       if (inPlace) {
-        behind = inPlacePiece(options.inPlace, back, backRect, all, width, timer);
+        behind = inPlacePiece(options.inPlace.partials.at(static_cast<std::size_t>(back)), backRect, all, width, timer);
       } else {
         auto network = timer.measure(stage::network);
         behind = receivePiece(comm, back, kFoldTag, all, backRect, width, workspace_.received);
@@ -47,7 +45,6 @@ std::vector<int> StripCompositor::fold(Communicator& comm, const std::vector<int
     }
     frontRect = joined;
   }
-  return plan.remaining;
 }
 
 RegionResult StripCompositor::exchange(Communicator& comm, const Image& partial, const std::vector<int>& order,
@@ -62,8 +59,9 @@ RegionResult StripCompositor::exchange(Communicator& comm, const Image& partial,
   }
   RegionResult result;
   Held held{{0, partial.height()}, partial.pixels().data(), partial.active()};
-  const std::vector<int> active =
-      foldsToPowerOfTwo() ? fold(comm, order, rects, held, width, wire, options, timer) : order;
+  const Fold folding = foldsToPowerOfTwo() ? planFold(order) : Fold{{}, order};
+  fold(comm, folding, rects, held, width, wire, options, timer);
+  const std::vector<int>& active = folding.remaining;
   const std::vector<int> factors = rounds(static_cast<int>(active.size()), options);
   long product = 1;
   for (int k : factors) product *= k;
@@ -85,8 +83,7 @@ RegionResult StripCompositor::exchange(Communicator& comm, const Image& partial,
   // area, where rank 0 reads them: nothing is gathered.
   const bool inPlace = options.inPlace.on();
   std::vector<bool> holdsPartial(static_cast<std::size_t>(comm.size()), true);
-  if (foldsToPowerOfTwo())
-    for (const auto& pair : planFold(order).pairs) holdsPartial[static_cast<std::size_t>(pair.front)] = false;
+  for (const auto& pair : folding.pairs) holdsPartial[static_cast<std::size_t>(pair.front)] = false;
   const auto readInPlace = [&](std::size_t round, int rank) {
     return inPlace && round == 0 && holdsPartial[static_cast<std::size_t>(rank)];
   };
@@ -119,7 +116,8 @@ RegionResult StripCompositor::exchange(Communicator& comm, const Image& partial,
         const auto from = static_cast<std::size_t>(group.positions[i]);
         pieces[i] =
             readInPlace(round, active[from])
-                ? inPlacePiece(options.inPlace, active[from], plan.rects[round][from], mine, width, timer)
+                ? inPlacePiece(options.inPlace.partials.at(static_cast<std::size_t>(active[from])),
+                               plan.rects[round][from], mine, width, timer)
                 : receivePiece(comm, active[from], kRoundTag + static_cast<int>(round), mine,
                                intersect(plan.rects[round][from], rowsRect(mine, width)), width, ws.incoming[i]);
       }
@@ -179,9 +177,8 @@ void StripCompositor::composite(Communicator& comm, const Image& partial, const 
     }
     if (inPlace) {
       const Rgba* strip = options.inPlace.strips.at(static_cast<std::size_t>(holding.rank));
-      const Piece piece = pieceOf({all, strip, holding.active}, holding.rows, width);
-      timer.count("pixels_in_place", static_cast<double>(pixelsIn(piece.active)));
-      blendPieces({piece}, all, holding.rows, width, result.pixels().data(), options, timer);
+      blendPieces({inPlacePiece(strip, holding.active, holding.rows, width, timer)}, all, holding.rows, width,
+                  result.pixels().data(), options, timer);
       continue;
     }
     const int pieces = gatherPieces(holding.rows);

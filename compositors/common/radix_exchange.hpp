@@ -58,8 +58,8 @@ class StripCompositor : public Compositor {
   // every other holder sends its strip piece by piece as its last round blends it.
   RegionResult exchange(Communicator& comm, const Image& partial, const std::vector<int>& order,
                         const CompositeOptions& options, StageTimer& timer, bool gathered, Rgba* frame);
-  std::vector<int> fold(Communicator& comm, const std::vector<int>& order, std::vector<PixelRect>& rects, Held& held,
-                        int width, const Wire& wire, const CompositeOptions& options, StageTimer& timer);
+  void fold(Communicator& comm, const Fold& plan, std::vector<PixelRect>& rects, Held& held, int width,
+            const Wire& wire, const CompositeOptions& options, StageTimer& timer);
   Workspace workspace_;
 };
 

@@ -243,10 +243,8 @@ void sendPiece(Communicator& comm, int destination, int tag, const Held& held, c
   timer.count("pixels_sent", static_cast<double>(pixelsIn(r)));
 }
 
-Piece inPlacePiece(const InPlace& inPlace, int rank, const PixelRect& active, const Rows& rows, int width,
-                   StageTimer& timer) {
-  const Piece piece =
-      pieceOf({{0, rows.end}, inPlace.partials.at(static_cast<std::size_t>(rank)), active}, rows, width);
+Piece inPlacePiece(const Rgba* frame, const PixelRect& active, const Rows& rows, int width, StageTimer& timer) {
+  const Piece piece = pieceOf({{0, rows.end}, frame, active}, rows, width);
   timer.count("pixels_in_place", static_cast<double>(pixelsIn(piece.active)));
   return piece;
 }

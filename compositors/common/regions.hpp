@@ -66,10 +66,10 @@ void sendPiece(Communicator& comm, int destination, int tag, const Held& held, c
 Piece receivePiece(Communicator& comm, int source, int tag, const Rows& rows, const PixelRect& expected, int width,
                    Message& message);
 
-// `rows` of `rank`'s partial image, whose active rectangle is `active`, read where it lies in
-// the memory the ranks share (float32, raw): nothing sent. Counts pixels_in_place in `timer`.
-Piece inPlacePiece(const InPlace& inPlace, int rank, const PixelRect& active, const Rows& rows, int width,
-                   StageTimer& timer);
+// `rows` of a full frame of another rank's pixels (a partial, or its final rows' room) whose
+// active rectangle is `active`, read where they lie in the memory the ranks share (float32,
+// raw): nothing sent. Counts pixels_in_place in `timer`.
+Piece inPlacePiece(const Rgba* frame, const PixelRect& active, const Rows& rows, int width, StageTimer& timer);
 // In place, a rank may return only once no other reads its partial any more: every rank waits
 // for every other. Timed as network on rank 0 only, where it waits for the others' final rows;
 // elsewhere the wait follows the rank's work and holds up no stage of the frame.

@@ -39,7 +39,8 @@ class SerialDirectSend final : public Compositor {
           const int rank = order[i];
           const PixelRect& rect = rects[static_cast<std::size_t>(rank)];
           layers[i] = rank == 0 ? pieceOf(own, all, width)
-                      : inPlace ? inPlacePiece(options.inPlace, rank, rect, all, width, timer)
+                      : inPlace ? inPlacePiece(options.inPlace.partials.at(static_cast<std::size_t>(rank)), rect, all,
+                                               width, timer)
                                 : receivePiece(comm, rank, kTag, all, rect, width, incoming_[i]);
         }
       }
