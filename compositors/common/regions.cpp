@@ -75,26 +75,36 @@ void encodeRuns(const Rgba* firstRow, std::size_t stride, const PixelRect& r, Wi
   }
 }
 
+// Where a walk through a runs piece has got to: blends visit a piece a band of rows at a time,
+// so each band resumes the walk instead of starting it again.
+struct RunsCursor {
+  std::size_t at = 0;       // bytes of the body read
+  std::size_t index = 0;    // pixels of the rectangle passed
+  std::size_t visible = 0;  // pixels of the current run of others not yet visited
+};
+
 // Calls visit(y, x, count, values) for each stretch of other-than-transparent pixels of a
-// runs piece, split at row ends, rows in [part.begin, part.end) only.
+// runs piece, split at row ends, rows in [part.begin, part.end) only, from where `cursor`
+// stopped; it stops at the first row past `part`.
 template <class Visit>
-void forEachVisible(const Piece& piece, const Rows& part, Visit visit) {
+void forEachVisible(const Piece& piece, const Rows& part, RunsCursor& cursor, Visit visit) {
   const auto w = static_cast<std::size_t>(piece.active.width());
   const std::size_t bpp = wireBytesPerPixel(piece.format);
-  std::size_t at = 0, index = 0;
-  while (at < piece.bytes) {
-    index += readCount(piece.data + at);
-    std::size_t visible = readCount(piece.data + at + 4);
-    at += 8;
-    while (visible > 0) {
-      const int y = piece.active.y0 + static_cast<int>(index / w);
-      const std::size_t x = index % w, n = std::min(visible, w - x);
-      if (y >= part.end) return;
-      if (y >= part.begin) visit(y, piece.active.x0 + static_cast<int>(x), n, piece.data + at);
-      at += n * bpp;
-      index += n;
-      visible -= n;
+  for (;;) {
+    if (cursor.visible == 0) {
+      if (cursor.at >= piece.bytes) return;
+      cursor.index += readCount(piece.data + cursor.at);
+      cursor.visible = readCount(piece.data + cursor.at + 4);
+      cursor.at += 8;
+      continue;
     }
+    const int y = piece.active.y0 + static_cast<int>(cursor.index / w);
+    const std::size_t x = cursor.index % w, n = std::min(cursor.visible, w - x);
+    if (y >= part.end) return;
+    if (y >= part.begin) visit(y, piece.active.x0 + static_cast<int>(x), n, piece.data + cursor.at);
+    cursor.at += n * bpp;
+    cursor.index += n;
+    cursor.visible -= n;
   }
 }
 
@@ -127,9 +137,10 @@ const std::byte* pixelAt(const Piece& piece, int x, int y) {
 }
 
 // accumulated = accumulated over `piece` on rows `part`.
-void blendUnderPiece(const Piece& piece, const Rows& region, const Rows& part, int width, Rgba* out) {
+void blendUnderPiece(const Piece& piece, const Rows& region, const Rows& part, int width, Rgba* out,
+                     RunsCursor& cursor) {
   if (piece.runs) {
-    forEachVisible(piece, part, [&](int y, int x, std::size_t n, const std::byte* values) {
+    forEachVisible(piece, part, cursor, [&](int y, int x, std::size_t n, const std::byte* values) {
       blendUnderWire(rowOf(out, region, width, y) + x, values, n, piece.format);
     });
     return;
@@ -147,11 +158,11 @@ void zeroRows(Rgba* out, const Rows& region, int width, const Rows& rows) {
 
 // The first piece's pixels written over `part`, transparent outside its rectangle: the same
 // values as blending it over transparent pixels, in one pass.
-void placePiece(const Piece& piece, const Rows& region, const Rows& part, int width, Rgba* out) {
+void placePiece(const Piece& piece, const Rows& region, const Rows& part, int width, Rgba* out, RunsCursor& cursor) {
   const PixelRect r = intersect(piece.active, rowsRect(part, width));
   if (piece.runs || r.empty()) {
     zeroRows(out, region, width, part);
-    if (!r.empty()) blendUnderPiece(piece, region, part, width, out);
+    if (!r.empty()) blendUnderPiece(piece, region, part, width, out, cursor);
     return;
   }
   zeroRows(out, region, width, {part.begin, r.y0});
@@ -164,14 +175,28 @@ void placePiece(const Piece& piece, const Rows& region, const Rows& part, int wi
   }
 }
 
-void cpuBlend(const std::vector<Piece>& pieces, const Rows& region, const Rows& part, int width, Rgba* out) {
-  const PixelRect partRect = rowsRect(part, width);
+// Rows blended together stay in cache while every piece is blended into them: the output goes
+// to memory once and each piece is read once, not once per piece (per-pixel results are the
+// same, in the same order).
+constexpr std::size_t kBandBytes = 128 * 1024;
+
+void cpuBlendBand(const std::vector<Piece>& pieces, const Rows& region, const Rows& band, int width, Rgba* out,
+                  std::vector<RunsCursor>& cursors) {
+  const PixelRect bandRect = rowsRect(band, width);
   std::size_t first = 0;
-  while (first < pieces.size() && intersect(pieces[first].active, partRect).empty()) ++first;
-  if (first == pieces.size()) return zeroRows(out, region, width, part);
-  placePiece(pieces[first], region, part, width, out);
+  while (first < pieces.size() && intersect(pieces[first].active, bandRect).empty()) ++first;
+  if (first == pieces.size()) return zeroRows(out, region, width, band);
+  placePiece(pieces[first], region, band, width, out, cursors[first]);
   for (std::size_t i = first + 1; i < pieces.size(); ++i)
-    if (!intersect(pieces[i].active, partRect).empty()) blendUnderPiece(pieces[i], region, part, width, out);
+    if (!intersect(pieces[i].active, bandRect).empty())
+      blendUnderPiece(pieces[i], region, band, width, out, cursors[i]);
+}
+
+void cpuBlend(const std::vector<Piece>& pieces, const Rows& region, const Rows& part, int width, Rgba* out) {
+  std::vector<RunsCursor> cursors(pieces.size());
+  const int bandRows = std::max(1, static_cast<int>(kBandBytes / (static_cast<std::size_t>(width) * sizeof(Rgba))));
+  for (int y = part.begin; y < part.end; y += bandRows)
+    cpuBlendBand(pieces, region, {y, std::min(part.end, y + bandRows)}, width, out, cursors);
 }
 
 }  // namespace
@@ -295,7 +320,8 @@ void blendPieces(const std::vector<Piece>& pieces, const Rows& region, const Row
   std::vector<std::vector<Rgba>> decoded(pieces.size(), std::vector<Rgba>(count));
   std::vector<PixelSpan> spans;
   for (std::size_t i = 0; i < pieces.size(); ++i) {
-    placePiece(pieces[i], part, part, width, decoded[i].data());
+    RunsCursor cursor;
+    placePiece(pieces[i], part, part, width, decoded[i].data(), cursor);
     spans.push_back({decoded[i].data(), count});
   }
   if (!spans.empty()) options.blendEngine->blendInOrder(spans, width, rowOf(out, region, width, part.begin), timer);

@@ -240,6 +240,50 @@ TEST_P(EveryCompositor, SharesCoverTheFrameOnceAndEqualTheGatheredImage) {
     }
 }
 
+// Frames wide enough that a blend takes them a few rows at a time, and runs pieces resume
+// where the last band stopped: partials with transparent spans of every length, which every
+// row, column and rank colours differently, in a shuffled order.
+Partials wideSpottedPartials(int ranks) {
+  constexpr int kWidth = 4096, kHeight = 13;
+  Partials partials;
+  for (int r = 0; r < ranks; ++r) {
+    Image image(kWidth, kHeight);
+    const PixelRect active{97 * r, r, kWidth - 31 * r, kHeight - (r % 2)};
+    for (int y = active.y0; y < active.y1; ++y)
+      for (int x = active.x0; x < active.x1; ++x)
+        if ((x / (r + 3) + y) % 4 != 0)
+          image.at(x, y) = 0.5f * Rgba(static_cast<float>(x % 61) / 61.0f, static_cast<float>(y + 1) / kHeight,
+                                       static_cast<float>(r + 1) / static_cast<float>(ranks), 1.0f);
+    image.setActive(active);
+    partials.images.push_back(std::move(image));
+    partials.order.push_back((r * 2 + 1) % ranks);
+  }
+  return partials;
+}
+
+// Every layer blended front to back, pixel by pixel: the blend's values, how ever it walks them.
+Image blendedInOrder(const Partials& partials) {
+  Image out = partials.images[static_cast<std::size_t>(partials.order[0])];
+  for (std::size_t i = 1; i < partials.order.size(); ++i)
+    blendUnder(out, partials.images[static_cast<std::size_t>(partials.order[i])]);
+  return out;
+}
+
+TEST_P(EveryCompositor, WideFramesBlendAsEveryPixelInOrder) {
+  for (const int ranks : {3, 5}) {
+    const Partials partials = wideSpottedPartials(ranks);
+    const Image expected = blendedInOrder(partials);
+    const Outcome raw = compositeInProcess(GetParam(), partials);
+    EXPECT_LE(test::compareImages(expected, raw.image).maxAbsFloat, 1e-6) << ranks << " ranks";
+    CompositeOptions runs;
+    runs.compress = true;
+    EXPECT_EQ(test::compareImages(raw.image, compositeInProcess(GetParam(), partials, runs).image).maxAbsFloat, 0.0)
+        << ranks << " ranks, runs";
+    EXPECT_EQ(test::compareImages(raw.image, test::compositeInPlace(GetParam(), partials).image).maxAbsFloat, 0.0)
+        << ranks << " ranks, in place";
+  }
+}
+
 // Ranks of one node read each other's partials where they lie: the image is the one messages
 // give, bit for bit in float32, and what is read in place is not sent. Direct-send, serial
 // direct-send and a single swap round send no pixels at all; later swap rounds, and a fold's

@@ -65,7 +65,7 @@ RankPartial rankPartial(Communicator& comm, const Partials& partials, const Comp
   RankPartial mine{nullptr, &partials.images[static_cast<std::size_t>(comm.rank())], options};
   if (!inPlace) return mine;
   std::string whyNot;
-  mine.shared = SharedPartials::make(comm, kCompositingSide, kCompositingSide, whyNot);
+  mine.shared = SharedPartials::make(comm, mine.image->width(), mine.image->height(), whyNot);
   if (!mine.shared) throw Error("in-process ranks shared no memory: " + whyNot);
   Image& shared = mine.shared->partial();
   std::copy(mine.image->pixels().begin(), mine.image->pixels().end(), shared.pixels().begin());
@@ -78,8 +78,9 @@ RankPartial rankPartial(Communicator& comm, const Partials& partials, const Comp
 Outcome composited(const std::string& name, const Partials& partials, const CompositeOptions& options,
                    const ComponentSettings& settings, bool inPlace) {
   const std::size_t ranks = partials.images.size();
+  const int width = partials.images.at(0).width(), height = partials.images[0].height();
   Outcome outcome;
-  outcome.image = Image(kCompositingSide, kCompositingSide);
+  outcome.image = Image(width, height);
   outcome.bytesSentByRank.resize(ranks);
   outcome.bytesReceivedByRank.resize(ranks);
   std::mutex mutex;
@@ -87,7 +88,7 @@ Outcome composited(const std::string& name, const Partials& partials, const Comp
     auto compositor = builtinRegistries().compositors.create(name, "compositor", settings);
     const RankPartial mine = rankPartial(comm, partials, options, inPlace);
     StageTimer timer;
-    Image result(kCompositingSide, kCompositingSide);
+    Image result(width, height);
     compositor->composite(comm, *mine.image, partials.order, mine.options, result, timer);
     std::lock_guard lock(mutex);
     outcome.bytesSent += comm.bytesSent();
