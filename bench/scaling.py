@@ -1,13 +1,15 @@
 #!/usr/bin/env python3
 # Strong and weak scaling drivers (paper section 5): runs `mpiexec -n N vl3 render` for
 # each rank count and compositor and writes per-stage medians as CSV and JSON.
-"""Usage: bench/scaling.py [strong|weak|both] [--ranks 1,2,4,8] [--frames 4] [--out out/scaling]
+"""Usage: bench/scaling.py [strong|weak|both] [--ranks 1,2,4,8] [--frames 4] [--shared-memory auto|off]
+                        [--out out/scaling]
 
 strong: the volume and the image stay fixed while N grows (paper: 2048^3 at 2048^2;
         here synthetic:field:256 at 1024x1024, which fits 2 cores and 24 GiB).
 weak:   voxels and pixels per rank stay fixed (paper: 512^3 and 512^2 per rank; here
         128^3 voxels and 256^2 pixels per rank), so N ranks render a cube of side
         128 * N^(1/3) into an image of N * 256^2 pixels.
+--shared-memory: vl3 render's flag; off composites with messages, as ranks on different nodes do.
 """
 import argparse
 import csv
@@ -43,7 +45,7 @@ def configuration(kind, ranks):
     return "synthetic:field:%d" % side, weak_image(ranks)
 
 
-def run(kind, ranks, compositor, frames):
+def run(kind, ranks, compositor, frames, shared_memory):
     source, (width, height) = configuration(kind, ranks)
     with tempfile.TemporaryDirectory() as folder:
         timings = os.path.join(folder, "t.json")
@@ -54,6 +56,7 @@ def run(kind, ranks, compositor, frames):
         command = ["mpiexec", "--oversubscribe", "--bind-to", "none", "-n", str(ranks), VL3, "render", "--input", source,
                    "--threads", str(threads),
                    "--size", "%dx%d" % (width, height), "--frames", str(frames), "--compositor", compositor,
+                   "--shared-memory", shared_memory,
                    "--out", os.path.join(folder, "f.png"), "--timings", timings, "--quiet"]
         done = subprocess.run(command, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         if done.returncode != 0:
@@ -62,7 +65,8 @@ def run(kind, ranks, compositor, frames):
     # Frame 0 carries load and upload; later frames show the steady state.
     steady = records[1:] if len(records) > 1 else records
     row = {"kind": kind, "ranks": ranks, "compositor": compositor, "volume": source, "image": "%dx%d" % (width, height),
-           "threads_per_rank": max(1, (os.cpu_count() or 1) // ranks), "frames": len(steady)}
+           "threads_per_rank": max(1, (os.cpu_count() or 1) // ranks), "frames": len(steady),
+           "shared_memory": shared_memory, "in_place": bool(records[-1].get("in_place", False))}
     for stage in STAGES:
         row[stage] = statistics.median(r["stages"][stage] for r in steady)
     row["load"] = records[0]["stages"]["load"]
@@ -80,6 +84,7 @@ def main():
     parser.add_argument("--ranks", default="1,2,4,8")
     parser.add_argument("--frames", type=int, default=4)
     parser.add_argument("--compositors", default=",".join(COMPOSITORS))
+    parser.add_argument("--shared-memory", default="auto", choices=["auto", "off"])
     parser.add_argument("--out", default=os.path.join(ROOT, "out", "scaling"))
     args = parser.parse_args()
     if not os.path.exists(VL3):
@@ -89,7 +94,7 @@ def main():
     for kind in kinds:
         for ranks in [int(n) for n in args.ranks.split(",")]:
             for compositor in args.compositors.split(","):
-                row = run(kind, ranks, compositor, args.frames + 1)
+                row = run(kind, ranks, compositor, args.frames + 1, args.shared_memory)
                 print("%-6s N=%-2d %-21s render %.4f  network %.4f  blend %.4f  total %.4f s" % (
                     kind, ranks, compositor, row["render"], row["network"], row["blend"], row["total_per_frame"]),
                     file=sys.stderr)
