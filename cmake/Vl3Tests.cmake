@@ -76,11 +76,11 @@ function(vl3_conformance_budget)
                "{\"${B_BACKEND}\", \"${B_INTERPOLATION}\", {${numbers}}}")
 endfunction()
 
-# vl3_conformance_variant(NAME n BACKEND b ENVIRONMENT A=1): the shared conformance suite's
-# instances of backend b once more, prefixed "n.", with that environment (tbb's portable path).
-function(vl3_conformance_variant)
+# vl3_backend_variant(NAME n BACKEND b ENVIRONMENT A=1): the shared conformance and stability
+# suites' instances of backend b once more, prefixed "n.", with that environment (tbb's paths).
+function(vl3_backend_variant)
   cmake_parse_arguments(V "" "NAME;BACKEND" "ENVIRONMENT" ${ARGN})
-  set_property(GLOBAL APPEND PROPERTY VL3_CONFORMANCE_VARIANTS ${V_NAME})
-  set_property(GLOBAL PROPERTY VL3_CONFORMANCE_VARIANT_${V_NAME}_BACKEND ${V_BACKEND})
-  set_property(GLOBAL PROPERTY VL3_CONFORMANCE_VARIANT_${V_NAME}_ENVIRONMENT ${V_ENVIRONMENT})
+  set_property(GLOBAL APPEND PROPERTY VL3_BACKEND_VARIANTS ${V_NAME})
+  set_property(GLOBAL PROPERTY VL3_BACKEND_VARIANT_${V_NAME}_BACKEND ${V_BACKEND})
+  set_property(GLOBAL PROPERTY VL3_BACKEND_VARIANT_${V_NAME}_ENVIRONMENT ${V_ENVIRONMENT})
 endfunction()

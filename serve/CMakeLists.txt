@@ -70,6 +70,9 @@ if(VL3_BUILD_TESTS)
   endif()
   add_test(NAME ServeBrowser.Viewer COMMAND ${VL3_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/tests/browser/viewer.test.mjs)
   add_test(NAME ServeBrowser.Wall COMMAND ${VL3_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/tests/browser/wall.test.mjs)
+  # A browser of five pages and a server is two cores' work: ctest -j2 runs each alone (the wall's
+  # tiles missed their 15 s waits with other tests and a build beside them).
   set_tests_properties(ServeBrowser.Viewer ServeBrowser.Wall PROPERTIES LABELS "serve;browser" TIMEOUT 240
+                       PROCESSORS 2
                        ENVIRONMENT "VL3_BINARY=$<TARGET_FILE:vl3>;VL3_SCREENSHOTS=${CMAKE_BINARY_DIR}/screenshots")
 endif()

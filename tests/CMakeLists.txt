@@ -21,7 +21,7 @@ vl3_discover(vl3_unit_tests LIST vl3_unit_scalar_wire_TESTS PREFIX "scalar_wire.
 vl3_add_test_suite(vl3_analytic_tests LABELS "analytic;backend:reference" SOURCES analytic/analytic_test.cpp analytic/effects_test.cpp)
 # The conformance suite, shared by every backend: each compiled backend's instances (named
 # .../<backend> or .../<backend>_<case>) are registered under backend:<name>, the tests about no
-# one backend under conformance alone, and the variants a backend asks for (vl3_conformance_variant)
+# one backend under conformance alone, and the variants a backend asks for (vl3_backend_variant)
 # again with their environment.
 add_executable(vl3_conformance_tests conformance/conformance_test.cpp conformance/decomposition_invariance_test.cpp
   conformance/nonfinite_test.cpp conformance/sparse_test.cpp conformance/amr_test.cpp conformance/effects_test.cpp)
@@ -48,10 +48,10 @@ inline const std::vector<DeclaredBudget> kDeclaredBudgets{
 }  // namespace vl3::test
 ")
 target_include_directories(vl3_conformance_tests PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-get_property(variants GLOBAL PROPERTY VL3_CONFORMANCE_VARIANTS)
+get_property(variants GLOBAL PROPERTY VL3_BACKEND_VARIANTS)
 foreach(variant IN LISTS variants)
-  get_property(backend GLOBAL PROPERTY VL3_CONFORMANCE_VARIANT_${variant}_BACKEND)
-  get_property(environment GLOBAL PROPERTY VL3_CONFORMANCE_VARIANT_${variant}_ENVIRONMENT)
+  get_property(backend GLOBAL PROPERTY VL3_BACKEND_VARIANT_${variant}_BACKEND)
+  get_property(environment GLOBAL PROPERTY VL3_BACKEND_VARIANT_${variant}_ENVIRONMENT)
   vl3_discover(vl3_conformance_tests LIST vl3_conformance_${variant}_TESTS PREFIX "${variant}."
                FILTER "*/${backend}:*/${backend}_*" LABELS conformance backend:${backend} ENVIRONMENT ${environment})
 endforeach()
@@ -63,6 +63,12 @@ add_executable(vl3_stability_tests stability/stability_test.cpp)
 target_link_libraries(vl3_stability_tests PRIVATE vl3_test_support GTest::gtest_main)
 vl3_target_warnings(vl3_stability_tests RELAXED)
 vl3_discover_per_backend(vl3_stability_tests LABELS stability OTHER_LABELS stability compositing)
+foreach(variant IN LISTS variants)  # the backends' variants (tbb's paths) of the hard cases too
+  get_property(backend GLOBAL PROPERTY VL3_BACKEND_VARIANT_${variant}_BACKEND)
+  get_property(environment GLOBAL PROPERTY VL3_BACKEND_VARIANT_${variant}_ENVIRONMENT)
+  vl3_discover(vl3_stability_tests LIST vl3_stability_${variant}_TESTS PREFIX "${variant}."
+               FILTER "*/${backend}:*/${backend}_*" LABELS stability backend:${backend} ENVIRONMENT ${environment})
+endforeach()
 # Every compositor against the single-rank render: each compiled one's instances under
 # compositor:<name>.
 add_executable(vl3_compositing_tests compositing/compositing_test.cpp)

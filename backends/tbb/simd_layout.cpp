@@ -1,8 +1,11 @@
-// Run-time CPU check and block layout for the AVX2 path, compiled for the
-// baseline ISA because they run before anyone knows whether AVX2 exists.
+// Run-time CPU checks, the choice of path and block layouts for the SIMD paths, compiled for
+// the baseline ISA because they run before anyone knows whether AVX2 or AVX-512 exists.
+#include <cstdlib>
 #include <limits>
+#include <string>
 
 #include "simd_march.hpp"
+#include "vl3/error.hpp"
 #include "vl3/sparse_field.hpp"
 #include "vl3/volume.hpp"
 
@@ -17,12 +20,54 @@ bool cpuHasAvx2() {
 #endif
 }
 
+bool cpuHasAvx512() {
+#if defined(__x86_64__)
+  static const bool has = cpuHasAvx2() && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+                          __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq");
+  return has;
+#else
+  return false;
+#endif
+}
+
+const char* simdIsaName(SimdIsa isa) {
+  switch (isa) {
+    case SimdIsa::Avx512:
+      return "avx512";
+    case SimdIsa::Avx2:
+      return "avx2";
+    case SimdIsa::Scalar:
+      break;
+  }
+  return "scalar";
+}
+
+int simdLanes(SimdIsa isa) { return isa == SimdIsa::Avx512 ? 16 : isa == SimdIsa::Avx2 ? 8 : 1; }
+
+SimdIsa chosenSimdIsa() {
+  const char* asked = std::getenv("VL3_TBB_ISA");
+  if (!asked || !*asked) return cpuHasAvx512() ? SimdIsa::Avx512 : cpuHasAvx2() ? SimdIsa::Avx2 : SimdIsa::Scalar;
+  const std::string name = asked;
+  if (name == "scalar") return SimdIsa::Scalar;
+  if (name == "avx2") {
+    if (!cpuHasAvx2()) throw Error("VL3_TBB_ISA=avx2, but this CPU lacks AVX2 or FMA (VL3_TBB_ISA=scalar runs here)");
+    return SimdIsa::Avx2;
+  }
+  if (name == "avx512") {
+    if (!cpuHasAvx512())
+      throw Error("VL3_TBB_ISA=avx512, but this CPU lacks AVX-512 F, BW, VL or DQ (VL3_TBB_ISA=" +
+                  std::string(cpuHasAvx2() ? "avx2" : "scalar") + " runs here)");
+    return SimdIsa::Avx512;
+  }
+  throw Error("VL3_TBB_ISA='" + name + "' is not a path of the tbb backend (avx512, avx2 or scalar)");
+}
+
 SimdLayout simdLayout(const Volume& data) {
   SimdLayout layout;
   const Index3& n = data.dims();
   const std::int64_t limit = std::numeric_limits<std::int32_t>::max() / 8;
   if (n.x < 2 || n.y < 2 || n.z < 2 || data.voxelCount() > limit) return layout;
-  layout.usable = cpuHasAvx2();
+  layout.usable = true;
   layout.strideY = static_cast<std::int32_t>(n.x);
   layout.strideZ = static_cast<std::int32_t>(n.x * n.y);
   for (int a = 0; a < 3; ++a) layout.last[a] = static_cast<std::int32_t>(n[a] - 2);
@@ -44,7 +89,7 @@ SparseSimdLayout sparseSimdLayout(const SparseField& field) {
   // its own first point's share of that taken off.
   const std::int64_t localLimit = level.dims.x + 9 * level.dims.y + 81 * level.dims.z;
   if (localLimit >= limit / 2) return layout;
-  layout.usable = cpuHasAvx2();
+  layout.usable = true;
   layout.pageOffset.resize(field.pageBrick().size());
   const Index3& pages = level.pages;
   for (std::int64_t pz = 0, page = 0; pz < pages.z; ++pz)

@@ -6,7 +6,7 @@
 #include <type_traits>
 
 #if defined(__x86_64__)
-#include <immintrin.h>
+#include "simd_groups.hpp"
 #endif
 
 namespace vl3::tbb_backend {
@@ -187,52 +187,6 @@ void sampleGroup(const T* voxels, const SimdLayout& layout, const float start[3]
   toTable(v, tableLo, tableScale, tableLast, out);
 }
 
-namespace {
-
-// Composites groups of eight samples from `sampleGroupAt(j0, jLast, group)` front to back
-// (jLast: the run's last sample).
-template <class GroupSampler>
-RunEnd marchGroups(const GroupSampler& sampleGroupAt, std::int64_t& first, std::int64_t last, const TableView& table,
-                   float minTransmittance, RayState& state) {
-  __m128 colour = _mm_load_ps(state.colour);
-  float transmittance = state.transmittance;
-  std::int64_t taken = state.taken;
-  SampleGroup group;
-  RunEnd end = RunEnd::Done;
-  while (first <= last) {
-    const int valid = static_cast<int>(std::min<std::int64_t>(8, last - first + 1));
-    sampleGroupAt(static_cast<float>(first), static_cast<float>(last), group);
-    if (group.needsScalar) {
-      end = RunEnd::NeedsScalar;
-      break;
-    }
-    int l = 0;
-    for (; l < valid; ++l) {
-      if (!(group.finiteMask >> l & 1u)) continue;  // non-finite data is transparent
-      const float* e = table.entries + 4 * group.index[l];
-      const __m128 a = _mm_loadu_ps(e), b = _mm_loadu_ps(e + 4);
-      const __m128 c = _mm_fmadd_ps(_mm_set1_ps(group.fraction[l]), _mm_sub_ps(b, a), a);
-      colour = _mm_fmadd_ps(_mm_set1_ps(transmittance), c, colour);
-      // T - T a, not T (1 - a): 1 - a rounds the same way at every sample of a thin medium,
-      // a bias that grows with the sample count; T a rounds relative to itself.
-      transmittance -= transmittance * _mm_cvtss_f32(_mm_shuffle_ps(c, c, _MM_SHUFFLE(3, 3, 3, 3)));
-      ++taken;
-      if (transmittance <= minTransmittance) break;
-    }
-    if (l < valid) {
-      end = RunEnd::Opaque;
-      break;
-    }
-    first += valid;
-  }
-  _mm_store_ps(state.colour, colour);
-  state.transmittance = transmittance;
-  state.taken = taken;
-  return end;
-}
-
-}  // namespace
-
 template <class T>
 RunEnd marchRun(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
                 std::int64_t& first, std::int64_t last, const TableView& table, float minTransmittance,
@@ -240,7 +194,7 @@ RunEnd marchRun(const T* voxels, const SimdLayout& layout, const float start[3],
   auto sample = [&](float j0, float /*jLast*/, SampleGroup& group) {
     sampleGroup(voxels, layout, start, delta, j0, table.lo, table.scale, table.last, group);
   };
-  return marchGroups(sample, first, last, table, minTransmittance, state);
+  return marchGroups<8>(sample, first, last, table, minTransmittance, state);
 }
 
 RunEnd marchSparseRun(const SparseSimdLayout& layout, const float start[3], const float delta[3], std::int64_t& first,
@@ -249,7 +203,7 @@ RunEnd marchSparseRun(const SparseSimdLayout& layout, const float start[3], cons
     group.needsScalar = false;
     sampleSparseGroup(layout, start, delta, j0, jLast, table.lo, table.scale, table.last, group);
   };
-  return marchGroups(sample, first, last, table, minTransmittance, state);
+  return marchGroups<8>(sample, first, last, table, minTransmittance, state);
 }
 
 #define VL3_INSTANTIATE(T)                                                                                       \
@@ -257,11 +211,7 @@ RunEnd marchSparseRun(const SparseSimdLayout& layout, const float start[3], cons
                                float, SampleGroup&);                                                             \
   template RunEnd marchRun<T>(const T*, const SimdLayout&, const float[3], const float[3], std::int64_t&,        \
                               std::int64_t, const TableView&, float, RayState&);
-VL3_INSTANTIATE(std::uint8_t)
-VL3_INSTANTIATE(std::int8_t)
-VL3_INSTANTIATE(std::uint16_t)
-VL3_INSTANTIATE(std::int16_t)
-VL3_INSTANTIATE(float)
+VL3_SIMD_VOXEL_TYPES(VL3_INSTANTIATE)
 #undef VL3_INSTANTIATE
 #endif
 

@@ -1,8 +1,8 @@
-// AVX2+FMA sampling of 8 consecutive samples of one ray: positions, trilinear
-// interpolation with gathers (x-neighbours share one 32-bit load), table indices.
+// SIMD sampling of 8 (AVX2+FMA) or 16 (AVX-512) consecutive samples of one ray: positions,
+// trilinear interpolation with gathers (x-neighbours share one 32-bit load), table indices.
 #pragma once
-// simd_march.cpp is compiled with -mavx2 -mfma and includes nothing of vl3's, so no
-// AVX2 copy of a shared inline function can leak into the portable code.
+// simd_march.cpp (-mavx2 -mfma) and simd_march_avx512.cpp (-mavx512f/bw/vl/dq -mfma) include
+// nothing of vl3's, so no AVX copy of a shared inline function can leak into portable code.
 #include <cstdint>
 #include <vector>
 
@@ -13,10 +13,19 @@ class SparseField;
 
 namespace vl3::tbb_backend {
 
-// Whether this CPU can run the AVX2 path (checked once at run time).
+// The paths of the march, widest first. VL3_TBB_ISA=avx512|avx2|scalar picks one; unset, the
+// widest this CPU runs. AVX-512 needs F, BW, VL and DQ; AVX2 needs FMA too.
+enum class SimdIsa { Avx512, Avx2, Scalar };
 bool cpuHasAvx2();
+bool cpuHasAvx512();
+// VL3_TBB_ISA's path, or the widest this CPU has; throws vl3::Error naming VL3_TBB_ISA for an
+// unknown value or a path this CPU cannot run.
+SimdIsa chosenSimdIsa();
+const char* simdIsaName(SimdIsa isa);
+// The lanes a group of samples takes on `isa` (1 for the scalar path).
+int simdLanes(SimdIsa isa);
 
-// Block-local layout the SIMD path needs; `usable` is false when the block is too
+// Block-local layout the SIMD paths need; `usable` is false when the block is too
 // large for 32-bit offsets or has a flat axis (then the scalar path runs).
 struct SimdLayout {
   bool usable = false;
@@ -27,8 +36,8 @@ struct SimdLayout {
 SimdLayout simdLayout(const Volume& data);
 
 // A sparse field of one level on the global lattice (an OpenVDB grid, synthetic:sparse) as
-// the AVX2 brick sampler reads it; `usable` is false for AMR levels and for offsets beyond
-// 32 bits (then the scalar path runs).
+// the AVX2 brick sampler reads it (on the AVX-512 path too); `usable` is false for AMR levels
+// and for offsets beyond 32 bits (then the scalar path runs).
 inline constexpr std::int32_t kConstantPage = INT32_MIN;
 struct SparseSimdLayout {
   bool usable = false;
@@ -43,13 +52,15 @@ struct SparseSimdLayout {
 };
 SparseSimdLayout sparseSimdLayout(const SparseField& field);
 
-// Eight samples: the table position (index and fraction) of each, and which are finite.
-struct SampleGroup {
-  alignas(32) std::int32_t index[8];
-  alignas(32) float fraction[8];
-  unsigned finiteMask = 0xff;
+// A group of samples: the table position (index and fraction) of each, and which are finite.
+template <int Lanes>
+struct SampleGroupOf {
+  alignas(64) std::int32_t index[Lanes];
+  alignas(64) float fraction[Lanes];
+  unsigned finiteMask = (1u << Lanes) - 1;
   bool needsScalar = false;  // a gather would read past the data: redo this group in scalar code
 };
+using SampleGroup = SampleGroupOf<8>;
 
 // Front-to-back state of one ray: premultiplied colour, transmittance, samples taken.
 struct RayState {
@@ -72,6 +83,17 @@ template <class T>
 RunEnd marchRun(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
                 std::int64_t& first, std::int64_t last, const TableView& table, float minTransmittance,
                 RayState& state);
+
+// The voxel types the SIMD paths gather, for their explicit instantiations: X(T) for each.
+#define VL3_SIMD_VOXEL_TYPES(X) X(std::uint8_t) X(std::int8_t) X(std::uint16_t) X(std::int16_t) X(float)
+
+// marchRun on the AVX-512 path, 16 samples a group (simd_march_avx512.cpp): the same samples,
+// interpolated and composited with the same operations in the same order, so the image is
+// bit for bit the AVX2 path's. On NeedsScalar, the group of up to 16 samples at `first`.
+template <class T>
+RunEnd marchRun16(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
+                  std::int64_t& first, std::int64_t last, const TableView& table, float minTransmittance,
+                  RayState& state);
 
 // marchRun over a sparse field's bricks (global index coordinates); never NeedsScalar.
 RunEnd marchSparseRun(const SparseSimdLayout& layout, const float start[3], const float delta[3], std::int64_t& first,

@@ -26,19 +26,13 @@ namespace {
 
 constexpr int kTile = 16;
 
-// Voxel types the AVX2 path gathers (32-bit integers take the scalar path).
+// Voxel types the SIMD paths gather (32-bit integers take the scalar path).
 template <class T>
 inline constexpr bool kSimdType = sizeof(T) <= 2 || std::is_same_v<T, float>;
 
-// VL3_TBB_ISA=scalar forces the portable path (tests use it to cover both).
-bool simdAllowed() {
-  const char* isa = std::getenv("VL3_TBB_ISA");
-  return !(isa && std::string(isa) == "scalar");
-}
-
 struct Counters {
   double samples = 0, cellsSkipped = 0, tilesSkipped = 0, terminated = 0;
-  PixelRect covered;  // the pixels this thread left not transparent...
+  PixelRect covered;         // the pixels this thread left not transparent...
   double coveredPixels = 0;  // ...and how many of them
 };
 
@@ -151,19 +145,22 @@ auto withEffectVariant(const Effects& effects, const F& f) {
 class TbbRenderer final : public Renderer {
  public:
   std::string name() const override { return "tbb"; }
+  // The frame record's "device": the CPU path the last render took.
+  std::string deviceName() const override { return "CPU, " + path_ + " path"; }
   Capabilities capabilities() const override { return {false, true, true}; }
 
   void setVolume(const Block& block, StageTimer& timer) override {
     auto scope = timer.measure(stage::upload);
     block_ = block;
     cells_ = MacroCells(block_.data);
+    isa_ = tbb_backend::chosenSimdIsa();
     if (const SparseField* field = block_.data.sparse()) {
       sparseLayout_ = tbb_backend::sparseSimdLayout(*field);
-      useSimd_ = sparseLayout_.usable && simdAllowed();
+      useSimd_ = sparseLayout_.usable && isa_ != tbb_backend::SimdIsa::Scalar;
       return;
     }
     layout_ = tbb_backend::simdLayout(block_.data);
-    useSimd_ = layout_.usable && simdAllowed();
+    useSimd_ = layout_.usable && isa_ != tbb_backend::SimdIsa::Scalar;
   }
 
   void render(const Camera& camera, const RenderParams& params, Image& image, StageTimer& timer) override {
@@ -180,6 +177,7 @@ class TbbRenderer final : public Renderer {
     // The AVX2 samplers interpolate; nearest-point sampling takes the scalar path.
     const bool nearest = params.interpolation == Interpolation::Nearest;
     simdThisRender_ = useSimd_ && !nearest;
+    path_ = pathOf(fxPointer && fxPointer->effects->actsOnSamples());
     Counters total = block_.data.sparse() ? renderWith<float>(SparseSampler(*block_.data.sparse(), nearest), lo, camera,
                                                               params, table, dt, image, fxPointer)
                                           : dispatchVoxelType(block_.data.type(), [&](auto tag) {
@@ -199,6 +197,17 @@ class TbbRenderer final : public Renderer {
   }
 
  private:
+  // The path a render takes: effects that act on samples, nearest points, a block the SIMD
+  // layout cannot address and 32-bit integers are scalar; sparse fields sample 8 lanes.
+  std::string pathOf(bool effectsOnSamples) const {
+    const bool simdType = block_.data.sparse() || dispatchVoxelType(block_.data.type(), [](auto tag) {
+                            return kSimdType<typename decltype(tag)::type>;
+                          });
+    if (!simdThisRender_ || effectsOnSamples || !simdType) return "scalar";
+    if (block_.data.sparse()) return "avx2";
+    return tbb_backend::simdIsaName(isa_);
+  }
+
   // Positions are sampled relative to `lo`: the block's first voxel, or its field's first point.
   template <class T, class SamplerType>
   Counters renderWith(const SamplerType& sampler, const glm::dvec3& lo, const Camera& camera,
@@ -305,15 +314,29 @@ class TbbRenderer final : public Renderer {
           return tbb_backend::marchSparseRun(sparseLayout_, startArray, deltaArray, j, last, tableView,
                                              minTransmittance, state) == tbb_backend::RunEnd::Opaque;
       } else if constexpr (kSimdType<T>) {
-        if (simdThisRender_) {
+        const T* voxels = block_.data.voxels<T>();
+        auto avx2Run = [&](std::int64_t from, std::int64_t to) {
           auto end = tbb_backend::RunEnd::Done;
-          while ((end = tbb_backend::marchRun(block_.data.voxels<T>(), layout_, startArray, deltaArray, j, last,
-                                              tableView, minTransmittance, state)) == tbb_backend::RunEnd::NeedsScalar)
+          while ((end = tbb_backend::marchRun(voxels, layout_, startArray, deltaArray, from, to, tableView,
+                                              minTransmittance, state)) == tbb_backend::RunEnd::NeedsScalar)
             // Near the very end of the data a 32-bit gather would overrun: that group runs in scalar code.
-            for (const std::int64_t groupEnd = std::min(last, j + 7); j <= groupEnd; ++j)
-              if (scalarSample(j)) return true;
+            for (const std::int64_t groupEnd = std::min(to, from + 7); from <= groupEnd; ++from)
+              if (scalarSample(from)) return true;
+          return end == tbb_backend::RunEnd::Opaque;
+        };
+        if (simdThisRender_ && isa_ == tbb_backend::SimdIsa::Avx512) {
+          auto end = tbb_backend::RunEnd::Done;
+          while ((end = tbb_backend::marchRun16(voxels, layout_, startArray, deltaArray, j, last, tableView,
+                                                minTransmittance, state)) == tbb_backend::RunEnd::NeedsScalar) {
+            // That group as the AVX2 path takes it (its groups start at the same samples), so
+            // the image stays the AVX2 path's bit for bit.
+            const std::int64_t groupEnd = std::min(last, j + 15);
+            if (avx2Run(j, groupEnd)) return true;
+            j = groupEnd + 1;
+          }
           return end == tbb_backend::RunEnd::Opaque;
         }
+        if (simdThisRender_) return avx2Run(j, last);
       }
       for (; j <= last; ++j)
         if (scalarSample(j)) return true;
@@ -444,15 +467,37 @@ class TbbRenderer final : public Renderer {
   MacroCells cells_;
   tbb_backend::SimdLayout layout_;
   tbb_backend::SparseSimdLayout sparseLayout_;
+  tbb_backend::SimdIsa isa_ = tbb_backend::SimdIsa::Scalar;  // VL3_TBB_ISA's, or the widest here
+  std::string path_ = "scalar";                              // the last render's
   bool useSimd_ = false;
   bool simdThisRender_ = false;  // useSimd_ unless this render samples nearest points
 };
 
 }  // namespace
 
+// The path VL3_TBB_ISA asks for (or the widest here), and the others this CPU runs.
+std::vector<std::string> tbbPaths() {
+  std::string line = "SIMD path: ";
+  try {
+    line += tbb_backend::simdIsaName(tbb_backend::chosenSimdIsa());
+  } catch (const Error& error) {
+    line += error.what();
+  }
+  line += " (this CPU runs";
+  for (const auto isa : {tbb_backend::SimdIsa::Avx512, tbb_backend::SimdIsa::Avx2})
+    if (isa == tbb_backend::SimdIsa::Avx512 ? tbb_backend::cpuHasAvx512() : tbb_backend::cpuHasAvx2())
+      line += std::string(" ") + tbb_backend::simdIsaName(isa) + ",";
+  return {line + " scalar; VL3_TBB_ISA picks one)"};
+}
+
 void registerTbbBackend(BackendRegistry& registry) {
-  registry.addType<TbbRenderer>("tbb", 10,
-                                "CPU ray caster on oneTBB: float, tiles, early termination, empty-space skipping");
+  BackendRegistry::Entry entry;
+  entry.name = "tbb";
+  entry.priority = 10;
+  entry.summary = "CPU ray caster on oneTBB: float, tiles, early termination, empty-space skipping";
+  entry.factory = [](const BackendOptions&) -> std::unique_ptr<Renderer> { return std::make_unique<TbbRenderer>(); };
+  entry.details = tbbPaths;
+  registry.add(std::move(entry));
 }
 
 }  // namespace vl3

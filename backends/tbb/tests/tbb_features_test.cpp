@@ -1,8 +1,15 @@
 // The TBB backend's approximations and shortcuts: empty-space skipping decided per
-// render (a new transfer function never hides data) and settable early termination.
+// render (a new transfer function never hides data), settable early termination, and its
+// SIMD paths (VL3_TBB_ISA), of which AVX-512 must give the AVX2 path's image bit for bit.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "test_support.hpp"
 #include "vl3/loaders/synthetic.hpp"
@@ -59,6 +66,95 @@ TEST(TbbFeatures, ThreadCountChangesNothingButSpeed) {
   const Image all = renderer.render(camera, RenderParams{&tf, 1.0, 0.999, 0}, 64, 64, timer);
   const Image one = renderer.render(camera, RenderParams{&tf, 1.0, 0.999, 1}, 64, 64, timer);
   EXPECT_EQ(test::compareImages(all, one).maxAbsFloat, 0.0);
+}
+
+// VL3_TBB_ISA set for one scope, and put back as it was.
+class IsaScope {
+ public:
+  explicit IsaScope(const char* isa) {
+    if (const char* old = std::getenv("VL3_TBB_ISA")) old_ = old;
+    setenv("VL3_TBB_ISA", isa, 1);
+  }
+  ~IsaScope() {
+    if (old_)
+      setenv("VL3_TBB_ISA", old_->c_str(), 1);
+    else
+      unsetenv("VL3_TBB_ISA");
+  }
+
+ private:
+  std::optional<std::string> old_;
+};
+
+struct PathRender {
+  Image image;
+  std::string device;
+};
+
+PathRender renderOnPath(const char* isa, const Volume& volume, const Camera& camera, const TransferFunction& tf,
+                        double earlyTermination) {
+  const IsaScope scope(isa);
+  StageTimer timer;
+  InProcessBlocks blocks(builtinRegistries(), "tbb", volume, 1, timer);
+  Image image = blocks.render(camera, RenderParams{&tf, 1.0, earlyTermination}, 56, 40, timer);
+  return {std::move(image), blocks.deviceName()};
+}
+
+// Every voxel type the paths gather, odd sizes (so gathers reach the data's very end and some
+// groups fall back), float data with NaNs and infinities, an opaque transfer function (rays end
+// mid-group) and a thin one (rays cross the whole block).
+TEST(TbbPaths, Avx512GivesTheAvx2ImageBitForBit) {
+  try {
+    const IsaScope probe("avx512");
+    StageTimer timer;
+    InProcessBlocks blocks(builtinRegistries(), "tbb", makeSyntheticVolume("field", {8, 8, 8}, VoxelType::UInt8), 1,
+                           timer);
+  } catch (const Error& error) {
+    GTEST_SKIP() << "no AVX-512 path on this CPU: " << error.what();
+  }
+  // A small block too: there a group's lanes past a ray's end are clamped into the last cells,
+  // where 16 lanes fall back to the AVX2 path's groups more often than 8 do.
+  for (const Index3 dims : {Index3{37, 29, 43}, Index3{6, 5, 7}})
+    for (const VoxelType type :
+         {VoxelType::UInt8, VoxelType::Int8, VoxelType::UInt16, VoxelType::Int16, VoxelType::Float32}) {
+      Volume volume = makeSyntheticVolume("marschner-lobb", dims, type);
+      if (type == VoxelType::Float32) {
+        float* voxels = volume.mutableVoxels<float>();
+        for (std::int64_t i = 0; i < volume.voxelCount(); i += 97)
+          voxels[i] = i % 2 ? std::numeric_limits<float>::quiet_NaN() : std::numeric_limits<float>::infinity();
+      }
+      const ValueRange range = computeRange(volume);
+      const TransferFunction thin = TransferFunction::ramp(range.min, range.max, 0.05);
+      const TransferFunction opaque = TransferFunction::ramp(range.min, range.max, 0.9);
+      // Along the diagonals too: rays that leave by the far corner reach the data's last voxels.
+      for (const auto& [azimuth, elevation] : std::vector<std::pair<double, double>>{
+               {0, 25}, {33, 25}, {200, 25}, {45, 35}, {135, -35}, {225, 35}, {225, -35}, {315, -35}})
+        for (const TransferFunction* tf : {&thin, &opaque}) {
+          const Camera camera = orbitCamera(volume.geometry(), azimuth, elevation, 56.0 / 40.0);
+          const PathRender wide = renderOnPath("avx512", volume, camera, *tf, 0.99);
+          const PathRender narrow = renderOnPath("avx2", volume, camera, *tf, 0.99);
+          const std::string what = std::to_string(dims.x) + " wide, " + std::string(voxelTypeName(type)) +
+                                   ", azimuth " + std::to_string(azimuth) + ", elevation " + std::to_string(elevation) +
+                                   (tf == &thin ? ", thin" : ", opaque");
+          EXPECT_EQ(test::compareImages(wide.image, narrow.image).maxAbsFloat, 0.0) << what;
+          EXPECT_GT(test::compareImages(wide.image, Image(56, 40)).maxAbsFloat, 0.1) << what << ": nothing rendered";
+          EXPECT_EQ(wide.device, "CPU, avx512 path") << what;
+          EXPECT_EQ(narrow.device, "CPU, avx2 path") << what;
+        }
+    }
+}
+
+TEST(TbbPaths, ThePathTakenIsReportedAndAnUnknownOneRefused) {
+  const Volume bytes = makeSyntheticVolume("field", {16, 16, 16}, VoxelType::UInt8);
+  const Volume ints = makeSyntheticVolume("field", {16, 16, 16}, VoxelType::Int32);
+  const Camera camera = orbitCamera(bytes.geometry(), 30, 20, 56.0 / 40.0);
+  const TransferFunction tf = TransferFunction::ramp(0, 255, 0.3);
+  EXPECT_EQ(renderOnPath("scalar", bytes, camera, tf, 0.99).device, "CPU, scalar path");
+  const ValueRange range = computeRange(ints);
+  const TransferFunction intTf = TransferFunction::ramp(range.min, range.max, 0.3);
+  EXPECT_EQ(renderOnPath("avx2", ints, camera, intTf, 0.99).device, "CPU, scalar path") << "32-bit integers";
+  test::expectErrorMentioning([&] { renderOnPath("avx1024", bytes, camera, tf, 0.99); },
+                              {"VL3_TBB_ISA", "avx1024", "avx512, avx2 or scalar"});
 }
 
 TEST(Framing, DefaultCameraShowsTheWholeVolume) {
