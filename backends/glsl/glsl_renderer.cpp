@@ -18,6 +18,7 @@
 #include "vl3/render/bricks.hpp"
 #include "vl3/render/device/layout.hpp"
 #include "vl3/render/effects.hpp"
+#include "vl3/render/frame_tables.hpp"
 #include "vl3/render/macro_cells.hpp"
 #include "vl3/render/sampling.hpp"
 #include "vl3/sparse_field.hpp"
@@ -85,6 +86,7 @@ class GlslRenderer final : public Renderer {
     auto scope = timer.measure(stage::upload);
     block_ = block;
     releaseBricks();
+    tables_.newVolume();
     format_ = textureFormat(block.data.type());
     if (block_.data.sparse()) {
       uploadSparse();
@@ -128,9 +130,8 @@ class GlslRenderer final : public Renderer {
     if (effects && effects->mode == RayMode::MaximumIntensity && brickList().size() > 1)
       fail("glsl", "maximum-intensity projection needs the block in one brick on " + context_->description() +
                        "; it takes " + std::to_string(brickList().size()));
-    const SampleTable table = sampleTableFor(tf, dt, unit, effects);
-    uploadTable(table, timer);
-    uploadEmptyCells(table, timer);
+    const SampleTable& table = prepareTable(tf, dt, unit, effects, timer);
+    zeroCounters(timer);
     uploadEffects(effects, tf, dt, unit, timer);
     const GLuint program = programFor(params, timer);
     draw(program, camera, params, table, dt, image, timer);
@@ -214,18 +215,30 @@ class GlslRenderer final : public Renderer {
     sparseBuffers_.clear();
     cells_.clear();
     plan_.reset();
+    tables_.forget();  // the next cells' flags are classified and uploaded anew
+  }
+
+  // The frame's table, and in textures the table and which cells it hides (part of T_LoadGPU):
+  // built and uploaded again only when the transfer function, step or ray mode change.
+  const SampleTable& prepareTable(const TransferFunction& tf, double dt, double unit, const Effects* effects,
+                                  StageTimer& timer) {
+    auto scope = timer.measure(stage::upload);
+    const SampleTable& table = tables_.prepare(tf, dt, unit, effects, timer, [&](const SampleTable& built) {
+      uploadTable(built);
+      uploadEmptyCells(built);
+    });
+    timer.count("macrocells_empty", static_cast<double>(emptyCells_));
+    return table;
   }
 
   // Which macro-cells this table hides, classified on the host, a byte per cell as an
-  // R8UI 3D texture per brick (part of T_LoadGPU); nothing when none is hidden.
-  void uploadEmptyCells(const SampleTable& table, StageTimer& timer) {
-    auto scope = timer.measure(stage::upload);
+  // R8UI 3D texture per brick; nothing when none is hidden.
+  void uploadEmptyCells(const SampleTable& table) {
     emptyCells_ = 0;
     for (auto& cells : cells_) {
       cells.classify(table);
       emptyCells_ += cells.emptyCount();
     }
-    timer.count("macrocells_empty", static_cast<double>(emptyCells_));
     if (emptyCells_ == 0) return;
     growTexturePool(gl_, cellTextures_, cells_.size());
     gl_.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
@@ -241,19 +254,23 @@ class GlslRenderer final : public Renderer {
     gl_.Finish();
   }
 
-  // The transfer function table and zeroed counters: part of T_LoadGPU.
-  void uploadTable(const SampleTable& table, StageTimer& timer) {
-    auto scope = timer.measure(stage::upload);
+  void uploadTable(const SampleTable& table) {
     gl_.BindTexture(GL_TEXTURE_1D, table_);
     gl_.TexImage1D(GL_TEXTURE_1D, 0, GL_RGBA32F, static_cast<GLsizei>(table.entries.size()), 0, GL_RGBA, GL_FLOAT,
                    table.entries.data());
     gl_.TexParameteri(GL_TEXTURE_1D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
     gl_.TexParameteri(GL_TEXTURE_1D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    gl_.check("uploading the transfer function");
+  }
+
+  // Zeroed counters for this frame: part of T_LoadGPU.
+  void zeroCounters(StageTimer& timer) {
+    auto scope = timer.measure(stage::upload);
     const std::vector<GLuint> zeros(kCounterValues, 0u);
     gl_.BindBuffer(GL_SHADER_STORAGE_BUFFER, counters_);
     gl_.BufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(zeros.size() * sizeof(GLuint)), zeros.data(),
                    GL_DYNAMIC_READ);
-    gl_.check("uploading the transfer function");
+    gl_.check("zeroing the counters");
     gl_.Finish();
   }
 
@@ -264,9 +281,15 @@ class GlslRenderer final : public Renderer {
     const device::Vl3Effects& fx = data.constants;
     const std::vector<glm::vec4>& preTable = data.preIntegratedEntries();
     uploadStorageBlock(gl_, effects_, &fx, sizeof fx, GL_STATIC_DRAW);
-    gl_.BindBuffer(GL_SHADER_STORAGE_BUFFER, preTable_);
-    gl_.BufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(preTable.size() * sizeof(glm::vec4)),
-                   preTable.data(), GL_STATIC_DRAW);
+    // The pre-integrated table only when it is another one (the cache hands the same table
+    // back while the transfer function and step hold).
+    if (!preTableUploaded_ || data.table != uploadedPreTable_) {
+      gl_.BindBuffer(GL_SHADER_STORAGE_BUFFER, preTable_);
+      gl_.BufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(preTable.size() * sizeof(glm::vec4)),
+                     preTable.data(), GL_STATIC_DRAW);
+      uploadedPreTable_ = data.table;
+      preTableUploaded_ = true;
+    }
     gl_.check("uploading the effects");
   }
 
@@ -382,6 +405,9 @@ class GlslRenderer final : public Renderer {
   std::vector<Brick> sparseBricks_;    // sparse fields: one brick over the block, global index space
   std::vector<GLuint> sparseBuffers_;  // bricks, page tables, levels (kSparseBindings)
   std::int64_t emptyCells_ = 0;        // over all bricks, for the current table
+  FrameTables tables_;                 // the table and the cells' flags as last uploaded
+  std::shared_ptr<const PreIntegratedTable> uploadedPreTable_;  // what preTable_ holds (null: the placeholder)
+  bool preTableUploaded_ = false;
 };
 
 // For --list-backends: what each compiled provider gives here.

@@ -15,6 +15,7 @@
 #include "vl3/render/bricks.hpp"
 #include "vl3/render/device/layout.hpp"
 #include "vl3/render/effects.hpp"
+#include "vl3/render/frame_tables.hpp"
 #include "vl3/render/macro_cells.hpp"
 #include "vl3/render/sampling.hpp"
 #include "vl3/sparse_field.hpp"
@@ -106,6 +107,7 @@ class OpenclRenderer final : public Renderer {
   void setVolume(const Block& block, StageTimer& timer) override {
     block_ = block;
     resident_.reset();
+    tables_.newVolume();
     makeResident(Interpolation::Exact, timer);
   }
 
@@ -125,8 +127,8 @@ class OpenclRenderer final : public Renderer {
       if (effects && effects->mode == RayMode::MaximumIntensity && brickList().size() > 1)
         fail("opencl", "maximum-intensity projection needs the block in one brick on " + device_.label() +
                            "; it takes " + std::to_string(brickList().size()));
-      const SampleTable table = sampleTableFor(tf, dt, unit, effects);
-      uploadFrameData(table, image, timer);
+      const SampleTable& table = prepareTable(tf, dt, unit, effects, timer);
+      uploadFrameData(image, timer);
       uploadEffects(effects, tf, dt, unit, timer);
       bool firstLaunch = false;
       cl::Kernel& kernel = kernelFor(params, firstLaunch, timer);
@@ -156,6 +158,7 @@ class OpenclRenderer final : public Renderer {
     auto scope = timer.measure(stage::upload);
     try {
       bricks_.clear();
+      tables_.forget();  // new cells, and their flags' buffers: classified and uploaded anew
       resident_.reset();
       plan_.reset();
       if (block_.data.sparse()) {
@@ -246,29 +249,22 @@ class OpenclRenderer final : public Renderer {
     resident_ = interpolation;
   }
 
-  // The transfer function table (part of T_LoadGPU), the output image and the counters.
-  void uploadFrameData(const SampleTable& table, const Image& image, StageTimer& timer) {
+  // The frame's table, and on the device the table and which cells it hides (part of T_LoadGPU):
+  // built and uploaded again only when the transfer function, step or ray mode change.
+  const SampleTable& prepareTable(const TransferFunction& tf, double dt, double unit, const Effects* effects,
+                                  StageTimer& timer) {
     auto scope = timer.measure(stage::upload);
+    return tables_.prepare(tf, dt, unit, effects, timer, [&](const SampleTable& built) { uploadTable(built, timer); });
+  }
+
+  void uploadTable(const SampleTable& table, StageTimer& timer) {
     const std::size_t tableBytes = table.entries.size() * sizeof(glm::vec4);
     if (tableBytes_ != tableBytes) {
       table_ = cl::Buffer(context_.context(), CL_MEM_READ_ONLY, tableBytes);
       tableBytes_ = tableBytes;
     }
-    const std::size_t imageBytes = image.pixelCount() * sizeof(Rgba);
-    const std::uint64_t maxAllocation = effectiveLimits(device_).maxAllocation;
-    if (imageBytes > maxAllocation)
-      fail("opencl", "a " + std::to_string(image.width()) + " x " + std::to_string(image.height()) +
-                         " float RGBA image needs " + std::to_string(imageBytes) + " bytes, more than the " +
-                         std::to_string(maxAllocation) + "-byte largest allocation of " + device_.label());
-    if (imageBytes_ != imageBytes) {
-      output_ = cl::Buffer(context_.context(), CL_MEM_READ_WRITE, imageBytes);
-      imageBytes_ = imageBytes;
-    }
-    if (counterBuffer_.get() == nullptr)
-      counterBuffer_ = cl::Buffer(context_.context(), CL_MEM_READ_WRITE, kCounterValues * sizeof(cl_uint));
     std::vector<cl::Event> events(1);
     queue_.enqueueWriteBuffer(table_, CL_FALSE, 0, tableBytes, table.entries.data(), nullptr, &events[0]);
-    queue_.enqueueFillBuffer(counterBuffer_, cl_uint{0}, 0, kCounterValues * sizeof(cl_uint));
     // Which cells this table hides: classified on the host, a byte per cell to the device.
     emptyCells_ = 0;
     for (auto& brick : bricks_) {
@@ -285,6 +281,24 @@ class OpenclRenderer final : public Renderer {
     double deviceSeconds = 0.0;
     for (const auto& event : events) deviceSeconds += eventSeconds(event);
     timer.count("device_upload_s", deviceSeconds);
+  }
+
+  // The output image and the counters (part of T_LoadGPU).
+  void uploadFrameData(const Image& image, StageTimer& timer) {
+    auto scope = timer.measure(stage::upload);
+    const std::size_t imageBytes = image.pixelCount() * sizeof(Rgba);
+    const std::uint64_t maxAllocation = effectiveLimits(device_).maxAllocation;
+    if (imageBytes > maxAllocation)
+      fail("opencl", "a " + std::to_string(image.width()) + " x " + std::to_string(image.height()) +
+                         " float RGBA image needs " + std::to_string(imageBytes) + " bytes, more than the " +
+                         std::to_string(maxAllocation) + "-byte largest allocation of " + device_.label());
+    if (imageBytes_ != imageBytes) {
+      output_ = cl::Buffer(context_.context(), CL_MEM_READ_WRITE, imageBytes);
+      imageBytes_ = imageBytes;
+    }
+    if (counterBuffer_.get() == nullptr)
+      counterBuffer_ = cl::Buffer(context_.context(), CL_MEM_READ_WRITE, kCounterValues * sizeof(cl_uint));
+    queue_.enqueueFillBuffer(counterBuffer_, cl_uint{0}, 0, kCounterValues * sizeof(cl_uint));
     timer.count("macrocells_empty", static_cast<double>(emptyCells_));
   }
 
@@ -296,8 +310,12 @@ class OpenclRenderer final : public Renderer {
     // CL_MEM_COPY_HOST_PTR takes non-const pointers; it only reads them.
     effects_ =
         cl::Buffer(context_.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof data.constants, &data.constants);
+    // The pre-integrated table only when it is another one (the cache hands the same table
+    // back while the transfer function and step hold).
+    if (preTable_.get() != nullptr && data.table == uploadedPreTable_) return;
     preTable_ = cl::Buffer(context_.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
                            preTable.size() * sizeof(glm::vec4), const_cast<glm::vec4*>(preTable.data()));
+    uploadedPreTable_ = data.table;
   }
 
   // The kernel variant this render needs.
@@ -434,8 +452,10 @@ class OpenclRenderer final : public Renderer {
   Vl3Levels levels_{};
   cl::Buffer table_, output_, counterBuffer_;
   cl::Buffer effects_, preTable_;  // Vl3Effects and the pre-integrated table of this render
+  std::shared_ptr<const PreIntegratedTable> uploadedPreTable_;  // what preTable_ holds (null: the placeholder)
   std::size_t tableBytes_ = 0, imageBytes_ = 0;
   std::int64_t emptyCells_ = 0;  // over all bricks, for the current table
+  FrameTables tables_;           // the table and the cells' flags as last uploaded
   std::map<std::string, cl::Kernel> kernels_;
 };
 

@@ -17,6 +17,7 @@
 #include "vl3/registry.hpp"
 #include "vl3/render/backend_support.hpp"
 #include "vl3/render/effects.hpp"
+#include "vl3/render/frame_tables.hpp"
 #include "vl3/render/macro_cells.hpp"
 #include "vl3/render/sampling.hpp"
 #include "vl3/sparse_field.hpp"
@@ -153,6 +154,7 @@ class TbbRenderer final : public Renderer {
     auto scope = timer.measure(stage::upload);
     block_ = block;
     cells_ = MacroCells(block_.data);
+    tables_.newVolume();
     isa_ = tbb_backend::chosenSimdIsa();
     if (const SparseField* field = block_.data.sparse()) {
       sparseLayout_ = tbb_backend::sparseSimdLayout(*field);
@@ -168,8 +170,8 @@ class TbbRenderer final : public Renderer {
     const TransferFunction& tf = *params.transferFunction;
     const double dt = worldStep(block_.global, params.stepVoxels);
     const Effects* effects = activeEffects(params);
-    const SampleTable table = sampleTableFor(tf, dt, tf.unitDistanceOr(block_.global.minSpacing()), effects);
-    cells_.classify(table);
+    const SampleTable& table = tables_.prepare(tf, dt, tf.unitDistanceOr(block_.global.minSpacing()), effects, timer,
+                                               [&](const SampleTable& built) { cells_.classify(built); });
     const glm::dvec3 lo(block_.data.sparse() ? block_.fieldOrigin() : block_.extent.dataLo);
     std::optional<TbbEffects> fx;
     if (effects) fx = tbbEffects(*effects, block_.global, lo, tf, dt, tf.unitDistanceOr(block_.global.minSpacing()));
@@ -465,6 +467,7 @@ class TbbRenderer final : public Renderer {
 
   Block block_;
   MacroCells cells_;
+  FrameTables tables_;  // the sample table and the cells' classification, kept while they hold
   tbb_backend::SimdLayout layout_;
   tbb_backend::SparseSimdLayout sparseLayout_;
   tbb_backend::SimdIsa isa_ = tbb_backend::SimdIsa::Scalar;  // VL3_TBB_ISA's, or the widest here

@@ -119,6 +119,12 @@ PreIntegratedTable buildPreIntegratedTable(const TransferFunction& tf, double dt
   return table;
 }
 
+std::string transferTableKey(const TransferFunction& tf, double dt, double unitDistance) {
+  std::ostringstream key;
+  key << std::setprecision(17) << dt << " " << unitDistance << " " << tf.toJson().dump();
+  return key.str();
+}
+
 std::shared_ptr<const PreIntegratedTable> cachedPreIntegratedTable(const TransferFunction& tf, double dt,
                                                                    double unitDistance) {
   struct Entry {
@@ -127,13 +133,12 @@ std::shared_ptr<const PreIntegratedTable> cachedPreIntegratedTable(const Transfe
   };
   static std::mutex mutex;
   static std::deque<Entry> recent;  // the last few tables (blocks and frames of one scene share one)
-  std::ostringstream key;
-  key << std::setprecision(17) << dt << " " << unitDistance << " " << tf.toJson().dump();
+  const std::string key = transferTableKey(tf, dt, unitDistance);
   std::lock_guard<std::mutex> lock(mutex);
   for (const Entry& entry : recent)
-    if (entry.key == key.str()) return entry.table;
+    if (entry.key == key) return entry.table;
   auto table = std::make_shared<const PreIntegratedTable>(buildPreIntegratedTable(tf, dt / 2.0, unitDistance));
-  recent.push_front({key.str(), table});
+  recent.push_front({key, table});
   if (recent.size() > 4) recent.pop_back();
   return table;
 }

@@ -2,6 +2,10 @@
 // volumes, six cameras, three transfer functions and three step sizes, within budgets.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <optional>
+#include <vector>
+
 #include "declared_budgets.hpp"
 #include "test_support.hpp"
 #include "vl3/loaders/synthetic.hpp"
@@ -116,6 +120,69 @@ TEST_P(Repeatability, RepeatedRendersAreBitIdentical) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllBackends, Repeatability, ::testing::ValuesIn(backendsUnderTest()),
+                         [](const auto& test) { return test.param; });
+
+// Frames of one setting reuse the sample table and the cells' classification (and a device
+// keeps its copies); a new transfer function, step or ray mode builds them again, and every
+// frame is the image a fresh renderer gives.
+class FrameTablesReuse : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(FrameTablesReuse, TablesAreBuiltOnlyWhenWhatTheyDependOnChanges) {
+  const std::string backend = GetParam();
+  if (!test::requireBackend(backend)) GTEST_SKIP() << backend << " unavailable";
+  if (backend == "reference") GTEST_SKIP() << "the reference evaluates the transfer function exactly: no table";
+  const Volume volume = makeSyntheticVolume("marschner-lobb", {40, 40, 40}, VoxelType::UInt8);
+  const Camera camera = orbitCamera(volume.geometry(), 40, 25, 1.0);
+  const TransferFunction first = TransferFunction::ramp(0, 255, 0.3);
+  const TransferFunction second({{0, {1, 0, 0}}, {255, {1, 1, 0}}}, {{0, 0.0}, {120, 0.0}, {121, 0.5}, {255, 0.5}},
+                                std::nullopt);
+  Effects mip;
+  mip.mode = RayMode::MaximumIntensity;
+  struct Step {
+    const char* what;
+    RenderParams params;
+    std::optional<bool> builds;  // unset: either, as the backend keeps its cells
+  };
+  std::vector<Step> steps{{"the first frame", {&first, 1.0}, true},
+                          {"the same setting", {&first, 1.0}, false},
+                          {"a new transfer function", {&second, 1.0}, true},
+                          {"the same again", {&second, 1.0}, false},
+                          {"a new step", {&second, 0.5}, true},
+                          {"MIP", {&second, 0.5, 0.999, 0, Interpolation::Exact, &mip}, true},
+                          {"MIP again", {&second, 0.5, 0.999, 0, Interpolation::Exact, &mip}, false},
+                          {"back to the first", {&first, 1.0}, true}};
+  const auto filtering = filteredBackends();
+  if (std::find(filtering.begin(), filtering.end(), backend) != filtering.end()) {
+    // Filtered sampling may upload the bricks again (opencl): new cells, classified anew under
+    // the same transfer function as the frame before (one that hides cells).
+    const auto at = steps.begin() + 4;  // after "the same again"
+    steps.insert(at, {{"filtered", {&second, 1.0, 0.999, 0, Interpolation::Filtered}, std::nullopt},
+                      {"filtered again", {&second, 1.0, 0.999, 0, Interpolation::Filtered}, false}});
+  }
+  StageTimer setup;
+  InProcessBlocks reused(builtinRegistries(), backend, volume, 1, setup);
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    const Step& step = steps[i];
+    StageTimer timer;
+    const Image image = reused.render(camera, step.params, 48, 48, timer);
+    const bool built = timer.counter("tables_built") == 1.0;
+    if (step.builds) {
+      EXPECT_EQ(built, *step.builds) << step.what;
+    }
+    const auto& counters = timer.counters();
+    EXPECT_EQ(counters.count("table_first_seconds"), i == 0 ? 1u : 0u) << step.what;
+    EXPECT_EQ(counters.count("table_change_seconds"), built && i > 0 ? 1u : 0u) << step.what;
+    StageTimer freshTimer;
+    InProcessBlocks fresh(builtinRegistries(), backend, volume, 1, freshTimer);
+    EXPECT_EQ(test::compareImages(image, fresh.render(camera, step.params, 48, 48, freshTimer)).maxAbsFloat, 0.0)
+        << step.what;
+    // Skipping never changes the image: the kept classification must skip what a fresh one does.
+    for (const char* counter : {"macrocells_empty", "macrocells_skipped"})
+      EXPECT_EQ(timer.counter(counter), freshTimer.counter(counter)) << step.what << ": " << counter;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(AllBackends, FrameTablesReuse, ::testing::ValuesIn(backendsUnderTest()),
                          [](const auto& test) { return test.param; });
 
 }  // namespace

@@ -223,6 +223,10 @@ PreIntegratedTable buildPreIntegratedTable(const TransferFunction& tf, double dt
 std::shared_ptr<const PreIntegratedTable> cachedPreIntegratedTable(const TransferFunction& tf, double dt,
                                                                    double unitDistance);
 
+// What a table built for `tf` at step dt and `unitDistance` depends on, as one string: equal
+// strings, equal tables (the caches' key).
+std::string transferTableKey(const TransferFunction& tf, double dt, double unitDistance);
+
 // A sample's pre-integrated colour and opacity over the step centred on it (the interval a
 // plain sample stands for): the half step from the midpoint with the sample before, then the
 // half step to the midpoint with the one after, the value linear in each. A non-finite
