@@ -20,6 +20,8 @@ bool cpuHasAvx2() {
 #endif
 }
 
+namespace {
+
 bool cpuHasAvx512() {
 #if defined(__x86_64__)
   static const bool has = cpuHasAvx2() && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
@@ -28,6 +30,12 @@ bool cpuHasAvx512() {
 #else
   return false;
 #endif
+}
+
+}  // namespace
+
+bool cpuRuns(SimdIsa isa) {
+  return isa == SimdIsa::Avx512 ? cpuHasAvx512() : isa == SimdIsa::Avx2 ? cpuHasAvx2() : true;
 }
 
 const char* simdIsaName(SimdIsa isa) {
@@ -42,24 +50,18 @@ const char* simdIsaName(SimdIsa isa) {
   return "scalar";
 }
 
-int simdLanes(SimdIsa isa) { return isa == SimdIsa::Avx512 ? 16 : isa == SimdIsa::Avx2 ? 8 : 1; }
-
 SimdIsa chosenSimdIsa() {
+  constexpr SimdIsa kWidestFirst[] = {SimdIsa::Avx512, SimdIsa::Avx2, SimdIsa::Scalar};
   const char* asked = std::getenv("VL3_TBB_ISA");
-  if (!asked || !*asked) return cpuHasAvx512() ? SimdIsa::Avx512 : cpuHasAvx2() ? SimdIsa::Avx2 : SimdIsa::Scalar;
-  const std::string name = asked;
-  if (name == "scalar") return SimdIsa::Scalar;
-  if (name == "avx2") {
-    if (!cpuHasAvx2()) throw Error("VL3_TBB_ISA=avx2, but this CPU lacks AVX2 or FMA (VL3_TBB_ISA=scalar runs here)");
-    return SimdIsa::Avx2;
+  for (const SimdIsa isa : kWidestFirst) {
+    if (asked && *asked && asked != std::string(simdIsaName(isa))) continue;
+    if (cpuRuns(isa)) return isa;
+    if (asked && *asked)
+      throw Error(std::string("VL3_TBB_ISA=") + asked + ", but this CPU lacks " +
+                  (isa == SimdIsa::Avx512 ? "AVX-512 F, BW, VL or DQ" : "AVX2 or FMA") + " (VL3_TBB_ISA=" +
+                  simdIsaName(cpuRuns(SimdIsa::Avx2) ? SimdIsa::Avx2 : SimdIsa::Scalar) + " runs here)");
   }
-  if (name == "avx512") {
-    if (!cpuHasAvx512())
-      throw Error("VL3_TBB_ISA=avx512, but this CPU lacks AVX-512 F, BW, VL or DQ (VL3_TBB_ISA=" +
-                  std::string(cpuHasAvx2() ? "avx2" : "scalar") + " runs here)");
-    return SimdIsa::Avx512;
-  }
-  throw Error("VL3_TBB_ISA='" + name + "' is not a path of the tbb backend (avx512, avx2 or scalar)");
+  throw Error(std::string("VL3_TBB_ISA='") + asked + "' is not a path of the tbb backend (avx512, avx2 or scalar)");
 }
 
 SimdLayout simdLayout(const Volume& data) {

@@ -17,13 +17,12 @@ namespace vl3::tbb_backend {
 // widest this CPU runs. AVX-512 needs F, BW, VL and DQ; AVX2 needs FMA too.
 enum class SimdIsa { Avx512, Avx2, Scalar };
 bool cpuHasAvx2();
-bool cpuHasAvx512();
+// Whether this CPU runs `isa` (scalar: always).
+bool cpuRuns(SimdIsa isa);
 // VL3_TBB_ISA's path, or the widest this CPU has; throws vl3::Error naming VL3_TBB_ISA for an
 // unknown value or a path this CPU cannot run.
 SimdIsa chosenSimdIsa();
 const char* simdIsaName(SimdIsa isa);
-// The lanes a group of samples takes on `isa` (1 for the scalar path).
-int simdLanes(SimdIsa isa);
 
 // Block-local layout the SIMD paths need; `usable` is false when the block is too
 // large for 32-bit offsets or has a flat axis (then the scalar path runs).

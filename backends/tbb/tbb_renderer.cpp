@@ -488,8 +488,7 @@ std::vector<std::string> tbbPaths() {
   }
   line += " (this CPU runs";
   for (const auto isa : {tbb_backend::SimdIsa::Avx512, tbb_backend::SimdIsa::Avx2})
-    if (isa == tbb_backend::SimdIsa::Avx512 ? tbb_backend::cpuHasAvx512() : tbb_backend::cpuHasAvx2())
-      line += std::string(" ") + tbb_backend::simdIsaName(isa) + ",";
+    if (tbb_backend::cpuRuns(isa)) line += std::string(" ") + tbb_backend::simdIsaName(isa) + ",";
   return {line + " scalar; VL3_TBB_ISA picks one)"};
 }
 

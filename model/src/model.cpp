@@ -367,14 +367,16 @@ class Assembler {
     const double image = framePixels() * m_.d_pixel * p_.wireScale;
     // The paper's eq. 8: one latency, then every other rank's image in turn; with
     // serial-gather, at the latency and bandwidth measured for these runs.
+    // In place nothing travels: the root blends each image where it lies.
     const RankNetwork* measured = gatherAt(p_.ranksPerNode);
-    out.network = measured ? measured->s : m_.s;
-    tally_.count = 1;
-    if (p_.inPlace) out.network = 0, tally_.count = 0;  // the root blends each image where it lies
-    for (int r = 1; r < p_.N && !p_.inPlace; ++r) {
-      const double bytes = planned() ? plannedBytes(static_cast<double>(pixelsIn(rectOf(r)))) : image * sentShare(r);
-      out.network += measured ? bytes / measured->BW_Node : message(bytes, false) - m_.s;
-      tally_.bytes += bytes;
+    if (!p_.inPlace) {
+      out.network = measured ? measured->s : m_.s;
+      tally_.count = 1;
+      for (int r = 1; r < p_.N; ++r) {
+        const double bytes = planned() ? plannedBytes(static_cast<double>(pixelsIn(rectOf(r)))) : image * sentShare(r);
+        out.network += measured ? bytes / measured->BW_Node : message(bytes, false) - m_.s;
+        tally_.bytes += bytes;
+      }
     }
     out.compositeUpload = p_.N * compositeBus(image);
     out.compositeReadback = p_.N * compositeReadbackBus(p_.I_Output * m_.d_pixel);

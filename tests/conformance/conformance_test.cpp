@@ -136,8 +136,9 @@ TEST_P(FrameTablesReuse, TablesAreBuiltOnlyWhenWhatTheyDependOnChanges) {
   const TransferFunction first = TransferFunction::ramp(0, 255, 0.3);
   const TransferFunction second({{0, {1, 0, 0}}, {255, {1, 1, 0}}}, {{0, 0.0}, {120, 0.0}, {121, 0.5}, {255, 0.5}},
                                 std::nullopt);
-  Effects mip;
+  Effects mip, preIntegrated;
   mip.mode = RayMode::MaximumIntensity;
+  preIntegrated.preIntegrated = true;  // its own table, which a device keeps while it holds
   struct Step {
     const char* what;
     RenderParams params;
@@ -150,7 +151,11 @@ TEST_P(FrameTablesReuse, TablesAreBuiltOnlyWhenWhatTheyDependOnChanges) {
                           {"a new step", {&second, 0.5}, true},
                           {"MIP", {&second, 0.5, 0.999, 0, Interpolation::Exact, &mip}, true},
                           {"MIP again", {&second, 0.5, 0.999, 0, Interpolation::Exact, &mip}, false},
-                          {"back to the first", {&first, 1.0}, true}};
+                          {"back to the first", {&first, 1.0}, true},
+                          {"pre-integrated", {&first, 1.0, 0.999, 0, Interpolation::Exact, &preIntegrated}, false},
+                          {"pre-integrated, a new transfer function",
+                           {&second, 1.0, 0.999, 0, Interpolation::Exact, &preIntegrated},
+                           true}};
   const auto filtering = filteredBackends();
   if (std::find(filtering.begin(), filtering.end(), backend) != filtering.end()) {
     // Filtered sampling may upload the bricks again (opencl): new cells, classified anew under
