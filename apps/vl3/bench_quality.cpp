@@ -44,6 +44,7 @@ LoadedScene loadScene(const Scene& scene) {
 struct Timed {
   Image image;
   double seconds = 0.0, samples = 0.0;
+  double gradientBytes = 0.0;  // what a precomputed gradient volume holds
 };
 
 struct RenderSetting {
@@ -68,6 +69,7 @@ Timed timeRenders(const Scene& scene, const LoadedScene& loaded, const RenderSet
     if (frame == 0 && frames > 1) continue;
     seconds.push_back(timer.seconds(stage::render) + timer.seconds(stage::readback) + timer.seconds(stage::blend));
     samples.push_back(timer.counter("samples"));
+    timed.gradientBytes = timer.counter("gradient_bytes");
   }
   timed.seconds = medianOf(seconds);
   timed.samples = medianOf(samples);
@@ -220,6 +222,7 @@ struct SweepPoint {
   std::string backend, parameter, value;
   double seconds = 0.0;
   ErrorMetrics error;
+  double extraBytes = 0.0;  // memory the setting adds (a precomputed gradient volume)
   bool pareto = false;
 };
 
@@ -231,7 +234,7 @@ struct SweepSetting {
   RenderSetting render;  // its backend and effects pointer are filled in per run
 };
 
-std::vector<SweepSetting> sweepSettings(const Scene& scene, const TransferFunction& tf, bool filtered) {
+std::vector<SweepSetting> sweepSettings(const Scene& scene, const TransferFunction& tf, bool filtered, bool dense) {
   std::vector<SweepSetting> settings;
   auto base = [&](const std::string& parameter, const std::string& value) {
     SweepSetting s{parameter, value, scene.effects, {"", renderParams(scene, tf)}};
@@ -277,6 +280,14 @@ std::vector<SweepSetting> sweepSettings(const Scene& scene, const TransferFuncti
     s.effects.jitterSeed = 1u;
     settings.push_back(s);
   }
+  // A shaded scene: each gradient rule (a sparse volume keeps no precomputed one).
+  if (scene.effects.shading.enabled)
+    for (GradientMethod method : {GradientMethod::Central, GradientMethod::Precomputed, GradientMethod::Trilinear}) {
+      if (method == GradientMethod::Precomputed && !dense) continue;
+      SweepSetting s = base("gradient", gradientMethodName(method));
+      s.effects.shading.gradient = method;
+      settings.push_back(s);
+    }
   for (PartialPrecision precision : {PartialPrecision::Float32, PartialPrecision::Half, PartialPrecision::Byte}) {
     SweepSetting s = base("partial_precision", std::string(partialPrecisionName(precision)) + " (4 blocks)");
     s.render.blocks = 4;
@@ -299,10 +310,11 @@ void markPareto(std::vector<SweepPoint>& points) {
 
 std::string csvOf(const std::vector<SweepPoint>& points) {
   std::ostringstream csv;
-  csv << "backend,parameter,value,seconds,rmse,psnr_db,max_abs,ssim,pareto\n" << std::setprecision(6);
+  csv << "backend,parameter,value,seconds,rmse,psnr_db,max_abs,ssim,extra_bytes,pareto\n" << std::setprecision(6);
   for (const auto& p : points)
     csv << p.backend << "," << p.parameter << ",\"" << p.value << "\"," << p.seconds << "," << p.error.rmse << ","
-        << p.error.psnr << "," << p.error.maxAbs << "," << p.error.ssim << "," << (p.pareto ? 1 : 0) << "\n";
+        << p.error.psnr << "," << p.error.maxAbs << "," << p.error.ssim << "," << p.extraBytes << ","
+        << (p.pareto ? 1 : 0) << "\n";
   return csv.str();
 }
 
@@ -310,13 +322,14 @@ std::string markdownOf(const std::vector<SweepPoint>& points, const Scene& scene
   std::ostringstream md;
   md << "Scene " << scene.input << ", " << scene.width << "x" << scene.height
      << "; error against the reference backend at 1/16-voxel steps (double precision). * marks the Pareto front.\n\n"
-     << "| backend | parameter | value | frame s | RMSE | PSNR dB | max abs | SSIM |\n"
-     << "|---|---|---|---|---|---|---|---|\n";
+     << "| backend | parameter | value | frame s | RMSE | PSNR dB | max abs | SSIM | extra MB |\n"
+     << "|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& p : points)
     md << "| " << p.backend << " | " << p.parameter << " | " << p.value << (p.pareto ? " *" : "") << " | "
        << std::setprecision(3) << p.seconds << " | " << std::setprecision(3) << p.error.rmse << " | " << std::fixed
        << std::setprecision(1) << p.error.psnr << std::defaultfloat << " | " << std::setprecision(3) << p.error.maxAbs
-       << " | " << std::setprecision(4) << p.error.ssim << " |\n";
+       << " | " << std::setprecision(4) << p.error.ssim << " | " << std::setprecision(3) << p.extraBytes / 1e6
+       << " |\n";
   return md.str();
 }
 
@@ -348,12 +361,15 @@ void plotBackend(const std::vector<SweepPoint>& points, const std::string& backe
 int benchAccuracy(const BenchQualityOptions& options, std::ostream& out, std::ostream& err) {
   const Scene& scene = options.scene;
   const LoadedScene loaded = loadScene(scene);
+  // A shaded scene's truth lights by central differences (the reference's `auto`): the shading
+  // vl3 defines, against which the gradient sweep shows what the faster rules give up.
   err << "vl3: bench accuracy: converged reference (reference backend, 1/16-voxel steps)\n";
   RenderSetting converged{"reference", renderParams(scene, loaded.tf)};
   const Effects plainEffects = [&] {
     Effects e = scene.effects;
     e.jitterSeed.reset();
     e.preIntegrated = false;
+    e.shading.gradient = GradientMethod::Central;
     return e;
   }();
   converged.params.effects = &plainEffects;
@@ -365,13 +381,14 @@ int benchAccuracy(const BenchQualityOptions& options, std::ostream& out, std::os
     const bool filtered =
         builtinRegistries().backends.create(backend, "backend", scene.device)->capabilities().filteredInterpolation &&
         !loaded.volume.sparse();
-    for (SweepSetting& s : sweepSettings(scene, loaded.tf, filtered)) {
+    for (SweepSetting& s : sweepSettings(scene, loaded.tf, filtered, !loaded.volume.sparse())) {
       if (s.render.blocks > 1 && s.effects.mode == RayMode::MaximumIntensity) continue;  // MIP runs on one block
       err << "vl3: bench accuracy " << backend << " " << s.parameter << " " << s.value << "\n";
       s.render.backend = backend;
       s.render.params.effects = &s.effects;
       const Timed timed = timeRenders(scene, loaded, s.render, options.frames);
-      points.push_back({backend, s.parameter, s.value, timed.seconds, measureError(timed.image, truth)});
+      points.push_back(
+          {backend, s.parameter, s.value, timed.seconds, measureError(timed.image, truth), timed.gradientBytes});
     }
   }
   markPareto(points);

@@ -87,6 +87,7 @@ class GlslRenderer final : public Renderer {
     block_ = block;
     releaseBricks();
     tables_.newVolume();
+    gradients_.newVolume();
     format_ = textureFormat(block.data.type());
     if (block_.data.sparse()) {
       uploadSparse();
@@ -132,7 +133,8 @@ class GlslRenderer final : public Renderer {
                        "; it takes " + std::to_string(brickList().size()));
     const SampleTable& table = prepareTable(tf, dt, unit, effects, timer);
     zeroCounters(timer);
-    uploadEffects(effects, tf, dt, unit, timer);
+    const GradientVolume* gradients = prepareGradients(effects, timer);
+    uploadEffects(effects, tf, dt, unit, gradients, timer);
     const GLuint program = programFor(params, timer);
     draw(program, camera, params, table, dt, image, timer);
     readBack(image, timer);
@@ -210,7 +212,10 @@ class GlslRenderer final : public Renderer {
     if (!textures_.empty()) gl_.DeleteTextures(static_cast<GLsizei>(textures_.size()), textures_.data());
     if (!cellTextures_.empty()) gl_.DeleteTextures(static_cast<GLsizei>(cellTextures_.size()), cellTextures_.data());
     if (!sparseBuffers_.empty()) gl_.DeleteBuffers(static_cast<GLsizei>(sparseBuffers_.size()), sparseBuffers_.data());
+    if (!gradientTextures_.empty())
+      gl_.DeleteTextures(static_cast<GLsizei>(gradientTextures_.size()), gradientTextures_.data());
     textures_.clear();
+    gradientTextures_.clear();
     cellTextures_.clear();
     sparseBuffers_.clear();
     cells_.clear();
@@ -274,10 +279,40 @@ class GlslRenderer final : public Renderer {
     gl_.Finish();
   }
 
-  // The effects' constants and pre-integrated table: part of T_LoadGPU.
-  void uploadEffects(const Effects* effects, const TransferFunction& tf, double dt, double unit, StageTimer& timer) {
+  // The gradient method of a shaded frame (auto: precomputed when a quarter of the memory
+  // limits() counts holds the gradient volume), and the bricks' precomputed gradients as
+  // RGBA16I textures, uploaded once per volume: part of T_LoadGPU.
+  const GradientVolume* prepareGradients(const Effects* effects, StageTimer& timer) {
     auto scope = timer.measure(stage::upload);
-    const DeviceEffectsData data = deviceEffectsData(effects, block_.global, tf, dt, unit, "glsl");
+    gradient_ = GradientMethod::Central;
+    if (!effects || !effects->shading.enabled) return nullptr;
+    gradient_ = chooseGradient(effects->shading.gradient, block_.data, limits().deviceMemory / 4);
+    const GradientVolume* volume =
+        gradients_.prepare(gradient_, block_.data, block_.extent.dataLo, block_.global, timer);
+    if (!volume || !gradientTextures_.empty()) return volume;
+    gradientTextures_.resize(brickList().size());
+    gl_.GenTextures(static_cast<GLsizei>(gradientTextures_.size()), gradientTextures_.data());
+    gl_.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    for (std::size_t i = 0; i < gradientTextures_.size(); ++i) {
+      const Brick& brick = brickList()[i];
+      const GradientVolume part = volume->subBox(brick.dataLo, brick.dims);
+      gl_.BindTexture(GL_TEXTURE_3D, gradientTextures_[i]);
+      gl_.TexImage3D(GL_TEXTURE_3D, 0, GL_RGBA16I, static_cast<GLsizei>(brick.dims.x),
+                     static_cast<GLsizei>(brick.dims.y), static_cast<GLsizei>(brick.dims.z), 0, GL_RGBA_INTEGER,
+                     GL_SHORT, part.components.data());
+      gl_.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+      gl_.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    }
+    gl_.check("uploading the precomputed gradients");
+    gl_.Finish();
+    return volume;
+  }
+
+  // The effects' constants and pre-integrated table: part of T_LoadGPU.
+  void uploadEffects(const Effects* effects, const TransferFunction& tf, double dt, double unit,
+                     const GradientVolume* gradients, StageTimer& timer) {
+    auto scope = timer.measure(stage::upload);
+    const DeviceEffectsData data = deviceEffectsData(effects, block_.global, tf, dt, unit, "glsl", gradients);
     const device::Vl3Effects& fx = data.constants;
     const std::vector<glm::vec4>& preTable = data.preIntegratedEntries();
     uploadStorageBlock(gl_, effects_, &fx, sizeof fx, GL_STATIC_DRAW);
@@ -304,7 +339,7 @@ class GlslRenderer final : public Renderer {
     defines += "#define VL3_SKIP_EMPTY " + std::string(skipEmpty ? "1" : "0") + "\n";
     defines += "#define VL3_SPARSE " + std::string(block_.data.sparse() ? "1" : "0") + "\n";
     // Every name is defined, 0 when off: GLSL's preprocessor rejects undefined names in #if.
-    for (const auto& [name, value] : effectDefines(effects))
+    for (const auto& [name, value] : effectDefines(effects, gradient_))
       defines += "#define " + name + " " + std::to_string(value) + "\n";
     if (const char* extra = std::getenv("VL3_GL_DEFINES")) defines += std::string(extra) + "\n";
     const auto start = std::chrono::steady_clock::now();
@@ -362,6 +397,10 @@ class GlslRenderer final : public Renderer {
         gl_.ActiveTexture(GL_TEXTURE0 + VL3_UNIT_EMPTY_CELLS);
         gl_.BindTexture(GL_TEXTURE_3D, cellTextures_[brick]);
       }
+      if (gradient_ == GradientMethod::Precomputed) {
+        gl_.ActiveTexture(GL_TEXTURE0 + VL3_UNIT_GRADIENTS);
+        gl_.BindTexture(GL_TEXTURE_3D, gradientTextures_[brick]);
+      }
       gl_.ActiveTexture(GL_TEXTURE0 + VL3_UNIT_VOLUME);
       if (!textures_.empty()) gl_.BindTexture(GL_TEXTURE_3D, textures_[brick]);
       gl_.DrawArrays(GL_TRIANGLES, 0, 3);
@@ -400,12 +439,15 @@ class GlslRenderer final : public Renderer {
   TextureFormat format_{VoxelType::UInt8, GL_R8, GL_RED, GL_UNSIGNED_BYTE, 255.0f};
   std::optional<BrickPlan> plan_;
   std::vector<GLuint> textures_;
-  std::vector<MacroCells> cells_;      // per brick
-  std::vector<GLuint> cellTextures_;   // their empty flags, per brick
-  std::vector<Brick> sparseBricks_;    // sparse fields: one brick over the block, global index space
-  std::vector<GLuint> sparseBuffers_;  // bricks, page tables, levels (kSparseBindings)
-  std::int64_t emptyCells_ = 0;        // over all bricks, for the current table
-  FrameTables tables_;                 // the table and the cells' flags as last uploaded
+  std::vector<MacroCells> cells_;                      // per brick
+  std::vector<GLuint> cellTextures_;                   // their empty flags, per brick
+  std::vector<Brick> sparseBricks_;                    // sparse fields: one brick over the block, global index space
+  std::vector<GLuint> sparseBuffers_;                  // bricks, page tables, levels (kSparseBindings)
+  std::int64_t emptyCells_ = 0;                        // over all bricks, for the current table
+  FrameTables tables_;                                 // the table and the cells' flags as last uploaded
+  GradientVolumes gradients_;                          // the block's precomputed gradients...
+  std::vector<GLuint> gradientTextures_;               // ...and their parts per brick (none until a frame takes them)
+  GradientMethod gradient_ = GradientMethod::Central;  // this frame's
   std::shared_ptr<const PreIntegratedTable> uploadedPreTable_;  // what preTable_ holds (null: the placeholder)
   bool preTableUploaded_ = false;
 };

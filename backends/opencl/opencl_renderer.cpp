@@ -58,13 +58,14 @@ struct KernelFeatures {
   bool fp64 = false;
   VoxelType voxel = VoxelType::UInt8;
   bool filtered = false;
-  bool nearest = false;              // the nearest lattice point's value (no blending)
-  bool accumulate = false;           // several bricks: continue each pixel's earlier bricks
-  bool wideIndex = false;            // bricks of 2^31 voxels or more need 64-bit offsets
-  int lanes = 1;                     // samples per vector step: 8 on CPU devices (narrow offsets only)
-  bool skipEmpty = false;            // some macro-cell is invisible under this transfer function
-  bool sparse = false;               // a sparse or AMR field: bricks through page tables
-  const Effects* effects = nullptr;  // the scene's effects (null: plain rays)
+  bool nearest = false;                               // the nearest lattice point's value (no blending)
+  bool accumulate = false;                            // several bricks: continue each pixel's earlier bricks
+  bool wideIndex = false;                             // bricks of 2^31 voxels or more need 64-bit offsets
+  int lanes = 1;                                      // samples per vector step: 8 on CPU devices (narrow offsets only)
+  bool skipEmpty = false;                             // some macro-cell is invisible under this transfer function
+  bool sparse = false;                                // a sparse or AMR field: bricks through page tables
+  const Effects* effects = nullptr;                   // the scene's effects (null: plain rays)
+  GradientMethod gradient = GradientMethod::Central;  // shading's, as chooseGradient gave it
 };
 
 std::string kernelOptions(const KernelFeatures& f) {
@@ -79,7 +80,8 @@ std::string kernelOptions(const KernelFeatures& f) {
   options += " -DVL3_LANES=" + std::to_string(f.wideIndex ? 1 : f.lanes);
   options += flag("VL3_SKIP_EMPTY", f.skipEmpty);
   options += flag("VL3_SPARSE", f.sparse);
-  for (const auto& [name, value] : effectDefines(f.effects)) options += " -D" + name + "=" + std::to_string(value);
+  for (const auto& [name, value] : effectDefines(f.effects, f.gradient))
+    options += " -D" + name + "=" + std::to_string(value);
   // Extra options for experiments (say, -cl-mad-enable); they join the cache key.
   if (const char* extra = std::getenv("VL3_CL_BUILD_OPTIONS")) options += std::string(" ") + extra;
   return options;
@@ -108,6 +110,7 @@ class OpenclRenderer final : public Renderer {
     block_ = block;
     resident_.reset();
     tables_.newVolume();
+    gradients_.newVolume();
     makeResident(Interpolation::Exact, timer);
   }
 
@@ -129,7 +132,8 @@ class OpenclRenderer final : public Renderer {
                            "; it takes " + std::to_string(brickList().size()));
       const SampleTable& table = prepareTable(tf, dt, unit, effects, timer);
       uploadFrameData(image, timer);
-      uploadEffects(effects, tf, dt, unit, timer);
+      const GradientVolume* gradients = prepareGradients(effects, timer);
+      uploadEffects(effects, tf, dt, unit, gradients, timer);
       bool firstLaunch = false;
       cl::Kernel& kernel = kernelFor(params, firstLaunch, timer);
       Vl3Frame frame = frameFor(camera, params, table, image);
@@ -147,6 +151,7 @@ class OpenclRenderer final : public Renderer {
   struct ResidentBrick {
     cl::Buffer buffer;      // exact path
     cl::Image3D image;      // filtered path
+    cl::Buffer gradients;   // the brick's precomputed gradients (none until a frame takes them)
     MacroCells cells;       // value ranges of the brick's 8^3 cells, classified per render
     cl::Buffer emptyCells;  // their empty flags on the device
   };
@@ -302,10 +307,44 @@ class OpenclRenderer final : public Renderer {
     timer.count("macrocells_empty", static_cast<double>(emptyCells_));
   }
 
-  // The effects' constants and pre-integrated table (one-entry placeholders without effects).
-  void uploadEffects(const Effects* effects, const TransferFunction& tf, double dt, double unit, StageTimer& timer) {
+  // The gradient method of a shaded frame (auto: precomputed when a quarter of the device's
+  // memory holds the gradient volume and each brick's share fits one allocation), and the
+  // bricks' precomputed gradients on the device, uploaded once per volume and upload.
+  const GradientVolume* prepareGradients(const Effects* effects, StageTimer& timer) {
     auto scope = timer.measure(stage::upload);
-    DeviceEffectsData data = deviceEffectsData(effects, block_.global, tf, dt, unit, "opencl");
+    gradient_ = GradientMethod::Central;
+    if (!effects || !effects->shading.enabled) return nullptr;
+    const DeviceLimits limits = effectiveLimits(device_);
+    std::uint64_t largestBrick = 0;
+    for (const auto& brick : brickList()) largestBrick = std::max(largestBrick, gradientVolumeBytes(brick.dims));
+    const bool fitsAllocation = largestBrick <= limits.maxAllocation;
+    gradient_ = chooseGradient(effects->shading.gradient, block_.data, fitsAllocation ? limits.globalMemory / 4 : 0);
+    if (gradient_ == GradientMethod::Precomputed && !fitsAllocation)
+      fail("opencl", "effects.shading.gradient 'precomputed' needs " + std::to_string(largestBrick) +
+                         " bytes in one allocation, more than the " + std::to_string(limits.maxAllocation) +
+                         "-byte largest of " + device_.label() + " (choose central, trilinear or auto)");
+    const GradientVolume* volume =
+        gradients_.prepare(gradient_, block_.data, block_.extent.dataLo, block_.global, timer);
+    if (!volume || bricks_.front().gradients.get() != nullptr) return volume;
+    double deviceSeconds = 0.0;
+    for (std::size_t i = 0; i < bricks_.size(); ++i) {
+      const Brick& brick = brickList()[i];
+      const GradientVolume part = volume->subBox(brick.dataLo, brick.dims);
+      bricks_[i].gradients = cl::Buffer(context_.context(), CL_MEM_READ_ONLY, static_cast<std::size_t>(part.bytes()));
+      cl::Event event;
+      queue_.enqueueWriteBuffer(bricks_[i].gradients, CL_TRUE, 0, static_cast<std::size_t>(part.bytes()),
+                                part.components.data(), nullptr, &event);
+      deviceSeconds += eventSeconds(event);
+    }
+    timer.count("device_upload_s", deviceSeconds);
+    return volume;
+  }
+
+  // The effects' constants and pre-integrated table (one-entry placeholders without effects).
+  void uploadEffects(const Effects* effects, const TransferFunction& tf, double dt, double unit,
+                     const GradientVolume* gradients, StageTimer& timer) {
+    auto scope = timer.measure(stage::upload);
+    DeviceEffectsData data = deviceEffectsData(effects, block_.global, tf, dt, unit, "opencl", gradients);
     const std::vector<glm::vec4>& preTable = data.preIntegratedEntries();
     // CL_MEM_COPY_HOST_PTR takes non-const pointers; it only reads them.
     effects_ =
@@ -334,6 +373,7 @@ class OpenclRenderer final : public Renderer {
     f.sparse = block_.data.sparse() != nullptr;
     if (f.sparse) f.wideIndex = false;  // pages index bricks; offsets within a brick are small
     f.effects = activeEffects(params);
+    f.gradient = gradient_;
     if (f.effects) f.skipEmpty = f.skipEmpty && f.effects->skipsHiddenCells();
     return f;
   }
@@ -382,6 +422,9 @@ class OpenclRenderer final : public Renderer {
     kernel.setArg(9, levels_);
     kernel.setArg(10, effects_);
     kernel.setArg(11, preTable_);
+    if (resident.gradients.get() == nullptr && noGradients_.get() == nullptr)
+      noGradients_ = cl::Buffer(context_.context(), CL_MEM_READ_ONLY, 8);
+    kernel.setArg(12, resident.gradients.get() != nullptr ? resident.gradients : noGradients_);
   }
 
   // Some drivers (PoCL) finish compiling a kernel at its first launch: one launch over
@@ -454,8 +497,11 @@ class OpenclRenderer final : public Renderer {
   cl::Buffer effects_, preTable_;  // Vl3Effects and the pre-integrated table of this render
   std::shared_ptr<const PreIntegratedTable> uploadedPreTable_;  // what preTable_ holds (null: the placeholder)
   std::size_t tableBytes_ = 0, imageBytes_ = 0;
-  std::int64_t emptyCells_ = 0;  // over all bricks, for the current table
-  FrameTables tables_;           // the table and the cells' flags as last uploaded
+  std::int64_t emptyCells_ = 0;                        // over all bricks, for the current table
+  FrameTables tables_;                                 // the table and the cells' flags as last uploaded
+  GradientVolumes gradients_;                          // the block's precomputed gradients (bricks_ hold their parts)
+  GradientMethod gradient_ = GradientMethod::Central;  // this frame's
+  cl::Buffer noGradients_;                             // bound where a brick has no gradients
   std::map<std::string, cl::Kernel> kernels_;
 };
 

@@ -46,11 +46,15 @@ struct EffectsContext {
   const TransferFunction& tf;
   double dt, unit;
   std::shared_ptr<const PreIntegratedTable> preIntegrated;  // null unless asked for
+  GradientMethod gradient = GradientMethod::Central;        // auto is central here: nothing approximated
+  const GradientVolume* gradients = nullptr;                // precomputed only
+  bool nearest = false;  // nearest-point sampling: precomputed gradients are read at the nearest voxel
 };
 
 void ReferenceRenderer::setVolume(const Block& block, StageTimer& timer) {
   auto scope = timer.measure(stage::upload);
   block_ = block;
+  gradients_.newVolume();
   if (const SparseField* field = block_.data.sparse()) {
     field->pageRanges(pageMin_, pageMax_, pageGrid_);
     tilePages_ = field->tilePages();
@@ -137,7 +141,13 @@ std::vector<glm::dvec4> ReferenceRenderer::march(const Camera& camera, const Ren
   std::optional<EffectsContext> context;
   if (effects) {
     context.emplace(EffectsContext{*effects, effectFrame(*effects, block_.global), tf, dt, unit, {}});
+    context->nearest = nearest;
     if (effects->preIntegrated) context->preIntegrated = cachedPreIntegratedTable(tf, dt, unit);
+    if (effects->shading.enabled) {
+      context->gradient = chooseGradient(effects->shading.gradient, block_.data, 0);
+      context->gradients =
+          gradients_.prepare(context->gradient, block_.data, block_.extent.dataLo, block_.global, timer);
+    }
   }
   const bool mayskip = !effects || effects->skipsHiddenCells();
   for (int y = 0; y < height; ++y)
@@ -186,10 +196,25 @@ glm::dvec4 ReferenceRenderer::traceEffects(const LatticeRay& ray, const glm::dve
   auto inVolume = [&](const glm::dvec3& p) {
     return glm::all(glm::greaterThanEqual(p, origin)) && glm::all(glm::lessThanEqual(p, frame.last));
   };
+  auto gradientAt = [&](const glm::dvec3& p) {
+    switch (context.gradient) {
+      case GradientMethod::Trilinear:
+        return trilinearGradient<double>([&](const glm::dvec3& corner) { return latticeValue(corner); }, p, origin,
+                                         frame.last);
+      case GradientMethod::Precomputed:
+        return interpolatedGradient<double>(
+            [&](const glm::dvec3& corner) {
+              const Index3 local = Index3(corner) - context.gradients->dataLo;
+              return context.gradients->at<double>(local.x, local.y, local.z);
+            },
+            context.nearest ? glm::floor(p + 0.5) : p, origin, frame.last);
+      default:
+        return centralGradient<double>(valueAt, p, origin, frame.last);
+    }
+  };
   auto shade = [&](const glm::dvec3& rgb, double alpha, const glm::dvec3& p) {
     if (!effects.shading.enabled || !(alpha > 0.0)) return rgb;  // a transparent sample adds nothing lit
-    return shadePremultiplied(rgb, alpha, centralGradient<double>(valueAt, p, origin, frame.last), frame.spacing, toEye,
-                              effects.shading, frame.lights);
+    return shadePremultiplied(rgb, alpha, gradientAt(p), frame.spacing, toEye, effects.shading, frame.lights);
   };
   if (effects.mode == RayMode::MaximumIntensity) {
     double highest = -std::numeric_limits<double>::infinity();
@@ -240,6 +265,12 @@ glm::dvec4 ReferenceRenderer::traceEffects(const LatticeRay& ray, const glm::dve
     sum += (1.0 - sum.a) * c;
   }
   return sum;
+}
+
+double ReferenceRenderer::latticeValue(const glm::dvec3& p) const {
+  if (const SparseField* field = block_.data.sparse()) return field->sample(p - glm::dvec3(block_.fieldOrigin()));
+  const Index3 local = Index3(p) - block_.extent.dataLo;
+  return block_.data.value(local.x, local.y, local.z);
 }
 
 void registerReferenceBackend(BackendRegistry& registry) {

@@ -1,6 +1,7 @@
 // Reference renderer: the simplest correct ray caster, in double precision. Its
 // double-precision image is public so analytic tests can check it to 1e-9.
 #pragma once
+#include <functional>
 #include <vector>
 
 #include "vl3/registry.hpp"
@@ -34,7 +35,11 @@ class ReferenceRenderer final : public Renderer {
   std::vector<glm::dvec4> renderSparse(const Camera& camera, const RenderParams& params, int width, int height,
                                        StageTimer& timer) const;
 
+  // The block's value at a lattice point (global index position): its voxel, or a sparse field's point.
+  double latticeValue(const glm::dvec3& p) const;
+
   Block block_;
+  mutable GradientVolumes gradients_;     // built by the first precomputed frame (renderDouble is const)
   std::vector<float> pageMin_, pageMax_;  // sparse volumes: the field's page ranges
   Index3 pageGrid_{0};
   std::vector<std::uint8_t> tilePages_;  // SparseField::tilePages

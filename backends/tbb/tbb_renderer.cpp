@@ -77,6 +77,29 @@ class Sampler {
     return c0 + fz * (c1 - c0);
   }
 
+  // trilinearGradient (gradients.hpp) from the corners this sampler blends, read once: the
+  // same cell and corner values as the generic rule wherever a sample lies in the data.
+  glm::vec3 cellGradient(float x, float y, float z) const {
+    const int ix = std::clamp(static_cast<int>(x), 0, last_[0]);
+    const int iy = std::clamp(static_cast<int>(y), 0, last_[1]);
+    const int iz = std::clamp(static_cast<int>(z), 0, last_[2]);
+    const float fx = nextX_ ? std::clamp(x - static_cast<float>(ix), 0.0f, 1.0f) : 0.0f;
+    const float fy = nextY_ ? std::clamp(y - static_cast<float>(iy), 0.0f, 1.0f) : 0.0f;
+    const float fz = nextZ_ ? std::clamp(z - static_cast<float>(iz), 0.0f, 1.0f) : 0.0f;
+    const T* p = voxels_ + (ix + strideY_ * iy + strideZ_ * iz);
+    const float c000 = static_cast<float>(p[0]), c100 = static_cast<float>(p[nextX_]);
+    const float c010 = static_cast<float>(p[nextY_]), c110 = static_cast<float>(p[nextY_ + nextX_]);
+    const float c001 = static_cast<float>(p[nextZ_]), c101 = static_cast<float>(p[nextZ_ + nextX_]);
+    const float c011 = static_cast<float>(p[nextZ_ + nextY_]), c111 = static_cast<float>(p[nextZ_ + nextY_ + nextX_]);
+    if constexpr (isFloatVoxel<T>) {
+      if (!std::isfinite(c000 + c100 + c010 + c110 + c001 + c101 + c011 + c111)) return glm::vec3(0.0f);
+    }
+    const auto lerp = [](float a, float b, float t) { return a + t * (b - a); };
+    return {lerp(lerp(c100 - c000, c110 - c010, fy), lerp(c101 - c001, c111 - c011, fy), fz),
+            lerp(lerp(c010 - c000, c110 - c100, fx), lerp(c011 - c001, c111 - c101, fx), fz),
+            lerp(lerp(c001 - c000, c101 - c100, fx), lerp(c011 - c010, c111 - c110, fx), fy)};
+  }
+
  private:
   const T* voxels_;
   bool nearest_;
@@ -93,6 +116,10 @@ class SparseSampler {
     if (nearest_) return field_.sample(glm::vec3(nearestPoint(x), nearestPoint(y), nearestPoint(z)));
     return field_.sample(glm::vec3(x, y, z));
   }
+  // The field's points at the cell's corners (lattice bounds lo, hi): the generic rule.
+  glm::vec3 cellGradient(const glm::vec3& p, const glm::vec3& lo, const glm::vec3& hi) const {
+    return trilinearGradient<float>([&](const glm::vec3& corner) { return field_.sample(corner); }, p, lo, hi);
+  }
 
  private:
   const SparseField& field_;
@@ -107,6 +134,9 @@ struct TbbEffects {
   std::shared_ptr<const PreIntegratedTable> preIntegrated;  // preint only
   glm::vec3 isoColour{0.0f};
   float iso = 0.0f;
+  GradientMethod gradient = GradientMethod::Central;  // shading only; never auto
+  const GradientVolume* gradients = nullptr;          // precomputed only
+  bool nearest = false;  // nearest-point sampling: precomputed gradients are read at the nearest voxel
 };
 
 TbbEffects tbbEffects(const Effects& effects, const Geometry& global, const glm::dvec3& lo, const TransferFunction& tf,
@@ -155,6 +185,7 @@ class TbbRenderer final : public Renderer {
     block_ = block;
     cells_ = MacroCells(block_.data);
     tables_.newVolume();
+    gradients_.newVolume();
     isa_ = tbb_backend::chosenSimdIsa();
     if (const SparseField* field = block_.data.sparse()) {
       sparseLayout_ = tbb_backend::sparseSimdLayout(*field);
@@ -174,7 +205,14 @@ class TbbRenderer final : public Renderer {
                                                [&](const SampleTable& built) { cells_.classify(built); });
     const glm::dvec3 lo(block_.data.sparse() ? block_.fieldOrigin() : block_.extent.dataLo);
     std::optional<TbbEffects> fx;
-    if (effects) fx = tbbEffects(*effects, block_.global, lo, tf, dt, tf.unitDistanceOr(block_.global.minSpacing()));
+    if (effects) {
+      fx = tbbEffects(*effects, block_.global, lo, tf, dt, tf.unitDistanceOr(block_.global.minSpacing()));
+      if (effects->shading.enabled) {
+        fx->gradient = chooseGradient(effects->shading.gradient, block_.data, hostGradientBudget());
+        fx->gradients = gradients_.prepare(fx->gradient, block_.data, block_.extent.dataLo, block_.global, timer);
+      }
+      fx->nearest = params.interpolation == Interpolation::Nearest;
+    }
     const TbbEffects* fxPointer = fx ? &*fx : nullptr;
     // The AVX2 samplers interpolate; nearest-point sampling takes the scalar path.
     const bool nearest = params.interpolation == Interpolation::Nearest;
@@ -399,11 +437,28 @@ class TbbRenderer final : public Renderer {
     auto inVolume = [&](const glm::vec3& p) {
       return glm::all(glm::greaterThanEqual(p, fx.lo)) && glm::all(glm::lessThanEqual(p, fx.hi));
     };
+    auto gradientAt = [&](const glm::vec3& p) {
+      switch (fx.gradient) {
+        case GradientMethod::Trilinear:
+          if constexpr (std::is_same_v<SamplerType, SparseSampler>)
+            return sampler.cellGradient(p, fx.lo, fx.hi);
+          else
+            return sampler.cellGradient(p.x, p.y, p.z);
+        case GradientMethod::Precomputed:  // block-local positions index the block's gradient volume
+          return interpolatedGradient<float>(
+              [&](const glm::vec3& c) {
+                return fx.gradients->at<float>(static_cast<std::int64_t>(c.x), static_cast<std::int64_t>(c.y),
+                                               static_cast<std::int64_t>(c.z));
+              },
+              fx.nearest ? glm::floor(p + 0.5f) : p, fx.lo, fx.hi);
+        default:
+          return centralGradient<float>(value, p, fx.lo, fx.hi);
+      }
+    };
     auto shade = [&](const glm::vec3& rgb, float alpha, const glm::vec3& p) {
       if constexpr (!kShade) return rgb;
       if (!(alpha > 0.0f)) return rgb;  // a transparent sample adds nothing lit: no gradient for it
-      return shadePremultiplied<float>(rgb, alpha, centralGradient<float>(value, p, fx.lo, fx.hi), fx.spacing, toEye,
-                                       fx.effects->shading, fx.lights);
+      return shadePremultiplied<float>(rgb, alpha, gradientAt(p), fx.spacing, toEye, fx.effects->shading, fx.lights);
     };
     std::int64_t taken = 0;
     auto finish = [&](const Rgba& pixel, bool terminated) {
@@ -468,6 +523,7 @@ class TbbRenderer final : public Renderer {
   Block block_;
   MacroCells cells_;
   FrameTables tables_;  // the sample table and the cells' classification, kept while they hold
+  GradientVolumes gradients_;
   tbb_backend::SimdLayout layout_;
   tbb_backend::SparseSimdLayout sparseLayout_;
   tbb_backend::SimdIsa isa_ = tbb_backend::SimdIsa::Scalar;  // VL3_TBB_ISA's, or the widest here

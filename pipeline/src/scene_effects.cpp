@@ -23,7 +23,7 @@ void readShading(const json& node, Shading& shading, const std::string& source) 
     shading.enabled = node.get<bool>();
     return;
   }
-  checkKeys(node, {"ambient", "diffuse", "specular", "shininess", "gradient_threshold", "lights"}, source,
+  checkKeys(node, {"ambient", "diffuse", "specular", "shininess", "gradient", "gradient_threshold", "lights"}, source,
             "effects.shading");
   shading.enabled = true;
   const std::string at = "effects.shading.";
@@ -31,6 +31,8 @@ void readShading(const json& node, Shading& shading, const std::string& source) 
   if (node.contains("diffuse")) shading.diffuse = nonNegative(node["diffuse"], source, at + "diffuse");
   if (node.contains("specular")) shading.specular = nonNegative(node["specular"], source, at + "specular");
   if (node.contains("shininess")) shading.shininess = nonNegative(node["shininess"], source, at + "shininess");
+  if (node.contains("gradient"))
+    shading.gradient = named(node["gradient"], kGradientMethodNames, source, at + "gradient");
   if (node.contains("gradient_threshold"))
     shading.gradientThreshold = nonNegative(node["gradient_threshold"], source, at + "gradient_threshold");
   if (!node.contains("lights")) return;
@@ -114,6 +116,7 @@ json effectsToJson(const Effects& effects) {
                                          {"diffuse", s.diffuse},
                                          {"specular", s.specular},
                                          {"shininess", s.shininess},
+                                         {"gradient", gradientMethodName(s.gradient)},
                                          {"gradient_threshold", s.gradientThreshold},
                                          {"lights", lights}};
   return {{"mode", rayModeName(effects.mode)},

@@ -149,7 +149,7 @@ SampleTable sampleTableFor(const TransferFunction& tf, double dt, double unitDis
   return buildSampleTable(tf, dt, unitDistance);
 }
 
-std::vector<std::pair<std::string, int>> effectDefines(const Effects* effects) {
+std::vector<std::pair<std::string, int>> effectDefines(const Effects* effects, GradientMethod gradient) {
   const Effects none;
   const Effects& e = effects ? *effects : none;
   const int mode = e.mode == RayMode::MaximumIntensity ? 1 : e.mode == RayMode::Isosurface ? 2 : 0;
@@ -158,7 +158,11 @@ std::vector<std::pair<std::string, int>> effectDefines(const Effects* effects) {
           {"VL3_SHADE", e.shading.enabled ? 1 : 0},
           {"VL3_CLIP", e.clipPlanes.empty() ? 0 : 1},
           {"VL3_JITTER", e.jitterSeed ? 1 : 0},
-          {"VL3_PREINT", e.preIntegrated ? 1 : 0}};
+          {"VL3_PREINT", e.preIntegrated ? 1 : 0},
+          {"VL3_GRADIENT", !e.shading.enabled                        ? 0
+                           : gradient == GradientMethod::Precomputed ? 1
+                           : gradient == GradientMethod::Trilinear   ? 2
+                                                                     : 0}};
 }
 
 device::Vl3Effects deviceEffects(const Effects& effects, const Geometry& global, const TransferFunction& tf,
@@ -198,11 +202,13 @@ device::Vl3Effects deviceEffects(const Effects& effects, const Geometry& global,
 }
 
 DeviceEffectsData deviceEffectsData(const Effects* effects, const Geometry& global, const TransferFunction& tf,
-                                    double dt, double unitDistance, const std::string& backend) {
+                                    double dt, double unitDistance, const std::string& backend,
+                                    const GradientVolume* gradients) {
   DeviceEffectsData data;
   if (!effects || !effects->any()) return data;
   if (effects->preIntegrated) data.table = cachedPreIntegratedTable(tf, dt, unitDistance);
   data.constants = deviceEffects(*effects, global, tf, data.table.get(), backend);
+  if (gradients) data.constants.gradientScale = static_cast<float>(gradients->scale);
   return data;
 }
 

@@ -2,6 +2,7 @@
 // maximum, a clipped slab, iso crossings of a ramp; convergence order and pre-integration.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "reference_renderer.hpp"
@@ -40,36 +41,44 @@ Volume sphereField(std::int64_t n, double radius) {
   return volume;
 }
 
+// Every gradient rule: the cone's differences are exact away from its apex, and the
+// precomputed and trilinear rules blend or differentiate the same sampled cone.
 TEST(AnalyticEffects, ShadedSphereFollowsTheAnalyticNormal) {
   const std::int64_t n = 41;
   const double big = 30.0, r = 12.0;
   const Volume volume = sphereField(n, big);
   const TransferFunction tf({{0.0, {1.0, 1.0, 1.0}}}, {{0.0, 1.0}}, 1.0);
-  Effects effects;
-  effects.mode = RayMode::Isosurface;
-  effects.isoValue = big - r;
-  effects.shading.enabled = true;
-  effects.shading.ambient = 0.0;
-  effects.shading.diffuse = 1.0;
-  effects.shading.specular = 0.0;
-  // Orthographic along +x over the sphere's disc: with a headlight, diffuse = |N . V| = cos.
-  const int side = 33;
-  const double height = 30.0, centre = 20.0;
-  const auto image = referenceImage(volume, orthographicAlongX(centre, centre, height), tf, effects, 0.5, side, side);
-  int checked = 0;
-  for (int py = 0; py < side; ++py)
-    for (int px = 0; px < side; ++px) {
-      // Pixel centres of the orthographic image, in the y-z plane.
-      const double sy = (2.0 * (px + 0.5) / side - 1.0) * height / 2.0;
-      const double sz = (1.0 - 2.0 * (py + 0.5) / side) * height / 2.0;
-      const double d2 = sy * sy + sz * sz;
-      const glm::dvec4& pixel = image[static_cast<std::size_t>(py * side + px)];
-      if (d2 > 0.8 * r * r) continue;  // the rim: gradients of a sampled cone are least exact there
-      ASSERT_NEAR(pixel.a, 1.0, 1e-12);
-      EXPECT_NEAR(pixel.r, std::sqrt(r * r - d2) / r, 0.01) << "pixel " << px << "," << py;
-      ++checked;
-    }
-  EXPECT_GT(checked, 200);
+  for (const GradientMethod method :
+       {GradientMethod::Central, GradientMethod::Precomputed, GradientMethod::Trilinear}) {
+    Effects effects;
+    effects.mode = RayMode::Isosurface;
+    effects.isoValue = big - r;
+    effects.shading.enabled = true;
+    effects.shading.gradient = method;
+    effects.shading.ambient = 0.0;
+    effects.shading.diffuse = 1.0;
+    effects.shading.specular = 0.0;
+    // Orthographic along +x over the sphere's disc: with a headlight, diffuse = |N . V| = cos.
+    const int side = 33;
+    const double height = 30.0, centre = 20.0;
+    const auto image = referenceImage(volume, orthographicAlongX(centre, centre, height), tf, effects, 0.5, side, side);
+    int checked = 0;
+    double worst = 0.0;
+    for (int py = 0; py < side; ++py)
+      for (int px = 0; px < side; ++px) {
+        // Pixel centres of the orthographic image, in the y-z plane.
+        const double sy = (2.0 * (px + 0.5) / side - 1.0) * height / 2.0;
+        const double sz = (1.0 - 2.0 * (py + 0.5) / side) * height / 2.0;
+        const double d2 = sy * sy + sz * sz;
+        const glm::dvec4& pixel = image[static_cast<std::size_t>(py * side + px)];
+        if (d2 > 0.8 * r * r) continue;  // the rim: gradients of a sampled cone are least exact there
+        ASSERT_NEAR(pixel.a, 1.0, 1e-12);
+        worst = std::max(worst, std::abs(pixel.r - std::sqrt(r * r - d2) / r));
+        ++checked;
+      }
+    EXPECT_GT(checked, 200);
+    EXPECT_LT(worst, method == GradientMethod::Trilinear ? 0.03 : 0.01) << gradientMethodName(method);
+  }
 }
 
 TEST(AnalyticEffects, GradientThresholdLeavesFlatRegionsUnshaded) {

@@ -21,7 +21,13 @@ std::vector<NamedEffects> effectCases(const Geometry& geometry) {
   shade.shading.enabled = true;
   shade.shading.gradientThreshold = 50.0;
   shade.shading.lights = {Light{{0.0, 0.0, 0.0}, 0.6}, Light{{1.0, 2.0, -0.5}, 0.5}};
+  shade.shading.gradient = GradientMethod::Central;
   cases.push_back({"shade", shade});
+  for (const GradientMethod method : {GradientMethod::Precomputed, GradientMethod::Trilinear}) {
+    Effects other = shade;
+    other.shading.gradient = method;
+    cases.push_back({std::string("shade (") + gradientMethodName(method) + ")", other});
+  }
   Effects mip;
   mip.mode = RayMode::MaximumIntensity;
   cases.push_back({"mip", mip});
@@ -29,7 +35,11 @@ std::vector<NamedEffects> effectCases(const Geometry& geometry) {
   iso.mode = RayMode::Isosurface;
   iso.isoValue = 33000.0;
   iso.shading.enabled = true;
+  iso.shading.gradient = GradientMethod::Central;
   cases.push_back({"iso", iso});
+  Effects isoTrilinear = iso;
+  isoTrilinear.shading.gradient = GradientMethod::Trilinear;
+  cases.push_back({"iso (trilinear)", isoTrilinear});
   Effects clip;
   clip.clipPlanes = {ClipPlane{centre, {1.0, 0.3, 0.0}}, ClipPlane{centre + glm::dvec3(0, 0, 8), {0.0, 0.0, 1.0}}};
   cases.push_back({"clip", clip});
@@ -87,9 +97,17 @@ TEST_P(EffectsVersusReference, NearestPointSamplingMatchesTheReference) {
   const std::string backend = GetParam();
   if (!test::requireBackend(backend)) GTEST_SKIP() << backend << " unavailable";
   const EffectsScene scene;
-  Effects shade;
-  shade.shading.enabled = true;
-  for (const Effects& effects : {Effects{}, shade}) {
+  // Each gradient rule (the reference's `auto` is central; within a voxel of the faces the
+  // rules differ by where central's taps fall, so each is compared with itself).
+  std::vector<Effects> cases(1);
+  for (const GradientMethod method :
+       {GradientMethod::Central, GradientMethod::Precomputed, GradientMethod::Trilinear}) {
+    Effects shade;
+    shade.shading.enabled = true;
+    shade.shading.gradient = method;
+    cases.push_back(shade);
+  }
+  for (const Effects& effects : cases) {
     StageTimer timer;
     auto render = [&](const std::string& name, Interpolation interpolation) {
       InProcessBlocks renderer(builtinRegistries(), name, scene.volume, 1, timer, {}, effects.ghostVoxels(0.7));
@@ -103,7 +121,7 @@ TEST_P(EffectsVersusReference, NearestPointSamplingMatchesTheReference) {
     EXPECT_EQ(
         test::budgetViolation(test::compareImages(render(backend, Interpolation::Nearest), reference), test::Budget{}),
         "")
-        << backend << " " << effects.variantName();
+        << backend << " " << effects.variantName() << " " << gradientMethodName(effects.shading.gradient);
   }
 }
 
@@ -144,6 +162,12 @@ TEST_P(EffectsOnEveryBackend, SparseVolumesTakeEffectsToo) {
                       std::make_shared<SparseField>(sparsify(convertVoxels(scene.volume, VoxelType::Float32))),
                       Index3(0));
   for (const auto& [name, effects] : effectCases(scene.volume.geometry())) {
+    if (effects.shading.enabled && effects.shading.gradient == GradientMethod::Precomputed) {
+      // Refused by name (gradients.hpp): a sparse field keeps no gradient volume.
+      EXPECT_THROW(test::renderWithEffects(backend, sparse, scene.camera, scene.tf, effects, 40, 40, 0.7), Error)
+          << backend;
+      continue;
+    }
     const Image dense = test::renderWithEffects(backend, scene.volume, scene.camera, scene.tf, effects, 40, 40, 0.7);
     const Image image = test::renderWithEffects(backend, sparse, scene.camera, scene.tf, effects, 40, 40, 0.7);
     EXPECT_LT(test::compareImages(image, dense).maxAbsFloat, 1e-4) << backend << " " << name;
@@ -192,6 +216,52 @@ TEST_P(EffectsOnEveryBackend, AnEmptyEffectSetRendersThePlainImage) {
   const Image plain = test::renderVolume(backend, scene.volume, scene.camera, scene.tf, 40, 40, 0.7);
   const Image none = test::renderWithEffects(backend, scene.volume, scene.camera, scene.tf, Effects{}, 40, 40, 0.7);
   EXPECT_EQ(test::compareImages(plain, none).maxAbsFloat, 0.0) << backend;
+}
+
+// The precomputed gradients are built by the first frame that asks for them, kept across
+// frames of any method and counted in every shaded frame's record (gradients.hpp).
+TEST_P(EffectsOnEveryBackend, TheGradientVolumeIsBuiltOnceAndCounted) {
+  const std::string backend = GetParam();
+  if (!test::requireBackend(backend)) GTEST_SKIP() << backend << " unavailable";
+  if (!rendersEffects(backend)) GTEST_SKIP() << backend << " renders no effects (capabilities().effects is off)";
+  const EffectsScene scene;
+  Effects effects;
+  effects.shading.enabled = true;
+  StageTimer setup;
+  InProcessBlocks renderer(builtinRegistries(), backend, scene.volume, 1, setup, {}, effects.ghostVoxels(0.7));
+  RenderParams params{&scene.tf, 0.7, 0.999, 0, Interpolation::Exact};
+  params.effects = &effects;
+  const std::uint64_t bytes = gradientVolumeBytes(scene.volume.dims());
+  struct Frame {
+    GradientMethod method;
+    bool builds;
+  };
+  const Frame frames[] = {{GradientMethod::Precomputed, true},  {GradientMethod::Precomputed, false},
+                          {GradientMethod::Trilinear, false},   {GradientMethod::Central, false},
+                          {GradientMethod::Precomputed, false}, {GradientMethod::Trilinear, false}};
+  Image first;
+  for (std::size_t i = 0; i < std::size(frames); ++i) {
+    effects.shading.gradient = frames[i].method;
+    StageTimer timer;
+    const Image image = renderer.render(scene.camera, params, 40, 40, timer);
+    const std::string method = gradientMethodName(frames[i].method);
+    EXPECT_EQ(timer.counter("gradient_" + method), 1.0) << backend << " frame " << i;
+    EXPECT_EQ(timer.counter("gradient_bytes"), frames[i].method == GradientMethod::Precomputed ? bytes : 0.0)
+        << backend << " frame " << i;
+    EXPECT_EQ(timer.counter("gradient_build_seconds") > 0.0, frames[i].builds) << backend << " frame " << i;
+    if (i == 0) first = image;
+    if (i == 4) {
+      EXPECT_EQ(test::compareImages(image, first).maxAbsFloat, 0.0) << backend << ": the kept volume";
+    }
+    if (i == 5) {
+      EXPECT_GT(test::compareImages(image, first).maxAbsFloat, 0.0) << backend << ": methods differ";
+    }
+  }
+  // auto: the reference evaluates central differences; the others precompute what fits.
+  effects.shading.gradient = GradientMethod::Auto;
+  StageTimer timer;
+  renderer.render(scene.camera, params, 40, 40, timer);
+  EXPECT_EQ(timer.counter(backend == "reference" ? "gradient_central" : "gradient_precomputed"), 1.0) << backend;
 }
 
 INSTANTIATE_TEST_SUITE_P(AllBackends, EffectsOnEveryBackend, ::testing::ValuesIn(test::compiledBackends()),

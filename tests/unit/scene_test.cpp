@@ -87,7 +87,7 @@ TEST(Scene, ComponentsDeclareTheirOwnSettings) {
 TEST(Scene, ReadsEffects) {
   const Scene scene = sceneFromJson(json::parse(R"({"effects": {
     "mode": "isosurface", "iso_value": 120,
-    "shading": {"ambient": 0.1, "gradient_threshold": 2, "lights": [{"headlight": true}, {"direction": [0, 1, 0], "intensity": 0.5}]},
+    "shading": {"ambient": 0.1, "gradient": "trilinear", "gradient_threshold": 2, "lights": [{"headlight": true}, {"direction": [0, 1, 0], "intensity": 0.5}]},
     "clip_planes": [{"point": [1, 2, 3], "normal": [0, 0, 1]}], "jitter": 77}})"),
                                     "scene.json", "/data", builtinRegistries().settings);
   const Effects& e = scene.effects;
@@ -95,6 +95,8 @@ TEST(Scene, ReadsEffects) {
   EXPECT_EQ(e.isoValue, 120.0);
   EXPECT_TRUE(e.shading.enabled);
   EXPECT_EQ(e.shading.ambient, 0.1);
+  EXPECT_EQ(e.shading.gradient, GradientMethod::Trilinear);
+  EXPECT_EQ(Shading{}.gradient, GradientMethod::Auto);
   ASSERT_EQ(e.shading.lights.size(), 2u);
   EXPECT_EQ(e.shading.lights[0].direction, glm::dvec3(0.0));
   EXPECT_EQ(e.shading.lights[1].intensity, 0.5);
@@ -141,6 +143,8 @@ TEST(Scene, BadEffectsAreNamed) {
             std::string::npos);
   EXPECT_NE(errorOf(R"({"effects": {"jitter": -3}})").find("'effects.jitter'"), std::string::npos);
   EXPECT_NE(errorOf(R"({"effects": {"shading": {"specular": -1}}})").find("must not be negative"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"effects": {"shading": {"gradient": "sobel"}}})").find("'effects.shading.gradient' is 'sobel'"),
+            std::string::npos);
   EXPECT_NE(errorOf(R"({"effects": {"mode": "mip", "pre_integrated": true}})").find("emission-absorption only"),
             std::string::npos);
   EXPECT_NE(errorOf(R"({"effects": {"shading": {"lights": [{"intensity": 1}]}}})").find("headlight"),
@@ -232,7 +236,7 @@ std::map<std::string, SettingSample> settingSamples() {
       {"calibration", {"/cal/tbb.json", "/cal/tbb.json"}},
       {"effects",
        {json::parse(R"({"mode": "isosurface", "iso_value": 0.5, "jitter": 7, "clip_planes":
-                      [{"point": [0, 0, 0], "normal": [1, 0, 0]}], "shading": {"ambient": 0.1, "lights":
+                      [{"point": [0, 0, 0], "normal": [1, 0, 0]}], "shading": {"ambient": 0.1, "gradient": "precomputed", "lights":
                       [{"headlight": true}, {"direction": [0, 1, 0], "intensity": 0.5}]}})"),
         ""}},
   };

@@ -209,6 +209,72 @@ bool clipped(vec3 p) {
 bool inVolume(vec3 p) { return all(greaterThanEqual(p, volumeLo)) && all(lessThanEqual(p, volumeHi)); }
 
 #if VL3_SHADE
+/* The cell p's interpolant blends on the lattice [volumeLo, volumeHi] (gradients.hpp's
+   latticeCell): its first corner, the fractions and the step to the far corner (0 on a flat axis). */
+void latticeCell(vec3 p, out vec3 base, out vec3 fraction, out vec3 step) {
+  for (int a = 0; a < 3; ++a) {
+    base[a] = volumeLo[a];
+    fraction[a] = 0.0;
+    step[a] = 0.0;
+    if (!(volumeHi[a] > volumeLo[a])) continue;
+    base[a] = clamp(floor(p[a]), volumeLo[a], volumeHi[a] - 1.0);
+    fraction[a] = clamp(p[a] - base[a], 0.0, 1.0);
+    step[a] = 1.0;
+  }
+}
+
+#if VL3_GRADIENT == 1
+layout(binding = VL3_UNIT_GRADIENTS) uniform isampler3D gradients;
+
+/* The stored gradients at the cell's corners blended like the data (gradients.hpp's
+   interpolatedGradient); positions are brick-local, as the gradient texture. */
+vec3 gradientAt(vec3 p) {
+#if VL3_NEAREST
+  p = floor(p + 0.5); /* nearest-point sampling reads the nearest voxel's gradient */
+#endif
+  vec3 base, f, d;
+  latticeCell(p, base, f, d);
+  const ivec3 i = ivec3(base), s = ivec3(d);
+  const vec3 c000 = vec3(texelFetch(gradients, i, 0).xyz), c100 = vec3(texelFetch(gradients, i + ivec3(s.x, 0, 0), 0).xyz);
+  const vec3 c010 = vec3(texelFetch(gradients, i + ivec3(0, s.y, 0), 0).xyz);
+  const vec3 c110 = vec3(texelFetch(gradients, i + ivec3(s.x, s.y, 0), 0).xyz);
+  const vec3 c001 = vec3(texelFetch(gradients, i + ivec3(0, 0, s.z), 0).xyz);
+  const vec3 c101 = vec3(texelFetch(gradients, i + ivec3(s.x, 0, s.z), 0).xyz);
+  const vec3 c011 = vec3(texelFetch(gradients, i + ivec3(0, s.y, s.z), 0).xyz), c111 = vec3(texelFetch(gradients, i + s, 0).xyz);
+  const vec3 c00 = c000 + f.x * (c100 - c000), c10 = c010 + f.x * (c110 - c010);
+  const vec3 c01 = c001 + f.x * (c101 - c001), c11 = c011 + f.x * (c111 - c011);
+  const vec3 c0 = c00 + f.y * (c10 - c00), c1 = c01 + f.y * (c11 - c01);
+  return (c0 + f.z * (c1 - c0)) * fx.gradientScale;
+}
+#elif VL3_GRADIENT == 2
+/* The value at a lattice point: the voxel (texel) itself, or the sparse field's point. */
+float latticeValue(vec3 q) {
+#if VL3_SPARSE
+  return sampleVolume(q);
+#else
+  return texelFetch(volume, ivec3(q), 0).r * frame.valueScale + frame.valueOffset;
+#endif
+}
+
+/* The derivative of p's trilinear cell from its eight corners (gradients.hpp's
+   trilinearGradient); zero if a corner is not finite. */
+vec3 gradientAt(vec3 p) {
+  vec3 base, f, d;
+  latticeCell(p, base, f, d);
+  float c[8]; /* x + 2 y + 4 z */
+  for (int k = 0; k < 8; ++k) {
+    c[k] = latticeValue(base + vec3(float(k & 1), float((k >> 1) & 1), float(k >> 2)) * d);
+    if (isnan(c[k]) || isinf(c[k])) return vec3(0.0);
+  }
+  const float x0 = (c[1] - c[0]) + f.y * ((c[3] - c[2]) - (c[1] - c[0]));
+  const float x1 = (c[5] - c[4]) + f.y * ((c[7] - c[6]) - (c[5] - c[4]));
+  const float y0 = (c[2] - c[0]) + f.x * ((c[3] - c[1]) - (c[2] - c[0]));
+  const float y1 = (c[6] - c[4]) + f.x * ((c[7] - c[5]) - (c[6] - c[4]));
+  const float z0 = (c[4] - c[0]) + f.x * ((c[5] - c[1]) - (c[4] - c[0]));
+  const float z1 = (c[6] - c[2]) + f.x * ((c[7] - c[3]) - (c[6] - c[2]));
+  return vec3(x0 + f.z * (x1 - x0), y0 + f.z * (y1 - y0), z0 + f.y * (z1 - z0));
+}
+#else
 /* Central differences one voxel either side, taps clamped into the volume (core's centralGradient). */
 vec3 gradientAt(vec3 p) {
   vec3 g = vec3(0.0);
@@ -224,6 +290,7 @@ vec3 gradientAt(vec3 p) {
   }
   return g;
 }
+#endif
 
 /* Blinn-Phong of a premultiplied colour, lit from both sides, for an index-space gradient g
    (core's shadePremultiplied). */

@@ -9,7 +9,8 @@
    VL3_NEAREST (the nearest lattice point's value instead of trilinear blending),
    VL3_SPARSE (a sparse or AMR field: bricks through page tables, on the field's lattice),
    VL3_EFFECTS (the scene asks for effects; then VL3_MODE 0 emission-absorption, 1 MIP,
-   2 isosurface, and VL3_SHADE, VL3_CLIP, VL3_JITTER, VL3_PREINT each on or off). */
+   2 isosurface, and VL3_SHADE, VL3_CLIP, VL3_JITTER, VL3_PREINT each on or off, and
+   VL3_GRADIENT: 0 central differences, 1 the precomputed gradients, 2 the trilinear cell's). */
 
 /* Ray setup follows core's double arithmetic operation by operation (RayGenerator,
    toLattice, ownedSpan); contraction into fma would change which samples a block owns. */
@@ -298,6 +299,7 @@ typedef struct {
   float planes[VL3_MAX_PLANES][4]; /* offsets moved into sample coordinates */
   float3 lo, hi;                   /* the whole volume's index bounds */
   float3 toEye;                    /* unit world direction back along the ray */
+  __global const short4* gradients; /* VL3_GRADIENT 1: the brick's, 16-bit x, y, z, 0 a voxel */
 } EffectsRay;
 
 static bool clipped(const EffectsRay* e, float3 p) {
@@ -313,6 +315,82 @@ static bool inVolume(const EffectsRay* e, float3 p) {
 }
 
 #if VL3_SHADE
+/* The cell p's interpolant blends on the lattice [lo, hi] (gradients.hpp's latticeCell):
+   its first corner, the fractions and the step to the far corner (0 on a flat axis). */
+static void latticeCell(const EffectsRay* e, float3 p, float3* base, float3* fraction, float3* step) {
+  const float position[3] = {p.x, p.y, p.z}, lo[3] = {e->lo.x, e->lo.y, e->lo.z}, hi[3] = {e->hi.x, e->hi.y, e->hi.z};
+  float b[3], f[3], d[3];
+  for (int a = 0; a < 3; ++a) {
+    b[a] = lo[a];
+    f[a] = 0.0f;
+    d[a] = 0.0f;
+    if (!(hi[a] > lo[a])) continue;
+    b[a] = clamp(floor(position[a]), lo[a], hi[a] - 1.0f);
+    f[a] = clamp(position[a] - b[a], 0.0f, 1.0f);
+    d[a] = 1.0f;
+  }
+  *base = (float3)(b[0], b[1], b[2]);
+  *fraction = (float3)(f[0], f[1], f[2]);
+  *step = (float3)(d[0], d[1], d[2]);
+}
+
+#if VL3_GRADIENT == 1
+/* The stored gradients at the cell's corners blended like the data (gradients.hpp's
+   interpolatedGradient); positions are brick-local, as the gradient volume. */
+static float3 gradientAt(const Sampler* s, VolumeData volume, const Vl3Frame* frame, const EffectsRay* e, float3 p) {
+#if VL3_NEAREST
+  p = floor(p + (float3)(0.5f)); /* nearest-point sampling reads the nearest voxel's gradient */
+#endif
+  float3 base, f, d;
+  latticeCell(e, p, &base, &f, &d);
+  const VL3_INDEX strideY = (VL3_INDEX)frame->dims[0], strideZ = strideY * (VL3_INDEX)frame->dims[1];
+  const VL3_INDEX o = (VL3_INDEX)base.x + strideY * (VL3_INDEX)base.y + strideZ * (VL3_INDEX)base.z;
+  const VL3_INDEX dx = (VL3_INDEX)d.x, dy = (VL3_INDEX)d.y * strideY, dz = (VL3_INDEX)d.z * strideZ;
+#define VL3_CORNER(offset) convert_float3(e->gradients[o + (offset)].xyz)
+  const float3 c00 = mix(VL3_CORNER(0), VL3_CORNER(dx), f.x), c10 = mix(VL3_CORNER(dy), VL3_CORNER(dy + dx), f.x);
+  const float3 c01 = mix(VL3_CORNER(dz), VL3_CORNER(dz + dx), f.x);
+  const float3 c11 = mix(VL3_CORNER(dz + dy), VL3_CORNER(dz + dy + dx), f.x);
+#undef VL3_CORNER
+  return mix(mix(c00, c10, f.y), mix(c01, c11, f.y), f.z) * e->fx->gradientScale;
+}
+#elif VL3_GRADIENT == 2
+/* The value at a lattice point: the voxel itself (the exact path), the texel, or the sparse
+   field's point. */
+static float latticeValue(const Sampler* s, VolumeData volume, const Vl3Frame* frame, float3 q) {
+#if VL3_SPARSE
+  return sampleVolume(s, volume, frame, q);
+#elif VL3_FILTERED
+  const int4 texel = (int4)((int)q.x, (int)q.y, (int)q.z, 0);
+  return read_imagef(volume, CLK_NORMALIZED_COORDS_FALSE | CLK_ADDRESS_CLAMP_TO_EDGE | CLK_FILTER_NEAREST, texel).x *
+             s->valueScale +
+         s->valueOffset;
+#else
+  const VL3_INDEX strideY = (VL3_INDEX)frame->dims[0], strideZ = strideY * (VL3_INDEX)frame->dims[1];
+  return (float)volume[(VL3_INDEX)q.x + strideY * (VL3_INDEX)q.y + strideZ * (VL3_INDEX)q.z];
+#endif
+}
+
+/* The derivative of p's trilinear cell from its eight corners (gradients.hpp's
+   trilinearGradient); zero if a corner is not finite. */
+static float3 gradientAt(const Sampler* s, VolumeData volume, const Vl3Frame* frame, const EffectsRay* e, float3 p) {
+  float3 base, f, d;
+  latticeCell(e, p, &base, &f, &d);
+  float c[2][2][2];
+  for (int z = 0; z < 2; ++z)
+    for (int y = 0; y < 2; ++y)
+      for (int x = 0; x < 2; ++x) {
+        c[z][y][x] = latticeValue(s, volume, frame, base + (float3)((float)x, (float)y, (float)z) * d);
+        if (!isfinite(c[z][y][x])) return (float3)(0.0f);
+      }
+  const float gx = mix(mix(c[0][0][1] - c[0][0][0], c[0][1][1] - c[0][1][0], f.y),
+                       mix(c[1][0][1] - c[1][0][0], c[1][1][1] - c[1][1][0], f.y), f.z);
+  const float gy = mix(mix(c[0][1][0] - c[0][0][0], c[0][1][1] - c[0][0][1], f.x),
+                       mix(c[1][1][0] - c[1][0][0], c[1][1][1] - c[1][0][1], f.x), f.z);
+  const float gz = mix(mix(c[1][0][0] - c[0][0][0], c[1][0][1] - c[0][0][1], f.x),
+                       mix(c[1][1][0] - c[0][1][0], c[1][1][1] - c[0][1][1], f.x), f.y);
+  return (float3)(gx, gy, gz);
+}
+#else
 /* Central differences one voxel either side, taps clamped into the volume (core's centralGradient). */
 static float3 gradientAt(const Sampler* s, VolumeData volume, const Vl3Frame* frame, const EffectsRay* e, float3 p) {
   const float position[3] = {p.x, p.y, p.z}, lo[3] = {e->lo.x, e->lo.y, e->lo.z}, hi[3] = {e->hi.x, e->hi.y, e->hi.z};
@@ -331,6 +409,7 @@ static float3 gradientAt(const Sampler* s, VolumeData volume, const Vl3Frame* fr
   }
   return (float3)(g[0], g[1], g[2]);
 }
+#endif
 
 /* Blinn-Phong of a premultiplied colour, lit from both sides, for an index-space gradient g
    (core's shadePremultiplied). */
@@ -619,7 +698,7 @@ __kernel void vl3_raycast(VolumeData volume, __global const float4* table, __glo
                           __global float4* image, __global uint* counters, const Vl3Frame frame,
                           const Vl3RaySetup setup, __global const int* pageBrick, __global const float* pageValue,
                           const Vl3Levels levels, __global const Vl3Effects* effects,
-                          __global const float4* preTable) {
+                          __global const float4* preTable, __global const short4* gradients) {
   __local uint groupSamples, groupTerminated, groupSkipped, groupTiles;
   const bool leader = get_local_id(0) == 0 && get_local_id(1) == 0;
   if (leader) {
@@ -674,6 +753,7 @@ __kernel void vl3_raycast(VolumeData volume, __global const float4* table, __glo
       EffectsRay e;
       e.fx = effects;
       e.preTable = preTable;
+      e.gradients = gradients;
       const float dataLo[3] = {(float)setup.dataLo[0], (float)setup.dataLo[1], (float)setup.dataLo[2]};
       for (int i = 0; i < effects->planeCount && i < VL3_MAX_PLANES; ++i) {
         for (int a = 0; a < 3; ++a) e.planes[i][a] = effects->planes[i][a];

@@ -14,6 +14,7 @@
 
 #include "vl3/names.hpp"
 #include "vl3/render/device/layout.h"
+#include "vl3/render/gradients.hpp"
 #include "vl3/render/sampling.hpp"
 #include "vl3/render/transfer_function.hpp"
 #include "vl3/renderer.hpp"
@@ -33,9 +34,10 @@ struct Light {
   double intensity = 1.0;
 };
 
-// Blinn-Phong on the volume's gradient (central differences), lit from both sides.
+// Blinn-Phong on the volume's gradient (gradients.hpp), lit from both sides.
 struct Shading {
   bool enabled = false;
+  GradientMethod gradient = GradientMethod::Auto;
   double ambient = 0.3, diffuse = 0.7, specular = 0.2, shininess = 32.0;
   double gradientThreshold = 0.0;  // data units per voxel: weaker gradients keep the unshaded colour
   std::vector<Light> lights;       // empty: one headlight
@@ -80,8 +82,10 @@ inline const Effects* activeEffects(const RenderParams& params) {
 
 // The variant's compile-time names, as the device kernels and shaders test them: VL3_EFFECTS,
 // and with it VL3_MODE (0 emission-absorption, 1 MIP, 2 isosurface), VL3_SHADE, VL3_CLIP,
-// VL3_JITTER and VL3_PREINT; all 0 for null.
-std::vector<std::pair<std::string, int>> effectDefines(const Effects* effects);
+// VL3_JITTER, VL3_PREINT and VL3_GRADIENT (0 central, 1 precomputed, 2 trilinear: `gradient`,
+// the method chooseGradient gave); all 0 for null.
+std::vector<std::pair<std::string, int>> effectDefines(const Effects* effects,
+                                                       GradientMethod gradient = GradientMethod::Central);
 
 // The per-pixel ray offset in [0, 1) of a sample, from an integer hash of seed and pixel:
 // a multiple of 2^-24, so float and double backends start the same rays at the same place.
@@ -257,8 +261,10 @@ struct DeviceEffectsData {
   // The table's float entries, or one zero entry to bind in its place.
   const std::vector<glm::vec4>& preIntegratedEntries() const;
 };
+// `gradients`: the precomputed gradient volume the device reads (its scale goes to the constants).
 DeviceEffectsData deviceEffectsData(const Effects* effects, const Geometry& global, const TransferFunction& tf,
-                                    double dt, double unitDistance, const std::string& backend);
+                                    double dt, double unitDistance, const std::string& backend,
+                                    const GradientVolume* gradients = nullptr);
 
 // Throws vl3::Error when effects cannot be rendered as asked: MIP split into more than one
 // block (the "over" compositors would blend maxima), pre-integration outside emission-absorption.
