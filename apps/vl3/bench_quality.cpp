@@ -89,7 +89,14 @@ std::vector<std::pair<std::string, Effects>> singleEffects(const Scene& scene, c
   Effects shade;
   shade.shading = scene.effects.shading;
   shade.shading.enabled = true;
-  list.emplace_back("shade", shade);
+  list.emplace_back("shade", shade);  // the scene's gradient rule (auto unless it names one)
+  for (const GradientMethod method :
+       {GradientMethod::Central, GradientMethod::Precomputed, GradientMethod::Trilinear}) {
+    if (method == shade.shading.gradient || (method == GradientMethod::Precomputed && loaded.volume.sparse())) continue;
+    Effects rule = shade;
+    rule.shading.gradient = method;
+    list.emplace_back(std::string("shade (") + gradientMethodName(method) + ")", rule);
+  }
   Effects mip;
   mip.mode = RayMode::MaximumIntensity;
   list.emplace_back("mip", mip);

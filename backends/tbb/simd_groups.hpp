@@ -13,8 +13,8 @@ namespace {
 
 // Composites groups of `Lanes` samples from `sampleGroupAt(j0, jLast, group)` front to back
 // (jLast: the run's last sample). Sample by sample, whatever the lanes, so both paths give the
-// same values in the same order.
-template <int Lanes, class GroupSampler>
+// same values in the same order. Shaded: each colour lit by its lane's lightScale and lightAdd.
+template <int Lanes, bool Shaded = false, class GroupSampler>
 RunEnd marchGroups(const GroupSampler& sampleGroupAt, std::int64_t& first, std::int64_t last, const TableView& table,
                    float minTransmittance, RayState& state) {
   __m128 colour = _mm_load_ps(state.colour);
@@ -34,7 +34,14 @@ RunEnd marchGroups(const GroupSampler& sampleGroupAt, std::int64_t& first, std::
       if (!(group.finiteMask >> l & 1u)) continue;  // non-finite data is transparent
       const float* e = table.entries + 4 * group.index[l];
       const __m128 a = _mm_loadu_ps(e), b = _mm_loadu_ps(e + 4);
-      const __m128 c = _mm_fmadd_ps(_mm_set1_ps(group.fraction[l]), _mm_sub_ps(b, a), a);
+      __m128 c = _mm_fmadd_ps(_mm_set1_ps(group.fraction[l]), _mm_sub_ps(b, a), a);
+      if constexpr (Shaded) {  // rgb * scale + alpha * add, at most alpha; alpha kept
+        const __m128 alpha = _mm_shuffle_ps(c, c, _MM_SHUFFLE(3, 3, 3, 3));
+        const __m128 lit = _mm_min_ps(
+            _mm_fmadd_ps(c, _mm_set1_ps(group.lightScale[l]), _mm_mul_ps(alpha, _mm_set1_ps(group.lightAdd[l]))),
+            alpha);
+        c = _mm_blend_ps(lit, c, 0x8);
+      }
       colour = _mm_fmadd_ps(_mm_set1_ps(transmittance), c, colour);
       // T - T a, not T (1 - a): 1 - a rounds the same way at every sample of a thin medium,
       // a bias that grows with the sample count; T a rounds relative to itself.

@@ -3,6 +3,7 @@
 #include "simd_march.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <type_traits>
 
 #if defined(__x86_64__)
@@ -81,16 +82,27 @@ inline __m256 laneSamples(float j0) {
   return _mm256_add_ps(_mm256_set1_ps(j0), _mm256_setr_ps(0, 1, 2, 3, 4, 5, 6, 7));
 }
 
-// Positions start + j * delta of the lanes' samples j: base index clamped to [0, n - 2] per
-// axis and the fraction from it (the scalar samplers' rule).
+// The lanes' positions p: base index clamped to [0, n - 2] per axis and the fraction from it
+// (the scalar samplers' rule).
+inline void cellsAt(const __m256 p[3], const std::int32_t last[3], __m256i index[3], __m256 fraction[3]) {
+  for (int a = 0; a < 3; ++a) {
+    index[a] = _mm256_min_epi32(_mm256_max_epi32(_mm256_cvttps_epi32(p[a]), _mm256_setzero_si256()),
+                                _mm256_set1_epi32(last[a]));
+    fraction[a] = _mm256_sub_ps(p[a], _mm256_cvtepi32_ps(index[a]));
+  }
+}
+
+// Positions start + j * delta of the lanes' samples j, and their cells.
+inline void latticePositions(const float start[3], const float delta[3], __m256 j, const std::int32_t last[3],
+                             __m256i index[3], __m256 fraction[3], __m256 p[3]) {
+  for (int a = 0; a < 3; ++a) p[a] = _mm256_fmadd_ps(j, _mm256_set1_ps(delta[a]), _mm256_set1_ps(start[a]));
+  cellsAt(p, last, index, fraction);
+}
+
 inline void latticePositions(const float start[3], const float delta[3], __m256 j, const std::int32_t last[3],
                              __m256i index[3], __m256 fraction[3]) {
-  for (int a = 0; a < 3; ++a) {
-    const __m256 p = _mm256_fmadd_ps(j, _mm256_set1_ps(delta[a]), _mm256_set1_ps(start[a]));
-    index[a] =
-        _mm256_min_epi32(_mm256_max_epi32(_mm256_cvttps_epi32(p), _mm256_setzero_si256()), _mm256_set1_epi32(last[a]));
-    fraction[a] = _mm256_sub_ps(p, _mm256_cvtepi32_ps(index[a]));
-  }
+  __m256 p[3];
+  latticePositions(start, delta, j, last, index, fraction, p);
 }
 
 // Eight interpolated values as table positions; non-finite lanes are flagged and get a safe one.
@@ -146,29 +158,17 @@ void sampleSparseGroup(const SparseSimdLayout& layout, const float start[3], con
   toTable(v, tableLo, tableScale, tableLast, out);
 }
 
-}  // namespace
-
+// The eight corners of each lane's cell at base offset o00 (false, and nothing read, where a
+// 32-bit gather of narrow voxels would read past the data).
 template <class T>
-void sampleGroup(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3], float j0,
-                 float tableLo, float tableScale, float tableLast, SampleGroup& out) {
-  __m256i index[3];
-  __m256 fraction[3];
-  latticePositions(start, delta, laneSamples(j0), layout.last, index, fraction);
-  const __m256i o00 =
-      _mm256_add_epi32(index[0], _mm256_add_epi32(_mm256_mullo_epi32(index[1], _mm256_set1_epi32(layout.strideY)),
-                                                  _mm256_mullo_epi32(index[2], _mm256_set1_epi32(layout.strideZ))));
+bool gatherCell(const T* voxels, const SimdLayout& layout, __m256i o00, Corners& c) {
   const __m256i o10 = _mm256_add_epi32(o00, _mm256_set1_epi32(layout.strideY));
   const __m256i o01 = _mm256_add_epi32(o00, _mm256_set1_epi32(layout.strideZ));
   const __m256i o11 = _mm256_add_epi32(o01, _mm256_set1_epi32(layout.strideY));
   if constexpr (sizeof(T) < 4) {
     const __m256i beyond = _mm256_cmpgt_epi32(o11, _mm256_set1_epi32(static_cast<int>(layout.lastSafeOffset)));
-    if (_mm256_movemask_epi8(beyond) != 0) {
-      out.needsScalar = true;
-      return;
-    }
+    if (_mm256_movemask_epi8(beyond) != 0) return false;
   }
-  out.needsScalar = false;
-  Corners c;
   if constexpr (std::is_same_v<T, float>) {  // one lane split, four rows at their strides
     const FloatPairGather pairs(o00);
     pairs(voxels, c.c000, c.c100);
@@ -181,10 +181,196 @@ void sampleGroup(const T* voxels, const SimdLayout& layout, const float start[3]
     gatherPair(voxels, o01, c.c001, c.c101);
     gatherPair(voxels, o11, c.c011, c.c111);
   }
+  return true;
+}
+
+inline __m256i baseOffset(const SimdLayout& layout, const __m256i index[3]) {
+  return _mm256_add_epi32(index[0], _mm256_add_epi32(_mm256_mullo_epi32(index[1], _mm256_set1_epi32(layout.strideY)),
+                                                     _mm256_mullo_epi32(index[2], _mm256_set1_epi32(layout.strideZ))));
+}
+
+inline __m256 blendCell(const Corners& c, const __m256 fraction[3]) {
   const __m256 c00 = lerp(c.c000, c.c100, fraction[0]), c10 = lerp(c.c010, c.c110, fraction[0]);
   const __m256 c01 = lerp(c.c001, c.c101, fraction[0]), c11 = lerp(c.c011, c.c111, fraction[0]);
-  const __m256 v = lerp(lerp(c00, c10, fraction[1]), lerp(c01, c11, fraction[1]), fraction[2]);
-  toTable(v, tableLo, tableScale, tableLast, out);
+  return lerp(lerp(c00, c10, fraction[1]), lerp(c01, c11, fraction[1]), fraction[2]);
+}
+
+inline __m256 absolute(__m256 x) { return _mm256_andnot_ps(_mm256_set1_ps(-0.0f), x); }
+// Lanes where x is finite, as a mask: x - x is 0 only there.
+inline __m256 finiteLanes(__m256 x) { return _mm256_cmp_ps(_mm256_sub_ps(x, x), _mm256_setzero_ps(), _CMP_EQ_OQ); }
+
+// The derivative of each lane's cell from its corners (gradients.hpp's trilinearGradient).
+inline void cellGradient(const Corners& c, const __m256 f[3], __m256 g[3]) {
+  g[0] = lerp(lerp(_mm256_sub_ps(c.c100, c.c000), _mm256_sub_ps(c.c110, c.c010), f[1]),
+              lerp(_mm256_sub_ps(c.c101, c.c001), _mm256_sub_ps(c.c111, c.c011), f[1]), f[2]);
+  g[1] = lerp(lerp(_mm256_sub_ps(c.c010, c.c000), _mm256_sub_ps(c.c110, c.c100), f[0]),
+              lerp(_mm256_sub_ps(c.c011, c.c001), _mm256_sub_ps(c.c111, c.c101), f[0]), f[2]);
+  g[2] = lerp(lerp(_mm256_sub_ps(c.c001, c.c000), _mm256_sub_ps(c.c101, c.c100), f[0]),
+              lerp(_mm256_sub_ps(c.c011, c.c010), _mm256_sub_ps(c.c111, c.c110), f[0]), f[1]);
+}
+
+// Eight voxels' stored gradients (16-bit x, y, z, 0 each) at `offset`, as floats.
+inline void gatherStoredGradients(const std::int16_t* gradients, __m256i offset, __m256 g[3]) {
+  const auto* words = reinterpret_cast<const long long*>(gradients);
+  const __m256i first = _mm256_i32gather_epi64(words, _mm256_castsi256_si128(offset), 8);
+  const __m256i second = _mm256_i32gather_epi64(words, _mm256_extracti128_si256(offset, 1), 8);
+  // Each 64-bit voxel: its low 32 bits hold x and y, its high ones z and 0.
+  const __m256i split = _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7);
+  const __m256i a = _mm256_permutevar8x32_epi32(first, split), b = _mm256_permutevar8x32_epi32(second, split);
+  const __m256i xy = _mm256_permute2x128_si256(a, b, 0x20), z0 = _mm256_permute2x128_si256(a, b, 0x31);
+  g[0] = _mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(xy, 16), 16));
+  g[1] = _mm256_cvtepi32_ps(_mm256_srai_epi32(xy, 16));
+  g[2] = _mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(z0, 16), 16));
+}
+
+// The stored gradients at each lane's cell corners, blended (gradients.hpp's interpolatedGradient).
+inline void storedGradient(const SimdLayout& layout, const ShadeView& shade, __m256i o00, const __m256 f[3],
+                           __m256 g[3]) {
+  const int dy = layout.strideY, dz = layout.strideZ;
+  const int offsets[8] = {0, 1, dy, dy + 1, dz, dz + 1, dz + dy, dz + dy + 1};  // x + 2 y + 4 z
+  __m256 corner[8][3];
+  for (int k = 0; k < 8; ++k)
+    gatherStoredGradients(shade.gradients, _mm256_add_epi32(o00, _mm256_set1_epi32(offsets[k])), corner[k]);
+  const __m256 scale = _mm256_set1_ps(shade.gradientScale);
+  for (int a = 0; a < 3; ++a) {
+    const __m256 c00 = lerp(corner[0][a], corner[1][a], f[0]), c10 = lerp(corner[2][a], corner[3][a], f[0]);
+    const __m256 c01 = lerp(corner[4][a], corner[5][a], f[0]), c11 = lerp(corner[6][a], corner[7][a], f[0]);
+    g[a] = _mm256_mul_ps(lerp(lerp(c00, c10, f[1]), lerp(c01, c11, f[1]), f[2]), scale);
+  }
+}
+
+// Central differences of the interpolant one voxel either side of each lane's p, the taps clamped
+// into the volume (effects.hpp's centralGradient); false where a tap's gathers would overrun.
+template <class T>
+bool centralGradient8(const T* voxels, const SimdLayout& layout, const ShadeView& shade, const __m256 p[3],
+                      __m256 g[3]) {
+  const __m256 every = _mm256_castsi256_ps(_mm256_set1_epi32(-1));
+  __m256 finite = every;
+  for (int a = 0; a < 3; ++a) {
+    __m256 value[2];
+    __m256 tap[2];
+    for (int side = 0; side < 2; ++side) {
+      __m256 q[3] = {p[0], p[1], p[2]};
+      q[a] = _mm256_min_ps(
+          _mm256_max_ps(_mm256_add_ps(p[a], _mm256_set1_ps(side ? 1.0f : -1.0f)), _mm256_set1_ps(shade.lo[a])),
+          _mm256_set1_ps(shade.hi[a]));
+      tap[side] = q[a];
+      __m256i index[3];
+      __m256 fraction[3];
+      cellsAt(q, layout.last, index, fraction);
+      Corners c;
+      if (!gatherCell(voxels, layout, baseOffset(layout, index), c)) return false;
+      value[side] = blendCell(c, fraction);
+    }
+    const __m256 span = _mm256_sub_ps(tap[1], tap[0]);
+    const __m256 difference = _mm256_div_ps(_mm256_sub_ps(value[1], value[0]), span);
+    const __m256 spanned = _mm256_cmp_ps(span, _mm256_setzero_ps(), _CMP_GT_OQ);
+    finite = _mm256_and_ps(finite, _mm256_or_ps(finiteLanes(difference), _mm256_andnot_ps(spanned, every)));
+    g[a] = _mm256_and_ps(difference, spanned);  // a flat axis has no gradient
+  }
+  for (int a = 0; a < 3; ++a) g[a] = _mm256_and_ps(g[a], finite);  // a non-finite tap: no gradient at all
+  return true;
+}
+
+inline __m256 powerOf(__m256 x, const ShadeView& shade) {
+  if (shade.wholeShininess >= 0) {  // by squaring: a few multiplies, not a transcendental
+    __m256 result = _mm256_set1_ps(1.0f), base = x;
+    for (int e = shade.wholeShininess; e > 0; e >>= 1) {
+      if (e & 1) result = _mm256_mul_ps(result, base);
+      base = _mm256_mul_ps(base, base);
+    }
+    return result;
+  }
+  alignas(32) float lanes[8];
+  _mm256_store_ps(lanes, x);
+  for (float& lane : lanes) lane = std::pow(lane, shade.shininess);
+  return _mm256_load_ps(lanes);
+}
+
+// Blinn-Phong in lanes (effects.hpp's shadePremultiplied): lit = min(rgb * scale + alpha * add,
+// alpha); scale 1 and add 0 where the gradient is zero, not finite or below the threshold.
+inline void lightGroup(const ShadeView& shade, const __m256 g[3], float lightScale[8], float lightAdd[8]) {
+  const __m256 magnitude =
+      _mm256_sqrt_ps(_mm256_fmadd_ps(g[0], g[0], _mm256_fmadd_ps(g[1], g[1], _mm256_mul_ps(g[2], g[2]))));
+  const __m256 lit = _mm256_and_ps(_mm256_cmp_ps(magnitude, _mm256_setzero_ps(), _CMP_GT_OQ),
+                                   _mm256_cmp_ps(magnitude, _mm256_set1_ps(shade.threshold), _CMP_GE_OQ));
+  __m256 w[3];
+  for (int a = 0; a < 3; ++a) w[a] = _mm256_mul_ps(g[a], _mm256_set1_ps(shade.inverseSpacing[a]));
+  const __m256 inverse = _mm256_div_ps(
+      _mm256_set1_ps(1.0f),
+      _mm256_sqrt_ps(_mm256_fmadd_ps(w[0], w[0], _mm256_fmadd_ps(w[1], w[1], _mm256_mul_ps(w[2], w[2])))));
+  for (auto& component : w) component = _mm256_mul_ps(component, inverse);
+  __m256 diffuse = _mm256_setzero_ps(), specular = _mm256_setzero_ps();
+  for (int i = 0; i < shade.lightCount; ++i) {
+    auto dot = [&](const float d[3]) {
+      return absolute(
+          _mm256_fmadd_ps(w[0], _mm256_set1_ps(d[0]),
+                          _mm256_fmadd_ps(w[1], _mm256_set1_ps(d[1]), _mm256_mul_ps(w[2], _mm256_set1_ps(d[2])))));
+    };
+    const __m256 intensity = _mm256_set1_ps(shade.intensity[i]);
+    diffuse = _mm256_fmadd_ps(intensity, dot(shade.toLight[i]), diffuse);
+    specular = _mm256_fmadd_ps(intensity, powerOf(dot(shade.halfway[i]), shade), specular);
+  }
+  const __m256 scale = _mm256_fmadd_ps(_mm256_set1_ps(shade.diffuse), diffuse, _mm256_set1_ps(shade.ambient));
+  const __m256 add = _mm256_mul_ps(_mm256_set1_ps(shade.specular), specular);
+  _mm256_store_ps(lightScale, _mm256_blendv_ps(_mm256_set1_ps(1.0f), scale, lit));
+  _mm256_store_ps(lightAdd, _mm256_and_ps(add, lit));
+}
+
+// Samples j0 .. j0 + 7 with their lighting.
+template <class T>
+void sampleShadedGroup(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3], float j0,
+                       const TableView& table, const ShadeView& shade, SampleGroup& out) {
+  __m256i index[3];
+  __m256 fraction[3], p[3];
+  latticePositions(start, delta, laneSamples(j0), layout.last, index, fraction, p);
+  const __m256i o00 = baseOffset(layout, index);
+  Corners c;
+  out.needsScalar = !gatherCell(voxels, layout, o00, c);
+  if (out.needsScalar) return;
+  toTable(blendCell(c, fraction), table.lo, table.scale, table.last, out);
+  // A group whose samples are all transparent adds nothing lit: no gradient, no lighting.
+  const __m256i entry = _mm256_slli_epi32(_mm256_load_si256(reinterpret_cast<const __m256i*>(out.index)), 2);
+  const __m256 alpha = lerp(_mm256_i32gather_ps(table.entries + 3, entry, 4),
+                            _mm256_i32gather_ps(table.entries + 7, entry, 4), _mm256_load_ps(out.fraction));
+  if (_mm256_movemask_ps(_mm256_cmp_ps(alpha, _mm256_setzero_ps(), _CMP_GT_OQ)) == 0) {
+    _mm256_store_ps(out.lightScale, _mm256_set1_ps(1.0f));
+    _mm256_store_ps(out.lightAdd, _mm256_setzero_ps());
+    return;
+  }
+  __m256 g[3] = {_mm256_setzero_ps(), _mm256_setzero_ps(), _mm256_setzero_ps()};
+  switch (shade.gradient) {
+    case SimdGradient::Trilinear: {
+      cellGradient(c, fraction, g);
+      const __m256 finite = finiteLanes(_mm256_add_ps(g[0], _mm256_add_ps(g[1], g[2])));
+      for (auto& component : g) component = _mm256_and_ps(component, finite);
+      break;
+    }
+    case SimdGradient::Precomputed:
+      storedGradient(layout, shade, o00, fraction, g);
+      break;
+    case SimdGradient::Central:
+      if (!centralGradient8(voxels, layout, shade, p, g)) {
+        out.needsScalar = true;
+        return;
+      }
+      break;
+  }
+  lightGroup(shade, g, out.lightScale, out.lightAdd);
+}
+
+}  // namespace
+
+template <class T>
+void sampleGroup(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3], float j0,
+                 float tableLo, float tableScale, float tableLast, SampleGroup& out) {
+  __m256i index[3];
+  __m256 fraction[3];
+  latticePositions(start, delta, laneSamples(j0), layout.last, index, fraction);
+  Corners c;
+  out.needsScalar = !gatherCell(voxels, layout, baseOffset(layout, index), c);
+  if (out.needsScalar) return;
+  toTable(blendCell(c, fraction), tableLo, tableScale, tableLast, out);
 }
 
 template <class T>
@@ -195,6 +381,16 @@ RunEnd marchRun(const T* voxels, const SimdLayout& layout, const float start[3],
     sampleGroup(voxels, layout, start, delta, j0, table.lo, table.scale, table.last, group);
   };
   return marchGroups<8>(sample, first, last, table, minTransmittance, state);
+}
+
+template <class T>
+RunEnd marchShadedRun(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
+                      std::int64_t& first, std::int64_t last, const TableView& table, const ShadeView& shade,
+                      float minTransmittance, RayState& state) {
+  auto sample = [&](float j0, float /*jLast*/, SampleGroup& group) {
+    sampleShadedGroup(voxels, layout, start, delta, j0, table, shade, group);
+  };
+  return marchGroups<8, true>(sample, first, last, table, minTransmittance, state);
 }
 
 RunEnd marchSparseRun(const SparseSimdLayout& layout, const float start[3], const float delta[3], std::int64_t& first,
@@ -210,7 +406,9 @@ RunEnd marchSparseRun(const SparseSimdLayout& layout, const float start[3], cons
   template void sampleGroup<T>(const T*, const SimdLayout&, const float[3], const float[3], float, float, float, \
                                float, SampleGroup&);                                                             \
   template RunEnd marchRun<T>(const T*, const SimdLayout&, const float[3], const float[3], std::int64_t&,        \
-                              std::int64_t, const TableView&, float, RayState&);
+                              std::int64_t, const TableView&, float, RayState&);                                 \
+  template RunEnd marchShadedRun<T>(const T*, const SimdLayout&, const float[3], const float[3], std::int64_t&,  \
+                                    std::int64_t, const TableView&, const ShadeView&, float, RayState&);
 VL3_SIMD_VOXEL_TYPES(VL3_INSTANTIATE)
 #undef VL3_INSTANTIATE
 #endif

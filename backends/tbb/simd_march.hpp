@@ -51,11 +51,14 @@ struct SparseSimdLayout {
 };
 SparseSimdLayout sparseSimdLayout(const SparseField& field);
 
-// A group of samples: the table position (index and fraction) of each, and which are finite.
+// A group of samples: the table position (index and fraction) of each, and which are finite;
+// shaded groups also carry each sample's lighting, lit = min(rgb * lightScale + alpha * lightAdd, alpha).
 template <int Lanes>
 struct SampleGroupOf {
   alignas(64) std::int32_t index[Lanes];
   alignas(64) float fraction[Lanes];
+  alignas(64) float lightScale[Lanes];
+  alignas(64) float lightAdd[Lanes];
   unsigned finiteMask = (1u << Lanes) - 1;
   bool needsScalar = false;  // a gather would read past the data: redo this group in scalar code
 };
@@ -93,6 +96,31 @@ template <class T>
 RunEnd marchRun16(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
                   std::int64_t& first, std::int64_t last, const TableView& table, float minTransmittance,
                   RayState& state);
+
+// Shading inside the AVX2 march (emission-absorption with Blinn-Phong and no other effect on
+// samples): the gradient by the scene's rule from the group's own gathers, the lighting in
+// lanes. The rules are gradients.hpp's and effects.hpp's shadePremultiplied, in other rounding.
+enum class SimdGradient { Central, Precomputed, Trilinear };
+inline constexpr int kSimdLights = 8;
+struct ShadeView {
+  SimdGradient gradient = SimdGradient::Trilinear;
+  const std::int16_t* gradients = nullptr;  // precomputed: the block's x, y, z, 0 a voxel
+  float gradientScale = 0.0f;
+  float lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};  // the volume's index bounds, block-local (central's taps)
+  float inverseSpacing[3] = {1, 1, 1};
+  float ambient = 0, diffuse = 0, specular = 0, threshold = 0, shininess = 0;
+  int wholeShininess = -1;  // the shininess when it is a whole number up to 1024 (powers by squaring)
+  int lightCount = 0;
+  // Per ray: the unit direction toward each light, the halfway vector to the eye, the intensity.
+  float toLight[kSimdLights][3], halfway[kSimdLights][3], intensity[kSimdLights];
+};
+
+// marchRun with shading; on NeedsScalar (a gather, a central tap included, would overrun) the
+// group of up to 8 samples at `first` is the caller's to do in scalar code.
+template <class T>
+RunEnd marchShadedRun(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
+                      std::int64_t& first, std::int64_t last, const TableView& table, const ShadeView& shade,
+                      float minTransmittance, RayState& state);
 
 // marchRun over a sparse field's bricks (global index coordinates); never NeedsScalar.
 RunEnd marchSparseRun(const SparseSimdLayout& layout, const float start[3], const float delta[3], std::int64_t& first,

@@ -156,6 +156,63 @@ TbbEffects tbbEffects(const Effects& effects, const Geometry& global, const glm:
   return fx;
 }
 
+// A shaded ray in the SIMD march: the frame's effects, the direction back to the eye, and the
+// march's view of both (its lights set for this ray).
+struct ShadedRay {
+  const TbbEffects& fx;
+  glm::vec3 toEye;
+  tbb_backend::ShadeView view;
+};
+
+// The frame's part of the march's shading view (shading only: no clip planes, no
+// pre-integration, emission-absorption, at most kSimdLights lights, a dense block).
+tbb_backend::ShadeView shadeView(const TbbEffects& fx) {
+  tbb_backend::ShadeView view;
+  view.gradient = fx.gradient == GradientMethod::Precomputed ? tbb_backend::SimdGradient::Precomputed
+                  : fx.gradient == GradientMethod::Trilinear ? tbb_backend::SimdGradient::Trilinear
+                                                             : tbb_backend::SimdGradient::Central;
+  if (fx.gradients) {
+    view.gradients = fx.gradients->components.data();
+    view.gradientScale = static_cast<float>(fx.gradients->scale);
+  }
+  for (int a = 0; a < 3; ++a) {
+    view.lo[a] = fx.lo[a];
+    view.hi[a] = fx.hi[a];
+    view.inverseSpacing[a] = 1.0f / fx.spacing[a];
+  }
+  const Shading& shading = fx.effects->shading;
+  view.ambient = static_cast<float>(shading.ambient);
+  view.diffuse = static_cast<float>(shading.diffuse);
+  view.specular = static_cast<float>(shading.specular);
+  view.threshold = static_cast<float>(shading.gradientThreshold);
+  view.shininess = static_cast<float>(shading.shininess);
+  if (shading.shininess == std::floor(shading.shininess) && shading.shininess <= 1024.0)
+    view.wholeShininess = static_cast<int>(shading.shininess);
+  view.lightCount = static_cast<int>(fx.lights.size());
+  return view;
+}
+
+// This ray's lights: toward each (a headlight: toward the eye) and halfway to the eye.
+void aimLights(tbb_backend::ShadeView& view, const TbbEffects& fx, const glm::vec3& toEye) {
+  for (std::size_t i = 0; i < fx.lights.size(); ++i) {
+    const glm::vec4& light = fx.lights[i];
+    const glm::vec3 toLight = light.x == 0.0f && light.y == 0.0f && light.z == 0.0f ? toEye : glm::vec3(light);
+    const glm::vec3 halfway = glm::normalize(toLight + toEye);
+    for (int a = 0; a < 3; ++a) {
+      view.toLight[i][a] = toLight[a];
+      view.halfway[i][a] = halfway[a];
+    }
+    view.intensity[i] = light.w;
+  }
+}
+
+// Whether the SIMD march shades this frame itself (else the scalar effects path does).
+bool shadesInMarch(const TbbEffects& fx) {
+  const Effects& e = *fx.effects;
+  return e.shading.enabled && e.mode == RayMode::EmissionAbsorption && e.clipPlanes.empty() && !e.preIntegrated &&
+         fx.lights.size() <= static_cast<std::size_t>(tbb_backend::kSimdLights) && !fx.nearest;
+}
+
 // Calls f with the ray mode and shading as compile-time constants: one variant per pair.
 template <class F>
 auto withEffectVariant(const Effects& effects, const F& f) {
@@ -217,7 +274,11 @@ class TbbRenderer final : public Renderer {
     // The AVX2 samplers interpolate; nearest-point sampling takes the scalar path.
     const bool nearest = params.interpolation == Interpolation::Nearest;
     simdThisRender_ = useSimd_ && !nearest;
-    path_ = pathOf(fxPointer && fxPointer->effects->actsOnSamples());
+    const bool simdType =
+        dispatchVoxelType(block_.data.type(), [](auto tag) { return kSimdType<typename decltype(tag)::type>; });
+    shadeInMarch_ = fxPointer && simdThisRender_ && !block_.data.sparse() && simdType && shadesInMarch(*fxPointer);
+    if (shadeInMarch_) shadeView_ = shadeView(*fxPointer);
+    path_ = shadeInMarch_ ? "avx2" : pathOf(fxPointer && fxPointer->effects->actsOnSamples());
     Counters total = block_.data.sparse() ? renderWith<float>(SparseSampler(*block_.data.sparse(), nearest), lo, camera,
                                                               params, table, dt, image, fxPointer)
                                           : dispatchVoxelType(block_.data.type(), [&](auto tag) {
@@ -277,9 +338,14 @@ class TbbRenderer final : public Renderer {
                 LatticeRay ray = toLattice(worldRay, block_.global, dt, camera.nearDistance);
                 if (fx && fx->effects->jitterSeed) jitterRay(ray, jitterFraction(*fx->effects->jitterSeed, x, y));
                 // Jitter alone only moves where rays start: the plain (AVX2) path takes it.
+                std::optional<ShadedRay> shaded;
+                if (shadeInMarch_) {
+                  shaded.emplace(ShadedRay{*fx, glm::vec3(-worldRay.direction), shadeView_});
+                  aimLights(shaded->view, *fx, shaded->toEye);
+                }
                 const Rgba colour =
-                    !fx || !fx->effects->actsOnSamples()
-                        ? castRay<T>(sampler, lo, ray, box, table, threshold, local)
+                    !fx || !fx->effects->actsOnSamples() || shaded
+                        ? castRay<T>(sampler, lo, ray, box, table, threshold, local, shaded ? &*shaded : nullptr)
                         : withEffectVariant(*fx->effects, [&](auto mode, auto shade) {
                             return castRayEffects<T, SamplerType, decltype(mode)::value, decltype(shade)::value>(
                                 sampler, lo, ray, glm::vec3(-worldRay.direction), box, table, threshold, *fx, local);
@@ -307,9 +373,11 @@ class TbbRenderer final : public Renderer {
   // of the others are composited front to back until the alpha threshold. Colour is
   // accumulated as C += T c, T *= 1 - a (the premultiplied "over"), which keeps the
   // loop-carried dependency to one multiply per sample.
+  // `shaded`: the SIMD march shades each sample (shadesInMarch), its scalar groups as the
+  // effects path does.
   template <class T, class SamplerType>
   Rgba castRay(const SamplerType& sampler, const glm::dvec3& lo, const LatticeRay& ray, const OwnedBox& box,
-               const SampleTable& table, float threshold, Counters& counters) const {
+               const SampleTable& table, float threshold, Counters& counters, const ShadedRay* shaded) const {
     const SampleSpan span = ownedSpan(ray, box);
     if (span.count() == 0) return Rgba(0.0f);
     // Sample positions relative to lo in float: p(j) = start + j * delta, j = k - first.
@@ -323,8 +391,15 @@ class TbbRenderer final : public Renderer {
 
     tbb_backend::RayState state;  // shared by the scalar and the AVX2 path
     // Composites the sample at table position (i, f); true once the ray is opaque enough.
-    auto composite = [&](int i, float f) {
-      const glm::vec4 c = entries[i] + f * (entries[i + 1] - entries[i]);
+    auto composite = [&](int i, float f, std::int64_t j) {
+      glm::vec4 c = entries[i] + f * (entries[i + 1] - entries[i]);
+      if (shaded && c.a > 0.0f) {
+        const glm::vec3 p = start + static_cast<float>(j) * delta;
+        c = glm::vec4(
+            shadePremultiplied<float>(glm::vec3(c), c.a, gradientOf(sampler, shaded->fx, p), shaded->fx.spacing,
+                                      shaded->toEye, shaded->fx.effects->shading, shaded->fx.lights),
+            c.a);
+      }
       for (int channel = 0; channel < 4; ++channel) state.colour[channel] += state.transmittance * c[channel];
       state.transmittance -= state.transmittance * c.a;  // see simd_march.cpp: T - T a
       ++state.taken;
@@ -338,7 +413,7 @@ class TbbRenderer final : public Renderer {
       }
       const float x = std::min(std::max((v - tableLo) * tableScale, 0.0f), tableLast);
       const int i = static_cast<int>(x);
-      return composite(i, x - static_cast<float>(i));
+      return composite(i, x - static_cast<float>(i), j);
     };
     auto finish = [&](bool terminated) {
       counters.samples += static_cast<double>(state.taken);
@@ -356,15 +431,20 @@ class TbbRenderer final : public Renderer {
       } else if constexpr (kSimdType<T>) {
         const T* voxels = block_.data.voxels<T>();
         auto avx2Run = [&](std::int64_t from, std::int64_t to) {
+          auto march = [&] {
+            return shaded ? tbb_backend::marchShadedRun(voxels, layout_, startArray, deltaArray, from, to, tableView,
+                                                        shaded->view, minTransmittance, state)
+                          : tbb_backend::marchRun(voxels, layout_, startArray, deltaArray, from, to, tableView,
+                                                  minTransmittance, state);
+          };
           auto end = tbb_backend::RunEnd::Done;
-          while ((end = tbb_backend::marchRun(voxels, layout_, startArray, deltaArray, from, to, tableView,
-                                              minTransmittance, state)) == tbb_backend::RunEnd::NeedsScalar)
+          while ((end = march()) == tbb_backend::RunEnd::NeedsScalar)
             // Near the very end of the data a 32-bit gather would overrun: that group runs in scalar code.
             for (const std::int64_t groupEnd = std::min(to, from + 7); from <= groupEnd; ++from)
               if (scalarSample(from)) return true;
           return end == tbb_backend::RunEnd::Opaque;
         };
-        if (simdThisRender_ && isa_ == tbb_backend::SimdIsa::Avx512) {
+        if (simdThisRender_ && isa_ == tbb_backend::SimdIsa::Avx512 && !shaded) {
           auto end = tbb_backend::RunEnd::Done;
           while ((end = tbb_backend::marchRun16(voxels, layout_, startArray, deltaArray, j, last, tableView,
                                                 minTransmittance, state)) == tbb_backend::RunEnd::NeedsScalar) {
@@ -422,6 +502,27 @@ class TbbRenderer final : public Renderer {
     return opaque;
   }
 
+  // The gradient of a shaded sample at block-local p by the frame's rule (gradients.hpp).
+  template <class SamplerType>
+  static glm::vec3 gradientOf(const SamplerType& sampler, const TbbEffects& fx, const glm::vec3& p) {
+    switch (fx.gradient) {
+      case GradientMethod::Trilinear:
+        if constexpr (std::is_same_v<SamplerType, SparseSampler>)
+          return sampler.cellGradient(p, fx.lo, fx.hi);
+        else
+          return sampler.cellGradient(p.x, p.y, p.z);
+      case GradientMethod::Precomputed:  // block-local positions index the block's gradient volume
+        return interpolatedGradient<float>(
+            [&](const glm::vec3& c) {
+              return fx.gradients->at<float>(static_cast<std::int64_t>(c.x), static_cast<std::int64_t>(c.y),
+                                             static_cast<std::int64_t>(c.z));
+            },
+            fx.nearest ? glm::floor(p + 0.5f) : p, fx.lo, fx.hi);
+      default:
+        return centralGradient<float>([&](const glm::vec3& q) { return sampler(q.x, q.y, q.z); }, p, fx.lo, fx.hi);
+    }
+  }
+
   // castRay with the scene's effects: the variant for its ray mode and shading, scalar.
   template <class T, class SamplerType, RayMode kMode, bool kShade>
   Rgba castRayEffects(const SamplerType& sampler, const glm::dvec3& lo, const LatticeRay& ray, const glm::vec3& toEye,
@@ -437,24 +538,7 @@ class TbbRenderer final : public Renderer {
     auto inVolume = [&](const glm::vec3& p) {
       return glm::all(glm::greaterThanEqual(p, fx.lo)) && glm::all(glm::lessThanEqual(p, fx.hi));
     };
-    auto gradientAt = [&](const glm::vec3& p) {
-      switch (fx.gradient) {
-        case GradientMethod::Trilinear:
-          if constexpr (std::is_same_v<SamplerType, SparseSampler>)
-            return sampler.cellGradient(p, fx.lo, fx.hi);
-          else
-            return sampler.cellGradient(p.x, p.y, p.z);
-        case GradientMethod::Precomputed:  // block-local positions index the block's gradient volume
-          return interpolatedGradient<float>(
-              [&](const glm::vec3& c) {
-                return fx.gradients->at<float>(static_cast<std::int64_t>(c.x), static_cast<std::int64_t>(c.y),
-                                               static_cast<std::int64_t>(c.z));
-              },
-              fx.nearest ? glm::floor(p + 0.5f) : p, fx.lo, fx.hi);
-        default:
-          return centralGradient<float>(value, p, fx.lo, fx.hi);
-      }
-    };
+    auto gradientAt = [&](const glm::vec3& p) { return gradientOf(sampler, fx, p); };
     auto shade = [&](const glm::vec3& rgb, float alpha, const glm::vec3& p) {
       if constexpr (!kShade) return rgb;
       if (!(alpha > 0.0f)) return rgb;  // a transparent sample adds nothing lit: no gradient for it
@@ -530,6 +614,8 @@ class TbbRenderer final : public Renderer {
   std::string path_ = "scalar";                              // the last render's
   bool useSimd_ = false;
   bool simdThisRender_ = false;  // useSimd_ unless this render samples nearest points
+  bool shadeInMarch_ = false;    // this render's shading runs in the AVX2 march (shadesInMarch)
+  tbb_backend::ShadeView shadeView_;
 };
 
 }  // namespace

@@ -190,6 +190,9 @@ device::Vl3Effects deviceEffects(const Effects& effects, const Geometry& global,
   fx.diffuse = static_cast<float>(shading.diffuse);
   fx.specular = static_cast<float>(shading.specular);
   fx.shininess = static_cast<float>(shading.shininess);
+  fx.wholeShininess = shading.shininess == std::floor(shading.shininess) && shading.shininess <= 1024.0
+                          ? static_cast<std::int32_t>(shading.shininess)
+                          : -1;
   fx.gradientThreshold = static_cast<float>(shading.gradientThreshold);
   fx.iso = static_cast<float>(effects.isoValue);
   fx.jitterSeed = static_cast<std::int32_t>(effects.jitterSeed.value_or(0));

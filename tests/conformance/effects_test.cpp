@@ -144,7 +144,18 @@ TEST_P(EffectsInBlocks, BlocksBlendToTheWholeWithEffects) {
     const test::Comparison diff = test::compareImages(split, whole);
     // The float backends step positions in float from each block's own first sample, so
     // bisected iso hits move by float rounding: 1.0e-5 at worst here, the rest 2.5e-6 or less.
-    EXPECT_LT(diff.maxAbsFloat, backend == "reference" ? 1e-6 : 3e-5) << name;
+    const double bound = backend == "reference" ? 1e-6 : 3e-5;
+    if (effects.shading.enabled && effects.shading.gradient == GradientMethod::Trilinear && backend != "reference") {
+      // The cell's derivative jumps across cell faces: a sample whose float position rounds to
+      // the other side of one in a block takes the neighbour's (1 pixel of 2304 here, by 0.003).
+      int apart = 0;
+      for (std::size_t i = 0; i < whole.pixelCount(); ++i)
+        apart += glm::any(glm::greaterThan(glm::abs(whole.pixels()[i] - split.pixels()[i]), Rgba(bound))) ? 1 : 0;
+      EXPECT_LE(apart, 3) << name;
+      EXPECT_LT(diff.maxAbsFloat, 0.01) << name;
+      continue;
+    }
+    EXPECT_LT(diff.maxAbsFloat, bound) << name;
   }
 }
 

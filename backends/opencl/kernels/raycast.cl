@@ -411,19 +411,33 @@ static float3 gradientAt(const Sampler* s, VolumeData volume, const Vl3Frame* fr
 }
 #endif
 
+/* x^shininess: by squaring where the shininess is whole (a library pow keeps PoCL from
+   vectorising the work-items, a third of the shaded frame's speed), else pow. */
+static float specularPower(__global const Vl3Effects* fx, float x) {
+  if (fx->wholeShininess < 0) return pow(x, fx->shininess);
+  float result = 1.0f, base = x;
+  for (int e = fx->wholeShininess; e > 0; e >>= 1) {
+    if (e & 1) result *= base;
+    base *= base;
+  }
+  return result;
+}
+
 /* Blinn-Phong of a premultiplied colour, lit from both sides, for an index-space gradient g
    (core's shadePremultiplied). */
 static float3 shadeGradient(__global const Vl3Effects* fx, float3 toEye, float3 rgb, float alpha, float3 g) {
-  const float magnitude = length(g);
+  const float magnitude = sqrt(dot(g, g));
   if (!(magnitude > 0.0f) || magnitude < fx->gradientThreshold) return rgb;
-  const float3 normal = normalize(g / (float3)(fx->spacing[0], fx->spacing[1], fx->spacing[2]));
+  const float3 w = g / (float3)(fx->spacing[0], fx->spacing[1], fx->spacing[2]);
+  const float3 normal = w / sqrt(dot(w, w));
   float diffuse = 0.0f, specular = 0.0f;
   for (int i = 0; i < fx->lightCount; ++i) {
     const float3 direction = (float3)(fx->lights[i][0], fx->lights[i][1], fx->lights[i][2]);
     const float3 toLight = direction.x == 0.0f && direction.y == 0.0f && direction.z == 0.0f ? toEye : direction;
-    const float3 halfway = normalize(toLight + toEye);
+    const float3 sum = toLight + toEye;
+    const float3 halfway = sum / sqrt(dot(sum, sum));
     diffuse += fx->lights[i][3] * fabs(dot(normal, toLight));
-    specular += fx->lights[i][3] * pow(fabs(dot(normal, halfway)), fx->shininess);
+    specular += fx->lights[i][3] * specularPower(fx, fabs(dot(normal, halfway)));
   }
   const float3 lit = rgb * (fx->ambient + fx->diffuse * diffuse) + (float3)(alpha * fx->specular * specular);
   return fmin(lit, (float3)(alpha));

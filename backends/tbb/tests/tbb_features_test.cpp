@@ -144,6 +144,58 @@ TEST(TbbPaths, Avx512GivesTheAvx2ImageBitForBit) {
     }
 }
 
+// Shading inside the AVX2 march against the scalar effects path (the same float rules in other
+// rounding): every gradient rule, every gathered voxel type, odd sizes whose last groups fall back
+// to scalar code, a whole and a fractional shininess (powers by squaring, or pow per lane), and
+// more lights than the march takes (then the scalar path runs, and says so).
+TEST(TbbPaths, ShadingInTheMarchIsTheScalarPathsShading) {
+  try {
+    const IsaScope probe("avx2");
+    StageTimer timer;
+    InProcessBlocks blocks(builtinRegistries(), "tbb", makeSyntheticVolume("field", {8, 8, 8}, VoxelType::UInt8), 1,
+                           timer);
+  } catch (const Error& error) {
+    GTEST_SKIP() << "no AVX2 path on this CPU: " << error.what();
+  }
+  auto render = [](const char* isa, const Volume& volume, const Camera& camera, const TransferFunction& tf,
+                   const Effects& effects) {
+    const IsaScope scope(isa);
+    StageTimer timer;
+    InProcessBlocks blocks(builtinRegistries(), "tbb", volume, 1, timer, {}, effects.ghostVoxels(0.8));
+    RenderParams params{&tf, 0.8, 0.99};
+    params.effects = &effects;
+    Image image = blocks.render(camera, params, 56, 40, timer);
+    return PathRender{std::move(image), blocks.deviceName()};
+  };
+  for (const Index3 dims : {Index3{37, 29, 43}, Index3{6, 5, 7}})
+    for (const VoxelType type : {VoxelType::UInt8, VoxelType::Int16, VoxelType::Float32}) {
+      const Volume volume = makeSyntheticVolume("marschner-lobb", dims, type);
+      const ValueRange range = computeRange(volume);
+      const TransferFunction tf = TransferFunction::ramp(range.min, range.max, 0.2);
+      const Camera camera = orbitCamera(volume.geometry(), 225, -35, 56.0 / 40.0);
+      for (const GradientMethod method :
+           {GradientMethod::Central, GradientMethod::Precomputed, GradientMethod::Trilinear})
+        for (const double shininess : {24.0, 7.5})
+          for (const std::size_t lights : {std::size_t{2}, std::size_t{9}}) {
+            Effects effects;
+            effects.shading.enabled = true;
+            effects.shading.gradient = method;
+            effects.shading.shininess = shininess;
+            effects.shading.specular = 0.5;
+            effects.shading.lights.assign(lights, Light{{1.0, 2.0, -0.5}, 0.3});
+            effects.shading.lights[0] = Light{};
+            const PathRender march = render("avx2", volume, camera, tf, effects);
+            const PathRender scalar = render("scalar", volume, camera, tf, effects);
+            const std::string what = std::to_string(dims.x) + " wide, " + std::string(voxelTypeName(type)) + ", " +
+                                     gradientMethodName(method) + ", shininess " + std::to_string(shininess) + ", " +
+                                     std::to_string(lights) + " lights";
+            EXPECT_LT(test::compareImages(march.image, scalar.image).maxAbsFloat, 2e-5) << what;
+            EXPECT_GT(test::compareImages(march.image, Image(56, 40)).maxAbsFloat, 0.05) << what << ": nothing";
+            EXPECT_EQ(march.device, lights <= 8 ? "CPU, avx2 path" : "CPU, scalar path") << what;
+          }
+    }
+}
+
 TEST(TbbPaths, ThePathTakenIsReportedAndAnUnknownOneRefused) {
   const Volume bytes = makeSyntheticVolume("field", {16, 16, 16}, VoxelType::UInt8);
   const Volume ints = makeSyntheticVolume("field", {16, 16, 16}, VoxelType::Int32);

@@ -65,13 +65,14 @@
    lights are a unit world direction toward the light (0: headlight) and an intensity; spacing
    world units per voxel; last the largest index position per axis (dims - 1); the
    pre-integrated table read at (v - preLo) * preScale in [0, preSize - 1]; gradientScale the
-   precomputed gradients' index-space gradient per integer step (GradientVolume::scale). */
+   precomputed gradients' index-space gradient per integer step (GradientVolume::scale);
+   wholeShininess the shininess where it is a whole number up to 1024, else -1. */
 #define VL3_EFFECTS_FIELDS(S, A, A2)                                                           \
   A2(float, planes, VL3_MAX_PLANES, 4) A2(float, lights, VL3_MAX_LIGHTS, 4) A(float, spacing, 3) \
   A(float, last, 3) S(float, ambient) S(float, diffuse) S(float, specular) S(float, shininess)  \
   S(float, gradientThreshold) S(float, iso) A(float, isoColour, 3) S(float, preLo)             \
   S(float, preScale) S(int, preSize) S(int, planeCount) S(int, lightCount) S(int, jitterSeed)   \
-  S(float, gradientScale)
+  S(float, gradientScale) S(int, wholeShininess)
 
 #define VL3_DECLARE_SCALAR(type, name) type name;
 #define VL3_DECLARE_ARRAY(type, name, n) type name[n];
