@@ -170,6 +170,38 @@ TEST(ModelCli, BenchEffectsTimesEachEffectAgainstThePlainScene) {
   }
 }
 
+// A shaded scene sweeps the gradient rules: the precomputed one counts its volume's bytes, and
+// the cell's own derivative (faceted) is the furthest from central differences.
+TEST(ModelCli, BenchAccuracySweepsTheGradientRulesOfAShadedScene) {
+  const std::string folder = test::temporaryPath("bench-accuracy-gradients");
+  fs::remove_all(folder);
+  fs::create_directories(folder);
+  const std::string scene = folder + "/shaded.json";
+  std::ofstream(scene) << R"({"input": "synthetic:marschner-lobb:24", "size": "40x40",
+    "effects": {"shading": {"specular": 0.3, "lights": [{"headlight": true}, {"direction": [1, 2, 1]}]}}})";
+  const auto run = vl3("bench accuracy " + scene + " --frames 2 --backends tbb --out " + folder);
+  ASSERT_EQ(run.exitCode, 0) << run.err;
+  std::ifstream csv(folder + "/accuracy.csv");
+  std::string line;
+  std::getline(csv, line);
+  std::map<std::string, double> rmse, bytes;
+  while (std::getline(csv, line)) {
+    std::vector<std::string> cells;
+    std::string cell;
+    std::istringstream in(line);
+    while (std::getline(in, cell, ',')) cells.push_back(cell);
+    ASSERT_EQ(cells.size(), 10u) << line;
+    rmse[cells[1] + " " + cells[2]] = std::stod(cells[4]);
+    bytes[cells[1] + " " + cells[2]] = std::stod(cells[8]);
+  }
+  ASSERT_EQ(rmse.count("gradient \"trilinear\""), 1u) << run.out;
+  EXPECT_EQ(bytes["gradient \"precomputed\""], 24.0 * 24 * 24 * 8);
+  EXPECT_EQ(bytes["gradient \"central\""], 0.0);
+  EXPECT_EQ(bytes["gradient \"trilinear\""], 0.0);
+  EXPECT_GT(rmse["gradient \"trilinear\""], rmse["gradient \"central\""]);
+  EXPECT_GT(rmse["gradient \"trilinear\""], rmse["gradient \"precomputed\""]);
+}
+
 TEST(ModelCli, BenchAccuracyWritesItsTablePlotsAndAParetoFront) {
   const std::string folder = test::temporaryPath("bench-accuracy");
   fs::remove_all(folder);
@@ -180,7 +212,7 @@ TEST(ModelCli, BenchAccuracyWritesItsTablePlotsAndAParetoFront) {
   std::ifstream csv(folder + "/accuracy.csv");
   std::string line;
   std::getline(csv, line);
-  EXPECT_EQ(line, "backend,parameter,value,seconds,rmse,psnr_db,max_abs,ssim,pareto");
+  EXPECT_EQ(line, "backend,parameter,value,seconds,rmse,psnr_db,max_abs,ssim,extra_bytes,pareto");
   std::map<std::string, double> rmse, ssim;
   int pareto = 0;
   while (std::getline(csv, line)) {
@@ -188,11 +220,12 @@ TEST(ModelCli, BenchAccuracyWritesItsTablePlotsAndAParetoFront) {
     std::string cell;
     std::istringstream in(line);
     while (std::getline(in, cell, ',')) cells.push_back(cell);
-    ASSERT_EQ(cells.size(), 9u) << line;
+    ASSERT_EQ(cells.size(), 10u) << line;
     rmse[cells[1] + " " + cells[2]] = std::stod(cells[4]);
     ssim[cells[1] + " " + cells[2]] = std::stod(cells[7]);
-    pareto += cells[8] == "1";
+    pareto += cells[9] == "1";
   }
+  EXPECT_EQ(rmse.count("gradient \"central\""), 0u) << "no gradient sweep without shading";
   EXPECT_GE(pareto, 1);
   // Finer steps converge on the reference; narrower partials and earlier termination cost accuracy.
   EXPECT_LT(rmse["step \"0.125\""], rmse["step \"1\""]);
