@@ -26,3 +26,12 @@ if(TARGET vl3_serve_test_client)
   add_dependencies(vl3_bench_serve vl3)
   vl3_target_warnings(vl3_bench_serve RELAXED)
 endif()
+
+# The per-core limits the tbb paths are set against (docs/performance.md): the march's own
+# functions, without rays, cells or threads.
+if(TARGET vl3_backend_tbb AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  add_executable(vl3_bench_limits bench_limits.cpp)
+  target_include_directories(vl3_bench_limits PRIVATE ${PROJECT_SOURCE_DIR}/backends/tbb)
+  target_link_libraries(vl3_bench_limits PRIVATE vl3_backend_tbb benchmark::benchmark)
+  vl3_target_warnings(vl3_bench_limits RELAXED)
+endif()

@@ -4,15 +4,16 @@
 set -euo pipefail
 
 usage() {
-  echo "usage: scripts/setup.sh demo|test|build" >&2
+  echo "usage: scripts/setup.sh demo|test|build|paraview" >&2
   echo "  demo   build the vl3 command, then render scenes/demo.json to out/demo.png (+ out/demo.timings.json)" >&2
   echo "  test   build, then run the whole test suite with ctest, the minimal build's suite, then fuzz the loaders (scripts/fuzz.sh)" >&2
   echo "  build  install what is missing and build only" >&2
+  echo "  paraview  build, and install ParaView (pvbatch) and Xvfb for bench/paraview/compare.sh" >&2
   exit 2
 }
 [ $# -eq 1 ] || usage
 action=$1
-case "$action" in demo|test|build) ;; *) usage ;; esac
+case "$action" in demo|test|build|paraview) ;; *) usage ;; esac
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
@@ -39,6 +40,8 @@ if [ "$action" = test ]; then
   packages+=(clang libclang-rt-14-dev chromium)
   command -v node >/dev/null && command -v npm >/dev/null || packages+=(nodejs npm)
 fi
+# The benchmark against ParaView only: Debian's ParaView for pvbatch, under a virtual X server.
+[ "$action" = paraview ] && packages+=(paraview python3-paraview xvfb xauth)
 missing=()
 for package in "${packages[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed"; then
@@ -82,5 +85,5 @@ case "$action" in
     # The parsers again under ASan/UBSan, then two minutes of fuzzing (12 s per parser).
     scripts/fuzz.sh 12
     ;;
-  build) cmake --build --preset release -j "$jobs" ;;
+  build | paraview) cmake --build --preset release -j "$jobs" ;;
 esac

@@ -1,6 +1,7 @@
 # pvbatch script: ParaView's side of bench/paraview/compare.sh. Renders the volume with
-# ParaView's GPU ray-cast mapper (the smart mapper's GLSL path; llvmpipe here) over an 8-frame
-# orbit at elevation 20 and prints each frame's seconds as one JSON line.
+# ParaView's GPU ray-cast mapper (its GLSL path; llvmpipe here) over an orbit at elevation 20
+# and prints each frame's seconds as one JSON line. ParaView 5.11's proxies do not expose the
+# mapper's sample distance: it takes its own (VTK's automatic one).
 # usage: pvbatch pv_orbit.py VOLUME.nhdr SIZE SHADE(0|1) FRAMES
 import json
 import sys
@@ -24,13 +25,8 @@ colours = GetColorTransferFunction(array)
 colours.RGBPoints = [0, 0.0, 0.0, 0.0, 255, 1.0, 1.0, 1.0]
 opacity = GetOpacityTransferFunction(array)
 opacity.Points = [0, 0.0, 0.5, 0.0, 255, 0.05, 0.5, 0.0]  # a ramp to 0.05, as vl3's scene
+display.ScalarOpacityUnitDistance = 1.0  # opacity per voxel, as vl3's unit distance
 display.Shade = 1 if shade else 0
-# One-voxel steps: the mapper's sample distance in world units (the spacing is 1).
-display.UseJittering = 0
-display.VolumeRenderingMode = "GPU Based"
-mapper = display.GetRepresentation().GetActiveVolumeMapper() if hasattr(display, "GetRepresentation") else None
-if hasattr(display, "ScalarOpacityUnitDistance"):
-    display.ScalarOpacityUnitDistance = 1.0
 view.ResetCamera()
 camera = view.GetActiveCamera()
 camera.Elevation(20)
