@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <type_traits>
 
 #if defined(__x86_64__)
@@ -393,6 +394,65 @@ RunEnd marchShadedRun(const T* voxels, const SimdLayout& layout, const float sta
   return marchGroups<8, true>(sample, first, last, table, minTransmittance, state);
 }
 
+template <class T>
+RunEnd marchMaximumRun(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
+                       std::int64_t& first, std::int64_t last, float& highest) {
+  __m256 best = _mm256_set1_ps(-std::numeric_limits<float>::infinity());
+  RunEnd end = RunEnd::Done;
+  for (; first <= last; first += 8) {
+    __m256i index[3];
+    __m256 fraction[3];
+    latticePositions(start, delta, laneSamples(static_cast<float>(first)), layout.last, index, fraction);
+    Corners c;
+    if (!gatherCell(voxels, layout, baseOffset(layout, index), c)) {
+      end = RunEnd::NeedsScalar;
+      break;
+    }
+    const __m256 v = blendCell(c, fraction);
+    // Lanes past the run's end, and non-finite values, take no part.
+    const int valid = static_cast<int>(std::min<std::int64_t>(8, last - first + 1));
+    const __m256 inRun =
+        _mm256_cmp_ps(_mm256_setr_ps(0, 1, 2, 3, 4, 5, 6, 7), _mm256_set1_ps(static_cast<float>(valid)), _CMP_LT_OQ);
+    const __m256 counted = _mm256_and_ps(inRun, finiteLanes(v));
+    best = _mm256_max_ps(best, _mm256_blendv_ps(_mm256_set1_ps(-std::numeric_limits<float>::infinity()), v, counted));
+  }
+  alignas(32) float lanes[8];
+  _mm256_store_ps(lanes, best);
+  for (const float lane : lanes) highest = std::max(highest, lane);
+  return end;
+}
+
+template <class T>
+RunEnd marchIsoRun(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
+                   std::int64_t& first, std::int64_t last, float iso, float& before, std::int64_t& hit) {
+  const __m256 level = _mm256_set1_ps(iso);
+  for (; first <= last; first += 8) {
+    __m256i index[3];
+    __m256 fraction[3];
+    latticePositions(start, delta, laneSamples(static_cast<float>(first)), layout.last, index, fraction);
+    Corners c;
+    if (!gatherCell(voxels, layout, baseOffset(layout, index), c)) return RunEnd::NeedsScalar;
+    const __m256 now = blendCell(c, fraction);
+    // Each lane's previous sample: the lane before, or for lane 0 the run's `before`.
+    const __m256 previous = _mm256_blend_ps(_mm256_permutevar8x32_ps(now, _mm256_setr_epi32(7, 0, 1, 2, 3, 4, 5, 6)),
+                                            _mm256_set1_ps(before), 0x1);
+    const __m256 sides =
+        _mm256_xor_ps(_mm256_cmp_ps(previous, level, _CMP_LT_OQ), _mm256_cmp_ps(now, level, _CMP_LT_OQ));
+    const __m256 crossing = _mm256_and_ps(_mm256_or_ps(sides, _mm256_cmp_ps(now, level, _CMP_EQ_OQ)),
+                                          _mm256_and_ps(finiteLanes(previous), finiteLanes(now)));
+    const int valid = static_cast<int>(std::min<std::int64_t>(8, last - first + 1));
+    const unsigned lanes = static_cast<unsigned>(_mm256_movemask_ps(crossing)) & ((1u << valid) - 1u);
+    if (lanes != 0) {
+      hit = first + __builtin_ctz(lanes);
+      return RunEnd::Opaque;
+    }
+    alignas(32) float values[8];
+    _mm256_store_ps(values, now);
+    before = values[valid - 1];
+  }
+  return RunEnd::Done;
+}
+
 RunEnd marchSparseRun(const SparseSimdLayout& layout, const float start[3], const float delta[3], std::int64_t& first,
                       std::int64_t last, const TableView& table, float minTransmittance, RayState& state) {
   auto sample = [&](float j0, float jLast, SampleGroup& group) {
@@ -408,7 +468,11 @@ RunEnd marchSparseRun(const SparseSimdLayout& layout, const float start[3], cons
   template RunEnd marchRun<T>(const T*, const SimdLayout&, const float[3], const float[3], std::int64_t&,        \
                               std::int64_t, const TableView&, float, RayState&);                                 \
   template RunEnd marchShadedRun<T>(const T*, const SimdLayout&, const float[3], const float[3], std::int64_t&,  \
-                                    std::int64_t, const TableView&, const ShadeView&, float, RayState&);
+                                    std::int64_t, const TableView&, const ShadeView&, float, RayState&);         \
+  template RunEnd marchMaximumRun<T>(const T*, const SimdLayout&, const float[3], const float[3], std::int64_t&, \
+                                     std::int64_t, float&);                                                      \
+  template RunEnd marchIsoRun<T>(const T*, const SimdLayout&, const float[3], const float[3], std::int64_t&,     \
+                                 std::int64_t, float, float&, std::int64_t&);
 VL3_SIMD_VOXEL_TYPES(VL3_INSTANTIATE)
 #undef VL3_INSTANTIATE
 #endif

@@ -122,6 +122,21 @@ RunEnd marchShadedRun(const T* voxels, const SimdLayout& layout, const float sta
                       std::int64_t& first, std::int64_t last, const TableView& table, const ShadeView& shade,
                       float minTransmittance, RayState& state);
 
+// Maximum-intensity projection in the AVX2 march: the largest finite value of samples
+// first .. last into `highest` (non-finite samples are left out, as the scalar path does). On
+// NeedsScalar, the group of up to 8 samples at `first` is the caller's to do in scalar code.
+template <class T>
+RunEnd marchMaximumRun(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
+                       std::int64_t& first, std::int64_t last, float& highest);
+
+// Isosurfaces in the AVX2 march: the first pair of consecutive finite samples of first .. last
+// that crosses `iso` (effects.hpp's crossesIso), `before` being the sample before `first`. Opaque:
+// `hit` is the later sample of the pair; Done: none, and `before` is the run's last sample; on
+// NeedsScalar the group of up to 8 samples at `first` is the caller's (`before` still holds).
+template <class T>
+RunEnd marchIsoRun(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
+                   std::int64_t& first, std::int64_t last, float iso, float& before, std::int64_t& hit);
+
 // marchRun over a sparse field's bricks (global index coordinates); never NeedsScalar.
 RunEnd marchSparseRun(const SparseSimdLayout& layout, const float start[3], const float delta[3], std::int64_t& first,
                       std::int64_t last, const TableView& table, float minTransmittance, RayState& state);

@@ -278,7 +278,12 @@ class TbbRenderer final : public Renderer {
         dispatchVoxelType(block_.data.type(), [](auto tag) { return kSimdType<typename decltype(tag)::type>; });
     shadeInMarch_ = fxPointer && simdThisRender_ && !block_.data.sparse() && simdType && shadesInMarch(*fxPointer);
     if (shadeInMarch_) shadeView_ = shadeView(*fxPointer);
-    path_ = shadeInMarch_ ? "avx2" : pathOf(fxPointer && fxPointer->effects->actsOnSamples());
+    const bool marchable =
+        fxPointer && simdThisRender_ && !block_.data.sparse() && simdType && fxPointer->planes.empty();
+    mipInMarch_ = marchable && fxPointer->effects->mode == RayMode::MaximumIntensity;
+    isoInMarch_ = marchable && fxPointer->effects->mode == RayMode::Isosurface;
+    path_ =
+        shadeInMarch_ || mipInMarch_ || isoInMarch_ ? "avx2" : pathOf(fxPointer && fxPointer->effects->actsOnSamples());
     Counters total = block_.data.sparse() ? renderWith<float>(SparseSampler(*block_.data.sparse(), nearest), lo, camera,
                                                               params, table, dt, image, fxPointer)
                                           : dispatchVoxelType(block_.data.type(), [&](auto tag) {
@@ -552,6 +557,18 @@ class TbbRenderer final : public Renderer {
     };
     if constexpr (kMode == RayMode::MaximumIntensity) {
       float highest = -std::numeric_limits<float>::infinity();
+      if constexpr (kSimdType<T> && !std::is_same_v<SamplerType, SparseSampler>) {
+        if (mipInMarch_) {  // no clip planes: every sample counts, in groups of 8 (its fallback groups here)
+          const float startArray[3] = {start.x, start.y, start.z}, deltaArray[3] = {delta.x, delta.y, delta.z};
+          std::int64_t j = 0;
+          while (tbb_backend::marchMaximumRun(block_.data.voxels<T>(), layout_, startArray, deltaArray, j, count - 1,
+                                              highest) == tbb_backend::RunEnd::NeedsScalar)
+            for (const std::int64_t groupEnd = std::min(count - 1, j + 7); j <= groupEnd; ++j)
+              if (const float v = value(at(static_cast<float>(j))); std::isfinite(v)) highest = std::max(highest, v);
+          taken = count;
+          return finish(std::isfinite(highest) ? table.lookup(highest) : Rgba(0.0f), false);
+        }
+      }
       for (std::int64_t j = 0; j < count; ++j) {
         const glm::vec3 p = at(static_cast<float>(j));
         if (isClipped(fx.planes, p)) continue;
@@ -567,7 +584,32 @@ class TbbRenderer final : public Renderer {
         if (j >= 0) ++taken;
         return value(p);
       };
-      const auto hit = firstIsoCrossing<float>(fx.iso, count, sampleAt, [&](float s) { return value(at(s)); });
+      const auto valueAlong = [&](float s) { return value(at(s)); };
+      std::optional<float> hit;
+      if constexpr (kSimdType<T> && !std::is_same_v<SamplerType, SparseSampler>) {
+        if (isoInMarch_) {  // no clip planes: the crossing is found in groups of 8 (its fallback groups here)
+          const float startArray[3] = {start.x, start.y, start.z}, deltaArray[3] = {delta.x, delta.y, delta.z};
+          float before = sampleAt(-1);
+          std::int64_t j = 0, later = -1;
+          for (auto end = tbb_backend::RunEnd::NeedsScalar; end == tbb_backend::RunEnd::NeedsScalar && later < 0;) {
+            end = tbb_backend::marchIsoRun(block_.data.voxels<T>(), layout_, startArray, deltaArray, j, count - 1,
+                                           fx.iso, before, later);
+            if (end != tbb_backend::RunEnd::NeedsScalar) break;
+            for (const std::int64_t groupEnd = std::min(count - 1, j + 7); j <= groupEnd && later < 0; ++j) {
+              const float now = value(at(static_cast<float>(j)));
+              if (std::isfinite(before) && std::isfinite(now) && crossesIso(before, now, fx.iso)) later = j;
+              before = now;
+            }
+          }
+          taken = later >= 0 ? later + 1 : count;
+          if (later >= 0)
+            hit =
+                refineIsoCrossing<float>(valueAlong, static_cast<float>(later - 1), static_cast<float>(later), fx.iso);
+          if (!hit) return finish(Rgba(0.0f), false);
+          return finish(Rgba(shade(fx.isoColour, 1.0f, at(*hit)), 1.0f), true);
+        }
+      }
+      hit = firstIsoCrossing<float>(fx.iso, count, sampleAt, valueAlong);
       if (!hit) return finish(Rgba(0.0f), false);
       return finish(Rgba(shade(fx.isoColour, 1.0f, at(*hit)), 1.0f), true);
     } else {
@@ -615,6 +657,8 @@ class TbbRenderer final : public Renderer {
   bool useSimd_ = false;
   bool simdThisRender_ = false;  // useSimd_ unless this render samples nearest points
   bool shadeInMarch_ = false;    // this render's shading runs in the AVX2 march (shadesInMarch)
+  bool mipInMarch_ = false;      // this render's maximum runs in the AVX2 march (no clip planes)
+  bool isoInMarch_ = false;      // this render's iso crossing is found in the AVX2 march (no clip planes)
   tbb_backend::ShadeView shadeView_;
 };
 

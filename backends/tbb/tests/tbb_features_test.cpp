@@ -100,6 +100,30 @@ PathRender renderOnPath(const char* isa, const Volume& volume, const Camera& cam
   return {std::move(image), blocks.deviceName()};
 }
 
+// Why this CPU cannot take `isa` ("" when it can).
+std::string pathMissing(const char* isa) {
+  try {
+    const IsaScope probe(isa);
+    StageTimer timer;
+    InProcessBlocks blocks(builtinRegistries(), "tbb", makeSyntheticVolume("field", {8, 8, 8}, VoxelType::UInt8), 1,
+                           timer);
+  } catch (const Error& error) {
+    return std::string("no ") + isa + " path on this CPU: " + error.what();
+  }
+  return "";
+}
+
+PathRender renderEffectsOnPath(const char* isa, const Volume& volume, const Camera& camera, const TransferFunction& tf,
+                               const Effects& effects) {
+  const IsaScope scope(isa);
+  StageTimer timer;
+  InProcessBlocks blocks(builtinRegistries(), "tbb", volume, 1, timer, {}, effects.ghostVoxels(0.8));
+  RenderParams params{&tf, 0.8, 0.99};
+  params.effects = &effects;
+  Image image = blocks.render(camera, params, 56, 40, timer);
+  return {std::move(image), blocks.deviceName()};
+}
+
 // Every voxel type the paths gather, odd sizes (so gathers reach the data's very end and some
 // groups fall back), float data with NaNs and infinities, an opaque transfer function (rays end
 // mid-group) and a thin one (rays cross the whole block).
@@ -149,24 +173,7 @@ TEST(TbbPaths, Avx512GivesTheAvx2ImageBitForBit) {
 // to scalar code, a whole and a fractional shininess (powers by squaring, or pow per lane), and
 // more lights than the march takes (then the scalar path runs, and says so).
 TEST(TbbPaths, ShadingInTheMarchIsTheScalarPathsShading) {
-  try {
-    const IsaScope probe("avx2");
-    StageTimer timer;
-    InProcessBlocks blocks(builtinRegistries(), "tbb", makeSyntheticVolume("field", {8, 8, 8}, VoxelType::UInt8), 1,
-                           timer);
-  } catch (const Error& error) {
-    GTEST_SKIP() << "no AVX2 path on this CPU: " << error.what();
-  }
-  auto render = [](const char* isa, const Volume& volume, const Camera& camera, const TransferFunction& tf,
-                   const Effects& effects) {
-    const IsaScope scope(isa);
-    StageTimer timer;
-    InProcessBlocks blocks(builtinRegistries(), "tbb", volume, 1, timer, {}, effects.ghostVoxels(0.8));
-    RenderParams params{&tf, 0.8, 0.99};
-    params.effects = &effects;
-    Image image = blocks.render(camera, params, 56, 40, timer);
-    return PathRender{std::move(image), blocks.deviceName()};
-  };
+  if (const std::string why = pathMissing("avx2"); !why.empty()) GTEST_SKIP() << why;
   for (const Index3 dims : {Index3{37, 29, 43}, Index3{6, 5, 7}})
     for (const VoxelType type : {VoxelType::UInt8, VoxelType::Int16, VoxelType::Float32}) {
       const Volume volume = makeSyntheticVolume("marschner-lobb", dims, type);
@@ -184,8 +191,8 @@ TEST(TbbPaths, ShadingInTheMarchIsTheScalarPathsShading) {
             effects.shading.specular = 0.5;
             effects.shading.lights.assign(lights, Light{{1.0, 2.0, -0.5}, 0.3});
             effects.shading.lights[0] = Light{};
-            const PathRender march = render("avx2", volume, camera, tf, effects);
-            const PathRender scalar = render("scalar", volume, camera, tf, effects);
+            const PathRender march = renderEffectsOnPath("avx2", volume, camera, tf, effects);
+            const PathRender scalar = renderEffectsOnPath("scalar", volume, camera, tf, effects);
             const std::string what = std::to_string(dims.x) + " wide, " + std::string(voxelTypeName(type)) + ", " +
                                      gradientMethodName(method) + ", shininess " + std::to_string(shininess) + ", " +
                                      std::to_string(lights) + " lights";
@@ -193,6 +200,41 @@ TEST(TbbPaths, ShadingInTheMarchIsTheScalarPathsShading) {
             EXPECT_GT(test::compareImages(march.image, Image(56, 40)).maxAbsFloat, 0.05) << what << ": nothing";
             EXPECT_EQ(march.device, lights <= 8 ? "CPU, avx2 path" : "CPU, scalar path") << what;
           }
+    }
+}
+
+// The maximum and the iso crossing in the AVX2 march against the scalar path's, on the same odd
+// sizes and types; with a clip plane both stay scalar (the march takes every sample).
+TEST(TbbPaths, MaximumAndIsoCrossingInTheMarchAreTheScalarPaths) {
+  if (const std::string why = pathMissing("avx2"); !why.empty()) GTEST_SKIP() << why;
+  for (const Index3 dims : {Index3{37, 29, 43}, Index3{6, 5, 7}})
+    for (const VoxelType type : {VoxelType::UInt8, VoxelType::Int16, VoxelType::Float32}) {
+      Volume volume = makeSyntheticVolume("marschner-lobb", dims, type);
+      if (type == VoxelType::Float32) volume.mutableVoxels<float>()[volume.voxelCount() / 2] = std::nanf("");
+      const ValueRange range = computeRange(volume);
+      const TransferFunction tf = TransferFunction::ramp(range.min, range.max, 0.5);
+      const Camera camera = orbitCamera(volume.geometry(), 135, -35, 56.0 / 40.0);
+      Effects mip;
+      mip.mode = RayMode::MaximumIntensity;
+      Effects clipped = mip;
+      clipped.clipPlanes = {ClipPlane{glm::dvec3(dims) / 2.0, {1.0, 0.0, 0.0}}};
+      Effects iso;
+      iso.mode = RayMode::Isosurface;
+      iso.isoValue = 0.5 * (range.min + range.max);
+      Effects isoShaded = iso;
+      isoShaded.shading.enabled = true;
+      Effects isoClipped = iso;
+      isoClipped.clipPlanes = clipped.clipPlanes;
+      for (const Effects* effects : {&mip, &clipped, &iso, &isoShaded, &isoClipped}) {
+        const PathRender march = renderEffectsOnPath("avx2", volume, camera, tf, *effects);
+        const PathRender scalar = renderEffectsOnPath("scalar", volume, camera, tf, *effects);
+        const bool isClippedCase = !effects->clipPlanes.empty();
+        const std::string what =
+            std::to_string(dims.x) + " wide, " + std::string(voxelTypeName(type)) + ", " + effects->variantName();
+        EXPECT_LT(test::compareImages(march.image, scalar.image).maxAbsFloat, 2e-5) << what;
+        EXPECT_GT(test::compareImages(march.image, Image(56, 40)).maxAbsFloat, 0.05) << what << ": nothing";
+        EXPECT_EQ(march.device, isClippedCase ? "CPU, scalar path" : "CPU, avx2 path") << what;
+      }
     }
 }
 
