@@ -225,7 +225,7 @@ inline void gatherStoredGradients(const std::int16_t* gradients, __m256i offset,
 }
 
 // The stored gradients at each lane's cell corners, blended (gradients.hpp's interpolatedGradient).
-inline void storedGradient(const SimdLayout& layout, const ShadeView& shade, __m256i o00, const __m256 f[3],
+inline void storedGradient(const SimdLayout& layout, const MarchEffects& shade, __m256i o00, const __m256 f[3],
                            __m256 g[3]) {
   const int dy = layout.strideY, dz = layout.strideZ;
   const int offsets[8] = {0, 1, dy, dy + 1, dz, dz + 1, dz + dy, dz + dy + 1};  // x + 2 y + 4 z
@@ -243,7 +243,7 @@ inline void storedGradient(const SimdLayout& layout, const ShadeView& shade, __m
 // Central differences of the interpolant one voxel either side of each lane's p, the taps clamped
 // into the volume (effects.hpp's centralGradient); false where a tap's gathers would overrun.
 template <class T>
-bool centralGradient8(const T* voxels, const SimdLayout& layout, const ShadeView& shade, const __m256 p[3],
+bool centralGradient8(const T* voxels, const SimdLayout& layout, const MarchEffects& shade, const __m256 p[3],
                       __m256 g[3]) {
   const __m256 every = _mm256_castsi256_ps(_mm256_set1_epi32(-1));
   __m256 finite = every;
@@ -273,7 +273,7 @@ bool centralGradient8(const T* voxels, const SimdLayout& layout, const ShadeView
   return true;
 }
 
-inline __m256 powerOf(__m256 x, const ShadeView& shade) {
+inline __m256 powerOf(__m256 x, const MarchEffects& shade) {
   if (shade.wholeShininess >= 0) {  // by squaring: a few multiplies, not a transcendental
     __m256 result = _mm256_set1_ps(1.0f), base = x;
     for (int e = shade.wholeShininess; e > 0; e >>= 1) {
@@ -290,7 +290,7 @@ inline __m256 powerOf(__m256 x, const ShadeView& shade) {
 
 // Blinn-Phong in lanes (effects.hpp's shadePremultiplied): lit = min(rgb * scale + alpha * add,
 // alpha); scale 1 and add 0 where the gradient is zero, not finite or below the threshold.
-inline void lightGroup(const ShadeView& shade, const __m256 g[3], float lightScale[8], float lightAdd[8]) {
+inline void lightGroup(const MarchEffects& shade, const __m256 g[3], float lightScale[8], float lightAdd[8]) {
   const __m256 magnitude =
       _mm256_sqrt_ps(_mm256_fmadd_ps(g[0], g[0], _mm256_fmadd_ps(g[1], g[1], _mm256_mul_ps(g[2], g[2]))));
   const __m256 lit = _mm256_and_ps(_mm256_cmp_ps(magnitude, _mm256_setzero_ps(), _CMP_GT_OQ),
@@ -318,10 +318,24 @@ inline void lightGroup(const ShadeView& shade, const __m256 g[3], float lightSca
   _mm256_store_ps(lightAdd, _mm256_and_ps(add, lit));
 }
 
-// Samples j0 .. j0 + 7 with their lighting.
-template <class T>
-void sampleShadedGroup(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3], float j0,
-                       const TableView& table, const ShadeView& shade, SampleGroup& out) {
+// The lanes whose positions the planes clip, as a bit mask.
+inline unsigned clippedLanes(const MarchEffects& effects, const __m256 p[3]) {
+  __m256 clipped = _mm256_setzero_ps();
+  for (int i = 0; i < effects.planeCount; ++i) {
+    const float* plane = effects.planes[i];
+    const __m256 side =
+        _mm256_fmadd_ps(p[0], _mm256_set1_ps(plane[0]),
+                        _mm256_fmadd_ps(p[1], _mm256_set1_ps(plane[1]), _mm256_mul_ps(p[2], _mm256_set1_ps(plane[2]))));
+    clipped = _mm256_or_ps(clipped, _mm256_cmp_ps(side, _mm256_set1_ps(plane[3]), _CMP_GT_OQ));
+  }
+  return static_cast<unsigned>(_mm256_movemask_ps(clipped));
+}
+
+// Samples j0 .. j0 + 7 with the effects: clipped lanes left out (as non-finite ones), and with
+// Shade each lane's lighting.
+template <bool Shade, class T>
+void sampleEffectsGroup(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3], float j0,
+                        const TableView& table, const MarchEffects& shade, SampleGroup& out) {
   __m256i index[3];
   __m256 fraction[3], p[3];
   latticePositions(start, delta, laneSamples(j0), layout.last, index, fraction, p);
@@ -330,6 +344,8 @@ void sampleShadedGroup(const T* voxels, const SimdLayout& layout, const float st
   out.needsScalar = !gatherCell(voxels, layout, o00, c);
   if (out.needsScalar) return;
   toTable(blendCell(c, fraction), table.lo, table.scale, table.last, out);
+  if (shade.planeCount > 0) out.finiteMask &= ~clippedLanes(shade, p);
+  if constexpr (!Shade) return;
   // A group whose samples are all transparent adds nothing lit: no gradient, no lighting.
   const __m256i entry = _mm256_slli_epi32(_mm256_load_si256(reinterpret_cast<const __m256i*>(out.index)), 2);
   const __m256 alpha = lerp(_mm256_i32gather_ps(table.entries + 3, entry, 4),
@@ -385,11 +401,17 @@ RunEnd marchRun(const T* voxels, const SimdLayout& layout, const float start[3],
 }
 
 template <class T>
-RunEnd marchShadedRun(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
-                      std::int64_t& first, std::int64_t last, const TableView& table, const ShadeView& shade,
-                      float minTransmittance, RayState& state) {
+RunEnd marchEffectsRun(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
+                       std::int64_t& first, std::int64_t last, const TableView& table, const MarchEffects& effects,
+                       float minTransmittance, RayState& state) {
+  if (!effects.shade) {
+    auto sample = [&](float j0, float /*jLast*/, SampleGroup& group) {
+      sampleEffectsGroup<false>(voxels, layout, start, delta, j0, table, effects, group);
+    };
+    return marchGroups<8>(sample, first, last, table, minTransmittance, state);
+  }
   auto sample = [&](float j0, float /*jLast*/, SampleGroup& group) {
-    sampleShadedGroup(voxels, layout, start, delta, j0, table, shade, group);
+    sampleEffectsGroup<true>(voxels, layout, start, delta, j0, table, effects, group);
   };
   return marchGroups<8, true>(sample, first, last, table, minTransmittance, state);
 }
@@ -467,8 +489,8 @@ RunEnd marchSparseRun(const SparseSimdLayout& layout, const float start[3], cons
                                float, SampleGroup&);                                                             \
   template RunEnd marchRun<T>(const T*, const SimdLayout&, const float[3], const float[3], std::int64_t&,        \
                               std::int64_t, const TableView&, float, RayState&);                                 \
-  template RunEnd marchShadedRun<T>(const T*, const SimdLayout&, const float[3], const float[3], std::int64_t&,  \
-                                    std::int64_t, const TableView&, const ShadeView&, float, RayState&);         \
+  template RunEnd marchEffectsRun<T>(const T*, const SimdLayout&, const float[3], const float[3], std::int64_t&, \
+                                     std::int64_t, const TableView&, const MarchEffects&, float, RayState&);     \
   template RunEnd marchMaximumRun<T>(const T*, const SimdLayout&, const float[3], const float[3], std::int64_t&, \
                                      std::int64_t, float&);                                                      \
   template RunEnd marchIsoRun<T>(const T*, const SimdLayout&, const float[3], const float[3], std::int64_t&,     \

@@ -97,12 +97,14 @@ RunEnd marchRun16(const T* voxels, const SimdLayout& layout, const float start[3
                   std::int64_t& first, std::int64_t last, const TableView& table, float minTransmittance,
                   RayState& state);
 
-// Shading inside the AVX2 march (emission-absorption with Blinn-Phong and no other effect on
-// samples): the gradient by the scene's rule from the group's own gathers, the lighting in
-// lanes. The rules are gradients.hpp's and effects.hpp's shadePremultiplied, in other rounding.
+// Effects inside the AVX2 march (emission-absorption with shading, clip planes or both; no
+// pre-integration): the gradient by the scene's rule from the group's own gathers and the
+// lighting in lanes, and the clip test per lane. The rules are gradients.hpp's and effects.hpp's
+// (shadePremultiplied, isClipped), the lighting in other rounding.
 enum class SimdGradient { Central, Precomputed, Trilinear };
-inline constexpr int kSimdLights = 8;
-struct ShadeView {
+inline constexpr int kSimdLights = 8, kSimdPlanes = 8;
+struct MarchEffects {
+  bool shade = false;
   SimdGradient gradient = SimdGradient::Trilinear;
   const std::int16_t* gradients = nullptr;  // precomputed: the block's x, y, z, 0 a voxel
   float gradientScale = 0.0f;
@@ -113,14 +115,18 @@ struct ShadeView {
   int lightCount = 0;
   // Per ray: the unit direction toward each light, the halfway vector to the eye, the intensity.
   float toLight[kSimdLights][3], halfway[kSimdLights][3], intensity[kSimdLights];
+  // A block-local sample p is clipped where dot(plane.xyz, p) > plane.w.
+  int planeCount = 0;
+  float planes[kSimdPlanes][4];
 };
 
-// marchRun with shading; on NeedsScalar (a gather, a central tap included, would overrun) the
-// group of up to 8 samples at `first` is the caller's to do in scalar code.
+// marchRun with the effects; clipped samples are neither taken nor composited. On NeedsScalar
+// (a gather, a central tap included, would overrun) the group of up to 8 samples at `first` is
+// the caller's to do in scalar code.
 template <class T>
-RunEnd marchShadedRun(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
-                      std::int64_t& first, std::int64_t last, const TableView& table, const ShadeView& shade,
-                      float minTransmittance, RayState& state);
+RunEnd marchEffectsRun(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
+                       std::int64_t& first, std::int64_t last, const TableView& table, const MarchEffects& effects,
+                       float minTransmittance, RayState& state);
 
 // Maximum-intensity projection in the AVX2 march: the largest finite value of samples
 // first .. last into `highest` (non-finite samples are left out, as the scalar path does). On

@@ -156,18 +156,21 @@ TbbEffects tbbEffects(const Effects& effects, const Geometry& global, const glm:
   return fx;
 }
 
-// A shaded ray in the SIMD march: the frame's effects, the direction back to the eye, and the
-// march's view of both (its lights set for this ray).
-struct ShadedRay {
+// A ray whose effects the SIMD march takes: the frame's effects, the direction back to the eye,
+// and the march's view of both (its lights set for this ray).
+struct MarchedRay {
   const TbbEffects& fx;
   glm::vec3 toEye;
-  tbb_backend::ShadeView view;
+  tbb_backend::MarchEffects view;
 };
 
-// The frame's part of the march's shading view (shading only: no clip planes, no
-// pre-integration, emission-absorption, at most kSimdLights lights, a dense block).
-tbb_backend::ShadeView shadeView(const TbbEffects& fx) {
-  tbb_backend::ShadeView view;
+// The frame's part of the march's view of its effects (marchesEffects).
+tbb_backend::MarchEffects marchEffects(const TbbEffects& fx) {
+  tbb_backend::MarchEffects view;
+  view.shade = fx.effects->shading.enabled;
+  view.planeCount = static_cast<int>(fx.planes.size());
+  for (std::size_t i = 0; i < fx.planes.size(); ++i)
+    for (int c = 0; c < 4; ++c) view.planes[i][c] = fx.planes[i][c];
   view.gradient = fx.gradient == GradientMethod::Precomputed ? tbb_backend::SimdGradient::Precomputed
                   : fx.gradient == GradientMethod::Trilinear ? tbb_backend::SimdGradient::Trilinear
                                                              : tbb_backend::SimdGradient::Central;
@@ -193,7 +196,7 @@ tbb_backend::ShadeView shadeView(const TbbEffects& fx) {
 }
 
 // This ray's lights: toward each (a headlight: toward the eye) and halfway to the eye.
-void aimLights(tbb_backend::ShadeView& view, const TbbEffects& fx, const glm::vec3& toEye) {
+void aimLights(tbb_backend::MarchEffects& view, const TbbEffects& fx, const glm::vec3& toEye) {
   for (std::size_t i = 0; i < fx.lights.size(); ++i) {
     const glm::vec4& light = fx.lights[i];
     const glm::vec3 toLight = light.x == 0.0f && light.y == 0.0f && light.z == 0.0f ? toEye : glm::vec3(light);
@@ -206,11 +209,14 @@ void aimLights(tbb_backend::ShadeView& view, const TbbEffects& fx, const glm::ve
   }
 }
 
-// Whether the SIMD march shades this frame itself (else the scalar effects path does).
-bool shadesInMarch(const TbbEffects& fx) {
+// Whether the SIMD march takes this frame's effects itself (else the scalar effects path does):
+// emission-absorption with shading, clip planes or both, no pre-integration, at most
+// kSimdLights lights and kSimdPlanes planes.
+bool marchesEffects(const TbbEffects& fx) {
   const Effects& e = *fx.effects;
-  return e.shading.enabled && e.mode == RayMode::EmissionAbsorption && e.clipPlanes.empty() && !e.preIntegrated &&
-         fx.lights.size() <= static_cast<std::size_t>(tbb_backend::kSimdLights) && !fx.nearest;
+  return (e.shading.enabled || !e.clipPlanes.empty()) && e.mode == RayMode::EmissionAbsorption && !e.preIntegrated &&
+         fx.lights.size() <= static_cast<std::size_t>(tbb_backend::kSimdLights) &&
+         fx.planes.size() <= static_cast<std::size_t>(tbb_backend::kSimdPlanes) && !fx.nearest;
 }
 
 // Calls f with the ray mode and shading as compile-time constants: one variant per pair.
@@ -276,14 +282,14 @@ class TbbRenderer final : public Renderer {
     simdThisRender_ = useSimd_ && !nearest;
     const bool simdType =
         dispatchVoxelType(block_.data.type(), [](auto tag) { return kSimdType<typename decltype(tag)::type>; });
-    shadeInMarch_ = fxPointer && simdThisRender_ && !block_.data.sparse() && simdType && shadesInMarch(*fxPointer);
-    if (shadeInMarch_) shadeView_ = shadeView(*fxPointer);
+    effectsInMarch_ = fxPointer && simdThisRender_ && !block_.data.sparse() && simdType && marchesEffects(*fxPointer);
+    if (effectsInMarch_) marchEffects_ = marchEffects(*fxPointer);
     const bool marchable =
         fxPointer && simdThisRender_ && !block_.data.sparse() && simdType && fxPointer->planes.empty();
     mipInMarch_ = marchable && fxPointer->effects->mode == RayMode::MaximumIntensity;
     isoInMarch_ = marchable && fxPointer->effects->mode == RayMode::Isosurface;
-    path_ =
-        shadeInMarch_ || mipInMarch_ || isoInMarch_ ? "avx2" : pathOf(fxPointer && fxPointer->effects->actsOnSamples());
+    path_ = effectsInMarch_ || mipInMarch_ || isoInMarch_ ? "avx2"
+                                                          : pathOf(fxPointer && fxPointer->effects->actsOnSamples());
     Counters total = block_.data.sparse() ? renderWith<float>(SparseSampler(*block_.data.sparse(), nearest), lo, camera,
                                                               params, table, dt, image, fxPointer)
                                           : dispatchVoxelType(block_.data.type(), [&](auto tag) {
@@ -343,14 +349,14 @@ class TbbRenderer final : public Renderer {
                 LatticeRay ray = toLattice(worldRay, block_.global, dt, camera.nearDistance);
                 if (fx && fx->effects->jitterSeed) jitterRay(ray, jitterFraction(*fx->effects->jitterSeed, x, y));
                 // Jitter alone only moves where rays start: the plain (AVX2) path takes it.
-                std::optional<ShadedRay> shaded;
-                if (shadeInMarch_) {
-                  shaded.emplace(ShadedRay{*fx, glm::vec3(-worldRay.direction), shadeView_});
-                  aimLights(shaded->view, *fx, shaded->toEye);
+                std::optional<MarchedRay> marched;
+                if (effectsInMarch_) {
+                  marched.emplace(MarchedRay{*fx, glm::vec3(-worldRay.direction), marchEffects_});
+                  aimLights(marched->view, *fx, marched->toEye);
                 }
                 const Rgba colour =
-                    !fx || !fx->effects->actsOnSamples() || shaded
-                        ? castRay<T>(sampler, lo, ray, box, table, threshold, local, shaded ? &*shaded : nullptr)
+                    !fx || !fx->effects->actsOnSamples() || marched
+                        ? castRay<T>(sampler, lo, ray, box, table, threshold, local, marched ? &*marched : nullptr)
                         : withEffectVariant(*fx->effects, [&](auto mode, auto shade) {
                             return castRayEffects<T, SamplerType, decltype(mode)::value, decltype(shade)::value>(
                                 sampler, lo, ray, glm::vec3(-worldRay.direction), box, table, threshold, *fx, local);
@@ -378,11 +384,11 @@ class TbbRenderer final : public Renderer {
   // of the others are composited front to back until the alpha threshold. Colour is
   // accumulated as C += T c, T *= 1 - a (the premultiplied "over"), which keeps the
   // loop-carried dependency to one multiply per sample.
-  // `shaded`: the SIMD march shades each sample (shadesInMarch), its scalar groups as the
+  // `marched`: the SIMD march takes the effects (marchesEffects), its scalar groups as the
   // effects path does.
   template <class T, class SamplerType>
   Rgba castRay(const SamplerType& sampler, const glm::dvec3& lo, const LatticeRay& ray, const OwnedBox& box,
-               const SampleTable& table, float threshold, Counters& counters, const ShadedRay* shaded) const {
+               const SampleTable& table, float threshold, Counters& counters, const MarchedRay* marched) const {
     const SampleSpan span = ownedSpan(ray, box);
     if (span.count() == 0) return Rgba(0.0f);
     // Sample positions relative to lo in float: p(j) = start + j * delta, j = k - first.
@@ -398,11 +404,11 @@ class TbbRenderer final : public Renderer {
     // Composites the sample at table position (i, f); true once the ray is opaque enough.
     auto composite = [&](int i, float f, std::int64_t j) {
       glm::vec4 c = entries[i] + f * (entries[i + 1] - entries[i]);
-      if (shaded && c.a > 0.0f) {
+      if (marched && marched->view.shade && c.a > 0.0f) {
         const glm::vec3 p = start + static_cast<float>(j) * delta;
         c = glm::vec4(
-            shadePremultiplied<float>(glm::vec3(c), c.a, gradientOf(sampler, shaded->fx, p), shaded->fx.spacing,
-                                      shaded->toEye, shaded->fx.effects->shading, shaded->fx.lights),
+            shadePremultiplied<float>(glm::vec3(c), c.a, gradientOf(sampler, marched->fx, p), marched->fx.spacing,
+                                      marched->toEye, marched->fx.effects->shading, marched->fx.lights),
             c.a);
       }
       for (int channel = 0; channel < 4; ++channel) state.colour[channel] += state.transmittance * c[channel];
@@ -412,6 +418,7 @@ class TbbRenderer final : public Renderer {
     };
     auto scalarSample = [&](std::int64_t j) {
       const auto jf = static_cast<float>(j);
+      if (marched && isClipped(marched->fx.planes, start + jf * delta)) return false;  // neither taken nor seen
       const float v = sampler(start.x + jf * delta.x, start.y + jf * delta.y, start.z + jf * delta.z);
       if constexpr (isFloatVoxel<T>) {
         if (!std::isfinite(v)) return false;  // documented policy: non-finite data is transparent
@@ -437,10 +444,10 @@ class TbbRenderer final : public Renderer {
         const T* voxels = block_.data.voxels<T>();
         auto avx2Run = [&](std::int64_t from, std::int64_t to) {
           auto march = [&] {
-            return shaded ? tbb_backend::marchShadedRun(voxels, layout_, startArray, deltaArray, from, to, tableView,
-                                                        shaded->view, minTransmittance, state)
-                          : tbb_backend::marchRun(voxels, layout_, startArray, deltaArray, from, to, tableView,
-                                                  minTransmittance, state);
+            return marched ? tbb_backend::marchEffectsRun(voxels, layout_, startArray, deltaArray, from, to, tableView,
+                                                          marched->view, minTransmittance, state)
+                           : tbb_backend::marchRun(voxels, layout_, startArray, deltaArray, from, to, tableView,
+                                                   minTransmittance, state);
           };
           auto end = tbb_backend::RunEnd::Done;
           while ((end = march()) == tbb_backend::RunEnd::NeedsScalar)
@@ -449,7 +456,7 @@ class TbbRenderer final : public Renderer {
               if (scalarSample(from)) return true;
           return end == tbb_backend::RunEnd::Opaque;
         };
-        if (simdThisRender_ && isa_ == tbb_backend::SimdIsa::Avx512 && !shaded) {
+        if (simdThisRender_ && isa_ == tbb_backend::SimdIsa::Avx512 && !marched) {
           auto end = tbb_backend::RunEnd::Done;
           while ((end = tbb_backend::marchRun16(voxels, layout_, startArray, deltaArray, j, last, tableView,
                                                 minTransmittance, state)) == tbb_backend::RunEnd::NeedsScalar) {
@@ -656,10 +663,10 @@ class TbbRenderer final : public Renderer {
   std::string path_ = "scalar";                              // the last render's
   bool useSimd_ = false;
   bool simdThisRender_ = false;  // useSimd_ unless this render samples nearest points
-  bool shadeInMarch_ = false;    // this render's shading runs in the AVX2 march (shadesInMarch)
+  bool effectsInMarch_ = false;  // this render's effects run in the AVX2 march (marchesEffects)
   bool mipInMarch_ = false;      // this render's maximum runs in the AVX2 march (no clip planes)
   bool isoInMarch_ = false;      // this render's iso crossing is found in the AVX2 march (no clip planes)
-  tbb_backend::ShadeView shadeView_;
+  tbb_backend::MarchEffects marchEffects_;
 };
 
 }  // namespace

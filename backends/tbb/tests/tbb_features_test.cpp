@@ -168,11 +168,12 @@ TEST(TbbPaths, Avx512GivesTheAvx2ImageBitForBit) {
     }
 }
 
-// Shading inside the AVX2 march against the scalar effects path (the same float rules in other
-// rounding): every gradient rule, every gathered voxel type, odd sizes whose last groups fall back
-// to scalar code, a whole and a fractional shininess (powers by squaring, or pow per lane), and
-// more lights than the march takes (then the scalar path runs, and says so).
-TEST(TbbPaths, ShadingInTheMarchIsTheScalarPathsShading) {
+// Shading and clip planes inside the AVX2 march against the scalar effects path (the same float
+// rules in other rounding): every gradient rule, every gathered voxel type, odd sizes whose last
+// groups fall back to scalar code, a whole and a fractional shininess (powers by squaring, or pow
+// per lane), clip planes with and without shading, and more lights than the march takes (then the
+// scalar path runs, and says so).
+TEST(TbbPaths, ShadingAndClippingInTheMarchAreTheScalarPaths) {
   if (const std::string why = pathMissing("avx2"); !why.empty()) GTEST_SKIP() << why;
   for (const Index3 dims : {Index3{37, 29, 43}, Index3{6, 5, 7}})
     for (const VoxelType type : {VoxelType::UInt8, VoxelType::Int16, VoxelType::Float32}) {
@@ -191,15 +192,24 @@ TEST(TbbPaths, ShadingInTheMarchIsTheScalarPathsShading) {
             effects.shading.specular = 0.5;
             effects.shading.lights.assign(lights, Light{{1.0, 2.0, -0.5}, 0.3});
             effects.shading.lights[0] = Light{};
+            // Every other case cuts the volume by a plane too.
+            if (shininess == 24.0) effects.clipPlanes = {ClipPlane{glm::dvec3(dims) / 2.0, {1.0, 0.4, 0.0}}};
             const PathRender march = renderEffectsOnPath("avx2", volume, camera, tf, effects);
             const PathRender scalar = renderEffectsOnPath("scalar", volume, camera, tf, effects);
             const std::string what = std::to_string(dims.x) + " wide, " + std::string(voxelTypeName(type)) + ", " +
                                      gradientMethodName(method) + ", shininess " + std::to_string(shininess) + ", " +
-                                     std::to_string(lights) + " lights";
+                                     std::to_string(lights) + " lights, " + effects.variantName();
             EXPECT_LT(test::compareImages(march.image, scalar.image).maxAbsFloat, 2e-5) << what;
             EXPECT_GT(test::compareImages(march.image, Image(56, 40)).maxAbsFloat, 0.05) << what << ": nothing";
             EXPECT_EQ(march.device, lights <= 8 ? "CPU, avx2 path" : "CPU, scalar path") << what;
           }
+      Effects clipOnly;  // clip planes alone run in the march as well
+      clipOnly.clipPlanes = {ClipPlane{glm::dvec3(dims) / 2.0, {1.0, 0.4, 0.0}},
+                             ClipPlane{glm::dvec3(dims) / 3.0, {0.0, 0.0, -1.0}}};
+      const PathRender march = renderEffectsOnPath("avx2", volume, camera, tf, clipOnly);
+      const PathRender scalar = renderEffectsOnPath("scalar", volume, camera, tf, clipOnly);
+      EXPECT_LT(test::compareImages(march.image, scalar.image).maxAbsFloat, 2e-5) << voxelTypeName(type) << " clip";
+      EXPECT_EQ(march.device, "CPU, avx2 path");
     }
 }
 
