@@ -6,7 +6,7 @@
 #include <optional>
 #include <vector>
 
-#include "declared_budgets.hpp"
+#include "budgets.hpp"
 #include "test_support.hpp"
 #include "vl3/loaders/synthetic.hpp"
 
@@ -49,16 +49,8 @@ std::vector<std::string> filteredBackends() {
   return names;
 }
 
-// The budgets each backend's README states (exact interpolation, and filtered where offered).
-test::Budget exactBudget() { return {2.0, 0.999, 50.0}; }
-// Filtered sampling's budget is the device's: texture units (and llvmpipe, for 8-bit
-// textures) interpolate in 8-bit fixed point. A backend whose README states a wider one
-// declares it from its folder (vl3_conformance_budget), with the reason there.
-test::Budget filteredBudget(const std::string& backend) {
-  for (const auto& declared : test::kDeclaredBudgets)
-    if (declared.backend == backend && declared.interpolation == "filtered") return declared.budget;
-  return {6.0, 0.99, 40.0};
-}
+using test::exactBudget;
+using test::filteredBudget;
 
 void compareWithReference(const std::string& backend, const std::string& datasetName, Interpolation interpolation,
                           const test::Budget& budget) {

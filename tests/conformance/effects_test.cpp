@@ -2,6 +2,7 @@
 // into blocks as well as whole; backends that do not render effects refuse by name.
 #include <gtest/gtest.h>
 
+#include "budgets.hpp"
 #include "test_support.hpp"
 #include "vl3/render/backend_support.hpp"
 #include "vl3/sparse_field.hpp"
@@ -122,6 +123,34 @@ TEST_P(EffectsVersusReference, NearestPointSamplingMatchesTheReference) {
         test::budgetViolation(test::compareImages(render(backend, Interpolation::Nearest), reference), test::Budget{}),
         "")
         << backend << " " << effects.variantName() << " " << gradientMethodName(effects.shading.gradient);
+  }
+}
+
+// Texture-filtered sampling takes every gradient rule (the trilinear rule reads the cell's texels
+// unfiltered), within the filtered budget against the reference's exact sampling.
+TEST_P(EffectsVersusReference, FilteredSamplingTakesEveryGradientRule) {
+  const std::string backend = GetParam();
+  if (!test::requireBackend(backend)) GTEST_SKIP() << backend << " unavailable";
+  if (!builtinRegistries().backends.create(backend, "backend", {})->capabilities().filteredInterpolation)
+    GTEST_SKIP() << backend << " has no filtered sampling";
+  const EffectsScene scene;
+  for (const GradientMethod method :
+       {GradientMethod::Central, GradientMethod::Precomputed, GradientMethod::Trilinear}) {
+    Effects shade;
+    shade.shading.enabled = true;
+    shade.shading.gradient = method;
+    auto render = [&](const std::string& name, Interpolation interpolation) {
+      StageTimer timer;
+      InProcessBlocks renderer(builtinRegistries(), name, scene.volume, 1, timer, {}, shade.ghostVoxels(0.7));
+      RenderParams params{&scene.tf, 0.7, 0.999, 0, interpolation};
+      params.effects = &shade;
+      return renderer.render(scene.camera, params, 48, 48, timer);
+    };
+    EXPECT_EQ(test::budgetViolation(test::compareImages(render(backend, Interpolation::Filtered),
+                                                        render("reference", Interpolation::Exact)),
+                                    test::filteredBudget(backend)),
+              "")
+        << backend << " " << gradientMethodName(method);
   }
 }
 
