@@ -285,7 +285,7 @@ class GlslRenderer final : public Renderer {
   const GradientVolume* prepareGradients(const Effects* effects, StageTimer& timer) {
     auto scope = timer.measure(stage::upload);
     gradient_ = GradientMethod::Central;
-    if (!effects || !effects->shading.enabled) return nullptr;
+    if (!effects || !effects->needsGradient()) return nullptr;
     gradient_ = chooseGradient(effects->shading.gradient, block_.data, limits().deviceMemory / 4);
     const GradientVolume* volume =
         gradients_.prepare(gradient_, block_.data, block_.extent.dataLo, block_.global, timer);

@@ -313,7 +313,7 @@ class OpenclRenderer final : public Renderer {
   const GradientVolume* prepareGradients(const Effects* effects, StageTimer& timer) {
     auto scope = timer.measure(stage::upload);
     gradient_ = GradientMethod::Central;
-    if (!effects || !effects->shading.enabled) return nullptr;
+    if (!effects || !effects->needsGradient()) return nullptr;
     const DeviceLimits limits = effectiveLimits(device_);
     std::uint64_t largestBrick = 0;
     for (const auto& brick : brickList()) largestBrick = std::max(largestBrick, gradientVolumeBytes(brick.dims));

@@ -143,7 +143,7 @@ std::vector<glm::dvec4> ReferenceRenderer::march(const Camera& camera, const Ren
     context.emplace(EffectsContext{*effects, effectFrame(*effects, block_.global), tf, dt, unit, {}});
     context->nearest = nearest;
     if (effects->preIntegrated) context->preIntegrated = cachedPreIntegratedTable(tf, dt, unit);
-    if (effects->shading.enabled) {
+    if (effects->needsGradient()) {
       context->gradient = chooseGradient(effects->shading.gradient, block_.data, 0);
       context->gradients =
           gradients_.prepare(context->gradient, block_.data, block_.extent.dataLo, block_.global, timer);

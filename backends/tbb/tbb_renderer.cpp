@@ -270,7 +270,7 @@ class TbbRenderer final : public Renderer {
     std::optional<TbbEffects> fx;
     if (effects) {
       fx = tbbEffects(*effects, block_.global, lo, tf, dt, tf.unitDistanceOr(block_.global.minSpacing()));
-      if (effects->shading.enabled) {
+      if (effects->needsGradient()) {
         fx->gradient = chooseGradient(effects->shading.gradient, block_.data, hostGradientBudget());
         fx->gradients = gradients_.prepare(fx->gradient, block_.data, block_.extent.dataLo, block_.global, timer);
       }
@@ -339,6 +339,9 @@ class TbbRenderer final : public Renderer {
           tbb::blocked_range2d<int>(0, image.height(), kTile, 0, image.width(), kTile),
           [&](const tbb::blocked_range2d<int>& tile) {
             Counters& local = counters.local();
+            // The march's view of the effects, copied once a tile; each ray sets its own lights.
+            std::optional<MarchedRay> marched;
+            if (effectsInMarch_) marched.emplace(MarchedRay{*fx, glm::vec3(0.0f), marchEffects_});
             for (int y = tile.rows().begin(); y < tile.rows().end(); ++y)
               for (int x = tile.cols().begin(); x < tile.cols().end(); ++x) {
                 if (!footprint.contains(x, y)) {
@@ -349,9 +352,8 @@ class TbbRenderer final : public Renderer {
                 LatticeRay ray = toLattice(worldRay, block_.global, dt, camera.nearDistance);
                 if (fx && fx->effects->jitterSeed) jitterRay(ray, jitterFraction(*fx->effects->jitterSeed, x, y));
                 // Jitter alone only moves where rays start: the plain (AVX2) path takes it.
-                std::optional<MarchedRay> marched;
-                if (effectsInMarch_) {
-                  marched.emplace(MarchedRay{*fx, glm::vec3(-worldRay.direction), marchEffects_});
+                if (marched) {
+                  marched->toEye = glm::vec3(-worldRay.direction);
                   aimLights(marched->view, *fx, marched->toEye);
                 }
                 const Rgba colour =

@@ -302,6 +302,16 @@ TEST_P(EffectsOnEveryBackend, TheGradientVolumeIsBuiltOnceAndCounted) {
   StageTimer timer;
   renderer.render(scene.camera, params, 40, 40, timer);
   EXPECT_EQ(timer.counter(backend == "reference" ? "gradient_central" : "gradient_precomputed"), 1.0) << backend;
+  // A maximum is never lit: shading on with MIP builds and counts no gradients.
+  Effects mip = effects;
+  mip.mode = RayMode::MaximumIntensity;
+  mip.shading.gradient = GradientMethod::Precomputed;
+  StageTimer mipSetup, mipTimer;
+  InProcessBlocks fresh(builtinRegistries(), backend, scene.volume, 1, mipSetup, {}, mip.ghostVoxels(0.7));
+  params.effects = &mip;
+  fresh.render(scene.camera, params, 40, 40, mipTimer);
+  EXPECT_EQ(mipTimer.counter("gradient_precomputed"), 0.0) << backend;
+  EXPECT_EQ(mipTimer.counter("gradient_build_seconds"), 0.0) << backend;
 }
 
 INSTANTIATE_TEST_SUITE_P(AllBackends, EffectsOnEveryBackend, ::testing::ValuesIn(test::compiledBackends()),

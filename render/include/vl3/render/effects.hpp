@@ -58,7 +58,8 @@ struct Effects {
   bool preIntegrated = false;
 
   bool any() const;
-  bool needsGradient() const { return shading.enabled; }
+  // Shading lights emission-absorption samples and iso hits; a maximum is never lit.
+  bool needsGradient() const { return shading.enabled && mode != RayMode::MaximumIntensity; }
   // Pre-integrated segments and iso crossings read the sample before (or after) an owned one.
   bool needsNeighbourSample() const { return preIntegrated || mode == RayMode::Isosurface; }
   // Ghost layers a block needs so that every value these effects read lies in its data.
