@@ -29,7 +29,7 @@ scene 1
 median() { python3 -c 'import json,statistics,sys; print("%.3f" % statistics.median(json.loads(sys.stdin.read())))'; }
 # vl3's frame: every stage but loading, the first upload and writing (ParaView writes nothing).
 vl3_frames() {  # $1 backend, $2 shade
-  "$vl3" render "$work/scene$2.json" --backend "$1" --timings "$work/t.json" >/dev/null 2>&1
+  "$vl3" render "$work/scene$2.json" --backend "$1" --out "$work/frame.png" --timings "$work/t.json" >/dev/null 2>&1
   python3 - "$work/t.json" <<'PY'
 import json, sys
 skip = {"load", "partition", "upload", "write"}

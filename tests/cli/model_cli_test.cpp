@@ -170,6 +170,23 @@ TEST(ModelCli, BenchEffectsTimesEachEffectAgainstThePlainScene) {
   }
 }
 
+// accuracy.csv's rows after its header, each split at its commas.
+std::vector<std::vector<std::string>> accuracyRows(const std::string& folder, std::string* header = nullptr) {
+  std::ifstream csv(folder + "/accuracy.csv");
+  std::string line;
+  std::getline(csv, line);
+  if (header) *header = line;
+  std::vector<std::vector<std::string>> rows;
+  while (std::getline(csv, line)) {
+    std::vector<std::string> cells;
+    std::string cell;
+    std::istringstream in(line);
+    while (std::getline(in, cell, ',')) cells.push_back(cell);
+    rows.push_back(cells);
+  }
+  return rows;
+}
+
 // A shaded scene sweeps the gradient rules: the precomputed one counts its volume's bytes, and
 // the cell's own derivative (faceted) is the furthest from central differences.
 TEST(ModelCli, BenchAccuracySweepsTheGradientRulesOfAShadedScene) {
@@ -181,16 +198,9 @@ TEST(ModelCli, BenchAccuracySweepsTheGradientRulesOfAShadedScene) {
     "effects": {"shading": {"specular": 0.3, "lights": [{"headlight": true}, {"direction": [1, 2, 1]}]}}})";
   const auto run = vl3("bench accuracy " + scene + " --frames 2 --backends tbb --out " + folder);
   ASSERT_EQ(run.exitCode, 0) << run.err;
-  std::ifstream csv(folder + "/accuracy.csv");
-  std::string line;
-  std::getline(csv, line);
   std::map<std::string, double> rmse, bytes;
-  while (std::getline(csv, line)) {
-    std::vector<std::string> cells;
-    std::string cell;
-    std::istringstream in(line);
-    while (std::getline(in, cell, ',')) cells.push_back(cell);
-    ASSERT_EQ(cells.size(), 10u) << line;
+  for (const auto& cells : accuracyRows(folder)) {
+    ASSERT_EQ(cells.size(), 10u);
     rmse[cells[1] + " " + cells[2]] = std::stod(cells[4]);
     bytes[cells[1] + " " + cells[2]] = std::stod(cells[8]);
   }
@@ -209,18 +219,13 @@ TEST(ModelCli, BenchAccuracyWritesItsTablePlotsAndAParetoFront) {
       vl3("bench accuracy --input synthetic:marschner-lobb:24 --size 40x40 --frames 2 --backends tbb --out " + folder);
   ASSERT_EQ(run.exitCode, 0) << run.err;
   EXPECT_NE(run.out.find("| tbb | step | 0.125"), std::string::npos) << run.out;
-  std::ifstream csv(folder + "/accuracy.csv");
-  std::string line;
-  std::getline(csv, line);
-  EXPECT_EQ(line, "backend,parameter,value,seconds,rmse,psnr_db,max_abs,ssim,extra_bytes,pareto");
+  std::string header;
+  const auto rows = accuracyRows(folder, &header);
+  EXPECT_EQ(header, "backend,parameter,value,seconds,rmse,psnr_db,max_abs,ssim,extra_bytes,pareto");
   std::map<std::string, double> rmse, ssim;
   int pareto = 0;
-  while (std::getline(csv, line)) {
-    std::vector<std::string> cells;
-    std::string cell;
-    std::istringstream in(line);
-    while (std::getline(in, cell, ',')) cells.push_back(cell);
-    ASSERT_EQ(cells.size(), 10u) << line;
+  for (const auto& cells : rows) {
+    ASSERT_EQ(cells.size(), 10u);
     rmse[cells[1] + " " + cells[2]] = std::stod(cells[4]);
     ssim[cells[1] + " " + cells[2]] = std::stod(cells[7]);
     pareto += cells[9] == "1";
