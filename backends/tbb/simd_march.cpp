@@ -331,6 +331,30 @@ inline unsigned clippedLanes(const MarchEffects& effects, const __m256 p[3]) {
   return static_cast<unsigned>(_mm256_movemask_ps(clipped));
 }
 
+// Each lane's lighting into out.lightScale and out.lightAdd: the gradient by the scene's rule from
+// the cell's corners, the stored gradients or central taps; false where a tap's gathers would overrun.
+template <class T>
+bool lightLanes(const T* voxels, const SimdLayout& layout, const MarchEffects& shade, const Corners& c, __m256i o00,
+                const __m256 fraction[3], const __m256 p[3], SampleGroup& out) {
+  __m256 g[3] = {_mm256_setzero_ps(), _mm256_setzero_ps(), _mm256_setzero_ps()};
+  switch (shade.gradient) {
+    case SimdGradient::Trilinear: {
+      cellGradient(c, fraction, g);
+      const __m256 finite = finiteLanes(_mm256_add_ps(g[0], _mm256_add_ps(g[1], g[2])));
+      for (auto& component : g) component = _mm256_and_ps(component, finite);
+      break;
+    }
+    case SimdGradient::Precomputed:
+      storedGradient(layout, shade, o00, fraction, g);
+      break;
+    case SimdGradient::Central:
+      if (!centralGradient8(voxels, layout, shade, p, g)) return false;
+      break;
+  }
+  lightGroup(shade, g, out.lightScale, out.lightAdd);
+  return true;
+}
+
 // Samples j0 .. j0 + 7 with the effects: clipped lanes left out (as non-finite ones), and with
 // Shade each lane's lighting.
 template <bool Shade, class T>
@@ -355,25 +379,120 @@ void sampleEffectsGroup(const T* voxels, const SimdLayout& layout, const float s
     _mm256_store_ps(out.lightAdd, _mm256_setzero_ps());
     return;
   }
-  __m256 g[3] = {_mm256_setzero_ps(), _mm256_setzero_ps(), _mm256_setzero_ps()};
-  switch (shade.gradient) {
-    case SimdGradient::Trilinear: {
-      cellGradient(c, fraction, g);
-      const __m256 finite = finiteLanes(_mm256_add_ps(g[0], _mm256_add_ps(g[1], g[2])));
-      for (auto& component : g) component = _mm256_and_ps(component, finite);
-      break;
-    }
-    case SimdGradient::Precomputed:
-      storedGradient(layout, shade, o00, fraction, g);
-      break;
-    case SimdGradient::Central:
-      if (!centralGradient8(voxels, layout, shade, p, g)) {
-        out.needsScalar = true;
-        return;
-      }
-      break;
+  if (!lightLanes(voxels, layout, shade, c, o00, fraction, p, out)) out.needsScalar = true;
+}
+
+// A group of samples as the pre-integrated march keeps it, to serve as the next group's neighbours.
+struct GroupValues {
+  __m256 p[3];  // the samples' own positions (the clip planes test these)
+  __m256 fraction[3], value;
+  __m256i o00;
+  Corners c;
+};
+
+// Samples j0 .. j0 + 7 at their positions clamped into the volume, where the scalar path samples a
+// sample's neighbours; false, nothing read, where a gather would overrun.
+template <class T>
+bool groupValues(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
+                 const MarchEffects& effects, float j0, GroupValues& out) {
+  const __m256 j = laneSamples(j0);
+  __m256 clamped[3];
+  for (int a = 0; a < 3; ++a) {
+    out.p[a] = _mm256_fmadd_ps(j, _mm256_set1_ps(delta[a]), _mm256_set1_ps(start[a]));
+    clamped[a] = _mm256_min_ps(_mm256_max_ps(out.p[a], _mm256_set1_ps(effects.lo[a])), _mm256_set1_ps(effects.hi[a]));
   }
-  lightGroup(shade, g, out.lightScale, out.lightAdd);
+  __m256i index[3];
+  cellsAt(clamped, layout.last, index, out.fraction);
+  out.o00 = baseOffset(layout, index);
+  if (!gatherCell(voxels, layout, out.o00, out.c)) return false;
+  out.value = blendCell(out.c, out.fraction);
+  return true;
+}
+
+// A value's place in the pre-integrated table (PreIntegratedTable::lookup): its row, at most
+// size - 2, and the fraction from it.
+inline void preIntegratedCoordinate(__m256 u, const PreIntegratedView& table, __m256i& row, __m256& fraction) {
+  __m256 x = _mm256_mul_ps(_mm256_sub_ps(u, _mm256_set1_ps(table.lo)), _mm256_set1_ps(table.scale));
+  x = _mm256_min_ps(_mm256_max_ps(x, _mm256_setzero_ps()), _mm256_set1_ps(static_cast<float>(table.size - 1)));
+  row = _mm256_min_epi32(_mm256_cvttps_epi32(x), _mm256_set1_epi32(table.size - 2));
+  fraction = _mm256_sub_ps(x, _mm256_cvtepi32_ps(row));
+}
+
+// The pre-integrated table's places of the samples in `now`, whose neighbours are the lanes either
+// side and, past the ends, `before` (sample j0 - 1) and `after` (j0 + 8).
+inline void preIntegratedPlaces(const PreIntegratedView& table, __m256 value, float before, float after,
+                                SampleGroup& out) {
+  const __m256 previous = _mm256_blend_ps(_mm256_permutevar8x32_ps(value, _mm256_setr_epi32(7, 0, 1, 2, 3, 4, 5, 6)),
+                                          _mm256_set1_ps(before), 0x01);
+  const __m256 next = _mm256_blend_ps(_mm256_permutevar8x32_ps(value, _mm256_setr_epi32(1, 2, 3, 4, 5, 6, 7, 7)),
+                                      _mm256_set1_ps(after), 0x80);
+  const __m256 finite = finiteLanes(value);
+  out.finiteMask = static_cast<unsigned>(_mm256_movemask_ps(finite));
+  // A non-finite neighbour holds the sample's value; non-finite samples get a safe place.
+  const __m256 half = _mm256_set1_ps(0.5f);
+  const __m256 front =
+      _mm256_blendv_ps(value, _mm256_mul_ps(_mm256_add_ps(previous, value), half), finiteLanes(previous));
+  const __m256 back = _mm256_blendv_ps(value, _mm256_mul_ps(_mm256_add_ps(value, next), half), finiteLanes(next));
+  __m256i frontRow, valueRow, backRow;
+  __m256 frontFraction, valueFraction, backFraction;
+  preIntegratedCoordinate(_mm256_and_ps(front, finite), table, frontRow, frontFraction);
+  preIntegratedCoordinate(_mm256_and_ps(value, finite), table, valueRow, valueFraction);
+  preIntegratedCoordinate(_mm256_and_ps(back, finite), table, backRow, backFraction);
+  const __m256i size = _mm256_set1_epi32(table.size);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(out.index),
+                     _mm256_add_epi32(_mm256_mullo_epi32(frontRow, size), valueRow));
+  _mm256_store_si256(reinterpret_cast<__m256i*>(out.backIndex),
+                     _mm256_add_epi32(_mm256_mullo_epi32(valueRow, size), backRow));
+  _mm256_store_ps(out.frontFraction, frontFraction);
+  _mm256_store_ps(out.fraction, valueFraction);
+  _mm256_store_ps(out.backFraction, backFraction);
+}
+
+inline float firstLane(__m256 v) { return _mm256_cvtss_f32(v); }
+inline float lastLane(__m256 v) { return _mm256_cvtss_f32(_mm256_permutevar8x32_ps(v, _mm256_set1_epi32(7))); }
+
+// marchPreIntegratedRun for shading on or off. Each group samples the one after it as well (its
+// last sample's neighbour), which the next group then takes as its own.
+template <bool Shade, class T>
+RunEnd marchPreIntegrated(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
+                          std::int64_t& first, std::int64_t last, const MarchEffects& effects, float minTransmittance,
+                          RayState& state) {
+  GroupValues buffers[2];
+  GroupValues* now = &buffers[0];
+  GroupValues* ahead = &buffers[1];
+  float aheadAt = -1.0f, before = 0.0f, beforeAt = -2.0f;  // the group `ahead` holds; sample beforeAt's value
+  auto sample = [&](float j0, float jLast, SampleGroup& group) {
+    group.needsScalar = true;
+    if (aheadAt == j0)
+      std::swap(now, ahead);
+    else if (!groupValues(voxels, layout, start, delta, effects, j0, *now))
+      return;
+    if (beforeAt != j0 - 1.0f) {
+      if (!groupValues(voxels, layout, start, delta, effects, j0 - 1.0f, *ahead)) return;
+      before = firstLane(ahead->value);
+    }
+    float after = lastLane(now->value);  // a group that ends the run has no lane 7 to composite
+    aheadAt = -1.0f;
+    if (jLast - j0 >= 7.0f) {
+      if (!groupValues(voxels, layout, start, delta, effects, j0 + 8.0f, *ahead)) return;
+      aheadAt = j0 + 8.0f;
+      after = firstLane(ahead->value);
+    }
+    preIntegratedPlaces(effects.preIntegrated, now->value, before, after, group);
+    before = lastLane(now->value);
+    beforeAt = j0 + 7.0f;
+    if (effects.planeCount > 0) group.finiteMask &= ~clippedLanes(effects, now->p);
+    if constexpr (Shade) {
+      if (!lightLanes(voxels, layout, effects, now->c, now->o00, now->fraction, now->p, group)) return;
+    }
+    group.needsScalar = false;
+  };
+  auto colour = [&](const SampleGroup& group, int l) {
+    const __m128 c = preIntegratedColour(effects.preIntegrated, group, l);
+    if constexpr (Shade) return litColour(c, group, l);
+    return c;
+  };
+  return marchGroups<8>(sample, colour, first, last, minTransmittance, state);
 }
 
 }  // namespace
@@ -397,7 +516,8 @@ RunEnd marchRun(const T* voxels, const SimdLayout& layout, const float start[3],
   auto sample = [&](float j0, float /*jLast*/, SampleGroup& group) {
     sampleGroup(voxels, layout, start, delta, j0, table.lo, table.scale, table.last, group);
   };
-  return marchGroups<8>(sample, first, last, table, minTransmittance, state);
+  auto colour = [&](const SampleGroup& group, int l) { return tableColour(table, group, l); };
+  return marchGroups<8>(sample, colour, first, last, minTransmittance, state);
 }
 
 template <class T>
@@ -408,12 +528,23 @@ RunEnd marchEffectsRun(const T* voxels, const SimdLayout& layout, const float st
     auto sample = [&](float j0, float /*jLast*/, SampleGroup& group) {
       sampleEffectsGroup<false>(voxels, layout, start, delta, j0, table, effects, group);
     };
-    return marchGroups<8>(sample, first, last, table, minTransmittance, state);
+    auto colour = [&](const SampleGroup& group, int l) { return tableColour(table, group, l); };
+    return marchGroups<8>(sample, colour, first, last, minTransmittance, state);
   }
   auto sample = [&](float j0, float /*jLast*/, SampleGroup& group) {
     sampleEffectsGroup<true>(voxels, layout, start, delta, j0, table, effects, group);
   };
-  return marchGroups<8, true>(sample, first, last, table, minTransmittance, state);
+  auto colour = [&](const SampleGroup& group, int l) { return litColour(tableColour(table, group, l), group, l); };
+  return marchGroups<8>(sample, colour, first, last, minTransmittance, state);
+}
+
+template <class T>
+RunEnd marchPreIntegratedRun(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
+                             std::int64_t& first, std::int64_t last, const MarchEffects& effects,
+                             float minTransmittance, RayState& state) {
+  return effects.shade
+             ? marchPreIntegrated<true>(voxels, layout, start, delta, first, last, effects, minTransmittance, state)
+             : marchPreIntegrated<false>(voxels, layout, start, delta, first, last, effects, minTransmittance, state);
 }
 
 template <class T>
@@ -481,19 +612,22 @@ RunEnd marchSparseRun(const SparseSimdLayout& layout, const float start[3], cons
     group.needsScalar = false;
     sampleSparseGroup(layout, start, delta, j0, jLast, table.lo, table.scale, table.last, group);
   };
-  return marchGroups<8>(sample, first, last, table, minTransmittance, state);
+  auto colour = [&](const SampleGroup& group, int l) { return tableColour(table, group, l); };
+  return marchGroups<8>(sample, colour, first, last, minTransmittance, state);
 }
 
-#define VL3_INSTANTIATE(T)                                                                                       \
-  template void sampleGroup<T>(const T*, const SimdLayout&, const float[3], const float[3], float, float, float, \
-                               float, SampleGroup&);                                                             \
-  template RunEnd marchRun<T>(const T*, const SimdLayout&, const float[3], const float[3], std::int64_t&,        \
-                              std::int64_t, const TableView&, float, RayState&);                                 \
-  template RunEnd marchEffectsRun<T>(const T*, const SimdLayout&, const float[3], const float[3], std::int64_t&, \
-                                     std::int64_t, const TableView&, const MarchEffects&, float, RayState&);     \
-  template RunEnd marchMaximumRun<T>(const T*, const SimdLayout&, const float[3], const float[3], std::int64_t&, \
-                                     std::int64_t, float&);                                                      \
-  template RunEnd marchIsoRun<T>(const T*, const SimdLayout&, const float[3], const float[3], std::int64_t&,     \
+#define VL3_INSTANTIATE(T)                                                                                             \
+  template void sampleGroup<T>(const T*, const SimdLayout&, const float[3], const float[3], float, float, float,       \
+                               float, SampleGroup&);                                                                   \
+  template RunEnd marchRun<T>(const T*, const SimdLayout&, const float[3], const float[3], std::int64_t&,              \
+                              std::int64_t, const TableView&, float, RayState&);                                       \
+  template RunEnd marchEffectsRun<T>(const T*, const SimdLayout&, const float[3], const float[3], std::int64_t&,       \
+                                     std::int64_t, const TableView&, const MarchEffects&, float, RayState&);           \
+  template RunEnd marchPreIntegratedRun<T>(const T*, const SimdLayout&, const float[3], const float[3], std::int64_t&, \
+                                           std::int64_t, const MarchEffects&, float, RayState&);                       \
+  template RunEnd marchMaximumRun<T>(const T*, const SimdLayout&, const float[3], const float[3], std::int64_t&,       \
+                                     std::int64_t, float&);                                                            \
+  template RunEnd marchIsoRun<T>(const T*, const SimdLayout&, const float[3], const float[3], std::int64_t&,           \
                                  std::int64_t, float, float&, std::int64_t&);
 VL3_SIMD_VOXEL_TYPES(VL3_INSTANTIATE)
 #undef VL3_INSTANTIATE

@@ -59,6 +59,11 @@ struct SampleGroupOf {
   alignas(64) float fraction[Lanes];
   alignas(64) float lightScale[Lanes];
   alignas(64) float lightAdd[Lanes];
+  // Pre-integrated groups: `index` is the entry of each sample's front segment (front, value) and
+  // `fraction` the value's; the back segment's (value, back) entry and the front's and back's fractions.
+  alignas(64) std::int32_t backIndex[Lanes];
+  alignas(64) float frontFraction[Lanes];
+  alignas(64) float backFraction[Lanes];
   unsigned finiteMask = (1u << Lanes) - 1;
   bool needsScalar = false;  // a gather would read past the data: redo this group in scalar code
 };
@@ -97,12 +102,19 @@ RunEnd marchRun16(const T* voxels, const SimdLayout& layout, const float start[3
                   std::int64_t& first, std::int64_t last, const TableView& table, float minTransmittance,
                   RayState& state);
 
-// Effects inside the AVX2 march (emission-absorption with shading, clip planes or both; no
-// pre-integration): the gradient by the scene's rule from the group's own gathers and the
+// Effects inside the AVX2 march (emission-absorption with shading, clip planes, pre-integration
+// or any of them together): the gradient by the scene's rule from the group's own gathers and the
 // lighting in lanes, and the clip test per lane. The rules are gradients.hpp's and effects.hpp's
 // (shadePremultiplied, isClipped), the lighting in other rounding.
 enum class SimdGradient { Central, Precomputed, Trilinear };
 inline constexpr int kSimdLights = 8, kSimdPlanes = 8;
+// A pre-integrated table as the march reads it (effects.hpp's PreIntegratedTable): size x size
+// premultiplied RGBA, entry (front, back) at front * size + back.
+struct PreIntegratedView {
+  const float* entries = nullptr;  // floatEntries; null: the scene has no pre-integration
+  int size = 0;
+  float lo = 0.0f, scale = 0.0f;
+};
 struct MarchEffects {
   bool shade = false;
   SimdGradient gradient = SimdGradient::Trilinear;
@@ -118,6 +130,7 @@ struct MarchEffects {
   // A block-local sample p is clipped where dot(plane.xyz, p) > plane.w.
   int planeCount = 0;
   float planes[kSimdPlanes][4];
+  PreIntegratedView preIntegrated;
 };
 
 // marchRun with the effects; clipped samples are neither taken nor composited. On NeedsScalar
@@ -127,6 +140,16 @@ template <class T>
 RunEnd marchEffectsRun(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
                        std::int64_t& first, std::int64_t last, const TableView& table, const MarchEffects& effects,
                        float minTransmittance, RayState& state);
+
+// Pre-integrated emission-absorption in the AVX2 march (effects.hpp's preIntegratedSample, in other
+// rounding): each sample's segments run to the midpoints with the samples before and after it,
+// which are sampled where the scalar path samples them (clamped into the volume, effects.lo/hi)
+// and shared by neighbouring lanes and groups; clip planes and shading as in marchEffectsRun.
+// On NeedsScalar the group of up to 8 samples at `first` is the caller's.
+template <class T>
+RunEnd marchPreIntegratedRun(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
+                             std::int64_t& first, std::int64_t last, const MarchEffects& effects,
+                             float minTransmittance, RayState& state);
 
 // Maximum-intensity projection in the AVX2 march: the largest finite value of samples
 // first .. last into `highest` (non-finite samples are left out, as the scalar path does). On

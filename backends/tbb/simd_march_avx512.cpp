@@ -108,7 +108,8 @@ RunEnd marchRun16(const T* voxels, const SimdLayout& layout, const float start[3
   auto sample = [&](float j0, float /*jLast*/, SampleGroupOf<16>& group) {
     sampleGroup16(voxels, layout, start, delta, j0, table, group);
   };
-  return marchGroups<16>(sample, first, last, table, minTransmittance, state);
+  auto colour = [&](const SampleGroupOf<16>& group, int l) { return tableColour(table, group, l); };
+  return marchGroups<16>(sample, colour, first, last, minTransmittance, state);
 }
 
 #define VL3_INSTANTIATE(T)                                                                                  \

@@ -192,6 +192,12 @@ tbb_backend::MarchEffects marchEffects(const TbbEffects& fx) {
   if (shading.shininess == std::floor(shading.shininess) && shading.shininess <= 1024.0)
     view.wholeShininess = static_cast<int>(shading.shininess);
   view.lightCount = static_cast<int>(fx.lights.size());
+  if (fx.preIntegrated) {
+    view.preIntegrated.entries = &fx.preIntegrated->floatEntries[0].x;
+    view.preIntegrated.size = fx.preIntegrated->size;
+    view.preIntegrated.lo = static_cast<float>(fx.preIntegrated->lo);
+    view.preIntegrated.scale = static_cast<float>(fx.preIntegrated->scale);
+  }
   return view;
 }
 
@@ -210,11 +216,11 @@ void aimLights(tbb_backend::MarchEffects& view, const TbbEffects& fx, const glm:
 }
 
 // Whether the SIMD march takes this frame's effects itself (else the scalar effects path does):
-// emission-absorption with shading, clip planes or both, no pre-integration, at most
+// emission-absorption with shading, clip planes, pre-integration or any of them, at most
 // kSimdLights lights and kSimdPlanes planes.
 bool marchesEffects(const TbbEffects& fx) {
   const Effects& e = *fx.effects;
-  return (e.shading.enabled || !e.clipPlanes.empty()) && e.mode == RayMode::EmissionAbsorption && !e.preIntegrated &&
+  return (e.shading.enabled || !e.clipPlanes.empty() || e.preIntegrated) && e.mode == RayMode::EmissionAbsorption &&
          fx.lights.size() <= static_cast<std::size_t>(tbb_backend::kSimdLights) &&
          fx.planes.size() <= static_cast<std::size_t>(tbb_backend::kSimdPlanes) && !fx.nearest;
 }
@@ -403,9 +409,8 @@ class TbbRenderer final : public Renderer {
     const tbb_backend::TableView tableView{&entries[0].x, tableLo, tableScale, tableLast};
 
     tbb_backend::RayState state;  // shared by the scalar and the AVX2 path
-    // Composites the sample at table position (i, f); true once the ray is opaque enough.
-    auto composite = [&](int i, float f, std::int64_t j) {
-      glm::vec4 c = entries[i] + f * (entries[i + 1] - entries[i]);
+    // Composites colour c of sample j (lit, where the march shades); true once the ray is opaque enough.
+    auto composite = [&](glm::vec4 c, std::int64_t j) {
       if (marched && marched->view.shade && c.a > 0.0f) {
         const glm::vec3 p = start + static_cast<float>(j) * delta;
         c = glm::vec4(
@@ -418,16 +423,25 @@ class TbbRenderer final : public Renderer {
       ++state.taken;
       return state.transmittance <= minTransmittance;
     };
+    const PreIntegratedTable* preIntegrated = marched ? marched->fx.preIntegrated.get() : nullptr;
+    auto valueAt = [&](const glm::vec3& p) { return sampler(p.x, p.y, p.z); };
     auto scalarSample = [&](std::int64_t j) {
       const auto jf = static_cast<float>(j);
       if (marched && isClipped(marched->fx.planes, start + jf * delta)) return false;  // neither taken nor seen
-      const float v = sampler(start.x + jf * delta.x, start.y + jf * delta.y, start.z + jf * delta.z);
+      const float v = valueAt(start + jf * delta);
       if constexpr (isFloatVoxel<T>) {
         if (!std::isfinite(v)) return false;  // documented policy: non-finite data is transparent
       }
+      if (preIntegrated) {  // castRayEffects' rule: the neighbours clamped into the volume
+        const TbbEffects& effects = marched->fx;
+        const float before = valueAt(glm::clamp(start + (jf - 1.0f) * delta, effects.lo, effects.hi));
+        const float after = valueAt(glm::clamp(start + (jf + 1.0f) * delta, effects.lo, effects.hi));
+        return composite(preIntegratedSample(*preIntegrated, before, v, after), j);
+      }
       const float x = std::min(std::max((v - tableLo) * tableScale, 0.0f), tableLast);
       const int i = static_cast<int>(x);
-      return composite(i, x - static_cast<float>(i), j);
+      const float f = x - static_cast<float>(i);
+      return composite(entries[i] + f * (entries[i + 1] - entries[i]), j);
     };
     auto finish = [&](bool terminated) {
       counters.samples += static_cast<double>(state.taken);
@@ -446,6 +460,9 @@ class TbbRenderer final : public Renderer {
         const T* voxels = block_.data.voxels<T>();
         auto avx2Run = [&](std::int64_t from, std::int64_t to) {
           auto march = [&] {
+            if (preIntegrated)
+              return tbb_backend::marchPreIntegratedRun(voxels, layout_, startArray, deltaArray, from, to,
+                                                        marched->view, minTransmittance, state);
             return marched ? tbb_backend::marchEffectsRun(voxels, layout_, startArray, deltaArray, from, to, tableView,
                                                           marched->view, minTransmittance, state)
                            : tbb_backend::marchRun(voxels, layout_, startArray, deltaArray, from, to, tableView,
@@ -476,7 +493,8 @@ class TbbRenderer final : public Renderer {
         if (scalarSample(j)) return true;
       return false;
     };
-    return finish(walkRuns(start, delta, span.count(), cells_.emptyCount() > 0, counters, run));
+    const bool skip = cells_.emptyCount() > 0 && (!marched || marched->fx.effects->skipsHiddenCells());
+    return finish(walkRuns(start, delta, span.count(), skip, counters, run));
   }
 
   // Walks the macro-cells the samples 0 .. count - 1 cross, front to back: with `skip`, empty

@@ -213,6 +213,44 @@ TEST(TbbPaths, ShadingAndClippingInTheMarchAreTheScalarPaths) {
     }
 }
 
+// Pre-integration inside the AVX2 march against the scalar effects path: alone, under a clip
+// plane and shaded, on odd sizes whose last groups fall back to scalar code, and on float data
+// with NaNs (whose neighbours hold their own value). The march samples each neighbour once, where
+// the scalar path samples it again for every sample beside it.
+TEST(TbbPaths, PreIntegrationInTheMarchIsTheScalarPath) {
+  if (const std::string why = pathMissing("avx2"); !why.empty()) GTEST_SKIP() << why;
+  for (const Index3 dims : {Index3{37, 29, 43}, Index3{6, 5, 7}})
+    for (const VoxelType type : {VoxelType::UInt8, VoxelType::Int16, VoxelType::Float32}) {
+      Volume volume = makeSyntheticVolume("marschner-lobb", dims, type);
+      if (type == VoxelType::Float32)
+        for (std::int64_t i = 0; i < volume.voxelCount(); i += 89) volume.mutableVoxels<float>()[i] = std::nanf("");
+      const ValueRange range = computeRange(volume);
+      // A narrow peak: segments that cross it differ most from plain samples.
+      const double middle = 0.5 * (range.min + range.max), width = 0.05 * (range.max - range.min);
+      const TransferFunction tf({{range.min, {1.0, 0.6, 0.2}}, {range.max, {0.2, 0.4, 1.0}}},
+                                {{range.min, 0.0}, {middle - width, 0.0}, {middle, 0.8}, {middle + width, 0.0}}, 1.0);
+      for (const auto& [azimuth, elevation] : std::vector<std::pair<double, double>>{{225, -35}, {33, 25}}) {
+        const Camera camera = orbitCamera(volume.geometry(), azimuth, elevation, 56.0 / 40.0);
+        Effects preint;
+        preint.preIntegrated = true;
+        Effects clipped = preint;
+        clipped.clipPlanes = {ClipPlane{glm::dvec3(dims) / 2.0, {1.0, 0.4, 0.0}}};
+        Effects shaded = preint;
+        shaded.shading.enabled = true;
+        shaded.shading.gradient = GradientMethod::Trilinear;
+        for (const Effects* effects : {&preint, &clipped, &shaded}) {
+          const PathRender march = renderEffectsOnPath("avx2", volume, camera, tf, *effects);
+          const PathRender scalar = renderEffectsOnPath("scalar", volume, camera, tf, *effects);
+          const std::string what = std::to_string(dims.x) + " wide, " + std::string(voxelTypeName(type)) +
+                                   ", azimuth " + std::to_string(azimuth) + ", " + effects->variantName();
+          EXPECT_LT(test::compareImages(march.image, scalar.image).maxAbsFloat, 2e-5) << what;
+          EXPECT_GT(test::compareImages(march.image, Image(56, 40)).maxAbsFloat, 0.05) << what << ": nothing";
+          EXPECT_EQ(march.device, "CPU, avx2 path") << what;
+        }
+      }
+    }
+}
+
 // The maximum and the iso crossing in the AVX2 march against the scalar path's, on the same odd
 // sizes and types; with a clip plane both stay scalar (the march takes every sample).
 TEST(TbbPaths, MaximumAndIsoCrossingInTheMarchAreTheScalarPaths) {
