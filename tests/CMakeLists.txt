@@ -14,7 +14,7 @@ vl3_target_warnings(vl3_test_support RELAXED)
 vl3_add_test_suite(vl3_unit_tests LABELS unit SOURCES
   unit/decomposition_test.cpp unit/sampling_test.cpp unit/transfer_function_test.cpp unit/image_test.cpp
   unit/registry_test.cpp unit/scene_test.cpp unit/volume_test.cpp unit/model_test.cpp unit/timing_test.cpp
-  unit/image_pieces_test.cpp unit/wire_test.cpp unit/gradients_test.cpp)
+  unit/image_pieces_test.cpp unit/wire_test.cpp unit/gradients_test.cpp unit/macro_cells_test.cpp)
 # The wire formats' scalar rule on its own, as a CPU without AVX2 and F16C runs it.
 vl3_discover(vl3_unit_tests LIST vl3_unit_scalar_wire_TESTS PREFIX "scalar_wire." FILTER "Wire.*" LABELS unit
              ENVIRONMENT VL3_WIRE_ISA=scalar)

@@ -270,12 +270,18 @@ class TbbRenderer final : public Renderer {
     const TransferFunction& tf = *params.transferFunction;
     const double dt = worldStep(block_.global, params.stepVoxels);
     const Effects* effects = activeEffects(params);
-    const SampleTable& table = tables_.prepare(tf, dt, tf.unitDistanceOr(block_.global.minSpacing()), effects, timer,
-                                               [&](const SampleTable& built) { cells_.classify(built); });
+    const double unit = tf.unitDistanceOr(block_.global.minSpacing());
+    const bool preIntegratedCells = effects && effects->preIntegrated && !block_.data.sparse();
+    const SampleTable& table = tables_.prepare(tf, dt, unit, effects, timer, [&](const SampleTable& built) {
+      if (preIntegratedCells)
+        cells_.classifyPreIntegrated(*cachedPreIntegratedTable(tf, dt, unit));
+      else
+        cells_.classify(built);
+    });
     const glm::dvec3 lo(block_.data.sparse() ? block_.fieldOrigin() : block_.extent.dataLo);
     std::optional<TbbEffects> fx;
     if (effects) {
-      fx = tbbEffects(*effects, block_.global, lo, tf, dt, tf.unitDistanceOr(block_.global.minSpacing()));
+      fx = tbbEffects(*effects, block_.global, lo, tf, dt, unit);
       if (effects->needsGradient()) {
         fx->gradient = chooseGradient(effects->shading.gradient, block_.data, hostGradientBudget());
         fx->gradients = gradients_.prepare(fx->gradient, block_.data, block_.extent.dataLo, block_.global, timer);
@@ -493,8 +499,19 @@ class TbbRenderer final : public Renderer {
         if (scalarSample(j)) return true;
       return false;
     };
-    const bool skip = cells_.emptyCount() > 0 && (!marched || marched->fx.effects->skipsHiddenCells());
-    return finish(walkRuns(start, delta, span.count(), skip, counters, run));
+    return finish(walkRuns(start, delta, span.count(), skipsCells(marched ? marched->fx.effects : nullptr, delta),
+                           counters, run));
+  }
+
+  // Whether a ray stepping by `delta` jumps over empty cells: plain rays and emission-absorption
+  // do; pre-integrated rays do on dense data, where the cells were classified by its table
+  // (MacroCells::classifyPreIntegrated), while a step reaches no further than the cells around.
+  bool skipsCells(const Effects* effects, const glm::vec3& delta) const {
+    if (cells_.emptyCount() == 0) return false;
+    if (!effects || effects->skipsHiddenCells()) return true;
+    const glm::vec3 reach = glm::abs(delta);
+    return effects->preIntegrated && effects->mode == RayMode::EmissionAbsorption && !block_.data.sparse() &&
+           std::max({reach.x, reach.y, reach.z}) <= kMaxPreIntegratedStep;
   }
 
   // Walks the macro-cells the samples 0 .. count - 1 cross, front to back: with `skip`, empty
@@ -663,19 +680,20 @@ class TbbRenderer final : public Renderer {
         transmittance -= transmittance * c.a;  // see simd_march.cpp: T - T a
         return transmittance <= minTransmittance;
       };
-      const bool skip = cells_.emptyCount() > 0 && fx.effects->skipsHiddenCells();
-      const bool terminated = walkRuns(start, delta, count, skip, counters, [&](std::int64_t j, std::int64_t last) {
-        for (; j <= last; ++j)
-          if (sampleAt(j)) return true;
-        return false;
-      });
+      const bool terminated = walkRuns(start, delta, count, skipsCells(fx.effects, delta), counters,
+                                       [&](std::int64_t j, std::int64_t last) {
+                                         for (; j <= last; ++j)
+                                           if (sampleAt(j)) return true;
+                                         return false;
+                                       });
       return finish(Rgba(colour, 1.0f - transmittance), terminated);
     }
   }
 
   Block block_;
   MacroCells cells_;
-  FrameTables tables_;  // the sample table and the cells' classification, kept while they hold
+  FrameTables tables_{true};  // the sample table and the cells' classification (by pre-integration's table
+                              // where a frame has it), kept while they hold
   GradientVolumes gradients_;
   tbb_backend::SimdLayout layout_;
   tbb_backend::SparseSimdLayout sparseLayout_;

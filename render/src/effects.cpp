@@ -2,6 +2,7 @@
 // constants every backend builds them from.
 #include "vl3/render/effects.hpp"
 
+#include <algorithm>
 #include <deque>
 #include <iomanip>
 #include <mutex>
@@ -116,7 +117,30 @@ PreIntegratedTable buildPreIntegratedTable(const TransferFunction& tf, double dt
       table.entries[static_cast<std::size_t>(front) * size + back] = glm::dvec4(rgb, 1.0 - transmittance);
     }
   table.floatEntries.assign(table.entries.begin(), table.entries.end());
+  const auto side = static_cast<std::size_t>(size) + 1;
+  table.nonZeroArea.assign(side * side, 0);
+  for (std::size_t front = 0; front < static_cast<std::size_t>(size); ++front)
+    for (std::size_t back = 0; back < static_cast<std::size_t>(size); ++back) {
+      const bool visible = table.floatEntries[front * static_cast<std::size_t>(size) + back] != glm::vec4(0.0f);
+      table.nonZeroArea[(front + 1) * side + back + 1] =
+          (visible ? 1 : 0) + table.nonZeroArea[front * side + back + 1] +
+          table.nonZeroArea[(front + 1) * side + back] - table.nonZeroArea[front * side + back];
+    }
   return table;
+}
+
+bool PreIntegratedTable::anyVisible(float vmin, float vmax) const {
+  // The rows lookup() reads, as it computes them in float, widened by one either side.
+  const auto last = static_cast<float>(size - 1);
+  auto row = [&](float v) {
+    const float x = std::clamp((v - static_cast<float>(lo)) * static_cast<float>(scale), 0.0f, last);
+    return std::min(static_cast<int>(x), size - 2);
+  };
+  const auto first = static_cast<std::size_t>(std::max(0, row(vmin) - 1));
+  const auto end = static_cast<std::size_t>(std::min(size - 1, row(vmax) + 2)) + 1;  // one past the last
+  const auto side = static_cast<std::size_t>(size) + 1;
+  const auto area = [&](std::size_t a, std::size_t b) { return nonZeroArea[a * side + b]; };
+  return area(end, end) - area(first, end) - area(end, first) + area(first, first) > 0;
 }
 
 std::string transferTableKey(const TransferFunction& tf, double dt, double unitDistance) {

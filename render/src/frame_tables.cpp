@@ -8,7 +8,9 @@ namespace vl3 {
 const SampleTable& FrameTables::prepare(const TransferFunction& tf, double dt, double unitDistance,
                                         const Effects* effects, StageTimer& timer, const Derive& derive) {
   const bool mip = effects && effects->mode == RayMode::MaximumIntensity;
-  const std::string key = (mip ? "mip " : "") + transferTableKey(tf, dt, unitDistance);
+  const bool preIntegrated = preIntegratedCells_ && effects && effects->preIntegrated;
+  const std::string key =
+      (mip ? "mip " : "") + std::string(preIntegrated ? "preint " : "") + transferTableKey(tf, dt, unitDistance);
   if (key == key_) {
     timer.count("tables_built", 0.0);
     return table_;

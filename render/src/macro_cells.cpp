@@ -8,6 +8,7 @@
 #include <limits>
 #include <thread>
 
+#include "vl3/render/effects.hpp"
 #include "vl3/sparse_field.hpp"
 
 namespace vl3 {
@@ -85,6 +86,27 @@ void MacroCells::classify(const SampleTable& table) {
     emptyFlags_[i] = !empty ? kSampleCell : (!tiles_.empty() && tiles_[i] ? kSkipTile : kSkipCell);
     emptyCount_ += empty;
   }
+}
+
+void MacroCells::classifyPreIntegrated(const PreIntegratedTable& table) {
+  emptyCount_ = 0;
+  for (std::int64_t cz = 0; cz < grid_.z; ++cz)
+    for (std::int64_t cy = 0; cy < grid_.y; ++cy)
+      for (std::int64_t cx = 0; cx < grid_.x; ++cx) {
+        // The values of the cell and the 26 around it (cells with no finite voxel add none).
+        float vmin = std::numeric_limits<float>::infinity(), vmax = -vmin;
+        for (std::int64_t z = std::max<std::int64_t>(0, cz - 1); z <= std::min(grid_.z - 1, cz + 1); ++z)
+          for (std::int64_t y = std::max<std::int64_t>(0, cy - 1); y <= std::min(grid_.y - 1, cy + 1); ++y)
+            for (std::int64_t x = std::max<std::int64_t>(0, cx - 1); x <= std::min(grid_.x - 1, cx + 1); ++x) {
+              const auto around = static_cast<std::size_t>(x + grid_.x * (y + grid_.y * z));
+              vmin = std::min(vmin, min_[around]);
+              vmax = std::max(vmax, max_[around]);
+            }
+        const auto index = static_cast<std::size_t>(cx + grid_.x * (cy + grid_.y * cz));
+        const bool empty = vmin > vmax || !table.anyVisible(vmin, vmax);
+        emptyFlags_[index] = !empty ? kSampleCell : (!tiles_.empty() && tiles_[index] ? kSkipTile : kSkipCell);
+        emptyCount_ += empty;
+      }
 }
 
 }  // namespace vl3

@@ -136,18 +136,22 @@ TEST_P(FrameTablesReuse, TablesAreBuiltOnlyWhenWhatTheyDependOnChanges) {
     RenderParams params;
     std::optional<bool> builds;  // unset: either, as the backend keeps its cells
   };
-  std::vector<Step> steps{{"the first frame", {&first, 1.0}, true},
-                          {"the same setting", {&first, 1.0}, false},
-                          {"a new transfer function", {&second, 1.0}, true},
-                          {"the same again", {&second, 1.0}, false},
-                          {"a new step", {&second, 0.5}, true},
-                          {"MIP", {&second, 0.5, 0.999, 0, Interpolation::Exact, &mip}, true},
-                          {"MIP again", {&second, 0.5, 0.999, 0, Interpolation::Exact, &mip}, false},
-                          {"back to the first", {&first, 1.0}, true},
-                          {"pre-integrated", {&first, 1.0, 0.999, 0, Interpolation::Exact, &preIntegrated}, false},
-                          {"pre-integrated, a new transfer function",
-                           {&second, 1.0, 0.999, 0, Interpolation::Exact, &preIntegrated},
-                           true}};
+  std::vector<Step> steps{
+      {"the first frame", {&first, 1.0}, true},
+      {"the same setting", {&first, 1.0}, false},
+      {"a new transfer function", {&second, 1.0}, true},
+      {"the same again", {&second, 1.0}, false},
+      {"a new step", {&second, 0.5}, true},
+      {"MIP", {&second, 0.5, 0.999, 0, Interpolation::Exact, &mip}, true},
+      {"MIP again", {&second, 0.5, 0.999, 0, Interpolation::Exact, &mip}, false},
+      {"back to the first", {&first, 1.0}, true},
+      // Either: a backend that classifies its cells by the pre-integrated
+      // table (tbb) derives them again, the others keep theirs.
+      {"pre-integrated", {&first, 1.0, 0.999, 0, Interpolation::Exact, &preIntegrated}, std::nullopt},
+      {"pre-integrated again", {&first, 1.0, 0.999, 0, Interpolation::Exact, &preIntegrated}, false},
+      {"pre-integrated, a new transfer function",
+       {&second, 1.0, 0.999, 0, Interpolation::Exact, &preIntegrated},
+       true}};
   const auto filtering = filteredBackends();
   if (std::find(filtering.begin(), filtering.end(), backend) != filtering.end()) {
     // Filtered sampling may upload the bricks again (opencl): new cells, classified anew under

@@ -105,6 +105,19 @@ void expectErrorMentioning(const std::function<void()>& action, const std::vecto
   }
 }
 
+double trilinearAt(const Volume& volume, const glm::dvec3& p) {
+  const glm::dvec3 base = glm::floor(p), f = p - base;
+  double sum = 0.0;
+  for (int k = 0; k < 8; ++k) {
+    const glm::dvec3 c(k & 1, (k >> 1) & 1, k >> 2);
+    const double w = (c.x ? f.x : 1 - f.x) * (c.y ? f.y : 1 - f.y) * (c.z ? f.z : 1 - f.z);
+    if (w == 0.0) continue;  // a corner past the last voxel carries no weight
+    const Index3 i = Index3(base + c);
+    sum += w * volume.value(i.x, i.y, i.z);
+  }
+  return sum;
+}
+
 Volume deviceTestVolume(const Index3& dims) {
   Volume volume = makeSyntheticVolume("marschner-lobb", dims, VoxelType::UInt16);
   volume.geometry().spacing = {1.0, 0.9, 1.3};

@@ -55,6 +55,9 @@ TimedFrame renderTimed(const std::string& backend, const Volume& volume, const C
 void expectErrorMentioning(const std::function<void()>& action, const std::vector<std::string>& words);
 
 // The anisotropic uint16 Marschner-Lobb volume those tests use, and its ramp.
+// The trilinear interpolant of a volume at index position p (inside it), in double.
+double trilinearAt(const Volume& volume, const glm::dvec3& p);
+
 Volume deviceTestVolume(const Index3& dims);
 TransferFunction deviceTestRamp();
 // Empty below 40% of the uint16 range, nearly opaque above: most macro-cells skip.

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "test_support.hpp"
 #include "vl3/error.hpp"
 #include "vl3/render/effects.hpp"
 #include "vl3/sparse_field.hpp"
@@ -23,26 +24,12 @@ Volume fieldOf(const Index3& dims, double (*f)(double, double, double)) {
 double linear(double x, double y, double z) { return 3.0 * x - 2.0 * y + 0.5 * z + 7.0; }
 double quadratic(double x, double, double) { return x * x; }
 
-// The interpolant of a volume at a global position, as the reference evaluates it.
-double trilinearAt(const Volume& v, const glm::dvec3& p) {
-  const glm::dvec3 base = glm::floor(p), f = p - base;
-  double sum = 0.0;
-  for (int k = 0; k < 8; ++k) {
-    const glm::dvec3 c(k & 1, (k >> 1) & 1, k >> 2);
-    const double w = (c.x ? f.x : 1 - f.x) * (c.y ? f.y : 1 - f.y) * (c.z ? f.z : 1 - f.z);
-    if (w == 0.0) continue;
-    const Index3 i = Index3(base + c);
-    sum += w * v.value(i.x, i.y, i.z);
-  }
-  return sum;
-}
-
 const glm::dvec3 kLo(0.0), kHi(9.0, 7.0, 6.0);
 const glm::dvec3 kInterior[] = {{3.25, 2.5, 1.75}, {4.0, 3.0, 2.0}, {1.9, 5.1, 4.6}, {7.99, 1.01, 3.5}};
 
 TEST(Gradients, EveryRuleGivesALinearFieldsSlope) {
   const Volume volume = fieldOf({10, 8, 7}, linear);
-  const auto valueAt = [&](const glm::dvec3& p) { return trilinearAt(volume, p); };
+  const auto valueAt = [&](const glm::dvec3& p) { return test::trilinearAt(volume, p); };
   const GradientVolume stored = buildGradientVolume(volume, Index3(0), volume.geometry());
   const auto storedAt = [&](const glm::dvec3& c) {
     const Index3 i(c);
@@ -69,7 +56,7 @@ TEST(Gradients, EveryRuleGivesALinearFieldsSlope) {
 TEST(Gradients, AQuadraticsKnownDifferences) {
   const Volume volume = fieldOf({12, 3, 3}, quadratic);
   const glm::dvec3 hi(11.0, 2.0, 2.0);
-  const auto valueAt = [&](const glm::dvec3& p) { return trilinearAt(volume, p); };
+  const auto valueAt = [&](const glm::dvec3& p) { return test::trilinearAt(volume, p); };
   const GradientVolume stored = buildGradientVolume(volume, Index3(0), volume.geometry());
   const auto storedAt = [&](const glm::dvec3& c) {
     const Index3 i(c);
@@ -100,7 +87,7 @@ TEST(Gradients, PrecomputedIsCentralToItsRoundingAwayFromTheFaces) {
   auto next = [&] { return (state = state * 1664525u + 1013904223u) >> 8; };
   for (std::int64_t i = 0; i < volume.voxelCount(); ++i)
     volume.setValue(i % 10, (i / 10) % 8, i / 80, static_cast<double>(next() % 1000) / 7.0);
-  const auto valueAt = [&](const glm::dvec3& p) { return trilinearAt(volume, p); };
+  const auto valueAt = [&](const glm::dvec3& p) { return test::trilinearAt(volume, p); };
   const GradientVolume stored = buildGradientVolume(volume, Index3(0), volume.geometry());
   const auto storedAt = [&](const glm::dvec3& c) {
     const Index3 i(c);

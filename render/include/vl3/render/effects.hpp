@@ -199,6 +199,13 @@ struct PreIntegratedTable {
   double lo = 0.0, scale = 0.0;  // entry position (v - lo) * scale in [0, size - 1]
   std::vector<glm::dvec4> entries;
   std::vector<glm::vec4> floatEntries;  // the same, rounded, for the float backends
+  // Summed area of the float entries that are not all zero: (size + 1)^2, row and column 0 zero.
+  std::vector<std::int32_t> nonZeroArea;
+
+  // Whether a float lookup whose front and back both lie in [vmin, vmax] can read an entry that
+  // is not all zero (widened by one entry for rounding): where not, such a segment adds exactly
+  // nothing.
+  bool anyVisible(float vmin, float vmax) const;
 
   // Bilinear in (front, back) over the entries of the caller's precision; values outside the
   // domain clamp to its ends.

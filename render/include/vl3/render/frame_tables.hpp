@@ -12,6 +12,9 @@ namespace vl3 {
 
 class FrameTables {
  public:
+  // preIntegratedCells: the backend classifies a pre-integrated frame's cells by that table
+  // (MacroCells::classifyPreIntegrated), so turning pre-integration on or off derives again.
+  explicit FrameTables(bool preIntegratedCells = false) : preIntegratedCells_(preIntegratedCells) {}
   using Derive = std::function<void(const SampleTable&)>;
   // The table for this frame. Built again, and `derive` run on it (classify the cells, upload
   // it), only when the key (transferTableKey, and MIP's own table) differs from the last
@@ -30,6 +33,7 @@ class FrameTables {
   }
 
  private:
+  bool preIntegratedCells_ = false;
   std::string key_;  // empty: nothing built since forget()
   bool builtForVolume_ = false;
   SampleTable table_;

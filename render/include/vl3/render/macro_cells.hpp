@@ -12,7 +12,11 @@
 
 namespace vl3 {
 
+struct PreIntegratedTable;
+
 inline constexpr int kMacroCellSize = 8;
+// The largest step, in voxels on any axis, at which classifyPreIntegrated's cells hold.
+inline constexpr float kMaxPreIntegratedStep = kMacroCellSize - 1;
 
 // A cell's byte in emptyFlags(): what a walk does there. Skipped constant tiles of a sparse
 // field are marked apart, so walks count them from the byte they already read.
@@ -26,6 +30,11 @@ class MacroCells {
 
   // Marks the cells whose whole value range maps to zero alpha in `table`.
   void classify(const SampleTable& table);
+  // Marks the cells where every pre-integrated sample adds exactly nothing: the table is zero
+  // for every segment between values of the cell and of the cells around it, where a sample's
+  // neighbours lie while the ray's step is at most kMaxPreIntegratedStep voxels on each axis
+  // (beyond that a ray must not skip these cells).
+  void classifyPreIntegrated(const PreIntegratedTable& table);
 
   const Index3& grid() const { return grid_; }
   bool empty(std::int64_t x, std::int64_t y, std::int64_t z) const {
