@@ -393,7 +393,7 @@ struct GroupValues {
 // Samples j0 .. j0 + 7 at their positions clamped into the volume, where the scalar path samples a
 // sample's neighbours; false, nothing read, where a gather would overrun.
 template <class T>
-bool groupValues(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
+inline __attribute__((always_inline)) bool groupValues(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
                  const MarchEffects& effects, float j0, GroupValues& out) {
   const __m256 j = laneSamples(j0);
   __m256 clamped[3];

@@ -44,6 +44,10 @@ std::vector<NamedEffects> effectCases(const Geometry& geometry) {
   Effects clip;
   clip.clipPlanes = {ClipPlane{centre, {1.0, 0.3, 0.0}}, ClipPlane{centre + glm::dvec3(0, 0, 8), {0.0, 0.0, 1.0}}};
   cases.push_back({"clip", clip});
+  Effects shadeClip = shade;  // without pre-integration: the CPU devices' eight-sample march
+  shadeClip.clipPlanes = clip.clipPlanes;
+  shadeClip.shading.gradient = GradientMethod::Trilinear;
+  cases.push_back({"shade (trilinear)+clip", shadeClip});
   Effects jitter;
   jitter.jitterSeed = 1234;
   cases.push_back({"jitter", jitter});

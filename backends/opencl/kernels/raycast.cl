@@ -423,6 +423,12 @@ static float specularPower(__global const Vl3Effects* fx, float x) {
   return result;
 }
 
+/* A lit colour: rgb * scale (ambient and diffuse) + alpha * specular * add (the lights'
+   specular sum), at most alpha. */
+static float3 litColour(__global const Vl3Effects* fx, float3 rgb, float alpha, float scale, float add) {
+  return fmin(rgb * scale + (float3)(alpha * fx->specular * add), (float3)(alpha));
+}
+
 /* Blinn-Phong of a premultiplied colour, lit from both sides, for an index-space gradient g
    (core's shadePremultiplied). */
 static float3 shadeGradient(__global const Vl3Effects* fx, float3 toEye, float3 rgb, float alpha, float3 g) {
@@ -439,8 +445,7 @@ static float3 shadeGradient(__global const Vl3Effects* fx, float3 toEye, float3 
     diffuse += fx->lights[i][3] * fabs(dot(normal, toLight));
     specular += fx->lights[i][3] * specularPower(fx, fabs(dot(normal, halfway)));
   }
-  const float3 lit = rgb * (fx->ambient + fx->diffuse * diffuse) + (float3)(alpha * fx->specular * specular);
-  return fmin(lit, (float3)(alpha));
+  return litColour(fx, rgb, alpha, fx->ambient + fx->diffuse * diffuse, specular);
 }
 
 static float3 shade(const Sampler* s, VolumeData volume, const Vl3Frame* frame, const EffectsRay* e, float3 rgb,
@@ -448,6 +453,162 @@ static float3 shade(const Sampler* s, VolumeData volume, const Vl3Frame* frame, 
   if (!(alpha > 0.0f)) return rgb; /* a transparent sample adds nothing lit: no gradient for it */
   return shadeGradient(e->fx, e->toEye, rgb, alpha, gradientAt(s, volume, frame, e, p));
 }
+
+/* Eight samples at once (VL3_LANES 8, CPUs): shadeGradient and gradientAt lane by lane, in
+   vectors, the lights aimed once a ray. */
+typedef struct {
+  float3 toLight[VL3_MAX_LIGHTS], halfway[VL3_MAX_LIGHTS];
+} AimedLights;
+
+/* Toward each light (a headlight: toward the eye) and halfway to the eye, as shadeGradient. */
+static AimedLights aimLights(__global const Vl3Effects* fx, float3 toEye) {
+  AimedLights aimed;
+  for (int i = 0; i < fx->lightCount && i < VL3_MAX_LIGHTS; ++i) {
+    const float3 direction = (float3)(fx->lights[i][0], fx->lights[i][1], fx->lights[i][2]);
+    aimed.toLight[i] = direction.x == 0.0f && direction.y == 0.0f && direction.z == 0.0f ? toEye : direction;
+    const float3 sum = aimed.toLight[i] + toEye;
+    aimed.halfway[i] = sum / sqrt(dot(sum, sum));
+  }
+  return aimed;
+}
+
+static float8 specularPower8(__global const Vl3Effects* fx, float8 x) {
+  if (fx->wholeShininess < 0) return pow(x, (float8)(fx->shininess));
+  float8 result = (float8)(1.0f), base = x;
+  for (int e = fx->wholeShininess; e > 0; e >>= 1) {
+    if (e & 1) result *= base;
+    base *= base;
+  }
+  return result;
+}
+
+/* shadeGradient in lanes for gradients (gx, gy, gz): lit lanes (non-zero) take
+   min(rgb * scale + alpha * specular * add, alpha) (litColour), the others keep their colour. */
+static int8 light8(__global const Vl3Effects* fx, const AimedLights* aimed, float8 gx, float8 gy, float8 gz,
+                   float8* scale, float8* add) {
+  const float8 magnitude = sqrt(gx * gx + gy * gy + gz * gz);
+  const int8 lit = magnitude > 0.0f && magnitude >= fx->gradientThreshold;
+  const float8 wx = gx / fx->spacing[0], wy = gy / fx->spacing[1], wz = gz / fx->spacing[2];
+  const float8 length = sqrt(wx * wx + wy * wy + wz * wz);
+  const float8 nx = wx / length, ny = wy / length, nz = wz / length;
+  float8 diffuse = (float8)(0.0f), specular = (float8)(0.0f);
+  for (int i = 0; i < fx->lightCount && i < VL3_MAX_LIGHTS; ++i) {
+    const float3 l = aimed->toLight[i], h = aimed->halfway[i];
+    diffuse += fx->lights[i][3] * fabs(nx * l.x + ny * l.y + nz * l.z);
+    specular += fx->lights[i][3] * specularPower8(fx, fabs(nx * h.x + ny * h.y + nz * h.z));
+  }
+  *scale = fx->ambient + fx->diffuse * diffuse;
+  *add = specular;
+  return lit;
+}
+
+#if VL3_LANES == 8 && !VL3_FILTERED && !VL3_SPARSE && !VL3_NEAREST && !VL3_PREINT && VL3_MODE == 0
+#define VL3_SHADE8 1
+/* latticeCell on one axis, in lanes: the first corner (float), the fraction, the step (0 flat). */
+static float8 latticeAxis8(float8 q, float lo, float hi, float8* fraction, int* step) {
+  *fraction = (float8)(0.0f);
+  *step = 0;
+  if (!(hi > lo)) return (float8)(lo);
+  const float8 base = clamp(floor(q), (float8)(lo), (float8)(hi - 1.0f));
+  *fraction = clamp(q - base, 0.0f, 1.0f);
+  *step = 1;
+  return base;
+}
+
+#if VL3_GRADIENT == 1 || VL3_GRADIENT == 2
+/* The lanes' cells: first corner offsets, fractions, and the offsets to the far corners. */
+static int8 latticeCell8(const Sampler* s, const EffectsRay* e, float8 x, float8 y, float8 z, float8* fx, float8* fy,
+                         float8* fz, int* dx, int* dy, int* dz) {
+  const float8 bx = latticeAxis8(x, e->lo.x, e->hi.x, fx, dx), by = latticeAxis8(y, e->lo.y, e->hi.y, fy, dy);
+  const float8 bz = latticeAxis8(z, e->lo.z, e->hi.z, fz, dz);
+  *dy *= s->strideY;
+  *dz *= s->strideZ;
+  return convert_int8(bx) + convert_int8(by) * s->strideY + convert_int8(bz) * s->strideZ;
+}
+#endif
+
+#if VL3_GRADIENT == 1
+static void gatherGradients8(__global const short4* g, int8 index, float8* gx, float8* gy, float8* gz) {
+  int at[8];
+  float xs[8], ys[8], zs[8];
+  vstore8(index, 0, at);
+  for (int k = 0; k < 8; ++k) {
+    const short4 v = g[at[k]];
+    xs[k] = (float)v.x;
+    ys[k] = (float)v.y;
+    zs[k] = (float)v.z;
+  }
+  *gx = vload8(0, xs);
+  *gy = vload8(0, ys);
+  *gz = vload8(0, zs);
+}
+
+/* gradientAt (VL3_GRADIENT 1) in lanes: the stored gradients at the corners, blended. */
+static void gradient8(const Sampler* s, VolumeData volume, const Vl3Frame* frame, const EffectsRay* e, float8 x,
+                      float8 y, float8 z, float8* gx, float8* gy, float8* gz) {
+  float8 fx, fy, fz;
+  int dx, dy, dz;
+  const int8 o = latticeCell8(s, e, x, y, z, &fx, &fy, &fz, &dx, &dy, &dz);
+  const int offsets[8] = {0, dx, dy, dy + dx, dz, dz + dx, dz + dy, dz + dy + dx};
+  float8 c[8][3];
+  for (int k = 0; k < 8; ++k) gatherGradients8(e->gradients, o + offsets[k], &c[k][0], &c[k][1], &c[k][2]);
+  float8 g[3];
+  for (int a = 0; a < 3; ++a) {
+    const float8 c00 = mix(c[0][a], c[1][a], fx), c10 = mix(c[2][a], c[3][a], fx);
+    const float8 c01 = mix(c[4][a], c[5][a], fx), c11 = mix(c[6][a], c[7][a], fx);
+    g[a] = mix(mix(c00, c10, fy), mix(c01, c11, fy), fz) * e->fx->gradientScale;
+  }
+  *gx = g[0];
+  *gy = g[1];
+  *gz = g[2];
+}
+#elif VL3_GRADIENT == 2
+/* gradientAt (VL3_GRADIENT 2) in lanes: the cell's derivative from its corners; zero in a
+   lane where a corner is not finite. */
+static void gradient8(const Sampler* s, VolumeData volume, const Vl3Frame* frame, const EffectsRay* e, float8 x,
+                      float8 y, float8 z, float8* gx, float8* gy, float8* gz) {
+  float8 fx, fy, fz;
+  int dx, dy, dz;
+  const int8 o = latticeCell8(s, e, x, y, z, &fx, &fy, &fz, &dx, &dy, &dz);
+  const float8 c000 = gather8(volume, o), c001 = gather8(volume, o + dx), c010 = gather8(volume, o + dy);
+  const float8 c011 = gather8(volume, o + dy + dx), c100 = gather8(volume, o + dz), c101 = gather8(volume, o + dz + dx);
+  const float8 c110 = gather8(volume, o + dz + dy), c111 = gather8(volume, o + dz + dy + dx);
+  /* cZYX, as gradientAt's c[z][y][x]. */
+  *gx = mix(mix(c001 - c000, c011 - c010, fy), mix(c101 - c100, c111 - c110, fy), fz);
+  *gy = mix(mix(c010 - c000, c011 - c001, fx), mix(c110 - c100, c111 - c101, fx), fz);
+  *gz = mix(mix(c100 - c000, c101 - c001, fx), mix(c110 - c010, c111 - c011, fx), fy);
+  const int8 finite = isfinite(c000 + c001 + c010 + c011 + c100 + c101 + c110 + c111);
+  *gx = select((float8)(0.0f), *gx, finite);
+  *gy = select((float8)(0.0f), *gy, finite);
+  *gz = select((float8)(0.0f), *gz, finite);
+}
+#else
+/* gradientAt (VL3_GRADIENT 0) in lanes: central differences, the taps clamped into the
+   volume; a flat axis has no difference, a lane with a non-finite one no gradient. */
+static void gradient8(const Sampler* s, VolumeData volume, const Vl3Frame* frame, const EffectsRay* e, float8 x,
+                      float8 y, float8 z, float8* gx, float8* gy, float8* gz) {
+  const float8 p[3] = {x, y, z};
+  const float lo[3] = {e->lo.x, e->lo.y, e->lo.z}, hi[3] = {e->hi.x, e->hi.y, e->hi.z};
+  float8 g[3];
+  int8 finite = (int8)(-1);
+  for (int a = 0; a < 3; ++a) {
+    float8 below[3] = {x, y, z}, above[3] = {x, y, z};
+    below[a] = clamp(p[a] - 1.0f, (float8)(lo[a]), (float8)(hi[a]));
+    above[a] = clamp(p[a] + 1.0f, (float8)(lo[a]), (float8)(hi[a]));
+    const float8 span = above[a] - below[a];
+    const float8 difference = (sampleVolume8(s, volume, frame, above[0], above[1], above[2]) -
+                               sampleVolume8(s, volume, frame, below[0], below[1], below[2])) /
+                              span;
+    const int8 spanned = span > 0.0f;
+    finite &= isfinite(difference) | ~spanned;
+    g[a] = select((float8)(0.0f), difference, spanned);
+  }
+  *gx = select((float8)(0.0f), g[0], finite);
+  *gy = select((float8)(0.0f), g[1], finite);
+  *gz = select((float8)(0.0f), g[2], finite);
+}
+#endif
+#endif
 #endif
 
 #if VL3_PREINT
@@ -560,9 +721,68 @@ static bool marchIso(RayState* ray, const Sampler* s, VolumeData volume, const V
 }
 #endif
 
+#if VL3_SHADE8
+/* Shaded emission-absorption (clip planes too) in groups of eight samples of *first .. last,
+   compositeEffects' rules lane by lane; *first moves past the groups taken. True once the
+   ray is opaque enough. */
+static bool marchShaded8(RayState* ray, const Sampler* s, VolumeData volume, __global const float4* table,
+                         const Vl3Frame* frame, const EffectsRay* e, float3 start, float3 delta, int* first,
+                         int last) {
+  const AimedLights aimed = aimLights(e->fx, e->toEye);
+  const float8 lane = (float8)(0.0f, 1.0f, 2.0f, 3.0f, 4.0f, 5.0f, 6.0f, 7.0f);
+  for (; *first + 7 <= last; *first += 8) {
+    const float8 jf = (float8)((float)*first) + lane;
+    const float8 x = start.x + jf * delta.x, y = start.y + jf * delta.y, z = start.z + jf * delta.z;
+    int8 unclipped = (int8)(-1);
+#if VL3_CLIP
+    for (int i = 0; i < e->fx->planeCount; ++i)
+      unclipped &= ~(e->planes[i][0] * x + e->planes[i][1] * y + e->planes[i][2] * z > e->planes[i][3]);
+#endif
+    const float8 value = sampleVolume8(s, volume, frame, x, y, z);
+    const float8 at = fmin(fmax((value - frame->tableLo) * frame->tableScale, 0.0f), frame->tableLast);
+    float positions[8];
+    int taken[8], finite[8];
+    vstore8(at, 0, positions);
+    vstore8(unclipped, 0, taken);
+    vstore8(isfinite(value), 0, finite);
+    float4 c[8];
+    bool visible = false;
+    for (int k = 0; k < 8; ++k) {
+      const int i = (int)positions[k];
+      c[k] = table[i] + (positions[k] - (float)i) * (table[i + 1] - table[i]);
+      visible |= taken[k] && finite[k] && c[k].w > 0.0f;
+    }
+    /* A group with nothing visible adds nothing lit: no gradient, no lighting. */
+    float scales[8], adds[8];
+    int lit[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    if (visible) {
+      float8 gx, gy, gz, scale, add;
+      gradient8(s, volume, frame, e, x, y, z, &gx, &gy, &gz);
+      vstore8(light8(e->fx, &aimed, gx, gy, gz, &scale, &add), 0, lit);
+      vstore8(scale, 0, scales);
+      vstore8(add, 0, adds);
+    }
+    for (int k = 0; k < 8; ++k) {
+      if (!taken[k]) continue;
+      ++ray->taken; /* every unclipped sample counts, a non-finite one too */
+      if (!finite[k]) continue;
+      float4 colour = c[k];
+      if (lit[k] && colour.w > 0.0f) colour.xyz = litColour(e->fx, colour.xyz, colour.w, scales[k], adds[k]);
+      ray->colour += ray->transmittance * colour.xyz;
+      ray->transmittance -= ray->transmittance * colour.w;
+      if (ray->transmittance <= frame->minTransmittance) return true;
+    }
+  }
+  return false;
+}
+#endif
+
 static bool march(RayState* ray, const Sampler* s, VolumeData volume, __global const float4* table,
                   const Vl3Frame* frame, float3 start, float3 delta, int first, int last, const void* effects) {
   int j = first;
+#if VL3_SHADE8
+  if (marchShaded8(ray, s, volume, table, frame, (const EffectsRay*)effects, start, delta, &j, last)) return true;
+#endif
 #if VL3_LANES == 8 && !VL3_EFFECTS
   const float8 lane = (float8)(0.0f, 1.0f, 2.0f, 3.0f, 4.0f, 5.0f, 6.0f, 7.0f);
   for (; j + 7 <= last; j += 8) {

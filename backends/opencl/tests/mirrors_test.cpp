@@ -90,6 +90,30 @@ __kernel void vl3_test_shade(__global const Vl3Effects* fx, __global const float
   out[3 * i + 1] = lit.y;
   out[3 * i + 2] = lit.z;
 }
+
+/* Eight cases a work-item, lit in lanes as the eight-sample march lights them (one eye). */
+__kernel void vl3_test_shade8(__global const Vl3Effects* fx, __global const float* cases, __global float* out) {
+  const int first = 8 * (int)get_global_id(0);
+  __global const float* c = cases + 10 * first;
+  const AimedLights aimed = aimLights(fx, (float3)(c[7], c[8], c[9]));
+  float g[3][8];
+  for (int k = 0; k < 8; ++k)
+    for (int a = 0; a < 3; ++a) g[a][k] = c[10 * k + 4 + a];
+  float8 scale, add;
+  int lit[8];
+  float scales[8], adds[8];
+  vstore8(light8(fx, &aimed, vload8(0, g[0]), vload8(0, g[1]), vload8(0, g[2]), &scale, &add), 0, lit);
+  vstore8(scale, 0, scales);
+  vstore8(add, 0, adds);
+  for (int k = 0; k < 8; ++k) {
+    __global const float* own = c + 10 * k;
+    const float3 rgb = (float3)(own[0], own[1], own[2]);
+    const float3 colour = lit[k] && own[3] > 0.0f ? litColour(fx, rgb, own[3], scales[k], adds[k]) : rgb;
+    out[3 * (first + k)] = colour.x;
+    out[3 * (first + k) + 1] = colour.y;
+    out[3 * (first + k) + 2] = colour.z;
+  }
+}
 )CL";
 
 std::size_t roundUp(int pixels) { return static_cast<std::size_t>((pixels + 7) / 8 * 8); }
@@ -131,6 +155,22 @@ class OpenclMirrors : public ::testing::Test {
     std::vector<T> values(count);
     queue_.enqueueReadBuffer(buffer, CL_TRUE, 0, count * sizeof(T), values.data());
     return values;
+  }
+  // Runs a shading mirror kernel, `casesPerItem` cases a work-item, against the C++ original.
+  void expectShadedAsTheOriginal(const char* name, const std::vector<test::ShadeCase>& cases,
+                                 std::size_t casesPerItem) {
+    const test::ShadeScene scene;
+    const device::Vl3Effects fx = scene.constants("opencl");
+    cl::Kernel kernel(build(true), name);
+    const cl::Buffer out = output(cases.size() * 3 * sizeof(float));
+    const cl::Buffer fxBuffer = input(fx), caseBuffer = input(test::packShadeCases(cases));
+    kernel.setArg(0, fxBuffer);
+    kernel.setArg(1, caseBuffer);
+    kernel.setArg(2, out);
+    const std::size_t items = cases.size() / casesPerItem;
+    run(kernel, cl::NDRange(items), cl::NDRange(items % 50 == 0 ? 50 : 1));
+    const std::vector<float> lit = read<float>(out, cases.size() * 3);
+    test::expectShadedAsTheOriginal(scene, cases, std::vector<double>(lit.begin(), lit.end()));
   }
   // Fixed work-group sizes: PoCL compiles a kernel anew for each one it is given.
   void run(cl::Kernel& kernel, const cl::NDRange& global, const cl::NDRange& local) {
@@ -255,18 +295,15 @@ TEST_F(OpenclMirrors, TheCellWalkVisitsTheCppWalksCells) {
 }
 
 TEST_F(OpenclMirrors, BlinnPhongEqualsTheCppShadingWithin1e6) {
-  const test::ShadeScene scene;
-  const device::Vl3Effects fx = scene.constants("opencl");
-  const std::vector<test::ShadeCase> cases = test::randomShadeCases(2000, 1618);
-  cl::Kernel kernel(build(true), "vl3_test_shade");
-  const cl::Buffer out = output(cases.size() * 3 * sizeof(float));
-  const cl::Buffer fxBuffer = input(fx), caseBuffer = input(test::packShadeCases(cases));
-  kernel.setArg(0, fxBuffer);
-  kernel.setArg(1, caseBuffer);
-  kernel.setArg(2, out);
-  run(kernel, cl::NDRange(cases.size()), cl::NDRange(cases.size() % 100 == 0 ? 100 : 1));
-  const std::vector<float> lit = read<float>(out, cases.size() * 3);
-  test::expectShadedAsTheOriginal(scene, cases, std::vector<double>(lit.begin(), lit.end()));
+  expectShadedAsTheOriginal("vl3_test_shade", test::randomShadeCases(2000, 1618), 1);
+}
+
+// The eight-lane lighting of the CPU march (light8, litColour) on the same kind of cases, eight
+// to a work-item that share the first one's eye.
+TEST_F(OpenclMirrors, BlinnPhongInLanesEqualsTheCppShadingWithin1e6) {
+  std::vector<test::ShadeCase> cases = test::randomShadeCases(2000, 2718);
+  for (std::size_t i = 0; i < cases.size(); ++i) cases[i].toEye = cases[i / 8 * 8].toEye;
+  expectShadedAsTheOriginal("vl3_test_shade8", cases, 8);
 }
 
 // The line of raycast.cl where a voxel type that does not exist is first reported: the first
