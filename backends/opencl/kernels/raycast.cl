@@ -543,6 +543,29 @@ static void gatherGradients8(__global const short4* g, int8 index, float8* gx, f
   *gz = vload8(0, zs);
 }
 
+/* The stored gradients of voxels index and index + 1 of each lane. */
+static void gatherGradientPairs8(__global const short4* g, int8 index, float8* gx, float8* gy, float8* gz, float8* hx,
+                                 float8* hy, float8* hz) {
+  int at[8];
+  float xs[8], ys[8], zs[8], xs1[8], ys1[8], zs1[8];
+  vstore8(index, 0, at);
+  for (int k = 0; k < 8; ++k) {
+    const float8 v = convert_float8(vload8(0, (__global const short*)(g + at[k])));
+    xs[k] = v.s0;
+    ys[k] = v.s1;
+    zs[k] = v.s2;
+    xs1[k] = v.s4;
+    ys1[k] = v.s5;
+    zs1[k] = v.s6;
+  }
+  *gx = vload8(0, xs);
+  *gy = vload8(0, ys);
+  *gz = vload8(0, zs);
+  *hx = vload8(0, xs1);
+  *hy = vload8(0, ys1);
+  *hz = vload8(0, zs1);
+}
+
 /* gradientAt (VL3_GRADIENT 1) in lanes: the stored gradients at the corners, blended. */
 static void gradient8(const Sampler* s, VolumeData volume, const Vl3Frame* frame, const EffectsRay* e, float8 x,
                       float8 y, float8 z, float8* gx, float8* gy, float8* gz) {
@@ -551,7 +574,12 @@ static void gradient8(const Sampler* s, VolumeData volume, const Vl3Frame* frame
   const int8 o = latticeCell8(s, e, x, y, z, &fx, &fy, &fz, &dx, &dy, &dz);
   const int offsets[8] = {0, dx, dy, dy + dx, dz, dz + dx, dz + dy, dz + dy + dx};
   float8 c[8][3];
-  for (int k = 0; k < 8; ++k) gatherGradients8(e->gradients, o + offsets[k], &c[k][0], &c[k][1], &c[k][2]);
+  if (dx == 1) /* x-neighbours side by side: one 128-bit load a lane reads both */
+    for (int k = 0; k < 8; k += 2)
+      gatherGradientPairs8(e->gradients, o + offsets[k], &c[k][0], &c[k][1], &c[k][2], &c[k + 1][0], &c[k + 1][1],
+                           &c[k + 1][2]);
+  else
+    for (int k = 0; k < 8; ++k) gatherGradients8(e->gradients, o + offsets[k], &c[k][0], &c[k][1], &c[k][2]);
   float8 g[3];
   for (int a = 0; a < 3; ++a) {
     const float8 c00 = mix(c[0][a], c[1][a], fx), c10 = mix(c[2][a], c[3][a], fx);
