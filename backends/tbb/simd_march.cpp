@@ -210,28 +210,42 @@ inline void cellGradient(const Corners& c, const __m256 f[3], __m256 g[3]) {
               lerp(_mm256_sub_ps(c.c011, c.c010), _mm256_sub_ps(c.c111, c.c110), f[0]), f[1]);
 }
 
-// Eight voxels' stored gradients (16-bit x, y, z, 0 each) at `offset`, as floats.
-inline void gatherStoredGradients(const std::int16_t* gradients, __m256i offset, __m256 g[3]) {
-  const auto* words = reinterpret_cast<const long long*>(gradients);
-  const __m256i first = _mm256_i32gather_epi64(words, _mm256_castsi256_si128(offset), 8);
-  const __m256i second = _mm256_i32gather_epi64(words, _mm256_extracti128_si256(offset, 1), 8);
-  // Each 64-bit voxel: its low 32 bits hold x and y, its high ones z and 0.
-  const __m256i split = _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7);
-  const __m256i a = _mm256_permutevar8x32_epi32(first, split), b = _mm256_permutevar8x32_epi32(second, split);
-  const __m256i xy = _mm256_permute2x128_si256(a, b, 0x20), z0 = _mm256_permute2x128_si256(a, b, 0x31);
-  g[0] = _mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(xy, 16), 16));
-  g[1] = _mm256_cvtepi32_ps(_mm256_srai_epi32(xy, 16));
-  g[2] = _mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(z0, 16), 16));
+// The stored gradients (16-bit x, y, z, 0 a voxel) of voxels o and o + 1 of eight lanes, as
+// floats: one 128-bit load a lane reads both, where two 64-bit gathers of four lanes each would
+// read one.
+inline void gatherStoredGradientPairs(const std::int16_t* gradients, __m256i offset, __m256 low[3], __m256 high[3]) {
+  alignas(32) std::int32_t at[8];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(at), offset);
+  auto voxel = [&](int lane) {
+    return reinterpret_cast<const __m128i*>(gradients + 4 * static_cast<std::int64_t>(at[lane]));
+  };
+  __m256i t[4];  // lane k in the low half, lane k + 4 in the high one
+  for (int k = 0; k < 4; ++k) t[k] = _mm256_loadu2_m128i(voxel(k + 4), voxel(k));
+  // Each lane's 32-bit words: o's x and y, o's z and 0, o + 1's x and y, its z and 0. A 4 x 4
+  // transpose in each half puts each word of lanes 0-3 | 4-7 in one register, in lane order.
+  const __m256i first01 = _mm256_unpacklo_epi32(t[0], t[1]), second01 = _mm256_unpackhi_epi32(t[0], t[1]);
+  const __m256i first23 = _mm256_unpacklo_epi32(t[2], t[3]), second23 = _mm256_unpackhi_epi32(t[2], t[3]);
+  const __m256i words[4] = {_mm256_unpacklo_epi64(first01, first23), _mm256_unpackhi_epi64(first01, first23),
+                            _mm256_unpacklo_epi64(second01, second23), _mm256_unpackhi_epi64(second01, second23)};
+  auto lowHalf = [](__m256i w) { return _mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(w, 16), 16)); };
+  auto highHalf = [](__m256i w) { return _mm256_cvtepi32_ps(_mm256_srai_epi32(w, 16)); };
+  low[0] = lowHalf(words[0]);
+  low[1] = highHalf(words[0]);
+  low[2] = lowHalf(words[1]);
+  high[0] = lowHalf(words[2]);
+  high[1] = highHalf(words[2]);
+  high[2] = lowHalf(words[3]);
 }
 
 // The stored gradients at each lane's cell corners, blended (gradients.hpp's interpolatedGradient).
 inline void storedGradient(const SimdLayout& layout, const MarchEffects& shade, __m256i o00, const __m256 f[3],
                            __m256 g[3]) {
   const int dy = layout.strideY, dz = layout.strideZ;
-  const int offsets[8] = {0, 1, dy, dy + 1, dz, dz + 1, dz + dy, dz + dy + 1};  // x + 2 y + 4 z
+  const int rows[4] = {0, dy, dz, dz + dy};  // corners x + 2 y + 4 z: each row's x = 0 and x = 1
   __m256 corner[8][3];
-  for (int k = 0; k < 8; ++k)
-    gatherStoredGradients(shade.gradients, _mm256_add_epi32(o00, _mm256_set1_epi32(offsets[k])), corner[k]);
+  for (int r = 0; r < 4; ++r)
+    gatherStoredGradientPairs(shade.gradients, _mm256_add_epi32(o00, _mm256_set1_epi32(rows[r])), corner[2 * r],
+                              corner[2 * r + 1]);
   const __m256 scale = _mm256_set1_ps(shade.gradientScale);
   for (int a = 0; a < 3; ++a) {
     const __m256 c00 = lerp(corner[0][a], corner[1][a], f[0]), c10 = lerp(corner[2][a], corner[3][a], f[0]);
@@ -393,8 +407,9 @@ struct GroupValues {
 // Samples j0 .. j0 + 7 at their positions clamped into the volume, where the scalar path samples a
 // sample's neighbours; false, nothing read, where a gather would overrun.
 template <class T>
-inline __attribute__((always_inline)) bool groupValues(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
-                 const MarchEffects& effects, float j0, GroupValues& out) {
+inline __attribute__((always_inline)) bool groupValues(const T* voxels, const SimdLayout& layout, const float start[3],
+                                                       const float delta[3], const MarchEffects& effects, float j0,
+                                                       GroupValues& out) {
   const __m256 j = laneSamples(j0);
   __m256 clamped[3];
   for (int a = 0; a < 3; ++a) {
