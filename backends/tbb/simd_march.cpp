@@ -162,7 +162,7 @@ void sampleSparseGroup(const SparseSimdLayout& layout, const float start[3], con
 // The eight corners of each lane's cell at base offset o00 (false, and nothing read, where a
 // 32-bit gather of narrow voxels would read past the data).
 template <class T>
-bool gatherCell(const T* voxels, const SimdLayout& layout, __m256i o00, Corners& c) {
+inline __attribute__((always_inline)) bool gatherCell(const T* voxels, const SimdLayout& layout, __m256i o00, Corners& c) {
   const __m256i o10 = _mm256_add_epi32(o00, _mm256_set1_epi32(layout.strideY));
   const __m256i o01 = _mm256_add_epi32(o00, _mm256_set1_epi32(layout.strideZ));
   const __m256i o11 = _mm256_add_epi32(o01, _mm256_set1_epi32(layout.strideY));
