@@ -502,8 +502,7 @@ static int8 light8(__global const Vl3Effects* fx, const AimedLights* aimed, floa
   return lit;
 }
 
-#if VL3_LANES == 8 && !VL3_FILTERED && !VL3_SPARSE && !VL3_NEAREST && !VL3_PREINT && VL3_MODE == 0
-#define VL3_SHADE8 1
+#if VL3_LANES == 8 && !VL3_FILTERED && !VL3_SPARSE && !VL3_NEAREST
 /* latticeCell on one axis, in lanes: the first corner (float), the fraction, the step (0 flat). */
 static float8 latticeAxis8(float8 q, float lo, float hi, float8* fraction, int* step) {
   *fraction = (float8)(0.0f);
@@ -654,19 +653,23 @@ static float4 preIntegrated(const EffectsRay* e, float front, float back) {
   const float4 high = row[1] + fx_ * (next[1] - row[1]);
   return low + fy * (high - low);
 }
+
+/* The step centred on a sample in two half segments (core's preIntegratedSample). */
+static float4 preIntegratedColour(const EffectsRay* e, float before, float value, float after) {
+  const float front = isfinite(before) ? (before + value) / 2.0f : value;
+  const float back = isfinite(after) ? (value + after) / 2.0f : value;
+  const float4 first = preIntegrated(e, front, value), second = preIntegrated(e, value, back);
+  return first + (1.0f - first.w) * second;
+}
 #endif
 
 /* One emission-absorption sample with the effects; true once opaque enough. */
 static bool compositeEffects(RayState* ray, const Sampler* s, VolumeData volume, __global const float4* table,
                              const Vl3Frame* frame, const EffectsRay* e, float3 p, float3 delta, float value) {
 #if VL3_PREINT
-  /* The step centred on the sample in two half segments (core's preIntegratedSample). */
   const float before = sampleVolume(s, volume, frame, clamp(p - delta, e->lo, e->hi));
   const float after = sampleVolume(s, volume, frame, clamp(p + delta, e->lo, e->hi));
-  const float front = isfinite(before) ? (before + value) / 2.0f : value;
-  const float back = isfinite(after) ? (value + after) / 2.0f : value;
-  const float4 first = preIntegrated(e, front, value), second = preIntegrated(e, value, back);
-  float4 c = first + (1.0f - first.w) * second;
+  float4 c = preIntegratedColour(e, before, value, after);
 #else
   const float x = fmin(fmax((value - frame->tableLo) * frame->tableScale, 0.0f), frame->tableLast);
   const int i = (int)x;
@@ -749,14 +752,17 @@ static bool marchIso(RayState* ray, const Sampler* s, VolumeData volume, const V
 }
 #endif
 
-#if VL3_SHADE8
-/* Shaded emission-absorption (clip planes too) in groups of eight samples of *first .. last,
-   compositeEffects' rules lane by lane; *first moves past the groups taken. True once the
-   ray is opaque enough. */
-static bool marchShaded8(RayState* ray, const Sampler* s, VolumeData volume, __global const float4* table,
-                         const Vl3Frame* frame, const EffectsRay* e, float3 start, float3 delta, int* first,
-                         int last) {
+#if VL3_LANES == 8 && VL3_EFFECTS && VL3_MODE == 0 && !VL3_FILTERED && !VL3_SPARSE && !VL3_NEAREST
+#define VL3_EFFECTS8 1
+/* Emission-absorption with the effects (shading, clip planes, pre-integration, jitter) in
+   groups of eight samples of *first .. last, compositeEffects' rules lane by lane; *first moves
+   past the groups taken. True once the ray is opaque enough. */
+static bool marchEffects8(RayState* ray, const Sampler* s, VolumeData volume, __global const float4* table,
+                          const Vl3Frame* frame, const EffectsRay* e, float3 start, float3 delta, int* first,
+                          int last) {
+#if VL3_SHADE
   const AimedLights aimed = aimLights(e->fx, e->toEye);
+#endif
   const float8 lane = (float8)(0.0f, 1.0f, 2.0f, 3.0f, 4.0f, 5.0f, 6.0f, 7.0f);
   for (; *first + 7 <= last; *first += 8) {
     const float8 jf = (float8)((float)*first) + lane;
@@ -767,20 +773,33 @@ static bool marchShaded8(RayState* ray, const Sampler* s, VolumeData volume, __g
       unclipped &= ~(e->planes[i][0] * x + e->planes[i][1] * y + e->planes[i][2] * z > e->planes[i][3]);
 #endif
     const float8 value = sampleVolume8(s, volume, frame, x, y, z);
-    const float8 at = fmin(fmax((value - frame->tableLo) * frame->tableScale, 0.0f), frame->tableLast);
-    float positions[8];
     int taken[8], finite[8];
-    vstore8(at, 0, positions);
     vstore8(unclipped, 0, taken);
     vstore8(isfinite(value), 0, finite);
     float4 c[8];
-    bool visible = false;
+#if VL3_PREINT
+    /* Both neighbours, clamped into the volume as compositeEffects clamps them. */
+    float values[8], befores[8], afters[8];
+    vstore8(value, 0, values);
+    vstore8(sampleVolume8(s, volume, frame, clamp(x - delta.x, e->lo.x, e->hi.x), clamp(y - delta.y, e->lo.y, e->hi.y),
+                          clamp(z - delta.z, e->lo.z, e->hi.z)),
+            0, befores);
+    vstore8(sampleVolume8(s, volume, frame, clamp(x + delta.x, e->lo.x, e->hi.x), clamp(y + delta.y, e->lo.y, e->hi.y),
+                          clamp(z + delta.z, e->lo.z, e->hi.z)),
+            0, afters);
+    for (int k = 0; k < 8; ++k) c[k] = preIntegratedColour(e, befores[k], values[k], afters[k]);
+#else
+    float positions[8];
+    vstore8(fmin(fmax((value - frame->tableLo) * frame->tableScale, 0.0f), frame->tableLast), 0, positions);
     for (int k = 0; k < 8; ++k) {
       const int i = (int)positions[k];
       c[k] = table[i] + (positions[k] - (float)i) * (table[i + 1] - table[i]);
-      visible |= taken[k] && finite[k] && c[k].w > 0.0f;
     }
+#endif
+#if VL3_SHADE
     /* A group with nothing visible adds nothing lit: no gradient, no lighting. */
+    bool visible = false;
+    for (int k = 0; k < 8; ++k) visible |= taken[k] && finite[k] && c[k].w > 0.0f;
     float scales[8], adds[8];
     int lit[8] = {0, 0, 0, 0, 0, 0, 0, 0};
     if (visible) {
@@ -790,12 +809,15 @@ static bool marchShaded8(RayState* ray, const Sampler* s, VolumeData volume, __g
       vstore8(scale, 0, scales);
       vstore8(add, 0, adds);
     }
+#endif
     for (int k = 0; k < 8; ++k) {
       if (!taken[k]) continue;
       ++ray->taken; /* every unclipped sample counts, a non-finite one too */
       if (!finite[k]) continue;
       float4 colour = c[k];
+#if VL3_SHADE
       if (lit[k] && colour.w > 0.0f) colour.xyz = litColour(e->fx, colour.xyz, colour.w, scales[k], adds[k]);
+#endif
       ray->colour += ray->transmittance * colour.xyz;
       ray->transmittance -= ray->transmittance * colour.w;
       if (ray->transmittance <= frame->minTransmittance) return true;
@@ -808,8 +830,8 @@ static bool marchShaded8(RayState* ray, const Sampler* s, VolumeData volume, __g
 static bool march(RayState* ray, const Sampler* s, VolumeData volume, __global const float4* table,
                   const Vl3Frame* frame, float3 start, float3 delta, int first, int last, const void* effects) {
   int j = first;
-#if VL3_SHADE8
-  if (marchShaded8(ray, s, volume, table, frame, (const EffectsRay*)effects, start, delta, &j, last)) return true;
+#if VL3_EFFECTS8
+  if (marchEffects8(ray, s, volume, table, frame, (const EffectsRay*)effects, start, delta, &j, last)) return true;
 #endif
 #if VL3_LANES == 8 && !VL3_EFFECTS
   const float8 lane = (float8)(0.0f, 1.0f, 2.0f, 3.0f, 4.0f, 5.0f, 6.0f, 7.0f);

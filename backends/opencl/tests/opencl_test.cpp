@@ -138,6 +138,57 @@ TEST_F(Opencl, SkippingEmptySpaceChangesNothingButTheWork) {
   }
 }
 
+// On CPU devices emission-absorption with effects runs eight samples at once (marchEffects8):
+// against the one-at-a-time kernel (VL3_LANES=1, the GPUs' path) on the same device, it takes
+// the same samples and colours, bit for bit where it repeats the same operations and within
+// the lighting's rounding where light8 lights in lanes. A narrow peak in the transfer function
+// makes pre-integration's segments differ from plain samples (and its two neighbours from each
+// other); the float volume has NaNs, which pre-integrated neighbours must hold their own value for.
+TEST_F(Opencl, EffectsInEightLanesAreTheOneAtATimeKernels) {
+  for (const VoxelType type : {VoxelType::UInt8, VoxelType::Float32}) {
+    Volume v = makeSyntheticVolume("marschner-lobb", {37, 29, 43}, type);
+    if (type == VoxelType::Float32)
+      for (std::int64_t i = 0; i < v.voxelCount(); i += 89) v.mutableVoxels<float>()[i] = std::nanf("");
+    const ValueRange range = computeRange(v);
+    const double middle = 0.5 * (range.min + range.max), width = 0.05 * (range.max - range.min);
+    const TransferFunction peak({{range.min, {1.0, 0.6, 0.2}}, {range.max, {0.2, 0.4, 1.0}}},
+                                {{range.min, 0.0}, {middle - width, 0.0}, {middle, 0.8}, {middle + width, 0.0}}, 1.0);
+    const glm::dvec3 centre = glm::dvec3(v.dims()) / 2.0;
+    std::vector<std::pair<std::string, Effects>> cases;
+    Effects preint;
+    preint.preIntegrated = true;
+    cases.emplace_back("preint", preint);
+    Effects clipJitter;
+    clipJitter.clipPlanes = {ClipPlane{centre, {1.0, 0.4, 0.0}}};
+    clipJitter.jitterSeed = 7;
+    cases.emplace_back("clip+jitter", clipJitter);
+    for (const GradientMethod method :
+         {GradientMethod::Central, GradientMethod::Precomputed, GradientMethod::Trilinear}) {
+      Effects shade;
+      shade.shading.enabled = true;
+      shade.shading.gradient = method;
+      shade.shading.lights = {Light{}, Light{{1.0, 2.0, -0.5}, 0.4}};
+      cases.emplace_back(std::string("shade (") + gradientMethodName(method) + ")", shade);
+    }
+    Effects all = cases.back().second;
+    all.preIntegrated = true;
+    all.clipPlanes = clipJitter.clipPlanes;
+    cases.emplace_back("shade+clip+preint", all);
+    const Camera camera = orbitCamera(v.geometry(), 225, -35, 1.0);
+    for (const auto& [name, effects] : cases) {
+      // Each case builds two kernels (seconds each on PoCL): the float volume takes those
+      // that read neighbours, the uint8 one the rest.
+      if ((type == VoxelType::Float32) != effects.preIntegrated) continue;
+      const Image lanes = test::renderWithEffects("opencl", v, camera, peak, effects, 56, 40, 0.8);
+      test::ScopedEnvironment oneAtATime("VL3_CL_BUILD_OPTIONS", "-DVL3_LANES=1");
+      const Image single = test::renderWithEffects("opencl", v, camera, peak, effects, 56, 40, 0.8);
+      const std::string what = std::string(voxelTypeName(type)) + " " + name;
+      EXPECT_GT(test::compareImages(lanes, Image(56, 40)).maxAbsFloat, 0.05) << what << ": nothing rendered";
+      EXPECT_LE(test::compareImages(lanes, single).maxAbsFloat, effects.shading.enabled ? 2e-5 : 0.0) << what;
+    }
+  }
+}
+
 TEST_F(Opencl, EveryVoxelTypeMatchesTheReference) {
   for (const auto type : {VoxelType::UInt8, VoxelType::Int8, VoxelType::UInt16, VoxelType::Int16, VoxelType::UInt32,
                           VoxelType::Int32, VoxelType::Float32, VoxelType::Float64}) {
