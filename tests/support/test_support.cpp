@@ -105,6 +105,12 @@ void expectErrorMentioning(const std::function<void()>& action, const std::vecto
   }
 }
 
+TransferFunction narrowPeak(const ValueRange& range) {
+  const double middle = 0.5 * (range.min + range.max), width = 0.05 * (range.max - range.min);
+  return TransferFunction({{range.min, {1.0, 0.6, 0.2}}, {range.max, {0.2, 0.4, 1.0}}},
+                          {{range.min, 0.0}, {middle - width, 0.0}, {middle, 0.8}, {middle + width, 0.0}}, 1.0);
+}
+
 double trilinearAt(const Volume& volume, const glm::dvec3& p) {
   const glm::dvec3 base = glm::floor(p), f = p - base;
   double sum = 0.0;

@@ -62,6 +62,9 @@ Volume deviceTestVolume(const Index3& dims);
 TransferFunction deviceTestRamp();
 // Empty below 40% of the uint16 range, nearly opaque above: most macro-cells skip.
 TransferFunction deviceTestOpaqueStep();
+// Opacity only in a narrow peak at the middle of `range` (a tenth of it wide): pre-integrated
+// segments that cross it differ most from plain samples.
+TransferFunction narrowPeak(const ValueRange& range);
 
 struct Comparison {
   double maxAbs8 = 0.0;      // largest 8-bit channel difference (RGB over black)

@@ -150,9 +150,7 @@ TEST_F(Opencl, EffectsInEightLanesAreTheOneAtATimeKernels) {
     if (type == VoxelType::Float32)
       for (std::int64_t i = 0; i < v.voxelCount(); i += 89) v.mutableVoxels<float>()[i] = std::nanf("");
     const ValueRange range = computeRange(v);
-    const double middle = 0.5 * (range.min + range.max), width = 0.05 * (range.max - range.min);
-    const TransferFunction peak({{range.min, {1.0, 0.6, 0.2}}, {range.max, {0.2, 0.4, 1.0}}},
-                                {{range.min, 0.0}, {middle - width, 0.0}, {middle, 0.8}, {middle + width, 0.0}}, 1.0);
+    const TransferFunction peak = test::narrowPeak(range);
     const glm::dvec3 centre = glm::dvec3(v.dims()) / 2.0;
     std::vector<std::pair<std::string, Effects>> cases;
     Effects preint;

@@ -225,10 +225,7 @@ TEST(TbbPaths, PreIntegrationInTheMarchIsTheScalarPath) {
       if (type == VoxelType::Float32)
         for (std::int64_t i = 0; i < volume.voxelCount(); i += 89) volume.mutableVoxels<float>()[i] = std::nanf("");
       const ValueRange range = computeRange(volume);
-      // A narrow peak: segments that cross it differ most from plain samples.
-      const double middle = 0.5 * (range.min + range.max), width = 0.05 * (range.max - range.min);
-      const TransferFunction tf({{range.min, {1.0, 0.6, 0.2}}, {range.max, {0.2, 0.4, 1.0}}},
-                                {{range.min, 0.0}, {middle - width, 0.0}, {middle, 0.8}, {middle + width, 0.0}}, 1.0);
+      const TransferFunction tf = test::narrowPeak(range);
       for (const auto& [azimuth, elevation] : std::vector<std::pair<double, double>>{{225, -35}, {33, 25}}) {
         const Camera camera = orbitCamera(volume.geometry(), azimuth, elevation, 56.0 / 40.0);
         Effects preint;
