@@ -31,6 +31,8 @@ using RaySetup32 = device::Vl3RaySetup<cl_float>;
 constexpr std::size_t kLocalSide = 8;  // work-groups of 8 x 8 pixels
 constexpr std::size_t kCounterValues = VL3_COUNTER_KINDS * VL3_COUNTER_SLOTS;
 static_assert(VL3_CELL_SIZE == kMacroCellSize, "the kernel walks core's macro-cells");
+static_assert(VL3_CELL_SIZE - 1 == kMaxPreIntegratedStep,
+              "the kernel's pre-integrated rays skip cells up to this step");
 
 // OpenCL C names of the voxel types, in VoxelType order.
 constexpr const char* kClTypeNames[] = {"uchar", "char", "ushort", "short", "uint", "int", "float", "double"};
@@ -259,10 +261,14 @@ class OpenclRenderer final : public Renderer {
   const SampleTable& prepareTable(const TransferFunction& tf, double dt, double unit, const Effects* effects,
                                   StageTimer& timer) {
     auto scope = timer.measure(stage::upload);
-    return tables_.prepare(tf, dt, unit, effects, timer, [&](const SampleTable& built) { uploadTable(built, timer); });
+    // Pre-integrated frames classify the cells by that table (MacroCells::classifyPreIntegrated).
+    const bool preIntegratedCells = effects && effects->preIntegrated && !block_.data.sparse();
+    return tables_.prepare(tf, dt, unit, effects, timer, [&](const SampleTable& built) {
+      uploadTable(built, preIntegratedCells ? cachedPreIntegratedTable(tf, dt, unit).get() : nullptr, timer);
+    });
   }
 
-  void uploadTable(const SampleTable& table, StageTimer& timer) {
+  void uploadTable(const SampleTable& table, const PreIntegratedTable* preIntegrated, StageTimer& timer) {
     const std::size_t tableBytes = table.entries.size() * sizeof(glm::vec4);
     if (tableBytes_ != tableBytes) {
       table_ = cl::Buffer(context_.context(), CL_MEM_READ_ONLY, tableBytes);
@@ -273,7 +279,10 @@ class OpenclRenderer final : public Renderer {
     // Which cells this table hides: classified on the host, a byte per cell to the device.
     emptyCells_ = 0;
     for (auto& brick : bricks_) {
-      brick.cells.classify(table);
+      if (preIntegrated)
+        brick.cells.classifyPreIntegrated(*preIntegrated);
+      else
+        brick.cells.classify(table);
       emptyCells_ += brick.cells.emptyCount();
     }
     if (emptyCells_ > 0)
@@ -374,7 +383,8 @@ class OpenclRenderer final : public Renderer {
     if (f.sparse) f.wideIndex = false;  // pages index bricks; offsets within a brick are small
     f.effects = activeEffects(params);
     f.gradient = gradient_;
-    if (f.effects) f.skipEmpty = f.skipEmpty && f.effects->skipsHiddenCells();
+    if (f.effects)  // pre-integrated cells were classified by its own table (prepareTable)
+      f.skipEmpty = f.skipEmpty && (f.effects->skipsHiddenCells() || (f.effects->preIntegrated && !f.sparse));
     return f;
   }
 
@@ -498,7 +508,7 @@ class OpenclRenderer final : public Renderer {
   std::shared_ptr<const PreIntegratedTable> uploadedPreTable_;  // what preTable_ holds (null: the placeholder)
   std::size_t tableBytes_ = 0, imageBytes_ = 0;
   std::int64_t emptyCells_ = 0;                        // over all bricks, for the current table
-  FrameTables tables_;                                 // the table and the cells' flags as last uploaded
+  FrameTables tables_{true};                           // the table and the cells' flags as last uploaded
   GradientVolumes gradients_;                          // the block's precomputed gradients (bricks_ hold their parts)
   GradientMethod gradient_ = GradientMethod::Central;  // this frame's
   cl::Buffer noGradients_;                             // bound where a brick has no gradients

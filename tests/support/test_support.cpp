@@ -87,10 +87,12 @@ Image renderWithEffects(const std::string& backend, const Volume& volume, const 
 
 TimedFrame renderTimed(const std::string& backend, const Volume& volume, const Camera& camera,
                        const TransferFunction& tf, double earlyTermination, Interpolation interpolation,
-                       const BackendOptions& options) {
+                       const BackendOptions& options, const Effects* effects) {
   TimedFrame frame;
-  InProcessBlocks renderer(builtinRegistries(), backend, volume, 1, frame.timer, options);
-  const RenderParams params{&tf, 0.8, earlyTermination, 0, interpolation};
+  InProcessBlocks renderer(builtinRegistries(), backend, volume, 1, frame.timer, options,
+                           effects ? effects->ghostVoxels(0.8) : 1);
+  RenderParams params{&tf, 0.8, earlyTermination, 0, interpolation};
+  params.effects = effects;
   frame.image = renderer.render(camera, params, 72, 64, frame.timer);
   return frame;
 }

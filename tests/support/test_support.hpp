@@ -50,7 +50,8 @@ struct TimedFrame {
 };
 TimedFrame renderTimed(const std::string& backend, const Volume& volume, const Camera& camera,
                        const TransferFunction& tf, double earlyTermination = 0.999,
-                       Interpolation interpolation = Interpolation::Exact, const BackendOptions& options = {});
+                       Interpolation interpolation = Interpolation::Exact, const BackendOptions& options = {},
+                       const Effects* effects = nullptr);
 // Runs `action`, which must throw vl3::Error with every one of `words` in its message.
 void expectErrorMentioning(const std::function<void()>& action, const std::vector<std::string>& words);
 

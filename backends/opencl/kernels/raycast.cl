@@ -1058,8 +1058,15 @@ __kernel void vl3_raycast(VolumeData volume, __global const float4* table, __glo
 #elif VL3_EFFECTS && VL3_MODE == 2
       terminated = marchIso(&ray, &sampler, volume, &frame, &e, start, delta, count);
 #elif VL3_SKIP_EMPTY
-      terminated =
-          marchSkipping(&ray, &sampler, volume, table, emptyCells, &frame, start, delta, count, &skipped, &tiles, fxRay);
+#if VL3_PREINT
+      /* The cells were classified by the pre-integrated table for neighbours within the cells
+         around (MacroCells' kMaxPreIntegratedStep): a longer step must not skip them. */
+      if (fmax(fabs(delta.x), fmax(fabs(delta.y), fabs(delta.z))) > (float)(VL3_CELL_SIZE - 1))
+        terminated = march(&ray, &sampler, volume, table, &frame, start, delta, 0, count - 1, fxRay);
+      else
+#endif
+        terminated = marchSkipping(&ray, &sampler, volume, table, emptyCells, &frame, start, delta, count, &skipped,
+                                   &tiles, fxRay);
 #else
       terminated = march(&ray, &sampler, volume, table, &frame, start, delta, 0, count - 1, fxRay);
 #endif
