@@ -162,7 +162,8 @@ void sampleSparseGroup(const SparseSimdLayout& layout, const float start[3], con
 // The eight corners of each lane's cell at base offset o00 (false, and nothing read, where a
 // 32-bit gather of narrow voxels would read past the data).
 template <class T>
-inline __attribute__((always_inline)) bool gatherCell(const T* voxels, const SimdLayout& layout, __m256i o00, Corners& c) {
+inline __attribute__((always_inline)) bool gatherCell(const T* voxels, const SimdLayout& layout, __m256i o00,
+                                                      Corners& c) {
   const __m256i o10 = _mm256_add_epi32(o00, _mm256_set1_epi32(layout.strideY));
   const __m256i o01 = _mm256_add_epi32(o00, _mm256_set1_epi32(layout.strideZ));
   const __m256i o11 = _mm256_add_epi32(o01, _mm256_set1_epi32(layout.strideY));
@@ -199,6 +200,12 @@ inline __m256 blendCell(const Corners& c, const __m256 fraction[3]) {
 inline __m256 absolute(__m256 x) { return _mm256_andnot_ps(_mm256_set1_ps(-0.0f), x); }
 // Lanes where x is finite, as a mask: x - x is 0 only there.
 inline __m256 finiteLanes(__m256 x) { return _mm256_cmp_ps(_mm256_sub_ps(x, x), _mm256_setzero_ps(), _CMP_EQ_OQ); }
+
+// The lanes of a bit mask (bit l: lane l) as a vector mask.
+inline __m256 laneMask(unsigned bits) {
+  const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+  return _mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(static_cast<int>(bits)), bit), bit));
+}
 
 // The derivative of each lane's cell from its corners (gradients.hpp's trilinearGradient).
 inline void cellGradient(const Corners& c, const __m256 f[3], __m256 g[3]) {
@@ -564,25 +571,27 @@ RunEnd marchPreIntegratedRun(const T* voxels, const SimdLayout& layout, const fl
 
 template <class T>
 RunEnd marchMaximumRun(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
-                       std::int64_t& first, std::int64_t last, float& highest) {
-  __m256 best = _mm256_set1_ps(-std::numeric_limits<float>::infinity());
+                       std::int64_t& first, std::int64_t last, const MarchEffects& effects, float& highest,
+                       std::int64_t& taken) {
+  const __m256 lowest = _mm256_set1_ps(-std::numeric_limits<float>::infinity());
+  __m256 best = lowest;
   RunEnd end = RunEnd::Done;
   for (; first <= last; first += 8) {
     __m256i index[3];
-    __m256 fraction[3];
-    latticePositions(start, delta, laneSamples(static_cast<float>(first)), layout.last, index, fraction);
+    __m256 fraction[3], p[3];
+    latticePositions(start, delta, laneSamples(static_cast<float>(first)), layout.last, index, fraction, p);
     Corners c;
     if (!gatherCell(voxels, layout, baseOffset(layout, index), c)) {
       end = RunEnd::NeedsScalar;
       break;
     }
     const __m256 v = blendCell(c, fraction);
-    // Lanes past the run's end, and non-finite values, take no part.
+    // Lanes past the run's end, clipped samples and non-finite values take no part.
     const int valid = static_cast<int>(std::min<std::int64_t>(8, last - first + 1));
-    const __m256 inRun =
-        _mm256_cmp_ps(_mm256_setr_ps(0, 1, 2, 3, 4, 5, 6, 7), _mm256_set1_ps(static_cast<float>(valid)), _CMP_LT_OQ);
-    const __m256 counted = _mm256_and_ps(inRun, finiteLanes(v));
-    best = _mm256_max_ps(best, _mm256_blendv_ps(_mm256_set1_ps(-std::numeric_limits<float>::infinity()), v, counted));
+    const unsigned left = ((1u << valid) - 1u) & ~(effects.planeCount > 0 ? clippedLanes(effects, p) : 0u);
+    taken += __builtin_popcount(left);
+    const __m256 counted = _mm256_and_ps(laneMask(left), finiteLanes(v));
+    best = _mm256_max_ps(best, _mm256_blendv_ps(lowest, v, counted));
   }
   alignas(32) float lanes[8];
   _mm256_store_ps(lanes, best);
@@ -592,15 +601,19 @@ RunEnd marchMaximumRun(const T* voxels, const SimdLayout& layout, const float st
 
 template <class T>
 RunEnd marchIsoRun(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
-                   std::int64_t& first, std::int64_t last, float iso, float& before, std::int64_t& hit) {
+                   std::int64_t& first, std::int64_t last, const MarchEffects& effects, float iso, float& before,
+                   std::int64_t& hit, std::int64_t& taken) {
   const __m256 level = _mm256_set1_ps(iso);
   for (; first <= last; first += 8) {
     __m256i index[3];
-    __m256 fraction[3];
-    latticePositions(start, delta, laneSamples(static_cast<float>(first)), layout.last, index, fraction);
+    __m256 fraction[3], p[3];
+    latticePositions(start, delta, laneSamples(static_cast<float>(first)), layout.last, index, fraction, p);
     Corners c;
     if (!gatherCell(voxels, layout, baseOffset(layout, index), c)) return RunEnd::NeedsScalar;
-    const __m256 now = blendCell(c, fraction);
+    const unsigned clipped = effects.planeCount > 0 ? clippedLanes(effects, p) : 0u;
+    // A clipped sample is no value (the scalar path's NaN): no pair with it crosses.
+    const __m256 now = _mm256_blendv_ps(blendCell(c, fraction), _mm256_set1_ps(std::numeric_limits<float>::quiet_NaN()),
+                                        laneMask(clipped));
     // Each lane's previous sample: the lane before, or for lane 0 the run's `before`.
     const __m256 previous = _mm256_blend_ps(_mm256_permutevar8x32_ps(now, _mm256_setr_epi32(7, 0, 1, 2, 3, 4, 5, 6)),
                                             _mm256_set1_ps(before), 0x1);
@@ -609,11 +622,15 @@ RunEnd marchIsoRun(const T* voxels, const SimdLayout& layout, const float start[
     const __m256 crossing = _mm256_and_ps(_mm256_or_ps(sides, _mm256_cmp_ps(now, level, _CMP_EQ_OQ)),
                                           _mm256_and_ps(finiteLanes(previous), finiteLanes(now)));
     const int valid = static_cast<int>(std::min<std::int64_t>(8, last - first + 1));
-    const unsigned lanes = static_cast<unsigned>(_mm256_movemask_ps(crossing)) & ((1u << valid) - 1u);
+    const unsigned inRun = (1u << valid) - 1u;
+    const unsigned lanes = static_cast<unsigned>(_mm256_movemask_ps(crossing)) & inRun;
     if (lanes != 0) {
-      hit = first + __builtin_ctz(lanes);
+      const int lane = __builtin_ctz(lanes);
+      taken += __builtin_popcount(~clipped & ((2u << lane) - 1u));
+      hit = first + lane;
       return RunEnd::Opaque;
     }
+    taken += __builtin_popcount(~clipped & inRun);
     alignas(32) float values[8];
     _mm256_store_ps(values, now);
     before = values[valid - 1];
@@ -641,9 +658,9 @@ RunEnd marchSparseRun(const SparseSimdLayout& layout, const float start[3], cons
   template RunEnd marchPreIntegratedRun<T>(const T*, const SimdLayout&, const float[3], const float[3], std::int64_t&, \
                                            std::int64_t, const MarchEffects&, float, RayState&);                       \
   template RunEnd marchMaximumRun<T>(const T*, const SimdLayout&, const float[3], const float[3], std::int64_t&,       \
-                                     std::int64_t, float&);                                                            \
+                                     std::int64_t, const MarchEffects&, float&, std::int64_t&);                        \
   template RunEnd marchIsoRun<T>(const T*, const SimdLayout&, const float[3], const float[3], std::int64_t&,           \
-                                 std::int64_t, float, float&, std::int64_t&);
+                                 std::int64_t, const MarchEffects&, float, float&, std::int64_t&, std::int64_t&);
 VL3_SIMD_VOXEL_TYPES(VL3_INSTANTIATE)
 #undef VL3_INSTANTIATE
 #endif

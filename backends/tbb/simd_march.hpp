@@ -151,20 +151,25 @@ RunEnd marchPreIntegratedRun(const T* voxels, const SimdLayout& layout, const fl
                              std::int64_t& first, std::int64_t last, const MarchEffects& effects,
                              float minTransmittance, RayState& state);
 
-// Maximum-intensity projection in the AVX2 march: the largest finite value of samples
-// first .. last into `highest` (non-finite samples are left out, as the scalar path does). On
+// Maximum-intensity projection in the AVX2 march: the largest finite value of the samples
+// first .. last that `effects`' clip planes leave into `highest` (non-finite samples are left
+// out, as the scalar path does), and the samples the planes leave counted into `taken`. On
 // NeedsScalar, the group of up to 8 samples at `first` is the caller's to do in scalar code.
 template <class T>
 RunEnd marchMaximumRun(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
-                       std::int64_t& first, std::int64_t last, float& highest);
+                       std::int64_t& first, std::int64_t last, const MarchEffects& effects, float& highest,
+                       std::int64_t& taken);
 
 // Isosurfaces in the AVX2 march: the first pair of consecutive finite samples of first .. last
-// that crosses `iso` (effects.hpp's crossesIso), `before` being the sample before `first`. Opaque:
-// `hit` is the later sample of the pair; Done: none, and `before` is the run's last sample; on
-// NeedsScalar the group of up to 8 samples at `first` is the caller's (`before` still holds).
+// that crosses `iso` (effects.hpp's crossesIso), `before` being the sample before `first`; a
+// sample `effects`' clip planes cut counts as non-finite, and the others up to the hit are
+// counted into `taken`. Opaque: `hit` is the later sample of the pair; Done: none, and `before`
+// is the run's last sample; on NeedsScalar the group of up to 8 samples at `first` is the
+// caller's (`before` still holds).
 template <class T>
 RunEnd marchIsoRun(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
-                   std::int64_t& first, std::int64_t last, float iso, float& before, std::int64_t& hit);
+                   std::int64_t& first, std::int64_t last, const MarchEffects& effects, float iso, float& before,
+                   std::int64_t& hit, std::int64_t& taken);
 
 // marchRun over a sparse field's bricks (global index coordinates); never NeedsScalar.
 RunEnd marchSparseRun(const SparseSimdLayout& layout, const float start[3], const float delta[3], std::int64_t& first,

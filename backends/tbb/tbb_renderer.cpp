@@ -295,11 +295,11 @@ class TbbRenderer final : public Renderer {
     const bool simdType =
         dispatchVoxelType(block_.data.type(), [](auto tag) { return kSimdType<typename decltype(tag)::type>; });
     effectsInMarch_ = fxPointer && simdThisRender_ && !block_.data.sparse() && simdType && marchesEffects(*fxPointer);
-    if (effectsInMarch_) marchEffects_ = marchEffects(*fxPointer);
-    const bool marchable =
-        fxPointer && simdThisRender_ && !block_.data.sparse() && simdType && fxPointer->planes.empty();
+    const bool marchable = fxPointer && simdThisRender_ && !block_.data.sparse() && simdType &&
+                           fxPointer->planes.size() <= static_cast<std::size_t>(tbb_backend::kSimdPlanes);
     mipInMarch_ = marchable && fxPointer->effects->mode == RayMode::MaximumIntensity;
     isoInMarch_ = marchable && fxPointer->effects->mode == RayMode::Isosurface;
+    if (effectsInMarch_ || mipInMarch_ || isoInMarch_) marchEffects_ = marchEffects(*fxPointer);
     path_ = effectsInMarch_ || mipInMarch_ || isoInMarch_ ? "avx2"
                                                           : pathOf(fxPointer && fxPointer->effects->actsOnSamples());
     Counters total = block_.data.sparse() ? renderWith<float>(SparseSampler(*block_.data.sparse(), nearest), lo, camera,
@@ -601,25 +601,21 @@ class TbbRenderer final : public Renderer {
     };
     if constexpr (kMode == RayMode::MaximumIntensity) {
       float highest = -std::numeric_limits<float>::infinity();
-      if constexpr (kSimdType<T> && !std::is_same_v<SamplerType, SparseSampler>) {
-        if (mipInMarch_) {  // no clip planes: every sample counts, in groups of 8 (its fallback groups here)
-          const float startArray[3] = {start.x, start.y, start.z}, deltaArray[3] = {delta.x, delta.y, delta.z};
-          std::int64_t j = 0;
-          while (tbb_backend::marchMaximumRun(block_.data.voxels<T>(), layout_, startArray, deltaArray, j, count - 1,
-                                              highest) == tbb_backend::RunEnd::NeedsScalar)
-            for (const std::int64_t groupEnd = std::min(count - 1, j + 7); j <= groupEnd; ++j)
-              if (const float v = value(at(static_cast<float>(j))); std::isfinite(v)) highest = std::max(highest, v);
-          taken = count;
-          return finish(std::isfinite(highest) ? table.lookup(highest) : Rgba(0.0f), false);
-        }
-      }
-      for (std::int64_t j = 0; j < count; ++j) {
+      auto takeMaximum = [&](std::int64_t j) {
         const glm::vec3 p = at(static_cast<float>(j));
-        if (isClipped(fx.planes, p)) continue;
+        if (isClipped(fx.planes, p)) return;
         ++taken;
-        const float v = value(p);
-        if (std::isfinite(v)) highest = std::max(highest, v);
+        if (const float v = value(p); std::isfinite(v)) highest = std::max(highest, v);
+      };
+      std::int64_t j = 0;
+      const float startArray[3] = {start.x, start.y, start.z}, deltaArray[3] = {delta.x, delta.y, delta.z};
+      if constexpr (kSimdType<T> && !std::is_same_v<SamplerType, SparseSampler>) {
+        if (mipInMarch_)  // in groups of 8; its fallback groups here
+          while (tbb_backend::marchMaximumRun(block_.data.voxels<T>(), layout_, startArray, deltaArray, j, count - 1,
+                                              marchEffects_, highest, taken) == tbb_backend::RunEnd::NeedsScalar)
+            for (const std::int64_t groupEnd = std::min(count - 1, j + 7); j <= groupEnd; ++j) takeMaximum(j);
       }
+      for (; j < count; ++j) takeMaximum(j);
       return finish(std::isfinite(highest) ? table.lookup(highest) : Rgba(0.0f), false);  // the MIP table
     } else if constexpr (kMode == RayMode::Isosurface) {
       auto sampleAt = [&](std::int64_t j) {
@@ -631,21 +627,20 @@ class TbbRenderer final : public Renderer {
       const auto valueAlong = [&](float s) { return value(at(s)); };
       std::optional<float> hit;
       if constexpr (kSimdType<T> && !std::is_same_v<SamplerType, SparseSampler>) {
-        if (isoInMarch_) {  // no clip planes: the crossing is found in groups of 8 (its fallback groups here)
+        if (isoInMarch_) {  // the crossing is found in groups of 8 (its fallback groups here)
           const float startArray[3] = {start.x, start.y, start.z}, deltaArray[3] = {delta.x, delta.y, delta.z};
           float before = sampleAt(-1);
           std::int64_t j = 0, later = -1;
           for (auto end = tbb_backend::RunEnd::NeedsScalar; end == tbb_backend::RunEnd::NeedsScalar && later < 0;) {
             end = tbb_backend::marchIsoRun(block_.data.voxels<T>(), layout_, startArray, deltaArray, j, count - 1,
-                                           fx.iso, before, later);
+                                           marchEffects_, fx.iso, before, later, taken);
             if (end != tbb_backend::RunEnd::NeedsScalar) break;
             for (const std::int64_t groupEnd = std::min(count - 1, j + 7); j <= groupEnd && later < 0; ++j) {
-              const float now = value(at(static_cast<float>(j)));
+              const float now = sampleAt(j);
               if (std::isfinite(before) && std::isfinite(now) && crossesIso(before, now, fx.iso)) later = j;
               before = now;
             }
           }
-          taken = later >= 0 ? later + 1 : count;
           if (later >= 0)
             hit =
                 refineIsoCrossing<float>(valueAlong, static_cast<float>(later - 1), static_cast<float>(later), fx.iso);
@@ -702,8 +697,8 @@ class TbbRenderer final : public Renderer {
   bool useSimd_ = false;
   bool simdThisRender_ = false;  // useSimd_ unless this render samples nearest points
   bool effectsInMarch_ = false;  // this render's effects run in the AVX2 march (marchesEffects)
-  bool mipInMarch_ = false;      // this render's maximum runs in the AVX2 march (no clip planes)
-  bool isoInMarch_ = false;      // this render's iso crossing is found in the AVX2 march (no clip planes)
+  bool mipInMarch_ = false;      // this render's maximum runs in the AVX2 march (up to kSimdPlanes planes)
+  bool isoInMarch_ = false;      // this render's iso crossing is found in the AVX2 march (up to kSimdPlanes planes)
   tbb_backend::MarchEffects marchEffects_;
 };
 

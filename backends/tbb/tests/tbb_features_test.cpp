@@ -89,6 +89,7 @@ class IsaScope {
 struct PathRender {
   Image image;
   std::string device;
+  double samples = 0.0;  // the frame record's count
 };
 
 PathRender renderOnPath(const char* isa, const Volume& volume, const Camera& camera, const TransferFunction& tf,
@@ -97,7 +98,7 @@ PathRender renderOnPath(const char* isa, const Volume& volume, const Camera& cam
   StageTimer timer;
   InProcessBlocks blocks(builtinRegistries(), "tbb", volume, 1, timer);
   Image image = blocks.render(camera, RenderParams{&tf, 1.0, earlyTermination}, 56, 40, timer);
-  return {std::move(image), blocks.deviceName()};
+  return {std::move(image), blocks.deviceName(), timer.counter("samples")};
 }
 
 // Why this CPU cannot take `isa` ("" when it can).
@@ -121,7 +122,7 @@ PathRender renderEffectsOnPath(const char* isa, const Volume& volume, const Came
   RenderParams params{&tf, 0.8, 0.99};
   params.effects = &effects;
   Image image = blocks.render(camera, params, 56, 40, timer);
-  return {std::move(image), blocks.deviceName()};
+  return {std::move(image), blocks.deviceName(), timer.counter("samples")};
 }
 
 // Every voxel type the paths gather, odd sizes (so gathers reach the data's very end and some
@@ -249,7 +250,8 @@ TEST(TbbPaths, PreIntegrationInTheMarchIsTheScalarPath) {
 }
 
 // The maximum and the iso crossing in the AVX2 march against the scalar path's, on the same odd
-// sizes and types; with a clip plane both stay scalar (the march takes every sample).
+// sizes and types, with and without a clip plane (clipped samples neither count nor cross), and
+// the samples each path counts.
 TEST(TbbPaths, MaximumAndIsoCrossingInTheMarchAreTheScalarPaths) {
   if (const std::string why = pathMissing("avx2"); !why.empty()) GTEST_SKIP() << why;
   for (const Index3 dims : {Index3{37, 29, 43}, Index3{6, 5, 7}})
@@ -273,12 +275,12 @@ TEST(TbbPaths, MaximumAndIsoCrossingInTheMarchAreTheScalarPaths) {
       for (const Effects* effects : {&mip, &clipped, &iso, &isoShaded, &isoClipped}) {
         const PathRender march = renderEffectsOnPath("avx2", volume, camera, tf, *effects);
         const PathRender scalar = renderEffectsOnPath("scalar", volume, camera, tf, *effects);
-        const bool isClippedCase = !effects->clipPlanes.empty();
         const std::string what =
             std::to_string(dims.x) + " wide, " + std::string(voxelTypeName(type)) + ", " + effects->variantName();
         EXPECT_LT(test::compareImages(march.image, scalar.image).maxAbsFloat, 2e-5) << what;
         EXPECT_GT(test::compareImages(march.image, Image(56, 40)).maxAbsFloat, 0.05) << what << ": nothing";
-        EXPECT_EQ(march.device, isClippedCase ? "CPU, scalar path" : "CPU, avx2 path") << what;
+        EXPECT_EQ(march.device, "CPU, avx2 path") << what;
+        EXPECT_EQ(march.samples, scalar.samples) << what;
       }
     }
 }
