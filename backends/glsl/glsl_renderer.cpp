@@ -27,6 +27,9 @@ namespace vl3::glsl {
 namespace {
 
 constexpr std::size_t kCounterValues = VL3_COUNTER_KINDS * VL3_COUNTER_SLOTS;
+static_assert(VL3_CELL_SIZE == kMacroCellSize, "the shader walks core's macro-cells");
+static_assert(VL3_CELL_SIZE - 1 == kMaxPreIntegratedStep,
+              "the shader's pre-integrated rays skip cells up to this step");
 // The sparse field's storage buffers, in the order uploadSparse makes them.
 constexpr GLuint kSparseBindings[] = {VL3_BUFFER_BRICKS, VL3_BUFFER_PAGE_BRICK, VL3_BUFFER_PAGE_VALUE,
                                       VL3_BUFFER_LEVELS};
@@ -228,20 +231,25 @@ class GlslRenderer final : public Renderer {
   const SampleTable& prepareTable(const TransferFunction& tf, double dt, double unit, const Effects* effects,
                                   StageTimer& timer) {
     auto scope = timer.measure(stage::upload);
+    // Pre-integrated frames classify the cells by that table (MacroCells::classifyPreIntegrated).
+    const bool preIntegratedCells = effects && effects->preIntegrated && !block_.data.sparse();
     const SampleTable& table = tables_.prepare(tf, dt, unit, effects, timer, [&](const SampleTable& built) {
       uploadTable(built);
-      uploadEmptyCells(built);
+      uploadEmptyCells(built, preIntegratedCells ? cachedPreIntegratedTable(tf, dt, unit).get() : nullptr);
     });
     timer.count("macrocells_empty", static_cast<double>(emptyCells_));
     return table;
   }
 
-  // Which macro-cells this table hides, classified on the host, a byte per cell as an
-  // R8UI 3D texture per brick; nothing when none is hidden.
-  void uploadEmptyCells(const SampleTable& table) {
+  // Which macro-cells this table (or the pre-integrated one) hides, classified on the host, a
+  // byte per cell as an R8UI 3D texture per brick; nothing when none is hidden.
+  void uploadEmptyCells(const SampleTable& table, const PreIntegratedTable* preIntegrated) {
     emptyCells_ = 0;
     for (auto& cells : cells_) {
-      cells.classify(table);
+      if (preIntegrated)
+        cells.classifyPreIntegrated(*preIntegrated);
+      else
+        cells.classify(table);
       emptyCells_ += cells.emptyCount();
     }
     if (emptyCells_ == 0) return;
@@ -335,7 +343,9 @@ class GlslRenderer final : public Renderer {
     defines += "#define VL3_NEAREST " + std::string(params.interpolation == Interpolation::Nearest ? "1" : "0") + "\n";
     defines += "#define VL3_VOXEL_IS_FLOAT " + std::string(isFloatType(block_.data.type()) ? "1" : "0") + "\n";
     const Effects* effects = activeEffects(params);
-    const bool skipEmpty = emptyCells_ > 0 && (!effects || effects->skipsHiddenCells());
+    // Pre-integrated cells were classified by its own table (prepareTable).
+    const bool skipEmpty = emptyCells_ > 0 && (!effects || effects->skipsHiddenCells() ||
+                                               (effects->preIntegrated && !block_.data.sparse()));
     defines += "#define VL3_SKIP_EMPTY " + std::string(skipEmpty ? "1" : "0") + "\n";
     defines += "#define VL3_SPARSE " + std::string(block_.data.sparse() ? "1" : "0") + "\n";
     // Every name is defined, 0 when off: GLSL's preprocessor rejects undefined names in #if.
@@ -444,7 +454,7 @@ class GlslRenderer final : public Renderer {
   std::vector<Brick> sparseBricks_;                    // sparse fields: one brick over the block, global index space
   std::vector<GLuint> sparseBuffers_;                  // bricks, page tables, levels (kSparseBindings)
   std::int64_t emptyCells_ = 0;                        // over all bricks, for the current table
-  FrameTables tables_;                                 // the table and the cells' flags as last uploaded
+  FrameTables tables_{true};                           // the table and the cells' flags as last uploaded
   GradientVolumes gradients_;                          // the block's precomputed gradients...
   std::vector<GLuint> gradientTextures_;               // ...and their parts per brick (none until a frame takes them)
   GradientMethod gradient_ = GradientMethod::Central;  // this frame's

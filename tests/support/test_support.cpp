@@ -113,6 +113,58 @@ TransferFunction narrowPeak(const ValueRange& range) {
                           {{range.min, 0.0}, {middle - width, 0.0}, {middle, 0.8}, {middle + width, 0.0}}, 1.0);
 }
 
+Volume stepAcrossCells(const Index3& dims) {
+  Geometry geometry;
+  geometry.dims = dims;
+  Volume volume(geometry, VoxelType::UInt8);
+  std::uint8_t* voxels = volume.mutableVoxels<std::uint8_t>();
+  for (std::int64_t i = 0; i < volume.voxelCount(); ++i) voxels[i] = i % dims.x >= 10 ? 255 : 0;
+  return volume;
+}
+
+void expectSkippingChangesNothingButTheWork(const std::string& backend, const char* walkOff, const std::string& off) {
+  const Volume field = deviceTestVolume({64, 60, 50}), step = stepAcrossCells({40, 24, 24});
+  const TransferFunction opaqueStep = deviceTestOpaqueStep(), fieldPeak = narrowPeak(computeRange(field)),
+                         stepPeak = narrowPeak(computeRange(step));
+  Effects preint;
+  preint.preIntegrated = true;
+  struct Case {
+    const char* what;
+    const Volume* volume;
+    const TransferFunction* tf;
+    const Effects* effects;
+    double stepVoxels;
+    bool skips;
+  };
+  for (const auto& [what, volume, tf, effects, stepVoxels, skips] :
+       {Case{"plain", &field, &opaqueStep, nullptr, 0.8, true}, Case{"preint", &field, &fieldPeak, &preint, 3.0, true},
+        Case{"preint, step", &step, &stepPeak, &preint, 3.0, true},
+        Case{"preint, long steps", &field, &fieldPeak, &preint, 18.0, false}}) {
+    double brightest = 0.0;  // over the cameras: some see the step, not all
+    for (const auto& [name, camera] : standardCameras(volume->geometry())) {
+      const std::string where = name + ", " + what;
+      auto render = [&] {
+        TimedFrame frame;
+        InProcessBlocks blocks(builtinRegistries(), backend, *volume, 1, frame.timer, {},
+                               effects ? effects->ghostVoxels(stepVoxels) : 1);
+        RenderParams params{tf, stepVoxels, 0.999};
+        params.effects = effects;
+        frame.image = blocks.render(camera, params, 72, 64, frame.timer);
+        return frame;
+      };
+      const TimedFrame skipping = render();
+      EXPECT_EQ(skipping.timer.counter("macrocells_skipped") > 0.0, skips) << where;
+      const ScopedEnvironment walkCompiledOut(walkOff, off);
+      const TimedFrame plain = render();
+      EXPECT_EQ(plain.timer.counter("macrocells_skipped"), 0.0) << where;
+      EXPECT_EQ(plain.timer.counter("samples") > skipping.timer.counter("samples"), skips) << where;
+      EXPECT_EQ(compareImages(plain.image, skipping.image).maxAbsFloat, 0.0) << where;
+      brightest = std::max(brightest, compareImages(plain.image, Image(72, 64)).maxAbsFloat);
+    }
+    EXPECT_GT(brightest, 0.1) << what << ": nothing rendered";
+  }
+}
+
 double trilinearAt(const Volume& volume, const glm::dvec3& p) {
   const glm::dvec3 base = glm::floor(p), f = p - base;
   double sum = 0.0;

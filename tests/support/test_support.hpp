@@ -55,10 +55,10 @@ TimedFrame renderTimed(const std::string& backend, const Volume& volume, const C
 // Runs `action`, which must throw vl3::Error with every one of `words` in its message.
 void expectErrorMentioning(const std::function<void()>& action, const std::vector<std::string>& words);
 
-// The anisotropic uint16 Marschner-Lobb volume those tests use, and its ramp.
 // The trilinear interpolant of a volume at index position p (inside it), in double.
 double trilinearAt(const Volume& volume, const glm::dvec3& p);
 
+// The anisotropic uint16 Marschner-Lobb volume those tests use, and its ramp.
 Volume deviceTestVolume(const Index3& dims);
 TransferFunction deviceTestRamp();
 // Empty below 40% of the uint16 range, nearly opaque above: most macro-cells skip.
@@ -66,6 +66,19 @@ TransferFunction deviceTestOpaqueStep();
 // Opacity only in a narrow peak at the middle of `range` (a tenth of it wide): pre-integrated
 // segments that cross it differ most from plain samples.
 TransferFunction narrowPeak(const ValueRange& range);
+// A uint8 block that steps from 0 (x up to 9) to 255 (x from 10): the macro-cells at x 0 and 2
+// hold one value each, the one between both, so the plain classification skips the two outer
+// cells while pre-integrated segments from them into the middle cell cross every value.
+Volume stepAcrossCells(const Index3& dims);
+// A device backend's empty-space skipping against the same scenes with its walk compiled out
+// (environment variable `walkOff` set to `off`), on every standard camera: the walk skips cells,
+// and the image is the one without it, bit for bit. Plain rays; pre-integrated rays (whose
+// cells are classified by the pre-integrated table) through a narrow peak at 3 voxels a step,
+// on a field and on stepAcrossCells, whose outer cells the plain classification would skip
+// though segments from them cross the peak; and at 18 voxels a step, where they must skip
+// nothing: on deviceTestVolume (spacing 1, 0.9, 1.3) no view's step stays within the cells
+// around on every axis.
+void expectSkippingChangesNothingButTheWork(const std::string& backend, const char* walkOff, const std::string& off);
 
 struct Comparison {
   double maxAbs8 = 0.0;      // largest 8-bit channel difference (RGB over black)

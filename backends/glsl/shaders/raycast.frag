@@ -555,7 +555,14 @@ void main() {
 #elif VL3_EFFECTS && VL3_MODE == 2
     terminated = marchIso(start, delta, count);
 #elif VL3_SKIP_EMPTY
-    terminated = marchSkipping(start, delta, count, skipped, tiles);
+#if VL3_PREINT
+    /* The cells were classified by the pre-integrated table for neighbours within the cells
+       around (MacroCells' kMaxPreIntegratedStep): a longer step must not skip them. */
+    if (max(abs(delta.x), max(abs(delta.y), abs(delta.z))) > float(VL3_CELL_SIZE - 1))
+      terminated = march(start, delta, 0, count - 1);
+    else
+#endif
+      terminated = marchSkipping(start, delta, count, skipped, tiles);
 #else
     terminated = march(start, delta, 0, count - 1);
 #endif

@@ -121,17 +121,9 @@ TEST_F(Glsl, TakesExactlyTheSamplesTbbTakes) {
 }
 
 TEST_F(Glsl, SkippingEmptySpaceChangesNothingButTheWork) {
-  const Volume v = volume();
-  for (const auto& [name, camera] : test::standardCameras(v.geometry())) {
-    const Frame skipping = render(v, camera, test::deviceTestOpaqueStep());
-    EXPECT_GT(skipping.timer.counter("macrocells_skipped"), 0.0) << name;
-    // The same scene with the walk compiled out (the prelude's extra lines come last).
-    test::ScopedEnvironment off("VL3_GL_DEFINES", "#undef VL3_SKIP_EMPTY\n#define VL3_SKIP_EMPTY 0");
-    const Frame plain = render(v, camera, test::deviceTestOpaqueStep());
-    EXPECT_EQ(plain.timer.counter("macrocells_skipped"), 0.0) << name;
-    EXPECT_GT(plain.timer.counter("samples"), skipping.timer.counter("samples")) << name;
-    EXPECT_EQ(test::compareImages(plain.image, skipping.image).maxAbsFloat, 0.0) << name;
-  }
+  // The prelude's extra lines come last.
+  test::expectSkippingChangesNothingButTheWork("glsl", "VL3_GL_DEFINES",
+                                               "#undef VL3_SKIP_EMPTY\n#define VL3_SKIP_EMPTY 0");
 }
 
 // Random premultiplied layers, with fully transparent and fully opaque pixels among them.

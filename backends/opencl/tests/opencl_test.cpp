@@ -124,29 +124,9 @@ TEST_F(Opencl, TakesExactlyTheSamplesTbbTakes) {
     }
 }
 
-// Plain and pre-integrated rays (whose cells are classified by the pre-integrated table), on
-// every standard camera: the walk skips cells, and the image is the one with the walk compiled
-// out, bit for bit.
 TEST_F(Opencl, SkippingEmptySpaceChangesNothingButTheWork) {
-  const Volume v = volume();
-  Effects preint;
-  preint.preIntegrated = true;
-  for (const Effects* effects : std::vector<const Effects*>{nullptr, &preint})
-    for (const auto& [name, camera] : test::standardCameras(v.geometry())) {
-      const std::string what = name + (effects ? ", preint" : "");
-      auto render = [&] {
-        return test::renderTimed("opencl", v, camera, test::deviceTestOpaqueStep(), 0.999, Interpolation::Exact, {},
-                                 effects);
-      };
-      const Frame skipping = render();
-      EXPECT_GT(skipping.timer.counter("macrocells_skipped"), 0.0) << what;
-      // A later -D wins: the same scene with the walk compiled out.
-      test::ScopedEnvironment off("VL3_CL_BUILD_OPTIONS", "-DVL3_SKIP_EMPTY=0");
-      const Frame plain = render();
-      EXPECT_EQ(plain.timer.counter("macrocells_skipped"), 0.0) << what;
-      EXPECT_GT(plain.timer.counter("samples"), skipping.timer.counter("samples")) << what;
-      EXPECT_EQ(test::compareImages(plain.image, skipping.image).maxAbsFloat, 0.0) << what;
-    }
+  // A later -D wins.
+  test::expectSkippingChangesNothingButTheWork("opencl", "VL3_CL_BUILD_OPTIONS", "-DVL3_SKIP_EMPTY=0");
 }
 
 // On CPU devices emission-absorption with effects runs eight samples at once (marchEffects8):
