@@ -47,6 +47,23 @@ inline __m128 preIntegratedColour(const PreIntegratedView& table, const SampleGr
   return _mm_fmadd_ps(_mm_sub_ps(_mm_set1_ps(1.0f), frontAlpha), back, front);
 }
 
+// One group of an iso run, its lanes as bits: the first lane of the run's `valid` that crosses
+// (hit: its sample), or none; either way the unclipped samples up to it (or the group's) counted
+// into `taken`. True on a hit.
+inline bool firstCrossing(unsigned crossing, unsigned clipped, int valid, std::int64_t first, std::int64_t& hit,
+                          std::int64_t& taken) {
+  const unsigned inRun = (1u << valid) - 1u;
+  const unsigned lanes = crossing & inRun;
+  if (lanes == 0) {
+    taken += __builtin_popcount(~clipped & inRun);
+    return false;
+  }
+  const int lane = __builtin_ctz(lanes);
+  taken += __builtin_popcount(~clipped & ((2u << lane) - 1u));
+  hit = first + lane;
+  return true;
+}
+
 // Composites groups of `Lanes` samples from `sampleGroupAt(j0, jLast, group)` front to back
 // (jLast: the run's last sample), each finite lane's colour from `colourOf(group, lane)`. Sample
 // by sample, whatever the lanes, so both paths give the same values in the same order.

@@ -622,15 +622,8 @@ RunEnd marchIsoRun(const T* voxels, const SimdLayout& layout, const float start[
     const __m256 crossing = _mm256_and_ps(_mm256_or_ps(sides, _mm256_cmp_ps(now, level, _CMP_EQ_OQ)),
                                           _mm256_and_ps(finiteLanes(previous), finiteLanes(now)));
     const int valid = static_cast<int>(std::min<std::int64_t>(8, last - first + 1));
-    const unsigned inRun = (1u << valid) - 1u;
-    const unsigned lanes = static_cast<unsigned>(_mm256_movemask_ps(crossing)) & inRun;
-    if (lanes != 0) {
-      const int lane = __builtin_ctz(lanes);
-      taken += __builtin_popcount(~clipped & ((2u << lane) - 1u));
-      hit = first + lane;
+    if (firstCrossing(static_cast<unsigned>(_mm256_movemask_ps(crossing)), clipped, valid, first, hit, taken))
       return RunEnd::Opaque;
-    }
-    taken += __builtin_popcount(~clipped & inRun);
     alignas(32) float values[8];
     _mm256_store_ps(values, now);
     before = values[valid - 1];

@@ -171,6 +171,18 @@ RunEnd marchIsoRun(const T* voxels, const SimdLayout& layout, const float start[
                    std::int64_t& first, std::int64_t last, const MarchEffects& effects, float iso, float& before,
                    std::int64_t& hit, std::int64_t& taken);
 
+// marchMaximumRun and marchIsoRun on the AVX-512 path, 16 samples a group (simd_march_avx512.cpp):
+// the same values, maximum, crossing and count. On NeedsScalar, the group of up to 16 samples
+// at `first` is the caller's, to take as the AVX2 path does.
+template <class T>
+RunEnd marchMaximumRun16(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
+                         std::int64_t& first, std::int64_t last, const MarchEffects& effects, float& highest,
+                         std::int64_t& taken);
+template <class T>
+RunEnd marchIsoRun16(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
+                     std::int64_t& first, std::int64_t last, const MarchEffects& effects, float iso, float& before,
+                     std::int64_t& hit, std::int64_t& taken);
+
 // marchRun over a sparse field's bricks (global index coordinates); never NeedsScalar.
 RunEnd marchSparseRun(const SparseSimdLayout& layout, const float start[3], const float delta[3], std::int64_t& first,
                       std::int64_t last, const TableView& table, float minTransmittance, RayState& state);

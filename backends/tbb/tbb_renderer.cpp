@@ -300,8 +300,11 @@ class TbbRenderer final : public Renderer {
     mipInMarch_ = marchable && fxPointer->effects->mode == RayMode::MaximumIntensity;
     isoInMarch_ = marchable && fxPointer->effects->mode == RayMode::Isosurface;
     if (effectsInMarch_ || mipInMarch_ || isoInMarch_) marchEffects_ = marchEffects(*fxPointer);
-    path_ = effectsInMarch_ || mipInMarch_ || isoInMarch_ ? "avx2"
-                                                          : pathOf(fxPointer && fxPointer->effects->actsOnSamples());
+    if ((mipInMarch_ || isoInMarch_) && isa_ == tbb_backend::SimdIsa::Avx512)
+      path_ = "avx512";
+    else
+      path_ = effectsInMarch_ || mipInMarch_ || isoInMarch_ ? "avx2"
+                                                            : pathOf(fxPointer && fxPointer->effects->actsOnSamples());
     Counters total = block_.data.sparse() ? renderWith<float>(SparseSampler(*block_.data.sparse(), nearest), lo, camera,
                                                               params, table, dt, image, fxPointer)
                                           : dispatchVoxelType(block_.data.type(), [&](auto tag) {
@@ -610,10 +613,27 @@ class TbbRenderer final : public Renderer {
       std::int64_t j = 0;
       const float startArray[3] = {start.x, start.y, start.z}, deltaArray[3] = {delta.x, delta.y, delta.z};
       if constexpr (kSimdType<T> && !std::is_same_v<SamplerType, SparseSampler>) {
-        if (mipInMarch_)  // in groups of 8; its fallback groups here
-          while (tbb_backend::marchMaximumRun(block_.data.voxels<T>(), layout_, startArray, deltaArray, j, count - 1,
-                                              marchEffects_, highest, taken) == tbb_backend::RunEnd::NeedsScalar)
-            for (const std::int64_t groupEnd = std::min(count - 1, j + 7); j <= groupEnd; ++j) takeMaximum(j);
+        if (mipInMarch_) {
+          const T* voxels = block_.data.voxels<T>();
+          // Samples from .. to in groups of 8; a group whose gathers would overrun, here.
+          auto avx2Maximum = [&](std::int64_t from, std::int64_t to) {
+            while (tbb_backend::marchMaximumRun(voxels, layout_, startArray, deltaArray, from, to, marchEffects_,
+                                                highest, taken) == tbb_backend::RunEnd::NeedsScalar)
+              for (const std::int64_t groupEnd = std::min(to, from + 7); from <= groupEnd; ++from) takeMaximum(from);
+          };
+          if (isa_ == tbb_backend::SimdIsa::Avx512) {
+            // In groups of 16; a group whose gathers would overrun as the AVX2 path takes it.
+            while (tbb_backend::marchMaximumRun16(voxels, layout_, startArray, deltaArray, j, count - 1, marchEffects_,
+                                                  highest, taken) == tbb_backend::RunEnd::NeedsScalar) {
+              const std::int64_t groupEnd = std::min(count - 1, j + 15);
+              avx2Maximum(j, groupEnd);
+              j = groupEnd + 1;
+            }
+          } else {
+            avx2Maximum(0, count - 1);
+          }
+          j = count;
+        }
       }
       for (; j < count; ++j) takeMaximum(j);
       return finish(std::isfinite(highest) ? table.lookup(highest) : Rgba(0.0f), false);  // the MIP table
@@ -627,19 +647,36 @@ class TbbRenderer final : public Renderer {
       const auto valueAlong = [&](float s) { return value(at(s)); };
       std::optional<float> hit;
       if constexpr (kSimdType<T> && !std::is_same_v<SamplerType, SparseSampler>) {
-        if (isoInMarch_) {  // the crossing is found in groups of 8 (its fallback groups here)
+        if (isoInMarch_) {
+          const T* voxels = block_.data.voxels<T>();
           const float startArray[3] = {start.x, start.y, start.z}, deltaArray[3] = {delta.x, delta.y, delta.z};
           float before = sampleAt(-1);
-          std::int64_t j = 0, later = -1;
-          for (auto end = tbb_backend::RunEnd::NeedsScalar; end == tbb_backend::RunEnd::NeedsScalar && later < 0;) {
-            end = tbb_backend::marchIsoRun(block_.data.voxels<T>(), layout_, startArray, deltaArray, j, count - 1,
-                                           marchEffects_, fx.iso, before, later, taken);
-            if (end != tbb_backend::RunEnd::NeedsScalar) break;
-            for (const std::int64_t groupEnd = std::min(count - 1, j + 7); j <= groupEnd && later < 0; ++j) {
-              const float now = sampleAt(j);
-              if (std::isfinite(before) && std::isfinite(now) && crossesIso(before, now, fx.iso)) later = j;
-              before = now;
+          std::int64_t later = -1;
+          // The crossing among samples from .. to, in groups of 8; a group whose gathers would overrun, here.
+          auto avx2Crossing = [&](std::int64_t from, std::int64_t to) {
+            for (auto end = tbb_backend::RunEnd::NeedsScalar; end == tbb_backend::RunEnd::NeedsScalar && later < 0;) {
+              end = tbb_backend::marchIsoRun(voxels, layout_, startArray, deltaArray, from, to, marchEffects_, fx.iso,
+                                             before, later, taken);
+              if (end != tbb_backend::RunEnd::NeedsScalar) break;
+              for (const std::int64_t groupEnd = std::min(to, from + 7); from <= groupEnd && later < 0; ++from) {
+                const float now = sampleAt(from);
+                if (std::isfinite(before) && std::isfinite(now) && crossesIso(before, now, fx.iso)) later = from;
+                before = now;
+              }
             }
+          };
+          if (isa_ == tbb_backend::SimdIsa::Avx512) {
+            // In groups of 16; a group whose gathers would overrun as the AVX2 path takes it.
+            std::int64_t j = 0;
+            while (later < 0 &&
+                   tbb_backend::marchIsoRun16(voxels, layout_, startArray, deltaArray, j, count - 1, marchEffects_,
+                                              fx.iso, before, later, taken) == tbb_backend::RunEnd::NeedsScalar) {
+              const std::int64_t groupEnd = std::min(count - 1, j + 15);
+              avx2Crossing(j, groupEnd);
+              j = groupEnd + 1;
+            }
+          } else {
+            avx2Crossing(0, count - 1);
           }
           if (later >= 0)
             hit =
@@ -697,8 +734,8 @@ class TbbRenderer final : public Renderer {
   bool useSimd_ = false;
   bool simdThisRender_ = false;  // useSimd_ unless this render samples nearest points
   bool effectsInMarch_ = false;  // this render's effects run in the AVX2 march (marchesEffects)
-  bool mipInMarch_ = false;      // this render's maximum runs in the AVX2 march (up to kSimdPlanes planes)
-  bool isoInMarch_ = false;      // this render's iso crossing is found in the AVX2 march (up to kSimdPlanes planes)
+  bool mipInMarch_ = false;      // this render's maximum runs in the SIMD march (up to kSimdPlanes planes)
+  bool isoInMarch_ = false;      // this render's iso crossing is found in the SIMD march (up to kSimdPlanes planes)
   tbb_backend::MarchEffects marchEffects_;
 };
 

@@ -125,29 +125,31 @@ PathRender renderEffectsOnPath(const char* isa, const Volume& volume, const Came
   return {std::move(image), blocks.deviceName(), timer.counter("samples")};
 }
 
+// The voxel types the SIMD paths gather.
+constexpr VoxelType kGatheredTypes[] = {VoxelType::UInt8, VoxelType::Int8, VoxelType::UInt16, VoxelType::Int16,
+                                        VoxelType::Float32};
+
+// Marschner-Lobb in `type`; float data with a NaN or an infinity every 97 voxels.
+Volume gatheredVolume(const Index3& dims, VoxelType type) {
+  Volume volume = makeSyntheticVolume("marschner-lobb", dims, type);
+  if (type == VoxelType::Float32) {
+    float* voxels = volume.mutableVoxels<float>();
+    for (std::int64_t i = 0; i < volume.voxelCount(); i += 97)
+      voxels[i] = i % 2 ? std::numeric_limits<float>::quiet_NaN() : std::numeric_limits<float>::infinity();
+  }
+  return volume;
+}
+
 // Every voxel type the paths gather, odd sizes (so gathers reach the data's very end and some
 // groups fall back), float data with NaNs and infinities, an opaque transfer function (rays end
 // mid-group) and a thin one (rays cross the whole block).
 TEST(TbbPaths, Avx512GivesTheAvx2ImageBitForBit) {
-  try {
-    const IsaScope probe("avx512");
-    StageTimer timer;
-    InProcessBlocks blocks(builtinRegistries(), "tbb", makeSyntheticVolume("field", {8, 8, 8}, VoxelType::UInt8), 1,
-                           timer);
-  } catch (const Error& error) {
-    GTEST_SKIP() << "no AVX-512 path on this CPU: " << error.what();
-  }
+  if (const std::string why = pathMissing("avx512"); !why.empty()) GTEST_SKIP() << why;
   // A small block too: there a group's lanes past a ray's end are clamped into the last cells,
   // where 16 lanes fall back to the AVX2 path's groups more often than 8 do.
   for (const Index3 dims : {Index3{37, 29, 43}, Index3{6, 5, 7}})
-    for (const VoxelType type :
-         {VoxelType::UInt8, VoxelType::Int8, VoxelType::UInt16, VoxelType::Int16, VoxelType::Float32}) {
-      Volume volume = makeSyntheticVolume("marschner-lobb", dims, type);
-      if (type == VoxelType::Float32) {
-        float* voxels = volume.mutableVoxels<float>();
-        for (std::int64_t i = 0; i < volume.voxelCount(); i += 97)
-          voxels[i] = i % 2 ? std::numeric_limits<float>::quiet_NaN() : std::numeric_limits<float>::infinity();
-      }
+    for (const VoxelType type : kGatheredTypes) {
+      const Volume volume = gatheredVolume(dims, type);
       const ValueRange range = computeRange(volume);
       const TransferFunction thin = TransferFunction::ramp(range.min, range.max, 0.05);
       const TransferFunction opaque = TransferFunction::ramp(range.min, range.max, 0.9);
@@ -282,6 +284,42 @@ TEST(TbbPaths, MaximumAndIsoCrossingInTheMarchAreTheScalarPaths) {
         EXPECT_EQ(march.device, "CPU, avx2 path") << what;
         EXPECT_EQ(march.samples, scalar.samples) << what;
       }
+    }
+}
+
+// The maximum and the iso crossing in 16 lanes against the AVX2 march's 8, bit for bit, with the
+// same sample counts: every gathered voxel type, odd sizes whose last groups fall back (to the
+// AVX2 path's groups, then scalar code), float data with NaNs and infinities, several views,
+// with and without a clip plane.
+TEST(TbbPaths, MaximumAndIsoCrossingOnAvx512AreTheAvx2Paths) {
+  if (const std::string why = pathMissing("avx512"); !why.empty()) GTEST_SKIP() << why;
+  for (const Index3 dims : {Index3{37, 29, 43}, Index3{6, 5, 7}})
+    for (const VoxelType type : kGatheredTypes) {
+      const Volume volume = gatheredVolume(dims, type);
+      const ValueRange range = computeRange(volume);
+      const TransferFunction tf = TransferFunction::ramp(range.min, range.max, 0.5);
+      Effects mip;
+      mip.mode = RayMode::MaximumIntensity;
+      Effects iso;
+      iso.mode = RayMode::Isosurface;
+      iso.isoValue = 0.5 * (range.min + range.max);
+      const std::vector<ClipPlane> plane = {ClipPlane{glm::dvec3(dims) / 2.0, {1.0, 0.3, 0.0}}};
+      for (Effects effects : {mip, iso})
+        for (const bool clip : {false, true})
+          for (const auto& [azimuth, elevation] :
+               std::vector<std::pair<double, double>>{{33, 25}, {135, -35}, {225, 35}, {315, -35}}) {
+            effects.clipPlanes = clip ? plane : std::vector<ClipPlane>{};
+            const Camera camera = orbitCamera(volume.geometry(), azimuth, elevation, 56.0 / 40.0);
+            const PathRender wide = renderEffectsOnPath("avx512", volume, camera, tf, effects);
+            const PathRender narrow = renderEffectsOnPath("avx2", volume, camera, tf, effects);
+            const std::string what = std::to_string(dims.x) + " wide, " + std::string(voxelTypeName(type)) + ", " +
+                                     effects.variantName() + ", azimuth " + std::to_string(azimuth);
+            EXPECT_EQ(test::compareImages(wide.image, narrow.image).maxAbsFloat, 0.0) << what;
+            EXPECT_GT(test::compareImages(wide.image, Image(56, 40)).maxAbsFloat, 0.05) << what << ": nothing";
+            EXPECT_EQ(wide.samples, narrow.samples) << what;
+            EXPECT_EQ(wide.device, "CPU, avx512 path") << what;
+            EXPECT_EQ(narrow.device, "CPU, avx2 path") << what;
+          }
     }
 }
 
