@@ -1,7 +1,5 @@
 // GLSL renderer: the volume in 3D textures, one fragment-shader ray per pixel into a
 // float framebuffer, read back with glReadPixels; OSMesa or EGL underneath.
-#include <unistd.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
@@ -201,10 +199,10 @@ class GlslRenderer final : public Renderer {
     gl_.GetIntegerv(GL_MAX_3D_TEXTURE_SIZE, &side);
     const auto maxSide = static_cast<std::int64_t>(std::min<std::uint64_t>(
         positiveEnvironmentValue("VL3_GL_MAX_TEXTURE_SIDE", side), static_cast<std::uint64_t>(side)));
-    // GL reports no memory size; llvmpipe's textures live in host memory.
-    const auto pages = static_cast<std::uint64_t>(::sysconf(_SC_PHYS_PAGES));
-    const auto pageSize = static_cast<std::uint64_t>(::sysconf(_SC_PAGE_SIZE));
-    const std::uint64_t memory = positiveEnvironmentValue("VL3_GL_MEMORY_BYTES", pages * pageSize);
+    // GL reports no memory size; llvmpipe's textures live in host memory (unknown: no limit).
+    const std::uint64_t host = hostMemoryBytes();
+    const std::uint64_t memory =
+        positiveEnvironmentValue("VL3_GL_MEMORY_BYTES", host > 0 ? host : std::numeric_limits<std::uint64_t>::max());
     // GL has no query for the largest texture in bytes; llvmpipe refuses any over 1 GiB
     // (GL_OUT_OF_MEMORY), so there bricks stay under that.
     const std::uint64_t largest = onLlvmpipe_ ? std::uint64_t{1} << 30 : std::numeric_limits<std::uint64_t>::max();

@@ -3,6 +3,8 @@
 // device counters' reduction and the pixels a block can cover.
 #include "vl3/render/backend_support.hpp"
 
+#include <unistd.h>
+
 #include <cstdlib>
 
 #include "vl3/error.hpp"
@@ -10,6 +12,12 @@
 #include "vl3/render/sampling.hpp"
 
 namespace vl3 {
+
+std::uint64_t hostMemoryBytes() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), pageSize = ::sysconf(_SC_PAGE_SIZE);
+  if (pages <= 0 || pageSize <= 0) return 0;
+  return static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(pageSize);
+}
 
 int localRankOnNode() {
   for (const char* name :

@@ -1,11 +1,10 @@
 // The precomputed gradient volume, the choice of `auto` and the cache backends keep it in.
 #include "vl3/render/gradients.hpp"
 
-#include <unistd.h>
-
 #include <chrono>
 
 #include "vl3/error.hpp"
+#include "vl3/render/backend_support.hpp"
 #include "vl3/voxel_type.hpp"
 
 namespace vl3 {
@@ -119,15 +118,11 @@ GradientMethod chooseGradient(GradientMethod asked, const Volume& data, std::uin
   return fits ? GradientMethod::Precomputed : GradientMethod::Central;
 }
 
-std::uint64_t hostGradientBudget() {
-  const long pages = sysconf(_SC_PHYS_PAGES), pageSize = sysconf(_SC_PAGE_SIZE);
-  if (pages <= 0 || pageSize <= 0) return 0;  // unknown: auto stays with central
-  return static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(pageSize) / 4;
-}
+// Unknown memory gives 0: auto stays with central.
+std::uint64_t hostGradientBudget() { return hostMemoryBytes() / 4; }
 
 const GradientVolume* GradientVolumes::prepare(GradientMethod method, const Volume& data, const Index3& dataLo,
-                                               const Geometry& global, StageTimer& timer, bool* built) {
-  if (built) *built = false;
+                                               const Geometry& global, StageTimer& timer) {
   timer.count(std::string("gradient_") + gradientMethodName(method), 1.0);
   if (method != GradientMethod::Precomputed) {
     timer.count("gradient_bytes", 0.0);
@@ -138,7 +133,6 @@ const GradientVolume* GradientVolumes::prepare(GradientMethod method, const Volu
     volume_ = buildGradientVolume(data, dataLo, global);
     timer.count("gradient_build_seconds",
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-    if (built) *built = true;
   }
   timer.count("gradient_bytes", static_cast<double>(volume_.bytes()));
   return &volume_;

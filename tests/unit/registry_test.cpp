@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <fstream>
 
 #include "test_support.hpp"
 #include "vl3/error.hpp"
@@ -61,6 +62,18 @@ TEST(Registry, LocalRankComesFromTheLauncher) {
     EXPECT_EQ(localRankOnNode(), 3) << "an unreadable value is ignored";
   }
   EXPECT_EQ(localRankOnNode(), 0);
+}
+
+// The host memory the tbb and llvmpipe budgets take is the kernel's MemTotal, to the byte.
+TEST(BackendSupport, HostMemoryIsTheKernelsTotal) {
+  std::ifstream meminfo("/proc/meminfo");  // its size reads as 0: streamed, not read whole
+  std::string key, unit;
+  std::uint64_t kibibytes = 0;
+  while (meminfo >> key >> kibibytes >> unit && key != "MemTotal:") {
+  }
+  ASSERT_EQ(key, "MemTotal:");
+  EXPECT_EQ(unit, "kB");
+  EXPECT_EQ(hostMemoryBytes(), kibibytes * 1024);
 }
 
 // Suites instantiate over the backends available here; this is the guard that a backend the

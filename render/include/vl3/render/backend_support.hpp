@@ -14,6 +14,10 @@ namespace vl3 {
 // devices with it (one rank per device, as the paper runs).
 int localRankOnNode();
 
+// This host's physical memory in bytes, or 0 when the system cannot say: where the blocks of a
+// backend that keeps them in host memory (tbb, llvmpipe's textures) must fit.
+std::uint64_t hostMemoryBytes();
+
 // Device backends count per ray into `slots` slots for each of samples, early-terminated
 // rays, skipped macro-cells and skipped constant tiles, in that order (fewer atomic
 // collisions); sums them into the timer's counters, with `tiles` (a sparse field whose cells

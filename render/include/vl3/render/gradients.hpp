@@ -127,10 +127,10 @@ std::uint64_t hostGradientBudget();
 // gradient_build_seconds.
 class GradientVolumes {
  public:
-  // The volume for a frame that takes `method` (null unless precomputed); `built` is set when
-  // this call built it (a device uploads it then).
+  // The volume for a frame that takes `method` (null unless precomputed), built on the first
+  // such frame of a volume and kept.
   const GradientVolume* prepare(GradientMethod method, const Volume& data, const Index3& dataLo, const Geometry& global,
-                                StageTimer& timer, bool* built = nullptr);
+                                StageTimer& timer);
   void newVolume() { volume_ = {}; }
 
  private:
