@@ -207,20 +207,11 @@ inline __m256 laneMask(unsigned bits) {
   return _mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(static_cast<int>(bits)), bit), bit));
 }
 
-// The derivative of each lane's cell from its corners (gradients.hpp's trilinearGradient).
-inline void cellGradient(const Corners& c, const __m256 f[3], __m256 g[3]) {
-  g[0] = lerp(lerp(_mm256_sub_ps(c.c100, c.c000), _mm256_sub_ps(c.c110, c.c010), f[1]),
-              lerp(_mm256_sub_ps(c.c101, c.c001), _mm256_sub_ps(c.c111, c.c011), f[1]), f[2]);
-  g[1] = lerp(lerp(_mm256_sub_ps(c.c010, c.c000), _mm256_sub_ps(c.c110, c.c100), f[0]),
-              lerp(_mm256_sub_ps(c.c011, c.c001), _mm256_sub_ps(c.c111, c.c101), f[0]), f[2]);
-  g[2] = lerp(lerp(_mm256_sub_ps(c.c001, c.c000), _mm256_sub_ps(c.c101, c.c100), f[0]),
-              lerp(_mm256_sub_ps(c.c011, c.c010), _mm256_sub_ps(c.c111, c.c110), f[0]), f[1]);
-}
-
-// The stored gradients (16-bit x, y, z, 0 a voxel) of voxels o and o + 1 of eight lanes, as
-// floats: one 128-bit load a lane reads both, where two 64-bit gathers of four lanes each would
-// read one.
-inline void gatherStoredGradientPairs(const std::int16_t* gradients, __m256i offset, __m256 low[3], __m256 high[3]) {
+// The stored gradients (16-bit x, y, z, 0 a voxel) of voxels o and o + 1 of eight lanes: one
+// 128-bit load a lane reads both, where two 64-bit gathers of four lanes each would read one.
+// Each lane's 32-bit words, one register each in lane order: o's x and y, o's z and 0, o + 1's
+// x and y, its z and 0.
+inline void storedGradientWords(const std::int16_t* gradients, __m256i offset, __m256i words[4]) {
   alignas(32) std::int32_t at[8];
   _mm256_store_si256(reinterpret_cast<__m256i*>(at), offset);
   auto voxel = [&](int lane) {
@@ -228,38 +219,53 @@ inline void gatherStoredGradientPairs(const std::int16_t* gradients, __m256i off
   };
   __m256i t[4];  // lane k in the low half, lane k + 4 in the high one
   for (int k = 0; k < 4; ++k) t[k] = _mm256_loadu2_m128i(voxel(k + 4), voxel(k));
-  // Each lane's 32-bit words: o's x and y, o's z and 0, o + 1's x and y, its z and 0. A 4 x 4
-  // transpose in each half puts each word of lanes 0-3 | 4-7 in one register, in lane order.
+  // A 4 x 4 transpose in each half puts each word of lanes 0-3 | 4-7 in one register.
   const __m256i first01 = _mm256_unpacklo_epi32(t[0], t[1]), second01 = _mm256_unpackhi_epi32(t[0], t[1]);
   const __m256i first23 = _mm256_unpacklo_epi32(t[2], t[3]), second23 = _mm256_unpackhi_epi32(t[2], t[3]);
-  const __m256i words[4] = {_mm256_unpacklo_epi64(first01, first23), _mm256_unpackhi_epi64(first01, first23),
-                            _mm256_unpacklo_epi64(second01, second23), _mm256_unpackhi_epi64(second01, second23)};
-  auto lowHalf = [](__m256i w) { return _mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(w, 16), 16)); };
-  auto highHalf = [](__m256i w) { return _mm256_cvtepi32_ps(_mm256_srai_epi32(w, 16)); };
-  low[0] = lowHalf(words[0]);
-  low[1] = highHalf(words[0]);
-  low[2] = lowHalf(words[1]);
-  high[0] = lowHalf(words[2]);
-  high[1] = highHalf(words[2]);
-  high[2] = lowHalf(words[3]);
+  words[0] = _mm256_unpacklo_epi64(first01, first23);
+  words[1] = _mm256_unpackhi_epi64(first01, first23);
+  words[2] = _mm256_unpacklo_epi64(second01, second23);
+  words[3] = _mm256_unpackhi_epi64(second01, second23);
 }
 
-// The stored gradients at each lane's cell corners, blended (gradients.hpp's interpolatedGradient).
-inline void storedGradient(const SimdLayout& layout, const MarchEffects& shade, __m256i o00, const __m256 f[3],
-                           __m256 g[3]) {
-  const int dy = layout.strideY, dz = layout.strideZ;
-  const int rows[4] = {0, dy, dz, dz + dy};  // corners x + 2 y + 4 z: each row's x = 0 and x = 1
-  __m256 corner[8][3];
-  for (int r = 0; r < 4; ++r)
-    gatherStoredGradientPairs(shade.gradients, _mm256_add_epi32(o00, _mm256_set1_epi32(rows[r])), corner[2 * r],
-                              corner[2 * r + 1]);
-  const __m256 scale = _mm256_set1_ps(shade.gradientScale);
-  for (int a = 0; a < 3; ++a) {
-    const __m256 c00 = lerp(corner[0][a], corner[1][a], f[0]), c10 = lerp(corner[2][a], corner[3][a], f[0]);
-    const __m256 c01 = lerp(corner[4][a], corner[5][a], f[0]), c11 = lerp(corner[6][a], corner[7][a], f[0]);
-    g[a] = _mm256_mul_ps(lerp(lerp(c00, c10, f[1]), lerp(c01, c11, f[1]), f[2]), scale);
+// The AVX2 lanes, for simd_lighting.hpp.
+struct Avx2Lanes {
+  using V = __m256;
+  using Mask = __m256;
+  static constexpr int kCount = 8;
+  static V splat(float x) { return _mm256_set1_ps(x); }
+  static V add(V a, V b) { return _mm256_add_ps(a, b); }
+  static V sub(V a, V b) { return _mm256_sub_ps(a, b); }
+  static V mul(V a, V b) { return _mm256_mul_ps(a, b); }
+  static V fmadd(V a, V b, V c) { return _mm256_fmadd_ps(a, b, c); }
+  static V lerp(V a, V b, V t) { return tbb_backend::lerp(a, b, t); }
+  static V squareRoot(V a) { return _mm256_sqrt_ps(a); }
+  static V divide(V a, V b) { return _mm256_div_ps(a, b); }
+  static V absolute(V a) { return tbb_backend::absolute(a); }
+  static Mask greater(V a, V b) { return _mm256_cmp_ps(a, b, _CMP_GT_OQ); }
+  static Mask atLeast(V a, V b) { return _mm256_cmp_ps(a, b, _CMP_GE_OQ); }
+  static Mask both(Mask a, Mask b) { return _mm256_and_ps(a, b); }
+  static Mask finite(V a) { return finiteLanes(a); }
+  static V select(Mask m, V a, V otherwise) { return _mm256_blendv_ps(otherwise, a, m); }
+  static V keep(Mask m, V a) { return _mm256_and_ps(a, m); }
+  static V load(const float* from) { return _mm256_load_ps(from); }
+  static void store(float* to, V a) { _mm256_store_ps(to, a); }
+  using Offsets = __m256i;
+  static Offsets offsetBy(Offsets o, int d) { return _mm256_add_epi32(o, _mm256_set1_epi32(d)); }
+  static void storedWords(const std::int16_t* gradients, Offsets o, Offsets words[4]) {
+    storedGradientWords(gradients, o, words);
   }
-}
+  static V lowHalf(Offsets w) { return _mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(w, 16), 16)); }
+  static V highHalf(Offsets w) { return _mm256_cvtepi32_ps(_mm256_srai_epi32(w, 16)); }
+};
+
+}  // namespace
+}  // namespace vl3::tbb_backend
+
+#include "simd_lighting.hpp"
+
+namespace vl3::tbb_backend {
+namespace {
 
 // Central differences of the interpolant one voxel either side of each lane's p, the taps clamped
 // into the volume (effects.hpp's centralGradient); false where a tap's gathers would overrun.
@@ -294,51 +300,6 @@ bool centralGradient8(const T* voxels, const SimdLayout& layout, const MarchEffe
   return true;
 }
 
-inline __m256 powerOf(__m256 x, const MarchEffects& shade) {
-  if (shade.wholeShininess >= 0) {  // by squaring: a few multiplies, not a transcendental
-    __m256 result = _mm256_set1_ps(1.0f), base = x;
-    for (int e = shade.wholeShininess; e > 0; e >>= 1) {
-      if (e & 1) result = _mm256_mul_ps(result, base);
-      base = _mm256_mul_ps(base, base);
-    }
-    return result;
-  }
-  alignas(32) float lanes[8];
-  _mm256_store_ps(lanes, x);
-  for (float& lane : lanes) lane = std::pow(lane, shade.shininess);
-  return _mm256_load_ps(lanes);
-}
-
-// Blinn-Phong in lanes (effects.hpp's shadePremultiplied): lit = min(rgb * scale + alpha * add,
-// alpha); scale 1 and add 0 where the gradient is zero, not finite or below the threshold.
-inline void lightGroup(const MarchEffects& shade, const __m256 g[3], float lightScale[8], float lightAdd[8]) {
-  const __m256 magnitude =
-      _mm256_sqrt_ps(_mm256_fmadd_ps(g[0], g[0], _mm256_fmadd_ps(g[1], g[1], _mm256_mul_ps(g[2], g[2]))));
-  const __m256 lit = _mm256_and_ps(_mm256_cmp_ps(magnitude, _mm256_setzero_ps(), _CMP_GT_OQ),
-                                   _mm256_cmp_ps(magnitude, _mm256_set1_ps(shade.threshold), _CMP_GE_OQ));
-  __m256 w[3];
-  for (int a = 0; a < 3; ++a) w[a] = _mm256_mul_ps(g[a], _mm256_set1_ps(shade.inverseSpacing[a]));
-  const __m256 inverse = _mm256_div_ps(
-      _mm256_set1_ps(1.0f),
-      _mm256_sqrt_ps(_mm256_fmadd_ps(w[0], w[0], _mm256_fmadd_ps(w[1], w[1], _mm256_mul_ps(w[2], w[2])))));
-  for (auto& component : w) component = _mm256_mul_ps(component, inverse);
-  __m256 diffuse = _mm256_setzero_ps(), specular = _mm256_setzero_ps();
-  for (int i = 0; i < shade.lightCount; ++i) {
-    auto dot = [&](const float d[3]) {
-      return absolute(
-          _mm256_fmadd_ps(w[0], _mm256_set1_ps(d[0]),
-                          _mm256_fmadd_ps(w[1], _mm256_set1_ps(d[1]), _mm256_mul_ps(w[2], _mm256_set1_ps(d[2])))));
-    };
-    const __m256 intensity = _mm256_set1_ps(shade.intensity[i]);
-    diffuse = _mm256_fmadd_ps(intensity, dot(shade.toLight[i]), diffuse);
-    specular = _mm256_fmadd_ps(intensity, powerOf(dot(shade.halfway[i]), shade), specular);
-  }
-  const __m256 scale = _mm256_fmadd_ps(_mm256_set1_ps(shade.diffuse), diffuse, _mm256_set1_ps(shade.ambient));
-  const __m256 add = _mm256_mul_ps(_mm256_set1_ps(shade.specular), specular);
-  _mm256_store_ps(lightScale, _mm256_blendv_ps(_mm256_set1_ps(1.0f), scale, lit));
-  _mm256_store_ps(lightAdd, _mm256_and_ps(add, lit));
-}
-
 // The lanes whose positions the planes clip, as a bit mask.
 inline unsigned clippedLanes(const MarchEffects& effects, const __m256 p[3]) {
   __m256 clipped = _mm256_setzero_ps();
@@ -359,20 +320,17 @@ bool lightLanes(const T* voxels, const SimdLayout& layout, const MarchEffects& s
                 const __m256 fraction[3], const __m256 p[3], SampleGroup& out) {
   __m256 g[3] = {_mm256_setzero_ps(), _mm256_setzero_ps(), _mm256_setzero_ps()};
   switch (shade.gradient) {
-    case SimdGradient::Trilinear: {
-      cellGradient(c, fraction, g);
-      const __m256 finite = finiteLanes(_mm256_add_ps(g[0], _mm256_add_ps(g[1], g[2])));
-      for (auto& component : g) component = _mm256_and_ps(component, finite);
+    case SimdGradient::Trilinear:
+      cellGradient<Avx2Lanes>(c, fraction, g);
       break;
-    }
     case SimdGradient::Precomputed:
-      storedGradient(layout, shade, o00, fraction, g);
+      storedGradient<Avx2Lanes>(layout, shade, o00, fraction, g);
       break;
     case SimdGradient::Central:
       if (!centralGradient8(voxels, layout, shade, p, g)) return false;
       break;
   }
-  lightGroup(shade, g, out.lightScale, out.lightAdd);
+  lightGroup<Avx2Lanes>(shade, g, out.lightScale, out.lightAdd);
   return true;
 }
 

@@ -171,6 +171,14 @@ RunEnd marchIsoRun(const T* voxels, const SimdLayout& layout, const float start[
                    std::int64_t& first, std::int64_t last, const MarchEffects& effects, float iso, float& before,
                    std::int64_t& hit, std::int64_t& taken);
 
+// marchEffectsRun on the AVX-512 path, 16 samples a group (simd_march_avx512.cpp): each lane the
+// AVX2 march's operations, so the image is the AVX2 path's bit for bit. On NeedsScalar, the group
+// of up to 16 samples at `first` is the caller's, to take as the AVX2 path does.
+template <class T>
+RunEnd marchEffectsRun16(const T* voxels, const SimdLayout& layout, const float start[3], const float delta[3],
+                         std::int64_t& first, std::int64_t last, const TableView& table, const MarchEffects& effects,
+                         float minTransmittance, RayState& state);
+
 // marchMaximumRun and marchIsoRun on the AVX-512 path, 16 samples a group (simd_march_avx512.cpp):
 // the same values, maximum, crossing and count. On NeedsScalar, the group of up to 16 samples
 // at `first` is the caller's, to take as the AVX2 path does.

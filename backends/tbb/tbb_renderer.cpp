@@ -300,7 +300,8 @@ class TbbRenderer final : public Renderer {
     mipInMarch_ = marchable && fxPointer->effects->mode == RayMode::MaximumIntensity;
     isoInMarch_ = marchable && fxPointer->effects->mode == RayMode::Isosurface;
     if (effectsInMarch_ || mipInMarch_ || isoInMarch_) marchEffects_ = marchEffects(*fxPointer);
-    if ((mipInMarch_ || isoInMarch_) && isa_ == tbb_backend::SimdIsa::Avx512)
+    const bool preIntegratedRays = fxPointer && fxPointer->effects->preIntegrated;
+    if ((mipInMarch_ || isoInMarch_ || (effectsInMarch_ && !preIntegratedRays)) && isa_ == tbb_backend::SimdIsa::Avx512)
       path_ = "avx512";
     else
       path_ = effectsInMarch_ || mipInMarch_ || isoInMarch_ ? "avx2"
@@ -484,10 +485,16 @@ class TbbRenderer final : public Renderer {
               if (scalarSample(from)) return true;
           return end == tbb_backend::RunEnd::Opaque;
         };
-        if (simdThisRender_ && isa_ == tbb_backend::SimdIsa::Avx512 && !marched) {
+        // Pre-integration keeps the AVX2 march on the AVX-512 path too.
+        if (simdThisRender_ && isa_ == tbb_backend::SimdIsa::Avx512 && !preIntegrated) {
+          auto march16 = [&] {
+            return marched ? tbb_backend::marchEffectsRun16(voxels, layout_, startArray, deltaArray, j, last, tableView,
+                                                            marched->view, minTransmittance, state)
+                           : tbb_backend::marchRun16(voxels, layout_, startArray, deltaArray, j, last, tableView,
+                                                     minTransmittance, state);
+          };
           auto end = tbb_backend::RunEnd::Done;
-          while ((end = tbb_backend::marchRun16(voxels, layout_, startArray, deltaArray, j, last, tableView,
-                                                minTransmittance, state)) == tbb_backend::RunEnd::NeedsScalar) {
+          while ((end = march16()) == tbb_backend::RunEnd::NeedsScalar) {
             // That group as the AVX2 path takes it (its groups start at the same samples), so
             // the image stays the AVX2 path's bit for bit.
             const std::int64_t groupEnd = std::min(last, j + 15);

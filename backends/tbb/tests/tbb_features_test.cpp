@@ -287,28 +287,44 @@ TEST(TbbPaths, MaximumAndIsoCrossingInTheMarchAreTheScalarPaths) {
     }
 }
 
-// The maximum and the iso crossing in 16 lanes against the AVX2 march's 8, bit for bit, with the
-// same sample counts: every gathered voxel type, odd sizes whose last groups fall back (to the
-// AVX2 path's groups, then scalar code), float data with NaNs and infinities, several views,
-// with and without a clip plane.
-TEST(TbbPaths, MaximumAndIsoCrossingOnAvx512AreTheAvx2Paths) {
+// The effects in 16 lanes against the AVX2 march's 8, bit for bit, with the same sample counts:
+// the maximum, the iso crossing, shading by every gradient rule with a whole and a fractional
+// shininess, and clip planes alone and under shading; every gathered voxel type, odd sizes whose
+// last groups fall back (to the AVX2 path's groups, then scalar code), float data with NaNs and
+// infinities, several views. Pre-integration stays on the AVX2 march, and says so.
+TEST(TbbPaths, EffectsOnAvx512AreTheAvx2Paths) {
   if (const std::string why = pathMissing("avx512"); !why.empty()) GTEST_SKIP() << why;
   for (const Index3 dims : {Index3{37, 29, 43}, Index3{6, 5, 7}})
     for (const VoxelType type : kGatheredTypes) {
       const Volume volume = gatheredVolume(dims, type);
       const ValueRange range = computeRange(volume);
       const TransferFunction tf = TransferFunction::ramp(range.min, range.max, 0.5);
-      Effects mip;
-      mip.mode = RayMode::MaximumIntensity;
-      Effects iso;
-      iso.mode = RayMode::Isosurface;
-      iso.isoValue = 0.5 * (range.min + range.max);
       const std::vector<ClipPlane> plane = {ClipPlane{glm::dvec3(dims) / 2.0, {1.0, 0.3, 0.0}}};
-      for (Effects effects : {mip, iso})
+      std::vector<Effects> cases(2);
+      cases[0].mode = RayMode::MaximumIntensity;
+      cases[1].mode = RayMode::Isosurface;
+      cases[1].isoValue = 0.5 * (range.min + range.max);
+      for (const GradientMethod method :
+           {GradientMethod::Central, GradientMethod::Precomputed, GradientMethod::Trilinear})
+        for (const double shininess : {24.0, 7.5}) {
+          Effects shaded;
+          shaded.shading.enabled = true;
+          shaded.shading.gradient = method;
+          shaded.shading.shininess = shininess;
+          shaded.shading.specular = 0.5;
+          shaded.shading.lights = {Light{}, Light{{1.0, 2.0, -0.5}, 0.3}};
+          cases.push_back(shaded);
+        }
+      cases.emplace_back();  // clip planes alone (added below)
+      Effects preint;
+      preint.preIntegrated = true;
+      cases.push_back(preint);
+      for (Effects effects : cases)
         for (const bool clip : {false, true})
           for (const auto& [azimuth, elevation] :
                std::vector<std::pair<double, double>>{{33, 25}, {135, -35}, {225, 35}, {315, -35}}) {
             effects.clipPlanes = clip ? plane : std::vector<ClipPlane>{};
+            if (!effects.actsOnSamples()) continue;  // the plain path: Avx512GivesTheAvx2ImageBitForBit
             const Camera camera = orbitCamera(volume.geometry(), azimuth, elevation, 56.0 / 40.0);
             const PathRender wide = renderEffectsOnPath("avx512", volume, camera, tf, effects);
             const PathRender narrow = renderEffectsOnPath("avx2", volume, camera, tf, effects);
@@ -317,7 +333,7 @@ TEST(TbbPaths, MaximumAndIsoCrossingOnAvx512AreTheAvx2Paths) {
             EXPECT_EQ(test::compareImages(wide.image, narrow.image).maxAbsFloat, 0.0) << what;
             EXPECT_GT(test::compareImages(wide.image, Image(56, 40)).maxAbsFloat, 0.05) << what << ": nothing";
             EXPECT_EQ(wide.samples, narrow.samples) << what;
-            EXPECT_EQ(wide.device, "CPU, avx512 path") << what;
+            EXPECT_EQ(wide.device, effects.preIntegrated ? "CPU, avx2 path" : "CPU, avx512 path") << what;
             EXPECT_EQ(narrow.device, "CPU, avx2 path") << what;
           }
     }
