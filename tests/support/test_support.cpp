@@ -136,32 +136,33 @@ void expectSkippingChangesNothingButTheWork(const std::string& backend, const ch
     double stepVoxels;
     bool skips;
   };
-  for (const auto& [what, volume, tf, effects, stepVoxels, skips] :
+  // Not structured bindings: the render lambda captures them, which clang before 16 refuses.
+  for (const Case& scene :
        {Case{"plain", &field, &opaqueStep, nullptr, 0.8, true}, Case{"preint", &field, &fieldPeak, &preint, 3.0, true},
         Case{"preint, step", &step, &stepPeak, &preint, 3.0, true},
         Case{"preint, long steps", &field, &fieldPeak, &preint, 18.0, false}}) {
     double brightest = 0.0;  // over the cameras: some see the step, not all
-    for (const auto& [name, camera] : standardCameras(volume->geometry())) {
-      const std::string where = name + ", " + what;
+    for (const NamedCamera& view : standardCameras(scene.volume->geometry())) {
+      const std::string where = view.name + ", " + scene.what;
       auto render = [&] {
         TimedFrame frame;
-        InProcessBlocks blocks(builtinRegistries(), backend, *volume, 1, frame.timer, {},
-                               effects ? effects->ghostVoxels(stepVoxels) : 1);
-        RenderParams params{tf, stepVoxels, 0.999};
-        params.effects = effects;
-        frame.image = blocks.render(camera, params, 72, 64, frame.timer);
+        InProcessBlocks blocks(builtinRegistries(), backend, *scene.volume, 1, frame.timer, {},
+                               scene.effects ? scene.effects->ghostVoxels(scene.stepVoxels) : 1);
+        RenderParams params{scene.tf, scene.stepVoxels, 0.999};
+        params.effects = scene.effects;
+        frame.image = blocks.render(view.camera, params, 72, 64, frame.timer);
         return frame;
       };
       const TimedFrame skipping = render();
-      EXPECT_EQ(skipping.timer.counter("macrocells_skipped") > 0.0, skips) << where;
+      EXPECT_EQ(skipping.timer.counter("macrocells_skipped") > 0.0, scene.skips) << where;
       const ScopedEnvironment walkCompiledOut(walkOff, off);
       const TimedFrame plain = render();
       EXPECT_EQ(plain.timer.counter("macrocells_skipped"), 0.0) << where;
-      EXPECT_EQ(plain.timer.counter("samples") > skipping.timer.counter("samples"), skips) << where;
+      EXPECT_EQ(plain.timer.counter("samples") > skipping.timer.counter("samples"), scene.skips) << where;
       EXPECT_EQ(compareImages(plain.image, skipping.image).maxAbsFloat, 0.0) << where;
       brightest = std::max(brightest, compareImages(plain.image, Image(72, 64)).maxAbsFloat);
     }
-    EXPECT_GT(brightest, 0.1) << what << ": nothing rendered";
+    EXPECT_GT(brightest, 0.1) << scene.what << ": nothing rendered";
   }
 }
 
