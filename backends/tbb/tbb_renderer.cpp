@@ -487,21 +487,13 @@ class TbbRenderer final : public Renderer {
         };
         // Pre-integration keeps the AVX2 march on the AVX-512 path too.
         if (simdThisRender_ && isa_ == tbb_backend::SimdIsa::Avx512 && !preIntegrated) {
-          auto march16 = [&] {
-            return marched ? tbb_backend::marchEffectsRun16(voxels, layout_, startArray, deltaArray, j, last, tableView,
-                                                            marched->view, minTransmittance, state)
-                           : tbb_backend::marchRun16(voxels, layout_, startArray, deltaArray, j, last, tableView,
+          auto march16 = [&](std::int64_t& from) {
+            return marched ? tbb_backend::marchEffectsRun16(voxels, layout_, startArray, deltaArray, from, last,
+                                                            tableView, marched->view, minTransmittance, state)
+                           : tbb_backend::marchRun16(voxels, layout_, startArray, deltaArray, from, last, tableView,
                                                      minTransmittance, state);
           };
-          auto end = tbb_backend::RunEnd::Done;
-          while ((end = march16()) == tbb_backend::RunEnd::NeedsScalar) {
-            // That group as the AVX2 path takes it (its groups start at the same samples), so
-            // the image stays the AVX2 path's bit for bit.
-            const std::int64_t groupEnd = std::min(last, j + 15);
-            if (avx2Run(j, groupEnd)) return true;
-            j = groupEnd + 1;
-          }
-          return end == tbb_backend::RunEnd::Opaque;
+          return inGroupsOf16(j, last, march16, avx2Run) == tbb_backend::RunEnd::Opaque;
         }
         if (simdThisRender_) return avx2Run(j, last);
       }
@@ -511,6 +503,22 @@ class TbbRenderer final : public Renderer {
     };
     return finish(walkRuns(start, delta, span.count(), skipsCells(marched ? marched->fx.effects : nullptr, delta),
                            counters, run));
+  }
+
+  // Samples first .. last on the AVX-512 path: `wide(from)` marches 16 lanes a group from `from`;
+  // a group it cannot take (NeedsScalar) goes to `narrow(from, to)` as the AVX2 path takes it (its
+  // groups start at the same samples, so the result stays the AVX2 path's bit for bit), which
+  // says whether the ray is done. Opaque once done; else wide's last end.
+  template <class Wide, class Narrow>
+  static tbb_backend::RunEnd inGroupsOf16(std::int64_t first, std::int64_t last, const Wide& wide,
+                                          const Narrow& narrow) {
+    auto end = tbb_backend::RunEnd::Done;
+    while ((end = wide(first)) == tbb_backend::RunEnd::NeedsScalar) {
+      const std::int64_t groupEnd = std::min(last, first + 15);
+      if (narrow(first, groupEnd)) return tbb_backend::RunEnd::Opaque;
+      first = groupEnd + 1;
+    }
+    return end;
   }
 
   // Whether a ray stepping by `delta` jumps over empty cells: plain rays and emission-absorption
@@ -629,13 +637,14 @@ class TbbRenderer final : public Renderer {
               for (const std::int64_t groupEnd = std::min(to, from + 7); from <= groupEnd; ++from) takeMaximum(from);
           };
           if (isa_ == tbb_backend::SimdIsa::Avx512) {
-            // In groups of 16; a group whose gathers would overrun as the AVX2 path takes it.
-            while (tbb_backend::marchMaximumRun16(voxels, layout_, startArray, deltaArray, j, count - 1, marchEffects_,
-                                                  highest, taken) == tbb_backend::RunEnd::NeedsScalar) {
-              const std::int64_t groupEnd = std::min(count - 1, j + 15);
-              avx2Maximum(j, groupEnd);
-              j = groupEnd + 1;
-            }
+            auto maximum16 = [&](std::int64_t& from) {
+              return tbb_backend::marchMaximumRun16(voxels, layout_, startArray, deltaArray, from, count - 1,
+                                                    marchEffects_, highest, taken);
+            };
+            inGroupsOf16(0, count - 1, maximum16, [&](std::int64_t from, std::int64_t to) {
+              avx2Maximum(from, to);
+              return false;  // a maximum never ends a ray early
+            });
           } else {
             avx2Maximum(0, count - 1);
           }
@@ -673,15 +682,14 @@ class TbbRenderer final : public Renderer {
             }
           };
           if (isa_ == tbb_backend::SimdIsa::Avx512) {
-            // In groups of 16; a group whose gathers would overrun as the AVX2 path takes it.
-            std::int64_t j = 0;
-            while (later < 0 &&
-                   tbb_backend::marchIsoRun16(voxels, layout_, startArray, deltaArray, j, count - 1, marchEffects_,
-                                              fx.iso, before, later, taken) == tbb_backend::RunEnd::NeedsScalar) {
-              const std::int64_t groupEnd = std::min(count - 1, j + 15);
-              avx2Crossing(j, groupEnd);
-              j = groupEnd + 1;
-            }
+            auto crossing16 = [&](std::int64_t& from) {
+              return tbb_backend::marchIsoRun16(voxels, layout_, startArray, deltaArray, from, count - 1, marchEffects_,
+                                                fx.iso, before, later, taken);
+            };
+            inGroupsOf16(0, count - 1, crossing16, [&](std::int64_t from, std::int64_t to) {
+              avx2Crossing(from, to);
+              return later >= 0;
+            });
           } else {
             avx2Crossing(0, count - 1);
           }
